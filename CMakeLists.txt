@@ -1,0 +1,86 @@
+cmake_minimum_required(VERSION 3.20)
+project(uhpc VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+set(UHPC_CUDA AUTO CACHE STRING "Build the CUDA path: AUTO (when nvcc is found), ON, OFF")
+set_property(CACHE UHPC_CUDA PROPERTY STRINGS AUTO ON OFF)
+option(UHPC_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+
+add_compile_options(-Wall -Wextra $<$<COMPILE_LANGUAGE:C>:-Wno-missing-field-initializers>)
+add_compile_definitions(_GNU_SOURCE)
+if(UHPC_SANITIZE)
+  add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-fsanitize=address,undefined>
+                      $<$<COMPILE_LANGUAGE:C,CXX>:-fno-omit-frame-pointer>
+                      $<$<COMPILE_LANGUAGE:C,CXX>:-fno-sanitize-recover=undefined>)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ---- CUDA (optional) ----
+set(UHPC_HAVE_CUDA OFF)
+if(NOT UHPC_CUDA STREQUAL "OFF")
+  if(NOT CMAKE_CUDA_COMPILER AND EXISTS /usr/local/cuda/bin/nvcc)
+    set(CMAKE_CUDA_COMPILER /usr/local/cuda/bin/nvcc)
+  endif()
+  include(CheckLanguage)
+  check_language(CUDA)
+  if(CMAKE_CUDA_COMPILER)
+    if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+      set(CMAKE_CUDA_ARCHITECTURES 90)
+    endif()
+    enable_language(CUDA)
+    set(UHPC_HAVE_CUDA ON)
+  elseif(UHPC_CUDA STREQUAL "ON")
+    message(FATAL_ERROR "UHPC_CUDA=ON but no CUDA compiler (nvcc) was found")
+  endif()
+endif()
+message(STATUS "uhpc: CUDA path ${UHPC_HAVE_CUDA}")
+
+# ---- dependencies (Debian packages in scripts/deps-debian.txt) ----
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
+pkg_check_modules(CAIRO IMPORTED_TARGET cairo)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(OpenSSL REQUIRED)
+find_package(TIFF REQUIRED)
+find_package(PNG REQUIRED)
+find_package(OpenMP)
+find_library(CMOCKA_LIB cmocka)
+find_path(CMOCKA_INCLUDE cmocka.h)
+
+execute_process(COMMAND git rev-parse --short HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE UHPC_GIT_REV OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT UHPC_GIT_REV)
+  set(UHPC_GIT_REV unknown)
+endif()
+
+# ---- core library: errors, files, config, HDF5 scene ----
+add_library(uhpc_core STATIC core/error.c core/fileio.c core/progress.c core/config.c
+                             core/h5util.c core/scene.c core/scene_lattice.c)
+target_include_directories(uhpc_core PUBLIC ${CMAKE_SOURCE_DIR}/include ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(uhpc_core PRIVATE UHPC_VERSION="${PROJECT_VERSION}"
+                                             UHPC_GIT_REV="${UHPC_GIT_REV}"
+                                             $<$<BOOL:${UHPC_HAVE_CUDA}>:UHPC_HAVE_CUDA>)
+target_link_libraries(uhpc_core PUBLIC PkgConfig::JANSSON ${HDF5_C_LIBRARIES} OpenSSL::Crypto m)
+
+foreach(mod imaging geometry solver report)
+  if(EXISTS ${CMAKE_SOURCE_DIR}/${mod}/CMakeLists.txt)
+    add_subdirectory(${mod})
+  endif()
+endforeach()
+add_subdirectory(tools)
+
+enable_testing()
+add_subdirectory(tests)
+if(EXISTS ${CMAKE_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,128 @@
+/* Progress reporting, version strings and signal handling. */
+#define _POSIX_C_SOURCE 200809L
+#include "uhpc/core.h"
+
+#include <signal.h>
+#include <stdarg.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#ifndef UHPC_VERSION
+#define UHPC_VERSION "0.0.0"
+#endif
+#ifndef UHPC_GIT_REV
+#define UHPC_GIT_REV "unknown"
+#endif
+
+int uhpc_quiet = 0;
+
+const char *uhpc_version(void)
+{
+    return UHPC_VERSION;
+}
+const char *uhpc_git_revision(void)
+{
+    return UHPC_GIT_REV;
+}
+int uhpc_have_cuda(void)
+{
+#ifdef UHPC_HAVE_CUDA
+    return 1;
+#else
+    return 0;
+#endif
+}
+
+double uhpc_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+void uhpc_note(const char *fmt, ...)
+{
+    if (uhpc_quiet)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+}
+
+void uhpc_progress_start(uhpc_progress *p, const char *label, double total, int quiet)
+{
+    memset(p, 0, sizeof *p);
+    p->label = label;
+    p->total = total;
+    p->t0 = p->last = uhpc_now();
+    p->tty = isatty(2);
+    p->quiet = quiet || uhpc_quiet;
+}
+
+void uhpc_progress_update(uhpc_progress *p, double done)
+{
+    if (p->quiet)
+        return;
+    double t = uhpc_now();
+    /* terminals: redraw at most 10 times a second; logs: one line every 10 s */
+    if (t - p->last < (p->tty ? 0.1 : 10.0))
+        return;
+    p->last = t;
+    double el = t - p->t0, rate = el > 0 ? done / el : 0;
+    double eta = (rate > 0 && p->total > done) ? (p->total - done) / rate : 0;
+    double frac = p->total > 0 ? done / p->total : 0;
+    if (frac > 1)
+        frac = 1;
+    if (p->tty) {
+        char bar[31];
+        int n = (int)(frac * 30);
+        for (int i = 0; i < 30; i++)
+            bar[i] = i < n ? '#' : '.';
+        bar[30] = 0;
+        fprintf(stderr, "\r%s [%s] %5.1f%% %.3g/s ETA %.0fs ", p->label, bar, 100 * frac, rate,
+                eta);
+    } else {
+        fprintf(stderr, "%s: %.0f/%.0f (%.1f%%) %.3g/s ETA %.0fs\n", p->label, done, p->total,
+                100 * frac, rate, eta);
+    }
+}
+
+void uhpc_progress_finish(uhpc_progress *p)
+{
+    if (p->quiet)
+        return;
+    if (p->tty)
+        fputc('\n', stderr);
+}
+
+static volatile sig_atomic_t interrupted;
+void uhpc__remove_pending_files(void);
+
+static void on_signal(int sig)
+{
+    if (interrupted) {
+        uhpc__remove_pending_files();
+        signal(sig, SIG_DFL);
+        raise(sig);
+        return;
+    }
+    interrupted = 1;
+}
+
+void uhpc_install_signal_handlers(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+int uhpc_interrupted(void)
+{
+    return interrupted;
+}

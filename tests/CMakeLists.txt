@@ -1,0 +1,34 @@
+# Tests: cmocka unit tests (label "unit"), CLI tests (label "cli"), long validation runs
+# (label "long", excluded from the default suite; run with scripts/test.sh --long).
+if(NOT CMOCKA_LIB)
+  message(FATAL_ERROR "cmocka not found (Debian package libcmocka-dev)")
+endif()
+
+function(uhpc_unit_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_include_directories(${name} PRIVATE ${CMOCKA_INCLUDE} ${CMAKE_SOURCE_DIR}/tests)
+  target_link_libraries(${name} PRIVATE ${T_LIBS} uhpc_core ${CMOCKA_LIB})
+  add_test(NAME ${name} COMMAND ${name})
+  if(NOT T_LABELS)
+    set(T_LABELS unit)
+  endif()
+  set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}"
+    ENVIRONMENT "UHPC_SHARED=${CMAKE_SOURCE_DIR}/../shared;UHPC_SOURCE=${CMAKE_SOURCE_DIR};UHPC_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp")
+endfunction()
+
+function(uhpc_cli_test name script)
+  add_test(NAME ${name} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script} $<TARGET_FILE:uhpc>)
+  set_tests_properties(${name} PROPERTIES LABELS "cli"
+    ENVIRONMENT "UHPC_SHARED=${CMAKE_SOURCE_DIR}/../shared;UHPC_SOURCE=${CMAKE_SOURCE_DIR}")
+endfunction()
+
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+uhpc_unit_test(test_core SOURCES test_core.c)
+uhpc_cli_test(cli_foundation cli/test_foundation.sh)
+
+# module tests register themselves here
+file(GLOB module_tests ${CMAKE_CURRENT_SOURCE_DIR}/*/tests.cmake)
+foreach(f ${module_tests})
+  include(${f})
+endforeach()

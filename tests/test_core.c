@@ -1,0 +1,189 @@
+/* Core: status list, error ownership, config tables, atomic output, scene round trip. */
+#include "test_util.h"
+#include "uhpc/config.h"
+#include "uhpc/core.h"
+#include "uhpc/scene.h"
+
+#include <math.h>
+#include <string.h>
+#include <unistd.h>
+
+static void test_status_codes(void **st)
+{
+    (void)st;
+    assert_string_equal(uhpc_strerror(UHPC_OK), "success");
+    assert_int_equal(uhpc_status_exit_code(UHPC_EKEY), 2);
+    assert_int_equal(uhpc_status_exit_code(UHPC_ENOTFOUND), 2);
+    assert_int_equal(uhpc_status_exit_code(UHPC_EIO), 1);
+    assert_int_equal(uhpc_status_exit_code(UHPC_ENOMEM), 1);
+    assert_string_equal(uhpc_status_name(UHPC_ERANGE), "UHPC_ERANGE");
+    assert_string_equal(uhpc_strerror(999), "unknown status");
+}
+
+static void test_first_error_wins(void **st)
+{
+    (void)st;
+    uhpc_error_clear();
+    assert_int_equal(uhpc_error_set(UHPC_EKEY, "inner %d", 1), -1);
+    uhpc_error_set(UHPC_EIO, "outer");
+    assert_int_equal(uhpc_error_code(), UHPC_EKEY);
+    assert_string_equal(uhpc_error_message(), "inner 1");
+    uhpc_error_clear();
+    assert_int_equal(uhpc_error_code(), UHPC_OK);
+}
+
+typedef struct {
+    double E;
+    int n;
+    int flag;
+    char name[UHPC_CFG_STRLEN];
+} cfg_t;
+
+static const uhpc_cfg_field fields[] = {
+    {"E", UHPC_CFG_DOUBLE, 1, 0, INFINITY, 1, offsetof(cfg_t, E), "Pa", "modulus"},
+    {"n", UHPC_CFG_INT, 0, 1, 10, 0, offsetof(cfg_t, n), "", "count"},
+    {"flag", UHPC_CFG_BOOL, 0, 0, 1, 0, offsetof(cfg_t, flag), "", ""},
+    {"name", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(cfg_t, name), "", ""},
+};
+
+static int apply_text(const char *text, cfg_t *c)
+{
+    json_error_t je;
+    json_t *j = json_loads(text, 0, &je);
+    assert_non_null(j);
+    uhpc_error_clear();
+    int rc = uhpc_cfg_apply(j, "p.json", "bond", fields, 4, c);
+    json_decref(j);
+    return rc;
+}
+
+static void test_config_table(void **st)
+{
+    (void)st;
+    cfg_t c = {0};
+    assert_int_equal(apply_text("{\"E\": 1e9, \"n\": 3, \"flag\": true, \"name\": \"x\"}", &c), 0);
+    assert_true(c.E == 1e9 && c.n == 3 && c.flag == 1 && !strcmp(c.name, "x"));
+    assert_int_equal(apply_text("{\"E\": \"inf\"}", &c), 0);
+    assert_true(isinf(c.E));
+    assert_int_equal(apply_text("{\"E\": 1, \"bogus\": 2}", &c), -1);
+    assert_int_equal(uhpc_error_code(), UHPC_EKEY);
+    assert_non_null(strstr(uhpc_error_message(), "unknown key \"bond.bogus\""));
+    assert_non_null(strstr(uhpc_error_message(), "p.json"));
+    assert_int_equal(apply_text("{\"E\": -5}", &c), -1);
+    assert_int_equal(uhpc_error_code(), UHPC_ERANGE);
+    assert_non_null(strstr(uhpc_error_message(), "bond.E"));
+    assert_int_equal(apply_text("{\"E\": 0}", &c), -1); /* lo_open: must be > 0 */
+    assert_int_equal(apply_text("{\"n\": 3}", &c), -1);
+    assert_non_null(strstr(uhpc_error_message(), "missing required key \"bond.E\""));
+    assert_int_equal(apply_text("{\"E\": \"big\"}", &c), -1);
+    assert_non_null(strstr(uhpc_error_message(), "must be a number"));
+    assert_int_equal(apply_text("{\"E\": 1, \"n\": 2.5}", &c), -1);
+    assert_non_null(strstr(uhpc_error_message(), "must be an integer"));
+}
+
+static void test_config_file_errors(void **st)
+{
+    (void)st;
+    char p[512];
+    tu_path(p, sizeof p, "bad.json");
+    FILE *f = fopen(p, "w");
+    fputs("{\n  \"a\": 1,\n  \"b\": \n}\n", f);
+    fclose(f);
+    json_t *r;
+    uhpc_error_clear();
+    assert_int_equal(uhpc_cfg_load(p, &r), -1);
+    assert_int_equal(uhpc_error_code(), UHPC_EFORMAT);
+    assert_non_null(strstr(uhpc_error_message(), "bad.json:4:"));
+    uhpc_error_clear();
+    assert_int_equal(uhpc_cfg_load("/nonexistent/x.json", &r), -1);
+    assert_int_equal(uhpc_error_code(), UHPC_ENOTFOUND);
+}
+
+static void test_atomic_output(void **st)
+{
+    (void)st;
+    char p[512];
+    tu_path(p, sizeof p, "atomic.txt");
+    unlink(p);
+    uhpc_out o;
+    uhpc_error_clear();
+    assert_int_equal(uhpc_out_begin(&o, p), 0);
+    FILE *f = fopen(o.tmp_path, "w");
+    fputs("partial", f);
+    fclose(f);
+    assert_false(uhpc_file_exists(p)); /* nothing under the final name until commit */
+    uhpc_out_abort(&o);
+    assert_false(uhpc_file_exists(o.tmp_path));
+    assert_false(uhpc_file_exists(p));
+    assert_int_equal(uhpc_write_file_atomic(p, "hello", 5), 0);
+    char *d;
+    size_t n;
+    assert_int_equal(uhpc_read_file(p, &d, &n), 0);
+    assert_int_equal(n, 5);
+    assert_string_equal(d, "hello");
+    free(d);
+    char hex[65];
+    uhpc_sha256_buf("abc", 3, hex);
+    /* FIPS 180-2 test vector */
+    assert_string_equal(hex, "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
+
+static void test_scene_roundtrip(void **st)
+{
+    (void)st;
+    uhpc_scene s, r;
+    uhpc_lattice_spec ls = {.shape = UHPC_SPECIMEN_PRISM,
+                            .dims = {2e-3, 1.5e-3, 3e-3},
+                            .diameter = 0.5e-3,
+                            .bond_ratio = 0.8};
+    uhpc_error_clear();
+    assert_int_equal(uhpc_scene_lattice(&s, &ls), 0);
+    /* 4 x 3 x 6 simple cubic: bonds = 3*3*6 + 4*2*6 + 4*3*5 */
+    assert_int_equal(s.np, 72);
+    assert_int_equal(s.nb, 54 + 48 + 60);
+    s.clinker[3] = 0.25;
+    s.delta_n[5] = 6.0;
+    snprintf(s.command_line, sizeof s.command_line, "test");
+    s.seed = 42;
+    char p[512];
+    tu_path(p, sizeof p, "scene.h5");
+    assert_int_equal(uhpc_scene_write(&s, p), 0);
+    assert_int_equal(uhpc_scene_read(&r, p), 0);
+    assert_int_equal(r.np, s.np);
+    assert_int_equal(r.nb, s.nb);
+    assert_memory_equal(r.pos, s.pos, 3 * s.np * sizeof(double));
+    assert_memory_equal(r.bi, s.bi, s.nb * sizeof(int32_t));
+    assert_true(r.clinker[3] == 0.25 && isnan(r.clinker[4]));
+    assert_true(r.delta_n[5] == 6.0);
+    assert_true(isinf(r.bmat[UHPC_BOND_AGGREGATE].sigma_max));
+    assert_string_equal(r.bmat[UHPC_BOND_BINDER].law, "rheological");
+    assert_true(r.pmat[UHPC_PHASE_BINDER].E == 87.26e9);
+    assert_int_equal(r.seed, 42);
+    assert_string_equal(r.command_line, "test");
+    assert_int_equal(r.shape, UHPC_SPECIMEN_PRISM);
+    uhpc_scene_free(&r);
+    /* a bad scene is refused and leaves no file */
+    s.bj[0] = (int32_t)s.np + 5;
+    char q[512];
+    tu_path(q, sizeof q, "bad_scene.h5");
+    unlink(q);
+    uhpc_error_clear();
+    assert_int_equal(uhpc_scene_write(&s, q), -1);
+    assert_int_equal(uhpc_error_code(), UHPC_EFORMAT);
+    assert_false(uhpc_file_exists(q));
+    uhpc_scene_free(&s);
+    /* a non-HDF5 file */
+    uhpc_error_clear();
+    assert_int_equal(uhpc_scene_read(&r, "/etc/hostname"), -1);
+    assert_int_equal(uhpc_error_code(), UHPC_EFORMAT);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_status_codes),      cmocka_unit_test(test_first_error_wins),
+        cmocka_unit_test(test_config_table),      cmocka_unit_test(test_config_file_errors),
+        cmocka_unit_test(test_atomic_output),     cmocka_unit_test(test_scene_roundtrip),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

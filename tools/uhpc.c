@@ -1,0 +1,97 @@
+/* uhpc: git-style front end. Option parsing and printing only; the work is in the libraries. */
+#include "cli.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const uhpc_command commands[] = {
+#define UHPC_X_ENTRY(name, summary) {#name, uhpc_cmd_##name, summary},
+    UHPC_COMMANDS(UHPC_X_ENTRY)
+#undef UHPC_X_ENTRY
+};
+#define NCMD (sizeof commands / sizeof commands[0])
+
+int uhpc_cli_fail(const char *cmd)
+{
+    int code = uhpc_error_code();
+    fprintf(stderr, "uhpc %s: error: %s\n", cmd, uhpc_error_message());
+    return uhpc_status_exit_code(code ? code : UHPC_EINTERNAL);
+}
+
+int uhpc_cli_usage_error(const char *cmd, const char *fmt, ...)
+{
+    va_list ap;
+    fprintf(stderr, "uhpc %s: error: ", cmd);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, " (try: uhpc %s --help)\n", cmd);
+    return 2;
+}
+
+int uhpc_cli_double(const char *opt, const char *s, double *v)
+{
+    char *end;
+    *v = strtod(s, &end);
+    if (end == s || *end)
+        return uhpc_error_set(UHPC_EINVAL, "option %s: \"%s\" is not a number", opt, s);
+    return 0;
+}
+
+int uhpc_cli_long(const char *opt, const char *s, long *v)
+{
+    char *end;
+    *v = strtol(s, &end, 10);
+    if (end == s || *end)
+        return uhpc_error_set(UHPC_EINVAL, "option %s: \"%s\" is not an integer", opt, s);
+    return 0;
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: uhpc [--version] [--help] <command> [options]\n\n"
+               "Fatigue of ultra-high-performance concrete: from BSE-SEM images and micro-CT grain\n"
+               "meshes to bonded-particle fatigue simulations (Rybczynski et al., Materials 2021).\n\n"
+               "commands:\n");
+    for (size_t i = 0; i < NCMD; i++) {
+        char name[32];
+        snprintf(name, sizeof name, "%s", commands[i].name);
+        for (char *p = name; *p; p++)
+            if (*p == '_')
+                *p = '-';
+        fprintf(f, "  %-12s %s\n", name, commands[i].summary);
+    }
+    fprintf(f, "\nRun 'uhpc <command> --help' for a command's options and an example.\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return 2;
+    }
+    const char *c = argv[1];
+    if (!strcmp(c, "--help") || !strcmp(c, "-h") || !strcmp(c, "help")) {
+        usage(stdout);
+        return 0;
+    }
+    if (!strcmp(c, "--version")) {
+        printf("uhpc %s (git %s, CUDA %s)\n", uhpc_version(), uhpc_git_revision(),
+               uhpc_have_cuda() ? "built in" : "not built");
+        return 0;
+    }
+    char name[64];
+    snprintf(name, sizeof name, "%s", c);
+    for (char *p = name; *p; p++)
+        if (*p == '-')
+            *p = '_';
+    for (size_t i = 0; i < NCMD; i++)
+        if (!strcmp(commands[i].name, name)) {
+            uhpc_install_signal_handlers();
+            return commands[i].main(argc - 1, argv + 1);
+        }
+    fprintf(stderr, "uhpc: error: unknown command \"%s\" (see uhpc --help)\n", c);
+    return 2;
+}
