@@ -1,0 +1,146 @@
+/* Bond law "rheological": the paper's fatigue bond model (Section 5.2, Figure 7, Eqs. 2-12).
+ *  - compression (Figure 7a): elastic, never damaged;
+ *  - tension (Figure 7b): elastic up to a cap (initially sigma_ten,yield); loading beyond the cap
+ *    softens with slope -alpha E_b (Eq. 4), i.e. the cap moves down and sigma sits on it;
+ *    unloading/reloading below the cap are elastic; a cap of 0 means no tensile capacity left;
+ *  - fatigue in the elastic range: a down-crossing of sigma_ten,fatigue from below the yield
+ *    limit (Eqs. 5-6) shrinks the diameter by (1 - 10^-delta_n) (Eq. 7), the same in shear with
+ *    |tau|, tau_s,fatigue and delta_s (Eqs. 8-10). The factor applies to the CURRENT diameter so
+ *    that repeated events compound (docs/model-solver.md explains why);
+ *  - breakage by Eq. 11 or Eq. 12 with the current diameter. */
+#ifndef UHPC_LAWS_BOND_RHEOLOGICAL_H
+#define UHPC_LAWS_BOND_RHEOLOGICAL_H
+
+#include "bond_state.h"
+
+/* One step; delta_n, delta_s are the bond's own damaging factors (scene arrays). Returns event
+ * bits UHPC_EV_*. */
+UHPC_HD int uhpc_bond_rheological_step(const uhpc_bond_params *p, double delta_n, double delta_s,
+                                       const uhpc_bond_kin *k, uhpc_bond_state *s)
+{
+    if (s->flags & UHPC_BF_BROKEN)
+        return 0;
+    int ev = 0;
+    double I = uhpc_bond_I(s->d), J = uhpc_bond_J(s->d);
+    double sp = s->sigma;
+    double tp = sqrt(s->tau[0] * s->tau[0] + s->tau[1] * s->tau[1] + s->tau[2] * s->tau[2]);
+    s->sigma_prev = sp;
+    s->tau_prev = tp;
+
+    /* Eqs. 2-3: elastic trial; Eq. 4: the part of a tensile increment beyond the cap lowers
+     * the cap by alpha times the elastic stress it would have produced. */
+    double trial = sp + p->E * k->deps_n;
+    if (k->deps_n > 0 && trial > s->cap) {
+        double excess = trial - (sp > s->cap ? sp : s->cap);
+        double cap = s->cap - p->alpha * excess;
+        if (!(s->flags & UHPC_BF_YIELDED))
+            ev |= UHPC_EV_YIELD;
+        s->flags |= UHPC_BF_YIELDED;
+        if (cap < 0)
+            cap = 0;
+        s->cap = cap;
+        s->sigma = cap;
+    } else {
+        s->sigma = trial;
+    }
+    s->tau[0] -= p->G * k->dgam.x;
+    s->tau[1] -= p->G * k->dgam.y;
+    s->tau[2] -= p->G * k->dgam.z;
+    s->Mt -= p->G * J * k->dkap_n;
+    s->Mb[0] -= p->E * I * k->dkap_t.x;
+    s->Mb[1] -= p->E * I * k->dkap_t.y;
+    s->Mb[2] -= p->E * I * k->dkap_t.z;
+
+    /* Eqs. 5-7: tensile fatigue event on a down-crossing of sigma_fat from the elastic range */
+    if (sp > p->sigma_fat && sp < p->sigma_yield && s->sigma < p->sigma_fat) {
+        uhpc_bond_shrink(s, 1.0 - pow(10.0, -delta_n));
+        s->n_fat_n++;
+        ev |= UHPC_EV_FATIGUE_N;
+    }
+    /* Eqs. 8-10: the same in shear with |tau| */
+    double tc = sqrt(s->tau[0] * s->tau[0] + s->tau[1] * s->tau[1] + s->tau[2] * s->tau[2]);
+    if (tp > p->tau_fat && tp < p->tau_max && tc < p->tau_fat) {
+        uhpc_bond_shrink(s, 1.0 - pow(10.0, -delta_s));
+        s->n_fat_s++;
+        ev |= UHPC_EV_FATIGUE_S;
+    }
+
+    int br = uhpc_bond_break_check(p, s);
+    if (!br && p->break_at_zero_cap && (s->flags & UHPC_BF_YIELDED) && s->cap <= 0)
+        br = UHPC_BREAK_SOFTENED;
+    if (br) {
+        s->flags |= UHPC_BF_BROKEN;
+        s->break_mode = br;
+        ev |= UHPC_EV_BROKE;
+    }
+    return ev;
+}
+
+/* Parameter check (host): 0 = fine, else *key / *why describe the first problem. */
+UHPC_HD int uhpc_bond_rheological_check(const uhpc_bond_material *m, const char **key,
+                                        const char **why)
+{
+    if (!(m->E_b > 0) || isinf(m->E_b)) {
+        *key = "E_b";
+        *why = "must be a finite stiffness > 0";
+        return 1;
+    }
+    if (!(m->nu_b > -1.0 && m->nu_b < 0.5)) {
+        *key = "nu_b";
+        *why = "must be in (-1, 0.5)";
+        return 1;
+    }
+    if (!(m->sigma_max > 0)) {
+        *key = "sigma_max";
+        *why = "must be > 0";
+        return 1;
+    }
+    if (!(m->tau_max > 0)) {
+        *key = "tau_max";
+        *why = "must be > 0";
+        return 1;
+    }
+    if (!(m->sigma_yield > 0) || isinf(m->sigma_yield)) {
+        *key = "sigma_yield";
+        *why = "must be finite and > 0";
+        return 1;
+    }
+    if (m->sigma_yield > m->sigma_max) {
+        *key = "sigma_yield";
+        *why = "must not exceed the normal strength sigma_max (yield above strength)";
+        return 1;
+    }
+    if (!(m->alpha > 0) || isinf(m->alpha)) {
+        *key = "alpha";
+        *why = "weakening factor must be finite and > 0 (Eq. 4)";
+        return 1;
+    }
+    if (!(m->ratio_sigma_fat > 0 && m->ratio_sigma_fat <= 1)) {
+        *key = "ratio_sigma_fat";
+        *why = "must be in (0, 1] (sigma_ten,fatigue / sigma_ten,yield)";
+        return 1;
+    }
+    if (!(m->ratio_tau_fat > 0 && m->ratio_tau_fat <= 1)) {
+        *key = "ratio_tau_fat";
+        *why = "must be in (0, 1] (tau_s,fatigue / tau_max)";
+        return 1;
+    }
+    if (isinf(m->tau_max)) {
+        *key = "tau_max";
+        *why = "must be finite for the rheological law (tau_s,fatigue = ratio * tau_max, Eq. 8)";
+        return 1;
+    }
+    if (!(m->delta_n > 0) || isinf(m->delta_n)) {
+        *key = "delta_n";
+        *why = "damaging factor must be finite and > 0 (Eq. 7)";
+        return 1;
+    }
+    if (!(m->delta_s > 0) || isinf(m->delta_s)) {
+        *key = "delta_s";
+        *why = "damaging factor must be finite and > 0 (Eq. 10)";
+        return 1;
+    }
+    return 0;
+}
+
+#endif

@@ -1,0 +1,57 @@
+/* Particle-platen contact: Hertz normal force and Mindlin (no-slip) tangential stiffness against
+ * a rigid plane, Coulomb sliding (Section 5.3: "the Hertz-Mindlin model was chosen for the
+ * particle-wall contact"). With a rigid wall the effective moduli reduce to the particle's:
+ *   F_n = 4/3 E* sqrt(R) delta^1.5,  E* = E / (1 - nu^2);
+ *   k_t = 8 G* sqrt(R delta),         G* = G / (2 - nu),  G = E / (2 (1 + nu)). */
+#ifndef UHPC_LAWS_CONTACT_HERTZ_MINDLIN_H
+#define UHPC_LAWS_CONTACT_HERTZ_MINDLIN_H
+
+#include "contact_linear.h" /* uhpc_tangential_carry */
+#include "vec3.h"
+
+/* Wall plane z = wall_z with unit normal (0, 0, nz) pointing into the specimen (+1 bottom
+ * platen, -1 top platen), moving with velocity (0, 0, wall_vz). ft[3] is the stored tangential
+ * force on the particle (in/out). Returns 1 in contact; outputs force and torque on the particle
+ * and the stored elastic energy. */
+UHPC_HD int uhpc_contact_hertz_mindlin_wall(uhpc_v3 x, uhpc_v3 v, uhpc_v3 w, double R, double E,
+                                            double nu, double mu, double dt, double wall_z,
+                                            double nz, double wall_vz, double *ft, uhpc_v3 *f,
+                                            uhpc_v3 *t, double *energy)
+{
+    double gap = nz * (x.z - wall_z);
+    double ov = R - gap;
+    if (!(ov > 0)) {
+        ft[0] = ft[1] = ft[2] = 0;
+        *f = *t = v3_zero();
+        *energy = 0;
+        return 0;
+    }
+    uhpc_v3 n = v3_make(0, 0, nz);
+    double Es = E / (1.0 - nu * nu);
+    double G = E / (2.0 * (1.0 + nu)), Gs = G / (2.0 - nu);
+    double sq = sqrt(R * ov);
+    double fn = 4.0 / 3.0 * Es * sq * ov; /* sqrt(R) ov^1.5 */
+    double kt = 8.0 * Gs * sq;
+    uhpc_v3 r = v3_scale(n, -(gap > 0 ? gap : 0)); /* centre -> contact point on the plane */
+    uhpc_v3 vc = v3_add(v, v3_cross(w, r));
+    vc.z -= wall_vz;
+    uhpc_v3 vt = v3_tangential(vc, n);
+    uhpc_v3 tf = uhpc_tangential_carry(v3_load(ft), n);
+    tf = v3_axpy(tf, -kt * dt, vt);
+    double tm = v3_norm(tf), lim = mu * fn;
+    if (tm > lim)
+        tf = v3_scale(tf, lim / tm);
+    v3_store(ft, tf);
+    *f = v3_axpy(tf, fn, n);
+    *t = v3_cross(r, tf);
+    *energy = 8.0 / 15.0 * Es * sq * ov * ov + (kt > 0 ? 0.5 * v3_norm2(tf) / kt : 0.0);
+    return 1;
+}
+
+/* Normal stiffness dF_n/d(delta) = 2 E* sqrt(R delta), for the time-step estimate. */
+UHPC_HD double uhpc_hertz_wall_stiffness(double R, double E, double nu, double delta)
+{
+    return 2.0 * E / (1.0 - nu * nu) * sqrt(R * delta);
+}
+
+#endif
