@@ -1,0 +1,1162 @@
+/* CUDA backend of the bonded-particle solver (issue: CUDA solver).
+ *
+ * The physics is NOT written here: every kernel calls the same host/device law headers as the
+ * CPU loop (solver/laws/*.h, UHPC_HD). This file only mirrors the phases of solver/cpu_loop.c
+ * kernel for kernel:
+ *   1 kick + drift, 2 platen control (one thread, laws/platen_control.h), 3 displacement check
+ *   and, when it fires, a full neighbour-list rebuild on the device (cell list, per-particle
+ *   sorted pair lists, history carry, CSR incidence), 4 bonds, 5 contacts, 6 gather + walls +
+ *   damping + second half-kick, 7 platen-force reduction and per-step accumulators.
+ * The whole time loop stays on the GPU: the host launches a CUDA graph of several steps and reads
+ * back one small struct of reductions per advance(); the rebuild kernels run every step but
+ * return at once unless the device-side displacement check set the rebuild flag, so no host
+ * decision (and no stall) is needed per step.
+ *
+ * Reproducibility: pair lists are sorted by (i, j) and the gather sums in the CSR order of the
+ * CPU path; all reductions use fixed trees (no floating-point atomics), so a GPU run is
+ * deterministic. Built with --fmad=false (see CMake) so that the arithmetic matches the CPU path
+ * operation for operation; remaining differences come from the platen-force reduction order
+ * and libm vs CUDA math functions (sqrt is exact in both; pow is used only in Eq. 7/10). */
+extern "C" {
+#include "../backend.h"
+#include "../laws/bond_dispatch.h"
+#include "../laws/contact_hertz_mindlin.h"
+#include "../laws/contact_linear.h"
+#include "../laws/platen_control.h"
+#include "uhpc/core.h"
+}
+
+#include <cuda_runtime.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define TPB 256
+#define NBLK(n) ((unsigned)(((n) + TPB - 1) / TPB))
+/* kernels that usually have nothing to do (rebuild chain, idle contact slots) use a bounded
+ * grid and a grid-stride loop so that their launch costs the same whatever the system size */
+#define GRID(n) (NBLK(n) < 1024u ? (NBLK(n) ? NBLK(n) : 1u) : 1024u)
+#define FOR_EACH(i, n)                                                                             \
+    for (size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x; i < (size_t)(n);              \
+         i += (size_t)gridDim.x * blockDim.x)
+
+__constant__ uhpc_bond_params c_bpar[UHPC_NBONDTYPES];
+
+/* device-side scalars: platen, counters, per-step accumulators */
+typedef struct {
+    uhpc_platen pl;
+    long long step;
+    unsigned long long maxd2_bits;
+    int rebuild;
+    int overflow;
+    long long n_rebuilds;
+    unsigned long long nc;
+    unsigned long long nc_new;
+    double zt0, zb0, Ft0, Fb0;
+    double strain_min, strain_max, stress_min, stress_max, imb_max, work;
+} dglob;
+
+/* end-of-advance reductions */
+typedef struct {
+    double ke, ee;
+    long long broken[UHPC_NBONDTYPES];
+    long long fat_n, fat_s;
+} dred;
+
+typedef struct {
+    uhpc_sim *host;
+    size_t np, nb, cap;
+    /* particles */
+    double *x, *v, *w, *f, *t, *R, *inv_m, *inv_I, *m, *wall_ft, *wall_f, *wall_e, *x_ref;
+    uint8_t *phase;
+    /* bonds */
+    int32_t *bi, *bj, *b_off, *b_idx;
+    uint8_t *btype;
+    double *L_init, *delta_n, *delta_s, *bond_fi, *bond_ti, *bond_tj, *bond_e;
+    uhpc_bond_state *bs;
+    /* contacts (current) */
+    int32_t *ci, *cj, *offi, *c_off, *c_idx;
+    double *c_ft, *c_fi, *c_ti, *c_tj, *c_e;
+    /* rebuild scratch */
+    int32_t *ci2, *cj2, *offi2, *pc, *jcount, *jfill, *tot;
+    double *c_ft2;
+    int32_t *cid, *ccount, *cstart, *cfill, *order;
+    /* cell grid */
+    double lo[3], cell;
+    int n[3];
+    size_t ncell;
+    /* reductions */
+    double *part_t, *part_b, *part_ke, *part_ee;
+    long long *part_cnt; /* [nblk_b * (3 + 2)] */
+    dglob *g;
+    dred *red, *h_red; /* device / pinned host */
+    dglob *h_g;
+    cudaStream_t st;
+    cudaGraphExec_t graph;
+    int graph_steps;
+    double dt, skin, damping, H0, area;
+    int scatter;         /* 1: bonds scatter with atomics instead of the CSR gather */
+    double *facc, *tacc; /* scatter accumulators [3np] */
+} gpu_impl;
+
+/* ------------------------------------------------------------------ step kernels */
+
+__global__ void k_kick_drift(size_t np, double dt, double *x, double *v, double *w, const double *f,
+                             const double *t, const double *inv_m, const double *inv_I)
+{
+    size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    if (i >= np)
+        return;
+    double h = 0.5 * dt;
+    for (int k = 0; k < 3; k++) {
+        v[3 * i + k] += h * f[3 * i + k] * inv_m[i];
+        w[3 * i + k] += h * t[3 * i + k] * inv_I[i];
+        x[3 * i + k] += dt * v[3 * i + k];
+    }
+}
+
+__global__ void k_platen(dglob *g, double dt)
+{
+    g->zt0 = g->pl.z_top;
+    g->zb0 = g->pl.z_bot;
+    g->Ft0 = g->pl.F_top;
+    g->Fb0 = g->pl.F_bot;
+    uhpc_platen_advance(&g->pl, g->step, dt);
+    g->maxd2_bits = 0;
+}
+
+__global__ void k_maxdisp(size_t np, const double *x, const double *x_ref, dglob *g)
+{
+    size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    double d2 = 0;
+    if (i < np)
+        for (int k = 0; k < 3; k++) {
+            double e = x[3 * i + k] - x_ref[3 * i + k];
+            d2 += e * e;
+        }
+    /* non-negative doubles order like their bit patterns; NaN sorts above +inf */
+    unsigned long long b = (unsigned long long)__double_as_longlong(d2);
+    for (int o = 16; o > 0; o >>= 1) {
+        unsigned long long q = __shfl_down_sync(0xffffffffu, b, o);
+        b = q > b ? q : b;
+    }
+    if ((threadIdx.x & 31) == 0)
+        atomicMax(&g->maxd2_bits, b);
+}
+
+__global__ void k_decide(dglob *g, double lim)
+{
+    double d2 = __longlong_as_double((long long)g->maxd2_bits);
+    g->rebuild = (d2 > lim || isnan(d2)) ? 1 : 0;
+}
+
+/* ---- rebuild (each returns at once unless g->rebuild) ---- */
+
+__global__ void k_zero_i32(const dglob *g, int32_t *a, size_t n)
+{
+    if (!g->rebuild)
+        return;
+    FOR_EACH(i, n)
+    a[i] = 0;
+}
+
+__device__ __forceinline__ int cell_coord(double c, double lo, double cell, int n)
+{
+    long q = (long)floor((c - lo) / cell);
+    return (int)(q < 0 ? 0 : (q >= n ? n - 1 : q));
+}
+
+__global__ void k_cell_assign(const dglob *g, size_t np, const double *x, double lo0, double lo1,
+                              double lo2, double cell, int n0, int n1, int n2, int32_t *cid,
+                              int32_t *ccount)
+{
+    if (!g->rebuild)
+        return;
+    size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    if (i >= np)
+        return;
+    /* clamping to the grid never loses a pair: it is monotone and non-expansive per axis */
+    int a = cell_coord(x[3 * i], lo0, cell, n0), b = cell_coord(x[3 * i + 1], lo1, cell, n1),
+        c = cell_coord(x[3 * i + 2], lo2, cell, n2);
+    int id = (c * n1 + b) * n0 + a;
+    cid[i] = id;
+    atomicAdd(&ccount[id], 1);
+}
+
+/* Exclusive scan of n counts by one block (only on rebuild steps; deterministic). out[n] = total.
+ * copy (may be NULL) receives the same offsets. */
+__global__ void k_scan1(const dglob *g, const int32_t *in, int32_t *out, int32_t *copy, size_t n,
+                        unsigned long long *total)
+{
+    if (!g->rebuild)
+        return;
+    __shared__ long long part[1024];
+    size_t per = (n + blockDim.x - 1) / blockDim.x;
+    size_t a = threadIdx.x * per, b = a + per < n ? a + per : n;
+    long long s = 0;
+    for (size_t i = a; i < b; i++)
+        s += in[i];
+    part[threadIdx.x] = s;
+    __syncthreads();
+    if (threadIdx.x == 0) {
+        long long acc = 0;
+        for (unsigned k = 0; k < blockDim.x; k++) {
+            long long v = part[k];
+            part[k] = acc;
+            acc += v;
+        }
+        out[n] = (int32_t)acc;
+        if (copy)
+            copy[n] = (int32_t)acc;
+        if (total)
+            *total = (unsigned long long)acc;
+    }
+    __syncthreads();
+    long long acc = part[threadIdx.x];
+    for (size_t i = a; i < b; i++) {
+        out[i] = (int32_t)acc;
+        if (copy)
+            copy[i] = (int32_t)acc;
+        acc += in[i];
+    }
+}
+
+__global__ void k_cell_fill(const dglob *g, size_t np, const int32_t *cid, int32_t *cfill,
+                            int32_t *order)
+{
+    if (!g->rebuild)
+        return;
+    size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    if (i >= np)
+        return;
+    int pos = atomicAdd(&cfill[cid[i]], 1);
+    order[pos] = (int32_t)i;
+}
+
+/* pairs (i < j) with |x_j - x_i| < R_i + R_j + skin, exactly the CPU criterion */
+template <bool FILL>
+__device__ int scan_neighbours(size_t i, const double *x, const double *R, double skin,
+                               const int32_t *cid, const int32_t *cstart, const int32_t *order,
+                               int n0, int n1, int n2, int32_t *outj)
+{
+    int id = cid[i];
+    int c0 = id % n0, c1 = (id / n0) % n1, c2 = id / (n0 * n1);
+    int cnt = 0;
+    double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], Ri = R[i];
+    for (int dz = -1; dz <= 1; dz++)
+        for (int dy = -1; dy <= 1; dy++)
+            for (int dx = -1; dx <= 1; dx++) {
+                int a = c0 + dx, b = c1 + dy, c = c2 + dz;
+                if (a < 0 || b < 0 || c < 0 || a >= n0 || b >= n1 || c >= n2)
+                    continue;
+                int cc = (c * n1 + b) * n0 + a;
+                for (int q = cstart[cc]; q < cstart[cc + 1]; q++) {
+                    int32_t j = order[q];
+                    if ((size_t)j <= i)
+                        continue;
+                    double e0 = x[3 * j] - xi0, e1 = x[3 * j + 1] - xi1, e2 = x[3 * j + 2] - xi2;
+                    double d2 = 0;
+                    d2 += e0 * e0;
+                    d2 += e1 * e1;
+                    d2 += e2 * e2;
+                    double r = Ri + R[j] + skin;
+                    if (d2 < r * r) {
+                        if (FILL)
+                            outj[cnt] = j;
+                        cnt++;
+                    }
+                }
+            }
+    return cnt;
+}
+
+__global__ void k_count_pairs(const dglob *g, size_t np, const double *x, const double *R,
+                              double skin, const int32_t *cid, const int32_t *cstart,
+                              const int32_t *order, int n0, int n1, int n2, int32_t *pc)
+{
+    if (!g->rebuild)
+        return;
+    size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    if (i >= np)
+        return;
+    pc[i] = scan_neighbours<false>(i, x, R, skin, cid, cstart, order, n0, n1, n2, NULL);
+}
+
+__global__ void k_check_cap(dglob *g, size_t cap)
+{
+    if (!g->rebuild)
+        return;
+    if (g->nc_new > cap) {
+        g->overflow = 1;
+        g->rebuild = 0; /* keep the old list; the host reports the overflow after the advance */
+    }
+}
+
+__global__ void k_fill_pairs(const dglob *g, size_t np, const double *x, const double *R,
+                             double skin, const int32_t *cid, const int32_t *cstart,
+                             const int32_t *order, int n0, int n1, int n2, const int32_t *offi2,
+                             int32_t *ci2, int32_t *cj2, double *c_ft2, const int32_t *offi,
+                             const int32_t *cj, const double *c_ft, int32_t *jcount)
+{
+    if (!g->rebuild)
+        return;
+    size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    if (i >= np)
+        return;
+    int32_t *seg = cj2 + offi2[i];
+    int nt = scan_neighbours<true>(i, x, R, skin, cid, cstart, order, n0, n1, n2, seg);
+    for (int a = 1; a < nt; a++) { /* insertion sort: lists are short */
+        int32_t v = seg[a];
+        int b = a - 1;
+        while (b >= 0 && seg[b] > v) {
+            seg[b + 1] = seg[b];
+            b--;
+        }
+        seg[b + 1] = v;
+    }
+    int o0 = offi[i], o1 = offi[i + 1];
+    for (int a = 0; a < nt; a++) {
+        size_t c = (size_t)offi2[i] + a;
+        int32_t j = seg[a];
+        ci2[c] = (int32_t)i;
+        /* carry the tangential history of a pair that was already in the list */
+        int lo = o0, hi = o1;
+        while (lo < hi) {
+            int mid = (lo + hi) >> 1;
+            if (cj[mid] < j)
+                lo = mid + 1;
+            else
+                hi = mid;
+        }
+        if (lo < o1 && cj[lo] == j) {
+            c_ft2[3 * c] = c_ft[3 * lo];
+            c_ft2[3 * c + 1] = c_ft[3 * lo + 1];
+            c_ft2[3 * c + 2] = c_ft[3 * lo + 2];
+        } else {
+            c_ft2[3 * c] = c_ft2[3 * c + 1] = c_ft2[3 * c + 2] = 0;
+        }
+        atomicAdd(&jcount[j], 1);
+    }
+}
+
+__global__ void k_csr_tot(const dglob *g, size_t np, const int32_t *jcount, const int32_t *pc,
+                          int32_t *tot)
+{
+    if (!g->rebuild)
+        return;
+    size_t p = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    if (p < np)
+        tot[p] = jcount[p] + pc[p];
+}
+
+__global__ void k_csr_fill_j(const dglob *g, const int32_t *cj2, const int32_t *c_off,
+                             int32_t *jfill, int32_t *c_idx)
+{
+    if (!g->rebuild)
+        return;
+    FOR_EACH(c, g->nc_new)
+    {
+        int32_t p = cj2[c];
+        int slot = atomicAdd(&jfill[p], 1);
+        c_idx[c_off[p] + slot] = (int32_t)(2 * c + 1);
+    }
+}
+
+/* per particle: j-side entries (pairs with i < p, hence earlier in the sorted list) sorted by
+ * pair index, then the contiguous i-side range: the CPU's fill order exactly */
+__global__ void k_csr_finish(const dglob *g, size_t np, const int32_t *c_off,
+                             const int32_t *jcount, const int32_t *offi2, int32_t *c_idx)
+{
+    if (!g->rebuild)
+        return;
+    size_t p = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    if (p >= np)
+        return;
+    int32_t *seg = c_idx + c_off[p];
+    int nj = jcount[p];
+    for (int a = 1; a < nj; a++) {
+        int32_t v = seg[a];
+        int b = a - 1;
+        while (b >= 0 && seg[b] > v) {
+            seg[b + 1] = seg[b];
+            b--;
+        }
+        seg[b + 1] = v;
+    }
+    for (int32_t c = offi2[p]; c < offi2[p + 1]; c++)
+        seg[nj + (c - offi2[p])] = 2 * c;
+}
+
+__global__ void k_commit_pairs(const dglob *g, const int32_t *ci2, const int32_t *cj2,
+                               const double *c_ft2, int32_t *ci, int32_t *cj, double *c_ft)
+{
+    if (!g->rebuild)
+        return;
+    FOR_EACH(c, g->nc_new)
+    {
+        ci[c] = ci2[c];
+        cj[c] = cj2[c];
+        c_ft[3 * c] = c_ft2[3 * c];
+        c_ft[3 * c + 1] = c_ft2[3 * c + 1];
+        c_ft[3 * c + 2] = c_ft2[3 * c + 2];
+    }
+}
+
+__global__ void k_commit_particles(const dglob *g, size_t np, const int32_t *offi2, int32_t *offi,
+                                   const double *x, double *x_ref)
+{
+    if (!g->rebuild)
+        return;
+    size_t p = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    if (p <= np)
+        offi[p] = offi2[p];
+    if (p < np)
+        for (int k = 0; k < 3; k++)
+            x_ref[3 * p + k] = x[3 * p + k];
+}
+
+__global__ void k_rebuild_done(dglob *g)
+{
+    if (!g->rebuild)
+        return;
+    g->nc = g->nc_new;
+    g->n_rebuilds++;
+}
+
+/* ---- forces ---- */
+
+__global__ void k_bonds(size_t nb, double dt, const int32_t *bi, const int32_t *bj,
+                        const uint8_t *btype, const double *delta_n, const double *delta_s,
+                        const double *L_init, const double *x, const double *v, const double *w,
+                        const double *R, uhpc_bond_state *bs, double *bond_fi, double *bond_ti,
+                        double *bond_tj, double *bond_e, double *facc, double *tacc)
+{
+    size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    if (b >= nb)
+        return;
+    int32_t i = bi[b], j = bj[b];
+    uhpc_v3 fi, ti, tj;
+    uhpc_bond_state s = bs[b];
+    uhpc_bond_evaluate(&c_bpar[btype[b]], delta_n[b], delta_s[b], L_init[b], v3_load(x + 3 * i),
+                       v3_load(x + 3 * j), v3_load(v + 3 * i), v3_load(v + 3 * j),
+                       v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j], dt, &s, &fi, &ti, &tj,
+                       &bond_e[b]);
+    bs[b] = s;
+    if (facc) {
+        /* scatter variant (benchmark): accumulate straight into per-particle sums */
+        atomicAdd(facc + 3 * i, fi.x), atomicAdd(facc + 3 * i + 1, fi.y);
+        atomicAdd(facc + 3 * i + 2, fi.z);
+        atomicAdd(facc + 3 * j, -fi.x), atomicAdd(facc + 3 * j + 1, -fi.y);
+        atomicAdd(facc + 3 * j + 2, -fi.z);
+        atomicAdd(tacc + 3 * i, ti.x), atomicAdd(tacc + 3 * i + 1, ti.y);
+        atomicAdd(tacc + 3 * i + 2, ti.z);
+        atomicAdd(tacc + 3 * j, tj.x), atomicAdd(tacc + 3 * j + 1, tj.y);
+        atomicAdd(tacc + 3 * j + 2, tj.z);
+        return;
+    }
+    v3_store(bond_fi + 3 * b, fi);
+    v3_store(bond_ti + 3 * b, ti);
+    v3_store(bond_tj + 3 * b, tj);
+}
+
+__global__ void k_zero_d(double *a, size_t n)
+{
+    FOR_EACH(i, n)
+    a[i] = 0;
+}
+
+typedef struct {
+    double kn[UHPC_NPHASES][UHPC_NPHASES], ks[UHPC_NPHASES][UHPC_NPHASES],
+        mu[UHPC_NPHASES][UHPC_NPHASES];
+    double pE[UHPC_NPHASES], pnu[UHPC_NPHASES], pmu[UHPC_NPHASES];
+} contact_tab;
+__constant__ contact_tab c_ct;
+
+__global__ void k_contacts(const dglob *g, double dt, const int32_t *ci, const int32_t *cj,
+                           const uint8_t *phase, const double *x, const double *v, const double *w,
+                           const double *R, double *c_ft, double *c_fi, double *c_ti, double *c_tj,
+                           double *c_e)
+{
+    FOR_EACH(c, g->nc)
+    {
+        int32_t i = ci[c], j = cj[c];
+        int pi = phase[i], pj = phase[j];
+        uhpc_v3 fi, ti, tj;
+        uhpc_contact_linear(v3_load(x + 3 * i), v3_load(x + 3 * j), v3_load(v + 3 * i),
+                            v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j],
+                            c_ct.kn[pi][pj], c_ct.ks[pi][pj], c_ct.mu[pi][pj], dt, c_ft + 3 * c,
+                            &fi, &ti, &tj, &c_e[c]);
+        v3_store(c_fi + 3 * c, fi);
+        v3_store(c_ti + 3 * c, ti);
+        v3_store(c_tj + 3 * c, tj);
+    }
+}
+
+__device__ double block_sum(double v, double *sh)
+{
+    sh[threadIdx.x] = v;
+    __syncthreads();
+    for (unsigned o = blockDim.x / 2; o > 0; o >>= 1) {
+        if (threadIdx.x < o)
+            sh[threadIdx.x] += sh[threadIdx.x + o];
+        __syncthreads();
+    }
+    double r = sh[0];
+    __syncthreads();
+    return r;
+}
+
+__global__ void k_gather(size_t np, double dt, double alpha, const dglob *g, const int32_t *b_off,
+                         const int32_t *b_idx, const double *bond_fi, const double *bond_ti,
+                         const double *bond_tj, const int32_t *c_off, const int32_t *c_idx,
+                         const double *c_fi, const double *c_ti, const double *c_tj,
+                         const uint8_t *phase, const double *x, double *v, double *w,
+                         const double *R, const double *inv_m, const double *inv_I, double *f,
+                         double *t, double *wall_ft, double *wall_f, double *wall_e,
+                         double *part_t, double *part_b, const double *facc, const double *tacc)
+{
+    __shared__ double sh[TPB];
+    size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    double st = 0, sb = 0;
+    if (i < np) {
+        uhpc_v3 fs = v3_zero(), ts = v3_zero();
+        if (facc) {
+            fs = v3_load(facc + 3 * i);
+            ts = v3_load(tacc + 3 * i);
+        }
+        for (int32_t q = b_off[i]; q < (facc ? b_off[i] : b_off[i + 1]); q++) {
+            int32_t b = b_idx[q] >> 1;
+            if (b_idx[q] & 1) {
+                fs = v3_sub(fs, v3_load(bond_fi + 3 * b));
+                ts = v3_add(ts, v3_load(bond_tj + 3 * b));
+            } else {
+                fs = v3_add(fs, v3_load(bond_fi + 3 * b));
+                ts = v3_add(ts, v3_load(bond_ti + 3 * b));
+            }
+        }
+        for (int32_t q = c_off[i]; q < c_off[i + 1]; q++) {
+            int32_t c = c_idx[q] >> 1;
+            if (c_idx[q] & 1) {
+                fs = v3_sub(fs, v3_load(c_fi + 3 * c));
+                ts = v3_add(ts, v3_load(c_tj + 3 * c));
+            } else {
+                fs = v3_add(fs, v3_load(c_fi + 3 * c));
+                ts = v3_add(ts, v3_load(c_ti + 3 * c));
+            }
+        }
+        uhpc_v3 xi = v3_load(x + 3 * i), vi = v3_load(v + 3 * i), wi = v3_load(w + 3 * i);
+        int ph = phase[i];
+        double e0, e1;
+        uhpc_v3 fw0, tw0, fw1, tw1;
+        uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph],
+                                        c_ct.pmu[ph], dt, g->pl.z_bot, 1.0, 0.0, wall_ft + 6 * i,
+                                        &fw0, &tw0, &e0);
+        uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph],
+                                        c_ct.pmu[ph], dt, g->pl.z_top, -1.0, g->pl.v_top,
+                                        wall_ft + 6 * i + 3, &fw1, &tw1, &e1);
+        v3_store(wall_f + 6 * i, fw0);
+        v3_store(wall_f + 6 * i + 3, fw1);
+        wall_e[i] = e0 + e1;
+        fs = v3_add(fs, v3_add(fw0, fw1));
+        ts = v3_add(ts, v3_add(tw0, tw1));
+        sb = fw0.z;
+        st = -fw1.z;
+        if (alpha > 0) {
+            double *fc = &fs.x, *tc = &ts.x, *vc = &vi.x, *wc = &wi.x;
+            for (int k = 0; k < 3; k++) {
+                fc[k] -= alpha * fabs(fc[k]) * (vc[k] > 0 ? 1.0 : (vc[k] < 0 ? -1.0 : 0.0));
+                tc[k] -= alpha * fabs(tc[k]) * (wc[k] > 0 ? 1.0 : (wc[k] < 0 ? -1.0 : 0.0));
+            }
+        }
+        v3_store(f + 3 * i, fs);
+        v3_store(t + 3 * i, ts);
+        double h = 0.5 * dt;
+        for (int k = 0; k < 3; k++) {
+            v[3 * i + k] += h * f[3 * i + k] * inv_m[i];
+            w[3 * i + k] += h * t[3 * i + k] * inv_I[i];
+        }
+    }
+    double a = block_sum(st, sh), b = block_sum(sb, sh);
+    if (threadIdx.x == 0) {
+        part_t[blockIdx.x] = a;
+        part_b[blockIdx.x] = b;
+    }
+}
+
+__global__ void k_finish(dglob *g, const double *part_t, const double *part_b, unsigned nblk,
+                         double H0, double area)
+{
+    __shared__ double sh[TPB];
+    double a = 0, b = 0;
+    for (unsigned k = threadIdx.x; k < nblk; k += blockDim.x) {
+        a += part_t[k];
+        b += part_b[k];
+    }
+    double Ft = block_sum(a, sh), Fb = block_sum(b, sh);
+    if (threadIdx.x)
+        return;
+    g->pl.F_top = Ft;
+    g->pl.F_bot = Fb;
+    g->step++;
+    double strain = (H0 - (g->pl.z_top - g->pl.z_bot)) / H0, stress = Ft / area;
+    g->strain_min = fmin(g->strain_min, strain);
+    g->strain_max = fmax(g->strain_max, strain);
+    g->stress_min = fmin(g->stress_min, stress);
+    g->stress_max = fmax(g->stress_max, stress);
+    double fm = fmax(fabs(Ft), fabs(Fb));
+    if (fm > 0)
+        g->imb_max = fmax(g->imb_max, fabs(Ft - Fb) / fm);
+    g->work += 0.5 * (g->Ft0 + Ft) * (g->zt0 - g->pl.z_top) +
+               0.5 * (g->Fb0 + Fb) * (g->pl.z_bot - g->zb0);
+}
+
+__global__ void k_reset_acc(dglob *g)
+{
+    g->strain_min = g->stress_min = INFINITY;
+    g->strain_max = g->stress_max = -INFINITY;
+    g->imb_max = 0;
+    g->work = 0;
+}
+
+/* ---- end-of-advance reductions (fixed trees) ---- */
+
+__global__ void k_red_particles(size_t np, const double *v, const double *w, const double *m,
+                                const double *inv_I, const double *wall_e, double *part_ke,
+                                double *part_ee)
+{
+    __shared__ double sh[TPB];
+    size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    double ke = 0, ee = 0;
+    if (i < np) {
+        const double *vi = v + 3 * i, *wi = w + 3 * i;
+        ke = 0.5 * m[i] * (vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]) +
+             0.5 / inv_I[i] * (wi[0] * wi[0] + wi[1] * wi[1] + wi[2] * wi[2]);
+        ee = wall_e[i];
+    }
+    double a = block_sum(ke, sh), b = block_sum(ee, sh);
+    if (!threadIdx.x) {
+        part_ke[blockIdx.x] = a;
+        part_ee[blockIdx.x] = b;
+    }
+}
+
+__global__ void k_red_sum(const double *in, size_t n, double *out)
+{
+    __shared__ double sh[TPB];
+    double a = 0;
+    for (size_t k = threadIdx.x; k < n; k += blockDim.x)
+        a += in[k];
+    a = block_sum(a, sh);
+    if (!threadIdx.x)
+        *out += a;
+}
+
+__global__ void k_red_energy(const double *e, const unsigned long long *pn, size_t n_static,
+                             double *part)
+{
+    __shared__ double sh[TPB];
+    size_t n = pn ? (size_t)*pn : n_static;
+    size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    double a = i < n ? e[i] : 0;
+    a = block_sum(a, sh);
+    if (!threadIdx.x)
+        part[blockIdx.x] = a;
+}
+
+__global__ void k_red_bonds(size_t nb, const uhpc_bond_state *bs, const uint8_t *btype,
+                            unsigned long long *cnt)
+{
+    size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    if (b >= nb)
+        return;
+    const uhpc_bond_state &s = bs[b];
+    if (s.flags & UHPC_BF_BROKEN)
+        atomicAdd(&cnt[btype[b]], 1ULL);
+    if (s.n_fat_n)
+        atomicAdd(&cnt[3], (unsigned long long)s.n_fat_n);
+    if (s.n_fat_s)
+        atomicAdd(&cnt[4], (unsigned long long)s.n_fat_s);
+}
+
+/* ------------------------------------------------------------------ host side */
+
+static void enqueue_step(gpu_impl *G)
+{
+    size_t np = G->np, nb = G->nb, cap = G->cap;
+    cudaStream_t s = G->st;
+    dglob *g = G->g;
+    k_kick_drift<<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->x, G->v, G->w, G->f, G->t, G->inv_m,
+                                          G->inv_I);
+    k_platen<<<1, 1, 0, s>>>(g, G->dt);
+    k_maxdisp<<<NBLK(np), TPB, 0, s>>>(np, G->x, G->x_ref, g);
+    k_decide<<<1, 1, 0, s>>>(g, 0.25 * G->skin * G->skin);
+    /* rebuild chain (no-ops unless the check fired) */
+    k_zero_i32<<<GRID(G->ncell + 1), TPB, 0, s>>>(g, G->ccount, G->ncell + 1);
+    k_zero_i32<<<GRID(np + 1), TPB, 0, s>>>(g, G->jcount, np + 1);
+    k_zero_i32<<<GRID(np + 1), TPB, 0, s>>>(g, G->jfill, np + 1);
+    k_cell_assign<<<NBLK(np), TPB, 0, s>>>(g, np, G->x, G->lo[0], G->lo[1], G->lo[2], G->cell,
+                                           G->n[0], G->n[1], G->n[2], G->cid, G->ccount);
+    k_scan1<<<1, 1024, 0, s>>>(g, G->ccount, G->cstart, G->cfill, G->ncell, NULL);
+    k_cell_fill<<<NBLK(np), TPB, 0, s>>>(g, np, G->cid, G->cfill, G->order);
+    k_count_pairs<<<NBLK(np), TPB, 0, s>>>(g, np, G->x, G->R, G->skin, G->cid, G->cstart,
+                                           G->order, G->n[0], G->n[1], G->n[2], G->pc);
+    k_scan1<<<1, 1024, 0, s>>>(g, G->pc, G->offi2, NULL, np, &g->nc_new);
+    k_check_cap<<<1, 1, 0, s>>>(g, cap);
+    k_fill_pairs<<<NBLK(np), TPB, 0, s>>>(g, np, G->x, G->R, G->skin, G->cid, G->cstart,
+                                          G->order, G->n[0], G->n[1], G->n[2], G->offi2, G->ci2,
+                                          G->cj2, G->c_ft2, G->offi, G->cj, G->c_ft, G->jcount);
+    k_csr_tot<<<NBLK(np), TPB, 0, s>>>(g, np, G->jcount, G->pc, G->tot);
+    k_scan1<<<1, 1024, 0, s>>>(g, G->tot, G->c_off, NULL, np, NULL);
+    k_csr_fill_j<<<GRID(cap), TPB, 0, s>>>(g, G->cj2, G->c_off, G->jfill, G->c_idx);
+    k_csr_finish<<<NBLK(np), TPB, 0, s>>>(g, np, G->c_off, G->jcount, G->offi2, G->c_idx);
+    k_commit_pairs<<<GRID(cap), TPB, 0, s>>>(g, G->ci2, G->cj2, G->c_ft2, G->ci, G->cj, G->c_ft);
+    k_commit_particles<<<NBLK(np + 1), TPB, 0, s>>>(g, np, G->offi2, G->offi, G->x, G->x_ref);
+    k_rebuild_done<<<1, 1, 0, s>>>(g);
+    /* forces */
+    if (G->scatter) {
+        k_zero_d<<<GRID(3 * np), TPB, 0, s>>>(G->facc, 3 * np);
+        k_zero_d<<<GRID(3 * np), TPB, 0, s>>>(G->tacc, 3 * np);
+    }
+    if (nb)
+        k_bonds<<<NBLK(nb), TPB, 0, s>>>(nb, G->dt, G->bi, G->bj, G->btype, G->delta_n,
+                                         G->delta_s, G->L_init, G->x, G->v, G->w, G->R, G->bs,
+                                         G->bond_fi, G->bond_ti, G->bond_tj, G->bond_e,
+                                         G->scatter ? G->facc : NULL, G->scatter ? G->tacc : NULL);
+    k_contacts<<<GRID(cap), TPB, 0, s>>>(g, G->dt, G->ci, G->cj, G->phase, G->x, G->v, G->w,
+                                         G->R, G->c_ft, G->c_fi, G->c_ti, G->c_tj, G->c_e);
+    k_gather<<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->damping, g, G->b_off, G->b_idx, G->bond_fi,
+                                      G->bond_ti, G->bond_tj, G->c_off, G->c_idx, G->c_fi,
+                                      G->c_ti, G->c_tj, G->phase, G->x, G->v, G->w, G->R,
+                                      G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f,
+                                      G->wall_e, G->part_t, G->part_b,
+                                      G->scatter ? G->facc : NULL, G->scatter ? G->tacc : NULL);
+    k_finish<<<1, TPB, 0, s>>>(g, G->part_t, G->part_b, NBLK(np), G->H0, G->area);
+}
+
+template <typename T> static int dalloc(T **p, size_t n, const char *what)
+{
+    cudaError_t e = cudaMalloc((void **)p, (n ? n : 1) * sizeof(T));
+    if (e != cudaSuccess)
+        return uhpc_error_set(UHPC_EDEVICE, "CUDA: cannot allocate %zu x %zu bytes for %s: %s", n,
+                              sizeof(T), what, cudaGetErrorString(e));
+    return 0;
+}
+template <typename T> static int up(T *d, const T *h, size_t n)
+{
+    if (!n)
+        return 0;
+    cudaError_t e = cudaMemcpy(d, h, n * sizeof(T), cudaMemcpyHostToDevice);
+    if (e != cudaSuccess)
+        return uhpc_error_set(UHPC_EDEVICE, "CUDA upload: %s", cudaGetErrorString(e));
+    return 0;
+}
+template <typename T> static int down(T *h, const T *d, size_t n)
+{
+    if (!n)
+        return 0;
+    cudaError_t e = cudaMemcpy(h, d, n * sizeof(T), cudaMemcpyDeviceToHost);
+    if (e != cudaSuccess)
+        return uhpc_error_set(UHPC_EDEVICE, "CUDA download: %s", cudaGetErrorString(e));
+    return 0;
+}
+
+static void gpu_free_all(gpu_impl *G)
+{
+    void *ptrs[] = {G->x,      G->v,       G->w,       G->f,       G->t,       G->R,
+                    G->inv_m,  G->inv_I,   G->m,       G->wall_ft, G->wall_f,  G->wall_e,
+                    G->x_ref,  G->phase,   G->bi,      G->bj,      G->b_off,   G->b_idx,
+                    G->btype,  G->L_init,  G->delta_n, G->delta_s, G->bond_fi, G->bond_ti,
+                    G->bond_tj, G->bond_e, G->bs,      G->ci,      G->cj,      G->offi,
+                    G->c_off,  G->c_idx,   G->c_ft,    G->c_fi,    G->c_ti,    G->c_tj,
+                    G->c_e,    G->ci2,     G->cj2,     G->offi2,   G->pc,      G->jcount,
+                    G->jfill,  G->tot,     G->c_ft2,   G->cid,     G->ccount,  G->cstart,
+                    G->cfill,  G->order,   G->part_t,  G->part_b,  G->part_ke, G->part_ee,
+                    G->part_cnt, G->g,     G->red,     G->facc,    G->tacc};
+    for (size_t k = 0; k < sizeof ptrs / sizeof ptrs[0]; k++)
+        if (ptrs[k])
+            cudaFree(ptrs[k]);
+    if (G->h_red)
+        cudaFreeHost(G->h_red);
+    if (G->h_g)
+        cudaFreeHost(G->h_g);
+    if (G->graph)
+        cudaGraphExecDestroy(G->graph);
+    if (G->st)
+        cudaStreamDestroy(G->st);
+}
+
+static int gpu_upload_platen(gpu_impl *G, const uhpc_platen *p)
+{
+    /* the platen is the first member of dglob */
+    cudaError_t e = cudaMemcpy(&G->g->pl, p, sizeof *p, cudaMemcpyHostToDevice);
+    if (e != cudaSuccess)
+        return uhpc_error_set(UHPC_EDEVICE, "CUDA: platen upload: %s", cudaGetErrorString(e));
+    return 0;
+}
+
+static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
+{
+    gpu_impl *G = (gpu_impl *)calloc(1, sizeof *G);
+    if (!G)
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory");
+    b->impl = G;
+    G->host = s;
+    size_t np = s->np, nb = s->nb;
+    G->np = np;
+    G->nb = nb;
+    G->dt = s->dt;
+    G->skin = s->skin;
+    G->damping = s->damping;
+    G->H0 = s->H0;
+    G->area = s->area;
+    /* contact capacity: generous, the list of a dense packing with a small skin has <= ~14
+     * pairs per particle; an overflow is reported, never silently truncated */
+    G->cap = 4 * s->nc > 16 * np ? 4 * s->nc : 16 * np + 64;
+    size_t cap = G->cap;
+    /* fixed cell grid over the initial box with a margin; particles leaving it are clamped into
+     * the edge cells (correct, only slower) */
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY},
+           rmax = 0;
+    for (size_t i = 0; i < np; i++) {
+        for (int k = 0; k < 3; k++) {
+            lo[k] = fmin(lo[k], s->x[3 * i + k]);
+            hi[k] = fmax(hi[k], s->x[3 * i + k]);
+        }
+        rmax = fmax(rmax, s->R[i]);
+    }
+    if (!np)
+        lo[0] = lo[1] = lo[2] = hi[0] = hi[1] = hi[2] = 0;
+    G->cell = 2 * rmax + s->skin;
+    if (!(G->cell > 0))
+        G->cell = 1;
+    for (;;) {
+        double tot = 1;
+        for (int k = 0; k < 3; k++) {
+            double ext = hi[k] - lo[k], m = 0.1 * ext + 2 * G->cell;
+            G->lo[k] = lo[k] - m;
+            G->n[k] = (int)floor((ext + 2 * m) / G->cell) + 1;
+            tot *= G->n[k];
+        }
+        if (tot <= 8.0 * (double)np + 64)
+            break;
+        G->cell *= 1.5;
+    }
+    G->ncell = (size_t)G->n[0] * G->n[1] * G->n[2];
+    unsigned nblk = NBLK(np);
+    if (cudaStreamCreateWithFlags(&G->st, cudaStreamNonBlocking) != cudaSuccess)
+        return uhpc_error_set(UHPC_EDEVICE, "CUDA: cannot create a stream (no usable GPU?)");
+    if (dalloc(&G->x, 3 * np, "x") || dalloc(&G->v, 3 * np, "v") || dalloc(&G->w, 3 * np, "w") ||
+        dalloc(&G->f, 3 * np, "f") || dalloc(&G->t, 3 * np, "t") || dalloc(&G->R, np, "R") ||
+        dalloc(&G->inv_m, np, "inv_m") || dalloc(&G->inv_I, np, "inv_I") ||
+        dalloc(&G->m, np, "m") || dalloc(&G->wall_ft, 6 * np, "wall_ft") ||
+        dalloc(&G->wall_f, 6 * np, "wall_f") || dalloc(&G->wall_e, np, "wall_e") ||
+        dalloc(&G->x_ref, 3 * np, "x_ref") || dalloc(&G->phase, np, "phase") ||
+        dalloc(&G->bi, nb, "bi") || dalloc(&G->bj, nb, "bj") || dalloc(&G->b_off, np + 1, "b_off") ||
+        dalloc(&G->b_idx, 2 * nb, "b_idx") || dalloc(&G->btype, nb, "btype") ||
+        dalloc(&G->L_init, nb, "L_init") || dalloc(&G->delta_n, nb, "delta_n") ||
+        dalloc(&G->delta_s, nb, "delta_s") || dalloc(&G->bond_fi, 3 * nb, "bond_fi") ||
+        dalloc(&G->bond_ti, 3 * nb, "bond_ti") || dalloc(&G->bond_tj, 3 * nb, "bond_tj") ||
+        dalloc(&G->bond_e, nb, "bond_e") || dalloc(&G->bs, nb, "bond states") ||
+        dalloc(&G->ci, cap, "ci") || dalloc(&G->cj, cap, "cj") || dalloc(&G->offi, np + 1, "offi") ||
+        dalloc(&G->c_off, np + 1, "c_off") || dalloc(&G->c_idx, 2 * cap, "c_idx") ||
+        dalloc(&G->c_ft, 3 * cap, "c_ft") || dalloc(&G->c_fi, 3 * cap, "c_fi") ||
+        dalloc(&G->c_ti, 3 * cap, "c_ti") || dalloc(&G->c_tj, 3 * cap, "c_tj") ||
+        dalloc(&G->c_e, cap, "c_e") || dalloc(&G->ci2, cap, "ci2") || dalloc(&G->cj2, cap, "cj2") ||
+        dalloc(&G->offi2, np + 1, "offi2") || dalloc(&G->pc, np + 1, "pc") ||
+        dalloc(&G->jcount, np + 1, "jcount") || dalloc(&G->jfill, np + 1, "jfill") ||
+        dalloc(&G->tot, np + 1, "tot") || dalloc(&G->c_ft2, 3 * cap, "c_ft2") ||
+        dalloc(&G->cid, np, "cid") || dalloc(&G->ccount, G->ncell + 1, "ccount") ||
+        dalloc(&G->cstart, G->ncell + 1, "cstart") || dalloc(&G->cfill, G->ncell + 1, "cfill") ||
+        dalloc(&G->order, np, "order") || dalloc(&G->part_t, nblk, "part_t") ||
+        dalloc(&G->part_b, nblk, "part_b") || dalloc(&G->part_ke, nblk + NBLK(nb) + NBLK(cap), "part") ||
+        dalloc(&G->part_ee, nblk + NBLK(nb) + NBLK(cap), "part") ||
+        dalloc(&G->part_cnt, 8, "counters") || dalloc(&G->g, 1, "globals") ||
+        dalloc(&G->red, 1, "reductions"))
+        return -1;
+    const char *sc = getenv("UHPC_GPU_SCATTER");
+    G->scatter = sc && atoi(sc) == 1;
+    if (G->scatter && (dalloc(&G->facc, 3 * np, "facc") || dalloc(&G->tacc, 3 * np, "tacc")))
+        return -1;
+    if (cudaMallocHost((void **)&G->h_red, sizeof(dred)) != cudaSuccess ||
+        cudaMallocHost((void **)&G->h_g, sizeof(dglob)) != cudaSuccess)
+        return uhpc_error_set(UHPC_EDEVICE, "CUDA: cannot allocate pinned host memory");
+    /* contacts: per-particle start of the i-range in the sorted list */
+    int32_t *offi = (int32_t *)calloc(np + 1, sizeof(int32_t));
+    if (!offi)
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory");
+    for (size_t c = 0; c < s->nc; c++)
+        offi[s->ci[c] + 1]++;
+    for (size_t i = 0; i < np; i++)
+        offi[i + 1] += offi[i];
+    int rc = up(G->x, s->x, 3 * np) || up(G->v, s->v, 3 * np) || up(G->w, s->w, 3 * np) ||
+             up(G->f, s->f, 3 * np) || up(G->t, s->t, 3 * np) || up(G->R, s->R, np) ||
+             up(G->inv_m, s->inv_m, np) || up(G->inv_I, s->inv_I, np) || up(G->m, s->m, np) ||
+             up(G->wall_ft, s->wall_ft, 6 * np) || up(G->wall_f, s->wall_f, 6 * np) ||
+             up(G->wall_e, s->wall_e, np) || up(G->x_ref, s->x_ref, 3 * np) ||
+             up(G->phase, s->phase, np) || up(G->bi, s->bi, nb) || up(G->bj, s->bj, nb) ||
+             up(G->b_off, s->b_off, np + 1) || up(G->b_idx, s->b_idx, 2 * nb) ||
+             up(G->btype, s->btype, nb) || up(G->L_init, s->L_init, nb) ||
+             up(G->delta_n, s->delta_n, nb) || up(G->delta_s, s->delta_s, nb) ||
+             up(G->bond_fi, s->bond_fi, 3 * nb) || up(G->bond_ti, s->bond_ti, 3 * nb) ||
+             up(G->bond_tj, s->bond_tj, 3 * nb) || up(G->bond_e, s->bond_e, nb) ||
+             up(G->bs, s->bs, nb) || up(G->ci, s->ci, s->nc) || up(G->cj, s->cj, s->nc) ||
+             up(G->offi, offi, np + 1) || up(G->c_off, s->c_off, np + 1) ||
+             up(G->c_idx, s->c_idx, 2 * s->nc) || up(G->c_ft, s->c_ft, 3 * s->nc) ||
+             up(G->c_fi, s->c_fi, 3 * s->nc) || up(G->c_ti, s->c_ti, 3 * s->nc) ||
+             up(G->c_tj, s->c_tj, 3 * s->nc) || up(G->c_e, s->c_e, s->nc);
+    free(offi);
+    if (rc)
+        return -1;
+    dglob hg;
+    memset(&hg, 0, sizeof hg);
+    hg.pl = s->pl;
+    hg.step = s->step;
+    hg.n_rebuilds = s->n_rebuilds;
+    hg.nc = s->nc;
+    if (up(G->g, &hg, 1))
+        return -1;
+    contact_tab ct;
+    memcpy(ct.kn, s->c_kn, sizeof ct.kn);
+    memcpy(ct.ks, s->c_ks, sizeof ct.ks);
+    memcpy(ct.mu, s->c_mu, sizeof ct.mu);
+    memcpy(ct.pE, s->pE, sizeof ct.pE);
+    memcpy(ct.pnu, s->pnu, sizeof ct.pnu);
+    memcpy(ct.pmu, s->pmu, sizeof ct.pmu);
+    if (cudaMemcpyToSymbol(c_ct, &ct, sizeof ct) != cudaSuccess ||
+        cudaMemcpyToSymbol(c_bpar, s->bpar, sizeof s->bpar) != cudaSuccess)
+        return uhpc_error_set(UHPC_EDEVICE, "CUDA: cannot set constants");
+    /* one CUDA graph of several steps: launch overhead per kernel drops to ~1 us */
+    const char *gs = getenv("UHPC_GPU_GRAPH_STEPS");
+    G->graph_steps = gs ? atoi(gs) : 20;
+    if (G->graph_steps > 0) {
+        cudaGraph_t graph;
+        if (cudaStreamBeginCapture(G->st, cudaStreamCaptureModeThreadLocal) != cudaSuccess)
+            return uhpc_error_set(UHPC_EDEVICE, "CUDA: graph capture failed");
+        for (int k = 0; k < G->graph_steps; k++)
+            enqueue_step(G);
+        if (cudaStreamEndCapture(G->st, &graph) != cudaSuccess ||
+            cudaGraphInstantiate(&G->graph, graph, 0) != cudaSuccess)
+            return uhpc_error_set(UHPC_EDEVICE, "CUDA: graph instantiation failed");
+        cudaGraphDestroy(graph);
+    }
+    cudaError_t e = cudaDeviceSynchronize();
+    if (e != cudaSuccess)
+        return uhpc_error_set(UHPC_EDEVICE, "CUDA init: %s", cudaGetErrorString(e));
+    return 0;
+}
+
+static int gpu_init(uhpc_backend *b, uhpc_sim *s)
+{
+    if (gpu_init_impl(b, s) == 0)
+        return 0;
+    gpu_impl *G = (gpu_impl *)b->impl;
+    if (G) {
+        gpu_free_all(G);
+        free(G);
+    }
+    b->impl = NULL;
+    return -1;
+}
+
+static int gpu_advance(uhpc_backend *b, long long nsteps, uhpc_reductions *r)
+{
+    gpu_impl *G = (gpu_impl *)b->impl;
+    size_t np = G->np, nb = G->nb;
+    cudaStream_t s = G->st;
+    unsigned nblk = NBLK(np), nbb = NBLK(nb), nbc = NBLK(G->cap);
+    k_reset_acc<<<1, 1, 0, s>>>(G->g);
+    long long done = 0;
+    while (G->graph_steps > 0 && nsteps - done >= G->graph_steps) {
+        cudaGraphLaunch(G->graph, s);
+        done += G->graph_steps;
+    }
+    for (; done < nsteps; done++)
+        enqueue_step(G);
+    /* reductions for the end of the advance */
+    cudaMemsetAsync(G->red, 0, sizeof(dred), s);
+    cudaMemsetAsync(G->part_cnt, 0, 8 * sizeof(long long), s);
+    k_red_particles<<<nblk, TPB, 0, s>>>(np, G->v, G->w, G->m, G->inv_I, G->wall_e, G->part_ke,
+                                         G->part_ee);
+    k_red_sum<<<1, TPB, 0, s>>>(G->part_ke, nblk, &G->red->ke);
+    k_red_sum<<<1, TPB, 0, s>>>(G->part_ee, nblk, &G->red->ee);
+    if (nb) {
+        k_red_energy<<<nbb, TPB, 0, s>>>(G->bond_e, NULL, nb, G->part_ee);
+        k_red_sum<<<1, TPB, 0, s>>>(G->part_ee, nbb, &G->red->ee);
+        k_red_bonds<<<nbb, TPB, 0, s>>>(nb, G->bs, G->btype, (unsigned long long *)G->part_cnt);
+    }
+    k_red_energy<<<nbc, TPB, 0, s>>>(G->c_e, &G->g->nc, 0, G->part_ee);
+    k_red_sum<<<1, TPB, 0, s>>>(G->part_ee, nbc, &G->red->ee);
+    cudaMemcpyAsync(G->h_red, G->red, sizeof(dred), cudaMemcpyDeviceToHost, s);
+    cudaMemcpyAsync(G->h_g, G->g, sizeof(dglob), cudaMemcpyDeviceToHost, s);
+    long long cnt[8];
+    cudaMemcpyAsync(cnt, G->part_cnt, sizeof cnt, cudaMemcpyDeviceToHost, s);
+    cudaError_t e = cudaStreamSynchronize(s);
+    if (e != cudaSuccess)
+        return uhpc_error_set(UHPC_EDEVICE, "CUDA advance: %s", cudaGetErrorString(e));
+    const dglob *g = G->h_g;
+    if (g->overflow)
+        return uhpc_error_set(UHPC_EINTERNAL,
+                              "GPU contact list overflow (%llu pairs, capacity %zu); the specimen "
+                              "has broken up far beyond what the run can follow",
+                              g->nc_new, G->cap);
+    memset(r, 0, sizeof *r);
+    r->step = g->step;
+    r->time = (double)g->step * G->dt;
+    r->F_top = g->pl.F_top;
+    r->F_bot = g->pl.F_bot;
+    r->z_top = g->pl.z_top;
+    r->z_bot = g->pl.z_bot;
+    r->strain = (G->H0 - (g->pl.z_top - g->pl.z_bot)) / G->H0;
+    r->stress = g->pl.F_top / G->area;
+    r->ke = G->h_red->ke;
+    r->ee = G->h_red->ee;
+    r->strain_min = g->strain_min;
+    r->strain_max = g->strain_max;
+    r->stress_min = g->stress_min;
+    r->stress_max = g->stress_max;
+    r->imbalance_max = g->imb_max;
+    r->work = g->work;
+    for (int k = 0; k < UHPC_NBONDTYPES; k++)
+        r->broken[k] = cnt[k];
+    r->fatigue_n = cnt[3];
+    r->fatigue_s = cnt[4];
+    r->fatigue_events = cnt[3] + cnt[4];
+    r->rebuilds = g->n_rebuilds;
+    /* keep the host's view of the platen current for the protocol driver */
+    G->host->pl = g->pl;
+    G->host->step = g->step;
+    if (!isfinite(r->ke) || !isfinite(r->F_top))
+        return uhpc_error_set(UHPC_EINTERNAL,
+                              "the run became unstable at step %lld (non-finite energy or force): "
+                              "reduce dt or the platen speed",
+                              g->step);
+    return 0;
+}
+
+static int gpu_download(uhpc_backend *b, uhpc_sim *s)
+{
+    gpu_impl *G = (gpu_impl *)b->impl;
+    size_t np = G->np, nb = G->nb;
+    dglob hg;
+    if (down(&hg, G->g, 1))
+        return -1;
+    size_t nc = (size_t)hg.nc;
+    if (nc > s->nc_cap || !s->ci) {
+        size_t cap = nc + 16;
+#define RE(field, n, type)                                                                         \
+    do {                                                                                           \
+        void *p_ = realloc(s->field, (n) * sizeof(type));                                          \
+        if (!p_)                                                                                   \
+            return uhpc_error_set(UHPC_ENOMEM, "out of memory downloading contacts");              \
+        s->field = (type *)p_;                                                                     \
+    } while (0)
+        RE(ci, cap, int32_t);
+        RE(cj, cap, int32_t);
+        RE(c_ft, 3 * cap, double);
+        RE(c_fi, 3 * cap, double);
+        RE(c_ti, 3 * cap, double);
+        RE(c_tj, 3 * cap, double);
+        RE(c_e, cap, double);
+        s->nc_cap = cap;
+    }
+    {
+        void *p1 = realloc(s->c_idx, (2 * nc + 1) * sizeof(int32_t));
+        if (!p1)
+            return uhpc_error_set(UHPC_ENOMEM, "out of memory downloading contacts");
+        s->c_idx = (int32_t *)p1;
+    }
+#undef RE
+    s->nc = nc;
+    if (down(s->x, G->x, 3 * np) || down(s->v, G->v, 3 * np) || down(s->w, G->w, 3 * np) ||
+        down(s->f, G->f, 3 * np) || down(s->t, G->t, 3 * np) ||
+        down(s->wall_ft, G->wall_ft, 6 * np) || down(s->wall_f, G->wall_f, 6 * np) ||
+        down(s->wall_e, G->wall_e, np) || down(s->x_ref, G->x_ref, 3 * np) ||
+        down(s->bond_fi, G->bond_fi, 3 * nb) || down(s->bond_ti, G->bond_ti, 3 * nb) ||
+        down(s->bond_tj, G->bond_tj, 3 * nb) || down(s->bond_e, G->bond_e, nb) ||
+        down(s->bs, G->bs, nb) || down(s->ci, G->ci, nc) || down(s->cj, G->cj, nc) ||
+        down(s->c_off, G->c_off, np + 1) || down(s->c_idx, G->c_idx, 2 * nc) ||
+        down(s->c_ft, G->c_ft, 3 * nc) || down(s->c_fi, G->c_fi, 3 * nc) ||
+        down(s->c_ti, G->c_ti, 3 * nc) || down(s->c_tj, G->c_tj, 3 * nc) ||
+        down(s->c_e, G->c_e, nc))
+        return -1;
+    s->pl = hg.pl;
+    s->step = hg.step;
+    s->n_rebuilds = hg.n_rebuilds;
+    return 0;
+}
+
+static int gpu_set_platen(uhpc_backend *b, const uhpc_platen *p)
+{
+    gpu_impl *G = (gpu_impl *)b->impl;
+    G->host->pl = *p;
+    return gpu_upload_platen(G, p);
+}
+
+static void gpu_destroy(uhpc_backend *b)
+{
+    gpu_impl *G = (gpu_impl *)b->impl;
+    if (G) {
+        gpu_free_all(G);
+        free(G);
+    }
+    b->impl = NULL;
+}
+
+extern "C" int uhpc_gpu_available(void)
+{
+    int n = 0;
+    if (cudaGetDeviceCount(&n) != cudaSuccess)
+        return 0;
+    return n > 0;
+}
+
+extern "C" int uhpc_backend_gpu(uhpc_backend *b)
+{
+    memset(b, 0, sizeof *b);
+    if (!uhpc_gpu_available())
+        return uhpc_error_set(UHPC_EINVAL,
+                              "--device gpu: no CUDA device is available on this machine");
+    b->name = "gpu";
+    b->init = gpu_init;
+    b->advance = gpu_advance;
+    b->download = gpu_download;
+    b->set_platen = gpu_set_platen;
+    b->destroy = gpu_destroy;
+    return 0;
+}
+
+/* Device-to-device copy bandwidth (bytes read + written per second), the floor reference of the
+ * benchmark; -1 on error. */
+extern "C" double uhpc_gpu_copy_bandwidth(size_t bytes, int reps)
+{
+    void *a = NULL, *b = NULL;
+    if (cudaMalloc(&a, bytes) != cudaSuccess || cudaMalloc(&b, bytes) != cudaSuccess) {
+        cudaFree(a);
+        return -1;
+    }
+    cudaMemset(a, 1, bytes);
+    cudaMemcpy(b, a, bytes, cudaMemcpyDeviceToDevice);
+    cudaEvent_t e0, e1;
+    cudaEventCreate(&e0);
+    cudaEventCreate(&e1);
+    cudaEventRecord(e0);
+    for (int k = 0; k < reps; k++)
+        cudaMemcpy(b, a, bytes, cudaMemcpyDeviceToDevice);
+    cudaEventRecord(e1);
+    cudaEventSynchronize(e1);
+    float ms = 0;
+    cudaEventElapsedTime(&ms, e0, e1);
+    cudaFree(a);
+    cudaFree(b);
+    cudaEventDestroy(e0);
+    cudaEventDestroy(e1);
+    return 2.0 * (double)bytes * reps / (ms * 1e-3);
+}
+
+extern "C" const char *uhpc_gpu_name(void)
+{
+    static cudaDeviceProp p;
+    if (cudaGetDeviceProperties(&p, 0) != cudaSuccess)
+        return "unknown";
+    return p.name;
+}

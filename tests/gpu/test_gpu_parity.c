@@ -1,0 +1,141 @@
+/* CPU/GPU parity (issue: CUDA solver): the same random bonded system advanced 1000 steps on
+ * both backends agrees in positions, velocities and bond states to 1e-9 relative. Runs on a
+ * machine with a CUDA device; elsewhere it is skipped (exit 77) after checking that the GPU
+ * backend refuses cleanly. */
+#include "test_util.h"
+#include "uhpc/core.h"
+#include "uhpc/scene.h"
+
+#include "../../solver/backend.h"
+#include "../../solver/state.h"
+
+#include <math.h>
+#include <string.h>
+
+static uint64_t rng = 0x9e3779b97f4a7c15ULL;
+static double urand(void) /* splitmix64 -> [0,1) */
+{
+    uint64_t z = (rng += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    z ^= z >> 31;
+    return (double)(z >> 11) / 9007199254740992.0;
+}
+
+static double maxrel(const double *a, const double *b, size_t n, double scale)
+{
+    double m = 0;
+    for (size_t i = 0; i < n; i++) {
+        double e = fabs(a[i] - b[i]) / (fabs(a[i]) + scale);
+        if (e > m || isnan(e))
+            m = isnan(e) ? INFINITY : e;
+    }
+    return m;
+}
+
+static int make_system(uhpc_scene *sc, uhpc_sim *s, int nx)
+{
+    uhpc_lattice_spec ls = {.shape = UHPC_SPECIMEN_PRISM,
+                            .dims = {nx * 0.48e-3, nx * 0.48e-3, 2 * nx * 0.48e-3},
+                            .diameter = 0.48e-3,
+                            .bond_ratio = 1.0};
+    if (uhpc_scene_lattice(sc, &ls))
+        return -1;
+    /* a lower yield limit so that yield, softening and fatigue events happen within the run */
+    sc->bmat[UHPC_BOND_BINDER].sigma_yield = 30e6;
+    for (size_t i = 0; i < sc->np; i++)
+        for (int k = 0; k < 3; k++)
+            sc->pos[3 * i + k] += 2e-6 * (urand() - 0.5);
+    if (uhpc_sim_init(s, sc, 5e-9, 0.02e-3, 0.0, 1))
+        return -1;
+    return 0;
+}
+
+static void test_parity(void **st)
+{
+    (void)st;
+    uhpc_scene sc;
+    uhpc_sim a, b;
+    uhpc_error_clear();
+    uint64_t seed = rng;
+    assert_int_equal(make_system(&sc, &a, 10), 0);
+    rng = seed;
+    uhpc_scene sc2;
+    assert_int_equal(make_system(&sc2, &b, 10), 0);
+    /* the same random velocities and a compressing top platen on both */
+    for (size_t i = 0; i < a.np; i++)
+        for (int k = 0; k < 3; k++) {
+            double v = 1.5 * (urand() - 0.5), w = 3000 * (urand() - 0.5);
+            a.v[3 * i + k] = b.v[3 * i + k] = v;
+            a.w[3 * i + k] = b.w[3 * i + k] = w;
+        }
+    a.pl.mode = b.pl.mode = UHPC_PLATEN_VELOCITY;
+    a.pl.speed = b.pl.speed = 0.05;
+    uhpc_backend cpu, gpu;
+    assert_int_equal(uhpc_backend_cpu(&cpu), 0);
+    assert_int_equal(cpu.init(&cpu, &a), 0);
+    if (!uhpc_gpu_available()) {
+        assert_int_equal(uhpc_backend_gpu(&gpu), -1);
+        fprintf(stderr, "SKIP: no CUDA device here; the GPU backend refused cleanly: %s\n",
+                uhpc_error_message());
+        uhpc_error_clear();
+        cpu.destroy(&cpu);
+        uhpc_sim_free(&a);
+        uhpc_sim_free(&b);
+        uhpc_scene_free(&sc);
+        uhpc_scene_free(&sc2);
+        exit(77);
+    }
+    assert_int_equal(uhpc_backend_gpu(&gpu), 0);
+    assert_int_equal(gpu.init(&gpu, &b), 0);
+    uhpc_reductions ra, rb;
+    double t0 = uhpc_now();
+    for (int k = 0; k < 10; k++)
+        assert_int_equal(cpu.advance(&cpu, 100, &ra), 0);
+    double t1 = uhpc_now();
+    for (int k = 0; k < 10; k++)
+        assert_int_equal(gpu.advance(&gpu, 100, &rb), 0);
+    double t2 = uhpc_now();
+    assert_int_equal(gpu.download(&gpu, &b), 0);
+    size_t np = a.np, nb = a.nb;
+    double ex = maxrel(a.x, b.x, 3 * np, 1e-3), ev = maxrel(a.v, b.v, 3 * np, 1e-3);
+    double ew = maxrel(a.w, b.w, 3 * np, 1.0);
+    double es = 0, ed = 0;
+    long flag_diff = 0, fat = 0, broken = 0;
+    for (size_t q = 0; q < nb; q++) {
+        double e1 = fabs(a.bs[q].sigma - b.bs[q].sigma) / (fabs(a.bs[q].sigma) + 1e6);
+        double e2 = fabs(a.bs[q].d - b.bs[q].d) / a.bs[q].d;
+        es = fmax(es, e1);
+        ed = fmax(ed, e2);
+        flag_diff += a.bs[q].flags != b.bs[q].flags || a.bs[q].n_fat_n != b.bs[q].n_fat_n;
+        fat += a.bs[q].n_fat_n + a.bs[q].n_fat_s;
+        broken += (a.bs[q].flags & UHPC_BF_BROKEN) != 0;
+    }
+    printf("parity: %zu particles, %zu bonds, %lld CPU / %lld GPU neighbour rebuilds, %ld fatigue "
+           "events, %ld broken bonds\n",
+           np, nb, ra.rebuilds, rb.rebuilds, fat, broken);
+    printf("max relative difference after 1000 steps: x %.2e  v %.2e  w %.2e  sigma %.2e  d %.2e"
+           "  bond flags differing %ld\n",
+           ex, ev, ew, es, ed, flag_diff);
+    printf("F_top cpu %.17g gpu %.17g; time cpu %.3f s gpu %.3f s\n", ra.F_top, rb.F_top, t1 - t0,
+           t2 - t1);
+    assert_true(ra.rebuilds > 0 && ra.rebuilds == rb.rebuilds);
+    assert_true(fat > 0); /* the run exercised Eqs. 5-7 */
+    assert_true(ex < 1e-9 && ev < 1e-9 && ew < 1e-9 && es < 1e-9 && ed < 1e-9);
+    assert_int_equal(flag_diff, 0);
+    assert_int_equal(a.nc, b.nc);
+    assert_memory_equal(a.ci, b.ci, a.nc * sizeof(int32_t));
+    assert_memory_equal(a.cj, b.cj, a.nc * sizeof(int32_t));
+    cpu.destroy(&cpu);
+    gpu.destroy(&gpu);
+    uhpc_sim_free(&a);
+    uhpc_sim_free(&b);
+    uhpc_scene_free(&sc);
+    uhpc_scene_free(&sc2);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {cmocka_unit_test(test_parity)};
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
