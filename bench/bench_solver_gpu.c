@@ -1,0 +1,129 @@
+/* GPU solver benchmark (issue: CUDA solver). One command on the GPU machine:
+ *   bench_solver_gpu [--scene SCENE.h5 | --lattice NX] [--steps N] [--cpu-steps N]
+ * Times the CPU backend (all host threads) and the GPU backend in its two force-accumulation
+ * variants (CSR gather, atomic scatter) on the same scene in the same run, counts the bytes each
+ * step must move, and compares the achieved bandwidth with the measured device-to-device copy. */
+#include "uhpc/core.h"
+#include "uhpc/scene.h"
+
+#include "../solver/backend.h"
+#include "../solver/state.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+double uhpc_gpu_copy_bandwidth(size_t bytes, int reps);
+const char *uhpc_gpu_name(void);
+
+static int setup(uhpc_sim *s, const uhpc_scene *sc)
+{
+    if (uhpc_sim_init(s, sc, sc->dt > 0 ? sc->dt : 4e-9, 0.05 * 2 * sc->radius[0], 0.0, 1))
+        return -1;
+    /* compress at a constant speed so bonds load, contacts form and lists are rebuilt */
+    s->pl.mode = UHPC_PLATEN_VELOCITY;
+    s->pl.speed = 0.02;
+    return 0;
+}
+
+static double run(const char *backend, const uhpc_scene *sc, long steps, uhpc_reductions *r)
+{
+    uhpc_sim s;
+    uhpc_backend b;
+    if (setup(&s, sc))
+        return -1;
+    int rc = !strcmp(backend, "cpu") ? uhpc_backend_cpu(&b) : uhpc_backend_gpu(&b);
+    if (rc || b.init(&b, &s)) {
+        uhpc_sim_free(&s);
+        return -1;
+    }
+    long warm = steps / 10 > 0 ? steps / 10 : 1;
+    if (b.advance(&b, warm, r))
+        return -1;
+    double t0 = uhpc_now();
+    long done = 0;
+    while (done < steps) {
+        long k = steps - done < 1000 ? steps - done : 1000;
+        if (b.advance(&b, k, r))
+            return -1;
+        done += k;
+    }
+    double el = uhpc_now() - t0;
+    b.destroy(&b);
+    uhpc_sim_free(&s);
+    return steps / el;
+}
+
+int main(int argc, char **argv)
+{
+    const char *scene = NULL;
+    int nx = 40;
+    long steps = 2000, cpu_steps = 50;
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--scene") && i + 1 < argc)
+            scene = argv[++i];
+        else if (!strcmp(argv[i], "--lattice") && i + 1 < argc)
+            nx = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--steps") && i + 1 < argc)
+            steps = atol(argv[++i]);
+        else if (!strcmp(argv[i], "--cpu-steps") && i + 1 < argc)
+            cpu_steps = atol(argv[++i]);
+    }
+    uhpc_scene sc;
+    if (scene) {
+        if (uhpc_scene_read(&sc, scene)) {
+            fprintf(stderr, "bench: %s\n", uhpc_error_message());
+            return 2;
+        }
+    } else {
+        uhpc_lattice_spec ls = {.shape = UHPC_SPECIMEN_PRISM,
+                                .dims = {nx * 0.48e-3, nx * 0.48e-3, nx * 0.48e-3},
+                                .diameter = 0.48e-3,
+                                .bond_ratio = 1.0};
+        if (uhpc_scene_lattice(&sc, &ls))
+            return 2;
+    }
+    uhpc_reductions r;
+    double cpu = cpu_steps > 0 ? run("cpu", &sc, cpu_steps, &r) : 0;
+    double gat = run("gpu", &sc, steps, &r);
+    long long nc = 0;
+    {
+        /* contacts at the end of the gather run are what the next runs see too */
+        uhpc_sim s;
+        setup(&s, &sc);
+        nc = (long long)s.nc;
+        uhpc_sim_free(&s);
+    }
+    setenv("UHPC_GPU_SCATTER", "1", 1);
+    double sca = run("gpu", &sc, steps, &r);
+    unsetenv("UHPC_GPU_SCATTER");
+    if (gat < 0 || sca < 0) {
+        fprintf(stderr, "bench: %s\n", uhpc_error_message());
+        return 1;
+    }
+    double np = (double)sc.np, nb = (double)sc.nb;
+    /* bytes that must move per step in the gather variant (each array element once) */
+    double bs = (double)sizeof(uhpc_bond_state);
+    double per_bond = 8 + 1 + 24 + 2 * bs + 80;      /* ids, type, delta/L, state r+w, outputs */
+    double per_bond_gather = 2 * (4 + 48);           /* two ends: index + force + torque */
+    double per_contact = 8 + 48 + 80 + 2 * (4 + 48); /* ids, history r+w, outputs, gather */
+    double per_particle = 208 + 48 + 72 + 1 + 8 + 16 + 96 + 56 + 48 + 96 + 8;
+    double bytes = nb * (per_bond + per_bond_gather) + (double)nc * per_contact + np * per_particle;
+    double bw = uhpc_gpu_copy_bandwidth((size_t)1 << 30, 20);
+    printf("bench: %s, %.0f particles, %.0f bonds, %lld contacts (%.2f bonds/particle)\n",
+           uhpc_gpu_name(), np, nb, nc, nb / np);
+    printf("  %-22s %12s %16s %12s\n", "variant", "steps/s", "bond updates/s", "vs CPU");
+    if (cpu > 0)
+        printf("  %-22s %12.1f %16.3e %12.2f\n", "cpu (host threads)", cpu, cpu * nb, 1.0);
+    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu gather (CSR)", gat, gat * nb,
+           cpu > 0 ? gat / cpu : 0);
+    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu scatter (atomics)", sca, sca * nb,
+           cpu > 0 ? sca / cpu : 0);
+    printf("  bytes per bond per step counted: %.0f (state %.0f B); bytes per step %.3e\n",
+           per_bond + per_bond_gather, bs, bytes);
+    printf("  achieved bandwidth (gather) %.0f GB/s vs device-to-device copy %.0f GB/s (%.0f%%)\n",
+           bytes * gat / 1e9, bw / 1e9, 100 * bytes * gat / bw);
+    uhpc_scene_free(&sc);
+    return 0;
+}
