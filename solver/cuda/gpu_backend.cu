@@ -1085,6 +1085,15 @@ static int gpu_download(uhpc_backend *b, uhpc_sim *s)
     return 0;
 }
 
+static int gpu_get_platen(uhpc_backend *b, uhpc_platen *p)
+{
+    gpu_impl *G = (gpu_impl *)b->impl;
+    cudaError_t e = cudaMemcpy(p, &G->g->pl, sizeof *p, cudaMemcpyDeviceToHost);
+    if (e != cudaSuccess)
+        return uhpc_error_set(UHPC_EDEVICE, "CUDA: platen download: %s", cudaGetErrorString(e));
+    return 0;
+}
+
 static int gpu_set_platen(uhpc_backend *b, const uhpc_platen *p)
 {
     gpu_impl *G = (gpu_impl *)b->impl;
@@ -1120,6 +1129,7 @@ extern "C" int uhpc_backend_gpu(uhpc_backend *b)
     b->init = gpu_init;
     b->advance = gpu_advance;
     b->download = gpu_download;
+    b->get_platen = gpu_get_platen;
     b->set_platen = gpu_set_platen;
     b->destroy = gpu_destroy;
     return 0;
