@@ -46,7 +46,8 @@ static int make_system(uhpc_scene *sc, uhpc_sim *s, int nx)
     for (size_t i = 0; i < sc->np; i++)
         for (int k = 0; k < 3; k++)
             sc->pos[3 * i + k] += 2e-6 * (urand() - 0.5);
-    if (uhpc_sim_init(s, sc, 5e-9, 0.02e-3, 0.0, 1))
+    /* a small skin (4 um) so that the 1000 steps include several neighbour-list rebuilds */
+    if (uhpc_sim_init(s, sc, 5e-9, 0.004e-3, 0.0, 1))
         return -1;
     return 0;
 }
