@@ -18,7 +18,8 @@ struct uhpc_backend {
     int (*advance)(uhpc_backend *b, long long nsteps, uhpc_reductions *r);
     /* make the host state current (no-op on the CPU) */
     int (*download)(uhpc_backend *b, uhpc_sim *s);
-    /* host state changed (e.g. controller retuned): push the platen state again */
+    /* read / replace the platen state (controller retuning between cycles) */
+    int (*get_platen)(uhpc_backend *b, uhpc_platen *p);
     int (*set_platen)(uhpc_backend *b, const uhpc_platen *p);
     void (*destroy)(uhpc_backend *b);
 };

@@ -13,7 +13,7 @@
 
 /* Reductions over fixed blocks of this many elements, summed in block order, so sums do not
  * depend on the number of threads (CPU) or blocks (GPU). */
-#define UHPC_REDUCE_BLOCK 4096
+#define UHPC_REDUCE_BLOCK 1024
 
 typedef struct {
     /* ---- particles ---- */
@@ -95,12 +95,14 @@ int uhpc_sim_init(uhpc_sim *s, const uhpc_scene *sc, double dt, double skin, dou
 void uhpc_sim_free(uhpc_sim *s);
 /* Critical time step estimate (Gershgorin bound on the largest eigenfrequency of the bonded
  * and contact stiffness; see docs/model-solver.md). */
-double uhpc_sim_dt_critical(const uhpc_scene *sc);
+double uhpc_sim_dt_critical(const uhpc_sim *s);
 /* Per-particle stress tensors sigma_ij = (1/V) sum r_i f_j over the particle's bonds, contacts
  * and wall contacts of the last step (tension positive). out: [9np] row-major. */
 void uhpc_sim_stress_tensors(const uhpc_sim *s, double *out);
 /* Rebuild the Verlet list (cell list), carrying tangential histories of surviving pairs. */
 int uhpc_sim_rebuild_neighbours(uhpc_sim *s);
+/* Rebuild the contact CSR incidence from the current pair list. */
+int uhpc_sim_contact_csr(uhpc_sim *s);
 /* Fill the reductions that depend only on the state (forces, energies, counters). */
 void uhpc_sim_reduce(const uhpc_sim *s, uhpc_reductions *r);
 

@@ -1,0 +1,735 @@
+/* Result tables, snapshots, checkpoints and the results file (layout: RESULTS_FORMAT.md). */
+#include "solver_internal.h"
+#include "uhpc/core.h"
+#include "uhpc/h5util.h"
+
+#include <hdf5.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---------------- growable tables ---------------- */
+
+#define GROW(ptr, cap, type)                                                                       \
+    do {                                                                                           \
+        void *np_ = realloc(ptr, (cap) * sizeof(type));                                            \
+        if (!np_)                                                                                  \
+            return uhpc_error_set(UHPC_ENOMEM, "out of memory for result tables");                 \
+        ptr = np_;                                                                                 \
+    } while (0)
+
+static int ts_reserve(uhpc_ts *t, size_t need)
+{
+    if (need <= t->cap)
+        return 0;
+    size_t cap = t->cap ? t->cap : 256;
+    while (cap < need)
+        cap *= 2;
+    GROW(t->time, cap, double);
+    GROW(t->strain, cap, double);
+    GROW(t->stress, cap, double);
+    GROW(t->ft, cap, double);
+    GROW(t->fb, cap, double);
+    GROW(t->ke, cap, double);
+    GROW(t->ee, cap, double);
+    GROW(t->cycle, cap, int32_t);
+    for (int k = 0; k < 3; k++)
+        GROW(t->br[k], cap, long long);
+    GROW(t->fat, cap, long long);
+    t->cap = cap;
+    return 0;
+}
+
+int uhpc_ts_push(uhpc_ts *t, const uhpc_reductions *r, int cycle)
+{
+    if (ts_reserve(t, t->n + 1))
+        return -1;
+    size_t i = t->n++;
+    t->time[i] = r->time;
+    t->strain[i] = r->strain;
+    t->stress[i] = r->stress;
+    t->ft[i] = r->F_top;
+    t->fb[i] = r->F_bot;
+    t->ke[i] = r->ke;
+    t->ee[i] = r->ee;
+    t->cycle[i] = cycle;
+    for (int k = 0; k < 3; k++)
+        t->br[k][i] = r->broken[k];
+    t->fat[i] = r->fatigue_events;
+    return 0;
+}
+
+static int cyc_reserve(uhpc_cyc *c, size_t need)
+{
+    if (need <= c->cap)
+        return 0;
+    size_t cap = c->cap ? c->cap : 64;
+    while (cap < need)
+        cap *= 2;
+    GROW(c->cycle, cap, int32_t);
+    GROW(c->smax, cap, double);
+    GROW(c->smin, cap, double);
+    GROW(c->pmax, cap, double);
+    GROW(c->pmin, cap, double);
+    GROW(c->stiff, cap, double);
+    GROW(c->diss, cap, double);
+    GROW(c->keee, cap, double);
+    GROW(c->imb, cap, double);
+    GROW(c->fat, cap, long long);
+    for (int k = 0; k < 3; k++)
+        GROW(c->br[k], cap, long long);
+    c->cap = cap;
+    return 0;
+}
+
+int uhpc_cyc_grow(uhpc_cyc *c)
+{
+    if (cyc_reserve(c, c->n + 1))
+        return -1;
+    c->n++;
+    return 0;
+}
+
+void uhpc_driver_free(uhpc_driver *d)
+{
+    uhpc_ts *t = &d->ts;
+    free(t->time), free(t->strain), free(t->stress), free(t->ft), free(t->fb), free(t->ke);
+    free(t->ee), free(t->cycle), free(t->fat);
+    for (int k = 0; k < 3; k++)
+        free(t->br[k]), free(d->cyc.br[k]);
+    uhpc_cyc *c = &d->cyc;
+    free(c->cycle), free(c->smax), free(c->smin), free(c->pmax), free(c->pmin), free(c->stiff);
+    free(c->diss), free(c->keee), free(c->imb), free(c->fat);
+    free(d->snaps);
+    memset(d, 0, sizeof *d);
+}
+
+/* ---------------- snapshots ---------------- */
+
+int uhpc_snapshot_write(const uhpc_sim *s, const char *file, const uhpc_snapinfo *info)
+{
+    uhpc_h5_quiet();
+    uhpc_out o;
+    if (uhpc_out_begin(&o, file))
+        return -1;
+    double *st = malloc((9 * s->np + 1) * sizeof(double));
+    double *bd = malloc((s->nb + 1) * sizeof(double));
+    uint8_t *bb = malloc(s->nb + 1);
+    hid_t f = H5Fcreate(o.tmp_path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), g = -1;
+    int rc = -1;
+    if (!st || !bd || !bb) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory for a snapshot");
+        goto done;
+    }
+    if (f < 0) {
+        uhpc_error_set(UHPC_EIO, "%s: cannot create snapshot file", file);
+        goto done;
+    }
+    uhpc_sim_stress_tensors(s, st);
+    for (size_t b = 0; b < s->nb; b++) {
+        bd[b] = s->bs[b].d;
+        bb[b] = (s->bs[b].flags & UHPC_BF_BROKEN) ? 1 : 0;
+    }
+    g = uhpc_h5_group(f, "snap", file);
+    if (g < 0 || uhpc_h5_attr_int(g, "cycle", info->cycle, file) ||
+        uhpc_h5_attr_double(g, "n_over_nf", NAN, file) ||
+        uhpc_h5_attr_double(g, "time_s", info->time, file) ||
+        uhpc_h5_attr_double(g, "stress_pa", info->stress, file) ||
+        uhpc_h5_attr_double(g, "strain", info->strain, file) ||
+        uhpc_h5_write(g, "position", H5T_NATIVE_DOUBLE, s->np, 3, s->x, file) ||
+        uhpc_h5_write(g, "stress_tensor", H5T_NATIVE_DOUBLE, s->np, 9, st, file) ||
+        uhpc_h5_write(g, "phase", H5T_NATIVE_UINT8, s->np, 0, s->phase, file) ||
+        uhpc_h5_write(g, "bond_diameter", H5T_NATIVE_DOUBLE, s->nb, 0, bd, file) ||
+        uhpc_h5_write(g, "bond_broken", H5T_NATIVE_UINT8, s->nb, 0, bb, file) ||
+        uhpc_h5_write(g, "bond_type", H5T_NATIVE_UINT8, s->nb, 0, s->btype, file))
+        goto done;
+    rc = 0;
+done:
+    if (g >= 0)
+        H5Gclose(g);
+    if (f >= 0)
+        H5Fclose(f);
+    free(st), free(bd), free(bb);
+    if (rc == 0)
+        rc = uhpc_out_commit(&o);
+    else
+        uhpc_out_abort(&o);
+    return rc;
+}
+
+/* ---------------- checkpoints ---------------- */
+
+#define BS_ND 15
+#define BS_NI 4
+static void bs_pack(const uhpc_bond_state *b, double *d, int32_t *i)
+{
+    d[0] = b->sigma;
+    memcpy(d + 1, b->tau, 3 * sizeof(double));
+    d[4] = b->Mt;
+    memcpy(d + 5, b->Mb, 3 * sizeof(double));
+    d[8] = b->d;
+    d[9] = b->cap;
+    d[10] = b->sigma_prev;
+    d[11] = b->tau_prev;
+    memcpy(d + 12, b->n, 3 * sizeof(double));
+    i[0] = b->flags, i[1] = b->break_mode, i[2] = b->n_fat_n, i[3] = b->n_fat_s;
+}
+static void bs_unpack(uhpc_bond_state *b, const double *d, const int32_t *i)
+{
+    b->sigma = d[0];
+    memcpy(b->tau, d + 1, 3 * sizeof(double));
+    b->Mt = d[4];
+    memcpy(b->Mb, d + 5, 3 * sizeof(double));
+    b->d = d[8];
+    b->cap = d[9];
+    b->sigma_prev = d[10];
+    b->tau_prev = d[11];
+    memcpy(b->n, d + 12, 3 * sizeof(double));
+    b->flags = i[0], b->break_mode = i[1], b->n_fat_n = i[2], b->n_fat_s = i[3];
+}
+
+#define PL_ND 12
+static void pl_pack(const uhpc_platen *p, double *d, long long *i)
+{
+    double v[PL_ND] = {p->z_bot, p->z_top, p->z_top0, p->v_top, p->speed, p->F_lo,
+                       p->F_hi,  p->k_est, p->tau_c,  p->v_max, p->F_top, p->F_bot};
+    memcpy(d, v, sizeof v);
+    i[0] = p->mode, i[1] = p->steps_ramp, i[2] = p->steps_cycle;
+}
+static void pl_unpack(uhpc_platen *p, const double *d, const long long *i)
+{
+    p->z_bot = d[0], p->z_top = d[1], p->z_top0 = d[2], p->v_top = d[3], p->speed = d[4];
+    p->F_lo = d[5], p->F_hi = d[6], p->k_est = d[7], p->tau_c = d[8], p->v_max = d[9];
+    p->F_top = d[10], p->F_bot = d[11];
+    p->mode = (int)i[0], p->steps_ramp = i[1], p->steps_cycle = i[2];
+}
+
+/* driver scalars by name: X(name) for doubles, Y(name) for long long / int fields */
+#define DRV_D(X)                                                                                   \
+    X(peak_stress)                                                                                 \
+    X(peak_strain) X(c_smax) X(c_smin) X(c_pmax) X(c_pmin) X(c_work) X(c_keee) X(c_imb)            \
+        X(strain_max_first) X(F_lo) X(F_hi) X(ref_strength) X(ref_modulus) X(dt_crit) X(dt_safety)
+#define DRV_I(Y)                                                                                   \
+    Y(protocol)                                                                                    \
+    Y(rolling_interval) Y(peak_row) Y(done) Y(cur_cycle) Y(c_fat0) Y(n_f) Y(failed) Y(steps_cycle) \
+        Y(steps_ramp) Y(output_every) Y(rows_since_ckpt)
+
+int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver *d,
+                          const char *scene_sha, const char *params_json)
+{
+    uhpc_h5_quiet();
+    uhpc_out o;
+    if (uhpc_out_begin(&o, path))
+        return -1;
+    hid_t f = H5Fcreate(o.tmp_path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t g = -1, h = -1;
+    size_t nb = s->nb;
+    double *bd = malloc((BS_ND * nb + 1) * sizeof(double));
+    int32_t *bi = malloc((BS_NI * nb + 1) * sizeof(int32_t));
+    char *names = calloc(d->nsnaps + 1, 64), *files = calloc(d->nsnaps + 1, 4096);
+    double *sd = calloc(4 * d->nsnaps + 1, sizeof(double));
+    long long *si = calloc(2 * d->nsnaps + 1, sizeof(long long));
+    int rc = -1;
+    if (f < 0 || !bd || !bi || !names || !files || !sd || !si) {
+        uhpc_error_set(f < 0 ? UHPC_EIO : UHPC_ENOMEM, "%s: cannot write checkpoint", path);
+        goto done;
+    }
+    for (size_t b = 0; b < nb; b++)
+        bs_pack(&s->bs[b], bd + BS_ND * b, bi + BS_NI * b);
+    double pd[PL_ND];
+    long long pi[3];
+    pl_pack(&s->pl, pd, pi);
+    g = uhpc_h5_group(f, "sim", path);
+    if (g < 0 || uhpc_h5_attr_string(f, "format", "uhpc-checkpoint", path) ||
+        uhpc_h5_attr_int(f, "format_version", 1, path) ||
+        uhpc_h5_attr_string(f, "scene_sha256", scene_sha, path) ||
+        uhpc_h5_attr_string(f, "params_json", params_json, path) ||
+        uhpc_h5_attr_int(g, "np", (long long)s->np, path) ||
+        uhpc_h5_attr_int(g, "nb", (long long)nb, path) ||
+        uhpc_h5_attr_int(g, "nc", (long long)s->nc, path) ||
+        uhpc_h5_attr_int(g, "step", s->step, path) ||
+        uhpc_h5_attr_int(g, "n_rebuilds", s->n_rebuilds, path) ||
+        uhpc_h5_attr_double(g, "dt", s->dt, path) ||
+        uhpc_h5_write(g, "x", H5T_NATIVE_DOUBLE, s->np, 3, s->x, path) ||
+        uhpc_h5_write(g, "v", H5T_NATIVE_DOUBLE, s->np, 3, s->v, path) ||
+        uhpc_h5_write(g, "w", H5T_NATIVE_DOUBLE, s->np, 3, s->w, path) ||
+        uhpc_h5_write(g, "f", H5T_NATIVE_DOUBLE, s->np, 3, s->f, path) ||
+        uhpc_h5_write(g, "t", H5T_NATIVE_DOUBLE, s->np, 3, s->t, path) ||
+        uhpc_h5_write(g, "x_ref", H5T_NATIVE_DOUBLE, s->np, 3, s->x_ref, path) ||
+        uhpc_h5_write(g, "wall_ft", H5T_NATIVE_DOUBLE, s->np, 6, s->wall_ft, path) ||
+        uhpc_h5_write(g, "wall_f", H5T_NATIVE_DOUBLE, s->np, 6, s->wall_f, path) ||
+        uhpc_h5_write(g, "wall_e", H5T_NATIVE_DOUBLE, s->np, 0, s->wall_e, path) ||
+        uhpc_h5_write(g, "bond_state_d", H5T_NATIVE_DOUBLE, nb, BS_ND, bd, path) ||
+        uhpc_h5_write(g, "bond_state_i", H5T_NATIVE_INT32, nb, BS_NI, bi, path) ||
+        uhpc_h5_write(g, "bond_fi", H5T_NATIVE_DOUBLE, nb, 3, s->bond_fi, path) ||
+        uhpc_h5_write(g, "bond_ti", H5T_NATIVE_DOUBLE, nb, 3, s->bond_ti, path) ||
+        uhpc_h5_write(g, "bond_tj", H5T_NATIVE_DOUBLE, nb, 3, s->bond_tj, path) ||
+        uhpc_h5_write(g, "bond_e", H5T_NATIVE_DOUBLE, nb, 0, s->bond_e, path) ||
+        uhpc_h5_write(g, "ci", H5T_NATIVE_INT32, s->nc, 0, s->ci, path) ||
+        uhpc_h5_write(g, "cj", H5T_NATIVE_INT32, s->nc, 0, s->cj, path) ||
+        uhpc_h5_write(g, "c_ft", H5T_NATIVE_DOUBLE, s->nc, 3, s->c_ft, path) ||
+        uhpc_h5_write(g, "c_fi", H5T_NATIVE_DOUBLE, s->nc, 3, s->c_fi, path) ||
+        uhpc_h5_write(g, "c_ti", H5T_NATIVE_DOUBLE, s->nc, 3, s->c_ti, path) ||
+        uhpc_h5_write(g, "c_tj", H5T_NATIVE_DOUBLE, s->nc, 3, s->c_tj, path) ||
+        uhpc_h5_write(g, "c_e", H5T_NATIVE_DOUBLE, s->nc, 0, s->c_e, path) ||
+        uhpc_h5_write(g, "platen_d", H5T_NATIVE_DOUBLE, PL_ND, 0, pd, path) ||
+        uhpc_h5_write(g, "platen_i", H5T_NATIVE_LLONG, 3, 0, pi, path))
+        goto done;
+    h = uhpc_h5_group(f, "driver", path);
+    if (h < 0)
+        goto done;
+#define XD(n)                                                                                      \
+    if (uhpc_h5_attr_double(h, #n, d->n, path))                                                    \
+        goto done;
+#define XI(n)                                                                                      \
+    if (uhpc_h5_attr_int(h, #n, (long long)d->n, path))                                            \
+        goto done;
+    DRV_D(XD)
+    DRV_I(XI)
+#undef XD
+#undef XI
+    for (int k = 0; k < 3; k++) {
+        char nm[32];
+        snprintf(nm, sizeof nm, "c_br0_%d", k);
+        if (uhpc_h5_attr_int(h, nm, d->c_br0[k], path))
+            goto done;
+    }
+    const uhpc_ts *t = &d->ts;
+    const uhpc_cyc *c = &d->cyc;
+    if (uhpc_h5_write(h, "ts_time", H5T_NATIVE_DOUBLE, t->n, 0, t->time, path) ||
+        uhpc_h5_write(h, "ts_strain", H5T_NATIVE_DOUBLE, t->n, 0, t->strain, path) ||
+        uhpc_h5_write(h, "ts_stress", H5T_NATIVE_DOUBLE, t->n, 0, t->stress, path) ||
+        uhpc_h5_write(h, "ts_ft", H5T_NATIVE_DOUBLE, t->n, 0, t->ft, path) ||
+        uhpc_h5_write(h, "ts_fb", H5T_NATIVE_DOUBLE, t->n, 0, t->fb, path) ||
+        uhpc_h5_write(h, "ts_ke", H5T_NATIVE_DOUBLE, t->n, 0, t->ke, path) ||
+        uhpc_h5_write(h, "ts_ee", H5T_NATIVE_DOUBLE, t->n, 0, t->ee, path) ||
+        uhpc_h5_write(h, "ts_cycle", H5T_NATIVE_INT32, t->n, 0, t->cycle, path) ||
+        uhpc_h5_write(h, "ts_br0", H5T_NATIVE_LLONG, t->n, 0, t->br[0], path) ||
+        uhpc_h5_write(h, "ts_br1", H5T_NATIVE_LLONG, t->n, 0, t->br[1], path) ||
+        uhpc_h5_write(h, "ts_br2", H5T_NATIVE_LLONG, t->n, 0, t->br[2], path) ||
+        uhpc_h5_write(h, "ts_fat", H5T_NATIVE_LLONG, t->n, 0, t->fat, path) ||
+        uhpc_h5_write(h, "cy_cycle", H5T_NATIVE_INT32, c->n, 0, c->cycle, path) ||
+        uhpc_h5_write(h, "cy_smax", H5T_NATIVE_DOUBLE, c->n, 0, c->smax, path) ||
+        uhpc_h5_write(h, "cy_smin", H5T_NATIVE_DOUBLE, c->n, 0, c->smin, path) ||
+        uhpc_h5_write(h, "cy_pmax", H5T_NATIVE_DOUBLE, c->n, 0, c->pmax, path) ||
+        uhpc_h5_write(h, "cy_pmin", H5T_NATIVE_DOUBLE, c->n, 0, c->pmin, path) ||
+        uhpc_h5_write(h, "cy_stiff", H5T_NATIVE_DOUBLE, c->n, 0, c->stiff, path) ||
+        uhpc_h5_write(h, "cy_diss", H5T_NATIVE_DOUBLE, c->n, 0, c->diss, path) ||
+        uhpc_h5_write(h, "cy_keee", H5T_NATIVE_DOUBLE, c->n, 0, c->keee, path) ||
+        uhpc_h5_write(h, "cy_imb", H5T_NATIVE_DOUBLE, c->n, 0, c->imb, path) ||
+        uhpc_h5_write(h, "cy_fat", H5T_NATIVE_LLONG, c->n, 0, c->fat, path) ||
+        uhpc_h5_write(h, "cy_br0", H5T_NATIVE_LLONG, c->n, 0, c->br[0], path) ||
+        uhpc_h5_write(h, "cy_br1", H5T_NATIVE_LLONG, c->n, 0, c->br[1], path) ||
+        uhpc_h5_write(h, "cy_br2", H5T_NATIVE_LLONG, c->n, 0, c->br[2], path))
+        goto done;
+    for (size_t k = 0; k < d->nsnaps; k++) {
+        memcpy(names + 64 * k, d->snaps[k].name, 64);
+        memcpy(files + 4096 * k, d->snaps[k].file, 4096);
+        sd[4 * k] = d->snaps[k].time, sd[4 * k + 1] = d->snaps[k].stress;
+        sd[4 * k + 2] = d->snaps[k].strain;
+        si[2 * k] = d->snaps[k].cycle, si[2 * k + 1] = d->snaps[k].kind;
+    }
+    if (uhpc_h5_attr_int(h, "nsnaps", (long long)d->nsnaps, path) ||
+        uhpc_h5_write(h, "snap_names", H5T_NATIVE_CHAR, d->nsnaps, 64, names, path) ||
+        uhpc_h5_write(h, "snap_files", H5T_NATIVE_CHAR, d->nsnaps, 4096, files, path) ||
+        uhpc_h5_write(h, "snap_d", H5T_NATIVE_DOUBLE, d->nsnaps, 4, sd, path) ||
+        uhpc_h5_write(h, "snap_i", H5T_NATIVE_LLONG, d->nsnaps, 2, si, path))
+        goto done;
+    rc = 0;
+done:
+    if (h >= 0)
+        H5Gclose(h);
+    if (g >= 0)
+        H5Gclose(g);
+    if (f >= 0)
+        H5Fclose(f);
+    free(bd), free(bi), free(names), free(files), free(sd), free(si);
+    if (rc == 0)
+        rc = uhpc_out_commit(&o);
+    else
+        uhpc_out_abort(&o);
+    return rc;
+}
+
+static int read_str_attr_alloc(hid_t loc, const char *name, char **out, const char *file)
+{
+    hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
+    if (a < 0)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: missing attribute %s", file, name);
+    hid_t ty = H5Aget_type(a);
+    size_t n = H5Tget_size(ty);
+    H5Tclose(ty);
+    H5Aclose(a);
+    *out = calloc(n + 2, 1);
+    if (!*out)
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory");
+    return uhpc_h5_get_attr_string(loc, name, *out, n + 2, file);
+}
+
+int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char scene_sha[65],
+                         char **params_json)
+{
+    uhpc_h5_quiet();
+    *params_json = NULL;
+    if (!uhpc_file_exists(path))
+        return uhpc_error_set(UHPC_ENOTFOUND, "%s: no such checkpoint", path);
+    if (H5Fis_hdf5(path) <= 0)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: not an HDF5 file", path);
+    hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT), g = -1, h = -1;
+    double *bd = NULL;
+    int32_t *bi = NULL;
+    char *names = NULL, *files = NULL;
+    double *sd = NULL;
+    long long *si = NULL;
+    int rc = -1;
+    char fmt[64] = "";
+    long long np, nb, nc, ns;
+    if (f < 0) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: cannot open", path);
+        goto done;
+    }
+    if (uhpc_h5_get_attr_string(f, "format", fmt, sizeof fmt, path))
+        goto done;
+    if (strcmp(fmt, "uhpc-checkpoint")) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: format \"%s\", expected uhpc-checkpoint", path, fmt);
+        goto done;
+    }
+    if (uhpc_h5_get_attr_string(f, "scene_sha256", scene_sha, 65, path) ||
+        read_str_attr_alloc(f, "params_json", params_json, path))
+        goto done;
+    g = H5Gopen2(f, "sim", H5P_DEFAULT);
+    h = H5Gopen2(f, "driver", H5P_DEFAULT);
+    if (g < 0 || h < 0) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: missing /sim or /driver", path);
+        goto done;
+    }
+    if (uhpc_h5_get_attr_int(g, "np", &np, path) || uhpc_h5_get_attr_int(g, "nb", &nb, path) ||
+        uhpc_h5_get_attr_int(g, "nc", &nc, path))
+        goto done;
+    if ((size_t)np != s->np || (size_t)nb != s->nb) {
+        uhpc_error_set(UHPC_EFORMAT,
+                       "%s: checkpoint has %lld particles and %lld bonds, the scene %zu and %zu",
+                       path, np, nb, s->np, s->nb);
+        goto done;
+    }
+    /* contact list of the checkpoint replaces the one built at init */
+    size_t cap = (size_t)nc + 16;
+    free(s->ci), free(s->cj), free(s->c_ft), free(s->c_fi), free(s->c_ti), free(s->c_tj);
+    free(s->c_e);
+    s->ci = calloc(cap, sizeof(int32_t)), s->cj = calloc(cap, sizeof(int32_t));
+    s->c_ft = calloc(3 * cap, sizeof(double)), s->c_fi = calloc(3 * cap, sizeof(double));
+    s->c_ti = calloc(3 * cap, sizeof(double)), s->c_tj = calloc(3 * cap, sizeof(double));
+    s->c_e = calloc(cap, sizeof(double));
+    s->nc = (size_t)nc;
+    s->nc_cap = cap;
+    bd = malloc((BS_ND * nb + 1) * sizeof(double));
+    bi = malloc((BS_NI * nb + 1) * sizeof(int32_t));
+    if (!s->ci || !s->cj || !s->c_ft || !s->c_fi || !s->c_ti || !s->c_tj || !s->c_e || !bd || !bi) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory reading %s", path);
+        goto done;
+    }
+    double pd[PL_ND];
+    long long pi[3];
+    if (uhpc_h5_get_attr_int(g, "step", &s->step, path) ||
+        uhpc_h5_get_attr_int(g, "n_rebuilds", &s->n_rebuilds, path) ||
+        uhpc_h5_get_attr_double(g, "dt", &s->dt, path) ||
+        uhpc_h5_read(g, "x", H5T_NATIVE_DOUBLE, np, 3, s->x, path) ||
+        uhpc_h5_read(g, "v", H5T_NATIVE_DOUBLE, np, 3, s->v, path) ||
+        uhpc_h5_read(g, "w", H5T_NATIVE_DOUBLE, np, 3, s->w, path) ||
+        uhpc_h5_read(g, "f", H5T_NATIVE_DOUBLE, np, 3, s->f, path) ||
+        uhpc_h5_read(g, "t", H5T_NATIVE_DOUBLE, np, 3, s->t, path) ||
+        uhpc_h5_read(g, "x_ref", H5T_NATIVE_DOUBLE, np, 3, s->x_ref, path) ||
+        uhpc_h5_read(g, "wall_ft", H5T_NATIVE_DOUBLE, np, 6, s->wall_ft, path) ||
+        uhpc_h5_read(g, "wall_f", H5T_NATIVE_DOUBLE, np, 6, s->wall_f, path) ||
+        uhpc_h5_read(g, "wall_e", H5T_NATIVE_DOUBLE, np, 0, s->wall_e, path) ||
+        uhpc_h5_read(g, "bond_state_d", H5T_NATIVE_DOUBLE, nb, BS_ND, bd, path) ||
+        uhpc_h5_read(g, "bond_state_i", H5T_NATIVE_INT32, nb, BS_NI, bi, path) ||
+        uhpc_h5_read(g, "bond_fi", H5T_NATIVE_DOUBLE, nb, 3, s->bond_fi, path) ||
+        uhpc_h5_read(g, "bond_ti", H5T_NATIVE_DOUBLE, nb, 3, s->bond_ti, path) ||
+        uhpc_h5_read(g, "bond_tj", H5T_NATIVE_DOUBLE, nb, 3, s->bond_tj, path) ||
+        uhpc_h5_read(g, "bond_e", H5T_NATIVE_DOUBLE, nb, 0, s->bond_e, path) ||
+        uhpc_h5_read(g, "ci", H5T_NATIVE_INT32, nc, 0, s->ci, path) ||
+        uhpc_h5_read(g, "cj", H5T_NATIVE_INT32, nc, 0, s->cj, path) ||
+        uhpc_h5_read(g, "c_ft", H5T_NATIVE_DOUBLE, nc, 3, s->c_ft, path) ||
+        uhpc_h5_read(g, "c_fi", H5T_NATIVE_DOUBLE, nc, 3, s->c_fi, path) ||
+        uhpc_h5_read(g, "c_ti", H5T_NATIVE_DOUBLE, nc, 3, s->c_ti, path) ||
+        uhpc_h5_read(g, "c_tj", H5T_NATIVE_DOUBLE, nc, 3, s->c_tj, path) ||
+        uhpc_h5_read(g, "c_e", H5T_NATIVE_DOUBLE, nc, 0, s->c_e, path) ||
+        uhpc_h5_read(g, "platen_d", H5T_NATIVE_DOUBLE, PL_ND, 0, pd, path) ||
+        uhpc_h5_read(g, "platen_i", H5T_NATIVE_LLONG, 3, 0, pi, path))
+        goto done;
+    for (long long b = 0; b < nb; b++)
+        bs_unpack(&s->bs[b], bd + BS_ND * b, bi + BS_NI * b);
+    pl_unpack(&s->pl, pd, pi);
+    for (long long c = 0; c < nc; c++)
+        if (s->ci[c] < 0 || s->cj[c] < 0 || s->ci[c] >= np || s->cj[c] >= np) {
+            uhpc_error_set(UHPC_EFORMAT, "%s: contact %lld has bad particle indices", path, c);
+            goto done;
+        }
+    {
+        /* rebuild the contact incidence from the loaded list (same code path as a rebuild) */
+        if (uhpc_sim_contact_csr(s))
+            goto done;
+    }
+    memset(d, 0, sizeof *d);
+    long long iv;
+    double dv;
+#define XD(n)                                                                                      \
+    if (uhpc_h5_get_attr_double(h, #n, &dv, path))                                                 \
+        goto done;                                                                                 \
+    d->n = dv;
+#define XI(n)                                                                                      \
+    if (uhpc_h5_get_attr_int(h, #n, &iv, path))                                                    \
+        goto done;                                                                                 \
+    d->n = iv;
+    DRV_D(XD)
+    DRV_I(XI)
+#undef XD
+#undef XI
+    for (int k = 0; k < 3; k++) {
+        char nm[32];
+        snprintf(nm, sizeof nm, "c_br0_%d", k);
+        if (uhpc_h5_get_attr_int(h, nm, &d->c_br0[k], path))
+            goto done;
+    }
+    long long nt = uhpc_h5_rows(h, "ts_time", path), ncy = uhpc_h5_rows(h, "cy_cycle", path);
+    if (nt < 0 || ncy < 0 || ts_reserve(&d->ts, (size_t)nt + 1) ||
+        cyc_reserve(&d->cyc, (size_t)ncy + 1))
+        goto done;
+    d->ts.n = (size_t)nt;
+    d->cyc.n = (size_t)ncy;
+    uhpc_ts *t = &d->ts;
+    uhpc_cyc *c = &d->cyc;
+    if (uhpc_h5_read(h, "ts_time", H5T_NATIVE_DOUBLE, nt, 0, t->time, path) ||
+        uhpc_h5_read(h, "ts_strain", H5T_NATIVE_DOUBLE, nt, 0, t->strain, path) ||
+        uhpc_h5_read(h, "ts_stress", H5T_NATIVE_DOUBLE, nt, 0, t->stress, path) ||
+        uhpc_h5_read(h, "ts_ft", H5T_NATIVE_DOUBLE, nt, 0, t->ft, path) ||
+        uhpc_h5_read(h, "ts_fb", H5T_NATIVE_DOUBLE, nt, 0, t->fb, path) ||
+        uhpc_h5_read(h, "ts_ke", H5T_NATIVE_DOUBLE, nt, 0, t->ke, path) ||
+        uhpc_h5_read(h, "ts_ee", H5T_NATIVE_DOUBLE, nt, 0, t->ee, path) ||
+        uhpc_h5_read(h, "ts_cycle", H5T_NATIVE_INT32, nt, 0, t->cycle, path) ||
+        uhpc_h5_read(h, "ts_br0", H5T_NATIVE_LLONG, nt, 0, t->br[0], path) ||
+        uhpc_h5_read(h, "ts_br1", H5T_NATIVE_LLONG, nt, 0, t->br[1], path) ||
+        uhpc_h5_read(h, "ts_br2", H5T_NATIVE_LLONG, nt, 0, t->br[2], path) ||
+        uhpc_h5_read(h, "ts_fat", H5T_NATIVE_LLONG, nt, 0, t->fat, path) ||
+        uhpc_h5_read(h, "cy_cycle", H5T_NATIVE_INT32, ncy, 0, c->cycle, path) ||
+        uhpc_h5_read(h, "cy_smax", H5T_NATIVE_DOUBLE, ncy, 0, c->smax, path) ||
+        uhpc_h5_read(h, "cy_smin", H5T_NATIVE_DOUBLE, ncy, 0, c->smin, path) ||
+        uhpc_h5_read(h, "cy_pmax", H5T_NATIVE_DOUBLE, ncy, 0, c->pmax, path) ||
+        uhpc_h5_read(h, "cy_pmin", H5T_NATIVE_DOUBLE, ncy, 0, c->pmin, path) ||
+        uhpc_h5_read(h, "cy_stiff", H5T_NATIVE_DOUBLE, ncy, 0, c->stiff, path) ||
+        uhpc_h5_read(h, "cy_diss", H5T_NATIVE_DOUBLE, ncy, 0, c->diss, path) ||
+        uhpc_h5_read(h, "cy_keee", H5T_NATIVE_DOUBLE, ncy, 0, c->keee, path) ||
+        uhpc_h5_read(h, "cy_imb", H5T_NATIVE_DOUBLE, ncy, 0, c->imb, path) ||
+        uhpc_h5_read(h, "cy_fat", H5T_NATIVE_LLONG, ncy, 0, c->fat, path) ||
+        uhpc_h5_read(h, "cy_br0", H5T_NATIVE_LLONG, ncy, 0, c->br[0], path) ||
+        uhpc_h5_read(h, "cy_br1", H5T_NATIVE_LLONG, ncy, 0, c->br[1], path) ||
+        uhpc_h5_read(h, "cy_br2", H5T_NATIVE_LLONG, ncy, 0, c->br[2], path))
+        goto done;
+    if (uhpc_h5_get_attr_int(h, "nsnaps", &ns, path))
+        goto done;
+    d->snapcap = (size_t)ns + 8;
+    d->snaps = calloc(d->snapcap, sizeof(uhpc_snapinfo));
+    names = calloc(ns + 1, 64), files = calloc(ns + 1, 4096);
+    sd = calloc(4 * ns + 1, sizeof(double)), si = calloc(2 * ns + 1, sizeof(long long));
+    if (!d->snaps || !names || !files || !sd || !si) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory reading %s", path);
+        goto done;
+    }
+    if (uhpc_h5_read(h, "snap_names", H5T_NATIVE_CHAR, ns, 64, names, path) ||
+        uhpc_h5_read(h, "snap_files", H5T_NATIVE_CHAR, ns, 4096, files, path) ||
+        uhpc_h5_read(h, "snap_d", H5T_NATIVE_DOUBLE, ns, 4, sd, path) ||
+        uhpc_h5_read(h, "snap_i", H5T_NATIVE_LLONG, ns, 2, si, path))
+        goto done;
+    d->nsnaps = (size_t)ns;
+    for (long long k = 0; k < ns; k++) {
+        memcpy(d->snaps[k].name, names + 64 * k, 63);
+        memcpy(d->snaps[k].file, files + 4096 * k, 4095);
+        d->snaps[k].time = sd[4 * k], d->snaps[k].stress = sd[4 * k + 1];
+        d->snaps[k].strain = sd[4 * k + 2];
+        d->snaps[k].cycle = si[2 * k], d->snaps[k].kind = (int)si[2 * k + 1];
+        if (!uhpc_file_exists(d->snaps[k].file)) {
+            uhpc_error_set(UHPC_ENOTFOUND,
+                           "%s: snapshot file %s referenced by the checkpoint is "
+                           "missing",
+                           path, d->snaps[k].file);
+            goto done;
+        }
+    }
+    rc = 0;
+done:
+    if (h >= 0)
+        H5Gclose(h);
+    if (g >= 0)
+        H5Gclose(g);
+    if (f >= 0)
+        H5Fclose(f);
+    free(bd), free(bi), free(names), free(files), free(sd), free(si);
+    return rc;
+}
+
+/* ---------------- results ---------------- */
+
+static int write_xdmf(const char *out_path, const char *name, size_t np)
+{
+    char xmf[8300], base_dir[4096];
+    snprintf(base_dir, sizeof base_dir, "%s", out_path);
+    char *dot = strrchr(base_dir, '.');
+    char *slash = strrchr(base_dir, '/');
+    if (dot && (!slash || dot > slash))
+        *dot = 0;
+    snprintf(xmf, sizeof xmf, "%s_%s.xmf", base_dir, name);
+    const char *h5 = strrchr(out_path, '/');
+    h5 = h5 ? h5 + 1 : out_path;
+    char buf[8192];
+    int n = snprintf(
+        buf, sizeof buf,
+        "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n  <Grid Name=\"%s\" "
+        "GridType=\"Uniform\">\n   <Topology TopologyType=\"Polyvertex\" "
+        "NumberOfElements=\"%zu\"/>\n   <Geometry GeometryType=\"XYZ\">\n    <DataItem "
+        "Dimensions=\"%zu 3\" NumberType=\"Float\" Precision=\"8\" "
+        "Format=\"HDF\">%s:/snapshots/%s/position</DataItem>\n   </Geometry>\n"
+        "   <Attribute Name=\"stress_zz\" AttributeType=\"Scalar\" Center=\"Node\">\n"
+        "    <DataItem ItemType=\"HyperSlab\" Dimensions=\"%zu 1\" Type=\"HyperSlab\">\n"
+        "     <DataItem Dimensions=\"3 2\" Format=\"XML\">0 8 1 1 %zu 1</DataItem>\n"
+        "     <DataItem Dimensions=\"%zu 9\" NumberType=\"Float\" Precision=\"8\" "
+        "Format=\"HDF\">%s:/snapshots/%s/stress_tensor</DataItem>\n    </DataItem>\n"
+        "   </Attribute>\n   <Attribute Name=\"phase\" AttributeType=\"Scalar\" "
+        "Center=\"Node\">\n    <DataItem Dimensions=\"%zu\" NumberType=\"UChar\" Precision=\"1\" "
+        "Format=\"HDF\">%s:/snapshots/%s/phase</DataItem>\n   </Attribute>\n  </Grid>\n "
+        "</Domain>\n</Xdmf>\n",
+        name, np, np, h5, name, np, np, np, h5, name, np, h5, name);
+    return uhpc_write_file_atomic(xmf, buf, (size_t)n);
+}
+
+int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_driver *d,
+                       const uhpc_run_summary *sum, const uhpc_scene *sc)
+{
+    const char *path = c->out_path;
+    uhpc_h5_quiet();
+    uhpc_out o;
+    if (uhpc_out_begin(&o, path))
+        return -1;
+    hid_t f = H5Fcreate(o.tmp_path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t g = -1;
+    int rc = -1;
+    (void)s;
+    if (f < 0) {
+        uhpc_error_set(UHPC_EIO, "%s: cannot create results file", path);
+        goto done;
+    }
+    const int fat = d->protocol == UHPC_PROTOCOL_FATIGUE;
+    if (uhpc_h5_attr_string(f, "format", "uhpc-results", path) ||
+        uhpc_h5_attr_int(f, "format_version", 1, path) ||
+        uhpc_h5_attr_string(f, "protocol", fat ? "fatigue" : "static", path) ||
+        uhpc_h5_attr_string(f, "scene", c->scene_path, path) ||
+        uhpc_h5_attr_string(f, "scene_sha256", c->scene_sha, path) ||
+        uhpc_h5_attr_string(f, "uhpc_version", uhpc_version(), path) ||
+        uhpc_h5_attr_string(f, "command_line", c->command_line ? c->command_line : "", path) ||
+        uhpc_h5_attr_string(f, "device", c->device, path) ||
+        uhpc_h5_attr_double(f, "dt_s", sum->dt, path) ||
+        uhpc_h5_attr_double(f, "dt_critical_s", sum->dt_critical, path) ||
+        uhpc_h5_attr_double(f, "dt_safety", sum->dt_safety, path))
+        goto done;
+    const uhpc_ts *t = &d->ts;
+    g = uhpc_h5_group(f, "timeseries", path);
+    if (g < 0 || uhpc_h5_write(g, "time_s", H5T_NATIVE_DOUBLE, t->n, 0, t->time, path) ||
+        uhpc_h5_write(g, "strain", H5T_NATIVE_DOUBLE, t->n, 0, t->strain, path) ||
+        uhpc_h5_write(g, "stress_pa", H5T_NATIVE_DOUBLE, t->n, 0, t->stress, path) ||
+        uhpc_h5_write(g, "force_top_n", H5T_NATIVE_DOUBLE, t->n, 0, t->ft, path) ||
+        uhpc_h5_write(g, "force_bottom_n", H5T_NATIVE_DOUBLE, t->n, 0, t->fb, path) ||
+        uhpc_h5_write(g, "kinetic_energy_j", H5T_NATIVE_DOUBLE, t->n, 0, t->ke, path) ||
+        uhpc_h5_write(g, "elastic_energy_j", H5T_NATIVE_DOUBLE, t->n, 0, t->ee, path) ||
+        uhpc_h5_write(g, "cycle", H5T_NATIVE_INT32, t->n, 0, t->cycle, path) ||
+        uhpc_h5_write(g, "broken_binder", H5T_NATIVE_INT64, t->n, 0, t->br[0], path) ||
+        uhpc_h5_write(g, "broken_itz", H5T_NATIVE_INT64, t->n, 0, t->br[1], path) ||
+        uhpc_h5_write(g, "broken_aggregate", H5T_NATIVE_INT64, t->n, 0, t->br[2], path) ||
+        uhpc_h5_write(g, "fatigue_events", H5T_NATIVE_INT64, t->n, 0, t->fat, path))
+        goto done;
+    H5Gclose(g);
+    g = -1;
+    if (fat) {
+        const uhpc_cyc *y = &d->cyc;
+        g = uhpc_h5_group(f, "cycles", path);
+        if (g < 0 || uhpc_h5_write(g, "cycle", H5T_NATIVE_INT32, y->n, 0, y->cycle, path) ||
+            uhpc_h5_write(g, "strain_max", H5T_NATIVE_DOUBLE, y->n, 0, y->smax, path) ||
+            uhpc_h5_write(g, "strain_min", H5T_NATIVE_DOUBLE, y->n, 0, y->smin, path) ||
+            uhpc_h5_write(g, "stress_max_pa", H5T_NATIVE_DOUBLE, y->n, 0, y->pmax, path) ||
+            uhpc_h5_write(g, "stress_min_pa", H5T_NATIVE_DOUBLE, y->n, 0, y->pmin, path) ||
+            uhpc_h5_write(g, "secant_stiffness_pa", H5T_NATIVE_DOUBLE, y->n, 0, y->stiff, path) ||
+            uhpc_h5_write(g, "dissipated_energy_j", H5T_NATIVE_DOUBLE, y->n, 0, y->diss, path) ||
+            uhpc_h5_write(g, "fatigue_events", H5T_NATIVE_INT64, y->n, 0, y->fat, path) ||
+            uhpc_h5_write(g, "broken_binder", H5T_NATIVE_INT64, y->n, 0, y->br[0], path) ||
+            uhpc_h5_write(g, "broken_itz", H5T_NATIVE_INT64, y->n, 0, y->br[1], path) ||
+            uhpc_h5_write(g, "broken_aggregate", H5T_NATIVE_INT64, y->n, 0, y->br[2], path) ||
+            uhpc_h5_write(g, "ke_over_elastic_max", H5T_NATIVE_DOUBLE, y->n, 0, y->keee, path) ||
+            uhpc_h5_write(g, "force_imbalance_max", H5T_NATIVE_DOUBLE, y->n, 0, y->imb, path))
+            goto done;
+        H5Gclose(g);
+        g = -1;
+    }
+    g = uhpc_h5_group(f, "snapshots", path);
+    if (g < 0)
+        goto done;
+    for (size_t k = 0; k < d->nsnaps; k++) {
+        const uhpc_snapinfo *si = &d->snaps[k];
+        hid_t sf = H5Fopen(si->file, H5F_ACC_RDONLY, H5P_DEFAULT);
+        if (sf < 0) {
+            uhpc_error_set(UHPC_EIO, "%s: cannot open scratch snapshot", si->file);
+            goto done;
+        }
+        herr_t e = H5Ocopy(sf, "snap", g, si->name, H5P_DEFAULT, H5P_DEFAULT);
+        H5Fclose(sf);
+        if (e < 0) {
+            uhpc_error_set(UHPC_EIO, "%s: cannot copy snapshot %s", path, si->name);
+            goto done;
+        }
+        if (fat && d->n_f > 0) {
+            hid_t sg = H5Gopen2(g, si->name, H5P_DEFAULT);
+            hid_t a = H5Aopen(sg, "n_over_nf", H5P_DEFAULT);
+            double v = (double)si->cycle / (double)d->n_f;
+            H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
+            H5Aclose(a);
+            H5Gclose(sg);
+        }
+    }
+    H5Gclose(g);
+    g = uhpc_h5_group(f, "summary", path);
+    size_t nbt[3] = {0, 0, 0};
+    for (size_t b = 0; b < sc->nb; b++)
+        nbt[sc->btype[b]]++;
+    if (g < 0 || uhpc_h5_attr_int(g, "n_particles", (long long)sc->np, path) ||
+        uhpc_h5_attr_int(g, "n_bonds_binder", (long long)nbt[0], path) ||
+        uhpc_h5_attr_int(g, "n_bonds_itz", (long long)nbt[1], path) ||
+        uhpc_h5_attr_int(g, "n_bonds_aggregate", (long long)nbt[2], path))
+        goto done;
+    if (!fat) {
+        if (uhpc_h5_attr_double(g, "youngs_modulus_pa", sum->youngs_modulus_pa, path) ||
+            uhpc_h5_attr_double(g, "tangent_modulus_pa", sum->tangent_modulus_pa, path) ||
+            uhpc_h5_attr_double(g, "strength_pa", sum->strength_pa, path) ||
+            uhpc_h5_attr_double(g, "breakage_strain", sum->breakage_strain, path))
+            goto done;
+    } else {
+        if (uhpc_h5_attr_int(g, "cycles_to_failure", sum->cycles_to_failure, path) ||
+            uhpc_h5_attr_int(g, "failed", sum->failed, path) ||
+            uhpc_h5_attr_double(g, "s_upper", sum->s_upper, path) ||
+            uhpc_h5_attr_double(g, "s_lower", sum->s_lower, path) ||
+            uhpc_h5_attr_double(g, "reference_strength_pa", sum->reference_strength_pa, path) ||
+            uhpc_h5_attr_double(g, "cycle_period_s", sum->cycle_period_s, path) ||
+            uhpc_h5_attr_int(g, "max_cycles", c->p->max_cycles, path))
+            goto done;
+    }
+    rc = 0;
+done:
+    if (g >= 0)
+        H5Gclose(g);
+    if (f >= 0)
+        H5Fclose(f);
+    if (rc == 0)
+        rc = uhpc_out_commit(&o);
+    else
+        uhpc_out_abort(&o);
+    for (size_t k = 0; rc == 0 && k < d->nsnaps; k++)
+        rc = write_xdmf(path, d->snaps[k].name, sc->np);
+    return rc;
+}

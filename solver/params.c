@@ -1,0 +1,333 @@
+/* The run parameter file (JSON, checked by field tables of include/uhpc/config.h). Keys are
+ * listed in docs/run.md. Material overrides go into the scene copy before the state is built;
+ * every material is then checked by its law (solver/bond_registry.c). */
+#include "bond_registry.h"
+#include "solver_internal.h"
+#include "uhpc/config.h"
+#include "uhpc/core.h"
+
+#include <math.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <string.h>
+
+void uhpc_params_defaults(uhpc_params *p, int protocol)
+{
+    memset(p, 0, sizeof *p);
+    p->dt = 0;
+    p->dt_safety = 0.25;
+    p->damping = 0;
+    p->skin_ratio = 0.1;
+    p->break_at_zero_cap = 1;
+    p->st_speed = 0.1;
+    p->st_stop_fraction = 0.8;
+    p->st_max_strain = 0.05;
+    p->s_upper = 0.80;
+    p->s_lower = 0.05;
+    p->cycle_period = 2e-5;
+    p->max_cycles = 300;
+    p->ctrl_tau = 0.02;
+    p->v_max = 1.0;
+    p->fail_force_fraction = 0.95;
+    p->fail_strain_factor = 3.0;
+    p->fail_strain = 0.05;
+    p->output_every = 0;
+    p->snap_fractions = 1;
+    p->max_rolling = 40;
+    p->checkpoint_every = protocol == UHPC_PROTOCOL_FATIGUE ? 10 : 0;
+    p->checkpoint_minutes = 30;
+}
+
+#define D(key, lo, hi, open, field, unit, help)                                                    \
+    {                                                                                              \
+        key, UHPC_CFG_DOUBLE, 0, lo, hi, open, offsetof(uhpc_params, field), unit, help            \
+    }
+#define I(key, lo, hi, field, help)                                                                \
+    {                                                                                              \
+        key, UHPC_CFG_INT, 0, lo, hi, 0, offsetof(uhpc_params, field), "", help                    \
+    }
+#define B(key, field, help)                                                                        \
+    {                                                                                              \
+        key, UHPC_CFG_BOOL, 0, 0, 1, 0, offsetof(uhpc_params, field), "", help                     \
+    }
+
+static const uhpc_cfg_field root_fields[] = {
+    D("dt", 0, 1, 0, dt, "s", "time step; 0 = dt_safety * critical step"),
+    D("dt_safety", 0, 1, 1, dt_safety, "", "fraction of the critical step"),
+    D("damping", 0, 0.99, 0, damping, "", "local non-viscous damping coefficient"),
+    D("skin", 0, 2, 1, skin_ratio, "", "Verlet skin / mean particle diameter"),
+    I("threads", 0, 1024, threads, "OpenMP threads (0 = default)"),
+    B("break_at_zero_cap", break_at_zero_cap, "softened-out bonds break"),
+    {"particle", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "per-phase particle materials"},
+    {"bond", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "per-type bond materials"},
+    {"static", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "static protocol"},
+    {"fatigue", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "fatigue protocol"},
+    {"output", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "output settings"},
+};
+static const uhpc_cfg_field static_fields[] = {
+    D("platen_speed", 0, 1e3, 1, st_speed, "m/s", "top platen speed"),
+    D("stop_fraction", 0, 1, 1, st_stop_fraction, "", "stop below this fraction of the peak"),
+    D("max_strain", 0, 1, 1, st_max_strain, "", "strain limit"),
+    D("max_steps", 0, 1e15, 0, st_max_steps, "", "step limit (0 = none)"),
+};
+static const uhpc_cfg_field fatigue_fields[] = {
+    D("s_upper", 0, 1.5, 1, s_upper, "", "upper load / reference strength"),
+    D("s_lower", 0, 1.5, 0, s_lower, "", "lower load / reference strength"),
+    D("reference_strength_pa", 0, 1e12, 1, ref_strength, "Pa", "static strength"),
+    {"reference_results", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, ref_results), "",
+     "static results.h5"},
+    D("cycle_period_s", 0, 1e3, 1, cycle_period, "s", "simulated cycle duration"),
+    I("max_cycles", 1, 1e9, max_cycles, "cycle limit (runout)"),
+    D("controller_tau", 0, 1, 1, ctrl_tau, "", "controller time constant / period"),
+    D("stiffness_estimate_pa", 0, 1e13, 0, stiffness_est, "Pa", "specimen modulus estimate"),
+    D("platen_speed_max", 0, 1e4, 1, v_max, "m/s", "platen speed limit"),
+    D("fail_force_fraction", 0, 1, 1, fail_force_fraction, "", "peak force criterion"),
+    D("fail_strain_factor", 1, 1e6, 1, fail_strain_factor, "", "strain runaway criterion"),
+    D("fail_strain", 0, 1, 1, fail_strain, "", "absolute strain limit"),
+};
+static const uhpc_cfg_field output_fields[] = {
+    I("output_every", 0, 1e9, output_every, "steps per timeseries row"),
+    {"snapshot_cycles", UHPC_CFG_ARRAY, 0, 0, 0, 0, 0, "", "cycles to snapshot"},
+    B("snapshot_fractions", snap_fractions, "N = 1 and N/N_f = 0.3, 0.6, 0.9"),
+    I("max_rolling_snapshots", 4, 100000, max_rolling, "rolling snapshots kept"),
+    I("checkpoint_every", 0, 1e9, checkpoint_every, "cycles (fatigue) or rows (static)"),
+    D("checkpoint_minutes", 0, 1e6, 0, checkpoint_minutes, "min", "wall-clock interval"),
+    B("keep_checkpoint", keep_checkpoint, "keep the checkpoint after success"),
+    {"checkpoint_path", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, checkpoint_path), "",
+     "checkpoint file"},
+};
+#undef D
+#undef I
+#undef B
+
+/* material override mirrors (the cfg string type needs UHPC_CFG_STRLEN bytes) */
+typedef struct {
+    double E, nu, density, kn, ks, mu_sl;
+} pmat_m;
+typedef struct {
+    char law[UHPC_CFG_STRLEN];
+    double E_b, nu_b, sigma_max, tau_max, sigma_yield, alpha, ratio_sigma_fat, ratio_tau_fat,
+        delta_n, delta_s;
+} bmat_m;
+
+#define PD(k)                                                                                      \
+    {                                                                                              \
+#k, UHPC_CFG_DOUBLE, 0, -INFINITY, INFINITY, 0, offsetof(pmat_m, k), "", ""                \
+    }
+static const uhpc_cfg_field pmat_fields[] = {PD(E), PD(nu), PD(density), PD(kn), PD(ks), PD(mu_sl)};
+#undef PD
+#define BD(k)                                                                                      \
+    {                                                                                              \
+#k, UHPC_CFG_DOUBLE, 0, -INFINITY, INFINITY, 0, offsetof(bmat_m, k), "", ""                \
+    }
+static const uhpc_cfg_field bmat_fields[] = {
+    {"law", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(bmat_m, law), "", "bond law name"},
+    BD(E_b),
+    BD(nu_b),
+    BD(sigma_max),
+    BD(tau_max),
+    BD(sigma_yield),
+    BD(alpha),
+    BD(ratio_sigma_fat),
+    BD(ratio_tau_fat),
+    BD(delta_n),
+    BD(delta_s)};
+#undef BD
+#define NF(t) (sizeof t / sizeof t[0])
+
+static int particle_check(const uhpc_particle_material *m, const char *file, const char *where)
+{
+    const char *key = NULL, *why = NULL;
+    double v = 0;
+    if (!(m->E > 0) || isinf(m->E))
+        key = "E", v = m->E, why = "must be a finite Young's modulus > 0";
+    else if (!(m->nu > -1 && m->nu < 0.5))
+        key = "nu", v = m->nu, why = "must be in (-1, 0.5)";
+    else if (!(m->density > 0) || isinf(m->density))
+        key = "density", v = m->density, why = "must be finite and > 0";
+    else if (!(m->kn >= 0) || isinf(m->kn))
+        key = "kn", v = m->kn, why = "must be a finite stiffness >= 0 (negative stiffness)";
+    else if (!(m->ks >= 0) || isinf(m->ks))
+        key = "ks", v = m->ks, why = "must be a finite stiffness >= 0 (negative stiffness)";
+    else if (!(m->mu_sl >= 0) || isinf(m->mu_sl))
+        key = "mu_sl", v = m->mu_sl, why = "must be finite and >= 0";
+    if (key)
+        return uhpc_error_set(UHPC_ERANGE, "%s: particle material: key \"%s.%s\" = %g %s", file,
+                              where, key, v, why);
+    return 0;
+}
+
+int uhpc_materials_check(const uhpc_scene *sc, const char *file)
+{
+    char where[64];
+    for (int k = 0; k < UHPC_NPHASES; k++) {
+        snprintf(where, sizeof where, "particle.%s", uhpc_phase_names[k]);
+        if (particle_check(&sc->pmat[k], file, where))
+            return -1;
+    }
+    for (int k = 0; k < UHPC_NBONDTYPES; k++) {
+        snprintf(where, sizeof where, "bond.%s", uhpc_bond_type_names[k]);
+        if (uhpc_bond_material_check(&sc->bmat[k], file, where))
+            return -1;
+    }
+    /* per-bond damaging factors of the rheological law (Eqs. 7, 10) */
+    for (size_t b = 0; b < sc->nb; b++) {
+        const uhpc_bond_law_info *law = uhpc_bond_law_find(sc->bmat[sc->btype[b]].law);
+        if (law->id != UHPC_BOND_LAW_RHEOLOGICAL)
+            continue;
+        if (!(sc->delta_n[b] > 0) || isinf(sc->delta_n[b]) || !(sc->delta_s[b] > 0) ||
+            isinf(sc->delta_s[b]))
+            return uhpc_error_set(UHPC_ERANGE,
+                                  "%s: bond law \"rheological\": bond %zu (%s) has delta_n = %g, "
+                                  "delta_s = %g; damaging factors must be finite and > 0 "
+                                  "(Eqs. 7, 10)",
+                                  file, b, uhpc_bond_type_names[sc->btype[b]], sc->delta_n[b],
+                                  sc->delta_s[b]);
+    }
+    return 0;
+}
+
+int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const char *file,
+                      const char *scene_path)
+{
+    (void)scene_path;
+    if (uhpc_cfg_apply(root, file, "", root_fields, NF(root_fields), p))
+        return -1;
+    const json_t *o;
+    if (uhpc_cfg_object(root, file, "", "static", 0, &o))
+        return -1;
+    if (o) {
+        if (uhpc_cfg_apply(o, file, "static", static_fields, NF(static_fields), p))
+            return -1;
+    }
+    if (uhpc_cfg_object(root, file, "", "fatigue", 0, &o))
+        return -1;
+    if (o) {
+        if (uhpc_cfg_apply(o, file, "fatigue", fatigue_fields, NF(fatigue_fields), p))
+            return -1;
+        if (p->s_lower >= p->s_upper)
+            return uhpc_error_set(UHPC_ERANGE,
+                                  "%s: key \"fatigue.s_lower\" = %g must be below fatigue.s_upper "
+                                  "= %g",
+                                  file, p->s_lower, p->s_upper);
+    }
+    if (uhpc_cfg_object(root, file, "", "output", 0, &o))
+        return -1;
+    if (o) {
+        if (uhpc_cfg_apply(o, file, "output", output_fields, NF(output_fields), p))
+            return -1;
+        json_t *a = json_object_get(o, "snapshot_cycles");
+        if (a) {
+            size_t i;
+            json_t *v;
+            if (json_array_size(a) > UHPC_MAX_SNAP_REQ)
+                return uhpc_error_set(UHPC_ERANGE,
+                                      "%s: key \"output.snapshot_cycles\" has more than %d entries",
+                                      file, UHPC_MAX_SNAP_REQ);
+            json_array_foreach(a, i, v)
+            {
+                if (!json_is_integer(v) || json_integer_value(v) < 1)
+                    return uhpc_error_set(UHPC_EKEY,
+                                          "%s: key \"output.snapshot_cycles[%zu]\" must be an "
+                                          "integer cycle >= 1",
+                                          file, i);
+                p->snap_cycles[i] = (int)json_integer_value(v);
+            }
+            p->n_snap_cycles = (int)json_array_size(a);
+        }
+    }
+    /* material overrides */
+    if (uhpc_cfg_object(root, file, "", "particle", 0, &o))
+        return -1;
+    if (o) {
+        const char *key;
+        json_t *val;
+        json_object_foreach((json_t *)o, key, val)
+        {
+            int k = -1;
+            for (int q = 0; q < UHPC_NPHASES; q++)
+                if (!strcmp(key, uhpc_phase_names[q]))
+                    k = q;
+            if (k < 0)
+                return uhpc_error_set(UHPC_EKEY,
+                                      "%s: unknown key \"particle.%s\" (allowed here: binder, "
+                                      "aggregate)",
+                                      file, key);
+            char where[64];
+            snprintf(where, sizeof where, "particle.%s", key);
+            uhpc_particle_material *m = &sc->pmat[k];
+            pmat_m mm = {m->E, m->nu, m->density, m->kn, m->ks, m->mu_sl};
+            if (uhpc_cfg_apply(val, file, where, pmat_fields, NF(pmat_fields), &mm))
+                return -1;
+            *m = (uhpc_particle_material){mm.E, mm.nu, mm.density, mm.kn, mm.ks, mm.mu_sl};
+            if (particle_check(m, file, where))
+                return -1;
+        }
+    }
+    if (uhpc_cfg_object(root, file, "", "bond", 0, &o))
+        return -1;
+    if (o) {
+        const char *key;
+        json_t *val;
+        json_object_foreach((json_t *)o, key, val)
+        {
+            int k = -1;
+            for (int q = 0; q < UHPC_NBONDTYPES; q++)
+                if (!strcmp(key, uhpc_bond_type_names[q]))
+                    k = q;
+            if (k < 0)
+                return uhpc_error_set(UHPC_EKEY,
+                                      "%s: unknown key \"bond.%s\" (allowed here: binder, itz, "
+                                      "aggregate)",
+                                      file, key);
+            char where[64];
+            snprintf(where, sizeof where, "bond.%s", key);
+            uhpc_bond_material *m = &sc->bmat[k];
+            bmat_m mm;
+            snprintf(mm.law, sizeof mm.law, "%s", m->law);
+            mm.E_b = m->E_b, mm.nu_b = m->nu_b, mm.sigma_max = m->sigma_max;
+            mm.tau_max = m->tau_max, mm.sigma_yield = m->sigma_yield, mm.alpha = m->alpha;
+            mm.ratio_sigma_fat = m->ratio_sigma_fat, mm.ratio_tau_fat = m->ratio_tau_fat;
+            mm.delta_n = m->delta_n, mm.delta_s = m->delta_s;
+            if (uhpc_cfg_apply(val, file, where, bmat_fields, NF(bmat_fields), &mm))
+                return -1;
+            if (strlen(mm.law) >= sizeof m->law)
+                return uhpc_error_set(UHPC_ERANGE, "%s: key \"%s.law\" is too long", file, where);
+            memcpy(m->law, mm.law, strlen(mm.law) + 1);
+            m->E_b = mm.E_b, m->nu_b = mm.nu_b, m->sigma_max = mm.sigma_max;
+            m->tau_max = mm.tau_max, m->sigma_yield = mm.sigma_yield, m->alpha = mm.alpha;
+            m->ratio_sigma_fat = mm.ratio_sigma_fat, m->ratio_tau_fat = mm.ratio_tau_fat;
+            if (uhpc_bond_material_check(m, file, where))
+                return -1;
+            /* an explicit delta overrides the per-bond factors of this type */
+            if (json_object_get(val, "delta_n") || json_object_get(val, "delta_s")) {
+                for (size_t b = 0; b < sc->nb; b++) {
+                    if (sc->btype[b] != k)
+                        continue;
+                    if (json_object_get(val, "delta_n"))
+                        sc->delta_n[b] = mm.delta_n;
+                    if (json_object_get(val, "delta_s"))
+                        sc->delta_s[b] = mm.delta_s;
+                }
+            }
+            m->delta_n = mm.delta_n, m->delta_s = mm.delta_s;
+            if (uhpc_bond_material_check(m, file, where))
+                return -1;
+        }
+    }
+    return uhpc_materials_check(sc, file);
+}
+
+int uhpc_params_load(uhpc_params *p, uhpc_scene *sc, const char *path, const char *scene_path)
+{
+    if (uhpc_materials_check(sc, scene_path))
+        return -1;
+    if (!path)
+        return 0;
+    json_t *root;
+    if (uhpc_cfg_load(path, &root))
+        return -1;
+    int rc = uhpc_params_apply(p, sc, root, path, scene_path);
+    json_decref(root);
+    return rc;
+}

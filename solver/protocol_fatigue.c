@@ -1,0 +1,259 @@
+/* Fatigue protocol: force-controlled triangular cyclic compression between S_l and S_u times a
+ * reference strength (paper Section 6: "80% and 5% of the static strength of each simulated
+ * cylinder"). The cycle is time-scaled (a simulated period far shorter than the test's 1 s);
+ * the kinetic/elastic energy ratio and the top/bottom force imbalance per cycle tell whether the
+ * run stayed quasi-static. Failure: the upper load is no longer reached, or the strain runs
+ * away. Chunk boundaries (timeseries rows) fall on every half cycle, so snapshots at the upper
+ * load and cycle statistics are exact and a resumed run repeats the same chunks. */
+#include "laws/bond_common.h"
+#include "solver_internal.h"
+#include "uhpc/core.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Modulus estimate of the bond + contact network, (1/V) sum k L^2 n_z^4 (affine, Voigt-type);
+ * exact for a simple-cubic lattice. Used only to scale the force controller. */
+static double network_modulus(const uhpc_sim *s)
+{
+    double sum = 0;
+    for (size_t b = 0; b < s->nb; b++) {
+        const double *xi = s->x + 3 * s->bi[b], *xj = s->x + 3 * s->bj[b];
+        double dx[3] = {xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]};
+        double L2 = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
+        double nz2 = dx[2] * dx[2] / L2;
+        double kn, ks, kb, kt;
+        uhpc_bond_stiffness(&s->bpar[s->btype[b]], s->bs[b].d, s->L_init[b], &kn, &ks, &kb, &kt);
+        double kc = s->c_kn[s->phase[s->bi[b]]][s->phase[s->bj[b]]];
+        sum += (kn + kc) * L2 * nz2 * nz2;
+    }
+    return sum / (s->area * s->H0);
+}
+
+static void cycle_reset(uhpc_driver *d, const uhpc_reductions *r)
+{
+    d->c_smax = d->c_pmax = -INFINITY;
+    d->c_smin = d->c_pmin = INFINITY;
+    d->c_work = 0;
+    d->c_keee = 0;
+    d->c_imb = 0;
+    d->c_fat0 = r->fatigue_events;
+    for (int k = 0; k < 3; k++)
+        d->c_br0[k] = r->broken[k];
+}
+
+int uhpc_protocol_fatigue_setup(uhpc_runctx *c)
+{
+    uhpc_driver *d = &c->d;
+    uhpc_params *p = &c->p;
+    uhpc_sim *s = &c->sim;
+    double dt = s->dt;
+    long long oe = p->output_every > 0 ? p->output_every : llround(p->cycle_period / dt / 100);
+    if (oe < 1)
+        oe = 1;
+    long long half = llround(p->cycle_period / (dt * 2 * (double)oe));
+    if (half < 1)
+        half = 1;
+    half *= oe;
+    d->output_every = (int)oe;
+    d->steps_cycle = 2 * half;
+    d->F_hi = p->s_upper * d->ref_strength * s->area;
+    d->F_lo = p->s_lower * d->ref_strength * s->area;
+    long long ramp = (long long)ceil((double)half * d->F_lo / (d->F_hi - d->F_lo) / (double)oe);
+    d->steps_ramp = (ramp < 1 ? 1 : ramp) * oe;
+    double E = d->ref_modulus > 0 ? d->ref_modulus : network_modulus(s);
+    if (!(E > 0))
+        return uhpc_error_set(UHPC_EINVAL, "cannot estimate the specimen stiffness for the force "
+                                           "controller: set fatigue.stiffness_estimate_pa");
+    uhpc_platen *pl = &s->pl;
+    pl->mode = UHPC_PLATEN_FORCE;
+    pl->F_lo = d->F_lo;
+    pl->F_hi = d->F_hi;
+    pl->steps_ramp = d->steps_ramp;
+    pl->steps_cycle = d->steps_cycle;
+    pl->k_est = E * s->area / s->H0;
+    pl->tau_c = p->ctrl_tau * (double)d->steps_cycle * dt;
+    pl->v_max = p->v_max;
+    d->rolling_interval = 1;
+    d->cur_cycle = 0;
+    d->n_f = -1;
+    uhpc_reductions r0;
+    memset(&r0, 0, sizeof r0);
+    cycle_reset(d, &r0);
+    return 0;
+}
+
+static int wanted_cycle(const uhpc_params *p, long long cyc, int *kind)
+{
+    for (int k = 0; k < p->n_snap_cycles; k++)
+        if (p->snap_cycles[k] == cyc) {
+            *kind = 1;
+            return 1;
+        }
+    if (p->snap_fractions && cyc == 1) {
+        *kind = 1;
+        return 1;
+    }
+    return 0;
+}
+
+static int take_upper_snapshot(uhpc_runctx *c, long long cyc, const uhpc_reductions *r)
+{
+    uhpc_driver *d = &c->d;
+    int kind = 0;
+    int want = wanted_cycle(&c->p, cyc, &kind);
+    if (!want && c->p.snap_fractions && cyc % d->rolling_interval == 0)
+        want = 1, kind = 0;
+    if (!want)
+        return 0;
+    char name[64];
+    snprintf(name, sizeof name, "cycle_%06lld", cyc);
+    if (uhpc_run_snapshot(c, name, cyc, r, kind))
+        return -1;
+    /* rolling set: when full, double the spacing and drop those off the coarser grid */
+    size_t nroll = 0;
+    for (size_t k = 0; k < d->nsnaps; k++)
+        nroll += d->snaps[k].kind == 0;
+    if ((int)nroll > c->p.max_rolling) {
+        d->rolling_interval *= 2;
+        for (size_t k = d->nsnaps; k-- > 0;)
+            if (d->snaps[k].kind == 0 && d->snaps[k].cycle % d->rolling_interval != 0)
+                uhpc_run_drop_snapshot(c, k);
+    }
+    return 0;
+}
+
+/* Once N_f is known keep the rolling snapshots nearest N/N_f = 0.3, 0.6, 0.9. */
+static void retain_fractions(uhpc_runctx *c)
+{
+    uhpc_driver *d = &c->d;
+    const double fr[3] = {0.3, 0.6, 0.9};
+    int keep[3] = {-1, -1, -1};
+    for (int q = 0; q < 3; q++) {
+        double target = fr[q] * (double)d->n_f, best = INFINITY;
+        for (size_t k = 0; k < d->nsnaps; k++) {
+            if (d->snaps[k].kind == 2)
+                continue;
+            double e = fabs((double)d->snaps[k].cycle - target);
+            if (e < best)
+                best = e, keep[q] = (int)k;
+        }
+    }
+    for (int q = 0; q < 3; q++)
+        if (keep[q] >= 0)
+            d->snaps[keep[q]].kind = 1;
+    for (size_t k = d->nsnaps; k-- > 0;)
+        if (d->snaps[k].kind == 0)
+            uhpc_run_drop_snapshot(c, k);
+}
+
+static int finish_cycle(uhpc_runctx *c, long long cyc, const uhpc_reductions *r)
+{
+    uhpc_driver *d = &c->d;
+    uhpc_params *p = &c->p;
+    uhpc_sim *s = &c->sim;
+    if (uhpc_cyc_grow(&d->cyc))
+        return -1;
+    uhpc_cyc *y = &d->cyc;
+    size_t i = y->n - 1;
+    y->cycle[i] = (int32_t)cyc;
+    y->smax[i] = d->c_smax;
+    y->smin[i] = d->c_smin;
+    y->pmax[i] = d->c_pmax;
+    y->pmin[i] = d->c_pmin;
+    y->stiff[i] = (d->c_pmax - d->c_pmin) / (d->c_smax - d->c_smin);
+    y->diss[i] = d->c_work;
+    y->keee[i] = d->c_keee;
+    y->imb[i] = d->c_imb;
+    y->fat[i] = r->fatigue_events - d->c_fat0;
+    for (int k = 0; k < 3; k++)
+        y->br[k][i] = r->broken[k] - d->c_br0[k];
+    if (cyc == 1)
+        d->strain_max_first = d->c_smax;
+    /* failure: the controller could not reach the upper load, or the strain ran away */
+    if (d->c_pmax < p->fail_force_fraction * d->F_hi / s->area ||
+        (cyc >= 2 && d->c_smax > p->fail_strain_factor * d->strain_max_first)) {
+        d->failed = 1;
+        d->n_f = cyc;
+        d->done = 1;
+    } else if (cyc >= p->max_cycles) {
+        d->done = 1;
+    }
+    /* the specimen softens: retune the controller's stiffness to the measured secant */
+    double st = y->stiff[i];
+    if (!d->done && isfinite(st) && st > 0) {
+        uhpc_platen pl;
+        if (c->be.get_platen(&c->be, &pl))
+            return -1;
+        pl.k_est = st * s->area / s->H0;
+        if (c->be.set_platen(&c->be, &pl))
+            return -1;
+    }
+    cycle_reset(d, r);
+    return 0;
+}
+
+int uhpc_protocol_fatigue_loop(uhpc_runctx *c)
+{
+    uhpc_driver *d = &c->d;
+    uhpc_params *p = &c->p;
+    uhpc_sim *s = &c->sim;
+    uhpc_progress pr;
+    uhpc_progress_start(&pr, "fatigue cycles", p->max_cycles, c->o->quiet || uhpc_quiet);
+    uhpc_reductions r;
+    long long half = d->steps_cycle / 2;
+    while (!d->done) {
+        if (c->be.advance(&c->be, d->output_every, &r))
+            return -1;
+        long long step = r.step;
+        long long cyc = step <= d->steps_ramp ? 0 : (step - d->steps_ramp - 1) / d->steps_cycle + 1;
+        if (uhpc_ts_push(&d->ts, &r, (int)cyc))
+            return -1;
+        if (cyc >= 1) {
+            d->c_smax = fmax(d->c_smax, r.strain_max);
+            d->c_smin = fmin(d->c_smin, r.strain_min);
+            d->c_pmax = fmax(d->c_pmax, r.stress_max);
+            d->c_pmin = fmin(d->c_pmin, r.stress_min);
+            d->c_work += r.work;
+            if (r.ee > 0)
+                d->c_keee = fmax(d->c_keee, r.ke / r.ee);
+            d->c_imb = fmax(d->c_imb, r.imbalance_max);
+        }
+        if (step == d->steps_ramp)
+            cycle_reset(d, &r);
+        if (r.strain_max > p->fail_strain) {
+            d->failed = 1;
+            d->n_f = cyc > 0 ? cyc : 1;
+            d->done = 1;
+            break;
+        }
+        if (step > d->steps_ramp) {
+            long long sin_ = (step - d->steps_ramp) % d->steps_cycle;
+            if (sin_ == half && take_upper_snapshot(c, cyc, &r))
+                return -1;
+            if (sin_ == 0) {
+                if (finish_cycle(c, cyc, &r))
+                    return -1;
+                uhpc_progress_update(&pr, (double)cyc);
+                if (!d->done && p->checkpoint_every > 0 && cyc % p->checkpoint_every == 0 &&
+                    uhpc_run_checkpoint(c))
+                    return -1;
+            }
+        }
+        if (!d->done && uhpc_run_poll(c))
+            return -1;
+    }
+    uhpc_progress_finish(&pr);
+    if (d->failed && p->snap_fractions)
+        retain_fractions(c);
+    uhpc_run_summary *sm = c->sum;
+    sm->failed = d->failed;
+    sm->cycles_to_failure = d->failed ? d->n_f : -1;
+    sm->cycles_done = (long long)d->cyc.n;
+    sm->reference_strength_pa = d->ref_strength;
+    sm->s_upper = p->s_upper;
+    sm->s_lower = p->s_lower;
+    sm->cycle_period_s = (double)d->steps_cycle * s->dt;
+    return 0;
+}

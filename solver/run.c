@@ -1,0 +1,401 @@
+/* uhpc_run(): scene + parameters -> state -> backend -> protocol loop -> results.h5. All input
+ * checks happen before anything is written, so bad input leaves no output behind. */
+#include "bond_registry.h"
+#include "cpu_loop.h"
+#include "solver_internal.h"
+#include "uhpc/config.h"
+#include "uhpc/core.h"
+#include "uhpc/h5util.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static int add_pending(uhpc_runctx *c, const char *file)
+{
+    if (c->npending == c->pendcap) {
+        size_t cap = c->pendcap ? 2 * c->pendcap : 16;
+        void *p = realloc(c->pending, cap * sizeof *c->pending);
+        if (!p)
+            return uhpc_error_set(UHPC_ENOMEM, "out of memory");
+        c->pending = p;
+        c->pendcap = cap;
+    }
+    snprintf(c->pending[c->npending++], 4096, "%s", file);
+    return 0;
+}
+
+static void flush_pending(uhpc_runctx *c)
+{
+    for (size_t k = 0; k < c->npending; k++)
+        unlink(c->pending[k]);
+    c->npending = 0;
+}
+
+int uhpc_run_checkpoint(uhpc_runctx *c)
+{
+    if (c->be.download(&c->be, &c->sim))
+        return -1;
+    if (uhpc_checkpoint_write(c->ckpt, &c->sim, &c->d, c->scene_sha, c->params_json))
+        return -1;
+    /* files dropped since the last checkpoint are no longer referenced by any checkpoint */
+    flush_pending(c);
+    snprintf(c->sum->checkpoint_path, sizeof c->sum->checkpoint_path, "%s", c->ckpt);
+    c->t_last_ckpt = uhpc_now();
+    c->d.rows_since_ckpt = 0;
+    return 0;
+}
+
+int uhpc_run_poll(uhpc_runctx *c)
+{
+    if (uhpc_interrupted()) {
+        if (uhpc_run_checkpoint(c))
+            return -1;
+        c->sum->interrupted = 1;
+        return uhpc_error_set(UHPC_EINTERRUPTED,
+                              "interrupted at step %lld; checkpoint written to %s (continue with "
+                              "--resume %s)",
+                              c->sim.step, c->ckpt, c->ckpt);
+    }
+    if (c->p.checkpoint_minutes > 0 && uhpc_now() - c->t_last_ckpt > 60 * c->p.checkpoint_minutes)
+        return uhpc_run_checkpoint(c);
+    return 0;
+}
+
+int uhpc_run_snapshot(uhpc_runctx *c, const char *name, long long cycle, const uhpc_reductions *r,
+                      int kind)
+{
+    uhpc_driver *d = &c->d;
+    if (d->nsnaps == d->snapcap) {
+        size_t cap = d->snapcap ? 2 * d->snapcap : 16;
+        void *p = realloc(d->snaps, cap * sizeof *d->snaps);
+        if (!p)
+            return uhpc_error_set(UHPC_ENOMEM, "out of memory");
+        d->snaps = p;
+        d->snapcap = cap;
+    }
+    uhpc_snapinfo *si = &d->snaps[d->nsnaps];
+    memset(si, 0, sizeof *si);
+    snprintf(si->name, sizeof si->name, "%s", name);
+    snprintf(si->file, sizeof si->file, "%s/snap_%s_%lld.h5", c->rundir, name, r->step);
+    si->cycle = cycle;
+    si->time = r->time;
+    si->stress = r->stress;
+    si->strain = r->strain;
+    si->kind = kind;
+    if (c->be.download(&c->be, &c->sim) || uhpc_snapshot_write(&c->sim, si->file, si))
+        return -1;
+    d->nsnaps++;
+    return 0;
+}
+
+void uhpc_run_drop_snapshot(uhpc_runctx *c, size_t k)
+{
+    uhpc_driver *d = &c->d;
+    if (add_pending(c, d->snaps[k].file))
+        unlink(d->snaps[k].file); /* cannot defer: delete now */
+    memmove(d->snaps + k, d->snaps + k + 1, (d->nsnaps - k - 1) * sizeof *d->snaps);
+    d->nsnaps--;
+}
+
+static int read_ref_results(uhpc_params *p, double *strength, double *modulus, const char *pfile)
+{
+    *strength = p->ref_strength;
+    *modulus = p->stiffness_est;
+    if (!p->ref_results[0])
+        return 0;
+    if (!uhpc_file_exists(p->ref_results))
+        return uhpc_error_set(UHPC_ENOTFOUND, "%s: fatigue.reference_results: %s: no such file",
+                              pfile, p->ref_results);
+    uhpc_h5_quiet();
+    hid_t f = H5Fopen(p->ref_results, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (f < 0)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: not a results file", p->ref_results);
+    char proto[32] = "";
+    double s = 0, e = 0;
+    hid_t g = -1;
+    int rc = -1;
+    if (uhpc_h5_get_attr_string(f, "protocol", proto, sizeof proto, p->ref_results))
+        goto done;
+    if (strcmp(proto, "static")) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: protocol \"%s\", expected a static results file",
+                       p->ref_results, proto);
+        goto done;
+    }
+    g = H5Gopen2(f, "summary", H5P_DEFAULT);
+    if (g < 0 || uhpc_h5_get_attr_double(g, "strength_pa", &s, p->ref_results) ||
+        uhpc_h5_get_attr_double(g, "youngs_modulus_pa", &e, p->ref_results))
+        goto done;
+    if (!(s > 0)) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: strength_pa = %g is not positive", p->ref_results, s);
+        goto done;
+    }
+    if (!(*strength > 0))
+        *strength = s;
+    if (!(*modulus > 0) && e > 0)
+        *modulus = e;
+    rc = 0;
+done:
+    if (g >= 0)
+        H5Gclose(g);
+    H5Fclose(f);
+    return rc;
+}
+
+static void rundir_cleanup(uhpc_runctx *c)
+{
+    flush_pending(c);
+    for (size_t k = 0; k < c->d.nsnaps; k++)
+        unlink(c->d.snaps[k].file);
+    if (!c->p.keep_checkpoint)
+        unlink(c->ckpt);
+    rmdir(c->rundir); /* only succeeds when empty */
+}
+
+int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
+{
+    uhpc_runctx *c = calloc(1, sizeof *c);
+    if (!c)
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory");
+    memset(sum, 0, sizeof *sum);
+    c->o = o;
+    c->sum = sum;
+    int rc = -1;
+    double t0 = uhpc_now();
+    char *ck_params = NULL;
+    json_t *root = NULL;
+    const char *pfile = o->params_path ? o->params_path : "(defaults)";
+
+    if (!o->scene_path || !o->out_path) {
+        uhpc_error_set(UHPC_EINVAL, "a scene and --out are required");
+        goto out;
+    }
+    if (strlen(o->out_path) > sizeof c->rundir - 8) {
+        uhpc_error_set(UHPC_EINVAL, "--out path is too long");
+        goto out;
+    }
+    if (uhpc_scene_read(&c->sc, o->scene_path) || uhpc_scene_validate(&c->sc, o->scene_path) ||
+        uhpc_sha256_file(o->scene_path, c->scene_sha))
+        goto out;
+
+    /* parameters: from --params, or on resume the copy stored in the checkpoint */
+    char ck_sha[65] = "";
+    int protocol = o->protocol;
+    if (o->resume_path) {
+        /* read the params text first (cheap attribute read through the full reader later) */
+        uhpc_h5_quiet();
+        if (!uhpc_file_exists(o->resume_path)) {
+            uhpc_error_set(UHPC_ENOTFOUND, "--resume %s: no such checkpoint", o->resume_path);
+            goto out;
+        }
+        hid_t f = H5Fopen(o->resume_path, H5F_ACC_RDONLY, H5P_DEFAULT);
+        if (f < 0) {
+            uhpc_error_set(UHPC_EFORMAT, "--resume %s: not an HDF5 checkpoint", o->resume_path);
+            goto out;
+        }
+        long long proto = 0;
+        hid_t h = H5Gopen2(f, "driver", H5P_DEFAULT);
+        int bad = h < 0 || uhpc_h5_get_attr_int(h, "protocol", &proto, o->resume_path) ||
+                  uhpc_h5_get_attr_string(f, "scene_sha256", ck_sha, sizeof ck_sha, o->resume_path);
+        size_t plen = 0;
+        if (!bad) {
+            hid_t a = H5Aopen(f, "params_json", H5P_DEFAULT);
+            hid_t ty = a >= 0 ? H5Aget_type(a) : -1;
+            plen = ty >= 0 ? H5Tget_size(ty) : 0;
+            if (ty >= 0)
+                H5Tclose(ty);
+            if (a >= 0)
+                H5Aclose(a);
+            ck_params = calloc(plen + 2, 1);
+            bad = !ck_params ||
+                  uhpc_h5_get_attr_string(f, "params_json", ck_params, plen + 2, o->resume_path);
+        }
+        if (h >= 0)
+            H5Gclose(h);
+        H5Fclose(f);
+        if (bad) {
+            uhpc_error_set(UHPC_EFORMAT, "--resume %s: not a uhpc checkpoint", o->resume_path);
+            goto out;
+        }
+        if (strcmp(ck_sha, c->scene_sha)) {
+            uhpc_error_set(UHPC_EINVAL,
+                           "--resume %s: the checkpoint belongs to another scene (sha256 %.12s..., "
+                           "%s has %.12s...)",
+                           o->resume_path, ck_sha, o->scene_path, c->scene_sha);
+            goto out;
+        }
+        if (protocol >= 0 && protocol != (int)proto) {
+            uhpc_error_set(UHPC_EINVAL, "--protocol differs from the checkpoint's (%s)",
+                           proto ? "fatigue" : "static");
+            goto out;
+        }
+        protocol = (int)proto;
+        if (o->params_path) {
+            char *txt = NULL;
+            size_t n = 0;
+            if (uhpc_read_file(o->params_path, &txt, &n))
+                goto out;
+            int same = !strcmp(txt, ck_params);
+            free(txt);
+            if (!same) {
+                uhpc_error_set(UHPC_EINVAL,
+                               "--params %s differs from the parameters stored in the checkpoint "
+                               "%s (a resumed run keeps its parameters; omit --params)",
+                               o->params_path, o->resume_path);
+                goto out;
+            }
+        }
+        json_error_t je;
+        root = json_loads(ck_params, 0, &je);
+        if (!root) {
+            uhpc_error_set(UHPC_EFORMAT, "%s: stored parameters are malformed", o->resume_path);
+            goto out;
+        }
+        uhpc_params_defaults(&c->p, protocol);
+        if (uhpc_materials_check(&c->sc, o->scene_path) ||
+            uhpc_params_apply(&c->p, &c->sc, root, o->resume_path, o->scene_path))
+            goto out;
+        c->params_json = ck_params;
+        ck_params = NULL;
+    } else {
+        if (protocol < 0)
+            protocol = UHPC_PROTOCOL_STATIC;
+        uhpc_params_defaults(&c->p, protocol);
+        if (uhpc_params_load(&c->p, &c->sc, o->params_path, o->scene_path))
+            goto out;
+        if (o->params_path) {
+            size_t n;
+            if (uhpc_read_file(o->params_path, &c->params_json, &n))
+                goto out;
+        } else {
+            c->params_json = strdup("{}");
+        }
+    }
+    sum->protocol = protocol;
+    double ref_strength = 0, ref_modulus = 0;
+    if (protocol == UHPC_PROTOCOL_FATIGUE) {
+        if (read_ref_results(&c->p, &ref_strength, &ref_modulus, pfile))
+            goto out;
+        if (!(ref_strength > 0)) {
+            uhpc_error_set(UHPC_EINVAL,
+                           "%s: the fatigue protocol needs fatigue.reference_strength_pa or "
+                           "fatigue.reference_results (a static results file)",
+                           pfile);
+            goto out;
+        }
+    }
+
+    /* device */
+    int dev = o->device;
+    if (dev == UHPC_DEVICE_AUTO)
+        dev = uhpc_gpu_available() ? UHPC_DEVICE_GPU : UHPC_DEVICE_CPU;
+    if (dev == UHPC_DEVICE_GPU ? uhpc_backend_gpu(&c->be) : uhpc_backend_cpu(&c->be))
+        goto out;
+    sum->device = dev;
+    if (c->p.threads > 0)
+        uhpc_cpu_set_threads(c->p.threads);
+
+    /* state */
+    double dmean = 0;
+    for (size_t i = 0; i < c->sc.np; i++)
+        dmean += 2 * c->sc.radius[i];
+    dmean = c->sc.np ? dmean / (double)c->sc.np : 0;
+    if (uhpc_sim_init(&c->sim, &c->sc, 0, c->p.skin_ratio * dmean, c->p.damping,
+                      c->p.break_at_zero_cap))
+        goto out;
+    double dtc = uhpc_sim_dt_critical(&c->sim);
+    double dt = c->p.dt > 0 ? c->p.dt : (c->sc.dt > 0 ? c->sc.dt : c->p.dt_safety * dtc);
+    const char *dt_src = c->p.dt > 0 ? pfile : o->scene_path;
+    if (dt > dtc) {
+        uhpc_error_set(UHPC_ERANGE,
+                       "%s: key \"dt\" = %g s is above the critical time step %g s (Gershgorin "
+                       "bound for this scene); use dt <= %g s or dt = 0 for %g x critical",
+                       dt_src, dt, dtc, dtc, c->p.dt_safety);
+        goto out;
+    }
+    c->sim.dt = dt;
+    sum->dt = dt;
+    sum->dt_critical = dtc;
+    sum->dt_safety = dt / dtc;
+    sum->n_particles = c->sc.np;
+    for (size_t b = 0; b < c->sc.nb; b++)
+        sum->n_bonds[c->sc.btype[b]]++;
+
+    /* scratch directory for rolling snapshots and the checkpoint */
+    snprintf(c->rundir, sizeof c->rundir, "%s.run", o->out_path);
+    if (c->p.checkpoint_path[0])
+        snprintf(c->ckpt, sizeof c->ckpt, "%s", c->p.checkpoint_path);
+    else
+        snprintf(c->ckpt, sizeof c->ckpt, "%s/checkpoint.h5", c->rundir);
+
+    if (o->resume_path) {
+        char sha[65];
+        char *pj = NULL;
+        if (uhpc_checkpoint_read(o->resume_path, &c->sim, &c->d, sha, &pj)) {
+            free(pj);
+            goto out;
+        }
+        free(pj);
+        if (c->sim.dt != dt) {
+            uhpc_error_set(UHPC_EFORMAT, "%s: checkpoint dt %g differs from the run's %g",
+                           o->resume_path, c->sim.dt, dt);
+            goto out;
+        }
+        c->resumed = 1;
+        snprintf(c->ckpt, sizeof c->ckpt, "%s", o->resume_path);
+    } else {
+        c->d.protocol = protocol;
+        c->d.dt_crit = dtc;
+        c->d.dt_safety = dt / dtc;
+        c->d.ref_strength = ref_strength;
+        c->d.ref_modulus = ref_modulus;
+        if (protocol == UHPC_PROTOCOL_FATIGUE ? uhpc_protocol_fatigue_setup(c)
+                                              : uhpc_protocol_static_setup(c))
+            goto out;
+    }
+    if (uhpc_mkdir_p(c->rundir))
+        goto out;
+    if (c->be.init(&c->be, &c->sim))
+        goto out;
+    c->be_ready = 1;
+    c->t_last_ckpt = uhpc_now();
+    if (!uhpc_quiet)
+        uhpc_note("uhpc run: %zu particles, %zu bonds, dt = %.3g s (%.2f x critical %.3g s), "
+                  "%s, %s%s",
+                  c->sc.np, c->sc.nb, dt, dt / dtc, dtc,
+                  protocol == UHPC_PROTOCOL_FATIGUE ? "fatigue" : "static", c->be.name,
+                  c->resumed ? ", resumed" : "");
+    if (protocol == UHPC_PROTOCOL_FATIGUE ? uhpc_protocol_fatigue_loop(c)
+                                          : uhpc_protocol_static_loop(c))
+        goto out;
+    if (c->be.download(&c->be, &c->sim))
+        goto out;
+    sum->steps = c->sim.step;
+    uhpc_results_ctx rc_ = {o->out_path,
+                            o->scene_path,
+                            c->scene_sha,
+                            o->command_line,
+                            dev == UHPC_DEVICE_GPU ? "gpu" : "cpu",
+                            &c->p};
+    if (uhpc_results_write(&rc_, &c->sim, &c->d, sum, &c->sc))
+        goto out;
+    rundir_cleanup(c);
+    rc = 0;
+out:
+    sum->wall_seconds = uhpc_now() - t0;
+    if (c->be_ready && c->be.destroy)
+        c->be.destroy(&c->be);
+    uhpc_sim_free(&c->sim);
+    uhpc_scene_free(&c->sc);
+    uhpc_driver_free(&c->d);
+    free(c->params_json);
+    free(c->pending);
+    free(ck_params);
+    if (root)
+        json_decref(root);
+    free(c);
+    return rc;
+}

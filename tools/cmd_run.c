@@ -1,0 +1,161 @@
+/* uhpc run SCENE.h5 --out RESULTS.h5 [--protocol static|fatigue] [--params FILE]
+ *          [--resume CHECKPOINT] [--device cpu|gpu|auto] [--json] [--quiet] */
+#include "cli.h"
+#include "uhpc/solver.h"
+
+#include <getopt.h>
+#include <jansson.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char *run_help =
+    "usage: uhpc run SCENE.h5 --out RESULTS.h5 [--protocol static|fatigue] [--params FILE]\n"
+    "                [--resume CHECKPOINT] [--device cpu|gpu|auto] [--json] [--quiet]\n\n"
+    "Bonded-particle DEM of the scene between two platens (paper Section 5):\n"
+    "  static   strain-controlled compression until failure: stress-strain curve, Young's\n"
+    "           modulus (secant 10-40 %% of strength, and tangent), strength, breakage strain\n"
+    "  fatigue  force-controlled triangular cycles between S_l and S_u of a reference strength\n"
+    "           (fatigue.reference_strength_pa or fatigue.reference_results): cycles to failure\n\n"
+    "--params FILE      JSON parameters (materials, protocol, dt, output; see docs/run.md)\n"
+    "--resume CKPT      continue a run from its checkpoint (default <out>.run/checkpoint.h5)\n"
+    "--device D         cpu, gpu (needs the CUDA build) or auto (gpu when available)\n"
+    "--json             print a JSON summary on stdout\n\n"
+    "example: uhpc scene lattice --out lat.h5 --specimen cylinder:2.4,4.8 &&\n"
+    "         uhpc run lat.h5 --out static.h5 --json\n";
+
+static json_t *summary_json(const uhpc_run_summary *s, const char *out)
+{
+    json_t *o = json_object();
+    json_object_set_new(o, "results", json_string(out));
+    json_object_set_new(o, "protocol",
+                        json_string(s->protocol == UHPC_PROTOCOL_FATIGUE ? "fatigue" : "static"));
+    json_object_set_new(o, "device", json_string(s->device == UHPC_DEVICE_GPU ? "gpu" : "cpu"));
+    json_object_set_new(o, "n_particles", json_integer((json_int_t)s->n_particles));
+    json_object_set_new(o, "n_bonds",
+                        json_pack("{s:I,s:I,s:I}", "binder", (json_int_t)s->n_bonds[0], "itz",
+                                  (json_int_t)s->n_bonds[1], "aggregate",
+                                  (json_int_t)s->n_bonds[2]));
+    json_object_set_new(o, "dt_s", json_real(s->dt));
+    json_object_set_new(o, "dt_critical_s", json_real(s->dt_critical));
+    json_object_set_new(o, "dt_safety", json_real(s->dt_safety));
+    json_object_set_new(o, "steps", json_integer(s->steps));
+    json_object_set_new(o, "wall_seconds", json_real(s->wall_seconds));
+#define NUM(v) (isfinite(v) ? json_real(v) : json_null())
+    if (s->protocol == UHPC_PROTOCOL_STATIC) {
+        json_object_set_new(o, "youngs_modulus_pa", NUM(s->youngs_modulus_pa));
+        json_object_set_new(o, "tangent_modulus_pa", NUM(s->tangent_modulus_pa));
+        json_object_set_new(o, "strength_pa", NUM(s->strength_pa));
+        json_object_set_new(o, "breakage_strain", NUM(s->breakage_strain));
+    } else {
+        json_object_set_new(o, "cycles_to_failure", json_integer(s->cycles_to_failure));
+        json_object_set_new(o, "failed", json_boolean(s->failed));
+        json_object_set_new(o, "cycles_done", json_integer(s->cycles_done));
+        json_object_set_new(o, "reference_strength_pa", NUM(s->reference_strength_pa));
+        json_object_set_new(o, "s_upper", json_real(s->s_upper));
+        json_object_set_new(o, "s_lower", json_real(s->s_lower));
+        json_object_set_new(o, "cycle_period_s", json_real(s->cycle_period_s));
+    }
+#undef NUM
+    return o;
+}
+
+int uhpc_cmd_run(int argc, char **argv)
+{
+    const char *cmd = "run";
+    uhpc_run_opts o = {.protocol = -1, .device = UHPC_DEVICE_AUTO};
+    int json = 0;
+    static const struct option opts[] = {{"out", required_argument, 0, 'o'},
+                                         {"protocol", required_argument, 0, 'p'},
+                                         {"params", required_argument, 0, 'P'},
+                                         {"resume", required_argument, 0, 'r'},
+                                         {"device", required_argument, 0, 'd'},
+                                         {"json", no_argument, 0, 'j'},
+                                         {"quiet", no_argument, 0, 'q'},
+                                         {"help", no_argument, 0, 'h'},
+                                         {0, 0, 0, 0}};
+    optind = 1;
+    int c;
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        switch (c) {
+        case 'o':
+            o.out_path = optarg;
+            break;
+        case 'p':
+            if (!strcmp(optarg, "static"))
+                o.protocol = UHPC_PROTOCOL_STATIC;
+            else if (!strcmp(optarg, "fatigue"))
+                o.protocol = UHPC_PROTOCOL_FATIGUE;
+            else
+                return uhpc_cli_usage_error(cmd, "--protocol \"%s\": expected static or fatigue",
+                                            optarg);
+            break;
+        case 'P':
+            o.params_path = optarg;
+            break;
+        case 'r':
+            o.resume_path = optarg;
+            break;
+        case 'd':
+            if (!strcmp(optarg, "cpu"))
+                o.device = UHPC_DEVICE_CPU;
+            else if (!strcmp(optarg, "gpu"))
+                o.device = UHPC_DEVICE_GPU;
+            else if (!strcmp(optarg, "auto"))
+                o.device = UHPC_DEVICE_AUTO;
+            else
+                return uhpc_cli_usage_error(cmd, "--device \"%s\": expected cpu, gpu or auto",
+                                            optarg);
+            break;
+        case 'j':
+            json = 1;
+            break;
+        case 'q':
+            uhpc_quiet = 1;
+            o.quiet = 1;
+            break;
+        case 'h':
+            fputs(run_help, stdout);
+            return 0;
+        default:
+            return uhpc_cli_usage_error(cmd, "bad option");
+        }
+    }
+    if (optind >= argc)
+        return uhpc_cli_usage_error(cmd, "a scene file is required");
+    if (optind + 1 < argc)
+        return uhpc_cli_usage_error(cmd, "unexpected argument \"%s\"", argv[optind + 1]);
+    if (!o.out_path)
+        return uhpc_cli_usage_error(cmd, "--out RESULTS.h5 is required");
+    o.scene_path = argv[optind];
+    char cl[4096] = "uhpc";
+    for (int i = 0; i < argc; i++) {
+        strncat(cl, " ", sizeof cl - strlen(cl) - 1);
+        strncat(cl, argv[i], sizeof cl - strlen(cl) - 1);
+    }
+    o.command_line = cl;
+    uhpc_install_signal_handlers();
+    uhpc_run_summary s;
+    if (uhpc_run(&o, &s)) {
+        int code = uhpc_error_code();
+        int rc = uhpc_cli_fail(cmd);
+        return code == UHPC_EINTERRUPTED ? 130 : rc;
+    }
+    if (json) {
+        json_t *j = summary_json(&s, o.out_path);
+        char *t = json_dumps(j, JSON_INDENT(2) | JSON_PRESERVE_ORDER);
+        puts(t);
+        free(t);
+        json_decref(j);
+    } else if (!uhpc_quiet) {
+        if (s.protocol == UHPC_PROTOCOL_STATIC)
+            printf("%s: E = %.4g GPa (tangent %.4g GPa), strength %.4g MPa at strain %.4g\n",
+                   o.out_path, s.youngs_modulus_pa * 1e-9, s.tangent_modulus_pa * 1e-9,
+                   s.strength_pa * 1e-6, s.breakage_strain);
+        else
+            printf("%s: %s after %lld cycles\n", o.out_path, s.failed ? "failed" : "runout",
+                   s.failed ? s.cycles_to_failure : s.cycles_done);
+    }
+    return 0;
+}
