@@ -72,7 +72,7 @@ target_compile_definitions(uhpc_core PRIVATE UHPC_VERSION="${PROJECT_VERSION}"
                                              $<$<BOOL:${UHPC_HAVE_CUDA}>:UHPC_HAVE_CUDA>)
 target_link_libraries(uhpc_core PUBLIC PkgConfig::JANSSON ${HDF5_C_LIBRARIES} OpenSSL::Crypto m)
 
-foreach(mod imaging geometry solver report)
+foreach(mod imaging geometry solver report model)
   if(EXISTS ${CMAKE_SOURCE_DIR}/${mod}/CMakeLists.txt)
     add_subdirectory(${mod})
   endif()
