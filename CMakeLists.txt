@@ -14,7 +14,9 @@ set(UHPC_CUDA AUTO CACHE STRING "Build the CUDA path: AUTO (when nvcc is found),
 set_property(CACHE UHPC_CUDA PROPERTY STRINGS AUTO ON OFF)
 option(UHPC_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 
-add_compile_options(-Wall -Wextra $<$<COMPILE_LANGUAGE:C>:-Wno-missing-field-initializers>)
+# snprintf truncation into fixed path buffers is deliberate and checked where it matters
+add_compile_options(-Wall -Wextra $<$<COMPILE_LANGUAGE:C>:-Wno-missing-field-initializers>
+                    $<$<COMPILE_LANGUAGE:C,CXX>:-Wno-format-truncation>)
 add_compile_definitions(_GNU_SOURCE)
 if(UHPC_SANITIZE)
   add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-fsanitize=address,undefined>
@@ -72,7 +74,7 @@ target_compile_definitions(uhpc_core PRIVATE UHPC_VERSION="${PROJECT_VERSION}"
                                              $<$<BOOL:${UHPC_HAVE_CUDA}>:UHPC_HAVE_CUDA>)
 target_link_libraries(uhpc_core PUBLIC PkgConfig::JANSSON ${HDF5_C_LIBRARIES} OpenSSL::Crypto m)
 
-foreach(mod imaging geometry solver report model)
+foreach(mod imaging geometry solver report model pipeline)
   if(EXISTS ${CMAKE_SOURCE_DIR}/${mod}/CMakeLists.txt)
     add_subdirectory(${mod})
   endif()

@@ -20,7 +20,8 @@ int uhpc_cli_long(const char *opt, const char *s, long *v);
 
 #define UHPC_COMMANDS(X)                                                                           \
     X(scene, "inspect scene files, or make a regular bonded lattice specimen")                      \
-    X(damage_map, "map clinker ratios to per-bond damaging factors delta_n, delta_s")
+    X(damage_map, "map clinker ratios to per-bond damaging factors delta_n, delta_s")              \
+    X(pipeline, "run the whole image-to-model chain from one configuration file")
 
 #define UHPC_X_DECL(name, summary) int uhpc_cmd_##name(int argc, char **argv);
 UHPC_COMMANDS(UHPC_X_DECL)

@@ -1,0 +1,628 @@
+/* The image-to-model chain (issue: uhpc pipeline). Each stage is run through the uhpc command
+ * itself, as a child process: a stage's options, checks and error messages are exactly those
+ * of the command a user would type, a crash in one stage cannot corrupt the chain, and every
+ * stage folder holds a log with the command line that made it. */
+#include "uhpc/config.h"
+#include "uhpc/core.h"
+#include "uhpc/pipeline.h"
+
+#include <libgen.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- a growable argv ---- */
+typedef struct {
+    char *v[256];
+    int n;
+} argv_t;
+
+static void av_add(argv_t *a, const char *s)
+{
+    if (a->n < 254)
+        a->v[a->n++] = strdup(s);
+    a->v[a->n] = NULL;
+}
+static void av_addf(argv_t *a, const char *fmt, double x)
+{
+    char b[64];
+    snprintf(b, sizeof b, fmt, x);
+    av_add(a, b);
+}
+static void av_free(argv_t *a)
+{
+    for (int i = 0; i < a->n; i++)
+        free(a->v[i]);
+    a->n = 0;
+}
+
+/* ---- configuration ---- */
+typedef struct {
+    char format[UHPC_CFG_STRLEN];
+    int version;
+    char name[UHPC_CFG_STRLEN];
+    char output[UHPC_CFG_STRLEN];
+    char specimens[UHPC_CFG_STRLEN];
+} top_cfg;
+
+#define TF(f) offsetof(top_cfg, f)
+static const uhpc_cfg_field top_fields[] = {
+    {"format", UHPC_CFG_STRING, 0, 0, 0, 0, TF(format), "", "\"uhpc-pipeline\""},
+    {"format_version", UHPC_CFG_INT, 0, 1, 1, 0, TF(version), "", "1"},
+    {"name", UHPC_CFG_STRING, 0, 0, 0, 0, TF(name), "", "example name"},
+    {"output", UHPC_CFG_STRING, 0, 0, 0, 0, TF(output), "", "output directory"},
+    {"specimens", UHPC_CFG_STRING, 1, 0, 0, 0, TF(specimens), "",
+     "CSV: specimen, material, image, cycles_to_failure[, runout]"},
+    {"stitch", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "tile sets"},
+    {"segment", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "segmentation options"},
+    {"correlation", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "correlation report options"},
+    {"damage_map", UHPC_CFG_OBJECT, 1, 0, 0, 0, 0, "", "clinker -> delta mapping"},
+    {"pack", UHPC_CFG_OBJECT, 1, 0, 0, 0, 0, "", "specimen generation"},
+    {"run", UHPC_CFG_OBJECT, 1, 0, 0, 0, 0, "", "simulation"},
+    {"report", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "report options"},
+};
+#undef TF
+
+typedef struct {
+    double sigma;
+    char sigma_s[UHPC_CFG_STRLEN];
+    char nlm[UHPC_CFG_STRLEN];
+    char bandpass[UHPC_CFG_STRLEN];
+    int clusters;
+    int min_particle;
+    double pixel_size_um;
+    char device[UHPC_CFG_STRLEN];
+} seg_cfg;
+#define SF(f) offsetof(seg_cfg, f)
+static const uhpc_cfg_field seg_fields[] = {
+    {"sigma", UHPC_CFG_DOUBLE, 0, 0, 1e6, 1, SF(sigma), "grey levels", "NLM noise sigma"},
+    {"nlm", UHPC_CFG_STRING, 0, 0, 0, 0, SF(nlm), "", "fiji or ipol"},
+    {"bandpass", UHPC_CFG_STRING, 0, 0, 0, 0, SF(bandpass), "px", "SMALL:LARGE"},
+    {"clusters", UHPC_CFG_INT, 0, 2, 16, 0, SF(clusters), "", "k-means clusters"},
+    {"min_particle", UHPC_CFG_INT, 0, 1, 1e9, 0, SF(min_particle), "px", ""},
+    {"pixel_size_um", UHPC_CFG_DOUBLE, 0, 0, 1e6, 1, SF(pixel_size_um), "um", ""},
+    {"device", UHPC_CFG_STRING, 0, 0, 0, 0, SF(device), "", "cpu, gpu or auto"},
+};
+#undef SF
+
+typedef struct {
+    char mapping[UHPC_CFG_STRLEN];
+} dm_cfg;
+static const uhpc_cfg_field dm_fields[] = {
+    {"mapping", UHPC_CFG_STRING, 1, 0, 0, 0, offsetof(dm_cfg, mapping), "",
+     "mapping JSON (docs/damage-map.md)"},
+};
+
+typedef struct {
+    char meshes[UHPC_CFG_STRLEN];
+    char specimen[UHPC_CFG_STRLEN];
+    double aggregate_fraction;
+    double particle_diameter;
+    char grading[UHPC_CFG_STRLEN];
+    int seed;
+    char preset[UHPC_CFG_STRLEN];
+    char extra[UHPC_CFG_STRLEN];
+} pack_cfg;
+#define PF(f) offsetof(pack_cfg, f)
+static const uhpc_cfg_field pack_fields[] = {
+    {"meshes", UHPC_CFG_STRING, 1, 0, 0, 0, PF(meshes), "", "grain mesh file or directory"},
+    {"specimen", UHPC_CFG_STRING, 0, 0, 0, 0, PF(specimen), "mm", "cylinder:D,H or prism:X,Y,Z"},
+    {"aggregate_fraction", UHPC_CFG_DOUBLE, 0, 0, 0.74, 0, PF(aggregate_fraction), "", ""},
+    {"particle_diameter", UHPC_CFG_DOUBLE, 0, 0, 1e3, 1, PF(particle_diameter), "mm", ""},
+    {"grading", UHPC_CFG_STRING, 0, 0, 0, 0, PF(grading), "mm", "sieve range MIN-MAX"},
+    {"seed", UHPC_CFG_INT, 0, 0, 2147483647, 0, PF(seed), "", ""},
+    {"preset", UHPC_CFG_STRING, 0, 0, 0, 0, PF(preset), "", ""},
+};
+#undef PF
+
+typedef struct {
+    char protocol[UHPC_CFG_STRLEN];
+    char params[UHPC_CFG_STRLEN];
+    char device[UHPC_CFG_STRLEN];
+} run_cfg;
+#define RF(f) offsetof(run_cfg, f)
+static const uhpc_cfg_field run_fields[] = {
+    {"protocol", UHPC_CFG_STRING, 0, 0, 0, 0, RF(protocol), "", "static or fatigue"},
+    {"params", UHPC_CFG_STRING, 0, 0, 0, 0, RF(params), "", "solver parameter JSON"},
+    {"device", UHPC_CFG_STRING, 0, 0, 0, 0, RF(device), "", "cpu, gpu or auto"},
+};
+#undef RF
+
+/* resolve a path from the config relative to the config file's directory */
+static void resolve(char *out, size_t n, const char *base_dir, const char *p)
+{
+    if (p[0] == '/')
+        snprintf(out, n, "%s", p);
+    else
+        snprintf(out, n, "%s/%s", base_dir, p);
+}
+
+static const json_t *obj_or_empty(const json_t *root, const char *k)
+{
+    static json_t *empty;
+    if (!empty)
+        empty = json_object();
+    const json_t *v = json_object_get(root, k);
+    return v ? v : empty;
+}
+
+typedef struct {
+    const uhpc_pipeline_opts *o;
+    json_t *stages; /* summary array */
+    char keys[16][65];
+    int nkeys;
+} ctx_t;
+
+static int is_forced(const ctx_t *c, const char *name)
+{
+    for (int i = 0; i < c->o->nforce; i++)
+        if (!strcmp(c->o->force[i], name) || !strcmp(c->o->force[i], "all"))
+            return 1;
+    return 0;
+}
+
+/* Run one stage: key check, commands, manifest. cmds is an array of argvs. */
+static int run_stage(ctx_t *c, const char *name, const char *dir, const json_t *params,
+                     const char *const *inputs, int ninputs, argv_t *cmds, int ncmds,
+                     const char *const *outputs, int nout, char key_out[65])
+{
+    const char *up[16];
+    for (int i = 0; i < c->nkeys; i++)
+        up[i] = c->keys[i];
+    if (uhpc_stage_key(name, params, inputs, ninputs, up, c->nkeys, key_out))
+        return -1;
+    snprintf(c->keys[c->nkeys++], 65, "%s", key_out);
+    if (uhpc_mkdir_p(dir))
+        return -1;
+    double t0 = uhpc_now();
+    if (!is_forced(c, name) && uhpc_stage_up_to_date(dir, key_out)) {
+        if (!c->o->quiet)
+            fprintf(stderr, "uhpc pipeline: stage %-12s up to date (inputs and parameters "
+                            "unchanged), not run\n",
+                    name);
+        json_array_append_new(c->stages, json_pack("{s:s,s:s,s:f}", "name", name, "status",
+                                                   "cached", "seconds", 0.0));
+        return 0;
+    }
+    char manifest[4200], log[4200];
+    snprintf(manifest, sizeof manifest, "%s/.uhpc-stage.json", dir);
+    remove(manifest); /* a stage that fails now must not look finished later */
+    snprintf(log, sizeof log, "%s/log.txt", dir);
+    remove(log);
+    if (!c->o->quiet)
+        fprintf(stderr, "uhpc pipeline: stage %-12s running ...\n", name);
+    for (int k = 0; k < ncmds; k++) {
+        int st = uhpc_spawn(c->o->uhpc_exe, cmds[k].v, log);
+        if (st != 0) {
+            /* show the stage's own error line(s) */
+            char *text = NULL;
+            uhpc_read_file(log, &text, NULL);
+            uhpc_error_clear();
+            const char *last = text ? strstr(text, "error:") : NULL;
+            char line[1024] = "";
+            if (last) {
+                while (last > text && last[-1] != '\n')
+                    last--;
+                snprintf(line, sizeof line, "%.*s", (int)strcspn(last, "\n"), last);
+            }
+            free(text);
+            json_array_append_new(c->stages, json_pack("{s:s,s:s,s:i}", "name", name, "status",
+                                                       "failed", "exit_status", st));
+            return uhpc_error_set(st == 2 ? UHPC_EINVAL : UHPC_EINTERNAL,
+                                  "stage %s failed (exit %d): %s (log: %s); earlier stages are "
+                                  "kept and a re-run continues from here",
+                                  name, st, line[0] ? line : "see log", log);
+        }
+    }
+    json_t *outs = json_array();
+    for (int i = 0; i < nout; i++)
+        json_array_append_new(outs, json_string(outputs[i]));
+    int rc = uhpc_stage_write_manifest(dir, key_out, outs, uhpc_now() - t0);
+    json_decref(outs);
+    json_array_append_new(c->stages, json_pack("{s:s,s:s,s:f}", "name", name, "status", "ran",
+                                               "seconds", uhpc_now() - t0));
+    return rc;
+}
+
+/* ---- specimens table ---- */
+typedef struct {
+    char specimen[128], material[32], image[1024];
+    double cycles;
+    int runout;
+} spec_row;
+
+static int split_csv(char *line, char **f, int max)
+{
+    int n = 0;
+    line[strcspn(line, "\r\n")] = 0;
+    for (char *p = line; p && n < max;) {
+        f[n++] = p;
+        p = strchr(p, ',');
+        if (p)
+            *p++ = 0;
+    }
+    return n;
+}
+
+static int read_specimens(const char *path, const char *base, spec_row **rows, int *nrows)
+{
+    char *data;
+    if (uhpc_read_file(path, &data, NULL))
+        return -1;
+    char *save = NULL, *line = strtok_r(data, "\n", &save);
+    char *f[32];
+    int nf = line ? split_csv(line, f, 32) : 0;
+    int ci[5] = {-1, -1, -1, -1, -1};
+    const char *need[5] = {"specimen", "material", "image", "cycles_to_failure", "runout"};
+    for (int k = 0; k < 5; k++)
+        for (int i = 0; i < nf; i++)
+            if (!strcmp(f[i], need[k]))
+                ci[k] = i;
+    for (int k = 0; k < 4; k++)
+        if (ci[k] < 0) {
+            free(data);
+            return uhpc_error_set(UHPC_EFORMAT, "%s: missing column \"%s\" in the header", path,
+                                  need[k]);
+        }
+    spec_row *r = calloc(1024, sizeof *r);
+    int n = 0, lineno = 1;
+    while ((line = strtok_r(NULL, "\n", &save)) && n < 1024) {
+        lineno++;
+        if (!line[strspn(line, " \r")])
+            continue;
+        nf = split_csv(line, f, 32);
+        int mx = ci[0];
+        for (int k = 1; k < 5; k++)
+            if (ci[k] > mx)
+                mx = ci[k];
+        if (nf <= mx && !(ci[4] == mx && nf == mx)) {
+            free(r);
+            free(data);
+            return uhpc_error_set(UHPC_EFORMAT, "%s:%d: expected %d columns, found %d", path,
+                                  lineno, mx + 1, nf);
+        }
+        snprintf(r[n].specimen, sizeof r[n].specimen, "%s", f[ci[0]]);
+        snprintf(r[n].material, sizeof r[n].material, "%s", f[ci[1]]);
+        resolve(r[n].image, sizeof r[n].image, base, f[ci[2]]);
+        char *e;
+        r[n].cycles = strtod(f[ci[3]], &e);
+        if (e == f[ci[3]] || !(r[n].cycles > 0)) {
+            free(r);
+            free(data);
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s:%d: cycles_to_failure \"%s\" must be a positive number", path,
+                                  lineno, f[ci[3]]);
+        }
+        r[n].runout = ci[4] >= 0 && ci[4] < nf ? atoi(f[ci[4]]) : 0;
+        n++;
+    }
+    free(data);
+    if (!n) {
+        free(r);
+        return uhpc_error_set(UHPC_EFORMAT, "%s: no specimens", path);
+    }
+    *rows = r;
+    *nrows = n;
+    return 0;
+}
+
+/* clinker_ratio per image from the batch segment.csv (columns image, clinker_ratio) */
+static int lookup_clinker(const char *segcsv, const char *image, double *x)
+{
+    char *data;
+    if (uhpc_read_file(segcsv, &data, NULL))
+        return -1;
+    char *save = NULL, *line = strtok_r(data, "\n", &save), *f[64];
+    int nf = split_csv(line, f, 64), ci = -1, cx = -1;
+    for (int i = 0; i < nf; i++) {
+        if (!strcmp(f[i], "image"))
+            ci = i;
+        if (!strcmp(f[i], "clinker_ratio"))
+            cx = i;
+    }
+    int rc = -1;
+    char b1[1024];
+    snprintf(b1, sizeof b1, "%s", image);
+    const char *want = basename(b1);
+    while (ci >= 0 && cx >= 0 && (line = strtok_r(NULL, "\n", &save))) {
+        nf = split_csv(line, f, 64);
+        if (nf <= ci || nf <= cx)
+            continue;
+        char b2[1024];
+        snprintf(b2, sizeof b2, "%s", f[ci]);
+        if (!strcmp(basename(b2), want)) {
+            *x = strtod(f[cx], NULL);
+            rc = 0;
+            break;
+        }
+    }
+    free(data);
+    if (rc)
+        uhpc_error_set(UHPC_EFORMAT, "%s: no clinker_ratio for image %s", segcsv, want);
+    return rc;
+}
+
+int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json_t **summary)
+{
+    json_t *root = NULL;
+    spec_row *rows = NULL;
+    int nrows = 0, rc = -1;
+    ctx_t c = {.o = o, .stages = json_array()};
+    argv_t cmd[4];
+    memset(cmd, 0, sizeof cmd);
+    if (uhpc_cfg_load(config_path, &root))
+        goto fail;
+    top_cfg top = {0};
+    top.version = 1;
+    if (uhpc_cfg_apply(root, config_path, "", top_fields,
+                       sizeof top_fields / sizeof top_fields[0], &top))
+        goto fail;
+    seg_cfg seg = {.sigma = 20, .clusters = 4, .min_particle = 10};
+    dm_cfg dm = {{0}};
+    pack_cfg pk = {.seed = 1};
+    run_cfg rn = {{0}};
+    snprintf(rn.protocol, sizeof rn.protocol, "fatigue");
+    snprintf(rn.device, sizeof rn.device, "auto");
+    snprintf(seg.device, sizeof seg.device, "auto");
+    if (uhpc_cfg_apply(obj_or_empty(root, "segment"), config_path, "segment", seg_fields,
+                       sizeof seg_fields / sizeof seg_fields[0], &seg) ||
+        uhpc_cfg_apply(obj_or_empty(root, "damage_map"), config_path, "damage_map", dm_fields, 1,
+                       &dm) ||
+        uhpc_cfg_apply(obj_or_empty(root, "pack"), config_path, "pack", pack_fields,
+                       sizeof pack_fields / sizeof pack_fields[0], &pk) ||
+        uhpc_cfg_apply(obj_or_empty(root, "run"), config_path, "run", run_fields,
+                       sizeof run_fields / sizeof run_fields[0], &rn))
+        goto fail;
+    if (json_object_get(root, "stitch")) {
+        uhpc_error_set(UHPC_EKEY, "%s: key \"stitch\": tile sets are not supported by this "
+                                  "version of the pipeline (segment the mosaic from uhpc stitch)",
+                       config_path);
+        goto fail;
+    }
+    char cfgdup[4096];
+    snprintf(cfgdup, sizeof cfgdup, "%s", config_path);
+    char base[4096];
+    snprintf(base, sizeof base, "%s", dirname(cfgdup));
+    char out[4096];
+    if (o->out_dir)
+        snprintf(out, sizeof out, "%s", o->out_dir);
+    else if (top.output[0])
+        resolve(out, sizeof out, base, top.output);
+    else
+        snprintf(out, sizeof out, "out/%s", top.name[0] ? top.name : "pipeline");
+    char specimens[4096];
+    resolve(specimens, sizeof specimens, base, top.specimens);
+    if (read_specimens(specimens, base, &rows, &nrows))
+        goto fail;
+    if (uhpc_mkdir_p(out))
+        goto fail;
+
+    /* 1. segment every specimen's image */
+    char dir[4200], key[65];
+    snprintf(dir, sizeof dir, "%s/segment", out);
+    {
+        const char *ins[1024];
+        av_add(&cmd[0], o->uhpc_exe);
+        av_add(&cmd[0], "segment");
+        for (int i = 0; i < nrows; i++) {
+            ins[i] = rows[i].image;
+            av_add(&cmd[0], rows[i].image);
+        }
+        av_add(&cmd[0], "--out");
+        av_add(&cmd[0], dir);
+        av_add(&cmd[0], "--sigma");
+        av_addf(&cmd[0], "%.17g", seg.sigma);
+        av_add(&cmd[0], "--clusters");
+        av_addf(&cmd[0], "%.0f", seg.clusters);
+        av_add(&cmd[0], "--min-particle");
+        av_addf(&cmd[0], "%.0f", seg.min_particle);
+        if (seg.nlm[0]) {
+            av_add(&cmd[0], "--nlm");
+            av_add(&cmd[0], seg.nlm);
+        }
+        if (seg.bandpass[0]) {
+            av_add(&cmd[0], "--bandpass");
+            av_add(&cmd[0], seg.bandpass);
+        }
+        if (seg.pixel_size_um > 0) {
+            av_add(&cmd[0], "--pixel-size-um");
+            av_addf(&cmd[0], "%.17g", seg.pixel_size_um);
+        }
+        av_add(&cmd[0], "--device");
+        av_add(&cmd[0], seg.device);
+        av_add(&cmd[0], "--quiet");
+        const char *outs[] = {"segment.csv"};
+        if (run_stage(&c, "segment", dir, obj_or_empty(root, "segment"), ins, nrows, cmd, 1, outs,
+                      1, key))
+            goto fail;
+        av_free(&cmd[0]);
+    }
+    /* 2. specimens table with clinker ratios -> correlation report */
+    char segcsv[4300], corr[4200], table[4300];
+    snprintf(segcsv, sizeof segcsv, "%s/segment.csv", dir);
+    snprintf(corr, sizeof corr, "%s/correlation", out);
+    if (uhpc_mkdir_p(corr))
+        goto fail;
+    snprintf(table, sizeof table, "%s/specimens.csv", corr);
+    double xsum = 0;
+    {
+        size_t cap = 256 + (size_t)nrows * 256, len = 0;
+        char *t = malloc(cap);
+        len += snprintf(t + len, cap - len,
+                        "specimen,material,clinker_ratio,cycles_to_failure,runout\n");
+        for (int i = 0; i < nrows; i++) {
+            double x;
+            if (lookup_clinker(segcsv, rows[i].image, &x)) {
+                free(t);
+                goto fail;
+            }
+            xsum += x;
+            len += snprintf(t + len, cap - len, "%s,%s,%.6f,%.17g,%d\n", rows[i].specimen,
+                            rows[i].material, x, rows[i].cycles, rows[i].runout);
+        }
+        /* written only if changed, so its content hash (the next stage's input) is stable */
+        char *old = NULL;
+        size_t oldn = 0;
+        int same = uhpc_file_exists(table) && !uhpc_read_file(table, &old, &oldn) && oldn == len &&
+                   !memcmp(old, t, len);
+        uhpc_error_clear();
+        free(old);
+        int w = same ? 0 : uhpc_write_file_atomic(table, t, len);
+        free(t);
+        if (w)
+            goto fail;
+    }
+    {
+        const char *ins[] = {table};
+        av_add(&cmd[0], o->uhpc_exe);
+        av_add(&cmd[0], "report");
+        av_add(&cmd[0], "correlation");
+        av_add(&cmd[0], table);
+        av_add(&cmd[0], "--out");
+        av_add(&cmd[0], corr);
+        av_add(&cmd[0], "--quiet");
+        const char *outs[] = {"correlation.json", "report.html"};
+        if (run_stage(&c, "correlation", corr, obj_or_empty(root, "correlation"), ins, 1, cmd, 1,
+                      outs, 2, key))
+            goto fail;
+        av_free(&cmd[0]);
+    }
+    /* 3. pack the specimen, 4. damaging factors from the mean clinker ratio */
+    double xmean = xsum / nrows;
+    char packdir[4200], scene[4300], mapped[4300], mapping[4096], meshes[4096];
+    snprintf(packdir, sizeof packdir, "%s/pack", out);
+    snprintf(scene, sizeof scene, "%s/scene.h5", packdir);
+    resolve(meshes, sizeof meshes, base, pk.meshes);
+    {
+        av_add(&cmd[0], o->uhpc_exe);
+        av_add(&cmd[0], "pack");
+        av_add(&cmd[0], "--meshes");
+        av_add(&cmd[0], meshes);
+        av_add(&cmd[0], "--out");
+        av_add(&cmd[0], scene);
+        if (pk.specimen[0]) {
+            av_add(&cmd[0], "--specimen");
+            av_add(&cmd[0], pk.specimen);
+        }
+        if (pk.aggregate_fraction > 0) {
+            av_add(&cmd[0], "--aggregate-fraction");
+            av_addf(&cmd[0], "%.17g", pk.aggregate_fraction);
+        }
+        if (pk.particle_diameter > 0) {
+            av_add(&cmd[0], "--particle-diameter");
+            av_addf(&cmd[0], "%.17g", pk.particle_diameter);
+        }
+        if (pk.grading[0]) {
+            av_add(&cmd[0], "--grading");
+            av_add(&cmd[0], pk.grading);
+        }
+        if (pk.preset[0]) {
+            av_add(&cmd[0], "--preset");
+            av_add(&cmd[0], pk.preset);
+        }
+        av_add(&cmd[0], "--seed");
+        av_addf(&cmd[0], "%.0f", pk.seed);
+        av_add(&cmd[0], "--quiet");
+        const char *ins[] = {meshes};
+        int nin = uhpc_file_exists(meshes) ? 1 : 0;
+        /* a directory is hashed by its name in the params; its files by the pack command's
+         * provenance */
+        char *md = strrchr(meshes, '.');
+        if (!md || strchr(md, '/'))
+            nin = 0;
+        const char *outs[] = {"scene.h5"};
+        if (run_stage(&c, "pack", packdir, obj_or_empty(root, "pack"), ins, nin, cmd, 1, outs, 1,
+                      key))
+            goto fail;
+        av_free(&cmd[0]);
+    }
+    char dmdir[4200];
+    snprintf(dmdir, sizeof dmdir, "%s/damage_map", out);
+    snprintf(mapped, sizeof mapped, "%s/scene.h5", dmdir);
+    resolve(mapping, sizeof mapping, base, dm.mapping);
+    {
+        av_add(&cmd[0], o->uhpc_exe);
+        av_add(&cmd[0], "damage-map");
+        av_add(&cmd[0], scene);
+        av_add(&cmd[0], "--clinker");
+        av_addf(&cmd[0], "%.6f", xmean);
+        av_add(&cmd[0], "--mapping");
+        av_add(&cmd[0], mapping);
+        av_add(&cmd[0], "--out");
+        av_add(&cmd[0], mapped);
+        av_add(&cmd[0], "--quiet");
+        const char *ins[] = {mapping, scene};
+        json_t *p = json_pack("{s:O,s:f}", "config", obj_or_empty(root, "damage_map"),
+                              "clinker_ratio", xmean);
+        const char *outs[] = {"scene.h5"};
+        int r = run_stage(&c, "damage_map", dmdir, p, ins, 2, cmd, 1, outs, 1, key);
+        json_decref(p);
+        if (r)
+            goto fail;
+        av_free(&cmd[0]);
+    }
+    /* 5. simulate, 6. report */
+    char rundir[4200], results[4300], params[4096];
+    snprintf(rundir, sizeof rundir, "%s/run", out);
+    snprintf(results, sizeof results, "%s/results.h5", rundir);
+    {
+        av_add(&cmd[0], o->uhpc_exe);
+        av_add(&cmd[0], "run");
+        av_add(&cmd[0], mapped);
+        av_add(&cmd[0], "--out");
+        av_add(&cmd[0], results);
+        av_add(&cmd[0], "--protocol");
+        av_add(&cmd[0], rn.protocol);
+        av_add(&cmd[0], "--device");
+        av_add(&cmd[0], rn.device);
+        const char *ins[2] = {mapped, NULL};
+        int nin = 1;
+        if (rn.params[0]) {
+            resolve(params, sizeof params, base, rn.params);
+            av_add(&cmd[0], "--params");
+            av_add(&cmd[0], params);
+            ins[nin++] = params;
+        }
+        av_add(&cmd[0], "--quiet");
+        const char *outs[] = {"results.h5"};
+        if (run_stage(&c, "run", rundir, obj_or_empty(root, "run"), ins, nin, cmd, 1, outs, 1,
+                      key))
+            goto fail;
+        av_free(&cmd[0]);
+    }
+    char repdir[4200];
+    snprintf(repdir, sizeof repdir, "%s/report", out);
+    {
+        av_add(&cmd[0], o->uhpc_exe);
+        av_add(&cmd[0], "report");
+        av_add(&cmd[0], "run");
+        av_add(&cmd[0], results);
+        av_add(&cmd[0], "--out");
+        av_add(&cmd[0], repdir);
+        av_add(&cmd[0], "--quiet");
+        const char *ins[] = {results};
+        const char *outs[] = {"report.html"};
+        if (run_stage(&c, "report", repdir, obj_or_empty(root, "report"), ins, 1, cmd, 1, outs, 1,
+                      key))
+            goto fail;
+        av_free(&cmd[0]);
+    }
+    if (summary) {
+        char rep[4300], cr[4300];
+        snprintf(rep, sizeof rep, "%s/report.html", repdir);
+        snprintf(cr, sizeof cr, "%s/report.html", corr);
+        *summary = json_pack("{s:s,s:s,s:s,s:f,s:O}", "output", out, "report", rep,
+                             "correlation_report", cr, "clinker_ratio_mean", xmean, "stages",
+                             c.stages);
+    }
+    rc = 0;
+fail:
+    for (int i = 0; i < 4; i++)
+        av_free(&cmd[i]);
+    if (rc && summary)
+        *summary = json_pack("{s:O}", "stages", c.stages);
+    json_decref(c.stages);
+    json_decref(root);
+    free(rows);
+    return rc;
+}

@@ -1,0 +1,80 @@
+/* uhpc pipeline CONFIG [--out DIR] [--force STAGE]... [--json] [--quiet] */
+#include "cli.h"
+#include "uhpc/pipeline.h"
+
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static const char *help =
+    "usage: uhpc pipeline CONFIG.json [--out DIR] [--force STAGE]... [--json] [--quiet]\n\n"
+    "Runs the image-to-model chain: segment -> correlation -> pack -> damage_map -> run ->\n"
+    "report, each stage in its own folder under DIR. A stage whose inputs (by content hash) and\n"
+    "parameters are unchanged is not run again; --force STAGE (or all) re-runs one. A failed\n"
+    "stage stops the chain and leaves earlier results intact. Fields: docs/pipeline.md.\n\n"
+    "example: uhpc pipeline data/example/pipeline.json --out out/example\n";
+
+int uhpc_cmd_pipeline(int argc, char **argv)
+{
+    const char *cmd = "pipeline";
+    static const struct option opts[] = {{"out", required_argument, 0, 'o'},
+                                         {"force", required_argument, 0, 'f'},
+                                         {"json", no_argument, 0, 'j'},
+                                         {"quiet", no_argument, 0, 'q'},
+                                         {"help", no_argument, 0, 'h'},
+                                         {0, 0, 0, 0}};
+    uhpc_pipeline_opts o = {0};
+    int json = 0, c;
+    optind = 1;
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        switch (c) {
+        case 'o':
+            o.out_dir = optarg;
+            break;
+        case 'f':
+            if (o.nforce < 16)
+                o.force[o.nforce++] = optarg;
+            break;
+        case 'j':
+            json = 1;
+            break;
+        case 'q':
+            o.quiet = 1;
+            uhpc_quiet = 1;
+            break;
+        case 'h':
+            fputs(help, stdout);
+            return 0;
+        default:
+            return uhpc_cli_usage_error(cmd, "bad option");
+        }
+    }
+    if (optind >= argc)
+        return uhpc_cli_usage_error(cmd, "missing CONFIG.json");
+    static char exe[4096];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (n <= 0)
+        return uhpc_error_set(UHPC_EINTERNAL, "cannot find the uhpc executable"),
+               uhpc_cli_fail(cmd);
+    exe[n] = 0;
+    o.uhpc_exe = exe;
+    json_t *sum = NULL;
+    int rc = uhpc_pipeline_run(argv[optind], &o, &sum);
+    if (json && sum) {
+        char *t = json_dumps(sum, JSON_INDENT(2) | JSON_PRESERVE_ORDER);
+        puts(t);
+        free(t);
+    }
+    if (rc) {
+        json_decref(sum);
+        return uhpc_cli_fail(cmd);
+    }
+    if (!json)
+        printf("uhpc pipeline: finished; report: %s\n              correlation: %s\n",
+               json_string_value(json_object_get(sum, "report")),
+               json_string_value(json_object_get(sum, "correlation_report")));
+    json_decref(sum);
+    return 0;
+}
