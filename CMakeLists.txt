@@ -15,7 +15,8 @@ set_property(CACHE UHPC_CUDA PROPERTY STRINGS AUTO ON OFF)
 option(UHPC_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 
 # snprintf truncation into fixed path buffers is deliberate and checked where it matters
-add_compile_options(-Wall -Wextra $<$<COMPILE_LANGUAGE:C>:-Wno-missing-field-initializers>
+add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-Wall> $<$<COMPILE_LANGUAGE:C,CXX>:-Wextra>
+                    $<$<COMPILE_LANGUAGE:C>:-Wno-missing-field-initializers>
                     $<$<COMPILE_LANGUAGE:C,CXX>:-Wno-format-truncation>)
 add_compile_definitions(_GNU_SOURCE)
 if(UHPC_SANITIZE)
@@ -38,6 +39,7 @@ if(NOT UHPC_CUDA STREQUAL "OFF")
       set(CMAKE_CUDA_ARCHITECTURES 90)
     endif()
     enable_language(CUDA)
+    find_package(CUDAToolkit REQUIRED)
     set(UHPC_HAVE_CUDA ON)
   elseif(UHPC_CUDA STREQUAL "ON")
     message(FATAL_ERROR "UHPC_CUDA=ON but no CUDA compiler (nvcc) was found")
