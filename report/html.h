@@ -1,0 +1,43 @@
+/* Report output helpers (private): growing string buffer, self-contained HTML with embedded PNGs
+ * (base64 through OpenSSL's EVP_EncodeBlock), numbers in HTML tables bound to JSON paths so the
+ * HTML always shows what the JSON holds, and atomic JSON/CSV/HTML writing. */
+#ifndef UHPC_REPORT_HTML_H
+#define UHPC_REPORT_HTML_H
+
+#include <jansson.h>
+#include <stddef.h>
+
+typedef struct {
+    char *s;
+    size_t n, cap;
+    int bad;
+} sbuf;
+
+void sb_printf(sbuf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+void sb_puts(sbuf *b, const char *s);
+void sb_esc(sbuf *b, const char *s); /* HTML-escaped text */
+void sb_csv(sbuf *b, const char *s); /* CSV field, quoted when needed */
+void sb_free(sbuf *b);
+/* Write the buffer atomically; an allocation failure during building becomes UHPC_ENOMEM. */
+int sb_write(sbuf *b, const char *path);
+
+/* JSON number or null for non-finite values (JSON has no NaN). */
+json_t *jnum(double v);
+/* Look up "a/b/0/c" in a JSON tree; NULL when absent. */
+json_t *json_path(json_t *root, const char *path);
+int json_write(json_t *root, const char *path);
+
+void html_begin(sbuf *b, const char *title);
+/* <figure> with the PNG inlined as data URI, a caption and a link to the SVG file */
+void html_figure(sbuf *b, const unsigned char *png, size_t n, const char *svg_name,
+                 const char *caption);
+/* <td data-key="path">number</td> taking the value from the JSON tree (%.6g; integers exact;
+ * "n/a" for null). */
+void html_num(sbuf *b, json_t *root, const char *path);
+/* like html_num with a printf-built path */
+void html_numf(sbuf *b, json_t *root, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+void html_warning(sbuf *b, const char *text);
+/* Embed the JSON (<script type="application/json" id="uhpc-data">) and close the document. */
+void html_end(sbuf *b, json_t *root);
+
+#endif
