@@ -81,6 +81,10 @@ static void draw_corr(cairo_t *cr, double w, double h, void *ctx)
         pax_band(&a, bx, byl, byh, NB, cb);
         pax_line(&a, bx, bym, NB, c, 2.0, 0);
         if (g->have_tobit && g->tob.ok) {
+            for (size_t i = 0; i < g->n; i++) {
+                lo = fmin(lo, g->x[i]);
+                hi = fmax(hi, g->x[i]);
+            }
             double tx[2] = {lo, hi}, ty[2] = {pow(10, g->tob.a + g->tob.b * lo),
                                               pow(10, g->tob.a + g->tob.b * hi)};
             pax_line(&a, tx, ty, 2, c, 1.6, 1);
@@ -124,7 +128,24 @@ static void draw_corr(cairo_t *cr, double w, double h, void *ctx)
         e[ne++] = (plegend){"runout (censored)", PL_MARKER | PL_HOLLOW, PLOT_GREY, PM_TRIANGLE};
     if (any_tob)
         e[ne++] = (plegend){"censored ML fit", PL_LINE | PL_DASHED, PLOT_GREY, 0};
-    pax_legend(&a, e, ne, 0);
+    /* place the legend where it hides the fewest specimens */
+    size_t np = 0;
+    for (size_t k = 0; k < F->ng; k++)
+        np += F->g[k].n;
+    double *px = malloc((np + 1) * sizeof *px), *py = malloc((np + 1) * sizeof *py);
+    int corner = 0;
+    if (px && py) {
+        size_t q = 0;
+        for (size_t k = 0; k < F->ng; k++)
+            for (size_t i = 0; i < F->g[k].n; i++, q++) {
+                px[q] = F->g[k].x[i];
+                py[q] = pow(10, F->g[k].y[i]);
+            }
+        corner = pax_legend_corner(&a, e, ne, px, py, np);
+    }
+    free(px);
+    free(py);
+    pax_legend(&a, e, ne, corner);
 }
 
 static matgroup *find_group(matgroup **g, size_t *ng, size_t *cap, const char *name)

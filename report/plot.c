@@ -564,13 +564,12 @@ void pax_steps(pax *a, const double *edges, const double *h, size_t nb, prgb c, 
     pax_unclip(a);
 }
 
-void pax_legend(pax *a, const plegend *e, size_t n, int corner)
+static void legend_box(pax *a, const plegend *e, size_t n, int corner, double *bx, double *by,
+                       double *bw, double *bh)
 {
-    if (!n)
-        return;
     cairo_t *cr = a->cr;
-    cairo_save(cr);
     double fs = 0.85 * a->font, row = 1.45 * fs, sw = 2.2 * fs, wmax = 0;
+    cairo_save(cr);
     cairo_set_font_size(cr, fs);
     for (size_t i = 0; i < n; i++) {
         cairo_text_extents_t te;
@@ -578,10 +577,48 @@ void pax_legend(pax *a, const plegend *e, size_t n, int corner)
         if (te.x_advance > wmax)
             wmax = te.x_advance;
     }
-    double bw = sw + 0.8 * fs + wmax + 1.2 * fs, bh = n * row + 0.6 * fs;
+    cairo_restore(cr);
+    *bw = sw + 0.8 * fs + wmax + 1.2 * fs;
+    *bh = n * row + 0.6 * fs;
     double m = 0.6 * a->font;
-    double bx = (corner & 1) ? a->x1 - m - bw : a->x0 + m;
-    double by = (corner & 2) ? a->y1 - m - bh : a->y0 + m;
+    *bx = (corner & 1) ? a->x1 - m - *bw : a->x0 + m;
+    *by = (corner & 2) ? a->y1 - m - *bh : a->y0 + m;
+}
+
+int pax_legend_corner(pax *a, const plegend *e, size_t n, const double *x, const double *y,
+                      size_t np)
+{
+    int best = 0;
+    size_t bestc = (size_t)-1;
+    for (int c = 0; c < 4; c++) {
+        double bx, by, bw, bh;
+        legend_box(a, e, n, c, &bx, &by, &bw, &bh);
+        size_t cnt = 0;
+        for (size_t i = 0; i < np; i++) {
+            if (!isfinite(x[i]) || !isfinite(y[i]) || (a->xlog && x[i] <= 0) ||
+                (a->ylog && y[i] <= 0))
+                continue;
+            double px = pax_px(a, x[i]), py = pax_py(a, y[i]);
+            cnt += px >= bx - 8 && px <= bx + bw + 8 && py >= by - 8 && py <= by + bh + 8;
+        }
+        if (cnt < bestc) {
+            bestc = cnt;
+            best = c;
+        }
+    }
+    return best;
+}
+
+void pax_legend(pax *a, const plegend *e, size_t n, int corner)
+{
+    if (!n)
+        return;
+    cairo_t *cr = a->cr;
+    cairo_save(cr);
+    double fs = 0.85 * a->font, row = 1.45 * fs, sw = 2.2 * fs;
+    double bx, by, bw, bh;
+    legend_box(a, e, n, corner, &bx, &by, &bw, &bh);
+    cairo_set_font_size(cr, fs);
     cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
     cairo_rectangle(cr, bx, by, bw, bh);
     cairo_fill_preserve(cr);
@@ -694,5 +731,24 @@ void plot_xy(cairo_t *cr, double w, double h, void *ctx)
     pax_axes(&a, F->xlabel, F->ylabel);
     if (F->title)
         plot_title(cr, w, 0.6 * fs, F->title, 1.05 * fs);
-    pax_legend(&a, e, ne, F->legend_corner);
+    int corner = F->legend_corner;
+    if (corner < 0) {
+        size_t np = 0;
+        for (size_t k = 0; k < F->ns; k++)
+            np += F->s[k].n;
+        double *px = malloc((np + 1) * sizeof *px), *py = malloc((np + 1) * sizeof *py);
+        corner = 0;
+        if (px && py) {
+            size_t q = 0;
+            for (size_t k = 0; k < F->ns; k++) {
+                memcpy(px + q, F->s[k].x, F->s[k].n * sizeof *px);
+                memcpy(py + q, F->s[k].y, F->s[k].n * sizeof *py);
+                q += F->s[k].n;
+            }
+            corner = pax_legend_corner(&a, e, ne, px, py, np);
+        }
+        free(px);
+        free(py);
+    }
+    pax_legend(&a, e, ne, corner);
 }

@@ -79,6 +79,9 @@ typedef struct {
     int shape;
 } plegend;
 void pax_legend(pax *a, const plegend *e, size_t n, int corner);
+/* The corner whose legend box would cover the fewest of the np points. */
+int pax_legend_corner(pax *a, const plegend *e, size_t n, const double *x, const double *y,
+                      size_t np);
 
 /* Vertical colour bar at (x0, y0)-(x1, y1) from vmin (bottom) to vmax (top). */
 void plot_colorbar(cairo_t *cr, double x0, double y0, double x1, double y1, double vmin,
@@ -100,7 +103,7 @@ typedef struct {
     int xlog, ylog;
     const xyser *s;
     size_t ns;
-    int legend_corner;
+    int legend_corner; /* -1: automatic */
     double xmin, xmax, ymin, ymax; /* NaN: automatic */
 } xyfig;
 

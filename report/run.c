@@ -299,7 +299,15 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
         double dia = d0->bond_diameter_median;
         if (!(dia > 0) && d0->np > 0)
             dia = (ymax - ymin + 1e-12) / fmax(1.0, cbrt((double)d0->np));
-        SF.yc = 0.5 * (ymin + ymax);
+        /* the plane through the particle layer nearest the centre: a slab of one diameter
+         * then holds exactly one layer of a regular packing instead of two half layers */
+        double ymid = 0.5 * (ymin + ymax), bestd = INFINITY;
+        SF.yc = ymid;
+        for (size_t i = 0; i < d0->np; i++)
+            if (fabs(d0->pos[3 * i + 1] - ymid) < bestd) {
+                bestd = fabs(d0->pos[3 * i + 1] - ymid);
+                SF.yc = d0->pos[3 * i + 1];
+            }
         SF.half = 0.5 * dia;
         SF.rad = 0.5 * dia;
         SF.xr[0] -= SF.rad;
@@ -401,7 +409,7 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
     }
     if (nst > 0)
         json_object_set_new(root, "section",
-                            json_pack("{s:s,s:o,s:o}", "plane", "y = mid-plane (x-z section)",
+                            json_pack("{s:s,s:o,s:o}", "plane", "x-z section through the particle layer nearest the y centre",
                                       "y_m", jnum(SF.yc), "half_thickness_m", jnum(SF.half)));
     json_object_set_new(root, "stress_sign",
                         json_string("compression positive: values are -sigma_zz of binder "
@@ -459,7 +467,7 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
         xyfig F = {fatigue ? "Stress-strain hysteresis loops (cf. paper Figs. 1a, 10a)"
                            : "Stress-strain curve",
                    "strain (compression positive) [per mille]",
-                   "stress (compression positive) [MPa]", 0, 0, ser, ns, 0,
+                   "stress (compression positive) [MPa]", 0, 0, ser, ns, -1,
                    NAN, NAN, NAN, NAN};
         fname[nfig] = "hysteresis";
         fcap[nfig] = fatigue ? "Stress-strain hysteresis loops" : "Stress-strain curve";
@@ -473,7 +481,7 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
         xyser s2[2] = {{ncyc, emax, C, plot_color(1), "maximum strain", 1, 1 + PM_CIRCLE, 0, 1.8},
                        {ncyc, emin, C, plot_color(0), "minimum strain", 1, 1 + PM_SQUARE, 0, 1.8}};
         xyfig F = {"Maximum and minimum strain per cycle", "load cycle N",
-                   "strain [per mille]", 0, 0, s2, 2, 0, NAN, NAN, NAN, NAN};
+                   "strain [per mille]", 0, 0, s2, 2, -1, NAN, NAN, NAN, NAN};
         fname[nfig] = "strain_n";
         fcap[nfig] = "Maximum and minimum strain against N";
         if (plot_write(out_dir, fname[nfig], o->width, o->height, plot_xy, &F, &png[nfig],
@@ -492,7 +500,7 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
         xyser s1[1] = {{ncyc, kgpa, C, plot_color(2), "secant stiffness", 1, 1 + PM_CIRCLE, 0,
                         1.8}};
         xyfig K = {"Secant stiffness per cycle", "load cycle N",
-                   "secant stiffness (stress range / strain range) [GPa]", 0, 0, s1, 1, 1,
+                   "secant stiffness (stress range / strain range) [GPa]", 0, 0, s1, 1, -1,
                    NAN, NAN, NAN, NAN};
         fname[nfig] = "stiffness_n";
         fcap[nfig] = "Secant stiffness against N";
@@ -517,7 +525,7 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
                 sb[nb++] = (xyser){ncyc, ratio[t], C, plot_color(t), uhpc_bond_type_names[t], 1,
                                    C <= 60 ? 1 + shapes[t] : 0, 0, 1.8};
         xyfig B = {"Broken-bond ratio per bond type (cf. paper Fig. 12b)", "load cycle N",
-                   "broken bonds / initial bonds of the type [%]", 0, 0, sb, nb, 0,
+                   "broken bonds / initial bonds of the type [%]", 0, 0, sb, nb, -1,
                    NAN, NAN, 0, NAN};
         fname[nfig] = "broken_bonds";
         fcap[nfig] = "Cumulative broken-bond ratio per bond type against N";

@@ -184,7 +184,16 @@ int uhpc_tobit_fit(const double *x, const double *y, const int *censored, size_t
         s0 = 1e-3 + 0.1 * gsl_stats_sd(y, 1, n);
     if (!(s0 > 0) || !isfinite(c1))
         return 0;
-    tobit_data d = {x, y, censored, n};
+    /* centre x: decorrelates intercept and slope, which the BFGS line searches need when the
+     * clinker ratios span a narrow range far from 0 */
+    double xm = gsl_stats_mean(x, 1, n);
+    double *xc = malloc(n * sizeof *xc);
+    if (!xc)
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory (censored fit)");
+    for (size_t i = 0; i < n; i++)
+        xc[i] = x[i] - xm;
+    c0 += c1 * xm;
+    tobit_data d = {xc, y, censored, n};
     gsl_multimin_function_fdf fn = {tobit_f, tobit_df, tobit_fdf, 3, &d};
     gsl_vector *p = gsl_vector_alloc(3);
     gsl_vector_set(p, 0, c0);
@@ -193,6 +202,7 @@ int uhpc_tobit_fit(const double *x, const double *y, const int *censored, size_t
     gsl_multimin_fdfminimizer *m =
         gsl_multimin_fdfminimizer_alloc(gsl_multimin_fdfminimizer_vector_bfgs2, 3);
     if (!p || !m) {
+        free(xc);
         gsl_vector_free(p);
         gsl_multimin_fdfminimizer_free(m);
         return uhpc_error_set(UHPC_ENOMEM, "out of memory (censored fit)");
@@ -202,13 +212,14 @@ int uhpc_tobit_fit(const double *x, const double *y, const int *censored, size_t
     while (status == GSL_CONTINUE && it < 1000) {
         it++;
         if (gsl_multimin_fdfminimizer_iterate(m))
-            break;
-        status = gsl_multimin_test_gradient(m->gradient, 1e-9);
+            break; /* no further progress possible: judged by the gradient below */
+        status = gsl_multimin_test_gradient(m->gradient, 1e-8);
     }
     t->iterations = it;
     t->converged = status == GSL_SUCCESS || gsl_blas_dnrm2(m->gradient) < 1e-6;
-    t->a = gsl_vector_get(m->x, 0);
+    double ac = gsl_vector_get(m->x, 0);
     t->b = gsl_vector_get(m->x, 1);
+    t->a = ac - t->b * xm;
     t->sigma = exp(gsl_vector_get(m->x, 2));
     t->loglik = -m->f;
     /* observed information: central differences of the analytic gradient */
@@ -229,6 +240,7 @@ int uhpc_tobit_fit(const double *x, const double *y, const int *censored, size_t
     gsl_vector_free(g2);
     gsl_multimin_fdfminimizer_free(m);
     gsl_vector_free(p);
+    free(xc);
     /* symmetrise and invert the 3x3 (cofactors; the Hessian is tiny and SPD at a maximum) */
     for (int j = 0; j < 3; j++)
         for (int k = j + 1; k < 3; k++)
@@ -239,8 +251,11 @@ int uhpc_tobit_fit(const double *x, const double *y, const int *censored, size_t
     if (det > 0 && isfinite(det)) {
         double inv00 = (H[1][1] * H[2][2] - H[1][2] * H[2][1]) / det;
         double inv11 = (H[0][0] * H[2][2] - H[0][2] * H[2][0]) / det;
-        if (inv00 > 0 && inv11 > 0) {
-            t->se_a = sqrt(inv00);
+        double inv01 = -(H[0][1] * H[2][2] - H[0][2] * H[2][1]) / det;
+        /* back to the uncentred intercept a = a_c - b xm */
+        double va = inv00 - 2 * xm * inv01 + xm * xm * inv11;
+        if (va > 0 && inv11 > 0) {
+            t->se_a = sqrt(va);
             t->se_b = sqrt(inv11);
             double zc = gsl_cdf_ugaussian_Pinv(0.5 + 0.5 * level);
             t->b_lo = t->b - zc * t->se_b;
