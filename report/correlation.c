@@ -85,8 +85,8 @@ static void draw_corr(cairo_t *cr, double w, double h, void *ctx)
                 lo = fmin(lo, g->x[i]);
                 hi = fmax(hi, g->x[i]);
             }
-            double tx[2] = {lo, hi}, ty[2] = {pow(10, g->tob.a + g->tob.b * lo),
-                                              pow(10, g->tob.a + g->tob.b * hi)};
+            double tx[2] = {lo, hi},
+                   ty[2] = {pow(10, g->tob.a + g->tob.b * lo), pow(10, g->tob.a + g->tob.b * hi)};
             pax_line(&a, tx, ty, 2, c, 1.6, 1);
         }
     }
@@ -98,8 +98,7 @@ static void draw_corr(cairo_t *cr, double w, double h, void *ctx)
             if (g->cens[i]) {
                 /* runout: hollow triangle pointing up (the true lifetime is larger) */
                 pax_clip(&a);
-                pax_marker1(cr, pax_px(&a, g->x[i]), pax_py(&a, N), PM_TRIANGLE, 0.8 * fs, c,
-                            0);
+                pax_marker1(cr, pax_px(&a, g->x[i]), pax_py(&a, N), PM_TRIANGLE, 0.8 * fs, c, 0);
                 pax_unclip(&a);
             } else {
                 pax_markers(&a, &g->x[i], &N, 1, PM_CIRCLE, 0.75 * fs, c, 1);
@@ -115,8 +114,8 @@ static void draw_corr(cairo_t *cr, double w, double h, void *ctx)
     int any_run = 0, any_tob = 0;
     for (size_t k = 0; k < F->ng && ne < 24; k++) {
         snprintf(labs[ne], sizeof labs[ne], "%s (n = %zu)", F->g[k].name, F->g[k].nfail);
-        e[ne] = (plegend){labs[ne], PL_MARKER | (F->g[k].fit.ok ? PL_LINE : 0),
-                          plot_color((int)k), PM_CIRCLE};
+        e[ne] = (plegend){labs[ne], PL_MARKER | (F->g[k].fit.ok ? PL_LINE : 0), plot_color((int)k),
+                          PM_CIRCLE};
         ne++;
         any_run |= F->g[k].nrun > 0;
         any_tob |= F->g[k].have_tobit && F->g[k].tob.ok;
@@ -222,9 +221,8 @@ int uhpc_report_correlation(const char *csv_path, const char *out_dir, const uhp
             goto fail;
         }
         if (!(N >= 1)) {
-            uhpc_error_set(UHPC_ERANGE,
-                           "%s: line %ld, column cycles_to_failure: %g, expected >= 1", csv_path,
-                           t.line[r], N);
+            uhpc_error_set(UHPC_ERANGE, "%s: line %ld, column cycles_to_failure: %g, expected >= 1",
+                           csv_path, t.line[r], N);
             goto fail;
         }
         if (run != 0 && run != 1) {
@@ -314,20 +312,20 @@ int uhpc_report_correlation(const char *csv_path, const char *out_dir, const uhp
                             json_pack("{s:o,s:o,s:o,s:o}", "r", jnum(m->fit.pearson_r), "p",
                                       jnum(m->fit.pearson_p), "r_ci_low", jnum(m->fit.r_lo),
                                       "r_ci_high", jnum(m->fit.r_hi)));
-        json_object_set_new(mj, "spearman",
-                            json_pack("{s:o,s:o}", "rho", jnum(m->fit.spearman_rho), "p",
-                                      jnum(m->fit.spearman_p)));
+        json_object_set_new(
+            mj, "spearman",
+            json_pack("{s:o,s:o}", "rho", jnum(m->fit.spearman_rho), "p", jnum(m->fit.spearman_p)));
         if (m->have_tobit) {
             uhpc_tobit *tb = &m->tob;
-            json_object_set_new(
-                mj, "censored",
-                json_pack("{s:b,s:b,s:i,s:i,s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:i}", "ok", tb->ok,
-                          "converged", tb->converged, "n", (int)tb->n, "n_censored",
-                          (int)tb->n_censored, "intercept", jnum(tb->a), "slope", jnum(tb->b),
-                          "sigma", jnum(tb->sigma), "intercept_se", jnum(tb->se_a), "slope_se",
-                          jnum(tb->se_b), "slope_ci_low", jnum(tb->b_lo), "slope_ci_high",
-                          jnum(tb->b_hi), "loglik", jnum(tb->loglik), "iterations",
-                          tb->iterations));
+            json_object_set_new(mj, "censored",
+                                json_pack("{s:b,s:b,s:i,s:i,s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:i}",
+                                          "ok", tb->ok, "converged", tb->converged, "n", (int)tb->n,
+                                          "n_censored", (int)tb->n_censored, "intercept",
+                                          jnum(tb->a), "slope", jnum(tb->b), "sigma",
+                                          jnum(tb->sigma), "intercept_se", jnum(tb->se_a),
+                                          "slope_se", jnum(tb->se_b), "slope_ci_low",
+                                          jnum(tb->b_lo), "slope_ci_high", jnum(tb->b_hi), "loglik",
+                                          jnum(tb->loglik), "iterations", tb->iterations));
         } else {
             json_object_set_new(mj, "censored", json_null());
         }
@@ -396,9 +394,9 @@ int uhpc_report_correlation(const char *csv_path, const char *out_dir, const uhp
         const uhpc_linfit *f = &m->fit;
         const uhpc_tobit *tb = &m->tob;
         int ht = m->have_tobit && tb->ok;
-        sb_printf(&csv, ",%zu,%zu,%zu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g",
-                  m->n, m->nfail, m->nrun, f->c0, f->c1, f->ok ? sqrt(f->cov11) : NAN, f->c1_lo,
-                  f->c1_hi, f->pearson_r, f->pearson_p, f->spearman_rho, f->spearman_p);
+        sb_printf(&csv, ",%zu,%zu,%zu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", m->n,
+                  m->nfail, m->nrun, f->c0, f->c1, f->ok ? sqrt(f->cov11) : NAN, f->c1_lo, f->c1_hi,
+                  f->pearson_r, f->pearson_p, f->spearman_rho, f->spearman_p);
         sb_printf(&csv, ",%.17g,%.17g,%.17g,%.17g,%.17g\n", ht ? tb->a : NAN, ht ? tb->b : NAN,
                   ht ? tb->sigma : NAN, ht ? tb->b_lo : NAN, ht ? tb->b_hi : NAN);
         if (f->ok) {
@@ -428,12 +426,13 @@ int uhpc_report_correlation(const char *csv_path, const char *out_dir, const uhp
     html_begin(&html, "uhpc report: lifetime vs. unhydrated clinker content");
     sb_puts(&html, "<p>Input: <code>");
     sb_esc(&html, csv_path);
-    sb_printf(&html, "</code> (sha256 %s). Model: log<sub>10</sub> N = a + b&middot;x with x the "
-                     "relative content of unhydrated clinker in the binder (paper Eq. 1), fitted "
-                     "per material by least squares on the failed specimens; %.0f %% confidence "
-                     "band of the mean. Runouts are right-censored: shown as hollow triangles, "
-                     "left out of the least-squares fit and the correlation coefficients, and "
-                     "used in a censored-normal maximum-likelihood (Tobit) fit.</p>\n",
+    sb_printf(&html,
+              "</code> (sha256 %s). Model: log<sub>10</sub> N = a + b&middot;x with x the "
+              "relative content of unhydrated clinker in the binder (paper Eq. 1), fitted "
+              "per material by least squares on the failed specimens; %.0f %% confidence "
+              "band of the mean. Runouts are right-censored: shown as hollow triangles, "
+              "left out of the least-squares fit and the correlation coefficients, and "
+              "used in a censored-normal maximum-likelihood (Tobit) fit.</p>\n",
               sha, 100 * o->level);
     json_t *aw = json_object_get(root, "warnings");
     for (size_t i = 0; i < json_array_size(aw); i++)
@@ -450,10 +449,10 @@ int uhpc_report_correlation(const char *csv_path, const char *out_dir, const uhp
         sb_puts(&html, "<tr><td class=\"l\">");
         sb_esc(&html, g[k].name);
         sb_puts(&html, "</td>");
-        const char *keys[] = {"n_failures",      "n_runouts",        "ols/intercept",
-                              "ols/slope",       "ols/slope_se",     "ols/slope_ci_low",
-                              "ols/slope_ci_high", "pearson/r",      "pearson/p",
-                              "pearson/r_ci_low", "pearson/r_ci_high", "spearman/rho",
+        const char *keys[] = {"n_failures",        "n_runouts",         "ols/intercept",
+                              "ols/slope",         "ols/slope_se",      "ols/slope_ci_low",
+                              "ols/slope_ci_high", "pearson/r",         "pearson/p",
+                              "pearson/r_ci_low",  "pearson/r_ci_high", "spearman/rho",
                               "spearman/p"};
         for (size_t q = 0; q < sizeof keys / sizeof *keys; q++)
             html_numf(&html, root, "materials/%zu/%s", k, keys[q]);
@@ -475,8 +474,9 @@ int uhpc_report_correlation(const char *csv_path, const char *out_dir, const uhp
             sb_puts(&html, "<tr><td class=\"l\">");
             sb_esc(&html, g[k].name);
             sb_puts(&html, "</td>");
-            const char *keys[] = {"n",        "n_censored",   "intercept",     "slope", "slope_se",
-                                  "slope_ci_low", "slope_ci_high", "sigma", "loglik"};
+            const char *keys[] = {"n",        "n_censored",   "intercept",     "slope",
+                                  "slope_se", "slope_ci_low", "slope_ci_high", "sigma",
+                                  "loglik"};
             for (size_t q = 0; q < sizeof keys / sizeof *keys; q++)
                 html_numf(&html, root, "materials/%zu/censored/%s", k, keys[q]);
             sb_puts(&html, "</tr>\n");

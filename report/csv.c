@@ -58,9 +58,8 @@ static int read_record(const char *t, size_t n, size_t *pos, long *line, const c
             for (;;) {
                 if (p >= n) {
                     free(buf);
-                    return uhpc_error_set(UHPC_EFORMAT,
-                                          "%s: line %ld: unterminated quoted field", path,
-                                          start_line);
+                    return uhpc_error_set(UHPC_EFORMAT, "%s: line %ld: unterminated quoted field",
+                                          path, start_line);
                 }
                 char c = t[p++];
                 if (c == '"') {
@@ -87,9 +86,8 @@ static int read_record(const char *t, size_t n, size_t *pos, long *line, const c
             while (p < n && t[p] != ',' && t[p] != '\n' && t[p] != '\r') {
                 if (t[p] == '"') {
                     free(buf);
-                    return uhpc_error_set(UHPC_EFORMAT,
-                                          "%s: line %ld: quote inside an unquoted field", path,
-                                          *line);
+                    return uhpc_error_set(
+                        UHPC_EFORMAT, "%s: line %ld: quote inside an unquoted field", path, *line);
                 }
                 if (blen + 2 > bcap) {
                     bcap = bcap ? 2 * bcap : 64;
@@ -134,9 +132,8 @@ static int read_record(const char *t, size_t n, size_t *pos, long *line, const c
             (*line)++;
         } else if (p < n) {
             free(buf);
-            return uhpc_error_set(UHPC_EFORMAT,
-                                  "%s: line %ld: unexpected character after quoted field", path,
-                                  *line);
+            return uhpc_error_set(
+                UHPC_EFORMAT, "%s: line %ld: unexpected character after quoted field", path, *line);
         }
         break;
     }
@@ -283,8 +280,9 @@ int uhpc_csv_double(const uhpc_csv *t, size_t row, int col, double *v)
     errno = 0;
     *v = strtod(s, &end);
     if (!*s || *end || errno == ERANGE || !isfinite(*v))
-        return uhpc_error_set(UHPC_EFORMAT, "%s: line %ld, column %s: \"%s\" is not a finite number",
-                              t->path, t->line[row], t->names[col], s);
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: line %ld, column %s: \"%s\" is not a finite number", t->path,
+                              t->line[row], t->names[col], s);
     return 0;
 }
 

@@ -15,10 +15,9 @@ const prgb PLOT_WHITE = {1, 1, 1, 1};
 
 prgb plot_color(int k)
 {
-    static const double c[][3] = {{0.000, 0.447, 0.698}, {0.835, 0.369, 0.000},
-                                  {0.000, 0.620, 0.451}, {0.800, 0.475, 0.655},
-                                  {0.902, 0.624, 0.000}, {0.337, 0.706, 0.914},
-                                  {0.941, 0.894, 0.259}, {0.000, 0.000, 0.000}};
+    static const double c[][3] = {
+        {0.000, 0.447, 0.698}, {0.835, 0.369, 0.000}, {0.000, 0.620, 0.451}, {0.800, 0.475, 0.655},
+        {0.902, 0.624, 0.000}, {0.337, 0.706, 0.914}, {0.941, 0.894, 0.259}, {0.000, 0.000, 0.000}};
     int i = ((k % 8) + 8) % 8;
     prgb r = {c[i][0], c[i][1], c[i][2], 1};
     return r;
@@ -27,11 +26,10 @@ prgb plot_color(int k)
 prgb plot_cmap(double t)
 {
     /* viridis sampled at 9 points (matplotlib's table), linearly interpolated */
-    static const double v[9][3] = {{0.267, 0.005, 0.329}, {0.279, 0.175, 0.483},
-                                   {0.230, 0.322, 0.546}, {0.173, 0.449, 0.558},
-                                   {0.128, 0.567, 0.551}, {0.153, 0.680, 0.510},
-                                   {0.365, 0.785, 0.387}, {0.678, 0.864, 0.190},
-                                   {0.993, 0.906, 0.144}};
+    static const double v[9][3] = {
+        {0.267, 0.005, 0.329}, {0.279, 0.175, 0.483}, {0.230, 0.322, 0.546},
+        {0.173, 0.449, 0.558}, {0.128, 0.567, 0.551}, {0.153, 0.680, 0.510},
+        {0.365, 0.785, 0.387}, {0.678, 0.864, 0.190}, {0.993, 0.906, 0.144}};
     if (!isfinite(t))
         t = 0;
     t = t < 0 ? 0 : t > 1 ? 1 : t;
@@ -278,15 +276,15 @@ static double tr(double v, int lg)
 
 double pax_px(const pax *a, double x)
 {
-    double t = (tr(x, a->xlog) - tr(a->xmin, a->xlog)) /
-               (tr(a->xmax, a->xlog) - tr(a->xmin, a->xlog));
+    double t =
+        (tr(x, a->xlog) - tr(a->xmin, a->xlog)) / (tr(a->xmax, a->xlog) - tr(a->xmin, a->xlog));
     return a->x0 + t * (a->x1 - a->x0);
 }
 
 double pax_py(const pax *a, double y)
 {
-    double t = (tr(y, a->ylog) - tr(a->ymin, a->ylog)) /
-               (tr(a->ymax, a->ylog) - tr(a->ymin, a->ylog));
+    double t =
+        (tr(y, a->ylog) - tr(a->ymin, a->ylog)) / (tr(a->ymax, a->ylog) - tr(a->ymin, a->ylog));
     return a->y1 - t * (a->y1 - a->y0);
 }
 
@@ -515,8 +513,8 @@ void pax_marker1(cairo_t *cr, double px, double py, int shape, double size, prgb
     }
 }
 
-void pax_markers(pax *a, const double *x, const double *y, size_t n, int shape, double size,
-                 prgb c, int filled)
+void pax_markers(pax *a, const double *x, const double *y, size_t n, int shape, double size, prgb c,
+                 int filled)
 {
     pax_clip(a);
     for (size_t i = 0; i < n; i++)

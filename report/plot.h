@@ -61,8 +61,8 @@ void pax_clip(pax *a);
 void pax_unclip(pax *a);
 void pax_line(pax *a, const double *x, const double *y, size_t n, prgb c, double lw, int dashed);
 enum { PM_CIRCLE, PM_SQUARE, PM_TRIANGLE, PM_DIAMOND, PM_CROSS };
-void pax_markers(pax *a, const double *x, const double *y, size_t n, int shape, double size,
-                 prgb c, int filled);
+void pax_markers(pax *a, const double *x, const double *y, size_t n, int shape, double size, prgb c,
+                 int filled);
 void pax_marker1(cairo_t *cr, double px, double py, int shape, double size, prgb c, int filled);
 /* Filled band between lo(x) and hi(x) */
 void pax_band(pax *a, const double *x, const double *lo, const double *hi, size_t n, prgb c);
@@ -103,7 +103,7 @@ typedef struct {
     int xlog, ylog;
     const xyser *s;
     size_t ns;
-    int legend_corner; /* -1: automatic */
+    int legend_corner;             /* -1: automatic */
     double xmin, xmax, ymin, ymax; /* NaN: automatic */
 } xyfig;
 

@@ -185,8 +185,8 @@ int uhpc_results_read(const char *path, uhpc_results *r)
                   path) ||
             read1(f, "/cycles/broken_itz", H5T_NATIVE_INT64, 8, &r->C, (void **)&r->broken[1],
                   path) ||
-            read1(f, "/cycles/broken_aggregate", H5T_NATIVE_INT64, 8, &r->C,
-                  (void **)&r->broken[2], path))
+            read1(f, "/cycles/broken_aggregate", H5T_NATIVE_INT64, 8, &r->C, (void **)&r->broken[2],
+                  path))
             goto fail;
     }
 
@@ -205,8 +205,8 @@ int uhpc_results_read(const char *path, uhpc_results *r)
         }
         for (hsize_t i = 0; i < gi.nlinks; i++) {
             uhpc_snapshot_info *s = &r->snap[r->nsnap];
-            if (H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, s->name,
-                                   sizeof s->name, H5P_DEFAULT) < 0)
+            if (H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, s->name, sizeof s->name,
+                                   H5P_DEFAULT) < 0)
                 continue;
             hid_t ob = H5Oopen(g, s->name, H5P_DEFAULT);
             int is_group = ob >= 0 && H5Iget_type(ob) == H5I_GROUP;

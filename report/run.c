@@ -18,12 +18,12 @@
 #define NBINS 40
 
 typedef struct {
-    char label[64];     /* "N = 1", "N/N_f = 0.3" */
-    double target;      /* target N/N_f (NaN for N = 1) */
-    int snap;           /* index into r->snap */
-    double nnf;         /* actual N/N_f of the snapshot */
+    char label[64]; /* "N = 1", "N/N_f = 0.3" */
+    double target;  /* target N/N_f (NaN for N = 1) */
+    int snap;       /* index into r->snap */
+    double nnf;     /* actual N/N_f of the snapshot */
     uhpc_snapshot data;
-    double *s;          /* binder compressive stress -sigma_zz [MPa] */
+    double *s; /* binder compressive stress -sigma_zz [MPa] */
     size_t ns;
     double mean, sd, median, p05, p95, smin, smax;
     double hist[NBINS]; /* probability density [1/MPa] */
@@ -34,9 +34,9 @@ typedef struct {
     stage *st;
     int nst;
     double edges[NBINS + 1];
-    double vmin, vmax;      /* colour range of the maps [MPa] */
-    double yc, half, rad;   /* section plane y = yc, half thickness, drawn radius [m] */
-    double xr[2], zr[2];    /* extent of the drawn section [m] */
+    double vmin, vmax;    /* colour range of the maps [MPa] */
+    double yc, half, rad; /* section plane y = yc, half thickness, drawn radius [m] */
+    double xr[2], zr[2];  /* extent of the drawn section [m] */
 } stage_fig;
 
 static int cmp_dbl(const void *a, const void *b)
@@ -409,7 +409,8 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
     }
     if (nst > 0)
         json_object_set_new(root, "section",
-                            json_pack("{s:s,s:o,s:o}", "plane", "x-z section through the particle layer nearest the y centre",
+                            json_pack("{s:s,s:o,s:o}", "plane",
+                                      "x-z section through the particle layer nearest the y centre",
                                       "y_m", jnum(SF.yc), "half_thickness_m", jnum(SF.half)));
     json_object_set_new(root, "stress_sign",
                         json_string("compression positive: values are -sigma_zz of binder "
@@ -435,8 +436,15 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
             hx[i] = r.strain[i] * 1e3;
             hy[i] = r.stress_pa[i] * 1e-6;
         }
-        ser[ns++] = (xyser){hx, hy, r.T, fatigue ? PLOT_LIGHTGREY : plot_color(0),
-                            fatigue ? "all cycles" : "stress-strain", 1, 0, 0, 1.0};
+        ser[ns++] = (xyser){hx,
+                            hy,
+                            r.T,
+                            fatigue ? PLOT_LIGHTGREY : plot_color(0),
+                            fatigue ? "all cycles" : "stress-strain",
+                            1,
+                            0,
+                            0,
+                            1.0};
         int lastc = 0;
         for (size_t i = 0; i < r.T; i++)
             lastc = r.ts_cycle[i] > lastc ? r.ts_cycle[i] : lastc;
@@ -459,16 +467,25 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
                 if (i0 == r.T)
                     continue;
                 snprintf(lab[q], sizeof lab[q], "N = %d", chosen[q]);
-                ser[ns++] = (xyser){hx + i0, hy + i0, i1 - i0 + 1,
-                                    plot_cmap(nc > 1 ? 0.9 * q / (nc - 1.0) : 0), lab[q], 1, 0,
-                                    0, 1.8};
+                ser[ns++] = (xyser){
+                    hx + i0, hy + i0, i1 - i0 + 1, plot_cmap(nc > 1 ? 0.9 * q / (nc - 1.0) : 0),
+                    lab[q],  1,       0,           0,
+                    1.8};
             }
         }
         xyfig F = {fatigue ? "Stress-strain hysteresis loops (cf. paper Figs. 1a, 10a)"
                            : "Stress-strain curve",
                    "strain (compression positive) [per mille]",
-                   "stress (compression positive) [MPa]", 0, 0, ser, ns, -1,
-                   NAN, NAN, NAN, NAN};
+                   "stress (compression positive) [MPa]",
+                   0,
+                   0,
+                   ser,
+                   ns,
+                   -1,
+                   NAN,
+                   NAN,
+                   NAN,
+                   NAN};
         fname[nfig] = "hysteresis";
         fcap[nfig] = fatigue ? "Stress-strain hysteresis loops" : "Stress-strain curve";
         if (plot_write(out_dir, fname[nfig], o->width, o->height, plot_xy, &F, &png[nfig],
@@ -480,8 +497,18 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
         const char *nnf_lab = r.failed ? "N / N_f" : "N / N_max (runout)";
         xyser s2[2] = {{ncyc, emax, C, plot_color(1), "maximum strain", 1, 1 + PM_CIRCLE, 0, 1.8},
                        {ncyc, emin, C, plot_color(0), "minimum strain", 1, 1 + PM_SQUARE, 0, 1.8}};
-        xyfig F = {"Maximum and minimum strain per cycle", "load cycle N",
-                   "strain [per mille]", 0, 0, s2, 2, -1, NAN, NAN, NAN, NAN};
+        xyfig F = {"Maximum and minimum strain per cycle",
+                   "load cycle N",
+                   "strain [per mille]",
+                   0,
+                   0,
+                   s2,
+                   2,
+                   -1,
+                   NAN,
+                   NAN,
+                   NAN,
+                   NAN};
         fname[nfig] = "strain_n";
         fcap[nfig] = "Maximum and minimum strain against N";
         if (plot_write(out_dir, fname[nfig], o->width, o->height, plot_xy, &F, &png[nfig],
@@ -497,11 +524,20 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
                        &pngn[nfig]))
             goto fail;
         nfig++;
-        xyser s1[1] = {{ncyc, kgpa, C, plot_color(2), "secant stiffness", 1, 1 + PM_CIRCLE, 0,
-                        1.8}};
-        xyfig K = {"Secant stiffness per cycle", "load cycle N",
-                   "secant stiffness (stress range / strain range) [GPa]", 0, 0, s1, 1, -1,
-                   NAN, NAN, NAN, NAN};
+        xyser s1[1] = {
+            {ncyc, kgpa, C, plot_color(2), "secant stiffness", 1, 1 + PM_CIRCLE, 0, 1.8}};
+        xyfig K = {"Secant stiffness per cycle",
+                   "load cycle N",
+                   "secant stiffness (stress range / strain range) [GPa]",
+                   0,
+                   0,
+                   s1,
+                   1,
+                   -1,
+                   NAN,
+                   NAN,
+                   NAN,
+                   NAN};
         fname[nfig] = "stiffness_n";
         fcap[nfig] = "Secant stiffness against N";
         if (plot_write(out_dir, fname[nfig], o->width, o->height, plot_xy, &K, &png[nfig],
@@ -520,13 +556,24 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
         xyser sb[3];
         size_t nb = 0;
         const int shapes[3] = {PM_CIRCLE, PM_TRIANGLE, PM_SQUARE};
+        static const char *const blab[3] = {"binder", "ITZ", "aggregate"};
         for (int t = 0; t < 3; t++)
             if (r.n_bonds[t] > 0)
-                sb[nb++] = (xyser){ncyc, ratio[t], C, plot_color(t), uhpc_bond_type_names[t], 1,
-                                   C <= 60 ? 1 + shapes[t] : 0, 0, 1.8};
-        xyfig B = {"Broken-bond ratio per bond type (cf. paper Fig. 12b)", "load cycle N",
-                   "broken bonds / initial bonds of the type [%]", 0, 0, sb, nb, -1,
-                   NAN, NAN, 0, NAN};
+                sb[nb++] = (xyser){
+                    ncyc, ratio[t], C, plot_color(t), blab[t], 1, C <= 60 ? 1 + shapes[t] : 0,
+                    0,    1.8};
+        xyfig B = {"Broken-bond ratio per bond type (cf. paper Fig. 12b)",
+                   "load cycle N",
+                   "broken bonds / initial bonds of the type [%]",
+                   0,
+                   0,
+                   sb,
+                   nb,
+                   -1,
+                   NAN,
+                   NAN,
+                   0,
+                   NAN};
         fname[nfig] = "broken_bonds";
         fcap[nfig] = "Cumulative broken-bond ratio per bond type against N";
         if (plot_write(out_dir, fname[nfig], o->width, o->height, plot_xy, &B, &png[nfig],
@@ -547,8 +594,7 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
         int mw = (int)(o->height * 0.45 * nst + o->height * 0.35);
         if (mw < o->width)
             mw = o->width;
-        if (plot_write(out_dir, fname[nfig], mw, o->height, draw_map, &SF, &png[nfig],
-                       &pngn[nfig]))
+        if (plot_write(out_dir, fname[nfig], mw, o->height, draw_map, &SF, &png[nfig], &pngn[nfig]))
             goto fail;
         nfig++;
     }
@@ -582,8 +628,7 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
         sb_csv(&csv, st[k].label);
         sb_printf(&csv, ",%s,%ld,%.17g,%zu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
                   r.snap[st[k].snap].name, r.snap[st[k].snap].cycle, st[k].nnf, st[k].ns,
-                  st[k].mean, st[k].sd, st[k].median, st[k].p05, st[k].p95, st[k].smin,
-                  st[k].smax);
+                  st[k].mean, st[k].sd, st[k].median, st[k].p05, st[k].p95, st[k].smin, st[k].smax);
     }
     snprintf(buf, sizeof buf, "%s/stress_stages.csv", out_dir);
     if (sb_write(&csv, buf))
@@ -660,9 +705,9 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
             sb_puts(&html, "<tr><td class=\"l\">");
             sb_esc(&html, st[k].label);
             sb_puts(&html, "</td>");
-            const char *kk[] = {"cycle",  "n_over_nf", "n_binder_particles",
-                                "mean_mpa", "sd_mpa",  "median_mpa",
-                                "p05_mpa", "p95_mpa",  "min_mpa",
+            const char *kk[] = {"cycle",    "n_over_nf", "n_binder_particles",
+                                "mean_mpa", "sd_mpa",    "median_mpa",
+                                "p05_mpa",  "p95_mpa",   "min_mpa",
                                 "max_mpa"};
             for (size_t q = 0; q < sizeof kk / sizeof *kk; q++)
                 html_numf(&html, root, "stages/%d/%s", k, kk[q]);

@@ -196,8 +196,8 @@ static int read_band(const char *p, band *b)
             goto done;
         }
         if (!(lo >= 1) || !(hi >= lo)) {
-            uhpc_error_set(UHPC_ERANGE, "%s: line %ld: cycles %g..%g, expected 1 <= low <= high",
-                           p, t.line[i], lo, hi);
+            uhpc_error_set(UHPC_ERANGE, "%s: line %ld: cycles %g..%g, expected 1 <= low <= high", p,
+                           t.line[i], lo, hi);
             goto done;
         }
         b->s[i] = s;
@@ -360,8 +360,8 @@ static void draw_sn(cairo_t *cr, double w, double h, void *ctx)
             const runrec *r = &F->runs[i];
             if (group_of(F, r) != (int)k)
                 continue;
-            pax_markers(&a, &r->N, &r->s_upper, 1, r->failed ? PM_CIRCLE : PM_TRIANGLE,
-                        0.75 * fs, c, r->failed);
+            pax_markers(&a, &r->N, &r->s_upper, 1, r->failed ? PM_CIRCLE : PM_TRIANGLE, 0.75 * fs,
+                        c, r->failed);
         }
         snprintf(labs[ne], sizeof labs[ne], "%s, delta = %g (mean: diamond)", F->g[k].material,
                  F->g[k].delta);
@@ -374,10 +374,36 @@ static void draw_sn(cairo_t *cr, double w, double h, void *ctx)
     if (any_run)
         e[ne++] = (plegend){"runout (no failure)", PL_MARKER | PL_HOLLOW, PLOT_GREY, PM_TRIANGLE};
     pax_axes(&a, "cycles to failure N", "upper stress level S_max = sigma_max / f_c [-]");
-    plot_title(cr, w, 0.6 * fs, "S-N data of the simulations against experiments (cf. paper "
-                                "Fig. 10b)",
+    plot_title(cr, w, 0.6 * fs,
+               "S-N data of the simulations against experiments (cf. paper "
+               "Fig. 10b)",
                1.05 * fs);
-    pax_legend(&a, e, ne, 3);
+    /* legend where it hides the fewest points (runs, experiments, band corners) */
+    size_t np = F->nr + (F->b && F->b->have ? F->b->n + 2 * F->b->nl : 0), q = 0;
+    double *px = malloc((np + 1) * sizeof *px), *py = malloc((np + 1) * sizeof *py);
+    int corner = 3;
+    if (px && py) {
+        for (size_t i = 0; i < F->nr; i++, q++) {
+            px[q] = F->runs[i].N;
+            py[q] = F->runs[i].s_upper;
+        }
+        if (F->b && F->b->have) {
+            for (size_t i = 0; i < F->b->n; i++, q++) {
+                px[q] = F->b->N[i];
+                py[q] = F->b->s[i];
+            }
+            for (size_t i = 0; i < F->b->nl; i++) {
+                px[q] = F->b->llo[i];
+                py[q++] = F->b->ls[i];
+                px[q] = F->b->lhi[i];
+                py[q++] = F->b->ls[i];
+            }
+        }
+        corner = pax_legend_corner(&a, e, ne, px, py, q);
+    }
+    free(px);
+    free(py);
+    pax_legend(&a, e, ne, corner);
 }
 
 static int read_reference(const char *p, tgroup *g, size_t ng)
@@ -581,9 +607,9 @@ int uhpc_report_runs(const char *runs_dir, const char *out_dir, const char *band
     root = json_object();
     json_object_set_new(root, "report", json_string("runs"));
     json_object_set_new(root, "runs_dir", json_string(runs_dir));
-    json_object_set_new(root, "labels_from",
-                        json_string(have_man ? "runs.csv manifest"
-                                             : "root attributes material and delta"));
+    json_object_set_new(
+        root, "labels_from",
+        json_string(have_man ? "runs.csv manifest" : "root attributes material and delta"));
     json_t *rj = json_array(), *tj = json_array();
     json_object_set_new(root, "runs", rj);
     for (size_t i = 0; i < nr; i++)
@@ -600,9 +626,9 @@ int uhpc_report_runs(const char *runs_dir, const char *out_dir, const char *band
         json_t *x = json_pack("{s:s,s:o,s:I,s:I,s:I,s:o,s:o,s:o,s:o,s:o,s:s}", "material",
                               G->material, "delta", jnum(G->delta), "n", (json_int_t)G->n,
                               "n_failed", (json_int_t)G->nfail, "n_runout", (json_int_t)G->nrun,
-                              "mean_cycles", jnum(G->mean), "sd_cycles", jnum(G->sd),
-                              "min_cycles", jnum(G->nmin), "max_cycles", jnum(G->nmax),
-                              "runout_at_cycles", jnum(G->runout_at), "display", G->display);
+                              "mean_cycles", jnum(G->mean), "sd_cycles", jnum(G->sd), "min_cycles",
+                              jnum(G->nmin), "max_cycles", jnum(G->nmax), "runout_at_cycles",
+                              jnum(G->runout_at), "display", G->display);
         if (G->have_ref)
             json_object_set_new(x, "reference",
                                 json_pack("{s:o,s:o,s:o,s:s}", "mean_cycles", jnum(G->ref_mean),
@@ -625,8 +651,8 @@ int uhpc_report_runs(const char *runs_dir, const char *out_dir, const char *band
                                       "n_levels", (json_int_t)b.nl));
     else
         json_object_set_new(root, "band", json_null());
-    json_object_set_new(root, "reference", reference_csv ? json_string(reference_csv)
-                                                         : json_null());
+    json_object_set_new(root, "reference",
+                        reference_csv ? json_string(reference_csv) : json_null());
     json_object_set_new(root, "warnings", warn);
     warn = NULL;
 
@@ -658,9 +684,9 @@ int uhpc_report_runs(const char *runs_dir, const char *out_dir, const char *band
         sb_csv(&csv, runs[i].file);
         sb_puts(&csv, ",");
         sb_csv(&csv, runs[i].material);
-        sb_printf(&csv, ",%.17g,%.17g,%.17g,%ld,%ld,%ld,%.17g\n", runs[i].delta,
-                  runs[i].s_upper, runs[i].s_lower, runs[i].cycles_to_failure, runs[i].failed,
-                  runs[i].max_cycles, runs[i].N);
+        sb_printf(&csv, ",%.17g,%.17g,%.17g,%ld,%ld,%ld,%.17g\n", runs[i].delta, runs[i].s_upper,
+                  runs[i].s_lower, runs[i].cycles_to_failure, runs[i].failed, runs[i].max_cycles,
+                  runs[i].N);
     }
     snprintf(path, sizeof path, "%s/run_list.csv", out_dir);
     if (sb_write(&csv, path))
@@ -688,8 +714,8 @@ int uhpc_report_runs(const char *runs_dir, const char *out_dir, const char *band
         sb_puts(&html, "<tr><td class=\"l\">");
         sb_esc(&html, g[k].material);
         sb_puts(&html, "</td>");
-        const char *kk[] = {"delta", "n", "n_failed", "n_runout", "mean_cycles", "sd_cycles",
-                            "min_cycles", "max_cycles"};
+        const char *kk[] = {"delta",       "n",         "n_failed",   "n_runout",
+                            "mean_cycles", "sd_cycles", "min_cycles", "max_cycles"};
         for (size_t q = 0; q < sizeof kk / sizeof *kk; q++)
             html_numf(&html, root, "lifetime_table/%zu/%s", k, kk[q]);
         sb_puts(&html, "<td class=\"l\">");

@@ -84,10 +84,12 @@ int uhpc_cmd_report(int argc, char **argv)
         case 's': {
             int w, h;
             char tail;
-            if (sscanf(optarg, "%dx%d%c", &w, &h, &tail) != 2 || w < 200 || h < 150 ||
-                w > 8000 || h > 8000)
-                return uhpc_cli_usage_error(cmd, "--size \"%s\": expected WxH, 200x150 to "
-                                            "8000x8000", optarg);
+            if (sscanf(optarg, "%dx%d%c", &w, &h, &tail) != 2 || w < 200 || h < 150 || w > 8000 ||
+                h > 8000)
+                return uhpc_cli_usage_error(cmd,
+                                            "--size \"%s\": expected WxH, 200x150 to "
+                                            "8000x8000",
+                                            optarg);
             o.width = w;
             o.height = h;
             break;

@@ -21,9 +21,9 @@ extern "C" {
 typedef struct {
     char path[1024];
     size_t ncols, nrows;
-    char **names;  /* [ncols] */
-    char **cells;  /* [nrows * ncols], row-major, never NULL (empty string for empty fields) */
-    long *line;    /* [nrows] 1-based line number of each row in the file */
+    char **names; /* [ncols] */
+    char **cells; /* [nrows * ncols], row-major, never NULL (empty string for empty fields) */
+    long *line;   /* [nrows] 1-based line number of each row in the file */
 } uhpc_csv;
 
 int uhpc_csv_read(const char *path, uhpc_csv *t);
@@ -50,7 +50,7 @@ typedef struct {
     double t_crit;              /* t_{1 - alpha/2, n-2} */
     double c1_lo, c1_hi;        /* slope confidence interval */
     double pearson_r, pearson_p;
-    double r_lo, r_hi;          /* Fisher-z confidence interval of r (NaN when n <= 3) */
+    double r_lo, r_hi; /* Fisher-z confidence interval of r (NaN when n <= 3) */
     double spearman_rho, spearman_p;
     double xmean;
 } uhpc_linfit;
@@ -134,8 +134,8 @@ void uhpc_snapshot_free(uhpc_snapshot *s);
 
 /* ---------------------------------------------------------------- reports ---- */
 typedef struct {
-    double level;   /* confidence level, default 0.95 */
-    long min_n;     /* fewer failures than this per material -> "too few to conclude" warning */
+    double level;      /* confidence level, default 0.95 */
+    long min_n;        /* fewer failures than this per material -> "too few to conclude" warning */
     int width, height; /* pixel size of the main figure */
     int quiet;
 } uhpc_report_opts;

@@ -4,14 +4,14 @@
 #define UHPC_TEST_REPORT_FIXTURE_H
 
 typedef struct {
-    int cycles;              /* completed cycles C (default 50) */
-    int failed;              /* 1: failure at cycle `cycles`; 0: runout */
-    int max_cycles;          /* default 300 */
-    double s_upper;          /* default 0.8 */
-    const char *material;    /* root attribute "material" (NULL: not written) */
-    double delta;            /* root attribute "delta" (NaN: not written) */
-    const char *omit;        /* full dataset path not to write, e.g. "/cycles/strain_max" */
-    int snapshots;           /* 1: write the snapshots (default) */
+    int cycles;           /* completed cycles C (default 50) */
+    int failed;           /* 1: failure at cycle `cycles`; 0: runout */
+    int max_cycles;       /* default 300 */
+    double s_upper;       /* default 0.8 */
+    const char *material; /* root attribute "material" (NULL: not written) */
+    double delta;         /* root attribute "delta" (NaN: not written) */
+    const char *omit;     /* full dataset path not to write, e.g. "/cycles/strain_max" */
+    int snapshots;        /* 1: write the snapshots (default) */
 } fx_opts;
 
 void fx_defaults(fx_opts *o);

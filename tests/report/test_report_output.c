@@ -221,7 +221,7 @@ static void run_report(void **state)
     o.quiet = 1;
     if (uhpc_report_run(h5, dir, &o))
         fail_msg("%s", uhpc_error_message());
-    const char *figs[] = {"hysteresis",    "strain_n",    "strain_nnf", "stiffness_n",
+    const char *figs[] = {"hysteresis",    "strain_n",     "strain_nnf", "stiffness_n",
                           "stiffness_nnf", "broken_bonds", "stress_hist"};
     for (size_t i = 0; i < sizeof figs / sizeof *figs; i++)
         check_png(dir, figs[i], 800, 560, 0);
@@ -262,8 +262,7 @@ static void run_report(void **state)
     double k50 = 75e6 / (fx_strain_max(50) - fx_strain_min(50)) * 1e-9;
     assert_true(fabs(jd(r, "summary/secant_stiffness_first_gpa") - k1) < 1e-9);
     assert_true(fabs(jd(r, "summary/secant_stiffness_last_gpa") - k50) < 1e-9);
-    assert_true(fabs(jd(r, "summary/strain_max_last_permille") - fx_strain_max(50) * 1e3) <
-                1e-12);
+    assert_true(fabs(jd(r, "summary/strain_max_last_permille") - fx_strain_max(50) * 1e3) < 1e-12);
     assert_int_equal(json_integer_value(jget(r, "summary/cycles_to_failure")), 50);
     json_decref(r);
     const char *csvs[] = {"cycles.csv", "stress_stages.csv", "stress_hist.csv"};
@@ -435,8 +434,8 @@ static void runs_with_real_band(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(correlation_report), cmocka_unit_test(run_report),
-        cmocka_unit_test(missing_dataset),    cmocka_unit_test(runs_report),
+        cmocka_unit_test(correlation_report),  cmocka_unit_test(run_report),
+        cmocka_unit_test(missing_dataset),     cmocka_unit_test(runs_report),
         cmocka_unit_test(runs_with_real_band),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

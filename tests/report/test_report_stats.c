@@ -159,9 +159,9 @@ static void tobit_censored_is_max(void **state)
         double q1[3] = {p[0], p[1], p[2]}, q2[3] = {p[0], p[1], p[2]};
         q1[k] += h[k];
         q2[k] -= h[k];
-        double g = (ll_ref(x, y, c, 7, q1[0], q1[1], q1[2]) -
-                    ll_ref(x, y, c, 7, q2[0], q2[1], q2[2])) /
-                   (2 * h[k]);
+        double g =
+            (ll_ref(x, y, c, 7, q1[0], q1[1], q1[2]) - ll_ref(x, y, c, 7, q2[0], q2[1], q2[2])) /
+            (2 * h[k]);
         assert_true(fabs(g) < 1e-3 * (k == 1 ? 10 : 1));
         for (int sgn = -1; sgn <= 1; sgn += 2) {
             double q[3] = {p[0], p[1], p[2]};
@@ -179,9 +179,12 @@ static void tobit_censored_is_max(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(hand_set),          cmocka_unit_test(perfect_set),
-        cmocka_unit_test(uncorrelated_set),  cmocka_unit_test(ties_and_small),
-        cmocka_unit_test(tobit_uncensored_is_ols), cmocka_unit_test(tobit_censored_is_max),
+        cmocka_unit_test(hand_set),
+        cmocka_unit_test(perfect_set),
+        cmocka_unit_test(uncorrelated_set),
+        cmocka_unit_test(ties_and_small),
+        cmocka_unit_test(tobit_uncensored_is_ols),
+        cmocka_unit_test(tobit_censored_is_max),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

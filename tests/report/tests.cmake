@@ -14,3 +14,8 @@ add_test(NAME cli_report COMMAND bash ${CMAKE_SOURCE_DIR}/tests/report/test_repo
          $<TARGET_FILE:uhpc> $<TARGET_FILE:report_fixture>)
 set_tests_properties(cli_report PROPERTIES LABELS "cli"
   ENVIRONMENT "UHPC_SHARED=${CMAKE_SOURCE_DIR}/../shared;UHPC_SOURCE=${CMAKE_SOURCE_DIR}")
+# fontconfig's process-lifetime caches are reported by LeakSanitizer under UHPC_SANITIZE
+foreach(t test_report_output cli_report)
+  set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT
+               "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/report/lsan.supp")
+endforeach()
