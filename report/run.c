@@ -495,8 +495,10 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
     }
     if (fatigue && C > 0) {
         const char *nnf_lab = r.failed ? "N / N_f" : "N / N_max (runout)";
-        xyser s2[2] = {{ncyc, emax, C, plot_color(1), "maximum strain", 1, 1 + PM_CIRCLE, 0, 1.8},
-                       {ncyc, emin, C, plot_color(0), "minimum strain", 1, 1 + PM_SQUARE, 0, 1.8}};
+        int mk = C <= 60; /* markers only while they stay distinguishable */
+        xyser s2[2] = {
+            {ncyc, emax, C, plot_color(1), "maximum strain", 1, mk * (1 + PM_CIRCLE), 0, 1.8},
+            {ncyc, emin, C, plot_color(0), "minimum strain", 1, mk * (1 + PM_SQUARE), 0, 1.8}};
         xyfig F = {"Maximum and minimum strain per cycle",
                    "load cycle N",
                    "strain [per mille]",
@@ -525,7 +527,7 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
             goto fail;
         nfig++;
         xyser s1[1] = {
-            {ncyc, kgpa, C, plot_color(2), "secant stiffness", 1, 1 + PM_CIRCLE, 0, 1.8}};
+            {ncyc, kgpa, C, plot_color(2), "secant stiffness", 1, mk * (1 + PM_CIRCLE), 0, 1.8}};
         xyfig K = {"Secant stiffness per cycle",
                    "load cycle N",
                    "secant stiffness (stress range / strain range) [GPa]",
@@ -560,8 +562,7 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
         for (int t = 0; t < 3; t++)
             if (r.n_bonds[t] > 0)
                 sb[nb++] = (xyser){
-                    ncyc, ratio[t], C, plot_color(t), blab[t], 1, C <= 60 ? 1 + shapes[t] : 0,
-                    0,    1.8};
+                    ncyc, ratio[t], C, plot_color(t), blab[t], 1, mk * (1 + shapes[t]), 0, 1.8};
         xyfig B = {"Broken-bond ratio per bond type (cf. paper Fig. 12b)",
                    "load cycle N",
                    "broken bonds / initial bonds of the type [%]",

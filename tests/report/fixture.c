@@ -79,7 +79,7 @@ int fx_write_results(const char *path, const fx_opts *o)
     int rc = 0;
     rc |= uhpc_h5_attr_string(f, "format", "uhpc-results", path);
     rc |= uhpc_h5_attr_int(f, "format_version", 1, path);
-    rc |= uhpc_h5_attr_string(f, "protocol", "fatigue", path);
+    rc |= uhpc_h5_attr_string(f, "protocol", o->static_run ? "static" : "fatigue", path);
     rc |= uhpc_h5_attr_string(f, "scene", "fixture-scene.h5", path);
     rc |= uhpc_h5_attr_string(f, "device", "cpu", path);
     rc |= uhpc_h5_attr_double(f, "dt_s", 4e-9, path);
@@ -141,21 +141,35 @@ int fx_write_results(const char *path, const fx_opts *o)
         bi[i] = n == 1 ? 10 : 3;
         ba[i] = 0;
     }
-    g = uhpc_h5_group(f, "cycles", path);
-    H5Gclose(g);
-    rc |= wr(f, "/cycles/cycle", H5T_NATIVE_INT32, Cz, 0, cc, o, path);
-    rc |= wr(f, "/cycles/strain_max", H5T_NATIVE_DOUBLE, Cz, 0, emax, o, path);
-    rc |= wr(f, "/cycles/strain_min", H5T_NATIVE_DOUBLE, Cz, 0, emin, o, path);
-    rc |= wr(f, "/cycles/stress_max_pa", H5T_NATIVE_DOUBLE, Cz, 0, smax, o, path);
-    rc |= wr(f, "/cycles/stress_min_pa", H5T_NATIVE_DOUBLE, Cz, 0, smin, o, path);
-    rc |= wr(f, "/cycles/secant_stiffness_pa", H5T_NATIVE_DOUBLE, Cz, 0, sec, o, path);
-    rc |= wr(f, "/cycles/dissipated_energy_j", H5T_NATIVE_DOUBLE, Cz, 0, zd, o, path);
-    rc |= wr(f, "/cycles/fatigue_events", H5T_NATIVE_INT64, Cz, 0, bb, o, path);
-    rc |= wr(f, "/cycles/broken_binder", H5T_NATIVE_INT64, Cz, 0, bb, o, path);
-    rc |= wr(f, "/cycles/broken_itz", H5T_NATIVE_INT64, Cz, 0, bi, o, path);
-    rc |= wr(f, "/cycles/broken_aggregate", H5T_NATIVE_INT64, Cz, 0, ba, o, path);
-    rc |= wr(f, "/cycles/ke_over_elastic_max", H5T_NATIVE_DOUBLE, Cz, 0, zd, o, path);
-    rc |= wr(f, "/cycles/force_imbalance_max", H5T_NATIVE_DOUBLE, Cz, 0, zd, o, path);
+    g = o->static_run ? -1 : uhpc_h5_group(f, "cycles", path);
+    if (g >= 0)
+        H5Gclose(g);
+    if (!o->static_run)
+        rc |= wr(f, "/cycles/cycle", H5T_NATIVE_INT32, Cz, 0, cc, o, path);
+    if (!o->static_run)
+        rc |= wr(f, "/cycles/strain_max", H5T_NATIVE_DOUBLE, Cz, 0, emax, o, path);
+    if (!o->static_run)
+        rc |= wr(f, "/cycles/strain_min", H5T_NATIVE_DOUBLE, Cz, 0, emin, o, path);
+    if (!o->static_run)
+        rc |= wr(f, "/cycles/stress_max_pa", H5T_NATIVE_DOUBLE, Cz, 0, smax, o, path);
+    if (!o->static_run)
+        rc |= wr(f, "/cycles/stress_min_pa", H5T_NATIVE_DOUBLE, Cz, 0, smin, o, path);
+    if (!o->static_run)
+        rc |= wr(f, "/cycles/secant_stiffness_pa", H5T_NATIVE_DOUBLE, Cz, 0, sec, o, path);
+    if (!o->static_run)
+        rc |= wr(f, "/cycles/dissipated_energy_j", H5T_NATIVE_DOUBLE, Cz, 0, zd, o, path);
+    if (!o->static_run)
+        rc |= wr(f, "/cycles/fatigue_events", H5T_NATIVE_INT64, Cz, 0, bb, o, path);
+    if (!o->static_run)
+        rc |= wr(f, "/cycles/broken_binder", H5T_NATIVE_INT64, Cz, 0, bb, o, path);
+    if (!o->static_run)
+        rc |= wr(f, "/cycles/broken_itz", H5T_NATIVE_INT64, Cz, 0, bi, o, path);
+    if (!o->static_run)
+        rc |= wr(f, "/cycles/broken_aggregate", H5T_NATIVE_INT64, Cz, 0, ba, o, path);
+    if (!o->static_run)
+        rc |= wr(f, "/cycles/ke_over_elastic_max", H5T_NATIVE_DOUBLE, Cz, 0, zd, o, path);
+    if (!o->static_run)
+        rc |= wr(f, "/cycles/force_imbalance_max", H5T_NATIVE_DOUBLE, Cz, 0, zd, o, path);
     free(cc);
     free(emax);
     free(emin);
@@ -172,7 +186,7 @@ int fx_write_results(const char *path, const fx_opts *o)
         double *pos = calloc(3 * np, 8), *st = calloc(9 * np, 8), *bd = calloc(nb, 8);
         uint8_t *ph = calloc(np, 1), *bbk = calloc(nb, 1), *bt = calloc(nb, 1);
         const int snc[5] = {1, 5, 15, 30, 45};
-        for (int q = 0; q < 5 && snc[q] <= C; q++) {
+        for (int q = 0; q < (o->static_run ? 1 : 5) && snc[q] <= C; q++) {
             int c = snc[q];
             size_t i = 0, jb = 0;
             for (int iz = 0; iz < FX_NZ; iz++)
@@ -196,7 +210,10 @@ int fx_write_results(const char *path, const fx_opts *o)
                 bt[b] = (uint8_t)(b % 3);
             }
             char name[64], ds[128];
-            snprintf(name, sizeof name, "snapshots/cycle_%06d", c);
+            if (o->static_run)
+                snprintf(name, sizeof name, "snapshots/static_peak");
+            else
+                snprintf(name, sizeof name, "snapshots/cycle_%06d", c);
             hid_t sg = uhpc_h5_group(f, "snapshots", path);
             H5Gclose(sg);
             sg = uhpc_h5_group(f, name, path);
@@ -232,6 +249,15 @@ int fx_write_results(const char *path, const fx_opts *o)
     rc |= uhpc_h5_attr_int(g, "n_bonds_binder", FX_NBONDS_BINDER, path);
     rc |= uhpc_h5_attr_int(g, "n_bonds_itz", FX_NBONDS_ITZ, path);
     rc |= uhpc_h5_attr_int(g, "n_bonds_aggregate", FX_NBONDS_AGG, path);
+    if (o->static_run) {
+        rc |= uhpc_h5_attr_double(g, "youngs_modulus_pa", 45e9, path);
+        rc |= uhpc_h5_attr_double(g, "tangent_modulus_pa", 44e9, path);
+        rc |= uhpc_h5_attr_double(g, "strength_pa", 190e6, path);
+        rc |= uhpc_h5_attr_double(g, "breakage_strain", 4.7e-3, path);
+        H5Gclose(g);
+        H5Fclose(f);
+        return rc ? -1 : 0;
+    }
     rc |= uhpc_h5_attr_int(g, "cycles_to_failure", o->failed ? C : -1, path);
     rc |= uhpc_h5_attr_int(g, "failed", o->failed, path);
     rc |= uhpc_h5_attr_double(g, "s_upper", o->s_upper, path);

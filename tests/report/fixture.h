@@ -12,6 +12,7 @@ typedef struct {
     double delta;         /* root attribute "delta" (NaN: not written) */
     const char *omit;     /* full dataset path not to write, e.g. "/cycles/strain_max" */
     int snapshots;        /* 1: write the snapshots (default) */
+    int static_run;       /* 1: protocol "static": no /cycles, one snapshot "static_peak" */
 } fx_opts;
 
 void fx_defaults(fx_opts *o);

@@ -278,6 +278,54 @@ static void run_report(void **state)
     uhpc_csv_free(&t);
 }
 
+static void static_and_runout_runs(void **state)
+{
+    (void)state;
+    char dir[4096], h5[4096], p[4200], q[4200];
+    tu_path(dir, sizeof dir, "rep_static");
+    tu_path(h5, sizeof h5, "rep_static.h5");
+    rm_rf(dir);
+    fx_opts fo;
+    fx_defaults(&fo);
+    fo.static_run = 1;
+    fo.cycles = 1;
+    uhpc_error_clear();
+    assert_int_equal(fx_write_results(h5, &fo), 0);
+    uhpc_report_opts o;
+    uhpc_report_opts_default(&o);
+    o.quiet = 1;
+    if (uhpc_report_run(h5, dir, &o))
+        fail_msg("%s", uhpc_error_message());
+    check_png(dir, "hysteresis", 800, 560, 0);
+    check_png(dir, "stress_hist", 800, 560, 0);
+    snprintf(p, sizeof p, "%s/strain_n.png", dir);
+    assert_false(uhpc_file_exists(p)); /* no cycles in a static run */
+    snprintf(p, sizeof p, "%s/run.html", dir);
+    snprintf(q, sizeof q, "%s/run.json", dir);
+    assert_true(check_html_json(p, q) > 5);
+    json_error_t je;
+    json_t *r = json_load_file(q, 0, &je);
+    assert_true(fabs(jd(r, "summary/strength_mpa") - 190) < 1e-9);
+    assert_string_equal(json_string_value(jget(r, "stages/0/snapshot")), "static_peak");
+    json_decref(r);
+
+    /* runout: N/N_f falls back to the last completed cycle and says so */
+    tu_path(dir, sizeof dir, "rep_runout");
+    rm_rf(dir);
+    fx_defaults(&fo);
+    fo.failed = 0;
+    fo.cycles = 60;
+    assert_int_equal(fx_write_results(h5, &fo), 0);
+    if (uhpc_report_run(h5, dir, &o))
+        fail_msg("%s", uhpc_error_message());
+    snprintf(q, sizeof q, "%s/run.json", dir);
+    r = json_load_file(q, 0, &je);
+    assert_true(fabs(jd(r, "summary/n_f_used") - 60) < 1e-12);
+    assert_non_null(strstr(json_string_value(jget(r, "warnings/0")), "runout"));
+    assert_int_equal(json_integer_value(jget(r, "stages/3/cycle")), 45); /* 0.9 * 60 = 54 */
+    json_decref(r);
+}
+
 static void missing_dataset(void **state)
 {
     (void)state;
@@ -434,8 +482,11 @@ static void runs_with_real_band(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(correlation_report),  cmocka_unit_test(run_report),
-        cmocka_unit_test(missing_dataset),     cmocka_unit_test(runs_report),
+        cmocka_unit_test(correlation_report),
+        cmocka_unit_test(run_report),
+        cmocka_unit_test(static_and_runout_runs),
+        cmocka_unit_test(missing_dataset),
+        cmocka_unit_test(runs_report),
         cmocka_unit_test(runs_with_real_band),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
