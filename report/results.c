@@ -3,7 +3,6 @@
 #include "uhpc/h5util.h"
 #include "uhpc/report.h"
 
-#include <gsl/gsl_sort.h>
 #include <gsl/gsl_statistics_double.h>
 #include <math.h>
 #include <stdlib.h>
@@ -305,8 +304,8 @@ int uhpc_snapshot_read(const char *path, const char *name, uhpc_snapshot *s)
         }
         if (uhpc_h5_read(f, ds, H5T_NATIVE_DOUBLE, (size_t)nb, 0, bd, path))
             goto done;
-        gsl_sort(bd, 1, (size_t)nb);
-        s->bond_diameter_median = gsl_stats_median_from_sorted_data(bd, 1, (size_t)nb);
+        /* selection, not a sort: millions of bonds per snapshot at paper scale */
+        s->bond_diameter_median = gsl_stats_median(bd, 1, (size_t)nb);
     }
     rc = 0;
 done:

@@ -17,6 +17,9 @@ void fx_defaults(fx_opts *o)
     o->s_upper = 0.8;
     o->delta = NAN;
     o->snapshots = 1;
+    o->nx = FX_NX;
+    o->ny = FX_NY;
+    o->nz = FX_NZ;
 }
 
 double fx_strain_max(int N)
@@ -45,11 +48,13 @@ double fx_amp_mpa(int c)
     }
 }
 
+static int gnx = FX_NX, gnz = FX_NZ;
+
 static int is_aggregate(int ix, int iy, int iz)
 {
     (void)iy;
-    /* a 2 x 6 x 4 block in the middle of the x-z plane */
-    return ix >= 2 && ix <= 3 && iz >= 4 && iz <= 7;
+    /* a block in the middle of the x-z plane: 2 x 6 x 4 in the default 6 x 6 x 12 lattice */
+    return ix >= gnx / 3 && ix < gnx - gnx / 3 && iz >= gnz / 3 && iz < gnz - gnz / 3;
 }
 
 int fx_n_binder(void)
@@ -182,16 +187,18 @@ int fx_write_results(const char *path, const fx_opts *o)
     free(ba);
 
     if (o->snapshots) {
-        size_t np = FX_NX * FX_NY * FX_NZ, nb = 3 * np;
+        gnx = o->nx;
+        gnz = o->nz;
+        size_t np = (size_t)o->nx * o->ny * o->nz, nb = 3 * np;
         double *pos = calloc(3 * np, 8), *st = calloc(9 * np, 8), *bd = calloc(nb, 8);
         uint8_t *ph = calloc(np, 1), *bbk = calloc(nb, 1), *bt = calloc(nb, 1);
         const int snc[5] = {1, 5, 15, 30, 45};
         for (int q = 0; q < (o->static_run ? 1 : 5) && snc[q] <= C; q++) {
             int c = snc[q];
             size_t i = 0, jb = 0;
-            for (int iz = 0; iz < FX_NZ; iz++)
-                for (int iy = 0; iy < FX_NY; iy++)
-                    for (int ix = 0; ix < FX_NX; ix++, i++) {
+            for (int iz = 0; iz < o->nz; iz++)
+                for (int iy = 0; iy < o->ny; iy++)
+                    for (int ix = 0; ix < o->nx; ix++, i++) {
                         pos[3 * i] = (ix + 0.5) * FX_SPACING;
                         pos[3 * i + 1] = (iy + 0.5) * FX_SPACING;
                         pos[3 * i + 2] = (iz + 0.5) * FX_SPACING;
@@ -245,7 +252,7 @@ int fx_write_results(const char *path, const fx_opts *o)
     }
 
     g = uhpc_h5_group(f, "summary", path);
-    rc |= uhpc_h5_attr_int(g, "n_particles", FX_NX * FX_NY * FX_NZ, path);
+    rc |= uhpc_h5_attr_int(g, "n_particles", (long long)o->nx * o->ny * o->nz, path);
     rc |= uhpc_h5_attr_int(g, "n_bonds_binder", FX_NBONDS_BINDER, path);
     rc |= uhpc_h5_attr_int(g, "n_bonds_itz", FX_NBONDS_ITZ, path);
     rc |= uhpc_h5_attr_int(g, "n_bonds_aggregate", FX_NBONDS_AGG, path);

@@ -12,6 +12,7 @@ typedef struct {
     double delta;         /* root attribute "delta" (NaN: not written) */
     const char *omit;     /* full dataset path not to write, e.g. "/cycles/strain_max" */
     int snapshots;        /* 1: write the snapshots (default) */
+    int nx, ny, nz; /* lattice size (default FX_NX x FX_NY x FX_NZ), for benchmarks */
     int static_run;       /* 1: protocol "static": no /cycles, one snapshot "static_peak" */
 } fx_opts;
 

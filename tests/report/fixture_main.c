@@ -1,5 +1,5 @@
 /* report_fixture OUT.h5 [--omit DATASET] [--material M --delta D] [--cycles C] [--runout]
- *                       [--s-upper S]: write a results.h5 fixture (fixture.h) for CLI tests. */
+ *                       [--s-upper S] [--lattice NX,NY,NZ]: write a results.h5 fixture (fixture.h) for CLI tests. */
 #include "fixture.h"
 #include "uhpc/core.h"
 
@@ -26,6 +26,9 @@ int main(int argc, char **argv)
             o.cycles = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--s-upper") && i + 1 < argc)
             o.s_upper = atof(argv[++i]);
+        else if (!strcmp(argv[i], "--lattice") && i + 1 < argc &&
+                 sscanf(argv[i + 1], "%d,%d,%d", &o.nx, &o.ny, &o.nz) == 3)
+            i++;
         else if (!strcmp(argv[i], "--runout"))
             o.failed = 0;
         else {
