@@ -394,11 +394,11 @@ int uhpc_report_correlation(const char *csv_path, const char *out_dir, const uhp
         const uhpc_linfit *f = &m->fit;
         const uhpc_tobit *tb = &m->tob;
         int ht = m->have_tobit && tb->ok;
-        sb_printf(&csv, ",%zu,%zu,%zu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", m->n,
-                  m->nfail, m->nrun, f->c0, f->c1, f->ok ? sqrt(f->cov11) : NAN, f->c1_lo, f->c1_hi,
-                  f->pearson_r, f->pearson_p, f->spearman_rho, f->spearman_p);
-        sb_printf(&csv, ",%.17g,%.17g,%.17g,%.17g,%.17g\n", ht ? tb->a : NAN, ht ? tb->b : NAN,
-                  ht ? tb->sigma : NAN, ht ? tb->b_lo : NAN, ht ? tb->b_hi : NAN);
+        sb_csvf(&csv, ",%zu,%zu,%zu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", m->n,
+                m->nfail, m->nrun, f->c0, f->c1, f->ok ? sqrt(f->cov11) : NAN, f->c1_lo, f->c1_hi,
+                f->pearson_r, f->pearson_p, f->spearman_rho, f->spearman_p);
+        sb_csvf(&csv, ",%.17g,%.17g,%.17g,%.17g,%.17g\n", ht ? tb->a : NAN, ht ? tb->b : NAN,
+                ht ? tb->sigma : NAN, ht ? tb->b_lo : NAN, ht ? tb->b_hi : NAN);
         if (f->ok) {
             double lo = INFINITY, hi = -INFINITY;
             for (size_t i = 0; i < m->nfail; i++) {
@@ -409,7 +409,7 @@ int uhpc_report_correlation(const char *csv_path, const char *out_dir, const uhp
                 double x = lo + (hi - lo) * i / 20.0, yh, yl, yu;
                 uhpc_linfit_band(f, x, &yh, &yl, &yu);
                 sb_csv(&bcsv, m->name);
-                sb_printf(&bcsv, ",%.17g,%.17g,%.17g,%.17g\n", x, yh, yl, yu);
+                sb_csvf(&bcsv, ",%.17g,%.17g,%.17g,%.17g\n", x, yh, yl, yu);
             }
         }
     }

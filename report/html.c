@@ -91,6 +91,39 @@ void sb_csv(sbuf *b, const char *s)
     sb_puts(b, "\"");
 }
 
+void sb_csvf(sbuf *b, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    for (const char *p = fmt; *p; p++) {
+        if (*p != '%') {
+            char c[2] = {*p, 0};
+            sb_puts(b, c);
+        } else if (!strncmp(p, "%.17g", 5)) {
+            double v = va_arg(ap, double);
+            if (isfinite(v))
+                sb_printf(b, "%.17g", v);
+            p += 4;
+        } else if (!strncmp(p, "%zu", 3)) {
+            sb_printf(b, "%zu", va_arg(ap, size_t));
+            p += 2;
+        } else if (!strncmp(p, "%ld", 3)) {
+            sb_printf(b, "%ld", va_arg(ap, long));
+            p += 2;
+        } else if (!strncmp(p, "%d", 2)) {
+            sb_printf(b, "%d", va_arg(ap, int));
+            p += 1;
+        } else if (!strncmp(p, "%s", 2)) {
+            sb_puts(b, va_arg(ap, const char *));
+            p += 1;
+        } else {
+            b->bad = 1; /* unsupported conversion: a programming error, caught by tests */
+            break;
+        }
+    }
+    va_end(ap);
+}
+
 void sb_free(sbuf *b)
 {
     free(b->s);

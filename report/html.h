@@ -18,6 +18,9 @@ void sb_puts(sbuf *b, const char *s);
 void sb_esc(sbuf *b, const char *s); /* HTML-escaped text */
 void sb_csv(sbuf *b, const char *s); /* CSV field, quoted when needed */
 void sb_free(sbuf *b);
+/* printf for CSV rows: supports %.17g (non-finite values become empty fields), %zu, %ld, %d,
+ * %s; nothing else. */
+void sb_csvf(sbuf *b, const char *fmt, ...);
 /* Write the buffer atomically; an allocation failure during building becomes UHPC_ENOMEM. */
 int sb_write(sbuf *b, const char *path);
 

@@ -614,10 +614,9 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
                       "secant_stiffness_pa,broken_ratio_binder,broken_ratio_itz,"
                       "broken_ratio_aggregate\n");
         for (size_t i = 0; i < C; i++)
-            sb_printf(&csv, "%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
-                      r.cycle[i], nn[i], r.strain_max[i], r.strain_min[i], r.stress_max_pa[i],
-                      r.stress_min_pa[i], r.secant_pa[i], ratio[0][i] / 100, ratio[1][i] / 100,
-                      ratio[2][i] / 100);
+            sb_csvf(&csv, "%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", r.cycle[i],
+                    nn[i], r.strain_max[i], r.strain_min[i], r.stress_max_pa[i], r.stress_min_pa[i],
+                    r.secant_pa[i], ratio[0][i] / 100, ratio[1][i] / 100, ratio[2][i] / 100);
         snprintf(buf, sizeof buf, "%s/cycles.csv", out_dir);
         if (sb_write(&csv, buf))
             goto fail;
@@ -627,9 +626,9 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
                   "p05_mpa,p95_mpa,min_mpa,max_mpa\n");
     for (int k = 0; k < nst; k++) {
         sb_csv(&csv, st[k].label);
-        sb_printf(&csv, ",%s,%ld,%.17g,%zu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
-                  r.snap[st[k].snap].name, r.snap[st[k].snap].cycle, st[k].nnf, st[k].ns,
-                  st[k].mean, st[k].sd, st[k].median, st[k].p05, st[k].p95, st[k].smin, st[k].smax);
+        sb_csvf(&csv, ",%s,%ld,%.17g,%zu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                r.snap[st[k].snap].name, r.snap[st[k].snap].cycle, st[k].nnf, st[k].ns, st[k].mean,
+                st[k].sd, st[k].median, st[k].p05, st[k].p95, st[k].smin, st[k].smax);
     }
     snprintf(buf, sizeof buf, "%s/stress_stages.csv", out_dir);
     if (sb_write(&csv, buf))
@@ -644,9 +643,9 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
         }
         sb_puts(&csv, "\n");
         for (int b = 0; b < NBINS; b++) {
-            sb_printf(&csv, "%.17g,%.17g", SF.edges[b], SF.edges[b + 1]);
+            sb_csvf(&csv, "%.17g,%.17g", SF.edges[b], SF.edges[b + 1]);
             for (int k = 0; k < nst; k++)
-                sb_printf(&csv, ",%.17g", st[k].hist[b]);
+                sb_csvf(&csv, ",%.17g", st[k].hist[b]);
             sb_puts(&csv, "\n");
         }
         snprintf(buf, sizeof buf, "%s/stress_hist.csv", out_dir);

@@ -669,11 +669,11 @@ int uhpc_report_runs(const char *runs_dir, const char *out_dir, const char *band
     for (size_t k = 0; k < ng; k++) {
         tgroup *G = &g[k];
         sb_csv(&csv, G->material);
-        sb_printf(&csv, ",%.17g,%zu,%zu,%zu,%.17g,%.17g,%.17g,%.17g,%.17g,", G->delta, G->n,
-                  G->nfail, G->nrun, G->mean, G->sd, G->nmin, G->nmax, G->runout_at);
+        sb_csvf(&csv, ",%.17g,%zu,%zu,%zu,%.17g,%.17g,%.17g,%.17g,%.17g,", G->delta, G->n, G->nfail,
+                G->nrun, G->mean, G->sd, G->nmin, G->nmax, G->runout_at);
         sb_csv(&csv, G->display);
-        sb_printf(&csv, ",%.17g,%.17g,%.17g\n", G->have_ref ? G->ref_mean : NAN,
-                  G->have_ref ? G->ref_sd : NAN, G->have_ref ? G->ref_lower : NAN);
+        sb_csvf(&csv, ",%.17g,%.17g,%.17g\n", G->have_ref ? G->ref_mean : NAN,
+                G->have_ref ? G->ref_sd : NAN, G->have_ref ? G->ref_lower : NAN);
     }
     snprintf(path, sizeof path, "%s/lifetime_table.csv", out_dir);
     if (sb_write(&csv, path))
@@ -684,9 +684,9 @@ int uhpc_report_runs(const char *runs_dir, const char *out_dir, const char *band
         sb_csv(&csv, runs[i].file);
         sb_puts(&csv, ",");
         sb_csv(&csv, runs[i].material);
-        sb_printf(&csv, ",%.17g,%.17g,%.17g,%ld,%ld,%ld,%.17g\n", runs[i].delta, runs[i].s_upper,
-                  runs[i].s_lower, runs[i].cycles_to_failure, runs[i].failed, runs[i].max_cycles,
-                  runs[i].N);
+        sb_csvf(&csv, ",%.17g,%.17g,%.17g,%ld,%ld,%ld,%.17g\n", runs[i].delta, runs[i].s_upper,
+                runs[i].s_lower, runs[i].cycles_to_failure, runs[i].failed, runs[i].max_cycles,
+                runs[i].N);
     }
     snprintf(path, sizeof path, "%s/run_list.csv", out_dir);
     if (sb_write(&csv, path))

@@ -407,6 +407,19 @@ static void runs_report(void **state)
     assert_true(fabs(jd(r, "lifetime_table/1/reference/lower_bound_cycles") - 300) < 1e-12);
     assert_int_equal(json_integer_value(jget(r, "lifetime_table/1/n_runout")), 2);
     json_decref(r);
+    /* the CSV reads back with the strict reader; not-available values are empty fields */
+    snprintf(p, sizeof p, "%s/lifetime_table.csv", out);
+    uhpc_csv t;
+    assert_int_equal(uhpc_csv_read(p, &t), 0);
+    assert_int_equal(t.nrows, 2);
+    double v;
+    int cm = uhpc_csv_col(&t, "mean_cycles", 1), cs = uhpc_csv_col(&t, "sd_cycles", 1);
+    assert_int_equal(uhpc_csv_double(&t, 0, cm, &v), 0);
+    assert_true(v == 50);
+    assert_int_equal(uhpc_csv_double(&t, 0, cs, &v), 0);
+    assert_true(fabs(v - 10) < 1e-12);
+    assert_string_equal(uhpc_csv_cell(&t, 1, cm), "");
+    uhpc_csv_free(&t);
 
     /* a manifest overrides the attributes: relabel all five as one material, delta 3 */
     snprintf(p, sizeof p, "%s/runs.csv", rd);
