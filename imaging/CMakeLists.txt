@@ -1,0 +1,21 @@
+# uhpc imaging: BSE-SEM segmentation (paper Section 3.2) -> uhpc segment
+pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+find_library(FFTW3F_THREADS_LIB fftw3f_threads REQUIRED)
+if(NOT CAIRO_FOUND)
+  message(FATAL_ERROR "cairo not found (Debian package libcairo2-dev)")
+endif()
+if(NOT OpenMP_C_FOUND)
+  message(FATAL_ERROR "OpenMP for C not found (gcc's libgomp)")
+endif()
+find_path(STB_IMAGE_INCLUDE stb/stb_image.h REQUIRED)
+
+add_library(uhpc_imaging STATIC image_io.c stb_image_impl.c nlm.c bandpass.c kmeans.c
+                                particles.c segment.c render.c synthetic.c)
+target_include_directories(uhpc_imaging PRIVATE ${STB_IMAGE_INCLUDE})
+target_link_libraries(uhpc_imaging PUBLIC uhpc_core ${FFTW3F_THREADS_LIB} PkgConfig::FFTW3F
+                      PkgConfig::CAIRO PkgConfig::GSL TIFF::TIFF PNG::PNG OpenMP::OpenMP_C m)
+# IPOL weights call expf in the inner loop: no errno so that it vectorises (libmvec)
+set_source_files_properties(nlm.c PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+
+set_property(GLOBAL APPEND PROPERTY UHPC_TOOL_SOURCES ${CMAKE_SOURCE_DIR}/tools/cmd_segment.c)
+set_property(GLOBAL APPEND PROPERTY UHPC_TOOL_LIBS uhpc_imaging)

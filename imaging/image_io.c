@@ -1,0 +1,632 @@
+/* Image input/output: libtiff (8/16-bit grey, striped or tiled, BigTIFF, page 0), libpng and
+ * stb_image (BMP). Colour images whose three channels are equal are grey; others are an error. */
+#include "uhpc/core.h"
+#include "uhpc/imaging.h"
+
+#include <errno.h>
+#include <math.h>
+#include <png.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <tiffio.h>
+
+#include <stb/stb_image.h>
+
+int uhpc_image_alloc(uhpc_image *img, size_t width, size_t height, int bits)
+{
+    memset(img, 0, sizeof *img);
+    if (width == 0 || height == 0)
+        return uhpc_error_set(UHPC_EINVAL, "image size %zu x %zu is empty", width, height);
+    if (width > SIZE_MAX / sizeof(float) / height)
+        return uhpc_error_set(UHPC_ETOOBIG, "image size %zu x %zu overflows memory", width, height);
+    img->data = malloc(width * height * sizeof(float));
+    if (!img->data)
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory for a %zu x %zu image (%.1f MiB)", width,
+                              height, width * (double)height * 4 / 1048576.0);
+    img->width = width;
+    img->height = height;
+    img->bits = bits;
+    return 0;
+}
+
+void uhpc_image_free(uhpc_image *img)
+{
+    if (img) {
+        free(img->data);
+        img->data = NULL;
+    }
+}
+
+/* ---- libtiff error capture: libtiff reports through a global handler; keep the first message
+ * so that the error we raise can name the file and libtiff's reason. ---- */
+static _Thread_local char tiff_msg[512];
+
+static void tiff_error_handler(const char *module, const char *fmt, va_list ap)
+{
+    if (tiff_msg[0])
+        return;
+    char m[400];
+    vsnprintf(m, sizeof m, fmt, ap);
+    snprintf(tiff_msg, sizeof tiff_msg, "%s%s%s", module ? module : "", module ? ": " : "", m);
+}
+
+static void tiff_quiet(void)
+{
+    tiff_msg[0] = 0;
+    TIFFSetErrorHandler(tiff_error_handler);
+    TIFFSetWarningHandler(NULL);
+}
+
+static const char *tiff_reason(void)
+{
+    return tiff_msg[0] ? tiff_msg : "libtiff gave no reason";
+}
+
+typedef enum { FMT_UNKNOWN, FMT_TIFF, FMT_PNG, FMT_BMP, FMT_MISSING } img_format;
+
+static img_format sniff(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return FMT_MISSING;
+    unsigned char m[8] = {0};
+    size_t n = fread(m, 1, 8, f);
+    fclose(f);
+    if (n >= 4 && ((m[0] == 'I' && m[1] == 'I' && (m[2] == 42 || m[2] == 43) && m[3] == 0) ||
+                   (m[0] == 'M' && m[1] == 'M' && m[2] == 0 && (m[3] == 42 || m[3] == 43))))
+        return FMT_TIFF;
+    if (n >= 8 && !png_sig_cmp(m, 0, 8))
+        return FMT_PNG;
+    if (n >= 2 && m[0] == 'B' && m[1] == 'M')
+        return FMT_BMP;
+    return FMT_UNKNOWN;
+}
+
+static int open_error(const char *path, img_format f)
+{
+    if (f == FMT_MISSING) {
+        int e = errno;
+        return uhpc_error_set(e == ENOENT ? UHPC_ENOTFOUND : UHPC_EIO, "%s: cannot open: %s", path,
+                              strerror(e));
+    }
+    return uhpc_error_set(UHPC_EFORMAT,
+                          "%s: not a TIFF, PNG or BMP image (unrecognised file signature)", path);
+}
+
+/* Pixel size from TIFF tags: XResolution per ResolutionUnit (inch, cm) or, for ImageJ files with
+ * no unit, the "unit=" entry of ImageDescription. */
+static double tiff_pixel_size_um(TIFF *t)
+{
+    float xres = 0;
+    uint16_t unit = RESUNIT_INCH;
+    if (!TIFFGetField(t, TIFFTAG_XRESOLUTION, &xres) || !(xres > 0))
+        return 0;
+    TIFFGetFieldDefaulted(t, TIFFTAG_RESOLUTIONUNIT, &unit);
+    if (unit == RESUNIT_INCH)
+        return 25400.0 / xres;
+    if (unit == RESUNIT_CENTIMETER)
+        return 10000.0 / xres;
+    char *desc = NULL;
+    if (TIFFGetField(t, TIFFTAG_IMAGEDESCRIPTION, &desc) && desc) {
+        const char *u = strstr(desc, "unit=");
+        if (u) {
+            u += 5;
+            double f = 0;
+            if (!strncmp(u, "micron", 6) || !strncmp(u, "um", 2) || !strncmp(u, "\xc2\xb5m", 3))
+                f = 1;
+            else if (!strncmp(u, "nm", 2))
+                f = 1e-3;
+            else if (!strncmp(u, "mm", 2))
+                f = 1e3;
+            if (f > 0)
+                return f / xres;
+        }
+    }
+    return 0;
+}
+
+typedef struct {
+    uint32_t w, h;
+    uint16_t bps, spp, fmt, photo, planar;
+    uint16_t *cmap[3];
+} tiff_hdr;
+
+static int tiff_header(TIFF *t, const char *path, tiff_hdr *hd)
+{
+    memset(hd, 0, sizeof *hd);
+    TIFFGetField(t, TIFFTAG_IMAGEWIDTH, &hd->w);
+    TIFFGetField(t, TIFFTAG_IMAGELENGTH, &hd->h);
+    TIFFGetFieldDefaulted(t, TIFFTAG_BITSPERSAMPLE, &hd->bps);
+    TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLESPERPIXEL, &hd->spp);
+    TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLEFORMAT, &hd->fmt);
+    TIFFGetFieldDefaulted(t, TIFFTAG_PLANARCONFIG, &hd->planar);
+    if (!TIFFGetField(t, TIFFTAG_PHOTOMETRIC, &hd->photo))
+        hd->photo = hd->spp >= 3 ? PHOTOMETRIC_RGB : PHOTOMETRIC_MINISBLACK;
+    if (hd->w == 0 || hd->h == 0)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: image has zero size (%u x %u)", path, hd->w,
+                              hd->h);
+    if (hd->fmt == SAMPLEFORMAT_IEEEFP)
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: %u-bit floating-point data is not supported; expected 8- or "
+                              "16-bit unsigned grey (convert the image first)",
+                              path, hd->bps);
+    if (hd->fmt != SAMPLEFORMAT_UINT)
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: signed or complex sample format %u is not supported; expected "
+                              "8- or 16-bit unsigned grey",
+                              path, hd->fmt);
+    if (hd->bps != 8 && hd->bps != 16)
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: %u bits per sample is not supported; expected 8 or 16", path,
+                              hd->bps);
+    if (hd->photo == PHOTOMETRIC_PALETTE) {
+        if (!TIFFGetField(t, TIFFTAG_COLORMAP, &hd->cmap[0], &hd->cmap[1], &hd->cmap[2]))
+            return uhpc_error_set(UHPC_EFORMAT, "%s: palette image without a colour map", path);
+        for (size_t i = 0; i < ((size_t)1 << hd->bps); i++)
+            if (hd->cmap[0][i] != hd->cmap[1][i] || hd->cmap[1][i] != hd->cmap[2][i])
+                return uhpc_error_set(UHPC_EFORMAT,
+                                      "%s: colour palette image; expected greyscale (palette "
+                                      "entry %zu is not grey)",
+                                      path, i);
+    } else if (hd->photo == PHOTOMETRIC_RGB) {
+        if (hd->spp < 3)
+            return uhpc_error_set(UHPC_EFORMAT, "%s: RGB image with %u samples per pixel", path,
+                                  hd->spp);
+    } else if (hd->photo != PHOTOMETRIC_MINISBLACK && hd->photo != PHOTOMETRIC_MINISWHITE) {
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: photometric interpretation %u (colour) is not supported; "
+                              "expected greyscale",
+                              path, hd->photo);
+    }
+    if (hd->spp > 1 && hd->planar != PLANARCONFIG_CONTIG && hd->photo == PHOTOMETRIC_RGB)
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: planar (separate) RGB is not supported; expected greyscale",
+                              path);
+    return 0;
+}
+
+/* Convert one decoded row of samples to grey floats; rgb rows must have equal channels. */
+static int tiff_row(const tiff_hdr *hd, const unsigned char *src, size_t n, float *dst,
+                    const char *path, size_t y)
+{
+    int ch = hd->planar == PLANARCONFIG_CONTIG ? hd->spp : 1;
+    double maxv = hd->bps == 8 ? 255 : 65535;
+    for (size_t x = 0; x < n; x++) {
+        unsigned v[3];
+        for (int c = 0; c < (hd->photo == PHOTOMETRIC_RGB ? 3 : 1); c++)
+            v[c] = hd->bps == 8 ? src[x * ch + c] : ((const uint16_t *)src)[x * ch + c];
+        if (hd->photo == PHOTOMETRIC_RGB && (v[0] != v[1] || v[1] != v[2]))
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: colour image (pixel %zu,%zu has R,G,B = %u,%u,%u); expected "
+                                  "greyscale or RGB with three equal channels",
+                                  path, x, y, v[0], v[1], v[2]);
+        double g = v[0];
+        if (hd->photo == PHOTOMETRIC_PALETTE)
+            g = hd->bps == 8 ? hd->cmap[0][v[0]] / 257.0 : hd->cmap[0][v[0]];
+        else if (hd->photo == PHOTOMETRIC_MINISWHITE)
+            g = maxv - g;
+        dst[x] = (float)g;
+    }
+    return 0;
+}
+
+static int tiff_read(const char *path, uhpc_image *img, uhpc_image_info *info)
+{
+    tiff_quiet();
+    TIFF *t = TIFFOpen(path, "r");
+    if (!t)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: unreadable TIFF: %s", path, tiff_reason());
+    tiff_hdr hd;
+    unsigned char *buf = NULL;
+    if (tiff_header(t, path, &hd))
+        goto fail;
+    if (info) {
+        info->width = hd.w;
+        info->height = hd.h;
+        info->bits = hd.bps;
+        info->pixel_size_um = tiff_pixel_size_um(t);
+        snprintf(info->format, sizeof info->format, "tiff");
+        info->pages = TIFFNumberOfDirectories(t);
+    }
+    if (!img) {
+        TIFFClose(t);
+        return 0;
+    }
+    if (uhpc_image_alloc(img, hd.w, hd.h, hd.bps))
+        goto fail;
+    img->pixel_size_um = tiff_pixel_size_um(t);
+    if (TIFFIsTiled(t)) {
+        uint32_t tw = 0, th = 0;
+        TIFFGetField(t, TIFFTAG_TILEWIDTH, &tw);
+        TIFFGetField(t, TIFFTAG_TILELENGTH, &th);
+        tmsize_t ts = TIFFTileSize(t);
+        if (tw == 0 || th == 0 || ts <= 0) {
+            uhpc_error_set(UHPC_EFORMAT, "%s: bad tile geometry", path);
+            goto fail;
+        }
+        buf = malloc((size_t)ts);
+        if (!buf) {
+            uhpc_error_set(UHPC_ENOMEM, "%s: out of memory for a tile", path);
+            goto fail;
+        }
+        size_t rowb = (size_t)ts / th;
+        for (uint32_t ty = 0; ty < hd.h; ty += th)
+            for (uint32_t tx = 0; tx < hd.w; tx += tw) {
+                if (TIFFReadTile(t, buf, tx, ty, 0, 0) < 0) {
+                    uhpc_error_set(UHPC_EFORMAT, "%s: truncated or corrupt tile at %u,%u: %s",
+                                   path, tx, ty, tiff_reason());
+                    goto fail;
+                }
+                for (uint32_t r = 0; r < th && ty + r < hd.h; r++) {
+                    size_t n = tw < hd.w - tx ? tw : hd.w - tx;
+                    if (tiff_row(&hd, buf + r * rowb, n,
+                                 img->data + (size_t)(ty + r) * hd.w + tx, path, ty + r))
+                        goto fail;
+                }
+            }
+    } else {
+        uint32_t rps = hd.h;
+        TIFFGetFieldDefaulted(t, TIFFTAG_ROWSPERSTRIP, &rps);
+        if (rps == 0 || rps > hd.h)
+            rps = hd.h;
+        tmsize_t ss = TIFFStripSize(t);
+        size_t rowb = (size_t)TIFFScanlineSize(t);
+        if (ss <= 0 || rowb == 0) {
+            uhpc_error_set(UHPC_EFORMAT, "%s: bad strip geometry", path);
+            goto fail;
+        }
+        buf = malloc((size_t)ss);
+        if (!buf) {
+            uhpc_error_set(UHPC_ENOMEM, "%s: out of memory for a strip", path);
+            goto fail;
+        }
+        for (uint32_t y = 0; y < hd.h; y += rps) {
+            uint32_t rows = rps < hd.h - y ? rps : hd.h - y;
+            tmsize_t want = (tmsize_t)(rows * rowb);
+            tmsize_t got = TIFFReadEncodedStrip(t, TIFFComputeStrip(t, y, 0), buf, want);
+            if (got < want) {
+                uhpc_error_set(UHPC_EFORMAT,
+                               "%s: truncated or corrupt data in the strip at row %u (%s)", path,
+                               y, got < 0 ? tiff_reason() : "short strip");
+                goto fail;
+            }
+            for (uint32_t r = 0; r < rows; r++)
+                if (tiff_row(&hd, buf + r * rowb, hd.w, img->data + (size_t)(y + r) * hd.w, path,
+                             y + r))
+                    goto fail;
+        }
+    }
+    free(buf);
+    TIFFClose(t);
+    return 0;
+fail:
+    free(buf);
+    if (img)
+        uhpc_image_free(img);
+    TIFFClose(t);
+    return -1;
+}
+
+/* ---- PNG (libpng classic API: no gamma conversion, 16-bit kept) ---- */
+typedef struct {
+    char msg[256];
+} png_err_ctx;
+
+static void png_error_fn(png_structp p, png_const_charp m)
+{
+    png_err_ctx *c = png_get_error_ptr(p);
+    snprintf(c->msg, sizeof c->msg, "%s", m);
+    png_longjmp(p, 1);
+}
+
+static void png_warn_fn(png_structp p, png_const_charp m)
+{
+    (void)p;
+    (void)m;
+}
+
+static int png_read(const char *path, uhpc_image *img, uhpc_image_info *info)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return open_error(path, FMT_MISSING);
+    png_err_ctx ec = {{0}};
+    png_structp p = png_create_read_struct(PNG_LIBPNG_VER_STRING, &ec, png_error_fn, png_warn_fn);
+    png_infop pi = p ? png_create_info_struct(p) : NULL;
+    unsigned char *volatile buf = NULL;
+    png_bytep *volatile rows = NULL;
+    if (!pi) {
+        png_destroy_read_struct(&p, NULL, NULL);
+        fclose(f);
+        return uhpc_error_set(UHPC_ENOMEM, "%s: out of memory for libpng", path);
+    }
+    if (setjmp(png_jmpbuf(p))) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: unreadable PNG: %s", path, ec.msg);
+        goto fail;
+    }
+    png_init_io(p, f);
+    png_read_info(p, pi);
+    png_uint_32 w = png_get_image_width(p, pi), h = png_get_image_height(p, pi);
+    int ct = png_get_color_type(p, pi), bd = png_get_bit_depth(p, pi);
+    if (w == 0 || h == 0) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: image has zero size", path);
+        goto fail;
+    }
+    if (ct == PNG_COLOR_TYPE_PALETTE)
+        png_set_palette_to_rgb(p);
+    if (ct == PNG_COLOR_TYPE_GRAY && bd < 8)
+        png_set_expand_gray_1_2_4_to_8(p);
+    if (ct & PNG_COLOR_MASK_ALPHA)
+        png_set_strip_alpha(p);
+    if (bd == 16)
+        png_set_swap(p);
+    png_set_interlace_handling(p);
+    png_read_update_info(p, pi);
+    int ch = png_get_channels(p, pi);
+    int bits = png_get_bit_depth(p, pi) == 16 ? 16 : 8;
+    if (info) {
+        info->width = w;
+        info->height = h;
+        info->bits = bits;
+        info->pixel_size_um = 0;
+        png_uint_32 rx, ry;
+        int ut;
+        if (png_get_pHYs(p, pi, &rx, &ry, &ut) && ut == PNG_RESOLUTION_METER && rx > 0)
+            info->pixel_size_um = 1e6 / rx;
+        snprintf(info->format, sizeof info->format, "png");
+        info->pages = 1;
+    }
+    if (!img) {
+        png_destroy_read_struct(&p, &pi, NULL);
+        fclose(f);
+        return 0;
+    }
+    size_t rowb = png_get_rowbytes(p, pi);
+    buf = malloc(rowb * h);
+    rows = malloc(sizeof(png_bytep) * h);
+    if (!buf || !rows) {
+        uhpc_error_set(UHPC_ENOMEM, "%s: out of memory decoding a %u x %u PNG", path, w, h);
+        goto fail;
+    }
+    for (png_uint_32 y = 0; y < h; y++)
+        rows[y] = buf + y * rowb;
+    png_read_image(p, rows);
+    if (uhpc_image_alloc(img, w, h, bits))
+        goto fail;
+    {
+        png_uint_32 rx, ry;
+        int ut;
+        if (png_get_pHYs(p, pi, &rx, &ry, &ut) && ut == PNG_RESOLUTION_METER && rx > 0)
+            img->pixel_size_um = 1e6 / rx;
+    }
+    for (png_uint_32 y = 0; y < h; y++)
+        for (png_uint_32 x = 0; x < w; x++) {
+            unsigned v[3];
+            for (int c = 0; c < (ch >= 3 ? 3 : 1); c++)
+                v[c] = bits == 8 ? rows[y][x * ch + c] : ((uint16_t *)rows[y])[x * ch + c];
+            if (ch >= 3 && (v[0] != v[1] || v[1] != v[2])) {
+                uhpc_error_set(UHPC_EFORMAT,
+                               "%s: colour image (pixel %u,%u has R,G,B = %u,%u,%u); expected "
+                               "greyscale or RGB with three equal channels",
+                               path, x, y, v[0], v[1], v[2]);
+                uhpc_image_free(img);
+                goto fail;
+            }
+            img->data[(size_t)y * w + x] = (float)v[0];
+        }
+    png_destroy_read_struct(&p, &pi, NULL);
+    free(rows);
+    free(buf);
+    fclose(f);
+    return 0;
+fail:
+    png_destroy_read_struct(&p, &pi, NULL);
+    free(rows);
+    free(buf);
+    fclose(f);
+    return -1;
+}
+
+/* ---- BMP via stb_image (8-bit per channel) ---- */
+static int bmp_read(const char *path, uhpc_image *img, uhpc_image_info *info)
+{
+    int w, h, ch;
+    if (!stbi_info(path, &w, &h, &ch))
+        return uhpc_error_set(UHPC_EFORMAT, "%s: unreadable BMP: %s", path, stbi_failure_reason());
+    if (w <= 0 || h <= 0)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: image has zero size", path);
+    if (info) {
+        info->width = (size_t)w;
+        info->height = (size_t)h;
+        info->bits = 8;
+        info->pixel_size_um = 0;
+        snprintf(info->format, sizeof info->format, "bmp");
+        info->pages = 1;
+    }
+    if (!img)
+        return 0;
+    unsigned char *d = stbi_load(path, &w, &h, &ch, 0);
+    if (!d)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: unreadable or truncated BMP: %s", path,
+                              stbi_failure_reason());
+    if (uhpc_image_alloc(img, (size_t)w, (size_t)h, 8)) {
+        stbi_image_free(d);
+        return -1;
+    }
+    for (size_t i = 0; i < (size_t)w * (size_t)h; i++) {
+        const unsigned char *px = d + i * (size_t)ch;
+        if (ch >= 3 && (px[0] != px[1] || px[1] != px[2])) {
+            uhpc_error_set(UHPC_EFORMAT,
+                           "%s: colour image (pixel %zu,%zu has R,G,B = %u,%u,%u); expected "
+                           "greyscale or RGB with three equal channels",
+                           path, i % (size_t)w, i / (size_t)w, px[0], px[1], px[2]);
+            stbi_image_free(d);
+            uhpc_image_free(img);
+            return -1;
+        }
+        img->data[i] = px[0];
+    }
+    stbi_image_free(d);
+    return 0;
+}
+
+int uhpc_image_probe(const char *path, uhpc_image_info *info)
+{
+    memset(info, 0, sizeof *info);
+    img_format f = sniff(path);
+    switch (f) {
+    case FMT_TIFF:
+        return tiff_read(path, NULL, info);
+    case FMT_PNG:
+        return png_read(path, NULL, info);
+    case FMT_BMP:
+        return bmp_read(path, NULL, info);
+    default:
+        return open_error(path, f);
+    }
+}
+
+int uhpc_image_read(const char *path, uhpc_image *img)
+{
+    memset(img, 0, sizeof *img);
+    img_format f = sniff(path);
+    switch (f) {
+    case FMT_TIFF:
+        return tiff_read(path, img, NULL);
+    case FMT_PNG:
+        return png_read(path, img, NULL);
+    case FMT_BMP:
+        return bmp_read(path, img, NULL);
+    default:
+        return open_error(path, f);
+    }
+}
+
+/* ---- TIFF writers ---- */
+static TIFF *tiff_create(const char *tmp, const char *path, size_t w, size_t h, int bits,
+                         double pixel_size_um)
+{
+    tiff_quiet();
+    int big = (double)w * h * (bits / 8) > 3.5e9;
+    TIFF *t = TIFFOpen(tmp, big ? "w8" : "w");
+    if (!t) {
+        uhpc_error_set(UHPC_EIO, "%s: cannot create TIFF: %s", path, tiff_reason());
+        return NULL;
+    }
+    TIFFSetField(t, TIFFTAG_IMAGEWIDTH, (uint32_t)w);
+    TIFFSetField(t, TIFFTAG_IMAGELENGTH, (uint32_t)h);
+    TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, (uint16_t)bits);
+    TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, (uint16_t)1);
+    TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+    TIFFSetField(t, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
+    TIFFSetField(t, TIFFTAG_SAMPLEFORMAT, SAMPLEFORMAT_UINT);
+    if (TIFFIsCODECConfigured(COMPRESSION_ADOBE_DEFLATE)) {
+        TIFFSetField(t, TIFFTAG_COMPRESSION, COMPRESSION_ADOBE_DEFLATE);
+        TIFFSetField(t, TIFFTAG_PREDICTOR, PREDICTOR_HORIZONTAL);
+    }
+    TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, TIFFDefaultStripSize(t, 0));
+    TIFFSetField(t, TIFFTAG_SOFTWARE, "uhpc");
+    if (pixel_size_um > 0) {
+        TIFFSetField(t, TIFFTAG_RESOLUTIONUNIT, RESUNIT_CENTIMETER);
+        TIFFSetField(t, TIFFTAG_XRESOLUTION, (float)(10000.0 / pixel_size_um));
+        TIFFSetField(t, TIFFTAG_YRESOLUTION, (float)(10000.0 / pixel_size_um));
+    }
+    return t;
+}
+
+int uhpc_labels_write_tiff(const char *path, const uint8_t *labels, size_t w, size_t h,
+                           double pixel_size_um)
+{
+    uhpc_out o;
+    if (uhpc_out_begin(&o, path))
+        return -1;
+    TIFF *t = tiff_create(o.tmp_path, path, w, h, 8, pixel_size_um);
+    if (!t) {
+        uhpc_out_abort(&o);
+        return -1;
+    }
+    uint8_t *row = malloc(w);
+    if (!row) {
+        TIFFClose(t);
+        uhpc_out_abort(&o);
+        return uhpc_error_set(UHPC_ENOMEM, "%s: out of memory", path);
+    }
+    for (size_t y = 0; y < h; y++) {
+        memcpy(row, labels + y * w, w);
+        if (TIFFWriteScanline(t, row, (uint32_t)y, 0) < 0) {
+            free(row);
+            TIFFClose(t);
+            uhpc_out_abort(&o);
+            return uhpc_error_set(UHPC_EIO, "%s: write failed: %s", path, tiff_reason());
+        }
+    }
+    free(row);
+    TIFFClose(t);
+    return uhpc_out_commit(&o);
+}
+
+int uhpc_image_write_tiff(const char *path, const uhpc_image *img)
+{
+    uhpc_out o;
+    if (uhpc_out_begin(&o, path))
+        return -1;
+    int bits = img->bits == 16 ? 16 : 8;
+    double maxv = bits == 16 ? 65535 : 255;
+    TIFF *t = tiff_create(o.tmp_path, path, img->width, img->height, bits, img->pixel_size_um);
+    if (!t) {
+        uhpc_out_abort(&o);
+        return -1;
+    }
+    void *row = malloc(img->width * (size_t)(bits / 8));
+    if (!row) {
+        TIFFClose(t);
+        uhpc_out_abort(&o);
+        return uhpc_error_set(UHPC_ENOMEM, "%s: out of memory", path);
+    }
+    for (size_t y = 0; y < img->height; y++) {
+        const float *s = img->data + y * img->width;
+        for (size_t x = 0; x < img->width; x++) {
+            double v = floor(s[x] + 0.5);
+            v = v < 0 ? 0 : v > maxv ? maxv : v;
+            if (bits == 8)
+                ((uint8_t *)row)[x] = (uint8_t)v;
+            else
+                ((uint16_t *)row)[x] = (uint16_t)v;
+        }
+        if (TIFFWriteScanline(t, row, (uint32_t)y, 0) < 0) {
+            free(row);
+            TIFFClose(t);
+            uhpc_out_abort(&o);
+            return uhpc_error_set(UHPC_EIO, "%s: write failed: %s", path, tiff_reason());
+        }
+    }
+    free(row);
+    TIFFClose(t);
+    return uhpc_out_commit(&o);
+}
+
+int uhpc_labels_read_tiff(const char *path, uint8_t **labels, size_t *width, size_t *height)
+{
+    uhpc_image img;
+    *labels = NULL;
+    if (uhpc_image_read(path, &img))
+        return -1;
+    if (img.bits != 8) {
+        uhpc_image_free(&img);
+        return uhpc_error_set(UHPC_EFORMAT, "%s: label image must be 8-bit", path);
+    }
+    size_t n = img.width * img.height;
+    *labels = malloc(n);
+    if (!*labels) {
+        uhpc_image_free(&img);
+        return uhpc_error_set(UHPC_ENOMEM, "%s: out of memory", path);
+    }
+    for (size_t i = 0; i < n; i++)
+        (*labels)[i] = (uint8_t)img.data[i];
+    *width = img.width;
+    *height = img.height;
+    uhpc_image_free(&img);
+    return 0;
+}

@@ -1,0 +1,535 @@
+/* The segmentation pipeline of paper Section 3.2 and the clinker ratio of Eq. 1:
+ *   NLM denoising -> band-pass -> autoscale -> exact k-means on the histogram -> phases ->
+ *   particle analysis (small particles dropped) -> area fractions and x = A_clinker / (A - A_agg). */
+#include "uhpc/core.h"
+#include "uhpc/imaging.h"
+
+#include <jansson.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+const char *const uhpc_seg_phase_names[UHPC_SEG_NPHASES] = {"pore", "aggregate", "matrix",
+                                                            "clinker"};
+const char *const uhpc_seg_time_names[UHPC_SEG_NTIMES] = {"sigma_estimate", "nlm",    "bandpass",
+                                                          "quantize",       "kmeans", "particles"};
+
+void uhpc_segment_default_phases(int k, uint8_t *ph)
+{
+    for (int i = 0; i < k && i < UHPC_KMEANS_MAX; i++)
+        ph[i] = UHPC_SEG_AGGREGATE;
+    if (k == 1) {
+        ph[0] = UHPC_SEG_MATRIX;
+        return;
+    }
+    ph[k - 1] = UHPC_SEG_CLINKER;
+    ph[k - 2] = UHPC_SEG_MATRIX;
+    if (k >= 3)
+        ph[0] = UHPC_SEG_PORE;
+}
+
+void uhpc_segment_defaults(uhpc_segment_params *p)
+{
+    memset(p, 0, sizeof *p);
+    p->do_nlm = 1;
+    uhpc_nlm_defaults(&p->nlm);
+    p->do_bandpass = 1;
+    uhpc_bandpass_defaults(&p->bandpass);
+    p->clusters = 4;
+    uhpc_segment_default_phases(4, p->phase_of);
+    p->min_particle_px = 10;
+}
+
+int uhpc_segment_parse_phases(const char *s, int k, uint8_t *ph)
+{
+    char buf[512];
+    snprintf(buf, sizeof buf, "%s", s);
+    int n = 0;
+    for (char *save = NULL, *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
+        int f = -1;
+        for (int q = 0; q < UHPC_SEG_NPHASES; q++)
+            if (!strcmp(t, uhpc_seg_phase_names[q]))
+                f = q;
+        if (f < 0)
+            return uhpc_error_set(UHPC_EINVAL,
+                                  "--phases: \"%s\" is not a phase (pore, aggregate, matrix, clinker)",
+                                  t);
+        if (n >= k || n >= UHPC_KMEANS_MAX)
+            return uhpc_error_set(UHPC_EINVAL, "--phases \"%s\": more names than the %d clusters",
+                                  s, k);
+        ph[n++] = (uint8_t)f;
+    }
+    if (n != k)
+        return uhpc_error_set(UHPC_EINVAL, "--phases \"%s\": %d names for %d clusters", s, n, k);
+    return 0;
+}
+
+int uhpc_parse_size(const char *s, size_t *bytes)
+{
+    char *end;
+    double v = strtod(s, &end);
+    double m = 1;
+    if (end == s || !(v >= 0))
+        return uhpc_error_set(UHPC_EINVAL, "memory size \"%s\": expected a number with K, M or G",
+                              s);
+    switch (*end) {
+    case 'k':
+    case 'K':
+        m = 1024.0, end++;
+        break;
+    case 'm':
+    case 'M':
+        m = 1048576.0, end++;
+        break;
+    case 'g':
+    case 'G':
+        m = 1073741824.0, end++;
+        break;
+    case 't':
+    case 'T':
+        m = 1099511627776.0, end++;
+        break;
+    }
+    if (*end == 'i')
+        end++;
+    if (*end == 'B' || *end == 'b')
+        end++;
+    if (*end)
+        return uhpc_error_set(UHPC_EINVAL, "memory size \"%s\": expected a number with K, M or G",
+                              s);
+    *bytes = (size_t)(v * m);
+    return 0;
+}
+
+size_t uhpc_memory_default_budget(void)
+{
+    const char *e = getenv("UHPC_MEMORY_BUDGET");
+    size_t b;
+    if (e && *e && uhpc_parse_size(e, &b) == 0)
+        return b;
+    uhpc_error_clear();
+    long pages = sysconf(_SC_PHYS_PAGES), psz = sysconf(_SC_PAGESIZE);
+    if (pages <= 0 || psz <= 0)
+        return (size_t)8 << 30;
+    return (size_t)((double)pages * (double)psz * 0.8);
+}
+
+size_t uhpc_segment_memory_estimate(size_t W, size_t H, const uhpc_segment_params *p)
+{
+    double n = (double)W * (double)H;
+    double base = 4 * n; /* input image, kept for the overlay */
+    double nlm = p->do_nlm ? base + 4 * n : 0;
+    double bp = base + 4 * n + (p->do_bandpass ? (double)uhpc_bandpass_work_bytes(W, H) : 0);
+    double q = base + 4 * n + 2 * n;
+    double part = base + 2 * n + n + 4 * n + 2 * n + 8 * n; /* grey, labels, map, union-find,
+                                                               hist of particles (worst case) */
+    double m = nlm > bp ? nlm : bp;
+    m = m > q ? m : q;
+    m = m > part ? m : part;
+    m += 64.0 * 1048576.0;
+    return m > (double)SIZE_MAX ? SIZE_MAX : (size_t)m;
+}
+
+int uhpc_segment_check_memory(const char *path, size_t W, size_t H, const uhpc_segment_params *p)
+{
+    size_t need = uhpc_segment_memory_estimate(W, H, p);
+    size_t budget = p->memory_budget ? p->memory_budget : uhpc_memory_default_budget();
+    if (need > budget)
+        return uhpc_error_set(UHPC_ETOOBIG,
+                              "%s: %zu x %zu pixels needs about %.2f GiB for segmentation, more "
+                              "than the memory budget of %.2f GiB (raise it with --memory-budget, "
+                              "or crop the image)",
+                              path, W, H, need / 1073741824.0, budget / 1073741824.0);
+    return 0;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double quantile(const double *s, size_t n, double q)
+{
+    if (!n)
+        return 0;
+    double pos = q * (double)(n - 1);
+    size_t i = (size_t)floor(pos);
+    double f = pos - (double)i;
+    return i + 1 < n ? s[i] * (1 - f) + s[i + 1] * f : s[i];
+}
+
+int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segment_result *r)
+{
+    memset(r, 0, sizeof *r);
+    const size_t W = img->width, H = img->height, n = W * H;
+    uhpc_image work = {0};
+    if (W == 0 || H == 0)
+        return uhpc_error_set(UHPC_EINVAL, "image has zero size");
+    if (p->clusters < 2 || p->clusters > UHPC_KMEANS_MAX)
+        return uhpc_error_set(UHPC_ERANGE, "--clusters %d: expected 2..%d", p->clusters,
+                              UHPC_KMEANS_MAX);
+    if (!(p->min_particle_px >= 0))
+        return uhpc_error_set(UHPC_ERANGE, "--min-particle %g: must be >= 0", p->min_particle_px);
+    if (uhpc_segment_check_memory("image", W, H, p))
+        return -1;
+#ifdef _OPENMP
+    if (p->threads > 0)
+        omp_set_num_threads(p->threads);
+#endif
+    r->width = W;
+    r->height = H;
+    r->bits = img->bits;
+    r->pixel_size_um = p->pixel_size_um > 0 ? p->pixel_size_um : img->pixel_size_um;
+    r->min_particle_px = p->min_particle_px;
+    if (p->min_particle_um2 > 0) {
+        if (!(r->pixel_size_um > 0))
+            return uhpc_error_set(UHPC_EINVAL,
+                                  "--min-particle %g um2 needs the pixel size (TIFF resolution "
+                                  "tags or --pixel-size-um)",
+                                  p->min_particle_um2);
+        r->min_particle_px = p->min_particle_um2 / (r->pixel_size_um * r->pixel_size_um);
+    }
+    double t = uhpc_now();
+    /* step 1: NLM */
+    r->nlm = p->nlm;
+    r->sigma = p->nlm.sigma;
+    if (p->do_nlm) {
+        if (p->sigma_auto) {
+            if (uhpc_noise_sigma_immerkaer(img, &r->sigma))
+                goto fail;
+            if (!(r->sigma > 0)) {
+                uhpc_error_set(UHPC_EINVAL,
+                               "automatic noise estimate gave sigma = %g (a noise-free image?); "
+                               "give --sigma",
+                               r->sigma);
+                goto fail;
+            }
+            r->nlm.sigma = r->sigma;
+        }
+        r->timings_s[UHPC_SEG_T_SIGMA] = uhpc_now() - t;
+        if (uhpc_nlm_resolve(&r->nlm, img->bits))
+            goto fail;
+        t = uhpc_now();
+        if (uhpc_nlm(img, &work, &r->nlm))
+            goto fail;
+        r->timings_s[UHPC_SEG_T_NLM] = uhpc_now() - t;
+    } else {
+        if (uhpc_image_alloc(&work, W, H, img->bits))
+            goto fail;
+        memcpy(work.data, img->data, sizeof(float) * n);
+    }
+    /* step 2: band-pass (in place) */
+    r->pad_size = uhpc_bandpass_pad_size(W, H);
+    if (p->do_bandpass) {
+        t = uhpc_now();
+        if (uhpc_bandpass(&work, &work, &p->bandpass))
+            goto fail;
+        r->timings_s[UHPC_SEG_T_BANDPASS] = uhpc_now() - t;
+    }
+    /* autoscale to integer grey levels, as ImageJ's 8/16-bit result */
+    t = uhpc_now();
+    r->grey = malloc(sizeof(uint16_t) * n);
+    r->nbins = img->bits == 16 ? 65536 : 256;
+    r->hist = calloc(r->nbins, sizeof(uint64_t));
+    r->labels = malloc(n);
+    if (!r->grey || !r->hist || !r->labels) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory for the segmented image");
+        goto fail;
+    }
+    if (uhpc_quantize(&work, r->grey, img->bits, p->bandpass.autoscale, p->bandpass.saturation_pct,
+                      &r->lo, &r->hi))
+        goto fail;
+    uhpc_image_free(&work);
+    for (size_t i = 0; i < n; i++)
+        r->hist[r->grey[i]]++;
+    r->timings_s[UHPC_SEG_T_QUANTIZE] = uhpc_now() - t;
+    /* step 3: k-means, clusters darkest to brightest -> phases */
+    t = uhpc_now();
+    if (uhpc_kmeans_hist(r->hist, r->nbins, p->clusters, &r->km))
+        goto fail;
+    {
+        uint8_t lut[65536];
+        for (int q = 0; q < p->clusters; q++)
+            for (uint32_t v = r->km.first[q]; v <= r->km.last[q]; v++)
+                lut[v] = p->phase_of[q];
+#pragma omp parallel for schedule(static)
+        for (size_t i = 0; i < n; i++)
+            r->labels[i] = lut[r->grey[i]];
+    }
+    r->timings_s[UHPC_SEG_T_KMEANS] = uhpc_now() - t;
+    /* step 4: particle analysis; non-matrix particles below the minimum are noise and count as
+     * matrix (the binder of Eq. 1) */
+    t = uhpc_now();
+    {
+        uhpc_particle_set all;
+        if (uhpc_particles_find(r->labels, W, H, &all, 1))
+            goto fail;
+        size_t kept = 0;
+        uint8_t *drop = calloc(all.n ? all.n : 1, 1);
+        if (!drop) {
+            uhpc_particles_free(&all);
+            uhpc_error_set(UHPC_ENOMEM, "out of memory in particle analysis");
+            goto fail;
+        }
+        for (size_t c = 0; c < all.n; c++) {
+            if (all.p[c].phase == UHPC_SEG_MATRIX)
+                continue;
+            if ((double)all.p[c].area < r->min_particle_px)
+                drop[c] = 1;
+            else
+                all.p[kept++] = all.p[c];
+        }
+        for (size_t i = 0; i < n; i++)
+            if (drop[all.map[i]]) {
+                r->labels[i] = UHPC_SEG_MATRIX;
+                r->dropped_px++;
+            }
+        free(drop);
+        free(all.map);
+        all.map = NULL;
+        all.n = kept;
+        r->ps = all;
+        double *d = malloc(sizeof(double) * (kept ? kept : 1));
+        if (!d) {
+            uhpc_error_set(UHPC_ENOMEM, "out of memory in particle analysis");
+            goto fail;
+        }
+        for (int ph = 0; ph < UHPC_SEG_NPHASES; ph++) {
+            size_t m = 0;
+            uint64_t area = 0;
+            double sum = 0;
+            for (size_t c = 0; c < kept; c++)
+                if (r->ps.p[c].phase == ph) {
+                    d[m] = sqrt(4.0 * (double)r->ps.p[c].area / M_PI);
+                    sum += d[m++];
+                    area += r->ps.p[c].area;
+                }
+            qsort(d, m, sizeof(double), cmp_double);
+            uhpc_phase_particles *pp = &r->particles[ph];
+            pp->count = m;
+            pp->area_px = area;
+            pp->mean_equiv_diameter_px = m ? sum / (double)m : 0;
+            pp->d10 = quantile(d, m, 0.1);
+            pp->d50 = quantile(d, m, 0.5);
+            pp->d90 = quantile(d, m, 0.9);
+        }
+        free(d);
+    }
+    r->timings_s[UHPC_SEG_T_PARTICLES] = uhpc_now() - t;
+    /* step 5: area fractions and Eq. 1 */
+    {
+        uint64_t cnt[UHPC_SEG_NPHASES] = {0};
+        for (size_t i = 0; i < n; i++)
+            cnt[r->labels[i]]++;
+        for (int ph = 0; ph < UHPC_SEG_NPHASES; ph++)
+            r->area_fraction[ph] = (double)cnt[ph] / (double)n;
+        uint64_t binder = n - cnt[UHPC_SEG_AGGREGATE];
+        r->clinker_ratio = binder ? (double)cnt[UHPC_SEG_CLINKER] / (double)binder : NAN;
+    }
+    return 0;
+fail:
+    uhpc_image_free(&work);
+    uhpc_segment_result_free(r);
+    return -1;
+}
+
+void uhpc_segment_result_free(uhpc_segment_result *r)
+{
+    if (!r)
+        return;
+    free(r->labels);
+    free(r->grey);
+    free(r->hist);
+    uhpc_particles_free(&r->ps);
+    r->labels = NULL;
+    r->grey = NULL;
+    r->hist = NULL;
+}
+
+/* ---- output ---- */
+int uhpc_pathlist_add(uhpc_pathlist *l, const char *path)
+{
+    if (!l)
+        return 0;
+    if (l->n == l->cap) {
+        size_t c = l->cap ? 2 * l->cap : 16;
+        void *np = realloc(l->path, c * sizeof *l->path);
+        if (!np)
+            return uhpc_error_set(UHPC_ENOMEM, "out of memory");
+        l->path = np;
+        l->cap = c;
+    }
+    snprintf(l->path[l->n++], sizeof l->path[0], "%s", path);
+    return 0;
+}
+
+void uhpc_pathlist_free(uhpc_pathlist *l)
+{
+    if (l) {
+        free(l->path);
+        memset(l, 0, sizeof *l);
+    }
+}
+
+static json_t *jnum(double v)
+{
+    return isfinite(v) ? json_real(v) : json_null();
+}
+
+char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
+                        const uhpc_segment_result *r)
+{
+    json_t *o = json_object();
+    json_object_set_new(o, "image", json_string(image_path));
+    json_object_set_new(o, "width", json_integer((json_int_t)r->width));
+    json_object_set_new(o, "height", json_integer((json_int_t)r->height));
+    json_object_set_new(o, "bits", json_integer(r->bits));
+    json_object_set_new(o, "pixel_size_um", r->pixel_size_um > 0 ? json_real(r->pixel_size_um)
+                                                                 : json_null());
+    json_t *af = json_object();
+    for (int ph = 0; ph < UHPC_SEG_NPHASES; ph++)
+        json_object_set_new(af, uhpc_seg_phase_names[ph], json_real(r->area_fraction[ph]));
+    json_object_set_new(o, "area_fraction", af);
+    json_object_set_new(o, "clinker_ratio", jnum(r->clinker_ratio));
+    json_t *cc = json_array(), *lv = json_array(), *cp = json_array(), *cn = json_array();
+    for (int q = 0; q < r->km.k; q++) {
+        json_array_append_new(cc, json_real(r->km.center[q]));
+        json_array_append_new(lv, json_pack("[I,I]", (json_int_t)r->km.first[q],
+                                            (json_int_t)r->km.last[q]));
+        json_array_append_new(cp, json_string(uhpc_seg_phase_names[p->phase_of[q]]));
+        json_array_append_new(cn, json_integer((json_int_t)r->km.count[q]));
+    }
+    json_object_set_new(o, "cluster_centers", cc);
+    json_object_set_new(o, "cluster_levels", lv);
+    json_object_set_new(o, "cluster_phases", cp);
+    json_object_set_new(o, "cluster_pixels", cn);
+    json_t *pa = json_object();
+    for (int ph = 0; ph < UHPC_SEG_NPHASES; ph++) {
+        if (ph == UHPC_SEG_MATRIX)
+            continue;
+        const uhpc_phase_particles *pp = &r->particles[ph];
+        json_t *e = json_pack("{s:I,s:f,s:f,s:f,s:f,s:I}", "count", (json_int_t)pp->count,
+                              "mean_equiv_diameter_px", pp->mean_equiv_diameter_px,
+                              "d10_equiv_diameter_px", pp->d10, "d50_equiv_diameter_px", pp->d50,
+                              "d90_equiv_diameter_px", pp->d90, "area_px", (json_int_t)pp->area_px);
+        if (r->pixel_size_um > 0)
+            json_object_set_new(e, "mean_equiv_diameter_um",
+                                json_real(pp->mean_equiv_diameter_px * r->pixel_size_um));
+        json_object_set_new(pa, uhpc_seg_phase_names[ph], e);
+    }
+    json_object_set_new(pa, "dropped_px", json_integer((json_int_t)r->dropped_px));
+    json_object_set_new(o, "particles", pa);
+    json_t *pr = json_object();
+    json_object_set_new(pr, "nlm", json_boolean(p->do_nlm));
+    if (p->do_nlm) {
+        json_object_set_new(pr, "sigma", json_real(r->sigma));
+        json_object_set_new(pr, "sigma_source", json_string(p->sigma_auto ? "immerkaer" : "given"));
+        json_object_set_new(pr, "nlm_mode", json_string(r->nlm.mode == UHPC_NLM_IPOL ? "ipol" : "fiji"));
+        json_object_set_new(pr, "nlm_patch", json_integer(2 * r->nlm.patch_radius + 1));
+        json_object_set_new(pr, "nlm_search", json_integer(2 * r->nlm.search_radius + 1));
+        json_object_set_new(pr, "nlm_h", json_real(r->nlm.h));
+        json_object_set_new(pr, "nlm_smoothing", json_real(r->nlm.smoothing));
+    }
+    json_object_set_new(pr, "bandpass", json_boolean(p->do_bandpass));
+    if (p->do_bandpass) {
+        json_object_set_new(pr, "bandpass_small_px", json_real(p->bandpass.filter_small));
+        json_object_set_new(pr, "bandpass_large_px", json_real(p->bandpass.filter_large));
+        json_object_set_new(pr, "bandpass_fft_size", json_integer((json_int_t)r->pad_size));
+    }
+    json_object_set_new(pr, "autoscale", json_boolean(p->bandpass.autoscale));
+    json_object_set_new(pr, "saturation_pct", json_real(p->bandpass.saturation_pct));
+    json_object_set_new(pr, "autoscale_range", json_pack("[f,f]", r->lo, r->hi));
+    json_object_set_new(pr, "clusters", json_integer(p->clusters));
+    json_object_set_new(pr, "min_particle_px", json_real(r->min_particle_px));
+    if (p->min_particle_um2 > 0)
+        json_object_set_new(pr, "min_particle_um2", json_real(p->min_particle_um2));
+    json_object_set_new(pr, "connectivity", json_integer(8));
+    json_object_set_new(pr, "device", json_string("cpu"));
+    int th = 1;
+#ifdef _OPENMP
+    th = omp_get_max_threads();
+#endif
+    json_object_set_new(pr, "threads", json_integer(th));
+    json_object_set_new(o, "parameters", pr);
+    json_t *tm = json_object();
+    double tot = 0;
+    for (int k = 0; k < UHPC_SEG_NTIMES; k++) {
+        json_object_set_new(tm, uhpc_seg_time_names[k], json_real(r->timings_s[k]));
+        tot += r->timings_s[k];
+    }
+    json_object_set_new(tm, "total", json_real(tot));
+    json_object_set_new(o, "timings_s", tm);
+    json_object_set_new(o, "uhpc_version", json_string(uhpc_version()));
+    json_object_set_new(o, "git", json_string(uhpc_git_revision()));
+    char *s = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(10));
+    json_decref(o);
+    return s;
+}
+
+static int write_particles_csv(const char *path, const uhpc_segment_result *r)
+{
+    uhpc_out o;
+    if (uhpc_out_begin(&o, path))
+        return -1;
+    FILE *f = fopen(o.tmp_path, "w");
+    if (!f) {
+        uhpc_out_abort(&o);
+        return uhpc_error_set(UHPC_EIO, "%s: cannot create", path);
+    }
+    int um = r->pixel_size_um > 0;
+    fprintf(f, "phase,area_px,equiv_diameter_px,cx_px,cy_px,x0,y0,x1,y1%s\n",
+            um ? ",area_um2,equiv_diameter_um" : "");
+    for (size_t c = 0; c < r->ps.n; c++) {
+        const uhpc_particle *q = r->ps.p + c;
+        double d = sqrt(4.0 * (double)q->area / M_PI);
+        fprintf(f, "%s,%llu,%.4f,%.3f,%.3f,%u,%u,%u,%u", uhpc_seg_phase_names[q->phase],
+                (unsigned long long)q->area, d, q->cx, q->cy, q->x0, q->y0, q->x1, q->y1);
+        if (um)
+            fprintf(f, ",%.6g,%.6g", q->area * r->pixel_size_um * r->pixel_size_um,
+                    d * r->pixel_size_um);
+        fputc('\n', f);
+    }
+    if (fclose(f)) {
+        uhpc_out_abort(&o);
+        return uhpc_error_set(UHPC_EIO, "%s: write failed", path);
+    }
+    return uhpc_out_commit(&o);
+}
+
+int uhpc_segment_write(const char *dir, const char *image_path, const uhpc_image *img,
+                       const uhpc_segment_params *p, const uhpc_segment_result *r,
+                       uhpc_pathlist *written)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/labels.tif", dir);
+    if (uhpc_labels_write_tiff(path, r->labels, r->width, r->height, r->pixel_size_um) ||
+        uhpc_pathlist_add(written, path))
+        return -1;
+    snprintf(path, sizeof path, "%s/overlay.png", dir);
+    if (uhpc_write_overlay_png(path, img, r->labels, 2048) || uhpc_pathlist_add(written, path))
+        return -1;
+    snprintf(path, sizeof path, "%s/histogram.png", dir);
+    if (uhpc_write_histogram_png(path, r->hist, r->nbins, &r->km, p->phase_of) ||
+        uhpc_pathlist_add(written, path))
+        return -1;
+    snprintf(path, sizeof path, "%s/particles.csv", dir);
+    if (write_particles_csv(path, r) || uhpc_pathlist_add(written, path))
+        return -1;
+    char *js = uhpc_segment_json(image_path, p, r);
+    if (!js)
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory for segment.json");
+    snprintf(path, sizeof path, "%s/segment.json", dir);
+    size_t len = strlen(js);
+    js = realloc(js, len + 2);
+    js[len] = '\n';
+    int rc = uhpc_write_file_atomic(path, js, len + 1);
+    free(js);
+    if (rc || uhpc_pathlist_add(written, path))
+        return -1;
+    return 0;
+}

@@ -1,0 +1,258 @@
+/* uhpc imaging: BSE-SEM image segmentation into pore / aggregate / matrix / clinker and the
+ * relative clinker content of the binder (paper Section 3.2, Eq. 1).
+ *
+ * Every step of the pipeline is usable on its own:
+ *   uhpc_image_read()        8/16-bit grey TIFF (striped, tiled, BigTIFF), PNG, BMP
+ *   uhpc_nlm()               non-local means (FIJI "Non-local Means Denoise" semantics or IPOL)
+ *   uhpc_bandpass()          FFT band-pass with ImageJ "Bandpass Filter" semantics
+ *   uhpc_quantize()          autoscale with saturation to integer grey levels
+ *   uhpc_kmeans_hist()       globally optimal 1-D k-means on a histogram (exact, deterministic)
+ *   uhpc_particles_find()    8-connected particle analysis
+ *   uhpc_segment()           the whole pipeline, uhpc_segment_write() its output folder
+ * All functions return 0 / -1 and set the error message (core.h). */
+#ifndef UHPC_IMAGING_H
+#define UHPC_IMAGING_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- device selection (the CUDA path of issue 12 plugs in behind these functions) ---- */
+typedef enum { UHPC_DEVICE_CPU = 0, UHPC_DEVICE_GPU = 1, UHPC_DEVICE_AUTO = 2 } uhpc_device;
+int uhpc_device_parse(const char *s, uhpc_device *d); /* "cpu" | "gpu" | "auto" */
+const char *uhpc_device_name(uhpc_device d);
+/* Resolve a request for step `what` ("nlm", "bandpass"): AUTO -> the best available, GPU without a
+ * GPU implementation -> UHPC_EINVAL naming the step. */
+int uhpc_device_resolve(uhpc_device req, const char *what, uhpc_device *out);
+
+/* ---- images ---- */
+typedef struct {
+    size_t width, height;
+    int bits;             /* 8 or 16: grey values lie in 0 .. 2^bits - 1 */
+    float *data;          /* row-major, width * height values in the source's grey units */
+    double pixel_size_um; /* 0 when unknown */
+} uhpc_image;
+
+typedef struct {
+    size_t width, height;
+    int bits;
+    double pixel_size_um; /* from the resolution tags, 0 when unknown */
+    char format[8];       /* "tiff", "png", "bmp" */
+    int pages;            /* TIFF directories (only page 0 is read) */
+} uhpc_image_info;
+
+int uhpc_image_alloc(uhpc_image *img, size_t width, size_t height, int bits);
+void uhpc_image_free(uhpc_image *img);
+/* Header only: size, depth, pixel size; rejects colour, float and unsupported depths. */
+int uhpc_image_probe(const char *path, uhpc_image_info *info);
+int uhpc_image_read(const char *path, uhpc_image *img);
+/* Grey TIFF of img->bits (values rounded and clamped), with the pixel size tags when known. */
+int uhpc_image_write_tiff(const char *path, const uhpc_image *img);
+/* 8-bit label TIFF (deflate compressed; BigTIFF when large), atomic. */
+int uhpc_labels_write_tiff(const char *path, const uint8_t *labels, size_t width, size_t height,
+                           double pixel_size_um);
+/* 8-bit label TIFF reader (for tests and downstream tools). */
+int uhpc_labels_read_tiff(const char *path, uint8_t **labels, size_t *width, size_t *height);
+
+/* ---- step 1: non-local means ---- */
+typedef enum { UHPC_NLM_FIJI = 0, UHPC_NLM_IPOL = 1 } uhpc_nlm_mode;
+typedef struct {
+    double sigma;       /* noise standard deviation in the image's grey units, > 0 */
+    double smoothing;   /* smoothing factor, multiplies h (default 1) */
+    uhpc_nlm_mode mode; /* weight formula */
+    int patch_radius;   /* -1: from the sigma table */
+    int search_radius;  /* -1: from the sigma table */
+    double h;           /* <= 0: table factor * sigma * smoothing */
+    uhpc_device device;
+} uhpc_nlm_params;
+
+void uhpc_nlm_defaults(uhpc_nlm_params *p);
+/* Fill patch_radius, search_radius and h from sigma (the IPOL grey-level table, indexed by sigma
+ * scaled to 8-bit units) where they are unset. */
+int uhpc_nlm_resolve(uhpc_nlm_params *p, int bits);
+/* in and out may not alias; out is allocated (float, same size). */
+int uhpc_nlm(const uhpc_image *in, uhpc_image *out, const uhpc_nlm_params *p);
+/* Immerkaer (1996) fast noise variance estimate; needs width, height >= 3. */
+int uhpc_noise_sigma_immerkaer(const uhpc_image *img, double *sigma);
+/* Smallest mirror index helper shared with the tests: symmetric reflection with period 2n. */
+static inline long uhpc_reflect(long i, long n)
+{
+    long p = 2 * n;
+    i %= p;
+    if (i < 0)
+        i += p;
+    return i < n ? i : p - 1 - i;
+}
+
+/* ---- step 2: band-pass ---- */
+typedef struct {
+    double filter_large;   /* px: structures larger than this are removed (default 5000) */
+    double filter_small;   /* px: structures smaller than this are removed (default 3) */
+    int autoscale;         /* stretch the result to the full grey range (default 1) */
+    double saturation_pct; /* total saturated percentage, half per tail (default 1 = 0.5 % each) */
+    uhpc_device device;
+} uhpc_bandpass_params;
+
+void uhpc_bandpass_defaults(uhpc_bandpass_params *p);
+/* ImageJ's padded size: the smallest power of two >= 1.5 max(width, height). */
+size_t uhpc_bandpass_pad_size(size_t width, size_t height);
+/* Bytes of the FFT work buffer for a width x height image. */
+size_t uhpc_bandpass_work_bytes(size_t width, size_t height);
+/* Filtered float image (no scaling); out may be in (in place) or a fresh image. */
+int uhpc_bandpass(const uhpc_image *in, uhpc_image *out, const uhpc_bandpass_params *p);
+/* Convert to integer grey levels 0 .. 2^bits - 1: with autoscale, the range between the
+ * saturation_pct/2 percentiles is stretched to the full range (ImageJ stretchHistogram +
+ * convertToByte/Short(true)); without, values are rounded and clamped. */
+int uhpc_quantize(const uhpc_image *in, uint16_t *q, int bits, int autoscale,
+                  double saturation_pct, double *lo, double *hi);
+
+/* ---- step 3: exact 1-D k-means ---- */
+#define UHPC_KMEANS_MAX 16
+typedef struct {
+    int k;
+    double center[UHPC_KMEANS_MAX];  /* ascending */
+    uint32_t first[UHPC_KMEANS_MAX]; /* first grey level of cluster j (first[0] = 0) */
+    uint32_t last[UHPC_KMEANS_MAX];  /* last grey level of cluster j */
+    uint64_t count[UHPC_KMEANS_MAX]; /* pixels per cluster */
+    double sse;                      /* within-cluster sum of squares */
+} uhpc_kmeans1d;
+/* Globally optimal k-means of the values 0..nbins-1 weighted by hist[] (dynamic programming with
+ * the divide-and-conquer optimisation). Needs at least k occupied bins. */
+int uhpc_kmeans_hist(const uint64_t *hist, size_t nbins, int k, uhpc_kmeans1d *res);
+
+/* ---- step 4: particle analysis ---- */
+typedef struct {
+    uint8_t phase;
+    uint64_t area;           /* pixels */
+    double cx, cy;           /* centroid, px */
+    uint32_t x0, y0, x1, y1; /* inclusive bounding box */
+} uhpc_particle;
+
+typedef struct {
+    uhpc_particle *p; /* components in raster order of their first pixel */
+    size_t n;
+    uint32_t *map; /* per-pixel component index (only with keep_map) */
+} uhpc_particle_set;
+
+/* 8-connected components of equal label. */
+int uhpc_particles_find(const uint8_t *labels, size_t width, size_t height, uhpc_particle_set *ps,
+                        int keep_map);
+void uhpc_particles_free(uhpc_particle_set *ps);
+
+/* ---- the pipeline ---- */
+enum { UHPC_SEG_PORE = 0, UHPC_SEG_AGGREGATE = 1, UHPC_SEG_MATRIX = 2, UHPC_SEG_CLINKER = 3 };
+#define UHPC_SEG_NPHASES 4
+extern const char *const uhpc_seg_phase_names[UHPC_SEG_NPHASES]; /* "pore", "aggregate", ... */
+
+typedef struct {
+    int do_nlm;
+    int sigma_auto; /* estimate sigma (Immerkaer) instead of nlm.sigma */
+    uhpc_nlm_params nlm;
+    int do_bandpass;
+    uhpc_bandpass_params bandpass;
+    int clusters;                            /* k (default 4) */
+    uint8_t phase_of[UHPC_KMEANS_MAX];       /* phase of each cluster, darkest first */
+    double min_particle_px;                  /* default 10 */
+    double min_particle_um2;                 /* > 0: overrides min_particle_px (needs pixel size) */
+    double pixel_size_um;                    /* > 0: overrides the image's pixel size */
+    size_t memory_budget;                    /* bytes; 0: uhpc_memory_default_budget() */
+    int threads;                             /* 0: all cores */
+} uhpc_segment_params;
+
+typedef struct {
+    uint64_t count;
+    double mean_equiv_diameter_px;
+    double d10, d50, d90; /* equivalent-diameter quantiles, px */
+    uint64_t area_px;
+} uhpc_phase_particles;
+
+enum { UHPC_SEG_T_SIGMA, UHPC_SEG_T_NLM, UHPC_SEG_T_BANDPASS, UHPC_SEG_T_QUANTIZE, UHPC_SEG_T_KMEANS,
+       UHPC_SEG_T_PARTICLES, UHPC_SEG_NTIMES };
+extern const char *const uhpc_seg_time_names[UHPC_SEG_NTIMES];
+
+typedef struct {
+    size_t width, height;
+    int bits;
+    double pixel_size_um; /* 0 unknown */
+    double sigma;         /* effective NLM sigma */
+    uhpc_nlm_params nlm;  /* effective (resolved) NLM parameters */
+    size_t pad_size;      /* band-pass FFT size */
+    uhpc_kmeans1d km;
+    double lo, hi;         /* autoscale range mapped to 0 .. 2^bits-1 */
+    double min_particle_px; /* effective */
+    double area_fraction[UHPC_SEG_NPHASES];
+    double clinker_ratio; /* Eq. 1 */
+    uhpc_phase_particles particles[UHPC_SEG_NPHASES];
+    uint64_t dropped_px; /* pixels of particles below the minimum, counted as matrix */
+    double timings_s[UHPC_SEG_NTIMES];
+    uint8_t *labels;  /* final phase per pixel (after particle filter) */
+    uint16_t *grey;   /* quantised band-passed image */
+    uint64_t *hist;   /* histogram of grey, nbins entries */
+    size_t nbins;
+    uhpc_particle_set ps; /* kept particles of every phase (no map) */
+} uhpc_segment_result;
+
+void uhpc_segment_defaults(uhpc_segment_params *p);
+/* Default phases for k clusters: 2 = matrix, clinker; 3 = pore, matrix, clinker; >= 4 = pore,
+ * aggregate (k - 3 clusters), matrix, clinker. */
+void uhpc_segment_default_phases(int k, uint8_t *phase_of);
+/* Parse "pore,aggregate,matrix,clinker"; the count must equal k. */
+int uhpc_segment_parse_phases(const char *s, int k, uint8_t *phase_of);
+/* Peak bytes uhpc_segment() needs for a width x height image. */
+size_t uhpc_segment_memory_estimate(size_t width, size_t height, const uhpc_segment_params *p);
+/* 80 % of physical memory, or UHPC_MEMORY_BUDGET (bytes, or with K/M/G suffix) when set. */
+size_t uhpc_memory_default_budget(void);
+int uhpc_parse_size(const char *s, size_t *bytes);
+/* Check an image size against the budget; the error names `path` and the memory needed. */
+int uhpc_segment_check_memory(const char *path, size_t width, size_t height,
+                              const uhpc_segment_params *p);
+
+int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segment_result *r);
+void uhpc_segment_result_free(uhpc_segment_result *r);
+/* segment.json, labels.tif, overlay.png, histogram.png, particles.csv into dir (must exist). Each
+ * file is written atomically; the names written are appended to `written` (may be NULL). */
+typedef struct {
+    char (*path)[4096];
+    size_t n, cap;
+} uhpc_pathlist;
+int uhpc_segment_write(const char *dir, const char *image_path, const uhpc_image *img,
+                       const uhpc_segment_params *p, const uhpc_segment_result *r,
+                       uhpc_pathlist *written);
+/* JSON text of segment.json (caller frees). */
+char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
+                        const uhpc_segment_result *r);
+int uhpc_pathlist_add(uhpc_pathlist *l, const char *path);
+void uhpc_pathlist_free(uhpc_pathlist *l);
+
+/* Overlay (false colour over grey, box-downscaled so the longer side is <= max_side) as PNG. */
+int uhpc_write_overlay_png(const char *path, const uhpc_image *img, const uint8_t *labels,
+                           size_t max_side);
+/* Histogram with cluster boundaries and centres marked (cairo). */
+int uhpc_write_histogram_png(const char *path, const uint64_t *hist, size_t nbins,
+                             const uhpc_kmeans1d *km, const uint8_t *phase_of);
+
+/* ---- synthetic test images ---- */
+typedef struct {
+    size_t width, height;
+    uint64_t seed;
+    int bits;                            /* 8 or 16 */
+    double level[UHPC_SEG_NPHASES];      /* grey level of each phase (8-bit units) */
+    double target[UHPC_SEG_NPHASES];     /* wanted area fractions of pore, aggregate, clinker */
+    double scale;                        /* feature size multiplier (1: aggregate radius 12..30 px) */
+    double noise_sigma;                  /* Gaussian noise, 8-bit units */
+    double gradient;                     /* peak-to-peak smooth brightness gradient, 8-bit units */
+} uhpc_synthetic_params;
+
+void uhpc_synthetic_defaults(uhpc_synthetic_params *p);
+/* Image with known phases; truth (width*height, may be NULL) receives the phase of each pixel and
+ * fraction[] the exact area fractions of the truth map. */
+int uhpc_image_synthetic(const uhpc_synthetic_params *p, uhpc_image *img, uint8_t *truth,
+                         double fraction[UHPC_SEG_NPHASES]);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,545 @@
+/* uhpc segment IMAGE|DIR... --out DIR [options]   (paper Section 3.2, Eq. 1)
+ * uhpc segment --synthetic OUT.tif [--size WxH] ...  (test / example images with known phases) */
+#include "cli.h"
+#include "uhpc/imaging.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <getopt.h>
+#include <jansson.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+static const char *segment_help =
+    "usage: uhpc segment IMAGE|DIR... --out DIR [options]\n"
+    "       uhpc segment --synthetic OUT.tif [--size WxH] [--seed N] [--bits 8|16]\n"
+    "                    [--noise S] [--gradient G] [--scale F]\n\n"
+    "Segments BSE-SEM images of polished concrete sections into pore/crack, aggregate, hydrated\n"
+    "matrix and unhydrated clinker (paper Section 3.2) and reports the relative clinker content of\n"
+    "the binder x = A_clinker / (A - A_aggregate) (Eq. 1). Steps: non-local means denoising, FFT\n"
+    "band-pass (ImageJ semantics), exact k-means on the grey-level histogram, 8-connected particle\n"
+    "analysis (small particles count as matrix), area fractions.\n\n"
+    "input: 8/16-bit grey TIFF (striped/tiled, BigTIFF, page 0), PNG, BMP; RGB with equal channels\n"
+    "is grey. A directory means all *.tif/*.tiff/*.png/*.bmp in it (batch). Several images write\n"
+    "one sub-folder each plus DIR/segment.csv.\n\n"
+    "options:\n"
+    "  --out DIR              output folder (segment.json, labels.tif, overlay.png, histogram.png,\n"
+    "                         particles.csv)\n"
+    "  --sigma S|auto         noise sigma in the image's grey units (default 20; ~20 x 257 for the\n"
+    "                         same noise in 16-bit); auto = Immerkaer estimate\n"
+    "  --nlm fiji|ipol|off    NLM weight: FIJI plugin (default), IPOL exponential, or no denoising\n"
+    "  --smoothing F          NLM smoothing factor, multiplies h (default 1)\n"
+    "  --bandpass S:L|off     remove structures below S and above L px (default 3:5000)\n"
+    "  --no-autoscale         do not stretch the band-passed image to the full grey range\n"
+    "  --saturation PCT       autoscale saturation, total percent (default 1 = 0.5 %% per tail)\n"
+    "  --clusters K           k-means clusters (default 4)\n"
+    "  --phases LIST          phase of each cluster, darkest first (default for 4:\n"
+    "                         pore,aggregate,matrix,clinker)\n"
+    "  --min-particle N[px|um2]  drop smaller particles (default 10 px; um2 needs the pixel size)\n"
+    "  --pixel-size-um P      pixel size (overrides the TIFF resolution tags)\n"
+    "  --device cpu|gpu|auto  where NLM and band-pass run (default auto)\n"
+    "  --threads N            worker threads (default: all cores)\n"
+    "  --memory-budget SIZE   refuse images needing more (default 80 %% of RAM; e.g. 4G)\n"
+    "  --json                 print segment.json (an array in batch mode) on stdout\n"
+    "  --quiet                no progress output\n\n"
+    "example:\n"
+    "  uhpc segment --synthetic example.tif --size 1024x1024 --seed 1\n"
+    "  uhpc segment example.tif --out seg --bandpass 3:300 && cat seg/segment.json\n";
+
+typedef struct {
+    uhpc_pathlist files;
+    char dirs[64][4096];
+    int ndirs;
+} cleanup;
+
+static void cleanup_run(cleanup *c)
+{
+    for (size_t i = c->files.n; i-- > 0;)
+        unlink(c->files.path[i]);
+    for (int i = c->ndirs; i-- > 0;)
+        rmdir(c->dirs[i]);
+}
+
+static int make_dir(cleanup *c, const char *d)
+{
+    struct stat st;
+    if (stat(d, &st) == 0) {
+        if (!S_ISDIR(st.st_mode))
+            return uhpc_error_set(UHPC_EINVAL, "--out %s: exists and is not a directory", d);
+        return 0;
+    }
+    if (uhpc_mkdir_p(d))
+        return -1;
+    if (c->ndirs < 64)
+        snprintf(c->dirs[c->ndirs++], sizeof c->dirs[0], "%s", d);
+    return 0;
+}
+
+static int has_image_ext(const char *n)
+{
+    const char *e = strrchr(n, '.');
+    return e && (!strcasecmp(e, ".tif") || !strcasecmp(e, ".tiff") || !strcasecmp(e, ".png") ||
+                 !strcasecmp(e, ".bmp"));
+}
+
+static int cmp_str(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+/* Expand directories into their image files (sorted). */
+static int collect(char **args, int nargs, char ***list, size_t *n)
+{
+    size_t cap = 16, m = 0;
+    char **l = malloc(cap * sizeof *l);
+    if (!l)
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory");
+    for (int i = 0; i < nargs; i++) {
+        struct stat st;
+        if (stat(args[i], &st) != 0) {
+            for (size_t k = 0; k < m; k++)
+                free(l[k]);
+            free(l);
+            return uhpc_error_set(errno == ENOENT ? UHPC_ENOTFOUND : UHPC_EIO,
+                                  "%s: cannot open: %s", args[i], strerror(errno));
+        }
+        size_t first = m;
+        if (S_ISDIR(st.st_mode)) {
+            DIR *d = opendir(args[i]);
+            struct dirent *e;
+            while (d && (e = readdir(d))) {
+                if (e->d_name[0] == '.' || !has_image_ext(e->d_name))
+                    continue;
+                if (m == cap) {
+                    cap *= 2;
+                    l = realloc(l, cap * sizeof *l);
+                }
+                size_t len = strlen(args[i]) + strlen(e->d_name) + 2;
+                l[m] = malloc(len);
+                snprintf(l[m++], len, "%s/%s", args[i], e->d_name);
+            }
+            if (d)
+                closedir(d);
+            qsort(l + first, m - first, sizeof *l, cmp_str);
+            if (m == first) {
+                for (size_t k = 0; k < m; k++)
+                    free(l[k]);
+                free(l);
+                return uhpc_error_set(UHPC_ENOTFOUND,
+                                      "%s: directory holds no .tif/.tiff/.png/.bmp image", args[i]);
+            }
+        } else {
+            if (m == cap) {
+                cap *= 2;
+                l = realloc(l, cap * sizeof *l);
+            }
+            l[m++] = strdup(args[i]);
+        }
+    }
+    *list = l;
+    *n = m;
+    return 0;
+}
+
+static void stem_of(const char *path, char *out, size_t n)
+{
+    const char *b = strrchr(path, '/');
+    b = b ? b + 1 : path;
+    snprintf(out, n, "%s", b);
+    char *e = strrchr(out, '.');
+    if (e && e != out)
+        *e = 0;
+}
+
+static int parse_min_particle(const char *s, double *px, double *um2)
+{
+    char *end;
+    double v = strtod(s, &end);
+    if (end == s || !(v >= 0))
+        return uhpc_error_set(UHPC_EINVAL, "--min-particle \"%s\": expected N, Npx or Num2", s);
+    if (!*end || !strcmp(end, "px"))
+        *px = v, *um2 = 0;
+    else if (!strcmp(end, "um2") || !strcmp(end, "um^2") || !strcmp(end, "\xc2\xb5m2"))
+        *um2 = v > 0 ? v : 0, *px = 0;
+    else
+        return uhpc_error_set(UHPC_EINVAL, "--min-particle \"%s\": unit must be px or um2", s);
+    return 0;
+}
+
+static int synthetic(const char *out, const char *size, uhpc_synthetic_params *sp, int json)
+{
+    if (size && sscanf(size, "%zux%zu", &sp->width, &sp->height) != 2)
+        return uhpc_error_set(UHPC_EINVAL, "--size \"%s\": expected WxH", size);
+    uhpc_image img;
+    double fr[UHPC_SEG_NPHASES];
+    if (uhpc_image_synthetic(sp, &img, NULL, fr))
+        return -1;
+    int rc = uhpc_image_write_tiff(out, &img);
+    uhpc_image_free(&img);
+    if (rc)
+        return -1;
+    json_t *o = json_object(), *af = json_object();
+    json_object_set_new(o, "image", json_string(out));
+    json_object_set_new(o, "width", json_integer((json_int_t)sp->width));
+    json_object_set_new(o, "height", json_integer((json_int_t)sp->height));
+    json_object_set_new(o, "bits", json_integer(sp->bits));
+    json_object_set_new(o, "seed", json_integer((json_int_t)sp->seed));
+    json_object_set_new(o, "noise_sigma", json_real(sp->noise_sigma * (sp->bits == 16 ? 257 : 1)));
+    json_object_set_new(o, "gradient", json_real(sp->gradient * (sp->bits == 16 ? 257 : 1)));
+    for (int k = 0; k < UHPC_SEG_NPHASES; k++)
+        json_object_set_new(af, uhpc_seg_phase_names[k], json_real(fr[k]));
+    json_object_set_new(o, "area_fraction", af);
+    json_object_set_new(o, "clinker_ratio",
+                        json_real(fr[UHPC_SEG_CLINKER] / (1.0 - fr[UHPC_SEG_AGGREGATE])));
+    char *t = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(10));
+    json_decref(o);
+    char tp[4096];
+    snprintf(tp, sizeof tp, "%s", out);
+    char *dot = strrchr(tp, '.');
+    if (dot && !strchr(dot, '/'))
+        *dot = 0;
+    strncat(tp, ".truth.json", sizeof tp - strlen(tp) - 1);
+    size_t len = strlen(t);
+    rc = uhpc_write_file_atomic(tp, t, len);
+    if (!rc) {
+        if (json)
+            puts(t);
+        else if (!uhpc_quiet)
+            printf("%s: %zu x %zu synthetic image, true clinker ratio %.5f (%s)\n", out, sp->width,
+                   sp->height, fr[UHPC_SEG_CLINKER] / (1.0 - fr[UHPC_SEG_AGGREGATE]), tp);
+    } else
+        unlink(out);
+    free(t);
+    return rc;
+}
+
+int uhpc_cmd_segment(int argc, char **argv)
+{
+    const char *cmd = "segment";
+    uhpc_segment_params p;
+    uhpc_segment_defaults(&p);
+    uhpc_synthetic_params sp;
+    uhpc_synthetic_defaults(&sp);
+    const char *out = NULL, *phases = NULL, *synth = NULL, *size = NULL;
+    int json = 0;
+    static const struct option opts[] = {{"out", required_argument, 0, 'o'},
+                                         {"sigma", required_argument, 0, 's'},
+                                         {"nlm", required_argument, 0, 'n'},
+                                         {"smoothing", required_argument, 0, 'f'},
+                                         {"bandpass", required_argument, 0, 'b'},
+                                         {"no-autoscale", no_argument, 0, 'A'},
+                                         {"saturation", required_argument, 0, 'S'},
+                                         {"clusters", required_argument, 0, 'k'},
+                                         {"phases", required_argument, 0, 'P'},
+                                         {"min-particle", required_argument, 0, 'm'},
+                                         {"pixel-size-um", required_argument, 0, 'p'},
+                                         {"device", required_argument, 0, 'd'},
+                                         {"threads", required_argument, 0, 't'},
+                                         {"memory-budget", required_argument, 0, 'M'},
+                                         {"synthetic", required_argument, 0, 'Y'},
+                                         {"size", required_argument, 0, 'z'},
+                                         {"seed", required_argument, 0, 'e'},
+                                         {"bits", required_argument, 0, 'B'},
+                                         {"noise", required_argument, 0, 'N'},
+                                         {"gradient", required_argument, 0, 'g'},
+                                         {"scale", required_argument, 0, 'c'},
+                                         {"json", no_argument, 0, 'j'},
+                                         {"quiet", no_argument, 0, 'q'},
+                                         {"help", no_argument, 0, 'h'},
+                                         {0, 0, 0, 0}};
+    optind = 1;
+    int c;
+    long lv;
+    double dv;
+    while ((c = getopt_long(argc, argv, "o:hq", opts, NULL)) != -1) {
+        switch (c) {
+        case 'o':
+            out = optarg;
+            break;
+        case 's':
+            if (!strcmp(optarg, "auto")) {
+                p.sigma_auto = 1;
+                break;
+            }
+            if (uhpc_cli_double("--sigma", optarg, &p.nlm.sigma))
+                return uhpc_cli_fail(cmd);
+            if (!(p.nlm.sigma > 0) || !isfinite(p.nlm.sigma))
+                return uhpc_cli_usage_error(cmd, "--sigma %s: must be > 0 (or auto)", optarg);
+            break;
+        case 'n':
+            if (!strcmp(optarg, "fiji"))
+                p.nlm.mode = UHPC_NLM_FIJI;
+            else if (!strcmp(optarg, "ipol"))
+                p.nlm.mode = UHPC_NLM_IPOL;
+            else if (!strcmp(optarg, "off"))
+                p.do_nlm = 0;
+            else
+                return uhpc_cli_usage_error(cmd, "--nlm \"%s\": expected fiji, ipol or off",
+                                            optarg);
+            break;
+        case 'f':
+            if (uhpc_cli_double("--smoothing", optarg, &p.nlm.smoothing))
+                return uhpc_cli_fail(cmd);
+            if (!(p.nlm.smoothing > 0))
+                return uhpc_cli_usage_error(cmd, "--smoothing %s: must be > 0", optarg);
+            break;
+        case 'b': {
+            if (!strcmp(optarg, "off")) {
+                p.do_bandpass = 0;
+                break;
+            }
+            char *e1, *e2;
+            double a = strtod(optarg, &e1);
+            if (e1 == optarg || *e1 != ':')
+                return uhpc_cli_usage_error(cmd, "--bandpass \"%s\": expected SMALL:LARGE", optarg);
+            double b = strtod(e1 + 1, &e2);
+            if (e2 == e1 + 1 || *e2 || !(a >= 0) || !(b > a))
+                return uhpc_cli_usage_error(
+                    cmd, "--bandpass \"%s\": expected SMALL:LARGE with 0 <= SMALL < LARGE", optarg);
+            p.bandpass.filter_small = a;
+            p.bandpass.filter_large = b;
+            break;
+        }
+        case 'A':
+            p.bandpass.autoscale = 0;
+            break;
+        case 'S':
+            if (uhpc_cli_double("--saturation", optarg, &p.bandpass.saturation_pct))
+                return uhpc_cli_fail(cmd);
+            if (!(p.bandpass.saturation_pct >= 0 && p.bandpass.saturation_pct < 100))
+                return uhpc_cli_usage_error(cmd, "--saturation %s: expected 0 <= PCT < 100", optarg);
+            break;
+        case 'k':
+            if (uhpc_cli_long("--clusters", optarg, &lv))
+                return uhpc_cli_fail(cmd);
+            if (lv < 2 || lv > UHPC_KMEANS_MAX)
+                return uhpc_cli_usage_error(cmd, "--clusters %ld: expected 2..%d", lv,
+                                            UHPC_KMEANS_MAX);
+            p.clusters = (int)lv;
+            break;
+        case 'P':
+            phases = optarg;
+            break;
+        case 'm':
+            if (parse_min_particle(optarg, &p.min_particle_px, &p.min_particle_um2))
+                return uhpc_cli_fail(cmd);
+            break;
+        case 'p':
+            if (uhpc_cli_double("--pixel-size-um", optarg, &p.pixel_size_um))
+                return uhpc_cli_fail(cmd);
+            if (!(p.pixel_size_um > 0))
+                return uhpc_cli_usage_error(cmd, "--pixel-size-um %s: must be > 0", optarg);
+            break;
+        case 'd': {
+            uhpc_device dev;
+            if (uhpc_device_parse(optarg, &dev))
+                return uhpc_cli_fail(cmd);
+            p.nlm.device = p.bandpass.device = dev;
+            break;
+        }
+        case 't':
+            if (uhpc_cli_long("--threads", optarg, &lv))
+                return uhpc_cli_fail(cmd);
+            if (lv < 1 || lv > 4096)
+                return uhpc_cli_usage_error(cmd, "--threads %ld: expected >= 1", lv);
+            p.threads = (int)lv;
+            break;
+        case 'M':
+            if (uhpc_parse_size(optarg, &p.memory_budget))
+                return uhpc_cli_fail(cmd);
+            break;
+        case 'Y':
+            synth = optarg;
+            break;
+        case 'z':
+            size = optarg;
+            break;
+        case 'e':
+            if (uhpc_cli_long("--seed", optarg, &lv))
+                return uhpc_cli_fail(cmd);
+            sp.seed = (uint64_t)lv;
+            break;
+        case 'B':
+            if (uhpc_cli_long("--bits", optarg, &lv))
+                return uhpc_cli_fail(cmd);
+            sp.bits = (int)lv;
+            break;
+        case 'N':
+            if (uhpc_cli_double("--noise", optarg, &dv))
+                return uhpc_cli_fail(cmd);
+            sp.noise_sigma = dv;
+            break;
+        case 'g':
+            if (uhpc_cli_double("--gradient", optarg, &dv))
+                return uhpc_cli_fail(cmd);
+            sp.gradient = dv;
+            break;
+        case 'c':
+            if (uhpc_cli_double("--scale", optarg, &dv))
+                return uhpc_cli_fail(cmd);
+            sp.scale = dv;
+            break;
+        case 'j':
+            json = 1;
+            break;
+        case 'q':
+            uhpc_quiet = 1;
+            break;
+        case 'h':
+            fputs(segment_help, stdout);
+            return 0;
+        default:
+            return uhpc_cli_usage_error(cmd, "bad option");
+        }
+    }
+    if (synth) {
+        if (optind < argc)
+            return uhpc_cli_usage_error(cmd, "--synthetic takes no input images");
+        return synthetic(synth, size, &sp, json) ? uhpc_cli_fail(cmd) : 0;
+    }
+    if (optind >= argc)
+        return uhpc_cli_usage_error(cmd, "no input image");
+    if (!out)
+        return uhpc_cli_usage_error(cmd, "--out DIR is required");
+    if (p.clusters != 4 || phases) {
+        uhpc_segment_default_phases(p.clusters, p.phase_of);
+        if (phases && uhpc_segment_parse_phases(phases, p.clusters, p.phase_of))
+            return uhpc_cli_fail(cmd);
+    }
+    {
+        uhpc_device dev;
+        if (p.do_nlm && uhpc_device_resolve(p.nlm.device, "nlm", &dev))
+            return uhpc_cli_fail(cmd);
+        if (p.do_bandpass && uhpc_device_resolve(p.bandpass.device, "bandpass", &dev))
+            return uhpc_cli_fail(cmd);
+    }
+    char **inputs = NULL;
+    size_t nin = 0;
+    if (collect(argv + optind, argc - optind, &inputs, &nin))
+        return uhpc_cli_fail(cmd);
+    int rc = 0, batch = nin > 1;
+    cleanup cl = {0};
+    json_t *all = json_array();
+    FILE *csv = NULL;
+    uhpc_out csv_out = {0};
+    /* validate every input (header, depth, colour, memory) before anything is written */
+    for (size_t i = 0; i < nin && !rc; i++) {
+        uhpc_image_info info;
+        if (uhpc_image_probe(inputs[i], &info) ||
+            uhpc_segment_check_memory(inputs[i], info.width, info.height, &p))
+            rc = -1;
+        else if (p.min_particle_um2 > 0 && !(p.pixel_size_um > 0) && !(info.pixel_size_um > 0))
+            rc = uhpc_error_set(UHPC_EINVAL,
+                                "%s: --min-particle in um2 needs the pixel size, but the image has "
+                                "none; give --pixel-size-um",
+                                inputs[i]);
+        char si[4096], sj[4096];
+        stem_of(inputs[i], si, sizeof si);
+        for (size_t j = 0; j < i && batch && !rc; j++) {
+            stem_of(inputs[j], sj, sizeof sj);
+            if (!strcmp(si, sj))
+                rc = uhpc_error_set(UHPC_EINVAL,
+                                    "%s and %s would share the output folder %s/%s; rename one",
+                                    inputs[j], inputs[i], out, si);
+        }
+    }
+    if (!rc && make_dir(&cl, out))
+        rc = -1;
+    if (!rc && batch) {
+        char cp[4096];
+        snprintf(cp, sizeof cp, "%s/segment.csv", out);
+        if (uhpc_out_begin(&csv_out, cp) || !(csv = fopen(csv_out.tmp_path, "w")))
+            rc = csv_out.active ? uhpc_error_set(UHPC_EIO, "%s: cannot create", cp) : -1;
+        else
+            fprintf(csv, "image,width,height,pixel_size_um,pore,aggregate,matrix,clinker,"
+                         "clinker_ratio,aggregate_count,clinker_count,cluster_centers,time_s\n");
+    }
+    for (size_t i = 0; i < nin && !rc; i++) {
+        char dir[4096], stem[4096];
+        stem_of(inputs[i], stem, sizeof stem);
+        if (snprintf(dir, sizeof dir, "%s%s%s", out, batch ? "/" : "", batch ? stem : "") >=
+            (int)sizeof dir) {
+            rc = uhpc_error_set(UHPC_EINVAL, "%s: output path too long", out);
+            break;
+        }
+        double t0 = uhpc_now();
+        uhpc_image img;
+        uhpc_segment_result r;
+        if (uhpc_image_read(inputs[i], &img)) {
+            rc = -1;
+            break;
+        }
+        if (uhpc_segment(&img, &p, &r)) {
+            /* name the file in the message */
+            char m[1024];
+            snprintf(m, sizeof m, "%s", uhpc_error_message());
+            int code = uhpc_error_code();
+            uhpc_error_clear();
+            uhpc_error_set(code, "%s: %s", inputs[i], m);
+            uhpc_image_free(&img);
+            rc = -1;
+            break;
+        }
+        if ((batch && make_dir(&cl, dir)) ||
+            uhpc_segment_write(dir, inputs[i], &img, &p, &r, &cl.files)) {
+            uhpc_segment_result_free(&r);
+            uhpc_image_free(&img);
+            rc = -1;
+            break;
+        }
+        double dt = uhpc_now() - t0;
+        char *js = uhpc_segment_json(inputs[i], &p, &r);
+        json_array_append_new(all, json_loads(js, 0, NULL));
+        free(js);
+        if (csv) {
+            fprintf(csv, "\"%s\",%zu,%zu,", inputs[i], r.width, r.height);
+            if (r.pixel_size_um > 0)
+                fprintf(csv, "%.6g", r.pixel_size_um);
+            fprintf(csv, ",%.6f,%.6f,%.6f,%.6f,%.6f,%llu,%llu,\"", r.area_fraction[0],
+                    r.area_fraction[1], r.area_fraction[2], r.area_fraction[3], r.clinker_ratio,
+                    (unsigned long long)r.particles[UHPC_SEG_AGGREGATE].count,
+                    (unsigned long long)r.particles[UHPC_SEG_CLINKER].count);
+            for (int q = 0; q < r.km.k; q++)
+                fprintf(csv, "%s%.3f", q ? " " : "", r.km.center[q]);
+            fprintf(csv, "\",%.3f\n", dt);
+        }
+        if (!json && !uhpc_quiet)
+            printf("%s: clinker ratio x = %.4f (pore %.4f, aggregate %.4f, matrix %.4f, clinker "
+                   "%.4f) -> %s/ (%.1f s)\n",
+                   inputs[i], r.clinker_ratio, r.area_fraction[0], r.area_fraction[1],
+                   r.area_fraction[2], r.area_fraction[3], dir, dt);
+        uhpc_segment_result_free(&r);
+        uhpc_image_free(&img);
+    }
+    if (csv) {
+        if (fclose(csv) && !rc)
+            rc = uhpc_error_set(UHPC_EIO, "%s: write failed", csv_out.final_path);
+        if (!rc) {
+            if (uhpc_out_commit(&csv_out))
+                rc = -1;
+        } else
+            uhpc_out_abort(&csv_out);
+    }
+    if (!rc && json) {
+        json_t *o = batch ? all : json_array_get(all, 0);
+        char *t = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(10));
+        puts(t);
+        free(t);
+    }
+    json_decref(all);
+    for (size_t i = 0; i < nin; i++)
+        free(inputs[i]);
+    free(inputs);
+    if (rc) {
+        cleanup_run(&cl);
+        uhpc_pathlist_free(&cl.files);
+        return uhpc_cli_fail(cmd);
+    }
+    uhpc_pathlist_free(&cl.files);
+    return 0;
+}
