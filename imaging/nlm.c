@@ -44,7 +44,7 @@ int uhpc_nlm_resolve(uhpc_nlm_params *p, int bits)
         return uhpc_error_set(UHPC_ERANGE, "NLM smoothing factor = %g: must be > 0", p->smoothing);
     /* The IPOL grey-level table is stated for 8-bit noise levels; a 16-bit image with the same
      * relative noise (sigma x 257) must get the same patch and window, so index by 8-bit units. */
-    double s8 = p->sigma * 255.0 / (bits == 16 ? 65535.0 : 255.0);
+    double s8 = p->sigma * p->smoothing * 255.0 / (bits == 16 ? 65535.0 : 255.0);
     int pr, sr;
     double f;
     if (s8 <= 15)
@@ -63,6 +63,9 @@ int uhpc_nlm_resolve(uhpc_nlm_params *p, int bits)
         p->search_radius = sr;
     if (!(p->h > 0))
         p->h = f * p->sigma * p->smoothing;
+    if (p->mode == UHPC_NLM_FIJI && p->patch_radius < 1)
+        return uhpc_error_set(UHPC_ERANGE, "NLM patch radius %d: FIJI mode needs >= 1",
+                              p->patch_radius);
     if (p->patch_radius > 64 || p->search_radius < 1 || p->search_radius > 128)
         return uhpc_error_set(UHPC_ERANGE,
                               "NLM patch radius %d / search radius %d out of range (0..64, 1..128)",
@@ -71,7 +74,8 @@ int uhpc_nlm_resolve(uhpc_nlm_params *p, int bits)
 }
 
 typedef struct {
-    int n, s, R; /* patch radius, search radius, halo = s + n */
+    int n, s, R;      /* patch radius, search radius, halo = s + n */
+    int bs, k0;       /* patch box: bs x bs pixels starting at offset k0 from the pixel */
     float h2, c, inv; /* h^2, 2 sigma^2 N, 1 / (h^2 N) */
     int ipol;
 } nlm_cfg;
@@ -118,15 +122,15 @@ static void buf_free(nlm_buf *b)
 __attribute__((target_clones("avx512f", "avx2", "default"))) static void
 nlm_offset(nlm_buf *b, const nlm_cfg *c, int tw, int th, int dx, int dy)
 {
-    const int n = c->n, R = c->R, pw = b->pw;
+    const int R = c->R, pw = b->pw, m = c->bs - 1, k0 = c->k0;
     const int xa = dx > 0 ? -dx : 0; /* E region in tile coordinates: [xa, xa + ew) */
     const int ya = -dy;
     const int ew = tw + abs(dx), eh = th + dy;
-    const int dw = ew + 2 * n, dh = eh + 2 * n; /* squared differences incl. patch halo */
+    const int dw = ew + m, dh = eh + m; /* squared differences incl. patch halo */
     float *restrict dsq = b->dsq, *restrict cs = b->cs, *restrict E = b->E;
     const float *restrict P = b->P;
     for (int j = 0; j < dh; j++) {
-        const float *a = P + (size_t)(ya - n + j + R) * pw + (xa - n + R);
+        const float *a = P + (size_t)(ya + k0 + j + R) * pw + (xa + k0 + R);
         const float *q = a + (size_t)dy * pw + dx;
         float *o = dsq + (size_t)j * dw;
         for (int i = 0; i < dw; i++) {
@@ -137,13 +141,13 @@ nlm_offset(nlm_buf *b, const nlm_cfg *c, int tw, int th, int dx, int dy)
     /* vertical box sums (running, vectorised across columns) */
     for (int i = 0; i < dw; i++)
         cs[i] = 0;
-    for (int j = 0; j <= 2 * n; j++) {
+    for (int j = 0; j <= m; j++) {
         const float *r = dsq + (size_t)j * dw;
         for (int i = 0; i < dw; i++)
             cs[i] += r[i];
     }
     for (int j = 1; j < eh; j++) {
-        const float *add = dsq + (size_t)(j + 2 * n) * dw, *sub = dsq + (size_t)(j - 1) * dw;
+        const float *add = dsq + (size_t)(j + m) * dw, *sub = dsq + (size_t)(j - 1) * dw;
         const float *prev = cs + (size_t)(j - 1) * dw;
         float *o = cs + (size_t)j * dw;
         for (int i = 0; i < dw; i++)
@@ -156,7 +160,7 @@ nlm_offset(nlm_buf *b, const nlm_cfg *c, int tw, int th, int dx, int dy)
         const float *r0 = cs + (size_t)j * dw, *r1 = r0 + dw, *r2 = r1 + dw, *r3 = r2 + dw;
         float *o0 = E + (size_t)j * ew, *o1 = o0 + ew, *o2 = o1 + ew, *o3 = o2 + ew;
         float s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-        for (int i = 0; i <= 2 * n; i++) {
+        for (int i = 0; i <= m; i++) {
             s0 += r0[i];
             s1 += r1[i];
             s2 += r2[i];
@@ -164,10 +168,10 @@ nlm_offset(nlm_buf *b, const nlm_cfg *c, int tw, int th, int dx, int dy)
         }
         o0[0] = s0, o1[0] = s1, o2[0] = s2, o3[0] = s3;
         for (int i = 1; i < ew; i++) {
-            s0 += r0[i + 2 * n] - r0[i - 1];
-            s1 += r1[i + 2 * n] - r1[i - 1];
-            s2 += r2[i + 2 * n] - r2[i - 1];
-            s3 += r3[i + 2 * n] - r3[i - 1];
+            s0 += r0[i + m] - r0[i - 1];
+            s1 += r1[i + m] - r1[i - 1];
+            s2 += r2[i + m] - r2[i - 1];
+            s3 += r3[i + m] - r3[i - 1];
             o0[i] = s0, o1[i] = s1, o2[i] = s2, o3[i] = s3;
         }
     }
@@ -175,11 +179,11 @@ nlm_offset(nlm_buf *b, const nlm_cfg *c, int tw, int th, int dx, int dy)
         const float *r0 = cs + (size_t)j * dw;
         float *o0 = E + (size_t)j * ew;
         float s0 = 0;
-        for (int i = 0; i <= 2 * n; i++)
+        for (int i = 0; i <= m; i++)
             s0 += r0[i];
         o0[0] = s0;
         for (int i = 1; i < ew; i++) {
-            s0 += r0[i + 2 * n] - r0[i - 1];
+            s0 += r0[i + m] - r0[i - 1];
             o0[i] = s0;
         }
     }
@@ -192,9 +196,11 @@ nlm_offset(nlm_buf *b, const nlm_cfg *c, int tw, int th, int dx, int dy)
             E[k] = expf(-(d > 0 ? d : 0) * inv);
         }
     } else {
+        /* FIJI stores weights as integers round(1000 w), so weights below 0.0005 vanish; the
+         * common factor 1000 cancels in the weighted mean */
         for (size_t k = 0; k < ne; k++) {
             float d = E[k] - cc;
-            E[k] = h2 / (h2 + (d > 0 ? d : 0));
+            E[k] = (float)(int)(1000.0f * h2 / (h2 + (d > 0 ? d : 0)) + 0.5f); /* >= 0: trunc = floor */
         }
     }
     /* accumulate both directions */
@@ -258,8 +264,18 @@ static int nlm_cpu(const uhpc_image *in, uhpc_image *out, const uhpc_nlm_params 
     c.s = p->search_radius;
     c.R = c.n + c.s;
     int N = (2 * c.n + 1) * (2 * c.n + 1);
+    if (p->mode == UHPC_NLM_FIJI) {
+        /* FIJI reads the patch sum from its summed-area table at corners (x +- n, y +- n): a
+         * 2n x 2n box over x-n+1 .. x+n, while the offset 2 sigma^2 N keeps N = (2n+1)^2 */
+        c.bs = 2 * c.n;
+        c.k0 = -c.n + 1;
+    } else {
+        c.bs = 2 * c.n + 1;
+        c.k0 = -c.n;
+    }
     c.h2 = (float)(p->h * p->h);
-    c.c = (float)(2.0 * p->sigma * p->sigma * N);
+    const double se = p->sigma * p->smoothing; /* FIJI: the smoothing factor scales sigma */
+    c.c = (float)(2.0 * se * se * N);
     c.inv = (float)(1.0 / (p->h * p->h * N));
     c.ipol = p->mode == UHPC_NLM_IPOL;
     size_t ntx = (in->width + NLM_TILE - 1) / NLM_TILE, nty = (in->height + NLM_TILE - 1) / NLM_TILE;

@@ -20,11 +20,11 @@ void uhpc_synthetic_defaults(uhpc_synthetic_params *p)
     p->level[UHPC_SEG_PORE] = 35;
     p->level[UHPC_SEG_AGGREGATE] = 95;
     p->level[UHPC_SEG_MATRIX] = 150;
-    p->level[UHPC_SEG_CLINKER] = 215;
-    p->target[UHPC_SEG_PORE] = 0.03;
+    p->level[UHPC_SEG_CLINKER] = 205;
+    p->target[UHPC_SEG_PORE] = 0.02;
     p->target[UHPC_SEG_AGGREGATE] = 0.30;
     p->target[UHPC_SEG_CLINKER] = 0.10;
-    p->scale = 1;
+    p->scale = 1.5;
     p->noise_sigma = 20;
     p->gradient = 30;
 }
@@ -93,7 +93,7 @@ int uhpc_image_synthetic(const uhpc_synthetic_params *p, uhpc_image *img, uint8_
         double rmin, rmax, gap;
     } kinds[3] = {{UHPC_SEG_AGGREGATE, 12 * s, 30 * s, 4 * s},
                   {UHPC_SEG_CLINKER, 3.5 * s, 10 * s, 3 * s},
-                  {UHPC_SEG_PORE, 2.5 * s, 5 * s, 3 * s}};
+                  {UHPC_SEG_PORE, 5 * s, 10 * s, 3 * s}};
     for (int k = 0; k < 3; k++) {
         double want = p->target[kinds[k].phase] * (double)n, have = 0;
         size_t fails = 0;

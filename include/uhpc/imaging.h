@@ -61,11 +61,14 @@ int uhpc_labels_read_tiff(const char *path, uint8_t **labels, size_t *width, siz
 typedef enum { UHPC_NLM_FIJI = 0, UHPC_NLM_IPOL = 1 } uhpc_nlm_mode;
 typedef struct {
     double sigma;       /* noise standard deviation in the image's grey units, > 0 */
-    double smoothing;   /* smoothing factor, multiplies h (default 1) */
+    double smoothing;   /* smoothing factor (FIJI): multiplies sigma for the table, h and offset */
     uhpc_nlm_mode mode; /* weight formula */
     int patch_radius;   /* -1: from the sigma table */
     int search_radius;  /* -1: from the sigma table */
     double h;           /* <= 0: table factor * sigma * smoothing */
+    /* FIJI mode: patch distance over the 2n x 2n box x-n+1..x+n (FIJI's summed-area-table
+     * corners), weights rounded to multiples of 1/1000; IPOL mode: the (2n+1)^2 box centred on the
+     * pixel, exact exponential weights. */
     uhpc_device device;
 } uhpc_nlm_params;
 
@@ -241,7 +244,7 @@ typedef struct {
     int bits;                            /* 8 or 16 */
     double level[UHPC_SEG_NPHASES];      /* grey level of each phase (8-bit units) */
     double target[UHPC_SEG_NPHASES];     /* wanted area fractions of pore, aggregate, clinker */
-    double scale;                        /* feature size multiplier (1: aggregate radius 12..30 px) */
+    double scale;                        /* feature size multiplier (default 1.5: aggregate radius 18..45 px) */
     double noise_sigma;                  /* Gaussian noise, 8-bit units */
     double gradient;                     /* peak-to-peak smooth brightness gradient, 8-bit units */
 } uhpc_synthetic_params;

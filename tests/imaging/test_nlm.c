@@ -30,13 +30,14 @@ static void nlm_brute(const uhpc_image *in, double *out, int n, int s, double si
                     if (!dx && !dy)
                         continue;
                     double D = 0;
-                    for (int ky = -n; ky <= n; ky++)
-                        for (int kx = -n; kx <= n; kx++) {
+                    int k0 = ipol ? -n : -n + 1; /* FIJI: 2n x 2n box x-n+1 .. x+n */
+                    for (int ky = k0; ky <= n; ky++)
+                        for (int kx = k0; kx <= n; kx++) {
                             double t = px(in, x + kx, y + ky) - px(in, x + dx + kx, y + dy + ky);
                             D += t * t;
                         }
                     double e = D - c > 0 ? D - c : 0;
-                    double w = ipol ? exp(-e / (h * h * N)) : h * h / (h * h + e);
+                    double w = ipol ? exp(-e / (h * h * N)) : floor(1000 * h * h / (h * h + e) + 0.5);
                     acc += w * px(in, x + dx, y + dy);
                     ws += w;
                     wm = w > wm ? w : wm;
@@ -75,16 +76,22 @@ static void check_mode(uhpc_nlm_mode mode, int n, int s, size_t w, size_t h)
     double *ref = malloc(sizeof(double) * w * h);
     nlm_brute(&in, ref, n, s, p.sigma, p.h, mode == UHPC_NLM_IPOL);
     double maxerr = 0, maxchange = 0;
+    size_t nbad = 0;
     for (size_t i = 0; i < w * h; i++) {
         double e = fabs(out.data[i] - ref[i]);
         maxerr = e > maxerr ? e : maxerr;
+        nbad += e > 5e-3;
         double c = fabs(ref[i] - in.data[i]);
         maxchange = c > maxchange ? c : maxchange;
     }
     fprintf(stderr, "mode %d n=%d s=%d %zux%zu: max |fast - brute| = %.3g (max change %.3g)\n",
             mode, n, s, w, h, maxerr, maxchange);
     assert_true(maxchange > 5);   /* the filter did something */
-    assert_true(maxerr < 5e-3); /* float running sums vs double */
+    /* float running sums vs double; in FIJI mode a weight whose 1000 w lies within rounding noise
+     * of a half-integer may round the other way, which moves that one pixel by <= 0.001 |dI| / sum w */
+    fprintf(stderr, "  pixels off by > 5e-3: %zu of %zu\n", nbad, w * h);
+    assert_true(maxerr < (mode == UHPC_NLM_IPOL ? 5e-3 : 0.2));
+    assert_true(nbad <= w * h / 1000);
     free(ref);
     uhpc_image_free(&in);
     uhpc_image_free(&out);
@@ -118,13 +125,19 @@ static void test_table(void **st)
         uhpc_nlm_params p;
         uhpc_nlm_defaults(&p);
         p.sigma = t[i].sigma;
-        p.smoothing = 1.5;
         assert_int_equal(uhpc_nlm_resolve(&p, t[i].bits), 0);
         assert_int_equal(p.patch_radius, t[i].n);
         assert_int_equal(p.search_radius, t[i].s);
-        assert_true(fabs(p.h - t[i].f * t[i].sigma * 1.5) < 1e-9);
+        assert_true(fabs(p.h - t[i].f * t[i].sigma) < 1e-9);
     }
     uhpc_nlm_params p;
+    uhpc_nlm_defaults(&p);
+    p.sigma = 20; /* FIJI: smoothing 2 makes sigma 40 for the table and h */
+    p.smoothing = 2;
+    assert_int_equal(uhpc_nlm_resolve(&p, 8), 0);
+    assert_int_equal(p.patch_radius, 3);
+    assert_int_equal(p.search_radius, 17);
+    assert_true(fabs(p.h - 0.35 * 40) < 1e-9);
     uhpc_nlm_defaults(&p);
     p.sigma = 0;
     assert_int_equal(uhpc_nlm_resolve(&p, 8), -1);
