@@ -19,3 +19,12 @@ set_source_files_properties(nlm.c PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 
 set_property(GLOBAL APPEND PROPERTY UHPC_TOOL_SOURCES ${CMAKE_SOURCE_DIR}/tools/cmd_segment.c)
 set_property(GLOBAL APPEND PROPERTY UHPC_TOOL_LIBS uhpc_imaging)
+
+# CUDA versions of NLM and band-pass (issue 12); cuFFT is linked dynamically (the GPU machine has
+# the CUDA toolkit's libcufft), without CUDA the stub refuses --device gpu.
+if(UHPC_HAVE_CUDA)
+  target_sources(uhpc_imaging PRIVATE cuda/imaging_gpu.cu)
+  target_link_libraries(uhpc_imaging PUBLIC CUDA::cufft CUDA::cudart_static)
+else()
+  target_sources(uhpc_imaging PRIVATE gpu_stub.c)
+endif()

@@ -58,6 +58,8 @@ int uhpc_bandpass(const uhpc_image *in, uhpc_image *out, const uhpc_bandpass_par
     uhpc_device dev;
     if (uhpc_device_resolve(p->device, "bandpass", &dev))
         return -1;
+    if (dev == UHPC_DEVICE_GPU)
+        return uhpc_bandpass_gpu(in, out, p);
     const size_t W = in->width, H = in->height, N = uhpc_bandpass_pad_size(W, H);
     const size_t NC = N / 2 + 1, stride = 2 * NC; /* in-place r2c row stride in floats */
     float *buf = fftwf_malloc(sizeof(float) * N * stride);

@@ -339,8 +339,7 @@ int uhpc_nlm(const uhpc_image *in, uhpc_image *out, const uhpc_nlm_params *param
     if (uhpc_image_alloc(out, in->width, in->height, in->bits))
         return -1;
     out->pixel_size_um = in->pixel_size_um;
-    /* dev == UHPC_DEVICE_GPU: the CUDA path (issue 12) is dispatched here. */
-    if (nlm_cpu(in, out, &p)) {
+    if (dev == UHPC_DEVICE_GPU ? uhpc_nlm_gpu(in, out, &p) : nlm_cpu(in, out, &p)) {
         uhpc_image_free(out);
         return -1;
     }
@@ -394,15 +393,13 @@ const char *uhpc_device_name(uhpc_device d)
 
 int uhpc_device_resolve(uhpc_device req, const char *what, uhpc_device *out)
 {
-    /* No GPU kernels for the imaging steps exist in this build yet (issue 12 adds them); when they
-     * do, AUTO picks the GPU if uhpc_have_cuda() and a device is present. */
-    if (req == UHPC_DEVICE_GPU)
+    /* AUTO picks the GPU when the CUDA kernels are built in and a device is present */
+    int gpu = uhpc_have_cuda() && uhpc_imaging_gpu_available();
+    if (req == UHPC_DEVICE_GPU && !gpu)
         return uhpc_error_set(UHPC_EINVAL,
-                              "--device gpu: no GPU implementation of %s in this build (%s); use "
-                              "--device cpu or auto",
-                              what,
-                              uhpc_have_cuda() ? "CUDA is built in, but the imaging kernels are not"
+                              "--device gpu: no GPU for %s (%s); use --device cpu or auto", what,
+                              uhpc_have_cuda() ? "no CUDA device is available"
                                                : "built without CUDA");
-    *out = UHPC_DEVICE_CPU;
+    *out = (req == UHPC_DEVICE_CPU || !gpu) ? UHPC_DEVICE_CPU : UHPC_DEVICE_GPU;
     return 0;
 }

@@ -27,6 +27,9 @@ const char *uhpc_device_name(uhpc_device d);
 /* Resolve a request for step `what` ("nlm", "bandpass"): AUTO -> the best available, GPU without a
  * GPU implementation -> UHPC_EINVAL naming the step. */
 int uhpc_device_resolve(uhpc_device req, const char *what, uhpc_device *out);
+/* CUDA implementations (imaging/cuda/imaging_gpu.cu; imaging/gpu_stub.c without CUDA). The NLM
+ * takes resolved parameters (uhpc_nlm_resolve). */
+int uhpc_imaging_gpu_available(void);
 
 /* ---- images ---- */
 typedef struct {
@@ -78,6 +81,7 @@ void uhpc_nlm_defaults(uhpc_nlm_params *p);
 int uhpc_nlm_resolve(uhpc_nlm_params *p, int bits);
 /* in and out may not alias; out is allocated (float, same size). */
 int uhpc_nlm(const uhpc_image *in, uhpc_image *out, const uhpc_nlm_params *p);
+int uhpc_nlm_gpu(const uhpc_image *in, uhpc_image *out, const uhpc_nlm_params *p);
 /* Immerkaer (1996) fast noise variance estimate; needs width, height >= 3. */
 int uhpc_noise_sigma_immerkaer(const uhpc_image *img, double *sigma);
 /* Smallest mirror index helper shared with the tests: symmetric reflection with period 2n. */
@@ -106,6 +110,7 @@ size_t uhpc_bandpass_pad_size(size_t width, size_t height);
 size_t uhpc_bandpass_work_bytes(size_t width, size_t height);
 /* Filtered float image (no scaling); out may be in (in place) or a fresh image. */
 int uhpc_bandpass(const uhpc_image *in, uhpc_image *out, const uhpc_bandpass_params *p);
+int uhpc_bandpass_gpu(const uhpc_image *in, uhpc_image *out, const uhpc_bandpass_params *p);
 /* Convert to integer grey levels 0 .. 2^bits - 1: with autoscale, the range between the
  * saturation_pct/2 percentiles is stretched to the full range (ImageJ stretchHistogram +
  * convertToByte/Short(true)); without, values are rounded and clamped. */
