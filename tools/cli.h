@@ -18,12 +18,11 @@ int uhpc_cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((f
 int uhpc_cli_double(const char *opt, const char *s, double *v);
 int uhpc_cli_long(const char *opt, const char *s, long *v);
 
-#define UHPC_COMMANDS(X)                                                                           \
-    X(scene, "inspect scene files, or make a regular bonded lattice specimen")                   \
-    X(segment, "BSE-SEM images to pore/aggregate/matrix/clinker fractions and clinker ratio")
+/* The command table: one X(name, summary) line per command in tools/commands.def, in the order
+ * of the method (images -> specimen -> simulation -> reports). */
+#define X(name, summary) int uhpc_cmd_##name(int argc, char **argv);
+#include "commands.def"
+#undef X
 
-#define UHPC_X_DECL(name, summary) int uhpc_cmd_##name(int argc, char **argv);
-UHPC_COMMANDS(UHPC_X_DECL)
-#undef UHPC_X_DECL
 
 #endif

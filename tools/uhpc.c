@@ -7,9 +7,9 @@
 #include <string.h>
 
 static const uhpc_command commands[] = {
-#define UHPC_X_ENTRY(name, summary) {#name, uhpc_cmd_##name, summary},
-    UHPC_COMMANDS(UHPC_X_ENTRY)
-#undef UHPC_X_ENTRY
+#define X(name, summary) {#name, uhpc_cmd_##name, summary},
+#include "commands.def"
+#undef X
 };
 #define NCMD (sizeof commands / sizeof commands[0])
 
