@@ -333,7 +333,7 @@ int uhpc_nlm(const uhpc_image *in, uhpc_image *out, const uhpc_nlm_params *param
     uhpc_nlm_params p = *params;
     if (uhpc_nlm_resolve(&p, in->bits))
         return -1;
-    uhpc_device dev;
+    uhpc_device dev = UHPC_DEVICE_CPU;
     if (uhpc_device_resolve(p.device, "nlm", &dev))
         return -1;
     if (uhpc_image_alloc(out, in->width, in->height, in->bits))

@@ -272,8 +272,12 @@ extern "C" int uhpc_bandpass_gpu(const uhpc_image *in, uhpc_image *out,
         rc = cuda_fail("allocation for the band-pass", e);
         goto done;
     }
-    if (cufftPlan2d(&fwd, (int)N, (int)N, CUFFT_R2C) != CUFFT_SUCCESS ||
-        !(have_fwd = 1) || cufftPlan2d(&inv, (int)N, (int)N, CUFFT_C2R) != CUFFT_SUCCESS) {
+    if (cufftPlan2d(&fwd, (int)N, (int)N, CUFFT_R2C) != CUFFT_SUCCESS) {
+        rc = uhpc_error_set(UHPC_EDEVICE, "cuFFT: cannot plan a %ld x %ld transform", N, N);
+        goto done;
+    }
+    have_fwd = 1;
+    if (cufftPlan2d(&inv, (int)N, (int)N, CUFFT_C2R) != CUFFT_SUCCESS) {
         rc = uhpc_error_set(UHPC_EDEVICE, "cuFFT: cannot plan a %ld x %ld transform", N, N);
         goto done;
     }
