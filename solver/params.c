@@ -27,7 +27,7 @@ void uhpc_params_defaults(uhpc_params *p, int protocol)
     p->cycle_period = 2e-5;
     p->max_cycles = 300;
     p->ctrl_tau = 0.02;
-    p->v_max = 1.0;
+    p->v_max = 10.0;
     p->fail_force_fraction = 0.95;
     p->fail_strain_factor = 3.0;
     p->fail_strain = 0.05;

@@ -25,7 +25,9 @@ static double network_modulus(const uhpc_sim *s)
         double nz2 = dx[2] * dx[2] / L2;
         double kn, ks, kb, kt;
         uhpc_bond_stiffness(&s->bpar[s->btype[b]], s->bs[b].d, s->L_init[b], &kn, &ks, &kb, &kt);
-        double kc = s->c_kn[s->phase[s->bi[b]]][s->phase[s->bj[b]]];
+        /* the contact spring acts from the start only where the particles already touch */
+        double touch = sqrt(L2) <= (s->R[s->bi[b]] + s->R[s->bj[b]]) * (1 + 1e-9);
+        double kc = touch ? s->c_kn[s->phase[s->bi[b]]][s->phase[s->bj[b]]] : 0.0;
         sum += (kn + kc) * L2 * nz2 * nz2;
     }
     return sum / (s->area * s->H0);
@@ -220,8 +222,19 @@ int uhpc_protocol_fatigue_loop(uhpc_runctx *c)
                 d->c_keee = fmax(d->c_keee, r.ke / r.ee);
             d->c_imb = fmax(d->c_imb, r.imbalance_max);
         }
-        if (step == d->steps_ramp)
+        if (step == d->steps_ramp) {
             cycle_reset(d, &r);
+            /* retune the controller to the secant stiffness measured over the ramp */
+            double dh = s->H0 * r.strain;
+            if (dh > 0 && r.F_top > 0) {
+                uhpc_platen pl;
+                if (c->be.get_platen(&c->be, &pl))
+                    return -1;
+                pl.k_est = r.F_top / dh;
+                if (c->be.set_platen(&c->be, &pl))
+                    return -1;
+            }
+        }
         if (r.strain_max > p->fail_strain) {
             d->failed = 1;
             d->n_f = cyc > 0 ? cyc : 1;

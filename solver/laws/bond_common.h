@@ -29,15 +29,22 @@ UHPC_HD void uhpc_bond_kinematics(uhpc_v3 xi, uhpc_v3 xj, uhpc_v3 vi, uhpc_v3 vj
     v3_store(s->Mb, mb);
     v3_store(s->n, n);
 
-    /* lever arms: the contact plane splits the centre distance in the ratio of the radii, so a
-     * rigid rotation of the pair gives zero relative velocity there */
+    /* Relative motion is projected on the mid-step axis (n0 + n)/|n0 + n|: the velocities are
+     * mid-step ones, and with the end-of-step axis a rigid rotation would show a spurious
+     * elongation of order (w dt)^2 per step; with the mid-step axis it is exactly zero. The
+     * tangential increments are then carried onto the new axis. Lever arms: the contact plane
+     * splits the centre distance in the ratio of the radii, so a rigid rotation of the pair gives
+     * zero relative velocity there. */
+    uhpc_v3 nm = v3_add(n0, n);
+    double nml = v3_norm(nm);
+    nm = nml > 0 ? v3_scale(nm, 1.0 / nml) : n;
     double ri = dist * Ri / (Ri + Rj), rj = dist * Rj / (Ri + Rj);
-    uhpc_v3 vci = v3_add(vi, v3_cross(wi, v3_scale(n, ri)));
-    uhpc_v3 vcj = v3_add(vj, v3_cross(wj, v3_scale(n, -rj)));
+    uhpc_v3 vci = v3_add(vi, v3_cross(wi, v3_scale(nm, ri)));
+    uhpc_v3 vcj = v3_add(vj, v3_cross(wj, v3_scale(nm, -rj)));
     uhpc_v3 vrel = v3_sub(vcj, vci);
-    double vn = v3_dot(vrel, n);
+    double vn = v3_dot(vrel, nm);
     uhpc_v3 wrel = v3_sub(wj, wi);
-    double wn = v3_dot(wrel, n);
+    double wn = v3_dot(wrel, nm);
     double s_l = dt / L_init;
     k->n = n;
     k->dist = dist;

@@ -30,7 +30,8 @@ UHPC_HD int uhpc_bond_rheological_step(const uhpc_bond_params *p, double delta_n
     /* Eqs. 2-3: elastic trial; Eq. 4: the part of a tensile increment beyond the cap lowers
      * the cap by alpha times the elastic stress it would have produced. */
     double trial = sp + p->E * k->deps_n;
-    if (k->deps_n > 0 && trial > s->cap) {
+    int plastic = k->deps_n > 0 && trial > s->cap;
+    if (plastic) {
         double excess = trial - (sp > s->cap ? sp : s->cap);
         double cap = s->cap - p->alpha * excess;
         if (!(s->flags & UHPC_BF_YIELDED))
@@ -51,8 +52,10 @@ UHPC_HD int uhpc_bond_rheological_step(const uhpc_bond_params *p, double delta_n
     s->Mb[1] -= p->E * I * k->dkap_t.y;
     s->Mb[2] -= p->E * I * k->dkap_t.z;
 
-    /* Eqs. 5-7: tensile fatigue event on a down-crossing of sigma_fat from the elastic range */
-    if (sp > p->sigma_fat && sp < p->sigma_yield && s->sigma < p->sigma_fat) {
+    /* Eqs. 5-7: tensile fatigue event on a down-crossing of sigma_fat in the elastic range; a
+     * stress drop on the softening branch is plastic, not fatigue ("Fatigue damage occurs in the
+     * elastic range and thus is separated from plastic deformation", Section 5.2) */
+    if (!plastic && sp > p->sigma_fat && sp < p->sigma_yield && s->sigma < p->sigma_fat) {
         uhpc_bond_shrink(s, 1.0 - pow(10.0, -delta_n));
         s->n_fat_n++;
         ev |= UHPC_EV_FATIGUE_N;
