@@ -231,15 +231,39 @@ typedef struct {
     int runout;
 } spec_row;
 
+/* Split one CSV line in place; fields in double quotes may contain commas ("" is a quote). */
 static int split_csv(char *line, char **f, int max)
 {
     int n = 0;
     line[strcspn(line, "\r\n")] = 0;
-    for (char *p = line; p && n < max;) {
-        f[n++] = p;
-        p = strchr(p, ',');
-        if (p)
-            *p++ = 0;
+    char *p = line;
+    while (n < max) {
+        if (*p == '"') {
+            char *w = ++p;
+            f[n++] = w;
+            for (;;) {
+                if (!*p)
+                    break;
+                if (*p == '"' && p[1] == '"') {
+                    *w++ = '"';
+                    p += 2;
+                } else if (*p == '"') {
+                    p++;
+                    break;
+                } else
+                    *w++ = *p++;
+            }
+            *w = 0;
+            p = strchr(p, ',');
+        } else {
+            f[n++] = p;
+            p = strchr(p, ',');
+            if (p)
+                *p = 0;
+        }
+        if (!p)
+            break;
+        *p++ = 0;
     }
     return n;
 }
@@ -481,7 +505,7 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         av_add(&cmd[0], "--out");
         av_add(&cmd[0], corr);
         av_add(&cmd[0], "--quiet");
-        const char *outs[] = {"correlation.json", "report.html"};
+        const char *outs[] = {"correlation.json", "correlation.html"};
         if (run_stage(&c, "correlation", corr, obj_or_empty(root, "correlation"), ins, 1, cmd, 1,
                       outs, 2, key))
             goto fail;
@@ -601,7 +625,7 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         av_add(&cmd[0], repdir);
         av_add(&cmd[0], "--quiet");
         const char *ins[] = {results};
-        const char *outs[] = {"report.html"};
+        const char *outs[] = {"run.html", "run.json"};
         if (run_stage(&c, "report", repdir, obj_or_empty(root, "report"), ins, 1, cmd, 1, outs, 1,
                       key))
             goto fail;
@@ -609,8 +633,8 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
     }
     if (summary) {
         char rep[4300], cr[4300];
-        snprintf(rep, sizeof rep, "%s/report.html", repdir);
-        snprintf(cr, sizeof cr, "%s/report.html", corr);
+        snprintf(rep, sizeof rep, "%s/run.html", repdir);
+        snprintf(cr, sizeof cr, "%s/correlation.html", corr);
         *summary = json_pack("{s:s,s:s,s:s,s:f,s:O}", "output", out, "report", rep,
                              "correlation_report", cr, "clinker_ratio_mean", xmean, "stages",
                              c.stages);

@@ -18,7 +18,7 @@
 static const char *segment_help =
     "usage: uhpc segment IMAGE|DIR... --out DIR [options]\n"
     "       uhpc segment --synthetic OUT.tif [--size WxH] [--seed N] [--bits 8|16]\n"
-    "                    [--noise S] [--gradient G] [--scale F]\n\n"
+    "                    [--noise S] [--gradient G] [--scale F] [--fractions P,A,C]\n\n"
     "Segments BSE-SEM images of polished concrete sections into pore/crack, aggregate, hydrated\n"
     "matrix and unhydrated clinker (paper Section 3.2) and reports the relative clinker content of\n"
     "the binder x = A_clinker / (A - A_aggregate) (Eq. 1). Steps: non-local means denoising, FFT\n"
@@ -248,6 +248,7 @@ int uhpc_cmd_segment(int argc, char **argv)
                                          {"noise", required_argument, 0, 'N'},
                                          {"gradient", required_argument, 0, 'g'},
                                          {"scale", required_argument, 0, 'c'},
+                                         {"fractions", required_argument, 0, 'F'},
                                          {"json", no_argument, 0, 'j'},
                                          {"quiet", no_argument, 0, 'q'},
                                          {"help", no_argument, 0, 'h'},
@@ -384,6 +385,19 @@ int uhpc_cmd_segment(int argc, char **argv)
                 return uhpc_cli_fail(cmd);
             sp.scale = dv;
             break;
+        case 'F': {
+            double a, b, cc;
+            char tail;
+            if (sscanf(optarg, "%lf,%lf,%lf%c", &a, &b, &cc, &tail) != 3 || !(a >= 0) ||
+                !(b >= 0) || !(cc >= 0) || a + b + cc >= 1)
+                return uhpc_cli_usage_error(cmd, "--fractions \"%s\": expected PORE,AGGREGATE,"
+                                                 "CLINKER area fractions >= 0 summing below 1",
+                                            optarg);
+            sp.target[UHPC_SEG_PORE] = a;
+            sp.target[UHPC_SEG_AGGREGATE] = b;
+            sp.target[UHPC_SEG_CLINKER] = cc;
+            break;
+        }
         case 'j':
             json = 1;
             break;
