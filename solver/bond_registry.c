@@ -46,10 +46,10 @@ static double field_value(const uhpc_bond_material *m, const char *key)
         return m->k;
     F(E_b)
     F(nu_b)
-    F(sigma_max) F(tau_max) F(sigma_yield) F(alpha) F(ratio_sigma_fat) F(ratio_tau_fat) F(delta_n)
-        F(delta_s)
+    F(sigma_max)
+    F(tau_max) F(sigma_yield) F(alpha) F(ratio_sigma_fat) F(ratio_tau_fat) F(delta_n) F(delta_s)
 #undef F
-            return NAN;
+        return NAN;
 }
 
 int uhpc_bond_material_check(const uhpc_bond_material *m, const char *file, const char *where)

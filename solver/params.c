@@ -22,6 +22,7 @@ void uhpc_params_defaults(uhpc_params *p, int protocol)
     p->st_speed = 0.1;
     p->st_stop_fraction = 0.8;
     p->st_max_strain = 0.05;
+    p->st_min_strain = 1e-3;
     p->s_upper = 0.80;
     p->s_lower = 0.05;
     p->cycle_period = 2e-5;
@@ -68,6 +69,7 @@ static const uhpc_cfg_field static_fields[] = {
     D("platen_speed", 0, 1e3, 1, st_speed, "m/s", "top platen speed"),
     D("stop_fraction", 0, 1, 1, st_stop_fraction, "", "stop below this fraction of the peak"),
     D("max_strain", 0, 1, 1, st_max_strain, "", "strain limit"),
+    D("min_strain", 0, 1, 0, st_min_strain, "", "no post-peak stop below this strain"),
     D("max_steps", 0, 1e15, 0, st_max_steps, "", "step limit (0 = none)"),
 };
 static const uhpc_cfg_field fatigue_fields[] = {

@@ -91,16 +91,23 @@ int uhpc_protocol_static_loop(uhpc_runctx *c)
             d->peak_stress = r.stress;
             d->peak_strain = r.strain;
             d->peak_row = row;
-            /* keep the state at the running peak; the previous candidate is dropped */
+            /* keep the state at the running peak; a new candidate is written only when the peak
+             * grew by more than 1 % since the last one (a file per row would dominate small
+             * runs), so static_peak is within 1 % of the peak stress */
+            double last = -INFINITY;
+            size_t at = d->nsnaps;
             for (size_t k = 0; k < d->nsnaps; k++)
-                if (d->snaps[k].kind == 2) {
-                    uhpc_run_drop_snapshot(c, k);
-                    break;
-                }
-            if (uhpc_run_snapshot(c, "static_peak", 0, &r, 2))
-                return -1;
+                if (d->snaps[k].kind == 2)
+                    last = d->snaps[k].stress, at = k;
+            if (r.stress > 1.01 * last) {
+                if (at < d->nsnaps)
+                    uhpc_run_drop_snapshot(c, at);
+                if (uhpc_run_snapshot(c, "static_peak", 0, &r, 2))
+                    return -1;
+            }
         }
-        if (d->peak_row >= 0 && row > d->peak_row &&
+        /* post-peak stop; not during the first platen contact transients (min_strain) */
+        if (d->peak_row >= 0 && row > d->peak_row && r.strain > p->st_min_strain &&
             r.stress < p->st_stop_fraction * d->peak_stress)
             d->done = 1;
         if (r.strain >= p->st_max_strain)

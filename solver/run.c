@@ -95,7 +95,10 @@ int uhpc_run_snapshot(uhpc_runctx *c, const char *name, long long cycle, const u
 void uhpc_run_drop_snapshot(uhpc_runctx *c, size_t k)
 {
     uhpc_driver *d = &c->d;
-    if (add_pending(c, d->snaps[k].file))
+    /* a file referenced by the last checkpoint must survive until the next one is written */
+    if (!c->resumed && !c->sum->checkpoint_path[0])
+        unlink(d->snaps[k].file);
+    else if (add_pending(c, d->snaps[k].file))
         unlink(d->snaps[k].file); /* cannot defer: delete now */
     memmove(d->snaps + k, d->snaps + k + 1, (d->nsnaps - k - 1) * sizeof *d->snaps);
     d->nsnaps--;
@@ -147,6 +150,9 @@ done:
 
 static void rundir_cleanup(uhpc_runctx *c)
 {
+    /* keep_checkpoint keeps the checkpoint together with the snapshot files it references */
+    if (c->p.keep_checkpoint)
+        return;
     flush_pending(c);
     for (size_t k = 0; k < c->d.nsnaps; k++)
         unlink(c->d.snaps[k].file);

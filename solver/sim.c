@@ -259,17 +259,17 @@ int uhpc_sim_init(uhpc_sim *s, const uhpc_scene *sc, double dt, double skin, dou
     if (!(s->field = uhpc_calloc((n) + 1, sizeof(type), "simulation state " #field)))              \
         goto fail;
     AL(x, 3 * np, double)
-    AL(v, 3 * np, double) AL(w, 3 * np, double) AL(f, 3 * np, double) AL(t, 3 * np, double)
-        AL(R, np, double) AL(inv_m, np, double) AL(inv_I, np, double) AL(m, np, double)
-            AL(phase, np, uint8_t) AL(wall_ft, 6 * np, double) AL(wall_f, 6 * np, double)
-                AL(wall_e, np, double) AL(x_ref, 3 * np, double) AL(bi, nb, int32_t)
-                    AL(bj, nb, int32_t) AL(btype, nb, uint8_t) AL(L_init, nb, double)
-                        AL(d_init, nb, double) AL(delta_n, nb, double) AL(delta_s, nb, double)
-                            AL(bs, nb, uhpc_bond_state) AL(bond_fi, 3 * nb, double)
-                                AL(bond_ti, 3 * nb, double) AL(bond_tj, 3 * nb, double)
-                                    AL(bond_e, nb, double)
+    AL(v, 3 * np, double)
+    AL(w, 3 * np, double) AL(f, 3 * np, double) AL(t, 3 * np, double) AL(R, np, double)
+        AL(inv_m, np, double) AL(inv_I, np, double) AL(m, np, double) AL(phase, np, uint8_t)
+            AL(wall_ft, 6 * np, double) AL(wall_f, 6 * np, double) AL(wall_e, np, double)
+                AL(x_ref, 3 * np, double) AL(bi, nb, int32_t) AL(bj, nb, int32_t)
+                    AL(btype, nb, uint8_t) AL(L_init, nb, double) AL(d_init, nb, double)
+                        AL(delta_n, nb, double) AL(delta_s, nb, double) AL(bs, nb, uhpc_bond_state)
+                            AL(bond_fi, 3 * nb, double) AL(bond_ti, 3 * nb, double)
+                                AL(bond_tj, 3 * nb, double) AL(bond_e, nb, double)
 #undef AL
-                                        memcpy(s->x, sc->pos, 3 * np * sizeof(double));
+                                    memcpy(s->x, sc->pos, 3 * np * sizeof(double));
     memcpy(s->R, sc->radius, np * sizeof(double));
     memcpy(s->phase, sc->phase, np * sizeof(uint8_t));
     for (size_t i = 0; i < np; i++) {

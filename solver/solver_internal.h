@@ -24,6 +24,7 @@ typedef struct {
     double st_speed;         /* top platen speed [m/s] */
     double st_stop_fraction; /* stop after the peak once stress < fraction * peak */
     double st_max_strain;    /* stop at this strain at the latest */
+    double st_min_strain;    /* the post-peak stop rule applies only beyond this strain */
     double st_max_steps;     /* 0 = unlimited */
     /* fatigue protocol */
     double s_upper, s_lower;

@@ -12,6 +12,7 @@
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
+#include <unistd.h>
 
 /* Deterministic uniform numbers in [-1, 1) (a 64-bit LCG; the tests need reproducibility, not
  * statistical quality). */
@@ -91,16 +92,22 @@ static inline int tu_run(const char *scene, const char *out, const char *params_
     return rc;
 }
 
-/* Read a rank-1 double (or int64 when is_int) dataset; returns the row count, data malloc'ed. */
+/* Read a whole dataset (any rank) converted to double; returns the element count. */
 static inline long long tu_read(const char *file, const char *name, double **out)
 {
     uhpc_h5_quiet();
     hid_t f = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
     assert_true(f >= 0);
-    long long n = uhpc_h5_rows(f, name, file);
-    assert_true(n >= 0);
+    hid_t ds = H5Dopen2(f, name, H5P_DEFAULT);
+    if (ds < 0)
+        fprintf(stderr, "%s: no dataset %s\n", file, name);
+    assert_true(ds >= 0);
+    hid_t sp = H5Dget_space(ds);
+    long long n = (long long)H5Sget_simple_extent_npoints(sp);
     *out = malloc((size_t)(n + 1) * sizeof(double));
-    assert_int_equal(uhpc_h5_read(f, name, H5T_NATIVE_DOUBLE, (size_t)n, 0, *out, file), 0);
+    assert_true(H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, *out) >= 0);
+    H5Sclose(sp);
+    H5Dclose(ds);
     H5Fclose(f);
     return n;
 }

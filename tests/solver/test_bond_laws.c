@@ -206,7 +206,8 @@ static void test_fatigue_shear(void **st)
 
 /* Eq. 12 through the full evaluator: particle j spins about x at w, i is fixed, the bond (axis z)
  * bends with dM_b = -E_b I w dt / L per step; it breaks at the first step where
- * sigma + |M_b| d / (2 I) > sigma_max, i.e. k* = floor((sigma_max - sigma0) 2 L / (E d w dt)) + 1. */
+ * sigma + |M_b| d / (2 I) > sigma_max, i.e. k* = floor((sigma_max - sigma0) 2 L / (E d w dt)) + 1.
+ */
 static void run_bending(double sigma0, double dfac)
 {
     uhpc_bond_material m = binder();
@@ -289,8 +290,8 @@ static void test_objectivity_and_balance(void **st)
     q.Mb[0] = -2e-4, q.Mb[1] = 1e-4, q.Mb[2] = 3e-4;
     uhpc_v3 xi = v3_make(1e-3, 2e-3, -1e-3), xj = v3_make(1.3e-3, 2.2e-3, -0.7e-3);
     uhpc_bond_kin kk;
-    uhpc_bond_kinematics(xi, xj, v3_zero(), v3_zero(), v3_zero(), v3_zero(), 0.2e-3, 0.3e-3,
-                         4.7e-4, dt, &q, &kk);
+    uhpc_bond_kinematics(xi, xj, v3_zero(), v3_zero(), v3_zero(), v3_zero(), 0.2e-3, 0.3e-3, 4.7e-4,
+                         dt, &q, &kk);
     uhpc_v3 fi, ti, tj;
     uhpc_bond_forces(&q, &kk, &fi, &ti, &tj);
     uhpc_v3 lsum = v3_add(v3_add(v3_cross(xi, fi), v3_cross(xj, v3_scale(fi, -1))), v3_add(ti, tj));
