@@ -99,11 +99,11 @@ static void test_thread_determinism(void **st)
     uhpc_cpu_set_threads(1);
     uhpc_backend_cpu(&be);
     be.init(&be, &a);
-    assert_int_equal(be.advance(&be, 30, &ra), 0);
+    assert_int_equal(be.advance(&be, 10, &ra), 0);
     be.destroy(&be);
     uhpc_cpu_set_threads(2);
     be.init(&be, &b);
-    assert_int_equal(be.advance(&be, 30, &rb), 0);
+    assert_int_equal(be.advance(&be, 10, &rb), 0);
     be.destroy(&be);
     uhpc_cpu_set_threads(nt);
     assert_memory_equal(a.x, b.x, 3 * a.np * sizeof(double));

@@ -53,7 +53,7 @@ static void test_convergence(void **st)
     for (int q = 0; q < 3; q++) {
         char tag[16];
         snprintf(tag, sizeof tag, "conv%d", ns[q]);
-        double E = run_modulus(2, ns[q], d, kn, Eb, 87.26e9, 15.0 * ns[q] * d, tag);
+        double E = run_modulus(2, ns[q], d, kn, Eb, 87.26e9, 25.0 * ns[q] * d, tag);
         double Ep =
             E_closed(last_strength, ns[q], d, M_PI / 4 * Eb * d + kn, 87.26e9 / (1 - 0.19 * 0.19));
         err[q] = fabs(E - Einf) / Einf;
