@@ -34,5 +34,18 @@ echo '{"damping": 0.2, "static": {"platen_speed": 0.5, "max_strain": 0.002}, "ou
 check "static run ok" '[ $rc -eq 0 ] && [ -f "$T/r.h5" ] && [ ! -e "$T/r.h5.run" ]'
 check "json summary" 'grep -q "youngs_modulus_pa" "$T/j" && grep -q "dt_critical_s" "$T/j"'
 check "xdmf written" '[ -f "$T/r_static_peak.xmf" ]'
+# SIGINT: checkpoint + exit 130; --resume finishes with the same timeseries as an uninterrupted run
+"$UHPC" scene lattice --out "$T/big.h5" --specimen prism:2.88,2.88,5.76 --particle-diameter 0.48 --quiet
+echo '{"damping": 0.2, "static": {"platen_speed": 0.02, "max_strain": 0.0006}, "output": {"output_every": 50, "checkpoint_minutes": 0}}' > "$T/pi.json"
+"$UHPC" run "$T/big.h5" --out "$T/full.h5" --params "$T/pi.json" --quiet; rc=$?
+check "uninterrupted run ok" '[ $rc -eq 0 ]'
+"$UHPC" run "$T/big.h5" --out "$T/int.h5" --params "$T/pi.json" --quiet 2>"$T/err" & pid=$!
+sleep 1; kill -INT $pid; wait $pid; rc=$?
+check "SIGINT exit 130 with checkpoint" '[ $rc -eq 130 ] && [ -f "$T/int.h5.run/checkpoint.h5" ] && [ ! -e "$T/int.h5" ] && grep -q -- "--resume" "$T/err"'
+"$UHPC" run "$T/big.h5" --out "$T/int.h5" --resume "$T/int.h5.run/checkpoint.h5" --quiet; rc=$?
+check "resume after SIGINT ok" '[ $rc -eq 0 ] && [ -f "$T/int.h5" ] && [ ! -e "$T/int.h5.run" ]'
+if command -v h5diff >/dev/null; then
+    check "resumed == uninterrupted" 'h5diff -q "$T/full.h5" "$T/int.h5" /timeseries /timeseries'
+fi
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
