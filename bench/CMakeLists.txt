@@ -1,1 +1,7 @@
+# Benchmarks (not part of the test suite): build with the project, run by hand; results and the
+# commands that produced them are in docs/benchmarks.md.
+if(TARGET uhpc_solver)
+  add_executable(bench_solver bench_solver.c)
+  target_link_libraries(bench_solver PRIVATE uhpc_solver uhpc_core)
+endif()
 include(${CMAKE_CURRENT_SOURCE_DIR}/gpu.cmake)
