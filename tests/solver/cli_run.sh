@@ -15,7 +15,7 @@ check "missing scene exit 2" '[ $rc -eq 2 ] && grep -q "missing.h5: no such file
 "$UHPC" run "$T/s.h5" --out "$T/r.h5" --protocol creep 2>"$T/err"; rc=$?
 check "bad protocol exit 2" '[ $rc -eq 2 ] && grep -q "creep" "$T/err" && noout'
 "$UHPC" run "$T/s.h5" --out "$T/r.h5" --device gpu 2>"$T/err"; rc=$?
-check "--device gpu without CUDA exit 2" '[ $rc -eq 2 ] && grep -q "without the CUDA" "$T/err" && noout'
+check "--device gpu without a GPU exit 2" '[ $rc -eq 2 ] && grep -qE "without the CUDA|no CUDA device" "$T/err" && noout'
 echo '{"bond": {"binder": {"delta_n": 0}}}' > "$T/p.json"
 "$UHPC" run "$T/s.h5" --out "$T/r.h5" --params "$T/p.json" 2>"$T/err"; rc=$?
 check "delta 0 exit 2" '[ $rc -eq 2 ] && grep -q "p.json.*delta_n" "$T/err" && noout'
