@@ -1,4 +1,4 @@
-/* results.h5 reader: exactly the layout of RESULTS_FORMAT.md (format "uhpc-results", v1). */
+/* results.h5 reader: exactly the layout of docs/formats.md (results) (format "uhpc-results", v1). */
 #include "uhpc/core.h"
 #include "uhpc/h5util.h"
 #include "uhpc/report.h"
@@ -122,7 +122,7 @@ int uhpc_results_read(const char *path, uhpc_results *r)
     if (H5Aexists(f, "device") > 0 &&
         uhpc_h5_get_attr_string(f, "device", r->device, sizeof r->device, path))
         goto fail;
-    /* optional run labels for `report runs` (not in RESULTS_FORMAT.md v1; see docs/report.md) */
+    /* optional run labels for `report runs` (not in docs/formats.md (results) v1; see docs/report.md) */
     if (H5Aexists(f, "material") > 0 &&
         uhpc_h5_get_attr_string(f, "material", r->material, sizeof r->material, path))
         goto fail;

@@ -1,4 +1,4 @@
-/* Result tables, snapshots, checkpoints and the results file (layout: RESULTS_FORMAT.md). */
+/* Result tables, snapshots, checkpoints and the results file (layout: docs/formats.md (results)). */
 #include "solver_internal.h"
 #include "uhpc/core.h"
 #include "uhpc/h5util.h"

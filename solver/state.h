@@ -94,7 +94,7 @@ int uhpc_sim_init(uhpc_sim *s, const uhpc_scene *sc, double dt, double skin, dou
                   int break_at_zero_cap);
 void uhpc_sim_free(uhpc_sim *s);
 /* Critical time step estimate (Gershgorin bound on the largest eigenfrequency of the bonded
- * and contact stiffness; see docs/model-solver.md). */
+ * and contact stiffness; see docs/model.md). */
 double uhpc_sim_dt_critical(const uhpc_sim *s);
 /* Per-particle stress tensors sigma_ij = (1/V) sum r_i f_j over the particle's bonds, contacts
  * and wall contacts of the last step (tension positive). out: [9np] row-major. */

@@ -84,7 +84,7 @@ double uhpc_tobit_loglik(const double *x, const double *y, const int *censored, 
                          double b, double sigma);
 
 /* ---------------------------------------------------------------- results.h5 reader ----
- * Exactly the layout of RESULTS_FORMAT.md (format "uhpc-results", version 1). A dataset or
+ * Exactly the layout of docs/formats.md (results) (format "uhpc-results", version 1). A dataset or
  * attribute the report needs that is absent gives UHPC_EFORMAT naming it. */
 typedef struct {
     char name[64];

@@ -1,6 +1,6 @@
 /* uhpc solver: bonded-particle DEM (paper Section 5) with the rheological fatigue bond law,
  * static (strain-controlled) and fatigue (force-controlled) compression protocols, checkpoints.
- * Plain C; no CUDA types. docs/run.md describes the command, docs/model-solver.md the physics. */
+ * Plain C; no CUDA types. docs/run.md describes the command, docs/model.md the physics. */
 #ifndef UHPC_SOLVER_H
 #define UHPC_SOLVER_H
 

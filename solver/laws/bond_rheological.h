@@ -6,7 +6,7 @@
  *  - fatigue in the elastic range: a down-crossing of sigma_ten,fatigue from below the yield
  *    limit (Eqs. 5-6) shrinks the diameter by (1 - 10^-delta_n) (Eq. 7), the same in shear with
  *    |tau|, tau_s,fatigue and delta_s (Eqs. 8-10). The factor applies to the CURRENT diameter so
- *    that repeated events compound (docs/model-solver.md explains why);
+ *    that repeated events compound (docs/model.md explains why);
  *  - breakage by Eq. 11 or Eq. 12 with the current diameter. */
 #ifndef UHPC_LAWS_BOND_RHEOLOGICAL_H
 #define UHPC_LAWS_BOND_RHEOLOGICAL_H

@@ -49,7 +49,7 @@ typedef struct {
 typedef struct {
     int law;               /* UHPC_BOND_LAW_* */
     int break_at_zero_cap; /* 1: a bond whose softening cap reaches 0 is broken
-                              (docs/model-solver.md) */
+                              (docs/model.md) */
     double E;              /* E_b [Pa] */
     double G;              /* G_b = E_b / (2 (1 + nu_b)) [Pa] */
     double sigma_max;      /* Eq. 12 [Pa] */

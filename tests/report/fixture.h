@@ -1,4 +1,4 @@
-/* Test fixture: writes a results.h5 by RESULTS_FORMAT.md (v1) with known values, so that the
+/* Test fixture: writes a results.h5 by docs/formats.md (results) (v1) with known values, so that the
  * report tests do not depend on the solver. */
 #ifndef UHPC_TEST_REPORT_FIXTURE_H
 #define UHPC_TEST_REPORT_FIXTURE_H
