@@ -19,7 +19,8 @@ int uhpc_cli_double(const char *opt, const char *s, double *v);
 int uhpc_cli_long(const char *opt, const char *s, long *v);
 
 #define UHPC_COMMANDS(X)                                                                           \
-    X(scene, "inspect scene files, or make a regular bonded lattice specimen")
+    X(scene, "inspect scene files, or make a regular bonded lattice specimen")                     \
+    X(pack, "three-phase UHPC specimen: grains from meshes, dense packing, bonds")
 
 #define UHPC_X_DECL(name, summary) int uhpc_cmd_##name(int argc, char **argv);
 UHPC_COMMANDS(UHPC_X_DECL)

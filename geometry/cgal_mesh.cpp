@@ -1,0 +1,341 @@
+// Thin CGAL adapter (C++17) behind the C API of uhpc/geometry.h: mesh reading and checking,
+// exact point-in-mesh and mesh-mesh intersection. Nothing else in geometry/ sees CGAL; this is
+// the only translation unit that includes it (CGAL compiles slowly).
+extern "C" {
+#include "uhpc/core.h"
+#include "uhpc/scene.h"
+}
+#include "uhpc/geometry.h"
+#include "geom_internal.h"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Surface_mesh.h>
+#include <CGAL/IO/polygon_soup_io.h>
+#include <CGAL/Polygon_mesh_processing/repair_polygon_soup.h>
+#include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
+#include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
+#include <CGAL/Polygon_mesh_processing/orientation.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Polygon_mesh_processing/repair_self_intersections.h>
+#include <CGAL/Polygon_mesh_processing/repair_degeneracies.h>
+#include <CGAL/Polygon_mesh_processing/shape_predicates.h>
+#include <CGAL/Polygon_mesh_processing/measure.h>
+#include <CGAL/Polygon_mesh_processing/triangulate_faces.h>
+#include <CGAL/Polygon_mesh_processing/intersection.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_face_graph_triangle_primitive.h>
+#include <CGAL/Side_of_triangle_mesh.h>
+#include <CGAL/boost/graph/helpers.h>
+
+#include <cmath>
+#include <cstring>
+#include <exception>
+#include <memory>
+#include <sys/stat.h>
+#include <vector>
+
+namespace {
+typedef CGAL::Exact_predicates_inexact_constructions_kernel K;
+typedef K::Point_3 P;
+typedef CGAL::Surface_mesh<P> Mesh;
+typedef CGAL::Side_of_triangle_mesh<Mesh, K> Side;
+namespace PMP = CGAL::Polygon_mesh_processing;
+
+struct Impl {
+    Mesh mesh;
+    std::unique_ptr<Side> side;
+};
+
+typedef std::vector<std::vector<std::size_t>> Polys;
+
+bool tri_degenerate(const std::vector<P> &pts, const std::vector<std::size_t> &p)
+{
+    for (std::size_t a = 0; a < p.size(); a++)
+        for (std::size_t b = a + 1; b < p.size(); b++)
+            if (p[a] == p[b])
+                return true;
+    return p.size() == 3 && CGAL::collinear(pts[p[0]], pts[p[1]], pts[p[2]]);
+}
+
+// Checks and documented repairs, in the order in which a failure is most informative.
+int check_and_build(const char *what, std::vector<P> &pts, Polys &polys, const uhpc_mesh_opts *o,
+                    uhpc_mesh *m)
+{
+    if (polys.empty() || pts.empty())
+        return uhpc_error_set(UHPC_EFORMAT, "%s: mesh is empty (no faces)", what);
+    for (std::size_t i = 0; i < pts.size(); i++)
+        if (!std::isfinite(pts[i].x()) || !std::isfinite(pts[i].y()) || !std::isfinite(pts[i].z()))
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: vertex %zu has a non-finite coordinate (NaN or inf)", what,
+                                  i);
+    for (std::size_t f = 0; f < polys.size(); f++) {
+        if (polys[f].size() < 3)
+            return uhpc_error_set(UHPC_EFORMAT, "%s: face %zu has %zu vertices, expected >= 3",
+                                  what, f, polys[f].size());
+        for (std::size_t idx : polys[f])
+            if (idx >= pts.size())
+                return uhpc_error_set(UHPC_EFORMAT,
+                                      "%s: face %zu uses vertex %zu, but there are only %zu", what,
+                                      f, idx, pts.size());
+    }
+    double u = o && o->unit > 0 ? o->unit : 1.0;
+    if (u != 1.0)
+        for (auto &p : pts)
+            p = P(p.x() * u, p.y() * u, p.z() * u);
+    // STL stores every triangle with its own corners: identical points become one vertex
+    m->merged_vertices = PMP::merge_duplicate_points_in_polygon_soup(pts, polys);
+    std::size_t ndeg = 0, first = 0;
+    for (std::size_t f = 0; f < polys.size(); f++)
+        if (tri_degenerate(pts, polys[f]) && ndeg++ == 0)
+            first = f;
+    if (ndeg && !(o && o->repair))
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: %zu degenerate (zero-area) faces, the first is face %zu; "
+                              "use --repair to remove them",
+                              what, ndeg, first);
+    if (ndeg) {
+        // repeated-index faces are dropped here; zero-area faces with distinct corners are
+        // collapsed on the mesh below (dropping them would open a crack)
+        Polys keep;
+        for (auto &p : polys) {
+            bool rep = false;
+            for (std::size_t a = 0; a < p.size(); a++)
+                for (std::size_t b = a + 1; b < p.size(); b++)
+                    rep = rep || p[a] == p[b];
+            if (!rep)
+                keep.push_back(p);
+        }
+        polys.swap(keep);
+        PMP::remove_isolated_points_in_polygon_soup(pts, polys);
+    }
+    if (!PMP::is_polygon_soup_a_polygon_mesh(polys)) {
+        if (!PMP::orient_polygon_soup(pts, polys))
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: mesh is not manifold (an edge shared by more than two "
+                                  "faces, or a vertex joining separate sheets)",
+                                  what);
+        m->reoriented = 1;
+    }
+    Impl *im = new Impl;
+    std::unique_ptr<Impl> guard(im);
+    Mesh &mesh = im->mesh;
+    PMP::polygon_soup_to_polygon_mesh(pts, polys, mesh);
+    if (!CGAL::is_triangle_mesh(mesh))
+        PMP::triangulate_faces(mesh);
+    std::size_t border = 0;
+    for (auto h : mesh.halfedges())
+        if (mesh.is_border(h))
+            border++;
+    if (border)
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: mesh is open (%zu border edges); a grain must be a closed "
+                              "surface",
+                              what, border);
+    if (ndeg) {
+        std::size_t before = mesh.number_of_faces();
+        PMP::remove_degenerate_faces(mesh);
+        mesh.collect_garbage();
+        m->degenerate_removed = ndeg;
+        if (mesh.number_of_faces() == 0 || mesh.number_of_faces() > before)
+            return uhpc_error_set(UHPC_EFORMAT, "%s: removing degenerate faces left no mesh",
+                                  what);
+        for (auto f : mesh.faces())
+            if (PMP::is_degenerate_triangle_face(f, mesh))
+                return uhpc_error_set(UHPC_EFORMAT,
+                                      "%s: degenerate faces could not be removed", what);
+    }
+    if (PMP::does_self_intersect(mesh)) {
+        std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
+        PMP::self_intersections(mesh, std::back_inserter(pairs));
+        if (!(o && o->repair))
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: mesh self-intersects (%zu pairs of crossing faces); use "
+                                  "--repair to try CGAL's self-intersection removal",
+                                  what, pairs.size());
+        bool ok = PMP::experimental::remove_self_intersections(mesh);
+        mesh.collect_garbage();
+        if (!ok || PMP::does_self_intersect(mesh) || !CGAL::is_closed(mesh))
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: mesh self-intersects (%zu pairs of crossing faces) and "
+                                  "CGAL could not repair it",
+                                  what, pairs.size());
+        m->self_intersections_repaired = 1;
+    }
+    if (!PMP::is_outward_oriented(mesh)) {
+        PMP::reverse_face_orientations(mesh);
+        m->reversed = 1;
+    }
+    double vol = PMP::volume(mesh);
+    if (!(vol > 0))
+        return uhpc_error_set(UHPC_EFORMAT, "%s: mesh encloses no volume (%g m^3)", what, vol);
+    mesh.collect_garbage();
+
+    m->nv = mesh.number_of_vertices();
+    m->nf = mesh.number_of_faces();
+    m->v = (double *)uhpc_malloc(3 * m->nv * sizeof(double), "mesh vertices");
+    m->f = (int32_t *)uhpc_malloc(3 * m->nf * sizeof(int32_t), "mesh faces");
+    if (!m->v || !m->f)
+        return -1;
+    for (auto v : mesh.vertices()) {
+        const P &p = mesh.point(v);
+        std::size_t i = (std::size_t)v;
+        m->v[3 * i] = p.x();
+        m->v[3 * i + 1] = p.y();
+        m->v[3 * i + 2] = p.z();
+    }
+    std::size_t k = 0;
+    for (auto f : mesh.faces()) {
+        int c = 0;
+        for (auto v : CGAL::vertices_around_face(mesh.halfedge(f), mesh))
+            m->f[3 * k + c++] = (int32_t)(std::size_t)v;
+        k++;
+    }
+    m->volume = vol;
+    m->area = PMP::area(mesh);
+    im->side.reset(new Side(mesh));
+    (*im->side)(P(0, 0, 0)); // build the AABB tree now, not lazily inside a later query
+    m->impl = guard.release();
+    return 0;
+}
+
+int ext_ok(const char *path)
+{
+    const char *dot = std::strrchr(path, '.');
+    if (!dot)
+        return 0;
+    const char *ok[] = {".stl", ".STL", ".off", ".OFF", ".ply", ".PLY", ".obj", ".OBJ"};
+    for (const char *e : ok)
+        if (!std::strcmp(dot, e))
+            return 1;
+    return 0;
+}
+} // namespace
+
+extern "C" int uhpc_mesh_load(const char *path, const uhpc_mesh_opts *o, uhpc_mesh *m)
+{
+    std::memset(m, 0, sizeof *m);
+    std::snprintf(m->path, sizeof m->path, "%s", path);
+    struct stat st;
+    if (stat(path, &st) != 0)
+        return uhpc_error_set(UHPC_ENOTFOUND, "%s: no such file", path);
+    if (!ext_ok(path))
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: unknown mesh type, expected .stl, .off, .ply or .obj", path);
+    try {
+        std::vector<P> pts;
+        Polys polys;
+        if (!CGAL::IO::read_polygon_soup(std::string(path), pts, polys,
+                                         CGAL::parameters::verbose(false))) {
+            if (st.st_size == 0)
+                return uhpc_error_set(UHPC_EFORMAT, "%s: mesh is empty (0 bytes)", path);
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: cannot parse the mesh (malformed file, or non-numeric "
+                                  "coordinates such as NaN)",
+                                  path);
+        }
+        int rc = check_and_build(path, pts, polys, o, m);
+        if (rc)
+            uhpc_mesh_free(m);
+        else
+            uhpc_mesh_finish(m);
+        return rc;
+    } catch (const std::exception &e) {
+        uhpc_mesh_free(m);
+        return uhpc_error_set(UHPC_EFORMAT, "%s: CGAL failed on this mesh: %s", path, e.what());
+    } catch (...) {
+        uhpc_mesh_free(m);
+        return uhpc_error_set(UHPC_EINTERNAL, "%s: CGAL failed on this mesh", path);
+    }
+}
+
+extern "C" int uhpc_mesh_from_triangles(const char *what, const double *v, size_t nv,
+                                        const int32_t *f, size_t nf, const uhpc_mesh_opts *o,
+                                        uhpc_mesh *m)
+{
+    std::memset(m, 0, sizeof *m);
+    std::snprintf(m->path, sizeof m->path, "%s", what);
+    try {
+        std::vector<P> pts(nv);
+        for (std::size_t i = 0; i < nv; i++)
+            pts[i] = P(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+        Polys polys(nf);
+        for (std::size_t t = 0; t < nf; t++) {
+            for (int c = 0; c < 3; c++)
+                if (f[3 * t + c] < 0)
+                    return uhpc_error_set(UHPC_EFORMAT, "%s: face %zu has a negative index",
+                                          what, t);
+            polys[t] = {(std::size_t)f[3 * t], (std::size_t)f[3 * t + 1],
+                        (std::size_t)f[3 * t + 2]};
+        }
+        int rc = check_and_build(what, pts, polys, o, m);
+        if (rc)
+            uhpc_mesh_free(m);
+        else
+            uhpc_mesh_finish(m);
+        return rc;
+    } catch (const std::exception &e) {
+        uhpc_mesh_free(m);
+        return uhpc_error_set(UHPC_EFORMAT, "%s: CGAL failed on this mesh: %s", what, e.what());
+    } catch (...) {
+        uhpc_mesh_free(m);
+        return uhpc_error_set(UHPC_EINTERNAL, "%s: CGAL failed on this mesh", what);
+    }
+}
+
+extern "C" void uhpc_mesh_free(uhpc_mesh *m)
+{
+    delete static_cast<Impl *>(m->impl);
+    std::free(m->v);
+    std::free(m->f);
+    std::memset(m, 0, sizeof *m);
+}
+
+extern "C" int uhpc_mesh_contains(const uhpc_mesh *m, const double *pts, size_t n,
+                                  uint8_t *inside)
+{
+    const Impl *im = static_cast<const Impl *>(m->impl);
+    if (!im)
+        return uhpc_error_set(UHPC_EINTERNAL, "%s: mesh has no search tree", m->path);
+    try {
+        const Side &side = *im->side;
+        for (std::size_t i = 0; i < n; i++) {
+            CGAL::Bounded_side b = side(P(pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]));
+            inside[i] = b != CGAL::ON_UNBOUNDED_SIDE;
+        }
+    } catch (const std::exception &e) {
+        return uhpc_error_set(UHPC_EINTERNAL, "%s: point query failed: %s", m->path, e.what());
+    }
+    return 0;
+}
+
+static void transformed(const uhpc_mesh *m, const double T[12], Mesh &out)
+{
+    std::vector<Mesh::Vertex_index> vi(m->nv);
+    for (std::size_t i = 0; i < m->nv; i++) {
+        double y[3];
+        if (T)
+            uhpc_affine_apply(T, m->v + 3 * i, y);
+        else
+            std::memcpy(y, m->v + 3 * i, sizeof y);
+        vi[i] = out.add_vertex(P(y[0], y[1], y[2]));
+    }
+    for (std::size_t t = 0; t < m->nf; t++)
+        out.add_face(vi[m->f[3 * t]], vi[m->f[3 * t + 1]], vi[m->f[3 * t + 2]]);
+}
+
+extern "C" int uhpc_mesh_do_intersect(const uhpc_mesh *a, const double Ta[12], const uhpc_mesh *b,
+                                      const double Tb[12], int *result)
+{
+    try {
+        Mesh ma, mb;
+        transformed(a, Ta, ma);
+        transformed(b, Tb, mb);
+        *result = PMP::do_intersect(ma, mb, CGAL::parameters::do_overlap_test_of_bounded_sides(true),
+                                    CGAL::parameters::do_overlap_test_of_bounded_sides(true));
+    } catch (const std::exception &e) {
+        return uhpc_error_set(UHPC_EINTERNAL, "%s / %s: intersection test failed: %s", a->path,
+                              b->path, e.what());
+    }
+    return 0;
+}

@@ -1,0 +1,666 @@
+/* Grain grading, placement (random sequential addition on a voxel occupancy grid, largest first)
+ * and particle classification (exact point-in-mesh). Choices: docs/model-geometry.md. */
+#include "geom_internal.h"
+#include "uhpc/core.h"
+
+#include <errno.h>
+#include <gsl/gsl_rng.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---------------------------------------------------------------- grading */
+
+static int grading_check(uhpc_grading *g, const char *what)
+{
+    if (g->n < 2)
+        return uhpc_error_set(UHPC_EINVAL, "%s: a grading needs at least two sieve sizes", what);
+    for (int i = 0; i < g->n; i++) {
+        if (!(g->size[i] > 0) || !isfinite(g->size[i]))
+            return uhpc_error_set(UHPC_ERANGE, "%s: sieve size %g mm must be > 0", what,
+                                  g->size[i] * 1e3);
+        if (i && !(g->size[i] > g->size[i - 1]))
+            return uhpc_error_set(UHPC_ERANGE, "%s: sieve sizes must increase (%g mm after %g mm)",
+                                  what, g->size[i] * 1e3, g->size[i - 1] * 1e3);
+        if (i && g->passing[i] < g->passing[i - 1])
+            return uhpc_error_set(UHPC_ERANGE,
+                                  "%s: passing fraction must not decrease (%g at %g mm after %g)",
+                                  what, g->passing[i], g->size[i] * 1e3, g->passing[i - 1]);
+    }
+    double p0 = g->passing[0], p1 = g->passing[g->n - 1];
+    if (!(p1 > p0))
+        return uhpc_error_set(UHPC_ERANGE, "%s: passing fraction does not grow over the sieves",
+                              what);
+    /* material finer than the smallest sieve is not represented: rescale to 0..1 */
+    for (int i = 0; i < g->n; i++)
+        g->passing[i] = (g->passing[i] - p0) / (p1 - p0);
+    return 0;
+}
+
+int uhpc_grading_parse(const char *text, uhpc_grading *g)
+{
+    memset(g, 0, sizeof *g);
+    double a, b;
+    char tail;
+    if (!strncmp(text, "sieve:", 6)) {
+        if (sscanf(text + 6, "%lf,%lf%c", &a, &b, &tail) != 2)
+            return uhpc_error_set(UHPC_EINVAL, "grading \"%s\": expected sieve:MIN,MAX (mm)", text);
+        g->n = 2;
+        g->size[0] = a * 1e-3;
+        g->size[1] = b * 1e-3;
+        g->passing[0] = 0;
+        g->passing[1] = 1;
+        return grading_check(g, text);
+    }
+    if (!strncmp(text, "table:", 6)) {
+        const char *path = text + 6;
+        FILE *f = fopen(path, "r");
+        if (!f)
+            return uhpc_error_set(errno == ENOENT ? UHPC_ENOTFOUND : UHPC_EIO,
+                                  "%s: cannot open grading table", path);
+        char line[512];
+        int lineno = 0, pct = 0;
+        while (fgets(line, sizeof line, f)) {
+            lineno++;
+            char *s = line;
+            while (*s == ' ' || *s == '\t')
+                s++;
+            if (*s == '#' || *s == '\n' || *s == '\r' || *s == 0)
+                continue;
+            if (sscanf(s, "%lf , %lf", &a, &b) != 2) {
+                if (g->n == 0 && lineno == 1)
+                    continue; /* header */
+                fclose(f);
+                return uhpc_error_set(UHPC_EFORMAT,
+                                      "%s: line %d: expected \"size_mm,passing\" (two numbers)",
+                                      path, lineno);
+            }
+            if (g->n == UHPC_GRADING_MAX) {
+                fclose(f);
+                return uhpc_error_set(UHPC_ETOOBIG, "%s: more than %d sieve rows", path,
+                                      UHPC_GRADING_MAX);
+            }
+            if (b > 1.0)
+                pct = 1;
+            g->size[g->n] = a * 1e-3;
+            g->passing[g->n] = b;
+            g->n++;
+        }
+        fclose(f);
+        if (pct)
+            for (int i = 0; i < g->n; i++)
+                g->passing[i] *= 0.01;
+        return grading_check(g, path);
+    }
+    return uhpc_error_set(UHPC_EINVAL, "grading \"%s\": expected sieve:MIN,MAX or table:FILE",
+                          text);
+}
+
+/* Draw a grain size from the number distribution that belongs to the volume grading: within a
+ * segment the volume density is uniform in size, so the number density is proportional to
+ * s^-3 (grain volume pi s^3 / 6). seg_lo..seg_hi restrict the segments used. */
+static double draw_size(const uhpc_grading *g, gsl_rng *r, int seg_lo, int seg_hi)
+{
+    double w[UHPC_GRADING_MAX], tot = 0;
+    for (int k = seg_lo; k < seg_hi; k++) {
+        double a = g->size[k], b = g->size[k + 1], dp = g->passing[k + 1] - g->passing[k];
+        w[k] = dp / (b - a) * 0.5 * (1.0 / (a * a) - 1.0 / (b * b));
+        tot += w[k];
+    }
+    double u = gsl_rng_uniform(r) * tot;
+    int k = seg_lo;
+    for (; k < seg_hi - 1; k++) {
+        if (u < w[k])
+            break;
+        u -= w[k];
+    }
+    double a = g->size[k], b = g->size[k + 1], v = gsl_rng_uniform(r);
+    double ia = 1.0 / (a * a), ib = 1.0 / (b * b);
+    return 1.0 / sqrt(ia - v * (ia - ib));
+}
+
+static int finest_segment(const uhpc_grading *g)
+{
+    for (int k = 0; k < g->n - 1; k++)
+        if (g->passing[k + 1] > g->passing[k])
+            return k;
+    return 0;
+}
+
+static int cmp_desc(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x < y) - (x > y);
+}
+
+/* ---------------------------------------------------------------- specimen geometry */
+
+double uhpc_specimen_volume(int shape, const double dims[3])
+{
+    if (shape == UHPC_SPECIMEN_CYLINDER)
+        return M_PI * 0.25 * dims[0] * dims[0] * dims[1];
+    return dims[0] * dims[1] * dims[2];
+}
+
+/* Specimen bounding box: cylinder axis on z through (0, 0), base at z = 0; prism centred in x/y. */
+static void specimen_box(int shape, const double d[3], double lo[3], double hi[3])
+{
+    double X = d[0], Y = shape == UHPC_SPECIMEN_CYLINDER ? d[0] : d[1],
+           Z = shape == UHPC_SPECIMEN_CYLINDER ? d[1] : d[2];
+    lo[0] = -0.5 * X;
+    hi[0] = 0.5 * X;
+    lo[1] = -0.5 * Y;
+    hi[1] = 0.5 * Y;
+    lo[2] = 0;
+    hi[2] = Z;
+}
+
+/* distance of a point inside the specimen to its boundary (negative outside) */
+static double wall_distance(int shape, const double d[3], const double x[3])
+{
+    double lo[3], hi[3];
+    specimen_box(shape, d, lo, hi);
+    double dz = fmin(x[2] - lo[2], hi[2] - x[2]);
+    if (shape == UHPC_SPECIMEN_CYLINDER)
+        return fmin(dz, 0.5 * d[0] - sqrt(x[0] * x[0] + x[1] * x[1]));
+    return fmin(dz, fmin(fmin(x[0] - lo[0], hi[0] - x[0]), fmin(x[1] - lo[1], hi[1] - x[1])));
+}
+
+/* ---------------------------------------------------------------- grains */
+
+static void quat_random(gsl_rng *r, double q[4])
+{
+    /* Shoemake's uniform random rotation */
+    double u1 = gsl_rng_uniform(r), u2 = gsl_rng_uniform(r), u3 = gsl_rng_uniform(r);
+    double a = sqrt(1 - u1), b = sqrt(u1);
+    q[0] = b * cos(2 * M_PI * u3);
+    q[1] = a * sin(2 * M_PI * u2);
+    q[2] = a * cos(2 * M_PI * u2);
+    q[3] = b * sin(2 * M_PI * u3);
+}
+
+static void quat_matrix(const double q[4], double R[9])
+{
+    double w = q[0], x = q[1], y = q[2], z = q[3];
+    R[0] = 1 - 2 * (y * y + z * z);
+    R[1] = 2 * (x * y - w * z);
+    R[2] = 2 * (x * z + w * y);
+    R[3] = 2 * (x * y + w * z);
+    R[4] = 1 - 2 * (x * x + z * z);
+    R[5] = 2 * (y * z - w * x);
+    R[6] = 2 * (x * z - w * y);
+    R[7] = 2 * (y * z + w * x);
+    R[8] = 1 - 2 * (x * x + y * y);
+}
+
+void uhpc_grain_transform(uhpc_grain *g, const uhpc_mesh *t, const double c[3])
+{
+    /* world = c + s R (x - centroid): the template centroid lands on c */
+    double R[9];
+    quat_matrix(g->q, R);
+    double s = g->scale;
+    for (int i = 0; i < 9; i++)
+        g->T[i] = s * R[i];
+    for (int r = 0; r < 3; r++) {
+        g->T[9 + r] = c[r] - (g->T[3 * r] * t->centroid[0] + g->T[3 * r + 1] * t->centroid[1] +
+                              g->T[3 * r + 2] * t->centroid[2]);
+        for (int k = 0; k < 3; k++)
+            g->Tinv[3 * r + k] = R[3 * k + r] / s; /* R^T / s */
+    }
+    for (int r = 0; r < 3; r++)
+        g->Tinv[9 + r] = t->centroid[r] - (g->Tinv[3 * r] * c[0] + g->Tinv[3 * r + 1] * c[1] +
+                                           g->Tinv[3 * r + 2] * c[2]);
+    for (int k = 0; k < 3; k++) {
+        g->lo[k] = INFINITY;
+        g->hi[k] = -INFINITY;
+    }
+    for (size_t i = 0; i < t->nv; i++) {
+        double y[3];
+        uhpc_affine_apply(g->T, t->v + 3 * i, y);
+        for (int k = 0; k < 3; k++) {
+            g->lo[k] = fmin(g->lo[k], y[k]);
+            g->hi[k] = fmax(g->hi[k], y[k]);
+        }
+    }
+    g->volume = s * s * s * t->volume;
+}
+
+void uhpc_grain_set_free(uhpc_grain_set *gs)
+{
+    free(gs->g);
+    free(gs->per_template);
+    memset(gs, 0, sizeof *gs);
+}
+
+/* A candidate grain voxelized on a local grid aligned with the global one. */
+typedef struct {
+    int n[3];          /* local grid (already dilated by the clearance) */
+    int off[3];        /* global index of local voxel (0,0,0) when the centre voxel is 0 */
+    int32_t *cells;    /* local linear indices: boundary cells first, then the interior */
+    size_t ncells, nin;
+    uint8_t *mask;     /* local occupancy incl. clearance */
+    size_t nmask_alloc;
+} local_vox;
+
+static int grain_voxelize(const uhpc_mesh *t, uhpc_grain *g, const double sub[3], double h,
+                          int clear, local_vox *lv)
+{
+    /* centre at the sub-voxel offset `sub` relative to a global lattice point */
+    uhpc_grain_transform(g, t, sub);
+    int lo[3], n[3];
+    for (int k = 0; k < 3; k++) {
+        lo[k] = (int)floor(g->lo[k] / h) - clear - 1;
+        int hi = (int)ceil(g->hi[k] / h) + clear + 1;
+        n[k] = hi - lo[k];
+    }
+    size_t nt = (size_t)n[0] * n[1] * n[2];
+    if (nt > lv->nmask_alloc) {
+        free(lv->mask);
+        free(lv->cells);
+        lv->mask = malloc(nt);
+        lv->cells = malloc(nt * sizeof(int32_t));
+        lv->nmask_alloc = lv->mask && lv->cells ? nt : 0;
+        if (!lv->mask || !lv->cells)
+            return uhpc_error_set(UHPC_ENOMEM, "out of memory voxelizing a grain (%zu voxels)",
+                                  nt);
+    }
+    memset(lv->mask, 0, nt);
+    uhpc_voxel_grid vg = {{lo[0] * h, lo[1] * h, lo[2] * h}, h, {n[0], n[1], n[2]}};
+    size_t cnt = 0;
+    if (uhpc_mesh_voxelize(t, g->T, &vg, lv->mask, 1, &cnt))
+        return -1;
+    memcpy(lv->n, n, sizeof n);
+    memcpy(lv->off, lo, sizeof lo);
+    /* order inside voxels: boundary (a 6-neighbour outside) first, they collide first */
+    size_t nb = 0, ni = 0;
+    const size_t sx = 1, sy = (size_t)n[0], sz = (size_t)n[0] * n[1];
+    for (size_t id = 0; id < nt; id++)
+        if (lv->mask[id] == 1) {
+            int bnd = !lv->mask[id - sx] || !lv->mask[id + sx] || !lv->mask[id - sy] ||
+                      !lv->mask[id + sy] || !lv->mask[id - sz] || !lv->mask[id + sz];
+            if (bnd)
+                nb++;
+        }
+    size_t ib = 0, ii = nb;
+    for (size_t id = 0; id < nt; id++)
+        if (lv->mask[id] == 1) {
+            int bnd = !lv->mask[id - sx] || !lv->mask[id + sx] || !lv->mask[id - sy] ||
+                      !lv->mask[id + sy] || !lv->mask[id - sz] || !lv->mask[id + sz];
+            lv->cells[bnd ? ib++ : ii++] = (int32_t)id;
+        }
+    ni = ii;
+    lv->ncells = ni;
+    lv->nin = cnt;
+    /* clearance: Chebyshev dilation by `clear` voxels, separable (x, then y, then z). Bit 0 marks
+     * occupied; a voxel added in this step is 2 until the step ends so it does not propagate. */
+    for (int pass = 0; pass < 3; pass++) {
+        size_t stride = pass == 0 ? sx : pass == 1 ? sy : sz;
+        for (int c = 0; c < clear; c++) {
+            for (size_t id = stride; id + stride < nt; id++)
+                if (lv->mask[id] == 0 && ((lv->mask[id - stride] | lv->mask[id + stride]) & 1))
+                    lv->mask[id] = 2;
+            for (size_t id = 0; id < nt; id++)
+                if (lv->mask[id] == 2)
+                    lv->mask[id] = 5;
+        }
+    }
+    return 0;
+}
+
+int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nlib,
+                      uhpc_grain_set *out)
+{
+    memset(out, 0, sizeof *out);
+    out->target = sp->fraction;
+    double V = uhpc_specimen_volume(sp->shape, sp->dims);
+    if (sp->fraction <= 0)
+        return 0;
+    if (!(sp->fraction < 0.74))
+        return uhpc_error_set(UHPC_ERANGE,
+                              "aggregate fraction %g is not possible (no packing of grains "
+                              "exceeds ~0.74); expected 0 <= fraction < 0.74",
+                              sp->fraction);
+    if (nlib == 0)
+        return uhpc_error_set(UHPC_EINVAL, "aggregate fraction %g needs grain meshes (--meshes)",
+                              sp->fraction);
+    const uhpc_grading *gr = &sp->grading;
+    double h = sp->voxel;
+    if (!(h > 0))
+        return uhpc_error_set(UHPC_ERANGE, "voxel size %g must be > 0", h);
+    double blo[3], bhi[3];
+    specimen_box(sp->shape, sp->dims, blo, bhi);
+    double smin = gr->size[0];
+    double mind = fmin(bhi[0] - blo[0], fmin(bhi[1] - blo[1], bhi[2] - blo[2]));
+    if (smin >= mind)
+        return uhpc_error_set(UHPC_ERANGE,
+                              "the finest grains (%g mm) do not fit in the specimen (smallest "
+                              "dimension %g mm)",
+                              smin * 1e3, mind * 1e3);
+    if (smin < 3 * h)
+        uhpc_note("grains down to %.3g mm are resolved by only %.1f voxels of %.3g mm",
+                  smin * 1e3, smin / h, h * 1e3);
+    int clear = sp->shadow + (int)ceil(sp->gap / h);
+    if (clear < 1)
+        clear = 1;
+    /* global occupancy grid: 1 = outside / too close to the wall / taken */
+    int n[3];
+    for (int k = 0; k < 3; k++)
+        n[k] = (int)ceil((bhi[k] - blo[k]) / h);
+    size_t ng = (size_t)n[0] * n[1] * n[2];
+    if ((double)ng > 2e9)
+        return uhpc_error_set(UHPC_ETOOBIG,
+                              "occupancy grid of %d x %d x %d voxels is too large; use a larger "
+                              "voxel size",
+                              n[0], n[1], n[2]);
+    uint8_t *occ = malloc(ng);
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    local_vox lv = {0};
+    size_t cap = 1024;
+    out->g = malloc(cap * sizeof *out->g);
+    out->per_template = calloc(nlib, sizeof(size_t));
+    double *sizes = NULL;
+    int rc = -1;
+    if (!occ || !r || !out->g || !out->per_template) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory for the grain occupancy grid (%zu voxels)", ng);
+        goto done;
+    }
+    gsl_rng_set(r, (unsigned long)uhpc_stream_seed(sp->seed, UHPC_STREAM_GRAINS));
+    double wall = (sp->shadow + 0.5) * h + sp->gap;
+    size_t nfree = 0;
+    for (int k = 0; k < n[2]; k++)
+        for (int j = 0; j < n[1]; j++)
+            for (int i = 0; i < n[0]; i++) {
+                double x[3] = {blo[0] + (i + 0.5) * h, blo[1] + (j + 0.5) * h,
+                               blo[2] + (k + 0.5) * h};
+                int ok = wall_distance(sp->shape, sp->dims, x) >= wall;
+                occ[((size_t)k * n[1] + j) * n[0] + i] = !ok;
+                nfree += ok;
+            }
+    /* draw sizes for the target volume, then sort largest first */
+    double Vt = sp->fraction * V, sum = 0;
+    size_t ns = 0, scap = 1024;
+    sizes = malloc(scap * sizeof *sizes);
+    if (!sizes) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory drawing grain sizes");
+        goto done;
+    }
+    while (sum < Vt) {
+        if (ns == scap) {
+            scap *= 2;
+            double *ns2 = realloc(sizes, scap * sizeof *sizes);
+            if (!ns2) {
+                uhpc_error_set(UHPC_ENOMEM, "out of memory drawing grain sizes");
+                goto done;
+            }
+            sizes = ns2;
+        }
+        if (ns > 50000000) {
+            uhpc_error_set(UHPC_ETOOBIG, "more than 5e7 grains needed; use a coarser grading");
+            goto done;
+        }
+        double s = draw_size(gr, r, 0, gr->n - 1);
+        sizes[ns++] = s;
+        sum += M_PI / 6 * s * s * s;
+    }
+    /* largest first (equal sizes are interchangeable, so qsort's instability is harmless) */
+    qsort(sizes, ns, sizeof *sizes, cmp_desc);
+    out->drawn = ns;
+    double placed = 0;
+    double vmin = M_PI / 6 * smin * smin * smin, tol = fmax(0.5 * vmin, 1e-3 * Vt);
+    int fine = finest_segment(gr);
+    size_t next = 0;
+    int fails_in_row = 0;
+    uhpc_progress pr;
+    uhpc_progress_start(&pr, "grains", Vt, uhpc_quiet);
+    while (placed < Vt - tol) {
+        double s;
+        if (next < ns)
+            s = sizes[next++];
+        else {
+            if (fails_in_row >= sp->max_failures)
+                break;
+            s = draw_size(gr, r, fine, fine + 1);
+            out->drawn++;
+        }
+        double vs = M_PI / 6 * s * s * s;
+        if (placed + vs > Vt + 0.5 * vs)
+            continue; /* would overshoot the target by more than half of itself */
+        if (uhpc_interrupted()) {
+            uhpc_error_set(UHPC_EINTERRUPTED, "grain placement interrupted");
+            goto done;
+        }
+        uhpc_grain gg = {0};
+        gg.tmpl = (int)gsl_rng_uniform_int(r, nlib);
+        gg.scale = s / lib[gg.tmpl].eq_diameter;
+        gg.size = s;
+        int ok = 0;
+        double centre[3];
+        for (int rot = 0; rot < 3 && !ok; rot++) {
+            quat_random(r, gg.q);
+            double sub[3] = {gsl_rng_uniform(r) * h, gsl_rng_uniform(r) * h,
+                             gsl_rng_uniform(r) * h};
+            if (grain_voxelize(&lib[gg.tmpl], &gg, sub, h, clear, &lv))
+                goto done;
+            /* admissible lattice offsets K: the local grid must lie inside the global grid */
+            int kmin[3], kmax[3];
+            for (int k = 0; k < 3; k++) {
+                kmin[k] = -lv.off[k];
+                kmax[k] = n[k] - (lv.off[k] + lv.n[k]);
+            }
+            if (kmax[0] < kmin[0] || kmax[1] < kmin[1] || kmax[2] < kmin[2])
+                continue;
+            const size_t lsx = (size_t)lv.n[0], lsy = (size_t)lv.n[0] * lv.n[1];
+            int per = sp->attempts / 3 + 1;
+            for (int a = 0; a < per && !ok; a++) {
+                int K[3];
+                for (int k = 0; k < 3; k++)
+                    K[k] = kmin[k] + (int)gsl_rng_uniform_int(r, (unsigned long)(kmax[k] - kmin[k] + 1));
+                out->tries++;
+                size_t base = ((size_t)(K[2] + lv.off[2]) * n[1] + (K[1] + lv.off[1])) * n[0] +
+                              (K[0] + lv.off[0]);
+                int hit = 0;
+                for (size_t c = 0; c < lv.ncells && !hit; c++) {
+                    size_t id = (size_t)lv.cells[c];
+                    size_t lk = id / lsy, lj = (id % lsy) / lsx, li = id % lsx;
+                    hit = occ[base + (lk * n[1] + lj) * n[0] + li];
+                }
+                if (hit)
+                    continue;
+                ok = 1;
+                for (size_t lk = 0; lk < (size_t)lv.n[2]; lk++)
+                    for (size_t lj = 0; lj < (size_t)lv.n[1]; lj++)
+                        for (size_t li = 0; li < (size_t)lv.n[0]; li++)
+                            if (lv.mask[lk * lsy + lj * lsx + li])
+                                occ[base + (lk * n[1] + lj) * n[0] + li] = 1;
+                for (int k = 0; k < 3; k++)
+                    centre[k] = blo[k] + K[k] * h + sub[k];
+            }
+        }
+        if (!ok) {
+            out->failed++;
+            fails_in_row++;
+            if (next >= ns && fails_in_row >= sp->max_failures)
+                break;
+            continue;
+        }
+        fails_in_row = 0;
+        uhpc_grain_transform(&gg, &lib[gg.tmpl], centre);
+        if (out->n == cap) {
+            cap *= 2;
+            uhpc_grain *g2 = realloc(out->g, cap * sizeof *out->g);
+            if (!g2) {
+                uhpc_error_set(UHPC_ENOMEM, "out of memory storing grains");
+                goto done;
+            }
+            out->g = g2;
+        }
+        out->g[out->n++] = gg;
+        out->per_template[gg.tmpl]++;
+        out->voxel_fraction += (double)lv.nin * h * h * h / V;
+        placed += gg.volume;
+        uhpc_progress_update(&pr, placed);
+    }
+    uhpc_progress_finish(&pr);
+    out->reached = placed / V;
+    if (placed < Vt - tol) {
+        uhpc_error_set(UHPC_ERANGE,
+                       "aggregate placement reached a volume fraction of only %.4f of the "
+                       "requested %.4f (%zu grains placed, %zu found no free place after %d "
+                       "positions each); lower --aggregate-fraction, use a finer grading or a "
+                       "larger specimen",
+                       out->reached, sp->fraction, out->n, out->failed, sp->attempts);
+        goto done;
+    }
+    rc = 0;
+done:
+    free(sizes);
+    free(occ);
+    free(lv.mask);
+    free(lv.cells);
+    if (r)
+        gsl_rng_free(r);
+    if (rc) {
+        double reached = out->reached;
+        uhpc_grain_set_free(out);
+        out->reached = reached;
+        out->target = sp->fraction;
+    }
+    return rc;
+}
+
+/* ---------------------------------------------------------------- classification */
+
+int uhpc_classify_particles(uhpc_scene *s, const uhpc_mesh *lib, const uhpc_grain *g, size_t ng,
+                            size_t *ambiguous)
+{
+    size_t amb = 0;
+    for (size_t i = 0; i < s->np; i++) {
+        s->phase[i] = UHPC_PHASE_BINDER;
+        s->grain[i] = -1;
+    }
+    if (ambiguous)
+        *ambiguous = 0;
+    if (ng == 0 || s->np == 0)
+        return 0;
+    /* particles binned on a cell grid so that each grain visits only its bounding box */
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    double rmax = 0;
+    for (size_t i = 0; i < s->np; i++) {
+        for (int k = 0; k < 3; k++) {
+            lo[k] = fmin(lo[k], s->pos[3 * i + k]);
+            hi[k] = fmax(hi[k], s->pos[3 * i + k]);
+        }
+        rmax = fmax(rmax, s->radius[i]);
+    }
+    double c = fmax(2 * rmax, 1e-12);
+    int n[3];
+    for (int k = 0; k < 3; k++) {
+        n[k] = (int)floor((hi[k] - lo[k]) / c) + 1;
+        if (n[k] > 4096) {
+            c = (hi[k] - lo[k]) / 4095.0;
+            k = -1; /* restart with the coarser cell */
+        }
+    }
+    size_t nc = (size_t)n[0] * n[1] * n[2];
+    size_t *start = calloc(nc + 1, sizeof(size_t));
+    size_t *idx = malloc(s->np * sizeof(size_t));
+    size_t *cell = malloc(s->np * sizeof(size_t));
+    double *pts = NULL;
+    uint8_t *in = NULL;
+    size_t *cand = NULL, ccap = 0;
+    int rc = -1;
+    if (!start || !idx || !cell) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory classifying %zu particles", s->np);
+        goto done;
+    }
+    for (size_t i = 0; i < s->np; i++) {
+        int q[3];
+        for (int k = 0; k < 3; k++) {
+            q[k] = (int)((s->pos[3 * i + k] - lo[k]) / c);
+            q[k] = q[k] < 0 ? 0 : q[k] >= n[k] ? n[k] - 1 : q[k];
+        }
+        cell[i] = ((size_t)q[2] * n[1] + q[1]) * n[0] + q[0];
+        start[cell[i] + 1]++;
+    }
+    for (size_t k = 0; k < nc; k++)
+        start[k + 1] += start[k];
+    {
+        size_t *fill = malloc(nc * sizeof(size_t));
+        if (!fill) {
+            uhpc_error_set(UHPC_ENOMEM, "out of memory classifying particles");
+            goto done;
+        }
+        memcpy(fill, start, nc * sizeof(size_t));
+        for (size_t i = 0; i < s->np; i++)
+            idx[fill[cell[i]]++] = i;
+        free(fill);
+    }
+    for (size_t gi = 0; gi < ng; gi++) {
+        int q0[3], q1[3];
+        for (int k = 0; k < 3; k++) {
+            q0[k] = (int)floor((g[gi].lo[k] - lo[k]) / c);
+            q1[k] = (int)floor((g[gi].hi[k] - lo[k]) / c);
+            q0[k] = q0[k] < 0 ? 0 : q0[k];
+            q1[k] = q1[k] >= n[k] ? n[k] - 1 : q1[k];
+        }
+        size_t m = 0;
+        for (int a = q0[2]; a <= q1[2]; a++)
+            for (int b = q0[1]; b <= q1[1]; b++)
+                for (int d = q0[0]; d <= q1[0]; d++) {
+                    size_t cc = ((size_t)a * n[1] + b) * n[0] + d;
+                    for (size_t t = start[cc]; t < start[cc + 1]; t++) {
+                        size_t i = idx[t];
+                        const double *x = s->pos + 3 * i;
+                        if (x[0] < g[gi].lo[0] || x[0] > g[gi].hi[0] || x[1] < g[gi].lo[1] ||
+                            x[1] > g[gi].hi[1] || x[2] < g[gi].lo[2] || x[2] > g[gi].hi[2])
+                            continue;
+                        if (m == ccap) {
+                            ccap = ccap ? 2 * ccap : 4096;
+                            size_t *c2 = realloc(cand, ccap * sizeof *cand);
+                            double *p2 = realloc(pts, 3 * ccap * sizeof *pts);
+                            uint8_t *i2 = realloc(in, ccap);
+                            if (c2)
+                                cand = c2;
+                            if (p2)
+                                pts = p2;
+                            if (i2)
+                                in = i2;
+                            if (!c2 || !p2 || !i2) {
+                                uhpc_error_set(UHPC_ENOMEM, "out of memory classifying");
+                                goto done;
+                            }
+                        }
+                        cand[m] = i;
+                        uhpc_affine_apply(g[gi].Tinv, x, pts + 3 * m);
+                        m++;
+                    }
+                }
+        if (m == 0)
+            continue;
+        if (uhpc_mesh_contains(&lib[g[gi].tmpl], pts, m, in))
+            goto done;
+        for (size_t t = 0; t < m; t++) {
+            if (!in[t])
+                continue;
+            size_t i = cand[t];
+            if (s->phase[i] == UHPC_PHASE_AGGREGATE) {
+                amb++;
+                continue;
+            }
+            s->phase[i] = UHPC_PHASE_AGGREGATE;
+            s->grain[i] = (int32_t)gi;
+        }
+    }
+    if (ambiguous)
+        *ambiguous = amb;
+    rc = 0;
+done:
+    free(start);
+    free(idx);
+    free(cell);
+    free(pts);
+    free(in);
+    free(cand);
+    return rc;
+}

@@ -1,0 +1,334 @@
+/* The whole specimen: grains, packing, phases, bonds, binder field; presets and the report. */
+#include "geom_internal.h"
+#include "uhpc/core.h"
+
+#include <jansson.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+void uhpc_pack_defaults(uhpc_pack_spec *sp)
+{
+    memset(sp, 0, sizeof *sp);
+    sp->shape = UHPC_SPECIMEN_CYLINDER;
+    sp->dims[0] = 8e-3;
+    sp->dims[1] = 16e-3;
+    sp->fraction = 0.3658; /* Table 1: quartz sand 36.58 vol-% */
+    uhpc_grading_parse("sieve:2,5", &sp->grading);
+    sp->diameter = 0.48e-3; /* Table 4 */
+    sp->spread = 0;
+    sp->density = 0.60;
+    sp->max_overlap = 1e-3;
+    sp->max_iter = 20000;
+    sp->bond_gap = 0.30e-3;
+    sp->bond_ratio = 1.0; /* Table 4: bond diameter = particle diameter */
+    sp->voxel = 0;
+    sp->grain_shadow = 1;
+    sp->grain_gap = 0;
+    sp->attempts = 3000;
+    sp->clinker.mode = UHPC_CLINKER_NONE;
+    sp->seed = 1;
+    snprintf(sp->preset, sizeof sp->preset, "none");
+}
+
+int uhpc_pack_preset(uhpc_pack_spec *sp, const char *name)
+{
+    if (!strcmp(name, "paper")) {
+        /* Table 4: 208,125 binder + 118,687 aggregate particles of 0.48 mm; 2,053,425 binder,
+         * 554,082 ITZ and 1,031,387 aggregate bonds. Geometry, grading and bond distance are our
+         * choice (the paper does not give them): docs/model-geometry.md explains the fit. */
+        sp->shape = UHPC_SPECIMEN_CYLINDER;
+        sp->dims[0] = 27e-3;
+        sp->dims[1] = 54e-3;
+        sp->nparticles = 326812;
+        sp->fraction = 0.3658;
+        uhpc_grading_parse("sieve:2,5", &sp->grading);
+        sp->diameter = 0.48e-3;
+        sp->bond_gap = 0.30e-3;
+        sp->bond_ratio = 1.0;
+    } else if (!strcmp(name, "small")) {
+        /* a few thousand particles in seconds, for examples and smoke tests */
+        sp->shape = UHPC_SPECIMEN_CYLINDER;
+        sp->dims[0] = 6e-3;
+        sp->dims[1] = 10e-3;
+        sp->nparticles = 0;
+        sp->density = 0.60;
+        sp->fraction = 0.3658;
+        uhpc_grading_parse("sieve:1.5,3", &sp->grading);
+        sp->diameter = 0.48e-3;
+        sp->bond_gap = 0.30e-3;
+        sp->bond_ratio = 1.0;
+    } else
+        return uhpc_error_set(UHPC_EINVAL, "preset \"%s\": expected paper or small", name);
+    snprintf(sp->preset, sizeof sp->preset, "%s", name);
+    return 0;
+}
+
+void uhpc_pack_report_free(uhpc_pack_report *r)
+{
+    uhpc_grain_set_free(&r->grains);
+    uhpc_sphere_pack_free(&r->pack);
+}
+
+int uhpc_pack_build(const uhpc_pack_spec *sp, const uhpc_mesh *lib, size_t nlib, uhpc_scene *s,
+                    uhpc_pack_report *r)
+{
+    memset(r, 0, sizeof *r);
+    memset(s, 0, sizeof *s);
+    double t0 = uhpc_now(), t;
+    if (!(sp->fraction >= 0 && sp->fraction < 1))
+        return uhpc_error_set(UHPC_ERANGE, "aggregate fraction %g: expected 0 <= F < 1",
+                              sp->fraction);
+    if (!(sp->diameter > 0))
+        return uhpc_error_set(UHPC_ERANGE, "particle diameter %g must be > 0", sp->diameter);
+    /* grains first: a target that cannot be reached fails before the expensive packing */
+    uhpc_grain_spec gs = {.shape = sp->shape,
+                          .fraction = sp->fraction,
+                          .grading = sp->grading,
+                          .voxel = sp->voxel > 0 ? sp->voxel : 0.25 * sp->diameter,
+                          .shadow = sp->grain_shadow > 0 ? sp->grain_shadow : 1,
+                          .gap = sp->grain_gap,
+                          .attempts = sp->attempts > 0 ? sp->attempts : 3000,
+                          .max_failures = 200,
+                          .seed = sp->seed};
+    memcpy(gs.dims, sp->dims, sizeof gs.dims);
+    if (uhpc_grains_place(&gs, lib, nlib, &r->grains))
+        return -1;
+    t = uhpc_now();
+    r->t_grains = t - t0;
+    uhpc_note("grains: %zu placed, aggregate fraction %.4f (target %.4f), %.1f s", r->grains.n,
+              r->grains.reached, sp->fraction, r->t_grains);
+
+    uhpc_sphere_pack_spec ps = {.shape = sp->shape,
+                                .diameter = sp->diameter,
+                                .spread = sp->spread,
+                                .density = sp->density,
+                                .nparticles = sp->nparticles,
+                                .max_overlap = sp->max_overlap,
+                                .max_iter = sp->max_iter,
+                                .seed = sp->seed};
+    memcpy(ps.dims, sp->dims, sizeof ps.dims);
+    if (uhpc_sphere_pack_run(&ps, &r->pack))
+        goto fail;
+    double t1 = uhpc_now();
+    r->t_pack = t1 - t;
+    uhpc_note("packing: %zu particles, density %.4f, largest overlap %.2g d, %d iterations, "
+              "%.1f s",
+              r->pack.n, r->pack.density, r->pack.max_overlap, r->pack.iterations, r->t_pack);
+
+    if (uhpc_scene_alloc(s, r->pack.n, 0))
+        goto fail;
+    memcpy(s->pos, r->pack.pos, 3 * r->pack.n * sizeof(double));
+    memcpy(s->radius, r->pack.radius, r->pack.n * sizeof(double));
+    uhpc_sphere_pack_free(&r->pack); /* statistics stay in r->pack */
+    r->pack.n = s->np;
+    s->shape = sp->shape;
+    memcpy(s->dims, sp->dims, sizeof s->dims);
+    if (s->shape == UHPC_SPECIMEN_CYLINDER)
+        s->dims[2] = 0;
+    /* platens touch the packing */
+    s->z_bottom = INFINITY;
+    s->z_top = -INFINITY;
+    for (size_t i = 0; i < s->np; i++) {
+        s->z_bottom = fmin(s->z_bottom, s->pos[3 * i + 2] - s->radius[i]);
+        s->z_top = fmax(s->z_top, s->pos[3 * i + 2] + s->radius[i]);
+    }
+    s->seed = sp->seed;
+    if (!strcmp(sp->preset, "paper"))
+        s->dt = 4.0e-9; /* Table 4 */
+
+    t = uhpc_now();
+    if (uhpc_classify_particles(s, lib, r->grains.g, r->grains.n, &r->ambiguous))
+        goto fail;
+    t1 = uhpc_now();
+    r->t_classify = t1 - t;
+
+    if (uhpc_bonds_build(s, sp->bond_gap, sp->bond_ratio))
+        goto fail;
+    t = uhpc_now();
+    r->t_bonds = t - t1;
+
+    if (uhpc_clinker_apply(s, &sp->clinker, sp->seed))
+        goto fail;
+    t1 = uhpc_now();
+    r->t_clinker = t1 - t;
+
+    for (size_t i = 0; i < s->np; i++)
+        r->np[s->phase[i]]++;
+    size_t inc[UHPC_NPHASES] = {0};
+    for (size_t b = 0; b < s->nb; b++) {
+        r->nb[s->btype[b]]++;
+        inc[s->phase[s->bi[b]]]++;
+        inc[s->phase[s->bj[b]]]++;
+    }
+    for (int p = 0; p < UHPC_NPHASES; p++)
+        r->coord_phase[p] = r->np[p] ? (double)inc[p] / r->np[p] : 0;
+    r->coord_bonds = s->np ? 2.0 * s->nb / s->np : 0;
+    r->particle_fraction = s->np ? (double)r->np[UHPC_PHASE_AGGREGATE] / s->np : 0;
+    r->t_total = uhpc_now() - t0;
+    r->peak_rss_kb = uhpc_peak_rss_kb();
+    return 0;
+fail:
+    uhpc_scene_free(s);
+    uhpc_pack_report_free(r);
+    return -1;
+}
+
+static json_t *mm3(const double v[3])
+{
+    return json_pack("[f,f,f]", v[0] * 1e3, v[1] * 1e3, v[2] * 1e3);
+}
+
+char *uhpc_pack_report_json(const uhpc_pack_spec *sp, const uhpc_pack_report *r,
+                            const uhpc_scene *s, const uhpc_mesh *lib, size_t nlib,
+                            const char *scene_path, double t_write)
+{
+    json_t *o = json_object();
+    json_object_set_new(o, "format", json_string("uhpc-pack-report"));
+    json_object_set_new(o, "format_version", json_integer(1));
+    json_object_set_new(o, "scene", json_string(scene_path ? scene_path : ""));
+    json_object_set_new(o, "preset", json_string(sp->preset));
+    json_object_set_new(o, "seed", json_integer((json_int_t)sp->seed));
+    double V = uhpc_specimen_volume(sp->shape, sp->dims);
+    json_t *spec = json_object();
+    json_object_set_new(spec, "shape",
+                        json_string(sp->shape == UHPC_SPECIMEN_CYLINDER ? "cylinder" : "prism"));
+    json_object_set_new(spec, "dims_mm", mm3(s->dims));
+    json_object_set_new(spec, "volume_mm3", json_real(V * 1e9));
+    json_object_set_new(spec, "z_bottom_mm", json_real(s->z_bottom * 1e3));
+    json_object_set_new(spec, "z_top_mm", json_real(s->z_top * 1e3));
+    json_object_set_new(o, "specimen", spec);
+
+    json_t *p = json_object();
+    json_object_set_new(p, "total", json_integer((json_int_t)s->np));
+    json_object_set_new(p, "binder", json_integer((json_int_t)r->np[UHPC_PHASE_BINDER]));
+    json_object_set_new(p, "aggregate", json_integer((json_int_t)r->np[UHPC_PHASE_AGGREGATE]));
+    json_object_set_new(p, "diameter_mm", json_real(sp->diameter * 1e3));
+    json_object_set_new(p, "diameter_spread", json_real(sp->spread));
+    json_object_set_new(p, "aggregate_particle_fraction", json_real(r->particle_fraction));
+    json_object_set_new(o, "particles", p);
+
+    json_t *b = json_object();
+    json_object_set_new(b, "total", json_integer((json_int_t)s->nb));
+    for (int k = 0; k < UHPC_NBONDTYPES; k++)
+        json_object_set_new(b, uhpc_bond_type_names[k], json_integer((json_int_t)r->nb[k]));
+    json_object_set_new(b, "creation_distance_mm", json_real(sp->bond_gap * 1e3));
+    json_object_set_new(b, "bond_ratio", json_real(sp->bond_ratio));
+    json_object_set_new(o, "bonds", b);
+
+    json_t *c = json_object();
+    json_object_set_new(c, "bonds_per_particle", json_real(r->coord_bonds));
+    json_object_set_new(c, "bonds_per_binder_particle",
+                        json_real(r->coord_phase[UHPC_PHASE_BINDER]));
+    json_object_set_new(c, "bonds_per_aggregate_particle",
+                        json_real(r->coord_phase[UHPC_PHASE_AGGREGATE]));
+    json_object_set_new(c, "contacts_per_particle", json_real(r->pack.coordination));
+    json_object_set_new(o, "coordination", c);
+
+    json_t *k = json_object();
+    json_object_set_new(k, "algorithm",
+                        json_string("random start + FIRE 2.0 minimisation of the harmonic "
+                                    "overlap energy (Verlet list on a cell grid)"));
+    json_object_set_new(k, "density", json_real(r->pack.density));
+    json_object_set_new(k, "max_overlap_per_diameter", json_real(r->pack.max_overlap));
+    json_object_set_new(k, "mean_overlap_per_diameter", json_real(r->pack.mean_overlap));
+    json_object_set_new(k, "overlap_tolerance_per_diameter", json_real(sp->max_overlap));
+    json_object_set_new(k, "iterations", json_integer(r->pack.iterations));
+    json_object_set_new(k, "list_rebuilds", json_integer(r->pack.rebuilds));
+    json_object_set_new(o, "packing", k);
+
+    json_t *a = json_object();
+    json_object_set_new(a, "target_fraction", json_real(sp->fraction));
+    json_object_set_new(a, "fraction_reached", json_real(r->grains.reached));
+    json_object_set_new(a, "voxel_fraction", json_real(r->grains.voxel_fraction));
+    json_object_set_new(a, "grains_placed", json_integer((json_int_t)r->grains.n));
+    json_object_set_new(a, "grains_drawn", json_integer((json_int_t)r->grains.drawn));
+    json_object_set_new(a, "grains_without_place", json_integer((json_int_t)r->grains.failed));
+    json_object_set_new(a, "positions_tried", json_integer((json_int_t)r->grains.tries));
+    json_object_set_new(a, "voxel_mm",
+                        json_real((sp->voxel > 0 ? sp->voxel : 0.25 * sp->diameter) * 1e3));
+    json_object_set_new(a, "particles_in_two_grains", json_integer((json_int_t)r->ambiguous));
+    json_t *gr = json_array();
+    for (int i = 0; i < sp->grading.n; i++)
+        json_array_append_new(gr, json_pack("[f,f]", sp->grading.size[i] * 1e3,
+                                            sp->grading.passing[i]));
+    json_object_set_new(a, "grading_mm_passing", gr);
+    double smin = INFINITY, smax = 0;
+    for (size_t i = 0; i < r->grains.n; i++) {
+        smin = fmin(smin, r->grains.g[i].size);
+        smax = fmax(smax, r->grains.g[i].size);
+    }
+    json_object_set_new(a, "grain_size_range_mm",
+                        r->grains.n ? json_pack("[f,f]", smin * 1e3, smax * 1e3) : json_array());
+    json_t *used = json_array();
+    for (size_t i = 0; i < nlib; i++) {
+        json_t *m = json_object();
+        json_object_set_new(m, "file", json_string(lib[i].path));
+        json_object_set_new(m, "placed",
+                            json_integer(r->grains.per_template
+                                             ? (json_int_t)r->grains.per_template[i]
+                                             : 0));
+        json_object_set_new(m, "volume_mm3", json_real(lib[i].volume * 1e9));
+        json_object_set_new(m, "eq_diameter_mm", json_real(lib[i].eq_diameter * 1e3));
+        json_object_set_new(m, "faces", json_integer((json_int_t)lib[i].nf));
+        json_object_set_new(m, "reversed", json_boolean(lib[i].reversed));
+        json_object_set_new(m, "reoriented", json_boolean(lib[i].reoriented));
+        json_object_set_new(m, "degenerate_faces_removed",
+                            json_integer((json_int_t)lib[i].degenerate_removed));
+        json_object_set_new(m, "self_intersections_repaired",
+                            json_boolean(lib[i].self_intersections_repaired));
+        json_array_append_new(used, m);
+    }
+    json_object_set_new(a, "grains_used", used);
+    json_object_set_new(o, "aggregate", a);
+
+    json_t *cl = json_object();
+    const char *modes[] = {"none", "const", "image", "grf"};
+    json_object_set_new(cl, "mode", json_string(modes[sp->clinker.mode]));
+    if (sp->clinker.mode == UHPC_CLINKER_CONST)
+        json_object_set_new(cl, "value", json_real(sp->clinker.value));
+    if (sp->clinker.mode == UHPC_CLINKER_IMAGE) {
+        json_object_set_new(cl, "image", json_string(sp->clinker.image));
+        json_object_set_new(cl, "mapping",
+                            json_string(sp->clinker.image_mode == UHPC_CLINKER_PATCHES
+                                            ? "patches"
+                                            : "extrude"));
+        if (sp->clinker.image_mode == UHPC_CLINKER_PATCHES)
+            json_object_set_new(cl, "patch_mm", json_real(sp->clinker.patch * 1e3));
+    }
+    if (sp->clinker.mode == UHPC_CLINKER_GRF) {
+        json_object_set_new(cl, "mean", json_real(sp->clinker.mean));
+        json_object_set_new(cl, "sd", json_real(sp->clinker.sd));
+        json_object_set_new(cl, "correlation_length_mm", json_real(sp->clinker.corr * 1e3));
+    }
+    if (sp->clinker.mode != UHPC_CLINKER_NONE) {
+        double sum = 0, sq = 0;
+        size_t nn = 0;
+        for (size_t i = 0; i < s->np; i++)
+            if (s->phase[i] == UHPC_PHASE_BINDER && !isnan(s->clinker[i])) {
+                sum += s->clinker[i];
+                sq += s->clinker[i] * s->clinker[i];
+                nn++;
+            }
+        double mean = nn ? sum / nn : 0;
+        json_object_set_new(cl, "binder_mean", json_real(mean));
+        json_object_set_new(cl, "binder_sd",
+                            json_real(nn > 1 ? sqrt(fmax(0, (sq - nn * mean * mean) / (nn - 1)))
+                                             : 0));
+    }
+    json_object_set_new(o, "clinker", cl);
+
+    json_t *tm = json_object();
+    json_object_set_new(tm, "grains", json_real(r->t_grains));
+    json_object_set_new(tm, "packing", json_real(r->t_pack));
+    json_object_set_new(tm, "classify", json_real(r->t_classify));
+    json_object_set_new(tm, "bonds", json_real(r->t_bonds));
+    json_object_set_new(tm, "clinker", json_real(r->t_clinker));
+    json_object_set_new(tm, "write", json_real(t_write));
+    json_object_set_new(tm, "total", json_real(r->t_total + t_write));
+    json_object_set_new(o, "timings_s", tm);
+    json_object_set_new(o, "peak_rss_mb", json_real(r->peak_rss_kb / 1024.0));
+    char *txt = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(10));
+    json_decref(o);
+    return txt;
+}
