@@ -35,16 +35,21 @@ extern "C" {
 #include <sys/stat.h>
 #include <vector>
 
-namespace {
+namespace
+{
 typedef CGAL::Exact_predicates_inexact_constructions_kernel K;
 typedef K::Point_3 P;
 typedef CGAL::Surface_mesh<P> Mesh;
+typedef CGAL::AABB_face_graph_triangle_primitive<Mesh> Primitive;
+typedef CGAL::AABB_traits<K, Primitive> Traits;
+typedef CGAL::AABB_tree<Traits> Tree;
 typedef CGAL::Side_of_triangle_mesh<Mesh, K> Side;
 namespace PMP = CGAL::Polygon_mesh_processing;
 
 struct Impl {
     Mesh mesh;
-    std::unique_ptr<Side> side;
+    std::unique_ptr<Tree> tree;
+    std::unique_ptr<Side> side; // uses *tree
 };
 
 typedef std::vector<std::vector<std::size_t>> Polys;
@@ -66,9 +71,8 @@ int check_and_build(const char *what, std::vector<P> &pts, Polys &polys, const u
         return uhpc_error_set(UHPC_EFORMAT, "%s: mesh is empty (no faces)", what);
     for (std::size_t i = 0; i < pts.size(); i++)
         if (!std::isfinite(pts[i].x()) || !std::isfinite(pts[i].y()) || !std::isfinite(pts[i].z()))
-            return uhpc_error_set(UHPC_EFORMAT,
-                                  "%s: vertex %zu has a non-finite coordinate (NaN or inf)", what,
-                                  i);
+            return uhpc_error_set(
+                UHPC_EFORMAT, "%s: vertex %zu has a non-finite coordinate (NaN or inf)", what, i);
     for (std::size_t f = 0; f < polys.size(); f++) {
         if (polys[f].size() < 3)
             return uhpc_error_set(UHPC_EFORMAT, "%s: face %zu has %zu vertices, expected >= 3",
@@ -138,12 +142,11 @@ int check_and_build(const char *what, std::vector<P> &pts, Polys &polys, const u
         mesh.collect_garbage();
         m->degenerate_removed = ndeg;
         if (mesh.number_of_faces() == 0 || mesh.number_of_faces() > before)
-            return uhpc_error_set(UHPC_EFORMAT, "%s: removing degenerate faces left no mesh",
-                                  what);
+            return uhpc_error_set(UHPC_EFORMAT, "%s: removing degenerate faces left no mesh", what);
         for (auto f : mesh.faces())
             if (PMP::is_degenerate_triangle_face(f, mesh))
-                return uhpc_error_set(UHPC_EFORMAT,
-                                      "%s: degenerate faces could not be removed", what);
+                return uhpc_error_set(UHPC_EFORMAT, "%s: degenerate faces could not be removed",
+                                      what);
     }
     if (PMP::does_self_intersect(mesh)) {
         std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
@@ -193,8 +196,9 @@ int check_and_build(const char *what, std::vector<P> &pts, Polys &polys, const u
     }
     m->volume = vol;
     m->area = PMP::area(mesh);
-    im->side.reset(new Side(mesh));
-    (*im->side)(P(0, 0, 0)); // build the AABB tree now, not lazily inside a later query
+    im->tree.reset(new Tree(faces(mesh).first, faces(mesh).second, mesh));
+    im->tree->build();
+    im->side.reset(new Side(*im->tree));
     m->impl = guard.release();
     return 0;
 }
@@ -263,8 +267,8 @@ extern "C" int uhpc_mesh_from_triangles(const char *what, const double *v, size_
         for (std::size_t t = 0; t < nf; t++) {
             for (int c = 0; c < 3; c++)
                 if (f[3 * t + c] < 0)
-                    return uhpc_error_set(UHPC_EFORMAT, "%s: face %zu has a negative index",
-                                          what, t);
+                    return uhpc_error_set(UHPC_EFORMAT, "%s: face %zu has a negative index", what,
+                                          t);
             polys[t] = {(std::size_t)f[3 * t], (std::size_t)f[3 * t + 1],
                         (std::size_t)f[3 * t + 2]};
         }
@@ -291,8 +295,7 @@ extern "C" void uhpc_mesh_free(uhpc_mesh *m)
     std::memset(m, 0, sizeof *m);
 }
 
-extern "C" int uhpc_mesh_contains(const uhpc_mesh *m, const double *pts, size_t n,
-                                  uint8_t *inside)
+extern "C" int uhpc_mesh_contains(const uhpc_mesh *m, const double *pts, size_t n, uint8_t *inside)
 {
     const Impl *im = static_cast<const Impl *>(m->impl);
     if (!im)
@@ -309,30 +312,55 @@ extern "C" int uhpc_mesh_contains(const uhpc_mesh *m, const double *pts, size_t 
     return 0;
 }
 
-static void transformed(const uhpc_mesh *m, const double T[12], Mesh &out)
+// Intersection of two meshes under similarity maps without building new search trees: the
+// triangles of a are mapped into b's own frame (Tb^-1 Ta) and tested against b's AABB tree;
+// containment is then decided by one vertex of each inside the other (Side_of_triangle_mesh).
+static bool surfaces_cross(const uhpc_mesh *a, const double M[12], const Impl *ib,
+                           std::vector<P> &w)
 {
-    std::vector<Mesh::Vertex_index> vi(m->nv);
-    for (std::size_t i = 0; i < m->nv; i++) {
+    w.resize(a->nv);
+    for (std::size_t i = 0; i < a->nv; i++) {
         double y[3];
-        if (T)
-            uhpc_affine_apply(T, m->v + 3 * i, y);
-        else
-            std::memcpy(y, m->v + 3 * i, sizeof y);
-        vi[i] = out.add_vertex(P(y[0], y[1], y[2]));
+        uhpc_affine_apply(M, a->v + 3 * i, y);
+        w[i] = P(y[0], y[1], y[2]);
     }
-    for (std::size_t t = 0; t < m->nf; t++)
-        out.add_face(vi[m->f[3 * t]], vi[m->f[3 * t + 1]], vi[m->f[3 * t + 2]]);
+    const CGAL::Bbox_3 bb = ib->tree->bbox();
+    for (std::size_t t = 0; t < a->nf; t++) {
+        const P &p = w[a->f[3 * t]], &q = w[a->f[3 * t + 1]], &r = w[a->f[3 * t + 2]];
+        CGAL::Bbox_3 tb = p.bbox() + q.bbox() + r.bbox();
+        if (!CGAL::do_overlap(tb, bb))
+            continue;
+        if (ib->tree->do_intersect(K::Triangle_3(p, q, r)))
+            return true;
+    }
+    return false;
 }
 
 extern "C" int uhpc_mesh_do_intersect(const uhpc_mesh *a, const double Ta[12], const uhpc_mesh *b,
                                       const double Tb[12], int *result)
 {
+    const Impl *ia = static_cast<const Impl *>(a->impl), *ib = static_cast<const Impl *>(b->impl);
+    if (!ia || !ib)
+        return uhpc_error_set(UHPC_EINTERNAL, "intersection test on a mesh without search tree");
+    double I[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0};
+    double ia_inv[12], ib_inv[12], Mab[12], Mba[12];
+    if (uhpc_affine_invert(Ta ? Ta : I, ia_inv) || uhpc_affine_invert(Tb ? Tb : I, ib_inv))
+        return uhpc_error_set(UHPC_EINVAL, "intersection test: singular grain transform");
+    uhpc_affine_compose(ib_inv, Ta ? Ta : I, Mab); // a's frame -> b's frame
+    uhpc_affine_compose(ia_inv, Tb ? Tb : I, Mba);
     try {
-        Mesh ma, mb;
-        transformed(a, Ta, ma);
-        transformed(b, Tb, mb);
-        *result = PMP::do_intersect(ma, mb, CGAL::parameters::do_overlap_test_of_bounded_sides(true),
-                                    CGAL::parameters::do_overlap_test_of_bounded_sides(true));
+        std::vector<P> w;
+        bool hit = surfaces_cross(a, Mab, ib, w);
+        if (!hit) {
+            // no crossing surfaces: they intersect only if one lies inside the other
+            hit = (*ib->side)(w[0]) != CGAL::ON_UNBOUNDED_SIDE;
+            if (!hit) {
+                double y[3];
+                uhpc_affine_apply(Mba, b->v, y);
+                hit = (*ia->side)(P(y[0], y[1], y[2])) != CGAL::ON_UNBOUNDED_SIDE;
+            }
+        }
+        *result = hit;
     } catch (const std::exception &e) {
         return uhpc_error_set(UHPC_EINTERNAL, "%s / %s: intersection test failed: %s", a->path,
                               b->path, e.what());

@@ -31,9 +31,8 @@ int uhpc_clinker_parse(const char *text, uhpc_clinker_spec *c)
     if (!strncmp(text, "grf:", 4)) {
         double corr;
         if (sscanf(text + 4, "%lf,%lf,%lf%c", &c->mean, &c->sd, &corr, &tail) != 3)
-            return uhpc_error_set(UHPC_EINVAL,
-                                  "clinker field \"%s\": expected grf:MEAN,SD,CORRELATION_MM",
-                                  text);
+            return uhpc_error_set(
+                UHPC_EINVAL, "clinker field \"%s\": expected grf:MEAN,SD,CORRELATION_MM", text);
         if (!(c->mean >= 0 && c->mean <= 1) || !(c->sd >= 0) || !(corr > 0))
             return uhpc_error_set(UHPC_ERANGE,
                                   "clinker field \"%s\": need 0 <= MEAN <= 1, SD >= 0 and "
@@ -65,8 +64,9 @@ int uhpc_clinker_parse(const char *text, uhpc_clinker_spec *c)
                                       "EDGE_MM > 0",
                                       text);
             if (opt[7] != ':' && opt[7] != 0)
-                return uhpc_error_set(UHPC_EINVAL, "clinker field \"%s\": expected patches or "
-                                                   "patches:EDGE_MM",
+                return uhpc_error_set(UHPC_EINVAL,
+                                      "clinker field \"%s\": expected patches or "
+                                      "patches:EDGE_MM",
                                       text);
             c->image_mode = UHPC_CLINKER_PATCHES;
             c->patch = pm * 1e-3;
@@ -142,8 +142,8 @@ static int read_labels(const char *path, uint8_t **img, int *w, int *h)
 
 /* Clinker fraction of the pixels whose centres fall in the disc of radius rp (pixels) around
  * (u, v) (pixel coordinates, periodic when wrap); the pixel under the centre when none does. */
-static double footprint(const uint8_t *img, int w, int h, double u, double v, double ru,
-                        double rv, int wrap)
+static double footprint(const uint8_t *img, int w, int h, double u, double v, double ru, double rv,
+                        int wrap)
 {
     int i0 = (int)floor(u - ru), i1 = (int)ceil(u + ru), j0 = (int)floor(v - rv),
         j1 = (int)ceil(v + rv);

@@ -235,77 +235,132 @@ void uhpc_grain_set_free(uhpc_grain_set *gs)
 
 /* A candidate grain voxelized on a local grid aligned with the global one. */
 typedef struct {
-    int n[3];          /* local grid (already dilated by the clearance) */
-    int off[3];        /* global index of local voxel (0,0,0) when the centre voxel is 0 */
-    int32_t *cells;    /* local linear indices: boundary cells first, then the interior */
-    size_t ncells, nin;
-    uint8_t *mask;     /* local occupancy incl. clearance */
-    size_t nmask_alloc;
+    int n[3];      /* local grid (bounding box + ring + margin) */
+    int off[3];    /* lattice index of local voxel (0,0,0) relative to the grain's lattice point */
+    uint8_t *mask; /* 1 interior, 1 + k: ring layer k (1..layers) */
+    size_t alloc;
+    int64_t *in_off; /* interior voxels, boundary first: offsets in the global grid */
+    int64_t *ring_off;
+    uint8_t *ring_layer;
+    size_t nin, nring, off_alloc;
+    double *w; /* [3 nv] vertices relative to the grain centre (exact wall test) */
+    size_t walloc;
 } local_vox;
 
-static int grain_voxelize(const uhpc_mesh *t, uhpc_grain *g, const double sub[3], double h,
-                          int clear, local_vox *lv)
+static void local_free(local_vox *lv)
 {
-    /* centre at the sub-voxel offset `sub` relative to a global lattice point */
+    free(lv->mask);
+    free(lv->in_off);
+    free(lv->ring_off);
+    free(lv->ring_layer);
+    free(lv->w);
+}
+
+static int grain_voxelize(const uhpc_mesh *t, uhpc_grain *g, const double sub[3], double h,
+                          int layers, const int gn[3], local_vox *lv)
+{
+    /* centre at the sub-voxel offset `sub` from a lattice point */
     uhpc_grain_transform(g, t, sub);
     int lo[3], n[3];
     for (int k = 0; k < 3; k++) {
-        lo[k] = (int)floor(g->lo[k] / h) - clear - 1;
-        int hi = (int)ceil(g->hi[k] / h) + clear + 1;
-        n[k] = hi - lo[k];
+        lo[k] = (int)floor(g->lo[k] / h) - layers - 1;
+        n[k] = (int)ceil(g->hi[k] / h) + layers + 1 - lo[k];
     }
     size_t nt = (size_t)n[0] * n[1] * n[2];
-    if (nt > lv->nmask_alloc) {
+    if (nt > lv->alloc) {
         free(lv->mask);
-        free(lv->cells);
         lv->mask = malloc(nt);
-        lv->cells = malloc(nt * sizeof(int32_t));
-        lv->nmask_alloc = lv->mask && lv->cells ? nt : 0;
-        if (!lv->mask || !lv->cells)
-            return uhpc_error_set(UHPC_ENOMEM, "out of memory voxelizing a grain (%zu voxels)",
-                                  nt);
+        lv->alloc = lv->mask ? nt : 0;
+        if (!lv->mask)
+            return uhpc_error_set(UHPC_ENOMEM, "out of memory voxelizing a grain (%zu voxels)", nt);
+    }
+    if (t->nv > lv->walloc) {
+        free(lv->w);
+        lv->w = malloc(3 * t->nv * sizeof(double));
+        lv->walloc = lv->w ? t->nv : 0;
+        if (!lv->w)
+            return uhpc_error_set(UHPC_ENOMEM, "out of memory voxelizing a grain");
+    }
+    for (size_t i = 0; i < t->nv; i++) {
+        uhpc_affine_apply(g->T, t->v + 3 * i, lv->w + 3 * i);
+        for (int k = 0; k < 3; k++)
+            lv->w[3 * i + k] -= sub[k];
     }
     memset(lv->mask, 0, nt);
     uhpc_voxel_grid vg = {{lo[0] * h, lo[1] * h, lo[2] * h}, h, {n[0], n[1], n[2]}};
-    size_t cnt = 0;
-    if (uhpc_mesh_voxelize(t, g->T, &vg, lv->mask, 1, &cnt))
+    if (uhpc_mesh_voxelize(t, g->T, &vg, lv->mask, 1, NULL))
         return -1;
     memcpy(lv->n, n, sizeof n);
     memcpy(lv->off, lo, sizeof lo);
-    /* order inside voxels: boundary (a 6-neighbour outside) first, they collide first */
-    size_t nb = 0, ni = 0;
     const size_t sx = 1, sy = (size_t)n[0], sz = (size_t)n[0] * n[1];
-    for (size_t id = 0; id < nt; id++)
-        if (lv->mask[id] == 1) {
-            int bnd = !lv->mask[id - sx] || !lv->mask[id + sx] || !lv->mask[id - sy] ||
-                      !lv->mask[id + sy] || !lv->mask[id - sz] || !lv->mask[id + sz];
-            if (bnd)
-                nb++;
-        }
-    size_t ib = 0, ii = nb;
-    for (size_t id = 0; id < nt; id++)
-        if (lv->mask[id] == 1) {
-            int bnd = !lv->mask[id - sx] || !lv->mask[id + sx] || !lv->mask[id - sy] ||
-                      !lv->mask[id + sy] || !lv->mask[id - sz] || !lv->mask[id + sz];
-            lv->cells[bnd ? ib++ : ii++] = (int32_t)id;
-        }
-    ni = ii;
-    lv->ncells = ni;
-    lv->nin = cnt;
-    /* clearance: Chebyshev dilation by `clear` voxels, separable (x, then y, then z). Bit 0 marks
-     * occupied; a voxel added in this step is 2 until the step ends so it does not propagate. */
-    for (int pass = 0; pass < 3; pass++) {
-        size_t stride = pass == 0 ? sx : pass == 1 ? sy : sz;
-        for (int c = 0; c < clear; c++) {
-            for (size_t id = stride; id + stride < nt; id++)
-                if (lv->mask[id] == 0 && ((lv->mask[id - stride] | lv->mask[id + stride]) & 1))
-                    lv->mask[id] = 2;
+    /* ring layers: Chebyshev dilation, one layer at a time (separable max filter per layer) */
+    for (int layer = 1; layer <= layers; layer++) {
+        uint8_t tag = (uint8_t)(1 + layer);
+        for (int pass = 0; pass < 3; pass++) {
+            size_t st = pass == 0 ? sx : pass == 1 ? sy : sz;
+            for (size_t id = st; id + st < nt; id++)
+                if (lv->mask[id] == 0 && ((lv->mask[id - st] && lv->mask[id - st] != 255) ||
+                                          (lv->mask[id + st] && lv->mask[id + st] != 255)))
+                    lv->mask[id] = 255; /* provisional: must not grow further in this pass */
             for (size_t id = 0; id < nt; id++)
-                if (lv->mask[id] == 2)
-                    lv->mask[id] = 5;
+                if (lv->mask[id] == 255)
+                    lv->mask[id] = tag;
         }
     }
+    size_t nin = 0, nring = 0;
+    for (size_t id = 0; id < nt; id++) {
+        nin += lv->mask[id] == 1;
+        nring += lv->mask[id] > 1;
+    }
+    if (nin + nring > lv->off_alloc) {
+        free(lv->in_off);
+        free(lv->ring_off);
+        free(lv->ring_layer);
+        lv->off_alloc = nin + nring;
+        lv->in_off = malloc(lv->off_alloc * sizeof(int64_t));
+        lv->ring_off = malloc(lv->off_alloc * sizeof(int64_t));
+        lv->ring_layer = malloc(lv->off_alloc);
+        if (!lv->in_off || !lv->ring_off || !lv->ring_layer) {
+            lv->off_alloc = 0;
+            return uhpc_error_set(UHPC_ENOMEM, "out of memory voxelizing a grain");
+        }
+    }
+    /* interior voxels with a non-interior 6-neighbour first: they collide first */
+    size_t ib = 0;
+    for (int pass = 0; pass < 2; pass++)
+        for (size_t id = 0; id < nt; id++) {
+            if (lv->mask[id] != 1)
+                continue;
+            int bnd = lv->mask[id - sx] != 1 || lv->mask[id + sx] != 1 || lv->mask[id - sy] != 1 ||
+                      lv->mask[id + sy] != 1 || lv->mask[id - sz] != 1 || lv->mask[id + sz] != 1;
+            if (bnd != (pass == 0))
+                continue;
+            size_t lk = id / sz, lj = (id % sz) / sy, li = id % sy;
+            lv->in_off[ib++] = ((int64_t)lk * gn[1] + (int64_t)lj) * gn[0] + (int64_t)li;
+        }
+    size_t ir = 0;
+    for (size_t id = 0; id < nt; id++)
+        if (lv->mask[id] > 1) {
+            size_t lk = id / sz, lj = (id % sz) / sy, li = id % sy;
+            lv->ring_off[ir] = ((int64_t)lk * gn[1] + (int64_t)lj) * gn[0] + (int64_t)li;
+            lv->ring_layer[ir++] = (uint8_t)(lv->mask[id] - 1);
+        }
+    lv->nin = nin;
+    lv->nring = nring;
     return 0;
+}
+
+/* Exact wall test: a closed surface whose vertices all lie in the (convex) specimen shrunk by
+ * `gap` lies inside it, because every triangle is the convex hull of its corners. */
+static int inside_walls(int shape, const double dims[3], const local_vox *lv, size_t nv,
+                        const double c[3], double gap)
+{
+    for (size_t i = 0; i < nv; i++) {
+        double x[3] = {c[0] + lv->w[3 * i], c[1] + lv->w[3 * i + 1], c[2] + lv->w[3 * i + 2]};
+        if (wall_distance(shape, dims, x) < gap)
+            return 0;
+    }
+    return 1;
 }
 
 int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nlib,
@@ -328,6 +383,8 @@ int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nl
     double h = sp->voxel;
     if (!(h > 0))
         return uhpc_error_set(UHPC_ERANGE, "voxel size %g must be > 0", h);
+    if (!(sp->gap >= 0))
+        return uhpc_error_set(UHPC_ERANGE, "grain gap %g must be >= 0", sp->gap);
     double blo[3], bhi[3];
     specimen_box(sp->shape, sp->dims, blo, bhi);
     double smin = gr->size[0];
@@ -338,44 +395,44 @@ int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nl
                               "dimension %g mm)",
                               smin * 1e3, mind * 1e3);
     if (smin < 3 * h)
-        uhpc_note("grains down to %.3g mm are resolved by only %.1f voxels of %.3g mm",
-                  smin * 1e3, smin / h, h * 1e3);
-    int clear = sp->shadow + (int)ceil(sp->gap / h);
-    if (clear < 1)
-        clear = 1;
-    /* global occupancy grid: 1 = outside / too close to the wall / taken */
+        uhpc_note("grains down to %.3g mm are resolved by only %.1f voxels of %.3g mm", smin * 1e3,
+                  smin / h, h * 1e3);
+    /* ring layers: the outermost finds the neighbours to test exactly; the inner ones (only with
+     * a gap) must be free of other grains */
+    int layers = 1 + (int)ceil(sp->gap / h - 1e-9);
     int n[3];
     for (int k = 0; k < 3; k++)
         n[k] = (int)ceil((bhi[k] - blo[k]) / h);
     size_t ng = (size_t)n[0] * n[1] * n[2];
-    if ((double)ng > 2e9)
+    if ((double)ng > 1.5e9)
         return uhpc_error_set(UHPC_ETOOBIG,
                               "occupancy grid of %d x %d x %d voxels is too large; use a larger "
                               "voxel size",
                               n[0], n[1], n[2]);
-    uint8_t *occ = malloc(ng);
+    /* label grid: -1 outside the specimen, 0 free, g + 1 interior of grain g */
+    int32_t *lab = malloc(ng * sizeof(int32_t));
     gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
     local_vox lv = {0};
     size_t cap = 1024;
     out->g = malloc(cap * sizeof *out->g);
     out->per_template = calloc(nlib, sizeof(size_t));
     double *sizes = NULL;
+    int32_t *nbrs = NULL;
+    size_t nbr_cap = 0;
+    const size_t scan_budget = 2000000;
     int rc = -1;
-    if (!occ || !r || !out->g || !out->per_template) {
-        uhpc_error_set(UHPC_ENOMEM, "out of memory for the grain occupancy grid (%zu voxels)", ng);
+    if (!lab || !r || !out->g || !out->per_template) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory for the grain label grid (%zu voxels)", ng);
         goto done;
     }
     gsl_rng_set(r, (unsigned long)uhpc_stream_seed(sp->seed, UHPC_STREAM_GRAINS));
-    double wall = (sp->shadow + 0.5) * h + sp->gap;
-    size_t nfree = 0;
     for (int k = 0; k < n[2]; k++)
         for (int j = 0; j < n[1]; j++)
             for (int i = 0; i < n[0]; i++) {
                 double x[3] = {blo[0] + (i + 0.5) * h, blo[1] + (j + 0.5) * h,
                                blo[2] + (k + 0.5) * h};
-                int ok = wall_distance(sp->shape, sp->dims, x) >= wall;
-                occ[((size_t)k * n[1] + j) * n[0] + i] = !ok;
-                nfree += ok;
+                lab[((size_t)k * n[1] + j) * n[0] + i] =
+                    wall_distance(sp->shape, sp->dims, x) >= sp->gap ? 0 : -1;
             }
     /* draw sizes for the target volume, then sort largest first */
     double Vt = sp->fraction * V, sum = 0;
@@ -434,58 +491,114 @@ int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nl
         gg.tmpl = (int)gsl_rng_uniform_int(r, nlib);
         gg.scale = s / lib[gg.tmpl].eq_diameter;
         gg.size = s;
+        const uhpc_mesh *tm = &lib[gg.tmpl];
         int ok = 0;
         double centre[3];
         for (int rot = 0; rot < 3 && !ok; rot++) {
             quat_random(r, gg.q);
             double sub[3] = {gsl_rng_uniform(r) * h, gsl_rng_uniform(r) * h,
                              gsl_rng_uniform(r) * h};
-            if (grain_voxelize(&lib[gg.tmpl], &gg, sub, h, clear, &lv))
+            if (grain_voxelize(tm, &gg, sub, h, layers, n, &lv))
                 goto done;
             /* admissible lattice offsets K: the local grid must lie inside the global grid */
             int kmin[3], kmax[3];
+            size_t span[3], npos = 1;
             for (int k = 0; k < 3; k++) {
                 kmin[k] = -lv.off[k];
                 kmax[k] = n[k] - (lv.off[k] + lv.n[k]);
+                span[k] = kmax[k] >= kmin[k] ? (size_t)(kmax[k] - kmin[k] + 1) : 0;
+                npos *= span[k];
             }
-            if (kmax[0] < kmin[0] || kmax[1] < kmin[1] || kmax[2] < kmin[2])
+            if (npos == 0)
                 continue;
-            const size_t lsx = (size_t)lv.n[0], lsy = (size_t)lv.n[0] * lv.n[1];
-            int per = sp->attempts / 3 + 1;
-            for (int a = 0; a < per && !ok; a++) {
-                int K[3];
-                for (int k = 0; k < 3; k++)
-                    K[k] = kmin[k] + (int)gsl_rng_uniform_int(r, (unsigned long)(kmax[k] - kmin[k] + 1));
+            /* random positions first; for the last rotation also a systematic scan of every
+             * lattice position (from a random start, up to a budget), so that a hole that
+             * exists is found even late in the filling */
+            size_t per = (size_t)(sp->attempts / 3 + 1);
+            size_t nscan = rot == 2 ? (npos < scan_budget ? npos : scan_budget) : 0;
+            size_t p0 = (size_t)(gsl_rng_uniform(r) * (double)npos) % npos;
+            for (size_t a = 0; a < per + nscan && !ok; a++) {
+                size_t K[3];
+                if (a < per) {
+                    for (int k = 0; k < 3; k++)
+                        K[k] = (size_t)gsl_rng_uniform_int(r, (unsigned long)span[k]);
+                } else {
+                    size_t pp = (p0 + a - per) % npos;
+                    K[0] = pp % span[0];
+                    K[1] = (pp / span[0]) % span[1];
+                    K[2] = pp / (span[0] * span[1]);
+                }
                 out->tries++;
-                size_t base = ((size_t)(K[2] + lv.off[2]) * n[1] + (K[1] + lv.off[1])) * n[0] +
-                              (K[0] + lv.off[0]);
+                int64_t base = ((int64_t)(K[2] + kmin[2] + lv.off[2]) * n[1] +
+                                (int64_t)(K[1] + kmin[1] + lv.off[1])) *
+                                   n[0] +
+                               (int64_t)(K[0] + kmin[0] + lv.off[0]);
                 int hit = 0;
-                for (size_t c = 0; c < lv.ncells && !hit; c++) {
-                    size_t id = (size_t)lv.cells[c];
-                    size_t lk = id / lsy, lj = (id % lsy) / lsx, li = id % lsx;
-                    hit = occ[base + (lk * n[1] + lj) * n[0] + li];
+                for (size_t cc = 0; cc < lv.nin && !hit; cc++)
+                    hit = lab[base + lv.in_off[cc]] != 0;
+                if (hit)
+                    continue;
+                /* inner ring layers keep the clearance; the outer one lists the neighbours */
+                size_t nn = 0;
+                for (size_t cc = 0; cc < lv.nring && !hit; cc++) {
+                    int32_t q = lab[base + lv.ring_off[cc]];
+                    if (q <= 0)
+                        continue;
+                    if (lv.ring_layer[cc] < layers) {
+                        hit = 1;
+                        break;
+                    }
+                    int dup = 0;
+                    for (size_t u = 0; u < nn && !dup; u++)
+                        dup = nbrs[u] == q - 1;
+                    if (dup)
+                        continue;
+                    if (nn == nbr_cap) {
+                        nbr_cap = nbr_cap ? 2 * nbr_cap : 64;
+                        int32_t *nb2 = realloc(nbrs, nbr_cap * sizeof *nbrs);
+                        if (!nb2) {
+                            uhpc_error_set(UHPC_ENOMEM, "out of memory placing grains");
+                            goto done;
+                        }
+                        nbrs = nb2;
+                    }
+                    nbrs[nn++] = q - 1;
                 }
                 if (hit)
                     continue;
-                ok = 1;
-                for (size_t lk = 0; lk < (size_t)lv.n[2]; lk++)
-                    for (size_t lj = 0; lj < (size_t)lv.n[1]; lj++)
-                        for (size_t li = 0; li < (size_t)lv.n[0]; li++)
-                            if (lv.mask[lk * lsy + lj * lsx + li])
-                                occ[base + (lk * n[1] + lj) * n[0] + li] = 1;
+                double c[3];
                 for (int k = 0; k < 3; k++)
-                    centre[k] = blo[k] + K[k] * h + sub[k];
+                    c[k] = blo[k] + ((double)K[k] + kmin[k]) * h + sub[k];
+                if (!inside_walls(sp->shape, sp->dims, &lv, tm->nv, c, sp->gap))
+                    continue;
+                /* exact test against the grains the voxel ring touches (CGAL) */
+                uhpc_grain cand = gg;
+                uhpc_grain_transform(&cand, tm, c);
+                for (size_t u = 0; u < nn && !hit; u++) {
+                    const uhpc_grain *o = &out->g[nbrs[u]];
+                    int x = 0;
+                    if (uhpc_mesh_do_intersect(tm, cand.T, &lib[o->tmpl], o->T, &x))
+                        goto done;
+                    hit = x;
+                    out->exact_tests++;
+                }
+                if (hit) {
+                    out->exact_rejected++;
+                    continue;
+                }
+                ok = 1;
+                for (size_t cc = 0; cc < lv.nin; cc++)
+                    lab[base + lv.in_off[cc]] = (int32_t)out->n + 1;
+                memcpy(centre, c, sizeof c);
             }
         }
         if (!ok) {
             out->failed++;
             fails_in_row++;
-            if (next >= ns && fails_in_row >= sp->max_failures)
-                break;
             continue;
         }
         fails_in_row = 0;
-        uhpc_grain_transform(&gg, &lib[gg.tmpl], centre);
+        uhpc_grain_transform(&gg, tm, centre);
         if (out->n == cap) {
             cap *= 2;
             uhpc_grain *g2 = realloc(out->g, cap * sizeof *out->g);
@@ -494,6 +607,10 @@ int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nl
                 goto done;
             }
             out->g = g2;
+        }
+        if (out->n >= INT32_MAX - 1) {
+            uhpc_error_set(UHPC_ETOOBIG, "more than 2^31 grains");
+            goto done;
         }
         out->g[out->n++] = gg;
         out->per_template[gg.tmpl]++;
@@ -506,18 +623,17 @@ int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nl
     if (placed < Vt - tol) {
         uhpc_error_set(UHPC_ERANGE,
                        "aggregate placement reached a volume fraction of only %.4f of the "
-                       "requested %.4f (%zu grains placed, %zu found no free place after %d "
-                       "positions each); lower --aggregate-fraction, use a finer grading or a "
-                       "larger specimen",
-                       out->reached, sp->fraction, out->n, out->failed, sp->attempts);
+                       "requested %.4f (%zu grains placed, %zu found no free place); lower "
+                       "--aggregate-fraction, use a finer grading or a larger specimen",
+                       out->reached, sp->fraction, out->n, out->failed);
         goto done;
     }
     rc = 0;
 done:
     free(sizes);
-    free(occ);
-    free(lv.mask);
-    free(lv.cells);
+    free(nbrs);
+    free(lab);
+    local_free(&lv);
     if (r)
         gsl_rng_free(r);
     if (rc) {

@@ -118,7 +118,8 @@ int uhpc_mesh_library_load(const char *const *paths, size_t npaths, const uhpc_m
                                paths[p]);
                 goto done;
             }
-            /* readdir order is file-system dependent: sort so the same seed picks the same grains */
+            /* readdir order is file-system dependent: sort so the same seed picks the same grains
+             */
             qsort(files + first, nf - first, sizeof *files, cmp_str);
         } else {
             if (nf == cap) {
@@ -174,6 +175,39 @@ void uhpc_affine_apply(const double T[12], const double x[3], double y[3])
 {
     for (int r = 0; r < 3; r++)
         y[r] = T[3 * r] * x[0] + T[3 * r + 1] * x[1] + T[3 * r + 2] * x[2] + T[9 + r];
+}
+
+int uhpc_affine_invert(const double T[12], double Ti[12])
+{
+    const double *a = T;
+    double det = a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) +
+                 a[2] * (a[3] * a[7] - a[4] * a[6]);
+    if (det == 0 || !isfinite(det))
+        return -1;
+    double id = 1.0 / det;
+    Ti[0] = (a[4] * a[8] - a[5] * a[7]) * id;
+    Ti[1] = (a[2] * a[7] - a[1] * a[8]) * id;
+    Ti[2] = (a[1] * a[5] - a[2] * a[4]) * id;
+    Ti[3] = (a[5] * a[6] - a[3] * a[8]) * id;
+    Ti[4] = (a[0] * a[8] - a[2] * a[6]) * id;
+    Ti[5] = (a[2] * a[3] - a[0] * a[5]) * id;
+    Ti[6] = (a[3] * a[7] - a[4] * a[6]) * id;
+    Ti[7] = (a[1] * a[6] - a[0] * a[7]) * id;
+    Ti[8] = (a[0] * a[4] - a[1] * a[3]) * id;
+    for (int r = 0; r < 3; r++)
+        Ti[9 + r] = -(Ti[3 * r] * T[9] + Ti[3 * r + 1] * T[10] + Ti[3 * r + 2] * T[11]);
+    return 0;
+}
+
+void uhpc_affine_compose(const double A[12], const double B[12], double AB[12])
+{
+    double R[12];
+    for (int r = 0; r < 3; r++) {
+        for (int c = 0; c < 3; c++)
+            R[3 * r + c] = A[3 * r] * B[c] + A[3 * r + 1] * B[3 + c] + A[3 * r + 2] * B[6 + c];
+        R[9 + r] = A[3 * r] * B[9] + A[3 * r + 1] * B[10] + A[3 * r + 2] * B[11] + A[9 + r];
+    }
+    memcpy(AB, R, sizeof R);
 }
 
 uint64_t uhpc_splitmix64(uint64_t *state)
@@ -248,8 +282,8 @@ int uhpc_mesh_voxelize(const uhpc_mesh *m, const double T[12], const uhpc_voxel_
     if (count)
         *count = 0;
     if (!(g->h > 0) || g->n[0] <= 0 || g->n[1] <= 0 || g->n[2] <= 0)
-        return uhpc_error_set(UHPC_EINVAL, "voxel grid %d x %d x %d with edge %g is empty",
-                              g->n[0], g->n[1], g->n[2], g->h);
+        return uhpc_error_set(UHPC_EINVAL, "voxel grid %d x %d x %d with edge %g is empty", g->n[0],
+                              g->n[1], g->n[2], g->h);
     double *w = malloc(3 * m->nv * sizeof(double));
     size_t cap = 4 * m->nf + 16, nc = 0;
     crossing *cr = malloc(cap * sizeof *cr);
@@ -308,8 +342,7 @@ int uhpc_mesh_voxelize(const uhpc_mesh *m, const double T[12], const uhpc_voxel_
                     if (!ncr) {
                         free(w);
                         free(cr);
-                        return uhpc_error_set(UHPC_ENOMEM, "out of memory voxelizing %s",
-                                              m->path);
+                        return uhpc_error_set(UHPC_ENOMEM, "out of memory voxelizing %s", m->path);
                     }
                     cr = ncr;
                 }

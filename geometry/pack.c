@@ -14,16 +14,15 @@ void uhpc_pack_defaults(uhpc_pack_spec *sp)
     sp->dims[0] = 8e-3;
     sp->dims[1] = 16e-3;
     sp->fraction = 0.3658; /* Table 1: quartz sand 36.58 vol-% */
-    uhpc_grading_parse("sieve:2,5", &sp->grading);
+    uhpc_grading_parse("sieve:1,2.5", &sp->grading);
     sp->diameter = 0.48e-3; /* Table 4 */
     sp->spread = 0;
     sp->density = 0.60;
     sp->max_overlap = 1e-3;
     sp->max_iter = 20000;
-    sp->bond_gap = 0.30e-3;
-    sp->bond_ratio = 1.0; /* Table 4: bond diameter = particle diameter */
+    sp->bond_gap = 0.355e-3; /* ~22 bonds per particle, as Table 4's counts imply */
+    sp->bond_ratio = 1.0;    /* Table 4: bond diameter = particle diameter */
     sp->voxel = 0;
-    sp->grain_shadow = 1;
     sp->grain_gap = 0;
     sp->attempts = 3000;
     sp->clinker.mode = UHPC_CLINKER_NONE;
@@ -38,25 +37,25 @@ int uhpc_pack_preset(uhpc_pack_spec *sp, const char *name)
          * 554,082 ITZ and 1,031,387 aggregate bonds. Geometry, grading and bond distance are our
          * choice (the paper does not give them): docs/model-geometry.md explains the fit. */
         sp->shape = UHPC_SPECIMEN_CYLINDER;
-        sp->dims[0] = 27e-3;
-        sp->dims[1] = 54e-3;
+        sp->dims[0] = 27.2e-3;
+        sp->dims[1] = 54.4e-3;
         sp->nparticles = 326812;
-        sp->fraction = 0.3658;
-        uhpc_grading_parse("sieve:2,5", &sp->grading);
+        sp->fraction = 0.3554;
+        uhpc_grading_parse("sieve:2.5,9", &sp->grading);
         sp->diameter = 0.48e-3;
-        sp->bond_gap = 0.30e-3;
+        sp->bond_gap = 0.355e-3;
         sp->bond_ratio = 1.0;
     } else if (!strcmp(name, "small")) {
         /* a few thousand particles in seconds, for examples and smoke tests */
         sp->shape = UHPC_SPECIMEN_CYLINDER;
-        sp->dims[0] = 6e-3;
-        sp->dims[1] = 10e-3;
+        sp->dims[0] = 8e-3;
+        sp->dims[1] = 12e-3;
         sp->nparticles = 0;
         sp->density = 0.60;
         sp->fraction = 0.3658;
-        uhpc_grading_parse("sieve:1.5,3", &sp->grading);
+        uhpc_grading_parse("sieve:1,2.5", &sp->grading);
         sp->diameter = 0.48e-3;
-        sp->bond_gap = 0.30e-3;
+        sp->bond_gap = 0.355e-3;
         sp->bond_ratio = 1.0;
     } else
         return uhpc_error_set(UHPC_EINVAL, "preset \"%s\": expected paper or small", name);
@@ -86,7 +85,6 @@ int uhpc_pack_build(const uhpc_pack_spec *sp, const uhpc_mesh *lib, size_t nlib,
                           .fraction = sp->fraction,
                           .grading = sp->grading,
                           .voxel = sp->voxel > 0 ? sp->voxel : 0.25 * sp->diameter,
-                          .shadow = sp->grain_shadow > 0 ? sp->grain_shadow : 1,
                           .gap = sp->grain_gap,
                           .attempts = sp->attempts > 0 ? sp->attempts : 3000,
                           .max_failures = 200,
@@ -245,13 +243,16 @@ char *uhpc_pack_report_json(const uhpc_pack_spec *sp, const uhpc_pack_report *r,
     json_object_set_new(a, "grains_drawn", json_integer((json_int_t)r->grains.drawn));
     json_object_set_new(a, "grains_without_place", json_integer((json_int_t)r->grains.failed));
     json_object_set_new(a, "positions_tried", json_integer((json_int_t)r->grains.tries));
+    json_object_set_new(a, "exact_mesh_tests", json_integer((json_int_t)r->grains.exact_tests));
+    json_object_set_new(a, "exact_mesh_rejections",
+                        json_integer((json_int_t)r->grains.exact_rejected));
     json_object_set_new(a, "voxel_mm",
                         json_real((sp->voxel > 0 ? sp->voxel : 0.25 * sp->diameter) * 1e3));
     json_object_set_new(a, "particles_in_two_grains", json_integer((json_int_t)r->ambiguous));
     json_t *gr = json_array();
     for (int i = 0; i < sp->grading.n; i++)
-        json_array_append_new(gr, json_pack("[f,f]", sp->grading.size[i] * 1e3,
-                                            sp->grading.passing[i]));
+        json_array_append_new(
+            gr, json_pack("[f,f]", sp->grading.size[i] * 1e3, sp->grading.passing[i]));
     json_object_set_new(a, "grading_mm_passing", gr);
     double smin = INFINITY, smax = 0;
     for (size_t i = 0; i < r->grains.n; i++) {
@@ -264,10 +265,9 @@ char *uhpc_pack_report_json(const uhpc_pack_spec *sp, const uhpc_pack_report *r,
     for (size_t i = 0; i < nlib; i++) {
         json_t *m = json_object();
         json_object_set_new(m, "file", json_string(lib[i].path));
-        json_object_set_new(m, "placed",
-                            json_integer(r->grains.per_template
-                                             ? (json_int_t)r->grains.per_template[i]
-                                             : 0));
+        json_object_set_new(
+            m, "placed",
+            json_integer(r->grains.per_template ? (json_int_t)r->grains.per_template[i] : 0));
         json_object_set_new(m, "volume_mm3", json_real(lib[i].volume * 1e9));
         json_object_set_new(m, "eq_diameter_mm", json_real(lib[i].eq_diameter * 1e3));
         json_object_set_new(m, "faces", json_integer((json_int_t)lib[i].nf));
@@ -289,10 +289,9 @@ char *uhpc_pack_report_json(const uhpc_pack_spec *sp, const uhpc_pack_report *r,
         json_object_set_new(cl, "value", json_real(sp->clinker.value));
     if (sp->clinker.mode == UHPC_CLINKER_IMAGE) {
         json_object_set_new(cl, "image", json_string(sp->clinker.image));
-        json_object_set_new(cl, "mapping",
-                            json_string(sp->clinker.image_mode == UHPC_CLINKER_PATCHES
-                                            ? "patches"
-                                            : "extrude"));
+        json_object_set_new(
+            cl, "mapping",
+            json_string(sp->clinker.image_mode == UHPC_CLINKER_PATCHES ? "patches" : "extrude"));
         if (sp->clinker.image_mode == UHPC_CLINKER_PATCHES)
             json_object_set_new(cl, "patch_mm", json_real(sp->clinker.patch * 1e3));
     }
@@ -312,9 +311,9 @@ char *uhpc_pack_report_json(const uhpc_pack_spec *sp, const uhpc_pack_report *r,
             }
         double mean = nn ? sum / nn : 0;
         json_object_set_new(cl, "binder_mean", json_real(mean));
-        json_object_set_new(cl, "binder_sd",
-                            json_real(nn > 1 ? sqrt(fmax(0, (sq - nn * mean * mean) / (nn - 1)))
-                                             : 0));
+        json_object_set_new(
+            cl, "binder_sd",
+            json_real(nn > 1 ? sqrt(fmax(0, (sq - nn * mean * mean) / (nn - 1))) : 0));
     }
     json_object_set_new(o, "clinker", cl);
 

@@ -22,22 +22,24 @@
 
 typedef struct {
     int shape;
-    double R;          /* cylinder radius */
-    double hx, hy, H;  /* prism half-widths, height */
+    double R;         /* cylinder radius */
+    double hx, hy, H; /* prism half-widths, height */
 } container;
 
 typedef struct {
     size_t n;
-    double *x, *r;
-    double cw[3];     /* cell edge per axis (>= largest cut-off) */
+    double *x, *r, *v; /* [3n], [n], [3n]: kept in cell order, re-sorted at every list build */
+    double cw[3];      /* cell edge per axis (>= largest cut-off) */
     double lo[3];
     int nc[3];
-    size_t *cstart, *cidx, *cell;
-    size_t *nstart;   /* [n+1] Verlet list offsets */
-    int32_t *nbr;
-    size_t ncap;
+    size_t *cstart, *cell, *perm;
+    double *scratch; /* [4n] */
+    int32_t *nbr;    /* [n * maxn] neighbours of particle i from i * maxn */
+    int32_t *nn;     /* [n] neighbour counts */
+    int maxn;
     double skin;
     double *xref;
+    double *xr; /* [4n] x, y, z, r together: one cache line per neighbour */
 } vlist;
 
 static double cdist(const container *c, const double *x, double r, double *f)
@@ -97,6 +99,16 @@ static size_t cell_of(const vlist *L, const double *x)
     return ((size_t)q[2] * L->nc[1] + q[1]) * L->nc[0] + q[0];
 }
 
+/* permute a[n * w] into cell order (perm[new] = old) through the scratch buffer */
+static void permute(double *a, int w, const size_t *perm, size_t n, double *tmp)
+{
+    for (size_t t = 0; t < n; t++)
+        memcpy(tmp + (size_t)w * t, a + (size_t)w * perm[t], (size_t)w * sizeof(double));
+    memcpy(a, tmp, (size_t)w * n * sizeof(double));
+}
+
+/* Sort particles by cell (counting sort: stable, so deterministic) and rebuild the Verlet lists:
+ * all pairs closer than ri + rj + skin. */
 static int vlist_build(vlist *L)
 {
     size_t n = L->n, ncell = (size_t)L->nc[0] * L->nc[1] * L->nc[2];
@@ -107,22 +119,31 @@ static int vlist_build(vlist *L)
     }
     for (size_t c = 0; c < ncell; c++)
         L->cstart[c + 1] += L->cstart[c];
-    /* counting sort keeps particle order within a cell, so the lists are deterministic */
     size_t *fill = malloc(ncell * sizeof(size_t));
     if (!fill)
         return uhpc_error_set(UHPC_ENOMEM, "out of memory building the neighbour list");
     memcpy(fill, L->cstart, ncell * sizeof(size_t));
     for (size_t i = 0; i < n; i++)
-        L->cidx[fill[L->cell[i]]++] = i;
+        L->perm[fill[L->cell[i]]++] = i;
     free(fill);
-    for (int pass = 0; pass < 2; pass++) {
-#pragma omp parallel for schedule(static)
+    permute(L->x, 3, L->perm, n, L->scratch);
+    permute(L->r, 1, L->perm, n, L->scratch);
+    permute(L->v, 3, L->perm, n, L->scratch);
+    for (size_t i = 0; i < n; i++) {
+        memcpy(L->xr + 4 * i, L->x + 3 * i, 3 * sizeof(double));
+        L->xr[4 * i + 3] = L->r[i];
+    }
+    for (;;) {
+        int over = 0;
+        const int maxn = L->maxn;
+#pragma omp parallel for schedule(dynamic, 1024) reduction(| : over)
         for (size_t i = 0; i < n; i++) {
-            const double *xi = L->x + 3 * i;
-            size_t c = L->cell[i];
+            const double *xi = L->xr + 4 * i;
+            size_t c = cell_of(L, xi);
             int q[3] = {(int)(c % L->nc[0]), (int)((c / L->nc[0]) % L->nc[1]),
                         (int)(c / ((size_t)L->nc[0] * L->nc[1]))};
-            size_t cnt = 0, o = pass ? L->nstart[i] : 0;
+            int cnt = 0;
+            int32_t *out = L->nbr + i * (size_t)maxn;
             for (int dz = -1; dz <= 1; dz++) {
                 int z = q[2] + dz;
                 if (z < 0 || z >= L->nc[2])
@@ -131,108 +152,132 @@ static int vlist_build(vlist *L)
                     int y = q[1] + dy;
                     if (y < 0 || y >= L->nc[1])
                         continue;
-                    for (int dx = -1; dx <= 1; dx++) {
-                        int xx = q[0] + dx;
-                        if (xx < 0 || xx >= L->nc[0])
+                    int x0 = q[0] > 0 ? q[0] - 1 : 0, x1 = q[0] + 1 < L->nc[0] ? q[0] + 1 : q[0];
+                    size_t row = ((size_t)z * L->nc[1] + y) * L->nc[0];
+                    /* cells x0..x1 of a row are contiguous in the sorted order */
+                    for (size_t j = L->cstart[row + x0]; j < L->cstart[row + x1 + 1]; j++) {
+                        if (j == i)
                             continue;
-                        size_t cc = ((size_t)z * L->nc[1] + y) * L->nc[0] + xx;
-                        for (size_t t = L->cstart[cc]; t < L->cstart[cc + 1]; t++) {
-                            size_t j = L->cidx[t];
-                            if (j == i)
-                                continue;
-                            const double *xj = L->x + 3 * j;
-                            double ddx = xi[0] - xj[0], ddy = xi[1] - xj[1], ddz = xi[2] - xj[2];
-                            double cut = L->r[i] + L->r[j] + L->skin;
-                            if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) {
-                                if (pass)
-                                    L->nbr[o + cnt] = (int32_t)j;
-                                cnt++;
-                            }
+                        const double *xj = L->xr + 4 * j;
+                        double ddx = xi[0] - xj[0], ddy = xi[1] - xj[1], ddz = xi[2] - xj[2];
+                        double cut = xi[3] + xj[3] + L->skin;
+                        if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) {
+                            if (cnt < maxn)
+                                out[cnt] = (int32_t)j;
+                            cnt++;
                         }
                     }
                 }
             }
-            if (!pass)
-                L->nstart[i + 1] = cnt;
+            if (cnt > maxn)
+                over = 1;
+            L->nn[i] = cnt > maxn ? maxn : cnt;
         }
-        if (!pass) {
-            L->nstart[0] = 0;
-            for (size_t i = 0; i < n; i++)
-                L->nstart[i + 1] += L->nstart[i];
-            size_t need = L->nstart[n];
-            if (need > L->ncap) {
-                free(L->nbr);
-                L->ncap = need + need / 4 + 16;
-                L->nbr = malloc(L->ncap * sizeof(int32_t));
-                if (!L->nbr) {
-                    L->ncap = 0;
-                    return uhpc_error_set(UHPC_ENOMEM,
-                                          "out of memory for %zu neighbour entries", need);
-                }
-            }
-        }
+        if (!over)
+            break;
+        /* a particle had more neighbours than the stride: widen it and redo */
+        free(L->nbr);
+        L->maxn *= 2;
+        L->nbr = malloc(n * (size_t)L->maxn * sizeof(int32_t));
+        if (!L->nbr)
+            return uhpc_error_set(UHPC_ENOMEM, "out of memory for %zu x %d neighbour entries", n,
+                                  L->maxn);
     }
     memcpy(L->xref, L->x, 3 * n * sizeof(double));
     return 0;
 }
 
-/* Forces into f; per-block maximum and sum of overlaps into bmax/bsum (particle pairs counted
- * once per particle, walls once). */
-static void forces(const vlist *L, const container *c, double *f, double *bmax, double *bsum,
+/* Forces into f, fused with the per-block reductions FIRE needs: largest overlap, F.F, v.v and
+ * v.F (block partial sums are added in block order, so the totals do not depend on threads). */
+typedef struct {
+    double mx, ff, vv, vf;
+    int moved;
+} blk;
+
+static void forces(const vlist *L, const container *c, const double *v, double *f, blk *bk,
                    size_t nblk)
 {
-#pragma omp parallel for schedule(static)
+    const double *xr = L->xr;
+#pragma omp parallel for schedule(dynamic, 1)
     for (size_t b = 0; b < nblk; b++) {
         size_t i0 = b * BLOCK, i1 = i0 + BLOCK < L->n ? i0 + BLOCK : L->n;
-        double mx = 0, sm = 0;
+        double mx = 0, ff = 0, vv = 0, vf = 0;
         for (size_t i = i0; i < i1; i++) {
-            const double *xi = L->x + 3 * i;
-            double fi[3] = {0, 0, 0}, ri = L->r[i];
-            for (size_t t = L->nstart[i]; t < L->nstart[i + 1]; t++) {
-                size_t j = (size_t)L->nbr[t];
-                const double *xj = L->x + 3 * j;
+            const double *xi = xr + 4 * i;
+            double fi[3] = {0, 0, 0}, ri = xi[3];
+            const int32_t *nb = L->nbr + i * (size_t)L->maxn;
+            for (int t = 0; t < L->nn[i]; t++) {
+                const double *xj = xr + 4 * (size_t)nb[t];
                 double dx = xi[0] - xj[0], dy = xi[1] - xj[1], dz = xi[2] - xj[2];
-                double s = ri + L->r[j];
+                double sr = ri + xj[3];
                 double d2 = dx * dx + dy * dy + dz * dz;
-                if (d2 >= s * s)
+                if (d2 >= sr * sr)
                     continue;
-                double d = sqrt(d2), ov = s - d;
+                double d = sqrt(d2), ov = sr - d;
                 if (d > 0) {
                     double k = ov / d;
                     fi[0] += k * dx;
                     fi[1] += k * dy;
                     fi[2] += k * dz;
                 }
-                mx = fmax(mx, ov);
-                sm += 0.5 * ov;
+                mx = ov > mx ? ov : mx;
             }
             double w = cdist(c, xi, ri, fi);
-            mx = fmax(mx, w);
-            sm += w;
-            f[3 * i] = fi[0];
-            f[3 * i + 1] = fi[1];
-            f[3 * i + 2] = fi[2];
+            mx = w > mx ? w : mx;
+            const double *vi = v + 3 * i;
+            for (int k = 0; k < 3; k++) {
+                f[3 * i + k] = fi[k];
+                ff += fi[k] * fi[k];
+                vv += vi[k] * vi[k];
+                vf += vi[k] * fi[k];
+            }
         }
-        bmax[b] = mx;
-        bsum[b] = sm;
+        bk[b].mx = mx;
+        bk[b].ff = ff;
+        bk[b].vv = vv;
+        bk[b].vf = vf;
     }
 }
 
-/* Deterministic dot products: per-block partial sums, added in block order. */
-static double bdot(const double *a, const double *b, size_t n3, double *part, size_t nblk)
+/* FIRE 2.0 step for all particles (optionally after the half-step back-off), velocity mixing,
+ * displacement cap, and the Verlet-list displacement check, in one pass. */
+static void fire_update(vlist *L, const double *f, int reset, double dt, double alpha, double mix,
+                        double cap, blk *bk, size_t nblk)
 {
-#pragma omp parallel for schedule(static)
-    for (size_t k = 0; k < nblk; k++) {
-        size_t i0 = k * 3 * BLOCK, i1 = i0 + 3 * BLOCK < n3 ? i0 + 3 * BLOCK : n3;
-        double s = 0;
-        for (size_t i = i0; i < i1; i++)
-            s += a[i] * b[i];
-        part[k] = s;
+    double *x = L->x, *xr = L->xr, *v = L->v;
+    const double half2 = 0.25 * L->skin * L->skin;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (size_t b = 0; b < nblk; b++) {
+        size_t i0 = b * BLOCK, i1 = i0 + BLOCK < L->n ? i0 + BLOCK : L->n;
+        int moved = 0;
+        for (size_t i = i0; i < i1; i++) {
+            double *vi = v + 3 * i, *xi = x + 3 * i;
+            const double *fi = f + 3 * i;
+            double s2 = 0;
+            for (int k = 0; k < 3; k++) {
+                if (reset) {
+                    xi[k] -= 0.5 * dt * vi[k];
+                    vi[k] = 0;
+                }
+                vi[k] = (1 - alpha) * (vi[k] + dt * fi[k]) + mix * fi[k];
+                s2 += vi[k] * vi[k];
+            }
+            if (s2 > cap * cap) {
+                double sc = cap / sqrt(s2);
+                for (int k = 0; k < 3; k++)
+                    vi[k] *= sc;
+            }
+            double m2 = 0;
+            for (int k = 0; k < 3; k++) {
+                xi[k] += dt * vi[k];
+                xr[4 * i + k] = xi[k];
+                double e = xi[k] - L->xref[3 * i + k];
+                m2 += e * e;
+            }
+            moved |= m2 > half2;
+        }
+        bk[b].moved = moved;
     }
-    double s = 0;
-    for (size_t k = 0; k < nblk; k++)
-        s += part[k];
-    return s;
 }
 
 void uhpc_sphere_pack_free(uhpc_sphere_pack *p)
@@ -246,11 +291,13 @@ void uhpc_sphere_pack_free(uhpc_sphere_pack *p)
 static void vlist_free(vlist *L)
 {
     free(L->cstart);
-    free(L->cidx);
     free(L->cell);
-    free(L->nstart);
+    free(L->perm);
+    free(L->scratch);
     free(L->nbr);
+    free(L->nn);
     free(L->xref);
+    free(L->xr);
 }
 
 int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
@@ -273,7 +320,7 @@ int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
     }
     double dmax = d * (1 + s), dmin = d * (1 - s);
     double mind = sp->shape == UHPC_SPECIMEN_CYLINDER ? fmin(2 * c.R, c.H)
-                                                       : fmin(2 * c.hx, fmin(2 * c.hy, c.H));
+                                                      : fmin(2 * c.hx, fmin(2 * c.hy, c.H));
     if (mind < 2 * dmax)
         return uhpc_error_set(UHPC_ERANGE,
                               "specimen (smallest dimension %g mm) must be at least two particle "
@@ -301,10 +348,10 @@ int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
     double *x = malloc(3 * n * sizeof(double)), *r = malloc(n * sizeof(double));
     double *v = calloc(3 * n, sizeof(double)), *f = malloc(3 * n * sizeof(double));
     size_t nblk = (n + BLOCK - 1) / BLOCK;
-    double *bmax = malloc(nblk * sizeof(double)), *bsum = malloc(nblk * sizeof(double));
+    blk *bk = malloc(nblk * sizeof *bk);
     vlist L = {0};
     int rc = -1;
-    if (!rng || !x || !r || !v || !f || !bmax || !bsum) {
+    if (!rng || !x || !r || !v || !f || !bk) {
         uhpc_error_set(UHPC_ENOMEM, "out of memory packing %zu particles", n);
         goto done;
     }
@@ -326,6 +373,7 @@ int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
     L.n = n;
     L.x = x;
     L.r = r;
+    L.v = v;
     L.skin = 0.15 * d;
     double cut = dmax + L.skin;
     double lo[3] = {-(c.shape == UHPC_SPECIMEN_CYLINDER ? c.R : c.hx),
@@ -340,35 +388,18 @@ int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
         L.cw[k] = (hi[k] - lo[k]) / L.nc[k];
     }
     size_t ncell = (size_t)L.nc[0] * L.nc[1] * L.nc[2];
+    L.maxn = 32;
     L.cstart = malloc((ncell + 1) * sizeof(size_t));
-    L.cidx = malloc(n * sizeof(size_t));
     L.cell = malloc(n * sizeof(size_t));
-    L.nstart = malloc((n + 1) * sizeof(size_t));
+    L.perm = malloc(n * sizeof(size_t));
+    L.scratch = malloc(4 * n * sizeof(double));
+    L.nbr = malloc(n * (size_t)L.maxn * sizeof(int32_t));
+    L.nn = malloc(n * sizeof(int32_t));
     L.xref = malloc(3 * n * sizeof(double));
-    if (!L.cstart || !L.cidx || !L.cell || !L.nstart || !L.xref) {
-        uhpc_error_set(UHPC_ENOMEM, "out of memory for the cell grid");
+    L.xr = malloc(4 * n * sizeof(double));
+    if (!L.cstart || !L.cell || !L.perm || !L.scratch || !L.nbr || !L.nn || !L.xref || !L.xr) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory for the neighbour lists of %zu particles", n);
         goto done;
-    }
-    /* spatial order (cell by cell) keeps neighbours close in memory */
-    if (vlist_build(&L))
-        goto done;
-    {
-        double *x2 = malloc(3 * n * sizeof(double)), *r2 = malloc(n * sizeof(double));
-        if (!x2 || !r2) {
-            free(x2);
-            free(r2);
-            uhpc_error_set(UHPC_ENOMEM, "out of memory sorting particles");
-            goto done;
-        }
-        for (size_t t = 0; t < n; t++) {
-            size_t i = L.cidx[t];
-            memcpy(x2 + 3 * t, x + 3 * i, 3 * sizeof(double));
-            r2[t] = r[i];
-        }
-        free(x);
-        free(r);
-        x = L.x = x2;
-        r = L.r = r2;
     }
     if (vlist_build(&L))
         goto done;
@@ -378,15 +409,23 @@ int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
     const int ndelay = 5;
     double dt = dt0, alpha = a0, tol = sp->max_overlap * d;
     int trace = getenv("UHPC_PACK_TRACE") != NULL;
+    double tforce = 0, tbuild = 0;
     int npos = 0, it = 0, maxit = sp->max_iter > 0 ? sp->max_iter : 20000;
-    double mx = INFINITY, half2 = 0.25 * L.skin * L.skin;
+    double mx = INFINITY;
     uhpc_progress pr;
     uhpc_progress_start(&pr, "packing", maxit, uhpc_quiet);
     for (it = 0; it < maxit; it++) {
-        forces(&L, &c, f, bmax, bsum, nblk);
+        double tf0 = uhpc_now();
+        forces(&L, &c, L.v, f, bk, nblk);
+        tforce += uhpc_now() - tf0;
+        double ff = 0, vv = 0, P = 0;
         mx = 0;
-        for (size_t b = 0; b < nblk; b++)
-            mx = fmax(mx, bmax[b]);
+        for (size_t b = 0; b < nblk; b++) {
+            mx = fmax(mx, bk[b].mx);
+            ff += bk[b].ff;
+            vv += bk[b].vv;
+            P += bk[b].vf;
+        }
         if (mx < tol)
             break;
         if (trace && it % 25 == 0)
@@ -396,7 +435,7 @@ int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
             uhpc_error_set(UHPC_EINTERRUPTED, "packing interrupted");
             goto done;
         }
-        double P = bdot(f, v, 3 * n, bsum, nblk);
+        int reset = 0;
         if (P > 0) {
             if (++npos > ndelay) {
                 dt = fmin(dt * finc, dtmax);
@@ -406,54 +445,30 @@ int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
             npos = 0;
             dt = fmax(dt * fdec, dtmin);
             alpha = a0;
-#pragma omp parallel for schedule(static)
-            for (size_t k = 0; k < 3 * n; k++) {
-                x[k] -= 0.5 * dt * v[k];
-                v[k] = 0;
-            }
+            reset = 1;
         }
-#pragma omp parallel for schedule(static)
-        for (size_t k = 0; k < 3 * n; k++)
-            v[k] += dt * f[k];
-        double vn = sqrt(bdot(v, v, 3 * n, bsum, nblk)), fn = sqrt(bdot(f, f, 3 * n, bsum, nblk));
-        double mix = fn > 0 ? alpha * vn / fn : 0;
+        /* |v + dt F|^2 of the semi-implicit Euler velocity, for the FIRE mixing term */
+        double v2 = reset ? dt * dt * ff : vv + 2 * dt * P + dt * dt * ff;
+        double mix = ff > 0 ? alpha * sqrt(fmax(v2, 0) / ff) : 0;
         /* a step never moves a particle by more than a quarter skin: keeps the list valid */
-        double cap = 0.25 * L.skin / dt;
-#pragma omp parallel for schedule(static)
-        for (size_t i = 0; i < n; i++) {
-            double *vi = v + 3 * i;
-            const double *fi = f + 3 * i;
-            double sp2 = 0;
-            for (int k = 0; k < 3; k++) {
-                vi[k] = (1 - alpha) * vi[k] + mix * fi[k];
-                sp2 += vi[k] * vi[k];
-            }
-            if (sp2 > cap * cap) {
-                double sc = cap / sqrt(sp2);
-                for (int k = 0; k < 3; k++)
-                    vi[k] *= sc;
-            }
-            for (int k = 0; k < 3; k++)
-                x[3 * i + k] += dt * vi[k];
-        }
-        /* rebuild when some particle moved more than half the skin since the last build */
+        fire_update(&L, f, reset, dt, alpha, mix, 0.25 * L.skin / dt, bk, nblk);
         int need = 0;
-#pragma omp parallel for schedule(static) reduction(| : need)
-        for (size_t i = 0; i < n; i++) {
-            double a = x[3 * i] - L.xref[3 * i], b = x[3 * i + 1] - L.xref[3 * i + 1],
-                   e = x[3 * i + 2] - L.xref[3 * i + 2];
-            if (a * a + b * b + e * e > half2)
-                need = 1;
-        }
+        for (size_t b = 0; b < nblk; b++)
+            need |= bk[b].moved;
         if (need) {
+            double tb0 = uhpc_now();
             if (vlist_build(&L))
                 goto done;
+            tbuild += uhpc_now() - tb0;
             out->rebuilds++;
         }
         if ((it & 63) == 0)
             uhpc_progress_update(&pr, it);
     }
     uhpc_progress_finish(&pr);
+    if (trace)
+        fprintf(stderr, "fire: %d iterations, forces %.2f s, %d list builds %.2f s\n", it, tforce,
+                out->rebuilds, tbuild);
     out->iterations = it;
     out->max_overlap = mx / d;
     if (!(mx < tol)) {
@@ -463,35 +478,15 @@ int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
                        mx / d, it, sp->max_overlap);
         goto done;
     }
-    /* final order by cell of the final positions, then statistics */
-    if (vlist_build(&L))
-        goto done;
-    {
-        double *x2 = malloc(3 * n * sizeof(double)), *r2 = malloc(n * sizeof(double));
-        if (!x2 || !r2) {
-            free(x2);
-            free(r2);
-            uhpc_error_set(UHPC_ENOMEM, "out of memory sorting particles");
-            goto done;
-        }
-        for (size_t t = 0; t < n; t++) {
-            size_t i = L.cidx[t];
-            memcpy(x2 + 3 * t, x + 3 * i, 3 * sizeof(double));
-            r2[t] = r[i];
-        }
-        free(x);
-        free(r);
-        x = L.x = x2;
-        r = L.r = r2;
-    }
+    /* final order: by cell of the final positions (vlist_build sorts), then statistics */
     if (vlist_build(&L))
         goto done;
     double sumov = 0, vs = 0;
     size_t contacts = 0, npairov = 0;
     for (size_t i = 0; i < n; i++) {
         vs += M_PI / 6 * 8 * r[i] * r[i] * r[i];
-        for (size_t t = L.nstart[i]; t < L.nstart[i + 1]; t++) {
-            size_t j = (size_t)L.nbr[t];
+        for (int t = 0; t < L.nn[i]; t++) {
+            size_t j = (size_t)L.nbr[i * (size_t)L.maxn + t];
             if (j <= i)
                 continue;
             double dx = x[3 * i] - x[3 * j], dy = x[3 * i + 1] - x[3 * j + 1],
@@ -519,8 +514,7 @@ done:
     free(r);
     free(v);
     free(f);
-    free(bmax);
-    free(bsum);
+    free(bk);
     if (rng)
         gsl_rng_free(rng);
     return rc;

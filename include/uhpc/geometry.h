@@ -74,8 +74,11 @@ int uhpc_mesh_contains(const uhpc_mesh *m, const double *pts, size_t n, uint8_t 
 
 /* Affine map x' = R x + t stored as T[0..8] = R (row-major), T[9..11] = t. */
 void uhpc_affine_apply(const double T[12], const double x[3], double y[3]);
-/* Do two meshes, each under its affine map, intersect (surfaces cross or one contains the other)?
- * CGAL PMP::do_intersect on transformed copies; *result = 1 or 0. */
+int uhpc_affine_invert(const double T[12], double Ti[12]); /* -1 (no error set) if singular */
+void uhpc_affine_compose(const double A[12], const double B[12], double AB[12]); /* A(B(x)) */
+/* Do two meshes, each under its affine map (NULL: identity), intersect (surfaces cross or touch,
+ * or one contains the other)? a's triangles mapped into b's frame are tested exactly against b's
+ * AABB tree (CGAL Epick predicates), containment with Side_of_triangle_mesh; *result = 1 or 0. */
 int uhpc_mesh_do_intersect(const uhpc_mesh *a, const double Ta[12], const uhpc_mesh *b,
                            const double Tb[12], int *result);
 
@@ -110,38 +113,40 @@ int uhpc_grading_parse(const char *text, uhpc_grading *g);
 
 /* A placed grain: template mesh, scale, rotation, position. world = T(template coordinates). */
 typedef struct {
-    int tmpl;       /* index into the mesh library */
-    double scale;   /* size / template eq_diameter */
-    double size;    /* equivalent-sphere diameter after scaling [m] */
-    double q[4];    /* unit quaternion (w, x, y, z) of the rotation */
-    double T[12];   /* template -> world */
+    int tmpl;     /* index into the mesh library */
+    double scale; /* size / template eq_diameter */
+    double size;  /* equivalent-sphere diameter after scaling [m] */
+    double q[4];  /* unit quaternion (w, x, y, z) of the rotation */
+    double T[12]; /* template -> world */
     double Tinv[12];
-    double volume;  /* exact mesh volume after scaling [m^3] */
+    double volume;       /* exact mesh volume after scaling [m^3] */
     double lo[3], hi[3]; /* world bounding box */
 } uhpc_grain;
 
 typedef struct {
-    int shape;              /* UHPC_SPECIMEN_* */
-    double dims[3];         /* m (cylinder D, H; prism X, Y, Z) */
-    double fraction;        /* target aggregate volume fraction (0..1) */
+    int shape;       /* UHPC_SPECIMEN_* */
+    double dims[3];  /* m (cylinder D, H; prism X, Y, Z) */
+    double fraction; /* target aggregate volume fraction (0..1) */
     uhpc_grading grading;
-    double voxel;           /* occupancy-grid voxel edge [m] */
-    int shadow;             /* voxels of clearance kept around each placed grain (>= 1) */
-    double gap;             /* extra minimum gap between grains and to the wall [m] */
-    int attempts;           /* random positions tried per grain before giving up on it */
-    int max_failures;       /* grains allowed to fail in a row before the placement stops */
+    double voxel;     /* occupancy-grid voxel edge [m] */
+    double gap;       /* minimum gap between grains (to the voxel size) and to the wall
+                       * (exact) [m]; 0: grains may touch but never overlap */
+    int attempts;     /* random positions tried per grain before giving up on it */
+    int max_failures; /* grains allowed to fail in a row before the placement stops */
     uint64_t seed;
 } uhpc_grain_spec;
 
 typedef struct {
     uhpc_grain *g;
     size_t n;
-    double target;          /* requested fraction */
-    double reached;         /* sum of exact grain volumes / specimen volume */
-    double voxel_fraction;  /* grain voxels / specimen volume (check of the voxelization) */
-    size_t drawn, failed;   /* grains drawn from the grading, grains that found no place */
-    size_t tries;           /* positions tested in total */
-    size_t *per_template;   /* [nlib] grains placed per library mesh */
+    double target;         /* requested fraction */
+    double reached;        /* sum of exact grain volumes / specimen volume */
+    double voxel_fraction; /* grain voxels / specimen volume (check of the voxelization) */
+    size_t drawn, failed;  /* grains drawn from the grading, grains that found no place */
+    size_t tries;          /* positions tested in total */
+    size_t exact_tests;    /* CGAL mesh-mesh tests of voxel-adjacent grains */
+    size_t exact_rejected; /* candidates those tests rejected */
+    size_t *per_template;  /* [nlib] grains placed per library mesh */
 } uhpc_grain_set;
 
 /* Place grains (largest first, random sequential addition on the voxel grid). Fails with
@@ -161,21 +166,21 @@ int uhpc_classify_particles(uhpc_scene *s, const uhpc_mesh *lib, const uhpc_grai
 
 typedef struct {
     int shape;
-    double dims[3];      /* m */
-    double diameter;     /* mean particle diameter [m] */
-    double spread;       /* diameters uniform in [d (1 - spread), d (1 + spread)], 0 = equal */
-    double density;      /* target solid fraction, used when nparticles == 0 */
-    size_t nparticles;   /* exact particle count (overrides density) */
-    double max_overlap;  /* convergence: largest overlap / diameter */
+    double dims[3];     /* m */
+    double diameter;    /* mean particle diameter [m] */
+    double spread;      /* diameters uniform in [d (1 - spread), d (1 + spread)], 0 = equal */
+    double density;     /* target solid fraction, used when nparticles == 0 */
+    size_t nparticles;  /* exact particle count (overrides density) */
+    double max_overlap; /* convergence: largest overlap / diameter */
     int max_iter;
     uint64_t seed;
 } uhpc_sphere_pack_spec;
 
 typedef struct {
     size_t n;
-    double *pos;    /* [3n] m */
-    double *radius; /* [n] m */
-    double density; /* solid volume / container volume */
+    double *pos;                      /* [3n] m */
+    double *radius;                   /* [n] m */
+    double density;                   /* solid volume / container volume */
     double max_overlap, mean_overlap; /* / mean diameter, particle pairs and walls */
     double coordination;              /* mean contacts (surface gap < 1e-3 d) per particle */
     int iterations, rebuilds;
@@ -200,10 +205,10 @@ enum { UHPC_CLINKER_EXTRUDE = 0, UHPC_CLINKER_PATCHES = 1 };
 
 typedef struct {
     int mode;
-    double value;        /* CONST */
-    char image[1024];    /* IMAGE: 8-bit label TIFF (labels 0..3, 3 = clinker) */
-    int image_mode;      /* UHPC_CLINKER_EXTRUDE or UHPC_CLINKER_PATCHES */
-    double patch;        /* PATCHES: patch edge [m] */
+    double value;          /* CONST */
+    char image[1024];      /* IMAGE: 8-bit label TIFF (labels 0..3, 3 = clinker) */
+    int image_mode;        /* UHPC_CLINKER_EXTRUDE or UHPC_CLINKER_PATCHES */
+    double patch;          /* PATCHES: patch edge [m] */
     double mean, sd, corr; /* GRF: mean, standard deviation, correlation length [m] */
 } uhpc_clinker_spec;
 
@@ -218,16 +223,15 @@ int uhpc_clinker_apply(uhpc_scene *s, const uhpc_clinker_spec *c, uint64_t seed)
 typedef struct {
     int shape;
     double dims[3];
-    double fraction;       /* aggregate volume fraction (default 0.3658, Table 1) */
+    double fraction; /* aggregate volume fraction (default 0.3658, Table 1) */
     uhpc_grading grading;
     double diameter, spread, density;
     size_t nparticles;
     double max_overlap;
     int max_iter;
-    double bond_gap;       /* bond-creation distance (surface gap) [m] */
-    double bond_ratio;     /* d_init / smaller particle diameter */
-    double voxel;          /* 0: diameter / 4 */
-    int grain_shadow;
+    double bond_gap;   /* bond-creation distance (surface gap) [m] */
+    double bond_ratio; /* d_init / smaller particle diameter */
+    double voxel;      /* 0: diameter / 4 */
     double grain_gap;
     int attempts;
     uhpc_clinker_spec clinker;
