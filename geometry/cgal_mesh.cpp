@@ -29,6 +29,7 @@ extern "C" {
 #include <CGAL/boost/graph/helpers.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <exception>
 #include <memory>
@@ -203,6 +204,41 @@ int check_and_build(const char *what, std::vector<P> &pts, Polys &polys, const u
     return 0;
 }
 
+// CGAL's STL reader merges corners through std::map<Point>, in which a NaN compares equivalent
+// to every point, so a NaN corner would silently become some other vertex. Binary STL is a fixed
+// layout (84-byte header + count, 50 bytes per facet), so the raw floats are checked first.
+// Returns the first facet with a non-finite corner, or -1.
+long stl_binary_nonfinite(const char *path)
+{
+    FILE *f = std::fopen(path, "rb");
+    if (!f)
+        return -1;
+    unsigned char hdr[84];
+    long bad = -1;
+    if (std::fread(hdr, 1, 84, f) == 84) {
+        uint32_t n;
+        std::memcpy(&n, hdr + 80, 4);
+        std::fseek(f, 0, SEEK_END);
+        long size = std::ftell(f);
+        if (size == 84 + 50L * (long)n) {
+            std::fseek(f, 84, SEEK_SET);
+            unsigned char rec[50];
+            for (uint32_t t = 0; t < n && bad < 0; t++) {
+                if (std::fread(rec, 1, 50, f) != 50)
+                    break;
+                for (int k = 3; k < 12 && bad < 0; k++) {
+                    float x;
+                    std::memcpy(&x, rec + 4 * k, 4);
+                    if (!std::isfinite(x))
+                        bad = (long)t;
+                }
+            }
+        }
+    }
+    std::fclose(f);
+    return bad;
+}
+
 int ext_ok(const char *path)
 {
     const char *dot = std::strrchr(path, '.');
@@ -226,6 +262,14 @@ extern "C" int uhpc_mesh_load(const char *path, const uhpc_mesh_opts *o, uhpc_me
     if (!ext_ok(path))
         return uhpc_error_set(UHPC_EFORMAT,
                               "%s: unknown mesh type, expected .stl, .off, .ply or .obj", path);
+    const char *dot = std::strrchr(path, '.');
+    if (dot && (!std::strcmp(dot, ".stl") || !std::strcmp(dot, ".STL"))) {
+        long bad = stl_binary_nonfinite(path);
+        if (bad >= 0)
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: facet %ld has a non-finite coordinate (NaN or inf)", path,
+                                  bad);
+    }
     try {
         std::vector<P> pts;
         Polys polys;
