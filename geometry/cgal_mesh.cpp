@@ -266,9 +266,8 @@ extern "C" int uhpc_mesh_load(const char *path, const uhpc_mesh_opts *o, uhpc_me
     if (dot && (!std::strcmp(dot, ".stl") || !std::strcmp(dot, ".STL"))) {
         long bad = stl_binary_nonfinite(path);
         if (bad >= 0)
-            return uhpc_error_set(UHPC_EFORMAT,
-                                  "%s: facet %ld has a non-finite coordinate (NaN or inf)", path,
-                                  bad);
+            return uhpc_error_set(
+                UHPC_EFORMAT, "%s: facet %ld has a non-finite coordinate (NaN or inf)", path, bad);
     }
     try {
         std::vector<P> pts;

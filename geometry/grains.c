@@ -100,7 +100,7 @@ int uhpc_grading_parse(const char *text, uhpc_grading *g)
 /* Draw a grain size from the number distribution that belongs to the volume grading: within a
  * segment the volume density is uniform in size, so the number density is proportional to
  * s^-3 (grain volume pi s^3 / 6). seg_lo..seg_hi restrict the segments used. */
-static double draw_size(const uhpc_grading *g, gsl_rng *r, int seg_lo, int seg_hi)
+static double draw_size(const uhpc_grading *g, gsl_rng *r, int seg_lo, int seg_hi, double cap)
 {
     double w[UHPC_GRADING_MAX], tot = 0;
     for (int k = seg_lo; k < seg_hi; k++) {
@@ -115,7 +115,7 @@ static double draw_size(const uhpc_grading *g, gsl_rng *r, int seg_lo, int seg_h
             break;
         u -= w[k];
     }
-    double a = g->size[k], b = g->size[k + 1], v = gsl_rng_uniform(r);
+    double a = g->size[k], b = fmin(g->size[k + 1], fmax(cap, a)), v = gsl_rng_uniform(r);
     double ia = 1.0 / (a * a), ib = 1.0 / (b * b);
     return 1.0 / sqrt(ia - v * (ia - ib));
 }
@@ -456,7 +456,7 @@ int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nl
             uhpc_error_set(UHPC_ETOOBIG, "more than 5e7 grains needed; use a coarser grading");
             goto done;
         }
-        double s = draw_size(gr, r, 0, gr->n - 1);
+        double s = draw_size(gr, r, 0, gr->n - 1, INFINITY);
         sizes[ns++] = s;
         sum += M_PI / 6 * s * s * s;
     }
@@ -468,6 +468,7 @@ int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nl
     int fine = finest_segment(gr);
     size_t next = 0;
     int fails_in_row = 0;
+    double last = INFINITY;
     uhpc_progress pr;
     uhpc_progress_start(&pr, "grains", Vt, uhpc_quiet);
     while (placed < Vt - tol) {
@@ -477,9 +478,11 @@ int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nl
         else {
             if (fails_in_row >= sp->max_failures)
                 break;
-            s = draw_size(gr, r, fine, fine + 1);
+            /* fill grains: finest segment, never larger than the grains before (largest first) */
+            s = draw_size(gr, r, fine, fine + 1, last);
             out->drawn++;
         }
+        last = s;
         double vs = M_PI / 6 * s * s * s;
         if (placed + vs > Vt + 0.5 * vs)
             continue; /* would overshoot the target by more than half of itself */

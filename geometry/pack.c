@@ -17,7 +17,7 @@ void uhpc_pack_defaults(uhpc_pack_spec *sp)
     uhpc_grading_parse("sieve:1,2.5", &sp->grading);
     sp->diameter = 0.48e-3; /* Table 4 */
     sp->spread = 0;
-    sp->density = 0.60;
+    sp->density = 0.58;
     sp->max_overlap = 1e-3;
     sp->max_iter = 20000;
     sp->bond_gap = 0.355e-3; /* ~22 bonds per particle, as Table 4's counts imply */
@@ -51,7 +51,7 @@ int uhpc_pack_preset(uhpc_pack_spec *sp, const char *name)
         sp->dims[0] = 8e-3;
         sp->dims[1] = 12e-3;
         sp->nparticles = 0;
-        sp->density = 0.60;
+        sp->density = 0.58;
         sp->fraction = 0.3658;
         uhpc_grading_parse("sieve:1,2.5", &sp->grading);
         sp->diameter = 0.48e-3;

@@ -411,7 +411,7 @@ int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
     int trace = getenv("UHPC_PACK_TRACE") != NULL;
     double tforce = 0, tbuild = 0;
     int npos = 0, it = 0, maxit = sp->max_iter > 0 ? sp->max_iter : 20000;
-    double mx = INFINITY;
+    double mx = INFINITY, best = INFINITY, best_prev = INFINITY;
     uhpc_progress pr;
     uhpc_progress_start(&pr, "packing", maxit, uhpc_quiet);
     for (it = 0; it < maxit; it++) {
@@ -428,6 +428,14 @@ int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
         }
         if (mx < tol)
             break;
+        /* jammed: the largest overlap stopped shrinking (over 2500 iterations by less than 10 %):
+         * more iterations will not help, so stop early with the same message */
+        best = fmin(best, mx);
+        if (it > 0 && it % 2500 == 0) {
+            if (best > 0.9 * best_prev)
+                break;
+            best_prev = best;
+        }
         if (trace && it % 25 == 0)
             fprintf(stderr, "fire %d max_overlap %.4g d dt %.3g alpha %.3g\n", it, mx / d, dt,
                     alpha);
@@ -474,8 +482,9 @@ int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
     if (!(mx < tol)) {
         uhpc_error_set(UHPC_ERANGE,
                        "packing did not converge: largest overlap %.3g d after %d iterations "
-                       "(tolerance %.3g d); lower the packing density or raise --max-iter",
-                       mx / d, it, sp->max_overlap);
+                       "(tolerance %.3g d) at density %.4f; the packing jams near the walls of "
+                       "small specimens: lower --packing-density (or raise --max-iter)",
+                       mx / d, it, sp->max_overlap, n * (M_PI / 6 * ed3) / V);
         goto done;
     }
     /* final order: by cell of the final positions (vlist_build sorts), then statistics */

@@ -27,7 +27,7 @@ static const char *pack_help =
     "                           sieve:2,5); FILE: CSV rows size_mm,passing (%% or fraction)\n"
     "  --particle-diameter D    particle diameter (default 0.48, Table 4)\n"
     "  --particle-spread S      diameters uniform in D(1-S)..D(1+S) (default 0)\n"
-    "  --packing-density PHI    solid fraction of the packing (default 0.60)\n"
+    "  --packing-density PHI    solid fraction of the packing (default 0.58)\n"
     "  --particles N            exact particle count (overrides --packing-density)\n"
     "  --max-overlap F          packing tolerance: largest overlap / D (default 1e-3)\n"
     "  --max-iter N             packing iteration limit (default 20000)\n"

@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# uhpc pack: a small specimen with the bundled grains; bad input -> message, exit 2, no output.
+set -u
+UHPC="$1"; T="$(mktemp -d)"; trap 'rm -rf "$T"' EXIT
+SRC="${UHPC_SOURCE:-.}"
+fail=0; pass=0
+check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
+empty() { [ -z "$(ls -A "$T/out")" ]; }
+mkdir -p "$T/out"
+
+out=$("$UHPC" pack --help); check "help has example" '[[ "$out" == *"example:"* ]]'
+out=$("$UHPC" --help); check "pack listed" '[[ "$out" == *"pack"* ]]'
+
+# small specimen (a reduced "small" preset keeps the test quick)
+"$UHPC" pack --preset small --specimen cylinder:6,8 --aggregate-fraction 0.3 --meshes "$SRC/data/grains" \
+    --out "$T/out/s.h5" --quiet --seed 5 --clinker const:0.4 --json > "$T/j"; rc=$?
+check "small ok" '[ $rc -eq 0 ]'
+check "scene written" '[ -s "$T/out/s.h5" ]'
+check "xdmf written" 'grep -q "s.h5:/particles/phase" "$T/out/s.xmf"'
+check "report written" 'grep -q "\"fraction_reached\"" "$T/out/s.pack.json"'
+check "json on stdout" 'grep -q "\"itz\"" "$T/j"'
+check "no temp files" '[ -z "$(ls -A "$T/out" | grep tmp)" ]'
+"$UHPC" scene info "$T/out/s.h5" --json > "$T/info"; check "scene readable" 'grep -q "\"aggregate\": [1-9]" "$T/info"'
+rm -f "$T/out"/*
+
+# bad meshes: open, NaN; missing directory; impossible fraction; bad option values
+printf 'OFF\n4 3 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n' > "$T/open.off"
+"$UHPC" pack --meshes "$T/open.off" --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
+check "open mesh exit 2" '[ $rc -eq 2 ]'
+check "open mesh message" 'grep -q "uhpc pack: error: .*open.off: mesh is open" "$T/err"'
+check "open mesh no output" 'empty'
+python3 - "$T/nan.stl" <<'PY'
+import struct, sys
+tri = [((0,0,0),(1,0,0),(0,1,0)), ((0,0,0),(0,0,1),(1,0,0)), ((0,0,0),(0,1,0),(0,0,1)), ((1,0,0),(0,0,1),(0,1,0))]
+with open(sys.argv[1], "wb") as f:
+    f.write(b"\0" * 80 + struct.pack("<I", len(tri)))
+    for k, t in enumerate(tri):
+        v = [c for p in t for c in p]
+        if k == 2: v[4] = float("nan")
+        f.write(struct.pack("<12fH", 0, 0, 0, *v, 0))
+PY
+"$UHPC" pack --meshes "$T/nan.stl" --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
+check "NaN mesh exit 2" '[ $rc -eq 2 ]'
+check "NaN mesh message" 'grep -q "nan.stl: facet 2 has a non-finite coordinate" "$T/err"'
+check "NaN mesh no output" 'empty'
+"$UHPC" pack --meshes "$T/nosuch" --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
+check "missing meshes exit 2" '[ $rc -eq 2 ] && grep -q "nosuch: no such file" "$T/err" && empty'
+"$UHPC" pack --meshes "$SRC/data/grains" --specimen cylinder:6,8 --aggregate-fraction 0.65 \
+    --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
+check "impossible fraction exit 2" '[ $rc -eq 2 ]'
+check "impossible fraction message" 'grep -q "reached a volume fraction of only" "$T/err"'
+check "impossible fraction no output" 'empty'
+"$UHPC" pack --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
+check "no meshes exit 2" '[ $rc -eq 2 ] && grep -q "needs grain meshes" "$T/err" && empty'
+"$UHPC" pack --aggregate-fraction 0 --specimen cylinder:4,4 --packing-density 0.7 --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
+check "bad density exit 2" '[ $rc -eq 2 ] && grep -q "packing density" "$T/err" && empty'
+"$UHPC" pack --aggregate-fraction 0 --out "$T/nodir/x.h5" --quiet 2>"$T/err"; rc=$?
+check "missing out dir exit 2" '[ $rc -eq 2 ] && grep -q "does not exist" "$T/err" && [ ! -e "$T/nodir" ]'
+"$UHPC" pack --meshes "$SRC/data/grains" --clinker image:"$T/none.tif" --specimen cylinder:6,8 \
+    --aggregate-fraction 0.2 --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
+check "missing label image exit 2" '[ $rc -eq 2 ] && grep -q "none.tif: no such file" "$T/err" && empty'
+"$UHPC" pack --mesh-units km --out "$T/out/x.h5" 2>"$T/err"; rc=$?
+check "bad units exit 2" '[ $rc -eq 2 ] && grep -q "expected m, mm or um" "$T/err"'
+echo "$pass passed, $fail failed"
+[ $fail -eq 0 ]

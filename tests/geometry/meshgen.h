@@ -38,8 +38,8 @@ static inline tmesh tm_box(double x0, double y0, double z0, double x1, double y1
 static inline tmesh tm_sphere(double R, int k)
 {
     const double t = (1 + sqrt(5.0)) / 2;
-    double iv[12][3] = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                        {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+    double iv[12][3] = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                        {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
     int32_t ifc[20][3] = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
                           {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
                           {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
@@ -117,8 +117,8 @@ static inline tmesh tm_torus(double R, double r, int nu, int nv)
     size_t k = 0;
     for (int i = 0; i < nu; i++)
         for (int j = 0; j < nv; j++) {
-            int32_t a = i * nv + j, b = ((i + 1) % nu) * nv + j, c = ((i + 1) % nu) * nv + (j + 1) % nv,
-                    d = i * nv + (j + 1) % nv;
+            int32_t a = i * nv + j, b = ((i + 1) % nu) * nv + j,
+                    c = ((i + 1) % nu) * nv + (j + 1) % nv, d = i * nv + (j + 1) % nv;
             int32_t t[6] = {a, b, c, a, c, d};
             memcpy(m.f + 6 * k, t, sizeof t);
             k++;
@@ -211,9 +211,10 @@ static inline int tm_write_ply(const tmesh *m, const char *path)
     FILE *f = fopen(path, "w");
     if (!f)
         return -1;
-    fprintf(f, "ply\nformat ascii 1.0\nelement vertex %zu\nproperty double x\nproperty double y\n"
-               "property double z\nelement face %zu\nproperty list uchar int vertex_indices\n"
-               "end_header\n",
+    fprintf(f,
+            "ply\nformat ascii 1.0\nelement vertex %zu\nproperty double x\nproperty double y\n"
+            "property double z\nelement face %zu\nproperty list uchar int vertex_indices\n"
+            "end_header\n",
             m->nv, m->nf);
     for (size_t i = 0; i < m->nv; i++)
         fprintf(f, "%.17g %.17g %.17g\n", m->v[3 * i], m->v[3 * i + 1], m->v[3 * i + 2]);

@@ -80,8 +80,8 @@ static void test_voxelize_matches_cgal(void **st)
     tmesh t = tm_torus(2.0, 0.7, 96, 48);
     uhpc_mesh m = from(&t, &M1);
     /* a rotated, scaled, shifted copy: exercises the affine map */
-    double a = 0.3, T[12] = {1.5 * cos(a), -1.5 * sin(a), 0, 1.5 * sin(a), 1.5 * cos(a), 0,
-                             0,            0,             1.5, 0.1, -0.2, 0.05};
+    double a = 0.3, T[12] = {1.5 * cos(a), -1.5 * sin(a), 0,    1.5 * sin(a), 1.5 * cos(a), 0, 0, 0,
+                             1.5,          0.1,           -0.2, 0.05};
     uhpc_voxel_grid g = {{-5, -5, -1.5}, 0.1, {100, 100, 30}};
     size_t nt = 100 * 100 * 30, cnt = 0;
     uint8_t *vox = calloc(nt, 1), *in = malloc(nt);
