@@ -94,13 +94,22 @@ int uhpc_bandpass(const uhpc_image *in, uhpc_image *out, const uhpc_bandpass_par
     }
     /* mirrored tiling, image centred at (ox, oy) as ImageJ's tileMirrored/fitRect */
     const long ox = lround((double)(N - W) / 2.0), oy = lround((double)(N - H) / 2.0);
+    uint32_t *xmap = malloc(sizeof(uint32_t) * N);
+    if (!xmap) {
+        fftwf_free(buf);
+        free(fx);
+        return uhpc_error_set(UHPC_ENOMEM, "band-pass: out of memory");
+    }
+    for (size_t i = 0; i < N; i++)
+        xmap[i] = (uint32_t)uhpc_reflect((long)i - ox, (long)W);
 #pragma omp parallel for schedule(static)
     for (size_t j = 0; j < N; j++) {
         const float *src = in->data + (size_t)uhpc_reflect((long)j - oy, (long)H) * W;
         float *dst = buf + j * stride;
         for (size_t i = 0; i < N; i++)
-            dst[i] = src[uhpc_reflect((long)i - ox, (long)W)];
+            dst[i] = src[xmap[i]];
     }
+    free(xmap);
     fftwf_execute(fwd);
     /* The filter is separable: exp(-r^2 a) = exp(-kx^2 a) exp(-ky^2 a). */
     const double sl = pow(2.0 * p->filter_large / (double)N, 2),

@@ -116,109 +116,110 @@ static void buf_free(nlm_buf *b)
     free(b->wmax);
 }
 
+/* Accumulate one row of weights w (already offset to the row's first pixel) for the pixels of one
+ * tile row: acc += w v, wsum += w, wmax = max(wmax, w). */
+static inline void acc_row(float *restrict acc, float *restrict ws, float *restrict wm,
+                           const float *restrict w, const float *restrict v, int tw)
+{
+#pragma omp simd
+    for (int x = 0; x < tw; x++) {
+        float a = w[x];
+        acc[x] += a * v[x];
+        ws[x] += a;
+        wm[x] = wm[x] > a ? wm[x] : a;
+    }
+}
+
 /* One search offset (dx, dy) with dy > 0, or dy == 0 and dx > 0, for a tw x th tile whose padded
  * input is in b->P. Distances are needed at every tile pixel p (forward: D(p, p+d)) and at p - d
- * (backward: D(p-d, p) = weight of offset -d at p). */
+ * (backward: D(p-d, p) = weight of offset -d at p). The distance rows are produced one at a time
+ * (squared differences in a ring of bs rows, running column sums, row box sums) and used at once
+ * for both directions, so all work buffers stay in L1. */
 __attribute__((target_clones("avx512f", "avx2", "default"))) static void
 nlm_offset(nlm_buf *b, const nlm_cfg *c, int tw, int th, int dx, int dy)
 {
-    const int R = c->R, pw = b->pw, m = c->bs - 1, k0 = c->k0;
-    const int xa = dx > 0 ? -dx : 0; /* E region in tile coordinates: [xa, xa + ew) */
+    const int R = c->R, pw = b->pw, m = c->bs - 1, k0 = c->k0, bs = c->bs;
+    const int xa = dx > 0 ? -dx : 0; /* E region in tile coordinates: [xa, xa + ew) x [-dy, th) */
     const int ya = -dy;
     const int ew = tw + abs(dx), eh = th + dy;
-    const int dw = ew + m, dh = eh + m; /* squared differences incl. patch halo */
-    float *restrict dsq = b->dsq, *restrict cs = b->cs, *restrict E = b->E;
+    const int dw = ew + m; /* squared-difference row width incl. patch halo */
+    float *restrict ring = b->dsq, *restrict cs = b->cs, *restrict er = b->E;
     const float *restrict P = b->P;
-    for (int j = 0; j < dh; j++) {
-        const float *a = P + (size_t)(ya + k0 + j + R) * pw + (xa + k0 + R);
-        const float *q = a + (size_t)dy * pw + dx;
-        float *o = dsq + (size_t)j * dw;
-        for (int i = 0; i < dw; i++) {
-            float t = a[i] - q[i];
-            o[i] = t * t;
-        }
-    }
-    /* vertical box sums (running, vectorised across columns) */
+    const float h2 = c->h2, cc = c->c, inv = c->inv;
+    /* squared differences of distance-region row j (j = 0 .. eh - 1 + m) into ring slot j % bs */
+#define DSQ_ROW(j)                                                                                 \
+    do {                                                                                           \
+        const float *restrict a_ = P + (size_t)(ya + k0 + (j) + R) * pw + (xa + k0 + R);           \
+        const float *restrict q_ = a_ + (size_t)dy * pw + dx;                                      \
+        float *restrict o_ = ring + (size_t)((j) % bs) * dw;                                       \
+        for (int i = 0; i < dw; i++) {                                                             \
+            float t_ = a_[i] - q_[i];                                                              \
+            o_[i] = t_ * t_;                                                                       \
+        }                                                                                          \
+    } while (0)
     for (int i = 0; i < dw; i++)
         cs[i] = 0;
     for (int j = 0; j <= m; j++) {
-        const float *r = dsq + (size_t)j * dw;
+        DSQ_ROW(j);
+        const float *restrict r = ring + (size_t)(j % bs) * dw;
         for (int i = 0; i < dw; i++)
             cs[i] += r[i];
     }
-    for (int j = 1; j < eh; j++) {
-        const float *add = dsq + (size_t)(j + m) * dw, *sub = dsq + (size_t)(j - 1) * dw;
-        const float *prev = cs + (size_t)(j - 1) * dw;
-        float *o = cs + (size_t)j * dw;
-        for (int i = 0; i < dw; i++)
-            o[i] = prev[i] + add[i] - sub[i];
+    for (int r = 0; r < eh; r++) {
+        if (r > 0) { /* slide the column sums down one row: drop row r-1, add row r+m */
+            float *restrict old = ring + (size_t)((r - 1) % bs) * dw;
+            for (int i = 0; i < dw; i++)
+                cs[i] -= old[i];
+            DSQ_ROW(r + m);
+            for (int i = 0; i < dw; i++)
+                cs[i] += old[i];
+        }
+        /* row box sums: the direct sum of m + 1 shifted rows vectorises and beats a running sum
+         * (a serial dependency chain) for boxes up to 8 wide; wider boxes use the running sum, so
+         * the cost per pixel stays bounded for every patch size */
+        if (m <= 7) {
+            for (int i = 0; i < ew; i++)
+                er[i] = cs[i];
+            for (int k = 1; k <= m; k++)
+                for (int i = 0; i < ew; i++)
+                    er[i] += cs[i + k];
+        } else {
+            float s0 = 0;
+            for (int i = 0; i <= m; i++)
+                s0 += cs[i];
+            er[0] = s0;
+            for (int i = 1; i < ew; i++) {
+                s0 += cs[i + m] - cs[i - 1];
+                er[i] = s0;
+            }
+        }
+        if (c->ipol) {
+            for (int i = 0; i < ew; i++) {
+                float d = er[i] - cc;
+                er[i] = expf(-(d > 0 ? d : 0) * inv);
+            }
+        } else {
+            /* FIJI stores weights as integers round(1000 w), so weights below 0.0005 vanish; the
+             * common factor 1000 cancels in the weighted mean. Values are >= 0: trunc = floor. */
+            for (int i = 0; i < ew; i++) {
+                float d = er[i] - cc;
+                er[i] = (float)(int)(1000.0f * h2 / (h2 + (d > 0 ? d : 0)) + 0.5f);
+            }
+        }
+        /* distance row r belongs to region row y = r + ya: forward weight of pixel (x, y) for
+         * y = r + ya >= 0, backward weight of pixel (x, y + dy) for y + dy < th */
+        int y = r + ya;
+        if (y >= 0)
+            acc_row(b->acc + (size_t)y * NLM_TILE, b->wsum + (size_t)y * NLM_TILE,
+                    b->wmax + (size_t)y * NLM_TILE, er - xa,
+                    P + (size_t)(y + R + dy) * pw + R + dx, tw);
+        int yb = y + dy;
+        if (yb < th)
+            acc_row(b->acc + (size_t)yb * NLM_TILE, b->wsum + (size_t)yb * NLM_TILE,
+                    b->wmax + (size_t)yb * NLM_TILE, er + (dx > 0 ? 0 : -dx),
+                    P + (size_t)(yb + R - dy) * pw + R - dx, tw);
     }
-    /* horizontal box sums: running sums along four rows at once so that the dependency chains
-     * overlap */
-    int j = 0;
-    for (; j + 4 <= eh; j += 4) {
-        const float *r0 = cs + (size_t)j * dw, *r1 = r0 + dw, *r2 = r1 + dw, *r3 = r2 + dw;
-        float *o0 = E + (size_t)j * ew, *o1 = o0 + ew, *o2 = o1 + ew, *o3 = o2 + ew;
-        float s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-        for (int i = 0; i <= m; i++) {
-            s0 += r0[i];
-            s1 += r1[i];
-            s2 += r2[i];
-            s3 += r3[i];
-        }
-        o0[0] = s0, o1[0] = s1, o2[0] = s2, o3[0] = s3;
-        for (int i = 1; i < ew; i++) {
-            s0 += r0[i + m] - r0[i - 1];
-            s1 += r1[i + m] - r1[i - 1];
-            s2 += r2[i + m] - r2[i - 1];
-            s3 += r3[i + m] - r3[i - 1];
-            o0[i] = s0, o1[i] = s1, o2[i] = s2, o3[i] = s3;
-        }
-    }
-    for (; j < eh; j++) {
-        const float *r0 = cs + (size_t)j * dw;
-        float *o0 = E + (size_t)j * ew;
-        float s0 = 0;
-        for (int i = 0; i <= m; i++)
-            s0 += r0[i];
-        o0[0] = s0;
-        for (int i = 1; i < ew; i++) {
-            s0 += r0[i + m] - r0[i - 1];
-            o0[i] = s0;
-        }
-    }
-    /* weights */
-    const size_t ne = (size_t)ew * eh;
-    const float h2 = c->h2, cc = c->c, inv = c->inv;
-    if (c->ipol) {
-        for (size_t k = 0; k < ne; k++) {
-            float d = E[k] - cc;
-            E[k] = expf(-(d > 0 ? d : 0) * inv);
-        }
-    } else {
-        /* FIJI stores weights as integers round(1000 w), so weights below 0.0005 vanish; the
-         * common factor 1000 cancels in the weighted mean */
-        for (size_t k = 0; k < ne; k++) {
-            float d = E[k] - cc;
-            E[k] = (float)(int)(1000.0f * h2 / (h2 + (d > 0 ? d : 0)) + 0.5f); /* >= 0: trunc = floor */
-        }
-    }
-    /* accumulate both directions */
-    for (int y = 0; y < th; y++) {
-        const float *wf = E + (size_t)(y - ya) * ew + (0 - xa);
-        const float *wb = E + (size_t)(y - dy - ya) * ew + (-dx - xa);
-        const float *vf = P + (size_t)(y + R + dy) * pw + R + dx;
-        const float *vb = P + (size_t)(y + R - dy) * pw + R - dx;
-        float *acc = b->acc + (size_t)y * NLM_TILE, *ws = b->wsum + (size_t)y * NLM_TILE,
-              *wm = b->wmax + (size_t)y * NLM_TILE;
-        for (int x = 0; x < tw; x++) {
-            float a = wf[x], bb = wb[x];
-            acc[x] += a * vf[x] + bb * vb[x];
-            ws[x] += a + bb;
-            float m = a > bb ? a : bb;
-            wm[x] = wm[x] > m ? wm[x] : m;
-        }
-    }
+#undef DSQ_ROW
 }
 
 static void nlm_tile(const uhpc_image *in, float *out, const nlm_cfg *c, nlm_buf *b, size_t x0,

@@ -2,3 +2,4 @@
 foreach(t test_nlm test_bandpass test_kmeans test_particles test_io test_segment)
   uhpc_unit_test(${t} SOURCES ${CMAKE_SOURCE_DIR}/tests/imaging/${t}.c LIBS uhpc_imaging)
 endforeach()
+uhpc_cli_test(cli_segment cli/test_segment.sh)
