@@ -1,7 +1,7 @@
 /* bench_segment: time and peak memory of each uhpc segment step on a synthetic N x N 8-bit image
- * (default 8000, the paper's mosaic size), and OpenCV's fastNlMeansDenoising (h = 8, 5 x 5 template,
- * 21 x 21 search) on the same image when built with -DUHPC_BENCH_OPENCV=ON.
- * Each measurement runs in a forked child so that its peak resident memory (ru_maxrss of the child,
+ * (default 8000, the paper's mosaic size), and OpenCV's fastNlMeansDenoising (h = 8, 5 x 5
+ * template, 21 x 21 search) on the same image when built with -DUHPC_BENCH_OPENCV=ON. Each
+ * measurement runs in a forked child so that its peak resident memory (ru_maxrss of the child,
  * which includes the inherited input image) is its own.
  * usage: bench_segment [--size N] [--threads T] [--no-opencv] [--seed S] */
 #include "uhpc/core.h"
@@ -80,13 +80,16 @@ static int job_opencv(const uhpc_image *img, msg *m, int threads)
     for (size_t i = 0; i < n; i++)
         in[i] = (uint8_t)img->data[i];
     double t = uhpc_now();
-    int rc = uhpc_bench_opencv_nlm(in, out, (int)img->width, (int)img->height, 8.0f, 5, 21, threads);
+    int rc =
+        uhpc_bench_opencv_nlm(in, out, (int)img->width, (int)img->height, 8.0f, 5, 21, threads);
     m->wall = uhpc_now() - t;
     free(in);
     free(out);
     return rc;
 }
 #endif
+
+static double cpu_s;
 
 static int run(const char *name, job_fn f, const uhpc_image *img, int threads, msg *m,
                double *rss_mib)
@@ -114,6 +117,8 @@ static int run(const char *name, job_fn f, const uhpc_image *img, int threads, m
     struct rusage ru;
     wait4(pid, &status, 0, &ru);
     *rss_mib = ru.ru_maxrss / 1024.0;
+    cpu_s = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec +
+            ru.ru_stime.tv_usec * 1e-6;
     return got == (ssize_t)sizeof *m && m->ok ? 0 : -1;
 }
 
@@ -154,24 +159,27 @@ int main(int argc, char **argv)
     printf("image: %zu x %zu 8-bit synthetic (seed %llu, generated in %.1f s), threads %d, input "
            "RSS %.0f MiB\n",
            N, N, (unsigned long long)seed, uhpc_now() - t0, threads, ru.ru_maxrss / 1024.0);
-    printf("FFT size for the band-pass: %zu (work buffer %.0f MiB)\n",
-           uhpc_bandpass_pad_size(N, N), uhpc_bandpass_work_bytes(N, N) / 1048576.0);
-    printf("%-36s %10s %14s\n", "step", "time_s", "peak_RSS_MiB");
+    printf("FFT size for the band-pass: %zu (work buffer %.0f MiB)\n", uhpc_bandpass_pad_size(N, N),
+           uhpc_bandpass_work_bytes(N, N) / 1048576.0);
+    printf("%-36s %10s %10s %14s\n", "step", "wall_s", "cpu_s", "peak_RSS_MiB");
     msg m;
     double rss;
     if (!run("nlm", job_nlm, &img, threads, &m, &rss))
-        printf("%-36s %10.2f %14.0f\n", "uhpc NLM (fiji, sigma 20, 5x5/21x21)", m.wall, rss);
+        printf("%-36s %10.2f %10.2f %14.0f\n", "uhpc NLM (fiji, sigma 20, 5x5/21x21)", m.wall,
+               cpu_s, rss);
     if (!run("bandpass", job_bandpass, &img, threads, &m, &rss))
-        printf("%-36s %10.2f %14.0f\n", "uhpc band-pass (3:5000)", m.wall, rss);
+        printf("%-36s %10.2f %10.2f %14.0f\n", "uhpc band-pass (3:5000)", m.wall, cpu_s, rss);
     if (!run("pipeline", job_pipeline, &img, threads, &m, &rss)) {
-        printf("%-36s %10.2f %14.0f\n", "uhpc segment pipeline (all steps)", m.wall, rss);
+        printf("%-36s %10.2f %10.2f %14.0f\n", "uhpc segment pipeline (all steps)", m.wall, cpu_s,
+               rss);
         for (int k = 0; k < UHPC_SEG_NTIMES; k++)
-            printf("  %-34s %10.2f\n", uhpc_seg_time_names[k], m.t[k]);
+            printf("  %-34s %10.2f (wall)\n", uhpc_seg_time_names[k], m.t[k]);
         printf("  clinker ratio x = %.4f\n", m.x);
     }
 #ifdef UHPC_BENCH_OPENCV
     if (opencv && !run("opencv", job_opencv, &img, threads, &m, &rss))
-        printf("%-36s %10.2f %14.0f\n", "OpenCV fastNlMeansDenoising h=8 5/21", m.wall, rss);
+        printf("%-36s %10.2f %10.2f %14.0f\n", "OpenCV fastNlMeansDenoising h=8 5/21", m.wall,
+               cpu_s, rss);
 #else
     (void)opencv;
     printf("(OpenCV comparison not built: configure with -DUHPC_BENCH_OPENCV=ON)\n");

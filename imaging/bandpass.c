@@ -52,8 +52,7 @@ int uhpc_bandpass(const uhpc_image *in, uhpc_image *out, const uhpc_bandpass_par
                               "band-pass limits %g:%g px: need 0 <= small and large > 0",
                               p->filter_small, p->filter_large);
     if (p->filter_small >= p->filter_large)
-        return uhpc_error_set(UHPC_ERANGE,
-                              "band-pass limits %g:%g px: small must be below large",
+        return uhpc_error_set(UHPC_ERANGE, "band-pass limits %g:%g px: small must be below large",
                               p->filter_small, p->filter_large);
     uhpc_device dev;
     if (uhpc_device_resolve(p->device, "bandpass", &dev))
@@ -65,8 +64,9 @@ int uhpc_bandpass(const uhpc_image *in, uhpc_image *out, const uhpc_bandpass_par
     if (!buf || !fx) {
         fftwf_free(buf);
         free(fx);
-        return uhpc_error_set(UHPC_ENOMEM, "band-pass: out of memory for the %zu x %zu FFT (%.2f GiB)",
-                              N, N, uhpc_bandpass_work_bytes(W, H) / 1073741824.0);
+        return uhpc_error_set(UHPC_ENOMEM,
+                              "band-pass: out of memory for the %zu x %zu FFT (%.2f GiB)", N, N,
+                              uhpc_bandpass_work_bytes(W, H) / 1073741824.0);
     }
     int nth = 1;
 #ifdef _OPENMP
@@ -89,8 +89,8 @@ int uhpc_bandpass(const uhpc_image *in, uhpc_image *out, const uhpc_bandpass_par
     if (!fwd || !inv) {
         fftwf_free(buf);
         free(fx);
-        return uhpc_error_set(UHPC_EINTERNAL, "band-pass: FFTW could not plan a %zu x %zu transform",
-                              N, N);
+        return uhpc_error_set(UHPC_EINTERNAL,
+                              "band-pass: FFTW could not plan a %zu x %zu transform", N, N);
     }
     /* mirrored tiling, image centred at (ox, oy) as ImageJ's tileMirrored/fitRect */
     const long ox = lround((double)(N - W) / 2.0), oy = lround((double)(N - H) / 2.0);
@@ -168,8 +168,9 @@ int uhpc_quantize(const uhpc_image *in, uint16_t *q, int bits, int autoscale, do
     if (autoscale) {
         if (!(sat_pct >= 0) || sat_pct >= 100)
             return uhpc_error_set(UHPC_ERANGE, "saturation %g %%: must be in [0, 100)", sat_pct);
-        /* ImageJ's ContrastEnhancer.stretchHistogram: saturated/2 percent per tail. Percentiles from
-         * a fine histogram between min and max (exact ranks would need a full sort of 64 Mpx). */
+        /* ImageJ's ContrastEnhancer.stretchHistogram: saturated/2 percent per tail. Percentiles
+         * from a fine histogram between min and max (exact ranks would need a full sort of 64 Mpx).
+         */
         float mn = in->data[0], mx = in->data[0];
         for (size_t i = 1; i < n; i++) {
             mn = in->data[i] < mn ? in->data[i] : mn;

@@ -181,9 +181,8 @@ static int tiff_header(TIFF *t, const char *path, tiff_hdr *hd)
                               path, hd->photo);
     }
     if (hd->spp > 1 && hd->planar != PLANARCONFIG_CONTIG && hd->photo == PHOTOMETRIC_RGB)
-        return uhpc_error_set(UHPC_EFORMAT,
-                              "%s: planar (separate) RGB is not supported; expected greyscale",
-                              path);
+        return uhpc_error_set(
+            UHPC_EFORMAT, "%s: planar (separate) RGB is not supported; expected greyscale", path);
     return 0;
 }
 
@@ -255,14 +254,14 @@ static int tiff_read(const char *path, uhpc_image *img, uhpc_image_info *info)
         for (uint32_t ty = 0; ty < hd.h; ty += th)
             for (uint32_t tx = 0; tx < hd.w; tx += tw) {
                 if (TIFFReadTile(t, buf, tx, ty, 0, 0) < 0) {
-                    uhpc_error_set(UHPC_EFORMAT, "%s: truncated or corrupt tile at %u,%u: %s",
-                                   path, tx, ty, tiff_reason());
+                    uhpc_error_set(UHPC_EFORMAT, "%s: truncated or corrupt tile at %u,%u: %s", path,
+                                   tx, ty, tiff_reason());
                     goto fail;
                 }
                 for (uint32_t r = 0; r < th && ty + r < hd.h; r++) {
                     size_t n = tw < hd.w - tx ? tw : hd.w - tx;
-                    if (tiff_row(&hd, buf + r * rowb, n,
-                                 img->data + (size_t)(ty + r) * hd.w + tx, path, ty + r))
+                    if (tiff_row(&hd, buf + r * rowb, n, img->data + (size_t)(ty + r) * hd.w + tx,
+                                 path, ty + r))
                         goto fail;
                 }
             }
@@ -288,8 +287,8 @@ static int tiff_read(const char *path, uhpc_image *img, uhpc_image_info *info)
             tmsize_t got = TIFFReadEncodedStrip(t, TIFFComputeStrip(t, y, 0), buf, want);
             if (got < want) {
                 uhpc_error_set(UHPC_EFORMAT,
-                               "%s: truncated or corrupt data in the strip at row %u (%s)", path,
-                               y, got < 0 ? tiff_reason() : "short strip");
+                               "%s: truncated or corrupt data in the strip at row %u (%s)", path, y,
+                               got < 0 ? tiff_reason() : "short strip");
                 goto fail;
             }
             for (uint32_t r = 0; r < rows; r++)

@@ -16,7 +16,8 @@
 __extension__ typedef unsigned __int128 u128;
 
 typedef struct {
-    const uint64_t *S0, *S1, *S2; /* prefix sums of count, count*v, count*v^2 (index i: first i pts) */
+    const uint64_t *S0, *S1,
+        *S2; /* prefix sums of count, count*v, count*v^2 (index i: first i pts) */
 } ksum;
 
 /* sum of squared deviations of points i..j (inclusive, 0-based) */
@@ -124,7 +125,8 @@ int uhpc_kmeans_hist(const uint64_t *hist, size_t nbins, int k, uhpc_kmeans1d *r
     for (int q = 0; q + 1 < k; q++) {
         uint32_t a = res->last[q], b = res->first[q + 1]; /* b: first occupied level of q+1 */
         uint32_t t = a;
-        while (t + 1 < b && (double)(t + 1) - res->center[q] <= res->center[q + 1] - (double)(t + 1))
+        while (t + 1 < b &&
+               (double)(t + 1) - res->center[q] <= res->center[q + 1] - (double)(t + 1))
             t++;
         res->last[q] = t;
         res->first[q + 1] = t + 1;

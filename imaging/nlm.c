@@ -81,12 +81,12 @@ typedef struct {
 } nlm_cfg;
 
 typedef struct {
-    float *P;    /* padded input tile, (T + 2R)^2 */
-    float *dsq;  /* squared differences */
-    float *cs;   /* column box sums */
-    float *E;    /* distances, then weights */
+    float *P;   /* padded input tile, (T + 2R)^2 */
+    float *dsq; /* squared differences */
+    float *cs;  /* column box sums */
+    float *E;   /* distances, then weights */
     float *acc, *wsum, *wmax;
-    int pw;      /* row stride of P */
+    int pw; /* row stride of P */
 } nlm_buf;
 
 static int buf_alloc(nlm_buf *b, const nlm_cfg *c)
@@ -211,8 +211,8 @@ nlm_offset(nlm_buf *b, const nlm_cfg *c, int tw, int th, int dx, int dy)
         int y = r + ya;
         if (y >= 0)
             acc_row(b->acc + (size_t)y * NLM_TILE, b->wsum + (size_t)y * NLM_TILE,
-                    b->wmax + (size_t)y * NLM_TILE, er - xa,
-                    P + (size_t)(y + R + dy) * pw + R + dx, tw);
+                    b->wmax + (size_t)y * NLM_TILE, er - xa, P + (size_t)(y + R + dy) * pw + R + dx,
+                    tw);
         int yb = y + dy;
         if (yb < th)
             acc_row(b->acc + (size_t)yb * NLM_TILE, b->wsum + (size_t)yb * NLM_TILE,
@@ -279,7 +279,8 @@ static int nlm_cpu(const uhpc_image *in, uhpc_image *out, const uhpc_nlm_params 
     c.c = (float)(2.0 * se * se * N);
     c.inv = (float)(1.0 / (p->h * p->h * N));
     c.ipol = p->mode == UHPC_NLM_IPOL;
-    size_t ntx = (in->width + NLM_TILE - 1) / NLM_TILE, nty = (in->height + NLM_TILE - 1) / NLM_TILE;
+    size_t ntx = (in->width + NLM_TILE - 1) / NLM_TILE,
+           nty = (in->height + NLM_TILE - 1) / NLM_TILE;
     long ntiles = (long)(ntx * nty);
     int failed = 0, stop = 0;
     long done = 0;
@@ -355,9 +356,9 @@ int uhpc_noise_sigma_immerkaer(const uhpc_image *img, double *sigma)
      * * sum |I * M|. */
     size_t W = img->width, H = img->height;
     if (W < 3 || H < 3)
-        return uhpc_error_set(UHPC_EINVAL,
-                              "noise estimate needs an image of at least 3 x 3 pixels (got %zu x %zu)",
-                              W, H);
+        return uhpc_error_set(
+            UHPC_EINVAL, "noise estimate needs an image of at least 3 x 3 pixels (got %zu x %zu)",
+            W, H);
     double total = 0;
 #pragma omp parallel for reduction(+ : total) schedule(static)
     for (size_t y = 1; y < H - 1; y++) {

@@ -27,8 +27,7 @@ static void uf_union(uint32_t *par, uint32_t a, uint32_t b)
         par[a] = b;
 }
 
-int uhpc_particles_find(const uint8_t *lab, size_t W, size_t H, uhpc_particle_set *ps,
-                        int keep_map)
+int uhpc_particles_find(const uint8_t *lab, size_t W, size_t H, uhpc_particle_set *ps, int keep_map)
 {
     memset(ps, 0, sizeof *ps);
     if ((double)W * H >= 4294967295.0)

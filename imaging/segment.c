@@ -1,6 +1,7 @@
 /* The segmentation pipeline of paper Section 3.2 and the clinker ratio of Eq. 1:
  *   NLM denoising -> band-pass -> autoscale -> exact k-means on the histogram -> phases ->
- *   particle analysis (small particles dropped) -> area fractions and x = A_clinker / (A - A_agg). */
+ *   particle analysis (small particles dropped) -> area fractions and x = A_clinker / (A - A_agg).
+ */
 #include "uhpc/core.h"
 #include "uhpc/imaging.h"
 
@@ -55,9 +56,9 @@ int uhpc_segment_parse_phases(const char *s, int k, uint8_t *ph)
             if (!strcmp(t, uhpc_seg_phase_names[q]))
                 f = q;
         if (f < 0)
-            return uhpc_error_set(UHPC_EINVAL,
-                                  "--phases: \"%s\" is not a phase (pore, aggregate, matrix, clinker)",
-                                  t);
+            return uhpc_error_set(
+                UHPC_EINVAL, "--phases: \"%s\" is not a phase (pore, aggregate, matrix, clinker)",
+                t);
         if (n >= k || n >= UHPC_KMEANS_MAX)
             return uhpc_error_set(UHPC_EINVAL, "--phases \"%s\": more names than the %d clusters",
                                   s, k);
@@ -389,8 +390,8 @@ char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
     json_object_set_new(o, "width", json_integer((json_int_t)r->width));
     json_object_set_new(o, "height", json_integer((json_int_t)r->height));
     json_object_set_new(o, "bits", json_integer(r->bits));
-    json_object_set_new(o, "pixel_size_um", r->pixel_size_um > 0 ? json_real(r->pixel_size_um)
-                                                                 : json_null());
+    json_object_set_new(o, "pixel_size_um",
+                        r->pixel_size_um > 0 ? json_real(r->pixel_size_um) : json_null());
     json_t *af = json_object();
     for (int ph = 0; ph < UHPC_SEG_NPHASES; ph++)
         json_object_set_new(af, uhpc_seg_phase_names[ph], json_real(r->area_fraction[ph]));
@@ -399,8 +400,8 @@ char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
     json_t *cc = json_array(), *lv = json_array(), *cp = json_array(), *cn = json_array();
     for (int q = 0; q < r->km.k; q++) {
         json_array_append_new(cc, json_real(r->km.center[q]));
-        json_array_append_new(lv, json_pack("[I,I]", (json_int_t)r->km.first[q],
-                                            (json_int_t)r->km.last[q]));
+        json_array_append_new(
+            lv, json_pack("[I,I]", (json_int_t)r->km.first[q], (json_int_t)r->km.last[q]));
         json_array_append_new(cp, json_string(uhpc_seg_phase_names[p->phase_of[q]]));
         json_array_append_new(cn, json_integer((json_int_t)r->km.count[q]));
     }
@@ -429,7 +430,8 @@ char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
     if (p->do_nlm) {
         json_object_set_new(pr, "sigma", json_real(r->sigma));
         json_object_set_new(pr, "sigma_source", json_string(p->sigma_auto ? "immerkaer" : "given"));
-        json_object_set_new(pr, "nlm_mode", json_string(r->nlm.mode == UHPC_NLM_IPOL ? "ipol" : "fiji"));
+        json_object_set_new(pr, "nlm_mode",
+                            json_string(r->nlm.mode == UHPC_NLM_IPOL ? "ipol" : "fiji"));
         json_object_set_new(pr, "nlm_patch", json_integer(2 * r->nlm.patch_radius + 1));
         json_object_set_new(pr, "nlm_search", json_integer(2 * r->nlm.search_radius + 1));
         json_object_set_new(pr, "nlm_h", json_real(r->nlm.h));

@@ -1,7 +1,7 @@
 /* Synthetic BSE-like images with known phase areas: irregular aggregate, clinker and pore grains in
- * a hydrated matrix, a smooth brightness gradient (the imperfectly plan-parallel surface the paper's
- * band-pass removes) and Gaussian noise. Used by the tests (known clinker ratio), the benchmark and
- * the bundled example (free of licence problems, unlike the real micrographs). */
+ * a hydrated matrix, a smooth brightness gradient (the imperfectly plan-parallel surface the
+ * paper's band-pass removes) and Gaussian noise. Used by the tests (known clinker ratio), the
+ * benchmark and the bundled example (free of licence problems, unlike the real micrographs). */
 #include "uhpc/core.h"
 #include "uhpc/imaging.h"
 
@@ -98,8 +98,8 @@ int uhpc_image_synthetic(const uhpc_synthetic_params *p, uhpc_image *img, uint8_
         double want = p->target[kinds[k].phase] * (double)n, have = 0;
         size_t fails = 0;
         while (have < want && fails < 20000) {
-            size_t a = place(lab, W, H, rng, kinds[k].phase, kinds[k].rmin, kinds[k].rmax,
-                             kinds[k].gap);
+            size_t a =
+                place(lab, W, H, rng, kinds[k].phase, kinds[k].rmin, kinds[k].rmax, kinds[k].gap);
             if (a)
                 have += (double)a, fails = 0;
             else
@@ -115,7 +115,8 @@ int uhpc_image_synthetic(const uhpc_synthetic_params *p, uhpc_image *img, uint8_
     const double unit = p->bits == 16 ? 257.0 : 1.0, maxv = p->bits == 16 ? 65535.0 : 255.0;
     /* smooth gradient: a tilted plane plus a gentle bowl, scaled to peak-to-peak `gradient` */
     double gmin = 1e300, gmax = -1e300;
-#define GRAD(u, v) (0.6 * (u) + 0.4 * (v) + 0.5 * ((u)-0.3) * ((u)-0.3) + 0.3 * ((v)-0.6) * ((v)-0.6))
+#define GRAD(u, v)                                                                                 \
+    (0.6 * (u) + 0.4 * (v) + 0.5 * ((u)-0.3) * ((u)-0.3) + 0.3 * ((v)-0.6) * ((v)-0.6))
     for (size_t y = 0; y < H; y += (H - 1 > 64 ? (H - 1) / 64 : 1))
         for (size_t x = 0; x < W; x += (W - 1 > 64 ? (W - 1) / 64 : 1)) {
             double g = GRAD(x / (double)(W - 1), y / (double)(H - 1));
@@ -126,7 +127,8 @@ int uhpc_image_synthetic(const uhpc_synthetic_params *p, uhpc_image *img, uint8_
     for (size_t y = 0; y < H; y++)
         for (size_t x = 0; x < W; x++) {
             double g = (GRAD(x / (double)(W - 1), y / (double)(H - 1)) - (gmin + gmax) / 2) * gs;
-            double v = p->level[lab[y * W + x]] + g + gsl_ran_gaussian_ziggurat(rng, p->noise_sigma);
+            double v =
+                p->level[lab[y * W + x]] + g + gsl_ran_gaussian_ziggurat(rng, p->noise_sigma);
             v = floor(v * unit + 0.5);
             img->data[y * W + x] = (float)(v < 0 ? 0 : v > maxv ? maxv : v);
         }

@@ -20,19 +20,25 @@ static const char *segment_help =
     "       uhpc segment --synthetic OUT.tif [--size WxH] [--seed N] [--bits 8|16]\n"
     "                    [--noise S] [--gradient G] [--scale F]\n\n"
     "Segments BSE-SEM images of polished concrete sections into pore/crack, aggregate, hydrated\n"
-    "matrix and unhydrated clinker (paper Section 3.2) and reports the relative clinker content of\n"
+    "matrix and unhydrated clinker (paper Section 3.2) and reports the relative clinker content "
+    "of\n"
     "the binder x = A_clinker / (A - A_aggregate) (Eq. 1). Steps: non-local means denoising, FFT\n"
-    "band-pass (ImageJ semantics), exact k-means on the grey-level histogram, 8-connected particle\n"
+    "band-pass (ImageJ semantics), exact k-means on the grey-level histogram, 8-connected "
+    "particle\n"
     "analysis (small particles count as matrix), area fractions.\n\n"
-    "input: 8/16-bit grey TIFF (striped/tiled, BigTIFF, page 0), PNG, BMP; RGB with equal channels\n"
+    "input: 8/16-bit grey TIFF (striped/tiled, BigTIFF, page 0), PNG, BMP; RGB with equal "
+    "channels\n"
     "is grey. A directory means all *.tif/*.tiff/*.png/*.bmp in it (batch). Several images write\n"
     "one sub-folder each plus DIR/segment.csv.\n\n"
     "options:\n"
-    "  --out DIR              output folder (segment.json, labels.tif, overlay.png, histogram.png,\n"
+    "  --out DIR              output folder (segment.json, labels.tif, overlay.png, "
+    "histogram.png,\n"
     "                         particles.csv)\n"
-    "  --sigma S|auto         noise sigma in the image's grey units (default 20; ~20 x 257 for the\n"
+    "  --sigma S|auto         noise sigma in the image's grey units (default 20; ~20 x 257 for "
+    "the\n"
     "                         same noise in 16-bit); auto = Immerkaer estimate\n"
-    "  --nlm fiji|ipol|off    NLM weight: FIJI plugin (default), IPOL exponential, or no denoising\n"
+    "  --nlm fiji|ipol|off    NLM weight: FIJI plugin (default), IPOL exponential, or no "
+    "denoising\n"
     "  --smoothing F          NLM smoothing factor, multiplies h (default 1)\n"
     "  --bandpass S:L|off     remove structures below S and above L px (default 3:5000)\n"
     "  --no-autoscale         do not stretch the band-passed image to the full grey range\n"
@@ -312,7 +318,8 @@ int uhpc_cmd_segment(int argc, char **argv)
             if (uhpc_cli_double("--saturation", optarg, &p.bandpass.saturation_pct))
                 return uhpc_cli_fail(cmd);
             if (!(p.bandpass.saturation_pct >= 0 && p.bandpass.saturation_pct < 100))
-                return uhpc_cli_usage_error(cmd, "--saturation %s: expected 0 <= PCT < 100", optarg);
+                return uhpc_cli_usage_error(cmd, "--saturation %s: expected 0 <= PCT < 100",
+                                            optarg);
             break;
         case 'k':
             if (uhpc_cli_long("--clusters", optarg, &lv))

@@ -109,8 +109,8 @@ int uhpc_bandpass(const uhpc_image *in, uhpc_image *out, const uhpc_bandpass_par
 /* Convert to integer grey levels 0 .. 2^bits - 1: with autoscale, the range between the
  * saturation_pct/2 percentiles is stretched to the full range (ImageJ stretchHistogram +
  * convertToByte/Short(true)); without, values are rounded and clamped. */
-int uhpc_quantize(const uhpc_image *in, uint16_t *q, int bits, int autoscale,
-                  double saturation_pct, double *lo, double *hi);
+int uhpc_quantize(const uhpc_image *in, uint16_t *q, int bits, int autoscale, double saturation_pct,
+                  double *lo, double *hi);
 
 /* ---- step 3: exact 1-D k-means ---- */
 #define UHPC_KMEANS_MAX 16
@@ -156,13 +156,13 @@ typedef struct {
     uhpc_nlm_params nlm;
     int do_bandpass;
     uhpc_bandpass_params bandpass;
-    int clusters;                            /* k (default 4) */
-    uint8_t phase_of[UHPC_KMEANS_MAX];       /* phase of each cluster, darkest first */
-    double min_particle_px;                  /* default 10 */
-    double min_particle_um2;                 /* > 0: overrides min_particle_px (needs pixel size) */
-    double pixel_size_um;                    /* > 0: overrides the image's pixel size */
-    size_t memory_budget;                    /* bytes; 0: uhpc_memory_default_budget() */
-    int threads;                             /* 0: all cores */
+    int clusters;                      /* k (default 4) */
+    uint8_t phase_of[UHPC_KMEANS_MAX]; /* phase of each cluster, darkest first */
+    double min_particle_px;            /* default 10 */
+    double min_particle_um2;           /* > 0: overrides min_particle_px (needs pixel size) */
+    double pixel_size_um;              /* > 0: overrides the image's pixel size */
+    size_t memory_budget;              /* bytes; 0: uhpc_memory_default_budget() */
+    int threads;                       /* 0: all cores */
 } uhpc_segment_params;
 
 typedef struct {
@@ -172,8 +172,15 @@ typedef struct {
     uint64_t area_px;
 } uhpc_phase_particles;
 
-enum { UHPC_SEG_T_SIGMA, UHPC_SEG_T_NLM, UHPC_SEG_T_BANDPASS, UHPC_SEG_T_QUANTIZE, UHPC_SEG_T_KMEANS,
-       UHPC_SEG_T_PARTICLES, UHPC_SEG_NTIMES };
+enum {
+    UHPC_SEG_T_SIGMA,
+    UHPC_SEG_T_NLM,
+    UHPC_SEG_T_BANDPASS,
+    UHPC_SEG_T_QUANTIZE,
+    UHPC_SEG_T_KMEANS,
+    UHPC_SEG_T_PARTICLES,
+    UHPC_SEG_NTIMES
+};
 extern const char *const uhpc_seg_time_names[UHPC_SEG_NTIMES];
 
 typedef struct {
@@ -184,16 +191,16 @@ typedef struct {
     uhpc_nlm_params nlm;  /* effective (resolved) NLM parameters */
     size_t pad_size;      /* band-pass FFT size */
     uhpc_kmeans1d km;
-    double lo, hi;         /* autoscale range mapped to 0 .. 2^bits-1 */
+    double lo, hi;          /* autoscale range mapped to 0 .. 2^bits-1 */
     double min_particle_px; /* effective */
     double area_fraction[UHPC_SEG_NPHASES];
     double clinker_ratio; /* Eq. 1 */
     uhpc_phase_particles particles[UHPC_SEG_NPHASES];
     uint64_t dropped_px; /* pixels of particles below the minimum, counted as matrix */
     double timings_s[UHPC_SEG_NTIMES];
-    uint8_t *labels;  /* final phase per pixel (after particle filter) */
-    uint16_t *grey;   /* quantised band-passed image */
-    uint64_t *hist;   /* histogram of grey, nbins entries */
+    uint8_t *labels; /* final phase per pixel (after particle filter) */
+    uint16_t *grey;  /* quantised band-passed image */
+    uint64_t *hist;  /* histogram of grey, nbins entries */
     size_t nbins;
     uhpc_particle_set ps; /* kept particles of every phase (no map) */
 } uhpc_segment_result;
@@ -241,12 +248,12 @@ int uhpc_write_histogram_png(const char *path, const uint64_t *hist, size_t nbin
 typedef struct {
     size_t width, height;
     uint64_t seed;
-    int bits;                            /* 8 or 16 */
-    double level[UHPC_SEG_NPHASES];      /* grey level of each phase (8-bit units) */
-    double target[UHPC_SEG_NPHASES];     /* wanted area fractions of pore, aggregate, clinker */
-    double scale;                        /* feature size multiplier (default 1.5: aggregate radius 18..45 px) */
-    double noise_sigma;                  /* Gaussian noise, 8-bit units */
-    double gradient;                     /* peak-to-peak smooth brightness gradient, 8-bit units */
+    int bits;                        /* 8 or 16 */
+    double level[UHPC_SEG_NPHASES];  /* grey level of each phase (8-bit units) */
+    double target[UHPC_SEG_NPHASES]; /* wanted area fractions of pore, aggregate, clinker */
+    double scale;       /* feature size multiplier (default 1.5: aggregate radius 18..45 px) */
+    double noise_sigma; /* Gaussian noise, 8-bit units */
+    double gradient;    /* peak-to-peak smooth brightness gradient, 8-bit units */
 } uhpc_synthetic_params;
 
 void uhpc_synthetic_defaults(uhpc_synthetic_params *p);

@@ -1,6 +1,6 @@
 /* Image input: TIFF (striped, tiled, BigTIFF, multi-page, 16-bit, min-is-white, resolution tags),
- * PNG (8/16-bit grey, RGB with equal channels), and the errors for truncated, unreadable, zero-size,
- * float and colour files; the memory budget. */
+ * PNG (8/16-bit grey, RGB with equal channels), and the errors for truncated, unreadable,
+ * zero-size, float and colour files; the memory budget. */
 #include "test_util.h"
 #include "uhpc/core.h"
 #include "uhpc/imaging.h"
@@ -193,16 +193,16 @@ static void test_tiff_errors(void **st)
     tu_path(p, sizeof p, "io_trunc2.tif");
     f = fopen(p, "wb");
     static const unsigned char hdr[] = {
-        'I', 'I', 42, 0, 8, 0, 0, 0, 8, 0,
-        0x00, 0x01, 3, 0, 1, 0, 0, 0, 20, 0, 0, 0,  /* ImageWidth = 20 */
-        0x01, 0x01, 3, 0, 1, 0, 0, 0, 10, 0, 0, 0,  /* ImageLength = 10 */
-        0x02, 0x01, 3, 0, 1, 0, 0, 0, 8, 0, 0, 0,   /* BitsPerSample = 8 */
-        0x03, 0x01, 3, 0, 1, 0, 0, 0, 1, 0, 0, 0,   /* Compression = none */
-        0x06, 0x01, 3, 0, 1, 0, 0, 0, 1, 0, 0, 0,   /* Photometric = min-is-black */
-        0x11, 0x01, 4, 0, 1, 0, 0, 0, 110, 0, 0, 0, /* StripOffsets = 110 */
-        0x16, 0x01, 3, 0, 1, 0, 0, 0, 10, 0, 0, 0,  /* RowsPerStrip = 10 */
-        0x17, 0x01, 4, 0, 1, 0, 0, 0, 200, 0, 0, 0, /* StripByteCounts = 200 */
-        0, 0, 0, 0};
+        'I',  'I',  42, 0, 8, 0, 0,  0, 8,   0, 0x00, 0x01,
+        3,    0,    1,  0, 0, 0, 20, 0, 0,   0,          /* ImageWidth = 20 */
+        0x01, 0x01, 3,  0, 1, 0, 0,  0, 10,  0, 0,    0, /* ImageLength = 10 */
+        0x02, 0x01, 3,  0, 1, 0, 0,  0, 8,   0, 0,    0, /* BitsPerSample = 8 */
+        0x03, 0x01, 3,  0, 1, 0, 0,  0, 1,   0, 0,    0, /* Compression = none */
+        0x06, 0x01, 3,  0, 1, 0, 0,  0, 1,   0, 0,    0, /* Photometric = min-is-black */
+        0x11, 0x01, 4,  0, 1, 0, 0,  0, 110, 0, 0,    0, /* StripOffsets = 110 */
+        0x16, 0x01, 3,  0, 1, 0, 0,  0, 10,  0, 0,    0, /* RowsPerStrip = 10 */
+        0x17, 0x01, 4,  0, 1, 0, 0,  0, 200, 0, 0,    0, /* StripByteCounts = 200 */
+        0,    0,    0,  0};
     fwrite(hdr, 1, sizeof hdr, f);
     for (int i = 0; i < 110 - (int)sizeof hdr + 120; i++)
         fputc(i & 0xff, f);
@@ -224,15 +224,15 @@ static void test_tiff_errors(void **st)
     tu_path(p, sizeof p, "io_zero.tif");
     f = fopen(p, "wb");
     static const unsigned char zero[] = {
-        'I', 'I', 42, 0, 8, 0, 0, 0, /* header, IFD at 8 */
-        6, 0,                        /* 6 entries */
-        0x00, 0x01, 3, 0, 1, 0, 0, 0, 0, 0, 0, 0, /* ImageWidth = 0 */
-        0x01, 0x01, 3, 0, 1, 0, 0, 0, 10, 0, 0, 0, /* ImageLength = 10 */
-        0x02, 0x01, 3, 0, 1, 0, 0, 0, 8, 0, 0, 0, /* BitsPerSample = 8 */
-        0x06, 0x01, 3, 0, 1, 0, 0, 0, 1, 0, 0, 0, /* Photometric = 1 */
-        0x11, 0x01, 4, 0, 1, 0, 0, 0, 86, 0, 0, 0, /* StripOffsets */
-        0x17, 0x01, 4, 0, 1, 0, 0, 0, 0, 0, 0, 0, /* StripByteCounts = 0 */
-        0, 0, 0, 0};
+        'I',  'I',  42, 0, 8, 0, 0, 0,              /* header, IFD at 8 */
+        6,    0,                                    /* 6 entries */
+        0x00, 0x01, 3,  0, 1, 0, 0, 0, 0,  0, 0, 0, /* ImageWidth = 0 */
+        0x01, 0x01, 3,  0, 1, 0, 0, 0, 10, 0, 0, 0, /* ImageLength = 10 */
+        0x02, 0x01, 3,  0, 1, 0, 0, 0, 8,  0, 0, 0, /* BitsPerSample = 8 */
+        0x06, 0x01, 3,  0, 1, 0, 0, 0, 1,  0, 0, 0, /* Photometric = 1 */
+        0x11, 0x01, 4,  0, 1, 0, 0, 0, 86, 0, 0, 0, /* StripOffsets */
+        0x17, 0x01, 4,  0, 1, 0, 0, 0, 0,  0, 0, 0, /* StripByteCounts = 0 */
+        0,    0,    0,  0};
     fwrite(zero, 1, sizeof zero, f);
     fclose(f);
     expect_error(p, UHPC_EFORMAT, NULL);
@@ -332,9 +332,9 @@ static void test_memory_budget(void **st)
 
 int main(void)
 {
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_tiff_variants), cmocka_unit_test(test_tiff_errors),
-        cmocka_unit_test(test_png), cmocka_unit_test(test_bmp_real),
-        cmocka_unit_test(test_memory_budget)};
+    const struct CMUnitTest tests[] = {cmocka_unit_test(test_tiff_variants),
+                                       cmocka_unit_test(test_tiff_errors),
+                                       cmocka_unit_test(test_png), cmocka_unit_test(test_bmp_real),
+                                       cmocka_unit_test(test_memory_budget)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

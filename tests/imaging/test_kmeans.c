@@ -99,8 +99,9 @@ static void test_plain_dp(void **st)
     gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(r, 5);
     for (size_t b = 0; b < nb; b++) /* four bumps plus sparse noise */
-        h[b] = (uint64_t)(1000 * (exp(-pow((b - 80.0) / 25, 2)) + 2 * exp(-pow((b - 250.0) / 30, 2)) +
-                                  exp(-pow((b - 380.0) / 20, 2)) + 0.5 * exp(-pow((b - 520.0) / 15, 2)))) +
+        h[b] = (uint64_t)(1000 *
+                          (exp(-pow((b - 80.0) / 25, 2)) + 2 * exp(-pow((b - 250.0) / 30, 2)) +
+                           exp(-pow((b - 380.0) / 20, 2)) + 0.5 * exp(-pow((b - 520.0) / 15, 2)))) +
                (gsl_rng_uniform(r) < 0.3 ? gsl_rng_uniform_int(r, 50) : 0);
     gsl_rng_free(r);
     for (int k = 2; k <= 6; k++) {

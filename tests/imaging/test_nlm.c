@@ -37,7 +37,8 @@ static void nlm_brute(const uhpc_image *in, double *out, int n, int s, double si
                             D += t * t;
                         }
                     double e = D - c > 0 ? D - c : 0;
-                    double w = ipol ? exp(-e / (h * h * N)) : floor(1000 * h * h / (h * h + e) + 0.5);
+                    double w =
+                        ipol ? exp(-e / (h * h * N)) : floor(1000 * h * h / (h * h + e) + 0.5);
                     acc += w * px(in, x + dx, y + dy);
                     ws += w;
                     wm = w > wm ? w : wm;
@@ -86,9 +87,10 @@ static void check_mode(uhpc_nlm_mode mode, int n, int s, size_t w, size_t h)
     }
     fprintf(stderr, "mode %d n=%d s=%d %zux%zu: max |fast - brute| = %.3g (max change %.3g)\n",
             mode, n, s, w, h, maxerr, maxchange);
-    assert_true(maxchange > 5);   /* the filter did something */
+    assert_true(maxchange > 5); /* the filter did something */
     /* float running sums vs double; in FIJI mode a weight whose 1000 w lies within rounding noise
-     * of a half-integer may round the other way, which moves that one pixel by <= 0.001 |dI| / sum w */
+     * of a half-integer may round the other way, which moves that one pixel by <= 0.001 |dI| / sum
+     * w */
     fprintf(stderr, "  pixels off by > 5e-3: %zu of %zu\n", nbad, w * h);
     assert_true(maxerr < (mode == UHPC_NLM_IPOL ? 5e-3 : 0.2));
     assert_true(nbad <= w * h / 1000);

@@ -31,8 +31,9 @@ static void run_synthetic(uint64_t seed, int bits)
     p.bandpass.filter_large = 300; /* the paper's 5000 px is for 8000 px mosaics */
     uhpc_segment_result r;
     assert_int_equal(uhpc_segment(&img, &p, &r), 0);
-    fprintf(stderr, "seed %llu, %d-bit: x = %.5f, truth %.5f (error %+.5f); fractions %.4f %.4f "
-                    "%.4f %.4f (truth %.4f %.4f %.4f %.4f)\n",
+    fprintf(stderr,
+            "seed %llu, %d-bit: x = %.5f, truth %.5f (error %+.5f); fractions %.4f %.4f "
+            "%.4f %.4f (truth %.4f %.4f %.4f %.4f)\n",
             (unsigned long long)seed, bits, r.clinker_ratio, truth, r.clinker_ratio - truth,
             r.area_fraction[0], r.area_fraction[1], r.area_fraction[2], r.area_fraction[3], fr[0],
             fr[1], fr[2], fr[3]);
@@ -85,10 +86,10 @@ static void test_real_bse(void **st)
         }
         for (int q = 1; q < r.km.k; q++)
             assert_true(r.km.center[q] > r.km.center[q - 1]);
-        fprintf(stderr, "%s: x = %.4f, fractions %.4f %.4f %.4f %.4f, centres %.1f %.1f %.1f %.1f\n",
-                names[i], r.clinker_ratio, r.area_fraction[0], r.area_fraction[1],
-                r.area_fraction[2], r.area_fraction[3], r.km.center[0], r.km.center[1],
-                r.km.center[2], r.km.center[3]);
+        fprintf(
+            stderr, "%s: x = %.4f, fractions %.4f %.4f %.4f %.4f, centres %.1f %.1f %.1f %.1f\n",
+            names[i], r.clinker_ratio, r.area_fraction[0], r.area_fraction[1], r.area_fraction[2],
+            r.area_fraction[3], r.km.center[0], r.km.center[1], r.km.center[2], r.km.center[3]);
         assert_true(fabs(sum - 1) < 1e-12);
         /* cement paste: unhydrated clinker is a minor but present phase of the binder */
         assert_true(r.clinker_ratio > 0.01 && r.clinker_ratio < 0.6);
@@ -113,9 +114,9 @@ static void test_real_bse(void **st)
         json_error_t je;
         json_t *o = json_load_file(f, 0, &je);
         assert_non_null(o);
-        const char *keys[] = {"image", "width", "height", "pixel_size_um", "area_fraction",
-                              "clinker_ratio", "cluster_centers", "particles", "parameters",
-                              "timings_s"};
+        const char *keys[] = {"image",         "width",         "height",          "pixel_size_um",
+                              "area_fraction", "clinker_ratio", "cluster_centers", "particles",
+                              "parameters",    "timings_s"};
         for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++)
             assert_non_null(json_object_get(o, keys[k]));
         assert_true(json_is_null(json_object_get(o, "pixel_size_um")));
