@@ -211,7 +211,8 @@ static void test_tiff_errors(void **st)
     /* unreadable: garbage after a TIFF signature */
     tu_path(p, sizeof p, "io_garbage.tif");
     f = fopen(p, "wb");
-    fwrite("II*\0\xff\xff\xff\x7f garbage", 1, 18, f);
+    static const char junk[] = "II*\0\xff\xff\xff\x7f garbage";
+    fwrite(junk, 1, sizeof junk - 1, f);
     fclose(f);
     expect_error(p, UHPC_EFORMAT, "TIFF");
     /* not an image at all */
