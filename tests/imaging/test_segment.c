@@ -88,12 +88,14 @@ static void test_real_bse(void **st)
         ran++;
         uhpc_image img;
         assert_int_equal(uhpc_image_read(path, &img), 0);
-        if (REAL_CROP && img.width > REAL_CROP && img.height > REAL_CROP) {
+#if REAL_CROP
+        if (img.width > REAL_CROP && img.height > REAL_CROP) {
             for (size_t y = 0; y < REAL_CROP; y++)
                 memmove(img.data + y * REAL_CROP, img.data + y * img.width,
                         REAL_CROP * sizeof(float));
             img.width = img.height = REAL_CROP;
         }
+#endif
         uhpc_segment_params p;
         uhpc_segment_defaults(&p);
         uhpc_segment_result r;
