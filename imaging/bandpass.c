@@ -52,8 +52,7 @@ int uhpc_bandpass(const uhpc_image *in, uhpc_image *out, const uhpc_bandpass_par
                               "band-pass limits %g:%g px: need 0 <= small and large > 0",
                               p->filter_small, p->filter_large);
     if (p->filter_small >= p->filter_large)
-        return uhpc_error_set(UHPC_ERANGE,
-                              "band-pass limits %g:%g px: small must be below large",
+        return uhpc_error_set(UHPC_ERANGE, "band-pass limits %g:%g px: small must be below large",
                               p->filter_small, p->filter_large);
     uhpc_device dev;
     if (uhpc_device_resolve(p->device, "bandpass", &dev))
@@ -67,8 +66,9 @@ int uhpc_bandpass(const uhpc_image *in, uhpc_image *out, const uhpc_bandpass_par
     if (!buf || !fx) {
         fftwf_free(buf);
         free(fx);
-        return uhpc_error_set(UHPC_ENOMEM, "band-pass: out of memory for the %zu x %zu FFT (%.2f GiB)",
-                              N, N, uhpc_bandpass_work_bytes(W, H) / 1073741824.0);
+        return uhpc_error_set(UHPC_ENOMEM,
+                              "band-pass: out of memory for the %zu x %zu FFT (%.2f GiB)", N, N,
+                              uhpc_bandpass_work_bytes(W, H) / 1073741824.0);
     }
     int nth = 1;
 #ifdef _OPENMP
@@ -91,18 +91,27 @@ int uhpc_bandpass(const uhpc_image *in, uhpc_image *out, const uhpc_bandpass_par
     if (!fwd || !inv) {
         fftwf_free(buf);
         free(fx);
-        return uhpc_error_set(UHPC_EINTERNAL, "band-pass: FFTW could not plan a %zu x %zu transform",
-                              N, N);
+        return uhpc_error_set(UHPC_EINTERNAL,
+                              "band-pass: FFTW could not plan a %zu x %zu transform", N, N);
     }
     /* mirrored tiling, image centred at (ox, oy) as ImageJ's tileMirrored/fitRect */
     const long ox = lround((double)(N - W) / 2.0), oy = lround((double)(N - H) / 2.0);
+    uint32_t *xmap = malloc(sizeof(uint32_t) * N);
+    if (!xmap) {
+        fftwf_free(buf);
+        free(fx);
+        return uhpc_error_set(UHPC_ENOMEM, "band-pass: out of memory");
+    }
+    for (size_t i = 0; i < N; i++)
+        xmap[i] = (uint32_t)uhpc_reflect((long)i - ox, (long)W);
 #pragma omp parallel for schedule(static)
     for (size_t j = 0; j < N; j++) {
         const float *src = in->data + (size_t)uhpc_reflect((long)j - oy, (long)H) * W;
         float *dst = buf + j * stride;
         for (size_t i = 0; i < N; i++)
-            dst[i] = src[uhpc_reflect((long)i - ox, (long)W)];
+            dst[i] = src[xmap[i]];
     }
+    free(xmap);
     fftwf_execute(fwd);
     /* The filter is separable: exp(-r^2 a) = exp(-kx^2 a) exp(-ky^2 a). */
     const double sl = pow(2.0 * p->filter_large / (double)N, 2),
@@ -161,8 +170,9 @@ int uhpc_quantize(const uhpc_image *in, uint16_t *q, int bits, int autoscale, do
     if (autoscale) {
         if (!(sat_pct >= 0) || sat_pct >= 100)
             return uhpc_error_set(UHPC_ERANGE, "saturation %g %%: must be in [0, 100)", sat_pct);
-        /* ImageJ's ContrastEnhancer.stretchHistogram: saturated/2 percent per tail. Percentiles from
-         * a fine histogram between min and max (exact ranks would need a full sort of 64 Mpx). */
+        /* ImageJ's ContrastEnhancer.stretchHistogram: saturated/2 percent per tail. Percentiles
+         * from a fine histogram between min and max (exact ranks would need a full sort of 64 Mpx).
+         */
         float mn = in->data[0], mx = in->data[0];
         for (size_t i = 1; i < n; i++) {
             mn = in->data[i] < mn ? in->data[i] : mn;
