@@ -101,7 +101,7 @@ typedef struct {
     char grading[UHPC_CFG_STRLEN];
     int seed;
     char preset[UHPC_CFG_STRLEN];
-    char extra[UHPC_CFG_STRLEN];
+    double packing_density;
 } pack_cfg;
 #define PF(f) offsetof(pack_cfg, f)
 static const uhpc_cfg_field pack_fields[] = {
@@ -112,6 +112,8 @@ static const uhpc_cfg_field pack_fields[] = {
     {"grading", UHPC_CFG_STRING, 0, 0, 0, 0, PF(grading), "mm", "sieve range MIN-MAX"},
     {"seed", UHPC_CFG_INT, 0, 0, 2147483647, 0, PF(seed), "", ""},
     {"preset", UHPC_CFG_STRING, 0, 0, 0, 0, PF(preset), "", ""},
+    {"packing_density", UHPC_CFG_DOUBLE, 0, 0, 0.74, 1, PF(packing_density), "",
+     "solid fraction of the sphere packing"},
 };
 #undef PF
 
@@ -539,6 +541,10 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         if (pk.grading[0]) {
             av_add(&cmd[0], "--grading");
             av_add(&cmd[0], pk.grading);
+        }
+        if (pk.packing_density > 0) {
+            av_add(&cmd[0], "--packing-density");
+            av_addf(&cmd[0], "%.17g", pk.packing_density);
         }
         if (pk.preset[0]) {
             av_add(&cmd[0], "--preset");

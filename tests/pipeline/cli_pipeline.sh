@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# The example chain at reduced size: report exists with its sections; a second run does nothing
+# and says so; changing one parameter re-runs only the affected stages; a broken input in stage 3
+# (pack) stops the chain and leaves stages 1-2 reusable.
+set -u
+UHPC="$1"; T="$(mktemp -d)"; trap 'rm -rf "$T"' EXIT
+SRC="${UHPC_SOURCE:-$(cd "$(dirname "$0")/../.." && pwd)}"
+fail=0; pass=0
+check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
+mkdir -p "$T/cfg/img"
+i=0
+for spec in "U1 uhpc 0.02,0.30,0.06 300" "U2 uhpc 0.02,0.30,0.10 700" "U3 uhpc 0.02,0.30,0.14 1500" \
+            "B1 binder 0.02,0.02,0.07 900" "B2 binder 0.02,0.02,0.10 1500" "B3 binder 0.02,0.02,0.13 2600"; do
+    set -- $spec
+    i=$((i+1))
+    "$UHPC" segment --synthetic "$T/cfg/img/$1.tif" --size 192x192 --fractions "$3" --seed $i --quiet
+    echo "$1,$2,img/$1.tif,$4,0" >> "$T/cfg/rows.csv"
+done
+{ echo "specimen,material,image,cycles_to_failure,runout"; cat "$T/cfg/rows.csv"; } > "$T/cfg/specimens.csv"
+cp "$SRC/data/example/mapping.json" "$T/cfg/mapping.json"
+params() { cat > "$T/cfg/params.json" <<J
+{"damping": 0.3, "dt_safety": 0.4,
+ "bond": {"binder": {"sigma_yield": 6e6, "sigma_max": 60e6, "ratio_sigma_fat": 0.7},
+          "itz": {"sigma_yield": 6e6, "sigma_max": 60e6, "ratio_sigma_fat": 0.7}},
+ "fatigue": {"reference_strength_pa": 300e6, "cycle_period_s": 1.0e-5, "max_cycles": $1},
+ "output": {"output_every": 100, "checkpoint_every": 0}}
+J
+}
+params 2
+write_cfg() { cat > "$T/cfg/pipeline.json" <<J
+{"format": "uhpc-pipeline", "format_version": 1, "name": "t", "specimens": "specimens.csv",
+ "segment": {"sigma": 20, "bandpass": "3:500", "device": "cpu"},
+ "damage_map": {"mapping": "mapping.json"},
+ "pack": {"meshes": "$1", "specimen": "cylinder:4,5", "particle_diameter": 0.6,
+          "grading": "sieve:0.9,1.4", "aggregate_fraction": 0.15, "packing_density": 0.55, "seed": 3},
+ "run": {"protocol": "fatigue", "params": "params.json", "device": "cpu"}}
+J
+}
+write_cfg "$SRC/data/grains"
+OUT="$T/out"
+"$UHPC" pipeline "$T/cfg/pipeline.json" --out "$OUT" > "$T/o1" 2> "$T/e1"; rc=$?
+check "first run ok" '[ $rc -eq 0 ]' || cat "$T/e1"
+check "report written" '[ -s "$OUT/report/run.html" ] && [ -s "$OUT/correlation/correlation.html" ]'
+check "report sections" 'grep -qi "hysteresis" "$OUT/report/run.html" && grep -qi "clinker" "$OUT/correlation/correlation.html"'
+check "prints where the report is" 'grep -q "report: .*run.html" "$T/o1"'
+check "clinker ratios joined" '[ $(grep -c "^[UB][0-9],.*,0\.[0-9]" "$OUT/correlation/specimens.csv") -eq 6 ]'
+check "stage logs" '[ -s "$OUT/pack/log.txt" ] && grep -q "uhpc pack\|pack --meshes" "$OUT/pack/log.txt"'
+"$UHPC" pipeline "$T/cfg/pipeline.json" --out "$OUT" --json > "$T/j2" 2> "$T/e2"; rc=$?
+check "second run ok" '[ $rc -eq 0 ]'
+check "second run does nothing" '[ $(grep -c "up to date" "$T/e2") -eq 6 ] && ! grep -q "\"ran\"" "$T/j2"'
+params 3
+"$UHPC" pipeline "$T/cfg/pipeline.json" --out "$OUT" --json > "$T/j3" 2> "$T/e3"; rc=$?
+check "param change ok" '[ $rc -eq 0 ]'
+check "only run and report re-ran" 'grep -q "stage segment .*up to date" "$T/e3" && grep -q "stage pack .*up to date" "$T/e3" && grep -q "stage damage_map .*up to date" "$T/e3" && grep -q "stage run .*running" "$T/e3" && grep -q "stage report .*running" "$T/e3"'
+write_cfg "$T/no-such-meshes"
+"$UHPC" pipeline "$T/cfg/pipeline.json" --out "$OUT" > "$T/o4" 2> "$T/e4"; rc=$?
+check "broken pack input exit 2" '[ $rc -eq 2 ] && grep -q "stage pack failed" "$T/e4"'
+check "stages 1-2 reused" 'grep -q "stage segment .*up to date" "$T/e4" && grep -q "stage correlation .*up to date" "$T/e4"'
+check "failed stage not marked done" '[ ! -e "$OUT/pack/.uhpc-stage.json" ]'
+echo '{"specimens": "specimens.csv", "bogus": 1}' > "$T/cfg/bad.json"
+"$UHPC" pipeline "$T/cfg/bad.json" --out "$T/out2" 2> "$T/e5"; rc=$?
+check "unknown field exit 2" '[ $rc -eq 2 ] && grep -q "unknown key \"bogus\"" "$T/e5"'
+echo "$pass passed, $fail failed"
+[ $fail -eq 0 ]
