@@ -28,3 +28,8 @@ if(UHPC_HAVE_CUDA)
 else()
   target_sources(uhpc_imaging PRIVATE gpu_stub.c)
 endif()
+
+# uhpc stitch (issue 11): tile grids into one mosaic (FIJI Grid/Collection stitching, ref. [28])
+target_sources(uhpc_imaging PRIVATE stitch_layout.c stitch_register.c stitch_place.c stitch_fuse.c
+                                    stitch_output.c)
+set_property(GLOBAL APPEND PROPERTY UHPC_TOOL_SOURCES ${CMAKE_SOURCE_DIR}/tools/cmd_stitch.c)

@@ -260,6 +260,189 @@ void uhpc_synthetic_defaults(uhpc_synthetic_params *p);
 int uhpc_image_synthetic(const uhpc_synthetic_params *p, uhpc_image *img, uint8_t *truth,
                          double fraction[UHPC_SEG_NPHASES]);
 
+/* ==== stitch: tile grids into one large-area mosaic (issue 11) ====================================
+ * The paper fuses ~1 mm BSE fields, acquired in a serpentine with 20 % overlap in x and y, into one
+ * 8000 x 8000 px image with FIJI's Grid/Collection stitching (its ref. [28], Preibisch et al.
+ * 2009) before segmenting (Section 3.2). Steps, each callable on its own:
+ *   uhpc_tileset_from_dir() / _from_config()  tiles + layout or FIJI TileConfiguration.txt
+ *   uhpc_stitch_register()   phase correlation of neighbouring overlaps, peaks checked by NCC
+ *   uhpc_stitch_place()      global least squares, iterative removal of bad links
+ *   uhpc_stitch_fuse_tiff()  blended, tiled BigTIFF written band by band
+ *   uhpc_stitch_mosaic_to_image()  all of it into memory (for uhpc segment)
+ * Coordinates: x to the right, y down, pixels; a tile's position is that of its top-left pixel. */
+typedef enum {
+    UHPC_STITCH_ROW_BY_ROW = 0,
+    UHPC_STITCH_COLUMN_BY_COLUMN = 1,
+    UHPC_STITCH_SNAKE_ROWS = 2,   /* serpentine, rows alternate direction */
+    UHPC_STITCH_SNAKE_COLUMNS = 3 /* serpentine, columns alternate direction */
+} uhpc_stitch_order;
+typedef enum {
+    UHPC_STITCH_TOP_LEFT = 0,
+    UHPC_STITCH_TOP_RIGHT = 1,
+    UHPC_STITCH_BOTTOM_LEFT = 2,
+    UHPC_STITCH_BOTTOM_RIGHT = 3
+} uhpc_stitch_corner;
+
+typedef struct {
+    int rows, cols;
+    uhpc_stitch_order order;
+    uhpc_stitch_corner start;    /* corner of the first tile */
+    double overlap_x, overlap_y; /* fraction of the tile width / height (default 0.2) */
+} uhpc_stitch_layout;
+
+typedef struct {
+    char path[4096];
+    int index;     /* acquisition index (file order / TileConfiguration line order), 0-based */
+    int row, col;  /* grid cell; -1 for TileConfiguration input */
+    double x0, y0; /* approximate position from the layout or the configuration, px */
+} uhpc_stitch_tile;
+
+/* Tiles in canonical order: grid input row-major by cell (so that the acquisition order does not
+ * change the result), configuration input in file order. */
+typedef struct {
+    uhpc_stitch_tile *tile;
+    size_t n;
+    size_t width, height; /* common tile size */
+    int bits;
+    double pixel_size_um; /* common pixel size from the tiles, 0 unknown or unequal */
+    int rows, cols;       /* grid input; 0 for configuration input */
+    char source[4096];    /* directory or configuration file (for messages and stitch.json) */
+} uhpc_tileset;
+
+void uhpc_stitch_layout_defaults(uhpc_stitch_layout *l);
+int uhpc_stitch_parse_grid(const char *s, int *rows, int *cols); /* "7x7" */
+/* "row" | "column" | "snake-row" | "snake-column" (also "row-by-row", "serpentine", ...) */
+int uhpc_stitch_parse_order(const char *s, uhpc_stitch_order *o);
+int uhpc_stitch_parse_corner(const char *s, uhpc_stitch_corner *c); /* "top-left", "tl", ... */
+const char *uhpc_stitch_order_name(uhpc_stitch_order o);
+const char *uhpc_stitch_corner_name(uhpc_stitch_corner c);
+/* Grid cell of the k-th acquired tile. */
+void uhpc_stitch_grid_cell(const uhpc_stitch_layout *l, int k, int *row, int *col);
+/* n = rows * cols paths in acquisition order; every tile is probed (exists, readable, grey 8/16
+ * bit, equal size) before anything is returned. */
+int uhpc_tileset_from_paths(uhpc_tileset *ts, const uhpc_stitch_layout *l, const char *const *paths,
+                            size_t n);
+/* All images of dir in natural name order (tile_2 before tile_10), or, with pattern, the files
+ * pattern(first_index + k) where "{i}", "{ii}", "{iii}"... is the zero-padded index (FIJI). */
+int uhpc_tileset_from_dir(uhpc_tileset *ts, const uhpc_stitch_layout *l, const char *dir,
+                          const char *pattern, int first_index);
+/* FIJI TileConfiguration.txt ("dim = 2", lines "file; ; (x, y)"), file names relative to the
+ * configuration's directory. */
+int uhpc_tileset_from_config(uhpc_tileset *ts, const char *config_path);
+void uhpc_tileset_free(uhpc_tileset *ts);
+
+typedef enum {
+    UHPC_BLEND_FIJI = 0,   /* FIJI "Linear Blending": cosine of the product of border ramps */
+    UHPC_BLEND_LINEAR = 1, /* product of linear border ramps */
+    UHPC_BLEND_AVERAGE = 2 /* plain average of the covering tiles */
+} uhpc_stitch_blend;
+
+typedef struct {
+    double threshold;     /* links with NCC below are rejected (FIJI regression threshold 0.3) */
+    int peaks;            /* phase-correlation peaks checked by NCC (FIJI default 5) */
+    int subpixel;         /* quadratic fit of the NCC around the best integer shift (1) */
+    double min_overlap;   /* compare pairs whose approximate overlap is >= this fraction of the
+                           * tile area (0.05: grid edge neighbours, not 20 % corners) */
+    double max_shift;     /* px: reject shifts further than this from the approximate offset
+                           * (<= 0: only limited by the overlap) */
+    double rel_threshold; /* drop the worst link while max > rel * mean residual (and > 0.95 px),
+                           * FIJI "max/avg displacement threshold" 2.5 */
+    double abs_threshold; /* ... or while the mean residual > abs (FIJI 3.5 px) */
+    uhpc_stitch_blend blend;
+    double blend_fraction; /* FIJI fractionBlended: ramps over fraction/2 of the tile size (0.2) */
+    int interpolate;       /* 1: bilinear at sub-pixel positions; 0: positions rounded */
+    long crop[4];          /* x, y, w, h in mosaic pixels; w == 0: no crop */
+    double pixel_size_um;  /* > 0: overrides the tiles' pixel size */
+    int bigtiff;           /* 1: BigTIFF (default), 0: classic TIFF (refused above 4 GiB) */
+    size_t tiff_tile;      /* TIFF tile edge (multiple of 16, default 512) = fusion band height */
+    double min_accepted;   /* fail (UHPC_EINVAL) when fewer than this fraction of the compared
+                            * pairs correlate: the layout is wrong (default 0.5; 0 disables) */
+    int threads;           /* 0: all cores */
+} uhpc_stitch_params;
+
+typedef enum {
+    UHPC_LINK_OK = 0,         /* used in the final placement */
+    UHPC_LINK_REJECTED = 1,   /* correlation below threshold, too small overlap or no peak */
+    UHPC_LINK_DROPPED = 2     /* removed by the global optimisation (residual too large) */
+} uhpc_stitch_link_status;
+
+typedef struct {
+    size_t a, b;             /* tile indices (canonical order), a < b */
+    double nominal[2];       /* approximate offset position(b) - position(a), px */
+    double shift[2];         /* measured offset, px (NAN when no candidate) */
+    double r;                /* NCC at the chosen integer shift */
+    double r_phase;          /* phase-correlation peak height of the chosen candidate */
+    int peak_rank;           /* which phase-correlation peak won (0 = highest) */
+    size_t overlap_px;       /* pixels of the overlap the NCC was computed over */
+    uhpc_stitch_link_status status;
+    int drop_round;          /* optimisation round that dropped it (1-based), 0 otherwise */
+    double residual;         /* |p_b - p_a - shift| in the final placement (NAN if not used) */
+    double residual_dropped; /* the residual that got it dropped */
+} uhpc_stitch_link;
+
+enum { UHPC_STITCH_T_PROBE, UHPC_STITCH_T_REGISTER, UHPC_STITCH_T_PLACE, UHPC_STITCH_T_FUSE,
+       UHPC_STITCH_NTIMES };
+extern const char *const uhpc_stitch_time_names[UHPC_STITCH_NTIMES];
+
+typedef struct {
+    size_t n;
+    double *x, *y;          /* final positions in mosaic.tif pixels (after the crop) */
+    int *component;         /* connected component of accepted links (0 = largest) */
+    int *placed_by_layout;  /* 1: outside the largest group of linked tiles (e.g. a featureless
+                             * tile), positioned from the layout offsets to its neighbours */
+    uhpc_stitch_link *link;
+    size_t nlinks;
+    size_t nrejected, ndropped;
+    int ncomponents;
+    int rounds;             /* optimisation rounds */
+    double residual_mean, residual_max; /* over the accepted links, px */
+    size_t full_width, full_height;     /* bounding box of all placed tiles */
+    long crop_x, crop_y;                /* crop origin inside the bounding box */
+    size_t width, height;               /* mosaic size (after the crop) */
+    int bits;
+    double pixel_size_um;
+    double timings_s[UHPC_STITCH_NTIMES];
+    size_t peak_bytes[UHPC_STITCH_NTIMES]; /* largest working set the step allocated */
+} uhpc_stitch_result;
+
+void uhpc_stitch_defaults(uhpc_stitch_params *p);
+/* Pairwise registration of every overlapping pair: fills r->link. Tiles are read once each and
+ * kept only while a pending pair needs them. */
+int uhpc_stitch_register(const uhpc_tileset *ts, const uhpc_stitch_params *p,
+                         uhpc_stitch_result *r);
+/* One pair: b's offset relative to a, with `nominal` the approximate offset. Fills shift, r,
+ * r_phase, peak_rank, overlap_px and status (OK or REJECTED). */
+int uhpc_stitch_pair(const uhpc_image *a, const uhpc_image *b, const double nominal[2],
+                     const uhpc_stitch_params *p, uhpc_stitch_link *link);
+/* Global placement over the tile graph (x0/y0: approximate positions, n tiles) with FIJI's
+ * iterative removal of bad links; links are updated (status, residual), x/y receive positions in
+ * the frame of the approximate ones, placed_by_layout / component may be NULL. */
+int uhpc_stitch_solve(size_t n, const double *x0, const double *y0, uhpc_stitch_link *links,
+                      size_t nlinks, const uhpc_stitch_params *p, double *x, double *y,
+                      int *component, int *placed_by_layout, int *ncomponents, int *rounds);
+/* uhpc_stitch_solve on a registered set, then the mosaic geometry and the crop. */
+int uhpc_stitch_place(const uhpc_tileset *ts, const uhpc_stitch_params *p, uhpc_stitch_result *r);
+/* Blended mosaic as a tiled (Big)TIFF with the pixel size tags, written atomically in bands of
+ * p->tiff_tile rows; holds one band and the tiles crossing it. */
+int uhpc_stitch_fuse_tiff(const char *path, const uhpc_tileset *ts, const uhpc_stitch_params *p,
+                          uhpc_stitch_result *r);
+/* The same mosaic in memory (out allocated; bits and pixel size of the tiles). */
+int uhpc_stitch_fuse_image(const uhpc_tileset *ts, const uhpc_stitch_params *p,
+                           uhpc_stitch_result *r, uhpc_image *out);
+/* register + place + fuse_image: what uhpc segment calls for a tile set. r may be NULL. */
+int uhpc_stitch_mosaic_to_image(const uhpc_tileset *ts, const uhpc_stitch_params *p,
+                                uhpc_image *out, uhpc_stitch_result *r);
+/* Bytes the registration and the fusion need at most (tile cache + FFT + band). */
+size_t uhpc_stitch_memory_estimate(const uhpc_tileset *ts, const uhpc_stitch_params *p);
+/* stitch.json text (caller frees). */
+char *uhpc_stitch_json(const uhpc_tileset *ts, const uhpc_stitch_params *p,
+                       const uhpc_stitch_result *r);
+/* mosaic.tif, stitch.json and TileConfiguration.registered.txt (FIJI format, mosaic.tif
+ * coordinates) into dir (must exist), each atomic; names appended to written (may be NULL). */
+int uhpc_stitch_write(const char *dir, const uhpc_tileset *ts, const uhpc_stitch_params *p,
+                      uhpc_stitch_result *r, uhpc_pathlist *written);
+void uhpc_stitch_result_free(uhpc_stitch_result *r);
+
 #ifdef __cplusplus
 }
 #endif
