@@ -239,10 +239,11 @@ int stitch_pair_view(const stitch_view *a, const stitch_view *b, const double no
     }
     fftwf_execute(pa);
     fftwf_execute(pb);
-    /* normalised cross-power spectrum conj(A) B: its inverse peaks at e where b(u) = a(u + e),
-     * i.e. where the true offset is nominal + e */
+    /* normalised cross-power spectrum A conj(B): with b(u) = a(u + e), B = A exp(2 pi i k e / N),
+     * so A conj(B) / |.| = exp(-2 pi i k e / N), whose inverse (FFTW's backward transform has the
+     * + sign) is a delta at u = e: the true offset is nominal + e */
     for (size_t k = 0; k < WC * H; k++) {
-        float ar = ca[k][0], ai = -ca[k][1], br = cb[k][0], bi = cb[k][1];
+        float ar = ca[k][0], ai = ca[k][1], br = cb[k][0], bi = -cb[k][1];
         float re = ar * br - ai * bi, im = ar * bi + ai * br;
         float m = sqrtf(re * re + im * im);
         if (m > 1e-20f) {
@@ -328,9 +329,29 @@ int stitch_pair_view(const stitch_view *a, const stitch_view *b, const double no
          * 3 x 3 integer shifts around the winner; its vertex is the sub-pixel shift */
         double f[3][3];
         size_t cnt;
-        for (int j = -1; j <= 1; j++)
-            for (int i = -1; i <= 1; i++)
-                f[j + 1][i + 1] = (i || j) ? ncc(a, b, bx + i, by + j, &cnt) : best;
+        /* the phase-correlation peak can sit one pixel beside the NCC maximum (window, noise):
+         * climb to the integer NCC maximum first, so that the vertex lies within +-0.5 px */
+        for (int step = 0; step < 8; step++) {
+            int mi = 0, mj = 0;
+            for (int j = -1; j <= 1; j++)
+                for (int i = -1; i <= 1; i++)
+                    f[j + 1][i + 1] = (i || j) ? ncc(a, b, bx + i, by + j, &cnt) : best;
+            for (int j = -1; j <= 1; j++)
+                for (int i = -1; i <= 1; i++)
+                    if (f[j + 1][i + 1] > f[mj + 1][mi + 1])
+                        mi = i, mj = j;
+            if (!mi && !mj)
+                break;
+            bx += mi, by += mj;
+            best = f[mj + 1][mi + 1];
+            link->r = best;
+            if (step == 7)
+                break;
+        }
+        if (!(f[1][1] >= f[0][0] && f[1][1] >= f[0][1] && f[1][1] >= f[0][2] &&
+              f[1][1] >= f[1][0] && f[1][1] >= f[1][2] && f[1][1] >= f[2][0] &&
+              f[1][1] >= f[2][1] && f[1][1] >= f[2][2]))
+            goto integer; /* still climbing after 8 steps: no clean maximum */
         double b1 = 0, b2 = 0, e = 0, cxm[3] = {0}, cym[3] = {0};
         for (int j = -1; j <= 1; j++)
             for (int i = -1; i <= 1; i++) {
@@ -358,6 +379,7 @@ int stitch_pair_view(const stitch_view *a, const stitch_view *b, const double no
                 fy = 0;
         }
     }
+integer:
     link->shift[0] = (double)bx + fx;
     link->shift[1] = (double)by + fy;
     link->status = best >= p->threshold ? UHPC_LINK_OK : UHPC_LINK_REJECTED;
