@@ -296,6 +296,14 @@ int stitch_pair_view(const stitch_view *a, const stitch_view *b, const double no
     fftwf_free(fa), fftwf_free(fb), fftwf_free(ca), fftwf_free(cb);
     /* candidates: every peak means e or e - N per axis; the NCC over the real overlap decides */
     const double min_area = 0.2 * (double)((ox1 - ox0) * (oy1 - oy0));
+    /* default search radius: the narrow side of the approximate overlap. A neighbour can only be
+     * off by about that much along the overlap axis before the tiles stop overlapping, and a
+     * larger error across it would be a gross stage failure; without the limit, small chance
+     * overlaps of piecewise-flat BSE phases reach NCC > 0.3 (measured on a wrong layout). */
+    const double max_shift = p->max_shift > 0 ? p->max_shift
+                             : p->max_shift == 0
+                                 ? (double)(ox1 - ox0 < oy1 - oy0 ? ox1 - ox0 : oy1 - oy0)
+                                 : INFINITY;
     double best = -2;
     long bx = 0, by = 0;
     for (int k = 0; k < nt; k++)
@@ -304,7 +312,7 @@ int stitch_pair_view(const stitch_view *a, const stitch_view *b, const double no
                 if ((sx && top[k].x == 0) || (sy && top[k].y == 0))
                     continue;
                 long ex = top[k].x - (sx ? (long)W : 0), ey = top[k].y - (sy ? (long)H : 0);
-                if (p->max_shift > 0 && hypot((double)ex, (double)ey) > p->max_shift)
+                if (hypot((double)ex, (double)ey) > max_shift)
                     continue;
                 long dx = nx + ex, dy = ny + ey, x0, x1, y0, y1;
                 if (!overlap_rect(a, b, dx, dy, &x0, &x1, &y0, &y1) || x1 - x0 < 8 || y1 - y0 < 8 ||

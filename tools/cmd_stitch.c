@@ -38,7 +38,8 @@ static const char *stitch_help =
     "  --peaks N              phase-correlation peaks checked (default 5)\n"
     "  --no-subpixel          integer shifts only\n"
     "  --min-overlap F        compare pairs overlapping by >= F of the tile area (default 0.05)\n"
-    "  --max-shift PX         reject shifts further than PX from the layout (default: any)\n"
+    "  --max-shift PX|auto|none  largest distance of a shift from the layout (default auto:\n"
+    "                         the narrow side of the approximate overlap)\n"
     "  --rel-threshold X      drop the worst link while max residual > X * mean (and 0.95 px)\n"
     "                         (default 2.5)\n"
     "  --abs-threshold PX     ... or while the mean residual > PX (default 3.5)\n"
@@ -200,8 +201,12 @@ int uhpc_cmd_stitch(int argc, char **argv)
                 return uhpc_cli_fail(cmd);
             break;
         case O_MAXSHIFT:
-            if (uhpc_cli_double("--max-shift", optarg, &p.max_shift) ||
-                check_range("--max-shift", p.max_shift, 0, 1e9))
+            if (!strcmp(optarg, "auto"))
+                p.max_shift = 0;
+            else if (!strcmp(optarg, "none"))
+                p.max_shift = -1;
+            else if (uhpc_cli_double("--max-shift", optarg, &p.max_shift) ||
+                     check_range("--max-shift", p.max_shift, 1e-9, 1e9))
                 return uhpc_cli_fail(cmd);
             break;
         case O_REL:

@@ -343,8 +343,8 @@ typedef struct {
     int subpixel;         /* quadratic fit of the NCC around the best integer shift (1) */
     double min_overlap;   /* compare pairs whose approximate overlap is >= this fraction of the
                            * tile area (0.05: grid edge neighbours, not 20 % corners) */
-    double max_shift;     /* px: reject shifts further than this from the approximate offset
-                           * (<= 0: only limited by the overlap) */
+    double max_shift;     /* px: largest distance of a shift from the approximate offset;
+                           * 0 (default): the narrow side of the approximate overlap; < 0: any */
     double rel_threshold; /* drop the worst link while max > rel * mean residual (and > 0.95 px),
                            * FIJI "max/avg displacement threshold" 2.5 */
     double abs_threshold; /* ... or while the mean residual > abs (FIJI 3.5 px) */

@@ -43,7 +43,8 @@ static void run_pairs(int vertical, int n, double jitter, double noise, double *
         uhpc_stitch_link l;
         assert_int_equal(uhpc_stitch_pair(&a, &b, nominal, &p, &l), 0);
         if (getenv("TU_DEBUG"))
-            fprintf(stderr, "found %.3f %.3f true %.3f %.3f r %.3f rank %d\n", l.shift[0], l.shift[1], bx - ax, by - ay, l.r, l.peak_rank);
+            fprintf(stderr, "found %.3f %.3f true %.3f %.3f r %.3f rank %d\n", l.shift[0],
+                    l.shift[1], bx - ax, by - ay, l.r, l.peak_rank);
         if (l.status != UHPC_LINK_OK) {
             (*rejected)++;
         } else {
@@ -79,8 +80,8 @@ static void test_pair_subpixel_vertical(void **state)
     double maxe, rms;
     int rej;
     run_pairs(1, 24, 30, 8, &maxe, &rms, &rej);
-    fprintf(stderr, "vertical pairs, jitter 30 px, noise 8: max error %.3f px, rms %.3f px\n",
-            maxe, rms);
+    fprintf(stderr, "vertical pairs, jitter 30 px, noise 8: max error %.3f px, rms %.3f px\n", maxe,
+            rms);
     /* issue: 0.5 px; reached (measured): max 0.06 px, rms 0.03 px */
     assert_int_equal(rej, 0);
     assert_true(maxe < 0.15);
@@ -161,12 +162,12 @@ static void test_pair_wraparound(void **state)
     const double nominal[2] = {240, 0};
     uhpc_stitch_link l;
     assert_int_equal(uhpc_stitch_pair(&a, &b, nominal, &p, &l), 0);
-    fprintf(stderr, "wrap-around: found (%.3f, %.3f), true (%.3f, %.3f)\n", l.shift[0],
-            l.shift[1], bx - ax, by - ay);
+    fprintf(stderr, "wrap-around: found (%.3f, %.3f), true (%.3f, %.3f)\n", l.shift[0], l.shift[1],
+            bx - ax, by - ay);
     assert_int_equal(l.status, UHPC_LINK_OK);
     assert_true(fabs(l.shift[0] - (bx - ax)) < 0.5);
     assert_true(fabs(l.shift[1] - (by - ay)) < 0.5);
-    /* the same pair with --max-shift 50 may not take that shift */
+    /* the default search radius (160 px, the overlap's narrow side) admits it; 50 px does not */
     p.max_shift = 50;
     assert_int_equal(uhpc_stitch_pair(&a, &b, nominal, &p, &l), 0);
     assert_false(l.status == UHPC_LINK_OK && fabs(l.shift[0] - (bx - ax)) < 0.5);
