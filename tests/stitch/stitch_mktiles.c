@@ -13,8 +13,10 @@
 int main(int argc, char **argv)
 {
     if (argc < 10) {
-        fprintf(stderr, "usage: %s OUT ROWS COLS TILE OVERLAP ORDER JITTER NOISE SEED "
-                        "[BLANK_CELL] [START]\n", argv[0]);
+        fprintf(stderr,
+                "usage: %s OUT ROWS COLS TILE OVERLAP ORDER JITTER NOISE SEED "
+                "[BLANK_CELL] [START]\n",
+                argv[0]);
         return 2;
     }
     uhpc_stitch_layout l;
