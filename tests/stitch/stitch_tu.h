@@ -75,6 +75,15 @@ static inline double tu_sample(const uhpc_image *s, double x, double y)
 {
     long ix = (long)floor(x), iy = (long)floor(y);
     double fx = x - (double)ix, fy = y - (double)iy, v = 0;
+    if (ix >= 1 && iy >= 1 && ix + 2 < (long)s->width && iy + 2 < (long)s->height) {
+        double wx[4], wy[4];
+        for (int i = 0; i < 4; i++)
+            wx[i] = tu_keys(i - 1 - fx), wy[i] = tu_keys(i - 1 - fy);
+        const float *p = s->data + (size_t)(iy - 1) * s->width + (size_t)(ix - 1);
+        for (int j = 0; j < 4; j++, p += s->width)
+            v += wy[j] * (wx[0] * p[0] + wx[1] * p[1] + wx[2] * p[2] + wx[3] * p[3]);
+        return v;
+    }
     for (int j = -1; j <= 2; j++) {
         double wy = tu_keys(j - fy), row = 0;
         long yy = uhpc_reflect(iy + j, (long)s->height);
