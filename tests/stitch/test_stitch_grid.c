@@ -151,7 +151,7 @@ static void test_grid_defects(void **state)
     assert_int_equal(uhpc_stitch_register(&ts, &p, &r), 0);
     assert_int_equal(r.nlinks, 17); /* 3 x 3 horizontal + 2 x 4 vertical neighbours */
     assert_int_equal(uhpc_stitch_place(&ts, &p, &r), 0);
-    for (size_t l = 0; l < r.nlinks; l++)
+    for (size_t l = 0; getenv("TU_DEBUG") && l < r.nlinks; l++)
         fprintf(stderr, "link %zu-%zu r %.3f status %d residual %.3f dropped %.3f\n", r.link[l].a,
                 r.link[l].b, r.link[l].r, r.link[l].status, r.link[l].residual,
                 r.link[l].residual_dropped);
@@ -405,6 +405,60 @@ static void test_tiff_output_and_crop(void **state)
     unlink(path);
 }
 
+/* 16-bit tiles (the 8-bit clean set x 257): same positions (NCC is scale invariant), mosaic
+ * x 257 within the 8-bit rounding, 16-bit TIFF output */
+static void test_16bit(void **state)
+{
+    (void)state;
+    uhpc_tileset t8;
+    load(dir_clean, UHPC_STITCH_SNAKE_ROWS, &t8);
+    char dir16[512];
+    tu_path(dir16, sizeof dir16, "stitch_clean16");
+    mkdir(dir16, 0755);
+    for (int i = 0; i < NT; i++) {
+        uhpc_image a;
+        assert_int_equal(uhpc_image_read(t8.tile[i].path, &a), 0);
+        for (size_t q = 0; q < a.width * a.height; q++)
+            a.data[q] *= 257;
+        a.bits = 16;
+        char p16[1024];
+        snprintf(p16, sizeof p16, "%s/%s", dir16, strrchr(t8.tile[i].path, '/') + 1);
+        assert_int_equal(uhpc_image_write_tiff(p16, &a), 0);
+        uhpc_image_free(&a);
+    }
+    uhpc_tileset t16;
+    load(dir16, UHPC_STITCH_SNAKE_ROWS, &t16);
+    assert_int_equal(t16.bits, 16);
+    uhpc_stitch_params p;
+    uhpc_stitch_defaults(&p);
+    uhpc_stitch_result r8, r16;
+    uhpc_image m8, m16;
+    assert_int_equal(uhpc_stitch_mosaic_to_image(&t8, &p, &m8, &r8), 0);
+    assert_int_equal(uhpc_stitch_mosaic_to_image(&t16, &p, &m16, &r16), 0);
+    assert_int_equal(m16.bits, 16);
+    for (int i = 0; i < NT; i++)
+        assert_true(fabs(r8.x[i] - r16.x[i]) < 1e-6 && fabs(r8.y[i] - r16.y[i]) < 1e-6);
+    double mx = 0;
+    for (size_t q = 0; q < m8.width * m8.height; q++)
+        mx = fmax(mx, fabs(m16.data[q] - 257.0 * m8.data[q]));
+    assert_true(mx <= 0.5 * 257 + 0.5);
+    char path[1024];
+    tu_path(path, sizeof path, "stitch_mosaic16.tif");
+    assert_int_equal(uhpc_stitch_fuse_tiff(path, &t16, &p, &r16), 0);
+    uhpc_image back;
+    assert_int_equal(uhpc_image_read(path, &back), 0);
+    assert_int_equal(back.bits, 16);
+    assert_memory_equal(back.data, m16.data, m16.width * m16.height * sizeof(float));
+    unlink(path);
+    uhpc_image_free(&back);
+    uhpc_image_free(&m8);
+    uhpc_image_free(&m16);
+    uhpc_stitch_result_free(&r8);
+    uhpc_stitch_result_free(&r16);
+    uhpc_tileset_free(&t8);
+    uhpc_tileset_free(&t16);
+}
+
 /* the real BSE micrograph (800 x 800) cut into 3 x 3 tiles of 320 px, 30 % overlap */
 static void test_real_bse(void **state)
 {
@@ -472,6 +526,7 @@ int main(void)
         cmocka_unit_test(test_serpentine_equals_row_by_row),
         cmocka_unit_test(test_tile_configuration),
         cmocka_unit_test(test_tiff_output_and_crop),
+        cmocka_unit_test(test_16bit),
         cmocka_unit_test(test_real_bse),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
