@@ -4,6 +4,8 @@
 #   scripts/test.sh --sanitize  same unit tests built with -fsanitize=address,undefined (build-asan/)
 #   scripts/test.sh --long      also the tests labelled "long" (validation runs)
 set -euo pipefail
+# OpenMP threads that spin while waiting are several times slower on a shared 2-core machine
+export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/ensure-deps.sh"
 mode=default
