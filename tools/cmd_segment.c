@@ -18,7 +18,9 @@
 static const char *segment_help =
     "usage: uhpc segment IMAGE|DIR... --out DIR [options]\n"
     "       uhpc segment --synthetic OUT.tif [--size WxH] [--seed N] [--bits 8|16]\n"
-    "                    [--noise S] [--gradient G] [--scale F] [--fractions P,A,C]\n\n"
+    "                    [--noise S] [--gradient G] [--scale F] [--fractions P,A,C]\n"
+    "       uhpc segment --tiles DIR --grid RxC [--order O] [--start C] [--overlap F] --out DIR\n"
+    "                    (a tile set: stitched in memory as uhpc stitch does, then segmented)\n\n"
     "Segments BSE-SEM images of polished concrete sections into pore/crack, aggregate, hydrated\n"
     "matrix and unhydrated clinker (paper Section 3.2) and reports the relative clinker content "
     "of\n"
@@ -224,6 +226,65 @@ static int synthetic(const char *out, const char *size, uhpc_synthetic_params *s
     return rc;
 }
 
+/* --tiles DIR --grid RxC: stitch in memory (uhpc stitch's library), segment the mosaic, write
+ * the segment outputs and stitch.json; TileConfiguration*.txt as DIR uses its positions. */
+static int segment_tiles(const char *cmd, const char *tiles, const uhpc_stitch_layout *lay,
+                         const char *out, const uhpc_segment_params *p, int json)
+{
+    uhpc_tileset ts;
+    memset(&ts, 0, sizeof ts);
+    const char *base = strrchr(tiles, '/');
+    base = base ? base + 1 : tiles;
+    int config = !strncmp(base, "TileConfiguration", 17);
+    if (!config && !(lay->rows > 0 && lay->cols > 0))
+        return uhpc_cli_usage_error(cmd, "--tiles %s needs --grid ROWSxCOLS (or a "
+                                         "TileConfiguration.txt)",
+                                    tiles);
+    if (config ? uhpc_tileset_from_config(&ts, tiles)
+               : uhpc_tileset_from_dir(&ts, lay, tiles, NULL, 0))
+        return uhpc_cli_fail(cmd);
+    uhpc_stitch_params sp;
+    uhpc_stitch_defaults(&sp);
+    uhpc_stitch_result sr;
+    memset(&sr, 0, sizeof sr);
+    uhpc_image img;
+    memset(&img, 0, sizeof img);
+    uhpc_segment_result r;
+    int rc = -1, have_r = 0;
+    char *sj = NULL;
+    if (uhpc_stitch_register(&ts, &sp, &sr) || uhpc_stitch_place(&ts, &sp, &sr) ||
+        uhpc_segment_check_memory(ts.source, sr.width, sr.height, p) ||
+        uhpc_stitch_fuse_image(&ts, &sp, &sr, &img))
+        goto fail;
+    if (uhpc_segment(&img, p, &r))
+        goto fail;
+    have_r = 1;
+    if (uhpc_mkdir_p(out) || uhpc_segment_write(out, ts.source, &img, p, &r, NULL))
+        goto fail;
+    sj = uhpc_stitch_json(&ts, &sp, &sr);
+    char path[4200];
+    snprintf(path, sizeof path, "%s/stitch.json", out);
+    if (!sj || uhpc_write_file_atomic(path, sj, strlen(sj)))
+        goto fail;
+    if (json) {
+        char *js = uhpc_segment_json(ts.source, p, &r);
+        puts(js);
+        free(js);
+    } else if (!uhpc_quiet)
+        printf("%s: %zu tiles stitched to %zu x %zu px (link residual mean %.3f px); clinker "
+               "ratio x = %.4f -> %s/\n",
+               ts.source, ts.n, sr.width, sr.height, sr.residual_mean, r.clinker_ratio, out);
+    rc = 0;
+fail:
+    free(sj);
+    if (have_r)
+        uhpc_segment_result_free(&r);
+    uhpc_image_free(&img);
+    uhpc_stitch_result_free(&sr);
+    uhpc_tileset_free(&ts);
+    return rc ? uhpc_cli_fail(cmd) : 0;
+}
+
 int uhpc_cmd_segment(int argc, char **argv)
 {
     const char *cmd = "segment";
@@ -255,6 +316,11 @@ int uhpc_cmd_segment(int argc, char **argv)
                                          {"gradient", required_argument, 0, 'g'},
                                          {"scale", required_argument, 0, 'c'},
                                          {"fractions", required_argument, 0, 'F'},
+                                         {"tiles", required_argument, 0, 'T'},
+                                         {"grid", required_argument, 0, 'G'},
+                                         {"order", required_argument, 0, 'O'},
+                                         {"start", required_argument, 0, 'W'},
+                                         {"overlap", required_argument, 0, 'V'},
                                          {"json", no_argument, 0, 'j'},
                                          {"quiet", no_argument, 0, 'q'},
                                          {"help", no_argument, 0, 'h'},
@@ -263,8 +329,34 @@ int uhpc_cmd_segment(int argc, char **argv)
     int c;
     long lv;
     double dv;
+    /* tile sets: segment the in-memory mosaic of uhpc stitch (docs/stitch.md) */
+    const char *tiles = NULL;
+    uhpc_stitch_layout lay;
+    uhpc_stitch_layout_defaults(&lay);
     while ((c = getopt_long(argc, argv, "o:hq", opts, NULL)) != -1) {
         switch (c) {
+        case 'T':
+            tiles = optarg;
+            break;
+        case 'G':
+            if (uhpc_stitch_parse_grid(optarg, &lay.rows, &lay.cols))
+                return uhpc_cli_fail(cmd);
+            break;
+        case 'O':
+            if (uhpc_stitch_parse_order(optarg, &lay.order))
+                return uhpc_cli_fail(cmd);
+            break;
+        case 'W':
+            if (uhpc_stitch_parse_corner(optarg, &lay.start))
+                return uhpc_cli_fail(cmd);
+            break;
+        case 'V':
+            if (uhpc_cli_double("--overlap", optarg, &dv))
+                return uhpc_cli_fail(cmd);
+            if (!(dv > 0 && dv < 1))
+                return uhpc_cli_usage_error(cmd, "--overlap %g: expected a fraction in (0, 1)", dv);
+            lay.overlap_x = lay.overlap_y = dv;
+            break;
         case 'o':
             out = optarg;
             break;
@@ -423,8 +515,10 @@ int uhpc_cmd_segment(int argc, char **argv)
             return uhpc_cli_usage_error(cmd, "--synthetic takes no input images");
         return synthetic(synth, size, &sp, json) ? uhpc_cli_fail(cmd) : 0;
     }
-    if (optind >= argc)
+    if (optind >= argc && !tiles)
         return uhpc_cli_usage_error(cmd, "no input image");
+    if (optind < argc && tiles)
+        return uhpc_cli_usage_error(cmd, "--tiles takes no further input images");
     if (!out)
         return uhpc_cli_usage_error(cmd, "--out DIR is required");
     if (p.clusters != 4 || phases) {
@@ -439,6 +533,8 @@ int uhpc_cmd_segment(int argc, char **argv)
         if (p.do_bandpass && uhpc_device_resolve(p.bandpass.device, "bandpass", &dev))
             return uhpc_cli_fail(cmd);
     }
+    if (tiles)
+        return segment_tiles(cmd, tiles, &lay, out, &p, json);
     char **inputs = NULL;
     size_t nin = 0;
     if (collect(argv + optind, argc - optind, &inputs, &nin))
