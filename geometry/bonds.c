@@ -91,7 +91,7 @@ int uhpc_bonds_build(uhpc_scene *s, double gap, double ratio)
     }
     /* pass 0 counts the partners j > i of every i, pass 1 writes them (sorted by j) */
     for (int pass = 0; pass < 2; pass++) {
-#pragma omp parallel for schedule(dynamic, 256)
+#pragma omp parallel for schedule(dynamic, 256) if (n >= uhpc_par_min())
         for (size_t i = 0; i < n; i++) {
             const double *xi = s->pos + 3 * i;
             size_t c = cell[i];

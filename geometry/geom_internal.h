@@ -17,6 +17,12 @@ void uhpc_mesh_finish(uhpc_mesh *m);
 enum { UHPC_STREAM_GRAINS = 1, UHPC_STREAM_PACK = 2, UHPC_STREAM_CLINKER = 3 };
 uint64_t uhpc_stream_seed(uint64_t seed, int stream);
 
+/* Smallest particle count worth an OpenMP parallel region (default 16384; environment variable
+ * UHPC_PAR_MIN overrides it, e.g. 0 in the determinism test). Below it, thread start-up and
+ * barriers cost more than they save, and much more on a loaded machine. Results do not depend on
+ * it: every reduction is blocked in a fixed order. */
+size_t uhpc_par_min(void);
+
 /* Peak resident set size of this process [kB] (getrusage). */
 size_t uhpc_peak_rss_kb(void);
 

@@ -225,6 +225,18 @@ uint64_t uhpc_stream_seed(uint64_t seed, int stream)
     return uhpc_splitmix64(&s);
 }
 
+size_t uhpc_par_min(void)
+{
+    static long cached = -1;
+    if (cached < 0) {
+        const char *e = getenv("UHPC_PAR_MIN");
+        cached = e ? atol(e) : 16384;
+        if (cached < 0)
+            cached = 0;
+    }
+    return (size_t)cached;
+}
+
 size_t uhpc_peak_rss_kb(void)
 {
     struct rusage ru;

@@ -94,6 +94,7 @@ int uhpc_pack_build(const uhpc_pack_spec *sp, const uhpc_mesh *lib, size_t nlib,
         return -1;
     t = uhpc_now();
     r->t_grains = t - t0;
+    r->rss_grains_kb = uhpc_peak_rss_kb();
     uhpc_note("grains: %zu placed, aggregate fraction %.4f (target %.4f), %.1f s", r->grains.n,
               r->grains.reached, sp->fraction, r->t_grains);
 
@@ -110,6 +111,7 @@ int uhpc_pack_build(const uhpc_pack_spec *sp, const uhpc_mesh *lib, size_t nlib,
         goto fail;
     double t1 = uhpc_now();
     r->t_pack = t1 - t;
+    r->rss_pack_kb = uhpc_peak_rss_kb();
     uhpc_note("packing: %zu particles, density %.4f, largest overlap %.2g d, %d iterations, "
               "%.1f s",
               r->pack.n, r->pack.density, r->pack.max_overlap, r->pack.iterations, r->t_pack);
@@ -140,16 +142,19 @@ int uhpc_pack_build(const uhpc_pack_spec *sp, const uhpc_mesh *lib, size_t nlib,
         goto fail;
     t1 = uhpc_now();
     r->t_classify = t1 - t;
+    r->rss_classify_kb = uhpc_peak_rss_kb();
 
     if (uhpc_bonds_build(s, sp->bond_gap, sp->bond_ratio))
         goto fail;
     t = uhpc_now();
     r->t_bonds = t - t1;
+    r->rss_bonds_kb = uhpc_peak_rss_kb();
 
     if (uhpc_clinker_apply(s, &sp->clinker, sp->seed))
         goto fail;
     t1 = uhpc_now();
     r->t_clinker = t1 - t;
+    r->rss_clinker_kb = uhpc_peak_rss_kb();
 
     for (size_t i = 0; i < s->np; i++)
         r->np[s->phase[i]]++;
@@ -327,6 +332,13 @@ char *uhpc_pack_report_json(const uhpc_pack_spec *sp, const uhpc_pack_report *r,
     json_object_set_new(tm, "total", json_real(r->t_total + t_write));
     json_object_set_new(o, "timings_s", tm);
     json_object_set_new(o, "peak_rss_mb", json_real(r->peak_rss_kb / 1024.0));
+    json_t *mem = json_object();
+    json_object_set_new(mem, "grains", json_real(r->rss_grains_kb / 1024.0));
+    json_object_set_new(mem, "packing", json_real(r->rss_pack_kb / 1024.0));
+    json_object_set_new(mem, "classify", json_real(r->rss_classify_kb / 1024.0));
+    json_object_set_new(mem, "bonds", json_real(r->rss_bonds_kb / 1024.0));
+    json_object_set_new(mem, "clinker", json_real(r->rss_clinker_kb / 1024.0));
+    json_object_set_new(o, "peak_rss_mb_after_stage", mem);
     char *txt = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(10));
     json_decref(o);
     return txt;

@@ -136,7 +136,7 @@ static int vlist_build(vlist *L)
     for (;;) {
         int over = 0;
         const int maxn = L->maxn;
-#pragma omp parallel for schedule(dynamic, 1024) reduction(| : over)
+#pragma omp parallel for schedule(dynamic, 1024) reduction(| : over) if (n >= uhpc_par_min())
         for (size_t i = 0; i < n; i++) {
             const double *xi = L->xr + 4 * i;
             size_t c = cell_of(L, xi);
@@ -198,7 +198,7 @@ static void forces(const vlist *L, const container *c, const double *v, double *
                    size_t nblk)
 {
     const double *xr = L->xr;
-#pragma omp parallel for schedule(dynamic, 1)
+#pragma omp parallel for schedule(dynamic, 1) if (L->n >= uhpc_par_min())
     for (size_t b = 0; b < nblk; b++) {
         size_t i0 = b * BLOCK, i1 = i0 + BLOCK < L->n ? i0 + BLOCK : L->n;
         double mx = 0, ff = 0, vv = 0, vf = 0;
@@ -246,7 +246,7 @@ static void fire_update(vlist *L, const double *f, int reset, double dt, double 
 {
     double *x = L->x, *xr = L->xr, *v = L->v;
     const double half2 = 0.25 * L->skin * L->skin;
-#pragma omp parallel for schedule(dynamic, 1)
+#pragma omp parallel for schedule(dynamic, 1) if (L->n >= uhpc_par_min())
     for (size_t b = 0; b < nblk; b++) {
         size_t i0 = b * BLOCK, i1 = i0 + BLOCK < L->n ? i0 + BLOCK : L->n;
         int moved = 0;

@@ -250,6 +250,8 @@ typedef struct {
     size_t ambiguous;
     double t_grains, t_pack, t_classify, t_bonds, t_clinker, t_total; /* s */
     size_t peak_rss_kb;
+    /* peak resident memory reached by the end of each stage [kB] (getrusage maxrss) */
+    size_t rss_grains_kb, rss_pack_kb, rss_classify_kb, rss_bonds_kb, rss_clinker_kb;
 } uhpc_pack_report;
 
 void uhpc_pack_defaults(uhpc_pack_spec *sp);

@@ -29,16 +29,14 @@ printf 'OFF\n4 3 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n' > "
 check "open mesh exit 2" '[ $rc -eq 2 ]'
 check "open mesh message" 'grep -q "uhpc pack: error: .*open.off: mesh is open" "$T/err"'
 check "open mesh no output" 'empty'
-python3 - "$T/nan.stl" <<'PY'
-import struct, sys
-tri = [((0,0,0),(1,0,0),(0,1,0)), ((0,0,0),(0,0,1),(1,0,0)), ((0,0,0),(0,1,0),(0,0,1)), ((1,0,0),(0,0,1),(0,1,0))]
-with open(sys.argv[1], "wb") as f:
-    f.write(b"\0" * 80 + struct.pack("<I", len(tri)))
-    for k, t in enumerate(tri):
-        v = [c for p in t for c in p]
-        if k == 2: v[4] = float("nan")
-        f.write(struct.pack("<12fH", 0, 0, 0, *v, 0))
-PY
+# binary STL of a tetrahedron with a NaN in facet 2 (little-endian float32: 1.0 = 00 00 80 3f)
+z='\x00\x00\x00\x00'; o='\x00\x00\x80\x3f'; nan='\x00\x00\xc0\x7f'
+{ printf '%080d' 0 | tr 0 '\000'; printf '\x04\x00\x00\x00'
+  facet() { printf "$z$z$z"; printf "$1$2$3$4$5$6$7$8$9"; printf '\x00\x00'; }
+  facet $z $z $z $o $z $z $z $o $z
+  facet $z $z $z $z $z $o $o $z $z
+  facet $z $z $z $z $nan $z $z $z $o
+  facet $o $z $z $z $z $o $z $o $z; } > "$T/nan.stl"
 "$UHPC" pack --meshes "$T/nan.stl" --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
 check "NaN mesh exit 2" '[ $rc -eq 2 ]'
 check "NaN mesh message" 'grep -q "nan.stl: facet 2 has a non-finite coordinate" "$T/err"'

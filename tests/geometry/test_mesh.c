@@ -470,9 +470,11 @@ static void test_do_intersect(void **st)
     tm_free(&s);
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
     uhpc_quiet = 1;
+    if (argc > 1) /* run one test by name */
+        cmocka_set_test_filter(argv[1]);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_analytic_volumes), cmocka_unit_test(test_voxelize_matches_cgal),
         cmocka_unit_test(test_point_in_torus),   cmocka_unit_test(test_file_formats),

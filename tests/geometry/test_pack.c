@@ -235,15 +235,34 @@ static void test_grain_placement(void **st)
     }
     assert_true(fabs(sum / V - set.reached) < 1e-12);
     assert_true(set.reached > 0.30 - 0.01 && set.reached < 0.30 + 0.01);
-    /* no point lies in two grains: fine voxelization of every grain into a counting grid */
-    uhpc_voxel_grid vg = {{-3e-3, -2.5e-3, 0}, 0.025e-3, {240, 200, 280}};
-    size_t nt = 240 * 200 * 280;
-    uint8_t *cnt = calloc(nt, 1), *one = calloc(nt, 1);
+    /* no point lies in two grains: fine voxelization of every grain (on its own part of a
+     * common lattice) into a counting grid */
+    const double hf = 0.025e-3, org[3] = {-3e-3, -2.5e-3, 0};
+    const int N0 = 240, N1 = 200, N2 = 280;
+    size_t nt = (size_t)N0 * N1 * N2;
+    uint8_t *cnt = calloc(nt, 1);
     for (size_t i = 0; i < set.n; i++) {
-        memset(one, 0, nt);
+        uhpc_voxel_grid vg;
+        int i0[3];
+        vg.h = hf;
+        for (int k = 0; k < 3; k++) {
+            i0[k] = (int)floor((set.g[i].lo[k] - org[k]) / hf) - 1;
+            i0[k] = i0[k] < 0 ? 0 : i0[k];
+            vg.origin[k] = org[k] + i0[k] * hf;
+            vg.n[k] = (int)ceil((set.g[i].hi[k] - vg.origin[k]) / hf) + 1;
+        }
+        vg.n[0] = vg.n[0] + i0[0] > N0 ? N0 - i0[0] : vg.n[0];
+        vg.n[1] = vg.n[1] + i0[1] > N1 ? N1 - i0[1] : vg.n[1];
+        vg.n[2] = vg.n[2] + i0[2] > N2 ? N2 - i0[2] : vg.n[2];
+        size_t nl = (size_t)vg.n[0] * vg.n[1] * vg.n[2];
+        uint8_t *one = calloc(nl, 1);
         assert_int_equal(uhpc_mesh_voxelize(&lib[set.g[i].tmpl], set.g[i].T, &vg, one, 1, NULL), 0);
-        for (size_t k = 0; k < nt; k++)
-            cnt[k] += one[k];
+        for (int c = 0; c < vg.n[2]; c++)
+            for (int b2 = 0; b2 < vg.n[1]; b2++)
+                for (int a2 = 0; a2 < vg.n[0]; a2++)
+                    cnt[((size_t)(c + i0[2]) * N1 + (b2 + i0[1])) * N0 + (a2 + i0[0])] +=
+                        one[((size_t)c * vg.n[1] + b2) * vg.n[0] + a2];
+        free(one);
     }
     size_t twice = 0, filled = 0;
     for (size_t k = 0; k < nt; k++) {
@@ -251,13 +270,13 @@ static void test_grain_placement(void **st)
         filled += cnt[k] > 0;
     }
     assert_int_equal(twice, 0);
-    double vf = filled * pow(0.025e-3, 3) / V;
+    double vf = filled * pow(hf, 3) / V;
     assert_true(fabs(vf - set.reached) < 0.01);
     free(cnt);
-    free(one);
     /* an impossible target fails clearly */
     uhpc_grain_set s2;
     gs.fraction = 0.6;
+    gs.max_failures = 20; /* fail sooner: the scan over all positions makes each failure costly */
     uhpc_error_clear();
     assert_int_equal(uhpc_grains_place(&gs, lib, nlib, &s2), -1);
     assert_int_equal(uhpc_error_code(), UHPC_ERANGE);
@@ -462,6 +481,7 @@ static void test_same_seed(void **st)
 #ifdef _OPENMP
     omp_set_num_threads(2);
 #endif
+    setenv("UHPC_PAR_MIN", "0", 1); /* read once, before the first parallel loop below */
     build_small(&b, &rb, 42, lib, nlib);
     build_small(&c, &rc, 43, lib, nlib);
     assert_true(same_scene(&a, &b));
@@ -505,9 +525,11 @@ static void test_same_seed(void **st)
     uhpc_mesh_library_free(lib, nlib);
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
     uhpc_quiet = 1;
+    if (argc > 1) /* run one test by name */
+        cmocka_set_test_filter(argv[1]);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bond_types_two_grains),
         cmocka_unit_test(test_packing),
