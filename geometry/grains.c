@@ -1,5 +1,5 @@
 /* Grain grading, placement (random sequential addition on a voxel occupancy grid, largest first)
- * and particle classification (exact point-in-mesh). Choices: docs/model-geometry.md. */
+ * and particle classification (exact point-in-mesh). Choices: docs/model.md. */
 #include "geom_internal.h"
 #include "uhpc/core.h"
 

@@ -35,7 +35,7 @@ int uhpc_pack_preset(uhpc_pack_spec *sp, const char *name)
     if (!strcmp(name, "paper")) {
         /* Table 4: 208,125 binder + 118,687 aggregate particles of 0.48 mm; 2,053,425 binder,
          * 554,082 ITZ and 1,031,387 aggregate bonds. Geometry, grading and bond distance are our
-         * choice (the paper does not give them): docs/model-geometry.md explains the fit. */
+         * choice (the paper does not give them): docs/model.md explains the fit. */
         sp->shape = UHPC_SPECIMEN_CYLINDER;
         sp->dims[0] = 27.2e-3;
         sp->dims[1] = 54.4e-3;

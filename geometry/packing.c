@@ -1,6 +1,6 @@
 /* Dense random sphere packing in a cylinder or prism.
  *
- * Algorithm (docs/model-geometry.md): N spheres are put at uniformly random positions in the
+ * Algorithm (docs/model.md): N spheres are put at uniformly random positions in the
  * container (centres at least one radius from the walls), heavily overlapping, and the harmonic
  * overlap energy  E = sum_pairs (ri + rj - |xi - xj|)_+^2 / 2 + sum_walls (overlap)_+^2 / 2  is
  * minimised with FIRE 2.0 (Bitzek et al. 2006; Guenole et al. 2020, semi-implicit Euler, half-step

@@ -1,6 +1,6 @@
 /* uhpc geometry: three-phase UHPC specimens (paper Section 5.4, Figure 9).
  *
- * Pipeline of `uhpc pack` (docs/pack.md, docs/model-geometry.md):
+ * Pipeline of `uhpc pack` (docs/pack.md, docs/model.md):
  *   1. grain library: triangle meshes (STL/OFF/PLY/OBJ) read and checked through CGAL;
  *   2. grains drawn from the library, scaled to a grading, rotated uniformly at random and placed
  *      without overlap, largest first, until the target aggregate volume fraction is reached
