@@ -1,0 +1,10 @@
+# solver tests: analytic law checks first, then small simulations
+set(_s ${CMAKE_SOURCE_DIR}/tests/solver)
+uhpc_unit_test(test_bond_laws SOURCES ${_s}/test_bond_laws.c LIBS uhpc_solver)
+uhpc_unit_test(test_fatigue_run SOURCES ${_s}/test_fatigue_run.c LIBS uhpc_solver)
+uhpc_unit_test(test_contacts SOURCES ${_s}/test_contacts.c LIBS uhpc_solver)
+uhpc_unit_test(test_integration SOURCES ${_s}/test_integration.c LIBS uhpc_solver)
+uhpc_unit_test(test_static_lattice SOURCES ${_s}/test_static_lattice.c LIBS uhpc_solver)
+uhpc_unit_test(test_checkpoint SOURCES ${_s}/test_checkpoint.c LIBS uhpc_solver)
+uhpc_unit_test(test_params SOURCES ${_s}/test_params.c LIBS uhpc_solver)
+uhpc_cli_test(cli_run solver/cli_run.sh)
