@@ -43,4 +43,51 @@ int uhpc_damage_map_apply(uhpc_scene *s, const uhpc_damage_mapping *m, double x_
 int uhpc_damage_mapping_fit(const double *x, const double *delta, const double *w, size_t n,
                             uhpc_damage_mapping *m);
 
+/* ---------------------------------------------------------------- small specimens ----
+ * A random bonded network of equal spheres in a prism (random sequential addition, flat end
+ * layers, bonds to all neighbours within bond_cutoff diameters) with optional aggregate grains:
+ * the small, seedable specimens that calibrate and loop run (model/specimen.c says why a
+ * regular lattice is not enough). Axis z, platens at z = 0 and z = dims[2], Table 4 materials. */
+typedef struct {
+    double dims[3];            /* prism X, Y, Z [m] */
+    double diameter;           /* particle diameter [m] (default 0.48 mm, Table 4) */
+    double bond_cutoff;        /* bond search distance / diameter, 1..2 (default 1.5) */
+    double bond_ratio;         /* bond diameter / particle diameter, (0, 1] */
+    double aggregate_fraction; /* fraction of particles in aggregate grains, 0..0.9 */
+    double grain_radius;       /* grain radius [m] */
+    int attempts;              /* insertion attempts per particle volume (saturation) */
+    uint64_t seed;
+} uhpc_specimen_spec;
+
+void uhpc_specimen_spec_default(uhpc_specimen_spec *sp);
+int uhpc_specimen_make(const uhpc_specimen_spec *sp, uhpc_scene *s);
+
+/* ---------------------------------------------------------------- direct stiffness ----
+ * Linear-elastic network of the scene (paper Section 5.4, "direct stiffness method"): bonds as
+ * 6-DOF parallel-bond elements, touching pairs as linear contact springs (compression only),
+ * rigid bonded platens. model/dsm.c gives the element. Used for calibrate's initial estimate. */
+typedef struct {
+    double strain;   /* imposed macroscopic strain (compressive positive) */
+    int contacts;    /* 1: touching bonded pairs add the contact springs k_n, k_s */
+    double tol;      /* GMRES relative residual */
+    int max_iter;    /* GMRES iterations */
+} uhpc_dsm_opts;
+
+typedef struct {
+    double modulus_pa, stress_pa, strain, force_n;
+    size_t ndof, n_bottom, n_top, n_contacts, n_contacts_active;
+    int iterations, passes;
+    double residual;
+    /* per bond, per unit macroscopic compressive stress [Pa/Pa]: normal stress (tension +),
+     * Eq. 12 left side (normal + bending), Eq. 11 left side (shear + torsion) */
+    double *bond_normal, *bond_tension, *bond_shear;
+} uhpc_dsm_result;
+
+void uhpc_dsm_opts_default(uhpc_dsm_opts *o);
+int uhpc_dsm_solve(const uhpc_scene *s, const uhpc_dsm_opts *o, uhpc_dsm_result *r);
+void uhpc_dsm_result_free(uhpc_dsm_result *r);
+/* Macroscopic stress at which a fraction of the breakable bonds reach their elastic limit
+ * (sigma_ten,yield in tension+bending, tau_max in shear+torsion): the linearised strength. */
+double uhpc_dsm_strength(const uhpc_scene *s, const uhpc_dsm_result *r, double fraction);
+
 #endif
