@@ -442,10 +442,10 @@ double uhpc_dsm_strength(const uhpc_scene *s, const uhpc_dsm_result *r, double f
         if (!isfinite(ylim) && !isfinite(m->tau_max))
             continue; /* unbreakable (aggregate bonds, Table 4) */
         double fi = 0;
-        /* stresses below 1e-9 of the macroscopic stress are round-off of an unloaded bond */
-        if (isfinite(ylim) && r->bond_tension[b] > 1e-9)
+        /* stresses below 1e-6 of the macroscopic stress are round-off of an unloaded bond */
+        if (isfinite(ylim) && r->bond_tension[b] > 1e-6)
             fi = fmax(fi, r->bond_tension[b] / ylim);
-        if (isfinite(m->tau_max) && r->bond_shear[b] > 1e-9)
+        if (isfinite(m->tau_max) && r->bond_shear[b] > 1e-6)
             fi = fmax(fi, r->bond_shear[b] / m->tau_max);
         lim[n++] = fi > 0 ? 1.0 / fi : INFINITY;
     }
