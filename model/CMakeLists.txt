@@ -1,4 +1,8 @@
-add_library(uhpc_model STATIC damage_map.c specimen.c dsm.c)
-target_link_libraries(uhpc_model PUBLIC uhpc_core PkgConfig::GSL)
-set_property(GLOBAL APPEND PROPERTY UHPC_TOOL_SOURCES ${CMAKE_SOURCE_DIR}/tools/cmd_damage_map.c)
+# uhpc model: links between measurements and model parameters (damage-map, calibrate, loop).
+# Runs the solver (uhpc_run) for every objective evaluation and response design point, and uses
+# the report module's CSV reader, statistics and plotting layer.
+add_library(uhpc_model STATIC damage_map.c specimen.c dsm.c runner.c calibrate.c)
+target_link_libraries(uhpc_model PUBLIC uhpc_core uhpc_solver PkgConfig::GSL PkgConfig::JANSSON)
+set_property(GLOBAL APPEND PROPERTY UHPC_TOOL_SOURCES ${CMAKE_SOURCE_DIR}/tools/cmd_damage_map.c
+                                                      ${CMAKE_SOURCE_DIR}/tools/cmd_calibrate.c)
 set_property(GLOBAL APPEND PROPERTY UHPC_TOOL_LIBS uhpc_model)

@@ -120,8 +120,8 @@ int uhpc_damage_mapping_save(const char *path, const uhpc_damage_mapping *m)
     json_object_set_new(o, "delta_max", json_real(m->delta_max));
     json_object_set_new(o, "include_itz", json_boolean(m->include_itz));
     if (!isnan(m->cov[0][0])) {
-        json_t *c = json_pack("[[f,f],[f,f]]", m->cov[0][0], m->cov[0][1], m->cov[1][0],
-                              m->cov[1][1]);
+        json_t *c =
+            json_pack("[[f,f],[f,f]]", m->cov[0][0], m->cov[0][1], m->cov[1][0], m->cov[1][1]);
         json_object_set_new(o, "cov", c);
     }
     char *t = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(12));
@@ -172,8 +172,7 @@ int uhpc_clinker_source(const char *text, double *x)
         }
         if (col < 0) {
             free(data);
-            return uhpc_error_set(UHPC_EKEY, "%s: no column \"clinker_ratio\" in the header",
-                                  text);
+            return uhpc_error_set(UHPC_EKEY, "%s: no column \"clinker_ratio\" in the header", text);
         }
         double sum = 0;
         int rows = 0, lineno = 1;
@@ -202,9 +201,8 @@ int uhpc_clinker_source(const char *text, double *x)
         *x = sum / rows;
         return 0;
     }
-    return uhpc_error_set(UHPC_EINVAL,
-                          "clinker source \"%s\": expected a number, segment.json or segment.csv",
-                          text);
+    return uhpc_error_set(
+        UHPC_EINVAL, "clinker source \"%s\": expected a number, segment.json or segment.csv", text);
 }
 
 int uhpc_damage_map_apply(uhpc_scene *s, const uhpc_damage_mapping *m, double x_global,
@@ -261,8 +259,7 @@ int uhpc_damage_mapping_fit(const double *x, const double *delta, const double *
 {
     if (n < 2)
         return uhpc_error_set(UHPC_EINVAL,
-                              "damage-map fit: %zu specimens, need at least 2 for 2 parameters",
-                              n);
+                              "damage-map fit: %zu specimens, need at least 2 for 2 parameters", n);
     double xm = 0;
     for (size_t i = 0; i < n; i++)
         xm += x[i];

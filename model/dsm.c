@@ -125,8 +125,9 @@ int uhpc_dsm_solve(const uhpc_scene *s, const uhpc_dsm_opts *o, uhpc_dsm_result 
         return uhpc_error_set(UHPC_EINVAL, "direct stiffness: the scene has no particles or bonds");
     const double H = s->z_top - s->z_bottom, A = uhpc_scene_cross_section(s);
     if (!(H > 0) || !(A > 0))
-        return uhpc_error_set(UHPC_EINVAL, "direct stiffness: specimen height %g m or cross "
-                                           "section %g m^2 is not positive",
+        return uhpc_error_set(UHPC_EINVAL,
+                              "direct stiffness: specimen height %g m or cross "
+                              "section %g m^2 is not positive",
                               H, A);
     const double Delta = o->strain * H;
     double rmean = 0;
@@ -171,10 +172,9 @@ int uhpc_dsm_solve(const uhpc_scene *s, const uhpc_dsm_opts *o, uhpc_dsm_result 
     }
     int rc = 0;
     if (!res->n_bottom || !res->n_top) {
-        rc = uhpc_error_set(UHPC_EINVAL,
-                            "direct stiffness: no particle touches the %s platen (z = %g m)",
-                            res->n_bottom ? "top" : "bottom",
-                            res->n_bottom ? s->z_top : s->z_bottom);
+        rc = uhpc_error_set(
+            UHPC_EINVAL, "direct stiffness: no particle touches the %s platen (z = %g m)",
+            res->n_bottom ? "top" : "bottom", res->n_bottom ? s->z_top : s->z_bottom);
         goto done;
     }
     size_t ne = 0;
@@ -425,12 +425,15 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-/* Macroscopic stress at which the first `fraction` of the breakable bonds reach their limit:
- * the tensile yield limit sigma_ten,yield (the end of the elastic range of Figure 7b) for the
- * normal part, tau_max for shear (Eq. 11). The bond stresses scale linearly with the
- * macroscopic stress in the linear model, so the limit stress of bond b is 1 / max(t_b /
- * sigma_yield, s_b / tau_max) with t_b, s_b the bond stresses per unit macroscopic stress. */
-double uhpc_dsm_strength(const uhpc_scene *s, const uhpc_dsm_result *r, double fraction)
+/* Macroscopic stress at which the first `fraction` of the breakable bonds reach their limit.
+ * limit UHPC_DSM_LIMIT_YIELD: the tensile yield limit sigma_ten,yield (the end of the elastic
+ * range of Figure 7b) for the normal part and tau_max for shear; UHPC_DSM_LIMIT_BREAK: the
+ * breakage criteria, sigma_max (Eq. 12) and tau_max (Eq. 11). The bond stresses scale linearly
+ * with the macroscopic stress in the linear model, so the limit stress of bond b is
+ * 1 / max(t_b / sigma_lim, s_b / tau_max) with t_b, s_b the bond stresses per unit macroscopic
+ * stress. */
+double uhpc_dsm_strength_limit(const uhpc_scene *s, const uhpc_dsm_result *r, double fraction,
+                               int limit)
 {
     size_t n = 0;
     double *lim = malloc(s->nb * sizeof *lim);
@@ -438,7 +441,8 @@ double uhpc_dsm_strength(const uhpc_scene *s, const uhpc_dsm_result *r, double f
         return NAN;
     for (size_t b = 0; b < s->nb; b++) {
         const uhpc_bond_material *m = &s->bmat[s->btype[b]];
-        double ylim = isfinite(m->sigma_yield) ? m->sigma_yield : m->sigma_max;
+        double ylim = limit == UHPC_DSM_LIMIT_YIELD && isfinite(m->sigma_yield) ? m->sigma_yield
+                                                                                : m->sigma_max;
         if (!isfinite(ylim) && !isfinite(m->tau_max))
             continue; /* unbreakable (aggregate bonds, Table 4) */
         double fi = 0;
@@ -461,4 +465,9 @@ double uhpc_dsm_strength(const uhpc_scene *s, const uhpc_dsm_result *r, double f
     }
     free(lim);
     return v;
+}
+
+double uhpc_dsm_strength(const uhpc_scene *s, const uhpc_dsm_result *r, double fraction)
+{
+    return uhpc_dsm_strength_limit(s, r, fraction, UHPC_DSM_LIMIT_YIELD);
 }

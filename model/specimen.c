@@ -207,8 +207,7 @@ int uhpc_specimen_make(const uhpc_specimen_spec *sp, uhpc_scene *s)
                     for (int q = c[0] - 1; q <= c[0] + 1; q++) {
                         if (q < 0 || j < 0 || k < 0 || q >= g.n[0] || j >= g.n[1] || k >= g.n[2])
                             continue;
-                        for (int p = g.head[(k * g.n[1] + j) * g.n[0] + q]; p >= 0;
-                             p = g.next[p]) {
+                        for (int p = g.head[(k * g.n[1] + j) * g.n[0] + q]; p >= 0; p = g.next[p]) {
                             if ((size_t)p <= i)
                                 continue;
                             const double *a = pos + 3 * i, *e = pos + 3 * p;

@@ -4,16 +4,17 @@
 #define UHPC_MODEL_H
 
 #include "uhpc/scene.h"
+#include "uhpc/solver.h"
 
 /* Monotone clinker -> damaging-factor mapping (paper Section 6: more unhydrated clinker, smaller
  * induced damage, i.e. larger delta). delta(x) = clamp(delta0 + k (x - x_ref), delta_min,
  * delta_max), the same for delta_n and delta_s unless k_s/delta0_s are given. */
 typedef struct {
-    double delta0, k, x_ref;      /* normal (Eq. 7) */
-    double delta0_s, k_s;         /* shear (Eq. 10); NaN = same as normal */
-    double delta_min, delta_max;  /* clamp bounds, delta_min > 0 */
-    double cov[2][2];             /* covariance of (delta0, k) from the fit, NaN if unknown */
-    int include_itz;              /* 1: ITZ bonds take delta from their binder particle */
+    double delta0, k, x_ref;     /* normal (Eq. 7) */
+    double delta0_s, k_s;        /* shear (Eq. 10); NaN = same as normal */
+    double delta_min, delta_max; /* clamp bounds, delta_min > 0 */
+    double cov[2][2];            /* covariance of (delta0, k) from the fit, NaN if unknown */
+    int include_itz;             /* 1: ITZ bonds take delta from their binder particle */
 } uhpc_damage_mapping;
 
 void uhpc_damage_mapping_default(uhpc_damage_mapping *m);
@@ -67,10 +68,10 @@ int uhpc_specimen_make(const uhpc_specimen_spec *sp, uhpc_scene *s);
  * 6-DOF parallel-bond elements, touching pairs as linear contact springs (compression only),
  * rigid bonded platens. model/dsm.c gives the element. Used for calibrate's initial estimate. */
 typedef struct {
-    double strain;   /* imposed macroscopic strain (compressive positive) */
-    int contacts;    /* 1: touching bonded pairs add the contact springs k_n, k_s */
-    double tol;      /* GMRES relative residual */
-    int max_iter;    /* GMRES iterations */
+    double strain; /* imposed macroscopic strain (compressive positive) */
+    int contacts;  /* 1: touching bonded pairs add the contact springs k_n, k_s */
+    double tol;    /* GMRES relative residual */
+    int max_iter;  /* GMRES iterations */
 } uhpc_dsm_opts;
 
 typedef struct {
@@ -89,5 +90,106 @@ void uhpc_dsm_result_free(uhpc_dsm_result *r);
 /* Macroscopic stress at which a fraction of the breakable bonds reach their elastic limit
  * (sigma_ten,yield in tension+bending, tau_max in shear+torsion): the linearised strength. */
 double uhpc_dsm_strength(const uhpc_scene *s, const uhpc_dsm_result *r, double fraction);
+enum { UHPC_DSM_LIMIT_YIELD = 0, UHPC_DSM_LIMIT_BREAK = 1 };
+/* The same with the tensile limit chosen: yield (elastic limit) or sigma_max (breakage). */
+double uhpc_dsm_strength_limit(const uhpc_scene *s, const uhpc_dsm_result *r, double fraction,
+                               int limit);
+
+/* ---------------------------------------------------------------- real runs ----
+ * Every objective evaluation of calibrate and every design point of the loop's response is a
+ * real uhpc_run() on a scene written to `dir` (run_NNNNNN_{scene,params,results}; removed after
+ * the run unless keep). Base parameters: model/runner.c's small-specimen defaults merged with
+ * an optional --params file. */
+typedef struct {
+    char dir[1024];
+    void *base; /* json_t */
+    int keep;
+    long nruns;
+    double seconds;
+} uhpc_runner;
+
+int uhpc_runner_init(uhpc_runner *r, const char *dir, const char *base_params, int keep);
+void uhpc_runner_free(uhpc_runner *r);
+/* Move the base parameters' "bond" materials into bm (and out of the run parameters). */
+int uhpc_runner_take_materials(uhpc_runner *r, uhpc_bond_material bm[3], const char *file);
+int uhpc_runner_static(uhpc_runner *r, const uhpc_scene *s, uhpc_run_summary *sum);
+/* fatigue between s_lower and s_upper of ref_strength (Pa) */
+int uhpc_runner_fatigue(uhpc_runner *r, const uhpc_scene *s, double ref_strength, double s_upper,
+                        double s_lower, uhpc_run_summary *sum);
+
+/* ---------------------------------------------------------------- calibrate static ----
+ * Targets (JSON "uhpc-calibration-targets", docs/calibrate.md): mean and sd of the Young's
+ * modulus, strength and breakage strain of n_specimens tests. */
+enum { UHPC_TGT_MODULUS = 0, UHPC_TGT_STRENGTH = 1, UHPC_TGT_STRAIN = 2, UHPC_NTGT = 3 };
+extern const char *const uhpc_calib_target_names[UHPC_NTGT];
+#define UHPC_CALIB_MAXFREE 8
+#define UHPC_CALIB_MAXSPEC 32
+
+typedef struct {
+    char material[64];
+    char source[1024];
+    int n_specimens;
+    int have[UHPC_NTGT];
+    double mean[UHPC_NTGT], sd[UHPC_NTGT]; /* SI: Pa, Pa, strain [-] */
+} uhpc_calib_targets;
+
+int uhpc_calib_targets_load(const char *path, uhpc_calib_targets *t);
+
+/* Free parameters by name: E_b, sigma_max, tau_max, sigma_yield, alpha (binder and ITZ
+ * together, Section 5.4), E_b_binder, E_b_itz, E_b_aggregate, sigma_max_itz, tau_max_itz,
+ * sigma_yield_itz. */
+typedef struct {
+    int n;
+    int id[UHPC_CALIB_MAXFREE];
+} uhpc_calib_free;
+
+int uhpc_calib_free_parse(const char *list, uhpc_calib_free *f);
+const char *uhpc_calib_free_name(const uhpc_calib_free *f, int k);
+double uhpc_calib_get(const uhpc_calib_free *f, int k, const uhpc_bond_material bm[3]);
+void uhpc_calib_set(const uhpc_calib_free *f, int k, uhpc_bond_material bm[3], double v);
+/* Refuses fits with fewer specimens or target quantities than free parameters. */
+int uhpc_calib_check(const uhpc_calib_targets *t, const uhpc_calib_free *f, const char *path);
+
+/* Response of specimen i with bond materials bm: out = {E, strength, breakage strain}. NULL in
+ * the problem = real static runs through the runner (tests pass closed-form responses). */
+typedef int (*uhpc_static_response_fn)(void *ctx, int i, const uhpc_bond_material bm[3],
+                                       double out[UHPC_NTGT]);
+
+typedef struct {
+    uhpc_calib_targets targets;
+    uhpc_calib_free free;
+    const uhpc_scene *const *scenes; /* specimens (their bmat are the starting materials) */
+    int n_scenes;
+    uhpc_runner *runner;
+    uhpc_static_response_fn eval;
+    void *eval_ctx;
+    int linearize;            /* 1: initial estimate by the direct stiffness method */
+    double strength_fraction; /* bond fraction at its limit = linearised strength */
+    int strength_limit;       /* UHPC_DSM_LIMIT_YIELD or _BREAK (default) */
+    int max_iter;             /* refinement iterations (0: linearisation only) */
+    double fd_step;           /* finite-difference step in log-parameter (default 0.04) */
+    int quiet;
+} uhpc_calib_problem;
+
+typedef struct {
+    uhpc_bond_material bm[3];
+    double mean[UHPC_NTGT], sd[UHPC_NTGT];
+    double cost; /* sum of ((mean - target) / sd)^2 over the targets */
+} uhpc_calib_eval;
+
+typedef struct {
+    uhpc_bond_material bm_before[3], bm_initial[3], bm_after[3];
+    double sim_before[UHPC_NTGT], sim_initial[UHPC_NTGT], sim_after[UHPC_NTGT];
+    double sd_before[UHPC_NTGT], sd_initial[UHPC_NTGT], sd_after[UHPC_NTGT];
+    double lin_modulus_before, lin_strength_before, lin_modulus_after, lin_strength_after;
+    double lin_strength_scale; /* factor applied to the free strength parameters */
+    double cost_before, cost_after;
+    int iterations, n_runs, n_dsm;
+    int n_evals, cap_evals;
+    uhpc_calib_eval *evals;
+} uhpc_calib_result;
+
+int uhpc_calibrate(const uhpc_calib_problem *pb, uhpc_calib_result *res);
+void uhpc_calib_result_free(uhpc_calib_result *r);
 
 #endif
