@@ -1,3 +1,8 @@
 uhpc_unit_test(test_damage_map SOURCES ${CMAKE_SOURCE_DIR}/tests/model/test_damage_map.c LIBS uhpc_model)
 uhpc_cli_test(cli_damage_map model/cli_damage_map.sh)
 uhpc_unit_test(test_dsm SOURCES ${CMAKE_SOURCE_DIR}/tests/model/test_dsm.c LIBS uhpc_model)
+uhpc_unit_test(test_calibrate SOURCES ${CMAKE_SOURCE_DIR}/tests/model/test_calibrate.c LIBS uhpc_model)
+uhpc_cli_test(cli_calibrate model/cli_calibrate.sh)
+# expensive: real-run recovery of known parameters (label long, excluded from the default suite)
+add_test(NAME cli_calibrate_long COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/model/cli_calibrate_long.sh $<TARGET_FILE:uhpc>)
+set_tests_properties(cli_calibrate_long PROPERTIES LABELS "long" ENVIRONMENT "UHPC_SHARED=${CMAKE_SOURCE_DIR}/../shared;UHPC_SOURCE=${CMAKE_SOURCE_DIR}")
