@@ -105,6 +105,11 @@ int uhpc_damage_mapping_load(const char *path, uhpc_damage_mapping *m)
 
 int uhpc_damage_mapping_save(const char *path, const uhpc_damage_mapping *m)
 {
+    return uhpc_damage_mapping_save_fit(path, m, NULL);
+}
+
+int uhpc_damage_mapping_save_fit(const char *path, const uhpc_damage_mapping *m, void *fit)
+{
     json_t *o = json_object();
     json_object_set_new(o, "format", json_string("uhpc-damage-mapping"));
     json_object_set_new(o, "format_version", json_integer(1));
@@ -124,6 +129,8 @@ int uhpc_damage_mapping_save(const char *path, const uhpc_damage_mapping *m)
             json_pack("[[f,f],[f,f]]", m->cov[0][0], m->cov[0][1], m->cov[1][0], m->cov[1][1]);
         json_object_set_new(o, "cov", c);
     }
+    if (fit)
+        json_object_set_new(o, "fit", (json_t *)fit);
     char *t = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(12));
     json_decref(o);
     int rc = uhpc_write_file_atomic(path, t, strlen(t));

@@ -1,7 +1,6 @@
 /* uhpc calibrate static --targets FILE (--scene SCENE.h5 ... | --pack FILE) --free LIST --out DIR
  */
 #include "cli.h"
-#include "uhpc/config.h"
 #include "uhpc/model.h"
 
 #include <getopt.h>
@@ -40,100 +39,6 @@ static const char *help =
     "evaluations.csv, specimens/ (the scenes used).\n\n"
     "example: uhpc calibrate static --targets data/calibration/table2_binder.json \\\n"
     "           --pack pack.json --free E_b,sigma_max,tau_max --out calib/\n";
-
-typedef struct {
-    double dims_mm[3];
-    double diameter_mm, bond_cutoff, aggregate_fraction, grain_radius_mm;
-} packcfg;
-
-#define PF(f) offsetof(packcfg, f)
-static const uhpc_cfg_field pack_fields[] = {
-    {"generator", UHPC_CFG_STRING, 0, 0, 0, 0, 0, "", "\"random-network\""},
-    {"dims_mm", UHPC_CFG_ARRAY, 0, 0, 0, 0, 0, "mm", "prism X, Y, Z"},
-    {"diameter_mm", UHPC_CFG_DOUBLE, 0, 0, 100, 1, PF(diameter_mm), "mm", "particle diameter"},
-    {"bond_cutoff", UHPC_CFG_DOUBLE, 0, 1, 2, 0, PF(bond_cutoff), "", "bond search / diameter"},
-    {"aggregate_fraction", UHPC_CFG_DOUBLE, 0, 0, 0.9, 0, PF(aggregate_fraction), "", ""},
-    {"grain_radius_mm", UHPC_CFG_DOUBLE, 0, 0, 100, 1, PF(grain_radius_mm), "mm", ""},
-    {"seeds", UHPC_CFG_ARRAY, 1, 0, 0, 0, 0, "", "one specimen per seed"},
-};
-#undef PF
-
-/* Build the specimens of a pack file (seeds, settings); returns count or -1. */
-static int load_pack(const char *path, uhpc_scene *sc, int max, uhpc_specimen_spec *spec_out)
-{
-    json_t *root;
-    if (uhpc_cfg_load(path, &root))
-        return -1;
-    uhpc_specimen_spec sp;
-    uhpc_specimen_spec_default(&sp);
-    packcfg pc = {{sp.dims[0] * 1e3, sp.dims[1] * 1e3, sp.dims[2] * 1e3},
-                  sp.diameter * 1e3,
-                  sp.bond_cutoff,
-                  sp.aggregate_fraction,
-                  sp.grain_radius * 1e3};
-    int n = -1;
-    char gen[UHPC_CFG_STRLEN] = "random-network";
-    (void)gen;
-    if (uhpc_cfg_apply(root, path, "", pack_fields, sizeof pack_fields / sizeof pack_fields[0],
-                       &pc))
-        goto out;
-    json_t *g = json_object_get(root, "generator");
-    if (g && (!json_is_string(g) || strcmp(json_string_value(g), "random-network"))) {
-        uhpc_error_set(UHPC_ERANGE,
-                       "%s: key \"generator\": only \"random-network\" (model/specimen.c) is "
-                       "available in this build",
-                       path);
-        goto out;
-    }
-    json_t *d = json_object_get(root, "dims_mm");
-    if (d) {
-        if (json_array_size(d) != 3) {
-            uhpc_error_set(UHPC_EKEY, "%s: key \"dims_mm\" must be [X, Y, Z]", path);
-            goto out;
-        }
-        for (int k = 0; k < 3; k++) {
-            json_t *v = json_array_get(d, k);
-            if (!json_is_number(v) || !(json_number_value(v) > 0)) {
-                uhpc_error_set(UHPC_ERANGE, "%s: key \"dims_mm[%d]\" must be a number > 0", path,
-                               k);
-                goto out;
-            }
-            pc.dims_mm[k] = json_number_value(v);
-        }
-    }
-    json_t *seeds = json_object_get(root, "seeds");
-    size_t ns = json_array_size(seeds);
-    if (ns < 1 || (int)ns > max) {
-        uhpc_error_set(UHPC_ERANGE, "%s: key \"seeds\" must list 1..%d seeds", path, max);
-        goto out;
-    }
-    for (int k = 0; k < 3; k++)
-        sp.dims[k] = pc.dims_mm[k] * 1e-3;
-    sp.diameter = pc.diameter_mm * 1e-3;
-    sp.bond_cutoff = pc.bond_cutoff;
-    sp.aggregate_fraction = pc.aggregate_fraction;
-    sp.grain_radius = pc.grain_radius_mm * 1e-3;
-    for (size_t k = 0; k < ns; k++) {
-        json_t *v = json_array_get(seeds, k);
-        if (!json_is_integer(v) || json_integer_value(v) < 0) {
-            uhpc_error_set(UHPC_EKEY, "%s: key \"seeds[%zu]\" must be an integer >= 0", path, k);
-            for (size_t q = 0; q < k; q++)
-                uhpc_scene_free(&sc[q]);
-            goto out;
-        }
-        sp.seed = (uint64_t)json_integer_value(v);
-        if (uhpc_specimen_make(&sp, &sc[k])) {
-            for (size_t q = 0; q < k; q++)
-                uhpc_scene_free(&sc[q]);
-            goto out;
-        }
-    }
-    *spec_out = sp;
-    n = (int)ns;
-out:
-    json_decref(root);
-    return n;
-}
 
 static json_t *bmat_json(const uhpc_bond_material *m)
 {
@@ -280,9 +185,12 @@ int uhpc_cmd_calibrate(int argc, char **argv)
     uhpc_specimen_spec_default(&spec);
     int n = 0;
     if (pack) {
-        n = load_pack(pack, sc, UHPC_CALIB_MAXSPEC, &spec);
-        if (n < 0)
+        uhpc_packfile pf;
+        if (uhpc_packfile_load(pack, &pf) ||
+            uhpc_packfile_scenes(&pf, pf.spec.aggregate_fraction, sc, UHPC_CALIB_MAXSPEC))
             return uhpc_cli_fail(cmd);
+        n = pf.nseeds;
+        spec = pf.spec;
     } else {
         for (; n < nsc; n++)
             if (uhpc_scene_read(&sc[n], scenes[n])) {

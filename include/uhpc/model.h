@@ -20,6 +20,8 @@ typedef struct {
 void uhpc_damage_mapping_default(uhpc_damage_mapping *m);
 int uhpc_damage_mapping_load(const char *path, uhpc_damage_mapping *m);
 int uhpc_damage_mapping_save(const char *path, const uhpc_damage_mapping *m);
+/* The same with an informative "fit" object (a json_t *, consumed) stored with the mapping. */
+int uhpc_damage_mapping_save_fit(const char *path, const uhpc_damage_mapping *m, void *fit);
 double uhpc_damage_mapping_eval(const uhpc_damage_mapping *m, double x, int shear);
 
 /* Clinker ratio source: a number ("0.12"), segment.json ("clinker_ratio") or segment.csv
@@ -61,6 +63,21 @@ typedef struct {
 } uhpc_specimen_spec;
 
 void uhpc_specimen_spec_default(uhpc_specimen_spec *sp);
+
+/* Pack settings file (--pack; model/packfile.c lists the keys): the generator settings and the
+ * seeds, one specimen per seed. */
+#define UHPC_PACK_MAXSEEDS 32
+typedef struct {
+    uhpc_specimen_spec spec;
+    double uhpc_aggregate_fraction; /* for material "uhpc" where both are built (0.35) */
+    uint64_t seeds[UHPC_PACK_MAXSEEDS];
+    int nseeds;
+} uhpc_packfile;
+void uhpc_packfile_default(uhpc_packfile *pf);
+int uhpc_packfile_load(const char *path, uhpc_packfile *pf);
+/* One scene per seed with the given aggregate fraction. */
+int uhpc_packfile_scenes(const uhpc_packfile *pf, double aggregate_fraction, uhpc_scene *out,
+                         int max);
 int uhpc_specimen_make(const uhpc_specimen_spec *sp, uhpc_scene *s);
 
 /* ---------------------------------------------------------------- direct stiffness ----
@@ -191,5 +208,62 @@ typedef struct {
 
 int uhpc_calibrate(const uhpc_calib_problem *pb, uhpc_calib_result *res);
 void uhpc_calib_result_free(uhpc_calib_result *r);
+
+/* ---------------------------------------------------------------- damage-map fit ----
+ * Life of specimen class cls (material, load levels) at damaging factor delta = delta_n =
+ * delta_s on the binder and ITZ bonds: log10 of the cycles to failure, runout = 1 when the run
+ * reached its cycle limit (log10N is then that of the cycles done). */
+typedef int (*uhpc_life_fn)(void *ctx, int cls, double delta, double *log10N, int *runout);
+
+enum { UHPC_DFIT_OK = 0, UHPC_DFIT_BELOW = 1, UHPC_DFIT_ABOVE = 2, UHPC_DFIT_RUNOUT = 3 };
+
+typedef struct {
+    int n;                /* specimens */
+    const double *x;      /* clinker ratio */
+    const double *cycles; /* measured cycles to failure */
+    const int *runout;    /* may be NULL */
+    const int *cls;       /* class index per specimen, 0..n_classes-1 */
+    int n_classes;
+    uhpc_life_fn life;
+    void *life_ctx;
+    double delta_lo, delta_hi; /* bracket (the mapping's clamp range is a natural choice) */
+    double tol_log10N;         /* stop when |log10 N_sim - log10 N| is below (default 0.01) */
+    double tol_delta;          /* or the bracket is narrower (default 0.01) */
+    uhpc_damage_mapping start; /* clamp bounds, include_itz, shear settings of the result */
+    int quiet;
+} uhpc_damage_fit_problem;
+
+typedef struct {
+    double x, delta, delta_lo, delta_hi, log10N_measured, log10N_sim;
+    int status; /* UHPC_DFIT_* */
+} uhpc_damage_fit_spec;
+
+typedef struct {
+    uhpc_damage_mapping mapping; /* fitted delta0, k, x_ref, cov */
+    uhpc_damage_fit_spec *spec;  /* [n] */
+    int n_used, n_sim, slope_negative;
+    double rmse_delta;
+} uhpc_damage_fit_result;
+
+int uhpc_damage_fit(const uhpc_damage_fit_problem *pb, uhpc_damage_fit_result *res);
+void uhpc_damage_fit_result_free(uhpc_damage_fit_result *r);
+
+/* Real life function: a class is a set of specimen scenes (seeds) and load levels; each call
+ * runs a static test per scene once (reference strength) and a fatigue run per scene, and
+ * returns the mean log10 N. */
+typedef struct {
+    uhpc_scene **scenes;
+    int n_scenes;
+    double *ref_strength; /* [n_scenes], 0 = not yet measured */
+    double s_upper, s_lower;
+} uhpc_life_class;
+
+typedef struct {
+    uhpc_runner *runner;
+    uhpc_life_class *classes;
+    int n_classes;
+} uhpc_life_runs_ctx;
+
+int uhpc_life_runs(void *ctx, int cls, double delta, double *log10N, int *runout);
 
 #endif

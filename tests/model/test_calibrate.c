@@ -36,8 +36,8 @@ static void test_targets(void **st)
     assert_int_equal(uhpc_error_code(), UHPC_ERANGE);
     assert_non_null(strstr(uhpc_error_message(), "targets.youngs_modulus_pa.mean"));
     uhpc_error_clear();
-    write("tg_nosd.json",
-          "{\"n_specimens\": 3, \"targets\": {\"strength_pa\": {\"mean\": 172e6}}}", p, sizeof p);
+    write("tg_nosd.json", "{\"n_specimens\": 3, \"targets\": {\"strength_pa\": {\"mean\": 172e6}}}",
+          p, sizeof p);
     assert_int_equal(uhpc_calib_targets_load(p, &t), -1);
     assert_int_equal(uhpc_error_code(), UHPC_EKEY);
     assert_non_null(strstr(uhpc_error_message(), "targets.strength_pa.sd"));

@@ -61,7 +61,7 @@ static void test_apply(void **st)
     assert_true(fabs(s.delta_n[0] - 3.0) < 1e-12); /* mean x 0.2 -> 3 */
     assert_true(fabs(s.delta_n[1] - 4.0) < 1e-12); /* binder end x 0.3 -> 4 */
     assert_true(fabs(s.delta_n[2] - 5.0) < 1e-12); /* global 0.4 -> 5 */
-    assert_true(s.delta_n[3] == 3.0);               /* aggregate bond untouched */
+    assert_true(s.delta_n[3] == 3.0);              /* aggregate bond untouched */
     assert_int_equal(ds.bonds_set[UHPC_BOND_BINDER], 1);
     assert_int_equal(ds.bonds_set[UHPC_BOND_ITZ], 2);
     assert_int_equal(ds.particles_without_field, 1);
