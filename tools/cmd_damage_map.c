@@ -27,8 +27,8 @@ static const char *help =
 static const char *fit_help =
     "usage: uhpc damage-map fit SPECIMENS.csv --out MAPPING.json [--pack FILE] [--params "
     "BASE.json]\n"
-    "                           [--delta-range LO,HI] [--s-upper S] [--s-lower S]\n"
-    "                           [--work DIR] [--keep-runs] [--json] [--quiet]\n\n"
+    "                           [--delta-range LO,HI] [--tol-delta D] [--s-upper S]\n"
+    "                           [--s-lower S] [--work DIR] [--keep-runs] [--json] [--quiet]\n\n"
     "Calibrates the clinker -> delta mapping from measured lifetimes (paper Section 6): for each\n"
     "specimen, fatigue simulations (uhpc run, small random specimens of its material) find the\n"
     "damaging factor delta = delta_n = delta_s that reproduces its cycles to failure, by\n"
@@ -42,6 +42,7 @@ static const char *fit_help =
     "               aggregate, uhpc ones uhpc_aggregate_fraction (default 0.35)\n"
     "--params FILE  base run parameters; its \"bond\" entries set the bond materials\n"
     "--delta-range  bracket of delta (default 0.5,12 = the mapping's clamp range)\n"
+    "--tol-delta D  bisection stops at this bracket width (default 0.01)\n"
     "--work DIR     run directory (default MAPPING.json.runs, removed unless --keep-runs)\n\n"
     "example: uhpc damage-map fit specimens.csv --pack pack.json --params small.json --out "
     "map.json\n";
@@ -57,7 +58,7 @@ static int fit_main(int argc, char **argv)
         {"json", no_argument, 0, 'j'},          {"quiet", no_argument, 0, 'q'},
         {"help", no_argument, 0, 'h'},          {0, 0, 0, 0}};
     const char *out = NULL, *pack = NULL, *params = NULL, *work = NULL;
-    double dlo = 0.5, dhi = 12, su = 0.8, sl = 0.05;
+    double dlo = 0.5, dhi = 12, su = 0.8, sl = 0.05, tol = 0.01;
     int keep = 0, json = 0, c;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
@@ -85,6 +86,10 @@ static int fit_main(int argc, char **argv)
             break;
         case 'w':
             work = optarg;
+            break;
+        case 'T':
+            if (uhpc_cli_double("--tol-delta", optarg, &tol) || !(tol > 0 && tol < 1))
+                return uhpc_cli_usage_error(cmd, "--tol-delta must be in (0, 1)");
             break;
         case 'k':
             keep = 1;
@@ -255,6 +260,7 @@ static int fit_main(int argc, char **argv)
     pb.life_ctx = &lctx;
     pb.delta_lo = dlo;
     pb.delta_hi = dhi;
+    pb.tol_delta = tol;
     uhpc_damage_mapping_default(&pb.start);
     pb.start.delta_min = dlo;
     pb.start.delta_max = dhi;
