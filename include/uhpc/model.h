@@ -266,4 +266,135 @@ typedef struct {
 
 int uhpc_life_runs(void *ctx, int cls, double delta, double *log10N, int *runout);
 
+/* ---------------------------------------------------------------- effect catalogue ----
+ * Physical changes of the model with one parameter each (model/effects.c describes them). */
+enum {
+    UHPC_EFFECT_NONE = 0,
+    UHPC_EFFECT_POROSITY = 1,
+    UHPC_EFFECT_WEAK_ITZ = 2,
+    UHPC_EFFECT_FREQUENCY = 3,
+    UHPC_EFFECT_THERMAL = 4,
+    UHPC_EFFECT_COMPRESSION = 5,
+    UHPC_NEFFECTS = 6
+};
+typedef struct {
+    const char *name, *covariate, *param, *description;
+    double z[8]; /* response design levels of the intensity z */
+    int nz;
+    int available;
+} uhpc_effect_def;
+extern const uhpc_effect_def uhpc_effects[UHPC_NEFFECTS];
+/* 1 when a residual pattern in `covariate` points at effect e */
+int uhpc_effect_tied(int e, const char *covariate);
+/* Change the scene (bond materials, diameters) by effect e at intensity z. */
+int uhpc_effect_apply(uhpc_scene *s, int e, double z);
+
+/* ---------------------------------------------------------------- loop ---- */
+#define UHPC_LOOP_MAXCOV 24
+
+typedef struct {
+    char name[64], why[128];
+} uhpc_loop_note;
+
+typedef struct {
+    char path[1024];
+    int n;
+    char **id;
+    int *mat; /* 0 binder, 1 uhpc */
+    double *x, *smax, *smin, *y; /* y = log10 cycles */
+    int *runout;
+    int x_missing; /* clinker_ratio column empty throughout */
+    int ncov;
+    char cov_name[UHPC_LOOP_MAXCOV][64];
+    double *cov[UHPC_LOOP_MAXCOV];
+    int nskipped;
+    uhpc_loop_note skipped[UHPC_LOOP_MAXCOV];
+} uhpc_loop_data;
+
+/* Reads MEASURED.csv; bad rows (missing values, non-positive cycles, s_min >= s_max, unknown
+ * material) are reported by line in one error. */
+int uhpc_loop_data_read(const char *path, uhpc_loop_data *d);
+void uhpc_loop_data_free(uhpc_loop_data *d);
+const double *uhpc_loop_cov(const uhpc_loop_data *d, const char *name);
+
+typedef struct {
+    int mat, effect;
+    double delta, s_max, s_min, z;
+    double log10N;
+    int runout;
+} uhpc_loop_point;
+
+typedef struct {
+    int nd, ns;
+    double delta[16], s[3], s_min;
+    int n, cap, n_computed, n_loaded;
+    uhpc_loop_point *p;
+} uhpc_loop_response;
+
+double uhpc_loop_response_eval(const uhpc_loop_response *r, int mat, int eff, double delta,
+                               double s, double z);
+int uhpc_loop_response_save(const uhpc_loop_response *r, const char *path);
+int uhpc_loop_response_load(uhpc_loop_response *r, const char *path);
+void uhpc_loop_response_free(uhpc_loop_response *r);
+
+/* One design point: log10 cycles to failure of material at delta, load levels, effect at
+ * intensity z (real runs in uhpc loop, closed forms in the unit tests). */
+typedef int (*uhpc_loop_life_fn)(void *ctx, int material, double delta, double s_max,
+                                 double s_min, int effect, double z, double *log10N,
+                                 int *runout);
+
+typedef struct {
+    double alpha;
+    int n_perm;
+    uint64_t seed;
+    double delta_levels[16];
+    int n_delta;
+    int offset; /* free global log10-life offset (data at another scale than the runs) */
+    uhpc_loop_life_fn life;
+    void *life_ctx;
+    const char *response_in; /* response file to start from (may be NULL or absent) */
+    int quiet;
+} uhpc_loop_opts;
+
+typedef struct {
+    int np, n_par_free, npar;
+    double theta[8];
+    char pname[8][32];
+    double pval[8];
+    double x_ref, cov_ref;
+    double rmse, cv_rmse;
+    double *fitted, *resid, *loo; /* [n] each */
+} uhpc_loop_fit;
+
+typedef struct {
+    char covariate[64];
+    double rho, p, p_holm;
+    int n, significant, visited;
+} uhpc_loop_candidate;
+
+typedef struct {
+    int effect, done;
+    char covariate[64];
+    double p;
+    char note[256];
+    uhpc_loop_fit fit;
+} uhpc_loop_trial;
+
+typedef struct {
+    int n_used, n_runouts;
+    int *use;
+    uhpc_loop_response response;
+    uhpc_loop_fit baseline, after;
+    int ncand;
+    uhpc_loop_candidate cand[UHPC_LOOP_MAXCOV + 8];
+    int nuntested;
+    uhpc_loop_note untested[UHPC_LOOP_MAXCOV + 8];
+    int ntrial;
+    uhpc_loop_trial trial[UHPC_NEFFECTS];
+    int effect, effect_trial, after_is_baseline;
+} uhpc_loop_result;
+
+int uhpc_loop_run(const uhpc_loop_data *d, const uhpc_loop_opts *o, uhpc_loop_result *r);
+void uhpc_loop_result_free(uhpc_loop_result *r);
+
 #endif
