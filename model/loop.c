@@ -24,8 +24,8 @@
 
 /* ---------------------------------------------------------------- measured data ---- */
 
-static const char *const required_cols[] = {"specimen", "material",  "clinker_ratio",
-                                            "s_max",    "s_min",     "cycles_to_failure"};
+static const char *const required_cols[] = {"specimen", "material", "clinker_ratio",
+                                            "s_max",    "s_min",    "cycles_to_failure"};
 
 void uhpc_loop_data_free(uhpc_loop_data *d)
 {
@@ -391,8 +391,8 @@ int uhpc_loop_response_load(uhpc_loop_response *r, const char *path)
     json_error_t je;
     json_t *o = json_load_file(path, 0, &je);
     if (!o)
-        return uhpc_error_set(uhpc_file_exists(path) ? UHPC_EFORMAT : UHPC_ENOTFOUND,
-                              "%s:%d: %s", path, je.line, je.text);
+        return uhpc_error_set(uhpc_file_exists(path) ? UHPC_EFORMAT : UHPC_ENOTFOUND, "%s:%d: %s",
+                              path, je.line, je.text);
     int rc = 0;
     json_t *f = json_object_get(o, "format");
     json_t *pts = json_object_get(o, "points");
@@ -422,8 +422,7 @@ int uhpc_loop_response_load(uhpc_loop_response *r, const char *path)
             if (!strcmp(e, uhpc_effects[k].name))
                 p.effect = k;
         if (p.effect < 0) {
-            rc = uhpc_error_set(UHPC_EFORMAT, "%s: points[%zu]: unknown effect \"%s\"", path, i,
-                                e);
+            rc = uhpc_error_set(UHPC_EFORMAT, "%s: points[%zu]: unknown effect \"%s\"", path, i, e);
             break;
         }
         /* only points at the run's s_min serve (the response is tabulated at one s_min) */
@@ -448,7 +447,7 @@ typedef struct {
     const uhpc_loop_response *r;
     const int *use; /* specimens in the fit (1) */
     int eff;
-    int idx[P_N];   /* parameter -> position in theta, -1 = not free */
+    int idx[P_N]; /* parameter -> position in theta, -1 = not free */
     double fixed[P_N];
     double xmean, dlo, dhi;
     const double *cov; /* effect covariate */
@@ -478,7 +477,8 @@ static double par(const model *m, const double *th, int k)
 
 static double predict(const model *m, const double *th, int i)
 {
-    double delta = par(m, th, P_D0) + par(m, th, P_K) * (m->d->x_missing ? 0 : m->d->x[i] - m->xmean);
+    double delta =
+        par(m, th, P_D0) + par(m, th, P_K) * (m->d->x_missing ? 0 : m->d->x[i] - m->xmean);
     delta = fmin(m->dhi, fmax(m->dlo, delta));
     double z = effect_z(m, i, par(m, th, P_BETA));
     double v = uhpc_loop_response_eval(m->r, m->d->mat[i], m->eff, delta, m->d->smax[i], z);
@@ -503,12 +503,12 @@ static int fit_model(const model *m, int np, const double *start, double *best, 
     for (int i = 0; i < m->d->n; i++)
         nuse += m->use[i];
     if (nuse < np)
-        return uhpc_error_set(UHPC_EINVAL,
-                              "loop: %d specimens for %d parameters: refusing to fit", nuse, np);
+        return uhpc_error_set(UHPC_EINVAL, "loop: %d specimens for %d parameters: refusing to fit",
+                              nuse, np);
     gsl_multifit_nlinear_parameters fp = gsl_multifit_nlinear_default_parameters();
     fp.h_df = 1e-4;
-    gsl_multifit_nlinear_fdf fdf = {fit_f, NULL, NULL, (size_t)nuse, (size_t)np, (void *)m, 0, 0,
-                                    0};
+    gsl_multifit_nlinear_fdf fdf = {fit_f, NULL, NULL, (size_t)nuse, (size_t)np, (void *)m,
+                                    0,     0,    0};
     gsl_set_error_handler_off();
     *sse = INFINITY;
     double span = m->dhi - m->dlo;
@@ -794,8 +794,8 @@ static void start_theta(const model *m, double *th)
         th[m->idx[P_BETA]] = 0;
 }
 
-static const char *const pnames[P_N] = {"delta0", "k", "material_offset_uhpc",
-                                        "log10_life_offset", "beta"};
+static const char *const pnames[P_N] = {"delta0", "k", "material_offset_uhpc", "log10_life_offset",
+                                        "beta"};
 
 static void export_params(const model *m, const uhpc_loop_fit *f, uhpc_loop_fit *out)
 {
@@ -871,13 +871,7 @@ int uhpc_loop_run(const uhpc_loop_data *d, const uhpc_loop_opts *o, uhpc_loop_re
     r->s_min = q ? gsl_stats_median_from_sorted_data(sv, 1, q) : 0.05;
     free(sv);
     int rc = 0;
-    if (o->response_in && uhpc_file_exists(o->response_in))
-        rc = uhpc_loop_response_load(r, o->response_in);
-    if (!rc)
-        rc = resp_build(r, o, mats, nm, 0);
-    if (rc)
-        goto out;
-    /* baseline */
+    /* baseline model: refuse before any run when the data cannot determine it */
     model mb;
     int np;
     setup_model(&mb, d, r, use, o, 0, &np);
@@ -889,6 +883,12 @@ int uhpc_loop_run(const uhpc_loop_data *d, const uhpc_loop_opts *o, uhpc_loop_re
                             res->n_used, np);
         goto out;
     }
+    if (o->response_in && uhpc_file_exists(o->response_in))
+        rc = uhpc_loop_response_load(r, o->response_in);
+    if (!rc)
+        rc = resp_build(r, o, mats, nm, 0);
+    if (rc)
+        goto out;
     double th0[P_N] = {0};
     start_theta(&mb, th0);
     if (fit_and_score(&mb, np, th0, &res->baseline))

@@ -300,7 +300,7 @@ typedef struct {
     char path[1024];
     int n;
     char **id;
-    int *mat; /* 0 binder, 1 uhpc */
+    int *mat;                    /* 0 binder, 1 uhpc */
     double *x, *smax, *smin, *y; /* y = log10 cycles */
     int *runout;
     int x_missing; /* clinker_ratio column empty throughout */
@@ -339,9 +339,8 @@ void uhpc_loop_response_free(uhpc_loop_response *r);
 
 /* One design point: log10 cycles to failure of material at delta, load levels, effect at
  * intensity z (real runs in uhpc loop, closed forms in the unit tests). */
-typedef int (*uhpc_loop_life_fn)(void *ctx, int material, double delta, double s_max,
-                                 double s_min, int effect, double z, double *log10N,
-                                 int *runout);
+typedef int (*uhpc_loop_life_fn)(void *ctx, int material, double delta, double s_max, double s_min,
+                                 int effect, double z, double *log10N, int *runout);
 
 typedef struct {
     double alpha;
@@ -396,5 +395,36 @@ typedef struct {
 
 int uhpc_loop_run(const uhpc_loop_data *d, const uhpc_loop_opts *o, uhpc_loop_result *r);
 void uhpc_loop_result_free(uhpc_loop_result *r);
+
+/* Real runs for the response: scenes per material (seeds); reference strengths measured once
+ * per scene on the unchanged specimen. */
+typedef struct {
+    uhpc_runner *runner;
+    uhpc_scene *scenes[2][UHPC_PACK_MAXSEEDS];
+    int n[2];
+    double ref[2][UHPC_PACK_MAXSEEDS];
+} uhpc_loop_runs_ctx;
+int uhpc_loop_life_runs(void *ctx, int material, double delta, double s_max, double s_min,
+                        int effect, double z, double *log10N, int *runout);
+
+/* What the command adds to loop.json: run counts, the check of the response against fresh
+ * runs, notes. */
+typedef struct {
+    long runs;
+    double run_seconds;
+    int specimens_per_point;
+    char specimen[256];
+    int n_check;
+    struct {
+        int mat, runout;
+        double delta, s_max, interp, run;
+    } check[8];
+    double check_rms;
+    char curves_note[256];
+} uhpc_loop_extra;
+
+/* loop.json, residuals.csv, response.json, loop.html + residual figures (PNG, SVG) in dir. */
+int uhpc_loop_write(const char *dir, const uhpc_loop_data *d, const uhpc_loop_opts *o,
+                    const uhpc_loop_result *r, const uhpc_loop_extra *x);
 
 #endif

@@ -17,7 +17,7 @@ static int life(void *ctx, int cls, double delta, double *log10N, int *runout)
     lctx *c = ctx;
     c->calls++;
     double lg = (cls ? 0.8 : 1.3) + 0.5 * delta; /* uhpc shorter lived than binder */
-    double N = floor(pow(10, lg));                 /* whole cycles */
+    double N = floor(pow(10, lg));               /* whole cycles */
     *runout = N > 1e5;
     if (*runout)
         N = 1e5;

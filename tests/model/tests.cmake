@@ -9,3 +9,4 @@ set_tests_properties(cli_calibrate_long PROPERTIES LABELS "long" ENVIRONMENT "UH
 uhpc_unit_test(test_damage_fit SOURCES ${CMAKE_SOURCE_DIR}/tests/model/test_damage_fit.c LIBS uhpc_model)
 add_test(NAME cli_damage_fit_long COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/model/cli_damage_fit_long.sh $<TARGET_FILE:uhpc>)
 set_tests_properties(cli_damage_fit_long PROPERTIES LABELS "long" ENVIRONMENT "UHPC_SHARED=${CMAKE_SOURCE_DIR}/../shared;UHPC_SOURCE=${CMAKE_SOURCE_DIR}")
+uhpc_unit_test(test_loop SOURCES ${CMAKE_SOURCE_DIR}/tests/model/test_loop.c LIBS uhpc_model)
