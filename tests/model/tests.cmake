@@ -10,3 +10,7 @@ uhpc_unit_test(test_damage_fit SOURCES ${CMAKE_SOURCE_DIR}/tests/model/test_dama
 add_test(NAME cli_damage_fit_long COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/model/cli_damage_fit_long.sh $<TARGET_FILE:uhpc>)
 set_tests_properties(cli_damage_fit_long PROPERTIES LABELS "long" ENVIRONMENT "UHPC_SHARED=${CMAKE_SOURCE_DIR}/../shared;UHPC_SOURCE=${CMAKE_SOURCE_DIR}")
 uhpc_unit_test(test_loop SOURCES ${CMAKE_SOURCE_DIR}/tests/model/test_loop.c LIBS uhpc_model)
+add_executable(loop_gen ${CMAKE_SOURCE_DIR}/tests/model/loop_gen.c)
+target_link_libraries(loop_gen PRIVATE uhpc_model)
+add_test(NAME cli_loop_long COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/model/cli_loop_long.sh $<TARGET_FILE:uhpc> $<TARGET_FILE:loop_gen>)
+set_tests_properties(cli_loop_long PROPERTIES LABELS "long" ENVIRONMENT "UHPC_SHARED=${CMAKE_SOURCE_DIR}/../shared;UHPC_SOURCE=${CMAKE_SOURCE_DIR}")
