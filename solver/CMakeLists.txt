@@ -10,3 +10,14 @@ if(OpenMP_C_FOUND)
 endif()
 set_property(GLOBAL APPEND PROPERTY UHPC_TOOL_SOURCES ${CMAKE_SOURCE_DIR}/tools/cmd_run.c)
 set_property(GLOBAL APPEND PROPERTY UHPC_TOOL_LIBS uhpc_solver)
+
+# CUDA backend (issue 6): the same law headers compiled by nvcc; without CUDA, gpu_stub.c
+# refuses --device gpu with a clear message.
+if(UHPC_HAVE_CUDA)
+  target_sources(uhpc_solver PRIVATE cuda/gpu_backend.cu)
+  set_source_files_properties(gpu_stub.c PROPERTIES HEADER_FILE_ONLY ON)
+  # no fused multiply-add: the GPU then does the CPU path's arithmetic operation for operation
+  set_source_files_properties(cuda/gpu_backend.cu PROPERTIES COMPILE_OPTIONS "--fmad=false;-O3")
+  target_link_libraries(uhpc_solver PUBLIC CUDA::cudart_static)
+  target_compile_definitions(uhpc_solver PUBLIC UHPC_HAVE_CUDA)
+endif()
