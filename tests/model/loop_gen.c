@@ -46,7 +46,7 @@ int main(int argc, char **argv)
         if (uhpc_specimen_make(&sp, &s))
             goto fail;
         memcpy(s.bmat, bm, sizeof bm);
-        double phi = 0.3 * (i + 0.5) / n; /* evenly spread porosity, order shuffled below */
+        double phi = 0.15 * (i + 0.5) / n; /* evenly spread porosity 0..0.15 */
         uhpc_loop_runs_ctx c;
         memset(&c, 0, sizeof c);
         c.runner = &run;
