@@ -6,7 +6,10 @@
 #include "uhpc/core.h"
 #include "uhpc/pipeline.h"
 
+#include <dirent.h>
 #include <libgen.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -84,6 +87,64 @@ static const uhpc_cfg_field seg_fields[] = {
     {"device", UHPC_CFG_STRING, 0, 0, 0, 0, SF(device), "", "cpu, gpu or auto"},
 };
 #undef SF
+
+typedef struct {
+    char grid[UHPC_CFG_STRLEN];
+    char order[UHPC_CFG_STRLEN];
+    char start[UHPC_CFG_STRLEN];
+    double overlap;
+} stitch_cfg;
+#define SCF(f) offsetof(stitch_cfg, f)
+static const uhpc_cfg_field stitch_fields[] = {
+    {"grid", UHPC_CFG_STRING, 1, 0, 0, 0, SCF(grid), "", "ROWSxCOLS of every tile set"},
+    {"order", UHPC_CFG_STRING, 0, 0, 0, 0, SCF(order), "", "row, column, snake-row, ..."},
+    {"start", UHPC_CFG_STRING, 0, 0, 0, 0, SCF(start), "", "corner of the first tile"},
+    {"overlap", UHPC_CFG_DOUBLE, 0, 0, 1, 1, SCF(overlap), "", "overlap fraction (0.2)"},
+};
+#undef SCF
+
+static int is_dir(const char *p)
+{
+    struct stat st;
+    return stat(p, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+static int cmp_str(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+/* the files of a tile directory, sorted, for the stage key (content hashes) */
+static int list_files(const char *dir, char ***out, int *n)
+{
+    DIR *d = opendir(dir);
+    if (!d)
+        return uhpc_error_set(UHPC_ENOTFOUND, "%s: cannot open tile directory", dir);
+    struct dirent *e;
+    char **v = NULL;
+    int k = 0, cap = 0;
+    while ((e = readdir(d))) {
+        if (e->d_name[0] == '.')
+            continue;
+        if (k == cap) {
+            cap = cap ? 2 * cap : 64;
+            v = realloc(v, cap * sizeof *v);
+        }
+        size_t len = strlen(dir) + strlen(e->d_name) + 2;
+        v[k] = malloc(len);
+        snprintf(v[k], len, "%s/%s", dir, e->d_name);
+        if (is_dir(v[k]))
+            free(v[k]);
+        else
+            k++;
+    }
+    closedir(d);
+    if (k)
+        qsort(v, k, sizeof *v, cmp_str);
+    *out = v;
+    *n = k;
+    return 0;
+}
 
 typedef struct {
     char mapping[UHPC_CFG_STRLEN];
@@ -399,12 +460,11 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         uhpc_cfg_apply(obj_or_empty(root, "run"), config_path, "run", run_fields,
                        sizeof run_fields / sizeof run_fields[0], &rn))
         goto fail;
-    if (json_object_get(root, "stitch")) {
-        uhpc_error_set(UHPC_EKEY, "%s: key \"stitch\": tile sets are not supported by this "
-                                  "version of the pipeline (segment the mosaic from uhpc stitch)",
-                       config_path);
+    stitch_cfg stc = {.overlap = 0.2};
+    const json_t *stitch_obj = json_object_get(root, "stitch");
+    if (stitch_obj && uhpc_cfg_apply(stitch_obj, config_path, "stitch", stitch_fields,
+                                     sizeof stitch_fields / sizeof stitch_fields[0], &stc))
         goto fail;
-    }
     char cfgdup[4096];
     snprintf(cfgdup, sizeof cfgdup, "%s", config_path);
     char base[4096];
@@ -423,8 +483,95 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
     if (uhpc_mkdir_p(out))
         goto fail;
 
-    /* 1. segment every specimen's image */
+    /* 0. stitch the specimens whose image is a directory of tiles */
     char dir[4200], key[65];
+    {
+        int ntiles = 0;
+        for (int i = 0; i < nrows; i++)
+            ntiles += is_dir(rows[i].image);
+        if (ntiles && !stitch_obj) {
+            uhpc_error_set(UHPC_EKEY,
+                           "%s: some specimens' images are directories (tile sets): add a "
+                           "\"stitch\" section with their \"grid\" (docs/pipeline.md)",
+                           config_path);
+            goto fail;
+        }
+        if (ntiles) {
+            snprintf(dir, sizeof dir, "%s/stitch", out);
+            argv_t *sc = calloc(ntiles, sizeof *sc);
+            const char **ins = NULL, **outs = calloc(2 * ntiles, sizeof *outs);
+            char **files = NULL, **allf = NULL;
+            int nins = 0, k = 0, r = 0;
+            for (int i = 0; i < nrows && !r; i++) {
+                if (!is_dir(rows[i].image))
+                    continue;
+                int nf = 0;
+                if (list_files(rows[i].image, &files, &nf)) {
+                    r = -1;
+                    break;
+                }
+                allf = realloc(allf, (nins + nf) * sizeof *allf);
+                memcpy(allf + nins, files, nf * sizeof *files);
+                free(files);
+                nins += nf;
+                argv_t *a = &sc[k];
+                av_add(a, o->uhpc_exe);
+                av_add(a, "stitch");
+                av_add(a, rows[i].image);
+                av_add(a, "--grid");
+                av_add(a, stc.grid);
+                if (stc.order[0]) {
+                    av_add(a, "--order");
+                    av_add(a, stc.order);
+                }
+                if (stc.start[0]) {
+                    av_add(a, "--start");
+                    av_add(a, stc.start);
+                }
+                av_add(a, "--overlap");
+                av_addf(a, "%.17g", stc.overlap);
+                char od[4400];
+                snprintf(od, sizeof od, "%s/%s", dir, rows[i].specimen);
+                av_add(a, "--out");
+                av_add(a, od);
+                av_add(a, "--quiet");
+                char rel[256];
+                snprintf(rel, sizeof rel, "%s/mosaic.tif", rows[i].specimen);
+                outs[k] = strdup(rel);
+                k++;
+            }
+            ins = (const char **)allf;
+            if (!r)
+                r = run_stage(&c, "stitch", dir, stitch_obj, ins, nins, sc, k, outs, k, key);
+            for (int q = 0; q < k; q++) {
+                av_free(&sc[q]);
+                free((char *)outs[q]);
+            }
+            for (int q = 0; q < nins; q++)
+                free(allf[q]);
+            free(allf);
+            free(outs);
+            free(sc);
+            if (r)
+                goto fail;
+            /* each mosaic gets its specimen's name, so the batch segment keeps them apart */
+            for (int i = 0; i < nrows; i++) {
+                if (!is_dir(rows[i].image))
+                    continue;
+                char src[4400], dst[4400];
+                snprintf(src, sizeof src, "%s/%s/mosaic.tif", dir, rows[i].specimen);
+                snprintf(dst, sizeof dst, "%s/%s.tif", dir, rows[i].specimen);
+                unlink(dst);
+                if (link(src, dst) != 0 && symlink(src, dst) != 0) {
+                    uhpc_error_set(UHPC_EIO, "%s: cannot link the mosaic", dst);
+                    goto fail;
+                }
+                snprintf(rows[i].image, sizeof rows[i].image, "%s", dst);
+            }
+        }
+    }
+
+    /* 1. segment every specimen's image */
     snprintf(dir, sizeof dir, "%s/segment", out);
     {
         const char *ins[1024];

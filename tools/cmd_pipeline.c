@@ -10,8 +10,8 @@
 
 static const char *help =
     "usage: uhpc pipeline CONFIG.json [--out DIR] [--force STAGE]... [--json] [--quiet]\n\n"
-    "Runs the image-to-model chain: segment -> correlation -> pack -> damage_map -> run ->\n"
-    "report, each stage in its own folder under DIR. A stage whose inputs (by content hash) and\n"
+    "Runs the image-to-model chain: [stitch ->] segment -> correlation -> pack -> damage_map ->\n"
+    "run -> report, each stage in its own folder under DIR. A stage whose inputs (by content hash) and\n"
     "parameters are unchanged is not run again; --force STAGE (or all) re-runs one. A failed\n"
     "stage stops the chain and leaves earlier results intact. Fields: docs/pipeline.md.\n\n"
     "example: uhpc pipeline data/example/pipeline.json --out out/example\n";

@@ -16,6 +16,10 @@ for spec in "U1 uhpc 0.02,0.30,0.06 300" "U2 uhpc 0.02,0.30,0.10 700" "U3 uhpc 0
     "$UHPC" segment --synthetic "$T/cfg/img/$1.tif" --size 192x192 --fractions "$3" --seed $i --quiet
     echo "$1,$2,img/$1.tif,$4,0" >> "$T/cfg/rows.csv"
 done
+# U3 is a tile set (3x3 serpentine, 20 % overlap): the pipeline stitches it first
+mkdir -p "$T/cfg/tiles/U3"
+"$(dirname "$UHPC")/../tests/stitch_mktiles" "$T/cfg/tiles/U3" 3 3 160 0.2 snake-row 6 4 9 > /dev/null 2>&1
+sed -i 's#img/U3.tif#tiles/U3#' "$T/cfg/rows.csv"
 { echo "specimen,material,image,cycles_to_failure,runout"; cat "$T/cfg/rows.csv"; } > "$T/cfg/specimens.csv"
 cp "$SRC/data/example/mapping.json" "$T/cfg/mapping.json"
 params() { cat > "$T/cfg/params.json" <<J
@@ -29,6 +33,7 @@ J
 params 2
 write_cfg() { cat > "$T/cfg/pipeline.json" <<J
 {"format": "uhpc-pipeline", "format_version": 1, "name": "t", "specimens": "specimens.csv",
+ "stitch": {"grid": "3x3", "order": "snake-row", "overlap": 0.2},
  "segment": {"sigma": 20, "bandpass": "3:500", "device": "cpu"},
  "damage_map": {"mapping": "mapping.json"},
  "pack": {"meshes": "$1", "specimen": "cylinder:4,5", "particle_diameter": 0.6,
@@ -44,10 +49,11 @@ check "report written" '[ -s "$OUT/report/run.html" ] && [ -s "$OUT/correlation/
 check "report sections" 'grep -qi "hysteresis" "$OUT/report/run.html" && grep -qi "clinker" "$OUT/correlation/correlation.html"'
 check "prints where the report is" 'grep -q "report: .*run.html" "$T/o1"'
 check "clinker ratios joined" '[ $(grep -c "^[UB][0-9],.*,0\.[0-9]" "$OUT/correlation/specimens.csv") -eq 6 ]'
+check "tile set stitched" '[ -s "$OUT/stitch/U3/mosaic.tif" ] && [ -s "$OUT/stitch/U3.tif" ] && grep -q "stitch.*tiles/U3" "$OUT/stitch/log.txt"'
 check "stage logs" '[ -s "$OUT/pack/log.txt" ] && grep -q "uhpc pack\|pack --meshes" "$OUT/pack/log.txt"'
 "$UHPC" pipeline "$T/cfg/pipeline.json" --out "$OUT" --json > "$T/j2" 2> "$T/e2"; rc=$?
 check "second run ok" '[ $rc -eq 0 ]'
-check "second run does nothing" '[ $(grep -c "up to date" "$T/e2") -eq 6 ] && ! grep -q "\"ran\"" "$T/j2"'
+check "second run does nothing" '[ $(grep -c "up to date" "$T/e2") -eq 7 ] && ! grep -q "\"ran\"" "$T/j2"'
 params 3
 "$UHPC" pipeline "$T/cfg/pipeline.json" --out "$OUT" --json > "$T/j3" 2> "$T/e3"; rc=$?
 check "param change ok" '[ $rc -eq 0 ]'
