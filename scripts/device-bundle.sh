@@ -12,7 +12,7 @@ export BUILD_DIR="$root/build-cuda"
 dev="$root/.dev"
 rm -rf "$dev"; mkdir -p "$dev/bin" "$dev/lib"
 bins=("$BUILD_DIR/tools/uhpc")
-for t in test_gpu_parity bench_solver_gpu bench_solver; do
+for t in test_gpu_parity test_gpu_imaging bench_solver_gpu bench_solver; do
     f=$(find "$BUILD_DIR" -name "$t" -type f -perm -u+x | head -1)
     [ -n "$f" ] && bins+=("$f")
 done
@@ -20,6 +20,6 @@ cp "${bins[@]}" "$dev/bin/"
 # libraries outside the base system (libc, libm, libstdc++, libgcc stay: the image has them)
 for b in "${bins[@]}"; do
     ldd "$b" | awk '/=> \//{print $3}'
-done | sort -u | grep -Ev '/(libc|libm|libdl|libpthread|librt|libstdc\+\+|libgcc_s|ld-linux[^/]*)\.so' \
-    | while read -r l; do cp -L "$l" "$dev/lib/"; done
+done | sort -u | grep -Ev '/(libc|libm|libdl|libpthread|librt|libresolv|libstdc\+\+|libgcc_s|ld-linux[^/]*)\.so' \
+    | grep -v libcufft | while read -r l; do cp -L "$l" "$dev/lib/"; done
 du -sh "$dev"

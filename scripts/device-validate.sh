@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Runs on the GPU machine from the repository root with the bundle of scripts/device-bundle.sh
+# carried as .dev/ (docs/gpu.md): solver and imaging parity, fatigue CPU vs GPU, an 8000 x 8000
+# segment on the GPU, the paper preset pack and the GPU solver benchmarks. Set UHPC_SHARED to a
+# copy of ../shared (carried under .dev/shared) for the real BSE images.
+set -uo pipefail
+R=$PWD
+CF=$(find /usr/local /usr/lib /opt -name "libcufft.so.12*" 2>/dev/null | head -1)
+export LD_LIBRARY_PATH=$R/.dev/lib:$(dirname "${CF:-/x/y}")
+export UHPC_SHARED=$R/.dev/shared
+U=$R/.dev/bin/uhpc
+nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; nproc
+ldd $U | grep -E "cufft|not found"
+mkdir -p /tmp/t && cd /tmp/t
+echo "== solver parity"; timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity|max rel|F_top|PASSED|FAILED|ERROR|LINE" | head
+echo "== imaging parity"; timeout 80 $R/.dev/bin/test_gpu_imaging 2>&1 | grep -E "nlm|bandpass|PASSED|FAILED|ERROR|LINE|SKIP" | head -20
+echo "== fatigue N_f cpu vs gpu"
+$U scene lattice --out f.h5 --specimen prism:3.84,3.84,7.68 --quiet
+cat > p.json <<'J'
+{"damping": 0.3,
+ "bond": {"binder": {"sigma_yield": 6e6, "sigma_max": 60e6, "ratio_sigma_fat": 0.7, "delta_n": 1.0, "delta_s": 1.0}},
+ "fatigue": {"reference_strength_pa": 40e6, "cycle_period_s": 4e-5, "max_cycles": 60},
+ "output": {"output_every": 100, "checkpoint_every": 0}}
+J
+for d in cpu gpu; do
+  timeout 60 $U run f.h5 --out fat_$d.h5 --protocol fatigue --params p.json --device $d --json --quiet > fat_$d.json 2> fat_$d.err
+  echo "$d rc=$? $(grep -E '"(cycles_to_failure|failed|steps|wall_seconds)"' fat_$d.json | tr -d '\n ')"; tail -2 fat_$d.err
+done
+echo "== segment 8000x8000"
+$U segment --synthetic big.tif --size 8000x8000 --seed 3 --quiet
+for d in gpu; do
+  /usr/bin/time -f "$d wall %e s, max RSS %M KB" timeout 90 $U segment big.tif --out seg_$d --device $d --quiet 2>&1 | tail -2
+  python3 -c "import json;j=json.load(open('seg_$d/segment.json'));print('$d', 'clinker_ratio', j['clinker_ratio'], 'timings', j['timings_s'])"
+done
+cd $R
+echo "== pack paper preset + bench"
+/usr/bin/time -f "pack wall %e s, max RSS %M KB" timeout 150 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet 2>&1 | tail -2
+timeout 90 .dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 600 --cpu-steps 1 2>&1 | tail -8
+timeout 40 .dev/bin/bench_solver_gpu --lattice 69 --steps 1000 --cpu-steps 0 2>&1 | tail -6
