@@ -5,6 +5,7 @@
 #include "uhpc/config.h"
 #include "uhpc/core.h"
 #include "uhpc/pipeline.h"
+#include "uhpc/report.h"
 
 #include <dirent.h>
 #include <libgen.h>
@@ -287,145 +288,79 @@ static int run_stage(ctx_t *c, const char *name, const char *dir, const json_t *
     return rc;
 }
 
-/* ---- specimens table ---- */
+/* ---- specimens table (read with report/'s strict CSV reader) ---- */
 typedef struct {
     char specimen[128], material[32], image[1024];
     double cycles;
     int runout;
 } spec_row;
 
-/* Split one CSV line in place; fields in double quotes may contain commas ("" is a quote). */
-static int split_csv(char *line, char **f, int max)
-{
-    int n = 0;
-    line[strcspn(line, "\r\n")] = 0;
-    char *p = line;
-    while (n < max) {
-        if (*p == '"') {
-            char *w = ++p;
-            f[n++] = w;
-            for (;;) {
-                if (!*p)
-                    break;
-                if (*p == '"' && p[1] == '"') {
-                    *w++ = '"';
-                    p += 2;
-                } else if (*p == '"') {
-                    p++;
-                    break;
-                } else
-                    *w++ = *p++;
-            }
-            *w = 0;
-            p = strchr(p, ',');
-        } else {
-            f[n++] = p;
-            p = strchr(p, ',');
-            if (p)
-                *p = 0;
-        }
-        if (!p)
-            break;
-        *p++ = 0;
-    }
-    return n;
-}
-
 static int read_specimens(const char *path, const char *base, spec_row **rows, int *nrows)
 {
-    char *data;
-    if (uhpc_read_file(path, &data, NULL))
+    uhpc_csv t;
+    if (uhpc_csv_read(path, &t))
         return -1;
-    char *save = NULL, *line = strtok_r(data, "\n", &save);
-    char *f[32];
-    int nf = line ? split_csv(line, f, 32) : 0;
-    int ci[5] = {-1, -1, -1, -1, -1};
-    const char *need[5] = {"specimen", "material", "image", "cycles_to_failure", "runout"};
-    for (int k = 0; k < 5; k++)
-        for (int i = 0; i < nf; i++)
-            if (!strcmp(f[i], need[k]))
-                ci[k] = i;
-    for (int k = 0; k < 4; k++)
-        if (ci[k] < 0) {
-            free(data);
-            return uhpc_error_set(UHPC_EFORMAT, "%s: missing column \"%s\" in the header", path,
-                                  need[k]);
-        }
-    spec_row *r = calloc(1024, sizeof *r);
-    int n = 0, lineno = 1;
-    while ((line = strtok_r(NULL, "\n", &save)) && n < 1024) {
-        lineno++;
-        if (!line[strspn(line, " \r")])
-            continue;
-        nf = split_csv(line, f, 32);
-        int mx = ci[0];
-        for (int k = 1; k < 5; k++)
-            if (ci[k] > mx)
-                mx = ci[k];
-        if (nf <= mx && !(ci[4] == mx && nf == mx)) {
-            free(r);
-            free(data);
-            return uhpc_error_set(UHPC_EFORMAT, "%s:%d: expected %d columns, found %d", path,
-                                  lineno, mx + 1, nf);
-        }
-        snprintf(r[n].specimen, sizeof r[n].specimen, "%s", f[ci[0]]);
-        snprintf(r[n].material, sizeof r[n].material, "%s", f[ci[1]]);
-        resolve(r[n].image, sizeof r[n].image, base, f[ci[2]]);
-        char *e;
-        r[n].cycles = strtod(f[ci[3]], &e);
-        if (e == f[ci[3]] || !(r[n].cycles > 0)) {
-            free(r);
-            free(data);
-            return uhpc_error_set(UHPC_EFORMAT,
-                                  "%s:%d: cycles_to_failure \"%s\" must be a positive number", path,
-                                  lineno, f[ci[3]]);
-        }
-        r[n].runout = ci[4] >= 0 && ci[4] < nf ? atoi(f[ci[4]]) : 0;
-        n++;
+    int cs = uhpc_csv_col(&t, "specimen", 1), cm = uhpc_csv_col(&t, "material", 1),
+        ci = uhpc_csv_col(&t, "image", 1), cn = uhpc_csv_col(&t, "cycles_to_failure", 1),
+        cr = uhpc_csv_col(&t, "runout", 0);
+    spec_row *r = NULL;
+    int rc = -1;
+    if (cs < 0 || cm < 0 || ci < 0 || cn < 0)
+        goto done;
+    if (!t.nrows) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: no specimens", path);
+        goto done;
     }
-    free(data);
-    if (!n) {
-        free(r);
-        return uhpc_error_set(UHPC_EFORMAT, "%s: no specimens", path);
+    if (!(r = uhpc_calloc(t.nrows, sizeof *r, "specimens table")))
+        goto done;
+    for (size_t k = 0; k < t.nrows; k++) {
+        snprintf(r[k].specimen, sizeof r[k].specimen, "%s", uhpc_csv_cell(&t, k, cs));
+        snprintf(r[k].material, sizeof r[k].material, "%s", uhpc_csv_cell(&t, k, cm));
+        resolve(r[k].image, sizeof r[k].image, base, uhpc_csv_cell(&t, k, ci));
+        if (uhpc_csv_double(&t, k, cn, &r[k].cycles))
+            goto done;
+        if (!(r[k].cycles > 0)) {
+            uhpc_error_set(UHPC_EFORMAT,
+                           "%s:%ld: cycles_to_failure \"%s\" must be a positive number", path,
+                           t.line[k], uhpc_csv_cell(&t, k, cn));
+            goto done;
+        }
+        long ro = 0;
+        if (cr >= 0 && *uhpc_csv_cell(&t, k, cr) && uhpc_csv_long(&t, k, cr, &ro))
+            goto done;
+        r[k].runout = (int)ro;
     }
     *rows = r;
-    *nrows = n;
-    return 0;
+    *nrows = (int)t.nrows;
+    r = NULL;
+    rc = 0;
+done:
+    free(r);
+    uhpc_csv_free(&t);
+    return rc;
 }
 
 /* clinker_ratio per image from the batch segment.csv (columns image, clinker_ratio) */
 static int lookup_clinker(const char *segcsv, const char *image, double *x)
 {
-    char *data;
-    if (uhpc_read_file(segcsv, &data, NULL))
+    uhpc_csv t;
+    if (uhpc_csv_read(segcsv, &t))
         return -1;
-    char *save = NULL, *line = strtok_r(data, "\n", &save), *f[64];
-    int nf = split_csv(line, f, 64), ci = -1, cx = -1;
-    for (int i = 0; i < nf; i++) {
-        if (!strcmp(f[i], "image"))
-            ci = i;
-        if (!strcmp(f[i], "clinker_ratio"))
-            cx = i;
-    }
-    int rc = -1;
+    int ci = uhpc_csv_col(&t, "image", 1), cx = uhpc_csv_col(&t, "clinker_ratio", 1), rc = -1;
     char b1[1024];
     snprintf(b1, sizeof b1, "%s", image);
     const char *want = basename(b1);
-    while (ci >= 0 && cx >= 0 && (line = strtok_r(NULL, "\n", &save))) {
-        nf = split_csv(line, f, 64);
-        if (nf <= ci || nf <= cx)
-            continue;
+    for (size_t k = 0; ci >= 0 && cx >= 0 && k < t.nrows; k++) {
         char b2[1024];
-        snprintf(b2, sizeof b2, "%s", f[ci]);
+        snprintf(b2, sizeof b2, "%s", uhpc_csv_cell(&t, k, ci));
         if (!strcmp(basename(b2), want)) {
-            *x = strtod(f[cx], NULL);
-            rc = 0;
+            rc = uhpc_csv_double(&t, k, cx, x);
             break;
         }
     }
-    free(data);
-    if (rc)
+    if (rc && ci >= 0 && cx >= 0 && uhpc_error_code() == UHPC_OK)
         uhpc_error_set(UHPC_EFORMAT, "%s: no clinker_ratio for image %s", segcsv, want);
+    uhpc_csv_free(&t);
     return rc;
 }
 
