@@ -95,20 +95,27 @@ int main(int argc, char **argv)
         nc = (long long)s.nc;
         uhpc_sim_free(&s);
     }
+    setenv("UHPC_GPU_BOND_MINB", "3", 1);
+    double gat3 = run("gpu", &sc, steps, &r);
+    unsetenv("UHPC_GPU_BOND_MINB");
     setenv("UHPC_GPU_SCATTER", "1", 1);
     double sca = run("gpu", &sc, steps, &r);
     unsetenv("UHPC_GPU_SCATTER");
-    if (gat < 0 || sca < 0) {
+    if (gat < 0 || sca < 0 || gat3 < 0) {
         fprintf(stderr, "bench: %s\n", uhpc_error_message());
         return 1;
     }
     double np = (double)sc.np, nb = (double)sc.nb;
-    /* bytes that must move per step in the gather variant (each array element once) */
-    double bs = (double)sizeof(uhpc_bond_state);
-    double per_bond = 8 + 1 + 24 + 2 * bs + 80;      /* ids, type, delta/L, state r+w, outputs */
+    /* Bytes that must move per step in the gather variant, each array element once (the layout
+     * of solver/cuda/gpu_backend.cu, BH_*). Not counted: the particle data each bond and contact
+     * reads for its two ends (x, x_prev, v, w, R), which mostly hit in L2. */
+    double per_bond = 8 + 1 + 24 + 4 /* ids, type, delta_n/delta_s/L_init, flags */
+                      + 80 + 64      /* state: 10 doubles read, 8 written (d, cap on events) */
+                      + 72;          /* outputs [ti | fi | tj] */
     double per_bond_gather = 2 * (4 + 48);           /* two ends: index + force + torque */
-    double per_contact = 8 + 48 + 80 + 2 * (4 + 48); /* ids, history r+w, outputs, gather */
-    double per_particle = 208 + 48 + 72 + 1 + 8 + 16 + 96 + 56 + 48 + 96 + 8;
+    double per_contact = 8 + 48 + 80 + 2 * (4 + 48); /* ids, history r+w, outputs+energy, gather */
+    double per_particle = 256 /* kick-drift: x r/w, x_prev w, v, w r/w, f, t, 1/m, 1/I, x_ref */
+                          + 361; /* gather: offsets, x, v, w r/w, R, phase, 1/m, 1/I, f, t, walls */
     double bytes = nb * (per_bond + per_bond_gather) + (double)nc * per_contact + np * per_particle;
     double bw = uhpc_gpu_copy_bandwidth((size_t)1 << 30, 20);
     printf("bench: %s, %.0f particles, %.0f bonds, %lld contacts (%.2f bonds/particle)\n",
@@ -118,12 +125,17 @@ int main(int argc, char **argv)
         printf("  %-22s %12.1f %16.3e %12.2f\n", "cpu (host threads)", cpu, cpu * nb, 1.0);
     printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu gather (CSR)", gat, gat * nb,
            cpu > 0 ? gat / cpu : 0);
+    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu gather, minb 3", gat3, gat3 * nb,
+           cpu > 0 ? gat3 / cpu : 0);
     printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu scatter (atomics)", sca, sca * nb,
            cpu > 0 ? sca / cpu : 0);
-    printf("  bytes per bond per step counted: %.0f (state %.0f B); bytes per step %.3e\n",
-           per_bond + per_bond_gather, bs, bytes);
-    printf("  achieved bandwidth (gather) %.0f GB/s vs device-to-device copy %.0f GB/s (%.0f%%)\n",
-           bytes * gat / 1e9, bw / 1e9, 100 * bytes * gat / bw);
+    printf("  bytes per bond per step counted: %.0f; per contact %.0f; per particle %.0f; bytes "
+           "per step %.3e\n",
+           per_bond + per_bond_gather, per_contact, per_particle, bytes);
+    double best = gat > gat3 ? gat : gat3;
+    printf("  achieved bandwidth (best gather) %.0f GB/s vs device-to-device copy %.0f GB/s "
+           "(%.0f%%); copy-bandwidth floor %.0f steps/s\n",
+           bytes * best / 1e9, bw / 1e9, 100 * bytes * best / bw, bw / bytes);
     uhpc_scene_free(&sc);
     return 0;
 }

@@ -34,6 +34,7 @@ void uhpc_params_defaults(uhpc_params *p, int protocol)
     p->fail_strain = 0.05;
     p->output_every = 0;
     p->snap_fractions = 1;
+    p->peak_snapshots = 1;
     p->max_rolling = 40;
     p->checkpoint_every = protocol == UHPC_PROTOCOL_FATIGUE ? 10 : 0;
     p->checkpoint_minutes = 30;
@@ -91,6 +92,7 @@ static const uhpc_cfg_field output_fields[] = {
     I("output_every", 0, 1e9, output_every, "steps per timeseries row"),
     {"snapshot_cycles", UHPC_CFG_ARRAY, 0, 0, 0, 0, 0, "", "cycles to snapshot"},
     B("snapshot_fractions", snap_fractions, "N = 1 and N/N_f = 0.3, 0.6, 0.9"),
+    B("peak_snapshots", peak_snapshots, "static: snapshot at the running peak"),
     I("max_rolling_snapshots", 4, 100000, max_rolling, "rolling snapshots kept"),
     I("checkpoint_every", 0, 1e9, checkpoint_every, "cycles (fatigue) or rows (static)"),
     D("checkpoint_minutes", 0, 1e6, 0, checkpoint_minutes, "min", "wall-clock interval"),

@@ -99,7 +99,9 @@ int uhpc_protocol_static_loop(uhpc_runctx *c)
             for (size_t k = 0; k < d->nsnaps; k++)
                 if (d->snaps[k].kind == 2)
                     last = d->snaps[k].stress, at = k;
-            if (r.stress > 1.01 * last) {
+            /* peak_snapshots off: each candidate is a full download and file write, which at
+             * paper scale (3.6 M bonds) costs seconds, hundreds of times on the rising branch */
+            if (p->peak_snapshots && r.stress > 1.01 * last) {
                 if (at < d->nsnaps)
                     uhpc_run_drop_snapshot(c, at);
                 if (uhpc_run_snapshot(c, "static_peak", 0, &r, 2))

@@ -43,6 +43,7 @@ typedef struct {
     int snap_cycles[UHPC_MAX_SNAP_REQ];
     int n_snap_cycles;
     int snap_fractions;        /* keep snapshots at N = 1 and N/N_f = 0.3, 0.6, 0.9 */
+    int peak_snapshots;        /* static: keep a snapshot at the running peak */
     int max_rolling;           /* rolling snapshots kept while N_f is unknown */
     int checkpoint_every;      /* cycles (fatigue) or timeseries rows (static); 0 = off */
     double checkpoint_minutes; /* wall-clock interval; 0 = off */

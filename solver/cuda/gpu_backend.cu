@@ -32,6 +32,9 @@ extern "C" {
 #include <string.h>
 
 #define TPB 256
+#ifndef UHPC_GPU_BOND_MINB_DEFAULT
+#define UHPC_GPU_BOND_MINB_DEFAULT 1
+#endif
 #define NBLK(n) ((unsigned)(((n) + TPB - 1) / TPB))
 /* kernels that usually have nothing to do (rebuild chain, idle contact slots) use a bounded
  * grid and a grid-stride loop so that their launch costs the same whatever the system size */
@@ -41,6 +44,42 @@ extern "C" {
          i += (size_t)gridDim.x * blockDim.x)
 
 __constant__ uhpc_bond_params c_bpar[UHPC_NBONDTYPES];
+
+/* Device bond state (the host keeps uhpc_bond_state records; the law functions still work on one
+ * such record, loaded into registers). Structure of arrays: component k of bond b is
+ * bh[k * nb + b], so a warp's load of one component is one coalesced transaction instead of 32
+ * strided 136-byte records. Hot components (read and written every step): sigma, tau[3], Mt,
+ * Mb[3]; warm (read every step, written only when Eqs. 4, 7, 10 change them): d, cap; the flags
+ * live in their own int32 array and are written only when they change; the break mode and the
+ * fatigue counters (bcnt) are written only on events. Not stored at all:
+ *  - the bond axis of the previous step (uhpc_bond_state.n): the kinematics produced it as
+ *    normalize(x_j - x_i) of the previous step's positions, so it is recomputed from x_prev
+ *    (kept per particle: 24 B per particle instead of 48 B per bond read and written) with the
+ *    same operations, hence the same bits;
+ *  - sigma_prev / tau_prev are no longer part of the state (nothing read them);
+ *  - the per-bond stored energy, which only the end-of-advance reduction and downloads need:
+ *    it is recomputed there from the state with the same uhpc_bond_energy(). */
+enum { BH_SIG = 0, BH_TAU = 1, BH_MT = 4, BH_MB = 5, BH_D = 8, BH_CAP = 9, BH_N = 10 };
+
+__device__ __forceinline__ void bh_load(const double *__restrict__ bh, size_t nb, size_t b,
+                                        uhpc_bond_state *s)
+{
+    s->sigma = bh[BH_SIG * nb + b];
+    for (int k = 0; k < 3; k++) {
+        s->tau[k] = bh[(BH_TAU + k) * nb + b];
+        s->Mb[k] = bh[(BH_MB + k) * nb + b];
+    }
+    s->Mt = bh[BH_MT * nb + b];
+    s->d = bh[BH_D * nb + b];
+    s->cap = bh[BH_CAP * nb + b];
+}
+
+/* axis of the previous step, exactly as uhpc_bond_kinematics computed it then */
+__device__ __forceinline__ uhpc_v3 axis_of(const double *x, int32_t i, int32_t j)
+{
+    uhpc_v3 dx = v3_sub(v3_load(x + 3 * j), v3_load(x + 3 * i));
+    return v3_scale(dx, 1.0 / v3_norm(dx));
+}
 
 /* device-side scalars: platen, counters, per-step accumulators */
 typedef struct {
@@ -72,11 +111,15 @@ typedef struct {
     /* bonds */
     int32_t *bi, *bj, *b_off, *b_idx;
     uint8_t *btype;
-    double *L_init, *delta_n, *delta_s, *bond_fi, *bond_ti, *bond_tj, *bond_e;
-    uhpc_bond_state *bs;
+    double *L_init, *delta_n, *delta_s;
+    double *bh;     /* [BH_N nb] bond state, structure of arrays (see BH_*) */
+    int32_t *bfl;   /* [nb] bond flags */
+    int32_t *bcnt;  /* [3 nb] break mode, tensile and shear fatigue events (written on events) */
+    double *bo;     /* [9 nb] per-bond outputs: torque on i, force on i, torque on j */
+    double *x_prev; /* [3 np] positions of the previous step (the bond axis n0, see BH_*) */
     /* contacts (current) */
     int32_t *ci, *cj, *offi, *c_off, *c_idx;
-    double *c_ft, *c_fi, *c_ti, *c_tj, *c_e;
+    double *c_ft, *co, *c_e; /* co: [9 cap] torque on i, force on i, torque on j */
     /* rebuild scratch */
     int32_t *ci2, *cj2, *offi2, *pc, *jcount, *jfill, *tot;
     double *c_ft2;
@@ -96,44 +139,32 @@ typedef struct {
     int graph_steps;
     double dt, skin, damping, H0, area;
     int scatter;         /* 1: bonds scatter with atomics instead of the CSR gather */
+    int bond_minb;       /* __launch_bounds__ variant of k_bonds (1, 2, 3) */
     double *facc, *tacc; /* scatter accumulators [3np] */
 } gpu_impl;
 
 /* ------------------------------------------------------------------ step kernels */
 
+/* kick + drift, and the displacement since the last list build (skin criterion) fused in: the
+ * new position is in registers already */
 __global__ void k_kick_drift(size_t np, double dt, double *x, double *v, double *w, const double *f,
-                             const double *t, const double *inv_m, const double *inv_I)
-{
-    size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
-    if (i >= np)
-        return;
-    double h = 0.5 * dt;
-    for (int k = 0; k < 3; k++) {
-        v[3 * i + k] += h * f[3 * i + k] * inv_m[i];
-        w[3 * i + k] += h * t[3 * i + k] * inv_I[i];
-        x[3 * i + k] += dt * v[3 * i + k];
-    }
-}
-
-__global__ void k_platen(dglob *g, double dt)
-{
-    g->zt0 = g->pl.z_top;
-    g->zb0 = g->pl.z_bot;
-    g->Ft0 = g->pl.F_top;
-    g->Fb0 = g->pl.F_bot;
-    uhpc_platen_advance(&g->pl, g->step, dt);
-    g->maxd2_bits = 0;
-}
-
-__global__ void k_maxdisp(size_t np, const double *x, const double *x_ref, dglob *g)
+                             const double *t, const double *inv_m, const double *inv_I,
+                             double *x_prev, const double *x_ref, dglob *g)
 {
     size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     double d2 = 0;
-    if (i < np)
+    if (i < np) {
+        double h = 0.5 * dt;
         for (int k = 0; k < 3; k++) {
-            double e = x[3 * i + k] - x_ref[3 * i + k];
+            v[3 * i + k] += h * f[3 * i + k] * inv_m[i];
+            w[3 * i + k] += h * t[3 * i + k] * inv_I[i];
+            double xo = x[3 * i + k], xn = xo + dt * v[3 * i + k];
+            x_prev[3 * i + k] = xo;
+            x[3 * i + k] = xn;
+            double e = xn - x_ref[3 * i + k];
             d2 += e * e;
         }
+    }
     /* non-negative doubles order like their bit patterns; NaN sorts above +inf */
     unsigned long long b = (unsigned long long)__double_as_longlong(d2);
     for (int o = 16; o > 0; o >>= 1) {
@@ -144,10 +175,20 @@ __global__ void k_maxdisp(size_t np, const double *x, const double *x_ref, dglob
         atomicMax(&g->maxd2_bits, b);
 }
 
+__global__ void k_platen(dglob *g, double dt)
+{
+    g->zt0 = g->pl.z_top;
+    g->zb0 = g->pl.z_bot;
+    g->Ft0 = g->pl.F_top;
+    g->Fb0 = g->pl.F_bot;
+    uhpc_platen_advance(&g->pl, g->step, dt);
+}
+
 __global__ void k_decide(dglob *g, double lim)
 {
     double d2 = __longlong_as_double((long long)g->maxd2_bits);
     g->rebuild = (d2 > lim || isnan(d2)) ? 1 : 0;
+    g->maxd2_bits = 0; /* for the next step's k_kick_drift */
 }
 
 /* ---- rebuild (each returns at once unless g->rebuild) ---- */
@@ -425,23 +466,59 @@ __global__ void k_rebuild_done(dglob *g)
 
 /* ---- forces ---- */
 
-__global__ void k_bonds(size_t nb, double dt, const int32_t *bi, const int32_t *bj,
-                        const uint8_t *btype, const double *delta_n, const double *delta_s,
-                        const double *L_init, const double *x, const double *v, const double *w,
-                        const double *R, uhpc_bond_state *bs, double *bond_fi, double *bond_ti,
-                        double *bond_tj, double *bond_e, double *facc, double *tacc)
+/* One thread per bond. MINB: minimum resident blocks per multiprocessor for __launch_bounds__
+ * (caps the registers so that more warps hide the latency of the particle gathers); selected at
+ * run time (UHPC_GPU_BOND_MINB), the benchmark times the variants. */
+template <int MINB>
+__global__ void __launch_bounds__(TPB, MINB)
+    k_bonds(size_t nb, double dt, const int32_t *__restrict__ bi, const int32_t *__restrict__ bj,
+            const uint8_t *__restrict__ btype, const double *__restrict__ delta_n,
+            const double *__restrict__ delta_s, const double *__restrict__ L_init,
+            const double *__restrict__ x, const double *__restrict__ x_prev,
+            const double *__restrict__ v, const double *__restrict__ w,
+            const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
+            int32_t *__restrict__ bcnt, double *__restrict__ bo, double *facc, double *tacc)
 {
     size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     if (b >= nb)
         return;
-    int32_t i = bi[b], j = bj[b];
+    /* every load is issued before the broken-bond test: waiting for the flags first would
+     * serialise two memory latencies for the few percent of bonds that are broken */
+    int32_t fl = bfl[b], i = bi[b], j = bj[b];
+    uhpc_bond_state s;
+    bh_load(bh, nb, b, &s);
+    /* a broken bond's outputs were written as zeros in the step it broke (and at upload) */
+    if (fl & UHPC_BF_BROKEN)
+        return;
+    double d0 = s.d, cap0 = s.cap;
+    s.flags = fl;
+    s.break_mode = UHPC_BREAK_NONE;
+    s.n_fat_n = s.n_fat_s = 0; /* the law increments; the sums are added below */
+    v3_store(s.n, axis_of(x_prev, i, j));
     uhpc_v3 fi, ti, tj;
-    uhpc_bond_state s = bs[b];
+    double energy; /* dead: the compiler drops uhpc_bond_energy() here (see BH_*) */
     uhpc_bond_evaluate(&c_bpar[btype[b]], delta_n[b], delta_s[b], L_init[b], v3_load(x + 3 * i),
                        v3_load(x + 3 * j), v3_load(v + 3 * i), v3_load(v + 3 * j),
                        v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j], dt, &s, &fi, &ti, &tj,
-                       &bond_e[b]);
-    bs[b] = s;
+                       &energy);
+    bh[BH_SIG * nb + b] = s.sigma;
+    for (int k = 0; k < 3; k++) {
+        bh[(BH_TAU + k) * nb + b] = s.tau[k];
+        bh[(BH_MB + k) * nb + b] = s.Mb[k];
+    }
+    bh[BH_MT * nb + b] = s.Mt;
+    if (s.d != d0)
+        bh[BH_D * nb + b] = s.d;
+    if (s.cap != cap0)
+        bh[BH_CAP * nb + b] = s.cap;
+    if (s.flags != fl)
+        bfl[b] = s.flags;
+    if (s.break_mode)
+        bcnt[b] = s.break_mode;
+    if (s.n_fat_n)
+        bcnt[nb + b] += s.n_fat_n;
+    if (s.n_fat_s)
+        bcnt[2 * nb + b] += s.n_fat_s;
     if (facc) {
         /* scatter variant (benchmark): accumulate straight into per-particle sums */
         atomicAdd(facc + 3 * i, fi.x), atomicAdd(facc + 3 * i + 1, fi.y);
@@ -454,9 +531,10 @@ __global__ void k_bonds(size_t nb, double dt, const int32_t *bi, const int32_t *
         atomicAdd(tacc + 3 * j + 2, tj.z);
         return;
     }
-    v3_store(bond_fi + 3 * b, fi);
-    v3_store(bond_ti + 3 * b, ti);
-    v3_store(bond_tj + 3 * b, tj);
+    /* [ti | fi | tj]: the gather reads one contiguous 48-byte run per bond end */
+    v3_store(bo + 9 * b, ti);
+    v3_store(bo + 9 * b + 3, fi);
+    v3_store(bo + 9 * b + 6, tj);
 }
 
 __global__ void k_zero_d(double *a, size_t n)
@@ -474,8 +552,7 @@ __constant__ contact_tab c_ct;
 
 __global__ void k_contacts(const dglob *g, double dt, const int32_t *ci, const int32_t *cj,
                            const uint8_t *phase, const double *x, const double *v, const double *w,
-                           const double *R, double *c_ft, double *c_fi, double *c_ti, double *c_tj,
-                           double *c_e)
+                           const double *R, double *c_ft, double *co, double *c_e)
 {
     FOR_EACH(c, g->nc)
     {
@@ -486,9 +563,9 @@ __global__ void k_contacts(const dglob *g, double dt, const int32_t *ci, const i
                             v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j],
                             c_ct.kn[pi][pj], c_ct.ks[pi][pj], c_ct.mu[pi][pj], dt, c_ft + 3 * c,
                             &fi, &ti, &tj, &c_e[c]);
-        v3_store(c_fi + 3 * c, fi);
-        v3_store(c_ti + 3 * c, ti);
-        v3_store(c_tj + 3 * c, tj);
+        v3_store(co + 9 * c, ti);
+        v3_store(co + 9 * c + 3, fi);
+        v3_store(co + 9 * c + 6, tj);
     }
 }
 
@@ -507,10 +584,8 @@ __device__ double block_sum(double v, double *sh)
 }
 
 __global__ void k_gather(size_t np, double dt, double alpha, const dglob *g, const int32_t *b_off,
-                         const int32_t *b_idx, const double *bond_fi, const double *bond_ti,
-                         const double *bond_tj, const int32_t *c_off, const int32_t *c_idx,
-                         const double *c_fi, const double *c_ti, const double *c_tj,
-                         const uint8_t *phase, const double *x, double *v, double *w,
+                         const int32_t *b_idx, const double *bo, const int32_t *c_off,
+                         const int32_t *c_idx, const double *co, const uint8_t *phase, const double *x, double *v, double *w,
                          const double *R, const double *inv_m, const double *inv_I, double *f,
                          double *t, double *wall_ft, double *wall_f, double *wall_e,
                          double *part_t, double *part_b, const double *facc, const double *tacc)
@@ -525,23 +600,25 @@ __global__ void k_gather(size_t np, double dt, double alpha, const dglob *g, con
             ts = v3_load(tacc + 3 * i);
         }
         for (int32_t q = b_off[i]; q < (facc ? b_off[i] : b_off[i + 1]); q++) {
-            int32_t b = b_idx[q] >> 1;
-            if (b_idx[q] & 1) {
-                fs = v3_sub(fs, v3_load(bond_fi + 3 * b));
-                ts = v3_add(ts, v3_load(bond_tj + 3 * b));
+            int32_t e = b_idx[q];
+            const double *o = bo + 9 * (size_t)(e >> 1);
+            if (e & 1) {
+                fs = v3_sub(fs, v3_load(o + 3));
+                ts = v3_add(ts, v3_load(o + 6));
             } else {
-                fs = v3_add(fs, v3_load(bond_fi + 3 * b));
-                ts = v3_add(ts, v3_load(bond_ti + 3 * b));
+                ts = v3_add(ts, v3_load(o));
+                fs = v3_add(fs, v3_load(o + 3));
             }
         }
         for (int32_t q = c_off[i]; q < c_off[i + 1]; q++) {
-            int32_t c = c_idx[q] >> 1;
-            if (c_idx[q] & 1) {
-                fs = v3_sub(fs, v3_load(c_fi + 3 * c));
-                ts = v3_add(ts, v3_load(c_tj + 3 * c));
+            int32_t e = c_idx[q];
+            const double *o = co + 9 * (size_t)(e >> 1);
+            if (e & 1) {
+                fs = v3_sub(fs, v3_load(o + 3));
+                ts = v3_add(ts, v3_load(o + 6));
             } else {
-                fs = v3_add(fs, v3_load(c_fi + 3 * c));
-                ts = v3_add(ts, v3_load(c_ti + 3 * c));
+                ts = v3_add(ts, v3_load(o));
+                fs = v3_add(fs, v3_load(o + 3));
             }
         }
         uhpc_v3 xi = v3_load(x + 3 * i), vi = v3_load(v + 3 * i), wi = v3_load(w + 3 * i);
@@ -663,19 +740,41 @@ __global__ void k_red_energy(const double *e, const unsigned long long *pn, size
         part[blockIdx.x] = a;
 }
 
-__global__ void k_red_bonds(size_t nb, const uhpc_bond_state *bs, const uint8_t *btype,
-                            unsigned long long *cnt)
+__global__ void k_red_bonds(size_t nb, const int32_t *bfl, const int32_t *bcnt,
+                            const uint8_t *btype, unsigned long long *cnt)
 {
     size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     if (b >= nb)
         return;
-    const uhpc_bond_state &s = bs[b];
-    if (s.flags & UHPC_BF_BROKEN)
+    if (bfl[b] & UHPC_BF_BROKEN)
         atomicAdd(&cnt[btype[b]], 1ULL);
-    if (s.n_fat_n)
-        atomicAdd(&cnt[3], (unsigned long long)s.n_fat_n);
-    if (s.n_fat_s)
-        atomicAdd(&cnt[4], (unsigned long long)s.n_fat_s);
+    if (bcnt[nb + b])
+        atomicAdd(&cnt[3], (unsigned long long)bcnt[nb + b]);
+    if (bcnt[2 * nb + b])
+        atomicAdd(&cnt[4], (unsigned long long)bcnt[2 * nb + b]);
+}
+
+/* stored bond energy from the state (the step kernel does not write it, see BH_*); e: per-bond
+ * values (downloads) or NULL, part: per-block sums (reductions) or NULL */
+__global__ void k_bond_energy(size_t nb, const double *bh, const int32_t *bfl,
+                              const uint8_t *btype, const double *L_init, double *e, double *part)
+{
+    __shared__ double sh[TPB];
+    size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    double en = 0;
+    if (b < nb) {
+        uhpc_bond_state s;
+        bh_load(bh, nb, b, &s);
+        s.flags = bfl[b];
+        en = uhpc_bond_energy(&c_bpar[btype[b]], &s, L_init[b]);
+        if (e)
+            e[b] = en;
+    }
+    if (part) {
+        en = block_sum(en, sh);
+        if (!threadIdx.x)
+            part[blockIdx.x] = en;
+    }
 }
 
 /* ------------------------------------------------------------------ host side */
@@ -686,9 +785,8 @@ static void enqueue_step(gpu_impl *G)
     cudaStream_t s = G->st;
     dglob *g = G->g;
     k_kick_drift<<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->x, G->v, G->w, G->f, G->t, G->inv_m,
-                                          G->inv_I);
+                                          G->inv_I, G->x_prev, G->x_ref, g);
     k_platen<<<1, 1, 0, s>>>(g, G->dt);
-    k_maxdisp<<<NBLK(np), TPB, 0, s>>>(np, G->x, G->x_ref, g);
     k_decide<<<1, 1, 0, s>>>(g, 0.25 * G->skin * G->skin);
     /* rebuild chain (no-ops unless the check fired) */
     k_zero_i32<<<GRID(G->ncell + 1), TPB, 0, s>>>(g, G->ccount, G->ncell + 1);
@@ -717,16 +815,23 @@ static void enqueue_step(gpu_impl *G)
         k_zero_d<<<GRID(3 * np), TPB, 0, s>>>(G->facc, 3 * np);
         k_zero_d<<<GRID(3 * np), TPB, 0, s>>>(G->tacc, 3 * np);
     }
-    if (nb)
-        k_bonds<<<NBLK(nb), TPB, 0, s>>>(nb, G->dt, G->bi, G->bj, G->btype, G->delta_n,
-                                         G->delta_s, G->L_init, G->x, G->v, G->w, G->R, G->bs,
-                                         G->bond_fi, G->bond_ti, G->bond_tj, G->bond_e,
-                                         G->scatter ? G->facc : NULL, G->scatter ? G->tacc : NULL);
+    if (nb) {
+        double *fa = G->scatter ? G->facc : NULL, *ta = G->scatter ? G->tacc : NULL;
+#define BONDS_ARGS                                                                                 \
+    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->x_prev, G->v,  \
+        G->w, G->R, G->bh, G->bfl, G->bcnt, G->bo, fa, ta
+        if (G->bond_minb >= 3)
+            k_bonds<3><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
+        else if (G->bond_minb == 2)
+            k_bonds<2><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
+        else
+            k_bonds<1><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
+#undef BONDS_ARGS
+    }
     k_contacts<<<GRID(cap), TPB, 0, s>>>(g, G->dt, G->ci, G->cj, G->phase, G->x, G->v, G->w,
-                                         G->R, G->c_ft, G->c_fi, G->c_ti, G->c_tj, G->c_e);
-    k_gather<<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->damping, g, G->b_off, G->b_idx, G->bond_fi,
-                                      G->bond_ti, G->bond_tj, G->c_off, G->c_idx, G->c_fi,
-                                      G->c_ti, G->c_tj, G->phase, G->x, G->v, G->w, G->R,
+                                         G->R, G->c_ft, G->co, G->c_e);
+    k_gather<<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->damping, g, G->b_off, G->b_idx, G->bo,
+                                      G->c_off, G->c_idx, G->co, G->phase, G->x, G->v, G->w, G->R,
                                       G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f,
                                       G->wall_e, G->part_t, G->part_b,
                                       G->scatter ? G->facc : NULL, G->scatter ? G->tacc : NULL);
@@ -760,14 +865,137 @@ template <typename T> static int down(T *h, const T *d, size_t n)
     return 0;
 }
 
+/* Host records <-> the device layout (BH_*). Runs at init and download only. */
+static int upload_bonds(gpu_impl *G, const uhpc_sim *s)
+{
+    size_t nb = G->nb;
+    double *h = (double *)malloc((BH_N * nb + 9 * nb + 1) * sizeof(double)), *o = h + BH_N * nb;
+    int32_t *fl = (int32_t *)malloc((4 * nb + 1) * sizeof(int32_t)), *cnt = fl + nb;
+    int rc = -1;
+    if (!h || !fl) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory uploading %zu bonds", nb);
+        goto done;
+    }
+    for (size_t b = 0; b < nb; b++) {
+        const uhpc_bond_state *q = &s->bs[b];
+        h[BH_SIG * nb + b] = q->sigma;
+        for (int k = 0; k < 3; k++) {
+            h[(BH_TAU + k) * nb + b] = q->tau[k];
+            h[(BH_MB + k) * nb + b] = q->Mb[k];
+        }
+        h[BH_MT * nb + b] = q->Mt;
+        h[BH_D * nb + b] = q->d;
+        h[BH_CAP * nb + b] = q->cap;
+        fl[b] = q->flags;
+        cnt[b] = q->break_mode;
+        cnt[nb + b] = q->n_fat_n;
+        cnt[2 * nb + b] = q->n_fat_s;
+        int broken = (q->flags & UHPC_BF_BROKEN) != 0;
+        for (int k = 0; k < 3; k++) {
+            o[9 * b + k] = broken ? 0 : s->bond_ti[3 * b + k];
+            o[9 * b + 3 + k] = broken ? 0 : s->bond_fi[3 * b + k];
+            o[9 * b + 6 + k] = broken ? 0 : s->bond_tj[3 * b + k];
+        }
+    }
+    rc = (up(G->bh, h, BH_N * nb) || up(G->bo, o, 9 * nb) || up(G->bfl, fl, nb) ||
+          up(G->bcnt, cnt, 3 * nb))
+             ? -1
+             : 0;
+done:
+    free(h);
+    free(fl);
+    return rc;
+}
+
+/* s->x must already hold the downloaded positions (the axis of intact bonds comes from them) */
+static int download_bonds(gpu_impl *G, uhpc_sim *s)
+{
+    size_t nb = G->nb;
+    double *h = (double *)malloc((BH_N * nb + 9 * nb + 1) * sizeof(double)), *o = h + BH_N * nb;
+    int32_t *fl = (int32_t *)malloc((4 * nb + 1) * sizeof(int32_t)), *cnt = fl + nb;
+    int rc = -1;
+    if (!h || !fl) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory downloading %zu bonds", nb);
+        goto done;
+    }
+    if (down(h, G->bh, BH_N * nb) || down(o, G->bo, 9 * nb) || down(fl, G->bfl, nb) ||
+        down(cnt, G->bcnt, 3 * nb))
+        goto done;
+    for (size_t b = 0; b < nb; b++) {
+        uhpc_bond_state *q = &s->bs[b];
+        q->sigma = h[BH_SIG * nb + b];
+        for (int k = 0; k < 3; k++) {
+            q->tau[k] = h[(BH_TAU + k) * nb + b];
+            q->Mb[k] = h[(BH_MB + k) * nb + b];
+        }
+        q->Mt = h[BH_MT * nb + b];
+        q->d = h[BH_D * nb + b];
+        q->cap = h[BH_CAP * nb + b];
+        q->flags = fl[b];
+        q->break_mode = cnt[b];
+        q->n_fat_n = cnt[nb + b];
+        q->n_fat_s = cnt[2 * nb + b];
+        /* the axis of an intact bond as the last step's kinematics stored it; a broken bond's
+         * axis is never used again and keeps its host value */
+        if (!(q->flags & UHPC_BF_BROKEN)) {
+            uhpc_v3 dx = v3_sub(v3_load(s->x + 3 * s->bj[b]), v3_load(s->x + 3 * s->bi[b]));
+            v3_store(q->n, v3_scale(dx, 1.0 / v3_norm(dx)));
+        }
+        s->bond_e[b] = uhpc_bond_energy(&s->bpar[s->btype[b]], q, s->L_init[b]);
+        for (int k = 0; k < 3; k++) {
+            s->bond_ti[3 * b + k] = o[9 * b + k];
+            s->bond_fi[3 * b + k] = o[9 * b + 3 + k];
+            s->bond_tj[3 * b + k] = o[9 * b + 6 + k];
+        }
+    }
+    rc = 0;
+done:
+    free(h);
+    free(fl);
+    return rc;
+}
+
+static int upload_contact_outputs(gpu_impl *G, const uhpc_sim *s)
+{
+    size_t nc = s->nc;
+    double *o = (double *)malloc((9 * nc + 1) * sizeof(double));
+    if (!o)
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory uploading %zu contacts", nc);
+    for (size_t c = 0; c < nc; c++)
+        for (int k = 0; k < 3; k++) {
+            o[9 * c + k] = s->c_ti[3 * c + k];
+            o[9 * c + 3 + k] = s->c_fi[3 * c + k];
+            o[9 * c + 6 + k] = s->c_tj[3 * c + k];
+        }
+    int rc = up(G->co, o, 9 * nc);
+    free(o);
+    return rc;
+}
+
+static int download_contact_outputs(gpu_impl *G, uhpc_sim *s, size_t nc)
+{
+    double *o = (double *)malloc((9 * nc + 1) * sizeof(double));
+    if (!o)
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory downloading %zu contacts", nc);
+    int rc = down(o, G->co, 9 * nc);
+    for (size_t c = 0; !rc && c < nc; c++)
+        for (int k = 0; k < 3; k++) {
+            s->c_ti[3 * c + k] = o[9 * c + k];
+            s->c_fi[3 * c + k] = o[9 * c + 3 + k];
+            s->c_tj[3 * c + k] = o[9 * c + 6 + k];
+        }
+    free(o);
+    return rc;
+}
+
 static void gpu_free_all(gpu_impl *G)
 {
     void *ptrs[] = {G->x,      G->v,       G->w,       G->f,       G->t,       G->R,
                     G->inv_m,  G->inv_I,   G->m,       G->wall_ft, G->wall_f,  G->wall_e,
                     G->x_ref,  G->phase,   G->bi,      G->bj,      G->b_off,   G->b_idx,
-                    G->btype,  G->L_init,  G->delta_n, G->delta_s, G->bond_fi, G->bond_ti,
-                    G->bond_tj, G->bond_e, G->bs,      G->ci,      G->cj,      G->offi,
-                    G->c_off,  G->c_idx,   G->c_ft,    G->c_fi,    G->c_ti,    G->c_tj,
+                    G->btype,  G->L_init,  G->delta_n, G->delta_s, G->bh,      G->bfl,
+                    G->bcnt,   G->bo,      G->x_prev,  G->ci,      G->cj,      G->offi,
+                    G->c_off,  G->c_idx,   G->c_ft,    G->co,
                     G->c_e,    G->ci2,     G->cj2,     G->offi2,   G->pc,      G->jcount,
                     G->jfill,  G->tot,     G->c_ft2,   G->cid,     G->ccount,  G->cstart,
                     G->cfill,  G->order,   G->part_t,  G->part_b,  G->part_ke, G->part_ee,
@@ -854,13 +1082,13 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
         dalloc(&G->bi, nb, "bi") || dalloc(&G->bj, nb, "bj") || dalloc(&G->b_off, np + 1, "b_off") ||
         dalloc(&G->b_idx, 2 * nb, "b_idx") || dalloc(&G->btype, nb, "btype") ||
         dalloc(&G->L_init, nb, "L_init") || dalloc(&G->delta_n, nb, "delta_n") ||
-        dalloc(&G->delta_s, nb, "delta_s") || dalloc(&G->bond_fi, 3 * nb, "bond_fi") ||
-        dalloc(&G->bond_ti, 3 * nb, "bond_ti") || dalloc(&G->bond_tj, 3 * nb, "bond_tj") ||
-        dalloc(&G->bond_e, nb, "bond_e") || dalloc(&G->bs, nb, "bond states") ||
+        dalloc(&G->delta_s, nb, "delta_s") || dalloc(&G->bh, BH_N * nb, "bond states") ||
+        dalloc(&G->bfl, nb, "bond flags") || dalloc(&G->bcnt, 3 * nb, "bond counters") ||
+        dalloc(&G->bo, 9 * nb, "bond outputs") ||
+        dalloc(&G->x_prev, 3 * np, "x_prev") ||
         dalloc(&G->ci, cap, "ci") || dalloc(&G->cj, cap, "cj") || dalloc(&G->offi, np + 1, "offi") ||
         dalloc(&G->c_off, np + 1, "c_off") || dalloc(&G->c_idx, 2 * cap, "c_idx") ||
-        dalloc(&G->c_ft, 3 * cap, "c_ft") || dalloc(&G->c_fi, 3 * cap, "c_fi") ||
-        dalloc(&G->c_ti, 3 * cap, "c_ti") || dalloc(&G->c_tj, 3 * cap, "c_tj") ||
+        dalloc(&G->c_ft, 3 * cap, "c_ft") || dalloc(&G->co, 9 * cap, "contact outputs") ||
         dalloc(&G->c_e, cap, "c_e") || dalloc(&G->ci2, cap, "ci2") || dalloc(&G->cj2, cap, "cj2") ||
         dalloc(&G->offi2, np + 1, "offi2") || dalloc(&G->pc, np + 1, "pc") ||
         dalloc(&G->jcount, np + 1, "jcount") || dalloc(&G->jfill, np + 1, "jfill") ||
@@ -875,6 +1103,8 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
         return -1;
     const char *sc = getenv("UHPC_GPU_SCATTER");
     G->scatter = sc && atoi(sc) == 1;
+    const char *mb = getenv("UHPC_GPU_BOND_MINB");
+    G->bond_minb = mb ? atoi(mb) : UHPC_GPU_BOND_MINB_DEFAULT;
     if (G->scatter && (dalloc(&G->facc, 3 * np, "facc") || dalloc(&G->tacc, 3 * np, "tacc")))
         return -1;
     if (cudaMallocHost((void **)&G->h_red, sizeof(dred)) != cudaSuccess ||
@@ -897,13 +1127,11 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
              up(G->b_off, s->b_off, np + 1) || up(G->b_idx, s->b_idx, 2 * nb) ||
              up(G->btype, s->btype, nb) || up(G->L_init, s->L_init, nb) ||
              up(G->delta_n, s->delta_n, nb) || up(G->delta_s, s->delta_s, nb) ||
-             up(G->bond_fi, s->bond_fi, 3 * nb) || up(G->bond_ti, s->bond_ti, 3 * nb) ||
-             up(G->bond_tj, s->bond_tj, 3 * nb) || up(G->bond_e, s->bond_e, nb) ||
-             up(G->bs, s->bs, nb) || up(G->ci, s->ci, s->nc) || up(G->cj, s->cj, s->nc) ||
+             up(G->x_prev, s->x, 3 * np) || upload_bonds(G, s) || upload_contact_outputs(G, s) ||
+             up(G->ci, s->ci, s->nc) || up(G->cj, s->cj, s->nc) ||
              up(G->offi, offi, np + 1) || up(G->c_off, s->c_off, np + 1) ||
              up(G->c_idx, s->c_idx, 2 * s->nc) || up(G->c_ft, s->c_ft, 3 * s->nc) ||
-             up(G->c_fi, s->c_fi, 3 * s->nc) || up(G->c_ti, s->c_ti, 3 * s->nc) ||
-             up(G->c_tj, s->c_tj, 3 * s->nc) || up(G->c_e, s->c_e, s->nc);
+             up(G->c_e, s->c_e, s->nc);
     free(offi);
     if (rc)
         return -1;
@@ -980,9 +1208,11 @@ static int gpu_advance(uhpc_backend *b, long long nsteps, uhpc_reductions *r)
     k_red_sum<<<1, TPB, 0, s>>>(G->part_ke, nblk, &G->red->ke);
     k_red_sum<<<1, TPB, 0, s>>>(G->part_ee, nblk, &G->red->ee);
     if (nb) {
-        k_red_energy<<<nbb, TPB, 0, s>>>(G->bond_e, NULL, nb, G->part_ee);
+        k_bond_energy<<<nbb, TPB, 0, s>>>(nb, G->bh, G->bfl, G->btype, G->L_init, NULL,
+                                          G->part_ee);
         k_red_sum<<<1, TPB, 0, s>>>(G->part_ee, nbb, &G->red->ee);
-        k_red_bonds<<<nbb, TPB, 0, s>>>(nb, G->bs, G->btype, (unsigned long long *)G->part_cnt);
+        k_red_bonds<<<nbb, TPB, 0, s>>>(nb, G->bfl, G->bcnt, G->btype,
+                                        (unsigned long long *)G->part_cnt);
     }
     k_red_energy<<<nbc, TPB, 0, s>>>(G->c_e, &G->g->nc, 0, G->part_ee);
     k_red_sum<<<1, TPB, 0, s>>>(G->part_ee, nbc, &G->red->ee);
@@ -1036,7 +1266,7 @@ static int gpu_advance(uhpc_backend *b, long long nsteps, uhpc_reductions *r)
 static int gpu_download(uhpc_backend *b, uhpc_sim *s)
 {
     gpu_impl *G = (gpu_impl *)b->impl;
-    size_t np = G->np, nb = G->nb;
+    size_t np = G->np;
     dglob hg;
     if (down(&hg, G->g, 1))
         return -1;
@@ -1071,12 +1301,9 @@ static int gpu_download(uhpc_backend *b, uhpc_sim *s)
         down(s->f, G->f, 3 * np) || down(s->t, G->t, 3 * np) ||
         down(s->wall_ft, G->wall_ft, 6 * np) || down(s->wall_f, G->wall_f, 6 * np) ||
         down(s->wall_e, G->wall_e, np) || down(s->x_ref, G->x_ref, 3 * np) ||
-        down(s->bond_fi, G->bond_fi, 3 * nb) || down(s->bond_ti, G->bond_ti, 3 * nb) ||
-        down(s->bond_tj, G->bond_tj, 3 * nb) || down(s->bond_e, G->bond_e, nb) ||
-        down(s->bs, G->bs, nb) || down(s->ci, G->ci, nc) || down(s->cj, G->cj, nc) ||
+        download_bonds(G, s) || down(s->ci, G->ci, nc) || down(s->cj, G->cj, nc) ||
         down(s->c_off, G->c_off, np + 1) || down(s->c_idx, G->c_idx, 2 * nc) ||
-        down(s->c_ft, G->c_ft, 3 * nc) || down(s->c_fi, G->c_fi, 3 * nc) ||
-        down(s->c_ti, G->c_ti, 3 * nc) || down(s->c_tj, G->c_tj, 3 * nc) ||
+        down(s->c_ft, G->c_ft, 3 * nc) || download_contact_outputs(G, s, nc) ||
         down(s->c_e, G->c_e, nc))
         return -1;
     s->pl = hg.pl;

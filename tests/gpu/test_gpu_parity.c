@@ -101,14 +101,34 @@ static void test_parity(void **st)
     size_t np = a.np, nb = a.nb;
     double ex = maxrel(a.x, b.x, 3 * np, 1e-3), ev = maxrel(a.v, b.v, 3 * np, 1e-3);
     double ew = maxrel(a.w, b.w, 3 * np, 1.0);
-    double es = 0, ed = 0;
+    double es = 0, ed = 0, eo = 0; /* eo: every other state component, energies, outputs */
     long flag_diff = 0, fat = 0, broken = 0;
     for (size_t q = 0; q < nb; q++) {
-        double e1 = fabs(a.bs[q].sigma - b.bs[q].sigma) / (fabs(a.bs[q].sigma) + 1e6);
-        double e2 = fabs(a.bs[q].d - b.bs[q].d) / a.bs[q].d;
+        const uhpc_bond_state *p = &a.bs[q], *r = &b.bs[q];
+        double e1 = fabs(p->sigma - r->sigma) / (fabs(p->sigma) + 1e6);
+        double e2 = fabs(p->d - r->d) / p->d;
         es = fmax(es, e1);
         ed = fmax(ed, e2);
-        flag_diff += a.bs[q].flags != b.bs[q].flags || a.bs[q].n_fat_n != b.bs[q].n_fat_n;
+        /* the GPU stores the state in another layout and recomputes the bond axis and the
+         * stored energy (solver/cuda/gpu_backend.cu, BH_*): all of it must come back equal */
+        double m3 = fabs(p->Mt) + fabs(p->Mb[0]) + fabs(p->Mb[1]) + fabs(p->Mb[2]) + 1e-9;
+        for (int k = 0; k < 3; k++) {
+            eo = fmax(eo, fabs(p->tau[k] - r->tau[k]) / (fabs(p->tau[k]) + 1e6));
+            eo = fmax(eo, fabs(p->Mb[k] - r->Mb[k]) / m3);
+            if (!(p->flags & UHPC_BF_BROKEN))
+                eo = fmax(eo, fabs(p->n[k] - r->n[k]));
+            eo = fmax(eo, fabs(a.bond_fi[3 * q + k] - b.bond_fi[3 * q + k]) /
+                              (fabs(a.bond_fi[3 * q + k]) + 1e-6));
+            eo = fmax(eo, fabs(a.bond_tj[3 * q + k] - b.bond_tj[3 * q + k]) /
+                              (fabs(a.bond_tj[3 * q + k]) + 1e-9));
+        }
+        eo = fmax(eo, fabs(p->Mt - r->Mt) / m3);
+        eo = fmax(eo, fabs(p->cap - r->cap) / (fabs(p->cap) + 1e6));
+        eo = fmax(eo, fabs(a.bond_e[q] - b.bond_e[q]) / (fabs(a.bond_e[q]) + 1e-12));
+        if (isnan(eo))
+            eo = INFINITY;
+        flag_diff += p->flags != r->flags || p->n_fat_n != r->n_fat_n ||
+                     p->n_fat_s != r->n_fat_s || p->break_mode != r->break_mode;
         fat += a.bs[q].n_fat_n + a.bs[q].n_fat_s;
         broken += (a.bs[q].flags & UHPC_BF_BROKEN) != 0;
     }
@@ -118,13 +138,19 @@ static void test_parity(void **st)
     printf("max relative difference after 1000 steps: x %.2e  v %.2e  w %.2e  sigma %.2e  d %.2e"
            "  bond flags differing %ld\n",
            ex, ev, ew, es, ed, flag_diff);
+    printf("tau, moments, cap, axis, energy, outputs %.2e; stored energy cpu %.17g gpu %.17g\n", eo,
+           ra.ee, rb.ee);
     printf("F_top cpu %.17g gpu %.17g; time cpu %.3f s gpu %.3f s\n", ra.F_top, rb.F_top, t1 - t0,
            t2 - t1);
     assert_true(ra.rebuilds > 0 && ra.rebuilds == rb.rebuilds);
     assert_true(fat > 0); /* the run exercised Eqs. 5-7 */
     assert_true(ex < 1e-9 && ev < 1e-9 && ew < 1e-9 && es < 1e-9 && ed < 1e-9);
+    assert_true(eo < 1e-9);
+    assert_true(fabs(ra.ee - rb.ee) <= 1e-9 * fabs(ra.ee));
+    assert_true(fabs(ra.ke - rb.ke) <= 1e-9 * fabs(ra.ke));
     assert_int_equal(flag_diff, 0);
     assert_int_equal(a.nc, b.nc);
+    assert_true(maxrel(a.c_ft, b.c_ft, 3 * a.nc, 1e-6) < 1e-9);
     assert_memory_equal(a.ci, b.ci, a.nc * sizeof(int32_t));
     assert_memory_equal(a.cj, b.cj, a.nc * sizeof(int32_t));
     cpu.destroy(&cpu);
