@@ -27,7 +27,11 @@ void uhpc_scene_default_materials(uhpc_scene *s)
                             .ratio_sigma_fat = 0.80,
                             .ratio_tau_fat = 0.80,
                             .delta_n = 3.0,
-                            .delta_s = 3.0};
+                            .delta_s = 3.0,
+                            /* compression fatigue, used only by the law
+                             * rheological_compression (not in the paper, docs/model.md) */
+                            .ratio_sigma_cfat = UHPC_DEFAULT_RATIO_SIGMA_CFAT,
+                            .delta_c = UHPC_DEFAULT_DELTA_C};
     snprintf(b.law, sizeof b.law, "rheological");
     s->bmat[UHPC_BOND_BINDER] = b;
     s->bmat[UHPC_BOND_ITZ] = b; /* Section 5.4: ITZ parameters assumed equal to binder */
@@ -40,7 +44,9 @@ void uhpc_scene_default_materials(uhpc_scene *s)
                             .ratio_sigma_fat = 1.0,
                             .ratio_tau_fat = 1.0,
                             .delta_n = 0,
-                            .delta_s = 0};
+                            .delta_s = 0,
+                            .ratio_sigma_cfat = UHPC_DEFAULT_RATIO_SIGMA_CFAT,
+                            .delta_c = UHPC_DEFAULT_DELTA_C};
     snprintf(a.law, sizeof a.law, "elastic"); /* Section 5.4: aggregate bonds purely elastic */
     s->bmat[UHPC_BOND_AGGREGATE] = a;
 }
@@ -161,6 +167,10 @@ typedef struct {
     const char *name;
     size_t off;
     const char *unit;
+    /* 1: may be absent (added after format version 1 scenes were written); reading keeps the
+     * value `def` then, which leaves the law that uses it unused-by-default */
+    int optional;
+    double def;
 } mat_attr;
 
 static const mat_attr pmat_attrs[] = {
@@ -182,6 +192,9 @@ static const mat_attr bmat_attrs[] = {
     {"ratio_tau_fat", offsetof(uhpc_bond_material, ratio_tau_fat), "1"},
     {"delta_n", offsetof(uhpc_bond_material, delta_n), "1"},
     {"delta_s", offsetof(uhpc_bond_material, delta_s), "1"},
+    {"ratio_sigma_cfat", offsetof(uhpc_bond_material, ratio_sigma_cfat), "1", 1,
+     UHPC_DEFAULT_RATIO_SIGMA_CFAT},
+    {"delta_c", offsetof(uhpc_bond_material, delta_c), "1", 1, UHPC_DEFAULT_DELTA_C},
 };
 #define NA(a) (sizeof(a) / sizeof((a)[0]))
 
@@ -200,9 +213,15 @@ static int write_mat(hid_t g, const void *m, const mat_attr *t, size_t n, const 
 
 static int read_mat(hid_t g, void *m, const mat_attr *t, size_t n, const char *file)
 {
-    for (size_t i = 0; i < n; i++)
-        if (uhpc_h5_get_attr_double(g, t[i].name, (double *)((char *)m + t[i].off), file))
+    for (size_t i = 0; i < n; i++) {
+        double *v = (double *)((char *)m + t[i].off);
+        if (t[i].optional && H5Aexists(g, t[i].name) <= 0) {
+            *v = t[i].def;
+            continue;
+        }
+        if (uhpc_h5_get_attr_double(g, t[i].name, v, file))
             return -1;
+    }
     return 0;
 }
 

@@ -146,7 +146,8 @@ int uhpc_runner_fatigue(uhpc_runner *r, const uhpc_scene *s, double ref_strength
 
 typedef struct {
     char law[UHPC_CFG_STRLEN];
-    double E_b, nu_b, sigma_max, tau_max, sigma_yield, alpha, ratio_sigma_fat, ratio_tau_fat;
+    double E_b, nu_b, sigma_max, tau_max, sigma_yield, alpha, ratio_sigma_fat, ratio_tau_fat,
+        ratio_sigma_cfat, delta_c;
 } bmat_cfg;
 
 #define BF(k, lo, open)                                                                            \
@@ -163,6 +164,8 @@ static const uhpc_cfg_field bmat_fields[] = {
     BF(alpha, 0, 0),
     BF(ratio_sigma_fat, 0, 1),
     BF(ratio_tau_fat, 0, 1),
+    BF(ratio_sigma_cfat, 0, 1), /* law rheological_compression (not in the paper) */
+    BF(delta_c, 0, 1),
     {"delta_n", UHPC_CFG_DOUBLE, 0, 0, INFINITY, 1, 0, "", "ignored: per-bond arrays"},
     {"delta_s", UHPC_CFG_DOUBLE, 0, 0, INFINITY, 1, 0, "", "ignored: per-bond arrays"},
 };
@@ -196,6 +199,7 @@ int uhpc_runner_take_materials(uhpc_runner *r, uhpc_bond_material bm[3], const c
         c.E_b = m->E_b, c.nu_b = m->nu_b, c.sigma_max = m->sigma_max, c.tau_max = m->tau_max;
         c.sigma_yield = m->sigma_yield, c.alpha = m->alpha;
         c.ratio_sigma_fat = m->ratio_sigma_fat, c.ratio_tau_fat = m->ratio_tau_fat;
+        c.ratio_sigma_cfat = m->ratio_sigma_cfat, c.delta_c = m->delta_c;
         char where[64];
         snprintf(where, sizeof where, "bond.%s", key);
         if (uhpc_cfg_apply(val, file, where, bmat_fields,
@@ -205,6 +209,7 @@ int uhpc_runner_take_materials(uhpc_runner *r, uhpc_bond_material bm[3], const c
         m->E_b = c.E_b, m->nu_b = c.nu_b, m->sigma_max = c.sigma_max, m->tau_max = c.tau_max;
         m->sigma_yield = c.sigma_yield, m->alpha = c.alpha;
         m->ratio_sigma_fat = c.ratio_sigma_fat, m->ratio_tau_fat = c.ratio_tau_fat;
+        m->ratio_sigma_cfat = c.ratio_sigma_cfat, m->delta_c = c.delta_c;
     }
     json_object_del((json_t *)r->base, "bond");
     return 0;

@@ -16,6 +16,11 @@ const uhpc_bond_law_info uhpc_bond_laws[] = {
      "paper's fatigue bond (Figure 7): elastic compression, tension softening (Eq. 4), fatigue "
      "diameter reduction (Eqs. 5-10), breakage (Eqs. 11-12)",
      uhpc_bond_rheological_check},
+    {"rheological_compression", UHPC_BOND_LAW_RHEOLOGICAL_COMPRESSION,
+     "rheological plus fatigue damage in compression (NOT in the paper): an unloading "
+     "down-crossing of |sigma| through ratio_sigma_cfat * sigma_max shrinks the diameter by "
+     "(1 - 10^-delta_c) (docs/model.md)",
+     uhpc_bond_rheological_compression_check},
 };
 const int uhpc_bond_nlaws = (int)(sizeof uhpc_bond_laws / sizeof uhpc_bond_laws[0]);
 
@@ -47,7 +52,7 @@ static double field_value(const uhpc_bond_material *m, const char *key)
     F(E_b)
     F(nu_b)
     F(sigma_max)
-    F(tau_max) F(sigma_yield) F(alpha) F(ratio_sigma_fat) F(ratio_tau_fat) F(delta_n) F(delta_s)
+    F(tau_max) F(sigma_yield) F(alpha) F(ratio_sigma_fat) F(ratio_tau_fat) F(delta_n) F(delta_s) F(ratio_sigma_cfat) F(delta_c)
 #undef F
         return NAN;
 }
@@ -77,9 +82,18 @@ int uhpc_bond_params_make(const uhpc_bond_material *m, int break_at_zero_cap, uh
     p->G = m->E_b / (2.0 * (1.0 + m->nu_b));
     p->sigma_max = m->sigma_max;
     p->tau_max = m->tau_max;
-    p->sigma_yield = law->id == UHPC_BOND_LAW_RHEOLOGICAL ? m->sigma_yield : INFINITY;
+    int rheo = law->id == UHPC_BOND_LAW_RHEOLOGICAL ||
+               law->id == UHPC_BOND_LAW_RHEOLOGICAL_COMPRESSION;
+    p->sigma_yield = rheo ? m->sigma_yield : INFINITY;
     p->alpha = m->alpha;
     p->sigma_fat = m->ratio_sigma_fat * m->sigma_yield;
     p->tau_fat = m->ratio_tau_fat * m->tau_max;
+    if (law->id == UHPC_BOND_LAW_RHEOLOGICAL_COMPRESSION) {
+        p->sigma_cfat = m->ratio_sigma_cfat * m->sigma_max;
+        p->cfat_factor = 1.0 - pow(10.0, -m->delta_c);
+    } else {
+        p->sigma_cfat = INFINITY;
+        p->cfat_factor = 1.0;
+    }
     return 0;
 }

@@ -109,7 +109,7 @@ typedef struct {
 typedef struct {
     char law[UHPC_CFG_STRLEN];
     double E_b, nu_b, sigma_max, tau_max, sigma_yield, alpha, ratio_sigma_fat, ratio_tau_fat,
-        delta_n, delta_s;
+        delta_n, delta_s, ratio_sigma_cfat, delta_c;
 } bmat_m;
 
 #define PD(k)                                                                                      \
@@ -133,7 +133,14 @@ static const uhpc_cfg_field bmat_fields[] = {
     BD(ratio_sigma_fat),
     BD(ratio_tau_fat),
     BD(delta_n),
-    BD(delta_s)};
+    BD(delta_s),
+    /* compression fatigue (law rheological_compression, not in the paper; dimensionless: the
+     * unit slot names the law so that a range error says which law the key belongs to). The
+     * law's own check repeats the ranges for scenes read from HDF5. */
+    {"ratio_sigma_cfat", UHPC_CFG_DOUBLE, 0, 0, 100, 1, offsetof(bmat_m, ratio_sigma_cfat),
+     "(bond law rheological_compression)", "compressive fatigue level / sigma_max"},
+    {"delta_c", UHPC_CFG_DOUBLE, 0, 0, INFINITY, 1, offsetof(bmat_m, delta_c),
+     "(bond law rheological_compression)", "compressive damaging factor (form of Eq. 7)"}};
 #undef BD
 #define NF(t) (sizeof t / sizeof t[0])
 
@@ -175,15 +182,17 @@ int uhpc_materials_check(const uhpc_scene *sc, const char *file)
     /* per-bond damaging factors of the rheological law (Eqs. 7, 10) */
     for (size_t b = 0; b < sc->nb; b++) {
         const uhpc_bond_law_info *law = uhpc_bond_law_find(sc->bmat[sc->btype[b]].law);
-        if (law->id != UHPC_BOND_LAW_RHEOLOGICAL)
+        if (law->id != UHPC_BOND_LAW_RHEOLOGICAL &&
+            law->id != UHPC_BOND_LAW_RHEOLOGICAL_COMPRESSION)
             continue;
         if (!(sc->delta_n[b] > 0) || isinf(sc->delta_n[b]) || !(sc->delta_s[b] > 0) ||
             isinf(sc->delta_s[b]))
             return uhpc_error_set(UHPC_ERANGE,
-                                  "%s: bond law \"rheological\": bond %zu (%s) has delta_n = %g, "
+                                  "%s: bond law \"%s\": bond %zu (%s) has delta_n = %g, "
                                   "delta_s = %g; damaging factors must be finite and > 0 "
                                   "(Eqs. 7, 10)",
-                                  file, b, uhpc_bond_type_names[sc->btype[b]], sc->delta_n[b],
+                                  file, law->name, b, uhpc_bond_type_names[sc->btype[b]],
+                                  sc->delta_n[b],
                                   sc->delta_s[b]);
     }
     return 0;
@@ -291,6 +300,7 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
             mm.tau_max = m->tau_max, mm.sigma_yield = m->sigma_yield, mm.alpha = m->alpha;
             mm.ratio_sigma_fat = m->ratio_sigma_fat, mm.ratio_tau_fat = m->ratio_tau_fat;
             mm.delta_n = m->delta_n, mm.delta_s = m->delta_s;
+            mm.ratio_sigma_cfat = m->ratio_sigma_cfat, mm.delta_c = m->delta_c;
             if (uhpc_cfg_apply(val, file, where, bmat_fields, NF(bmat_fields), &mm))
                 return -1;
             if (strlen(mm.law) >= sizeof m->law)
@@ -299,6 +309,7 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
             m->E_b = mm.E_b, m->nu_b = mm.nu_b, m->sigma_max = mm.sigma_max;
             m->tau_max = mm.tau_max, m->sigma_yield = mm.sigma_yield, m->alpha = mm.alpha;
             m->ratio_sigma_fat = mm.ratio_sigma_fat, m->ratio_tau_fat = mm.ratio_tau_fat;
+            m->ratio_sigma_cfat = mm.ratio_sigma_cfat, m->delta_c = mm.delta_c;
             if (uhpc_bond_material_check(m, file, where))
                 return -1;
             /* an explicit delta overrides the per-bond factors of this type */

@@ -25,6 +25,11 @@ typedef struct {
     double mu_sl;   /* interparticle (and wall) sliding friction [-] */
 } uhpc_particle_material;
 
+/* Defaults of the compression-fatigue parameters (also used for scenes written before they
+ * existed): docs/model.md, "compression fatigue (not in the paper)". */
+#define UHPC_DEFAULT_RATIO_SIGMA_CFAT 1.0
+#define UHPC_DEFAULT_DELTA_C 3.0
+
 /* Bond material (one per bond type): paper Table 4 and Eqs. 2-12. */
 typedef struct {
     char law[32];           /* bond-law registry name ("rheological", "elastic", ...) */
@@ -38,6 +43,10 @@ typedef struct {
     double ratio_tau_fat;   /* tau_s,fatigue / tau_max [-] */
     double delta_n;         /* default damaging factor, Eq. 7 [-] */
     double delta_s;         /* default damaging factor, Eq. 10 [-] */
+    /* compression fatigue (law "rheological_compression" only; NOT in the paper, docs/model.md):
+     * level sigma_c,fatigue = ratio_sigma_cfat * sigma_max, diameter factor 1 - 10^-delta_c */
+    double ratio_sigma_cfat; /* [-] */
+    double delta_c;          /* [-] */
 } uhpc_bond_material;
 
 typedef struct {

@@ -6,6 +6,7 @@
 #include "bond_common.h"
 #include "bond_elastic.h"
 #include "bond_rheological.h"
+#include "bond_rheological_compression.h"
 
 UHPC_HD int uhpc_bond_law_step(const uhpc_bond_params *p, double delta_n, double delta_s,
                                const uhpc_bond_kin *k, uhpc_bond_state *s)
@@ -13,6 +14,8 @@ UHPC_HD int uhpc_bond_law_step(const uhpc_bond_params *p, double delta_n, double
     switch (p->law) {
     case UHPC_BOND_LAW_RHEOLOGICAL:
         return uhpc_bond_rheological_step(p, delta_n, delta_s, k, s);
+    case UHPC_BOND_LAW_RHEOLOGICAL_COMPRESSION:
+        return uhpc_bond_rheological_compression_step(p, delta_n, delta_s, k, s);
     case UHPC_BOND_LAW_ELASTIC:
     default:
         return uhpc_bond_elastic_step(p, k, s);

@@ -9,7 +9,12 @@
 #include <stdint.h>
 
 /* Law ids: index into solver/bond_registry.c. Keep values stable (stored in checkpoints). */
-enum { UHPC_BOND_LAW_ELASTIC = 0, UHPC_BOND_LAW_RHEOLOGICAL = 1, UHPC_BOND_NLAWS = 2 };
+enum {
+    UHPC_BOND_LAW_ELASTIC = 0,
+    UHPC_BOND_LAW_RHEOLOGICAL = 1,
+    UHPC_BOND_LAW_RHEOLOGICAL_COMPRESSION = 2, /* + compression fatigue, not in the paper */
+    UHPC_BOND_NLAWS = 3
+};
 
 /* uhpc_bond_state.flags */
 enum { UHPC_BF_BROKEN = 1, UHPC_BF_YIELDED = 2 };
@@ -25,7 +30,9 @@ enum {
     UHPC_EV_FATIGUE_N = 1, /* Eqs. 5-7 fired this step */
     UHPC_EV_FATIGUE_S = 2, /* Eqs. 8-10 fired this step */
     UHPC_EV_BROKE = 4,
-    UHPC_EV_YIELD = 8 /* first time on the softening branch */
+    UHPC_EV_YIELD = 8,     /* first time on the softening branch */
+    UHPC_EV_FATIGUE_C = 16 /* compression fatigue event (rheological_compression, not in the
+                              paper; counted in n_fat_n) */
 };
 
 typedef struct {
@@ -40,7 +47,8 @@ typedef struct {
     double n[3];        /* unit axis i -> j at the last step, to rotate tau and Mb with the bond */
     int32_t flags;      /* UHPC_BF_* */
     int32_t break_mode; /* UHPC_BREAK_* */
-    int32_t n_fat_n;    /* number of tensile fatigue events (Eq. 7) so far */
+    int32_t n_fat_n;    /* number of normal-direction fatigue events so far: tensile (Eq. 7)
+                           and, for rheological_compression, compressive ones */
     int32_t n_fat_s;    /* number of shear fatigue events (Eq. 10) so far */
 } uhpc_bond_state;
 
@@ -58,6 +66,9 @@ typedef struct {
     double alpha;          /* Eq. 4 */
     double sigma_fat;      /* sigma_ten,fatigue = ratio_sigma_fat * sigma_yield [Pa] */
     double tau_fat;        /* tau_s,fatigue = ratio_tau_fat * tau_max [Pa] */
+    double sigma_cfat;     /* compressive fatigue level ratio_sigma_cfat * sigma_max [Pa]
+                              (rheological_compression only; INFINITY otherwise) */
+    double cfat_factor;    /* diameter factor of a compressive event, 1 - 10^-delta_c */
 } uhpc_bond_params;
 
 /* Kinematic increments of one step, computed once for every law (laws/bond_common.h). */
