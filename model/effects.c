@@ -17,12 +17,22 @@
  *                      a rate-dependent fatigue threshold (the paper tested at 1 Hz only).
  *  thermal_threshold   z = -beta * (T - T_ref) / 10 K: the same threshold lowered by self-heating
  *                      or test temperature.
- *  compression_fatigue listed, not available: the paper's law has no damage in compression
- *                      (Figure 7a); adding it needs a new bond law in solver/laws. */
+ *  compression_fatigue z = beta for every specimen (beta = sigma_max / sigma_c,fatigue, the
+ *                      compressive fatigue sensitivity): binder and ITZ bonds switch to the bond
+ *                      law rheological_compression (solver/laws/bond_rheological_compression.h,
+ *                      NOT in the paper, whose Figure 7a has no damage in compression) with
+ *                      ratio_sigma_cfat = 1 / z and delta_c = UHPC_EFFECT_CFAT_DELTA_C. The
+ *                      parameter is the level, not the damage per event, because the level
+ *                      decides which load levels cause damage at all: a level between the bond
+ *                      stresses at a lower and a higher S_max shortens the life at the higher
+ *                      one only, which is the pattern it is tied to (residuals that follow
+ *                      s_max, s_min or the fitted life: an S-N curve too flat). z = 0 is the
+ *                      declared model (level at infinity). */
 #include "uhpc/core.h"
 #include "uhpc/model.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 const uhpc_effect_def uhpc_effects[UHPC_NEFFECTS] = {
@@ -56,13 +66,13 @@ const uhpc_effect_def uhpc_effects[UHPC_NEFFECTS] = {
      5,
      1},
     {"compression_fatigue",
-     "s_min",
-     "delta_compression",
-     "diameter reduction on compressive stress cycles (not in the paper's law, Figure 7a); "
-     "needs a new bond law in solver/laws: not available in this build",
-     {0},
-     1,
-     0},
+     "s_max",
+     "beta_compression",
+     "binder and ITZ bonds on the law rheological_compression (not in the paper, Figure 7a): a "
+     "compressive unloading through sigma_max / beta shrinks the diameter by 1 - 10^-delta_c",
+     UHPC_EFFECT_CFAT_LEVELS,
+     UHPC_EFFECT_CFAT_NLEVELS,
+     1},
 };
 
 /* covariates that reveal an effect besides its own (aggregate content points at the ITZ) */
@@ -74,7 +84,9 @@ int uhpc_effect_tied(int e, const char *covariate)
         return 1;
     if (e == UHPC_EFFECT_WEAK_ITZ && !strcmp(covariate, "aggregate_fraction"))
         return 1;
-    if (e == UHPC_EFFECT_COMPRESSION && !strcmp(covariate, "s_max"))
+    /* an S-N curve of the wrong slope shows as residuals that follow the load levels or the
+     * fitted life itself */
+    if (e == UHPC_EFFECT_COMPRESSION && (!strcmp(covariate, "s_min") || !strcmp(covariate, "fitted")))
         return 1;
     return 0;
 }
@@ -116,6 +128,20 @@ int uhpc_effect_apply(uhpc_scene *s, int e, double z)
             uhpc_bond_material *m = &s->bmat[BI[q]];
             m->ratio_sigma_fat = fmin(1.0, fmax(0.05, m->ratio_sigma_fat * (1 + z)));
             m->ratio_tau_fat = fmin(1.0, fmax(0.05, m->ratio_tau_fat * (1 + z)));
+        }
+        return 0;
+    }
+    case UHPC_EFFECT_COMPRESSION: {
+        if (!(z > 0 && z <= 10))
+            return uhpc_error_set(UHPC_ERANGE,
+                                  "compression_fatigue: intensity %g outside (0, 10] (beta = "
+                                  "sigma_max / sigma_c,fatigue)",
+                                  z);
+        for (int q = 0; q < 2; q++) {
+            uhpc_bond_material *m = &s->bmat[BI[q]];
+            snprintf(m->law, sizeof m->law, "rheological_compression");
+            m->ratio_sigma_cfat = 1.0 / z;
+            m->delta_c = UHPC_EFFECT_CFAT_DELTA_C;
         }
         return 0;
     }

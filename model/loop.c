@@ -465,6 +465,8 @@ static double effect_z(const model *m, int i, double beta)
         return m->cov && m->cov[i] > 0 && m->cref > 0 ? beta * log10(m->cov[i] / m->cref) : 0;
     case UHPC_EFFECT_THERMAL:
         return m->cov ? -beta * (m->cov[i] - m->cref) / 10.0 : 0;
+    case UHPC_EFFECT_COMPRESSION:
+        return beta; /* a property of the bonds; the load levels enter through the runs */
     default:
         return 0;
     }
@@ -924,7 +926,8 @@ int uhpc_loop_run(const uhpc_loop_data *d, const uhpc_loop_opts *o, uhpc_loop_re
                          uhpc_effects[e].description);
                 continue;
             }
-            if (e != UHPC_EFFECT_WEAK_ITZ && !uhpc_loop_cov(d, uhpc_effects[e].covariate)) {
+            if (e != UHPC_EFFECT_WEAK_ITZ && e != UHPC_EFFECT_COMPRESSION &&
+                !uhpc_loop_cov(d, uhpc_effects[e].covariate)) {
                 snprintf(tr->note, sizeof tr->note, "needs the covariate column %s",
                          uhpc_effects[e].covariate);
                 continue;

@@ -1,7 +1,12 @@
 /* Test-data generator for the long loop test: measured-like specimens made by real uhpc runs
  * (uhpc_run through the model runner) on fresh small specimens (seeds not used by the loop's
  * response), optionally with one catalogue effect switched on, plus log-normal scatter.
- * usage: loop_gen OUT.csv PARAMS.json effect|none N SEED0 BETA */
+ * usage: loop_gen OUT.csv PARAMS.json effect|none|compression N SEED0 BETA [S_MAX,... [SCATTER]]
+ *  effect       porosity weakening at beta x pore fraction 0..0.15, S = 0.8 / 0.05
+ *  compression  compression fatigue at beta for every specimen; specimen i at the i-th S_max of
+ *               the list (cyclically), S_min 0.2 (the RWTH tests' ratio)
+ *  none         the declared model (S as for effect, or the list when given)
+ * SCATTER: sd of the added log-normal scatter in log10 cycles (default 0.05). */
 #include "uhpc/core.h"
 #include "uhpc/model.h"
 
@@ -14,11 +19,23 @@
 
 int main(int argc, char **argv)
 {
-    if (argc != 7) {
-        fprintf(stderr, "usage: loop_gen OUT.csv PARAMS.json effect|none N SEED0 BETA\n");
+    if (argc < 7 || argc > 9) {
+        fprintf(stderr, "usage: loop_gen OUT.csv PARAMS.json effect|none|compression N SEED0 BETA "
+                        "[S_MAX,... [SCATTER]]\n");
         return 2;
     }
-    int with = !strcmp(argv[3], "effect"), n = atoi(argv[4]);
+    int with = !strcmp(argv[3], "effect"), comp = !strcmp(argv[3], "compression");
+    int n = atoi(argv[4]);
+    double slist[16] = {0.8}, smin = 0.05, sd = argc > 8 ? atof(argv[8]) : 0.05;
+    int ns = 1;
+    if (argc > 7) {
+        ns = 0;
+        for (char *q = argv[7]; *q && ns < 16;) {
+            slist[ns++] = strtod(q, &q);
+            q += *q == ',';
+        }
+        smin = 0.2;
+    }
     unsigned long seed0 = strtoul(argv[5], NULL, 10);
     double beta = atof(argv[6]);
     char dir[512];
@@ -54,15 +71,21 @@ int main(int argc, char **argv)
         c.n[0] = 1;
         double lg;
         int ro;
+        double smax = slist[i % ns];
+        int eff = with ? UHPC_EFFECT_POROSITY : comp ? UHPC_EFFECT_COMPRESSION : 0;
+        double z = with ? beta * phi : comp ? beta : 0;
         /* declared damage map: constant delta 2.25 (one clinker ratio) */
-        if (uhpc_loop_life_runs(&c, 0, 2.25, 0.8, 0.05, with ? UHPC_EFFECT_POROSITY : 0,
-                                with ? beta * phi : 0, &lg, &ro))
+        if (uhpc_loop_life_runs(&c, 0, 2.25, smax, smin, eff, z, &lg, &ro))
             goto fail;
-        lg += gsl_ran_gaussian(r, 0.05);
-        fprintf(f, "g%02d,binder,0.15,0.8,0.05,%.1f,%.4f,%d\n", i, pow(10, lg), phi,
+        double lg0 = lg;
+        lg += gsl_ran_gaussian(r, sd);
+        fprintf(f, "g%02d,binder,0.15,%g,%g,%.1f,%.4f,%d\n", i, smax, smin, pow(10, lg), phi,
                 28 + (int)(60 * gsl_rng_uniform(r)));
-        fprintf(stderr, "loop_gen: specimen %d (seed %lu) pore %.3f -> %.1f cycles%s\n", i,
-                (unsigned long)sp.seed, phi, pow(10, lg), ro ? " (runout)" : "");
+        fprintf(stderr,
+                "loop_gen: specimen %d (seed %lu) S %.3g/%.3g pore %.3f z %.3g -> %.1f cycles "
+                "(run %.0f)%s\n",
+                i, (unsigned long)sp.seed, smax, smin, phi, z, pow(10, lg), pow(10, lg0),
+                ro ? " (runout)" : "");
         uhpc_scene_free(&s);
     }
     fclose(f);
