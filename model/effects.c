@@ -65,14 +65,10 @@ const uhpc_effect_def uhpc_effects[UHPC_NEFFECTS] = {
      {-0.2, -0.1, 0, 0.1, 0.2},
      5,
      1},
-    {"compression_fatigue",
-     "s_max",
-     "beta_compression",
+    {"compression_fatigue", "s_max", "beta_compression",
      "binder and ITZ bonds on the law rheological_compression (not in the paper, Figure 7a): a "
      "compressive unloading through sigma_max / beta shrinks the diameter by 1 - 10^-delta_c",
-     UHPC_EFFECT_CFAT_LEVELS,
-     UHPC_EFFECT_CFAT_NLEVELS,
-     1},
+     UHPC_EFFECT_CFAT_LEVELS, UHPC_EFFECT_CFAT_NLEVELS, 1},
 };
 
 /* covariates that reveal an effect besides its own (aggregate content points at the ITZ) */
@@ -86,7 +82,8 @@ int uhpc_effect_tied(int e, const char *covariate)
         return 1;
     /* an S-N curve of the wrong slope shows as residuals that follow the load levels or the
      * fitted life itself */
-    if (e == UHPC_EFFECT_COMPRESSION && (!strcmp(covariate, "s_min") || !strcmp(covariate, "fitted")))
+    if (e == UHPC_EFFECT_COMPRESSION &&
+        (!strcmp(covariate, "s_min") || !strcmp(covariate, "fitted")))
         return 1;
     return 0;
 }

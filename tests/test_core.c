@@ -4,6 +4,7 @@
 #include "uhpc/core.h"
 #include "uhpc/scene.h"
 
+#include <hdf5.h>
 #include <math.h>
 #include <string.h>
 #include <unistd.h>
@@ -158,6 +159,32 @@ static void test_scene_roundtrip(void **st)
     assert_true(isinf(r.bmat[UHPC_BOND_AGGREGATE].sigma_max));
     assert_string_equal(r.bmat[UHPC_BOND_BINDER].law, "rheological");
     assert_true(r.pmat[UHPC_PHASE_BINDER].E == 87.26e9);
+    assert_true(r.bmat[UHPC_BOND_ITZ].ratio_sigma_cfat == UHPC_DEFAULT_RATIO_SIGMA_CFAT);
+    uhpc_scene_free(&r);
+    /* compression-fatigue fields round-trip; a scene written before they existed (attributes
+     * absent) reads with the defaults */
+    snprintf(s.bmat[UHPC_BOND_BINDER].law, sizeof s.bmat[0].law, "rheological_compression");
+    s.bmat[UHPC_BOND_BINDER].ratio_sigma_cfat = 2.5;
+    s.bmat[UHPC_BOND_BINDER].delta_c = 1.25;
+    assert_int_equal(uhpc_scene_write(&s, p), 0);
+    assert_int_equal(uhpc_scene_read(&r, p), 0);
+    assert_string_equal(r.bmat[UHPC_BOND_BINDER].law, "rheological_compression");
+    assert_true(r.bmat[UHPC_BOND_BINDER].ratio_sigma_cfat == 2.5);
+    assert_true(r.bmat[UHPC_BOND_BINDER].delta_c == 1.25);
+    uhpc_scene_free(&r);
+    hid_t f = H5Fopen(p, H5F_ACC_RDWR, H5P_DEFAULT);
+    assert_true(f >= 0);
+    for (int b = 0; b < UHPC_NBONDTYPES; b++) {
+        char g[64];
+        snprintf(g, sizeof g, "materials/bond_%s", uhpc_bond_type_names[b]);
+        assert_true(H5Adelete_by_name(f, g, "ratio_sigma_cfat", H5P_DEFAULT) >= 0);
+        assert_true(H5Adelete_by_name(f, g, "delta_c", H5P_DEFAULT) >= 0);
+    }
+    H5Fclose(f);
+    assert_int_equal(uhpc_scene_read(&r, p), 0);
+    assert_true(r.bmat[UHPC_BOND_BINDER].ratio_sigma_cfat == UHPC_DEFAULT_RATIO_SIGMA_CFAT);
+    assert_true(r.bmat[UHPC_BOND_BINDER].delta_c == UHPC_DEFAULT_DELTA_C);
+    assert_true(r.bmat[UHPC_BOND_BINDER].sigma_yield == s.bmat[UHPC_BOND_BINDER].sigma_yield);
     assert_int_equal(r.seed, 42);
     assert_string_equal(r.command_line, "test");
     assert_int_equal(r.shape, UHPC_SPECIMEN_PRISM);
@@ -181,9 +208,9 @@ static void test_scene_roundtrip(void **st)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_status_codes),      cmocka_unit_test(test_first_error_wins),
-        cmocka_unit_test(test_config_table),      cmocka_unit_test(test_config_file_errors),
-        cmocka_unit_test(test_atomic_output),     cmocka_unit_test(test_scene_roundtrip),
+        cmocka_unit_test(test_status_codes),  cmocka_unit_test(test_first_error_wins),
+        cmocka_unit_test(test_config_table),  cmocka_unit_test(test_config_file_errors),
+        cmocka_unit_test(test_atomic_output), cmocka_unit_test(test_scene_roundtrip),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -11,7 +11,9 @@
 #include <math.h>
 #include <string.h>
 
-/* log10 N = 1 + 0.6 delta - 4 (S - 0.8) - 0.4 [uhpc] - 2 z [porosity] + 1.5 z [threshold] */
+/* log10 N = 1 + 0.6 delta - 4 (S - 0.8) - 0.4 [uhpc] - 2 z [porosity] + 1.5 z [threshold]
+ *           - 10 z (S - 0.7) [compression: a steeper S-N curve, the pattern real runs with
+ *           the law rheological_compression show (docs/loop.md)] */
 static int life(void *ctx, int mat, double delta, double s_max, double s_min, int eff, double z,
                 double *lg, int *ro)
 {
@@ -25,6 +27,8 @@ static int life(void *ctx, int mat, double delta, double s_max, double s_min, in
         v += 1.5 * z;
     if (eff == UHPC_EFFECT_WEAK_ITZ && mat == 1)
         v -= 1.0 * z;
+    if (eff == UHPC_EFFECT_COMPRESSION)
+        v -= 10 * z * (s_max - 0.7);
     *lg = v;
     *ro = 0;
     return 0;
@@ -45,8 +49,10 @@ static void make_csv(const char *path, int with_effect, unsigned long seed)
         double phi = 0.2 * gsl_rng_uniform(r);
         double delta = 2 + 6 * (x - 0.15);
         double lg = 1 + 0.6 * delta - 4 * (s - 0.8) - 0.4 * mat;
-        if (with_effect)
+        if (with_effect == 1)
             lg -= 2 * (1.5 * phi); /* beta = 1.5 */
+        if (with_effect == 2)
+            lg -= 10 * 0.3 * (s - 0.7); /* compression, beta = 0.3 */
         lg += gsl_ran_gaussian(r, 0.08);
         fprintf(f, "s%02d,%s,%.5f,%.2f,0.05,%.1f,%.4f,%d,1,%s\n", i, mat ? "uhpc" : "binder", x, s,
                 pow(10, lg), phi, 28 + (int)(60 * gsl_rng_uniform(r)), i % 3 ? "a" : "b");
@@ -99,6 +105,38 @@ static void test_finds_porosity(void **st)
     double beta = r.after.pval[r.after.npar - 1];
     assert_true(fabs(beta - 1.5) < 0.25);
     assert_true(r.after.rmse < 0.12); /* back to the added scatter 0.08 */
+    uhpc_loop_result_free(&r);
+    uhpc_loop_data_free(&d);
+}
+
+/* An S-N curve steeper than the declared model's: residuals follow s_max (and the fitted life);
+ * the only catalogue entry tied to that is compression_fatigue, which must be named, pay for
+ * itself out of sample and recover beta = 0.3. */
+static void test_finds_compression(void **st)
+{
+    (void)st;
+    char p[512];
+    tu_path(p, sizeof p, "loop_compression.csv");
+    make_csv(p, 2, 5);
+    uhpc_loop_data d;
+    uhpc_loop_result r;
+    int calls = 0;
+    run_loop(p, &d, &r, &calls);
+    int ks = -1;
+    for (int k = 0; k < r.ncand; k++)
+        if (!strcmp(r.cand[k].covariate, "s_max"))
+            ks = k;
+    assert_true(ks >= 0 && r.cand[ks].significant);
+    assert_int_equal(r.effect, UHPC_EFFECT_COMPRESSION);
+    assert_false(r.after_is_baseline);
+    assert_true(r.after.cv_rmse < 0.7 * r.baseline.cv_rmse);
+    assert_string_equal(r.after.pname[r.after.npar - 1], "beta_compression");
+    double beta = r.after.pval[r.after.npar - 1];
+    assert_true(fabs(beta - 0.3) < 0.05);
+    assert_true(r.after.rmse < 0.12);
+    /* the porosity candidate was tested and is not what the loop added */
+    for (int t = 0; t < r.ntrial; t++)
+        assert_int_not_equal(r.trial[t].effect, UHPC_EFFECT_POROSITY);
     uhpc_loop_result_free(&r);
     uhpc_loop_data_free(&d);
 }
@@ -179,8 +217,8 @@ static void test_bad_rows(void **st)
 
 int main(void)
 {
-    const struct CMUnitTest tests[] = {cmocka_unit_test(test_finds_porosity),
-                                       cmocka_unit_test(test_no_effect),
-                                       cmocka_unit_test(test_bad_rows)};
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_finds_porosity), cmocka_unit_test(test_finds_compression),
+        cmocka_unit_test(test_no_effect), cmocka_unit_test(test_bad_rows)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -332,12 +332,200 @@ static void test_parameter_checks(void **st)
     assert_non_null(uhpc_bond_law_find("elastic"));
 }
 
+/* ---- rheological_compression (not in the paper): compression fatigue on top of the paper's law */
+
+static uhpc_bond_material binder_cfat(double ratio, double delta_c)
+{
+    uhpc_bond_material m = binder();
+    snprintf(m.law, sizeof m.law, "rheological_compression");
+    m.ratio_sigma_cfat = ratio;
+    m.delta_c = delta_c;
+    return m;
+}
+
+/* Cycling sigma between -1.3 and -0.4 sigma_c,fat (straddling it) crosses the level on each
+ * unloading: d_k = d0 (1 - 10^-delta_c)^k exactly, moments scaled by f^4, one event per cycle
+ * and none while loading; a peak that stays below the level gives no event. */
+static void test_compression_fatigue_cycles(void **st)
+{
+    (void)st;
+    uhpc_bond_material m = binder_cfat(0.5, 1.5);
+    assert_int_equal(uhpc_bond_material_check(&m, "p.json", "bond.binder"), 0);
+    uhpc_bond_params p = params(&m);
+    assert_int_equal(p.law, UHPC_BOND_LAW_RHEOLOGICAL_COMPRESSION);
+    double sc = 0.5 * m.sigma_max, E = p.E, dc = 1.5, f = 1 - pow(10, -dc), d0 = 0.48e-3;
+    assert_true(p.sigma_cfat == sc);
+    uhpc_bond_state s;
+    fresh(&s, &p, d0);
+    s.Mt = 2e-3;
+    uhpc_bond_kin k;
+    memset(&k, 0, sizeof k);
+    k.deps_n = -0.4 * sc / E;
+    assert_int_equal(uhpc_bond_law_step(&p, 3, 3, &k, &s), 0);
+    int ncyc = 9, nsub = 37, events = 0; /* 37: no step lands exactly on the level */
+    double h = 0.9 * sc / E / nsub;
+    for (int c = 0; c < ncyc; c++)
+        for (int dir = -1; dir <= 1; dir += 2) /* load (more compression), then unload */
+            for (int i = 0; i < nsub; i++) {
+                double before = s.sigma, dbefore = s.d;
+                k.deps_n = dir * h;
+                int ev = uhpc_bond_law_step(&p, 3, 3, &k, &s);
+                int crossing = -before > sc && -s.sigma < sc;
+                assert_int_equal(!!(ev & UHPC_EV_FATIGUE_C), crossing);
+                assert_int_equal(ev & (UHPC_EV_FATIGUE_N | UHPC_EV_FATIGUE_S | UHPC_EV_BROKE), 0);
+                if (crossing) {
+                    assert_int_equal(dir, 1);
+                    events++;
+                    assert_true(fabs(s.d - dbefore * f) <= 1e-15 * d0);
+                } else {
+                    assert_true(s.d == dbefore);
+                }
+            }
+    assert_int_equal(events, ncyc);
+    assert_int_equal(s.n_fat_n, ncyc); /* the normal-direction counter */
+    assert_int_equal(s.n_fat_s, 0);
+    assert_true(fabs(s.d - d0 * pow(f, ncyc)) < 1e-12 * d0);
+    assert_true(fabs(s.Mt - 2e-3 * pow(f, 4 * ncyc)) < 1e-14);
+    /* peak just below the level: cycling between -0.99 and -0.1 sigma_c,fat does nothing */
+    fresh(&s, &p, d0);
+    k.deps_n = -0.1 * sc / E;
+    uhpc_bond_law_step(&p, 3, 3, &k, &s);
+    for (int c = 0; c < ncyc; c++)
+        for (int dir = -1; dir <= 1; dir += 2)
+            for (int i = 0; i < nsub; i++) {
+                k.deps_n = dir * 0.89 * sc / E / nsub;
+                assert_int_equal(uhpc_bond_law_step(&p, 3, 3, &k, &s), 0);
+            }
+    assert_true(s.sigma < 0 && -s.sigma < sc);
+    assert_true(s.d == d0);
+    assert_int_equal(s.n_fat_n, 0);
+    /* one unloading step from beyond the level straight into tension is one event */
+    fresh(&s, &p, d0);
+    k.deps_n = -1.2 * sc / E;
+    uhpc_bond_law_step(&p, 3, 3, &k, &s);
+    k.deps_n = 1.25 * sc / E;
+    int ev = uhpc_bond_law_step(&p, 3, 3, &k, &s);
+    assert_true(ev & UHPC_EV_FATIGUE_C);
+    assert_true(fabs(s.d - d0 * f) <= 1e-15 * d0);
+}
+
+/* Away from the compressive level the law is the paper's rheological law: on random increments
+ * (tension with softening and tensile fatigue events, shear fatigue, bending, compression below
+ * the level) every state field equals uhpc_bond_rheological_step's, step by step; with a level
+ * inside the range the two agree up to the first compression event and differ from it on. */
+static void test_compression_law_equals_rheological(void **st)
+{
+    (void)st;
+    for (int pass = 0; pass < 2; pass++) {
+        uhpc_bond_material mr = binder();
+        mr.sigma_max = 0.3e9;
+        mr.tau_max = 1e9;
+        mr.ratio_tau_fat = 0.5;
+        uhpc_bond_material mc = mr;
+        snprintf(mc.law, sizeof mc.law, "rheological_compression");
+        mc.ratio_sigma_cfat = pass == 0 ? 100 : 0.2; /* 30 GPa: never reached; 60 MPa: reached */
+        mc.delta_c = 2;
+        uhpc_bond_params pr = params(&mr), pc = params(&mc);
+        uhpc_bond_state a, b;
+        memset(&a, 0, sizeof a);
+        memset(&b, 0, sizeof b);
+        fresh(&a, &pr, 0.48e-3);
+        fresh(&b, &pc, 0.48e-3);
+        unsigned long long x = 88172645463325252ULL; /* xorshift: reproducible increments */
+        int steps = 0, first_c = -1, nfn = 0, nfs = 0, nyield = 0;
+        double smin = 0;
+        for (int i = 0; i < 20000 && !(a.flags & UHPC_BF_BROKEN); i++) {
+            double u[6];
+            for (int q = 0; q < 6; q++) {
+                x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+                u[q] = (double)(x >> 11) / 9007199254740992.0 - 0.5;
+            }
+            uhpc_bond_kin k;
+            memset(&k, 0, sizeof k);
+            k.n = v3_make(0, 0, 1);
+            /* mean-reverting walks (stationary sd ~35 MPa in sigma, ~0.2 GPa in |tau|) so that
+             * sigma visits tension (fatigue level 67 MPa, yield 84 MPa) and compression */
+            k.deps_n = 2.4e-3 * u[0] - 0.02 * a.sigma / pr.E;
+            k.dgam = v3_make(3.3e-2 * u[1] + 0.02 * a.tau[0] / pr.G,
+                             3.3e-2 * u[2] + 0.02 * a.tau[1] / pr.G, 0);
+            k.dkap_t = v3_make(1e-2 * u[3], 1e-2 * u[4], 0);
+            k.dkap_n = 1e-2 * u[5];
+            int er = uhpc_bond_rheological_step(&pr, 2, 2.5, &k, &a);
+            int ec = uhpc_bond_law_step(&pc, 2, 2.5, &k, &b);
+            nfn += !!(er & UHPC_EV_FATIGUE_N);
+            nfs += !!(er & UHPC_EV_FATIGUE_S);
+            nyield += !!(er & UHPC_EV_YIELD);
+            smin = fmin(smin, a.sigma);
+            if (first_c < 0 && (ec & UHPC_EV_FATIGUE_C))
+                first_c = i;
+            if (first_c < 0) {
+                assert_int_equal(er, ec);
+                assert_memory_equal(&a, &b, sizeof a);
+            }
+            steps++;
+        }
+        /* the walk exercised tensile and shear fatigue, softening and compression */
+        if (steps <= 1000 || nfn < 3 || nfs < 3 || nyield != 1 || !(smin < -50e6))
+            fail_msg("pass %d: %d steps, fatigue %d normal %d shear, %d yield, sigma >= %g, break "
+                     "mode %d",
+                     pass, steps, nfn, nfs, nyield, smin, a.break_mode);
+        if (pass == 0) {
+            assert_int_equal(first_c, -1);
+        } else {
+            assert_true(first_c > 0);
+            assert_true(b.d < a.d || (a.flags & UHPC_BF_BROKEN) != (b.flags & UHPC_BF_BROKEN));
+        }
+    }
+}
+
+static void test_compression_parameter_checks(void **st)
+{
+    (void)st;
+    uhpc_bond_material m = binder_cfat(1.0, 2.0);
+    assert_int_equal(uhpc_bond_material_check(&m, "p.json", "bond.itz"), 0);
+    struct {
+        const char *key;
+        double *field;
+        double value;
+    } bad[] = {{"ratio_sigma_cfat", &m.ratio_sigma_cfat, 0},
+               {"ratio_sigma_cfat", &m.ratio_sigma_cfat, 101},
+               {"delta_c", &m.delta_c, 0},
+               {"delta_c", &m.delta_c, INFINITY},
+               {"sigma_max", &m.sigma_max, INFINITY},
+               {"delta_n", &m.delta_n, -1}}; /* the rheological checks apply too */
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        uhpc_bond_material keep = m;
+        *bad[i].field = bad[i].value;
+        uhpc_error_clear();
+        assert_int_equal(uhpc_bond_material_check(&m, "p.json", "bond.itz"), -1);
+        const char *msg = uhpc_error_message();
+        if (!strstr(msg, "\"rheological_compression\"") || !strstr(msg, bad[i].key) ||
+            !strstr(msg, "bond.itz"))
+            fail_msg("message \"%s\" lacks the law or the key %s", msg, bad[i].key);
+        assert_int_equal(uhpc_status_exit_code(uhpc_error_code()), 2);
+        m = keep;
+    }
+    /* the same values are fine for the paper's law, which does not use them */
+    m.ratio_sigma_cfat = 0;
+    m.delta_c = 0;
+    snprintf(m.law, sizeof m.law, "rheological");
+    assert_int_equal(uhpc_bond_material_check(&m, "p.json", "bond.itz"), 0);
+    assert_non_null(uhpc_bond_law_find("rheological_compression"));
+    assert_int_equal(uhpc_bond_law_find("rheological_compression")->id,
+                     UHPC_BOND_LAW_RHEOLOGICAL_COMPRESSION);
+}
+
 int main(void)
 {
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_tension_branches), cmocka_unit_test(test_unload_reload_compression),
-        cmocka_unit_test(test_fatigue_normal),   cmocka_unit_test(test_fatigue_shear),
-        cmocka_unit_test(test_bending_breakage), cmocka_unit_test(test_objectivity_and_balance),
-        cmocka_unit_test(test_parameter_checks)};
+    const struct CMUnitTest tests[] = {cmocka_unit_test(test_tension_branches),
+                                       cmocka_unit_test(test_unload_reload_compression),
+                                       cmocka_unit_test(test_fatigue_normal),
+                                       cmocka_unit_test(test_fatigue_shear),
+                                       cmocka_unit_test(test_bending_breakage),
+                                       cmocka_unit_test(test_objectivity_and_balance),
+                                       cmocka_unit_test(test_parameter_checks),
+                                       cmocka_unit_test(test_compression_fatigue_cycles),
+                                       cmocka_unit_test(test_compression_law_equals_rheological),
+                                       cmocka_unit_test(test_compression_parameter_checks)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

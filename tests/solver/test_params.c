@@ -43,6 +43,14 @@ static void test_bad_parameters(void **st)
             "negative stiffness");
     refused("{\"bond\": {\"binder\": {\"E_b\": -10e9}}}", 0, "bond.binder.E_b", "rheological");
     refused("{\"bond\": {\"itz\": {\"delta_n\": 0}}}", 0, "bond.itz.delta_n", "rheological");
+    /* compression fatigue keys: range of the table and the law's own check name the law */
+    refused("{\"bond\": {\"binder\": {\"law\": \"rheological_compression\", \"delta_c\": 0}}}", 0,
+            "bond.binder.delta_c", "rheological_compression");
+    refused("{\"bond\": {\"itz\": {\"ratio_sigma_cfat\": 250}}}", 0, "bond.itz.ratio_sigma_cfat",
+            "rheological_compression");
+    refused("{\"bond\": {\"binder\": {\"law\": \"rheological_compression\", \"sigma_max\": "
+            "\"inf\"}}}",
+            0, "bond.binder.sigma_max", "rheological_compression");
     refused("{\"bond\": {\"binder\": {\"delta_s\": -1}}}", 0, "delta_s", NULL);
     refused("{\"bond\": {\"binder\": {\"sigma_yield\": 2e9}}}", 0, "sigma_yield",
             "yield above strength");
