@@ -52,7 +52,8 @@ static double field_value(const uhpc_bond_material *m, const char *key)
     F(E_b)
     F(nu_b)
     F(sigma_max)
-    F(tau_max) F(sigma_yield) F(alpha) F(ratio_sigma_fat) F(ratio_tau_fat) F(delta_n) F(delta_s) F(ratio_sigma_cfat) F(delta_c)
+    F(tau_max) F(sigma_yield) F(alpha) F(ratio_sigma_fat) F(ratio_tau_fat) F(delta_n) F(delta_s)
+        F(ratio_sigma_cfat) F(delta_c)
 #undef F
         return NAN;
 }
@@ -82,8 +83,8 @@ int uhpc_bond_params_make(const uhpc_bond_material *m, int break_at_zero_cap, uh
     p->G = m->E_b / (2.0 * (1.0 + m->nu_b));
     p->sigma_max = m->sigma_max;
     p->tau_max = m->tau_max;
-    int rheo = law->id == UHPC_BOND_LAW_RHEOLOGICAL ||
-               law->id == UHPC_BOND_LAW_RHEOLOGICAL_COMPRESSION;
+    int rheo =
+        law->id == UHPC_BOND_LAW_RHEOLOGICAL || law->id == UHPC_BOND_LAW_RHEOLOGICAL_COMPRESSION;
     p->sigma_yield = rheo ? m->sigma_yield : INFINITY;
     p->alpha = m->alpha;
     p->sigma_fat = m->ratio_sigma_fat * m->sigma_yield;

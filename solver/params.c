@@ -192,8 +192,7 @@ int uhpc_materials_check(const uhpc_scene *sc, const char *file)
                                   "delta_s = %g; damaging factors must be finite and > 0 "
                                   "(Eqs. 7, 10)",
                                   file, law->name, b, uhpc_bond_type_names[sc->btype[b]],
-                                  sc->delta_n[b],
-                                  sc->delta_s[b]);
+                                  sc->delta_n[b], sc->delta_s[b]);
     }
     return 0;
 }
