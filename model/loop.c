@@ -514,7 +514,13 @@ static int fit_model(const model *m, int np, const double *start, double *best, 
     gsl_set_error_handler_off();
     *sse = INFINITY;
     double span = m->dhi - m->dlo;
-    for (int s = 0; s < 5; s++) {
+    /* compression_fatigue's response is flat in beta below the level that first damages a bond
+     * and steep above it (docs/model.md), so a start at beta = 0 has no gradient: beta starts
+     * at every design level as well */
+    const uhpc_effect_def *ed = &uhpc_effects[m->eff];
+    int nbs = m->eff == UHPC_EFFECT_COMPRESSION && m->idx[P_BETA] >= 0 ? ed->nz : 1;
+    for (int s = 0; s < 5 * nbs; s++) {
+        int sd = s % 5, sb = s / 5;
         gsl_multifit_nlinear_workspace *w =
             gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &fp, nuse, np);
         gsl_vector *x0 = gsl_vector_alloc(np);
@@ -527,9 +533,16 @@ static int fit_model(const model *m, int np, const double *start, double *best, 
         }
         for (int k = 0; k < np; k++)
             x0->data[k] = start[k];
-        /* starts spread over the delta range */
-        if (s > 0 && m->idx[P_D0] >= 0)
-            x0->data[m->idx[P_D0]] = m->dlo + span * (s - 0.5) / 4.0;
+        /* starts spread over the delta range (only when delta0 is free: else one is enough) */
+        if (sd > 0 && m->idx[P_D0] < 0) {
+            gsl_multifit_nlinear_free(w);
+            gsl_vector_free(x0);
+            continue;
+        }
+        if (sd > 0)
+            x0->data[m->idx[P_D0]] = m->dlo + span * (sd - 0.5) / 4.0;
+        if (nbs > 1 && sb > 0)
+            x0->data[m->idx[P_BETA]] = ed->z[sb];
         int info;
         if (gsl_multifit_nlinear_init(x0, &fdf, w) == GSL_SUCCESS)
             gsl_multifit_nlinear_driver(200, 1e-10, 1e-10, 0, NULL, NULL, &info, w);
@@ -965,8 +978,9 @@ int uhpc_loop_run(const uhpc_loop_data *d, const uhpc_loop_opts *o, uhpc_loop_re
             f->n_par_free = npe;
             export_params(&me, f, f);
             tr->done = 1;
-            /* the effect must pay for its parameter out of sample */
-            if (f->cv_rmse < best_cv) {
+            /* the effect must pay for its parameter out of sample (by more than round-off: a
+             * fit that stays at the declared model, e.g. beta = 0, is not an effect) */
+            if (f->cv_rmse < best_cv * (1 - 1e-6)) {
                 best_cv = f->cv_rmse;
                 res->effect = e;
                 res->effect_trial = res->ntrial - 1;
