@@ -43,6 +43,15 @@ static int make_system(uhpc_scene *sc, uhpc_sim *s, int nx)
         return -1;
     /* a lower yield limit so that yield, softening and fatigue events happen within the run */
     sc->bmat[UHPC_BOND_BINDER].sigma_yield = 30e6;
+    /* every third bond follows the compression-fatigue law (laws/bond_rheological_compression.h)
+     * with a low compressive level, so that its events happen on both devices too */
+    sc->bmat[UHPC_BOND_ITZ] = sc->bmat[UHPC_BOND_BINDER];
+    snprintf(sc->bmat[UHPC_BOND_ITZ].law, sizeof sc->bmat[UHPC_BOND_ITZ].law, "%s",
+             "rheological_compression");
+    sc->bmat[UHPC_BOND_ITZ].ratio_sigma_cfat = 20e6 / sc->bmat[UHPC_BOND_ITZ].sigma_max;
+    sc->bmat[UHPC_BOND_ITZ].delta_c = 2.0;
+    for (size_t b = 0; b < sc->nb; b += 3)
+        sc->btype[b] = UHPC_BOND_ITZ;
     for (size_t i = 0; i < sc->np; i++)
         for (int k = 0; k < 3; k++)
             sc->pos[3 * i + k] += 2e-6 * (urand() - 0.5);
@@ -102,7 +111,7 @@ static void test_parity(void **st)
     double ex = maxrel(a.x, b.x, 3 * np, 1e-3), ev = maxrel(a.v, b.v, 3 * np, 1e-3);
     double ew = maxrel(a.w, b.w, 3 * np, 1.0);
     double es = 0, ed = 0, eo = 0; /* eo: every other state component, energies, outputs */
-    long flag_diff = 0, fat = 0, broken = 0;
+    long flag_diff = 0, fat = 0, fat_c = 0, broken = 0;
     for (size_t q = 0; q < nb; q++) {
         const uhpc_bond_state *p = &a.bs[q], *r = &b.bs[q];
         double e1 = fabs(p->sigma - r->sigma) / (fabs(p->sigma) + 1e6);
@@ -130,11 +139,12 @@ static void test_parity(void **st)
         flag_diff += p->flags != r->flags || p->n_fat_n != r->n_fat_n ||
                      p->n_fat_s != r->n_fat_s || p->break_mode != r->break_mode;
         fat += a.bs[q].n_fat_n + a.bs[q].n_fat_s;
+        fat_c += a.btype[q] == UHPC_BOND_ITZ ? a.bs[q].n_fat_n : 0;
         broken += (a.bs[q].flags & UHPC_BF_BROKEN) != 0;
     }
     printf("parity: %zu particles, %zu bonds, %lld CPU / %lld GPU neighbour rebuilds, %ld fatigue "
-           "events, %ld broken bonds\n",
-           np, nb, ra.rebuilds, rb.rebuilds, fat, broken);
+           "events (%ld normal events on compression-law bonds), %ld broken bonds\n",
+           np, nb, ra.rebuilds, rb.rebuilds, fat, fat_c, broken);
     printf("max relative difference after 1000 steps: x %.2e  v %.2e  w %.2e  sigma %.2e  d %.2e"
            "  bond flags differing %ld\n",
            ex, ev, ew, es, ed, flag_diff);
