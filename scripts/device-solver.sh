@@ -23,7 +23,7 @@ echo "== bench, this build"; timeout 120 $B --scene /tmp/t/paper.h5 --steps 1000
 NCU=$(command -v ncu || ls /usr/local/cuda*/bin/ncu /opt/nvidia/nsight-compute/*/ncu 2>/dev/null | head -1)
 if [ -n "$NCU" ]; then
   echo "== ncu (one step's main kernels, paper scene, gather)"
-  timeout 150 $NCU --clock-control none --graph-profiling node -k regex:"k_bonds|k_gather|k_contacts|k_kick_drift" \
+  timeout 80 $NCU --clock-control none --graph-profiling node -k regex:"k_bonds|k_gather|k_contacts|k_kick_drift" \
     --launch-skip 40 --launch-count 4 --csv --metrics \
     gpu__time_duration.sum,dram__bytes_read.sum,dram__bytes_write.sum,lts__t_sector_hit_rate.pct,sm__warps_active.avg.pct_of_peak_sustained_active,launch__registers_per_thread \
     $B --scene /tmp/t/paper.h5 --steps 40 --cpu-steps 0 > $OUT/ncu.csv 2> $OUT/ncu.err
@@ -38,7 +38,7 @@ fi
 echo "== static compression at paper scale (GPU, ${ST} s limit)"
 cat > /tmp/t/static.json <<'J'
 {"damping": 0.3,
- "static": {"platen_speed": 0.5, "max_strain": 0.008, "stop_fraction": 0.8, "max_steps": 240000},
+ "static": {"platen_speed": 0.5, "max_strain": 0.008, "stop_fraction": 0.8, "max_steps": 150000},
  "output": {"output_every": 500, "peak_snapshots": false, "snapshot_fractions": false}}
 J
 /usr/bin/time -f "static wall %e s, max RSS %M KB" timeout $ST $U run /tmp/t/paper.h5 --out /tmp/t/static_paper.h5 --params /tmp/t/static.json --device gpu --json --quiet > $OUT/static_paper.json 2> $OUT/static_paper.err
