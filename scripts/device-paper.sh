@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# One 10-minute device command for the paper-scale checks (issues 6 and 7; docs/gpu.md):
+# CPU/GPU parity, the paper preset pack, a short benchmark, a static compression of the paper-
+# scale specimen (its strength is the fatigue reference: "80% and 5% of the static strength of
+# each simulated cylinder", Section 6), then the UHPC fatigue run at S_u/S_l = 0.80/0.05 with
+# delta = 3 on binder and ITZ bonds in the time that is left.
+# Usage (device run, carry [".dev"]): bash scripts/device-paper.sh [TOTAL_S]
+set -uo pipefail
+T0=$(date +%s); TOTAL=${1:-575}
+R=$PWD
+OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
+CF=$(find /usr/local /usr/lib /opt -name "libcufft.so.12*" 2>/dev/null | head -1)
+export LD_LIBRARY_PATH=$R/.dev/lib:$(dirname "${CF:-/x/y}")
+U=$R/.dev/bin/uhpc
+nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; nproc
+mkdir -p /tmp/t
+echo "== parity"; timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head
+echo "== pack paper preset"
+/usr/bin/time -f "pack wall %e s, max RSS %M KB" timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet 2>&1 | tail -1
+echo "== bench"; timeout 60 $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 500 --cpu-steps 0 > /tmp/t/bench.txt 2>&1; tail -8 /tmp/t/bench.txt
+SPS=$(awk '/gpu gather \(CSR\)/{print int($4)}' /tmp/t/bench.txt); SPS=${SPS:-500}
+echo "== static (GPU)"
+cat > /tmp/t/static.json <<'J'
+{"damping": 0.3,
+ "static": {"platen_speed": 1.0, "max_strain": 0.008, "stop_fraction": 0.8, "max_steps": 90000},
+ "output": {"output_every": 250, "peak_snapshots": false}}
+J
+/usr/bin/time -f "static wall %e s, max RSS %M KB" timeout 170 $U run /tmp/t/paper.h5 --out /tmp/t/static.h5 --params /tmp/t/static.json --device gpu --json > $OUT/static_paper.json 2> /tmp/t/static.err
+echo "rc=$?"; grep -v "^\s*$" /tmp/t/static.err | tail -4; cat $OUT/static_paper.json | tr -d '\n' | head -c 1800; echo
+[ -f /tmp/t/static.h5 ] && [ $(stat -c %s /tmp/t/static.h5) -lt 15000000 ] && cp /tmp/t/static.h5 $OUT/static_paper.h5
+LEFT=$(( TOTAL - ($(date +%s) - T0) - 15 ))
+echo "== fatigue (GPU), ${LEFT} s left"
+# the cycles that fit: 12,500 steps per 5e-5 s cycle at 4e-9 s, 85 % of the benchmark's speed
+MAXC=$(( LEFT * SPS * 85 / 100 / 12500 - 1 )); [ $MAXC -lt 2 ] && MAXC=2
+echo "steps/s $SPS -> max_cycles $MAXC"
+REF='"reference_results": "/tmp/t/static.h5"'
+[ -f /tmp/t/static.h5 ] || REF='"reference_strength_pa": 198.12e6'
+cat > /tmp/t/fat.json <<J
+{"damping": 0.3,
+ "bond": {"binder": {"delta_n": 3, "delta_s": 3}, "itz": {"delta_n": 3, "delta_s": 3}},
+ "fatigue": {"s_upper": 0.80, "s_lower": 0.05, $REF, "cycle_period_s": 5e-5, "max_cycles": $MAXC},
+ "output": {"snapshot_fractions": false, "checkpoint_every": 0, "checkpoint_minutes": 0}}
+J
+/usr/bin/time -f "fatigue wall %e s, max RSS %M KB" timeout $LEFT $U run /tmp/t/paper.h5 --out /tmp/t/fat.h5 --protocol fatigue --params /tmp/t/fat.json --device gpu --json > $OUT/fat_paper.json 2> $OUT/fat_paper.err
+echo "rc=$?"; grep -v "^\s*$" $OUT/fat_paper.err | tail -30; cat $OUT/fat_paper.json | tr -d '\n' | head -c 2500; echo
+[ -f /tmp/t/fat.h5 ] && [ $(stat -c %s /tmp/t/fat.h5) -lt 15000000 ] && cp /tmp/t/fat.h5 $OUT/fat_paper.h5
+ls -la $OUT
