@@ -10,6 +10,7 @@
  * (1.07 GB for an 8000 x 8000 image) at a relative error far below one 16-bit grey level. */
 #include "uhpc/core.h"
 #include "uhpc/imaging.h"
+#include "gpu_private.h"
 
 #include <fftw3.h>
 #include <math.h>
@@ -161,6 +162,27 @@ static int cmp_float(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+void uhpc_quantize_range_from_hist(const uint64_t *h, size_t n, double sat_pct, float mn,
+                                   double scale, double *lo, double *hi)
+{
+    const size_t NB = UHPC_QUANT_NB;
+    uint64_t lim = (uint64_t)floor(n * sat_pct / 200.0), c = 0;
+    size_t a = 0, b = NB - 1;
+    for (; a < NB; a++) {
+        c += h[a];
+        if (c > lim)
+            break;
+    }
+    c = 0;
+    for (; b > 0; b--) {
+        c += h[b];
+        if (c > lim)
+            break;
+    }
+    *lo = mn + a / scale;
+    *hi = mn + (b + 1) / scale;
+}
+
 int uhpc_quantize(const uhpc_image *in, uint16_t *q, int bits, int autoscale, double sat_pct,
                   double *lo_out, double *hi_out)
 {
@@ -181,7 +203,7 @@ int uhpc_quantize(const uhpc_image *in, uint16_t *q, int bits, int autoscale, do
         lo = mn;
         hi = mx;
         if (mx > mn && sat_pct > 0) {
-            if (n <= 65536) {
+            if (n <= UHPC_QUANT_SORT_MAX) {
                 float *s = malloc(sizeof(float) * n);
                 if (!s)
                     return uhpc_error_set(UHPC_ENOMEM, "out of memory in autoscale");
@@ -192,28 +214,14 @@ int uhpc_quantize(const uhpc_image *in, uint16_t *q, int bits, int autoscale, do
                 hi = s[n - 1 - k];
                 free(s);
             } else {
-                enum { NB = 1 << 20 };
+                enum { NB = UHPC_QUANT_NB };
                 uint64_t *h = calloc(NB, sizeof(uint64_t));
                 if (!h)
                     return uhpc_error_set(UHPC_ENOMEM, "out of memory in autoscale");
                 double scale = (NB - 1) / (double)(mx - mn);
                 for (size_t i = 0; i < n; i++)
                     h[(size_t)((in->data[i] - mn) * scale)]++;
-                uint64_t lim = (uint64_t)floor(n * sat_pct / 200.0), c = 0;
-                size_t a = 0, b = NB - 1;
-                for (; a < NB; a++) {
-                    c += h[a];
-                    if (c > lim)
-                        break;
-                }
-                c = 0;
-                for (; b > 0; b--) {
-                    c += h[b];
-                    if (c > lim)
-                        break;
-                }
-                lo = mn + a / scale;
-                hi = mn + (b + 1) / scale;
+                uhpc_quantize_range_from_hist(h, n, sat_pct, mn, scale, &lo, &hi);
                 free(h);
             }
         }

@@ -11,6 +11,7 @@
 #include <string.h>
 #include <strings.h>
 #include <tiffio.h>
+#include <zlib.h>
 
 #include <stb/stb_image.h>
 
@@ -192,6 +193,15 @@ static int tiff_row(const tiff_hdr *hd, const unsigned char *src, size_t n, floa
 {
     int ch = hd->planar == PLANARCONFIG_CONTIG ? hd->spp : 1;
     double maxv = hd->bps == 8 ? 255 : 65535;
+    if (hd->photo == PHOTOMETRIC_MINISBLACK && ch == 1) { /* the common case, vectorised */
+        if (hd->bps == 8)
+            for (size_t x = 0; x < n; x++)
+                dst[x] = (float)src[x];
+        else
+            for (size_t x = 0; x < n; x++)
+                dst[x] = (float)((const uint16_t *)src)[x];
+        return 0;
+    }
     for (size_t x = 0; x < n; x++) {
         unsigned v[3];
         for (int c = 0; c < (hd->photo == PHOTOMETRIC_RGB ? 3 : 1); c++)
@@ -276,25 +286,51 @@ static int tiff_read(const char *path, uhpc_image *img, uhpc_image_info *info)
             uhpc_error_set(UHPC_EFORMAT, "%s: bad strip geometry", path);
             goto fail;
         }
-        buf = malloc((size_t)ss);
-        if (!buf) {
-            uhpc_error_set(UHPC_ENOMEM, "%s: out of memory for a strip", path);
-            goto fail;
-        }
-        for (uint32_t y = 0; y < hd.h; y += rps) {
-            uint32_t rows = rps < hd.h - y ? rps : hd.h - y;
-            tmsize_t want = (tmsize_t)(rows * rowb);
-            tmsize_t got = TIFFReadEncodedStrip(t, TIFFComputeStrip(t, y, 0), buf, want);
-            if (got < want) {
-                uhpc_error_set(UHPC_EFORMAT,
-                               "%s: truncated or corrupt data in the strip at row %u (%s)", path, y,
-                               got < 0 ? tiff_reason() : "short strip");
-                goto fail;
+        /* Strips are decoded in parallel, one libtiff handle per thread (a TIFF handle is not
+         * thread-safe; separate handles on one file are): deflate decoding of a 64 Mpx mosaic
+         * is otherwise most of the read. The first failing strip in file order is reported. */
+        const uint32_t ns = (hd.h + rps - 1) / rps;
+        uint32_t bad = UINT32_MAX;
+        int bad_code = 0;
+        char bad_msg[1024] = "";
+#pragma omp parallel if (ns >= 8)
+        {
+            tiff_msg[0] = 0;
+            TIFF *tt = TIFFOpen(path, "r");
+            unsigned char *b = malloc((size_t)ss);
+#pragma omp for schedule(dynamic, 8)
+            for (uint32_t s = 0; s < ns; s++) {
+                uint32_t y = s * rps, rows = rps < hd.h - y ? rps : hd.h - y;
+                int err = 0;
+                if (!tt || !b)
+                    err = uhpc_error_set(tt ? UHPC_ENOMEM : UHPC_EFORMAT,
+                                         "%s: %s while reading the strips in parallel", path,
+                                         tt ? "out of memory" : tiff_reason());
+                tmsize_t want = (tmsize_t)(rows * rowb);
+                tmsize_t got = err ? 0 : TIFFReadEncodedStrip(tt, TIFFComputeStrip(tt, y, 0), b, want);
+                if (!err && got < want)
+                    err = uhpc_error_set(UHPC_EFORMAT,
+                                         "%s: truncated or corrupt data in the strip at row %u (%s)",
+                                         path, y, got < 0 ? tiff_reason() : "short strip");
+                for (uint32_t r = 0; r < rows && !err; r++)
+                    err = tiff_row(&hd, b + r * rowb, hd.w, img->data + (size_t)(y + r) * hd.w, path,
+                                   y + r);
+                if (err) {
+#pragma omp critical(uhpc_tiff_read_error)
+                    if (s < bad) {
+                        bad = s;
+                        bad_code = uhpc_error_code();
+                        snprintf(bad_msg, sizeof bad_msg, "%s", uhpc_error_message());
+                    }
+                }
             }
-            for (uint32_t r = 0; r < rows; r++)
-                if (tiff_row(&hd, buf + r * rowb, hd.w, img->data + (size_t)(y + r) * hd.w, path,
-                             y + r))
-                    goto fail;
+            free(b);
+            if (tt)
+                TIFFClose(tt);
+        }
+        if (bad != UINT32_MAX) {
+            uhpc_error_set(bad_code, "%s", bad_msg);
+            goto fail;
         }
     }
     free(buf);
@@ -535,9 +571,14 @@ static TIFF *tiff_create(const char *tmp, const char *path, size_t w, size_t h, 
     return t;
 }
 
+/* Labels: deflate strips of 64 rows compressed in parallel with zlib (compress2 makes exactly
+ * the zlib stream libtiff's Adobe Deflate codec stores per strip) and stored in order with
+ * TIFFWriteRawStrip; no predictor (labels are runs, which deflate handles). Without the deflate
+ * codec: uncompressed scanlines. */
 int uhpc_labels_write_tiff(const char *path, const uint8_t *labels, size_t w, size_t h,
                            double pixel_size_um)
 {
+    enum { RPS = 64, GROUP = 256 };
     uhpc_out o;
     if (uhpc_out_begin(&o, path))
         return -1;
@@ -546,22 +587,43 @@ int uhpc_labels_write_tiff(const char *path, const uint8_t *labels, size_t w, si
         uhpc_out_abort(&o);
         return -1;
     }
-    uint8_t *row = malloc(w);
-    if (!row) {
+    int deflate = TIFFIsCODECConfigured(COMPRESSION_ADOBE_DEFLATE);
+    if (deflate) {
+        TIFFSetField(t, TIFFTAG_PREDICTOR, PREDICTOR_NONE);
+        TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, (uint32_t)RPS);
+    }
+    int bad = 0, nomem = 0;
+    if (!deflate) {
+        for (size_t y = 0; y < h && !bad; y++)
+            bad = TIFFWriteScanline(t, (void *)(labels + y * w), (uint32_t)y, 0) < 0;
+    } else {
+        const size_t ns = (h + RPS - 1) / RPS, raw = (size_t)RPS * w;
+        const uLong cap = compressBound((uLong)raw);
+        unsigned char *z = malloc((size_t)cap * GROUP);
+        uLongf zl[GROUP];
+        nomem = bad = !z;
+        for (size_t g0 = 0; g0 < ns && !bad; g0 += GROUP) {
+            size_t ng = ns - g0 < GROUP ? ns - g0 : GROUP;
+            int zerr = 0;
+#pragma omp parallel for schedule(dynamic, 1) reduction(| : zerr)
+            for (size_t k = 0; k < ng; k++) {
+                size_t y = (g0 + k) * RPS, rows = RPS < h - y ? RPS : h - y;
+                zl[k] = cap;
+                zerr |= compress2(z + k * cap, &zl[k], labels + y * w, (uLong)(rows * w),
+                                  Z_DEFAULT_COMPRESSION) != Z_OK;
+            }
+            bad = zerr;
+            for (size_t k = 0; k < ng && !bad; k++)
+                bad = TIFFWriteRawStrip(t, (uint32_t)(g0 + k), z + k * cap, (tmsize_t)zl[k]) < 0;
+        }
+        free(z);
+    }
+    if (bad) {
         TIFFClose(t);
         uhpc_out_abort(&o);
-        return uhpc_error_set(UHPC_ENOMEM, "%s: out of memory", path);
+        return nomem ? uhpc_error_set(UHPC_ENOMEM, "%s: out of memory", path)
+                     : uhpc_error_set(UHPC_EIO, "%s: write failed: %s", path, tiff_reason());
     }
-    for (size_t y = 0; y < h; y++) {
-        memcpy(row, labels + y * w, w);
-        if (TIFFWriteScanline(t, row, (uint32_t)y, 0) < 0) {
-            free(row);
-            TIFFClose(t);
-            uhpc_out_abort(&o);
-            return uhpc_error_set(UHPC_EIO, "%s: write failed: %s", path, tiff_reason());
-        }
-    }
-    free(row);
     TIFFClose(t);
     return uhpc_out_commit(&o);
 }

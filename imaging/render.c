@@ -17,7 +17,7 @@ static const double tint[UHPC_SEG_NPHASES][4] = {
 };
 
 int uhpc_write_overlay_png(const char *path, const uhpc_image *img, const uint8_t *labels,
-                           size_t max_side)
+                           size_t max_side, int zlib_level)
 {
     const size_t W = img->width, H = img->height, m = W > H ? W : H;
     const size_t f = max_side && m > max_side ? (m + max_side - 1) / max_side : 1;
@@ -68,6 +68,9 @@ int uhpc_write_overlay_png(const char *path, const uhpc_image *img, const uint8_
         return uhpc_error_set(UHPC_EIO, "%s: PNG write failed", path);
     }
     png_init_io(p, fp);
+    /* the overlay is a lossless preview: the level trades file size for time only (libpng's
+     * default 6 costs several times level 1 on a 2000 x 2000 micrograph, docs/benchmarks.md) */
+    png_set_compression_level(p, zlib_level < 0 ? 6 : zlib_level > 9 ? 9 : zlib_level);
     png_set_IHDR(p, pi, (png_uint_32)ow, (png_uint_32)oh, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_write_info(p, pi);

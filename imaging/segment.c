@@ -4,6 +4,7 @@
  */
 #include "uhpc/core.h"
 #include "uhpc/imaging.h"
+#include "gpu_private.h"
 
 #include <jansson.h>
 #include <math.h>
@@ -17,7 +18,8 @@
 const char *const uhpc_seg_phase_names[UHPC_SEG_NPHASES] = {"pore", "aggregate", "matrix",
                                                             "clinker"};
 const char *const uhpc_seg_time_names[UHPC_SEG_NTIMES] = {"sigma_estimate", "nlm",    "bandpass",
-                                                          "quantize",       "kmeans", "particles"};
+                                                          "quantize",       "kmeans", "particles",
+                                                          "upload"};
 
 void uhpc_segment_default_phases(int k, uint8_t *ph)
 {
@@ -43,6 +45,7 @@ void uhpc_segment_defaults(uhpc_segment_params *p)
     p->clusters = 4;
     uhpc_segment_default_phases(4, p->phase_of);
     p->min_particle_px = 10;
+    p->png_level = 1;
 }
 
 int uhpc_segment_parse_phases(const char *s, int k, uint8_t *ph)
@@ -164,6 +167,128 @@ static double quantile(const double *s, size_t n, double q)
     return i + 1 < n ? s[i] * (1 - f) + s[i + 1] * f : s[i];
 }
 
+/* k-means on the histogram and the grey level -> phase table */
+static int kmeans_lut(const uhpc_segment_params *p, uhpc_segment_result *r, uint8_t *lut)
+{
+    if (uhpc_kmeans_hist(r->hist, r->nbins, p->clusters, &r->km))
+        return -1;
+    memset(lut, UHPC_SEG_MATRIX, 65536);
+    for (int q = 0; q < p->clusters; q++)
+        for (uint32_t v = r->km.first[q]; v <= r->km.last[q]; v++)
+            lut[v] = p->phase_of[q];
+    return 0;
+}
+
+/* per-phase count, area and equivalent-diameter statistics of the kept particles */
+static int phase_stats(uhpc_segment_result *r)
+{
+    size_t kept = r->ps.n;
+    double *d = malloc(sizeof(double) * (kept ? kept : 1));
+    if (!d)
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory in particle analysis");
+    for (int ph = 0; ph < UHPC_SEG_NPHASES; ph++) {
+        size_t m = 0;
+        uint64_t area = 0;
+        double sum = 0;
+        for (size_t c = 0; c < kept; c++)
+            if (r->ps.p[c].phase == ph) {
+                d[m] = sqrt(4.0 * (double)r->ps.p[c].area / M_PI);
+                sum += d[m++];
+                area += r->ps.p[c].area;
+            }
+        qsort(d, m, sizeof(double), cmp_double);
+        uhpc_phase_particles *pp = &r->particles[ph];
+        pp->count = m;
+        pp->area_px = area;
+        pp->mean_equiv_diameter_px = m ? sum / (double)m : 0;
+        pp->d10 = quantile(d, m, 0.1);
+        pp->d50 = quantile(d, m, 0.5);
+        pp->d90 = quantile(d, m, 0.9);
+    }
+    free(d);
+    return 0;
+}
+
+/* area fractions and Eq. 1 from the final pixel count per phase */
+static void fractions(uhpc_segment_result *r, const uint64_t *cnt)
+{
+    const uint64_t n = (uint64_t)r->width * r->height;
+    for (int ph = 0; ph < UHPC_SEG_NPHASES; ph++)
+        r->area_fraction[ph] = (double)cnt[ph] / (double)n;
+    uint64_t binder = n - cnt[UHPC_SEG_AGGREGATE];
+    r->clinker_ratio = binder ? (double)cnt[UHPC_SEG_CLINKER] / (double)binder : NAN;
+}
+
+/* malloc and touch the pages on all cores: a download into fresh pages would otherwise fault
+ * them in one at a time on one thread */
+static void *alloc_touched(size_t bytes)
+{
+    unsigned char *b = malloc(bytes ? bytes : 1);
+    if (!b)
+        return NULL;
+    const size_t chunk = (size_t)1 << 20, nc = (bytes + chunk - 1) / chunk;
+#pragma omp parallel for schedule(static)
+    for (size_t c = 0; c < nc; c++)
+        memset(b + c * chunk, 0, c + 1 < nc ? chunk : bytes - c * chunk);
+    return b;
+}
+
+/* The device-resident pipeline (gpu_private.h): same steps, same CPU k-means, same outputs. */
+static int segment_gpu(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segment_result *r)
+{
+    const size_t n = img->width * img->height;
+    uhpc_gpu_seg *g = NULL;
+    r->device = UHPC_DEVICE_GPU;
+    double t = uhpc_now();
+    if (uhpc_gpu_seg_begin(img, &g))
+        goto fail;
+    r->timings_s[UHPC_SEG_T_UPLOAD] = uhpc_now() - t;
+    if (p->do_nlm) {
+        t = uhpc_now();
+        if (uhpc_gpu_seg_nlm(g, &r->nlm))
+            goto fail;
+        r->timings_s[UHPC_SEG_T_NLM] = uhpc_now() - t;
+    }
+    if (p->do_bandpass) {
+        t = uhpc_now();
+        if (uhpc_gpu_seg_bandpass(g, &p->bandpass))
+            goto fail;
+        r->timings_s[UHPC_SEG_T_BANDPASS] = uhpc_now() - t;
+    }
+    t = uhpc_now();
+    r->grey = alloc_touched(sizeof(uint16_t) * n);
+    r->hist = calloc(r->nbins, sizeof(uint64_t));
+    r->labels = alloc_touched(n);
+    if (!r->grey || !r->hist || !r->labels) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory for the segmented image");
+        goto fail;
+    }
+    if (uhpc_gpu_seg_quantize(g, img->bits, p->bandpass.autoscale, p->bandpass.saturation_pct,
+                              &r->lo, &r->hi, r->hist, r->nbins, r->grey))
+        goto fail;
+    r->timings_s[UHPC_SEG_T_QUANTIZE] = uhpc_now() - t;
+    t = uhpc_now();
+    {
+        uint8_t lut[65536];
+        if (kmeans_lut(p, r, lut) || uhpc_gpu_seg_classify(g, lut, r->nbins))
+            goto fail;
+    }
+    r->timings_s[UHPC_SEG_T_KMEANS] = uhpc_now() - t;
+    t = uhpc_now();
+    uint64_t cnt[UHPC_SEG_NPHASES] = {0};
+    if (uhpc_gpu_seg_particles(g, r->min_particle_px, &r->ps, &r->dropped_px, cnt, r->labels) ||
+        phase_stats(r))
+        goto fail;
+    r->timings_s[UHPC_SEG_T_PARTICLES] = uhpc_now() - t;
+    uhpc_gpu_seg_end(g);
+    fractions(r, cnt);
+    return 0;
+fail:
+    uhpc_gpu_seg_end(g);
+    uhpc_segment_result_free(r);
+    return -1;
+}
+
 int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segment_result *r)
 {
     memset(r, 0, sizeof *r);
@@ -196,9 +321,10 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segme
         r->min_particle_px = p->min_particle_um2 / (r->pixel_size_um * r->pixel_size_um);
     }
     double t = uhpc_now();
-    /* step 1: NLM */
+    /* step 1: NLM parameters (sigma estimated on the CPU: one pass, all cores) */
     r->nlm = p->nlm;
     r->sigma = p->nlm.sigma;
+    r->pad_size = uhpc_bandpass_pad_size(W, H);
     if (p->do_nlm) {
         if (p->sigma_auto) {
             if (uhpc_noise_sigma_immerkaer(img, &r->sigma))
@@ -215,27 +341,42 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segme
         r->timings_s[UHPC_SEG_T_SIGMA] = uhpc_now() - t;
         if (uhpc_nlm_resolve(&r->nlm, img->bits))
             goto fail;
+    }
+    r->nbins = img->bits == 16 ? 65536 : 256;
+    /* The device-resident pipeline when every enabled step asks for the GPU and its buffers fit;
+     * otherwise step by step (NLM / band-pass on their own device, the rest on the CPU). */
+    uhpc_device dn = UHPC_DEVICE_GPU, db = UHPC_DEVICE_GPU;
+    if ((p->do_nlm && uhpc_device_resolve(p->nlm.device, "nlm", &dn)) ||
+        ((p->do_bandpass || !p->do_nlm) &&
+         uhpc_device_resolve(p->bandpass.device, p->do_bandpass ? "bandpass" : "segment", &db)))
+        goto fail;
+    if (dn == UHPC_DEVICE_GPU && db == UHPC_DEVICE_GPU && uhpc_gpu_seg_fits(W, H, p, &r->nlm))
+        return segment_gpu(img, p, r);
+    r->device = UHPC_DEVICE_CPU;
+    if (p->do_nlm) {
         t = uhpc_now();
         if (uhpc_nlm(img, &work, &r->nlm))
             goto fail;
         r->timings_s[UHPC_SEG_T_NLM] = uhpc_now() - t;
+        if (dn == UHPC_DEVICE_GPU)
+            r->device = UHPC_DEVICE_GPU;
     } else {
         if (uhpc_image_alloc(&work, W, H, img->bits))
             goto fail;
         memcpy(work.data, img->data, sizeof(float) * n);
     }
     /* step 2: band-pass (in place) */
-    r->pad_size = uhpc_bandpass_pad_size(W, H);
     if (p->do_bandpass) {
         t = uhpc_now();
         if (uhpc_bandpass(&work, &work, &p->bandpass))
             goto fail;
         r->timings_s[UHPC_SEG_T_BANDPASS] = uhpc_now() - t;
+        if (db == UHPC_DEVICE_GPU)
+            r->device = UHPC_DEVICE_GPU;
     }
     /* autoscale to integer grey levels, as ImageJ's 8/16-bit result */
     t = uhpc_now();
     r->grey = malloc(sizeof(uint16_t) * n);
-    r->nbins = img->bits == 16 ? 65536 : 256;
     r->hist = calloc(r->nbins, sizeof(uint64_t));
     r->labels = malloc(n);
     if (!r->grey || !r->hist || !r->labels) {
@@ -251,13 +392,10 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segme
     r->timings_s[UHPC_SEG_T_QUANTIZE] = uhpc_now() - t;
     /* step 3: k-means, clusters darkest to brightest -> phases */
     t = uhpc_now();
-    if (uhpc_kmeans_hist(r->hist, r->nbins, p->clusters, &r->km))
-        goto fail;
     {
         uint8_t lut[65536];
-        for (int q = 0; q < p->clusters; q++)
-            for (uint32_t v = r->km.first[q]; v <= r->km.last[q]; v++)
-                lut[v] = p->phase_of[q];
+        if (kmeans_lut(p, r, lut))
+            goto fail;
 #pragma omp parallel for schedule(static)
         for (size_t i = 0; i < n; i++)
             r->labels[i] = lut[r->grey[i]];
@@ -295,31 +433,8 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segme
         all.map = NULL;
         all.n = kept;
         r->ps = all;
-        double *d = malloc(sizeof(double) * (kept ? kept : 1));
-        if (!d) {
-            uhpc_error_set(UHPC_ENOMEM, "out of memory in particle analysis");
+        if (phase_stats(r))
             goto fail;
-        }
-        for (int ph = 0; ph < UHPC_SEG_NPHASES; ph++) {
-            size_t m = 0;
-            uint64_t area = 0;
-            double sum = 0;
-            for (size_t c = 0; c < kept; c++)
-                if (r->ps.p[c].phase == ph) {
-                    d[m] = sqrt(4.0 * (double)r->ps.p[c].area / M_PI);
-                    sum += d[m++];
-                    area += r->ps.p[c].area;
-                }
-            qsort(d, m, sizeof(double), cmp_double);
-            uhpc_phase_particles *pp = &r->particles[ph];
-            pp->count = m;
-            pp->area_px = area;
-            pp->mean_equiv_diameter_px = m ? sum / (double)m : 0;
-            pp->d10 = quantile(d, m, 0.1);
-            pp->d50 = quantile(d, m, 0.5);
-            pp->d90 = quantile(d, m, 0.9);
-        }
-        free(d);
     }
     r->timings_s[UHPC_SEG_T_PARTICLES] = uhpc_now() - t;
     /* step 5: area fractions and Eq. 1 */
@@ -327,10 +442,7 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segme
         uint64_t cnt[UHPC_SEG_NPHASES] = {0};
         for (size_t i = 0; i < n; i++)
             cnt[r->labels[i]]++;
-        for (int ph = 0; ph < UHPC_SEG_NPHASES; ph++)
-            r->area_fraction[ph] = (double)cnt[ph] / (double)n;
-        uint64_t binder = n - cnt[UHPC_SEG_AGGREGATE];
-        r->clinker_ratio = binder ? (double)cnt[UHPC_SEG_CLINKER] / (double)binder : NAN;
+        fractions(r, cnt);
     }
     return 0;
 fail:
@@ -451,7 +563,8 @@ char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
     if (p->min_particle_um2 > 0)
         json_object_set_new(pr, "min_particle_um2", json_real(p->min_particle_um2));
     json_object_set_new(pr, "connectivity", json_integer(8));
-    json_object_set_new(pr, "device", json_string("cpu"));
+    json_object_set_new(pr, "device", json_string(uhpc_device_name(r->device)));
+    json_object_set_new(pr, "png_level", json_integer(p->png_level));
     int th = 1;
 #ifdef _OPENMP
     th = omp_get_max_threads();
@@ -466,6 +579,20 @@ char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
     }
     json_object_set_new(tm, "total", json_real(tot));
     json_object_set_new(o, "timings_s", tm);
+    /* outside the steps: what a user waits for besides them (0 = not measured by this caller) */
+    json_t *io = json_object();
+    double wtot = 0;
+    for (int k = 0; k < 4; k++)
+        wtot += r->write_s[k];
+    json_object_set_new(io, "read_s", json_real(r->read_s));
+    json_object_set_new(io, "gpu_init_s", json_real(r->gpu_init_s));
+    json_object_set_new(io, "gpu_wait_s", json_real(r->gpu_wait_s));
+    json_object_set_new(io, "write_s", json_real(wtot));
+    json_object_set_new(io, "write_labels_tif_s", json_real(r->write_s[0]));
+    json_object_set_new(io, "write_overlay_png_s", json_real(r->write_s[1]));
+    json_object_set_new(io, "write_histogram_png_s", json_real(r->write_s[2]));
+    json_object_set_new(io, "write_particles_csv_s", json_real(r->write_s[3]));
+    json_object_set_new(o, "timing", io);
     json_object_set_new(o, "uhpc_version", json_string(uhpc_version()));
     json_object_set_new(o, "git", json_string(uhpc_git_revision()));
     char *s = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(10));
@@ -473,8 +600,23 @@ char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
     return s;
 }
 
+/* one CSV line per particle; lines are formatted in parallel chunks (an 8000 x 8000 image has
+ * 10^5 or more particles) and written in order */
+static size_t particle_line(char *b, size_t cap, const uhpc_particle *q, double px_um)
+{
+    double d = sqrt(4.0 * (double)q->area / M_PI);
+    int k = snprintf(b, cap, "%s,%llu,%.4f,%.3f,%.3f,%u,%u,%u,%u", uhpc_seg_phase_names[q->phase],
+                     (unsigned long long)q->area, d, q->cx, q->cy, q->x0, q->y0, q->x1, q->y1);
+    if (px_um > 0)
+        k += snprintf(b + k, cap - (size_t)k, ",%.6g,%.6g", q->area * px_um * px_um, d * px_um);
+    b[k++] = '\n';
+    return (size_t)k;
+}
+
 static int write_particles_csv(const char *path, const uhpc_segment_result *r)
 {
+    /* LINE bounds the longest possible line (u64 area, u32 box, %.6g um fields: < 150 chars) */
+    enum { CHUNK = 1024, LINE = 192, GROUP = 128 };
     uhpc_out o;
     if (uhpc_out_begin(&o, path))
         return -1;
@@ -486,42 +628,60 @@ static int write_particles_csv(const char *path, const uhpc_segment_result *r)
     int um = r->pixel_size_um > 0;
     fprintf(f, "phase,area_px,equiv_diameter_px,cx_px,cy_px,x0,y0,x1,y1%s\n",
             um ? ",area_um2,equiv_diameter_um" : "");
-    for (size_t c = 0; c < r->ps.n; c++) {
-        const uhpc_particle *q = r->ps.p + c;
-        double d = sqrt(4.0 * (double)q->area / M_PI);
-        fprintf(f, "%s,%llu,%.4f,%.3f,%.3f,%u,%u,%u,%u", uhpc_seg_phase_names[q->phase],
-                (unsigned long long)q->area, d, q->cx, q->cy, q->x0, q->y0, q->x1, q->y1);
-        if (um)
-            fprintf(f, ",%.6g,%.6g", q->area * r->pixel_size_um * r->pixel_size_um,
-                    d * r->pixel_size_um);
-        fputc('\n', f);
+    const size_t nch = (r->ps.n + CHUNK - 1) / CHUNK;
+    char *buf = malloc((size_t)CHUNK * LINE * GROUP);
+    size_t len[GROUP];
+    int bad = !buf;
+    for (size_t g0 = 0; g0 < nch && !bad; g0 += GROUP) {
+        size_t ng = nch - g0 < GROUP ? nch - g0 : GROUP;
+#pragma omp parallel for schedule(dynamic, 1)
+        for (size_t c = 0; c < ng; c++) {
+            char *b = buf + c * (size_t)CHUNK * LINE;
+            size_t m = 0;
+            for (size_t i = (g0 + c) * CHUNK; i < r->ps.n && i < (g0 + c + 1) * CHUNK; i++)
+                m += particle_line(b + m, LINE, r->ps.p + i, r->pixel_size_um);
+            len[c] = m;
+        }
+        for (size_t c = 0; c < ng && !bad; c++)
+            bad = fwrite(buf + c * (size_t)CHUNK * LINE, 1, len[c], f) != len[c];
     }
-    if (fclose(f)) {
+    int nomem = !buf;
+    free(buf);
+    if (fclose(f) || bad) {
         uhpc_out_abort(&o);
-        return uhpc_error_set(UHPC_EIO, "%s: write failed", path);
+        return uhpc_error_set(nomem ? UHPC_ENOMEM : UHPC_EIO, "%s: write failed", path);
     }
     return uhpc_out_commit(&o);
 }
 
 int uhpc_segment_write(const char *dir, const char *image_path, const uhpc_image *img,
-                       const uhpc_segment_params *p, const uhpc_segment_result *r,
+                       const uhpc_segment_params *p, uhpc_segment_result *r,
                        uhpc_pathlist *written)
 {
     char path[4096];
+    double t = uhpc_now();
     snprintf(path, sizeof path, "%s/labels.tif", dir);
     if (uhpc_labels_write_tiff(path, r->labels, r->width, r->height, r->pixel_size_um) ||
         uhpc_pathlist_add(written, path))
         return -1;
+    r->write_s[0] = uhpc_now() - t;
+    t = uhpc_now();
     snprintf(path, sizeof path, "%s/overlay.png", dir);
-    if (uhpc_write_overlay_png(path, img, r->labels, 2048) || uhpc_pathlist_add(written, path))
+    if (uhpc_write_overlay_png(path, img, r->labels, 2048, p->png_level) ||
+        uhpc_pathlist_add(written, path))
         return -1;
+    r->write_s[1] = uhpc_now() - t;
+    t = uhpc_now();
     snprintf(path, sizeof path, "%s/histogram.png", dir);
     if (uhpc_write_histogram_png(path, r->hist, r->nbins, &r->km, p->phase_of) ||
         uhpc_pathlist_add(written, path))
         return -1;
+    r->write_s[2] = uhpc_now() - t;
+    t = uhpc_now();
     snprintf(path, sizeof path, "%s/particles.csv", dir);
     if (write_particles_csv(path, r) || uhpc_pathlist_add(written, path))
         return -1;
+    r->write_s[3] = uhpc_now() - t;
     char *js = uhpc_segment_json(image_path, p, r);
     if (!js)
         return uhpc_error_set(UHPC_ENOMEM, "out of memory for segment.json");

@@ -50,7 +50,9 @@ static const char *segment_help =
     "                         pore,aggregate,matrix,clinker)\n"
     "  --min-particle N[px|um2]  drop smaller particles (default 10 px; um2 needs the pixel size)\n"
     "  --pixel-size-um P      pixel size (overrides the TIFF resolution tags)\n"
-    "  --device cpu|gpu|auto  where NLM and band-pass run (default auto)\n"
+    "  --device cpu|gpu|auto  where the steps run (default auto); gpu keeps the image on the GPU\n"
+    "                         from NLM to particle analysis (k-means stays on the CPU)\n"
+    "  --png-level N          zlib level of overlay.png, 0..9 (default 1: fast; 9 smallest)\n"
     "  --threads N            worker threads (default: all cores)\n"
     "  --memory-budget SIZE   refuse images needing more (default 80 %% of RAM; e.g. 4G)\n"
     "  --json                 print segment.json (an array in batch mode) on stdout\n"
@@ -226,6 +228,17 @@ static int synthetic(const char *out, const char *size, uhpc_synthetic_params *s
     return rc;
 }
 
+/* --device gpu without a GPU is an error before anything is written */
+static int resolve_devices(const uhpc_segment_params *p)
+{
+    uhpc_device dev;
+    if (p->do_nlm && uhpc_device_resolve(p->nlm.device, "nlm", &dev))
+        return -1;
+    if (p->do_bandpass && uhpc_device_resolve(p->bandpass.device, "bandpass", &dev))
+        return -1;
+    return 0;
+}
+
 /* --tiles DIR --grid RxC: stitch in memory (uhpc stitch's library), segment the mosaic, write
  * the segment outputs and stitch.json; TileConfiguration*.txt as DIR uses its positions. */
 static int segment_tiles(const char *cmd, const char *tiles, const uhpc_stitch_layout *lay,
@@ -307,6 +320,7 @@ int uhpc_cmd_segment(int argc, char **argv)
                                          {"pixel-size-um", required_argument, 0, 'p'},
                                          {"device", required_argument, 0, 'd'},
                                          {"threads", required_argument, 0, 't'},
+                                         {"png-level", required_argument, 0, 'L'},
                                          {"memory-budget", required_argument, 0, 'M'},
                                          {"synthetic", required_argument, 0, 'Y'},
                                          {"size", required_argument, 0, 'z'},
@@ -449,6 +463,13 @@ int uhpc_cmd_segment(int argc, char **argv)
                 return uhpc_cli_usage_error(cmd, "--threads %ld: expected >= 1", lv);
             p.threads = (int)lv;
             break;
+        case 'L':
+            if (uhpc_cli_long("--png-level", optarg, &lv))
+                return uhpc_cli_fail(cmd);
+            if (lv < 0 || lv > 9)
+                return uhpc_cli_usage_error(cmd, "--png-level %ld: expected 0..9", lv);
+            p.png_level = (int)lv;
+            break;
         case 'M':
             if (uhpc_parse_size(optarg, &p.memory_budget))
                 return uhpc_cli_fail(cmd);
@@ -526,13 +547,12 @@ int uhpc_cmd_segment(int argc, char **argv)
         if (phases && uhpc_segment_parse_phases(phases, p.clusters, p.phase_of))
             return uhpc_cli_fail(cmd);
     }
-    {
-        uhpc_device dev;
-        if (p.do_nlm && uhpc_device_resolve(p.nlm.device, "nlm", &dev))
-            return uhpc_cli_fail(cmd);
-        if (p.do_bandpass && uhpc_device_resolve(p.bandpass.device, "bandpass", &dev))
-            return uhpc_cli_fail(cmd);
-    }
+    /* With a GPU wanted, CUDA context and cuFFT plans are made in a thread while the first image
+     * is read; the device check then waits for it after the read (still before any output). */
+    int defer = !tiles && uhpc_have_cuda() &&
+                (p.nlm.device != UHPC_DEVICE_CPU || p.bandpass.device != UHPC_DEVICE_CPU);
+    if (!defer && resolve_devices(&p))
+        return uhpc_cli_fail(cmd);
     if (tiles)
         return segment_tiles(cmd, tiles, &lay, out, &p, json);
     char **inputs = NULL;
@@ -545,8 +565,10 @@ int uhpc_cmd_segment(int argc, char **argv)
     FILE *csv = NULL;
     uhpc_out csv_out = {0};
     /* validate every input (header, depth, colour, memory) before anything is written */
+    size_t w0 = 0, h0 = 0;
     for (size_t i = 0; i < nin && !rc; i++) {
         uhpc_image_info info;
+        memset(&info, 0, sizeof info);
         if (uhpc_image_probe(inputs[i], &info) ||
             uhpc_segment_check_memory(inputs[i], info.width, info.height, &p))
             rc = -1;
@@ -555,6 +577,8 @@ int uhpc_cmd_segment(int argc, char **argv)
                                 "%s: --min-particle in um2 needs the pixel size, but the image has "
                                 "none; give --pixel-size-um",
                                 inputs[i]);
+        if (i == 0)
+            w0 = info.width, h0 = info.height;
         char si[4096], sj[4096];
         stem_of(inputs[i], si, sizeof si);
         for (size_t j = 0; j < i && batch && !rc; j++) {
@@ -565,6 +589,8 @@ int uhpc_cmd_segment(int argc, char **argv)
                                     inputs[j], inputs[i], out, si);
         }
     }
+    if (!rc && defer)
+        uhpc_imaging_gpu_warmup(w0, h0);
     if (!rc && make_dir(&cl, out))
         rc = -1;
     if (!rc && batch) {
@@ -591,6 +617,17 @@ int uhpc_cmd_segment(int argc, char **argv)
             rc = -1;
             break;
         }
+        double read_s = uhpc_now() - t0, init_s = 0, wait_s = 0;
+        if (defer && i == 0) {
+            double tw = uhpc_now();
+            init_s = uhpc_imaging_gpu_warmup_wait();
+            wait_s = uhpc_now() - tw;
+            if (resolve_devices(&p)) {
+                uhpc_image_free(&img);
+                rc = -1;
+                break;
+            }
+        }
         if (uhpc_segment(&img, &p, &r)) {
             /* name the file in the message */
             char m[1024];
@@ -602,6 +639,9 @@ int uhpc_cmd_segment(int argc, char **argv)
             rc = -1;
             break;
         }
+        r.read_s = read_s;
+        r.gpu_init_s = init_s;
+        r.gpu_wait_s = wait_s;
         if ((batch && make_dir(&cl, dir)) ||
             uhpc_segment_write(dir, inputs[i], &img, &p, &r, &cl.files)) {
             uhpc_segment_result_free(&r);

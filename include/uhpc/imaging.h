@@ -30,6 +30,12 @@ int uhpc_device_resolve(uhpc_device req, const char *what, uhpc_device *out);
 /* CUDA implementations (imaging/cuda/imaging_gpu.cu; imaging/gpu_stub.c without CUDA). The NLM
  * takes resolved parameters (uhpc_nlm_resolve). */
 int uhpc_imaging_gpu_available(void);
+/* Start creating the CUDA context and the cuFFT plans for a width x height band-pass in a
+ * background thread, so that it overlaps reading the image (no-op without CUDA or a device).
+ * uhpc_imaging_gpu_warmup_wait() joins it and returns the seconds the thread took (0 when none was
+ * started); every GPU entry point joins it first. */
+void uhpc_imaging_gpu_warmup(size_t width, size_t height);
+double uhpc_imaging_gpu_warmup_wait(void);
 
 /* ---- images ---- */
 typedef struct {
@@ -116,6 +122,10 @@ int uhpc_bandpass_gpu(const uhpc_image *in, uhpc_image *out, const uhpc_bandpass
  * convertToByte/Short(true)); without, values are rounded and clamped. */
 int uhpc_quantize(const uhpc_image *in, uint16_t *q, int bits, int autoscale, double saturation_pct,
                   double *lo, double *hi);
+/* The same on the GPU: identical output (the same float and double operations, the same
+ * 2^20-bin percentile histogram, no fused multiply-add). */
+int uhpc_quantize_gpu(const uhpc_image *in, uint16_t *q, int bits, int autoscale,
+                      double saturation_pct, double *lo, double *hi);
 
 /* ---- step 3: exact 1-D k-means ---- */
 #define UHPC_KMEANS_MAX 16
@@ -148,6 +158,10 @@ typedef struct {
 /* 8-connected components of equal label. */
 int uhpc_particles_find(const uint8_t *labels, size_t width, size_t height, uhpc_particle_set *ps,
                         int keep_map);
+/* The same on the GPU (union-find label equivalence, Playne & Hawick 2018): identical numbering
+ * and records. */
+int uhpc_particles_find_gpu(const uint8_t *labels, size_t width, size_t height,
+                            uhpc_particle_set *ps, int keep_map);
 void uhpc_particles_free(uhpc_particle_set *ps);
 
 /* ---- the pipeline ---- */
@@ -168,6 +182,7 @@ typedef struct {
     double pixel_size_um;              /* > 0: overrides the image's pixel size */
     size_t memory_budget;              /* bytes; 0: uhpc_memory_default_budget() */
     int threads;                       /* 0: all cores */
+    int png_level;                     /* zlib level of overlay.png, 0..9 (default 1) */
 } uhpc_segment_params;
 
 typedef struct {
@@ -184,6 +199,7 @@ enum {
     UHPC_SEG_T_QUANTIZE,
     UHPC_SEG_T_KMEANS,
     UHPC_SEG_T_PARTICLES,
+    UHPC_SEG_T_UPLOAD, /* GPU pipeline: the image to the device (downloads count in their step) */
     UHPC_SEG_NTIMES
 };
 extern const char *const uhpc_seg_time_names[UHPC_SEG_NTIMES];
@@ -203,6 +219,12 @@ typedef struct {
     uhpc_phase_particles particles[UHPC_SEG_NPHASES];
     uint64_t dropped_px; /* pixels of particles below the minimum, counted as matrix */
     double timings_s[UHPC_SEG_NTIMES];
+    uhpc_device device; /* where the steps ran: GPU = the device-resident pipeline */
+    /* wall times outside uhpc_segment (filled by the caller and uhpc_segment_write; 0 = not
+     * measured): image read, CUDA context + cuFFT plans (in a thread overlapping the read), the
+     * wait for that thread after the read, and writing each output file */
+    double read_s, gpu_init_s, gpu_wait_s;
+    double write_s[4]; /* labels.tif, overlay.png, histogram.png, particles.csv */
     uint8_t *labels; /* final phase per pixel (after particle filter) */
     uint16_t *grey;  /* quantised band-passed image */
     uint64_t *hist;  /* histogram of grey, nbins entries */
@@ -234,7 +256,7 @@ typedef struct {
     size_t n, cap;
 } uhpc_pathlist;
 int uhpc_segment_write(const char *dir, const char *image_path, const uhpc_image *img,
-                       const uhpc_segment_params *p, const uhpc_segment_result *r,
+                       const uhpc_segment_params *p, uhpc_segment_result *r,
                        uhpc_pathlist *written);
 /* JSON text of segment.json (caller frees). */
 char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
@@ -244,7 +266,7 @@ void uhpc_pathlist_free(uhpc_pathlist *l);
 
 /* Overlay (false colour over grey, box-downscaled so the longer side is <= max_side) as PNG. */
 int uhpc_write_overlay_png(const char *path, const uhpc_image *img, const uint8_t *labels,
-                           size_t max_side);
+                           size_t max_side, int zlib_level);
 /* Histogram with cluster boundaries and centres marked (cairo). */
 int uhpc_write_histogram_png(const char *path, const uint64_t *hist, size_t nbins,
                              const uhpc_kmeans1d *km, const uint8_t *phase_of);
