@@ -68,9 +68,12 @@ int uhpc_write_overlay_png(const char *path, const uhpc_image *img, const uint8_
         return uhpc_error_set(UHPC_EIO, "%s: PNG write failed", path);
     }
     png_init_io(p, fp);
-    /* the overlay is a lossless preview: the level trades file size for time only (libpng's
-     * default 6 costs several times level 1 on a 2000 x 2000 micrograph, docs/benchmarks.md) */
+    /* The overlay is a lossless preview: the level trades file size for time only. Measured on
+     * a noisy 2000 x 2000 overlay (docs/benchmarks.md): libpng's default (level 6, adaptive row
+     * filters) 1.27 s / 7.6 MB, level 1 0.32 s / 6.6 MB, level 1 without row filters 0.22 s /
+     * 6.0 MB: the micrograph's noise defeats PNG's prediction filters, so none are used. */
     png_set_compression_level(p, zlib_level < 0 ? 6 : zlib_level > 9 ? 9 : zlib_level);
+    png_set_filter(p, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
     png_set_IHDR(p, pi, (png_uint_32)ow, (png_uint_32)oh, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_write_info(p, pi);
