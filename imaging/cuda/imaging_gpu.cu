@@ -558,8 +558,8 @@ static int quantize_core(const float *d_in, size_t W, size_t H, uint16_t *d_q, i
             return rc;
         }
         size_t tb = 0, tb2 = 0;
-        cub::DeviceReduce::Min(NULL, tb, d_in, (float *)NULL, (int)n);
-        cub::DeviceReduce::Max(NULL, tb2, d_in, (float *)NULL, (int)n);
+        cub::DeviceReduce::Min(NULL, tb, d_in, (float *)NULL, (long long)n);
+        cub::DeviceReduce::Max(NULL, tb2, d_in, (float *)NULL, (long long)n);
         tb = tb > tb2 ? tb : tb2;
         float mm[2];
         if ((e = cudaMalloc(&tmp, tb)) != cudaSuccess ||
@@ -567,8 +567,8 @@ static int quantize_core(const float *d_in, size_t W, size_t H, uint16_t *d_q, i
             rc = cuda_fail("allocation for quantize", e);
             goto done;
         }
-        cub::DeviceReduce::Min(tmp, tb, d_in, d_mm, (int)n);
-        cub::DeviceReduce::Max(tmp, tb, d_in, d_mm + 1, (int)n);
+        cub::DeviceReduce::Min(tmp, tb, d_in, d_mm, (long long)n);
+        cub::DeviceReduce::Max(tmp, tb, d_in, d_mm + 1, (long long)n);
         if ((e = cudaMemcpy(mm, d_mm, sizeof mm, cudaMemcpyDeviceToHost)) != cudaSuccess) {
             rc = cuda_fail("quantize min/max", e);
             goto done;
@@ -846,12 +846,12 @@ static int cc_core(const uint8_t *d_lab, long W, long H, cc_result *r)
     k_cc_merge<<<dim3((unsigned)((W + 31) / 32), (unsigned)((H + 7) / 8)), dim3(32, 8)>>>(d_lab, W,
                                                                                        H, r->L);
     k_cc_flatten<<<grid_for(n), 256>>>(r->L, n, flag);
-    cub::DeviceScan::ExclusiveSum(NULL, tb, flag, idx, (int)n);
+    cub::DeviceScan::ExclusiveSum(NULL, tb, flag, idx, (long long)n);
     if ((e = cudaMalloc(&tmp, tb)) != cudaSuccess) {
         rc = cuda_fail("allocation for the component scan", e);
         goto done;
     }
-    cub::DeviceScan::ExclusiveSum(tmp, tb, flag, idx, (int)n);
+    cub::DeviceScan::ExclusiveSum(tmp, tb, flag, idx, (long long)n);
     {
         uint32_t last[2];
         if ((e = cudaMemcpy(last, idx + n - 1, 4, cudaMemcpyDeviceToHost)) != cudaSuccess ||
