@@ -32,8 +32,7 @@ int uhpc_gpu_seg_quantize(uhpc_gpu_seg *g, int bits, int autoscale, double sat_p
  * count[] the final pixels per phase; labels (n values) is downloaded. */
 int uhpc_gpu_seg_classify(uhpc_gpu_seg *g, const uint8_t *lut, size_t nlut);
 int uhpc_gpu_seg_particles(uhpc_gpu_seg *g, double min_px, uhpc_particle_set *kept,
-                           uint64_t *dropped_px, uint64_t count[UHPC_SEG_NPHASES],
-                           uint8_t *labels);
+                           uint64_t *dropped_px, uint64_t count[UHPC_SEG_NPHASES], uint8_t *labels);
 void uhpc_gpu_seg_end(uhpc_gpu_seg *g);
 
 /* Shared by the CPU and GPU quantize: the autoscale range from the 2^20-bin histogram of

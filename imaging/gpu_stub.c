@@ -90,8 +90,7 @@ int uhpc_gpu_seg_classify(uhpc_gpu_seg *g, const uint8_t *lut, size_t nlut)
 }
 
 int uhpc_gpu_seg_particles(uhpc_gpu_seg *g, double min_px, uhpc_particle_set *kept,
-                           uint64_t *dropped_px, uint64_t count[UHPC_SEG_NPHASES],
-                           uint8_t *labels)
+                           uint64_t *dropped_px, uint64_t count[UHPC_SEG_NPHASES], uint8_t *labels)
 {
     (void)g, (void)min_px, (void)kept, (void)dropped_px, (void)count, (void)labels;
     return no_cuda();

@@ -307,14 +307,15 @@ static int tiff_read(const char *path, uhpc_image *img, uhpc_image_info *info)
                                          "%s: %s while reading the strips in parallel", path,
                                          tt ? "out of memory" : tiff_reason());
                 tmsize_t want = (tmsize_t)(rows * rowb);
-                tmsize_t got = err ? 0 : TIFFReadEncodedStrip(tt, TIFFComputeStrip(tt, y, 0), b, want);
+                tmsize_t got =
+                    err ? 0 : TIFFReadEncodedStrip(tt, TIFFComputeStrip(tt, y, 0), b, want);
                 if (!err && got < want)
-                    err = uhpc_error_set(UHPC_EFORMAT,
-                                         "%s: truncated or corrupt data in the strip at row %u (%s)",
-                                         path, y, got < 0 ? tiff_reason() : "short strip");
+                    err = uhpc_error_set(
+                        UHPC_EFORMAT, "%s: truncated or corrupt data in the strip at row %u (%s)",
+                        path, y, got < 0 ? tiff_reason() : "short strip");
                 for (uint32_t r = 0; r < rows && !err; r++)
-                    err = tiff_row(&hd, b + r * rowb, hd.w, img->data + (size_t)(y + r) * hd.w, path,
-                                   y + r);
+                    err = tiff_row(&hd, b + r * rowb, hd.w, img->data + (size_t)(y + r) * hd.w,
+                                   path, y + r);
                 if (err) {
 #pragma omp critical(uhpc_tiff_read_error)
                     if (s < bad) {

@@ -17,9 +17,8 @@
 
 const char *const uhpc_seg_phase_names[UHPC_SEG_NPHASES] = {"pore", "aggregate", "matrix",
                                                             "clinker"};
-const char *const uhpc_seg_time_names[UHPC_SEG_NTIMES] = {"sigma_estimate", "nlm",    "bandpass",
-                                                          "quantize",       "kmeans", "particles",
-                                                          "upload"};
+const char *const uhpc_seg_time_names[UHPC_SEG_NTIMES] = {
+    "sigma_estimate", "nlm", "bandpass", "quantize", "kmeans", "particles", "upload"};
 
 void uhpc_segment_default_phases(int k, uint8_t *ph)
 {
@@ -655,8 +654,7 @@ static int write_particles_csv(const char *path, const uhpc_segment_result *r)
 }
 
 int uhpc_segment_write(const char *dir, const char *image_path, const uhpc_image *img,
-                       const uhpc_segment_params *p, uhpc_segment_result *r,
-                       uhpc_pathlist *written)
+                       const uhpc_segment_params *p, uhpc_segment_result *r, uhpc_pathlist *written)
 {
     char path[4096];
     double t = uhpc_now();

@@ -278,8 +278,9 @@ static int nlm_core(const float *d_img, long W, long H, const uhpc_nlm_params *p
     const long R = c.R, pw = W + 2 * R;
     size_t shmem = sizeof(float) * (BX + 2 * R) * (BY + 2 * R);
     if (shmem > 96 * 1024)
-        return uhpc_error_set(UHPC_ERANGE, "GPU NLM: patch+search radius %ld too large for the "
-                                           "shared-memory tile; use --device cpu",
+        return uhpc_error_set(UHPC_ERANGE,
+                              "GPU NLM: patch+search radius %ld too large for the "
+                              "shared-memory tile; use --device cpu",
                               R);
     if (shmem > 48 * 1024)
         cudaFuncSetAttribute(k_nlm, cudaFuncAttributeMaxDynamicSharedMemorySize, (int)shmem);
@@ -287,8 +288,9 @@ static int nlm_core(const float *d_img, long W, long H, const uhpc_nlm_params *p
     size_t budget = gpu_budget_after(used);
     size_t per_row = sizeof(float) * (size_t)(pw + (d_out ? 0 : W));
     if (budget <= per_row * (2 * R + 64))
-        return uhpc_error_set(UHPC_ETOOBIG, "GPU NLM: %ld x %ld image does not fit the GPU memory "
-                                            "budget (%zu bytes)",
+        return uhpc_error_set(UHPC_ETOOBIG,
+                              "GPU NLM: %ld x %ld image does not fit the GPU memory "
+                              "budget (%zu bytes)",
                               W, H, budget);
     long bh = (long)(budget / per_row) - 2 * R;
     if (bh > H)
@@ -313,9 +315,8 @@ static int nlm_core(const float *d_img, long W, long H, const uhpc_nlm_params *p
         k_nlm<<<g, dim3(BX, BY), shmem>>>(d_P, pw, W, h, c, o);
         if ((e = cudaGetLastError()) != cudaSuccess)
             rc = cuda_fail("NLM kernel", e);
-        else if (!d_out && (e = cudaMemcpy(host_out + (size_t)y0 * W, d_band,
-                                           sizeof(float) * W * h, cudaMemcpyDeviceToHost)) !=
-                               cudaSuccess)
+        else if (!d_out && (e = cudaMemcpy(host_out + (size_t)y0 * W, d_band, sizeof(float) * W * h,
+                                           cudaMemcpyDeviceToHost)) != cudaSuccess)
             rc = cuda_fail("NLM download", e);
     }
     if (!rc && (e = cudaDeviceSynchronize()) != cudaSuccess)
@@ -420,7 +421,7 @@ static int bandpass_core(const float *d_in, float *d_out, long W, long H,
         goto done;
     }
     k_tile_mirror<<<dim3((unsigned)((N + 31) / 32), (unsigned)((N + 7) / 8)), b>>>(d_in, W, H, N,
-                                                                                  ox, oy, fc.buf);
+                                                                                   ox, oy, fc.buf);
     if (cufftExecR2C(fc.fwd, fc.buf, fc.F) != CUFFT_SUCCESS) {
         rc = uhpc_error_set(UHPC_EDEVICE, "cuFFT forward transform failed");
         goto done;
@@ -432,7 +433,7 @@ static int bandpass_core(const float *d_in, float *d_out, long W, long H,
         goto done;
     }
     k_crop<<<dim3((unsigned)((W + 31) / 32), (unsigned)((H + 7) / 8)), b>>>(fc.buf, N, W, H, ox, oy,
-                                                                           d_out);
+                                                                            d_out);
     if ((e = cudaDeviceSynchronize()) != cudaSuccess || (e = cudaGetLastError()) != cudaSuccess)
         rc = cuda_fail("band-pass kernels", e);
 done:
@@ -481,8 +482,7 @@ __global__ void k_hist_range(const float *v, size_t n, float mn, double scale,
     }
 }
 
-__global__ void k_quantize(const float *v, size_t n, double off, double f, double maxv,
-                           uint16_t *q)
+__global__ void k_quantize(const float *v, size_t n, double off, double f, double maxv, uint16_t *q)
 {
     for (size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x; i < n;
          i += (size_t)gridDim.x * blockDim.x) {
@@ -635,8 +635,8 @@ extern "C" int uhpc_quantize_gpu(const uhpc_image *in, uint16_t *q, int bits, in
         rc = cuda_fail("quantize upload", e);
     if (!rc)
         rc = quantize_core(d_in, in->width, in->height, d_q, bits, autoscale, sat_pct, lo, hi);
-    if (!rc && (e = cudaMemcpy(q, d_q, sizeof(uint16_t) * n, cudaMemcpyDeviceToHost)) !=
-                   cudaSuccess)
+    if (!rc &&
+        (e = cudaMemcpy(q, d_q, sizeof(uint16_t) * n, cudaMemcpyDeviceToHost)) != cudaSuccess)
         rc = cuda_fail("quantize download", e);
     cudaFree(d_in);
     cudaFree(d_q);
@@ -844,7 +844,7 @@ static int cc_core(const uint8_t *d_lab, long W, long H, cc_result *r)
     }
     k_cc_init<<<grid_for(n), 256>>>(r->L, n);
     k_cc_merge<<<dim3((unsigned)((W + 31) / 32), (unsigned)((H + 7) / 8)), dim3(32, 8)>>>(d_lab, W,
-                                                                                       H, r->L);
+                                                                                          H, r->L);
     k_cc_flatten<<<grid_for(n), 256>>>(r->L, n, flag);
     cub::DeviceScan::ExclusiveSum(NULL, tb, flag, idx, (long long)n);
     if ((e = cudaMalloc(&tmp, tb)) != cudaSuccess) {
@@ -910,9 +910,9 @@ static int cc_download(const cc_result *r, uhpc_particle **out)
         return uhpc_error_set(UHPC_ENOMEM, "particle analysis: out of memory for %zu particles",
                               nc);
     }
-    cudaError_t e = cudaMemcpy(h, r->mem, m * (3 * sizeof(unsigned long long) +
-                                               4 * sizeof(uint32_t) + 1),
-                               cudaMemcpyDeviceToHost);
+    cudaError_t e =
+        cudaMemcpy(h, r->mem, m * (3 * sizeof(unsigned long long) + 4 * sizeof(uint32_t) + 1),
+                   cudaMemcpyDeviceToHost);
     if (e != cudaSuccess) {
         free(p);
         free(h);
@@ -996,8 +996,8 @@ extern "C" int uhpc_gpu_seg_fits(size_t W, size_t H, const uhpc_segment_params *
         double fft = fc.N == (long)N ? 0 : 4 * N * N + 8 * N * (N / 2 + 1) * 2; /* + cuFFT work */
         need = fmax(need, 4 * n + fft);
     }
-    need = fmax(need, 4 * n + 2 * n + 2 * 2 * 1048576.0 * 8);          /* quantize */
-    need = fmax(need, n + 12 * n + 41 * n + 64 * 1048576.0); /* components (worst case) */
+    need = fmax(need, 4 * n + 2 * n + 2 * 2 * 1048576.0 * 8); /* quantize */
+    need = fmax(need, n + 12 * n + 41 * n + 64 * 1048576.0);  /* components (worst case) */
     return need <= (double)gpu_budget_after(0);
 }
 
@@ -1085,7 +1085,8 @@ extern "C" int uhpc_gpu_seg_classify(uhpc_gpu_seg *g, const uint8_t *lut, size_t
     uint8_t *d_lut = NULL;
     cudaError_t e;
     int rc = 0;
-    if ((e = cudaMalloc(&g->lab, n)) != cudaSuccess || (e = cudaMalloc(&d_lut, 65536)) != cudaSuccess ||
+    if ((e = cudaMalloc(&g->lab, n)) != cudaSuccess ||
+        (e = cudaMalloc(&d_lut, 65536)) != cudaSuccess ||
         (e = cudaMemset(d_lut, UHPC_SEG_MATRIX, 65536)) != cudaSuccess ||
         (e = cudaMemcpy(d_lut, lut, nlut, cudaMemcpyHostToDevice)) != cudaSuccess)
         rc = cuda_fail("classification", e);

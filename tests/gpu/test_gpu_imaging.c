@@ -137,7 +137,6 @@ static void test_gpu_imaging(void **st)
     }
 }
 
-
 static uint64_t rng(uint64_t *s)
 {
     *s = *s * 6364136223846793005ULL + 1442695040888963407ULL;
@@ -345,8 +344,8 @@ static void test_gpu_pipeline(void **st)
             for (size_t k = 0; k < c.ps.n; k++) {
                 const uhpc_particle *a = c.ps.p + k, *b = g.ps.p + k;
                 assert_true(a->phase == b->phase && a->area == b->area && a->cx == b->cx &&
-                            a->cy == b->cy && a->x0 == b->x0 && a->y0 == b->y0 &&
-                            a->x1 == b->x1 && a->y1 == b->y1);
+                            a->cy == b->cy && a->x0 == b->x0 && a->y0 == b->y0 && a->x1 == b->x1 &&
+                            a->y1 == b->y1);
             }
             assert_int_equal(c.dropped_px, g.dropped_px);
             for (int k = 0; k < UHPC_SEG_NPHASES; k++) {
@@ -368,9 +367,8 @@ static void test_gpu_pipeline(void **st)
 
 int main(void)
 {
-    const struct CMUnitTest tests[] = {cmocka_unit_test(test_gpu_imaging),
-                                       cmocka_unit_test(test_gpu_quantize),
-                                       cmocka_unit_test(test_gpu_particles),
-                                       cmocka_unit_test(test_gpu_pipeline)};
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_gpu_imaging), cmocka_unit_test(test_gpu_quantize),
+        cmocka_unit_test(test_gpu_particles), cmocka_unit_test(test_gpu_pipeline)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
