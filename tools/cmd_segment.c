@@ -689,6 +689,7 @@ int uhpc_cmd_segment(int argc, char **argv)
         free(t);
     }
     json_decref(all);
+    uhpc_imaging_gpu_warmup_wait(); /* never exit with the CUDA warm-up thread still running */
     for (size_t i = 0; i < nin; i++)
         free(inputs[i]);
     free(inputs);
