@@ -19,8 +19,8 @@ W=/tmp/seg; mkdir -p $W; cd $W
 echo "== imaging parity (test_gpu_imaging)"
 timeout 150 $B/bin/test_gpu_imaging > $out/parity.txt 2>&1; echo "rc=$?"
 grep -E "^(nlm|bandpass|quantize|particles|pipeline)|PASSED|FAILED|ERROR|LINE|SKIP|Failure|differs" $out/parity.txt | head -60
-echo "== 8000 x 8000 benchmark"
-/usr/bin/time -f "synthetic wall %e s" $U segment --synthetic big.tif --size 8000x8000 --seed 3 --quiet
+echo "== ${UHPC_BENCH_SIZE:-8000x8000} benchmark"
+/usr/bin/time -f "synthetic wall %e s" $U segment --synthetic big.tif --size ${UHPC_BENCH_SIZE:-8000x8000} --seed 3 --quiet
 ls -la big.tif
 run() { # name, args...
     local n=$1; shift
@@ -57,9 +57,9 @@ if rows:
     bs = P - 1 if p["nlm_mode"] == "fiji" else P
     offs = S * S - 1
     flop = n * offs * (3 * bs * bs + 8)
-    print(f"NLM arithmetic: {n} px x {offs} offsets x (3 x {bs}^2 + 8) = {flop:.3e} flop")
+    print(f"NLM direct-sum arithmetic (what the GPU kernel computes; the CPU uses running box sums): {n} px x {offs} offsets x (3 x {bs}^2 + 8) = {flop:.3e} flop")
     for nm, d, t, io, j in rows:
-        if t["nlm"] > 0: print(f"  {nm} ({d}): NLM {t['nlm']:.3f} s -> {flop / t['nlm'] / 1e12:.2f} Tflop/s")
+        if t["nlm"] > 0: print(f"  {nm} ({d}): NLM {t['nlm']:.3f} s -> {flop / t['nlm'] / 1e12:.2f} Tflop/s equivalent")
 c = {r[0]: r[4] for r in rows}
 if "cpu" in c and "gpu1" in c:
     a, b = c["cpu"], c["gpu1"]
