@@ -17,7 +17,7 @@ static const double tint[UHPC_SEG_NPHASES][4] = {
 };
 
 int uhpc_write_overlay_png(const char *path, const uhpc_image *img, const uint8_t *labels,
-                           size_t max_side)
+                           size_t max_side, int zlib_level)
 {
     const size_t W = img->width, H = img->height, m = W > H ? W : H;
     const size_t f = max_side && m > max_side ? (m + max_side - 1) / max_side : 1;
@@ -68,6 +68,12 @@ int uhpc_write_overlay_png(const char *path, const uhpc_image *img, const uint8_
         return uhpc_error_set(UHPC_EIO, "%s: PNG write failed", path);
     }
     png_init_io(p, fp);
+    /* The overlay is a lossless preview: the level trades file size for time only. Measured on
+     * a noisy 2000 x 2000 overlay (docs/benchmarks.md): libpng's default (level 6, adaptive row
+     * filters) 1.27 s / 7.6 MB, level 1 0.32 s / 6.6 MB, level 1 without row filters 0.22 s /
+     * 6.0 MB: the micrograph's noise defeats PNG's prediction filters, so none are used. */
+    png_set_compression_level(p, zlib_level < 0 ? 6 : zlib_level > 9 ? 9 : zlib_level);
+    png_set_filter(p, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
     png_set_IHDR(p, pi, (png_uint_32)ow, (png_uint_32)oh, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_write_info(p, pi);
