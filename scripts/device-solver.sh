@@ -35,6 +35,7 @@ for r in rows[1:]: print(f"{r[k][:14]:14s} {r[m]:55s} {r[v]:>14s} {r[u]}")
 P
   tail -3 $OUT/ncu.err
 fi
+[ "$ST" -gt 0 ] || exit 0
 echo "== static compression at paper scale (GPU, ${ST} s limit)"
 cat > /tmp/t/static.json <<'J'
 {"damping": 0.3,
