@@ -29,9 +29,11 @@ run() { # name, args...
 }
 run gpu1 --device gpu
 run gpu2 --device gpu
+if [ -z "${UHPC_IMG_QUICK:-}" ]; then
 run gpu3 --device gpu
 run gpu_png6 --device gpu --png-level 6
 UHPC_GPU_MEM_BUDGET=2000000000 run gpu_steps --device gpu
+fi
 run cpu --device cpu
 python3 -c "import cv2; print('opencv', cv2.__version__)" 2>&1 | tail -1
 python3 - "$out" <<'PY'

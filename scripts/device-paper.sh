@@ -4,9 +4,12 @@
 # scale specimen (its strength is the fatigue reference: "80% and 5% of the static strength of
 # each simulated cylinder", Section 6), then the UHPC fatigue run at S_u/S_l = 0.80/0.05 with
 # delta = 3 on binder and ITZ bonds in the time that is left.
-# Usage (device run, carry [".dev"]): bash scripts/device-paper.sh [TOTAL_S]
+# Usage (device run, carry [".dev"]): bash scripts/device-paper.sh [TOTAL_S] [STAGES] [REF_PA]
+#   STAGES: any of parity,bench,imaging,static,fatigue (default all but imaging); REF_PA: the
+#   fatigue reference strength when no static run precedes it in the same command.
 set -uo pipefail
-T0=$(date +%s); TOTAL=${1:-575}
+T0=$(date +%s); TOTAL=${1:-575}; STAGES=${2:-parity,bench,static,fatigue}; REFPA=${3:-198.12e6}
+has() { [[ ",$STAGES," == *",$1,"* ]]; }
 R=$PWD
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 CF=$(find /usr/local /usr/lib /opt -name "libcufft.so.12*" 2>/dev/null | head -1)
@@ -14,11 +17,15 @@ export LD_LIBRARY_PATH=$R/.dev/lib:$(dirname "${CF:-/x/y}")
 U=$R/.dev/bin/uhpc
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; nproc
 mkdir -p /tmp/t
-echo "== parity"; timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head
+has parity && echo "== parity" && timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head
 echo "== pack paper preset"
 /usr/bin/time -f "pack wall %e s, max RSS %M KB" timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet 2>&1 | tail -1
-echo "== bench"; timeout 60 $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 500 --cpu-steps 0 > /tmp/t/bench.txt 2>&1; tail -8 /tmp/t/bench.txt
-SPS=$(awk '/gpu gather \(CSR\)/{print int($4)}' /tmp/t/bench.txt); SPS=${SPS:-500}
+if has bench; then echo "== bench"; timeout 60 $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 500 --cpu-steps 0 > /tmp/t/bench.txt 2>&1; tail -8 /tmp/t/bench.txt
+SPS=$(awk '/gpu gather \(CSR\)/{print int($4)}' /tmp/t/bench.txt); fi; SPS=${SPS:-600}
+if has imaging; then
+  echo "== imaging"; UHPC_IMG_QUICK=1 bash $R/scripts/device-imaging.sh 2>&1 | tail -40
+fi
+if has static; then
 echo "== static (GPU)"
 cat > /tmp/t/static.json <<'J'
 {"damping": 0.3,
@@ -28,13 +35,15 @@ J
 /usr/bin/time -f "static wall %e s, max RSS %M KB" timeout 170 $U run /tmp/t/paper.h5 --out /tmp/t/static.h5 --params /tmp/t/static.json --device gpu --json > $OUT/static_paper.json 2> /tmp/t/static.err
 echo "rc=$?"; grep -v "^\s*$" /tmp/t/static.err | tail -4; cat $OUT/static_paper.json | tr -d '\n' | head -c 1800; echo
 [ -f /tmp/t/static.h5 ] && [ $(stat -c %s /tmp/t/static.h5) -lt 15000000 ] && cp /tmp/t/static.h5 $OUT/static_paper.h5
+fi
+has fatigue || { ls -la $OUT; exit 0; }
 LEFT=$(( TOTAL - ($(date +%s) - T0) - 15 ))
 echo "== fatigue (GPU), ${LEFT} s left"
 # the cycles that fit: 12,500 steps per 5e-5 s cycle at 4e-9 s, 85 % of the benchmark's speed
 MAXC=$(( LEFT * SPS * 85 / 100 / 12500 - 1 )); [ $MAXC -lt 2 ] && MAXC=2
 echo "steps/s $SPS -> max_cycles $MAXC"
 REF='"reference_results": "/tmp/t/static.h5"'
-[ -f /tmp/t/static.h5 ] || REF='"reference_strength_pa": 198.12e6'
+[ -f /tmp/t/static.h5 ] || REF="\"reference_strength_pa\": $REFPA"
 cat > /tmp/t/fat.json <<J
 {"damping": 0.3,
  "bond": {"binder": {"delta_n": 3, "delta_s": 3}, "itz": {"delta_n": 3, "delta_s": 3}},
