@@ -20,7 +20,7 @@ mkdir -p /tmp/t
 has parity && echo "== parity" && timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head
 echo "== pack paper preset"
 /usr/bin/time -f "pack wall %e s, max RSS %M KB" timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet 2>&1 | tail -1
-if has bench; then echo "== bench"; timeout 60 $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 500 --cpu-steps 0 > /tmp/t/bench.txt 2>&1; tail -8 /tmp/t/bench.txt
+if has bench; then echo "== bench"; timeout 60 $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 300 --cpu-steps 0 > /tmp/t/bench.txt 2>&1; tail -8 /tmp/t/bench.txt
 SPS=$(awk '/gpu gather \(CSR\)/{print int($4)}' /tmp/t/bench.txt); fi; SPS=${SPS:-600}
 if has imaging; then
   echo "== imaging"; UHPC_IMG_QUICK=1 bash $R/scripts/device-imaging.sh 2>&1 | tail -40
@@ -29,7 +29,7 @@ if has static; then
 echo "== static (GPU)"
 cat > /tmp/t/static.json <<'J'
 {"damping": 0.3,
- "static": {"platen_speed": 1.0, "max_strain": 0.008, "stop_fraction": 0.8, "max_steps": 90000},
+ "static": {"platen_speed": 1.0, "max_strain": 0.008, "stop_fraction": 0.8, "max_steps": 75000},
  "output": {"output_every": 250, "peak_snapshots": false}}
 J
 /usr/bin/time -f "static wall %e s, max RSS %M KB" timeout 170 $U run /tmp/t/paper.h5 --out /tmp/t/static.h5 --params /tmp/t/static.json --device gpu --json > $OUT/static_paper.json 2> /tmp/t/static.err
