@@ -68,6 +68,23 @@ int uhpc_protocol_fatigue_setup(uhpc_runctx *c)
     if (!(E > 0))
         return uhpc_error_set(UHPC_EINVAL, "cannot estimate the specimen stiffness for the force "
                                            "controller: set fatigue.stiffness_estimate_pa");
+    /* Quasi-static check: the force controller can follow the triangular load only if a cycle
+     * spans many longitudinal wave transits H / sqrt(E / rho) of the specimen. At paper scale
+     * (54.4 mm, ~50 GPa) a 5e-5 s cycle is ~5 transits: the platen runs at its speed limit, the
+     * bottom force lags the top one, the upper load is missed in cycle 1 and the run reports
+     * N_f = 1 (measured on the GPU, docs/validation.md). Say so before the run. */
+    double mass = 0;
+    for (size_t i = 0; i < s->np; i++)
+        mass += s->m[i];
+    double rho = mass / (s->area * s->H0);
+    double transit = s->H0 / sqrt(E / rho);
+    c->sum->wave_transit_s = transit;
+    if (p->cycle_period < 20 * transit)
+        uhpc_note("fatigue: the cycle period %.3g s is only %.1f wave transit times of the specimen "
+                  "(H / sqrt(E / rho) = %.3g s); below ~20 the load is not quasi-static and the "
+                  "controller may miss the upper load (a cycle-1 'failure'); consider "
+                  "fatigue.cycle_period_s >= %.2g",
+                  p->cycle_period, p->cycle_period / transit, transit, 20 * transit);
     uhpc_platen *pl = &s->pl;
     pl->mode = UHPC_PLATEN_FORCE;
     pl->F_lo = d->F_lo;

@@ -56,6 +56,7 @@ static json_t *summary_json(const uhpc_run_summary *s, const char *out)
         json_object_set_new(o, "s_upper", json_real(s->s_upper));
         json_object_set_new(o, "s_lower", json_real(s->s_lower));
         json_object_set_new(o, "cycle_period_s", json_real(s->cycle_period_s));
+        json_object_set_new(o, "wave_transit_s", json_real(s->wave_transit_s));
     }
 #undef NUM
     return o;

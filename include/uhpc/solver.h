@@ -38,6 +38,7 @@ typedef struct {
     int failed;
     long long cycles_done;
     double reference_strength_pa, s_upper, s_lower, cycle_period_s;
+    double wave_transit_s; /* H / sqrt(E / rho): longitudinal wave transit time of the specimen */
     /* interruption */
     int interrupted;            /* 1: stopped by SIGINT, checkpoint written */
     char checkpoint_path[4096]; /* last checkpoint written (empty if none) */
