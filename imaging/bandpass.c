@@ -58,8 +58,17 @@ int uhpc_bandpass(const uhpc_image *in, uhpc_image *out, const uhpc_bandpass_par
     uhpc_device dev;
     if (uhpc_device_resolve(p->device, "bandpass", &dev))
         return -1;
-    if (dev == UHPC_DEVICE_GPU)
-        return uhpc_bandpass_gpu(in, out, p);
+    if (dev == UHPC_DEVICE_GPU) {
+        if (uhpc_bandpass_gpu(in, out, p) == 0)
+            return 0;
+        if (uhpc_error_code() != UHPC_ETOOBIG)
+            return -1;
+        /* The band-pass is one global FFT of the padded image: unlike the NLM (local, done in
+         * bands with a halo) it cannot be split into tiles with identical results, so an FFT
+         * beyond the GPU memory budget runs here on the CPU, which is the reference result. */
+        uhpc_note("band-pass: %s; running it on the CPU instead", uhpc_error_message());
+        uhpc_error_clear();
+    }
     const size_t W = in->width, H = in->height, N = uhpc_bandpass_pad_size(W, H);
     const size_t NC = N / 2 + 1, stride = 2 * NC; /* in-place r2c row stride in floats */
     float *buf = fftwf_malloc(sizeof(float) * N * stride);

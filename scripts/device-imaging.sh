@@ -35,7 +35,14 @@ run gpu_png6 --device gpu --png-level 6
 UHPC_GPU_MEM_BUDGET=2000000000 run gpu_steps --device gpu
 fi
 run cpu --device cpu
-python3 -c "import cv2; print('opencv', cv2.__version__)" 2>&1 | tail -1
+# OpenCV's fastNlMeansDenoising on the machine's CPU, same image (the device image's python3
+# has cv2; h = 8, 5 x 5 template, 21 x 21 search, as bench/opencv_nlm.cpp)
+python3 - <<'PY' 2>&1 | tail -2 | tee $out/opencv.txt
+import time, cv2
+im = cv2.imread('big.tif', cv2.IMREAD_UNCHANGED)
+t = time.time(); cv2.fastNlMeansDenoising(im, None, h=8, templateWindowSize=5, searchWindowSize=21)
+print('opencv %s fastNlMeansDenoising %dx%d, %d threads: %.2f s' % (cv2.__version__, im.shape[1], im.shape[0], cv2.getNumThreads(), time.time() - t))
+PY
 python3 - "$out" <<'PY'
 import json, sys, os
 out = sys.argv[1]

@@ -406,7 +406,7 @@ static int bandpass_core(const float *d_in, float *d_out, long W, long H,
         if (need > gpu_budget_after(0)) {
             rc = uhpc_error_set(UHPC_ETOOBIG,
                                 "GPU band-pass: the %ld x %ld FFT needs %.2f GiB, more than the "
-                                "GPU memory budget; use --device cpu",
+                                "GPU memory budget",
                                 N, N, need / 1073741824.0);
             goto done;
         }
