@@ -11,10 +11,7 @@ set -uo pipefail
 T0=$(date +%s); TOTAL=${1:-575}; STAGES=${2:-parity,bench,static,fatigue}; REFPA=${3:-198.12e6}
 has() { [[ ",$STAGES," == *",$1,"* ]]; }
 R=$PWD
-OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
-CF=$(find /usr/local /usr/lib /opt -name "libcufft.so.12*" 2>/dev/null | head -1)
-export LD_LIBRARY_PATH=$R/.dev/lib:$(dirname "${CF:-/x/y}")
-U=$R/.dev/bin/uhpc
+. "$R/scripts/device-env.sh"
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; nproc
 mkdir -p /tmp/t
 has parity && echo "== parity" && timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head

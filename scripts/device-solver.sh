@@ -5,10 +5,7 @@
 # Usage (device run, carry [".dev"]): bash scripts/device-solver.sh [static-seconds]
 set -uo pipefail
 R=$PWD
-OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
-CF=$(find /usr/local /usr/lib /opt -name "libcufft.so.12*" 2>/dev/null | head -1)
-export LD_LIBRARY_PATH=$R/.dev/lib:$(dirname "${CF:-/x/y}")
-U=$R/.dev/bin/uhpc
+. "$R/scripts/device-env.sh"
 B=$R/.dev/bin/bench_solver_gpu
 ST=${1:-300}
 nvidia-smi --query-gpu=name,driver_version,clocks.max.sm,clocks.max.mem --format=csv,noheader; nproc

@@ -61,8 +61,8 @@ __constant__ uhpc_bond_params c_bpar[UHPC_NBONDTYPES];
  *    it is recomputed there from the state with the same uhpc_bond_energy(). */
 enum { BH_SIG = 0, BH_TAU = 1, BH_MT = 4, BH_MB = 5, BH_D = 8, BH_CAP = 9, BH_N = 10 };
 
-__device__ __forceinline__ void bh_load(const double *__restrict__ bh, size_t nb, size_t b,
-                                        uhpc_bond_state *s)
+__host__ __device__ __forceinline__ void bh_load(const double *__restrict__ bh, size_t nb,
+                                                 size_t b, uhpc_bond_state *s)
 {
     s->sigma = bh[BH_SIG * nb + b];
     for (int k = 0; k < 3; k++) {
@@ -75,7 +75,7 @@ __device__ __forceinline__ void bh_load(const double *__restrict__ bh, size_t nb
 }
 
 /* axis of the previous step, exactly as uhpc_bond_kinematics computed it then */
-__device__ __forceinline__ uhpc_v3 axis_of(const double *x, int32_t i, int32_t j)
+__host__ __device__ __forceinline__ uhpc_v3 axis_of(const double *x, int32_t i, int32_t j)
 {
     uhpc_v3 dx = v3_sub(v3_load(x + 3 * j), v3_load(x + 3 * i));
     return v3_scale(dx, 1.0 / v3_norm(dx));
@@ -923,24 +923,15 @@ static int download_bonds(gpu_impl *G, uhpc_sim *s)
         goto done;
     for (size_t b = 0; b < nb; b++) {
         uhpc_bond_state *q = &s->bs[b];
-        q->sigma = h[BH_SIG * nb + b];
-        for (int k = 0; k < 3; k++) {
-            q->tau[k] = h[(BH_TAU + k) * nb + b];
-            q->Mb[k] = h[(BH_MB + k) * nb + b];
-        }
-        q->Mt = h[BH_MT * nb + b];
-        q->d = h[BH_D * nb + b];
-        q->cap = h[BH_CAP * nb + b];
+        bh_load(h, nb, b, q);
         q->flags = fl[b];
         q->break_mode = cnt[b];
         q->n_fat_n = cnt[nb + b];
         q->n_fat_s = cnt[2 * nb + b];
         /* the axis of an intact bond as the last step's kinematics stored it; a broken bond's
          * axis is never used again and keeps its host value */
-        if (!(q->flags & UHPC_BF_BROKEN)) {
-            uhpc_v3 dx = v3_sub(v3_load(s->x + 3 * s->bj[b]), v3_load(s->x + 3 * s->bi[b]));
-            v3_store(q->n, v3_scale(dx, 1.0 / v3_norm(dx)));
-        }
+        if (!(q->flags & UHPC_BF_BROKEN))
+            v3_store(q->n, axis_of(s->x, s->bi[b], s->bj[b]));
         s->bond_e[b] = uhpc_bond_energy(&s->bpar[s->btype[b]], q, s->L_init[b]);
         for (int k = 0; k < 3; k++) {
             s->bond_ti[3 * b + k] = o[9 * b + k];

@@ -1,0 +1,9 @@
+# Sourced by the scripts/device-*.sh scripts on the GPU machine (repository root as working
+# directory, bundle of scripts/device-bundle.sh in .dev/): the bundle's libraries and the
+# machine's cuFFT on the library path, the result folder, the uhpc binary.
+R=${R:-$PWD}
+CF=$(find /usr/local /usr/lib /opt -name "libcufft.so.12*" 2>/dev/null | head -1)
+export LD_LIBRARY_PATH=$R/.dev/lib:$(dirname "${CF:-/x/y}")
+OUT=${OUT:-/tmp/out}
+mkdir -p "$OUT"
+U=$R/.dev/bin/uhpc
