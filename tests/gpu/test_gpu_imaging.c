@@ -112,6 +112,30 @@ static void test_gpu_imaging(void **st)
     check_nlm(&r, UHPC_NLM_IPOL, "random");
     check_bandpass(&r, "random");
     uhpc_image_free(&r);
+    /* a band-pass FFT beyond the GPU memory budget runs on the CPU (a global FFT cannot be split
+     * into tiles with identical results): with a 1-byte budget and an FFT size not planned yet,
+     * --device gpu must give the CPU's pixels exactly */
+    {
+        uhpc_image q, c, g;
+        assert_int_equal(uhpc_image_alloc(&q, 97, 61, 8), 0);
+        for (size_t i = 0; i < q.width * q.height; i++) {
+            s = s * 6364136223846793005ULL + 1442695040888963407ULL;
+            q.data[i] = (float)((s >> 33) % 256);
+        }
+        uhpc_bandpass_params bp;
+        uhpc_bandpass_defaults(&bp);
+        bp.device = UHPC_DEVICE_CPU;
+        assert_int_equal(uhpc_bandpass(&q, &c, &bp), 0);
+        setenv("UHPC_GPU_MEM_BUDGET", "1", 1);
+        bp.device = UHPC_DEVICE_GPU;
+        assert_int_equal(uhpc_bandpass(&q, &g, &bp), 0);
+        unsetenv("UHPC_GPU_MEM_BUDGET");
+        assert_memory_equal(c.data, g.data, sizeof(float) * q.width * q.height);
+        printf("bandpass beyond the GPU budget 97x61: CPU fallback, identical\n");
+        uhpc_image_free(&q);
+        uhpc_image_free(&c);
+        uhpc_image_free(&g);
+    }
     /* synthetic BSE image */
     uhpc_synthetic_params sp;
     uhpc_synthetic_defaults(&sp);
