@@ -40,7 +40,7 @@ extern "C" {
  * grid and a grid-stride loop so that their launch costs the same whatever the system size */
 #define GRID(n) (NBLK(n) < 1024u ? (NBLK(n) ? NBLK(n) : 1u) : 1024u)
 #define FOR_EACH(i, n)                                                                             \
-    for (size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x; i < (size_t)(n);              \
+    for (size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x; i < (size_t)(n);                \
          i += (size_t)gridDim.x * blockDim.x)
 
 __constant__ uhpc_bond_params c_bpar[UHPC_NBONDTYPES];
@@ -61,8 +61,8 @@ __constant__ uhpc_bond_params c_bpar[UHPC_NBONDTYPES];
  *    it is recomputed there from the state with the same uhpc_bond_energy(). */
 enum { BH_SIG = 0, BH_TAU = 1, BH_MT = 4, BH_MB = 5, BH_D = 8, BH_CAP = 9, BH_N = 10 };
 
-__host__ __device__ __forceinline__ void bh_load(const double *__restrict__ bh, size_t nb,
-                                                 size_t b, uhpc_bond_state *s)
+__host__ __device__ __forceinline__ void bh_load(const double *__restrict__ bh, size_t nb, size_t b,
+                                                 uhpc_bond_state *s)
 {
     s->sigma = bh[BH_SIG * nb + b];
     for (int k = 0; k < 3; k++) {
@@ -405,8 +405,8 @@ __global__ void k_csr_fill_j(const dglob *g, const int32_t *cj2, const int32_t *
 
 /* per particle: j-side entries (pairs with i < p, hence earlier in the sorted list) sorted by
  * pair index, then the contiguous i-side range: the CPU's fill order exactly */
-__global__ void k_csr_finish(const dglob *g, size_t np, const int32_t *c_off,
-                             const int32_t *jcount, const int32_t *offi2, int32_t *c_idx)
+__global__ void k_csr_finish(const dglob *g, size_t np, const int32_t *c_off, const int32_t *jcount,
+                             const int32_t *offi2, int32_t *c_idx)
 {
     if (!g->rebuild)
         return;
@@ -585,10 +585,11 @@ __device__ double block_sum(double v, double *sh)
 
 __global__ void k_gather(size_t np, double dt, double alpha, const dglob *g, const int32_t *b_off,
                          const int32_t *b_idx, const double *bo, const int32_t *c_off,
-                         const int32_t *c_idx, const double *co, const uint8_t *phase, const double *x, double *v, double *w,
-                         const double *R, const double *inv_m, const double *inv_I, double *f,
-                         double *t, double *wall_ft, double *wall_f, double *wall_e,
-                         double *part_t, double *part_b, const double *facc, const double *tacc)
+                         const int32_t *c_idx, const double *co, const uint8_t *phase,
+                         const double *x, double *v, double *w, const double *R,
+                         const double *inv_m, const double *inv_I, double *f, double *t,
+                         double *wall_ft, double *wall_f, double *wall_e, double *part_t,
+                         double *part_b, const double *facc, const double *tacc)
 {
     __shared__ double sh[TPB];
     size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
@@ -625,12 +626,12 @@ __global__ void k_gather(size_t np, double dt, double alpha, const dglob *g, con
         int ph = phase[i];
         double e0, e1;
         uhpc_v3 fw0, tw0, fw1, tw1;
-        uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph],
-                                        c_ct.pmu[ph], dt, g->pl.z_bot, 1.0, 0.0, wall_ft + 6 * i,
-                                        &fw0, &tw0, &e0);
-        uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph],
-                                        c_ct.pmu[ph], dt, g->pl.z_top, -1.0, g->pl.v_top,
-                                        wall_ft + 6 * i + 3, &fw1, &tw1, &e1);
+        uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph],
+                                        dt, g->pl.z_bot, 1.0, 0.0, wall_ft + 6 * i, &fw0, &tw0,
+                                        &e0);
+        uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph],
+                                        dt, g->pl.z_top, -1.0, g->pl.v_top, wall_ft + 6 * i + 3,
+                                        &fw1, &tw1, &e1);
         v3_store(wall_f + 6 * i, fw0);
         v3_store(wall_f + 6 * i + 3, fw1);
         wall_e[i] = e0 + e1;
@@ -683,8 +684,8 @@ __global__ void k_finish(dglob *g, const double *part_t, const double *part_b, u
     double fm = fmax(fabs(Ft), fabs(Fb));
     if (fm > 0)
         g->imb_max = fmax(g->imb_max, fabs(Ft - Fb) / fm);
-    g->work += 0.5 * (g->Ft0 + Ft) * (g->zt0 - g->pl.z_top) +
-               0.5 * (g->Fb0 + Fb) * (g->pl.z_bot - g->zb0);
+    g->work +=
+        0.5 * (g->Ft0 + Ft) * (g->zt0 - g->pl.z_top) + 0.5 * (g->Fb0 + Fb) * (g->pl.z_bot - g->zb0);
 }
 
 __global__ void k_reset_acc(dglob *g)
@@ -756,8 +757,8 @@ __global__ void k_red_bonds(size_t nb, const int32_t *bfl, const int32_t *bcnt,
 
 /* stored bond energy from the state (the step kernel does not write it, see BH_*); e: per-bond
  * values (downloads) or NULL, part: per-block sums (reductions) or NULL */
-__global__ void k_bond_energy(size_t nb, const double *bh, const int32_t *bfl,
-                              const uint8_t *btype, const double *L_init, double *e, double *part)
+__global__ void k_bond_energy(size_t nb, const double *bh, const int32_t *bfl, const uint8_t *btype,
+                              const double *L_init, double *e, double *part)
 {
     __shared__ double sh[TPB];
     size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
@@ -796,13 +797,13 @@ static void enqueue_step(gpu_impl *G)
                                            G->n[0], G->n[1], G->n[2], G->cid, G->ccount);
     k_scan1<<<1, 1024, 0, s>>>(g, G->ccount, G->cstart, G->cfill, G->ncell, NULL);
     k_cell_fill<<<NBLK(np), TPB, 0, s>>>(g, np, G->cid, G->cfill, G->order);
-    k_count_pairs<<<NBLK(np), TPB, 0, s>>>(g, np, G->x, G->R, G->skin, G->cid, G->cstart,
-                                           G->order, G->n[0], G->n[1], G->n[2], G->pc);
+    k_count_pairs<<<NBLK(np), TPB, 0, s>>>(g, np, G->x, G->R, G->skin, G->cid, G->cstart, G->order,
+                                           G->n[0], G->n[1], G->n[2], G->pc);
     k_scan1<<<1, 1024, 0, s>>>(g, G->pc, G->offi2, NULL, np, &g->nc_new);
     k_check_cap<<<1, 1, 0, s>>>(g, cap);
-    k_fill_pairs<<<NBLK(np), TPB, 0, s>>>(g, np, G->x, G->R, G->skin, G->cid, G->cstart,
-                                          G->order, G->n[0], G->n[1], G->n[2], G->offi2, G->ci2,
-                                          G->cj2, G->c_ft2, G->offi, G->cj, G->c_ft, G->jcount);
+    k_fill_pairs<<<NBLK(np), TPB, 0, s>>>(g, np, G->x, G->R, G->skin, G->cid, G->cstart, G->order,
+                                          G->n[0], G->n[1], G->n[2], G->offi2, G->ci2, G->cj2,
+                                          G->c_ft2, G->offi, G->cj, G->c_ft, G->jcount);
     k_csr_tot<<<NBLK(np), TPB, 0, s>>>(g, np, G->jcount, G->pc, G->tot);
     k_scan1<<<1, 1024, 0, s>>>(g, G->tot, G->c_off, NULL, np, NULL);
     k_csr_fill_j<<<GRID(cap), TPB, 0, s>>>(g, G->cj2, G->c_off, G->jfill, G->c_idx);
@@ -818,7 +819,7 @@ static void enqueue_step(gpu_impl *G)
     if (nb) {
         double *fa = G->scatter ? G->facc : NULL, *ta = G->scatter ? G->tacc : NULL;
 #define BONDS_ARGS                                                                                 \
-    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->x_prev, G->v,  \
+    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->x_prev, G->v,   \
         G->w, G->R, G->bh, G->bfl, G->bcnt, G->bo, fa, ta
         if (G->bond_minb >= 3)
             k_bonds<3><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
@@ -828,13 +829,12 @@ static void enqueue_step(gpu_impl *G)
             k_bonds<1><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
 #undef BONDS_ARGS
     }
-    k_contacts<<<GRID(cap), TPB, 0, s>>>(g, G->dt, G->ci, G->cj, G->phase, G->x, G->v, G->w,
-                                         G->R, G->c_ft, G->co, G->c_e);
-    k_gather<<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->damping, g, G->b_off, G->b_idx, G->bo,
-                                      G->c_off, G->c_idx, G->co, G->phase, G->x, G->v, G->w, G->R,
-                                      G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f,
-                                      G->wall_e, G->part_t, G->part_b,
-                                      G->scatter ? G->facc : NULL, G->scatter ? G->tacc : NULL);
+    k_contacts<<<GRID(cap), TPB, 0, s>>>(g, G->dt, G->ci, G->cj, G->phase, G->x, G->v, G->w, G->R,
+                                         G->c_ft, G->co, G->c_e);
+    k_gather<<<NBLK(np), TPB, 0, s>>>(
+        np, G->dt, G->damping, g, G->b_off, G->b_idx, G->bo, G->c_off, G->c_idx, G->co, G->phase,
+        G->x, G->v, G->w, G->R, G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f, G->wall_e,
+        G->part_t, G->part_b, G->scatter ? G->facc : NULL, G->scatter ? G->tacc : NULL);
     k_finish<<<1, TPB, 0, s>>>(g, G->part_t, G->part_b, NBLK(np), G->H0, G->area);
 }
 
@@ -981,16 +981,15 @@ static int download_contact_outputs(gpu_impl *G, uhpc_sim *s, size_t nc)
 
 static void gpu_free_all(gpu_impl *G)
 {
-    void *ptrs[] = {G->x,      G->v,       G->w,       G->f,       G->t,       G->R,
-                    G->inv_m,  G->inv_I,   G->m,       G->wall_ft, G->wall_f,  G->wall_e,
-                    G->x_ref,  G->phase,   G->bi,      G->bj,      G->b_off,   G->b_idx,
-                    G->btype,  G->L_init,  G->delta_n, G->delta_s, G->bh,      G->bfl,
-                    G->bcnt,   G->bo,      G->x_prev,  G->ci,      G->cj,      G->offi,
-                    G->c_off,  G->c_idx,   G->c_ft,    G->co,
-                    G->c_e,    G->ci2,     G->cj2,     G->offi2,   G->pc,      G->jcount,
-                    G->jfill,  G->tot,     G->c_ft2,   G->cid,     G->ccount,  G->cstart,
-                    G->cfill,  G->order,   G->part_t,  G->part_b,  G->part_ke, G->part_ee,
-                    G->part_cnt, G->g,     G->red,     G->facc,    G->tacc};
+    void *ptrs[] = {
+        G->x,      G->v,       G->w,       G->f,       G->t,        G->R,       G->inv_m, G->inv_I,
+        G->m,      G->wall_ft, G->wall_f,  G->wall_e,  G->x_ref,    G->phase,   G->bi,    G->bj,
+        G->b_off,  G->b_idx,   G->btype,   G->L_init,  G->delta_n,  G->delta_s, G->bh,    G->bfl,
+        G->bcnt,   G->bo,      G->x_prev,  G->ci,      G->cj,       G->offi,    G->c_off, G->c_idx,
+        G->c_ft,   G->co,      G->c_e,     G->ci2,     G->cj2,      G->offi2,   G->pc,    G->jcount,
+        G->jfill,  G->tot,     G->c_ft2,   G->cid,     G->ccount,   G->cstart,  G->cfill, G->order,
+        G->part_t, G->part_b,  G->part_ke, G->part_ee, G->part_cnt, G->g,       G->red,   G->facc,
+        G->tacc};
     for (size_t k = 0; k < sizeof ptrs / sizeof ptrs[0]; k++)
         if (ptrs[k])
             cudaFree(ptrs[k]);
@@ -1070,14 +1069,14 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
         dalloc(&G->m, np, "m") || dalloc(&G->wall_ft, 6 * np, "wall_ft") ||
         dalloc(&G->wall_f, 6 * np, "wall_f") || dalloc(&G->wall_e, np, "wall_e") ||
         dalloc(&G->x_ref, 3 * np, "x_ref") || dalloc(&G->phase, np, "phase") ||
-        dalloc(&G->bi, nb, "bi") || dalloc(&G->bj, nb, "bj") || dalloc(&G->b_off, np + 1, "b_off") ||
-        dalloc(&G->b_idx, 2 * nb, "b_idx") || dalloc(&G->btype, nb, "btype") ||
-        dalloc(&G->L_init, nb, "L_init") || dalloc(&G->delta_n, nb, "delta_n") ||
-        dalloc(&G->delta_s, nb, "delta_s") || dalloc(&G->bh, BH_N * nb, "bond states") ||
-        dalloc(&G->bfl, nb, "bond flags") || dalloc(&G->bcnt, 3 * nb, "bond counters") ||
-        dalloc(&G->bo, 9 * nb, "bond outputs") ||
-        dalloc(&G->x_prev, 3 * np, "x_prev") ||
-        dalloc(&G->ci, cap, "ci") || dalloc(&G->cj, cap, "cj") || dalloc(&G->offi, np + 1, "offi") ||
+        dalloc(&G->bi, nb, "bi") || dalloc(&G->bj, nb, "bj") ||
+        dalloc(&G->b_off, np + 1, "b_off") || dalloc(&G->b_idx, 2 * nb, "b_idx") ||
+        dalloc(&G->btype, nb, "btype") || dalloc(&G->L_init, nb, "L_init") ||
+        dalloc(&G->delta_n, nb, "delta_n") || dalloc(&G->delta_s, nb, "delta_s") ||
+        dalloc(&G->bh, BH_N * nb, "bond states") || dalloc(&G->bfl, nb, "bond flags") ||
+        dalloc(&G->bcnt, 3 * nb, "bond counters") || dalloc(&G->bo, 9 * nb, "bond outputs") ||
+        dalloc(&G->x_prev, 3 * np, "x_prev") || dalloc(&G->ci, cap, "ci") ||
+        dalloc(&G->cj, cap, "cj") || dalloc(&G->offi, np + 1, "offi") ||
         dalloc(&G->c_off, np + 1, "c_off") || dalloc(&G->c_idx, 2 * cap, "c_idx") ||
         dalloc(&G->c_ft, 3 * cap, "c_ft") || dalloc(&G->co, 9 * cap, "contact outputs") ||
         dalloc(&G->c_e, cap, "c_e") || dalloc(&G->ci2, cap, "ci2") || dalloc(&G->cj2, cap, "cj2") ||
@@ -1087,7 +1086,8 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
         dalloc(&G->cid, np, "cid") || dalloc(&G->ccount, G->ncell + 1, "ccount") ||
         dalloc(&G->cstart, G->ncell + 1, "cstart") || dalloc(&G->cfill, G->ncell + 1, "cfill") ||
         dalloc(&G->order, np, "order") || dalloc(&G->part_t, nblk, "part_t") ||
-        dalloc(&G->part_b, nblk, "part_b") || dalloc(&G->part_ke, nblk + NBLK(nb) + NBLK(cap), "part") ||
+        dalloc(&G->part_b, nblk, "part_b") ||
+        dalloc(&G->part_ke, nblk + NBLK(nb) + NBLK(cap), "part") ||
         dalloc(&G->part_ee, nblk + NBLK(nb) + NBLK(cap), "part") ||
         dalloc(&G->part_cnt, 8, "counters") || dalloc(&G->g, 1, "globals") ||
         dalloc(&G->red, 1, "reductions"))
@@ -1119,10 +1119,9 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
              up(G->btype, s->btype, nb) || up(G->L_init, s->L_init, nb) ||
              up(G->delta_n, s->delta_n, nb) || up(G->delta_s, s->delta_s, nb) ||
              up(G->x_prev, s->x, 3 * np) || upload_bonds(G, s) || upload_contact_outputs(G, s) ||
-             up(G->ci, s->ci, s->nc) || up(G->cj, s->cj, s->nc) ||
-             up(G->offi, offi, np + 1) || up(G->c_off, s->c_off, np + 1) ||
-             up(G->c_idx, s->c_idx, 2 * s->nc) || up(G->c_ft, s->c_ft, 3 * s->nc) ||
-             up(G->c_e, s->c_e, s->nc);
+             up(G->ci, s->ci, s->nc) || up(G->cj, s->cj, s->nc) || up(G->offi, offi, np + 1) ||
+             up(G->c_off, s->c_off, np + 1) || up(G->c_idx, s->c_idx, 2 * s->nc) ||
+             up(G->c_ft, s->c_ft, 3 * s->nc) || up(G->c_e, s->c_e, s->nc);
     free(offi);
     if (rc)
         return -1;
@@ -1199,8 +1198,7 @@ static int gpu_advance(uhpc_backend *b, long long nsteps, uhpc_reductions *r)
     k_red_sum<<<1, TPB, 0, s>>>(G->part_ke, nblk, &G->red->ke);
     k_red_sum<<<1, TPB, 0, s>>>(G->part_ee, nblk, &G->red->ee);
     if (nb) {
-        k_bond_energy<<<nbb, TPB, 0, s>>>(nb, G->bh, G->bfl, G->btype, G->L_init, NULL,
-                                          G->part_ee);
+        k_bond_energy<<<nbb, TPB, 0, s>>>(nb, G->bh, G->bfl, G->btype, G->L_init, NULL, G->part_ee);
         k_red_sum<<<1, TPB, 0, s>>>(G->part_ee, nbb, &G->red->ee);
         k_red_bonds<<<nbb, TPB, 0, s>>>(nb, G->bfl, G->bcnt, G->btype,
                                         (unsigned long long *)G->part_cnt);

@@ -136,8 +136,8 @@ static void test_parity(void **st)
         eo = fmax(eo, fabs(a.bond_e[q] - b.bond_e[q]) / (fabs(a.bond_e[q]) + 1e-12));
         if (isnan(eo))
             eo = INFINITY;
-        flag_diff += p->flags != r->flags || p->n_fat_n != r->n_fat_n ||
-                     p->n_fat_s != r->n_fat_s || p->break_mode != r->break_mode;
+        flag_diff += p->flags != r->flags || p->n_fat_n != r->n_fat_n || p->n_fat_s != r->n_fat_s ||
+                     p->break_mode != r->break_mode;
         fat += a.bs[q].n_fat_n + a.bs[q].n_fat_s;
         fat_c += a.btype[q] == UHPC_BOND_ITZ ? a.bs[q].n_fat_n : 0;
         broken += (a.bs[q].flags & UHPC_BF_BROKEN) != 0;

@@ -79,6 +79,15 @@ static void run_loop(const char *csv, uhpc_loop_data *d, uhpc_loop_result *res, 
     assert_int_equal(uhpc_loop_run(d, &o, res), 0);
 }
 
+/* index of the residual-test candidate for a covariate, -1 if absent */
+static int cand_index(const uhpc_loop_result *r, const char *covariate)
+{
+    for (int k = 0; k < r->ncand; k++)
+        if (!strcmp(r->cand[k].covariate, covariate))
+            return k;
+    return -1;
+}
+
 static void test_finds_porosity(void **st)
 {
     (void)st;
@@ -94,10 +103,7 @@ static void test_finds_porosity(void **st)
     for (int k = 0; k < r.nuntested; k++)
         found_freq |= !strcmp(r.untested[k].name, "frequency_hz");
     assert_true(found_freq);
-    int pore = -1;
-    for (int k = 0; k < r.ncand; k++)
-        if (!strcmp(r.cand[k].covariate, "pore_fraction"))
-            pore = k;
+    int pore = cand_index(&r, "pore_fraction");
     assert_true(pore >= 0 && r.cand[pore].significant);
     assert_int_equal(r.effect, UHPC_EFFECT_POROSITY);
     assert_false(r.after_is_baseline);
@@ -122,10 +128,7 @@ static void test_finds_compression(void **st)
     uhpc_loop_result r;
     int calls = 0;
     run_loop(p, &d, &r, &calls);
-    int ks = -1;
-    for (int k = 0; k < r.ncand; k++)
-        if (!strcmp(r.cand[k].covariate, "s_max"))
-            ks = k;
+    int ks = cand_index(&r, "s_max");
     assert_true(ks >= 0 && r.cand[ks].significant);
     assert_int_equal(r.effect, UHPC_EFFECT_COMPRESSION);
     assert_false(r.after_is_baseline);
