@@ -865,6 +865,27 @@ template <typename T> static int down(T *h, const T *d, size_t n)
     return 0;
 }
 
+/* The outputs' device layout, [ti | fi | tj] per bond or contact, from and into the host's three
+ * 3-vector arrays. */
+static void outputs_pack(double *o, const double *ti, const double *fi, const double *tj, size_t n)
+{
+    for (size_t q = 0; q < n; q++)
+        for (int k = 0; k < 3; k++) {
+            o[9 * q + k] = ti[3 * q + k];
+            o[9 * q + 3 + k] = fi[3 * q + k];
+            o[9 * q + 6 + k] = tj[3 * q + k];
+        }
+}
+static void outputs_unpack(const double *o, double *ti, double *fi, double *tj, size_t n)
+{
+    for (size_t q = 0; q < n; q++)
+        for (int k = 0; k < 3; k++) {
+            ti[3 * q + k] = o[9 * q + k];
+            fi[3 * q + k] = o[9 * q + 3 + k];
+            tj[3 * q + k] = o[9 * q + 6 + k];
+        }
+}
+
 /* Host records <-> the device layout (BH_*). Runs at init and download only. */
 static int upload_bonds(gpu_impl *G, const uhpc_sim *s)
 {
@@ -890,13 +911,12 @@ static int upload_bonds(gpu_impl *G, const uhpc_sim *s)
         cnt[b] = q->break_mode;
         cnt[nb + b] = q->n_fat_n;
         cnt[2 * nb + b] = q->n_fat_s;
-        int broken = (q->flags & UHPC_BF_BROKEN) != 0;
-        for (int k = 0; k < 3; k++) {
-            o[9 * b + k] = broken ? 0 : s->bond_ti[3 * b + k];
-            o[9 * b + 3 + k] = broken ? 0 : s->bond_fi[3 * b + k];
-            o[9 * b + 6 + k] = broken ? 0 : s->bond_tj[3 * b + k];
-        }
     }
+    /* the kernel never writes a broken bond's outputs again: they must be zero */
+    outputs_pack(o, s->bond_ti, s->bond_fi, s->bond_tj, nb);
+    for (size_t b = 0; b < nb; b++)
+        if (fl[b] & UHPC_BF_BROKEN)
+            memset(o + 9 * b, 0, 9 * sizeof(double));
     rc = (up(G->bh, h, BH_N * nb) || up(G->bo, o, 9 * nb) || up(G->bfl, fl, nb) ||
           up(G->bcnt, cnt, 3 * nb))
              ? -1
@@ -933,12 +953,8 @@ static int download_bonds(gpu_impl *G, uhpc_sim *s)
         if (!(q->flags & UHPC_BF_BROKEN))
             v3_store(q->n, axis_of(s->x, s->bi[b], s->bj[b]));
         s->bond_e[b] = uhpc_bond_energy(&s->bpar[s->btype[b]], q, s->L_init[b]);
-        for (int k = 0; k < 3; k++) {
-            s->bond_ti[3 * b + k] = o[9 * b + k];
-            s->bond_fi[3 * b + k] = o[9 * b + 3 + k];
-            s->bond_tj[3 * b + k] = o[9 * b + 6 + k];
-        }
     }
+    outputs_unpack(o, s->bond_ti, s->bond_fi, s->bond_tj, nb);
     rc = 0;
 done:
     free(h);
@@ -952,12 +968,7 @@ static int upload_contact_outputs(gpu_impl *G, const uhpc_sim *s)
     double *o = (double *)malloc((9 * nc + 1) * sizeof(double));
     if (!o)
         return uhpc_error_set(UHPC_ENOMEM, "out of memory uploading %zu contacts", nc);
-    for (size_t c = 0; c < nc; c++)
-        for (int k = 0; k < 3; k++) {
-            o[9 * c + k] = s->c_ti[3 * c + k];
-            o[9 * c + 3 + k] = s->c_fi[3 * c + k];
-            o[9 * c + 6 + k] = s->c_tj[3 * c + k];
-        }
+    outputs_pack(o, s->c_ti, s->c_fi, s->c_tj, nc);
     int rc = up(G->co, o, 9 * nc);
     free(o);
     return rc;
@@ -969,12 +980,8 @@ static int download_contact_outputs(gpu_impl *G, uhpc_sim *s, size_t nc)
     if (!o)
         return uhpc_error_set(UHPC_ENOMEM, "out of memory downloading %zu contacts", nc);
     int rc = down(o, G->co, 9 * nc);
-    for (size_t c = 0; !rc && c < nc; c++)
-        for (int k = 0; k < 3; k++) {
-            s->c_ti[3 * c + k] = o[9 * c + k];
-            s->c_fi[3 * c + k] = o[9 * c + 3 + k];
-            s->c_tj[3 * c + k] = o[9 * c + 6 + k];
-        }
+    if (!rc)
+        outputs_unpack(o, s->c_ti, s->c_fi, s->c_tj, nc);
     free(o);
     return rc;
 }
