@@ -139,7 +139,7 @@ typedef struct {
     int graph_steps;
     double dt, skin, damping, H0, area;
     int scatter;         /* 1: bonds scatter with atomics instead of the CSR gather */
-    int bond_minb;       /* __launch_bounds__ variant of k_bonds (1, 2, 3) */
+    int bond_minb;       /* __launch_bounds__ variant of k_bonds (>= 3: 3, else none) */
     double *facc, *tacc; /* scatter accumulators [3np] */
 } gpu_impl;
 
@@ -823,8 +823,6 @@ static void enqueue_step(gpu_impl *G)
         G->w, G->R, G->bh, G->bfl, G->bcnt, G->bo, fa, ta
         if (G->bond_minb >= 3)
             k_bonds<3><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
-        else if (G->bond_minb == 2)
-            k_bonds<2><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
         else
             k_bonds<1><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
 #undef BONDS_ARGS
