@@ -69,6 +69,67 @@ void uhpc_pack_report_free(uhpc_pack_report *r)
     uhpc_sphere_pack_free(&r->pack);
 }
 
+/* Particle numbering along a Z-order (Morton) curve of cells one diameter wide. The solver's
+ * bond list is sorted by particle, and each step reads every bond's outputs from both of its
+ * particles: when particles that are close in space are close in number, those reads can hit
+ * the GPU's L2 cache. The packer's own order (by cell, rows in x) keeps neighbours in z a whole
+ * layer of cells apart. Whether it pays is measured (docs/benchmarks.md, "particle order"). */
+static uint64_t morton_spread(uint64_t v)
+{
+    v &= 0x1fffff; /* 21 bits per axis */
+    v = (v | v << 32) & 0x1f00000000ffffULL;
+    v = (v | v << 16) & 0x1f0000ff0000ffULL;
+    v = (v | v << 8) & 0x100f00f00f00f00fULL;
+    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+    v = (v | v << 2) & 0x1249249249249249ULL;
+    return v;
+}
+
+typedef struct {
+    uint64_t key;
+    size_t idx;
+} morton_rec;
+
+static int cmp_morton(const void *a, const void *b)
+{
+    const morton_rec *x = a, *y = b;
+    if (x->key != y->key)
+        return x->key < y->key ? -1 : 1;
+    return x->idx < y->idx ? -1 : (x->idx > y->idx); /* ties by index: deterministic */
+}
+
+static int order_morton(double *pos, double *radius, size_t n, double cell)
+{
+    if (n < 2)
+        return 0;
+    double lo[3] = {INFINITY, INFINITY, INFINITY};
+    for (size_t i = 0; i < n; i++)
+        for (int k = 0; k < 3; k++)
+            lo[k] = fmin(lo[k], pos[3 * i + k]);
+    morton_rec *r = malloc(n * sizeof *r);
+    double *p2 = malloc(3 * n * sizeof *p2), *r2 = malloc(n * sizeof *r2);
+    if (!r || !p2 || !r2) {
+        free(r), free(p2), free(r2);
+        return uhpc_error_set(UHPC_ENOMEM, "pack: no memory to order %zu particles", n);
+    }
+    for (size_t i = 0; i < n; i++) {
+        uint64_t c[3];
+        for (int k = 0; k < 3; k++)
+            c[k] = (uint64_t)((pos[3 * i + k] - lo[k]) / cell);
+        r[i].key = morton_spread(c[0]) | morton_spread(c[1]) << 1 | morton_spread(c[2]) << 2;
+        r[i].idx = i;
+    }
+    qsort(r, n, sizeof *r, cmp_morton);
+    for (size_t i = 0; i < n; i++) {
+        memcpy(p2 + 3 * i, pos + 3 * r[i].idx, 3 * sizeof *p2);
+        r2[i] = radius[r[i].idx];
+    }
+    memcpy(pos, p2, 3 * n * sizeof *p2);
+    memcpy(radius, r2, n * sizeof *r2);
+    free(r), free(p2), free(r2);
+    return 0;
+}
+
 int uhpc_pack_build(const uhpc_pack_spec *sp, const uhpc_mesh *lib, size_t nlib, uhpc_scene *s,
                     uhpc_pack_report *r)
 {
@@ -122,6 +183,9 @@ int uhpc_pack_build(const uhpc_pack_spec *sp, const uhpc_mesh *lib, size_t nlib,
     memcpy(s->radius, r->pack.radius, r->pack.n * sizeof(double));
     uhpc_sphere_pack_free(&r->pack); /* statistics stay in r->pack */
     r->pack.n = s->np;
+    /* before phases and bonds, so that both are built in the final numbering */
+    if (sp->order == UHPC_PACK_ORDER_MORTON && order_morton(s->pos, s->radius, s->np, sp->diameter))
+        goto fail;
     s->shape = sp->shape;
     memcpy(s->dims, sp->dims, sizeof s->dims);
     if (s->shape == UHPC_SPECIMEN_CYLINDER)
@@ -238,6 +302,8 @@ char *uhpc_pack_report_json(const uhpc_pack_spec *sp, const uhpc_pack_report *r,
     json_object_set_new(k, "overlap_tolerance_per_diameter", json_real(sp->max_overlap));
     json_object_set_new(k, "iterations", json_integer(r->pack.iterations));
     json_object_set_new(k, "list_rebuilds", json_integer(r->pack.rebuilds));
+    json_object_set_new(k, "particle_order",
+                        json_string(sp->order == UHPC_PACK_ORDER_CELL ? "cell" : "morton"));
     json_object_set_new(o, "packing", k);
 
     json_t *a = json_object();

@@ -39,6 +39,8 @@ static const char *pack_help =
     "  --clinker SPEC           binder clinker ratio: const:V | image:LABELS.tif[,extrude]\n"
     "                           | image:LABELS.tif,patches[:EDGE_MM] | grf:MEAN,SD,CORR_MM\n"
     "  --seed S                 random seed (default 1); same seed, same scene\n"
+    "  --order cell|morton      particle numbering: the packer's cell order (default) or along\n"
+    "                           a Z-order curve (GPU cache locality, docs/benchmarks.md)\n"
     "  --report FILE            pack.json report (default: SCENE with .pack.json)\n"
     "  --xdmf FILE              ParaView view (default: SCENE with .xmf)\n"
     "  --json                   print the report on stdout\n"
@@ -124,6 +126,7 @@ int uhpc_cmd_pack(int argc, char **argv)
                                          {"attempts", required_argument, 0, 'A'},
                                          {"clinker", required_argument, 0, 'c'},
                                          {"seed", required_argument, 0, 'e'},
+                                         {"order", required_argument, 0, 'Z'},
                                          {"out", required_argument, 0, 'o'},
                                          {"report", required_argument, 0, 'J'},
                                          {"xdmf", required_argument, 0, 'X'},
@@ -250,6 +253,16 @@ int uhpc_cmd_pack(int argc, char **argv)
             if (uhpc_cli_long("--seed", optarg, &l))
                 FAIL();
             sp.seed = (uint64_t)l;
+            break;
+        case 'Z':
+            if (!strcmp(optarg, "morton"))
+                sp.order = UHPC_PACK_ORDER_MORTON;
+            else if (!strcmp(optarg, "cell"))
+                sp.order = UHPC_PACK_ORDER_CELL;
+            else {
+                uhpc_error_set(UHPC_EINVAL, "--order %s: expected morton or cell", optarg);
+                FAIL();
+            }
             break;
         case 'o':
             out = optarg;

@@ -237,7 +237,10 @@ typedef struct {
     uhpc_clinker_spec clinker;
     uint64_t seed;
     char preset[32];
+    int order; /* particle numbering: UHPC_PACK_ORDER_CELL (the packer's, default) or _MORTON */
 } uhpc_pack_spec;
+
+enum { UHPC_PACK_ORDER_CELL = 0, UHPC_PACK_ORDER_MORTON = 1 };
 
 typedef struct {
     size_t np[UHPC_NPHASES];

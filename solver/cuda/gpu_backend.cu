@@ -583,82 +583,129 @@ __device__ double block_sum(double v, double *sh)
     return r;
 }
 
-__global__ void k_gather(size_t np, double dt, double alpha, const dglob *g, const int32_t *b_off,
-                         const int32_t *b_idx, const double *bo, const int32_t *c_off,
-                         const int32_t *c_idx, const double *co, const uint8_t *phase,
-                         const double *x, double *v, double *w, const double *R,
-                         const double *inv_m, const double *inv_I, double *f, double *t,
-                         double *wall_ft, double *wall_f, double *wall_e, double *part_t,
-                         double *part_b, const double *facc, const double *tacc)
+/* An end's contribution to its particle's sums, without a branch: the j end (e odd) adds -F, the
+ * same bits as the CPU's f - F (IEEE a - b is a + (-b)), and its own torque at offset 6. Without
+ * the branch the compiler can issue the loads of several entries before their sums (the unrolled
+ * loops below); the sums themselves stay in CSR order, so the bits are the CPU's. */
+__device__ __forceinline__ void gather_end(const double *__restrict__ out, int32_t e, uhpc_v3 *fs,
+                                           uhpc_v3 *ts)
 {
-    __shared__ double sh[TPB];
-    size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
-    double st = 0, sb = 0;
-    if (i < np) {
-        uhpc_v3 fs = v3_zero(), ts = v3_zero();
-        if (facc) {
-            fs = v3_load(facc + 3 * i);
-            ts = v3_load(tacc + 3 * i);
-        }
-        for (int32_t q = b_off[i]; q < (facc ? b_off[i] : b_off[i + 1]); q++) {
-            int32_t e = b_idx[q];
-            const double *o = bo + 9 * (size_t)(e >> 1);
-            if (e & 1) {
-                fs = v3_sub(fs, v3_load(o + 3));
-                ts = v3_add(ts, v3_load(o + 6));
-            } else {
-                ts = v3_add(ts, v3_load(o));
-                fs = v3_add(fs, v3_load(o + 3));
-            }
-        }
-        for (int32_t q = c_off[i]; q < c_off[i + 1]; q++) {
-            int32_t e = c_idx[q];
-            const double *o = co + 9 * (size_t)(e >> 1);
-            if (e & 1) {
-                fs = v3_sub(fs, v3_load(o + 3));
-                ts = v3_add(ts, v3_load(o + 6));
-            } else {
-                ts = v3_add(ts, v3_load(o));
-                fs = v3_add(fs, v3_load(o + 3));
-            }
-        }
-        uhpc_v3 xi = v3_load(x + 3 * i), vi = v3_load(v + 3 * i), wi = v3_load(w + 3 * i);
-        int ph = phase[i];
-        double e0, e1;
-        uhpc_v3 fw0, tw0, fw1, tw1;
-        uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph],
-                                        dt, g->pl.z_bot, 1.0, 0.0, wall_ft + 6 * i, &fw0, &tw0,
-                                        &e0);
-        uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph],
-                                        dt, g->pl.z_top, -1.0, g->pl.v_top, wall_ft + 6 * i + 3,
-                                        &fw1, &tw1, &e1);
-        v3_store(wall_f + 6 * i, fw0);
-        v3_store(wall_f + 6 * i + 3, fw1);
-        wall_e[i] = e0 + e1;
-        fs = v3_add(fs, v3_add(fw0, fw1));
-        ts = v3_add(ts, v3_add(tw0, tw1));
-        sb = fw0.z;
-        st = -fw1.z;
-        if (alpha > 0) {
-            double *fc = &fs.x, *tc = &ts.x, *vc = &vi.x, *wc = &wi.x;
-            for (int k = 0; k < 3; k++) {
-                fc[k] -= alpha * fabs(fc[k]) * (vc[k] > 0 ? 1.0 : (vc[k] < 0 ? -1.0 : 0.0));
-                tc[k] -= alpha * fabs(tc[k]) * (wc[k] > 0 ? 1.0 : (wc[k] < 0 ? -1.0 : 0.0));
-            }
-        }
-        v3_store(f + 3 * i, fs);
-        v3_store(t + 3 * i, ts);
-        double h = 0.5 * dt;
+    const double *o = out + 9 * (size_t)(e >> 1);
+    double sg = (e & 1) ? -1.0 : 1.0;
+    uhpc_v3 F = v3_load(o + 3), T = v3_load(o + ((e & 1) ? 6 : 0));
+    *fs = v3_add(*fs, v3_scale(F, sg));
+    *ts = v3_add(*ts, T);
+}
+
+/* Per particle, after its CSR sums fs, ts: the two platen contacts, local damping, the second
+ * half-kick (the CPU's phase_gather, operation for operation); returns the particle's platen
+ * force contributions in *sb, *st. */
+__device__ __forceinline__ void walls_kick(size_t i, uhpc_v3 fs, uhpc_v3 ts, double dt, double alpha,
+                                           const dglob *__restrict__ g,
+                                           const uint8_t *__restrict__ phase,
+                                           const double *__restrict__ x, double *__restrict__ v,
+                                           double *__restrict__ w, const double *__restrict__ R,
+                                           const double *__restrict__ inv_m,
+                                           const double *__restrict__ inv_I, double *__restrict__ f,
+                                           double *__restrict__ t, double *__restrict__ wall_ft,
+                                           double *__restrict__ wall_f, double *__restrict__ wall_e,
+                                           double *sb, double *st)
+{
+    uhpc_v3 xi = v3_load(x + 3 * i), vi = v3_load(v + 3 * i), wi = v3_load(w + 3 * i);
+    int ph = phase[i];
+    double e0, e1;
+    uhpc_v3 fw0, tw0, fw1, tw1;
+    uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph], dt,
+                                    g->pl.z_bot, 1.0, 0.0, wall_ft + 6 * i, &fw0, &tw0, &e0);
+    uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph], dt,
+                                    g->pl.z_top, -1.0, g->pl.v_top, wall_ft + 6 * i + 3, &fw1,
+                                    &tw1, &e1);
+    v3_store(wall_f + 6 * i, fw0);
+    v3_store(wall_f + 6 * i + 3, fw1);
+    wall_e[i] = e0 + e1;
+    fs = v3_add(fs, v3_add(fw0, fw1));
+    ts = v3_add(ts, v3_add(tw0, tw1));
+    *sb = fw0.z;
+    *st = -fw1.z;
+    if (alpha > 0) {
+        double *fc = &fs.x, *tc = &ts.x, *vc = &vi.x, *wc = &wi.x;
         for (int k = 0; k < 3; k++) {
-            v[3 * i + k] += h * f[3 * i + k] * inv_m[i];
-            w[3 * i + k] += h * t[3 * i + k] * inv_I[i];
+            fc[k] -= alpha * fabs(fc[k]) * (vc[k] > 0 ? 1.0 : (vc[k] < 0 ? -1.0 : 0.0));
+            tc[k] -= alpha * fabs(tc[k]) * (wc[k] > 0 ? 1.0 : (wc[k] < 0 ? -1.0 : 0.0));
         }
     }
+    v3_store(f + 3 * i, fs);
+    v3_store(t + 3 * i, ts);
+    double h = 0.5 * dt;
+    for (int k = 0; k < 3; k++) {
+        v[3 * i + k] += h * f[3 * i + k] * inv_m[i];
+        w[3 * i + k] += h * t[3 * i + k] * inv_I[i];
+    }
+}
+
+/* CSR sums of one particle's bond and contact ends (scatter variant: the atomics' sums instead) */
+__device__ __forceinline__ void csr_sums(size_t i, const int32_t *__restrict__ b_off,
+                                         const int32_t *__restrict__ b_idx,
+                                         const double *__restrict__ bo,
+                                         const int32_t *__restrict__ c_off,
+                                         const int32_t *__restrict__ c_idx,
+                                         const double *__restrict__ co, const double *facc,
+                                         const double *tacc, uhpc_v3 *fs, uhpc_v3 *ts)
+{
+    *fs = v3_zero(), *ts = v3_zero();
+    if (facc) {
+        *fs = v3_load(facc + 3 * i);
+        *ts = v3_load(tacc + 3 * i);
+    }
+    int32_t q1 = facc ? b_off[i] : b_off[i + 1];
+#pragma unroll 4
+    for (int32_t q = b_off[i]; q < q1; q++)
+        gather_end(bo, b_idx[q], fs, ts);
+    q1 = c_off[i + 1];
+#pragma unroll 4
+    for (int32_t q = c_off[i]; q < q1; q++)
+        gather_end(co, c_idx[q], fs, ts);
+}
+
+#define GATHER_PARAMS                                                                              \
+    size_t np, double dt, double alpha, const dglob *__restrict__ g,                               \
+        const int32_t *__restrict__ b_off, const int32_t *__restrict__ b_idx,                      \
+        const double *__restrict__ bo, const int32_t *__restrict__ c_off,                          \
+        const int32_t *__restrict__ c_idx, const double *__restrict__ co,                          \
+        const uint8_t *__restrict__ phase, const double *__restrict__ x, double *__restrict__ v,   \
+        double *__restrict__ w, const double *__restrict__ R, const double *__restrict__ inv_m,    \
+        const double *__restrict__ inv_I, double *__restrict__ f, double *__restrict__ t,          \
+        double *__restrict__ wall_ft, double *__restrict__ wall_f, double *__restrict__ wall_e,    \
+        double *part_t, double *part_b, const double *facc, const double *tacc
+
+__device__ __forceinline__ void platen_partials(double st, double sb, double *part_t,
+                                                double *part_b)
+{
+    __shared__ double sh[TPB];
     double a = block_sum(st, sh), b = block_sum(sb, sh);
     if (threadIdx.x == 0) {
         part_t[blockIdx.x] = a;
         part_b[blockIdx.x] = b;
     }
+}
+
+/* One thread per particle, sums and walls in one kernel. The wall contacts make it register-heavy
+ * (96-104 registers: two 256-thread blocks per multiprocessor, a quarter of the warps it could
+ * hold). Splitting the CSR sums into a 40-register kernel of their own (three times the warps)
+ * was measured slower (834 vs 1,052 steps/s at paper scale, docs/benchmarks.md): with more
+ * particles in flight the second read of each bond's outputs no longer hit in L2 (hit rate 51 %
+ * -> 33 %, DRAM reads 558 -> 1,019 MB per step, Nsight Compute). */
+__global__ void k_gather(GATHER_PARAMS)
+{
+    size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    double st = 0, sb = 0;
+    if (i < np) {
+        uhpc_v3 fs, ts;
+        csr_sums(i, b_off, b_idx, bo, c_off, c_idx, co, facc, tacc, &fs, &ts);
+        walls_kick(i, fs, ts, dt, alpha, g, phase, x, v, w, R, inv_m, inv_I, f, t, wall_ft, wall_f,
+                   wall_e, &sb, &st);
+    }
+    platen_partials(st, sb, part_t, part_b);
 }
 
 __global__ void k_finish(dglob *g, const double *part_t, const double *part_b, unsigned nblk,
@@ -827,12 +874,16 @@ static void enqueue_step(gpu_impl *G)
             k_bonds<1><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
 #undef BONDS_ARGS
     }
+    /* a grid bounded at 1024 blocks (grid-stride): one thread per contact slot measured no
+     * faster (151 vs 142 us per step at paper scale, Nsight Compute) */
     k_contacts<<<GRID(cap), TPB, 0, s>>>(g, G->dt, G->ci, G->cj, G->phase, G->x, G->v, G->w, G->R,
                                          G->c_ft, G->co, G->c_e);
-    k_gather<<<NBLK(np), TPB, 0, s>>>(
-        np, G->dt, G->damping, g, G->b_off, G->b_idx, G->bo, G->c_off, G->c_idx, G->co, G->phase,
-        G->x, G->v, G->w, G->R, G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f, G->wall_e,
-        G->part_t, G->part_b, G->scatter ? G->facc : NULL, G->scatter ? G->tacc : NULL);
+#define GATHER_ARGS                                                                                \
+    np, G->dt, G->damping, g, G->b_off, G->b_idx, G->bo, G->c_off, G->c_idx, G->co, G->phase, G->x, \
+        G->v, G->w, G->R, G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f, G->wall_e,        \
+        G->part_t, G->part_b, G->scatter ? G->facc : NULL, G->scatter ? G->tacc : NULL
+    k_gather<<<NBLK(np), TPB, 0, s>>>(GATHER_ARGS);
+#undef GATHER_ARGS
     k_finish<<<1, TPB, 0, s>>>(g, G->part_t, G->part_b, NBLK(np), G->H0, G->area);
 }
 

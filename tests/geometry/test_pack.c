@@ -435,12 +435,13 @@ static void test_clinker(void **st)
 }
 
 /* ---- the whole specimen: same seed -> bit-identical scene, any thread count ---- */
-static void build_small(uhpc_scene *s, uhpc_pack_report *r, uint64_t seed, const uhpc_mesh *lib,
-                        size_t nlib)
+static void build_small_order(uhpc_scene *s, uhpc_pack_report *r, uint64_t seed,
+                              const uhpc_mesh *lib, size_t nlib, int order)
 {
     uhpc_pack_spec sp;
     uhpc_pack_defaults(&sp);
     assert_int_equal(uhpc_pack_preset(&sp, "small"), 0);
+    sp.order = order;
     sp.dims[0] = 6e-3; /* smaller than the preset: keeps the ASan run short */
     sp.dims[1] = 8e-3;
     sp.fraction = 0.30;
@@ -451,6 +452,12 @@ static void build_small(uhpc_scene *s, uhpc_pack_report *r, uint64_t seed, const
     if (rc)
         fprintf(stderr, "%s\n", uhpc_error_message());
     assert_int_equal(rc, 0);
+}
+
+static void build_small(uhpc_scene *s, uhpc_pack_report *r, uint64_t seed, const uhpc_mesh *lib,
+                        size_t nlib)
+{
+    build_small_order(s, r, seed, lib, nlib, UHPC_PACK_ORDER_MORTON);
 }
 
 static int same_scene(const uhpc_scene *a, const uhpc_scene *b)
@@ -525,6 +532,59 @@ static void test_same_seed(void **st)
     uhpc_mesh_library_free(lib, nlib);
 }
 
+static int cmp_pos(const void *a, const void *b)
+{
+    const double *x = a, *y = b;
+    for (int k = 0; k < 3; k++)
+        if (x[k] != y[k])
+            return x[k] < y[k] ? -1 : 1;
+    return 0;
+}
+
+static double mean_index_gap(const uhpc_scene *s)
+{
+    double m = 0;
+    for (size_t b = 0; b < s->nb; b++)
+        m += fabs((double)s->bi[b] - (double)s->bj[b]);
+    return m / (double)s->nb;
+}
+
+/* ---- particle numbering: the Z-order curve is a renumbering of the same specimen: the same
+ * particles, phases and bond counts ---- */
+static void test_order(void **st)
+{
+    (void)st;
+    size_t nlib;
+    uhpc_mesh *lib = bundled(&nlib);
+    uhpc_scene m, c;
+    uhpc_pack_report rm, rc;
+    build_small_order(&m, &rm, 7, lib, nlib, UHPC_PACK_ORDER_MORTON);
+    build_small_order(&c, &rc, 7, lib, nlib, UHPC_PACK_ORDER_CELL);
+    assert_int_equal(m.np, c.np);
+    assert_int_equal(m.nb, c.nb);
+    for (int k = 0; k < UHPC_NBONDTYPES; k++)
+        assert_int_equal(rm.nb[k], rc.nb[k]);
+    for (int p = 0; p < UHPC_NPHASES; p++)
+        assert_int_equal(rm.np[p], rc.np[p]);
+    assert_false(!memcmp(m.pos, c.pos, 3 * m.np * sizeof(double))); /* renumbered */
+    double *pm = malloc(3 * m.np * sizeof(double)), *pc = malloc(3 * c.np * sizeof(double));
+    memcpy(pm, m.pos, 3 * m.np * sizeof(double));
+    memcpy(pc, c.pos, 3 * c.np * sizeof(double));
+    qsort(pm, m.np, 3 * sizeof(double), cmp_pos);
+    qsort(pc, c.np, 3 * sizeof(double), cmp_pos);
+    assert_memory_equal(pm, pc, 3 * m.np * sizeof(double)); /* the same particles */
+    /* which order the GPU prefers is measured (docs/benchmarks.md), not asserted here */
+    printf("mean |i - j| over bonds: morton %.1f, cell %.1f (%zu particles)\n",
+           mean_index_gap(&m), mean_index_gap(&c), m.np);
+    free(pm);
+    free(pc);
+    uhpc_scene_free(&m);
+    uhpc_scene_free(&c);
+    uhpc_pack_report_free(&rm);
+    uhpc_pack_report_free(&rc);
+    uhpc_mesh_library_free(lib, nlib);
+}
+
 int main(int argc, char **argv)
 {
     uhpc_quiet = 1;
@@ -537,6 +597,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_grading),
         cmocka_unit_test(test_clinker),
         cmocka_unit_test(test_same_seed),
+        cmocka_unit_test(test_order),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -4,7 +4,10 @@
  * equals the single-band result exactly. GPU quantize and GPU connected components equal the CPU
  * exactly (every grey level, every particle record, the component map), and the device-resident
  * pipeline equals the CPU pipeline exactly when NLM and band-pass are off (the same float input),
- * and within the NLM/band-pass tolerance when on. Skipped (77) without a CUDA device. */
+ * and within the NLM/band-pass tolerance when on. 16-bit images have the same tolerance, one grey
+ * level of 65535 (the float sums' relative error, ~1e-6 of the range, is a few hundredths of a
+ * 16-bit level, so only rounding at a level boundary differs). Skipped (77) without a CUDA
+ * device. */
 #include "test_util.h"
 #include "uhpc/core.h"
 #include "uhpc/imaging.h"
@@ -28,7 +31,7 @@ static void check_nlm(const uhpc_image *img, uhpc_nlm_mode mode, const char *wha
     uhpc_nlm_params p;
     uhpc_nlm_defaults(&p);
     p.mode = mode;
-    p.sigma = 20;
+    p.sigma = img->bits == 16 ? 20.0 * 257 : 20; /* the same noise in 16-bit units */
     uhpc_image c, g;
     p.device = UHPC_DEVICE_CPU;
     assert_int_equal(uhpc_nlm(img, &c, &p), 0);
@@ -39,8 +42,9 @@ static void check_nlm(const uhpc_image *img, uhpc_nlm_mode mode, const char *wha
     double d = max_grey_diff(&c, &g), mf = 0;
     for (size_t i = 0; i < img->width * img->height; i++)
         mf = fmax(mf, fabs(c.data[i] - g.data[i]));
-    printf("nlm %-5s %-22s %zux%zu: max |cpu - gpu| %.3g (float), %.0f grey levels; gpu %.3f s\n",
-           mode == UHPC_NLM_FIJI ? "fiji" : "ipol", what, img->width, img->height, mf, d, t1 - t0);
+    printf("nlm %-5s %-22s %zux%zu %2d-bit: max |cpu - gpu| %.3g (float), %.0f grey levels; gpu %.3f s\n",
+           mode == UHPC_NLM_FIJI ? "fiji" : "ipol", what, img->width, img->height, img->bits, mf, d,
+           t1 - t0);
     assert_true(d <= 1.0);
     /* banded: a budget that forces several bands gives the same pixels */
     char budget[64];
@@ -67,8 +71,9 @@ static void check_bandpass(const uhpc_image *img, const char *what)
     size_t n = img->width * img->height;
     uint16_t *qc = malloc(2 * n), *qg = malloc(2 * n);
     double lo, hi;
-    assert_int_equal(uhpc_quantize(&c, qc, 8, 1, 1.0, &lo, &hi), 0);
-    assert_int_equal(uhpc_quantize(&g, qg, 8, 1, 1.0, &lo, &hi), 0);
+    int bits = img->bits == 16 ? 16 : 8;
+    assert_int_equal(uhpc_quantize(&c, qc, bits, 1, 1.0, &lo, &hi), 0);
+    assert_int_equal(uhpc_quantize(&g, qg, bits, 1, 1.0, &lo, &hi), 0);
     int md = 0;
     double mf = 0;
     for (size_t i = 0; i < n; i++) {
@@ -76,8 +81,9 @@ static void check_bandpass(const uhpc_image *img, const char *what)
         md = d > md ? d : md;
         mf = fmax(mf, fabs(c.data[i] - g.data[i]));
     }
-    printf("bandpass %-22s %zux%zu: max |cpu - gpu| %.3g (float), %d grey levels after autoscale\n",
-           what, img->width, img->height, mf, md);
+    printf("bandpass %-22s %zux%zu %2d-bit: max |cpu - gpu| %.3g (float), %d grey levels after "
+           "autoscale\n",
+           what, img->width, img->height, bits, mf, md);
     assert_true(md <= 1);
     free(qc);
     free(qg);
@@ -107,6 +113,16 @@ static void test_gpu_imaging(void **st)
     for (size_t i = 0; i < r.width * r.height; i++) {
         s = s * 6364136223846793005ULL + 1442695040888963407ULL;
         r.data[i] = (float)((s >> 33) % 256);
+    }
+    check_nlm(&r, UHPC_NLM_FIJI, "random");
+    check_nlm(&r, UHPC_NLM_IPOL, "random");
+    check_bandpass(&r, "random");
+    uhpc_image_free(&r);
+    /* random 16-bit image */
+    assert_int_equal(uhpc_image_alloc(&r, 263, 181, 16), 0);
+    for (size_t i = 0; i < r.width * r.height; i++) {
+        s = s * 6364136223846793005ULL + 1442695040888963407ULL;
+        r.data[i] = (float)((s >> 33) % 65536);
     }
     check_nlm(&r, UHPC_NLM_FIJI, "random");
     check_nlm(&r, UHPC_NLM_IPOL, "random");
