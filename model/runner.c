@@ -45,6 +45,7 @@ int uhpc_runner_init(uhpc_runner *r, const char *dir, const char *base_params, i
     memset(r, 0, sizeof *r);
     snprintf(r->dir, sizeof r->dir, "%s", dir);
     r->keep = keep;
+    r->device = UHPC_DEVICE_CPU;
     json_error_t je;
     r->base = json_loads(default_base, 0, &je);
     if (!r->base)
@@ -99,7 +100,7 @@ static int run_one(uhpc_runner *r, const uhpc_scene *s, int protocol, json_t *ex
                        .out_path = out,
                        .params_path = par,
                        .protocol = protocol,
-                       .device = UHPC_DEVICE_CPU,
+                       .device = r->device,
                        .quiet = 1,
                        .command_line = "uhpc model runner"};
     double t0 = uhpc_now();

@@ -17,6 +17,8 @@ int uhpc_cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((f
 /* Parse a double option value; on failure sets the error naming the option. */
 int uhpc_cli_double(const char *opt, const char *s, double *v);
 int uhpc_cli_long(const char *opt, const char *s, long *v);
+/* "cpu" | "gpu" | "auto" -> UHPC_DEVICE_* */
+int uhpc_cli_device(const char *opt, const char *s, int *dev);
 
 /* The command table: one X(name, summary) line per command in tools/commands.def, in the order
  * of the method (images -> specimen -> simulation -> reports). */

@@ -14,7 +14,7 @@ static const char *help =
     "usage: uhpc calibrate static --targets FILE (--scene SCENE.h5 [--scene ...] | --pack FILE)\n"
     "                             --free E_b,sigma_max,... --out DIR [--params BASE.json]\n"
     "                             [--max-iter N] [--strength-fraction F] [--no-linearize]\n"
-    "                             [--keep-runs] [--json] [--quiet]\n\n"
+    "                             [--device cpu|gpu|auto] [--keep-runs] [--json] [--quiet]\n\n"
     "Fits bond parameters to the mean Young's modulus, strength and breakage strain of static\n"
     "compression tests (paper Section 5.4, Table 2): an initial estimate by linearisation (direct\n"
     "stiffness method: network modulus and bond stress distribution at the elastic limit), then\n"
@@ -33,7 +33,8 @@ static const char *help =
     "--strength-fraction F  fraction of bonds at their elastic limit that defines the\n"
     "                    linearised strength (default 0.05)\n"
     "--strength-limit L  break (sigma_max, tau_max: Eqs. 11-12; default) or yield\n"
-    "                    (sigma_ten,yield, the end of the elastic range)\n\n"
+    "                    (sigma_ten,yield, the end of the elastic range)\n"
+    "--device D          cpu (default), gpu or auto: where every run goes (uhpc run --device)\n\n"
     "Outputs in DIR: calibration.json (per target measured / simulated before, initial, after /\n"
     "errors; parameters), calibrated_params.json (uhpc run --params file), calibration.csv,\n"
     "evaluations.csv, specimens/ (the scenes used).\n\n"
@@ -96,13 +97,14 @@ int uhpc_cmd_calibrate(int argc, char **argv)
                                          {"no-linearize", no_argument, 0, 'L'},
                                          {"strength-limit", required_argument, 0, 'S'},
                                          {"keep-runs", no_argument, 0, 'k'},
+                                         {"device", required_argument, 0, 'D'},
                                          {"json", no_argument, 0, 'j'},
                                          {"quiet", no_argument, 0, 'q'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     const char *targets = NULL, *pack = NULL, *freelist = NULL, *out = NULL, *params = NULL;
     const char *scenes[UHPC_CALIB_MAXSPEC];
-    int nsc = 0, json = 0, keep = 0, lin = 1, c;
+    int nsc = 0, json = 0, keep = 0, lin = 1, c, device = 0 /* UHPC_DEVICE_CPU */;
     long max_iter = 6;
     double frac = 0.05;
     int slimit = UHPC_DSM_LIMIT_BREAK;
@@ -150,6 +152,10 @@ int uhpc_cmd_calibrate(int argc, char **argv)
             break;
         case 'k':
             keep = 1;
+            break;
+        case 'D':
+            if (uhpc_cli_device("--device", optarg, &device))
+                return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
             break;
         case 'j':
             json = 1;
@@ -210,6 +216,7 @@ int uhpc_cmd_calibrate(int argc, char **argv)
         rc = uhpc_cli_fail(cmd);
         goto done;
     }
+    runner.device = device;
     /* starting bond materials: the first specimen's (a pack gets Table 4) with the --params
      * file's "bond" entries over them, the same for all specimens */
     if (uhpc_runner_take_materials(&runner, sc[0].bmat, params ? params : "")) {

@@ -28,7 +28,8 @@ static const char *fit_help =
     "usage: uhpc damage-map fit SPECIMENS.csv --out MAPPING.json [--pack FILE] [--params "
     "BASE.json]\n"
     "                           [--delta-range LO,HI] [--tol-delta D] [--s-upper S]\n"
-    "                           [--s-lower S] [--work DIR] [--keep-runs] [--json] [--quiet]\n\n"
+    "                           [--s-lower S] [--work DIR] [--device cpu|gpu|auto]\n"
+    "                           [--keep-runs] [--json] [--quiet]\n\n"
     "Calibrates the clinker -> delta mapping from measured lifetimes (paper Section 6): for each\n"
     "specimen, fatigue simulations (uhpc run, small random specimens of its material) find the\n"
     "damaging factor delta = delta_n = delta_s that reproduces its cycles to failure, by\n"
@@ -43,7 +44,8 @@ static const char *fit_help =
     "--params FILE  base run parameters; its \"bond\" entries set the bond materials\n"
     "--delta-range  bracket of delta (default 0.5,12 = the mapping's clamp range)\n"
     "--tol-delta D  bisection stops at this bracket width (default 0.01)\n"
-    "--work DIR     run directory (default MAPPING.json.runs, removed unless --keep-runs)\n\n"
+    "--work DIR     run directory (default MAPPING.json.runs, removed unless --keep-runs)\n"
+    "--device D     cpu (default), gpu or auto: where every run goes (uhpc run --device)\n\n"
     "example: uhpc damage-map fit specimens.csv --pack pack.json --params small.json --out "
     "map.json\n";
 
@@ -58,6 +60,7 @@ static int fit_main(int argc, char **argv)
                                          {"s-lower", required_argument, 0, 'l'},
                                          {"work", required_argument, 0, 'w'},
                                          {"tol-delta", required_argument, 0, 'T'},
+                                         {"device", required_argument, 0, 'D'},
                                          {"keep-runs", no_argument, 0, 'k'},
                                          {"json", no_argument, 0, 'j'},
                                          {"quiet", no_argument, 0, 'q'},
@@ -65,7 +68,7 @@ static int fit_main(int argc, char **argv)
                                          {0, 0, 0, 0}};
     const char *out = NULL, *pack = NULL, *params = NULL, *work = NULL;
     double dlo = 0.5, dhi = 12, su = 0.8, sl = 0.05, tol = 0.01;
-    int keep = 0, json = 0, c;
+    int keep = 0, json = 0, c, device = 0 /* UHPC_DEVICE_CPU */;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
@@ -96,6 +99,10 @@ static int fit_main(int argc, char **argv)
         case 'T':
             if (uhpc_cli_double("--tol-delta", optarg, &tol) || !(tol > 0 && tol < 1))
                 return uhpc_cli_usage_error(cmd, "--tol-delta must be in (0, 1)");
+            break;
+        case 'D':
+            if (uhpc_cli_device("--device", optarg, &device))
+                return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
             break;
         case 'k':
             keep = 1;
@@ -216,6 +223,7 @@ static int fit_main(int argc, char **argv)
         rc = uhpc_cli_fail(cmd);
         goto done;
     }
+    runner.device = device;
     uhpc_bond_material bm[3];
     {
         uhpc_scene tmp;

@@ -14,7 +14,7 @@ static const char *help =
     "usage: uhpc loop MEASURED.csv --out DIR [--curves DIR] [--response FILE] [--alpha A]\n"
     "                 [--pack FILE] [--params BASE.json] [--delta-levels L1,L2,...]\n"
     "                 [--offset] [--permutations N] [--seed S] [--check N] [--no-runs]\n"
-    "                 [--keep-runs] [--json] [--quiet]\n\n"
+    "                 [--device cpu|gpu|auto] [--keep-runs] [--json] [--quiet]\n\n"
     "Closes the loop between the model and measured fatigue lives (docs/loop.md): fits the\n"
     "declared chain clinker ratio -> delta (damage map) -> BPM fatigue life, with the life\n"
     "response built from real uhpc runs over a small design (delta x S_max x material) and\n"
@@ -38,6 +38,7 @@ static const char *help =
     "--offset       free global log10-life offset (data at another scale than the runs); with\n"
     "               a constant clinker ratio delta0 is then held at the design centre\n"
     "--check N      fresh runs at off-grid design points to check the interpolation (default 2)\n"
+    "--device D     cpu (default), gpu or auto: where every run goes (uhpc run --device)\n"
     "--no-runs      use only --response (error if a needed point is missing)\n\n"
     "Outputs in DIR: loop.json, residuals.csv, response.json, loop.html, residual figures.\n\n"
     "example: uhpc loop measured.csv --out loop/ --alpha 0.05\n";
@@ -94,6 +95,7 @@ int uhpc_cmd_loop(int argc, char **argv)
                                          {"seed", required_argument, 0, 's'},
                                          {"check", required_argument, 0, 'C'},
                                          {"no-runs", no_argument, 0, 'N'},
+                                         {"device", required_argument, 0, 'D'},
                                          {"keep-runs", no_argument, 0, 'k'},
                                          {"json", no_argument, 0, 'j'},
                                          {"quiet", no_argument, 0, 'q'},
@@ -109,7 +111,7 @@ int uhpc_cmd_loop(int argc, char **argv)
     memcpy(o.delta_levels, dl, sizeof dl);
     o.n_delta = 6;
     long nperm = o.n_perm, seed = 1, ncheck = 2;
-    int keep = 0, json = 0, noruns = 0, c;
+    int keep = 0, json = 0, noruns = 0, c, device = 0 /* UHPC_DEVICE_CPU */;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
@@ -170,6 +172,10 @@ int uhpc_cmd_loop(int argc, char **argv)
             break;
         case 'k':
             keep = 1;
+            break;
+        case 'D':
+            if (uhpc_cli_device("--device", optarg, &device))
+                return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
             break;
         case 'j':
             json = 1;
@@ -254,6 +260,7 @@ int uhpc_cmd_loop(int argc, char **argv)
     }
     if (uhpc_runner_init(&runner, wdir, params, keep))
         goto fail;
+    runner.device = device;
     uhpc_bond_material bm[3];
     {
         uhpc_scene tmp;

@@ -1,5 +1,6 @@
 /* uhpc: git-style front end. Option parsing and printing only; the work is in the libraries. */
 #include "cli.h"
+#include "uhpc/solver.h"
 
 #include <stdarg.h>
 #include <stdio.h>
@@ -46,6 +47,19 @@ int uhpc_cli_long(const char *opt, const char *s, long *v)
     *v = strtol(s, &end, 10);
     if (end == s || *end)
         return uhpc_error_set(UHPC_EINVAL, "option %s: \"%s\" is not an integer", opt, s);
+    return 0;
+}
+
+int uhpc_cli_device(const char *opt, const char *s, int *dev)
+{
+    if (!strcmp(s, "cpu"))
+        *dev = UHPC_DEVICE_CPU;
+    else if (!strcmp(s, "gpu"))
+        *dev = UHPC_DEVICE_GPU;
+    else if (!strcmp(s, "auto"))
+        *dev = UHPC_DEVICE_AUTO;
+    else
+        return uhpc_error_set(UHPC_EINVAL, "option %s: \"%s\": expected cpu, gpu or auto", opt, s);
     return 0;
 }
 

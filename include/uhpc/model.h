@@ -121,6 +121,7 @@ typedef struct {
     char dir[1024];
     void *base; /* json_t */
     int keep;
+    int device; /* UHPC_DEVICE_* of every run (default CPU; set after uhpc_runner_init) */
     long nruns;
     double seconds;
 } uhpc_runner;
