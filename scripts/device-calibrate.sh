@@ -49,7 +49,7 @@ import json, sys
 b = json.load(open(sys.argv[1]))["bond"]
 p = {"damping": 0.3, "bond": {k: b[k] for k in ("binder", "itz") if k in b},
      "static": {"platen_speed": 1.0, "max_strain": 0.010, "stop_fraction": 0.8, "max_steps": 150000},
-     "output": {"output_every": 250, "peak_snapshots": false}}
+     "output": {"output_every": 250, "peak_snapshots": False}}
 json.dump(p, open(sys.argv[2], "w"), indent=1); print(json.dumps(p["bond"]))
 PY
   /usr/bin/time -f "static wall %e s" timeout 200 $U run /tmp/t/paper.h5 --out /tmp/t/pst.h5 \

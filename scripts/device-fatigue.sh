@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Issue 6's fatigue target: a complete paper-scale UHPC fatigue run (delta_n = delta_s = 3 on
+# binder and ITZ bonds, S_u / S_l = 0.80 / 0.05 of the specimen's static strength, paper
+# Section 6) in one device command, with the strengths calibrated by scripts/device-calibrate.sh
+# (.dev/calibrated_params.json) and the static strength that script measured (REF_PA).
+# Usage (device run, carry [".dev"]): bash scripts/device-fatigue.sh REF_PA [PERIOD_S] [TOTAL_S] [DT_S]
+set -uo pipefail
+T0=$(date +%s); REF=${1:?reference strength [Pa]}; PER=${2:-1e-4}; TOTAL=${3:-575}; DT=${4:-4e-9}
+R=$PWD
+. "$R/scripts/device-env.sh"
+nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; date -u
+mkdir -p /tmp/t
+echo "== parity"; timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity:|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head
+[ -f /tmp/t/paper.h5 ] || timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet
+LEFT=$(( TOTAL - ($(date +%s) - T0) - 10 ))
+python3 - "$R/.dev/calibrated_params.json" /tmp/t/fat.json "$REF" "$PER" "$DT" <<'PY'
+import json, sys
+b = json.load(open(sys.argv[1]))["bond"]
+bond = {k: dict(b[k], delta_n=3.0, delta_s=3.0) for k in ("binder", "itz")}  # Table 4 / Table 5
+p = {"damping": 0.3, "dt": float(sys.argv[5]), "bond": bond,
+     "fatigue": {"s_upper": 0.80, "s_lower": 0.05, "reference_strength_pa": float(sys.argv[3]),
+                 "cycle_period_s": float(sys.argv[4]), "max_cycles": 200},
+     "output": {"snapshot_fractions": False, "checkpoint_every": 0, "checkpoint_minutes": 0}}
+json.dump(p, open(sys.argv[2], "w"), indent=1); print(json.dumps(p))
+PY
+echo "== fatigue (GPU), ${LEFT} s left"
+/usr/bin/time -f "fatigue wall %e s" timeout $LEFT $U run /tmp/t/paper.h5 --out /tmp/t/fat.h5 \
+  --protocol fatigue --params /tmp/t/fat.json --device gpu --json > $OUT/fat_paper.json 2> $OUT/fat_paper.err
+echo "rc=$?"; grep -v "^\s*$" $OUT/fat_paper.err | grep -v "ETA" | tail -30; cat $OUT/fat_paper.json | tr -d '\n' | head -c 2500; echo
+cp /tmp/t/fat.json $OUT/
+[ -f /tmp/t/fat.h5 ] && [ $(stat -c %s /tmp/t/fat.h5) -lt 20000000 ] && cp /tmp/t/fat.h5 $OUT/fat_paper.h5
+ls -la $OUT
