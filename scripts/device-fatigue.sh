@@ -3,23 +3,27 @@
 # binder and ITZ bonds, S_u / S_l = 0.80 / 0.05 of the specimen's static strength, paper
 # Section 6) in one device command, with the strengths calibrated by scripts/device-calibrate.sh
 # (.dev/calibrated_params.json) and the static strength that script measured (REF_PA).
-# Usage (device run, carry [".dev"]): bash scripts/device-fatigue.sh REF_PA [PERIOD_S] [TOTAL_S] [DT_S]
+# Usage (device run, carry [".dev"]): bash scripts/device-fatigue.sh REF_PA [PERIOD_S] [TOTAL_S] [DT_S] [MAX_CYCLES]
+#   A run cut by the time limit writes no results, so MAX_CYCLES should end it in time (about
+#   20.5 s per 2e-4 s cycle at dt 1e-8 s on an H100: 975 steps/s). UHPC_NO_PARITY=1 skips the
+#   parity test.
 set -uo pipefail
 T0=$(date +%s); REF=${1:?reference strength [Pa]}; PER=${2:-1e-4}; TOTAL=${3:-575}; DT=${4:-4e-9}
+MAXC=${5:-200}
 R=$PWD
 . "$R/scripts/device-env.sh"
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; date -u
 mkdir -p /tmp/t
-echo "== parity"; timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity:|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head
+[ -z "${UHPC_NO_PARITY:-}" ] && echo "== parity" && timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity:|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head
 [ -f /tmp/t/paper.h5 ] || timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet
 LEFT=$(( TOTAL - ($(date +%s) - T0) - 10 ))
-python3 - "$R/.dev/calibrated_params.json" /tmp/t/fat.json "$REF" "$PER" "$DT" <<'PY'
+python3 - "$R/.dev/calibrated_params.json" /tmp/t/fat.json "$REF" "$PER" "$DT" "$MAXC" <<'PY'
 import json, sys
 b = json.load(open(sys.argv[1]))["bond"]
 bond = {k: dict(b[k], delta_n=3.0, delta_s=3.0) for k in ("binder", "itz")}  # Table 4 / Table 5
 p = {"damping": 0.3, "dt": float(sys.argv[5]), "bond": bond,
      "fatigue": {"s_upper": 0.80, "s_lower": 0.05, "reference_strength_pa": float(sys.argv[3]),
-                 "cycle_period_s": float(sys.argv[4]), "max_cycles": 200},
+                 "cycle_period_s": float(sys.argv[4]), "max_cycles": int(sys.argv[6])},
      "output": {"snapshot_fractions": False, "checkpoint_every": 0, "checkpoint_minutes": 0}}
 json.dump(p, open(sys.argv[2], "w"), indent=1); print(json.dumps(p))
 PY

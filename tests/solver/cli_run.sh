@@ -34,6 +34,10 @@ echo '{"damping": 0.2, "static": {"platen_speed": 0.5, "max_strain": 0.002}, "ou
 check "static run ok" '[ $rc -eq 0 ] && [ -f "$T/r.h5" ] && [ ! -e "$T/r.h5.run" ]'
 check "json summary" 'grep -q "youngs_modulus_pa" "$T/j" && grep -q "dt_critical_s" "$T/j"'
 check "xdmf written" '[ -f "$T/r_static_peak.xmf" ]'
+# the bundled calibrated strengths (data/model, docs/validation.md 1c) are a valid --params file
+SRC="$(cd "$(dirname "$0")/../.." && pwd)"
+"$UHPC" run "$T/s.h5" --out "$T/cal.h5" --params "$SRC/data/model/uhpc_calibrated_strengths.json" --json --quiet >"$T/jc" 2>"$T/err"; rc=$?
+check "bundled calibrated strengths run" '[ $rc -eq 0 ] && grep -q "strength_pa" "$T/jc"'
 # SIGINT: checkpoint + exit 130; --resume finishes with the same timeseries as an uninterrupted run
 "$UHPC" scene lattice --out "$T/big.h5" --specimen prism:2.88,2.88,5.76 --particle-diameter 0.48 --quiet
 echo '{"damping": 0.2, "static": {"platen_speed": 0.02, "max_strain": 0.0006}, "output": {"output_every": 50, "checkpoint_minutes": 0}}' > "$T/pi.json"
