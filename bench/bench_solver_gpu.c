@@ -114,7 +114,7 @@ int main(int argc, char **argv)
                       + 72;          /* outputs [ti | fi | tj] */
     double per_bond_gather = 2 * (4 + 48);           /* two ends: index + force + torque */
     double per_contact = 8 + 48 + 80 + 2 * (4 + 48); /* ids, history r+w, outputs+energy, gather */
-    double per_particle = 256   /* kick-drift: x r/w, x_prev w, v, w r/w, f, t, 1/m, 1/I, x_ref */
+    double per_particle = 256    /* kick-drift: x r/w, x_prev w, v, w r/w, f, t, 1/m, 1/I, x_ref */
                           + 361; /* gather: offsets, x, v, w r/w, R, phase, 1/m, 1/I, f, t, walls */
     double bytes = nb * (per_bond + per_bond_gather) + (double)nc * per_contact + np * per_particle;
     double bw = uhpc_gpu_copy_bandwidth((size_t)1 << 30, 20);

@@ -86,22 +86,15 @@ int uhpc_cmd_calibrate(int argc, char **argv)
     }
     argc--;
     argv++;
-    static const struct option opts[] = {{"targets", required_argument, 0, 't'},
-                                         {"scene", required_argument, 0, 's'},
-                                         {"pack", required_argument, 0, 'p'},
-                                         {"free", required_argument, 0, 'f'},
-                                         {"out", required_argument, 0, 'o'},
-                                         {"params", required_argument, 0, 'P'},
-                                         {"max-iter", required_argument, 0, 'i'},
-                                         {"strength-fraction", required_argument, 0, 'F'},
-                                         {"no-linearize", no_argument, 0, 'L'},
-                                         {"strength-limit", required_argument, 0, 'S'},
-                                         {"keep-runs", no_argument, 0, 'k'},
-                                         {"device", required_argument, 0, 'D'},
-                                         {"json", no_argument, 0, 'j'},
-                                         {"quiet", no_argument, 0, 'q'},
-                                         {"help", no_argument, 0, 'h'},
-                                         {0, 0, 0, 0}};
+    static const struct option opts[] = {
+        {"targets", required_argument, 0, 't'},  {"scene", required_argument, 0, 's'},
+        {"pack", required_argument, 0, 'p'},     {"free", required_argument, 0, 'f'},
+        {"out", required_argument, 0, 'o'},      {"params", required_argument, 0, 'P'},
+        {"max-iter", required_argument, 0, 'i'}, {"strength-fraction", required_argument, 0, 'F'},
+        {"no-linearize", no_argument, 0, 'L'},   {"strength-limit", required_argument, 0, 'S'},
+        {"keep-runs", no_argument, 0, 'k'},      {"device", required_argument, 0, 'D'},
+        {"json", no_argument, 0, 'j'},           {"quiet", no_argument, 0, 'q'},
+        {"help", no_argument, 0, 'h'},           {0, 0, 0, 0}};
     const char *targets = NULL, *pack = NULL, *freelist = NULL, *out = NULL, *params = NULL;
     const char *scenes[UHPC_CALIB_MAXSPEC];
     int nsc = 0, json = 0, keep = 0, lin = 1, c, device = 0 /* UHPC_DEVICE_CPU */;

@@ -52,20 +52,14 @@ static const char *fit_help =
 static int fit_main(int argc, char **argv)
 {
     const char *cmd = "damage-map fit";
-    static const struct option opts[] = {{"out", required_argument, 0, 'o'},
-                                         {"pack", required_argument, 0, 'p'},
-                                         {"params", required_argument, 0, 'P'},
-                                         {"delta-range", required_argument, 0, 'r'},
-                                         {"s-upper", required_argument, 0, 'u'},
-                                         {"s-lower", required_argument, 0, 'l'},
-                                         {"work", required_argument, 0, 'w'},
-                                         {"tol-delta", required_argument, 0, 'T'},
-                                         {"device", required_argument, 0, 'D'},
-                                         {"keep-runs", no_argument, 0, 'k'},
-                                         {"json", no_argument, 0, 'j'},
-                                         {"quiet", no_argument, 0, 'q'},
-                                         {"help", no_argument, 0, 'h'},
-                                         {0, 0, 0, 0}};
+    static const struct option opts[] = {
+        {"out", required_argument, 0, 'o'},     {"pack", required_argument, 0, 'p'},
+        {"params", required_argument, 0, 'P'},  {"delta-range", required_argument, 0, 'r'},
+        {"s-upper", required_argument, 0, 'u'}, {"s-lower", required_argument, 0, 'l'},
+        {"work", required_argument, 0, 'w'},    {"tol-delta", required_argument, 0, 'T'},
+        {"device", required_argument, 0, 'D'},  {"keep-runs", no_argument, 0, 'k'},
+        {"json", no_argument, 0, 'j'},          {"quiet", no_argument, 0, 'q'},
+        {"help", no_argument, 0, 'h'},          {0, 0, 0, 0}};
     const char *out = NULL, *pack = NULL, *params = NULL, *work = NULL;
     double dlo = 0.5, dhi = 12, su = 0.8, sl = 0.05, tol = 0.01;
     int keep = 0, json = 0, c, device = 0 /* UHPC_DEVICE_CPU */;

@@ -65,10 +65,11 @@ int uhpc_cli_device(const char *opt, const char *s, int *dev)
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: uhpc [--version] [--help] <command> [options]\n\n"
-               "Fatigue of ultra-high-performance concrete: from BSE-SEM images and micro-CT grain\n"
-               "meshes to bonded-particle fatigue simulations (Rybczynski et al., Materials 2021).\n\n"
-               "commands:\n");
+    fprintf(f,
+            "usage: uhpc [--version] [--help] <command> [options]\n\n"
+            "Fatigue of ultra-high-performance concrete: from BSE-SEM images and micro-CT grain\n"
+            "meshes to bonded-particle fatigue simulations (Rybczynski et al., Materials 2021).\n\n"
+            "commands:\n");
     for (size_t i = 0; i < NCMD; i++) {
         char name[32];
         snprintf(name, sizeof name, "%s", commands[i].name);

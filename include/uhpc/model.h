@@ -280,7 +280,10 @@ enum {
 };
 /* compression_fatigue: response levels of beta = sigma_max / sigma_c,fatigue and the fixed
  * damaging factor of a compressive event (docs/loop.md says how they were chosen) */
-#define UHPC_EFFECT_CFAT_LEVELS {0, 0.2, 0.25, 0.27, 0.29, 0.32, 0.4}
+#define UHPC_EFFECT_CFAT_LEVELS                                                                    \
+    {                                                                                              \
+        0, 0.2, 0.25, 0.27, 0.29, 0.32, 0.4                                                        \
+    }
 #define UHPC_EFFECT_CFAT_NLEVELS 7
 #define UHPC_EFFECT_CFAT_DELTA_C 1.0
 typedef struct {

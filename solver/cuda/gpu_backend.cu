@@ -600,16 +600,13 @@ __device__ __forceinline__ void gather_end(const double *__restrict__ out, int32
 /* Per particle, after its CSR sums fs, ts: the two platen contacts, local damping, the second
  * half-kick (the CPU's phase_gather, operation for operation); returns the particle's platen
  * force contributions in *sb, *st. */
-__device__ __forceinline__ void walls_kick(size_t i, uhpc_v3 fs, uhpc_v3 ts, double dt, double alpha,
-                                           const dglob *__restrict__ g,
-                                           const uint8_t *__restrict__ phase,
-                                           const double *__restrict__ x, double *__restrict__ v,
-                                           double *__restrict__ w, const double *__restrict__ R,
-                                           const double *__restrict__ inv_m,
-                                           const double *__restrict__ inv_I, double *__restrict__ f,
-                                           double *__restrict__ t, double *__restrict__ wall_ft,
-                                           double *__restrict__ wall_f, double *__restrict__ wall_e,
-                                           double *sb, double *st)
+__device__ __forceinline__ void
+walls_kick(size_t i, uhpc_v3 fs, uhpc_v3 ts, double dt, double alpha, const dglob *__restrict__ g,
+           const uint8_t *__restrict__ phase, const double *__restrict__ x, double *__restrict__ v,
+           double *__restrict__ w, const double *__restrict__ R, const double *__restrict__ inv_m,
+           const double *__restrict__ inv_I, double *__restrict__ f, double *__restrict__ t,
+           double *__restrict__ wall_ft, double *__restrict__ wall_f, double *__restrict__ wall_e,
+           double *sb, double *st)
 {
     uhpc_v3 xi = v3_load(x + 3 * i), vi = v3_load(v + 3 * i), wi = v3_load(w + 3 * i);
     int ph = phase[i];
@@ -618,8 +615,8 @@ __device__ __forceinline__ void walls_kick(size_t i, uhpc_v3 fs, uhpc_v3 ts, dou
     uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph], dt,
                                     g->pl.z_bot, 1.0, 0.0, wall_ft + 6 * i, &fw0, &tw0, &e0);
     uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph], dt,
-                                    g->pl.z_top, -1.0, g->pl.v_top, wall_ft + 6 * i + 3, &fw1,
-                                    &tw1, &e1);
+                                    g->pl.z_top, -1.0, g->pl.v_top, wall_ft + 6 * i + 3, &fw1, &tw1,
+                                    &e1);
     v3_store(wall_f + 6 * i, fw0);
     v3_store(wall_f + 6 * i + 3, fw1);
     wall_e[i] = e0 + e1;
@@ -644,13 +641,11 @@ __device__ __forceinline__ void walls_kick(size_t i, uhpc_v3 fs, uhpc_v3 ts, dou
 }
 
 /* CSR sums of one particle's bond and contact ends (scatter variant: the atomics' sums instead) */
-__device__ __forceinline__ void csr_sums(size_t i, const int32_t *__restrict__ b_off,
-                                         const int32_t *__restrict__ b_idx,
-                                         const double *__restrict__ bo,
-                                         const int32_t *__restrict__ c_off,
-                                         const int32_t *__restrict__ c_idx,
-                                         const double *__restrict__ co, const double *facc,
-                                         const double *tacc, uhpc_v3 *fs, uhpc_v3 *ts)
+__device__ __forceinline__ void
+csr_sums(size_t i, const int32_t *__restrict__ b_off, const int32_t *__restrict__ b_idx,
+         const double *__restrict__ bo, const int32_t *__restrict__ c_off,
+         const int32_t *__restrict__ c_idx, const double *__restrict__ co, const double *facc,
+         const double *tacc, uhpc_v3 *fs, uhpc_v3 *ts)
 {
     *fs = v3_zero(), *ts = v3_zero();
     if (facc) {
@@ -879,8 +874,8 @@ static void enqueue_step(gpu_impl *G)
     k_contacts<<<GRID(cap), TPB, 0, s>>>(g, G->dt, G->ci, G->cj, G->phase, G->x, G->v, G->w, G->R,
                                          G->c_ft, G->co, G->c_e);
 #define GATHER_ARGS                                                                                \
-    np, G->dt, G->damping, g, G->b_off, G->b_idx, G->bo, G->c_off, G->c_idx, G->co, G->phase, G->x, \
-        G->v, G->w, G->R, G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f, G->wall_e,        \
+    np, G->dt, G->damping, g, G->b_off, G->b_idx, G->bo, G->c_off, G->c_idx, G->co, G->phase,      \
+        G->x, G->v, G->w, G->R, G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f, G->wall_e,  \
         G->part_t, G->part_b, G->scatter ? G->facc : NULL, G->scatter ? G->tacc : NULL
     k_gather<<<NBLK(np), TPB, 0, s>>>(GATHER_ARGS);
 #undef GATHER_ARGS

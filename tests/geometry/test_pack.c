@@ -574,8 +574,8 @@ static void test_order(void **st)
     qsort(pc, c.np, 3 * sizeof(double), cmp_pos);
     assert_memory_equal(pm, pc, 3 * m.np * sizeof(double)); /* the same particles */
     /* which order the GPU prefers is measured (docs/benchmarks.md), not asserted here */
-    printf("mean |i - j| over bonds: morton %.1f, cell %.1f (%zu particles)\n",
-           mean_index_gap(&m), mean_index_gap(&c), m.np);
+    printf("mean |i - j| over bonds: morton %.1f, cell %.1f (%zu particles)\n", mean_index_gap(&m),
+           mean_index_gap(&c), m.np);
     free(pm);
     free(pc);
     uhpc_scene_free(&m);

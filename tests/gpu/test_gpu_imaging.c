@@ -42,7 +42,8 @@ static void check_nlm(const uhpc_image *img, uhpc_nlm_mode mode, const char *wha
     double d = max_grey_diff(&c, &g), mf = 0;
     for (size_t i = 0; i < img->width * img->height; i++)
         mf = fmax(mf, fabs(c.data[i] - g.data[i]));
-    printf("nlm %-5s %-22s %zux%zu %2d-bit: max |cpu - gpu| %.3g (float), %.0f grey levels; gpu %.3f s\n",
+    printf("nlm %-5s %-22s %zux%zu %2d-bit: max |cpu - gpu| %.3g (float), %.0f grey levels; gpu "
+           "%.3f s\n",
            mode == UHPC_NLM_FIJI ? "fiji" : "ipol", what, img->width, img->height, img->bits, mf, d,
            t1 - t0);
     assert_true(d <= 1.0);
