@@ -99,15 +99,8 @@ int uhpc_cmd_run(int argc, char **argv)
             o.resume_path = optarg;
             break;
         case 'd':
-            if (!strcmp(optarg, "cpu"))
-                o.device = UHPC_DEVICE_CPU;
-            else if (!strcmp(optarg, "gpu"))
-                o.device = UHPC_DEVICE_GPU;
-            else if (!strcmp(optarg, "auto"))
-                o.device = UHPC_DEVICE_AUTO;
-            else
-                return uhpc_cli_usage_error(cmd, "--device \"%s\": expected cpu, gpu or auto",
-                                            optarg);
+            if (uhpc_cli_device("--device", optarg, &o.device))
+                return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
             break;
         case 'j':
             json = 1;
