@@ -34,7 +34,7 @@ void uhpc_dsm_opts_default(uhpc_dsm_opts *o)
     o->strain = 1e-3;
     o->contacts = 1;
     o->tol = 1e-10;
-    o->max_iter = 20000;
+    o->max_iter = 200000; /* CG iterations per active-set pass */
 }
 
 void uhpc_dsm_result_free(uhpc_dsm_result *r)
@@ -115,6 +115,68 @@ static int dof_kind(const uhpc_scene *s, size_t p, double tol)
     if (z + r >= s->z_top - tol)
         return 2;
     return 0;
+}
+
+/* Conjugate gradients on the Jacobi-scaled stiffness matrix, which is symmetric positive
+ * definite once the platen DOFs are eliminated (bond elements B^T D B, linear contact springs).
+ * GSL's sparse solvers offer only GMRES; restarted GMRES spent almost all its time in the
+ * Gram-Schmidt dot products and did not finish a 6,042-particle network in 13 minutes
+ * (docs/benchmarks.md), where CG needs two dot products per iteration. Built from GSL's sparse
+ * matrix-vector product and BLAS. Returns 0 on convergence (||r|| <= tol ||b||), 1 when the
+ * iteration limit is reached, -1 on a breakdown (p^T A p <= 0: not positive definite). */
+static int cg_solve(const gsl_spmatrix *A, const gsl_vector *b, gsl_vector *x, double tol,
+                    long maxit, long *iters, double *relres)
+{
+    size_t n = b->size;
+    gsl_vector *r = gsl_vector_alloc(n), *p = gsl_vector_alloc(n), *Ap = gsl_vector_alloc(n);
+    int rc = 1;
+    *iters = 0;
+    *relres = NAN;
+    if (!r || !p || !Ap) {
+        rc = -2;
+        goto out;
+    }
+    double bn = gsl_blas_dnrm2(b);
+    if (bn == 0) {
+        gsl_vector_set_zero(x);
+        *relres = 0;
+        rc = 0;
+        goto out;
+    }
+    gsl_vector_memcpy(r, b); /* r = b - A x */
+    gsl_spblas_dgemv(CblasNoTrans, -1.0, A, x, 1.0, r);
+    gsl_vector_memcpy(p, r);
+    double rr = 0;
+    gsl_blas_ddot(r, r, &rr);
+    for (long it = 0; it < maxit; it++) {
+        *relres = sqrt(rr) / bn;
+        if (*relres <= tol) {
+            rc = 0;
+            break;
+        }
+        gsl_spblas_dgemv(CblasNoTrans, 1.0, A, p, 0.0, Ap);
+        double pAp = 0;
+        gsl_blas_ddot(p, Ap, &pAp);
+        if (!(pAp > 0)) {
+            rc = -1;
+            break;
+        }
+        double a = rr / pAp, rr1 = 0;
+        gsl_blas_daxpy(a, p, x);
+        gsl_blas_daxpy(-a, Ap, r);
+        gsl_blas_ddot(r, r, &rr1);
+        gsl_blas_dscal(rr1 / rr, p); /* p = r + beta p */
+        gsl_blas_daxpy(1.0, r, p);
+        rr = rr1;
+        *iters = it + 1;
+    }
+    if (rc == 1)
+        *relres = sqrt(rr) / bn;
+out:
+    gsl_vector_free(r);
+    gsl_vector_free(p);
+    gsl_vector_free(Ap);
+    return rc;
 }
 
 int uhpc_dsm_solve(const uhpc_scene *s, const uhpc_dsm_opts *o, uhpc_dsm_result *res)
@@ -301,25 +363,41 @@ int uhpc_dsm_solve(const uhpc_scene *s, const uhpc_dsm_opts *o, uhpc_dsm_result 
                 C->data[k] /= sqrt(diag[C->i[k]] * diag[col]);
         for (long k = 0; k < nf; k++)
             rhs->data[k] /= sqrt(diag[k]);
-        gsl_splinalg_itersolve *w =
-            gsl_splinalg_itersolve_alloc(gsl_splinalg_itersolve_gmres, nf, nf < 200 ? nf : 200);
-        int status = GSL_CONTINUE;
-        size_t it = 0;
-        double bnorm = gsl_blas_dnrm2(rhs);
-        double tolr = o->tol;
-        while (w && status == GSL_CONTINUE && it++ < (size_t)o->max_iter)
-            status = gsl_splinalg_itersolve_iterate(C, rhs, tolr, x, w);
-        res->iterations = (int)it;
-        res->residual = w ? gsl_splinalg_itersolve_normr(w) / (bnorm > 0 ? bnorm : 1) : NAN;
-        if (w)
-            gsl_splinalg_itersolve_free(w);
+        /* warm start from the previous active set's solution: a pass changes only the few
+         * contacts that opened or closed, so most of the answer is already known */
+        if (pass > 0)
+            for (size_t p = 0; p < np; p++)
+                for (int k = 0; k < 6; k++) {
+                    long m = map[6 * p + k];
+                    if (m >= 0)
+                        x->data[m] = u[6 * p + k] * sqrt(diag[m]);
+                }
+        long cg_it = 0;
+        double cg_res = NAN;
+        int cg = cg_solve(C, rhs, x, o->tol, o->max_iter, &cg_it, &cg_res);
+        res->iterations += (int)cg_it;
+        res->residual = cg_res;
+        int status = cg == 0 ? GSL_SUCCESS : GSL_CONTINUE;
+        if (cg == -1) {
+            /* not positive definite (should not happen): GSL's GMRES, which does not need it */
+            gsl_splinalg_itersolve *w = gsl_splinalg_itersolve_alloc(gsl_splinalg_itersolve_gmres,
+                                                                     nf, nf < 200 ? nf : 200);
+            double bnorm = gsl_blas_dnrm2(rhs);
+            size_t it = 0;
+            while (w && status == GSL_CONTINUE && it++ < (size_t)o->max_iter)
+                status = gsl_splinalg_itersolve_iterate(C, rhs, o->tol, x, w);
+            res->iterations += (int)it;
+            res->residual = w ? gsl_splinalg_itersolve_normr(w) / (bnorm > 0 ? bnorm : 1) : NAN;
+            if (w)
+                gsl_splinalg_itersolve_free(w);
+        }
         gsl_spmatrix_free(C);
         gsl_vector_free(rhs);
         if (status != GSL_SUCCESS) {
             gsl_vector_free(x);
             rc = uhpc_error_set(UHPC_EINTERNAL,
-                                "direct stiffness: GMRES did not converge in %d iterations "
-                                "(relative residual %.3g)",
+                                "direct stiffness: the linear solve did not converge in %d "
+                                "iterations (relative residual %.3g)",
                                 o->max_iter, res->residual);
             break;
         }

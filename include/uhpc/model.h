@@ -87,8 +87,8 @@ int uhpc_specimen_make(const uhpc_specimen_spec *sp, uhpc_scene *s);
 typedef struct {
     double strain; /* imposed macroscopic strain (compressive positive) */
     int contacts;  /* 1: touching bonded pairs add the contact springs k_n, k_s */
-    double tol;    /* GMRES relative residual */
-    int max_iter;  /* GMRES iterations */
+    double tol;    /* relative residual of the linear solve (CG) */
+    int max_iter;  /* CG iterations per active-set pass */
 } uhpc_dsm_opts;
 
 typedef struct {
