@@ -289,6 +289,7 @@ int uhpc_dsm_solve(const uhpc_scene *s, const uhpc_dsm_opts *o, uhpc_dsm_result 
         rc = uhpc_error_set(UHPC_ENOMEM, "direct stiffness: out of memory");
         goto done;
     }
+    int settled = 0;
     for (int pass = 0; pass < 10; pass++) {
         gsl_spmatrix *T = gsl_spmatrix_alloc_nzmax(nf, nf, 144 * ne + nf, GSL_SPMATRIX_COO);
         gsl_vector *rhs = gsl_vector_calloc(nf), *x = gsl_vector_calloc(nf);
@@ -380,8 +381,8 @@ int uhpc_dsm_solve(const uhpc_scene *s, const uhpc_dsm_opts *o, uhpc_dsm_result 
         int status = cg == 0 ? GSL_SUCCESS : GSL_CONTINUE;
         if (cg == -1) {
             /* not positive definite (should not happen): GSL's GMRES, which does not need it */
-            gsl_splinalg_itersolve *w = gsl_splinalg_itersolve_alloc(gsl_splinalg_itersolve_gmres,
-                                                                     nf, nf < 200 ? nf : 200);
+            gsl_splinalg_itersolve *w =
+                gsl_splinalg_itersolve_alloc(gsl_splinalg_itersolve_gmres, nf, nf < 200 ? nf : 200);
             double bnorm = gsl_blas_dnrm2(rhs);
             size_t it = 0;
             while (w && status == GSL_CONTINUE && it++ < (size_t)o->max_iter)
@@ -421,9 +422,15 @@ int uhpc_dsm_solve(const uhpc_scene *s, const uhpc_dsm_opts *o, uhpc_dsm_result 
             }
         }
         res->passes = pass + 1;
-        if (!changed)
+        if (!changed) {
+            settled = 1;
             break;
+        }
     }
+    if (!rc && !settled)
+        uhpc_note("direct stiffness: the contact active set still changed in pass %d; the "
+                  "estimate uses the last pass",
+                  res->passes);
     if (!rc) {
         /* internal forces f = K u on the top particles (reaction), per-bond stresses */
         memset(fint, 0, 6 * np * sizeof *fint);
