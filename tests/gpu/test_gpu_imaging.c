@@ -92,6 +92,15 @@ static void check_bandpass(const uhpc_image *img, const char *what)
     uhpc_image_free(&g);
 }
 
+/* uniform random grey levels 0 .. levels - 1 (a 64-bit LCG, so every run sees the same image) */
+static void fill_random(uhpc_image *img, uint64_t *s, unsigned levels)
+{
+    for (size_t i = 0; i < img->width * img->height; i++) {
+        *s = *s * 6364136223846793005ULL + 1442695040888963407ULL;
+        img->data[i] = (float)((*s >> 33) % levels);
+    }
+}
+
 static void test_gpu_imaging(void **st)
 {
     (void)st;
@@ -111,20 +120,14 @@ static void test_gpu_imaging(void **st)
     uhpc_image r;
     assert_int_equal(uhpc_image_alloc(&r, 301, 203, 8), 0);
     uint64_t s = 12345;
-    for (size_t i = 0; i < r.width * r.height; i++) {
-        s = s * 6364136223846793005ULL + 1442695040888963407ULL;
-        r.data[i] = (float)((s >> 33) % 256);
-    }
+    fill_random(&r, &s, 256);
     check_nlm(&r, UHPC_NLM_FIJI, "random");
     check_nlm(&r, UHPC_NLM_IPOL, "random");
     check_bandpass(&r, "random");
     uhpc_image_free(&r);
     /* random 16-bit image */
     assert_int_equal(uhpc_image_alloc(&r, 263, 181, 16), 0);
-    for (size_t i = 0; i < r.width * r.height; i++) {
-        s = s * 6364136223846793005ULL + 1442695040888963407ULL;
-        r.data[i] = (float)((s >> 33) % 65536);
-    }
+    fill_random(&r, &s, 65536);
     check_nlm(&r, UHPC_NLM_FIJI, "random");
     check_nlm(&r, UHPC_NLM_IPOL, "random");
     check_bandpass(&r, "random");
@@ -135,10 +138,7 @@ static void test_gpu_imaging(void **st)
     {
         uhpc_image q, c, g;
         assert_int_equal(uhpc_image_alloc(&q, 97, 61, 8), 0);
-        for (size_t i = 0; i < q.width * q.height; i++) {
-            s = s * 6364136223846793005ULL + 1442695040888963407ULL;
-            q.data[i] = (float)((s >> 33) % 256);
-        }
+        fill_random(&q, &s, 256);
         uhpc_bandpass_params bp;
         uhpc_bandpass_defaults(&bp);
         bp.device = UHPC_DEVICE_CPU;
