@@ -73,7 +73,8 @@ void uhpc_pack_report_free(uhpc_pack_report *r)
  * bond list is sorted by particle, and each step reads every bond's outputs from both of its
  * particles: when particles that are close in space are close in number, those reads can hit
  * the GPU's L2 cache. The packer's own order (by cell, rows in x) keeps neighbours in z a whole
- * layer of cells apart. Whether it pays is measured (docs/benchmarks.md, "particle order"). */
+ * layer of cells apart, yet those reads hit in L2 already: measured, this numbering is no faster
+ * (ratio 0.996 at paper scale, docs/benchmarks.md "Particle order"), so it is an option. */
 static uint64_t morton_spread(uint64_t v)
 {
     v &= 0x1fffff; /* 21 bits per axis */

@@ -97,7 +97,7 @@ int uhpc_cmd_calibrate(int argc, char **argv)
         {"help", no_argument, 0, 'h'},           {0, 0, 0, 0}};
     const char *targets = NULL, *pack = NULL, *freelist = NULL, *out = NULL, *params = NULL;
     const char *scenes[UHPC_CALIB_MAXSPEC];
-    int nsc = 0, json = 0, keep = 0, lin = 1, c, device = 0 /* UHPC_DEVICE_CPU */;
+    int nsc = 0, json = 0, keep = 0, lin = 1, c, device = UHPC_DEVICE_CPU;
     long max_iter = 6;
     double frac = 0.05;
     int slimit = UHPC_DSM_LIMIT_BREAK;

@@ -62,7 +62,7 @@ static int fit_main(int argc, char **argv)
         {"help", no_argument, 0, 'h'},          {0, 0, 0, 0}};
     const char *out = NULL, *pack = NULL, *params = NULL, *work = NULL;
     double dlo = 0.5, dhi = 12, su = 0.8, sl = 0.05, tol = 0.01;
-    int keep = 0, json = 0, c, device = 0 /* UHPC_DEVICE_CPU */;
+    int keep = 0, json = 0, c, device = UHPC_DEVICE_CPU;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {

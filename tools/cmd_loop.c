@@ -111,7 +111,7 @@ int uhpc_cmd_loop(int argc, char **argv)
     memcpy(o.delta_levels, dl, sizeof dl);
     o.n_delta = 6;
     long nperm = o.n_perm, seed = 1, ncheck = 2;
-    int keep = 0, json = 0, noruns = 0, c, device = 0 /* UHPC_DEVICE_CPU */;
+    int keep = 0, json = 0, noruns = 0, c, device = UHPC_DEVICE_CPU;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {

@@ -59,5 +59,7 @@ check "missing out dir exit 2" '[ $rc -eq 2 ] && grep -q "does not exist" "$T/er
 check "missing label image exit 2" '[ $rc -eq 2 ] && grep -q "none.tif: no such file" "$T/err" && empty'
 "$UHPC" pack --mesh-units km --out "$T/out/x.h5" 2>"$T/err"; rc=$?
 check "bad units exit 2" '[ $rc -eq 2 ] && grep -q "expected m, mm or um" "$T/err"'
+"$UHPC" pack --preset small --meshes "$SRC/data/grains" --order hilbert --out "$T/out/o.h5" --quiet 2>"$T/err"; rc=$?
+check "bad --order exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--order hilbert: expected morton or cell" "$T/err" && [ ! -e "$T/out/o.h5" ]'
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -36,5 +36,11 @@ check "runs counted" 'grep -q "\"runs\": 1" "$T/c/calibration.json"'
 check "run files removed" '[ -z "$(ls "$T/c/runs" 2>/dev/null)" ]'
 "$UHPC" run "$T/c/specimens/specimen_00.h5" --out "$T/r.h5" --params "$T/c/calibrated_params.json" --quiet; rc=$?
 check "calibrated params accepted by uhpc run" '[ $rc -eq 0 ] && [ -s "$T/r.h5" ]'
+# --device: a bad value is refused before anything is written
+"$UHPC" calibrate static --targets "$SRC/data/calibration/table2_binder.json" --pack "$T/pack.json" \
+  --free E_b --device tpu --out "$T/o3" 2>"$T/err"; rc=$?
+check "bad --device exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--device: \"tpu\": expected cpu, gpu or auto" "$T/err" && [ ! -e "$T/o3" ]'
+"$UHPC" loop "$T/none.csv" --out "$T/lo" --device tpu 2>"$T/err"; rc=$?
+check "loop: bad --device exit 2" '[ $rc -eq 2 ] && grep -q -F -- "expected cpu, gpu or auto" "$T/err" && [ ! -e "$T/lo" ]'
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -18,5 +18,8 @@ check "no output" '[ ! -e "$T/s3.h5" ] && ! ls -a "$T" | grep -q "tmp"'
 check "clinker out of range exit 2" '[ $rc -eq 2 ] && [ ! -e "$T/s4.h5" ]'
 "$UHPC" damage-map "$T/s.h5" --out "$T/s5.h5" 2>"$T/err"; rc=$?
 check "no clinker for field-less scene" '[ $rc -eq 2 ] && grep -q "no local clinker ratio" "$T/err"'
+printf 'specimen,material,clinker_ratio,cycles_to_failure\na,uhpc,0.1,10\nb,uhpc,0.2,20\n' > "$T/sp.csv"
+"$UHPC" damage-map fit "$T/sp.csv" --out "$T/fitmap.json" --device tpu 2>"$T/err"; rc=$?
+check "fit: bad --device exit 2" '[ $rc -eq 2 ] && grep -q -F -- "expected cpu, gpu or auto" "$T/err" && [ ! -e "$T/fitmap.json" ] && [ ! -e "$T/fitmap.json.runs" ]'
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -14,6 +14,8 @@ out=$("$UHPC" run --help); check "help shows synopsis" '[[ "$out" == *"--resume"
 check "missing scene exit 2" '[ $rc -eq 2 ] && grep -q "missing.h5: no such file" "$T/err" && noout'
 "$UHPC" run "$T/s.h5" --out "$T/r.h5" --protocol creep 2>"$T/err"; rc=$?
 check "bad protocol exit 2" '[ $rc -eq 2 ] && grep -q "creep" "$T/err" && noout'
+"$UHPC" run "$T/s.h5" --out "$T/r.h5" --device tpu 2>"$T/err"; rc=$?
+check "bad --device exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--device: \"tpu\": expected cpu, gpu or auto" "$T/err" && noout'
 "$UHPC" run "$T/s.h5" --out "$T/r.h5" --device gpu 2>"$T/err"; rc=$?
 check "--device gpu without a GPU exit 2" '[ $rc -eq 2 ] && grep -qE "without the CUDA|no CUDA device" "$T/err" && noout'
 echo '{"bond": {"binder": {"delta_n": 0}}}' > "$T/p.json"
