@@ -5,7 +5,7 @@
 # each simulated cylinder", Section 6), then the UHPC fatigue run at S_u/S_l = 0.80/0.05 with
 # delta = 3 on binder and ITZ bonds in the time that is left.
 # Usage (device run, carry [".dev"]): bash scripts/device-paper.sh [TOTAL_S] [STAGES] [REF_PA]
-#   STAGES: any of parity,bench,order,ncu,imaging,static,fatigue (default all but imaging); REF_PA: the
+#   STAGES: any of parity,bench,ncu,imaging,static,fatigue (default all but imaging); REF_PA: the
 #   fatigue reference strength when no static run precedes it in the same command.
 set -uo pipefail
 T0=$(date +%s); TOTAL=${1:-575}; STAGES=${2:-parity,bench,static,fatigue}; REFPA=${3:-198.12e6}
@@ -19,14 +19,6 @@ echo "== pack paper preset"
 /usr/bin/time -f "pack wall %e s, max RSS %M KB" timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet 2>&1 | tail -1
 if has bench; then echo "== bench"; timeout 60 $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 300 --cpu-steps 0 > /tmp/t/bench.txt 2>&1; tail -8 /tmp/t/bench.txt
 SPS=$(awk '/gpu gather \(CSR\)/{print int($4)}' /tmp/t/bench.txt); fi; SPS=${SPS:-600}
-if has order; then
-  # the same specimen numbered along a Z-order curve (uhpc pack --order morton) against the
-  # packer's cell order: does cache locality pay? (issue 6)
-  echo "== bench, particle order morton vs cell"
-  timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper_m.h5 --order morton --quiet
-  timeout 60 $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper_m.h5 --steps 300 --cpu-steps 0 2>&1 | grep -E "gather \(CSR\)|scatter|achieved" | sed 's/^/morton: /'
-  timeout 60 $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 300 --cpu-steps 0 2>&1 | grep -E "gather \(CSR\)|scatter|achieved" | sed 's/^/cell:   /'
-fi
 if has ncu; then
   # hardware counters of the hot kernels (Nsight Compute; clocks left alone, device README):
   # 2 steps of the gather variant after 10 warm-up steps, the real DRAM bytes against the count

@@ -662,36 +662,25 @@ csr_sums(size_t i, const int32_t *__restrict__ b_off, const int32_t *__restrict_
         gather_end(co, c_idx[q], fs, ts);
 }
 
-#define GATHER_PARAMS                                                                              \
-    size_t np, double dt, double alpha, const dglob *__restrict__ g,                               \
-        const int32_t *__restrict__ b_off, const int32_t *__restrict__ b_idx,                      \
-        const double *__restrict__ bo, const int32_t *__restrict__ c_off,                          \
-        const int32_t *__restrict__ c_idx, const double *__restrict__ co,                          \
-        const uint8_t *__restrict__ phase, const double *__restrict__ x, double *__restrict__ v,   \
-        double *__restrict__ w, const double *__restrict__ R, const double *__restrict__ inv_m,    \
-        const double *__restrict__ inv_I, double *__restrict__ f, double *__restrict__ t,          \
-        double *__restrict__ wall_ft, double *__restrict__ wall_f, double *__restrict__ wall_e,    \
-        double *part_t, double *part_b, const double *facc, const double *tacc
-
-__device__ __forceinline__ void platen_partials(double st, double sb, double *part_t,
-                                                double *part_b)
-{
-    __shared__ double sh[TPB];
-    double a = block_sum(st, sh), b = block_sum(sb, sh);
-    if (threadIdx.x == 0) {
-        part_t[blockIdx.x] = a;
-        part_b[blockIdx.x] = b;
-    }
-}
-
 /* One thread per particle, sums and walls in one kernel. The wall contacts make it register-heavy
- * (96-104 registers: two 256-thread blocks per multiprocessor, a quarter of the warps it could
+ * (96 registers: two 256-thread blocks per multiprocessor, a quarter of the warps it could
  * hold). Splitting the CSR sums into a 40-register kernel of their own (three times the warps)
  * was measured slower (834 vs 1,052 steps/s at paper scale, docs/benchmarks.md): with more
  * particles in flight the second read of each bond's outputs no longer hit in L2 (hit rate 51 %
  * -> 33 %, DRAM reads 558 -> 1,019 MB per step, Nsight Compute). */
-__global__ void k_gather(GATHER_PARAMS)
+__global__ void k_gather(size_t np, double dt, double alpha, const dglob *__restrict__ g,
+                         const int32_t *__restrict__ b_off, const int32_t *__restrict__ b_idx,
+                         const double *__restrict__ bo, const int32_t *__restrict__ c_off,
+                         const int32_t *__restrict__ c_idx, const double *__restrict__ co,
+                         const uint8_t *__restrict__ phase, const double *__restrict__ x,
+                         double *__restrict__ v, double *__restrict__ w,
+                         const double *__restrict__ R, const double *__restrict__ inv_m,
+                         const double *__restrict__ inv_I, double *__restrict__ f,
+                         double *__restrict__ t, double *__restrict__ wall_ft,
+                         double *__restrict__ wall_f, double *__restrict__ wall_e, double *part_t,
+                         double *part_b, const double *facc, const double *tacc)
 {
+    __shared__ double sh[TPB];
     size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     double st = 0, sb = 0;
     if (i < np) {
@@ -700,7 +689,11 @@ __global__ void k_gather(GATHER_PARAMS)
         walls_kick(i, fs, ts, dt, alpha, g, phase, x, v, w, R, inv_m, inv_I, f, t, wall_ft, wall_f,
                    wall_e, &sb, &st);
     }
-    platen_partials(st, sb, part_t, part_b);
+    double a = block_sum(st, sh), b = block_sum(sb, sh);
+    if (threadIdx.x == 0) {
+        part_t[blockIdx.x] = a;
+        part_b[blockIdx.x] = b;
+    }
 }
 
 __global__ void k_finish(dglob *g, const double *part_t, const double *part_b, unsigned nblk,
@@ -873,12 +866,10 @@ static void enqueue_step(gpu_impl *G)
      * faster (151 vs 142 us per step at paper scale, Nsight Compute) */
     k_contacts<<<GRID(cap), TPB, 0, s>>>(g, G->dt, G->ci, G->cj, G->phase, G->x, G->v, G->w, G->R,
                                          G->c_ft, G->co, G->c_e);
-#define GATHER_ARGS                                                                                \
-    np, G->dt, G->damping, g, G->b_off, G->b_idx, G->bo, G->c_off, G->c_idx, G->co, G->phase,      \
-        G->x, G->v, G->w, G->R, G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f, G->wall_e,  \
-        G->part_t, G->part_b, G->scatter ? G->facc : NULL, G->scatter ? G->tacc : NULL
-    k_gather<<<NBLK(np), TPB, 0, s>>>(GATHER_ARGS);
-#undef GATHER_ARGS
+    k_gather<<<NBLK(np), TPB, 0, s>>>(
+        np, G->dt, G->damping, g, G->b_off, G->b_idx, G->bo, G->c_off, G->c_idx, G->co, G->phase,
+        G->x, G->v, G->w, G->R, G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f, G->wall_e,
+        G->part_t, G->part_b, G->scatter ? G->facc : NULL, G->scatter ? G->tacc : NULL);
     k_finish<<<1, TPB, 0, s>>>(g, G->part_t, G->part_b, NBLK(np), G->H0, G->area);
 }
 
