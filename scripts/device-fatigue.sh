@@ -6,7 +6,9 @@
 # Usage (device run, carry [".dev"]): bash scripts/device-fatigue.sh REF_PA [PERIOD_S] [TOTAL_S] [DT_S] [MAX_CYCLES]
 #   A run cut by the time limit writes no results, so MAX_CYCLES should end it in time (about
 #   20.5 s per 2e-4 s cycle at dt 1e-8 s on an H100: 975 steps/s). UHPC_NO_PARITY=1 skips the
-#   parity test.
+#   parity test. UHPC_FAT_LAW=rheological_compression with UHPC_CFAT_RATIO (sigma_c,fat /
+#   sigma_max) and UHPC_DELTA_C runs binder and ITZ bonds on the compression-fatigue law of
+#   uhpc loop's catalogue (docs/model.md, not in the paper); default: the paper's law.
 set -uo pipefail
 T0=$(date +%s); REF=${1:?reference strength [Pa]}; PER=${2:-1e-4}; TOTAL=${3:-575}; DT=${4:-4e-9}
 MAXC=${5:-200}
@@ -18,9 +20,14 @@ mkdir -p /tmp/t
 [ -f /tmp/t/paper.h5 ] || timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet
 LEFT=$(( TOTAL - ($(date +%s) - T0) - 10 ))
 python3 - "$R/.dev/calibrated_params.json" /tmp/t/fat.json "$REF" "$PER" "$DT" "$MAXC" <<'PY'
-import json, sys
+import json, os, sys
 b = json.load(open(sys.argv[1]))["bond"]
 bond = {k: dict(b[k], delta_n=3.0, delta_s=3.0) for k in ("binder", "itz")}  # Table 4 / Table 5
+law = os.environ.get("UHPC_FAT_LAW", "rheological")
+if law != "rheological":
+    for k in bond:
+        bond[k].update(law=law, ratio_sigma_cfat=float(os.environ["UHPC_CFAT_RATIO"]),
+                       delta_c=float(os.environ["UHPC_DELTA_C"]))
 p = {"damping": 0.3, "dt": float(sys.argv[5]), "bond": bond,
      "fatigue": {"s_upper": 0.80, "s_lower": 0.05, "reference_strength_pa": float(sys.argv[3]),
                  "cycle_period_s": float(sys.argv[4]), "max_cycles": int(sys.argv[6])},
