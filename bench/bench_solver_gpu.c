@@ -1,8 +1,9 @@
 /* GPU solver benchmark (issue: CUDA solver). One command on the GPU machine:
  *   bench_solver_gpu [--scene SCENE.h5 | --lattice NX] [--steps N] [--cpu-steps N]
  * Times the CPU backend (all host threads) and the GPU backend in its two force-accumulation
- * variants (CSR gather, atomic scatter) on the same scene in the same run, counts the bytes each
- * step must move, and compares the achieved bandwidth with the measured device-to-device copy. */
+ * variants (CSR gather, atomic scatter) and with float outputs (gpu_outputs = "float") on the same
+ * scene in the same run, counts the bytes each step must move, and compares the achieved
+ * bandwidth with the measured device-to-device copy. */
 #include "uhpc/core.h"
 #include "uhpc/scene.h"
 
@@ -27,12 +28,15 @@ static int setup(uhpc_sim *s, const uhpc_scene *sc)
     return 0;
 }
 
-static double run(const char *backend, const uhpc_scene *sc, long steps, uhpc_reductions *r)
+/* f32: bond and contact outputs in float (uhpc_sim.out_f32) */
+static double run(const char *backend, const uhpc_scene *sc, long steps, int f32,
+                  uhpc_reductions *r)
 {
     uhpc_sim s;
     uhpc_backend b;
     if (setup(&s, sc))
         return -1;
+    s.out_f32 = f32;
     int rc = !strcmp(backend, "cpu") ? uhpc_backend_cpu(&b) : uhpc_backend_gpu(&b);
     if (rc || b.init(&b, &s)) {
         uhpc_sim_free(&s);
@@ -85,8 +89,9 @@ int main(int argc, char **argv)
             return 2;
     }
     uhpc_reductions r;
-    double cpu = cpu_steps > 0 ? run("cpu", &sc, cpu_steps, &r) : 0;
-    double gat = run("gpu", &sc, steps, &r);
+    double cpu = cpu_steps > 0 ? run("cpu", &sc, cpu_steps, 0, &r) : 0;
+    double gat = run("gpu", &sc, steps, 0, &r);
+    double gatf = run("gpu", &sc, steps, 1, &r);
     long long nc = 0;
     {
         /* contacts at the end of the gather run are what the next runs see too */
@@ -96,12 +101,12 @@ int main(int argc, char **argv)
         uhpc_sim_free(&s);
     }
     setenv("UHPC_GPU_BOND_MINB", "3", 1);
-    double gat3 = run("gpu", &sc, steps, &r);
+    double gat3 = run("gpu", &sc, steps, 0, &r);
     unsetenv("UHPC_GPU_BOND_MINB");
     setenv("UHPC_GPU_SCATTER", "1", 1);
-    double sca = run("gpu", &sc, steps, &r);
+    double sca = run("gpu", &sc, steps, 0, &r);
     unsetenv("UHPC_GPU_SCATTER");
-    if (gat < 0 || sca < 0 || gat3 < 0) {
+    if (gat < 0 || sca < 0 || gat3 < 0 || gatf < 0) {
         fprintf(stderr, "bench: %s\n", uhpc_error_message());
         return 1;
     }
@@ -117,6 +122,8 @@ int main(int argc, char **argv)
     double per_particle = 256    /* kick-drift: x r/w, x_prev w, v, w r/w, f, t, 1/m, 1/I, x_ref */
                           + 361; /* gather: offsets, x, v, w r/w, R, phase, 1/m, 1/I, f, t, walls */
     double bytes = nb * (per_bond + per_bond_gather) + (double)nc * per_contact + np * per_particle;
+    /* float outputs: 36 of the 72 B written per bond and contact, 24 of the 48 B read per end */
+    double bytes_f = bytes - (nb + (double)nc) * (36 + 2 * 24);
     double bw = uhpc_gpu_copy_bandwidth((size_t)1 << 30, 20);
     printf("bench: %s, %.0f particles, %.0f bonds, %lld contacts (%.2f bonds/particle)\n",
            uhpc_gpu_name(), np, nb, nc, nb / np);
@@ -129,6 +136,8 @@ int main(int argc, char **argv)
            cpu > 0 ? gat3 / cpu : 0);
     printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu scatter (atomics)", sca, sca * nb,
            cpu > 0 ? sca / cpu : 0);
+    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu gather, f32 out", gatf, gatf * nb,
+           cpu > 0 ? gatf / cpu : 0);
     printf("  bytes per bond per step counted: %.0f; per contact %.0f; per particle %.0f; bytes "
            "per step %.3e\n",
            per_bond + per_bond_gather, per_contact, per_particle, bytes);
@@ -136,6 +145,9 @@ int main(int argc, char **argv)
     printf("  achieved bandwidth (best gather) %.0f GB/s vs device-to-device copy %.0f GB/s "
            "(%.0f%%); copy-bandwidth floor %.0f steps/s\n",
            bytes * best / 1e9, bw / 1e9, 100 * bytes * best / bw, bw / bytes);
+    printf("  float outputs: bytes per step %.3e, achieved %.0f GB/s (%.0f%%), copy-bandwidth "
+           "floor %.0f steps/s; %.3fx the double gather\n",
+           bytes_f, bytes_f * gatf / 1e9, 100 * bytes_f * gatf / bw, bw / bytes_f, gatf / gat);
     uhpc_scene_free(&sc);
     return 0;
 }

@@ -7,7 +7,7 @@
 #        command "bash scripts/device-run.sh"
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-export BUILD_DIR="$root/build-cuda"
+export BUILD_DIR="${BUILD_DIR:-$root/build-cuda}"
 "$root/scripts/build.sh" -DUHPC_CUDA=ON
 dev="$root/.dev"
 rm -rf "$dev"; mkdir -p "$dev/bin" "$dev/lib"

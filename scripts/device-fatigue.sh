@@ -2,7 +2,8 @@
 # Issue 6's fatigue target: a complete paper-scale UHPC fatigue run (delta_n = delta_s = 3 on
 # binder and ITZ bonds, S_u / S_l = 0.80 / 0.05 of the specimen's static strength, paper
 # Section 6) in one device command, with the strengths calibrated by scripts/device-calibrate.sh
-# (.dev/calibrated_params.json) and the static strength that script measured (REF_PA).
+# (bundled as data/model/uhpc_calibrated_strengths.json; UHPC_CAL_PARAMS=FILE for another) and
+# the static strength that script measured (REF_PA).
 # Usage (device run, carry [".dev"]): bash scripts/device-fatigue.sh REF_PA [PERIOD_S] [TOTAL_S] [DT_S] [MAX_CYCLES]
 #   A run cut by the time limit writes no results, so MAX_CYCLES should end it in time (about
 #   20.5 s per 2e-4 s cycle at dt 1e-8 s on an H100: 975 steps/s). UHPC_NO_PARITY=1 skips the
@@ -19,7 +20,7 @@ mkdir -p /tmp/t
 [ -z "${UHPC_NO_PARITY:-}" ] && echo "== parity" && timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity:|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head
 [ -f /tmp/t/paper.h5 ] || timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet
 LEFT=$(( TOTAL - ($(date +%s) - T0) - 10 ))
-python3 - "$R/.dev/calibrated_params.json" /tmp/t/fat.json "$REF" "$PER" "$DT" "$MAXC" <<'PY'
+python3 - "${UHPC_CAL_PARAMS:-$R/data/model/uhpc_calibrated_strengths.json}" /tmp/t/fat.json "$REF" "$PER" "$DT" "$MAXC" <<'PY'
 import json, os, sys
 b = json.load(open(sys.argv[1]))["bond"]
 bond = {k: dict(b[k], delta_n=3.0, delta_s=3.0) for k in ("binder", "itz")}  # Table 4 / Table 5

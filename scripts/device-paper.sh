@@ -5,8 +5,12 @@
 # each simulated cylinder", Section 6), then the UHPC fatigue run at S_u/S_l = 0.80/0.05 with
 # delta = 3 on binder and ITZ bonds in the time that is left.
 # Usage (device run, carry [".dev"]): bash scripts/device-paper.sh [TOTAL_S] [STAGES] [REF_PA]
-#   STAGES: any of parity,bench,ncu,imaging,static,fatigue (default all but imaging); REF_PA: the
-#   fatigue reference strength when no static run precedes it in the same command.
+#   STAGES: any of parity,nf,bench,ncu,imaging,static,fatigue (default parity,bench,static,
+#   fatigue); REF_PA: the fatigue reference strength when no static run precedes it in the same
+#   command. nf: N_f of a small fatigue run on the CPU, the GPU and the GPU with float outputs.
+#   UHPC_GPU_OUTPUTS=float|both: the static stage with gpu_outputs "float" (both: double, then
+#   float) and UHPC_STATIC_PARAMS=FILE: its parameter file (default Table 4 with damping 0.3;
+#   cal: data/model/uhpc_calibrated_strengths.json with the same static settings).
 set -uo pipefail
 T0=$(date +%s); TOTAL=${1:-575}; STAGES=${2:-parity,bench,static,fatigue}; REFPA=${3:-198.12e6}
 has() { [[ ",$STAGES," == *",$1,"* ]]; }
@@ -15,6 +19,21 @@ R=$PWD
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; nproc
 mkdir -p /tmp/t
 has parity && echo "== parity" && timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head
+if has nf; then
+  echo "== fatigue N_f: cpu, gpu, gpu with float outputs"
+  (cd /tmp/t && $U scene lattice --out f.h5 --specimen prism:3.84,3.84,7.68 --quiet
+  for v in cpu:double gpu:double gpu:float; do
+    d=${v%%:*}; o=${v#*:}
+    cat > p_$o.json <<J
+{"damping": 0.3, "gpu_outputs": "$o",
+ "bond": {"binder": {"sigma_yield": 6e6, "sigma_max": 60e6, "ratio_sigma_fat": 0.7, "delta_n": 1.0, "delta_s": 1.0}},
+ "fatigue": {"reference_strength_pa": 40e6, "cycle_period_s": 4e-5, "max_cycles": 60},
+ "output": {"output_every": 100, "checkpoint_every": 0}}
+J
+    timeout 60 $U run f.h5 --out fat_${d}_$o.h5 --protocol fatigue --params p_$o.json --device $d --json --quiet > fat_${d}_$o.json 2> fat_${d}_$o.err
+    echo "$d $o rc=$? $(grep -E '"(cycles_to_failure|failed|steps|wall_seconds)"' fat_${d}_$o.json | tr -d '\n ')"; tail -2 fat_${d}_$o.err
+  done)
+fi
 echo "== pack paper preset"
 /usr/bin/time -f "pack wall %e s, max RSS %M KB" timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet 2>&1 | tail -1
 if has bench; then echo "== bench"; timeout 60 $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 300 --cpu-steps 0 > /tmp/t/bench.txt 2>&1; tail -8 /tmp/t/bench.txt
@@ -35,15 +54,24 @@ if has imaging; then
   echo "== imaging"; UHPC_IMG_QUICK=1 bash $R/scripts/device-imaging.sh 2>&1 | tail -40
 fi
 if has static; then
-echo "== static (GPU)"
-cat > /tmp/t/static.json <<'J'
+SP=${UHPC_STATIC_PARAMS:-}
+if [ -z "$SP" ]; then SP=/tmp/t/static_base.json; cat > $SP <<'J'
 {"damping": 0.3,
  "static": {"platen_speed": 1.0, "max_strain": 0.008, "stop_fraction": 0.8, "max_steps": 75000},
  "output": {"output_every": 250, "peak_snapshots": false}}
 J
-/usr/bin/time -f "static wall %e s, max RSS %M KB" timeout 170 $U run /tmp/t/paper.h5 --out /tmp/t/static.h5 --params /tmp/t/static.json --device gpu --json > $OUT/static_paper.json 2> /tmp/t/static.err
-echo "rc=$?"; grep -v "^\s*$" /tmp/t/static.err | tail -4; cat $OUT/static_paper.json | tr -d '\n' | head -c 1800; echo
-[ -f /tmp/t/static.h5 ] && [ $(stat -c %s /tmp/t/static.h5) -lt 15000000 ] && cp /tmp/t/static.h5 $OUT/static_paper.h5
+elif [ "$SP" = cal ]; then SP=/tmp/t/static_cal.json
+  python3 -c "import json,sys;p=json.load(open(sys.argv[1]));p.update(static={'platen_speed':1.0,'max_strain':0.008,'stop_fraction':0.8,'max_steps':75000},output={'output_every':250,'peak_snapshots':False});json.dump(p,open(sys.argv[2],'w'))" $R/data/model/uhpc_calibrated_strengths.json $SP
+fi
+case ${UHPC_GPU_OUTPUTS:-double} in both) OUTS="double float";; *) OUTS=${UHPC_GPU_OUTPUTS:-double};; esac
+for o in $OUTS; do
+  sfx=; [ $o = float ] && sfx=_f32
+  python3 -c "import json,sys;p=json.load(open(sys.argv[1]));p['gpu_outputs']=sys.argv[2];json.dump(p,open(sys.argv[3],'w'))" $SP $o /tmp/t/static$sfx.json
+  echo "== static (GPU, $o outputs)"
+  /usr/bin/time -f "static wall %e s, max RSS %M KB" timeout 170 $U run /tmp/t/paper.h5 --out /tmp/t/static$sfx.h5 --params /tmp/t/static$sfx.json --device gpu --json > $OUT/static_paper$sfx.json 2> /tmp/t/static$sfx.err
+  echo "rc=$?"; grep -v "^\s*$" /tmp/t/static$sfx.err | tail -4; cat $OUT/static_paper$sfx.json | tr -d '\n' | head -c 1800; echo
+  [ -f /tmp/t/static$sfx.h5 ] && [ $(stat -c %s /tmp/t/static$sfx.h5) -lt 15000000 ] && cp /tmp/t/static$sfx.h5 $OUT/static_paper$sfx.h5
+done
 fi
 has fatigue || { ls -la $OUT; exit 0; }
 LEFT=$(( TOTAL - ($(date +%s) - T0) - 15 ))

@@ -19,6 +19,7 @@ void uhpc_params_defaults(uhpc_params *p, int protocol)
     p->damping = 0;
     p->skin_ratio = 0.1;
     p->break_at_zero_cap = 1;
+    snprintf(p->gpu_outputs, sizeof p->gpu_outputs, "double");
     p->st_speed = 0.1;
     p->st_stop_fraction = 0.8;
     p->st_max_strain = 0.05;
@@ -60,6 +61,8 @@ static const uhpc_cfg_field root_fields[] = {
     D("skin", 0, 2, 1, skin_ratio, "", "Verlet skin / mean particle diameter"),
     I("threads", 0, 1024, threads, "OpenMP threads (0 = default)"),
     B("break_at_zero_cap", break_at_zero_cap, "softened-out bonds break"),
+    {"gpu_outputs", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, gpu_outputs), "",
+     "\"double\" | \"float\": GPU per-bond/contact force outputs"},
     {"particle", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "per-phase particle materials"},
     {"bond", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "per-type bond materials"},
     {"static", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "static protocol"},
@@ -205,6 +208,11 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
     (void)scene_path;
     if (uhpc_cfg_apply(root, file, "", root_fields, NF(root_fields), p))
         return -1;
+    if (strcmp(p->gpu_outputs, "double") && strcmp(p->gpu_outputs, "float"))
+        return uhpc_error_set(UHPC_EKEY,
+                              "%s: key \"gpu_outputs\" = \"%s\": expected \"double\" or "
+                              "\"float\"",
+                              file, p->gpu_outputs);
     const json_t *o;
     if (uhpc_cfg_object(root, file, "", "static", 0, &o))
         return -1;

@@ -20,6 +20,7 @@ typedef struct {
     double skin_ratio; /* Verlet skin / mean particle diameter */
     int threads;       /* OpenMP threads, 0 = default */
     int break_at_zero_cap;
+    char gpu_outputs[UHPC_CFG_STRLEN]; /* "double" | "float": GPU bond/contact outputs */
     /* static protocol */
     double st_speed;         /* top platen speed [m/s] */
     double st_stop_fraction; /* stop after the peak once stress < fraction * peak */

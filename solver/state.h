@@ -68,6 +68,8 @@ typedef struct {
     double area;          /* specimen cross-section [m^2] */
     double damping;       /* local non-viscous damping coefficient (0 = off) */
     long long n_rebuilds; /* neighbour-list builds so far */
+    int out_f32; /* GPU backend only: bond and contact outputs in float (gpu_outputs, docs/gpu.md);
+                    the CPU path is double throughout */
 } uhpc_sim;
 
 /* Reductions returned by one advance of K steps. Forces are compressive positive. */

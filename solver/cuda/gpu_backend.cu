@@ -115,11 +115,12 @@ typedef struct {
     double *bh;     /* [BH_N nb] bond state, structure of arrays (see BH_*) */
     int32_t *bfl;   /* [nb] bond flags */
     int32_t *bcnt;  /* [3 nb] break mode, tensile and shear fatigue events (written on events) */
-    double *bo;     /* [9 nb] per-bond outputs: torque on i, force on i, torque on j */
+    void *bo;       /* [9 nb] per-bond outputs: torque on i, force on i, torque on j (OT) */
     double *x_prev; /* [3 np] positions of the previous step (the bond axis n0, see BH_*) */
     /* contacts (current) */
     int32_t *ci, *cj, *offi, *c_off, *c_idx;
-    double *c_ft, *co, *c_e; /* co: [9 cap] torque on i, force on i, torque on j */
+    double *c_ft, *c_e;
+    void *co; /* [9 cap] torque on i, force on i, torque on j (OT) */
     /* rebuild scratch */
     int32_t *ci2, *cj2, *offi2, *pc, *jcount, *jfill, *tot;
     double *c_ft2;
@@ -141,7 +142,24 @@ typedef struct {
     int scatter;         /* 1: bonds scatter with atomics instead of the CSR gather */
     int bond_minb;       /* __launch_bounds__ variant of k_bonds (>= 3: 3, else none) */
     double *facc, *tacc; /* scatter accumulators [3np] */
+    int f32;             /* 1: outputs bo, co in float (uhpc_sim.out_f32), else double */
 } gpu_impl;
+
+/* Element type OT of the bond and contact outputs. They make a round trip through DRAM every
+ * step, from the force kernels to the gather (per bond 72 B written and 2 x 48 B read in
+ * double, 40 % of the step's bytes at paper scale, docs/benchmarks.md), so gpu_outputs = "float"
+ * halves it. Only these per-step transients are rounded: the state, the kinematics, the laws
+ * and the particle sums stay double. The parity test measures the error it brings. */
+template <typename OT> __device__ __forceinline__ void out_store(OT *o, uhpc_v3 a)
+{
+    o[0] = (OT)a.x;
+    o[1] = (OT)a.y;
+    o[2] = (OT)a.z;
+}
+template <typename OT> __device__ __forceinline__ uhpc_v3 out_load(const OT *o)
+{
+    return v3_make((double)o[0], (double)o[1], (double)o[2]);
+}
 
 /* ------------------------------------------------------------------ step kernels */
 
@@ -469,7 +487,7 @@ __global__ void k_rebuild_done(dglob *g)
 /* One thread per bond. MINB: minimum resident blocks per multiprocessor for __launch_bounds__
  * (caps the registers so that more warps hide the latency of the particle gathers); selected at
  * run time (UHPC_GPU_BOND_MINB), the benchmark times the variants. */
-template <int MINB>
+template <int MINB, typename OT>
 __global__ void __launch_bounds__(TPB, MINB)
     k_bonds(size_t nb, double dt, const int32_t *__restrict__ bi, const int32_t *__restrict__ bj,
             const uint8_t *__restrict__ btype, const double *__restrict__ delta_n,
@@ -477,7 +495,7 @@ __global__ void __launch_bounds__(TPB, MINB)
             const double *__restrict__ x, const double *__restrict__ x_prev,
             const double *__restrict__ v, const double *__restrict__ w,
             const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
-            int32_t *__restrict__ bcnt, double *__restrict__ bo, double *facc, double *tacc)
+            int32_t *__restrict__ bcnt, OT *__restrict__ bo, double *facc, double *tacc)
 {
     size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     if (b >= nb)
@@ -532,9 +550,9 @@ __global__ void __launch_bounds__(TPB, MINB)
         return;
     }
     /* [ti | fi | tj]: the gather reads one contiguous 48-byte run per bond end */
-    v3_store(bo + 9 * b, ti);
-    v3_store(bo + 9 * b + 3, fi);
-    v3_store(bo + 9 * b + 6, tj);
+    out_store(bo + 9 * b, ti);
+    out_store(bo + 9 * b + 3, fi);
+    out_store(bo + 9 * b + 6, tj);
 }
 
 __global__ void k_zero_d(double *a, size_t n)
@@ -550,9 +568,10 @@ typedef struct {
 } contact_tab;
 __constant__ contact_tab c_ct;
 
+template <typename OT>
 __global__ void k_contacts(const dglob *g, double dt, const int32_t *ci, const int32_t *cj,
                            const uint8_t *phase, const double *x, const double *v, const double *w,
-                           const double *R, double *c_ft, double *co, double *c_e)
+                           const double *R, double *c_ft, OT *co, double *c_e)
 {
     FOR_EACH(c, g->nc)
     {
@@ -563,9 +582,9 @@ __global__ void k_contacts(const dglob *g, double dt, const int32_t *ci, const i
                             v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j],
                             c_ct.kn[pi][pj], c_ct.ks[pi][pj], c_ct.mu[pi][pj], dt, c_ft + 3 * c,
                             &fi, &ti, &tj, &c_e[c]);
-        v3_store(co + 9 * c, ti);
-        v3_store(co + 9 * c + 3, fi);
-        v3_store(co + 9 * c + 6, tj);
+        out_store(co + 9 * c, ti);
+        out_store(co + 9 * c + 3, fi);
+        out_store(co + 9 * c + 6, tj);
     }
 }
 
@@ -587,12 +606,13 @@ __device__ double block_sum(double v, double *sh)
  * same bits as the CPU's f - F (IEEE a - b is a + (-b)), and its own torque at offset 6. Without
  * the branch the compiler can issue the loads of several entries before their sums (the unrolled
  * loops below); the sums themselves stay in CSR order, so the bits are the CPU's. */
-__device__ __forceinline__ void gather_end(const double *__restrict__ out, int32_t e, uhpc_v3 *fs,
+template <typename OT>
+__device__ __forceinline__ void gather_end(const OT *__restrict__ out, int32_t e, uhpc_v3 *fs,
                                            uhpc_v3 *ts)
 {
-    const double *o = out + 9 * (size_t)(e >> 1);
+    const OT *o = out + 9 * (size_t)(e >> 1);
     double sg = (e & 1) ? -1.0 : 1.0;
-    uhpc_v3 F = v3_load(o + 3), T = v3_load(o + ((e & 1) ? 6 : 0));
+    uhpc_v3 F = out_load(o + 3), T = out_load(o + ((e & 1) ? 6 : 0));
     *fs = v3_add(*fs, v3_scale(F, sg));
     *ts = v3_add(*ts, T);
 }
@@ -641,10 +661,11 @@ walls_kick(size_t i, uhpc_v3 fs, uhpc_v3 ts, double dt, double alpha, const dglo
 }
 
 /* CSR sums of one particle's bond and contact ends (scatter variant: the atomics' sums instead) */
+template <typename OT>
 __device__ __forceinline__ void
 csr_sums(size_t i, const int32_t *__restrict__ b_off, const int32_t *__restrict__ b_idx,
-         const double *__restrict__ bo, const int32_t *__restrict__ c_off,
-         const int32_t *__restrict__ c_idx, const double *__restrict__ co, const double *facc,
+         const OT *__restrict__ bo, const int32_t *__restrict__ c_off,
+         const int32_t *__restrict__ c_idx, const OT *__restrict__ co, const double *facc,
          const double *tacc, uhpc_v3 *fs, uhpc_v3 *ts)
 {
     *fs = v3_zero(), *ts = v3_zero();
@@ -668,17 +689,17 @@ csr_sums(size_t i, const int32_t *__restrict__ b_off, const int32_t *__restrict_
  * was measured slower (834 vs 1,052 steps/s at paper scale, docs/benchmarks.md): with more
  * particles in flight the second read of each bond's outputs no longer hit in L2 (hit rate 51 %
  * -> 33 %, DRAM reads 558 -> 1,019 MB per step, Nsight Compute). */
-__global__ void k_gather(size_t np, double dt, double alpha, const dglob *__restrict__ g,
-                         const int32_t *__restrict__ b_off, const int32_t *__restrict__ b_idx,
-                         const double *__restrict__ bo, const int32_t *__restrict__ c_off,
-                         const int32_t *__restrict__ c_idx, const double *__restrict__ co,
-                         const uint8_t *__restrict__ phase, const double *__restrict__ x,
-                         double *__restrict__ v, double *__restrict__ w,
-                         const double *__restrict__ R, const double *__restrict__ inv_m,
-                         const double *__restrict__ inv_I, double *__restrict__ f,
-                         double *__restrict__ t, double *__restrict__ wall_ft,
-                         double *__restrict__ wall_f, double *__restrict__ wall_e, double *part_t,
-                         double *part_b, const double *facc, const double *tacc)
+template <typename OT>
+__global__ void
+k_gather(size_t np, double dt, double alpha, const dglob *__restrict__ g,
+         const int32_t *__restrict__ b_off, const int32_t *__restrict__ b_idx,
+         const OT *__restrict__ bo, const int32_t *__restrict__ c_off,
+         const int32_t *__restrict__ c_idx, const OT *__restrict__ co,
+         const uint8_t *__restrict__ phase, const double *__restrict__ x, double *__restrict__ v,
+         double *__restrict__ w, const double *__restrict__ R, const double *__restrict__ inv_m,
+         const double *__restrict__ inv_I, double *__restrict__ f, double *__restrict__ t,
+         double *__restrict__ wall_ft, double *__restrict__ wall_f, double *__restrict__ wall_e,
+         double *part_t, double *part_b, const double *facc, const double *tacc)
 {
     __shared__ double sh[TPB];
     size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
@@ -815,9 +836,36 @@ __global__ void k_bond_energy(size_t nb, const double *bh, const int32_t *bfl, c
 
 /* ------------------------------------------------------------------ host side */
 
+/* bonds, contacts and the gather with outputs of type OT */
+template <typename OT> static void enqueue_forces(gpu_impl *G)
+{
+    size_t np = G->np, nb = G->nb;
+    cudaStream_t s = G->st;
+    OT *bo = (OT *)G->bo, *co = (OT *)G->co;
+    double *fa = G->scatter ? G->facc : NULL, *ta = G->scatter ? G->tacc : NULL;
+    if (nb) {
+#define BONDS_ARGS                                                                                 \
+    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->x_prev, G->v,   \
+        G->w, G->R, G->bh, G->bfl, G->bcnt, bo, fa, ta
+        if (G->bond_minb >= 3)
+            k_bonds<3, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
+        else
+            k_bonds<1, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
+#undef BONDS_ARGS
+    }
+    /* a grid bounded at 1024 blocks (grid-stride): one thread per contact slot measured no
+     * faster (151 vs 142 us per step at paper scale, Nsight Compute) */
+    k_contacts<OT><<<GRID(G->cap), TPB, 0, s>>>(G->g, G->dt, G->ci, G->cj, G->phase, G->x, G->v,
+                                                G->w, G->R, G->c_ft, co, G->c_e);
+    k_gather<OT><<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->damping, G->g, G->b_off, G->b_idx, bo,
+                                          G->c_off, G->c_idx, co, G->phase, G->x, G->v, G->w, G->R,
+                                          G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f,
+                                          G->wall_e, G->part_t, G->part_b, fa, ta);
+}
+
 static void enqueue_step(gpu_impl *G)
 {
-    size_t np = G->np, nb = G->nb, cap = G->cap;
+    size_t np = G->np, cap = G->cap;
     cudaStream_t s = G->st;
     dglob *g = G->g;
     k_kick_drift<<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->x, G->v, G->w, G->f, G->t, G->inv_m,
@@ -851,25 +899,10 @@ static void enqueue_step(gpu_impl *G)
         k_zero_d<<<GRID(3 * np), TPB, 0, s>>>(G->facc, 3 * np);
         k_zero_d<<<GRID(3 * np), TPB, 0, s>>>(G->tacc, 3 * np);
     }
-    if (nb) {
-        double *fa = G->scatter ? G->facc : NULL, *ta = G->scatter ? G->tacc : NULL;
-#define BONDS_ARGS                                                                                 \
-    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->x_prev, G->v,   \
-        G->w, G->R, G->bh, G->bfl, G->bcnt, G->bo, fa, ta
-        if (G->bond_minb >= 3)
-            k_bonds<3><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
-        else
-            k_bonds<1><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
-#undef BONDS_ARGS
-    }
-    /* a grid bounded at 1024 blocks (grid-stride): one thread per contact slot measured no
-     * faster (151 vs 142 us per step at paper scale, Nsight Compute) */
-    k_contacts<<<GRID(cap), TPB, 0, s>>>(g, G->dt, G->ci, G->cj, G->phase, G->x, G->v, G->w, G->R,
-                                         G->c_ft, G->co, G->c_e);
-    k_gather<<<NBLK(np), TPB, 0, s>>>(
-        np, G->dt, G->damping, g, G->b_off, G->b_idx, G->bo, G->c_off, G->c_idx, G->co, G->phase,
-        G->x, G->v, G->w, G->R, G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f, G->wall_e,
-        G->part_t, G->part_b, G->scatter ? G->facc : NULL, G->scatter ? G->tacc : NULL);
+    if (G->f32)
+        enqueue_forces<float>(G);
+    else
+        enqueue_forces<double>(G);
     k_finish<<<1, TPB, 0, s>>>(g, G->part_t, G->part_b, NBLK(np), G->H0, G->area);
 }
 
@@ -898,6 +931,38 @@ template <typename T> static int down(T *h, const T *d, size_t n)
     if (e != cudaSuccess)
         return uhpc_error_set(UHPC_EDEVICE, "CUDA download: %s", cudaGetErrorString(e));
     return 0;
+}
+
+/* Outputs between the host's double staging and the device array of type OT (G->f32) */
+static int dalloc_out(gpu_impl *G, void **p, size_t n, const char *what)
+{
+    return G->f32 ? dalloc((float **)p, n, what) : dalloc((double **)p, n, what);
+}
+static int up_outputs(gpu_impl *G, void *d, const double *o, size_t n)
+{
+    if (!G->f32)
+        return up((double *)d, o, n);
+    float *h = (float *)malloc((n + 1) * sizeof(float));
+    if (!h)
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory uploading %zu outputs", n);
+    for (size_t k = 0; k < n; k++)
+        h[k] = (float)o[k];
+    int rc = up((float *)d, h, n);
+    free(h);
+    return rc;
+}
+static int down_outputs(gpu_impl *G, double *o, const void *d, size_t n)
+{
+    if (!G->f32)
+        return down(o, (const double *)d, n);
+    float *h = (float *)malloc((n + 1) * sizeof(float));
+    if (!h)
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory downloading %zu outputs", n);
+    int rc = down(h, (const float *)d, n);
+    for (size_t k = 0; !rc && k < n; k++)
+        o[k] = h[k];
+    free(h);
+    return rc;
 }
 
 /* The outputs' device layout, [ti | fi | tj] per bond or contact, from and into the host's three
@@ -952,7 +1017,7 @@ static int upload_bonds(gpu_impl *G, const uhpc_sim *s)
     for (size_t b = 0; b < nb; b++)
         if (fl[b] & UHPC_BF_BROKEN)
             memset(o + 9 * b, 0, 9 * sizeof(double));
-    rc = (up(G->bh, h, BH_N * nb) || up(G->bo, o, 9 * nb) || up(G->bfl, fl, nb) ||
+    rc = (up(G->bh, h, BH_N * nb) || up_outputs(G, G->bo, o, 9 * nb) || up(G->bfl, fl, nb) ||
           up(G->bcnt, cnt, 3 * nb))
              ? -1
              : 0;
@@ -973,7 +1038,7 @@ static int download_bonds(gpu_impl *G, uhpc_sim *s)
         uhpc_error_set(UHPC_ENOMEM, "out of memory downloading %zu bonds", nb);
         goto done;
     }
-    if (down(h, G->bh, BH_N * nb) || down(o, G->bo, 9 * nb) || down(fl, G->bfl, nb) ||
+    if (down(h, G->bh, BH_N * nb) || down_outputs(G, o, G->bo, 9 * nb) || down(fl, G->bfl, nb) ||
         down(cnt, G->bcnt, 3 * nb))
         goto done;
     for (size_t b = 0; b < nb; b++) {
@@ -1004,7 +1069,7 @@ static int upload_contact_outputs(gpu_impl *G, const uhpc_sim *s)
     if (!o)
         return uhpc_error_set(UHPC_ENOMEM, "out of memory uploading %zu contacts", nc);
     outputs_pack(o, s->c_ti, s->c_fi, s->c_tj, nc);
-    int rc = up(G->co, o, 9 * nc);
+    int rc = up_outputs(G, G->co, o, 9 * nc);
     free(o);
     return rc;
 }
@@ -1014,7 +1079,7 @@ static int download_contact_outputs(gpu_impl *G, uhpc_sim *s, size_t nc)
     double *o = (double *)malloc((9 * nc + 1) * sizeof(double));
     if (!o)
         return uhpc_error_set(UHPC_ENOMEM, "out of memory downloading %zu contacts", nc);
-    int rc = down(o, G->co, 9 * nc);
+    int rc = down_outputs(G, o, G->co, 9 * nc);
     if (!rc)
         outputs_unpack(o, s->c_ti, s->c_fi, s->c_tj, nc);
     free(o);
@@ -1069,6 +1134,7 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     G->damping = s->damping;
     G->H0 = s->H0;
     G->area = s->area;
+    G->f32 = s->out_f32;
     /* contact capacity: generous, the list of a dense packing with a small skin has <= ~14
      * pairs per particle; an overflow is reported, never silently truncated */
     G->cap = 4 * s->nc > 16 * np ? 4 * s->nc : 16 * np + 64;
@@ -1116,12 +1182,13 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
         dalloc(&G->btype, nb, "btype") || dalloc(&G->L_init, nb, "L_init") ||
         dalloc(&G->delta_n, nb, "delta_n") || dalloc(&G->delta_s, nb, "delta_s") ||
         dalloc(&G->bh, BH_N * nb, "bond states") || dalloc(&G->bfl, nb, "bond flags") ||
-        dalloc(&G->bcnt, 3 * nb, "bond counters") || dalloc(&G->bo, 9 * nb, "bond outputs") ||
-        dalloc(&G->x_prev, 3 * np, "x_prev") || dalloc(&G->ci, cap, "ci") ||
-        dalloc(&G->cj, cap, "cj") || dalloc(&G->offi, np + 1, "offi") ||
-        dalloc(&G->c_off, np + 1, "c_off") || dalloc(&G->c_idx, 2 * cap, "c_idx") ||
-        dalloc(&G->c_ft, 3 * cap, "c_ft") || dalloc(&G->co, 9 * cap, "contact outputs") ||
-        dalloc(&G->c_e, cap, "c_e") || dalloc(&G->ci2, cap, "ci2") || dalloc(&G->cj2, cap, "cj2") ||
+        dalloc(&G->bcnt, 3 * nb, "bond counters") ||
+        dalloc_out(G, &G->bo, 9 * nb, "bond outputs") || dalloc(&G->x_prev, 3 * np, "x_prev") ||
+        dalloc(&G->ci, cap, "ci") || dalloc(&G->cj, cap, "cj") ||
+        dalloc(&G->offi, np + 1, "offi") || dalloc(&G->c_off, np + 1, "c_off") ||
+        dalloc(&G->c_idx, 2 * cap, "c_idx") || dalloc(&G->c_ft, 3 * cap, "c_ft") ||
+        dalloc_out(G, &G->co, 9 * cap, "contact outputs") || dalloc(&G->c_e, cap, "c_e") ||
+        dalloc(&G->ci2, cap, "ci2") || dalloc(&G->cj2, cap, "cj2") ||
         dalloc(&G->offi2, np + 1, "offi2") || dalloc(&G->pc, np + 1, "pc") ||
         dalloc(&G->jcount, np + 1, "jcount") || dalloc(&G->jfill, np + 1, "jfill") ||
         dalloc(&G->tot, np + 1, "tot") || dalloc(&G->c_ft2, 3 * cap, "c_ft2") ||

@@ -1,5 +1,6 @@
 /* CPU/GPU parity (issue: CUDA solver): the same random bonded system advanced 1000 steps on
- * both backends agrees in positions, velocities and bond states to 1e-9 relative. Runs on a
+ * both backends agrees in positions, velocities and bond states to 1e-9 relative; with the GPU's
+ * bond and contact outputs in float the error is printed and bounded. Runs on a
  * machine with a CUDA device; elsewhere it is skipped (exit 77) after checking that the GPU
  * backend refuses cleanly. */
 #include "test_util.h"
@@ -61,17 +62,27 @@ static int make_system(uhpc_scene *sc, uhpc_sim *s, int nx)
     return 0;
 }
 
-static void test_parity(void **st)
+/* Differences between the CPU run and a GPU run of the same system after 1000 steps. */
+typedef struct {
+    double ex, ev, ew, es, ed, eo, ct; /* max relative: x, v, w, sigma, d, the rest, c_ft */
+    long flag_diff, fat, fat_gpu, fat_c, broken;
+    uhpc_reductions ra, rb;
+    int same_pairs; /* identical contact lists */
+} parity;
+
+/* f32: the GPU's bond and contact outputs in float (gpu_outputs = "float") */
+static void run_parity(int f32, parity *P)
 {
-    (void)st;
     uhpc_scene sc;
     uhpc_sim a, b;
     uhpc_error_clear();
+    rng = 0x9e3779b97f4a7c15ULL;
     uint64_t seed = rng;
     assert_int_equal(make_system(&sc, &a, 10), 0);
     rng = seed;
     uhpc_scene sc2;
     assert_int_equal(make_system(&sc2, &b, 10), 0);
+    b.out_f32 = f32;
     /* the same random velocities and a compressing top platen on both */
     for (size_t i = 0; i < a.np; i++)
         for (int k = 0; k < 3; k++) {
@@ -108,10 +119,11 @@ static void test_parity(void **st)
     double t2 = uhpc_now();
     assert_int_equal(gpu.download(&gpu, &b), 0);
     size_t np = a.np, nb = a.nb;
-    double ex = maxrel(a.x, b.x, 3 * np, 1e-3), ev = maxrel(a.v, b.v, 3 * np, 1e-3);
-    double ew = maxrel(a.w, b.w, 3 * np, 1.0);
+    memset(P, 0, sizeof *P);
+    P->ex = maxrel(a.x, b.x, 3 * np, 1e-3);
+    P->ev = maxrel(a.v, b.v, 3 * np, 1e-3);
+    P->ew = maxrel(a.w, b.w, 3 * np, 1.0);
     double es = 0, ed = 0, eo = 0; /* eo: every other state component, energies, outputs */
-    long flag_diff = 0, fat = 0, fat_c = 0, broken = 0;
     for (size_t q = 0; q < nb; q++) {
         const uhpc_bond_state *p = &a.bs[q], *r = &b.bs[q];
         double e1 = fabs(p->sigma - r->sigma) / (fabs(p->sigma) + 1e6);
@@ -136,33 +148,30 @@ static void test_parity(void **st)
         eo = fmax(eo, fabs(a.bond_e[q] - b.bond_e[q]) / (fabs(a.bond_e[q]) + 1e-12));
         if (isnan(eo))
             eo = INFINITY;
-        flag_diff += p->flags != r->flags || p->n_fat_n != r->n_fat_n || p->n_fat_s != r->n_fat_s ||
-                     p->break_mode != r->break_mode;
-        fat += a.bs[q].n_fat_n + a.bs[q].n_fat_s;
-        fat_c += a.btype[q] == UHPC_BOND_ITZ ? a.bs[q].n_fat_n : 0;
-        broken += (a.bs[q].flags & UHPC_BF_BROKEN) != 0;
+        P->flag_diff += p->flags != r->flags || p->n_fat_n != r->n_fat_n ||
+                        p->n_fat_s != r->n_fat_s || p->break_mode != r->break_mode;
+        P->fat += p->n_fat_n + p->n_fat_s;
+        P->fat_gpu += r->n_fat_n + r->n_fat_s;
+        P->fat_c += a.btype[q] == UHPC_BOND_ITZ ? p->n_fat_n : 0;
+        P->broken += (p->flags & UHPC_BF_BROKEN) != 0;
     }
-    printf("parity: %zu particles, %zu bonds, %lld CPU / %lld GPU neighbour rebuilds, %ld fatigue "
-           "events (%ld normal events on compression-law bonds), %ld broken bonds\n",
-           np, nb, ra.rebuilds, rb.rebuilds, fat, fat_c, broken);
-    printf("max relative difference after 1000 steps: x %.2e  v %.2e  w %.2e  sigma %.2e  d %.2e"
-           "  bond flags differing %ld\n",
-           ex, ev, ew, es, ed, flag_diff);
-    printf("tau, moments, cap, axis, energy, outputs %.2e; stored energy cpu %.17g gpu %.17g\n", eo,
-           ra.ee, rb.ee);
-    printf("F_top cpu %.17g gpu %.17g; time cpu %.3f s gpu %.3f s\n", ra.F_top, rb.F_top, t1 - t0,
-           t2 - t1);
-    assert_true(ra.rebuilds > 0 && ra.rebuilds == rb.rebuilds);
-    assert_true(fat > 0); /* the run exercised Eqs. 5-7 */
-    assert_true(ex < 1e-9 && ev < 1e-9 && ew < 1e-9 && es < 1e-9 && ed < 1e-9);
-    assert_true(eo < 1e-9);
-    assert_true(fabs(ra.ee - rb.ee) <= 1e-9 * fabs(ra.ee));
-    assert_true(fabs(ra.ke - rb.ke) <= 1e-9 * fabs(ra.ke));
-    assert_int_equal(flag_diff, 0);
-    assert_int_equal(a.nc, b.nc);
-    assert_true(maxrel(a.c_ft, b.c_ft, 3 * a.nc, 1e-6) < 1e-9);
-    assert_memory_equal(a.ci, b.ci, a.nc * sizeof(int32_t));
-    assert_memory_equal(a.cj, b.cj, a.nc * sizeof(int32_t));
+    P->es = es, P->ed = ed, P->eo = eo;
+    P->ra = ra, P->rb = rb;
+    P->same_pairs = a.nc == b.nc && !memcmp(a.ci, b.ci, a.nc * sizeof(int32_t)) &&
+                    !memcmp(a.cj, b.cj, a.nc * sizeof(int32_t));
+    P->ct = P->same_pairs ? maxrel(a.c_ft, b.c_ft, 3 * a.nc, 1e-6) : INFINITY;
+    const char *tag = f32 ? "parity (float outputs)" : "parity";
+    printf("%s: %zu particles, %zu bonds, %lld CPU / %lld GPU neighbour rebuilds, %ld fatigue "
+           "events CPU / %ld GPU (%ld normal events on compression-law bonds), %ld broken bonds\n",
+           tag, np, nb, ra.rebuilds, rb.rebuilds, P->fat, P->fat_gpu, P->fat_c, P->broken);
+    printf("%s: max relative difference after 1000 steps: x %.2e  v %.2e  w %.2e  sigma %.2e  "
+           "d %.2e  bond flags differing %ld\n",
+           tag, P->ex, P->ev, P->ew, es, ed, P->flag_diff);
+    printf("%s: tau, moments, cap, axis, energy, outputs %.2e; contact histories %.2e; stored "
+           "energy cpu %.17g gpu %.17g\n",
+           tag, eo, P->ct, ra.ee, rb.ee);
+    printf("%s: F_top cpu %.17g gpu %.17g; time cpu %.3f s gpu %.3f s\n", tag, ra.F_top, rb.F_top,
+           t1 - t0, t2 - t1);
     cpu.destroy(&cpu);
     gpu.destroy(&gpu);
     uhpc_sim_free(&a);
@@ -171,8 +180,42 @@ static void test_parity(void **st)
     uhpc_scene_free(&sc2);
 }
 
+/* double outputs (default): the GPU repeats the CPU's arithmetic, so 1e-9 relative (the issue's
+ * bound) everywhere; in practice the bits agree */
+static void test_parity(void **st)
+{
+    (void)st;
+    parity P;
+    run_parity(0, &P);
+    assert_true(P.ra.rebuilds > 0 && P.ra.rebuilds == P.rb.rebuilds);
+    assert_true(P.fat > 0); /* the run exercised Eqs. 5-7 */
+    assert_true(P.ex < 1e-9 && P.ev < 1e-9 && P.ew < 1e-9 && P.es < 1e-9 && P.ed < 1e-9);
+    assert_true(P.eo < 1e-9);
+    assert_true(fabs(P.ra.ee - P.rb.ee) <= 1e-9 * fabs(P.ra.ee));
+    assert_true(fabs(P.ra.ke - P.rb.ke) <= 1e-9 * fabs(P.ra.ke));
+    assert_int_equal(P.flag_diff, 0);
+    assert_true(P.same_pairs);
+    assert_true(P.ct < 1e-9);
+}
+
+/* float outputs: every force and torque is rounded to 24 bits once per step before the double
+ * sums. What the issue asks is that the error be shown; the bounds say it stays a rounding
+ * error: 5 digits in the kinematics and the stresses, fatigue events within 2 %. */
+static void test_parity_float_outputs(void **st)
+{
+    (void)st;
+    parity P;
+    run_parity(1, &P);
+    assert_true(P.fat > 0);
+    assert_true(P.ex > 0); /* the float path really ran */
+    assert_true(P.ex < 1e-5 && P.ev < 1e-5 && P.ew < 1e-5 && P.es < 1e-5);
+    assert_true(labs(P.fat - P.fat_gpu) <= 0.02 * P.fat);
+    assert_true(fabs(P.ra.ee - P.rb.ee) <= 1e-5 * fabs(P.ra.ee));
+}
+
 int main(void)
 {
-    const struct CMUnitTest tests[] = {cmocka_unit_test(test_parity)};
+    const struct CMUnitTest tests[] = {cmocka_unit_test(test_parity),
+                                       cmocka_unit_test(test_parity_float_outputs)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
