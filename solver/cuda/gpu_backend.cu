@@ -146,10 +146,11 @@ typedef struct {
 } gpu_impl;
 
 /* Element type OT of the bond and contact outputs. They make a round trip through DRAM every
- * step, from the force kernels to the gather (per bond 72 B written and 2 x 48 B read in
- * double, 40 % of the step's bytes at paper scale, docs/benchmarks.md), so gpu_outputs = "float"
- * halves it. Only these per-step transients are rounded: the state, the kinematics, the laws
- * and the particle sums stay double. The parity test measures the error it brings. */
+ * step, from the force kernels to the gather (per bond and per contact 72 B written and 2 x 48 B
+ * read in double: 806 of the 1,780 MB a step moves at paper scale, docs/benchmarks.md), so
+ * gpu_outputs = "float" halves that. Only these per-step transients are rounded: the state, the
+ * kinematics, the laws and the particle sums stay double. The parity test measures the error it
+ * brings. */
 template <typename OT> __device__ __forceinline__ void out_store(OT *o, uhpc_v3 a)
 {
     o[0] = (OT)a.x;
