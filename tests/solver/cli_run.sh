@@ -43,6 +43,9 @@ check "xdmf written" '[ -f "$T/r_static_peak.xmf" ]'
 SRC="$(cd "$(dirname "$0")/../.." && pwd)"
 "$UHPC" run "$T/s.h5" --out "$T/cal.h5" --params "$SRC/data/model/uhpc_calibrated_strengths.json" --json --quiet >"$T/jc" 2>"$T/err"; rc=$?
 check "bundled calibrated strengths run" '[ $rc -eq 0 ] && grep -q "strength_pa" "$T/jc"'
+# the bundled compression-fatigue set (docs/validation.md 1c) is a valid --params file too
+"$UHPC" run "$T/s.h5" --out "$T/cf.h5" --params "$SRC/data/model/uhpc_compression_fatigue.json" --json --quiet >"$T/jf" 2>"$T/err"; rc=$?
+check "bundled compression-fatigue set run" '[ $rc -eq 0 ] && grep -q "strength_pa" "$T/jf"'
 # SIGINT: checkpoint + exit 130; --resume finishes with the same timeseries as an uninterrupted run
 "$UHPC" scene lattice --out "$T/big.h5" --specimen prism:2.88,2.88,5.76 --particle-diameter 0.48 --quiet
 echo '{"damping": 0.2, "static": {"platen_speed": 0.02, "max_strain": 0.0006}, "output": {"output_every": 50, "checkpoint_minutes": 0}}' > "$T/pi.json"
