@@ -19,21 +19,7 @@ R=$PWD
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; nproc
 mkdir -p /tmp/t
 has parity && echo "== parity" && timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head
-if has nf; then
-  echo "== fatigue N_f: cpu, gpu, gpu with float outputs"
-  (cd /tmp/t && $U scene lattice --out f.h5 --specimen prism:3.84,3.84,7.68 --quiet
-  for v in cpu:double gpu:double gpu:float; do
-    d=${v%%:*}; o=${v#*:}
-    cat > p_$o.json <<J
-{"damping": 0.3, "gpu_outputs": "$o",
- "bond": {"binder": {"sigma_yield": 6e6, "sigma_max": 60e6, "ratio_sigma_fat": 0.7, "delta_n": 1.0, "delta_s": 1.0}},
- "fatigue": {"reference_strength_pa": 40e6, "cycle_period_s": 4e-5, "max_cycles": 60},
- "output": {"output_every": 100, "checkpoint_every": 0}}
-J
-    timeout 60 $U run f.h5 --out fat_${d}_$o.h5 --protocol fatigue --params p_$o.json --device $d --json --quiet > fat_${d}_$o.json 2> fat_${d}_$o.err
-    echo "$d $o rc=$? $(grep -E '"(cycles_to_failure|failed|steps|wall_seconds)"' fat_${d}_$o.json | tr -d '\n ')"; tail -2 fat_${d}_$o.err
-  done)
-fi
+has nf && echo "== fatigue N_f: cpu, gpu, gpu with float outputs" && bash $R/scripts/device-nf.sh
 echo "== pack paper preset"
 /usr/bin/time -f "pack wall %e s, max RSS %M KB" timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet 2>&1 | tail -1
 if has bench; then echo "== bench"; timeout 100 $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 300 --cpu-steps 0 > /tmp/t/bench.txt 2>&1; tail -8 /tmp/t/bench.txt

@@ -14,18 +14,7 @@ ldd $U | grep -E "cufft|not found"
 mkdir -p /tmp/t && cd /tmp/t
 echo "== solver parity"; timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity|max rel|F_top|PASSED|FAILED|ERROR|LINE" | head
 echo "== imaging parity"; timeout 80 $R/.dev/bin/test_gpu_imaging 2>&1 | grep -E "nlm|bandpass|PASSED|FAILED|ERROR|LINE|SKIP" | head -20
-echo "== fatigue N_f cpu vs gpu"
-$U scene lattice --out f.h5 --specimen prism:3.84,3.84,7.68 --quiet
-cat > p.json <<'J'
-{"damping": 0.3,
- "bond": {"binder": {"sigma_yield": 6e6, "sigma_max": 60e6, "ratio_sigma_fat": 0.7, "delta_n": 1.0, "delta_s": 1.0}},
- "fatigue": {"reference_strength_pa": 40e6, "cycle_period_s": 4e-5, "max_cycles": 60},
- "output": {"output_every": 100, "checkpoint_every": 0}}
-J
-for d in cpu gpu; do
-  timeout 60 $U run f.h5 --out fat_$d.h5 --protocol fatigue --params p.json --device $d --json --quiet > fat_$d.json 2> fat_$d.err
-  echo "$d rc=$? $(grep -E '"(cycles_to_failure|failed|steps|wall_seconds)"' fat_$d.json | tr -d '\n ')"; tail -2 fat_$d.err
-done
+echo "== fatigue N_f cpu vs gpu"; bash $R/scripts/device-nf.sh "cpu:double gpu:double"
 echo "== segment 8000x8000"
 $U segment --synthetic big.tif --size 8000x8000 --seed 3 --quiet
 for d in gpu; do
