@@ -1,22 +1,28 @@
 #!/usr/bin/env bash
-# Issue 6's fatigue parity: N_f of one small fatigue run (a 3.84 x 3.84 x 7.68 mm lattice prism,
-# delta 1 on binder bonds, S_u = 0.8 of 40 MPa) on each DEVICE:OUTPUTS variant, printed a line
-# each. Sourced settings from scripts/device-env.sh; called by device-paper.sh (nf stage) and
-# device-validate.sh. Usage (device run, carry [".dev"]): bash scripts/device-nf.sh [VARIANTS]
-#   VARIANTS: space-separated DEVICE:OUTPUTS, default "cpu:double gpu:double gpu:float".
+# Issue 6's fatigue parity: N_f of one small fatigue run that fails, on each DEVICE:OUTPUTS
+# variant, a line each. The case is docs/validation.md 1c's: the `small` preset (6,042
+# particles) with data/model/uhpc_compression_fatigue.json, S = 0.80 / 0.05 of 187.3 MPa, 5e-5 s
+# cycles, dt 1e-8 s (N_f = 6 on the CPU, 30,200 steps; about 70 s on 16 cores, 3 s on an H100).
+# Called by device-paper.sh (nf stage) and device-validate.sh; per-cycle results under $OUT.
+# Usage (device run, carry [".dev"]): bash scripts/device-nf.sh [VARIANTS]
+#   VARIANTS: space-separated DEVICE:OUTPUTS, default "gpu:double gpu:float cpu:double".
 set -uo pipefail
 R=${R:-$PWD}
 . "$R/scripts/device-env.sh"
-mkdir -p /tmp/t && cd /tmp/t || exit 1
-$U scene lattice --out f.h5 --specimen prism:3.84,3.84,7.68 --quiet
-for v in ${1:-cpu:double gpu:double gpu:float}; do
-  d=${v%%:*}; o=${v#*:}
-  cat > p_$o.json <<J
-{"damping": 0.3, "gpu_outputs": "$o",
- "bond": {"binder": {"sigma_yield": 6e6, "sigma_max": 60e6, "ratio_sigma_fat": 0.7, "delta_n": 1.0, "delta_s": 1.0}},
- "fatigue": {"reference_strength_pa": 40e6, "cycle_period_s": 4e-5, "max_cycles": 60},
- "output": {"output_every": 100, "checkpoint_every": 0}}
-J
-  timeout 60 $U run f.h5 --out fat_${d}_$o.h5 --protocol fatigue --params p_$o.json --device $d --json --quiet > fat_${d}_$o.json 2> fat_${d}_$o.err
-  echo "$d $o rc=$? $(grep -E '"(cycles_to_failure|failed|steps|wall_seconds)"' fat_${d}_$o.json | tr -d '\n ')"; tail -2 fat_${d}_$o.err
+mkdir -p /tmp/s && cd /tmp/s || exit 1
+[ -f small.h5 ] || $U pack --preset small --meshes "$R/data/grains" --out small.h5 --quiet
+python3 - "$R/data/model/uhpc_compression_fatigue.json" <<'PY'
+import json, sys
+p = json.load(open(sys.argv[1]))
+p.update(dt=1e-8, fatigue={"s_upper": 0.8, "s_lower": 0.05, "reference_strength_pa": 187.3e6,
+                           "cycle_period_s": 5e-5, "max_cycles": 30},
+         output={"snapshot_fractions": False, "checkpoint_every": 0, "checkpoint_minutes": 0})
+for o in ("double", "float"):
+    json.dump(dict(p, gpu_outputs=o), open("f_%s.json" % o, "w"))
+PY
+for v in ${1:-gpu:double gpu:float cpu:double}; do
+  d=${v%%:*}; o=${v#*:}; n=s_${d}_$o
+  timeout 200 $U run small.h5 --out $n.h5 --protocol fatigue --params f_$o.json --device $d --json --quiet > $OUT/$n.json 2> $OUT/$n.err
+  echo "$d $o rc=$? $(grep -E '"(cycles_to_failure|failed|steps|wall_seconds)"' $OUT/$n.json | tr -d '\n ')"; tail -2 $OUT/$n.err
+  [ -f $n.h5 ] && cp $n.h5 $OUT/
 done

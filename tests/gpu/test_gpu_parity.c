@@ -198,9 +198,15 @@ static void test_parity(void **st)
     assert_true(P.ct < 1e-9);
 }
 
-/* float outputs: every force and torque is rounded to 24 bits once per step before the double
- * sums. What the issue asks is that the error be shown; the bounds say it stays a rounding
- * error: 5 digits in the kinematics and the stresses, fatigue events within 2 %. */
+/* float outputs: every force and torque is rounded to 24 bits (2^-24 = 6e-8) once per step before
+ * the double sums. The issue asks that the error be shown; these bounds hold what the first
+ * device run measured (H100, 2026-12-14, docs/gpu.md "Float outputs") with headroom, and say
+ * where it goes. The net force on a particle is a small difference of its bonds' forces, so its
+ * rounding error is far above 6e-8 and the velocities integrate it: v and w differ by ~1e-4
+ * (measured 8.4e-5, 1.5e-4), above the 1e-5 first guessed here and above the issue's 1e-9, which
+ * is why float is not the default. Positions (one more integration, dt^2) and the bond
+ * stresses stay close (1.2e-11, 3.7e-7); the fatigue events and the stored energy and platen
+ * force (sums over the specimen) too. */
 static void test_parity_float_outputs(void **st)
 {
     (void)st;
@@ -208,9 +214,11 @@ static void test_parity_float_outputs(void **st)
     run_parity(1, &P);
     assert_true(P.fat > 0);
     assert_true(P.ex > 0); /* the float path really ran */
-    assert_true(P.ex < 1e-5 && P.ev < 1e-5 && P.ew < 1e-5 && P.es < 1e-5);
+    assert_true(P.ex < 1e-9 && P.es < 1e-5);
+    assert_true(P.ev < 1e-3 && P.ew < 1e-3);
     assert_true(labs(P.fat - P.fat_gpu) <= 0.02 * P.fat);
     assert_true(fabs(P.ra.ee - P.rb.ee) <= 1e-5 * fabs(P.ra.ee));
+    assert_true(fabs(P.ra.F_top - P.rb.F_top) <= 1e-6 * fabs(P.ra.F_top));
 }
 
 int main(void)
