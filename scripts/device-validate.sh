@@ -12,7 +12,7 @@ U=$R/.dev/bin/uhpc
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; nproc
 ldd $U | grep -E "cufft|not found"
 mkdir -p /tmp/t && cd /tmp/t
-echo "== solver parity"; timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity|max rel|F_top|PASSED|FAILED|ERROR|LINE" | head
+echo "== solver parity"; timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity|max rel|F_top|PASSED|FAILED|ERROR|LINE" | head -20
 echo "== imaging parity"; timeout 80 $R/.dev/bin/test_gpu_imaging 2>&1 | grep -E "nlm|bandpass|PASSED|FAILED|ERROR|LINE|SKIP" | head -20
 echo "== fatigue N_f cpu vs gpu"; bash $R/scripts/device-nf.sh "cpu:double gpu:double"
 echo "== segment 8000x8000"

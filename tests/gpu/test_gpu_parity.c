@@ -204,9 +204,9 @@ static void test_parity(void **st)
  * where it goes. The net force on a particle is a small difference of its bonds' forces, so its
  * rounding error is far above 6e-8 and the velocities integrate it: v and w differ by ~1e-4
  * (measured 8.4e-5, 1.5e-4), above the 1e-5 first guessed here and above the issue's 1e-9, which
- * is why float is not the default. Positions (one more integration, dt^2) and the bond
- * stresses stay close (1.2e-11, 3.7e-7); the fatigue events and the stored energy and platen
- * force (sums over the specimen) too. */
+ * is why float is not the default. Positions stay close (1.2e-11: relative to the position,
+ * and the velocity error is integrated once more over only 1,000 steps of 5e-9 s), the bond
+ * stresses too (3.7e-7), and the fatigue events, stored energy and platen force. */
 static void test_parity_float_outputs(void **st)
 {
     (void)st;
