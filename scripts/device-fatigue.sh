@@ -18,7 +18,7 @@ R=$PWD
 . "$R/scripts/device-env.sh"
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; date -u
 mkdir -p /tmp/t
-[ -z "${UHPC_NO_PARITY:-}" ] && echo "== parity" && timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity:|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head
+[ -z "${UHPC_NO_PARITY:-}" ] && echo "== parity" && gpu_parity
 [ -f /tmp/t/paper.h5 ] || timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet
 LEFT=$(( TOTAL - ($(date +%s) - T0) - 10 ))
 python3 - "${UHPC_CAL_PARAMS:-$R/data/model/uhpc_calibrated_strengths.json}" /tmp/t/fat.json "$REF" "$PER" "$DT" "$MAXC" <<'PY'

@@ -18,7 +18,7 @@ R=$PWD
 . "$R/scripts/device-env.sh"
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; nproc
 mkdir -p /tmp/t
-has parity && echo "== parity" && timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head -20
+has parity && echo "== parity" && gpu_parity
 has nf && echo "== fatigue N_f: cpu, gpu, gpu with float outputs" && bash $R/scripts/device-nf.sh
 echo "== pack paper preset"
 /usr/bin/time -f "pack wall %e s, max RSS %M KB" timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet 2>&1 | tail -1

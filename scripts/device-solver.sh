@@ -10,7 +10,7 @@ B=$R/.dev/bin/bench_solver_gpu
 ST=${1:-300}
 nvidia-smi --query-gpu=name,driver_version,clocks.max.sm,clocks.max.mem --format=csv,noheader; nproc
 mkdir -p /tmp/t
-echo "== parity"; timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head
+echo "== parity"; gpu_parity
 echo "== pack paper preset"
 /usr/bin/time -f "pack wall %e s, max RSS %M KB" timeout 150 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet 2>&1 | tail -1
 if [ -x $R/.dev/bin/bench_solver_gpu.old ]; then

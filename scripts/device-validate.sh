@@ -5,14 +5,12 @@
 # copy of ../shared (carried under .dev/shared) for the real BSE images.
 set -uo pipefail
 R=$PWD
-CF=$(find /usr/local /usr/lib /opt -name "libcufft.so.12*" 2>/dev/null | head -1)
-export LD_LIBRARY_PATH=$R/.dev/lib:$(dirname "${CF:-/x/y}")
+. "$R/scripts/device-env.sh"
 export UHPC_SHARED=$R/.dev/shared
-U=$R/.dev/bin/uhpc
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; nproc
 ldd $U | grep -E "cufft|not found"
 mkdir -p /tmp/t && cd /tmp/t
-echo "== solver parity"; timeout 60 $R/.dev/bin/test_gpu_parity 2>&1 | grep -E "parity|max rel|F_top|PASSED|FAILED|ERROR|LINE" | head -20
+echo "== solver parity"; gpu_parity
 echo "== imaging parity"; timeout 80 $R/.dev/bin/test_gpu_imaging 2>&1 | grep -E "nlm|bandpass|PASSED|FAILED|ERROR|LINE|SKIP" | head -20
 echo "== fatigue N_f cpu vs gpu"; bash $R/scripts/device-nf.sh "cpu:double gpu:double"
 echo "== segment 8000x8000"
