@@ -1,9 +1,10 @@
 /* GPU solver benchmark (issue: CUDA solver). One command on the GPU machine:
  *   bench_solver_gpu [--scene SCENE.h5 | --lattice NX] [--steps N] [--cpu-steps N]
+ *                    [--only gather|gather-f32|atomic|atomic-f32]
  * Times the CPU backend (all host threads) and the GPU backend in its two force-accumulation
- * variants (CSR gather, atomic scatter) and with float outputs (gpu_outputs = "float") on the same
- * scene in the same run, counts the bytes each step must move, and compares the achieved
- * bandwidth with the measured device-to-device copy. */
+ * variants (CSR gather, gpu_forces = "atomic"), each with double and float outputs
+ * (gpu_outputs = "float"), on the same scene in the same run, counts the bytes each step must
+ * move, and compares the achieved bandwidth with the measured device-to-device copy. */
 #include "uhpc/core.h"
 #include "uhpc/scene.h"
 
@@ -28,8 +29,8 @@ static int setup(uhpc_sim *s, const uhpc_scene *sc)
     return 0;
 }
 
-/* f32: bond and contact outputs in float (uhpc_sim.out_f32) */
-static double run(const char *backend, const uhpc_scene *sc, long steps, int f32,
+/* f32: bond and contact outputs in float (uhpc_sim.out_f32); atomic: uhpc_sim.gpu_atomic */
+static double run(const char *backend, const uhpc_scene *sc, long steps, int f32, int atomic,
                   uhpc_reductions *r)
 {
     uhpc_sim s;
@@ -37,6 +38,7 @@ static double run(const char *backend, const uhpc_scene *sc, long steps, int f32
     if (setup(&s, sc))
         return -1;
     s.out_f32 = f32;
+    s.gpu_atomic = atomic;
     int rc = !strcmp(backend, "cpu") ? uhpc_backend_cpu(&b) : uhpc_backend_gpu(&b);
     if (rc || b.init(&b, &s)) {
         uhpc_sim_free(&s);
@@ -64,6 +66,7 @@ int main(int argc, char **argv)
     const char *scene = NULL;
     int nx = 40;
     long steps = 2000, cpu_steps = 50;
+    const char *only = NULL; /* one GPU variant and no table (for a profiler) */
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--scene") && i + 1 < argc)
             scene = argv[++i];
@@ -73,6 +76,12 @@ int main(int argc, char **argv)
             steps = atol(argv[++i]);
         else if (!strcmp(argv[i], "--cpu-steps") && i + 1 < argc)
             cpu_steps = atol(argv[++i]);
+        else if (!strcmp(argv[i], "--only") && i + 1 < argc)
+            only = argv[++i];
+        else {
+            fprintf(stderr, "bench_solver_gpu: unknown or incomplete option '%s'\n", argv[i]);
+            return 2;
+        }
     }
     uhpc_scene sc;
     if (scene) {
@@ -89,9 +98,18 @@ int main(int argc, char **argv)
             return 2;
     }
     uhpc_reductions r;
-    double cpu = cpu_steps > 0 ? run("cpu", &sc, cpu_steps, 0, &r) : 0;
-    double gat = run("gpu", &sc, steps, 0, &r);
-    double gatf = run("gpu", &sc, steps, 1, &r);
+    if (only) {
+        int f32 = strstr(only, "f32") != NULL, atomic = !strncmp(only, "atomic", 6);
+        double sps = run("gpu", &sc, steps, f32, atomic, &r);
+        printf("bench: %s %.1f steps/s\n", only, sps);
+        uhpc_scene_free(&sc);
+        return sps > 0 ? 0 : 1;
+    }
+    double cpu = cpu_steps > 0 ? run("cpu", &sc, cpu_steps, 0, 0, &r) : 0;
+    double gat = run("gpu", &sc, steps, 0, 0, &r);
+    double gatf = run("gpu", &sc, steps, 1, 0, &r);
+    double ato = run("gpu", &sc, steps, 0, 1, &r);
+    double atof = run("gpu", &sc, steps, 1, 1, &r);
     long long nc = 0;
     {
         /* contacts at the end of the gather run are what the next runs see too */
@@ -101,12 +119,9 @@ int main(int argc, char **argv)
         uhpc_sim_free(&s);
     }
     setenv("UHPC_GPU_BOND_MINB", "3", 1);
-    double gat3 = run("gpu", &sc, steps, 0, &r);
+    double gat3 = run("gpu", &sc, steps, 0, 0, &r);
     unsetenv("UHPC_GPU_BOND_MINB");
-    setenv("UHPC_GPU_SCATTER", "1", 1);
-    double sca = run("gpu", &sc, steps, 0, &r);
-    unsetenv("UHPC_GPU_SCATTER");
-    if (gat < 0 || sca < 0 || gat3 < 0 || gatf < 0) {
+    if (gat < 0 || ato < 0 || gat3 < 0 || gatf < 0 || atof < 0) {
         fprintf(stderr, "bench: %s\n", uhpc_error_message());
         return 1;
     }
@@ -124,6 +139,11 @@ int main(int argc, char **argv)
     double bytes = nb * (per_bond + per_bond_gather) + (double)nc * per_contact + np * per_particle;
     /* float outputs: 36 of the 72 B written per bond and contact, 24 of the 48 B read per end */
     double bytes_f = bytes - (nb + (double)nc) * (36 + 2 * 24);
+    /* atomic variant: no outputs, no CSR gather; each particle's accumulator is read and zeroed
+     * (48 B each way in double, 32 B in float) instead of its CSR offsets (16 B); the atomics
+     * themselves work in L2 (the accumulators are 16 MB at paper scale) */
+    double bytes_a = nb * (per_bond - 72) + (double)nc * (8 + 48 + 8) + np * (per_particle - 16);
+    double bytes_ad = bytes_a + np * 96, bytes_af = bytes_a + np * 64;
     double bw = uhpc_gpu_copy_bandwidth((size_t)1 << 30, 20);
     printf("bench: %s, %.0f particles, %.0f bonds, %lld contacts (%.2f bonds/particle)\n",
            uhpc_gpu_name(), np, nb, nc, nb / np);
@@ -134,10 +154,11 @@ int main(int argc, char **argv)
            cpu > 0 ? gat / cpu : 0);
     printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu gather, minb 3", gat3, gat3 * nb,
            cpu > 0 ? gat3 / cpu : 0);
-    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu scatter (atomics)", sca, sca * nb,
-           cpu > 0 ? sca / cpu : 0);
     printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu gather, f32 out", gatf, gatf * nb,
            cpu > 0 ? gatf / cpu : 0);
+    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu atomic", ato, ato * nb, cpu > 0 ? ato / cpu : 0);
+    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu atomic, f32", atof, atof * nb,
+           cpu > 0 ? atof / cpu : 0);
     printf("  bytes per bond per step counted: %.0f; per contact %.0f; per particle %.0f; bytes "
            "per step %.3e\n",
            per_bond + per_bond_gather, per_contact, per_particle, bytes);
@@ -148,6 +169,12 @@ int main(int argc, char **argv)
     printf("  float outputs: bytes per step %.3e, achieved %.0f GB/s (%.0f%%), copy-bandwidth "
            "floor %.0f steps/s; %.3fx the double gather\n",
            bytes_f, bytes_f * gatf / 1e9, 100 * bytes_f * gatf / bw, bw / bytes_f, gatf / gat);
+    printf("  atomic: bytes per step %.3e, achieved %.0f GB/s (%.0f%%), copy-bandwidth floor %.0f "
+           "steps/s; %.3fx the double gather\n",
+           bytes_ad, bytes_ad * ato / 1e9, 100 * bytes_ad * ato / bw, bw / bytes_ad, ato / gat);
+    printf("  atomic, f32: bytes per step %.3e, achieved %.0f GB/s (%.0f%%), copy-bandwidth floor "
+           "%.0f steps/s; %.3fx the double gather\n",
+           bytes_af, bytes_af * atof / 1e9, 100 * bytes_af * atof / bw, bw / bytes_af, atof / gat);
     uhpc_scene_free(&sc);
     return 0;
 }

@@ -26,14 +26,15 @@ if has bench; then echo "== bench"; timeout 100 $R/.dev/bin/bench_solver_gpu --s
 SPS=$(awk '/gpu gather \(CSR\)/{print int($4)}' /tmp/t/bench.txt); fi; SPS=${SPS:-600}
 if has ncu; then
   # hardware counters of the hot kernels (Nsight Compute; clocks left alone, device README):
-  # 2 steps of the gather variant after 10 warm-up steps, the real DRAM bytes against the count
+  # 2 steps of one variant (UHPC_NCU_VARIANT, default the gather) after 10 warm-up steps, the
+  # real DRAM bytes against the count
   echo "== ncu"; NCU=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu 2>/dev/null | head -1)
   timeout 200 $NCU --clock-control none -k 'regex:k_bonds|k_gather|k_contacts|k_kick_drift' \
     --launch-skip 40 --launch-count 8 --csv --print-units base --metrics \
 gpu__time_duration.sum,dram__bytes_read.sum,dram__bytes_write.sum,lts__t_sector_hit_rate.pct,\
 dram__throughput.avg.pct_of_peak_sustained_elapsed,sm__throughput.avg.pct_of_peak_sustained_elapsed,\
 sm__warps_active.avg.pct_of_peak_sustained_active \
-    $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 20 --cpu-steps 0 > $OUT/ncu.csv 2> $OUT/ncu.err
+    $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 20 --only ${UHPC_NCU_VARIANT:-gather} > $OUT/ncu.csv 2> $OUT/ncu.err
   echo "rc=$?"; tail -3 $OUT/ncu.err; grep -E '"k_|"void' $OUT/ncu.csv | awk -F'","' '{print $5" | "$(NF-2)" | "$NF}' | head -60
 fi
 if has imaging; then

@@ -20,6 +20,7 @@ void uhpc_params_defaults(uhpc_params *p, int protocol)
     p->skin_ratio = 0.1;
     p->break_at_zero_cap = 1;
     snprintf(p->gpu_outputs, sizeof p->gpu_outputs, "double");
+    snprintf(p->gpu_forces, sizeof p->gpu_forces, "gather");
     p->st_speed = 0.1;
     p->st_stop_fraction = 0.8;
     p->st_max_strain = 0.05;
@@ -63,6 +64,8 @@ static const uhpc_cfg_field root_fields[] = {
     B("break_at_zero_cap", break_at_zero_cap, "softened-out bonds break"),
     {"gpu_outputs", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, gpu_outputs), "",
      "\"double\" | \"float\": GPU per-bond/contact force outputs"},
+    {"gpu_forces", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, gpu_forces), "",
+     "\"gather\" | \"atomic\": GPU force accumulation"},
     {"particle", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "per-phase particle materials"},
     {"bond", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "per-type bond materials"},
     {"static", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "static protocol"},
@@ -213,6 +216,11 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
                               "%s: key \"gpu_outputs\" = \"%s\": expected \"double\" or "
                               "\"float\"",
                               file, p->gpu_outputs);
+    if (strcmp(p->gpu_forces, "gather") && strcmp(p->gpu_forces, "atomic"))
+        return uhpc_error_set(UHPC_EKEY,
+                              "%s: key \"gpu_forces\" = \"%s\": expected \"gather\" or "
+                              "\"atomic\"",
+                              file, p->gpu_forces);
     const json_t *o;
     if (uhpc_cfg_object(root, file, "", "static", 0, &o))
         return -1;

@@ -313,6 +313,7 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
                       c->p.break_at_zero_cap))
         goto out;
     c->sim.out_f32 = strcmp(c->p.gpu_outputs, "float") == 0;
+    c->sim.gpu_atomic = strcmp(c->p.gpu_forces, "atomic") == 0;
     double dtc = uhpc_sim_dt_critical(&c->sim);
     double dt = c->p.dt > 0 ? c->p.dt : (c->sc.dt > 0 ? c->sc.dt : c->p.dt_safety * dtc);
     const char *dt_src = c->p.dt > 0 ? pfile : o->scene_path;
@@ -371,10 +372,11 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
     c->t_last_ckpt = uhpc_now();
     if (!uhpc_quiet)
         uhpc_note("uhpc run: %zu particles, %zu bonds, dt = %.3g s (%.2f x critical %.3g s), "
-                  "%s, %s%s%s",
+                  "%s, %s%s%s%s",
                   c->sc.np, c->sc.nb, dt, dt / dtc, dtc,
                   protocol == UHPC_PROTOCOL_FATIGUE ? "fatigue" : "static", c->be.name,
                   dev == UHPC_DEVICE_GPU && c->sim.out_f32 ? " (float outputs)" : "",
+                  dev == UHPC_DEVICE_GPU && c->sim.gpu_atomic ? " (atomic forces)" : "",
                   c->resumed ? ", resumed" : "");
     if (protocol == UHPC_PROTOCOL_FATIGUE ? uhpc_protocol_fatigue_loop(c)
                                           : uhpc_protocol_static_loop(c))

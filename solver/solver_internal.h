@@ -21,6 +21,7 @@ typedef struct {
     int threads;       /* OpenMP threads, 0 = default */
     int break_at_zero_cap;
     char gpu_outputs[UHPC_CFG_STRLEN]; /* "double" | "float": GPU bond/contact outputs */
+    char gpu_forces[UHPC_CFG_STRLEN];  /* "gather" | "atomic": GPU force accumulation */
     /* static protocol */
     double st_speed;         /* top platen speed [m/s] */
     double st_stop_fraction; /* stop after the peak once stress < fraction * peak */

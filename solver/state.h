@@ -70,6 +70,8 @@ typedef struct {
     long long n_rebuilds; /* neighbour-list builds so far */
     int out_f32; /* GPU backend only: bond and contact outputs in float (gpu_outputs, docs/gpu.md);
                     the CPU path is double throughout */
+    int gpu_atomic; /* GPU backend only: forces summed with atomics instead of the CSR gather
+                       (gpu_forces = "atomic", docs/gpu.md); not bit-reproducible */
 } uhpc_sim;
 
 /* Reductions returned by one advance of K steps. Forces are compressive positive. */

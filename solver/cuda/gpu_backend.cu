@@ -136,13 +136,13 @@ typedef struct {
     dred *red, *h_red; /* device / pinned host */
     dglob *h_g;
     cudaStream_t st;
-    cudaGraphExec_t graph;
+    cudaGraphExec_t graph, graph_out; /* graph_steps steps; the same, the last writing outputs */
     int graph_steps;
     double dt, skin, damping, H0, area;
-    int scatter;         /* 1: bonds scatter with atomics instead of the CSR gather */
-    int bond_minb;       /* __launch_bounds__ variant of k_bonds (>= 3: 3, else none) */
-    double *facc, *tacc; /* scatter accumulators [3np] */
-    int f32;             /* 1: outputs bo, co in float (uhpc_sim.out_f32), else double */
+    int atomic;    /* 1: forces into per-particle accumulators (uhpc_sim.gpu_atomic), else gather */
+    int bond_minb; /* __launch_bounds__ variant of k_bonds (>= 3: 3, else none) */
+    void *acc;     /* atomic variant: per-particle sums, [6 np] double or [8 np] float (acc_add) */
+    int f32;       /* 1: outputs bo, co (and acc) in float (uhpc_sim.out_f32), else double */
 } gpu_impl;
 
 /* Element type OT of the bond and contact outputs. They make a round trip through DRAM every
@@ -485,40 +485,35 @@ __global__ void k_rebuild_done(dglob *g)
 
 /* ---- forces ---- */
 
-/* One thread per bond. MINB: minimum resident blocks per multiprocessor for __launch_bounds__
- * (caps the registers so that more warps hide the latency of the particle gathers); selected at
- * run time (UHPC_GPU_BOND_MINB), the benchmark times the variants. */
-template <int MINB, typename OT>
-__global__ void __launch_bounds__(TPB, MINB)
-    k_bonds(size_t nb, double dt, const int32_t *__restrict__ bi, const int32_t *__restrict__ bj,
-            const uint8_t *__restrict__ btype, const double *__restrict__ delta_n,
-            const double *__restrict__ delta_s, const double *__restrict__ L_init,
-            const double *__restrict__ x, const double *__restrict__ x_prev,
-            const double *__restrict__ v, const double *__restrict__ w,
-            const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
-            int32_t *__restrict__ bcnt, OT *__restrict__ bo, double *facc, double *tacc)
+/* One bond's step: the state is loaded, evaluated by the law (bond_dispatch.h) and written back;
+ * returns 0 (forces zero) for a broken bond. Shared by the two force-accumulation variants. */
+__device__ __forceinline__ int
+bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t *__restrict__ btype,
+            const double *__restrict__ delta_n, const double *__restrict__ delta_s,
+            const double *__restrict__ L_init, const double *__restrict__ x,
+            const double *__restrict__ x_prev, const double *__restrict__ v,
+            const double *__restrict__ w, const double *__restrict__ R, double *__restrict__ bh,
+            int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt, uhpc_v3 *fi, uhpc_v3 *ti,
+            uhpc_v3 *tj)
 {
-    size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
-    if (b >= nb)
-        return;
     /* every load is issued before the broken-bond test: waiting for the flags first would
      * serialise two memory latencies for the few percent of bonds that are broken */
-    int32_t fl = bfl[b], i = bi[b], j = bj[b];
+    int32_t fl = bfl[b];
     uhpc_bond_state s;
     bh_load(bh, nb, b, &s);
-    /* a broken bond's outputs were written as zeros in the step it broke (and at upload) */
-    if (fl & UHPC_BF_BROKEN)
-        return;
+    if (fl & UHPC_BF_BROKEN) {
+        *fi = *ti = *tj = v3_zero();
+        return 0;
+    }
     double d0 = s.d, cap0 = s.cap;
     s.flags = fl;
     s.break_mode = UHPC_BREAK_NONE;
     s.n_fat_n = s.n_fat_s = 0; /* the law increments; the sums are added below */
     v3_store(s.n, axis_of(x_prev, i, j));
-    uhpc_v3 fi, ti, tj;
     double energy; /* dead: the compiler drops uhpc_bond_energy() here (see BH_*) */
     uhpc_bond_evaluate(&c_bpar[btype[b]], delta_n[b], delta_s[b], L_init[b], v3_load(x + 3 * i),
                        v3_load(x + 3 * j), v3_load(v + 3 * i), v3_load(v + 3 * j),
-                       v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j], dt, &s, &fi, &ti, &tj,
+                       v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j], dt, &s, fi, ti, tj,
                        &energy);
     bh[BH_SIG * nb + b] = s.sigma;
     for (int k = 0; k < 3; k++) {
@@ -538,28 +533,146 @@ __global__ void __launch_bounds__(TPB, MINB)
         bcnt[nb + b] += s.n_fat_n;
     if (s.n_fat_s)
         bcnt[2 * nb + b] += s.n_fat_s;
-    if (facc) {
-        /* scatter variant (benchmark): accumulate straight into per-particle sums */
-        atomicAdd(facc + 3 * i, fi.x), atomicAdd(facc + 3 * i + 1, fi.y);
-        atomicAdd(facc + 3 * i + 2, fi.z);
-        atomicAdd(facc + 3 * j, -fi.x), atomicAdd(facc + 3 * j + 1, -fi.y);
-        atomicAdd(facc + 3 * j + 2, -fi.z);
-        atomicAdd(tacc + 3 * i, ti.x), atomicAdd(tacc + 3 * i + 1, ti.y);
-        atomicAdd(tacc + 3 * i + 2, ti.z);
-        atomicAdd(tacc + 3 * j, tj.x), atomicAdd(tacc + 3 * j + 1, tj.y);
-        atomicAdd(tacc + 3 * j + 2, tj.z);
+    return 1;
+}
+
+/* Gather variant. One thread per bond. MINB: minimum resident blocks per multiprocessor for
+ * __launch_bounds__ (caps the registers so that more warps hide the latency of the particle
+ * gathers); selected at run time (UHPC_GPU_BOND_MINB), the benchmark times the variants. */
+template <int MINB, typename OT>
+__global__ void __launch_bounds__(TPB, MINB)
+    k_bonds(size_t nb, double dt, const int32_t *__restrict__ bi, const int32_t *__restrict__ bj,
+            const uint8_t *__restrict__ btype, const double *__restrict__ delta_n,
+            const double *__restrict__ delta_s, const double *__restrict__ L_init,
+            const double *__restrict__ x, const double *__restrict__ x_prev,
+            const double *__restrict__ v, const double *__restrict__ w,
+            const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
+            int32_t *__restrict__ bcnt, OT *__restrict__ bo)
+{
+    size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    if (b >= nb)
         return;
-    }
+    uhpc_v3 fi, ti, tj;
+    /* a broken bond's outputs were written as zeros in the step it broke (and at upload) */
+    if (!bond_update(nb, b, bi[b], bj[b], dt, btype, delta_n, delta_s, L_init, x, x_prev, v, w, R,
+                     bh, bfl, bcnt, &fi, &ti, &tj))
+        return;
     /* [ti | fi | tj]: the gather reads one contiguous 48-byte run per bond end */
     out_store(bo + 9 * b, ti);
     out_store(bo + 9 * b + 3, fi);
     out_store(bo + 9 * b + 6, tj);
 }
 
-__global__ void k_zero_d(double *a, size_t n)
+/* ---- atomic variant (gpu_forces = "atomic"): no per-step outputs, no gather ----
+ * The gather variant passes every bond's and contact's forces through DRAM (72 B written and
+ * 2 x 52 B read per bond in double, 806 of the 1,780 MB a step moves at paper scale). Here the
+ * force kernels add them straight into per-particle accumulators (48 B per particle: 16 MB at
+ * paper scale, resident in the 50 MB L2), so that traffic becomes L2 atomics. Bonds are sorted by
+ * i and contacts by (i, j), so the i ends of a warp's 32 bonds fall on ~3 particles: a segmented
+ * warp sum leaves one set of atomics per particle and warp for them (instead of one per bond),
+ * and the j ends (distinct particles) add theirs one by one. The first scatter (12 double
+ * atomics per bond, contacts still gathered) was 10 % slower than the gather (963 vs 1,072
+ * steps/s, docs/benchmarks.md). The atomics make the summation order, hence the last bits,
+ * vary from run to run: the parity test bounds the difference instead of expecting equal bits. */
+
+/* Suffix sums of (a, b) over the lanes of this warp that share this lane's key, for keys that
+ * are contiguous in lane order: log2(32) shuffle steps, after which the first lane of each run
+ * holds the run's sum. Returns 1 on that lane. Every lane of the warp must call it. */
+__device__ __forceinline__ int seg_sum(int32_t key, uhpc_v3 *a, uhpc_v3 *b)
 {
-    FOR_EACH(i, n)
-    a[i] = 0;
+    const unsigned all = 0xffffffffu;
+    unsigned lane = threadIdx.x & 31;
+    for (int o = 1; o < 32; o <<= 1) {
+        int32_t ko = __shfl_down_sync(all, key, o);
+        uhpc_v3 ao = v3_make(__shfl_down_sync(all, a->x, o), __shfl_down_sync(all, a->y, o),
+                             __shfl_down_sync(all, a->z, o));
+        uhpc_v3 bo = v3_make(__shfl_down_sync(all, b->x, o), __shfl_down_sync(all, b->y, o),
+                             __shfl_down_sync(all, b->z, o));
+        if (lane + o < 32 && ko == key) {
+            *a = v3_add(*a, ao);
+            *b = v3_add(*b, bo);
+        }
+    }
+    int32_t kp = __shfl_up_sync(all, key, 1);
+    return lane == 0 || kp != key;
+}
+
+/* Accumulator of particle i: double [f | t] (48 B), or float [fx fy fz tx | ty tz - -] (32 B,
+ * two vector atomics: sm_90 has float4 and float2 atomicAdd on global memory) */
+__device__ __forceinline__ void acc_add(double *a, int32_t i, uhpc_v3 f, uhpc_v3 t)
+{
+    double *p = a + 6 * (size_t)i;
+    atomicAdd(p, f.x), atomicAdd(p + 1, f.y), atomicAdd(p + 2, f.z);
+    atomicAdd(p + 3, t.x), atomicAdd(p + 4, t.y), atomicAdd(p + 5, t.z);
+}
+__device__ __forceinline__ void acc_add(float *a, int32_t i, uhpc_v3 f, uhpc_v3 t)
+{
+    float4 *p = (float4 *)(a + 8 * (size_t)i);
+    atomicAdd(p, make_float4((float)f.x, (float)f.y, (float)f.z, (float)t.x));
+    atomicAdd((float2 *)(p + 1), make_float2((float)t.y, (float)t.z));
+}
+/* read the sums and leave zeros for the next step */
+__device__ __forceinline__ void acc_take(double *a, size_t i, uhpc_v3 *f, uhpc_v3 *t)
+{
+    double *p = a + 6 * i;
+    *f = v3_load(p);
+    *t = v3_load(p + 3);
+    for (int k = 0; k < 6; k++)
+        p[k] = 0;
+}
+__device__ __forceinline__ void acc_take(float *a, size_t i, uhpc_v3 *f, uhpc_v3 *t)
+{
+    float4 *p = (float4 *)(a + 8 * i), q0 = p[0], q1 = p[1];
+    *f = v3_make(q0.x, q0.y, q0.z);
+    *t = v3_make(q0.w, q1.x, q1.y);
+    p[0] = p[1] = make_float4(0, 0, 0, 0);
+}
+__device__ __forceinline__ int v3_nonzero(uhpc_v3 a)
+{
+    return a.x != 0 || a.y != 0 || a.z != 0;
+}
+/* the forces of one bond or contact into the accumulators: i ends per warp segment, j ends one by
+ * one; lanes without an element pass key -1 and zeros. All lanes of the warp call it. */
+template <typename OT>
+__device__ __forceinline__ void acc_pair(OT *acc, int32_t i, int32_t j, uhpc_v3 fi, uhpc_v3 ti,
+                                         uhpc_v3 tj)
+{
+    uhpc_v3 fs = fi, ts = ti;
+    int head = seg_sum(i, &fs, &ts);
+    /* a zero adds nothing: a broken bond or a contact pair not touching costs no atomics */
+    if (head && i >= 0 && (v3_nonzero(fs) || v3_nonzero(ts)))
+        acc_add(acc, i, fs, ts);
+    if (j >= 0 && (v3_nonzero(fi) || v3_nonzero(tj)))
+        acc_add(acc, j, v3_scale(fi, -1.0), tj);
+}
+
+/* One thread per bond; bo != NULL (the last step of an advance) also writes the outputs that
+ * downloads and checkpoints carry, zeros for broken bonds. */
+template <typename OT>
+__global__ void k_bonds_acc(size_t nb, double dt, const int32_t *__restrict__ bi,
+                            const int32_t *__restrict__ bj, const uint8_t *__restrict__ btype,
+                            const double *__restrict__ delta_n, const double *__restrict__ delta_s,
+                            const double *__restrict__ L_init, const double *__restrict__ x,
+                            const double *__restrict__ x_prev, const double *__restrict__ v,
+                            const double *__restrict__ w, const double *__restrict__ R,
+                            double *__restrict__ bh, int32_t *__restrict__ bfl,
+                            int32_t *__restrict__ bcnt, OT *__restrict__ bo, OT *__restrict__ acc)
+{
+    size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    uhpc_v3 fi = v3_zero(), ti = v3_zero(), tj = v3_zero();
+    int32_t i = -1, j = -1;
+    if (b < nb) {
+        i = bi[b];
+        j = bj[b];
+        bond_update(nb, b, i, j, dt, btype, delta_n, delta_s, L_init, x, x_prev, v, w, R, bh, bfl,
+                    bcnt, &fi, &ti, &tj);
+        if (bo) {
+            out_store(bo + 9 * b, ti);
+            out_store(bo + 9 * b + 3, fi);
+            out_store(bo + 9 * b + 6, tj);
+        }
+    }
+    acc_pair(acc, i, j, fi, ti, tj);
 }
 
 typedef struct {
@@ -586,6 +699,36 @@ __global__ void k_contacts(const dglob *g, double dt, const int32_t *ci, const i
         out_store(co + 9 * c, ti);
         out_store(co + 9 * c + 3, fi);
         out_store(co + 9 * c + 6, tj);
+    }
+}
+
+/* Atomic variant of k_contacts. The grid-stride loop steps whole warps (c - lane is the warp's
+ * first slot) so that every lane reaches the warp sums in acc_pair. */
+template <typename OT>
+__global__ void k_contacts_acc(const dglob *g, double dt, const int32_t *ci, const int32_t *cj,
+                               const uint8_t *phase, const double *x, const double *v,
+                               const double *w, const double *R, double *c_ft, OT *co, double *c_e,
+                               OT *acc)
+{
+    size_t nc = g->nc, lane = threadIdx.x & 31;
+    for (size_t c = blockIdx.x * (size_t)blockDim.x + threadIdx.x; c - lane < nc;
+         c += (size_t)gridDim.x * blockDim.x) {
+        uhpc_v3 fi = v3_zero(), ti = v3_zero(), tj = v3_zero();
+        int32_t i = -1, j = -1;
+        if (c < nc) {
+            i = ci[c], j = cj[c];
+            int pi = phase[i], pj = phase[j];
+            uhpc_contact_linear(v3_load(x + 3 * i), v3_load(x + 3 * j), v3_load(v + 3 * i),
+                                v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i],
+                                R[j], c_ct.kn[pi][pj], c_ct.ks[pi][pj], c_ct.mu[pi][pj], dt,
+                                c_ft + 3 * c, &fi, &ti, &tj, &c_e[c]);
+            if (co) {
+                out_store(co + 9 * c, ti);
+                out_store(co + 9 * c + 3, fi);
+                out_store(co + 9 * c + 6, tj);
+            }
+        }
+        acc_pair(acc, i, j, fi, ti, tj);
     }
 }
 
@@ -661,20 +804,15 @@ walls_kick(size_t i, uhpc_v3 fs, uhpc_v3 ts, double dt, double alpha, const dglo
     }
 }
 
-/* CSR sums of one particle's bond and contact ends (scatter variant: the atomics' sums instead) */
+/* CSR sums of one particle's bond and contact ends, in the CPU path's order */
 template <typename OT>
 __device__ __forceinline__ void
 csr_sums(size_t i, const int32_t *__restrict__ b_off, const int32_t *__restrict__ b_idx,
          const OT *__restrict__ bo, const int32_t *__restrict__ c_off,
-         const int32_t *__restrict__ c_idx, const OT *__restrict__ co, const double *facc,
-         const double *tacc, uhpc_v3 *fs, uhpc_v3 *ts)
+         const int32_t *__restrict__ c_idx, const OT *__restrict__ co, uhpc_v3 *fs, uhpc_v3 *ts)
 {
     *fs = v3_zero(), *ts = v3_zero();
-    if (facc) {
-        *fs = v3_load(facc + 3 * i);
-        *ts = v3_load(tacc + 3 * i);
-    }
-    int32_t q1 = facc ? b_off[i] : b_off[i + 1];
+    int32_t q1 = b_off[i + 1];
 #pragma unroll 4
     for (int32_t q = b_off[i]; q < q1; q++)
         gather_end(bo, b_idx[q], fs, ts);
@@ -689,7 +827,8 @@ csr_sums(size_t i, const int32_t *__restrict__ b_off, const int32_t *__restrict_
  * hold). Splitting the CSR sums into a 40-register kernel of their own (three times the warps)
  * was measured slower (834 vs 1,052 steps/s at paper scale, docs/benchmarks.md): with more
  * particles in flight the second read of each bond's outputs no longer hit in L2 (hit rate 51 %
- * -> 33 %, DRAM reads 558 -> 1,019 MB per step, Nsight Compute). */
+ * -> 33 %, DRAM reads 558 -> 1,019 MB per step, Nsight Compute). acc != NULL (atomic variant):
+ * the sums come from the accumulators instead of the CSR lists. */
 template <typename OT>
 __global__ void
 k_gather(size_t np, double dt, double alpha, const dglob *__restrict__ g,
@@ -700,14 +839,17 @@ k_gather(size_t np, double dt, double alpha, const dglob *__restrict__ g,
          double *__restrict__ w, const double *__restrict__ R, const double *__restrict__ inv_m,
          const double *__restrict__ inv_I, double *__restrict__ f, double *__restrict__ t,
          double *__restrict__ wall_ft, double *__restrict__ wall_f, double *__restrict__ wall_e,
-         double *part_t, double *part_b, const double *facc, const double *tacc)
+         double *part_t, double *part_b, OT *acc)
 {
     __shared__ double sh[TPB];
     size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     double st = 0, sb = 0;
     if (i < np) {
         uhpc_v3 fs, ts;
-        csr_sums(i, b_off, b_idx, bo, c_off, c_idx, co, facc, tacc, &fs, &ts);
+        if (acc)
+            acc_take(acc, i, &fs, &ts);
+        else
+            csr_sums(i, b_off, b_idx, bo, c_off, c_idx, co, &fs, &ts);
         walls_kick(i, fs, ts, dt, alpha, g, phase, x, v, w, R, inv_m, inv_I, f, t, wall_ft, wall_f,
                    wall_e, &sb, &st);
     }
@@ -837,34 +979,44 @@ __global__ void k_bond_energy(size_t nb, const double *bh, const int32_t *bfl, c
 
 /* ------------------------------------------------------------------ host side */
 
-/* bonds, contacts and the gather with outputs of type OT */
-template <typename OT> static void enqueue_forces(gpu_impl *G)
+/* bonds, contacts and the gather with outputs of type OT; out: this step must leave the outputs
+ * bo, co current (always so in the gather variant, which passes the forces through them) */
+template <typename OT> static void enqueue_forces(gpu_impl *G, int out)
 {
     size_t np = G->np, nb = G->nb;
     cudaStream_t s = G->st;
-    OT *bo = (OT *)G->bo, *co = (OT *)G->co;
-    double *fa = G->scatter ? G->facc : NULL, *ta = G->scatter ? G->tacc : NULL;
-    if (nb) {
+    OT *bo = (OT *)G->bo, *co = (OT *)G->co, *acc = G->atomic ? (OT *)G->acc : NULL;
+    if (acc) {
+        if (nb)
+            k_bonds_acc<OT><<<NBLK(nb), TPB, 0, s>>>(
+                nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x,
+                G->x_prev, G->v, G->w, G->R, G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc);
+        k_contacts_acc<OT><<<GRID(G->cap), TPB, 0, s>>>(G->g, G->dt, G->ci, G->cj, G->phase, G->x,
+                                                        G->v, G->w, G->R, G->c_ft, out ? co : NULL,
+                                                        G->c_e, acc);
+    } else {
+        if (nb) {
 #define BONDS_ARGS                                                                                 \
     nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->x_prev, G->v,   \
-        G->w, G->R, G->bh, G->bfl, G->bcnt, bo, fa, ta
-        if (G->bond_minb >= 3)
-            k_bonds<3, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
-        else
-            k_bonds<1, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
+        G->w, G->R, G->bh, G->bfl, G->bcnt, bo
+            if (G->bond_minb >= 3)
+                k_bonds<3, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
+            else
+                k_bonds<1, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
 #undef BONDS_ARGS
+        }
+        /* a grid bounded at 1024 blocks (grid-stride): one thread per contact slot measured no
+         * faster (151 vs 142 us per step at paper scale, Nsight Compute) */
+        k_contacts<OT><<<GRID(G->cap), TPB, 0, s>>>(G->g, G->dt, G->ci, G->cj, G->phase, G->x, G->v,
+                                                    G->w, G->R, G->c_ft, co, G->c_e);
     }
-    /* a grid bounded at 1024 blocks (grid-stride): one thread per contact slot measured no
-     * faster (151 vs 142 us per step at paper scale, Nsight Compute) */
-    k_contacts<OT><<<GRID(G->cap), TPB, 0, s>>>(G->g, G->dt, G->ci, G->cj, G->phase, G->x, G->v,
-                                                G->w, G->R, G->c_ft, co, G->c_e);
     k_gather<OT><<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->damping, G->g, G->b_off, G->b_idx, bo,
                                           G->c_off, G->c_idx, co, G->phase, G->x, G->v, G->w, G->R,
                                           G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f,
-                                          G->wall_e, G->part_t, G->part_b, fa, ta);
+                                          G->wall_e, G->part_t, G->part_b, acc);
 }
 
-static void enqueue_step(gpu_impl *G)
+static void enqueue_step(gpu_impl *G, int out)
 {
     size_t np = G->np, cap = G->cap;
     cudaStream_t s = G->st;
@@ -896,14 +1048,10 @@ static void enqueue_step(gpu_impl *G)
     k_commit_particles<<<NBLK(np + 1), TPB, 0, s>>>(g, np, G->offi2, G->offi, G->x, G->x_ref);
     k_rebuild_done<<<1, 1, 0, s>>>(g);
     /* forces */
-    if (G->scatter) {
-        k_zero_d<<<GRID(3 * np), TPB, 0, s>>>(G->facc, 3 * np);
-        k_zero_d<<<GRID(3 * np), TPB, 0, s>>>(G->tacc, 3 * np);
-    }
     if (G->f32)
-        enqueue_forces<float>(G);
+        enqueue_forces<float>(G, out);
     else
-        enqueue_forces<double>(G);
+        enqueue_forces<double>(G, out);
     k_finish<<<1, TPB, 0, s>>>(g, G->part_t, G->part_b, NBLK(np), G->H0, G->area);
 }
 
@@ -1096,8 +1244,7 @@ static void gpu_free_all(gpu_impl *G)
         G->bcnt,   G->bo,      G->x_prev,  G->ci,      G->cj,       G->offi,    G->c_off, G->c_idx,
         G->c_ft,   G->co,      G->c_e,     G->ci2,     G->cj2,      G->offi2,   G->pc,    G->jcount,
         G->jfill,  G->tot,     G->c_ft2,   G->cid,     G->ccount,   G->cstart,  G->cfill, G->order,
-        G->part_t, G->part_b,  G->part_ke, G->part_ee, G->part_cnt, G->g,       G->red,   G->facc,
-        G->tacc};
+        G->part_t, G->part_b,  G->part_ke, G->part_ee, G->part_cnt, G->g,       G->red,   G->acc};
     for (size_t k = 0; k < sizeof ptrs / sizeof ptrs[0]; k++)
         if (ptrs[k])
             cudaFree(ptrs[k]);
@@ -1107,6 +1254,8 @@ static void gpu_free_all(gpu_impl *G)
         cudaFreeHost(G->h_g);
     if (G->graph)
         cudaGraphExecDestroy(G->graph);
+    if (G->graph_out)
+        cudaGraphExecDestroy(G->graph_out);
     if (G->st)
         cudaStreamDestroy(G->st);
 }
@@ -1202,12 +1351,17 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
         dalloc(&G->part_cnt, 8, "counters") || dalloc(&G->g, 1, "globals") ||
         dalloc(&G->red, 1, "reductions"))
         return -1;
-    const char *sc = getenv("UHPC_GPU_SCATTER");
-    G->scatter = sc && atoi(sc) == 1;
+    G->atomic = s->gpu_atomic;
     const char *mb = getenv("UHPC_GPU_BOND_MINB");
     G->bond_minb = mb ? atoi(mb) : UHPC_GPU_BOND_MINB_DEFAULT;
-    if (G->scatter && (dalloc(&G->facc, 3 * np, "facc") || dalloc(&G->tacc, 3 * np, "tacc")))
-        return -1;
+    if (G->atomic) {
+        size_t n = (G->f32 ? 8 * sizeof(float) : 6 * sizeof(double)) * (np ? np : 1);
+        if (cudaMalloc(&G->acc, n) != cudaSuccess || cudaMemset(G->acc, 0, n) != cudaSuccess)
+            return uhpc_error_set(UHPC_EDEVICE,
+                                  "CUDA: cannot allocate %zu bytes for the force "
+                                  "accumulators",
+                                  n);
+    }
     if (cudaMallocHost((void **)&G->h_red, sizeof(dred)) != cudaSuccess ||
         cudaMallocHost((void **)&G->h_g, sizeof(dglob)) != cudaSuccess)
         return uhpc_error_set(UHPC_EDEVICE, "CUDA: cannot allocate pinned host memory");
@@ -1256,14 +1410,14 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     /* one CUDA graph of several steps: launch overhead per kernel drops to ~1 us */
     const char *gs = getenv("UHPC_GPU_GRAPH_STEPS");
     G->graph_steps = gs ? atoi(gs) : 20;
-    if (G->graph_steps > 0) {
+    for (int v = 0; G->graph_steps > 0 && v < 2; v++) {
         cudaGraph_t graph;
         if (cudaStreamBeginCapture(G->st, cudaStreamCaptureModeThreadLocal) != cudaSuccess)
             return uhpc_error_set(UHPC_EDEVICE, "CUDA: graph capture failed");
         for (int k = 0; k < G->graph_steps; k++)
-            enqueue_step(G);
+            enqueue_step(G, !G->atomic || (v && k == G->graph_steps - 1));
         if (cudaStreamEndCapture(G->st, &graph) != cudaSuccess ||
-            cudaGraphInstantiate(&G->graph, graph, 0) != cudaSuccess)
+            cudaGraphInstantiate(v ? &G->graph_out : &G->graph, graph, 0) != cudaSuccess)
             return uhpc_error_set(UHPC_EDEVICE, "CUDA: graph instantiation failed");
         cudaGraphDestroy(graph);
     }
@@ -1294,12 +1448,17 @@ static int gpu_advance(uhpc_backend *b, long long nsteps, uhpc_reductions *r)
     unsigned nblk = NBLK(np), nbb = NBLK(nb), nbc = NBLK(G->cap);
     k_reset_acc<<<1, 1, 0, s>>>(G->g);
     long long done = 0;
-    while (G->graph_steps > 0 && nsteps - done >= G->graph_steps) {
+    /* the last step of an advance leaves the outputs current for a download (graph_out) */
+    while (G->graph_steps > 0 && nsteps - done > G->graph_steps) {
         cudaGraphLaunch(G->graph, s);
         done += G->graph_steps;
     }
+    if (G->graph_steps > 0 && nsteps - done == G->graph_steps) {
+        cudaGraphLaunch(G->graph_out, s);
+        done += G->graph_steps;
+    }
     for (; done < nsteps; done++)
-        enqueue_step(G);
+        enqueue_step(G, 1);
     /* reductions for the end of the advance */
     cudaMemsetAsync(G->red, 0, sizeof(dred), s);
     cudaMemsetAsync(G->part_cnt, 0, 8 * sizeof(long long), s);

@@ -70,8 +70,9 @@ typedef struct {
     int same_pairs; /* identical contact lists */
 } parity;
 
-/* f32: the GPU's bond and contact outputs in float (gpu_outputs = "float") */
-static void run_parity(int f32, parity *P)
+/* f32: the GPU's bond and contact outputs in float (gpu_outputs = "float"); atomic: forces
+ * summed with atomics (gpu_forces = "atomic") */
+static void run_parity(int f32, int atomic, parity *P)
 {
     uhpc_scene sc;
     uhpc_sim a, b;
@@ -83,6 +84,7 @@ static void run_parity(int f32, parity *P)
     uhpc_scene sc2;
     assert_int_equal(make_system(&sc2, &b, 10), 0);
     b.out_f32 = f32;
+    b.gpu_atomic = atomic;
     /* the same random velocities and a compressing top platen on both */
     for (size_t i = 0; i < a.np; i++)
         for (int k = 0; k < 3; k++) {
@@ -160,7 +162,8 @@ static void run_parity(int f32, parity *P)
     P->same_pairs = a.nc == b.nc && !memcmp(a.ci, b.ci, a.nc * sizeof(int32_t)) &&
                     !memcmp(a.cj, b.cj, a.nc * sizeof(int32_t));
     P->ct = P->same_pairs ? maxrel(a.c_ft, b.c_ft, 3 * a.nc, 1e-6) : INFINITY;
-    const char *tag = f32 ? "parity (float outputs)" : "parity";
+    const char *tag = atomic ? (f32 ? "parity (atomic, float)" : "parity (atomic)")
+                             : (f32 ? "parity (float outputs)" : "parity");
     printf("%s: %zu particles, %zu bonds, %lld CPU / %lld GPU neighbour rebuilds, %ld fatigue "
            "events CPU / %ld GPU (%ld normal events on compression-law bonds), %ld broken bonds\n",
            tag, np, nb, ra.rebuilds, rb.rebuilds, P->fat, P->fat_gpu, P->fat_c, P->broken);
@@ -186,7 +189,7 @@ static void test_parity(void **st)
 {
     (void)st;
     parity P;
-    run_parity(0, &P);
+    run_parity(0, 0, &P);
     assert_true(P.ra.rebuilds > 0 && P.ra.rebuilds == P.rb.rebuilds);
     assert_true(P.fat > 0); /* the run exercised Eqs. 5-7 */
     assert_true(P.ex < 1e-9 && P.ev < 1e-9 && P.ew < 1e-9 && P.es < 1e-9 && P.ed < 1e-9);
@@ -211,7 +214,7 @@ static void test_parity_float_outputs(void **st)
 {
     (void)st;
     parity P;
-    run_parity(1, &P);
+    run_parity(1, 0, &P);
     assert_true(P.fat > 0);
     assert_true(P.ex > 0); /* the float path really ran */
     assert_true(P.ex < 1e-9 && P.es < 1e-5);
@@ -221,9 +224,47 @@ static void test_parity_float_outputs(void **st)
     assert_true(fabs(P.ra.F_top - P.rb.F_top) <= 1e-6 * fabs(P.ra.F_top));
 }
 
+/* atomic forces in double: the same arithmetic per bond, but each particle's sum is added in
+ * the order the atomics arrive, which differs from the CPU's CSR order and from run to run, so
+ * the last bits differ (one rounding, 1e-16 relative, per sum and step). The issue's 1e-9
+ * bounds must hold; the bits are not expected to. */
+static void test_parity_atomic(void **st)
+{
+    (void)st;
+    parity P;
+    run_parity(0, 1, &P);
+    assert_true(P.ra.rebuilds > 0 && P.ra.rebuilds == P.rb.rebuilds);
+    assert_true(P.fat > 0);
+    assert_true(P.ex < 1e-9 && P.ev < 1e-9 && P.ew < 1e-9 && P.es < 1e-9 && P.ed < 1e-9);
+    assert_true(P.eo < 1e-9); /* the outputs of the last step, written for the download */
+    assert_true(fabs(P.ra.ee - P.rb.ee) <= 1e-9 * fabs(P.ra.ee));
+    assert_true(fabs(P.ra.ke - P.rb.ke) <= 1e-9 * fabs(P.ra.ke));
+    assert_int_equal(P.flag_diff, 0);
+    assert_true(P.same_pairs);
+    assert_true(P.ct < 1e-9);
+}
+
+/* atomic forces summed in float (gpu_forces = "atomic" with gpu_outputs = "float"): each
+ * particle's sum itself is float, a larger error than float outputs summed in double; printed,
+ * and bounded like the float outputs' */
+static void test_parity_atomic_float(void **st)
+{
+    (void)st;
+    parity P;
+    run_parity(1, 1, &P);
+    assert_true(P.fat > 0);
+    assert_true(P.ex > 0);
+    assert_true(P.ex < 1e-9 && P.es < 1e-5);
+    assert_true(P.ev < 1e-3 && P.ew < 1e-3);
+    assert_true(labs(P.fat - P.fat_gpu) <= 0.02 * P.fat);
+    assert_true(fabs(P.ra.ee - P.rb.ee) <= 1e-5 * fabs(P.ra.ee));
+    assert_true(fabs(P.ra.F_top - P.rb.F_top) <= 1e-6 * fabs(P.ra.F_top));
+}
+
 int main(void)
 {
-    const struct CMUnitTest tests[] = {cmocka_unit_test(test_parity),
-                                       cmocka_unit_test(test_parity_float_outputs)};
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_parity), cmocka_unit_test(test_parity_float_outputs),
+        cmocka_unit_test(test_parity_atomic), cmocka_unit_test(test_parity_atomic_float)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
