@@ -10,7 +10,8 @@
 #   parity test. UHPC_FAT_LAW=rheological_compression with UHPC_CFAT_RATIO (sigma_c,fat /
 #   sigma_max) and UHPC_DELTA_C runs binder and ITZ bonds on the compression-fatigue law of
 #   uhpc loop's catalogue (docs/model.md, not in the paper); default: the paper's law.
-#   UHPC_GPU_OUTPUTS=float: the run's gpu_outputs (docs/gpu.md "Float outputs"; default double).
+#   UHPC_GPU_OUTPUTS=float: the run's gpu_outputs (docs/gpu.md "Float outputs"; default double);
+#   UHPC_GPU_FORCES=atomic: its gpu_forces (default gather).
 set -uo pipefail
 T0=$(date +%s); REF=${1:?reference strength [Pa]}; PER=${2:-1e-4}; TOTAL=${3:-575}; DT=${4:-4e-9}
 MAXC=${5:-200}
@@ -32,6 +33,7 @@ if law != "rheological":
                        delta_c=float(os.environ["UHPC_DELTA_C"]))
 p = {"damping": 0.3, "dt": float(sys.argv[5]), "bond": bond,
      "gpu_outputs": os.environ.get("UHPC_GPU_OUTPUTS", "double"),
+     "gpu_forces": os.environ.get("UHPC_GPU_FORCES", "gather"),
      "fatigue": {"s_upper": 0.80, "s_lower": 0.05, "reference_strength_pa": float(sys.argv[3]),
                  "cycle_period_s": float(sys.argv[4]), "max_cycles": int(sys.argv[6])},
      "output": {"snapshot_fractions": False, "checkpoint_every": 0, "checkpoint_minutes": 0}}

@@ -5,7 +5,8 @@
 # cycles, dt 1e-8 s (N_f = 6 on the CPU, 30,200 steps; about 70 s on 16 cores, 3 s on an H100).
 # Called by device-paper.sh (nf stage) and device-validate.sh; per-cycle results under $OUT.
 # Usage (device run, carry [".dev"]): bash scripts/device-nf.sh [VARIANTS]
-#   VARIANTS: space-separated DEVICE:OUTPUTS, default "gpu:double gpu:float cpu:double".
+#   VARIANTS: space-separated DEVICE:OUTPUTS[:FORCES] (FORCES gather or atomic, gpu_forces),
+#   default "gpu:double gpu:float cpu:double".
 set -uo pipefail
 R=${R:-$PWD}
 . "$R/scripts/device-env.sh"
@@ -18,11 +19,12 @@ p.update(dt=1e-8, fatigue={"s_upper": 0.8, "s_lower": 0.05, "reference_strength_
                            "cycle_period_s": 5e-5, "max_cycles": 30},
          output={"snapshot_fractions": False, "checkpoint_every": 0, "checkpoint_minutes": 0})
 for o in ("double", "float"):
-    json.dump(dict(p, gpu_outputs=o), open("f_%s.json" % o, "w"))
+    for f in ("gather", "atomic"):
+        json.dump(dict(p, gpu_outputs=o, gpu_forces=f), open("f_%s_%s.json" % (o, f), "w"))
 PY
 for v in ${1:-gpu:double gpu:float cpu:double}; do
-  d=${v%%:*}; o=${v#*:}; n=s_${d}_$o
-  timeout 200 $U run small.h5 --out $n.h5 --protocol fatigue --params f_$o.json --device $d --json --quiet > $OUT/$n.json 2> $OUT/$n.err
-  echo "$d $o rc=$? $(grep -E '"(cycles_to_failure|failed|steps|wall_seconds)"' $OUT/$n.json | tr -d '\n ')"; tail -2 $OUT/$n.err
+  IFS=: read -r d o f <<< "$v"; f=${f:-gather}; n=s_${d}_${o}_$f
+  timeout 200 $U run small.h5 --out $n.h5 --protocol fatigue --params f_${o}_$f.json --device $d --json --quiet > $OUT/$n.json 2> $OUT/$n.err
+  echo "$d $o $f rc=$? $(grep -E '"(cycles_to_failure|failed|steps|wall_seconds)"' $OUT/$n.json | tr -d '\n ')"; tail -2 $OUT/$n.err
   [ -f $n.h5 ] && cp $n.h5 $OUT/
 done

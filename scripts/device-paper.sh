@@ -10,7 +10,8 @@
 #   command. nf: N_f of a small fatigue run on the CPU, the GPU and the GPU with float outputs.
 #   UHPC_GPU_OUTPUTS=float|both: the static stage with gpu_outputs "float" (both: double, then
 #   float) and UHPC_STATIC_PARAMS=FILE: its parameter file (default Table 4 with damping 0.3;
-#   cal: data/model/uhpc_calibrated_strengths.json with the same static settings).
+#   cal: data/model/uhpc_calibrated_strengths.json with the same static settings);
+#   UHPC_GPU_FORCES=atomic: the static stage with gpu_forces "atomic".
 set -uo pipefail
 T0=$(date +%s); TOTAL=${1:-575}; STAGES=${2:-parity,bench,static,fatigue}; REFPA=${3:-198.12e6}
 has() { [[ ",$STAGES," == *",$1,"* ]]; }
@@ -33,7 +34,7 @@ if has ncu; then
     --launch-skip 40 --launch-count 8 --csv --print-units base --metrics \
 gpu__time_duration.sum,dram__bytes_read.sum,dram__bytes_write.sum,lts__t_sector_hit_rate.pct,\
 dram__throughput.avg.pct_of_peak_sustained_elapsed,sm__throughput.avg.pct_of_peak_sustained_elapsed,\
-sm__warps_active.avg.pct_of_peak_sustained_active \
+sm__warps_active.avg.pct_of_peak_sustained_active,lts__throughput.avg.pct_of_peak_sustained_elapsed \
     $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 20 --only ${UHPC_NCU_VARIANT:-gather} > $OUT/ncu.csv 2> $OUT/ncu.err
   echo "rc=$?"; tail -3 $OUT/ncu.err; grep -E '"k_|"void' $OUT/ncu.csv | awk -F'","' '{print $5" | "$(NF-2)" | "$NF}' | head -60
 fi
@@ -53,8 +54,8 @@ fi
 case ${UHPC_GPU_OUTPUTS:-double} in both) OUTS="double float";; *) OUTS=${UHPC_GPU_OUTPUTS:-double};; esac
 for o in $OUTS; do
   sfx=; [ $o = float ] && sfx=_f32
-  python3 -c "import json,sys;p=json.load(open(sys.argv[1]));p['gpu_outputs']=sys.argv[2];json.dump(p,open(sys.argv[3],'w'))" $SP $o /tmp/t/static$sfx.json
-  echo "== static (GPU, $o outputs)"
+  python3 -c "import json,sys;p=json.load(open(sys.argv[1]));p['gpu_outputs']=sys.argv[2];p['gpu_forces']=sys.argv[4];json.dump(p,open(sys.argv[3],'w'))" $SP $o /tmp/t/static$sfx.json ${UHPC_GPU_FORCES:-gather}
+  echo "== static (GPU, $o outputs, ${UHPC_GPU_FORCES:-gather} forces)"
   /usr/bin/time -f "static wall %e s, max RSS %M KB" timeout 170 $U run /tmp/t/paper.h5 --out /tmp/t/static$sfx.h5 --params /tmp/t/static$sfx.json --device gpu --json > $OUT/static_paper$sfx.json 2> /tmp/t/static$sfx.err
   echo "rc=$?"; grep -v "^\s*$" /tmp/t/static$sfx.err | tail -4; cat $OUT/static_paper$sfx.json | tr -d '\n' | head -c 1800; echo
   [ -f /tmp/t/static$sfx.h5 ] && [ $(stat -c %s /tmp/t/static$sfx.h5) -lt 15000000 ] && cp /tmp/t/static$sfx.h5 $OUT/static_paper$sfx.h5

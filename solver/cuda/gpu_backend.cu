@@ -157,6 +157,15 @@ template <typename OT> __device__ __forceinline__ void out_store(OT *o, uhpc_v3 
     o[1] = (OT)a.y;
     o[2] = (OT)a.z;
 }
+/* one bond's or contact's record [ti | fi | tj]: the gather reads one contiguous 48-byte run per
+ * end */
+template <typename OT>
+__device__ __forceinline__ void out_record(OT *o, uhpc_v3 ti, uhpc_v3 fi, uhpc_v3 tj)
+{
+    out_store(o, ti);
+    out_store(o + 3, fi);
+    out_store(o + 6, tj);
+}
 template <typename OT> __device__ __forceinline__ uhpc_v3 out_load(const OT *o)
 {
     return v3_make((double)o[0], (double)o[1], (double)o[2]);
@@ -511,10 +520,14 @@ bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t 
     s.n_fat_n = s.n_fat_s = 0; /* the law increments; the sums are added below */
     v3_store(s.n, axis_of(x_prev, i, j));
     double energy; /* dead: the compiler drops uhpc_bond_energy() here (see BH_*) */
-    uhpc_bond_evaluate(&c_bpar[btype[b]], delta_n[b], delta_s[b], L_init[b], v3_load(x + 3 * i),
-                       v3_load(x + 3 * j), v3_load(v + 3 * i), v3_load(v + 3 * j),
-                       v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j], dt, &s, fi, ti, tj,
-                       &energy);
+    const uhpc_bond_params *P = &c_bpar[btype[b]];
+    /* the damaging factors only where Eq. 7 or 10 can use them this step (laws' needs_delta);
+     * 0 stands in for the others, which the law does not read */
+    int need = uhpc_bond_needs_delta(P, &s);
+    double dn = need & 1 ? delta_n[b] : 0, ds = need & 2 ? delta_s[b] : 0;
+    uhpc_bond_evaluate(P, dn, ds, L_init[b], v3_load(x + 3 * i), v3_load(x + 3 * j),
+                       v3_load(v + 3 * i), v3_load(v + 3 * j), v3_load(w + 3 * i),
+                       v3_load(w + 3 * j), R[i], R[j], dt, &s, fi, ti, tj, &energy);
     bh[BH_SIG * nb + b] = s.sigma;
     for (int k = 0; k < 3; k++) {
         bh[(BH_TAU + k) * nb + b] = s.tau[k];
@@ -557,10 +570,7 @@ __global__ void __launch_bounds__(TPB, MINB)
     if (!bond_update(nb, b, bi[b], bj[b], dt, btype, delta_n, delta_s, L_init, x, x_prev, v, w, R,
                      bh, bfl, bcnt, &fi, &ti, &tj))
         return;
-    /* [ti | fi | tj]: the gather reads one contiguous 48-byte run per bond end */
-    out_store(bo + 9 * b, ti);
-    out_store(bo + 9 * b + 3, fi);
-    out_store(bo + 9 * b + 6, tj);
+    out_record(bo + 9 * b, ti, fi, tj);
 }
 
 /* ---- atomic variant (gpu_forces = "atomic"): no per-step outputs, no gather ----
@@ -667,9 +677,7 @@ __global__ void k_bonds_acc(size_t nb, double dt, const int32_t *__restrict__ bi
         bond_update(nb, b, i, j, dt, btype, delta_n, delta_s, L_init, x, x_prev, v, w, R, bh, bfl,
                     bcnt, &fi, &ti, &tj);
         if (bo) {
-            out_store(bo + 9 * b, ti);
-            out_store(bo + 9 * b + 3, fi);
-            out_store(bo + 9 * b + 6, tj);
+            out_record(bo + 9 * b, ti, fi, tj);
         }
     }
     acc_pair(acc, i, j, fi, ti, tj);
@@ -682,6 +690,20 @@ typedef struct {
 } contact_tab;
 __constant__ contact_tab c_ct;
 
+/* one contact pair's step (laws/contact_linear.h) */
+__device__ __forceinline__ void contact_update(size_t c, int32_t i, int32_t j, double dt,
+                                               const uint8_t *phase, const double *x,
+                                               const double *v, const double *w, const double *R,
+                                               double *c_ft, double *c_e, uhpc_v3 *fi, uhpc_v3 *ti,
+                                               uhpc_v3 *tj)
+{
+    int pi = phase[i], pj = phase[j];
+    uhpc_contact_linear(v3_load(x + 3 * i), v3_load(x + 3 * j), v3_load(v + 3 * i),
+                        v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j],
+                        c_ct.kn[pi][pj], c_ct.ks[pi][pj], c_ct.mu[pi][pj], dt, c_ft + 3 * c, fi, ti,
+                        tj, &c_e[c]);
+}
+
 template <typename OT>
 __global__ void k_contacts(const dglob *g, double dt, const int32_t *ci, const int32_t *cj,
                            const uint8_t *phase, const double *x, const double *v, const double *w,
@@ -689,16 +711,9 @@ __global__ void k_contacts(const dglob *g, double dt, const int32_t *ci, const i
 {
     FOR_EACH(c, g->nc)
     {
-        int32_t i = ci[c], j = cj[c];
-        int pi = phase[i], pj = phase[j];
         uhpc_v3 fi, ti, tj;
-        uhpc_contact_linear(v3_load(x + 3 * i), v3_load(x + 3 * j), v3_load(v + 3 * i),
-                            v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j],
-                            c_ct.kn[pi][pj], c_ct.ks[pi][pj], c_ct.mu[pi][pj], dt, c_ft + 3 * c,
-                            &fi, &ti, &tj, &c_e[c]);
-        out_store(co + 9 * c, ti);
-        out_store(co + 9 * c + 3, fi);
-        out_store(co + 9 * c + 6, tj);
+        contact_update(c, ci[c], cj[c], dt, phase, x, v, w, R, c_ft, c_e, &fi, &ti, &tj);
+        out_record(co + 9 * c, ti, fi, tj);
     }
 }
 
@@ -717,15 +732,9 @@ __global__ void k_contacts_acc(const dglob *g, double dt, const int32_t *ci, con
         int32_t i = -1, j = -1;
         if (c < nc) {
             i = ci[c], j = cj[c];
-            int pi = phase[i], pj = phase[j];
-            uhpc_contact_linear(v3_load(x + 3 * i), v3_load(x + 3 * j), v3_load(v + 3 * i),
-                                v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i],
-                                R[j], c_ct.kn[pi][pj], c_ct.ks[pi][pj], c_ct.mu[pi][pj], dt,
-                                c_ft + 3 * c, &fi, &ti, &tj, &c_e[c]);
+            contact_update(c, i, j, dt, phase, x, v, w, R, c_ft, c_e, &fi, &ti, &tj);
             if (co) {
-                out_store(co + 9 * c, ti);
-                out_store(co + 9 * c + 3, fi);
-                out_store(co + 9 * c + 6, tj);
+                out_record(co + 9 * c, ti, fi, tj);
             }
         }
         acc_pair(acc, i, j, fi, ti, tj);

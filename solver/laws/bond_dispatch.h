@@ -22,6 +22,20 @@ UHPC_HD int uhpc_bond_law_step(const uhpc_bond_params *p, double delta_n, double
     }
 }
 
+/* uhpc_bond_rheological_needs_delta for any law; the compression-fatigue law's own events use
+ * its level's factor (cfat_factor), not the per-bond delta_n */
+UHPC_HD int uhpc_bond_needs_delta(const uhpc_bond_params *p, const uhpc_bond_state *s)
+{
+    switch (p->law) {
+    case UHPC_BOND_LAW_RHEOLOGICAL:
+    case UHPC_BOND_LAW_RHEOLOGICAL_COMPRESSION:
+        return uhpc_bond_rheological_needs_delta(p, s);
+    case UHPC_BOND_LAW_ELASTIC:
+    default:
+        return 0;
+    }
+}
+
 /* Full per-bond evaluation: returns event bits; writes force on i, torques on i and j, and the
  * stored elastic energy. A broken bond returns zeros. */
 UHPC_HD int uhpc_bond_evaluate(const uhpc_bond_params *p, double delta_n, double delta_s,

@@ -79,6 +79,16 @@ UHPC_HD int uhpc_bond_rheological_step(const uhpc_bond_params *p, double delta_n
     return ev;
 }
 
+/* Which damaging factors the next step can use (bit 0: delta_n, bit 1: delta_s), from the state
+ * before it: a tensile event needs the stress above sigma_ten,fatigue (Eqs. 5-6), a shear event
+ * |tau| above tau_s,fatigue (Eq. 8), the same comparisons as uhpc_bond_rheological_step's. The
+ * GPU kernel reads a bond's factors only then (16 B per bond and step fewer, docs/gpu.md). */
+UHPC_HD int uhpc_bond_rheological_needs_delta(const uhpc_bond_params *p, const uhpc_bond_state *s)
+{
+    double tp = sqrt(s->tau[0] * s->tau[0] + s->tau[1] * s->tau[1] + s->tau[2] * s->tau[2]);
+    return (s->sigma > p->sigma_fat ? 1 : 0) | (tp > p->tau_fat ? 2 : 0);
+}
+
 /* Parameter check (host): 0 = fine, else *key / *why describe the first problem. */
 UHPC_HD int uhpc_bond_rheological_check(const uhpc_bond_material *m, const char **key,
                                         const char **why)

@@ -515,6 +515,60 @@ static void test_compression_parameter_checks(void **st)
                      UHPC_BOND_LAW_RHEOLOGICAL_COMPRESSION);
 }
 
+/* uhpc_bond_needs_delta is a necessary condition: on a random walk with tensile and shear
+ * fatigue events, a bond given NaN for every factor the helper says the step cannot use ends
+ * every step with the same bits as one given the real factors (a NaN that reached Eq. 7 or 10
+ * would poison the diameter). */
+static void test_needs_delta(void **st)
+{
+    (void)st;
+    for (int law = 0; law < 2; law++) {
+        uhpc_bond_material m = binder();
+        m.sigma_max = 0.3e9;
+        m.tau_max = 1e9;
+        m.ratio_tau_fat = 0.5;
+        if (law) {
+            snprintf(m.law, sizeof m.law, "rheological_compression");
+            m.ratio_sigma_cfat = 0.2;
+            m.delta_c = 2;
+        }
+        uhpc_bond_params p = params(&m);
+        uhpc_bond_state a, b;
+        memset(&a, 0, sizeof a);
+        memset(&b, 0, sizeof b);
+        fresh(&a, &p, 0.48e-3);
+        fresh(&b, &p, 0.48e-3);
+        unsigned long long x = 2463534242ULL;
+        int nfn = 0, nfs = 0, skipped_n = 0, skipped_s = 0;
+        for (int i = 0; i < 20000 && !(a.flags & UHPC_BF_BROKEN); i++) {
+            double u[6];
+            for (int q = 0; q < 6; q++) {
+                x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+                u[q] = (double)(x >> 11) / 9007199254740992.0 - 0.5;
+            }
+            uhpc_bond_kin k;
+            memset(&k, 0, sizeof k);
+            k.n = v3_make(0, 0, 1);
+            k.deps_n = 2.4e-3 * u[0] - 0.02 * a.sigma / p.E;
+            k.dgam = v3_make(3.3e-2 * u[1] + 0.02 * a.tau[0] / p.G,
+                             3.3e-2 * u[2] + 0.02 * a.tau[1] / p.G, 0);
+            k.dkap_t = v3_make(1e-2 * u[3], 1e-2 * u[4], 0);
+            k.dkap_n = 1e-2 * u[5];
+            int need = uhpc_bond_needs_delta(&p, &b);
+            skipped_n += !(need & 1), skipped_s += !(need & 2);
+            int ea = uhpc_bond_law_step(&p, 2, 2.5, &k, &a);
+            int eb = uhpc_bond_law_step(&p, need & 1 ? 2 : NAN, need & 2 ? 2.5 : NAN, &k, &b);
+            nfn += !!(ea & UHPC_EV_FATIGUE_N), nfs += !!(ea & UHPC_EV_FATIGUE_S);
+            assert_int_equal(ea, eb);
+            assert_memory_equal(&a, &b, sizeof a);
+        }
+        /* the walk had events of both kinds and steps where each factor was not read */
+        if (nfn < 3 || nfs < 3 || skipped_n < 100 || skipped_s < 100)
+            fail_msg("law %d: %d normal, %d shear events; factors skipped %d / %d steps", law, nfn,
+                     nfs, skipped_n, skipped_s);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {cmocka_unit_test(test_tension_branches),
@@ -526,6 +580,7 @@ int main(void)
                                        cmocka_unit_test(test_parameter_checks),
                                        cmocka_unit_test(test_compression_fatigue_cycles),
                                        cmocka_unit_test(test_compression_law_equals_rheological),
-                                       cmocka_unit_test(test_compression_parameter_checks)};
+                                       cmocka_unit_test(test_compression_parameter_checks),
+                                       cmocka_unit_test(test_needs_delta)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
