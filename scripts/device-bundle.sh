@@ -12,7 +12,7 @@ export BUILD_DIR="${BUILD_DIR:-$root/build-cuda}"
 dev="$root/.dev"
 rm -rf "$dev"; mkdir -p "$dev/bin" "$dev/lib"
 bins=("$BUILD_DIR/tools/uhpc")
-for t in test_gpu_parity test_gpu_imaging bench_solver_gpu bench_solver; do
+for t in test_gpu_parity test_gpu_imaging bench_solver_gpu bench_solver bench_atomics; do
     f=$(find "$BUILD_DIR" -name "$t" -type f -perm -u+x | head -1)
     [ -n "$f" ] && bins+=("$f")
 done

@@ -25,6 +25,7 @@ extern "C" {
 #include "../laws/platen_control.h"
 #include "uhpc/core.h"
 }
+#include "warp_sums.cuh"
 
 #include <cuda_runtime.h>
 #include <math.h>
@@ -141,6 +142,7 @@ typedef struct {
     double dt, skin, damping, H0, area;
     int atomic;    /* 1: forces into per-particle accumulators (uhpc_sim.gpu_atomic), else gather */
     int bond_minb; /* __launch_bounds__ variant of k_bonds (>= 3: 3, else none) */
+    int dedup;     /* atomic variant: j ends summed per warp before their atomics (key_sum) */
     void *acc;     /* atomic variant: per-particle sums, [6 np] double or [8 np] float (acc_add) */
     int f32;       /* 1: outputs bo, co (and acc) in float (uhpc_sim.out_f32), else double */
 } gpu_impl;
@@ -585,28 +587,6 @@ __global__ void __launch_bounds__(TPB, MINB)
  * steps/s, docs/benchmarks.md). The atomics make the summation order, hence the last bits,
  * vary from run to run: the parity test bounds the difference instead of expecting equal bits. */
 
-/* Suffix sums of (a, b) over the lanes of this warp that share this lane's key, for keys that
- * are contiguous in lane order: log2(32) shuffle steps, after which the first lane of each run
- * holds the run's sum. Returns 1 on that lane. Every lane of the warp must call it. */
-__device__ __forceinline__ int seg_sum(int32_t key, uhpc_v3 *a, uhpc_v3 *b)
-{
-    const unsigned all = 0xffffffffu;
-    unsigned lane = threadIdx.x & 31;
-    for (int o = 1; o < 32; o <<= 1) {
-        int32_t ko = __shfl_down_sync(all, key, o);
-        uhpc_v3 ao = v3_make(__shfl_down_sync(all, a->x, o), __shfl_down_sync(all, a->y, o),
-                             __shfl_down_sync(all, a->z, o));
-        uhpc_v3 bo = v3_make(__shfl_down_sync(all, b->x, o), __shfl_down_sync(all, b->y, o),
-                             __shfl_down_sync(all, b->z, o));
-        if (lane + o < 32 && ko == key) {
-            *a = v3_add(*a, ao);
-            *b = v3_add(*b, bo);
-        }
-    }
-    int32_t kp = __shfl_up_sync(all, key, 1);
-    return lane == 0 || kp != key;
-}
-
 /* Accumulator of particle i: double [f | t] (48 B), or float [fx fy fz tx | ty tz - -] (32 B,
  * two vector atomics: sm_90 has float4 and float2 atomicAdd on global memory) */
 __device__ __forceinline__ void acc_add(double *a, int32_t i, uhpc_v3 f, uhpc_v3 t)
@@ -645,28 +625,31 @@ __device__ __forceinline__ int v3_nonzero(uhpc_v3 a)
  * one; lanes without an element pass key -1 and zeros. All lanes of the warp call it. */
 template <typename OT>
 __device__ __forceinline__ void acc_pair(OT *acc, int32_t i, int32_t j, uhpc_v3 fi, uhpc_v3 ti,
-                                         uhpc_v3 tj)
+                                         uhpc_v3 tj, int dedup)
 {
-    uhpc_v3 fs = fi, ts = ti;
+    uhpc_v3 fs = fi, ts = ti, fj = v3_scale(fi, -1.0);
     int head = seg_sum(i, &fs, &ts);
     /* a zero adds nothing: a broken bond or a contact pair not touching costs no atomics */
     if (head && i >= 0 && (v3_nonzero(fs) || v3_nonzero(ts)))
         acc_add(acc, i, fs, ts);
-    if (j >= 0 && (v3_nonzero(fi) || v3_nonzero(tj)))
-        acc_add(acc, j, v3_scale(fi, -1.0), tj);
+    /* dedup (warp-uniform): a warp's 32 bonds have ~21 distinct j ends at paper scale */
+    if (dedup && !key_sum(j, &fj, &tj))
+        return;
+    if (j >= 0 && (v3_nonzero(fj) || v3_nonzero(tj)))
+        acc_add(acc, j, fj, tj);
 }
 
 /* One thread per bond; bo != NULL (the last step of an advance) also writes the outputs that
  * downloads and checkpoints carry, zeros for broken bonds. */
 template <typename OT>
-__global__ void k_bonds_acc(size_t nb, double dt, const int32_t *__restrict__ bi,
-                            const int32_t *__restrict__ bj, const uint8_t *__restrict__ btype,
-                            const double *__restrict__ delta_n, const double *__restrict__ delta_s,
-                            const double *__restrict__ L_init, const double *__restrict__ x,
-                            const double *__restrict__ x_prev, const double *__restrict__ v,
-                            const double *__restrict__ w, const double *__restrict__ R,
-                            double *__restrict__ bh, int32_t *__restrict__ bfl,
-                            int32_t *__restrict__ bcnt, OT *__restrict__ bo, OT *__restrict__ acc)
+__global__ void
+k_bonds_acc(size_t nb, double dt, const int32_t *__restrict__ bi, const int32_t *__restrict__ bj,
+            const uint8_t *__restrict__ btype, const double *__restrict__ delta_n,
+            const double *__restrict__ delta_s, const double *__restrict__ L_init,
+            const double *__restrict__ x, const double *__restrict__ x_prev,
+            const double *__restrict__ v, const double *__restrict__ w,
+            const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
+            int32_t *__restrict__ bcnt, OT *__restrict__ bo, OT *__restrict__ acc, int dedup)
 {
     size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     uhpc_v3 fi = v3_zero(), ti = v3_zero(), tj = v3_zero();
@@ -680,7 +663,7 @@ __global__ void k_bonds_acc(size_t nb, double dt, const int32_t *__restrict__ bi
             out_record(bo + 9 * b, ti, fi, tj);
         }
     }
-    acc_pair(acc, i, j, fi, ti, tj);
+    acc_pair(acc, i, j, fi, ti, tj, dedup);
 }
 
 typedef struct {
@@ -723,7 +706,7 @@ template <typename OT>
 __global__ void k_contacts_acc(const dglob *g, double dt, const int32_t *ci, const int32_t *cj,
                                const uint8_t *phase, const double *x, const double *v,
                                const double *w, const double *R, double *c_ft, OT *co, double *c_e,
-                               OT *acc)
+                               OT *acc, int dedup)
 {
     size_t nc = g->nc, lane = threadIdx.x & 31;
     for (size_t c = blockIdx.x * (size_t)blockDim.x + threadIdx.x; c - lane < nc;
@@ -737,7 +720,7 @@ __global__ void k_contacts_acc(const dglob *g, double dt, const int32_t *ci, con
                 out_record(co + 9 * c, ti, fi, tj);
             }
         }
-        acc_pair(acc, i, j, fi, ti, tj);
+        acc_pair(acc, i, j, fi, ti, tj, dedup);
     }
 }
 
@@ -997,12 +980,13 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int out)
     OT *bo = (OT *)G->bo, *co = (OT *)G->co, *acc = G->atomic ? (OT *)G->acc : NULL;
     if (acc) {
         if (nb)
-            k_bonds_acc<OT><<<NBLK(nb), TPB, 0, s>>>(
-                nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x,
-                G->x_prev, G->v, G->w, G->R, G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc);
+            k_bonds_acc<OT><<<NBLK(nb), TPB, 0, s>>>(nb, G->dt, G->bi, G->bj, G->btype, G->delta_n,
+                                                     G->delta_s, G->L_init, G->x, G->x_prev, G->v,
+                                                     G->w, G->R, G->bh, G->bfl, G->bcnt,
+                                                     out ? bo : NULL, acc, G->dedup);
         k_contacts_acc<OT><<<GRID(G->cap), TPB, 0, s>>>(G->g, G->dt, G->ci, G->cj, G->phase, G->x,
                                                         G->v, G->w, G->R, G->c_ft, out ? co : NULL,
-                                                        G->c_e, acc);
+                                                        G->c_e, acc, G->dedup);
     } else {
         if (nb) {
 #define BONDS_ARGS                                                                                 \
@@ -1361,6 +1345,8 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
         dalloc(&G->red, 1, "reductions"))
         return -1;
     G->atomic = s->gpu_atomic;
+    const char *dd = getenv("UHPC_GPU_DEDUP");
+    G->dedup = dd && atoi(dd) == 1;
     const char *mb = getenv("UHPC_GPU_BOND_MINB");
     G->bond_minb = mb ? atoi(mb) : UHPC_GPU_BOND_MINB_DEFAULT;
     if (G->atomic) {
