@@ -89,6 +89,7 @@ typedef struct {
     unsigned long long maxd2_bits;
     int rebuild;
     int overflow;
+    int fused; /* the last k_gather did the next step's kick and drift */
     long long n_rebuilds;
     unsigned long long nc;
     unsigned long long nc_new;
@@ -175,26 +176,30 @@ template <typename OT> __device__ __forceinline__ uhpc_v3 out_load(const OT *o)
 
 /* ------------------------------------------------------------------ step kernels */
 
-/* kick + drift, and the displacement since the last list build (skin criterion) fused in: the
- * new position is in registers already */
-__global__ void k_kick_drift(size_t np, double dt, double *x, double *v, double *w, const double *f,
-                             const double *t, const double *inv_m, const double *inv_I,
-                             double *x_prev, const double *x_ref, dglob *g)
+/* First half-kick and drift of particle i (velocity Verlet), and the squared displacement
+ * since the last list build (skin criterion): the new position is in registers already. One
+ * copy of the arithmetic for k_kick_drift and the fused end of k_gather. */
+__device__ __forceinline__ double kick_drift_one(size_t i, double dt, double *x, double *v,
+                                                 double *w, const double *f, const double *t,
+                                                 const double *inv_m, const double *inv_I,
+                                                 double *x_prev, const double *x_ref)
 {
-    size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
-    double d2 = 0;
-    if (i < np) {
-        double h = 0.5 * dt;
-        for (int k = 0; k < 3; k++) {
-            v[3 * i + k] += h * f[3 * i + k] * inv_m[i];
-            w[3 * i + k] += h * t[3 * i + k] * inv_I[i];
-            double xo = x[3 * i + k], xn = xo + dt * v[3 * i + k];
-            x_prev[3 * i + k] = xo;
-            x[3 * i + k] = xn;
-            double e = xn - x_ref[3 * i + k];
-            d2 += e * e;
-        }
+    double h = 0.5 * dt, d2 = 0;
+    for (int k = 0; k < 3; k++) {
+        v[3 * i + k] += h * f[3 * i + k] * inv_m[i];
+        w[3 * i + k] += h * t[3 * i + k] * inv_I[i];
+        double xo = x[3 * i + k], xn = xo + dt * v[3 * i + k];
+        x_prev[3 * i + k] = xo;
+        x[3 * i + k] = xn;
+        double e = xn - x_ref[3 * i + k];
+        d2 += e * e;
     }
+    return d2;
+}
+
+/* the warp's largest d2 into g->maxd2_bits; every lane of the warp calls it */
+__device__ __forceinline__ void max_d2(double d2, dglob *g)
+{
     /* non-negative doubles order like their bit patterns; NaN sorts above +inf */
     unsigned long long b = (unsigned long long)__double_as_longlong(d2);
     for (int o = 16; o > 0; o >>= 1) {
@@ -205,12 +210,28 @@ __global__ void k_kick_drift(size_t np, double dt, double *x, double *v, double 
         atomicMax(&g->maxd2_bits, b);
 }
 
+/* Nothing to do when the previous step's k_gather did this step's kick and drift already
+ * (g->fused, every step of an advance but the first) */
+__global__ void k_kick_drift(size_t np, double dt, double *x, double *v, double *w, const double *f,
+                             const double *t, const double *inv_m, const double *inv_I,
+                             double *x_prev, const double *x_ref, dglob *g)
+{
+    if (g->fused)
+        return;
+    size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
+    double d2 = 0;
+    if (i < np)
+        d2 = kick_drift_one(i, dt, x, v, w, f, t, inv_m, inv_I, x_prev, x_ref);
+    max_d2(d2, g);
+}
+
 __global__ void k_platen(dglob *g, double dt)
 {
     g->zt0 = g->pl.z_top;
     g->zb0 = g->pl.z_bot;
     g->Ft0 = g->pl.F_top;
     g->Fb0 = g->pl.F_bot;
+    g->fused = 0; /* k_kick_drift, which reads it, has run */
     uhpc_platen_advance(&g->pl, g->step, dt);
 }
 
@@ -823,19 +844,20 @@ csr_sums(size_t i, const int32_t *__restrict__ b_off, const int32_t *__restrict_
  * the sums come from the accumulators instead of the CSR lists. */
 template <typename OT>
 __global__ void
-k_gather(size_t np, double dt, double alpha, const dglob *__restrict__ g,
+k_gather(size_t np, double dt, double alpha, dglob *__restrict__ g,
          const int32_t *__restrict__ b_off, const int32_t *__restrict__ b_idx,
          const OT *__restrict__ bo, const int32_t *__restrict__ c_off,
          const int32_t *__restrict__ c_idx, const OT *__restrict__ co,
-         const uint8_t *__restrict__ phase, const double *__restrict__ x, double *__restrict__ v,
+         const uint8_t *__restrict__ phase, double *__restrict__ x, double *__restrict__ v,
          double *__restrict__ w, const double *__restrict__ R, const double *__restrict__ inv_m,
          const double *__restrict__ inv_I, double *__restrict__ f, double *__restrict__ t,
          double *__restrict__ wall_ft, double *__restrict__ wall_f, double *__restrict__ wall_e,
-         double *part_t, double *part_b, OT *acc)
+         double *part_t, double *part_b, OT *acc, int fuse, double *__restrict__ x_prev,
+         const double *__restrict__ x_ref)
 {
     __shared__ double sh[TPB];
     size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
-    double st = 0, sb = 0;
+    double st = 0, sb = 0, d2 = 0;
     if (i < np) {
         uhpc_v3 fs, ts;
         if (acc)
@@ -844,6 +866,16 @@ k_gather(size_t np, double dt, double alpha, const dglob *__restrict__ g,
             csr_sums(i, b_off, b_idx, bo, c_off, c_idx, co, &fs, &ts);
         walls_kick(i, fs, ts, dt, alpha, g, phase, x, v, w, R, inv_m, inv_I, f, t, wall_ft, wall_f,
                    wall_e, &sb, &st);
+        /* fuse (warp-uniform): the next step's first half-kick and drift here, while the
+         * particle's data are in registers and L1 (k_kick_drift then returns at once); the same
+         * operations in the same order, so the bits do not change */
+        if (fuse)
+            d2 = kick_drift_one(i, dt, x, v, w, f, t, inv_m, inv_I, x_prev, x_ref);
+    }
+    if (fuse) {
+        max_d2(d2, g);
+        if (blockIdx.x == 0 && threadIdx.x == 0)
+            g->fused = 1;
     }
     double a = block_sum(st, sh), b = block_sum(sb, sh);
     if (threadIdx.x == 0) {
@@ -972,8 +1004,10 @@ __global__ void k_bond_energy(size_t nb, const double *bh, const int32_t *bfl, c
 /* ------------------------------------------------------------------ host side */
 
 /* bonds, contacts and the gather with outputs of type OT; out: this step must leave the outputs
- * bo, co current (always so in the gather variant, which passes the forces through them) */
-template <typename OT> static void enqueue_forces(gpu_impl *G, int out)
+ * bo, co current (always so in the gather variant, which passes the forces through them); last:
+ * the last step of an advance, whose gather must not start the next step (velocities at the
+ * full step for the reductions and downloads) */
+template <typename OT> static void enqueue_forces(gpu_impl *G, int out, int last)
 {
     size_t np = G->np, nb = G->nb;
     cudaStream_t s = G->st;
@@ -1003,13 +1037,13 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int out)
         k_contacts<OT><<<GRID(G->cap), TPB, 0, s>>>(G->g, G->dt, G->ci, G->cj, G->phase, G->x, G->v,
                                                     G->w, G->R, G->c_ft, co, G->c_e);
     }
-    k_gather<OT><<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->damping, G->g, G->b_off, G->b_idx, bo,
-                                          G->c_off, G->c_idx, co, G->phase, G->x, G->v, G->w, G->R,
-                                          G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f,
-                                          G->wall_e, G->part_t, G->part_b, acc);
+    k_gather<OT><<<NBLK(np), TPB, 0, s>>>(
+        np, G->dt, G->damping, G->g, G->b_off, G->b_idx, bo, G->c_off, G->c_idx, co, G->phase, G->x,
+        G->v, G->w, G->R, G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f, G->wall_e,
+        G->part_t, G->part_b, acc, !last, G->x_prev, G->x_ref);
 }
 
-static void enqueue_step(gpu_impl *G, int out)
+static void enqueue_step(gpu_impl *G, int out, int last)
 {
     size_t np = G->np, cap = G->cap;
     cudaStream_t s = G->st;
@@ -1042,9 +1076,9 @@ static void enqueue_step(gpu_impl *G, int out)
     k_rebuild_done<<<1, 1, 0, s>>>(g);
     /* forces */
     if (G->f32)
-        enqueue_forces<float>(G, out);
+        enqueue_forces<float>(G, out, last);
     else
-        enqueue_forces<double>(G, out);
+        enqueue_forces<double>(G, out, last);
     k_finish<<<1, TPB, 0, s>>>(g, G->part_t, G->part_b, NBLK(np), G->H0, G->area);
 }
 
@@ -1410,7 +1444,8 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
         if (cudaStreamBeginCapture(G->st, cudaStreamCaptureModeThreadLocal) != cudaSuccess)
             return uhpc_error_set(UHPC_EDEVICE, "CUDA: graph capture failed");
         for (int k = 0; k < G->graph_steps; k++)
-            enqueue_step(G, !G->atomic || (v && k == G->graph_steps - 1));
+            enqueue_step(G, !G->atomic || (v && k == G->graph_steps - 1),
+                         v && k == G->graph_steps - 1);
         if (cudaStreamEndCapture(G->st, &graph) != cudaSuccess ||
             cudaGraphInstantiate(v ? &G->graph_out : &G->graph, graph, 0) != cudaSuccess)
             return uhpc_error_set(UHPC_EDEVICE, "CUDA: graph instantiation failed");
@@ -1443,7 +1478,8 @@ static int gpu_advance(uhpc_backend *b, long long nsteps, uhpc_reductions *r)
     unsigned nblk = NBLK(np), nbb = NBLK(nb), nbc = NBLK(G->cap);
     k_reset_acc<<<1, 1, 0, s>>>(G->g);
     long long done = 0;
-    /* the last step of an advance leaves the outputs current for a download (graph_out) */
+    /* the last step of an advance leaves the outputs current for a download and does not start
+     * the next step (graph_out) */
     while (G->graph_steps > 0 && nsteps - done > G->graph_steps) {
         cudaGraphLaunch(G->graph, s);
         done += G->graph_steps;
@@ -1453,7 +1489,7 @@ static int gpu_advance(uhpc_backend *b, long long nsteps, uhpc_reductions *r)
         done += G->graph_steps;
     }
     for (; done < nsteps; done++)
-        enqueue_step(G, 1);
+        enqueue_step(G, 1, done == nsteps - 1);
     /* reductions for the end of the advance */
     cudaMemsetAsync(G->red, 0, sizeof(dred), s);
     cudaMemsetAsync(G->part_cnt, 0, 8 * sizeof(long long), s);
