@@ -4,6 +4,8 @@
  * only the accumulation part of that kernel (one thread per bond of a scene, 3-vector force and
  * torque to both ends, no law) in the ways it could be done, in one run:
  *   none        the loads and the values, no atomics (the floor of this kernel)
+ *   seg only    none + the i-end warp sums (seg_sum), no atomics
+ *   f64 noseg   6 double atomics per end, no warp sums (the first scatter's way)
  *   f64         i ends summed per warp segment (seg_sum), 6 double atomics per j end (today)
  *   f64 dedup   the j ends summed per key in the warp first (key_sum), then 6 double atomics
  *   u64 fixed   as f64, but 64-bit integer atomics of fixed-point values
@@ -21,8 +23,9 @@ extern "C" {
 #include <stdlib.h>
 #include <string.h>
 
-enum { NONE, F64, F64_DEDUP, U64, F32, F32_DEDUP, NVAR };
-static const char *names[NVAR] = {"none", "f64", "f64 dedup", "u64 fixed", "f32 vec", "f32 dedup"};
+enum { NONE, SEG, F64_NOSEG, F64, F64_DEDUP, U64, F32, F32_DEDUP, NVAR };
+static const char *names[NVAR] = {"none",      "seg only",  "f64 noseg", "f64",
+                                  "f64 dedup", "u64 fixed", "f32 vec",   "f32 dedup"};
 
 __device__ __forceinline__ void add6(double *a, int32_t p, uhpc_v3 f, uhpc_v3 t)
 {
@@ -67,8 +70,20 @@ __global__ void k_acc(size_t nb, const int32_t *bi, const int32_t *bj, const dou
             *sink = 1;
         return;
     }
+    if (V == F64_NOSEG) {
+        if (i >= 0) {
+            add6((double *)acc, i, f, ti);
+            add6((double *)acc, j, v3_scale(f, -1.0), tj);
+        }
+        return;
+    }
     uhpc_v3 fs = f, ts = ti;
     int head = seg_sum(i, &fs, &ts);
+    if (V == SEG) {
+        if (head && i >= 0 && fs.x == 1.2345e300 && ts.y == 1.0)
+            *sink = 1;
+        return;
+    }
     uhpc_v3 fj = v3_scale(f, -1.0), tjs = tj;
     int jl = 1;
     if (V == F64_DEDUP || V == F32_DEDUP)
@@ -147,6 +162,8 @@ int main(int argc, char **argv)
     cudaMemset(acc, 0, 48 * np);
     float t[NVAR];
     t[NONE] = time_one<NONE>(nb, bi, bj, x, acc, sink, reps);
+    t[SEG] = time_one<SEG>(nb, bi, bj, x, acc, sink, reps);
+    t[F64_NOSEG] = time_one<F64_NOSEG>(nb, bi, bj, x, acc, sink, reps);
     t[F64] = time_one<F64>(nb, bi, bj, x, acc, sink, reps);
     t[F64_DEDUP] = time_one<F64_DEDUP>(nb, bi, bj, x, acc, sink, reps);
     t[U64] = time_one<U64>(nb, bi, bj, x, acc, sink, reps);
