@@ -108,6 +108,9 @@ int main(int argc, char **argv)
     double cpu = cpu_steps > 0 ? run("cpu", &sc, cpu_steps, 0, 0, &r) : 0;
     double gat = run("gpu", &sc, steps, 0, 0, &r);
     double gatf = run("gpu", &sc, steps, 1, 0, &r);
+    setenv("UHPC_GPU_FUSE", "0", 1); /* kick and drift in their own kernel */
+    double gatnf = run("gpu", &sc, steps, 0, 0, &r);
+    unsetenv("UHPC_GPU_FUSE");
     double ato = run("gpu", &sc, steps, 0, 1, &r);
     double atof = run("gpu", &sc, steps, 1, 1, &r);
     /* the j ends summed per warp before their atomics (UHPC_GPU_DEDUP, key_sum) */
@@ -131,7 +134,7 @@ int main(int argc, char **argv)
     double gat3 = run("gpu", &sc, steps, 0, 0, &r);
     unsetenv("UHPC_GPU_BOND_MINB");
     if (gat < 0 || ato < 0 || gat3 < 0 || gatf < 0 || atof < 0 || atod < 0 || atofd < 0 ||
-        atow < 0 || atofw < 0) {
+        atow < 0 || atofw < 0 || gatnf < 0) {
         fprintf(stderr, "bench: %s\n", uhpc_error_message());
         return 1;
     }
@@ -162,6 +165,8 @@ int main(int argc, char **argv)
         printf("  %-22s %12.1f %16.3e %12.2f\n", "cpu (host threads)", cpu, cpu * nb, 1.0);
     printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu gather (CSR)", gat, gat * nb,
            cpu > 0 ? gat / cpu : 0);
+    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu gather, no fuse", gatnf, gatnf * nb,
+           cpu > 0 ? gatnf / cpu : 0);
     printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu gather, minb 3", gat3, gat3 * nb,
            cpu > 0 ? gat3 / cpu : 0);
     printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu gather, f32 out", gatf, gatf * nb,

@@ -143,6 +143,7 @@ typedef struct {
     double dt, skin, damping, H0, area;
     int atomic;    /* 1: forces into per-particle accumulators (uhpc_sim.gpu_atomic), else gather */
     int bond_minb; /* __launch_bounds__ variant of k_bonds (>= 3: 3, else none) */
+    int fuse;      /* k_gather does the next step's kick and drift (UHPC_GPU_FUSE, default 1) */
     int dedup;     /* atomic variant: 1 j ends summed per warp (key_sum), 2 block windows */
     void *acc;     /* atomic variant: per-particle sums, [6 np] double or [8 np] float (acc_add) */
     int f32;       /* 1: outputs bo, co (and acc) in float (uhpc_sim.out_f32), else double */
@@ -1114,7 +1115,7 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int out, int last
     k_gather<OT><<<NBLK(np), TPB, 0, s>>>(
         np, G->dt, G->damping, G->g, G->b_off, G->b_idx, bo, G->c_off, G->c_idx, co, G->phase, G->x,
         G->v, G->w, G->R, G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f, G->wall_e,
-        G->part_t, G->part_b, acc, !last, G->x_prev, G->x_ref);
+        G->part_t, G->part_b, acc, G->fuse && !last, G->x_prev, G->x_ref);
 }
 
 static void enqueue_step(gpu_impl *G, int out, int last)
@@ -1453,6 +1454,8 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
         dalloc(&G->red, 1, "reductions"))
         return -1;
     G->atomic = s->gpu_atomic;
+    const char *fu = getenv("UHPC_GPU_FUSE");
+    G->fuse = fu ? atoi(fu) != 0 : 1;
     const char *dd = getenv("UHPC_GPU_DEDUP");
     G->dedup = dd ? atoi(dd) : 0; /* 1: warp key sums of the j ends; 2: block windows */
     const char *mb = getenv("UHPC_GPU_BOND_MINB");
