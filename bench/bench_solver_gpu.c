@@ -113,14 +113,12 @@ int main(int argc, char **argv)
     unsetenv("UHPC_GPU_FUSE");
     double ato = run("gpu", &sc, steps, 0, 1, &r);
     double atof = run("gpu", &sc, steps, 1, 1, &r);
-    /* the j ends summed per warp before their atomics (UHPC_GPU_DEDUP, key_sum) */
-    setenv("UHPC_GPU_DEDUP", "1", 1);
+    /* the other choice of the j-end warp sums (UHPC_GPU_DEDUP; default on in double, off in
+     * float) */
+    setenv("UHPC_GPU_DEDUP", "0", 1);
     double atod = run("gpu", &sc, steps, 0, 1, &r);
+    setenv("UHPC_GPU_DEDUP", "1", 1);
     double atofd = run("gpu", &sc, steps, 1, 1, &r);
-    /* block windows in shared memory (UHPC_GPU_DEDUP=2, k_bonds_win) */
-    setenv("UHPC_GPU_DEDUP", "2", 1);
-    double atow = run("gpu", &sc, steps, 0, 1, &r);
-    double atofw = run("gpu", &sc, steps, 1, 1, &r);
     unsetenv("UHPC_GPU_DEDUP");
     long long nc = 0;
     {
@@ -134,7 +132,7 @@ int main(int argc, char **argv)
     double gat3 = run("gpu", &sc, steps, 0, 0, &r);
     unsetenv("UHPC_GPU_BOND_MINB");
     if (gat < 0 || ato < 0 || gat3 < 0 || gatf < 0 || atof < 0 || atod < 0 || atofd < 0 ||
-        atow < 0 || atofw < 0 || gatnf < 0) {
+        gatnf < 0) {
         fprintf(stderr, "bench: %s\n", uhpc_error_message());
         return 1;
     }
@@ -174,14 +172,10 @@ int main(int argc, char **argv)
     printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu atomic", ato, ato * nb, cpu > 0 ? ato / cpu : 0);
     printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu atomic, f32", atof, atof * nb,
            cpu > 0 ? atof / cpu : 0);
-    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu atomic dedup", atod, atod * nb,
+    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu atomic, no dedup", atod, atod * nb,
            cpu > 0 ? atod / cpu : 0);
     printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu atomic f32 dedup", atofd, atofd * nb,
            cpu > 0 ? atofd / cpu : 0);
-    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu atomic windows", atow, atow * nb,
-           cpu > 0 ? atow / cpu : 0);
-    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu atomic f32 windows", atofw, atofw * nb,
-           cpu > 0 ? atofw / cpu : 0);
     printf("  bytes per bond per step counted: %.0f; per contact %.0f; per particle %.0f; bytes "
            "per step %.3e\n",
            per_bond + per_bond_gather, per_contact, per_particle, bytes);

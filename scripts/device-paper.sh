@@ -23,7 +23,7 @@ has parity && echo "== parity" && gpu_parity
 has nf && echo "== fatigue N_f: cpu, gpu, gpu with float outputs" && bash $R/scripts/device-nf.sh
 echo "== pack paper preset"
 /usr/bin/time -f "pack wall %e s, max RSS %M KB" timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet 2>&1 | tail -1
-if has bench; then echo "== bench"; timeout 100 $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 300 --cpu-steps 0 > /tmp/t/bench.txt 2>&1; tail -17 /tmp/t/bench.txt; cp /tmp/t/bench.txt $OUT/
+if has bench; then echo "== bench"; timeout 100 $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 300 --cpu-steps 0 > /tmp/t/bench.txt 2>&1; tail -15 /tmp/t/bench.txt; cp /tmp/t/bench.txt $OUT/
 SPS=$(awk '/gpu gather \(CSR\)/{print int($4)}' /tmp/t/bench.txt); fi; SPS=${SPS:-600}
 if has ncu; then
   # hardware counters of the hot kernels (Nsight Compute; clocks left alone, device README):

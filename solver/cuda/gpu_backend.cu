@@ -144,7 +144,7 @@ typedef struct {
     int atomic;    /* 1: forces into per-particle accumulators (uhpc_sim.gpu_atomic), else gather */
     int bond_minb; /* __launch_bounds__ variant of k_bonds (>= 3: 3, else none) */
     int fuse;      /* k_gather does the next step's kick and drift (UHPC_GPU_FUSE, default 1) */
-    int dedup;     /* atomic variant: 1 j ends summed per warp (key_sum), 2 block windows */
+    int dedup;     /* atomic variant: j ends summed per warp first (key_sum; UHPC_GPU_DEDUP) */
     void *acc;     /* atomic variant: per-particle sums, [6 np] double or [8 np] float (acc_add) */
     int f32;       /* 1: outputs bo, co (and acc) in float (uhpc_sim.out_f32), else double */
 } gpu_impl;
@@ -722,76 +722,6 @@ __global__ void k_contacts(const dglob *g, double dt, const int32_t *ci, const i
     }
 }
 
-/* Block windows (UHPC_GPU_DEDUP=2, a benchmark variant of k_bonds_acc): a block's 256 bonds have
- * their i ends on ~24 consecutive particles and their j ends either close to them (same layer of
- * the packing: j - i <= 78 for 30 % of the bonds at paper scale) or one layer further (median
- * j - i = 3,257): two windows of WIN particles in shared memory, one from the block's first i,
- * one around its middle bond's j, take the sums (shared-memory atomics), and one set of global
- * atomics per touched particle leaves the block (~120 instead of ~1,700 at paper scale). Ends
- * outside both windows go to global memory directly. */
-#define WIN 448
-__device__ __forceinline__ void win_add(double *sw, int32_t w0, int32_t w1, void *acc_, int f32,
-                                        int32_t p, uhpc_v3 f, uhpc_v3 t)
-{
-    double *q = NULL;
-    if (p >= w0 && p < w0 + WIN)
-        q = sw + 6 * (p - w0);
-    else if (p >= w1 && p < w1 + WIN)
-        q = sw + 6 * (WIN + p - w1);
-    if (q) {
-        atomicAdd(q, f.x), atomicAdd(q + 1, f.y), atomicAdd(q + 2, f.z);
-        atomicAdd(q + 3, t.x), atomicAdd(q + 4, t.y), atomicAdd(q + 5, t.z);
-    } else if (f32)
-        acc_add((float *)acc_, p, f, t);
-    else
-        acc_add((double *)acc_, p, f, t);
-}
-
-template <typename OT>
-__global__ void k_bonds_win(size_t nb, double dt, const int32_t *__restrict__ bi,
-                            const int32_t *__restrict__ bj, const uint8_t *__restrict__ btype,
-                            const double *__restrict__ delta_n, const double *__restrict__ delta_s,
-                            const double *__restrict__ L_init, const double *__restrict__ x,
-                            const double *__restrict__ x_prev, const double *__restrict__ v,
-                            const double *__restrict__ w, const double *__restrict__ R,
-                            double *__restrict__ bh, int32_t *__restrict__ bfl,
-                            int32_t *__restrict__ bcnt, OT *__restrict__ bo, OT *__restrict__ acc)
-{
-    __shared__ double sw[2 * 6 * WIN];
-    size_t b0 = blockIdx.x * (size_t)blockDim.x, b = b0 + threadIdx.x;
-    size_t bm = b0 + blockDim.x / 2 < nb ? b0 + blockDim.x / 2 : nb - 1;
-    int32_t w0 = bi[b0], w1 = bj[bm] - WIN / 2;
-    if (w1 < w0 + WIN)
-        w1 = w0 + WIN;
-    for (int k = threadIdx.x; k < 2 * 6 * WIN; k += blockDim.x)
-        sw[k] = 0;
-    __syncthreads();
-    uhpc_v3 fi = v3_zero(), ti = v3_zero(), tj = v3_zero();
-    int32_t i = -1, j = -1;
-    if (b < nb) {
-        i = bi[b];
-        j = bj[b];
-        bond_update(nb, b, i, j, dt, btype, delta_n, delta_s, L_init, x, x_prev, v, w, R, bh, bfl,
-                    bcnt, &fi, &ti, &tj);
-        if (bo)
-            out_record(bo + 9 * b, ti, fi, tj);
-    }
-    const int f32 = sizeof(OT) == sizeof(float);
-    uhpc_v3 fs = fi, ts = ti;
-    if (seg_sum(i, &fs, &ts) && i >= 0 && (v3_nonzero(fs) || v3_nonzero(ts)))
-        win_add(sw, w0, w1, acc, f32, i, fs, ts);
-    if (j >= 0 && (v3_nonzero(fi) || v3_nonzero(tj)))
-        win_add(sw, w0, w1, acc, f32, j, v3_scale(fi, -1.0), tj);
-    __syncthreads();
-    for (int e = threadIdx.x; e < 2 * WIN; e += blockDim.x) {
-        const double *q = sw + 6 * e;
-        uhpc_v3 f = v3_load(q), t = v3_load(q + 3);
-        int32_t p = e < WIN ? w0 + e : w1 + e - WIN;
-        if (v3_nonzero(f) || v3_nonzero(t))
-            acc_add(acc, p, f, t);
-    }
-}
-
 /* Atomic variant of k_contacts. The grid-stride loop steps whole warps (c - lane is the warp's
  * first slot) so that every lane reaches the warp sums in acc_pair. */
 template <typename OT>
@@ -1084,11 +1014,7 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int out, int last
     cudaStream_t s = G->st;
     OT *bo = (OT *)G->bo, *co = (OT *)G->co, *acc = G->atomic ? (OT *)G->acc : NULL;
     if (acc) {
-        if (nb && G->dedup == 2)
-            k_bonds_win<OT><<<NBLK(nb), TPB, 0, s>>>(
-                nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x,
-                G->x_prev, G->v, G->w, G->R, G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc);
-        else if (nb)
+        if (nb)
             k_bonds_acc<OT><<<NBLK(nb), TPB, 0, s>>>(nb, G->dt, G->bi, G->bj, G->btype, G->delta_n,
                                                      G->delta_s, G->L_init, G->x, G->x_prev, G->v,
                                                      G->w, G->R, G->bh, G->bfl, G->bcnt,
@@ -1457,7 +1383,9 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     const char *fu = getenv("UHPC_GPU_FUSE");
     G->fuse = fu ? atoi(fu) != 0 : 1;
     const char *dd = getenv("UHPC_GPU_DEDUP");
-    G->dedup = dd ? atoi(dd) : 0; /* 1: warp key sums of the j ends; 2: block windows */
+    /* measured (docs/benchmarks.md, sixth session): the key sums pay with six double atomics
+     * per end (1.11x), not with two float vector atomics (0.99x) */
+    G->dedup = dd ? atoi(dd) == 1 : !G->f32;
     const char *mb = getenv("UHPC_GPU_BOND_MINB");
     G->bond_minb = mb ? atoi(mb) : UHPC_GPU_BOND_MINB_DEFAULT;
     if (G->atomic) {
