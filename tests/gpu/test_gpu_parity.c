@@ -228,15 +228,15 @@ static void test_parity_float_outputs(void **st)
 }
 
 /* atomic forces in double: the same arithmetic per bond, but each particle's sum is added in
- * the order the atomics arrive, which differs from the CPU's CSR order and from run to run. The
- * first device run (H100, 2026-12-14 04:23 UTC, docs/gpu.md "Force accumulation") measured
- * after 1,000 steps: positions 6.3e-15, bond normal stress 4.8e-10, diameters 0 (the issue's
- * 1e-9 holds for these), but velocities 1.4e-8, angular velocities 4.7e-8 and the rest of the
- * bond state with the outputs 2.2e-7 (one number then; split since): far above what one
- * rounding per sum and step would leave, so the run amplifies them (stick-slip switches of the
- * contacts' Coulomb limit flip on last-bit differences). Fatigue events and flags were equal.
- * The bounds below hold those levels with headroom; the gather stays the default because it
- * meets 1e-9 everywhere. */
+ * the order the atomics arrive, which differs from the CPU's CSR order and from run to run.
+ * Measured on the device (H100, 2026-12-14 04:27 UTC, docs/gpu.md "Force accumulation") after
+ * 1,000 steps: positions 6.0e-15, bond normal stress 3.4e-10, the rest of the bond state
+ * 2.5e-10, diameters 0: the issue's 1e-9 for positions and bond states holds, and is asserted.
+ * The velocities (1.4e-8), angular velocities (2.6e-8), the last step's outputs (1.1e-7) and
+ * the contact histories (7.4e-8) differ more than one rounding per sum and step would leave:
+ * the run amplifies last-bit differences (a contact's Coulomb limit switches stick to slip on
+ * them). Their bounds hold the measured levels with headroom; fatigue events and flags were
+ * equal. The gather stays the default because it is bit-identical. */
 static void test_parity_atomic(void **st)
 {
     (void)st;
@@ -244,8 +244,8 @@ static void test_parity_atomic(void **st)
     run_parity(0, 1, &P);
     assert_true(P.ra.rebuilds > 0 && P.ra.rebuilds == P.rb.rebuilds);
     assert_true(P.fat > 0);
-    assert_true(P.ex < 1e-9 && P.es < 1e-9 && P.ed < 1e-9);
-    assert_true(P.ev < 1e-6 && P.ew < 1e-6 && P.est < 1e-5 && P.eo < 1e-5);
+    assert_true(P.ex < 1e-9 && P.es < 1e-9 && P.ed < 1e-9 && P.est < 1e-9);
+    assert_true(P.ev < 1e-6 && P.ew < 1e-6 && P.eo < 1e-5);
     assert_true(fabs(P.ra.ee - P.rb.ee) <= 1e-9 * fabs(P.ra.ee));
     assert_true(fabs(P.ra.F_top - P.rb.F_top) <= 1e-9 * fabs(P.ra.F_top));
     assert_int_equal(P.flag_diff, 0);
@@ -255,8 +255,10 @@ static void test_parity_atomic(void **st)
 }
 
 /* atomic forces summed in float (gpu_forces = "atomic" with gpu_outputs = "float"): each
- * particle's sum itself is float, a larger error than float outputs summed in double; printed,
- * and bounded like the float outputs' */
+ * particle's sum itself is float. Measured (same run as above): positions 4.1e-11, velocities
+ * 6.9e-5, angular velocities 4.7e-4 (3x the float outputs' 1.5e-4), bond normal stress 5.1e-7,
+ * the rest of the state 1.0e-6, outputs 2.8e-3, contact histories 2.7e-4; fatigue events
+ * equal. Bounded like the float outputs'. */
 static void test_parity_atomic_float(void **st)
 {
     (void)st;
