@@ -602,12 +602,15 @@ __global__ void __launch_bounds__(TPB, MINB)
  * 2 x 52 B read per bond in double, 806 of the 1,780 MB a step moves at paper scale). Here the
  * force kernels add them straight into per-particle accumulators (48 B per particle: 16 MB at
  * paper scale, resident in the 50 MB L2), so that traffic becomes L2 atomics. Bonds are sorted by
- * i and contacts by (i, j), so the i ends of a warp's 32 bonds fall on ~3 particles: a segmented
- * warp sum leaves one set of atomics per particle and warp for them (instead of one per bond),
- * and the j ends (distinct particles) add theirs one by one. The first scatter (12 double
- * atomics per bond, contacts still gathered) was 10 % slower than the gather (963 vs 1,072
- * steps/s, docs/benchmarks.md). The atomics make the summation order, hence the last bits,
- * vary from run to run: the parity test bounds the difference instead of expecting equal bits. */
+ * i and contacts by (i, j), so the i ends of a warp's 32 bonds fall on ~3.8 particles: a
+ * segmented warp sum leaves one set of atomics per particle and warp for them (instead of one
+ * per bond); the j ends (~21.4 distinct per warp) are summed per key first in double (dedup).
+ * The atomics are what this variant pays for (bench_atomics: 343 us per paper-scale step for
+ * six double atomics per j end, 239 us with the key sums, 115 us as float vector atomics,
+ * against 29 us for the rest of the accumulation; docs/benchmarks.md). The first scatter (12
+ * double atomics per bond, contacts still gathered) was 10 % slower than the gather (963 vs
+ * 1,072 steps/s). The atomics make the summation order, hence the last bits, vary from run to
+ * run: the parity test bounds the difference instead of expecting equal bits. */
 
 /* Accumulator of particle i: double [f | t] (48 B), or float [fx fy fz tx | ty tz - -] (32 B,
  * two vector atomics: sm_90 has float4 and float2 atomicAdd on global memory) */
