@@ -14,9 +14,10 @@
  *
  * Reproducibility: pair lists are sorted by (i, j) and the gather sums in the CSR order of the
  * CPU path; all reductions use fixed trees (no floating-point atomics), so a GPU run is
- * deterministic. Built with --fmad=false (see CMake) so that the arithmetic matches the CPU path
- * operation for operation; remaining differences come from the platen-force reduction order
- * and libm vs CUDA math functions (sqrt is exact in both; pow is used only in Eq. 7/10). */
+ * deterministic (except with gpu_forces = "atomic", whose per-particle sums are atomics). Built
+ * with --fmad=false (see CMake) so that the arithmetic matches the CPU path operation for
+ * operation; remaining differences come from the platen-force reduction order and libm vs CUDA math
+ * functions (sqrt is exact in both; pow is used only in Eq. 7/10). */
 extern "C" {
 #include "../backend.h"
 #include "../laws/bond_dispatch.h"
