@@ -409,6 +409,26 @@ static void test_compression_fatigue_cycles(void **st)
     assert_true(fabs(s.d - d0 * f) <= 1e-15 * d0);
 }
 
+/* One step of reproducible random increments (xorshift *x): mean-reverting walks around the
+ * state of a (stationary sd ~35 MPa in sigma, ~0.2 GPa in |tau| with the walks' materials) so
+ * that sigma visits tension (fatigue level 67 MPa, yield 84 MPa) and compression. */
+static void random_kin(unsigned long long *x, const uhpc_bond_state *a, const uhpc_bond_params *p,
+                       uhpc_bond_kin *k)
+{
+    double u[6];
+    for (int q = 0; q < 6; q++) {
+        *x ^= *x << 13, *x ^= *x >> 7, *x ^= *x << 17;
+        u[q] = (double)(*x >> 11) / 9007199254740992.0 - 0.5;
+    }
+    memset(k, 0, sizeof *k);
+    k->n = v3_make(0, 0, 1);
+    k->deps_n = 2.4e-3 * u[0] - 0.02 * a->sigma / p->E;
+    k->dgam = v3_make(3.3e-2 * u[1] + 0.02 * a->tau[0] / p->G,
+                      3.3e-2 * u[2] + 0.02 * a->tau[1] / p->G, 0);
+    k->dkap_t = v3_make(1e-2 * u[3], 1e-2 * u[4], 0);
+    k->dkap_n = 1e-2 * u[5];
+}
+
 /* Away from the compressive level the law is the paper's rheological law: on random increments
  * (tension with softening and tensile fatigue events, shear fatigue, bending, compression below
  * the level) every state field equals uhpc_bond_rheological_step's, step by step; with a level
@@ -435,21 +455,8 @@ static void test_compression_law_equals_rheological(void **st)
         int steps = 0, first_c = -1, nfn = 0, nfs = 0, nyield = 0;
         double smin = 0;
         for (int i = 0; i < 20000 && !(a.flags & UHPC_BF_BROKEN); i++) {
-            double u[6];
-            for (int q = 0; q < 6; q++) {
-                x ^= x << 13, x ^= x >> 7, x ^= x << 17;
-                u[q] = (double)(x >> 11) / 9007199254740992.0 - 0.5;
-            }
             uhpc_bond_kin k;
-            memset(&k, 0, sizeof k);
-            k.n = v3_make(0, 0, 1);
-            /* mean-reverting walks (stationary sd ~35 MPa in sigma, ~0.2 GPa in |tau|) so that
-             * sigma visits tension (fatigue level 67 MPa, yield 84 MPa) and compression */
-            k.deps_n = 2.4e-3 * u[0] - 0.02 * a.sigma / pr.E;
-            k.dgam = v3_make(3.3e-2 * u[1] + 0.02 * a.tau[0] / pr.G,
-                             3.3e-2 * u[2] + 0.02 * a.tau[1] / pr.G, 0);
-            k.dkap_t = v3_make(1e-2 * u[3], 1e-2 * u[4], 0);
-            k.dkap_n = 1e-2 * u[5];
+            random_kin(&x, &a, &pr, &k);
             int er = uhpc_bond_rheological_step(&pr, 2, 2.5, &k, &a);
             int ec = uhpc_bond_law_step(&pc, 2, 2.5, &k, &b);
             nfn += !!(er & UHPC_EV_FATIGUE_N);
@@ -541,19 +548,8 @@ static void test_needs_delta(void **st)
         unsigned long long x = 2463534242ULL;
         int nfn = 0, nfs = 0, skipped_n = 0, skipped_s = 0;
         for (int i = 0; i < 20000 && !(a.flags & UHPC_BF_BROKEN); i++) {
-            double u[6];
-            for (int q = 0; q < 6; q++) {
-                x ^= x << 13, x ^= x >> 7, x ^= x << 17;
-                u[q] = (double)(x >> 11) / 9007199254740992.0 - 0.5;
-            }
             uhpc_bond_kin k;
-            memset(&k, 0, sizeof k);
-            k.n = v3_make(0, 0, 1);
-            k.deps_n = 2.4e-3 * u[0] - 0.02 * a.sigma / p.E;
-            k.dgam = v3_make(3.3e-2 * u[1] + 0.02 * a.tau[0] / p.G,
-                             3.3e-2 * u[2] + 0.02 * a.tau[1] / p.G, 0);
-            k.dkap_t = v3_make(1e-2 * u[3], 1e-2 * u[4], 0);
-            k.dkap_n = 1e-2 * u[5];
+            random_kin(&x, &a, &p, &k);
             int need = uhpc_bond_needs_delta(&p, &b);
             skipped_n += !(need & 1), skipped_s += !(need & 2);
             int ea = uhpc_bond_law_step(&p, 2, 2.5, &k, &a);
