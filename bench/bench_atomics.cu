@@ -27,12 +27,6 @@ enum { NONE, SEG, F64_NOSEG, F64, F64_DEDUP, U64, F32, F32_DEDUP, NVAR };
 static const char *names[NVAR] = {"none",      "seg only",  "f64 noseg", "f64",
                                   "f64 dedup", "u64 fixed", "f32 vec",   "f32 dedup"};
 
-__device__ __forceinline__ void add6(double *a, int32_t p, uhpc_v3 f, uhpc_v3 t)
-{
-    double *q = a + 6 * (size_t)p;
-    atomicAdd(q, f.x), atomicAdd(q + 1, f.y), atomicAdd(q + 2, f.z);
-    atomicAdd(q + 3, t.x), atomicAdd(q + 4, t.y), atomicAdd(q + 5, t.z);
-}
 __device__ __forceinline__ unsigned long long fx(double v)
 {
     return (unsigned long long)__double2ll_rn(v * 0x1p40);
@@ -43,13 +37,6 @@ __device__ __forceinline__ void add6u(unsigned long long *a, int32_t p, uhpc_v3 
     atomicAdd(q, fx(f.x)), atomicAdd(q + 1, fx(f.y)), atomicAdd(q + 2, fx(f.z));
     atomicAdd(q + 3, fx(t.x)), atomicAdd(q + 4, fx(t.y)), atomicAdd(q + 5, fx(t.z));
 }
-__device__ __forceinline__ void add2f(float *a, int32_t p, uhpc_v3 f, uhpc_v3 t)
-{
-    float4 *q = (float4 *)(a + 8 * (size_t)p);
-    atomicAdd(q, make_float4((float)f.x, (float)f.y, (float)f.z, (float)t.x));
-    atomicAdd((float2 *)(q + 1), make_float2((float)t.y, (float)t.z));
-}
-
 template <int V>
 __global__ void k_acc(size_t nb, const int32_t *bi, const int32_t *bj, const double *x, void *acc,
                       int *sink)
@@ -72,8 +59,8 @@ __global__ void k_acc(size_t nb, const int32_t *bi, const int32_t *bj, const dou
     }
     if (V == F64_NOSEG) {
         if (i >= 0) {
-            add6((double *)acc, i, f, ti);
-            add6((double *)acc, j, v3_scale(f, -1.0), tj);
+            acc_add((double *)acc, i, f, ti);
+            acc_add((double *)acc, j, v3_scale(f, -1.0), tj);
         }
         return;
     }
@@ -90,9 +77,9 @@ __global__ void k_acc(size_t nb, const int32_t *bi, const int32_t *bj, const dou
         jl = key_sum(j, &fj, &tjs);
     if (V == F64 || V == F64_DEDUP) {
         if (head && i >= 0)
-            add6((double *)acc, i, fs, ts);
+            acc_add((double *)acc, i, fs, ts);
         if (jl && j >= 0)
-            add6((double *)acc, j, fj, tjs);
+            acc_add((double *)acc, j, fj, tjs);
     } else if (V == U64) {
         if (head && i >= 0)
             add6u((unsigned long long *)acc, i, fs, ts);
@@ -100,9 +87,9 @@ __global__ void k_acc(size_t nb, const int32_t *bi, const int32_t *bj, const dou
             add6u((unsigned long long *)acc, j, fj, tjs);
     } else {
         if (head && i >= 0)
-            add2f((float *)acc, i, fs, ts);
+            acc_add((float *)acc, i, fs, ts);
         if (jl && j >= 0)
-            add2f((float *)acc, j, fj, tjs);
+            acc_add((float *)acc, j, fj, tjs);
     }
 }
 

@@ -61,6 +61,12 @@ static double run(const char *backend, const uhpc_scene *sc, long steps, int f32
     return steps / el;
 }
 
+/* one line of the table: steps/s, bond updates/s, ratio to the CPU run (0 without one) */
+static void row(const char *name, double sps, double nb, double cpu)
+{
+    printf("  %-22s %12.1f %16.3e %12.2f\n", name, sps, sps * nb, cpu > 0 ? sps / cpu : 0);
+}
+
 int main(int argc, char **argv)
 {
     const char *scene = NULL;
@@ -160,22 +166,15 @@ int main(int argc, char **argv)
            uhpc_gpu_name(), np, nb, nc, nb / np);
     printf("  %-22s %12s %16s %12s\n", "variant", "steps/s", "bond updates/s", "vs CPU");
     if (cpu > 0)
-        printf("  %-22s %12.1f %16.3e %12.2f\n", "cpu (host threads)", cpu, cpu * nb, 1.0);
-    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu gather (CSR)", gat, gat * nb,
-           cpu > 0 ? gat / cpu : 0);
-    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu gather, no fuse", gatnf, gatnf * nb,
-           cpu > 0 ? gatnf / cpu : 0);
-    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu gather, minb 3", gat3, gat3 * nb,
-           cpu > 0 ? gat3 / cpu : 0);
-    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu gather, f32 out", gatf, gatf * nb,
-           cpu > 0 ? gatf / cpu : 0);
-    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu atomic", ato, ato * nb, cpu > 0 ? ato / cpu : 0);
-    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu atomic, f32", atof, atof * nb,
-           cpu > 0 ? atof / cpu : 0);
-    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu atomic, no dedup", atod, atod * nb,
-           cpu > 0 ? atod / cpu : 0);
-    printf("  %-22s %12.1f %16.3e %12.1f\n", "gpu atomic f32 dedup", atofd, atofd * nb,
-           cpu > 0 ? atofd / cpu : 0);
+        row("cpu (host threads)", cpu, nb, cpu);
+    row("gpu gather (CSR)", gat, nb, cpu);
+    row("gpu gather, no fuse", gatnf, nb, cpu);
+    row("gpu gather, minb 3", gat3, nb, cpu);
+    row("gpu gather, f32 out", gatf, nb, cpu);
+    row("gpu atomic", ato, nb, cpu);
+    row("gpu atomic, f32", atof, nb, cpu);
+    row("gpu atomic, no dedup", atod, nb, cpu);
+    row("gpu atomic f32 dedup", atofd, nb, cpu);
     printf("  bytes per bond per step counted: %.0f; per contact %.0f; per particle %.0f; bytes "
            "per step %.3e\n",
            per_bond + per_bond_gather, per_contact, per_particle, bytes);

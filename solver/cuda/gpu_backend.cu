@@ -613,20 +613,6 @@ __global__ void __launch_bounds__(TPB, MINB)
  * 1,072 steps/s). The atomics make the summation order, hence the last bits, vary from run to
  * run: the parity test bounds the difference instead of expecting equal bits. */
 
-/* Accumulator of particle i: double [f | t] (48 B), or float [fx fy fz tx | ty tz - -] (32 B,
- * two vector atomics: sm_90 has float4 and float2 atomicAdd on global memory) */
-__device__ __forceinline__ void acc_add(double *a, int32_t i, uhpc_v3 f, uhpc_v3 t)
-{
-    double *p = a + 6 * (size_t)i;
-    atomicAdd(p, f.x), atomicAdd(p + 1, f.y), atomicAdd(p + 2, f.z);
-    atomicAdd(p + 3, t.x), atomicAdd(p + 4, t.y), atomicAdd(p + 5, t.z);
-}
-__device__ __forceinline__ void acc_add(float *a, int32_t i, uhpc_v3 f, uhpc_v3 t)
-{
-    float4 *p = (float4 *)(a + 8 * (size_t)i);
-    atomicAdd(p, make_float4((float)f.x, (float)f.y, (float)f.z, (float)t.x));
-    atomicAdd((float2 *)(p + 1), make_float2((float)t.y, (float)t.z));
-}
 /* read the sums and leave zeros for the next step */
 __device__ __forceinline__ void acc_take(double *a, size_t i, uhpc_v3 *f, uhpc_v3 *t)
 {
@@ -647,8 +633,9 @@ __device__ __forceinline__ int v3_nonzero(uhpc_v3 a)
 {
     return a.x != 0 || a.y != 0 || a.z != 0;
 }
-/* the forces of one bond or contact into the accumulators: i ends per warp segment, j ends one by
- * one; lanes without an element pass key -1 and zeros. All lanes of the warp call it. */
+/* the forces of one bond or contact into the accumulators: i ends per warp segment, j ends per
+ * key when dedup, else one by one; lanes without an element pass key -1 and zeros. All lanes of
+ * the warp call it. */
 template <typename OT>
 __device__ __forceinline__ void acc_pair(OT *acc, int32_t i, int32_t j, uhpc_v3 fi, uhpc_v3 ti,
                                          uhpc_v3 tj, int dedup)
@@ -685,9 +672,8 @@ k_bonds_acc(size_t nb, double dt, const int32_t *__restrict__ bi, const int32_t 
         j = bj[b];
         bond_update(nb, b, i, j, dt, btype, delta_n, delta_s, L_init, x, x_prev, v, w, R, bh, bfl,
                     bcnt, &fi, &ti, &tj);
-        if (bo) {
+        if (bo)
             out_record(bo + 9 * b, ti, fi, tj);
-        }
     }
     acc_pair(acc, i, j, fi, ti, tj, dedup);
 }
@@ -742,9 +728,8 @@ __global__ void k_contacts_acc(const dglob *g, double dt, const int32_t *ci, con
         if (c < nc) {
             i = ci[c], j = cj[c];
             contact_update(c, i, j, dt, phase, x, v, w, R, c_ft, c_e, &fi, &ti, &tj);
-            if (co) {
+            if (co)
                 out_record(co + 9 * c, ti, fi, tj);
-            }
         }
         acc_pair(acc, i, j, fi, ti, tj, dedup);
     }
@@ -1008,12 +993,13 @@ __global__ void k_bond_energy(size_t nb, const double *bh, const int32_t *bfl, c
 
 /* ------------------------------------------------------------------ host side */
 
-/* bonds, contacts and the gather with outputs of type OT; out: this step must leave the outputs
- * bo, co current (always so in the gather variant, which passes the forces through them); last:
- * the last step of an advance, whose gather must not start the next step (velocities at the
- * full step for the reductions and downloads) */
-template <typename OT> static void enqueue_forces(gpu_impl *G, int out, int last)
+/* bonds, contacts and the gather with outputs of type OT; last: the last step of an advance,
+ * which must leave the outputs bo, co current for a download (every step does in the gather
+ * variant, which passes the forces through them) and whose gather must not start the next step
+ * (velocities at the full step for the reductions and downloads) */
+template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
 {
+    int out = !G->atomic || last;
     size_t np = G->np, nb = G->nb;
     cudaStream_t s = G->st;
     OT *bo = (OT *)G->bo, *co = (OT *)G->co, *acc = G->atomic ? (OT *)G->acc : NULL;
@@ -1048,7 +1034,7 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int out, int last
         G->part_t, G->part_b, acc, G->fuse && !last, G->x_prev, G->x_ref);
 }
 
-static void enqueue_step(gpu_impl *G, int out, int last)
+static void enqueue_step(gpu_impl *G, int last)
 {
     size_t np = G->np, cap = G->cap;
     cudaStream_t s = G->st;
@@ -1081,9 +1067,9 @@ static void enqueue_step(gpu_impl *G, int out, int last)
     k_rebuild_done<<<1, 1, 0, s>>>(g);
     /* forces */
     if (G->f32)
-        enqueue_forces<float>(G, out, last);
+        enqueue_forces<float>(G, last);
     else
-        enqueue_forces<double>(G, out, last);
+        enqueue_forces<double>(G, last);
     k_finish<<<1, TPB, 0, s>>>(g, G->part_t, G->part_b, NBLK(np), G->H0, G->area);
 }
 
@@ -1453,8 +1439,7 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
         if (cudaStreamBeginCapture(G->st, cudaStreamCaptureModeThreadLocal) != cudaSuccess)
             return uhpc_error_set(UHPC_EDEVICE, "CUDA: graph capture failed");
         for (int k = 0; k < G->graph_steps; k++)
-            enqueue_step(G, !G->atomic || (v && k == G->graph_steps - 1),
-                         v && k == G->graph_steps - 1);
+            enqueue_step(G, v && k == G->graph_steps - 1);
         if (cudaStreamEndCapture(G->st, &graph) != cudaSuccess ||
             cudaGraphInstantiate(v ? &G->graph_out : &G->graph, graph, 0) != cudaSuccess)
             return uhpc_error_set(UHPC_EDEVICE, "CUDA: graph instantiation failed");
@@ -1498,7 +1483,7 @@ static int gpu_advance(uhpc_backend *b, long long nsteps, uhpc_reductions *r)
         done += G->graph_steps;
     }
     for (; done < nsteps; done++)
-        enqueue_step(G, 1, done == nsteps - 1);
+        enqueue_step(G, done == nsteps - 1);
     /* reductions for the end of the advance */
     cudaMemsetAsync(G->red, 0, sizeof(dred), s);
     cudaMemsetAsync(G->part_cnt, 0, 8 * sizeof(long long), s);

@@ -1,7 +1,8 @@
-/* Warp-level sums of per-lane 3-vector pairs by key, for the atomic force accumulation of
- * gpu_backend.cu (and bench/bench_atomics.cu, which measures what they save): lanes whose
- * values go to the same particle are summed in registers first, so that one set of atomics per
- * particle and warp reaches L2 instead of one per lane. */
+/* The atomic force accumulation of gpu_backend.cu (gpu_forces = "atomic"), shared with
+ * bench/bench_atomics.cu, which times it: the per-particle accumulator atomics, and warp-level
+ * sums of per-lane 3-vector pairs by key, so that lanes whose values go to the same particle are
+ * summed in registers first and one set of atomics per particle and warp reaches L2 instead of
+ * one per lane. */
 #ifndef UHPC_CUDA_WARP_SUMS_CUH
 #define UHPC_CUDA_WARP_SUMS_CUH
 
@@ -17,6 +18,20 @@ __device__ __forceinline__ uhpc_v3 v3_shfl(uhpc_v3 a, int src)
                    __shfl_sync(all, a.z, src));
 }
 
+/* Accumulator of particle i: double [f | t] (48 B), or float [fx fy fz tx | ty tz - -] (32 B,
+ * two vector atomics: sm_90 has float4 and float2 atomicAdd on global memory) */
+__device__ __forceinline__ void acc_add(double *a, int32_t i, uhpc_v3 f, uhpc_v3 t)
+{
+    double *p = a + 6 * (size_t)i;
+    atomicAdd(p, f.x), atomicAdd(p + 1, f.y), atomicAdd(p + 2, f.z);
+    atomicAdd(p + 3, t.x), atomicAdd(p + 4, t.y), atomicAdd(p + 5, t.z);
+}
+__device__ __forceinline__ void acc_add(float *a, int32_t i, uhpc_v3 f, uhpc_v3 t)
+{
+    float4 *p = (float4 *)(a + 8 * (size_t)i);
+    atomicAdd(p, make_float4((float)f.x, (float)f.y, (float)f.z, (float)t.x));
+    atomicAdd((float2 *)(p + 1), make_float2((float)t.y, (float)t.z));
+}
 /* Suffix sums of (a, b) over the lanes of this warp that share this lane's key, for keys that
  * are contiguous in lane order: log2(32) shuffle steps, after which the first lane of each run
  * holds the run's sum. Returns 1 on that lane. Every lane of the warp must call it. */
