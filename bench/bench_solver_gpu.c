@@ -112,20 +112,43 @@ int main(int argc, char **argv)
         return sps > 0 ? 0 : 1;
     }
     double cpu = cpu_steps > 0 ? run("cpu", &sc, cpu_steps, 0, 0, &r) : 0;
-    double gat = run("gpu", &sc, steps, 0, 0, &r);
-    double gatf = run("gpu", &sc, steps, 1, 0, &r);
-    setenv("UHPC_GPU_FUSE", "0", 1); /* kick and drift in their own kernel */
-    double gatnf = run("gpu", &sc, steps, 0, 0, &r);
-    unsetenv("UHPC_GPU_FUSE");
-    double ato = run("gpu", &sc, steps, 0, 1, &r);
-    double atof = run("gpu", &sc, steps, 1, 1, &r);
-    /* the other choice of the j-end warp sums (UHPC_GPU_DEDUP; default on in double, off in
-     * float) */
-    setenv("UHPC_GPU_DEDUP", "0", 1);
-    double atod = run("gpu", &sc, steps, 0, 1, &r);
-    setenv("UHPC_GPU_DEDUP", "1", 1);
-    double atofd = run("gpu", &sc, steps, 1, 1, &r);
-    unsetenv("UHPC_GPU_DEDUP");
+    /* the variants, each a run of its own on the same scene; env: settings for that run only */
+    static const struct {
+        const char *name;
+        int f32, atomic;
+        const char *env[2][2];
+    } var[] = {
+        {"gpu gather (CSR)", 0, 0, {{NULL}}},
+        {"gpu gather, no fuse", 0, 0, {{"UHPC_GPU_FUSE", "0"}}}, /* kick-drift kernel of its own */
+        {"gpu gather, no cond", 0, 0, {{"UHPC_GPU_COND", "0"}}}, /* rebuild chain as no-ops */
+        {"gpu gather, minb 3", 0, 0, {{"UHPC_GPU_BOND_MINB", "3"}}},
+        {"gpu gather, f32 out", 1, 0, {{NULL}}},
+        {"gpu atomic", 0, 1, {{NULL}}},
+        {"gpu atomic, f32", 1, 1, {{NULL}}},
+        /* the other choice of the j-end warp sums (default on in double, off in float) */
+        {"gpu atomic, no dedup", 0, 1, {{"UHPC_GPU_DEDUP", "0"}}},
+        {"gpu atomic f32 dedup", 1, 1, {{"UHPC_GPU_DEDUP", "1"}}},
+        {"gpu atomic, no cond", 0, 1, {{"UHPC_GPU_COND", "0"}}},
+        {"gpu atomic, minb 3", 0, 1, {{"UHPC_GPU_BOND_MINB", "3"}}},
+        {"gpu atomic, overlap", 0, 1, {{"UHPC_GPU_OVERLAP", "1"}}}, /* contacts || bonds */
+        {"gpu atomic f32 overlap", 1, 1, {{"UHPC_GPU_OVERLAP", "1"}}},
+        {"gpu gather, overlap", 0, 0, {{"UHPC_GPU_OVERLAP", "1"}}},
+    };
+    enum { NV = sizeof var / sizeof var[0] };
+    double sps[NV];
+    for (int k = 0; k < NV; k++) {
+        for (int e = 0; e < 2 && var[k].env[e][0]; e++)
+            setenv(var[k].env[e][0], var[k].env[e][1], 1);
+        sps[k] = run("gpu", &sc, steps, var[k].f32, var[k].atomic, &r);
+        for (int e = 0; e < 2 && var[k].env[e][0]; e++)
+            unsetenv(var[k].env[e][0]);
+        if (sps[k] < 0) {
+            fprintf(stderr, "bench: %s: %s\n", var[k].name, uhpc_error_message());
+            return 1;
+        }
+    }
+    /* the rows the summary below compares */
+    double gat = sps[0], gat3 = sps[3], gatf = sps[4], ato = sps[5], atof = sps[6];
     long long nc = 0;
     {
         /* contacts at the end of the gather run are what the next runs see too */
@@ -133,14 +156,6 @@ int main(int argc, char **argv)
         setup(&s, &sc);
         nc = (long long)s.nc;
         uhpc_sim_free(&s);
-    }
-    setenv("UHPC_GPU_BOND_MINB", "3", 1);
-    double gat3 = run("gpu", &sc, steps, 0, 0, &r);
-    unsetenv("UHPC_GPU_BOND_MINB");
-    if (gat < 0 || ato < 0 || gat3 < 0 || gatf < 0 || atof < 0 || atod < 0 || atofd < 0 ||
-        gatnf < 0) {
-        fprintf(stderr, "bench: %s\n", uhpc_error_message());
-        return 1;
     }
     double np = (double)sc.np, nb = (double)sc.nb;
     /* Bytes that must move per step in the gather variant, each array element once (the layout
@@ -167,14 +182,8 @@ int main(int argc, char **argv)
     printf("  %-22s %12s %16s %12s\n", "variant", "steps/s", "bond updates/s", "vs CPU");
     if (cpu > 0)
         row("cpu (host threads)", cpu, nb, cpu);
-    row("gpu gather (CSR)", gat, nb, cpu);
-    row("gpu gather, no fuse", gatnf, nb, cpu);
-    row("gpu gather, minb 3", gat3, nb, cpu);
-    row("gpu gather, f32 out", gatf, nb, cpu);
-    row("gpu atomic", ato, nb, cpu);
-    row("gpu atomic, f32", atof, nb, cpu);
-    row("gpu atomic, no dedup", atod, nb, cpu);
-    row("gpu atomic f32 dedup", atofd, nb, cpu);
+    for (int k = 0; k < NV; k++)
+        row(var[k].name, sps[k], nb, cpu);
     printf("  bytes per bond per step counted: %.0f; per contact %.0f; per particle %.0f; bytes "
            "per step %.3e\n",
            per_bond + per_bond_gather, per_contact, per_particle, bytes);

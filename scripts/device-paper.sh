@@ -23,15 +23,17 @@ has parity && echo "== parity" && gpu_parity
 has nf && echo "== fatigue N_f: cpu, gpu, gpu with float outputs" && bash $R/scripts/device-nf.sh
 echo "== pack paper preset"
 /usr/bin/time -f "pack wall %e s, max RSS %M KB" timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet 2>&1 | tail -1
-if has bench; then echo "== bench"; timeout 100 $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 300 --cpu-steps 0 > /tmp/t/bench.txt 2>&1; tail -15 /tmp/t/bench.txt; cp /tmp/t/bench.txt $OUT/
+if has bench; then echo "== bench"; timeout 100 $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 300 --cpu-steps 0 > /tmp/t/bench.txt 2>&1; tail -24 /tmp/t/bench.txt; cp /tmp/t/bench.txt $OUT/
 SPS=$(awk '/gpu gather \(CSR\)/{print int($4)}' /tmp/t/bench.txt); fi; SPS=${SPS:-600}
 if has ncu; then
   # hardware counters of the hot kernels (Nsight Compute; clocks left alone, device README):
   # 2 steps of one variant (UHPC_NCU_VARIANT, default the gather) after 10 warm-up steps, the
   # real DRAM bytes against the count
   echo "== ncu"; NCU=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu 2>/dev/null | head -1)
-  timeout 200 $NCU --clock-control none -k 'regex:k_bonds|k_gather|k_contacts|k_kick_drift' \
-    --launch-skip 40 --launch-count 8 --csv --print-units base --metrics \
+  # (UHPC_GPU_COND=0: Nsight Compute does not profile the kernels of a graph with conditional
+  # nodes, so the rebuild chain runs as no-ops there)
+  UHPC_GPU_COND=0 timeout 200 $NCU --clock-control none -k 'regex:k_bonds|k_gather|k_contacts|k_kick_drift|k_finish' \
+    --launch-skip 40 --launch-count 10 --csv --print-units base --metrics \
 gpu__time_duration.sum,dram__bytes_read.sum,dram__bytes_write.sum,lts__t_sector_hit_rate.pct,\
 dram__throughput.avg.pct_of_peak_sustained_elapsed,sm__throughput.avg.pct_of_peak_sustained_elapsed,\
 sm__warps_active.avg.pct_of_peak_sustained_active,lts__throughput.avg.pct_of_peak_sustained_elapsed \

@@ -138,7 +138,7 @@ typedef struct {
     dglob *g;
     dred *red, *h_red; /* device / pinned host */
     dglob *h_g;
-    cudaStream_t st;
+    cudaStream_t st, st2;             /* st2: capture of the conditional rebuild body */
     cudaGraphExec_t graph, graph_out; /* graph_steps steps; the same, the last writing outputs */
     int graph_steps;
     double dt, skin, damping, H0, area;
@@ -148,6 +148,9 @@ typedef struct {
     int dedup;     /* atomic variant: j ends summed per warp first (key_sum; UHPC_GPU_DEDUP) */
     void *acc;     /* atomic variant: per-particle sums, [6 np] double or [8 np] float (acc_add) */
     int f32;       /* 1: outputs bo, co (and acc) in float (uhpc_sim.out_f32), else double */
+    int overlap;   /* contacts concurrent with the bonds (UHPC_GPU_OVERLAP) */
+    cudaEvent_t ev_fork, ev_join; /* the contacts' branch (overlap) */
+    int cond; /* graphs skip the rebuild chain through a conditional node (UHPC_GPU_COND) */
 } gpu_impl;
 
 /* Element type OT of the bond and contact outputs. They make a round trip through DRAM every
@@ -227,7 +230,11 @@ __global__ void k_kick_drift(size_t np, double dt, double *x, double *v, double 
     max_d2(d2, g);
 }
 
-__global__ void k_platen(dglob *g, double dt)
+/* Platen control of the step (laws/platen_control.h) and the skin decision from the largest
+ * displacement the kick and drift found. One thread. cond: the rebuild chain of this step is the
+ * body of a graph's conditional node with handle h, which the decision sets. */
+__device__ __forceinline__ void platen_decide(dglob *g, double dt, double lim, int cond,
+                                              cudaGraphConditionalHandle h)
 {
     g->zt0 = g->pl.z_top;
     g->zb0 = g->pl.z_bot;
@@ -235,13 +242,17 @@ __global__ void k_platen(dglob *g, double dt)
     g->Fb0 = g->pl.F_bot;
     g->fused = 0; /* k_kick_drift, which reads it, has run */
     uhpc_platen_advance(&g->pl, g->step, dt);
-}
-
-__global__ void k_decide(dglob *g, double lim)
-{
     double d2 = __longlong_as_double((long long)g->maxd2_bits);
     g->rebuild = (d2 > lim || isnan(d2)) ? 1 : 0;
-    g->maxd2_bits = 0; /* for the next step's k_kick_drift */
+    g->maxd2_bits = 0; /* for the next kick and drift */
+    if (cond)
+        cudaGraphSetConditional(h, g->rebuild);
+}
+
+__global__ void k_platen_decide(dglob *g, double dt, double lim, int cond,
+                                cudaGraphConditionalHandle h)
+{
+    platen_decide(g, dt, lim, cond, h);
 }
 
 /* ---- rebuild (each returns at once unless g->rebuild) ---- */
@@ -654,15 +665,16 @@ __device__ __forceinline__ void acc_pair(OT *acc, int32_t i, int32_t j, uhpc_v3 
 
 /* One thread per bond; bo != NULL (the last step of an advance) also writes the outputs that
  * downloads and checkpoints carry, zeros for broken bonds. */
-template <typename OT>
-__global__ void
-k_bonds_acc(size_t nb, double dt, const int32_t *__restrict__ bi, const int32_t *__restrict__ bj,
-            const uint8_t *__restrict__ btype, const double *__restrict__ delta_n,
-            const double *__restrict__ delta_s, const double *__restrict__ L_init,
-            const double *__restrict__ x, const double *__restrict__ x_prev,
-            const double *__restrict__ v, const double *__restrict__ w,
-            const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
-            int32_t *__restrict__ bcnt, OT *__restrict__ bo, OT *__restrict__ acc, int dedup)
+template <int MINB, typename OT>
+__global__ void __launch_bounds__(TPB, MINB)
+    k_bonds_acc(size_t nb, double dt, const int32_t *__restrict__ bi,
+                const int32_t *__restrict__ bj, const uint8_t *__restrict__ btype,
+                const double *__restrict__ delta_n, const double *__restrict__ delta_s,
+                const double *__restrict__ L_init, const double *__restrict__ x,
+                const double *__restrict__ x_prev, const double *__restrict__ v,
+                const double *__restrict__ w, const double *__restrict__ R, double *__restrict__ bh,
+                int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt, OT *__restrict__ bo,
+                OT *__restrict__ acc, int dedup)
 {
     size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     uhpc_v3 fi = v3_zero(), ti = v3_zero(), tj = v3_zero();
@@ -874,8 +886,12 @@ k_gather(size_t np, double dt, double alpha, dglob *__restrict__ g,
     }
 }
 
+/* End of a step: platen forces and the per-advance accumulators. next: the following step's
+ * kick and drift were fused into this step's k_gather, so its platen control and skin decision
+ * (platen_decide, with the following step's cond and h) run here too, one launch fewer. */
 __global__ void k_finish(dglob *g, const double *part_t, const double *part_b, unsigned nblk,
-                         double H0, double area)
+                         double H0, double area, int next, double dt, double lim, int cond,
+                         cudaGraphConditionalHandle h)
 {
     __shared__ double sh[TPB];
     double a = 0, b = 0;
@@ -899,6 +915,8 @@ __global__ void k_finish(dglob *g, const double *part_t, const double *part_b, u
         g->imb_max = fmax(g->imb_max, fabs(Ft - Fb) / fm);
     g->work +=
         0.5 * (g->Ft0 + Ft) * (g->zt0 - g->pl.z_top) + 0.5 * (g->Fb0 + Fb) * (g->pl.z_bot - g->zb0);
+    if (next)
+        platen_decide(g, dt, lim, cond, h);
 }
 
 __global__ void k_reset_acc(dglob *g)
@@ -1003,15 +1021,27 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
     size_t np = G->np, nb = G->nb;
     cudaStream_t s = G->st;
     OT *bo = (OT *)G->bo, *co = (OT *)G->co, *acc = G->atomic ? (OT *)G->acc : NULL;
+    /* overlap: the contacts on a second stream (a parallel branch of the graph), concurrent
+     * with the bonds; both only read the particles, and they write disjoint outputs or add into
+     * the accumulators atomically */
+    cudaStream_t cs = s;
+    if (G->overlap) {
+        cs = G->st2;
+        cudaEventRecord(G->ev_fork, s);
+        cudaStreamWaitEvent(cs, G->ev_fork, 0);
+    }
     if (acc) {
-        if (nb)
-            k_bonds_acc<OT><<<NBLK(nb), TPB, 0, s>>>(nb, G->dt, G->bi, G->bj, G->btype, G->delta_n,
-                                                     G->delta_s, G->L_init, G->x, G->x_prev, G->v,
-                                                     G->w, G->R, G->bh, G->bfl, G->bcnt,
-                                                     out ? bo : NULL, acc, G->dedup);
-        k_contacts_acc<OT><<<GRID(G->cap), TPB, 0, s>>>(G->g, G->dt, G->ci, G->cj, G->phase, G->x,
-                                                        G->v, G->w, G->R, G->c_ft, out ? co : NULL,
-                                                        G->c_e, acc, G->dedup);
+#define BONDS_ACC_ARGS                                                                             \
+    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->x_prev, G->v,   \
+        G->w, G->R, G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc, G->dedup
+        if (nb && G->bond_minb >= 3)
+            k_bonds_acc<3, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ACC_ARGS);
+        else if (nb)
+            k_bonds_acc<1, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ACC_ARGS);
+#undef BONDS_ACC_ARGS
+        k_contacts_acc<OT><<<GRID(G->cap), TPB, 0, cs>>>(G->g, G->dt, G->ci, G->cj, G->phase, G->x,
+                                                         G->v, G->w, G->R, G->c_ft, out ? co : NULL,
+                                                         G->c_e, acc, G->dedup);
     } else {
         if (nb) {
 #define BONDS_ARGS                                                                                 \
@@ -1025,8 +1055,12 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
         }
         /* a grid bounded at 1024 blocks (grid-stride): one thread per contact slot measured no
          * faster (151 vs 142 us per step at paper scale, Nsight Compute) */
-        k_contacts<OT><<<GRID(G->cap), TPB, 0, s>>>(G->g, G->dt, G->ci, G->cj, G->phase, G->x, G->v,
-                                                    G->w, G->R, G->c_ft, co, G->c_e);
+        k_contacts<OT><<<GRID(G->cap), TPB, 0, cs>>>(G->g, G->dt, G->ci, G->cj, G->phase, G->x,
+                                                     G->v, G->w, G->R, G->c_ft, co, G->c_e);
+    }
+    if (cs != s) {
+        cudaEventRecord(G->ev_join, cs);
+        cudaStreamWaitEvent(s, G->ev_join, 0);
     }
     k_gather<OT><<<NBLK(np), TPB, 0, s>>>(
         np, G->dt, G->damping, G->g, G->b_off, G->b_idx, bo, G->c_off, G->c_idx, co, G->phase, G->x,
@@ -1034,16 +1068,12 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
         G->part_t, G->part_b, acc, G->fuse && !last, G->x_prev, G->x_ref);
 }
 
-static void enqueue_step(gpu_impl *G, int last)
+/* the neighbour-list rebuild chain on stream s; every kernel returns at once unless the skin
+ * check set g->rebuild (so outside a graph's conditional node the chain is a row of no-ops) */
+static void enqueue_rebuild(gpu_impl *G, cudaStream_t s)
 {
     size_t np = G->np, cap = G->cap;
-    cudaStream_t s = G->st;
     dglob *g = G->g;
-    k_kick_drift<<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->x, G->v, G->w, G->f, G->t, G->inv_m,
-                                          G->inv_I, G->x_prev, G->x_ref, g);
-    k_platen<<<1, 1, 0, s>>>(g, G->dt);
-    k_decide<<<1, 1, 0, s>>>(g, 0.25 * G->skin * G->skin);
-    /* rebuild chain (no-ops unless the check fired) */
     k_zero_i32<<<GRID(G->ncell + 1), TPB, 0, s>>>(g, G->ccount, G->ncell + 1);
     k_zero_i32<<<GRID(np + 1), TPB, 0, s>>>(g, G->jcount, np + 1);
     k_zero_i32<<<GRID(np + 1), TPB, 0, s>>>(g, G->jfill, np + 1);
@@ -1065,12 +1095,72 @@ static void enqueue_step(gpu_impl *G, int last)
     k_commit_pairs<<<GRID(cap), TPB, 0, s>>>(g, G->ci2, G->cj2, G->c_ft2, G->ci, G->cj, G->c_ft);
     k_commit_particles<<<NBLK(np + 1), TPB, 0, s>>>(g, np, G->offi2, G->offi, G->x, G->x_ref);
     k_rebuild_done<<<1, 1, 0, s>>>(g);
+}
+
+/* How one step is enqueued. Outside a graph: {1, 0, 0, ...}. */
+typedef struct {
+    int kick; /* the step starts with k_kick_drift (a no-op when the previous k_gather fused it, a
+                 run-time flag) and k_platen_decide; 0: the previous step's k_finish did the
+                 platen control and the decision and the kick and drift are known to be fused */
+    int next; /* this step's k_finish does the next step's platen control and decision */
+    int cond; /* graph capture: the rebuild chain is the body of a conditional node */
+    cudaGraphConditionalHandle h, h_next; /* this step's and the next step's handles (cond) */
+} step_ctl;
+
+/* The rebuild chain as the body of a conditional (if) node of the graph being captured on G->st:
+ * a graph launch skips its 17 kernels on the steps without a rebuild instead of launching them as
+ * no-ops (measured in docs/benchmarks.md). The kernels keep their own g->rebuild checks, which
+ * matter outside graphs and after k_check_cap clears the flag. */
+static int enqueue_rebuild_if(gpu_impl *G, cudaGraphConditionalHandle h)
+{
+    cudaStreamCaptureStatus cs;
+    cudaGraph_t cg;
+    const cudaGraphNode_t *deps;
+    size_t nd;
+    if (cudaStreamGetCaptureInfo(G->st, &cs, NULL, &cg, &deps, NULL, &nd) != cudaSuccess ||
+        cs != cudaStreamCaptureStatusActive)
+        return -1;
+    cudaGraphNodeParams p = {cudaGraphNodeTypeConditional}; /* the rest zero */
+    p.conditional.handle = h;
+    p.conditional.type = cudaGraphCondTypeIf;
+    p.conditional.size = 1;
+    cudaGraphNode_t node;
+    if (cudaGraphAddNode(&node, cg, deps, NULL, nd, &p) != cudaSuccess ||
+        cudaStreamUpdateCaptureDependencies(G->st, &node, NULL, 1,
+                                            cudaStreamSetCaptureDependencies) != cudaSuccess)
+        return -1;
+    cudaGraph_t body = p.conditional.phGraph_out[0];
+    if (cudaStreamBeginCaptureToGraph(G->st2, body, NULL, NULL, 0,
+                                      cudaStreamCaptureModeThreadLocal) != cudaSuccess)
+        return -1;
+    enqueue_rebuild(G, G->st2);
+    return cudaStreamEndCapture(G->st2, &body) == cudaSuccess ? 0 : -1;
+}
+
+static int enqueue_step(gpu_impl *G, int last, const step_ctl *c)
+{
+    size_t np = G->np;
+    cudaStream_t s = G->st;
+    dglob *g = G->g;
+    double lim = 0.25 * G->skin * G->skin;
+    if (c->kick) {
+        k_kick_drift<<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->x, G->v, G->w, G->f, G->t, G->inv_m,
+                                              G->inv_I, G->x_prev, G->x_ref, g);
+        k_platen_decide<<<1, 1, 0, s>>>(g, G->dt, lim, c->cond, c->h);
+    }
+    if (c->cond) {
+        if (enqueue_rebuild_if(G, c->h))
+            return -1;
+    } else
+        enqueue_rebuild(G, s);
     /* forces */
     if (G->f32)
         enqueue_forces<float>(G, last);
     else
         enqueue_forces<double>(G, last);
-    k_finish<<<1, TPB, 0, s>>>(g, G->part_t, G->part_b, NBLK(np), G->H0, G->area);
+    k_finish<<<1, TPB, 0, s>>>(g, G->part_t, G->part_b, NBLK(np), G->H0, G->area, c->next, G->dt,
+                               lim, c->cond, c->h_next);
+    return 0;
 }
 
 template <typename T> static int dalloc(T **p, size_t n, const char *what)
@@ -1276,6 +1366,12 @@ static void gpu_free_all(gpu_impl *G)
         cudaGraphExecDestroy(G->graph_out);
     if (G->st)
         cudaStreamDestroy(G->st);
+    if (G->st2)
+        cudaStreamDestroy(G->st2);
+    if (G->ev_fork)
+        cudaEventDestroy(G->ev_fork);
+    if (G->ev_join)
+        cudaEventDestroy(G->ev_join);
 }
 
 static int gpu_upload_platen(gpu_impl *G, const uhpc_platen *p)
@@ -1337,7 +1433,10 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     }
     G->ncell = (size_t)G->n[0] * G->n[1] * G->n[2];
     unsigned nblk = NBLK(np);
-    if (cudaStreamCreateWithFlags(&G->st, cudaStreamNonBlocking) != cudaSuccess)
+    if (cudaStreamCreateWithFlags(&G->st, cudaStreamNonBlocking) != cudaSuccess ||
+        cudaStreamCreateWithFlags(&G->st2, cudaStreamNonBlocking) != cudaSuccess ||
+        cudaEventCreateWithFlags(&G->ev_fork, cudaEventDisableTiming) != cudaSuccess ||
+        cudaEventCreateWithFlags(&G->ev_join, cudaEventDisableTiming) != cudaSuccess)
         return uhpc_error_set(UHPC_EDEVICE, "CUDA: cannot create a stream (no usable GPU?)");
     if (dalloc(&G->x, 3 * np, "x") || dalloc(&G->v, 3 * np, "v") || dalloc(&G->w, 3 * np, "w") ||
         dalloc(&G->f, 3 * np, "f") || dalloc(&G->t, 3 * np, "t") || dalloc(&G->R, np, "R") ||
@@ -1376,6 +1475,8 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     /* measured (docs/benchmarks.md, sixth session): the key sums pay with six double atomics
      * per end (1.11x), not with two float vector atomics (0.99x) */
     G->dedup = dd ? atoi(dd) == 1 : !G->f32;
+    const char *ov = getenv("UHPC_GPU_OVERLAP");
+    G->overlap = ov ? atoi(ov) != 0 : 0;
     const char *mb = getenv("UHPC_GPU_BOND_MINB");
     G->bond_minb = mb ? atoi(mb) : UHPC_GPU_BOND_MINB_DEFAULT;
     if (G->atomic) {
@@ -1434,15 +1535,41 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     /* one CUDA graph of several steps: launch overhead per kernel drops to ~1 us */
     const char *gs = getenv("UHPC_GPU_GRAPH_STEPS");
     G->graph_steps = gs ? atoi(gs) : 20;
+    /* conditional graph nodes need a CUDA 12.4 driver; UHPC_GPU_COND=0 keeps the no-op chain */
+    int drv = 0;
+    const char *cv = getenv("UHPC_GPU_COND");
+    G->cond = (cv ? atoi(cv) != 0 : 1) && cudaDriverGetVersion(&drv) == cudaSuccess && drv >= 12040;
     for (int v = 0; G->graph_steps > 0 && v < 2; v++) {
+        int n = G->graph_steps, bad = 0;
         cudaGraph_t graph;
-        if (cudaStreamBeginCapture(G->st, cudaStreamCaptureModeThreadLocal) != cudaSuccess)
+        cudaGraphConditionalHandle *h =
+            (cudaGraphConditionalHandle *)calloc((size_t)n + 1, sizeof *h);
+        if (!h)
+            return uhpc_error_set(UHPC_ENOMEM, "out of memory");
+        if (cudaStreamBeginCapture(G->st, cudaStreamCaptureModeThreadLocal) != cudaSuccess) {
+            free(h);
             return uhpc_error_set(UHPC_EDEVICE, "CUDA: graph capture failed");
-        for (int k = 0; k < G->graph_steps; k++)
-            enqueue_step(G, v && k == G->graph_steps - 1);
-        if (cudaStreamEndCapture(G->st, &graph) != cudaSuccess ||
+        }
+        if (G->cond) {
+            cudaStreamCaptureStatus cs;
+            cudaGraph_t cg;
+            bad = cudaStreamGetCaptureInfo(G->st, &cs, NULL, &cg) != cudaSuccess;
+            for (int k = 0; !bad && k < n; k++)
+                bad = cudaGraphConditionalHandleCreate(&h[k], cg, 0, 0) != cudaSuccess;
+        }
+        for (int k = 0; !bad && k < n; k++) {
+            int last = v && k == n - 1;
+            /* the first step of a graph may follow a launch that fused its kick or the start of
+             * an advance that did not: k_kick_drift decides at run time; inside the graph each
+             * step's kick and drift are fused into the previous k_gather */
+            step_ctl c = {k == 0 || !G->fuse, G->fuse && k < n - 1, G->cond, h[k], h[k + 1]};
+            bad = enqueue_step(G, last, &c);
+        }
+        free(h);
+        cudaError_t ec = cudaStreamEndCapture(G->st, &graph);
+        if (bad || ec != cudaSuccess ||
             cudaGraphInstantiate(v ? &G->graph_out : &G->graph, graph, 0) != cudaSuccess)
-            return uhpc_error_set(UHPC_EDEVICE, "CUDA: graph instantiation failed");
+            return uhpc_error_set(UHPC_EDEVICE, "CUDA: graph capture or instantiation failed");
         cudaGraphDestroy(graph);
     }
     cudaError_t e = cudaDeviceSynchronize();
@@ -1482,8 +1609,9 @@ static int gpu_advance(uhpc_backend *b, long long nsteps, uhpc_reductions *r)
         cudaGraphLaunch(G->graph_out, s);
         done += G->graph_steps;
     }
+    step_ctl one = {1, 0, 0, 0, 0};
     for (; done < nsteps; done++)
-        enqueue_step(G, done == nsteps - 1);
+        enqueue_step(G, done == nsteps - 1, &one);
     /* reductions for the end of the advance */
     cudaMemsetAsync(G->red, 0, sizeof(dred), s);
     cudaMemsetAsync(G->part_cnt, 0, 8 * sizeof(long long), s);

@@ -113,12 +113,16 @@ static void run_parity(int f32, int atomic, parity *P)
     assert_int_equal(uhpc_backend_gpu(&gpu), 0);
     assert_int_equal(gpu.init(&gpu, &b), 0);
     uhpc_reductions ra, rb;
+    /* 1000 steps in advances of mixed lengths: whole CUDA graphs of 20 steps, the graph whose
+     * last step writes the outputs, and steps enqueued one by one (1, 37, 63, 99) */
+    static const int chunk[] = {100, 37, 63, 100, 1, 99, 100, 100, 200, 200};
+    enum { NCH = sizeof chunk / sizeof chunk[0] };
     double t0 = uhpc_now();
-    for (int k = 0; k < 10; k++)
-        assert_int_equal(cpu.advance(&cpu, 100, &ra), 0);
+    for (int k = 0; k < NCH; k++)
+        assert_int_equal(cpu.advance(&cpu, chunk[k], &ra), 0);
     double t1 = uhpc_now();
-    for (int k = 0; k < 10; k++)
-        assert_int_equal(gpu.advance(&gpu, 100, &rb), 0);
+    for (int k = 0; k < NCH; k++)
+        assert_int_equal(gpu.advance(&gpu, chunk[k], &rb), 0);
     double t2 = uhpc_now();
     assert_int_equal(gpu.download(&gpu, &b), 0);
     size_t np = a.np, nb = a.nb;
