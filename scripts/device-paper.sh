@@ -36,7 +36,10 @@ if has ncu; then
     --launch-skip 40 --launch-count 10 --csv --print-units base --metrics \
 gpu__time_duration.sum,dram__bytes_read.sum,dram__bytes_write.sum,lts__t_sector_hit_rate.pct,\
 dram__throughput.avg.pct_of_peak_sustained_elapsed,sm__throughput.avg.pct_of_peak_sustained_elapsed,\
-sm__warps_active.avg.pct_of_peak_sustained_active,lts__throughput.avg.pct_of_peak_sustained_elapsed \
+sm__warps_active.avg.pct_of_peak_sustained_active,lts__throughput.avg.pct_of_peak_sustained_elapsed,\
+lts__t_sectors_op_read.sum,lts__t_sectors_op_write.sum,lts__t_sectors_op_atom.sum,lts__t_sectors_op_red.sum,\
+lts__t_requests_op_red.sum,l1tex__t_sectors_pipe_lsu_mem_global_op_ld.sum,l1tex__t_requests_pipe_lsu_mem_global_op_ld.sum,\
+l1tex__t_sector_hit_rate.pct,launch__registers_per_thread \
     $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 20 --only ${UHPC_NCU_VARIANT:-gather} > $OUT/ncu.csv 2> $OUT/ncu.err
   echo "rc=$?"; tail -3 $OUT/ncu.err; grep -E '"k_|"void' $OUT/ncu.csv | awk -F'","' '{print $5" | "$(NF-2)" | "$NF}' | head -60
 fi

@@ -138,7 +138,7 @@ typedef struct {
     dglob *g;
     dred *red, *h_red; /* device / pinned host */
     dglob *h_g;
-    cudaStream_t st, st2;             /* st2: capture of the conditional rebuild body */
+    cudaStream_t st, st2, st3; /* st2: capture of the conditional rebuild body; st3: contacts */
     cudaGraphExec_t graph, graph_out; /* graph_steps steps; the same, the last writing outputs */
     int graph_steps;
     double dt, skin, damping, H0, area;
@@ -181,24 +181,35 @@ template <typename OT> __device__ __forceinline__ uhpc_v3 out_load(const OT *o)
 
 /* ------------------------------------------------------------------ step kernels */
 
-/* First half-kick and drift of particle i (velocity Verlet), and the squared displacement
- * since the last list build (skin criterion): the new position is in registers already. One
- * copy of the arithmetic for k_kick_drift and the fused end of k_gather. */
-__device__ __forceinline__ double kick_drift_one(size_t i, double dt, double *x, double *v,
-                                                 double *w, const double *f, const double *t,
-                                                 const double *inv_m, const double *inv_I,
-                                                 double *x_prev, const double *x_ref)
+/* One particle's position, velocities, force and torque in registers: k_gather hands them from
+ * the second half-kick to the fused kick and drift of the next step without a round trip through
+ * memory (stores of 3-double records are partial-sector writes, which fill L2's bandwidth:
+ * docs/benchmarks.md). */
+typedef struct {
+    uhpc_v3 x, v, w, f, t;
+} pstate;
+
+/* First half-kick and drift of particle i (velocity Verlet) from p, the new x, x_prev, v, w
+ * stored, and the squared displacement since the last list build (skin criterion). One copy of
+ * the arithmetic for k_kick_drift and the fused end of k_gather. */
+__device__ __forceinline__ double kick_drift_one(size_t i, double dt, pstate *p, double *x,
+                                                 double *v, double *w, const double *inv_m,
+                                                 const double *inv_I, double *x_prev,
+                                                 const double *x_ref)
 {
-    double h = 0.5 * dt, d2 = 0;
+    double h = 0.5 * dt, d2 = 0, im = inv_m[i], iI = inv_I[i];
+    double *xc = &p->x.x, *vc = &p->v.x, *wc = &p->w.x, *fc = &p->f.x, *tc = &p->t.x;
     for (int k = 0; k < 3; k++) {
-        v[3 * i + k] += h * f[3 * i + k] * inv_m[i];
-        w[3 * i + k] += h * t[3 * i + k] * inv_I[i];
-        double xo = x[3 * i + k], xn = xo + dt * v[3 * i + k];
+        vc[k] += h * fc[k] * im;
+        wc[k] += h * tc[k] * iI;
+        double xo = xc[k], xn = xo + dt * vc[k];
         x_prev[3 * i + k] = xo;
         x[3 * i + k] = xn;
         double e = xn - x_ref[3 * i + k];
         d2 += e * e;
     }
+    v3_store(v + 3 * i, p->v);
+    v3_store(w + 3 * i, p->w);
     return d2;
 }
 
@@ -225,8 +236,11 @@ __global__ void k_kick_drift(size_t np, double dt, double *x, double *v, double 
         return;
     size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     double d2 = 0;
-    if (i < np)
-        d2 = kick_drift_one(i, dt, x, v, w, f, t, inv_m, inv_I, x_prev, x_ref);
+    if (i < np) {
+        pstate p = {v3_load(x + 3 * i), v3_load(v + 3 * i), v3_load(w + 3 * i), v3_load(f + 3 * i),
+                    v3_load(t + 3 * i)};
+        d2 = kick_drift_one(i, dt, &p, x, v, w, inv_m, inv_I, x_prev, x_ref);
+    }
     max_d2(d2, g);
 }
 
@@ -627,11 +641,11 @@ __global__ void __launch_bounds__(TPB, MINB)
 /* read the sums and leave zeros for the next step */
 __device__ __forceinline__ void acc_take(double *a, size_t i, uhpc_v3 *f, uhpc_v3 *t)
 {
-    double *p = a + 6 * i;
-    *f = v3_load(p);
-    *t = v3_load(p + 3);
-    for (int k = 0; k < 6; k++)
-        p[k] = 0;
+    /* 48 B per particle at a 16-byte boundary: three 16-byte loads and stores */
+    double2 *p = (double2 *)(a + 6 * i), q0 = p[0], q1 = p[1], q2 = p[2];
+    *f = v3_make(q0.x, q0.y, q1.x);
+    *t = v3_make(q1.y, q2.x, q2.y);
+    p[0] = p[1] = p[2] = make_double2(0, 0);
 }
 __device__ __forceinline__ void acc_take(float *a, size_t i, uhpc_v3 *f, uhpc_v3 *t)
 {
@@ -697,7 +711,21 @@ typedef struct {
 } contact_tab;
 __constant__ contact_tab c_ct;
 
-/* one contact pair's step (laws/contact_linear.h) */
+/* a history of 3 (contacts) or 6 (walls) doubles written back only where the law changed it:
+ * most pairs in the list do not touch and keep a zero history, and the stores, not the loads,
+ * are what fills L2 (docs/benchmarks.md) */
+template <int N> __device__ __forceinline__ void store_changed(double *dst, const double *h)
+{
+    int ch = 0;
+    for (int k = 0; k < N; k++)
+        ch |= h[k] != dst[k];
+    if (ch)
+        for (int k = 0; k < N; k++)
+            dst[k] = h[k];
+}
+
+/* one contact pair's step (laws/contact_linear.h); c_e: the pair energies, NULL on the steps
+ * whose energies nothing reads (all but the last of an advance) */
 __device__ __forceinline__ void contact_update(size_t c, int32_t i, int32_t j, double dt,
                                                const uint8_t *phase, const double *x,
                                                const double *v, const double *w, const double *R,
@@ -705,10 +733,13 @@ __device__ __forceinline__ void contact_update(size_t c, int32_t i, int32_t j, d
                                                uhpc_v3 *tj)
 {
     int pi = phase[i], pj = phase[j];
+    double ft[3] = {c_ft[3 * c], c_ft[3 * c + 1], c_ft[3 * c + 2]}, e;
     uhpc_contact_linear(v3_load(x + 3 * i), v3_load(x + 3 * j), v3_load(v + 3 * i),
                         v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j],
-                        c_ct.kn[pi][pj], c_ct.ks[pi][pj], c_ct.mu[pi][pj], dt, c_ft + 3 * c, fi, ti,
-                        tj, &c_e[c]);
+                        c_ct.kn[pi][pj], c_ct.ks[pi][pj], c_ct.mu[pi][pj], dt, ft, fi, ti, tj, &e);
+    store_changed<3>(c_ft + 3 * c, ft);
+    if (c_e)
+        c_e[c] = e;
 }
 
 template <typename OT>
@@ -776,29 +807,34 @@ __device__ __forceinline__ void gather_end(const OT *__restrict__ out, int32_t e
     *ts = v3_add(*ts, T);
 }
 
-/* Per particle, after its CSR sums fs, ts: the two platen contacts, local damping, the second
- * half-kick (the CPU's phase_gather, operation for operation); returns the particle's platen
- * force contributions in *sb, *st. */
+/* Per particle, after its sums fs, ts: the two platen contacts, local damping, the second
+ * half-kick (the CPU's phase_gather, operation for operation), into *p; returns the particle's
+ * platen force contributions in *sb, *st. wr: also store the wall forces and energies, which
+ * only downloads and the end-of-advance reductions read (the last step of an advance). */
 __device__ __forceinline__ void
 walls_kick(size_t i, uhpc_v3 fs, uhpc_v3 ts, double dt, double alpha, const dglob *__restrict__ g,
-           const uint8_t *__restrict__ phase, const double *__restrict__ x, double *__restrict__ v,
-           double *__restrict__ w, const double *__restrict__ R, const double *__restrict__ inv_m,
-           const double *__restrict__ inv_I, double *__restrict__ f, double *__restrict__ t,
+           const uint8_t *__restrict__ phase, const double *__restrict__ x,
+           const double *__restrict__ v, const double *__restrict__ w, const double *__restrict__ R,
+           const double *__restrict__ inv_m, const double *__restrict__ inv_I,
            double *__restrict__ wall_ft, double *__restrict__ wall_f, double *__restrict__ wall_e,
-           double *sb, double *st)
+           int wr, pstate *p, double *sb, double *st)
 {
     uhpc_v3 xi = v3_load(x + 3 * i), vi = v3_load(v + 3 * i), wi = v3_load(w + 3 * i);
     int ph = phase[i];
-    double e0, e1;
+    double e0, e1, ft[6];
+    for (int k = 0; k < 6; k++)
+        ft[k] = wall_ft[6 * i + k];
     uhpc_v3 fw0, tw0, fw1, tw1;
     uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph], dt,
-                                    g->pl.z_bot, 1.0, 0.0, wall_ft + 6 * i, &fw0, &tw0, &e0);
+                                    g->pl.z_bot, 1.0, 0.0, ft, &fw0, &tw0, &e0);
     uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph], dt,
-                                    g->pl.z_top, -1.0, g->pl.v_top, wall_ft + 6 * i + 3, &fw1, &tw1,
-                                    &e1);
-    v3_store(wall_f + 6 * i, fw0);
-    v3_store(wall_f + 6 * i + 3, fw1);
-    wall_e[i] = e0 + e1;
+                                    g->pl.z_top, -1.0, g->pl.v_top, ft + 3, &fw1, &tw1, &e1);
+    store_changed<6>(wall_ft + 6 * i, ft);
+    if (wr) {
+        v3_store(wall_f + 6 * i, fw0);
+        v3_store(wall_f + 6 * i + 3, fw1);
+        wall_e[i] = e0 + e1;
+    }
     fs = v3_add(fs, v3_add(fw0, fw1));
     ts = v3_add(ts, v3_add(tw0, tw1));
     *sb = fw0.z;
@@ -810,13 +846,13 @@ walls_kick(size_t i, uhpc_v3 fs, uhpc_v3 ts, double dt, double alpha, const dglo
             tc[k] -= alpha * fabs(tc[k]) * (wc[k] > 0 ? 1.0 : (wc[k] < 0 ? -1.0 : 0.0));
         }
     }
-    v3_store(f + 3 * i, fs);
-    v3_store(t + 3 * i, ts);
-    double h = 0.5 * dt;
+    double h = 0.5 * dt, im = inv_m[i], iI = inv_I[i];
+    double *fc = &fs.x, *tc = &ts.x, *vc = &vi.x, *wc = &wi.x;
     for (int k = 0; k < 3; k++) {
-        v[3 * i + k] += h * f[3 * i + k] * inv_m[i];
-        w[3 * i + k] += h * t[3 * i + k] * inv_I[i];
+        vc[k] += h * fc[k] * im;
+        wc[k] += h * tc[k] * iI;
     }
+    *p = pstate{xi, vi, wi, fs, ts};
 }
 
 /* CSR sums of one particle's bond and contact ends, in the CPU path's order */
@@ -854,7 +890,7 @@ k_gather(size_t np, double dt, double alpha, dglob *__restrict__ g,
          double *__restrict__ w, const double *__restrict__ R, const double *__restrict__ inv_m,
          const double *__restrict__ inv_I, double *__restrict__ f, double *__restrict__ t,
          double *__restrict__ wall_ft, double *__restrict__ wall_f, double *__restrict__ wall_e,
-         double *part_t, double *part_b, OT *acc, int fuse, double *__restrict__ x_prev,
+         double *part_t, double *part_b, OT *acc, int fuse, int last, double *__restrict__ x_prev,
          const double *__restrict__ x_ref)
 {
     __shared__ double sh[TPB];
@@ -866,13 +902,22 @@ k_gather(size_t np, double dt, double alpha, dglob *__restrict__ g,
             acc_take(acc, i, &fs, &ts);
         else
             csr_sums(i, b_off, b_idx, bo, c_off, c_idx, co, &fs, &ts);
-        walls_kick(i, fs, ts, dt, alpha, g, phase, x, v, w, R, inv_m, inv_I, f, t, wall_ft, wall_f,
-                   wall_e, &sb, &st);
-        /* fuse (warp-uniform): the next step's first half-kick and drift here, while the
-         * particle's data are in registers and L1 (k_kick_drift then returns at once); the same
-         * operations in the same order, so the bits do not change */
+        pstate p;
+        walls_kick(i, fs, ts, dt, alpha, g, phase, x, v, w, R, inv_m, inv_I, wall_ft, wall_f,
+                   wall_e, last, &p, &sb, &st);
+        /* fuse (warp-uniform): the next step's first half-kick and drift here, from the
+         * registers (k_kick_drift then returns at once); the same operations in the same order,
+         * so the bits do not change. Force, torque and the half-step velocities are then stored
+         * by nobody: the next kick is this one, and a download follows only a step that does not
+         * fuse. */
         if (fuse)
-            d2 = kick_drift_one(i, dt, x, v, w, f, t, inv_m, inv_I, x_prev, x_ref);
+            d2 = kick_drift_one(i, dt, &p, x, v, w, inv_m, inv_I, x_prev, x_ref);
+        else {
+            v3_store(f + 3 * i, p.f);
+            v3_store(t + 3 * i, p.t);
+            v3_store(v + 3 * i, p.v);
+            v3_store(w + 3 * i, p.w);
+        }
     }
     if (fuse) {
         max_d2(d2, g);
@@ -1026,7 +1071,7 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
      * the accumulators atomically */
     cudaStream_t cs = s;
     if (G->overlap) {
-        cs = G->st2;
+        cs = G->st3;
         cudaEventRecord(G->ev_fork, s);
         cudaStreamWaitEvent(cs, G->ev_fork, 0);
     }
@@ -1041,7 +1086,7 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
 #undef BONDS_ACC_ARGS
         k_contacts_acc<OT><<<GRID(G->cap), TPB, 0, cs>>>(G->g, G->dt, G->ci, G->cj, G->phase, G->x,
                                                          G->v, G->w, G->R, G->c_ft, out ? co : NULL,
-                                                         G->c_e, acc, G->dedup);
+                                                         last ? G->c_e : NULL, acc, G->dedup);
     } else {
         if (nb) {
 #define BONDS_ARGS                                                                                 \
@@ -1056,7 +1101,8 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
         /* a grid bounded at 1024 blocks (grid-stride): one thread per contact slot measured no
          * faster (151 vs 142 us per step at paper scale, Nsight Compute) */
         k_contacts<OT><<<GRID(G->cap), TPB, 0, cs>>>(G->g, G->dt, G->ci, G->cj, G->phase, G->x,
-                                                     G->v, G->w, G->R, G->c_ft, co, G->c_e);
+                                                     G->v, G->w, G->R, G->c_ft, co,
+                                                     last ? G->c_e : NULL);
     }
     if (cs != s) {
         cudaEventRecord(G->ev_join, cs);
@@ -1065,7 +1111,7 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
     k_gather<OT><<<NBLK(np), TPB, 0, s>>>(
         np, G->dt, G->damping, G->g, G->b_off, G->b_idx, bo, G->c_off, G->c_idx, co, G->phase, G->x,
         G->v, G->w, G->R, G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f, G->wall_e,
-        G->part_t, G->part_b, acc, G->fuse && !last, G->x_prev, G->x_ref);
+        G->part_t, G->part_b, acc, G->fuse && !last, last, G->x_prev, G->x_ref);
 }
 
 /* the neighbour-list rebuild chain on stream s; every kernel returns at once unless the skin
@@ -1368,6 +1414,8 @@ static void gpu_free_all(gpu_impl *G)
         cudaStreamDestroy(G->st);
     if (G->st2)
         cudaStreamDestroy(G->st2);
+    if (G->st3)
+        cudaStreamDestroy(G->st3);
     if (G->ev_fork)
         cudaEventDestroy(G->ev_fork);
     if (G->ev_join)
@@ -1435,6 +1483,7 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     unsigned nblk = NBLK(np);
     if (cudaStreamCreateWithFlags(&G->st, cudaStreamNonBlocking) != cudaSuccess ||
         cudaStreamCreateWithFlags(&G->st2, cudaStreamNonBlocking) != cudaSuccess ||
+        cudaStreamCreateWithFlags(&G->st3, cudaStreamNonBlocking) != cudaSuccess ||
         cudaEventCreateWithFlags(&G->ev_fork, cudaEventDisableTiming) != cudaSuccess ||
         cudaEventCreateWithFlags(&G->ev_join, cudaEventDisableTiming) != cudaSuccess)
         return uhpc_error_set(UHPC_EDEVICE, "CUDA: cannot create a stream (no usable GPU?)");
