@@ -8,6 +8,7 @@
  *   f64 noseg   6 double atomics per end, no warp sums (the first scatter's way)
  *   f64         i ends summed per warp segment (seg_sum), 6 double atomics per j end (today)
  *   f64 dedup   the j ends summed per key in the warp first (key_sum), then 6 double atomics
+ *   f64 soa     f64 dedup into six component arrays (acc_add_soa) instead of [f | t] records
  *   u64 fixed   as f64, but 64-bit integer atomics of fixed-point values
  *   f32 vec     as f64 with float4 + float2 atomics (gpu_outputs = "float")
  *   f32 dedup   f32 vec with key_sum on the j ends
@@ -23,9 +24,9 @@ extern "C" {
 #include <stdlib.h>
 #include <string.h>
 
-enum { NONE, SEG, F64_NOSEG, F64, F64_DEDUP, U64, F32, F32_DEDUP, NVAR };
-static const char *names[NVAR] = {"none",      "seg only",  "f64 noseg", "f64",
-                                  "f64 dedup", "u64 fixed", "f32 vec",   "f32 dedup"};
+enum { NONE, SEG, F64_NOSEG, F64, F64_DEDUP, F64_SOA, U64, F32, F32_DEDUP, NVAR };
+static const char *names[NVAR] = {"none",    "seg only",  "f64 noseg", "f64",      "f64 dedup",
+                                  "f64 soa", "u64 fixed", "f32 vec",   "f32 dedup"};
 
 __device__ __forceinline__ unsigned long long fx(double v)
 {
@@ -38,8 +39,8 @@ __device__ __forceinline__ void add6u(unsigned long long *a, int32_t p, uhpc_v3 
     atomicAdd(q + 3, fx(t.x)), atomicAdd(q + 4, fx(t.y)), atomicAdd(q + 5, fx(t.z));
 }
 template <int V>
-__global__ void k_acc(size_t nb, const int32_t *bi, const int32_t *bj, const double *x, void *acc,
-                      int *sink)
+__global__ void k_acc(size_t nb, size_t np, const int32_t *bi, const int32_t *bj, const double *x,
+                      void *acc, int *sink)
 {
     size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     int32_t i = -1, j = -1;
@@ -73,13 +74,18 @@ __global__ void k_acc(size_t nb, const int32_t *bi, const int32_t *bj, const dou
     }
     uhpc_v3 fj = v3_scale(f, -1.0), tjs = tj;
     int jl = 1;
-    if (V == F64_DEDUP || V == F32_DEDUP)
+    if (V == F64_DEDUP || V == F64_SOA || V == F32_DEDUP)
         jl = key_sum(j, &fj, &tjs);
     if (V == F64 || V == F64_DEDUP) {
         if (head && i >= 0)
             acc_add((double *)acc, i, fs, ts);
         if (jl && j >= 0)
             acc_add((double *)acc, j, fj, tjs);
+    } else if (V == F64_SOA) {
+        if (head && i >= 0)
+            acc_add_soa((double *)acc, np, i, fs, ts);
+        if (jl && j >= 0)
+            acc_add_soa((double *)acc, np, j, fj, tjs);
     } else if (V == U64) {
         if (head && i >= 0)
             add6u((unsigned long long *)acc, i, fs, ts);
@@ -94,17 +100,17 @@ __global__ void k_acc(size_t nb, const int32_t *bi, const int32_t *bj, const dou
 }
 
 template <int V>
-static float time_one(size_t nb, const int32_t *bi, const int32_t *bj, const double *x, void *acc,
-                      int *sink, int reps)
+static float time_one(size_t nb, size_t np, const int32_t *bi, const int32_t *bj, const double *x,
+                      void *acc, int *sink, int reps)
 {
     unsigned nblk = (unsigned)((nb + 255) / 256);
-    k_acc<V><<<nblk, 256>>>(nb, bi, bj, x, acc, sink);
+    k_acc<V><<<nblk, 256>>>(nb, np, bi, bj, x, acc, sink);
     cudaEvent_t e0, e1;
     cudaEventCreate(&e0);
     cudaEventCreate(&e1);
     cudaEventRecord(e0);
     for (int r = 0; r < reps; r++)
-        k_acc<V><<<nblk, 256>>>(nb, bi, bj, x, acc, sink);
+        k_acc<V><<<nblk, 256>>>(nb, np, bi, bj, x, acc, sink);
     cudaEventRecord(e1);
     cudaEventSynchronize(e1);
     float ms = 0;
@@ -148,14 +154,15 @@ int main(int argc, char **argv)
     cudaMemcpy(x, sc.pos, 24 * np, cudaMemcpyHostToDevice);
     cudaMemset(acc, 0, 48 * np);
     float t[NVAR];
-    t[NONE] = time_one<NONE>(nb, bi, bj, x, acc, sink, reps);
-    t[SEG] = time_one<SEG>(nb, bi, bj, x, acc, sink, reps);
-    t[F64_NOSEG] = time_one<F64_NOSEG>(nb, bi, bj, x, acc, sink, reps);
-    t[F64] = time_one<F64>(nb, bi, bj, x, acc, sink, reps);
-    t[F64_DEDUP] = time_one<F64_DEDUP>(nb, bi, bj, x, acc, sink, reps);
-    t[U64] = time_one<U64>(nb, bi, bj, x, acc, sink, reps);
-    t[F32] = time_one<F32>(nb, bi, bj, x, acc, sink, reps);
-    t[F32_DEDUP] = time_one<F32_DEDUP>(nb, bi, bj, x, acc, sink, reps);
+    t[NONE] = time_one<NONE>(nb, np, bi, bj, x, acc, sink, reps);
+    t[SEG] = time_one<SEG>(nb, np, bi, bj, x, acc, sink, reps);
+    t[F64_NOSEG] = time_one<F64_NOSEG>(nb, np, bi, bj, x, acc, sink, reps);
+    t[F64] = time_one<F64>(nb, np, bi, bj, x, acc, sink, reps);
+    t[F64_DEDUP] = time_one<F64_DEDUP>(nb, np, bi, bj, x, acc, sink, reps);
+    t[F64_SOA] = time_one<F64_SOA>(nb, np, bi, bj, x, acc, sink, reps);
+    t[U64] = time_one<U64>(nb, np, bi, bj, x, acc, sink, reps);
+    t[F32] = time_one<F32>(nb, np, bi, bj, x, acc, sink, reps);
+    t[F32_DEDUP] = time_one<F32_DEDUP>(nb, np, bi, bj, x, acc, sink, reps);
     cudaError_t e = cudaDeviceSynchronize();
     if (e != cudaSuccess) {
         fprintf(stderr, "bench_atomics: %s\n", cudaGetErrorString(e));

@@ -131,6 +131,8 @@ int main(int argc, char **argv)
         {"gpu atomic, no cond", 0, 1, {{"UHPC_GPU_COND", "0"}}},
         {"gpu atomic, minb 3", 0, 1, {{"UHPC_GPU_BOND_MINB", "3"}}},
         {"gpu atomic, overlap", 0, 1, {{"UHPC_GPU_OVERLAP", "1"}}}, /* contacts || bonds */
+        {"gpu atomic, soa", 0, 1, {{"UHPC_GPU_SOA", "1"}}}, /* accumulator component arrays */
+        {"gpu atomic, soa, overlap", 0, 1, {{"UHPC_GPU_SOA", "1"}, {"UHPC_GPU_OVERLAP", "1"}}},
         {"gpu atomic f32 overlap", 1, 1, {{"UHPC_GPU_OVERLAP", "1"}}},
         {"gpu gather, overlap", 0, 0, {{"UHPC_GPU_OVERLAP", "1"}}},
     };

@@ -148,6 +148,8 @@ typedef struct {
     int dedup;     /* atomic variant: j ends summed per warp first (key_sum; UHPC_GPU_DEDUP) */
     void *acc;     /* atomic variant: per-particle sums, [6 np] double or [8 np] float (acc_add) */
     int f32;       /* 1: outputs bo, co (and acc) in float (uhpc_sim.out_f32), else double */
+    size_t soa;    /* double accumulators as six component arrays of this length (UHPC_GPU_SOA), 0:
+                      [f | t] per particle */
     int overlap;   /* contacts concurrent with the bonds (UHPC_GPU_OVERLAP) */
     cudaEvent_t ev_fork, ev_join; /* the contacts' branch (overlap) */
     int cond; /* graphs skip the rebuild chain through a conditional node (UHPC_GPU_COND) */
@@ -639,15 +641,23 @@ __global__ void __launch_bounds__(TPB, MINB)
  * run: the parity test bounds the difference instead of expecting equal bits. */
 
 /* read the sums and leave zeros for the next step */
-__device__ __forceinline__ void acc_take(double *a, size_t i, uhpc_v3 *f, uhpc_v3 *t)
+__device__ __forceinline__ void acc_take(double *a, size_t soa, size_t i, uhpc_v3 *f, uhpc_v3 *t)
 {
+    if (soa) { /* component arrays of length soa (acc_add_soa) */
+        double *p = a + i;
+        *f = v3_make(p[0], p[soa], p[2 * soa]);
+        *t = v3_make(p[3 * soa], p[4 * soa], p[5 * soa]);
+        for (int k = 0; k < 6; k++)
+            p[k * soa] = 0;
+        return;
+    }
     /* 48 B per particle at a 16-byte boundary: three 16-byte loads and stores */
     double2 *p = (double2 *)(a + 6 * i), q0 = p[0], q1 = p[1], q2 = p[2];
     *f = v3_make(q0.x, q0.y, q1.x);
     *t = v3_make(q1.y, q2.x, q2.y);
     p[0] = p[1] = p[2] = make_double2(0, 0);
 }
-__device__ __forceinline__ void acc_take(float *a, size_t i, uhpc_v3 *f, uhpc_v3 *t)
+__device__ __forceinline__ void acc_take(float *a, size_t, size_t i, uhpc_v3 *f, uhpc_v3 *t)
 {
     float4 *p = (float4 *)(a + 8 * i), q0 = p[0], q1 = p[1];
     *f = v3_make(q0.x, q0.y, q0.z);
@@ -661,20 +671,34 @@ __device__ __forceinline__ int v3_nonzero(uhpc_v3 a)
 /* the forces of one bond or contact into the accumulators: i ends per warp segment, j ends per
  * key when dedup, else one by one; lanes without an element pass key -1 and zeros. All lanes of
  * the warp call it. */
+/* one end's sums into the accumulators: double in either layout (soa: the component arrays'
+ * length, 0: [f | t] per particle), float always [f | t] (vector atomics) */
+__device__ __forceinline__ void acc_put(double *a, size_t soa, int32_t i, uhpc_v3 f, uhpc_v3 t)
+{
+    if (soa)
+        acc_add_soa(a, soa, i, f, t);
+    else
+        acc_add(a, i, f, t);
+}
+__device__ __forceinline__ void acc_put(float *a, size_t, int32_t i, uhpc_v3 f, uhpc_v3 t)
+{
+    acc_add(a, i, f, t);
+}
+
 template <typename OT>
-__device__ __forceinline__ void acc_pair(OT *acc, int32_t i, int32_t j, uhpc_v3 fi, uhpc_v3 ti,
-                                         uhpc_v3 tj, int dedup)
+__device__ __forceinline__ void acc_pair(OT *acc, size_t soa, int32_t i, int32_t j, uhpc_v3 fi,
+                                         uhpc_v3 ti, uhpc_v3 tj, int dedup)
 {
     uhpc_v3 fs = fi, ts = ti, fj = v3_scale(fi, -1.0);
     int head = seg_sum(i, &fs, &ts);
     /* a zero adds nothing: a broken bond or a contact pair not touching costs no atomics */
     if (head && i >= 0 && (v3_nonzero(fs) || v3_nonzero(ts)))
-        acc_add(acc, i, fs, ts);
+        acc_put(acc, soa, i, fs, ts);
     /* dedup (warp-uniform): a warp's 32 bonds have ~21 distinct j ends at paper scale */
     if (dedup && !key_sum(j, &fj, &tj))
         return;
     if (j >= 0 && (v3_nonzero(fj) || v3_nonzero(tj)))
-        acc_add(acc, j, fj, tj);
+        acc_put(acc, soa, j, fj, tj);
 }
 
 /* One thread per bond; bo != NULL (the last step of an advance) also writes the outputs that
@@ -688,7 +712,7 @@ __global__ void __launch_bounds__(TPB, MINB)
                 const double *__restrict__ x_prev, const double *__restrict__ v,
                 const double *__restrict__ w, const double *__restrict__ R, double *__restrict__ bh,
                 int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt, OT *__restrict__ bo,
-                OT *__restrict__ acc, int dedup)
+                OT *__restrict__ acc, int dedup, size_t soa)
 {
     size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     uhpc_v3 fi = v3_zero(), ti = v3_zero(), tj = v3_zero();
@@ -701,7 +725,7 @@ __global__ void __launch_bounds__(TPB, MINB)
         if (bo)
             out_record(bo + 9 * b, ti, fi, tj);
     }
-    acc_pair(acc, i, j, fi, ti, tj, dedup);
+    acc_pair(acc, soa, i, j, fi, ti, tj, dedup);
 }
 
 typedef struct {
@@ -761,7 +785,7 @@ template <typename OT>
 __global__ void k_contacts_acc(const dglob *g, double dt, const int32_t *ci, const int32_t *cj,
                                const uint8_t *phase, const double *x, const double *v,
                                const double *w, const double *R, double *c_ft, OT *co, double *c_e,
-                               OT *acc, int dedup)
+                               OT *acc, int dedup, size_t soa)
 {
     size_t nc = g->nc, lane = threadIdx.x & 31;
     for (size_t c = blockIdx.x * (size_t)blockDim.x + threadIdx.x; c - lane < nc;
@@ -774,7 +798,7 @@ __global__ void k_contacts_acc(const dglob *g, double dt, const int32_t *ci, con
             if (co)
                 out_record(co + 9 * c, ti, fi, tj);
         }
-        acc_pair(acc, i, j, fi, ti, tj, dedup);
+        acc_pair(acc, soa, i, j, fi, ti, tj, dedup);
     }
 }
 
@@ -890,8 +914,8 @@ k_gather(size_t np, double dt, double alpha, dglob *__restrict__ g,
          double *__restrict__ w, const double *__restrict__ R, const double *__restrict__ inv_m,
          const double *__restrict__ inv_I, double *__restrict__ f, double *__restrict__ t,
          double *__restrict__ wall_ft, double *__restrict__ wall_f, double *__restrict__ wall_e,
-         double *part_t, double *part_b, OT *acc, int fuse, int last, double *__restrict__ x_prev,
-         const double *__restrict__ x_ref)
+         double *part_t, double *part_b, OT *acc, size_t soa, int fuse, int last,
+         double *__restrict__ x_prev, const double *__restrict__ x_ref)
 {
     __shared__ double sh[TPB];
     size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
@@ -899,7 +923,7 @@ k_gather(size_t np, double dt, double alpha, dglob *__restrict__ g,
     if (i < np) {
         uhpc_v3 fs, ts;
         if (acc)
-            acc_take(acc, i, &fs, &ts);
+            acc_take(acc, soa, i, &fs, &ts);
         else
             csr_sums(i, b_off, b_idx, bo, c_off, c_idx, co, &fs, &ts);
         pstate p;
@@ -1078,15 +1102,15 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
     if (acc) {
 #define BONDS_ACC_ARGS                                                                             \
     nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->x_prev, G->v,   \
-        G->w, G->R, G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc, G->dedup
+        G->w, G->R, G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc, G->dedup, G->soa
         if (nb && G->bond_minb >= 3)
             k_bonds_acc<3, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ACC_ARGS);
         else if (nb)
             k_bonds_acc<1, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ACC_ARGS);
 #undef BONDS_ACC_ARGS
-        k_contacts_acc<OT><<<GRID(G->cap), TPB, 0, cs>>>(G->g, G->dt, G->ci, G->cj, G->phase, G->x,
-                                                         G->v, G->w, G->R, G->c_ft, out ? co : NULL,
-                                                         last ? G->c_e : NULL, acc, G->dedup);
+        k_contacts_acc<OT><<<GRID(G->cap), TPB, 0, cs>>>(
+            G->g, G->dt, G->ci, G->cj, G->phase, G->x, G->v, G->w, G->R, G->c_ft, out ? co : NULL,
+            last ? G->c_e : NULL, acc, G->dedup, G->soa);
     } else {
         if (nb) {
 #define BONDS_ARGS                                                                                 \
@@ -1111,7 +1135,7 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
     k_gather<OT><<<NBLK(np), TPB, 0, s>>>(
         np, G->dt, G->damping, G->g, G->b_off, G->b_idx, bo, G->c_off, G->c_idx, co, G->phase, G->x,
         G->v, G->w, G->R, G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f, G->wall_e,
-        G->part_t, G->part_b, acc, G->fuse && !last, last, G->x_prev, G->x_ref);
+        G->part_t, G->part_b, acc, G->soa, G->fuse && !last, last, G->x_prev, G->x_ref);
 }
 
 /* the neighbour-list rebuild chain on stream s; every kernel returns at once unless the skin
@@ -1524,6 +1548,8 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     /* measured (docs/benchmarks.md, sixth session): the key sums pay with six double atomics
      * per end (1.11x), not with two float vector atomics (0.99x) */
     G->dedup = dd ? atoi(dd) == 1 : !G->f32;
+    const char *so = getenv("UHPC_GPU_SOA");
+    G->soa = so && atoi(so) && !G->f32 ? np : 0;
     const char *ov = getenv("UHPC_GPU_OVERLAP");
     G->overlap = ov ? atoi(ov) != 0 : 0;
     const char *mb = getenv("UHPC_GPU_BOND_MINB");

@@ -26,6 +26,14 @@ __device__ __forceinline__ void acc_add(double *a, int32_t i, uhpc_v3 f, uhpc_v3
     atomicAdd(p, f.x), atomicAdd(p + 1, f.y), atomicAdd(p + 2, f.z);
     atomicAdd(p + 3, t.x), atomicAdd(p + 4, t.y), atomicAdd(p + 5, t.z);
 }
+/* The same with each component in an array of its own (component k of particle i at
+ * a[k n + i]): lanes that add to particles a few indices apart then share 32-byte sectors */
+__device__ __forceinline__ void acc_add_soa(double *a, size_t n, int32_t i, uhpc_v3 f, uhpc_v3 t)
+{
+    double *p = a + (size_t)i;
+    atomicAdd(p, f.x), atomicAdd(p + n, f.y), atomicAdd(p + 2 * n, f.z);
+    atomicAdd(p + 3 * n, t.x), atomicAdd(p + 4 * n, t.y), atomicAdd(p + 5 * n, t.z);
+}
 __device__ __forceinline__ void acc_add(float *a, int32_t i, uhpc_v3 f, uhpc_v3 t)
 {
     float4 *p = (float4 *)(a + 8 * (size_t)i);
