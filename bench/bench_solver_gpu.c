@@ -167,16 +167,21 @@ int main(int argc, char **argv)
                       + 80 + 64      /* state: 10 doubles read, 8 written (d, cap on events) */
                       + 72;          /* outputs [ti | fi | tj] */
     double per_bond_gather = 2 * (4 + 48);           /* two ends: index + force + torque */
-    double per_contact = 8 + 48 + 80 + 2 * (4 + 48); /* ids, history r+w, outputs+energy, gather */
-    double per_particle = 256    /* kick-drift: x r/w, x_prev w, v, w r/w, f, t, 1/m, 1/I, x_ref */
-                          + 361; /* gather: offsets, x, v, w r/w, R, phase, 1/m, 1/I, f, t, walls */
+    /* ids, history r+w (written only where it changed: at most), outputs, gather; the pair
+     * energies are written only on the last step of an advance */
+    double per_contact = 8 + 48 + 72 + 2 * (4 + 48);
+    /* per particle and step within an advance, the kick and drift fused into the gather (the
+     * state handed over in registers): CSR offsets 16, x, v, w read and written 144, x_prev
+     * written 24, x_ref 24, R, 1/m, 1/I 24, phase 1, wall histories read 48 (written only where
+     * they changed); force, torque, wall forces and energies are stored only on the last step */
+    double per_particle = 16 + 144 + 24 + 24 + 24 + 1 + 48;
     double bytes = nb * (per_bond + per_bond_gather) + (double)nc * per_contact + np * per_particle;
     /* float outputs: 36 of the 72 B written per bond and contact, 24 of the 48 B read per end */
     double bytes_f = bytes - (nb + (double)nc) * (36 + 2 * 24);
     /* atomic variant: no outputs, no CSR gather; each particle's accumulator is read and zeroed
      * (48 B each way in double, 32 B in float) instead of its CSR offsets (16 B); the atomics
      * themselves work in L2 (the accumulators are 16 MB at paper scale) */
-    double bytes_a = nb * (per_bond - 72) + (double)nc * (8 + 48 + 8) + np * (per_particle - 16);
+    double bytes_a = nb * (per_bond - 72) + (double)nc * (8 + 48) + np * (per_particle - 16);
     double bytes_ad = bytes_a + np * 96, bytes_af = bytes_a + np * 64;
     double bw = uhpc_gpu_copy_bandwidth((size_t)1 << 30, 20);
     printf("bench: %s, %.0f particles, %.0f bonds, %lld contacts (%.2f bonds/particle)\n",
