@@ -668,9 +668,6 @@ __device__ __forceinline__ int v3_nonzero(uhpc_v3 a)
 {
     return a.x != 0 || a.y != 0 || a.z != 0;
 }
-/* the forces of one bond or contact into the accumulators: i ends per warp segment, j ends per
- * key when dedup, else one by one; lanes without an element pass key -1 and zeros. All lanes of
- * the warp call it. */
 /* one end's sums into the accumulators: double in either layout (soa: the component arrays'
  * length, 0: [f | t] per particle), float always [f | t] (vector atomics) */
 __device__ __forceinline__ void acc_put(double *a, size_t soa, int32_t i, uhpc_v3 f, uhpc_v3 t)
@@ -685,6 +682,9 @@ __device__ __forceinline__ void acc_put(float *a, size_t, int32_t i, uhpc_v3 f, 
     acc_add(a, i, f, t);
 }
 
+/* the forces of one bond or contact into the accumulators: i ends per warp segment, j ends per
+ * key when dedup, else one by one; lanes without an element pass key -1 and zeros. All lanes of
+ * the warp call it. */
 template <typename OT>
 __device__ __forceinline__ void acc_pair(OT *acc, size_t soa, int32_t i, int32_t j, uhpc_v3 fi,
                                          uhpc_v3 ti, uhpc_v3 tj, int dedup)
@@ -863,15 +863,14 @@ walls_kick(size_t i, uhpc_v3 fs, uhpc_v3 ts, double dt, double alpha, const dglo
     ts = v3_add(ts, v3_add(tw0, tw1));
     *sb = fw0.z;
     *st = -fw1.z;
+    double *fc = &fs.x, *tc = &ts.x, *vc = &vi.x, *wc = &wi.x;
     if (alpha > 0) {
-        double *fc = &fs.x, *tc = &ts.x, *vc = &vi.x, *wc = &wi.x;
         for (int k = 0; k < 3; k++) {
             fc[k] -= alpha * fabs(fc[k]) * (vc[k] > 0 ? 1.0 : (vc[k] < 0 ? -1.0 : 0.0));
             tc[k] -= alpha * fabs(tc[k]) * (wc[k] > 0 ? 1.0 : (wc[k] < 0 ? -1.0 : 0.0));
         }
     }
     double h = 0.5 * dt, im = inv_m[i], iI = inv_I[i];
-    double *fc = &fs.x, *tc = &ts.x, *vc = &vi.x, *wc = &wi.x;
     for (int k = 0; k < 3; k++) {
         vc[k] += h * fc[k] * im;
         wc[k] += h * tc[k] * iI;
