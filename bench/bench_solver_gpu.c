@@ -135,6 +135,10 @@ int main(int argc, char **argv)
         {"gpu atomic, soa, overlap", 0, 1, {{"UHPC_GPU_SOA", "1"}, {"UHPC_GPU_OVERLAP", "1"}}},
         {"gpu atomic f32 overlap", 1, 1, {{"UHPC_GPU_OVERLAP", "1"}}},
         {"gpu gather, overlap", 0, 0, {{"UHPC_GPU_OVERLAP", "1"}}},
+        /* bond-contact fusion: a bond's thread also evaluates its pair's contact */
+        {"gpu atomic, bc", 0, 1, {{"UHPC_GPU_BC", "1"}}},
+        {"gpu atomic f32, bc", 1, 1, {{"UHPC_GPU_BC", "1"}}},
+        {"gpu atomic, bc, soa", 0, 1, {{"UHPC_GPU_BC", "1"}, {"UHPC_GPU_SOA", "1"}}},
     };
     enum { NV = sizeof var / sizeof var[0] };
     double sps[NV];
