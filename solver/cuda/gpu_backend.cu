@@ -8,9 +8,10 @@
  *   sorted pair lists, history carry, CSR incidence), 4 bonds, 5 contacts, 6 gather + walls +
  *   damping + second half-kick, 7 platen-force reduction and per-step accumulators.
  * The whole time loop stays on the GPU: the host launches a CUDA graph of several steps and reads
- * back one small struct of reductions per advance(); the rebuild kernels run every step but
- * return at once unless the device-side displacement check set the rebuild flag, so no host
- * decision (and no stall) is needed per step.
+ * back one small struct of reductions per advance(); the rebuild kernels are the body of a
+ * conditional graph node that the device-side displacement check sets (outside graphs they run
+ * every step and return at once unless the check set the rebuild flag), so no host decision
+ * (and no stall) is needed per step.
  *
  * Reproducibility: pair lists are sorted by (i, j) and the gather sums in the CSR order of the
  * CPU path; all reductions use fixed trees (no floating-point atomics), so a GPU run is
