@@ -130,11 +130,10 @@ int main(int argc, char **argv)
         {"gpu atomic f32 dedup", 1, 1, {{"UHPC_GPU_DEDUP", "1"}}},
         {"gpu atomic, no cond", 0, 1, {{"UHPC_GPU_COND", "0"}}},
         {"gpu atomic, minb 3", 0, 1, {{"UHPC_GPU_BOND_MINB", "3"}}},
-        {"gpu atomic, overlap", 0, 1, {{"UHPC_GPU_OVERLAP", "1"}}}, /* contacts || bonds */
+        {"gpu atomic, no overlap", 0, 1, {{"UHPC_GPU_OVERLAP", "0"}}}, /* contacts after bonds */
         {"gpu atomic, soa", 0, 1, {{"UHPC_GPU_SOA", "1"}}}, /* accumulator component arrays */
-        {"gpu atomic, soa, overlap", 0, 1, {{"UHPC_GPU_SOA", "1"}, {"UHPC_GPU_OVERLAP", "1"}}},
-        {"gpu atomic f32 overlap", 1, 1, {{"UHPC_GPU_OVERLAP", "1"}}},
-        {"gpu gather, overlap", 0, 0, {{"UHPC_GPU_OVERLAP", "1"}}},
+        {"gpu atomic f32 no ovl", 1, 1, {{"UHPC_GPU_OVERLAP", "0"}}},
+        {"gpu gather, no overlap", 0, 0, {{"UHPC_GPU_OVERLAP", "0"}}},
         /* bond-contact fusion: a bond's thread also evaluates its pair's contact */
         {"gpu atomic, bc", 0, 1, {{"UHPC_GPU_BC", "1"}}},
         {"gpu atomic f32, bc", 1, 1, {{"UHPC_GPU_BC", "1"}}},
@@ -170,7 +169,7 @@ int main(int argc, char **argv)
     double per_bond = 8 + 1 + 24 + 4 /* ids, type, delta_n/delta_s/L_init, flags */
                       + 80 + 64      /* state: 10 doubles read, 8 written (d, cap on events) */
                       + 72;          /* outputs [ti | fi | tj] */
-    double per_bond_gather = 2 * (4 + 48);           /* two ends: index + force + torque */
+    double per_bond_gather = 2 * (4 + 48); /* two ends: index + force + torque */
     /* ids, history r+w (written only where it changed: at most), outputs, gather; the pair
      * energies are written only on the last step of an advance */
     double per_contact = 8 + 48 + 72 + 2 * (4 + 48);

@@ -1621,7 +1621,9 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     const char *so = getenv("UHPC_GPU_SOA");
     G->soa = so && atoi(so) && !G->f32 ? np : 0;
     const char *ov = getenv("UHPC_GPU_OVERLAP");
-    G->overlap = ov ? atoi(ov) != 0 : 0;
+    /* measured (docs/benchmarks.md, seventh session): 1.02x gather and atomic double, 1.01x
+     * atomic float; the gather's bits are unchanged (the two branches write disjoint outputs) */
+    G->overlap = ov ? atoi(ov) != 0 : 1;
     const char *mb = getenv("UHPC_GPU_BOND_MINB");
     G->bond_minb = mb ? atoi(mb) : UHPC_GPU_BOND_MINB_DEFAULT;
     if (G->atomic) {
