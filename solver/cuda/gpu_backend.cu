@@ -1499,16 +1499,14 @@ static void gpu_free_all(gpu_impl *G)
         cudaGraphExecDestroy(G->graph);
     if (G->graph_out)
         cudaGraphExecDestroy(G->graph_out);
-    if (G->st)
-        cudaStreamDestroy(G->st);
-    if (G->st2)
-        cudaStreamDestroy(G->st2);
-    if (G->st3)
-        cudaStreamDestroy(G->st3);
-    if (G->ev_fork)
-        cudaEventDestroy(G->ev_fork);
-    if (G->ev_join)
-        cudaEventDestroy(G->ev_join);
+    cudaStream_t sts[] = {G->st, G->st2, G->st3};
+    for (size_t k = 0; k < sizeof sts / sizeof sts[0]; k++)
+        if (sts[k])
+            cudaStreamDestroy(sts[k]);
+    cudaEvent_t evs[] = {G->ev_fork, G->ev_join};
+    for (size_t k = 0; k < sizeof evs / sizeof evs[0]; k++)
+        if (evs[k])
+            cudaEventDestroy(evs[k]);
 }
 
 static int gpu_upload_platen(gpu_impl *G, const uhpc_platen *p)
