@@ -131,13 +131,9 @@ int main(int argc, char **argv)
         {"gpu atomic, no cond", 0, 1, {{"UHPC_GPU_COND", "0"}}},
         {"gpu atomic, minb 3", 0, 1, {{"UHPC_GPU_BOND_MINB", "3"}}},
         {"gpu atomic, no overlap", 0, 1, {{"UHPC_GPU_OVERLAP", "0"}}}, /* contacts after bonds */
-        {"gpu atomic, soa", 0, 1, {{"UHPC_GPU_SOA", "1"}}}, /* accumulator component arrays */
+        {"gpu atomic, no soa", 0, 1, {{"UHPC_GPU_SOA", "0"}}}, /* [f | t] accumulator records */
         {"gpu atomic f32 no ovl", 1, 1, {{"UHPC_GPU_OVERLAP", "0"}}},
         {"gpu gather, no overlap", 0, 0, {{"UHPC_GPU_OVERLAP", "0"}}},
-        /* bond-contact fusion: a bond's thread also evaluates its pair's contact */
-        {"gpu atomic, bc", 0, 1, {{"UHPC_GPU_BC", "1"}}},
-        {"gpu atomic f32, bc", 1, 1, {{"UHPC_GPU_BC", "1"}}},
-        {"gpu atomic, bc, soa", 0, 1, {{"UHPC_GPU_BC", "1"}, {"UHPC_GPU_SOA", "1"}}},
     };
     enum { NV = sizeof var / sizeof var[0] };
     double sps[NV];

@@ -149,12 +149,9 @@ typedef struct {
     int dedup;     /* atomic variant: j ends summed per warp first (key_sum; UHPC_GPU_DEDUP) */
     void *acc;     /* atomic variant: per-particle sums, [6 np] double or [8 np] float (acc_add) */
     int f32;       /* 1: outputs bo, co (and acc) in float (uhpc_sim.out_f32), else double */
-    size_t soa;    /* double accumulators as six component arrays of this length (UHPC_GPU_SOA), 0:
-                      [f | t] per particle */
-    int bc;        /* bond-contact fusion (UHPC_GPU_BC, atomic variant; k_bond_slots) */
-    int32_t *b_cslot;  /* [nb] contact slot of each bond's pair, -1 (bc) */
-    uint8_t *c_bonded; /* [cap] 1: the slot's pair is evaluated by its bond's thread (bc) */
-    int overlap;       /* contacts concurrent with the bonds (UHPC_GPU_OVERLAP) */
+    size_t soa;    /* double accumulators as six component arrays of this length (UHPC_GPU_SOA,
+                      default on), 0: [f | t] per particle */
+    int overlap;   /* contacts concurrent with the bonds (UHPC_GPU_OVERLAP) */
     cudaEvent_t ev_fork, ev_join; /* the contacts' branch (overlap) */
     int cond; /* graphs skip the rebuild chain through a conditional node (UHPC_GPU_COND) */
 } gpu_impl;
@@ -540,46 +537,6 @@ __global__ void k_commit_particles(const dglob *g, size_t np, const int32_t *off
             x_ref[3 * p + k] = x[3 * p + k];
 }
 
-/* Bond-contact fusion (atomic variant, UHPC_GPU_BC): each bond's thread also evaluates the
- * contact pair of its two particles when the pair is in the contact list (b_cslot: its slot,
- * -1 if none), with the particle data it has loaded and adding into the sums it already makes,
- * and the contact kernel skips those slots (c_bonded). At paper scale every pair of the initial
- * list is a bonded pair (all 1,154,716 of them), so the contacts' own gathers and atomics all but
- * vanish. The map is rebuilt with the list; g == NULL: unconditionally (at upload), nc pairs.
- * Contacts are sorted by (i, j), so a bond's slot is a binary search in its i's range. */
-__global__ void k_zero_u8(const dglob *g, uint8_t *a, size_t n)
-{
-    if (g && !g->rebuild)
-        return;
-    FOR_EACH(k, n)
-    a[k] = 0;
-}
-__global__ void k_bond_slots(const dglob *g, size_t nb, const int32_t *bi, const int32_t *bj,
-                             const int32_t *offi, const int32_t *cj, int32_t *b_cslot,
-                             uint8_t *c_bonded)
-{
-    if (g && !g->rebuild)
-        return;
-    FOR_EACH(b, nb)
-    {
-        int32_t i = bi[b], j = bj[b], lo = offi[i], hi = offi[i + 1] - 1, slot = -1;
-        while (lo <= hi) {
-            int32_t m = (lo + hi) >> 1, c = cj[m];
-            if (c == j) {
-                slot = m;
-                break;
-            }
-            if (c < j)
-                lo = m + 1;
-            else
-                hi = m - 1;
-        }
-        b_cslot[b] = slot;
-        if (slot >= 0)
-            c_bonded[slot] = 1;
-    }
-}
-
 __global__ void k_rebuild_done(dglob *g)
 {
     if (!g->rebuild)
@@ -669,44 +626,6 @@ __global__ void __launch_bounds__(TPB, MINB)
     out_record(bo + 9 * b, ti, fi, tj);
 }
 
-typedef struct {
-    double kn[UHPC_NPHASES][UHPC_NPHASES], ks[UHPC_NPHASES][UHPC_NPHASES],
-        mu[UHPC_NPHASES][UHPC_NPHASES];
-    double pE[UHPC_NPHASES], pnu[UHPC_NPHASES], pmu[UHPC_NPHASES];
-} contact_tab;
-__constant__ contact_tab c_ct;
-
-/* a history of 3 (contacts) or 6 (walls) doubles written back only where the law changed it:
- * most pairs in the list do not touch and keep a zero history, and the stores, not the loads,
- * are what fills L2 (docs/benchmarks.md) */
-template <int N> __device__ __forceinline__ void store_changed(double *dst, const double *h)
-{
-    int ch = 0;
-    for (int k = 0; k < N; k++)
-        ch |= h[k] != dst[k];
-    if (ch)
-        for (int k = 0; k < N; k++)
-            dst[k] = h[k];
-}
-
-/* one contact pair's step (laws/contact_linear.h); c_e: the pair energies, NULL on the steps
- * whose energies nothing reads (all but the last of an advance) */
-__device__ __forceinline__ void contact_update(size_t c, int32_t i, int32_t j, double dt,
-                                               const uint8_t *phase, const double *x,
-                                               const double *v, const double *w, const double *R,
-                                               double *c_ft, double *c_e, uhpc_v3 *fi, uhpc_v3 *ti,
-                                               uhpc_v3 *tj)
-{
-    int pi = phase[i], pj = phase[j];
-    double ft[3] = {c_ft[3 * c], c_ft[3 * c + 1], c_ft[3 * c + 2]}, e;
-    uhpc_contact_linear(v3_load(x + 3 * i), v3_load(x + 3 * j), v3_load(v + 3 * i),
-                        v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j],
-                        c_ct.kn[pi][pj], c_ct.ks[pi][pj], c_ct.mu[pi][pj], dt, ft, fi, ti, tj, &e);
-    store_changed<3>(c_ft + 3 * c, ft);
-    if (c_e)
-        c_e[c] = e;
-}
-
 /* ---- atomic variant (gpu_forces = "atomic"): no per-step outputs, no gather ----
  * The gather variant passes every bond's and contact's forces through DRAM (72 B written and
  * 2 x 52 B read per bond in double, 806 of the 1,780 MB a step moves at paper scale). Here the
@@ -794,9 +713,7 @@ __global__ void __launch_bounds__(TPB, MINB)
                 const double *__restrict__ x_prev, const double *__restrict__ v,
                 const double *__restrict__ w, const double *__restrict__ R, double *__restrict__ bh,
                 int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt, OT *__restrict__ bo,
-                OT *__restrict__ acc, int dedup, size_t soa, const int32_t *__restrict__ b_cslot,
-                const uint8_t *__restrict__ phase, double *__restrict__ c_ft, OT *__restrict__ co,
-                double *__restrict__ c_e)
+                OT *__restrict__ acc, int dedup, size_t soa)
 {
     size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     uhpc_v3 fi = v3_zero(), ti = v3_zero(), tj = v3_zero();
@@ -808,19 +725,46 @@ __global__ void __launch_bounds__(TPB, MINB)
                     bcnt, &fi, &ti, &tj);
         if (bo)
             out_record(bo + 9 * b, ti, fi, tj);
-        /* b_cslot (bond-contact fusion): the pair's contact too, also when the bond is broken */
-        int32_t cs = b_cslot ? b_cslot[b] : -1;
-        if (cs >= 0) {
-            uhpc_v3 cfi, cti, ctj;
-            contact_update(cs, i, j, dt, phase, x, v, w, R, c_ft, c_e, &cfi, &cti, &ctj);
-            if (co)
-                out_record(co + 9 * (size_t)cs, cti, cfi, ctj);
-            fi = v3_add(fi, cfi);
-            ti = v3_add(ti, cti);
-            tj = v3_add(tj, ctj);
-        }
     }
     acc_pair(acc, soa, i, j, fi, ti, tj, dedup);
+}
+
+typedef struct {
+    double kn[UHPC_NPHASES][UHPC_NPHASES], ks[UHPC_NPHASES][UHPC_NPHASES],
+        mu[UHPC_NPHASES][UHPC_NPHASES];
+    double pE[UHPC_NPHASES], pnu[UHPC_NPHASES], pmu[UHPC_NPHASES];
+} contact_tab;
+__constant__ contact_tab c_ct;
+
+/* a history of 3 (contacts) or 6 (walls) doubles written back only where the law changed it:
+ * most pairs in the list do not touch and keep a zero history, and the stores, not the loads,
+ * are what fills L2 (docs/benchmarks.md) */
+template <int N> __device__ __forceinline__ void store_changed(double *dst, const double *h)
+{
+    int ch = 0;
+    for (int k = 0; k < N; k++)
+        ch |= h[k] != dst[k];
+    if (ch)
+        for (int k = 0; k < N; k++)
+            dst[k] = h[k];
+}
+
+/* one contact pair's step (laws/contact_linear.h); c_e: the pair energies, NULL on the steps
+ * whose energies nothing reads (all but the last of an advance) */
+__device__ __forceinline__ void contact_update(size_t c, int32_t i, int32_t j, double dt,
+                                               const uint8_t *phase, const double *x,
+                                               const double *v, const double *w, const double *R,
+                                               double *c_ft, double *c_e, uhpc_v3 *fi, uhpc_v3 *ti,
+                                               uhpc_v3 *tj)
+{
+    int pi = phase[i], pj = phase[j];
+    double ft[3] = {c_ft[3 * c], c_ft[3 * c + 1], c_ft[3 * c + 2]}, e;
+    uhpc_contact_linear(v3_load(x + 3 * i), v3_load(x + 3 * j), v3_load(v + 3 * i),
+                        v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j],
+                        c_ct.kn[pi][pj], c_ct.ks[pi][pj], c_ct.mu[pi][pj], dt, ft, fi, ti, tj, &e);
+    store_changed<3>(c_ft + 3 * c, ft);
+    if (c_e)
+        c_e[c] = e;
 }
 
 template <typename OT>
@@ -842,15 +786,14 @@ template <typename OT>
 __global__ void k_contacts_acc(const dglob *g, double dt, const int32_t *ci, const int32_t *cj,
                                const uint8_t *phase, const double *x, const double *v,
                                const double *w, const double *R, double *c_ft, OT *co, double *c_e,
-                               OT *acc, int dedup, size_t soa, const uint8_t *c_bonded)
+                               OT *acc, int dedup, size_t soa)
 {
     size_t nc = g->nc, lane = threadIdx.x & 31;
     for (size_t c = blockIdx.x * (size_t)blockDim.x + threadIdx.x; c - lane < nc;
          c += (size_t)gridDim.x * blockDim.x) {
         uhpc_v3 fi = v3_zero(), ti = v3_zero(), tj = v3_zero();
         int32_t i = -1, j = -1;
-        /* c_bonded: the slot's pair is evaluated by its bond's thread (k_bond_slots) */
-        if (c < nc && !(c_bonded && c_bonded[c])) {
+        if (c < nc) {
             i = ci[c], j = cj[c];
             contact_update(c, i, j, dt, phase, x, v, w, R, c_ft, c_e, &fi, &ti, &tj);
             if (co)
@@ -1159,8 +1102,7 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
     if (acc) {
 #define BONDS_ACC_ARGS                                                                             \
     nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->x_prev, G->v,   \
-        G->w, G->R, G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc, G->dedup, G->soa,                \
-        G->bc ? G->b_cslot : NULL, G->phase, G->c_ft, out ? co : NULL, last ? G->c_e : NULL
+        G->w, G->R, G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc, G->dedup, G->soa
         if (nb && G->bond_minb >= 3)
             k_bonds_acc<3, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ACC_ARGS);
         else if (nb)
@@ -1168,7 +1110,7 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
 #undef BONDS_ACC_ARGS
         k_contacts_acc<OT><<<GRID(G->cap), TPB, 0, cs>>>(
             G->g, G->dt, G->ci, G->cj, G->phase, G->x, G->v, G->w, G->R, G->c_ft, out ? co : NULL,
-            last ? G->c_e : NULL, acc, G->dedup, G->soa, G->bc ? G->c_bonded : NULL);
+            last ? G->c_e : NULL, acc, G->dedup, G->soa);
     } else {
         if (nb) {
 #define BONDS_ARGS                                                                                 \
@@ -1222,11 +1164,6 @@ static void enqueue_rebuild(gpu_impl *G, cudaStream_t s)
     k_csr_finish<<<NBLK(np), TPB, 0, s>>>(g, np, G->c_off, G->jcount, G->offi2, G->c_idx);
     k_commit_pairs<<<GRID(cap), TPB, 0, s>>>(g, G->ci2, G->cj2, G->c_ft2, G->ci, G->cj, G->c_ft);
     k_commit_particles<<<NBLK(np + 1), TPB, 0, s>>>(g, np, G->offi2, G->offi, G->x, G->x_ref);
-    if (G->bc) {
-        k_zero_u8<<<GRID(cap), TPB, 0, s>>>(g, G->c_bonded, cap);
-        k_bond_slots<<<GRID(G->nb), TPB, 0, s>>>(g, G->nb, G->bi, G->bj, G->offi, G->cj, G->b_cslot,
-                                                 G->c_bonded);
-    }
     k_rebuild_done<<<1, 1, 0, s>>>(g);
 }
 
@@ -1478,16 +1415,14 @@ static int download_contact_outputs(gpu_impl *G, uhpc_sim *s, size_t nc)
 
 static void gpu_free_all(gpu_impl *G)
 {
-    void *ptrs[] = {G->x,      G->v,      G->w,       G->f,       G->t,        G->R,
-                    G->inv_m,  G->inv_I,  G->m,       G->wall_ft, G->wall_f,   G->wall_e,
-                    G->x_ref,  G->phase,  G->bi,      G->bj,      G->b_off,    G->b_idx,
-                    G->btype,  G->L_init, G->delta_n, G->delta_s, G->bh,       G->bfl,
-                    G->bcnt,   G->bo,     G->x_prev,  G->ci,      G->cj,       G->offi,
-                    G->c_off,  G->c_idx,  G->c_ft,    G->co,      G->c_e,      G->ci2,
-                    G->cj2,    G->offi2,  G->pc,      G->jcount,  G->jfill,    G->tot,
-                    G->c_ft2,  G->cid,    G->ccount,  G->cstart,  G->cfill,    G->order,
-                    G->part_t, G->part_b, G->part_ke, G->part_ee, G->part_cnt, G->g,
-                    G->red,    G->acc,    G->b_cslot, G->c_bonded};
+    void *ptrs[] = {
+        G->x,      G->v,       G->w,       G->f,       G->t,        G->R,       G->inv_m, G->inv_I,
+        G->m,      G->wall_ft, G->wall_f,  G->wall_e,  G->x_ref,    G->phase,   G->bi,    G->bj,
+        G->b_off,  G->b_idx,   G->btype,   G->L_init,  G->delta_n,  G->delta_s, G->bh,    G->bfl,
+        G->bcnt,   G->bo,      G->x_prev,  G->ci,      G->cj,       G->offi,    G->c_off, G->c_idx,
+        G->c_ft,   G->co,      G->c_e,     G->ci2,     G->cj2,      G->offi2,   G->pc,    G->jcount,
+        G->jfill,  G->tot,     G->c_ft2,   G->cid,     G->ccount,   G->cstart,  G->cfill, G->order,
+        G->part_t, G->part_b,  G->part_ke, G->part_ee, G->part_cnt, G->g,       G->red,   G->acc};
     for (size_t k = 0; k < sizeof ptrs / sizeof ptrs[0]; k++)
         if (ptrs[k])
             cudaFree(ptrs[k]);
@@ -1611,13 +1546,10 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     /* measured (docs/benchmarks.md, sixth session): the key sums pay with six double atomics
      * per end (1.11x), not with two float vector atomics (0.99x) */
     G->dedup = dd ? atoi(dd) == 1 : !G->f32;
-    const char *bcv = getenv("UHPC_GPU_BC");
-    G->bc = G->atomic && (bcv ? atoi(bcv) != 0 : 0);
-    if (G->bc && (dalloc(&G->b_cslot, nb ? nb : 1, "bond contact slots") ||
-                  dalloc(&G->c_bonded, cap, "bonded contact flags")))
-        return -1;
     const char *so = getenv("UHPC_GPU_SOA");
-    G->soa = so && atoi(so) && !G->f32 ? np : 0;
+    /* measured (docs/benchmarks.md, seventh session): 1.05x atomic double, the lanes of a warp
+     * that add to particles a few indices apart sharing sectors of a component array */
+    G->soa = (so ? atoi(so) != 0 : 1) && !G->f32 ? np : 0;
     const char *ov = getenv("UHPC_GPU_OVERLAP");
     /* measured (docs/benchmarks.md, seventh session): 1.02x gather and atomic double, 1.01x
      * atomic float; the gather's bits are unchanged (the two branches write disjoint outputs) */
@@ -1659,12 +1591,6 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     free(offi);
     if (rc)
         return -1;
-    if (G->bc) { /* the bond-contact map of the uploaded list (default stream: before the run) */
-        k_zero_u8<<<GRID(cap), TPB>>>(NULL, G->c_bonded, cap);
-        if (nb)
-            k_bond_slots<<<GRID(nb), TPB>>>(NULL, nb, G->bi, G->bj, G->offi, G->cj, G->b_cslot,
-                                            G->c_bonded);
-    }
     dglob hg;
     memset(&hg, 0, sizeof hg);
     hg.pl = s->pl;
