@@ -151,7 +151,7 @@ typedef struct {
     int f32;       /* 1: outputs bo, co (and acc) in float (uhpc_sim.out_f32), else double */
     size_t soa;    /* double accumulators as six component arrays of this length (UHPC_GPU_SOA,
                       default on), 0: [f | t] per particle */
-    int overlap;   /* contacts concurrent with the bonds (UHPC_GPU_OVERLAP) */
+    int overlap;   /* contacts concurrent with the bonds (UHPC_GPU_OVERLAP, default on) */
     cudaEvent_t ev_fork, ev_join; /* the contacts' branch (overlap) */
     int cond; /* graphs skip the rebuild chain through a conditional node (UHPC_GPU_COND) */
 } gpu_impl;
