@@ -898,7 +898,8 @@ csr_sums(size_t i, const int32_t *__restrict__ b_off, const int32_t *__restrict_
 }
 
 /* One thread per particle, sums and walls in one kernel. The wall contacts make it register-heavy
- * (96 registers: two 256-thread blocks per multiprocessor, a quarter of the warps it could
+ * (96 registers when the split below was measured, 120 with the fused kick and drift in the
+ * atomic variant: two 256-thread blocks per multiprocessor, a quarter of the warps it could
  * hold). Splitting the CSR sums into a 40-register kernel of their own (three times the warps)
  * was measured slower (834 vs 1,052 steps/s at paper scale, docs/benchmarks.md): with more
  * particles in flight the second read of each bond's outputs no longer hit in L2 (hit rate 51 %
