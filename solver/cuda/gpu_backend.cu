@@ -1644,11 +1644,14 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
             bad = enqueue_step(G, last, &c);
         }
         free(h);
+        /* the captured graph is destroyed also when the capture or the instantiation failed */
         cudaError_t ec = cudaStreamEndCapture(G->st, &graph);
-        if (bad || ec != cudaSuccess ||
-            cudaGraphInstantiate(v ? &G->graph_out : &G->graph, graph, 0) != cudaSuccess)
+        int ok = !bad && ec == cudaSuccess &&
+                 cudaGraphInstantiate(v ? &G->graph_out : &G->graph, graph, 0) == cudaSuccess;
+        if (ec == cudaSuccess)
+            cudaGraphDestroy(graph);
+        if (!ok)
             return uhpc_error_set(UHPC_EDEVICE, "CUDA: graph capture or instantiation failed");
-        cudaGraphDestroy(graph);
     }
     cudaError_t e = cudaDeviceSynchronize();
     if (e != cudaSuccess)
