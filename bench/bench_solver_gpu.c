@@ -134,6 +134,12 @@ int main(int argc, char **argv)
         {"gpu atomic, no soa", 0, 1, {{"UHPC_GPU_SOA", "0"}}}, /* [f | t] accumulator records */
         {"gpu atomic f32 no ovl", 1, 1, {{"UHPC_GPU_OVERLAP", "0"}}},
         {"gpu gather, no overlap", 0, 0, {{"UHPC_GPU_OVERLAP", "0"}}},
+        /* block windows: per-block sums in shared memory, K bonds per thread */
+        {"gpu atomic, win 1", 0, 1, {{"UHPC_GPU_WIN", "1"}}},
+        {"gpu atomic, win 2", 0, 1, {{"UHPC_GPU_WIN", "2"}}},
+        {"gpu atomic, win 4", 0, 1, {{"UHPC_GPU_WIN", "4"}}},
+        {"gpu atomic f32, win 2", 1, 1, {{"UHPC_GPU_WIN", "2"}}},
+        {"gpu atomic f32, win 4", 1, 1, {{"UHPC_GPU_WIN", "4"}}},
     };
     enum { NV = sizeof var / sizeof var[0] };
     double sps[NV];

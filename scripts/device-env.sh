@@ -9,6 +9,6 @@ mkdir -p "$OUT"
 U=$R/.dev/bin/uhpc
 # The solver parity test (test_gpu_parity, double and float outputs) and its summary lines.
 gpu_parity() {
-  timeout 60 "$R/.dev/bin/test_gpu_parity" 2>&1 |
-    grep -E "parity|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head -20
+  timeout 150 "$R/.dev/bin/test_gpu_parity" 2>&1 |
+    grep -E "parity|max rel|tau,|F_top|PASSED|FAILED|ERROR|LINE" | head -48
 }

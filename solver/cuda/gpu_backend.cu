@@ -154,6 +154,12 @@ typedef struct {
     int overlap;   /* contacts concurrent with the bonds (UHPC_GPU_OVERLAP, default on) */
     cudaEvent_t ev_fork, ev_join; /* the contacts' branch (overlap) */
     int cond; /* graphs skip the rebuild chain through a conditional node (UHPC_GPU_COND) */
+    int win;  /* atomic variant: bonds per thread of the block windows (k_bonds_win,
+                 UHPC_GPU_WIN), 0: warp sums (k_bonds_acc) */
+    int32_t *win_off, *win_p, *win_eo; /* [nblk + 1], [nslot], [nslot + 1] */
+    uint16_t *win_e;                   /* [2 nb] */
+    int win_maxs;                      /* most slots of one block */
+    int bond_tpb; /* block size of k_bonds_acc (UHPC_GPU_BOND_TPB, a multiple of 32 up to TPB) */
 } gpu_impl;
 
 /* Element type OT of the bond and contact outputs. They make a round trip through DRAM every
@@ -729,6 +735,87 @@ __global__ void __launch_bounds__(TPB, MINB)
     acc_pair(acc, soa, i, j, fi, ti, tj, dedup);
 }
 
+/* ---- block windows (UHPC_GPU_WIN = K, atomic variant) ----
+ * A warp's 32 bonds touch ~25 distinct particles (3.8 i ends, 21.4 j ends at paper scale), so
+ * the warp sums above still leave ~4.7 double atomics per bond, and those L2 atomics are what
+ * k_bonds_acc pays for (docs/benchmarks.md). A block's WB = K TPB consecutive bonds touch far
+ * fewer particles per bond when particles are numbered along a space-filling curve (paper
+ * scale, Z-order: 0.35 per bond for 256 bonds, 0.28 for 512, 0.23 for 1024, against 0.79 per
+ * warp), so each block sums its bonds' forces per particle in shared memory and adds one set of
+ * six atomics per touched particle. Bonds never change (they only break), so each block's
+ * window (its distinct particles, win_p) and, per window slot, the list of bond ends that add
+ * to it (win_e: 2 lb + end, in bond order) are built once on the host at upload. Within a block
+ * the sum runs in that fixed order; only the few per-block partial sums of a particle meet in
+ * atomics. */
+template <int K, typename OT>
+__global__ void __launch_bounds__(TPB, 1)
+    k_bonds_win(size_t nb, double dt, const int32_t *__restrict__ bi,
+                const int32_t *__restrict__ bj, const uint8_t *__restrict__ btype,
+                const double *__restrict__ delta_n, const double *__restrict__ delta_s,
+                const double *__restrict__ L_init, const double *__restrict__ x,
+                const double *__restrict__ x_prev, const double *__restrict__ v,
+                const double *__restrict__ w, const double *__restrict__ R, double *__restrict__ bh,
+                int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt, OT *__restrict__ bo,
+                OT *__restrict__ acc, size_t soa, const int32_t *__restrict__ win_off,
+                const int32_t *__restrict__ win_p, const int32_t *__restrict__ win_eo,
+                const uint16_t *__restrict__ win_e, int maxs)
+{
+    enum { WB = K * TPB };
+    /* shared: per bond of the block fi, ti, tj as nine component rows (conflict-free stores);
+     * the block's window (slot entry offsets, particles) and entry codes, staged with coalesced
+     * loads so that the per-slot sums below read shared memory only */
+    extern __shared__ double sh[];
+    int32_t *seo = (int32_t *)(sh + 9 * WB), *sp = seo + maxs + 1;
+    uint16_t *se = (uint16_t *)(sp + maxs);
+    size_t b0 = blockIdx.x * (size_t)WB;
+    int nbk = nb - b0 < (size_t)WB ? (int)(nb - b0) : WB;
+    int32_t w0 = win_off[blockIdx.x], ns = win_off[blockIdx.x + 1] - w0;
+    for (int q = threadIdx.x; q < 2 * nbk; q += TPB)
+        se[q] = win_e[2 * b0 + q];
+    for (int q = threadIdx.x; q <= ns; q += TPB)
+        seo[q] = win_eo[w0 + q] - (int32_t)(2 * b0);
+    for (int q = threadIdx.x; q < ns; q += TPB)
+        sp[q] = win_p[w0 + q];
+    for (int r = 0; r < K; r++) {
+        int lb = r * TPB + threadIdx.x;
+        size_t b = b0 + lb;
+        uhpc_v3 fi = v3_zero(), ti = v3_zero(), tj = v3_zero();
+        if (b < nb) {
+            bond_update(nb, b, bi[b], bj[b], dt, btype, delta_n, delta_s, L_init, x, x_prev, v,
+                        w, R, bh, bfl, bcnt, &fi, &ti, &tj);
+            if (bo)
+                out_record(bo + 9 * b, ti, fi, tj);
+        }
+        double *o = sh + lb;
+        o[0] = fi.x, o[WB] = fi.y, o[2 * WB] = fi.z;
+        o[3 * WB] = ti.x, o[4 * WB] = ti.y, o[5 * WB] = ti.z;
+        o[6 * WB] = tj.x, o[7 * WB] = tj.y, o[8 * WB] = tj.z;
+    }
+    __syncthreads();
+    for (int q = threadIdx.x; q < ns; q += TPB) {
+        uhpc_v3 f = v3_zero(), t = v3_zero();
+        for (int e = seo[q]; e < seo[q + 1]; e++) {
+            unsigned c = se[e], lb = c >> 1;
+            uhpc_v3 fb = v3_make(sh[lb], sh[WB + lb], sh[2 * WB + lb]);
+            if (c & 1) { /* j end: the reaction -fi, and tj */
+                f = v3_sub(f, fb);
+                t = v3_add(t, v3_make(sh[6 * WB + lb], sh[7 * WB + lb], sh[8 * WB + lb]));
+            } else {
+                f = v3_add(f, fb);
+                t = v3_add(t, v3_make(sh[3 * WB + lb], sh[4 * WB + lb], sh[5 * WB + lb]));
+            }
+        }
+        if (v3_nonzero(f) || v3_nonzero(t))
+            acc_put(acc, soa, sp[q], f, t);
+    }
+}
+/* dynamic shared memory of k_bonds_win: outputs, slot offsets and particles, entry codes */
+static size_t win_shared(int K, int maxs)
+{
+    return 9 * (size_t)K * TPB * sizeof(double) + (2 * (size_t)maxs + 1) * sizeof(int32_t) +
+           2 * (size_t)K * TPB * sizeof(uint16_t);
+}
+
 typedef struct {
     double kn[UHPC_NPHASES][UHPC_NPHASES], ks[UHPC_NPHASES][UHPC_NPHASES],
         mu[UHPC_NPHASES][UHPC_NPHASES];
@@ -1104,10 +1191,25 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
 #define BONDS_ACC_ARGS                                                                             \
     nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->x_prev, G->v,   \
         G->w, G->R, G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc, G->dedup, G->soa
-        if (nb && G->bond_minb >= 3)
+        if (nb && G->win) {
+#define BONDS_WIN(K)                                                                               \
+    k_bonds_win<K, OT><<<(unsigned)((nb + K * TPB - 1) / (K * TPB)), TPB,                          \
+                         win_shared(K, G->win_maxs), s>>>(                                         \
+        nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->x_prev,    \
+        G->v, G->w, G->R, G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc, G->soa, G->win_off,        \
+        G->win_p, G->win_eo, G->win_e, G->win_maxs)
+            if (G->win == 4)
+                BONDS_WIN(4);
+            else if (G->win == 2)
+                BONDS_WIN(2);
+            else
+                BONDS_WIN(1);
+#undef BONDS_WIN
+        } else if (nb && G->bond_minb >= 3)
             k_bonds_acc<3, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ACC_ARGS);
-        else if (nb)
-            k_bonds_acc<1, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ACC_ARGS);
+        else if (nb) /* smaller blocks fit the register file better (G->bond_tpb) */
+            k_bonds_acc<1, OT><<<(unsigned)((nb + G->bond_tpb - 1) / G->bond_tpb), G->bond_tpb, 0,
+                                 s>>>(BONDS_ACC_ARGS);
 #undef BONDS_ACC_ARGS
         k_contacts_acc<OT><<<GRID(G->cap), TPB, 0, cs>>>(
             G->g, G->dt, G->ci, G->cj, G->phase, G->x, G->v, G->w, G->R, G->c_ft, out ? co : NULL,
@@ -1314,6 +1416,99 @@ static void outputs_unpack(const double *o, double *ti, double *fi, double *tj, 
         }
 }
 
+/* The block windows of k_bonds_win (G->win bonds per thread): per block of WB = win TPB bonds
+ * its distinct particles in order of first use (win_p, block g's at win_off[g]..win_off[g+1]),
+ * and per such slot the bond ends that add to it, in bond order (win_e[win_eo[q]..win_eo[q+1]],
+ * each 2 lb + end with lb the bond's index in the block and end 1 for j). Built once: the bond
+ * list never changes. */
+static int upload_windows(gpu_impl *G, const uhpc_sim *s)
+{
+    size_t nb = G->nb, np = G->np, WB = (size_t)G->win * TPB, nblk = (nb + WB - 1) / WB;
+    int32_t *mark = (int32_t *)malloc((np + 1) * sizeof(int32_t));
+    int32_t *slot = (int32_t *)malloc((np + 1) * sizeof(int32_t));
+    int32_t *off = (int32_t *)malloc((nblk + 1) * sizeof(int32_t));
+    int32_t *wp = (int32_t *)malloc((2 * nb + 1) * sizeof(int32_t));
+    int32_t *eo = (int32_t *)calloc(2 * nb + 2, sizeof(int32_t));
+    uint16_t *e = (uint16_t *)malloc((2 * nb + 1) * sizeof(uint16_t));
+    int rc = -1;
+    if (!mark || !slot || !off || !wp || !eo || !e) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory building the bond windows of %zu bonds", nb);
+        goto done;
+    }
+    for (size_t p = 0; p < np; p++)
+        mark[p] = -1;
+    {
+        size_t nq = 0;
+        for (size_t g = 0; g < nblk; g++) {
+            size_t b0 = g * WB, b1 = b0 + WB < nb ? b0 + WB : nb;
+            off[g] = (int32_t)nq;
+            for (size_t b = b0; b < b1; b++)
+                for (int end = 0; end < 2; end++) {
+                    int32_t p = end ? s->bj[b] : s->bi[b];
+                    if (mark[p] != (int32_t)g) {
+                        mark[p] = (int32_t)g;
+                        slot[p] = (int32_t)nq;
+                        wp[nq++] = p;
+                    }
+                    eo[slot[p] + 1]++;
+                }
+        }
+        off[nblk] = (int32_t)nq;
+        G->win_maxs = 0;
+        for (size_t g = 0; g < nblk; g++)
+            if (off[g + 1] - off[g] > G->win_maxs)
+                G->win_maxs = off[g + 1] - off[g];
+        for (size_t q = 0; q < nq; q++)
+            eo[q + 1] += eo[q];
+        /* fill in bond order: mark now counts the entries placed per slot */
+        int32_t *fill = mark; /* per particle: its next entry in the block being filled */
+        for (size_t g = 0; g < nblk; g++) {
+            size_t b0 = g * WB, b1 = b0 + WB < nb ? b0 + WB : nb;
+            for (size_t q = (size_t)off[g]; q < (size_t)off[g + 1]; q++)
+                fill[wp[q]] = eo[q];
+            for (size_t b = b0; b < b1; b++)
+                for (int end = 0; end < 2; end++) {
+                    int32_t p = end ? s->bj[b] : s->bi[b];
+                    e[fill[p]++] = (uint16_t)(2 * (b - b0) + end);
+                }
+        }
+        if (dalloc(&G->win_off, nblk + 1, "bond windows") || dalloc(&G->win_p, nq, "bond windows") ||
+            dalloc(&G->win_eo, nq + 1, "bond windows") || dalloc(&G->win_e, 2 * nb, "bond windows") ||
+            up(G->win_off, off, nblk + 1) || up(G->win_p, wp, nq) || up(G->win_eo, eo, nq + 1) ||
+            up(G->win_e, e, 2 * nb))
+            goto done;
+    }
+    /* above 48 KB of dynamic shared memory a kernel must opt in */
+    {
+        size_t sm = win_shared(G->win, G->win_maxs);
+        cudaError_t ce = cudaSuccess;
+        if (G->win == 4)
+            ce = G->f32 ? cudaFuncSetAttribute(k_bonds_win<4, float>,
+                                               cudaFuncAttributeMaxDynamicSharedMemorySize, (int)sm)
+                        : cudaFuncSetAttribute(k_bonds_win<4, double>,
+                                               cudaFuncAttributeMaxDynamicSharedMemorySize, (int)sm);
+        else if (G->win == 2)
+            ce = G->f32 ? cudaFuncSetAttribute(k_bonds_win<2, float>,
+                                               cudaFuncAttributeMaxDynamicSharedMemorySize, (int)sm)
+                        : cudaFuncSetAttribute(k_bonds_win<2, double>,
+                                               cudaFuncAttributeMaxDynamicSharedMemorySize, (int)sm);
+        else
+            ce = G->f32 ? cudaFuncSetAttribute(k_bonds_win<1, float>,
+                                               cudaFuncAttributeMaxDynamicSharedMemorySize, (int)sm)
+                        : cudaFuncSetAttribute(k_bonds_win<1, double>,
+                                               cudaFuncAttributeMaxDynamicSharedMemorySize, (int)sm);
+        if (ce != cudaSuccess) {
+            uhpc_error_set(UHPC_EDEVICE, "CUDA: %zu bytes of shared memory for the bond windows: %s",
+                           sm, cudaGetErrorString(ce));
+            goto done;
+        }
+    }
+    rc = 0;
+done:
+    free(mark), free(slot), free(off), free(wp), free(eo), free(e);
+    return rc;
+}
+
 /* Host records <-> the device layout (BH_*). Runs at init and download only. */
 static int upload_bonds(gpu_impl *G, const uhpc_sim *s)
 {
@@ -1423,7 +1618,8 @@ static void gpu_free_all(gpu_impl *G)
         G->bcnt,   G->bo,      G->x_prev,  G->ci,      G->cj,       G->offi,    G->c_off, G->c_idx,
         G->c_ft,   G->co,      G->c_e,     G->ci2,     G->cj2,      G->offi2,   G->pc,    G->jcount,
         G->jfill,  G->tot,     G->c_ft2,   G->cid,     G->ccount,   G->cstart,  G->cfill, G->order,
-        G->part_t, G->part_b,  G->part_ke, G->part_ee, G->part_cnt, G->g,       G->red,   G->acc};
+        G->part_t, G->part_b,  G->part_ke, G->part_ee, G->part_cnt, G->g,       G->red,   G->acc,
+        G->win_off, G->win_p, G->win_eo, G->win_e};
     for (size_t k = 0; k < sizeof ptrs / sizeof ptrs[0]; k++)
         if (ptrs[k])
             cudaFree(ptrs[k]);
@@ -1555,6 +1751,18 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     /* measured (docs/benchmarks.md, seventh session): 1.02x gather and atomic double, 1.01x
      * atomic float; the gather's bits are unchanged (the two branches write disjoint outputs) */
     G->overlap = ov ? atoi(ov) != 0 : 1;
+    const char *bt = getenv("UHPC_GPU_BOND_TPB");
+    G->bond_tpb = bt ? atoi(bt) : TPB;
+    if (G->bond_tpb < 32 || G->bond_tpb > TPB || G->bond_tpb % 32)
+        return uhpc_error_set(UHPC_EINVAL, "UHPC_GPU_BOND_TPB=%s: expected a multiple of 32 from "
+                                           "32 to %d", bt, TPB);
+    const char *wi = getenv("UHPC_GPU_WIN");
+    G->win = wi ? atoi(wi) : 0;
+    if (G->win != 0 && G->win != 1 && G->win != 2 && G->win != 4)
+        return uhpc_error_set(UHPC_EINVAL, "UHPC_GPU_WIN=%s: expected 0, 1, 2 or 4 (bonds per "
+                                           "thread of the block windows)", wi);
+    if (!G->atomic)
+        G->win = 0;
     const char *mb = getenv("UHPC_GPU_BOND_MINB");
     G->bond_minb = mb ? atoi(mb) : UHPC_GPU_BOND_MINB_DEFAULT;
     if (G->atomic) {
@@ -1585,7 +1793,8 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
              up(G->b_off, s->b_off, np + 1) || up(G->b_idx, s->b_idx, 2 * nb) ||
              up(G->btype, s->btype, nb) || up(G->L_init, s->L_init, nb) ||
              up(G->delta_n, s->delta_n, nb) || up(G->delta_s, s->delta_s, nb) ||
-             up(G->x_prev, s->x, 3 * np) || upload_bonds(G, s) || upload_contact_outputs(G, s) ||
+             up(G->x_prev, s->x, 3 * np) || upload_bonds(G, s) ||
+             (G->win && upload_windows(G, s)) || upload_contact_outputs(G, s) ||
              up(G->ci, s->ci, s->nc) || up(G->cj, s->cj, s->nc) || up(G->offi, offi, np + 1) ||
              up(G->c_off, s->c_off, np + 1) || up(G->c_idx, s->c_idx, 2 * s->nc) ||
              up(G->c_ft, s->c_ft, 3 * s->nc) || up(G->c_e, s->c_e, s->nc);
