@@ -134,12 +134,12 @@ int main(int argc, char **argv)
         {"gpu atomic, no soa", 0, 1, {{"UHPC_GPU_SOA", "0"}}}, /* [f | t] accumulator records */
         {"gpu atomic f32 no ovl", 1, 1, {{"UHPC_GPU_OVERLAP", "0"}}},
         {"gpu gather, no overlap", 0, 0, {{"UHPC_GPU_OVERLAP", "0"}}},
-        /* block windows: per-block sums in shared memory, K bonds per thread */
-        {"gpu atomic, win 1", 0, 1, {{"UHPC_GPU_WIN", "1"}}},
-        {"gpu atomic, win 2", 0, 1, {{"UHPC_GPU_WIN", "2"}}},
-        {"gpu atomic, win 4", 0, 1, {{"UHPC_GPU_WIN", "4"}}},
-        {"gpu atomic f32, win 2", 1, 1, {{"UHPC_GPU_WIN", "2"}}},
-        {"gpu atomic f32, win 4", 1, 1, {{"UHPC_GPU_WIN", "4"}}},
+        /* block size of the bond kernels (default 64) */
+        {"gpu atomic, bond tpb 256", 0, 1, {{"UHPC_GPU_BOND_TPB", "256"}}},
+        {"gpu atomic, bond tpb 128", 0, 1, {{"UHPC_GPU_BOND_TPB", "128"}}},
+        {"gpu atomic, bond tpb 32", 0, 1, {{"UHPC_GPU_BOND_TPB", "32"}}},
+        {"gpu atomic f32 tpb 256", 1, 1, {{"UHPC_GPU_BOND_TPB", "256"}}},
+        {"gpu gather, bond tpb 256", 0, 0, {{"UHPC_GPU_BOND_TPB", "256"}}},
     };
     enum { NV = sizeof var / sizeof var[0] };
     double sps[NV];
@@ -167,7 +167,7 @@ int main(int argc, char **argv)
     double np = (double)sc.np, nb = (double)sc.nb;
     /* Bytes that must move per step in the gather variant, each array element once (the layout
      * of solver/cuda/gpu_backend.cu, BH_*). Not counted: the particle data each bond and contact
-     * reads for its two ends (x, x_prev, v, w, R), which mostly hit in L2. */
+     * reads for its two ends (x, v, w, R), which mostly hit in L2. */
     double per_bond = 8 + 1 + 24 + 4 /* ids, type, delta_n/delta_s/L_init, flags */
                       + 80 + 64      /* state: 10 doubles read, 8 written (d, cap on events) */
                       + 72;          /* outputs [ti | fi | tj] */
@@ -176,10 +176,11 @@ int main(int argc, char **argv)
      * energies are written only on the last step of an advance */
     double per_contact = 8 + 48 + 72 + 2 * (4 + 48);
     /* per particle and step within an advance, the kick and drift fused into the gather (the
-     * state handed over in registers): CSR offsets 16, x, v, w read and written 144, x_prev
-     * written 24, x_ref 24, R, 1/m, 1/I 24, phase 1, wall histories read 48 (written only where
-     * they changed); force, torque, wall forces and energies are stored only on the last step */
-    double per_particle = 16 + 144 + 24 + 24 + 24 + 1 + 48;
+     * state handed over in registers): CSR offsets 16, x, v, w read and written 144, x_ref 24,
+     * R, 1/m, 1/I 24, phase 1, wall histories read 48 (written only where they changed); force,
+     * torque, wall forces and energies are stored only on the last step; no previous positions
+     * (the bond kinematics recomputes the previous axis, laws/bond_common.h) */
+    double per_particle = 16 + 144 + 24 + 24 + 1 + 48;
     double bytes = nb * (per_bond + per_bond_gather) + (double)nc * per_contact + np * per_particle;
     /* float outputs: 36 of the 72 B written per bond and contact, 24 of the 48 B read per end */
     double bytes_f = bytes - (nb + (double)nc) * (36 + 2 * 24);

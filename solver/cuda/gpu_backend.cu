@@ -38,6 +38,9 @@ extern "C" {
 #ifndef UHPC_GPU_BOND_MINB_DEFAULT
 #define UHPC_GPU_BOND_MINB_DEFAULT 1
 #endif
+#ifndef UHPC_GPU_BOND_TPB_DEFAULT
+#define UHPC_GPU_BOND_TPB_DEFAULT 64
+#endif
 #define NBLK(n) ((unsigned)(((n) + TPB - 1) / TPB))
 /* kernels that usually have nothing to do (rebuild chain, idle contact slots) use a bounded
  * grid and a grid-stride loop so that their launch costs the same whatever the system size */
@@ -55,10 +58,10 @@ __constant__ uhpc_bond_params c_bpar[UHPC_NBONDTYPES];
  * Mb[3]; warm (read every step, written only when Eqs. 4, 7, 10 change them): d, cap; the flags
  * live in their own int32 array and are written only when they change; the break mode and the
  * fatigue counters (bcnt) are written only on events. Not stored at all:
- *  - the bond axis of the previous step (uhpc_bond_state.n): the kinematics produced it as
- *    normalize(x_j - x_i) of the previous step's positions, so it is recomputed from x_prev
- *    (kept per particle: 24 B per particle instead of 48 B per bond read and written) with the
- *    same operations, hence the same bits;
+ *  - the bond axis of the previous step (uhpc_bond_state.n): the kinematics recomputes it from
+ *    the positions and mid-step velocities it reads anyway (laws/bond_common.h), so neither a
+ *    per-bond axis nor per-particle previous positions are kept (48 B per bond gathered and
+ *    24 B per particle stored fewer per step than with previous positions);
  *  - sigma_prev / tau_prev are no longer part of the state (nothing read them);
  *  - the per-bond stored energy, which only the end-of-advance reduction and downloads need:
  *    it is recomputed there from the state with the same uhpc_bond_energy(). */
@@ -77,7 +80,7 @@ __host__ __device__ __forceinline__ void bh_load(const double *__restrict__ bh, 
     s->cap = bh[BH_CAP * nb + b];
 }
 
-/* axis of the previous step, exactly as uhpc_bond_kinematics computed it then */
+/* the bond axis of positions x, as uhpc_bond_kinematics stores it in uhpc_bond_state.n */
 __host__ __device__ __forceinline__ uhpc_v3 axis_of(const double *x, int32_t i, int32_t j)
 {
     uhpc_v3 dx = v3_sub(v3_load(x + 3 * j), v3_load(x + 3 * i));
@@ -120,7 +123,6 @@ typedef struct {
     int32_t *bfl;   /* [nb] bond flags */
     int32_t *bcnt;  /* [3 nb] break mode, tensile and shear fatigue events (written on events) */
     void *bo;       /* [9 nb] per-bond outputs: torque on i, force on i, torque on j (OT) */
-    double *x_prev; /* [3 np] positions of the previous step (the bond axis n0, see BH_*) */
     /* contacts (current) */
     int32_t *ci, *cj, *offi, *c_off, *c_idx;
     double *c_ft, *c_e;
@@ -154,12 +156,7 @@ typedef struct {
     int overlap;   /* contacts concurrent with the bonds (UHPC_GPU_OVERLAP, default on) */
     cudaEvent_t ev_fork, ev_join; /* the contacts' branch (overlap) */
     int cond; /* graphs skip the rebuild chain through a conditional node (UHPC_GPU_COND) */
-    int win;  /* atomic variant: bonds per thread of the block windows (k_bonds_win,
-                 UHPC_GPU_WIN), 0: warp sums (k_bonds_acc) */
-    int32_t *win_off, *win_p, *win_eo; /* [nblk + 1], [nslot], [nslot + 1] */
-    uint16_t *win_e;                   /* [2 nb] */
-    int win_maxs;                      /* most slots of one block */
-    int bond_tpb; /* block size of k_bonds_acc (UHPC_GPU_BOND_TPB, a multiple of 32 up to TPB) */
+    int bond_tpb; /* block size of k_bonds, k_bonds_acc (UHPC_GPU_BOND_TPB: 32, 64, ..., TPB) */
 } gpu_impl;
 
 /* Element type OT of the bond and contact outputs. They make a round trip through DRAM every
@@ -198,21 +195,18 @@ typedef struct {
     uhpc_v3 x, v, w, f, t;
 } pstate;
 
-/* First half-kick and drift of particle i (velocity Verlet) from p, the new x, x_prev, v, w
- * stored, and the squared displacement since the last list build (skin criterion). One copy of
+/* First half-kick and drift of particle i (velocity Verlet) from p, the new x, v, w stored, and the squared displacement since the last list build (skin criterion). One copy of
  * the arithmetic for k_kick_drift and the fused end of k_gather. */
 __device__ __forceinline__ double kick_drift_one(size_t i, double dt, pstate *p, double *x,
                                                  double *v, double *w, const double *inv_m,
-                                                 const double *inv_I, double *x_prev,
-                                                 const double *x_ref)
+                                                 const double *inv_I, const double *x_ref)
 {
     double h = 0.5 * dt, d2 = 0, im = inv_m[i], iI = inv_I[i];
     double *xc = &p->x.x, *vc = &p->v.x, *wc = &p->w.x, *fc = &p->f.x, *tc = &p->t.x;
     for (int k = 0; k < 3; k++) {
         vc[k] += h * fc[k] * im;
         wc[k] += h * tc[k] * iI;
-        double xo = xc[k], xn = xo + dt * vc[k];
-        x_prev[3 * i + k] = xo;
+        double xn = xc[k] + dt * vc[k];
         x[3 * i + k] = xn;
         double e = xn - x_ref[3 * i + k];
         d2 += e * e;
@@ -239,7 +233,7 @@ __device__ __forceinline__ void max_d2(double d2, dglob *g)
  * (g->fused, every step of an advance but the first) */
 __global__ void k_kick_drift(size_t np, double dt, double *x, double *v, double *w, const double *f,
                              const double *t, const double *inv_m, const double *inv_I,
-                             double *x_prev, const double *x_ref, dglob *g)
+                             const double *x_ref, dglob *g)
 {
     if (g->fused)
         return;
@@ -248,7 +242,7 @@ __global__ void k_kick_drift(size_t np, double dt, double *x, double *v, double 
     if (i < np) {
         pstate p = {v3_load(x + 3 * i), v3_load(v + 3 * i), v3_load(w + 3 * i), v3_load(f + 3 * i),
                     v3_load(t + 3 * i)};
-        d2 = kick_drift_one(i, dt, &p, x, v, w, inv_m, inv_I, x_prev, x_ref);
+        d2 = kick_drift_one(i, dt, &p, x, v, w, inv_m, inv_I, x_ref);
     }
     max_d2(d2, g);
 }
@@ -559,8 +553,8 @@ __device__ __forceinline__ int
 bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t *__restrict__ btype,
             const double *__restrict__ delta_n, const double *__restrict__ delta_s,
             const double *__restrict__ L_init, const double *__restrict__ x,
-            const double *__restrict__ x_prev, const double *__restrict__ v,
-            const double *__restrict__ w, const double *__restrict__ R, double *__restrict__ bh,
+            const double *__restrict__ v, const double *__restrict__ w,
+            const double *__restrict__ R, double *__restrict__ bh,
             int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt, uhpc_v3 *fi, uhpc_v3 *ti,
             uhpc_v3 *tj)
 {
@@ -577,7 +571,6 @@ bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t 
     s.flags = fl;
     s.break_mode = UHPC_BREAK_NONE;
     s.n_fat_n = s.n_fat_s = 0; /* the law increments; the sums are added below */
-    v3_store(s.n, axis_of(x_prev, i, j));
     double energy; /* dead: the compiler drops uhpc_bond_energy() here (see BH_*) */
     const uhpc_bond_params *P = &c_bpar[btype[b]];
     /* the damaging factors only where Eq. 7 or 10 can use them this step (laws' needs_delta);
@@ -616,8 +609,8 @@ __global__ void __launch_bounds__(TPB, MINB)
     k_bonds(size_t nb, double dt, const int32_t *__restrict__ bi, const int32_t *__restrict__ bj,
             const uint8_t *__restrict__ btype, const double *__restrict__ delta_n,
             const double *__restrict__ delta_s, const double *__restrict__ L_init,
-            const double *__restrict__ x, const double *__restrict__ x_prev,
-            const double *__restrict__ v, const double *__restrict__ w,
+            const double *__restrict__ x, const double *__restrict__ v,
+            const double *__restrict__ w,
             const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
             int32_t *__restrict__ bcnt, OT *__restrict__ bo)
 {
@@ -626,7 +619,7 @@ __global__ void __launch_bounds__(TPB, MINB)
         return;
     uhpc_v3 fi, ti, tj;
     /* a broken bond's outputs were written as zeros in the step it broke (and at upload) */
-    if (!bond_update(nb, b, bi[b], bj[b], dt, btype, delta_n, delta_s, L_init, x, x_prev, v, w, R,
+    if (!bond_update(nb, b, bi[b], bj[b], dt, btype, delta_n, delta_s, L_init, x, v, w, R,
                      bh, bfl, bcnt, &fi, &ti, &tj))
         return;
     out_record(bo + 9 * b, ti, fi, tj);
@@ -716,8 +709,8 @@ __global__ void __launch_bounds__(TPB, MINB)
                 const int32_t *__restrict__ bj, const uint8_t *__restrict__ btype,
                 const double *__restrict__ delta_n, const double *__restrict__ delta_s,
                 const double *__restrict__ L_init, const double *__restrict__ x,
-                const double *__restrict__ x_prev, const double *__restrict__ v,
-                const double *__restrict__ w, const double *__restrict__ R, double *__restrict__ bh,
+                const double *__restrict__ v, const double *__restrict__ w,
+                const double *__restrict__ R, double *__restrict__ bh,
                 int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt, OT *__restrict__ bo,
                 OT *__restrict__ acc, int dedup, size_t soa)
 {
@@ -727,93 +720,12 @@ __global__ void __launch_bounds__(TPB, MINB)
     if (b < nb) {
         i = bi[b];
         j = bj[b];
-        bond_update(nb, b, i, j, dt, btype, delta_n, delta_s, L_init, x, x_prev, v, w, R, bh, bfl,
+        bond_update(nb, b, i, j, dt, btype, delta_n, delta_s, L_init, x, v, w, R, bh, bfl,
                     bcnt, &fi, &ti, &tj);
         if (bo)
             out_record(bo + 9 * b, ti, fi, tj);
     }
     acc_pair(acc, soa, i, j, fi, ti, tj, dedup);
-}
-
-/* ---- block windows (UHPC_GPU_WIN = K, atomic variant) ----
- * A warp's 32 bonds touch ~25 distinct particles (3.8 i ends, 21.4 j ends at paper scale), so
- * the warp sums above still leave ~4.7 double atomics per bond, and those L2 atomics are what
- * k_bonds_acc pays for (docs/benchmarks.md). A block's WB = K TPB consecutive bonds touch far
- * fewer particles per bond when particles are numbered along a space-filling curve (paper
- * scale, Z-order: 0.35 per bond for 256 bonds, 0.28 for 512, 0.23 for 1024, against 0.79 per
- * warp), so each block sums its bonds' forces per particle in shared memory and adds one set of
- * six atomics per touched particle. Bonds never change (they only break), so each block's
- * window (its distinct particles, win_p) and, per window slot, the list of bond ends that add
- * to it (win_e: 2 lb + end, in bond order) are built once on the host at upload. Within a block
- * the sum runs in that fixed order; only the few per-block partial sums of a particle meet in
- * atomics. */
-template <int K, typename OT>
-__global__ void __launch_bounds__(TPB, 1)
-    k_bonds_win(size_t nb, double dt, const int32_t *__restrict__ bi,
-                const int32_t *__restrict__ bj, const uint8_t *__restrict__ btype,
-                const double *__restrict__ delta_n, const double *__restrict__ delta_s,
-                const double *__restrict__ L_init, const double *__restrict__ x,
-                const double *__restrict__ x_prev, const double *__restrict__ v,
-                const double *__restrict__ w, const double *__restrict__ R, double *__restrict__ bh,
-                int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt, OT *__restrict__ bo,
-                OT *__restrict__ acc, size_t soa, const int32_t *__restrict__ win_off,
-                const int32_t *__restrict__ win_p, const int32_t *__restrict__ win_eo,
-                const uint16_t *__restrict__ win_e, int maxs)
-{
-    enum { WB = K * TPB };
-    /* shared: per bond of the block fi, ti, tj as nine component rows (conflict-free stores);
-     * the block's window (slot entry offsets, particles) and entry codes, staged with coalesced
-     * loads so that the per-slot sums below read shared memory only */
-    extern __shared__ double sh[];
-    int32_t *seo = (int32_t *)(sh + 9 * WB), *sp = seo + maxs + 1;
-    uint16_t *se = (uint16_t *)(sp + maxs);
-    size_t b0 = blockIdx.x * (size_t)WB;
-    int nbk = nb - b0 < (size_t)WB ? (int)(nb - b0) : WB;
-    int32_t w0 = win_off[blockIdx.x], ns = win_off[blockIdx.x + 1] - w0;
-    for (int q = threadIdx.x; q < 2 * nbk; q += TPB)
-        se[q] = win_e[2 * b0 + q];
-    for (int q = threadIdx.x; q <= ns; q += TPB)
-        seo[q] = win_eo[w0 + q] - (int32_t)(2 * b0);
-    for (int q = threadIdx.x; q < ns; q += TPB)
-        sp[q] = win_p[w0 + q];
-    for (int r = 0; r < K; r++) {
-        int lb = r * TPB + threadIdx.x;
-        size_t b = b0 + lb;
-        uhpc_v3 fi = v3_zero(), ti = v3_zero(), tj = v3_zero();
-        if (b < nb) {
-            bond_update(nb, b, bi[b], bj[b], dt, btype, delta_n, delta_s, L_init, x, x_prev, v,
-                        w, R, bh, bfl, bcnt, &fi, &ti, &tj);
-            if (bo)
-                out_record(bo + 9 * b, ti, fi, tj);
-        }
-        double *o = sh + lb;
-        o[0] = fi.x, o[WB] = fi.y, o[2 * WB] = fi.z;
-        o[3 * WB] = ti.x, o[4 * WB] = ti.y, o[5 * WB] = ti.z;
-        o[6 * WB] = tj.x, o[7 * WB] = tj.y, o[8 * WB] = tj.z;
-    }
-    __syncthreads();
-    for (int q = threadIdx.x; q < ns; q += TPB) {
-        uhpc_v3 f = v3_zero(), t = v3_zero();
-        for (int e = seo[q]; e < seo[q + 1]; e++) {
-            unsigned c = se[e], lb = c >> 1;
-            uhpc_v3 fb = v3_make(sh[lb], sh[WB + lb], sh[2 * WB + lb]);
-            if (c & 1) { /* j end: the reaction -fi, and tj */
-                f = v3_sub(f, fb);
-                t = v3_add(t, v3_make(sh[6 * WB + lb], sh[7 * WB + lb], sh[8 * WB + lb]));
-            } else {
-                f = v3_add(f, fb);
-                t = v3_add(t, v3_make(sh[3 * WB + lb], sh[4 * WB + lb], sh[5 * WB + lb]));
-            }
-        }
-        if (v3_nonzero(f) || v3_nonzero(t))
-            acc_put(acc, soa, sp[q], f, t);
-    }
-}
-/* dynamic shared memory of k_bonds_win: outputs, slot offsets and particles, entry codes */
-static size_t win_shared(int K, int maxs)
-{
-    return 9 * (size_t)K * TPB * sizeof(double) + (2 * (size_t)maxs + 1) * sizeof(int32_t) +
-           2 * (size_t)K * TPB * sizeof(uint16_t);
 }
 
 typedef struct {
@@ -1003,7 +915,7 @@ k_gather(size_t np, double dt, double alpha, dglob *__restrict__ g,
          const double *__restrict__ inv_I, double *__restrict__ f, double *__restrict__ t,
          double *__restrict__ wall_ft, double *__restrict__ wall_f, double *__restrict__ wall_e,
          double *part_t, double *part_b, OT *acc, size_t soa, int fuse, int last,
-         double *__restrict__ x_prev, const double *__restrict__ x_ref)
+         const double *__restrict__ x_ref)
 {
     __shared__ double sh[TPB];
     size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
@@ -1023,7 +935,7 @@ k_gather(size_t np, double dt, double alpha, dglob *__restrict__ g,
          * by nobody: the next kick is this one, and a download follows only a step that does not
          * fuse. */
         if (fuse)
-            d2 = kick_drift_one(i, dt, &p, x, v, w, inv_m, inv_I, x_prev, x_ref);
+            d2 = kick_drift_one(i, dt, &p, x, v, w, inv_m, inv_I, x_ref);
         else {
             v3_store(f + 3 * i, p.f);
             v3_store(t + 3 * i, p.t);
@@ -1189,23 +1101,9 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
     }
     if (acc) {
 #define BONDS_ACC_ARGS                                                                             \
-    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->x_prev, G->v,   \
+    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->v,   \
         G->w, G->R, G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc, G->dedup, G->soa
-        if (nb && G->win) {
-#define BONDS_WIN(K)                                                                               \
-    k_bonds_win<K, OT><<<(unsigned)((nb + K * TPB - 1) / (K * TPB)), TPB,                          \
-                         win_shared(K, G->win_maxs), s>>>(                                         \
-        nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->x_prev,    \
-        G->v, G->w, G->R, G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc, G->soa, G->win_off,        \
-        G->win_p, G->win_eo, G->win_e, G->win_maxs)
-            if (G->win == 4)
-                BONDS_WIN(4);
-            else if (G->win == 2)
-                BONDS_WIN(2);
-            else
-                BONDS_WIN(1);
-#undef BONDS_WIN
-        } else if (nb && G->bond_minb >= 3)
+        if (nb && G->bond_minb >= 3)
             k_bonds_acc<3, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ACC_ARGS);
         else if (nb) /* smaller blocks fit the register file better (G->bond_tpb) */
             k_bonds_acc<1, OT><<<(unsigned)((nb + G->bond_tpb - 1) / G->bond_tpb), G->bond_tpb, 0,
@@ -1217,12 +1115,13 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
     } else {
         if (nb) {
 #define BONDS_ARGS                                                                                 \
-    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->x_prev, G->v,   \
+    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->v,   \
         G->w, G->R, G->bh, G->bfl, G->bcnt, bo
             if (G->bond_minb >= 3)
                 k_bonds<3, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
             else
-                k_bonds<1, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
+                k_bonds<1, OT><<<(unsigned)((nb + G->bond_tpb - 1) / G->bond_tpb), G->bond_tpb, 0,
+                                 s>>>(BONDS_ARGS);
 #undef BONDS_ARGS
         }
         /* a grid bounded at 1024 blocks (grid-stride): one thread per contact slot measured no
@@ -1238,7 +1137,7 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
     k_gather<OT><<<NBLK(np), TPB, 0, s>>>(
         np, G->dt, G->damping, G->g, G->b_off, G->b_idx, bo, G->c_off, G->c_idx, co, G->phase, G->x,
         G->v, G->w, G->R, G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f, G->wall_e,
-        G->part_t, G->part_b, acc, G->soa, G->fuse && !last, last, G->x_prev, G->x_ref);
+        G->part_t, G->part_b, acc, G->soa, G->fuse && !last, last, G->x_ref);
 }
 
 /* the neighbour-list rebuild chain on stream s; every kernel returns at once unless the skin
@@ -1318,7 +1217,7 @@ static int enqueue_step(gpu_impl *G, int last, const step_ctl *c)
     double lim = 0.25 * G->skin * G->skin;
     if (c->kick) {
         k_kick_drift<<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->x, G->v, G->w, G->f, G->t, G->inv_m,
-                                              G->inv_I, G->x_prev, G->x_ref, g);
+                                              G->inv_I, G->x_ref, g);
         k_platen_decide<<<1, 1, 0, s>>>(g, G->dt, lim, c->cond, c->h);
     }
     if (c->cond) {
@@ -1414,99 +1313,6 @@ static void outputs_unpack(const double *o, double *ti, double *fi, double *tj, 
             fi[3 * q + k] = o[9 * q + 3 + k];
             tj[3 * q + k] = o[9 * q + 6 + k];
         }
-}
-
-/* The block windows of k_bonds_win (G->win bonds per thread): per block of WB = win TPB bonds
- * its distinct particles in order of first use (win_p, block g's at win_off[g]..win_off[g+1]),
- * and per such slot the bond ends that add to it, in bond order (win_e[win_eo[q]..win_eo[q+1]],
- * each 2 lb + end with lb the bond's index in the block and end 1 for j). Built once: the bond
- * list never changes. */
-static int upload_windows(gpu_impl *G, const uhpc_sim *s)
-{
-    size_t nb = G->nb, np = G->np, WB = (size_t)G->win * TPB, nblk = (nb + WB - 1) / WB;
-    int32_t *mark = (int32_t *)malloc((np + 1) * sizeof(int32_t));
-    int32_t *slot = (int32_t *)malloc((np + 1) * sizeof(int32_t));
-    int32_t *off = (int32_t *)malloc((nblk + 1) * sizeof(int32_t));
-    int32_t *wp = (int32_t *)malloc((2 * nb + 1) * sizeof(int32_t));
-    int32_t *eo = (int32_t *)calloc(2 * nb + 2, sizeof(int32_t));
-    uint16_t *e = (uint16_t *)malloc((2 * nb + 1) * sizeof(uint16_t));
-    int rc = -1;
-    if (!mark || !slot || !off || !wp || !eo || !e) {
-        uhpc_error_set(UHPC_ENOMEM, "out of memory building the bond windows of %zu bonds", nb);
-        goto done;
-    }
-    for (size_t p = 0; p < np; p++)
-        mark[p] = -1;
-    {
-        size_t nq = 0;
-        for (size_t g = 0; g < nblk; g++) {
-            size_t b0 = g * WB, b1 = b0 + WB < nb ? b0 + WB : nb;
-            off[g] = (int32_t)nq;
-            for (size_t b = b0; b < b1; b++)
-                for (int end = 0; end < 2; end++) {
-                    int32_t p = end ? s->bj[b] : s->bi[b];
-                    if (mark[p] != (int32_t)g) {
-                        mark[p] = (int32_t)g;
-                        slot[p] = (int32_t)nq;
-                        wp[nq++] = p;
-                    }
-                    eo[slot[p] + 1]++;
-                }
-        }
-        off[nblk] = (int32_t)nq;
-        G->win_maxs = 0;
-        for (size_t g = 0; g < nblk; g++)
-            if (off[g + 1] - off[g] > G->win_maxs)
-                G->win_maxs = off[g + 1] - off[g];
-        for (size_t q = 0; q < nq; q++)
-            eo[q + 1] += eo[q];
-        /* fill in bond order: mark now counts the entries placed per slot */
-        int32_t *fill = mark; /* per particle: its next entry in the block being filled */
-        for (size_t g = 0; g < nblk; g++) {
-            size_t b0 = g * WB, b1 = b0 + WB < nb ? b0 + WB : nb;
-            for (size_t q = (size_t)off[g]; q < (size_t)off[g + 1]; q++)
-                fill[wp[q]] = eo[q];
-            for (size_t b = b0; b < b1; b++)
-                for (int end = 0; end < 2; end++) {
-                    int32_t p = end ? s->bj[b] : s->bi[b];
-                    e[fill[p]++] = (uint16_t)(2 * (b - b0) + end);
-                }
-        }
-        if (dalloc(&G->win_off, nblk + 1, "bond windows") || dalloc(&G->win_p, nq, "bond windows") ||
-            dalloc(&G->win_eo, nq + 1, "bond windows") || dalloc(&G->win_e, 2 * nb, "bond windows") ||
-            up(G->win_off, off, nblk + 1) || up(G->win_p, wp, nq) || up(G->win_eo, eo, nq + 1) ||
-            up(G->win_e, e, 2 * nb))
-            goto done;
-    }
-    /* above 48 KB of dynamic shared memory a kernel must opt in */
-    {
-        size_t sm = win_shared(G->win, G->win_maxs);
-        cudaError_t ce = cudaSuccess;
-        if (G->win == 4)
-            ce = G->f32 ? cudaFuncSetAttribute(k_bonds_win<4, float>,
-                                               cudaFuncAttributeMaxDynamicSharedMemorySize, (int)sm)
-                        : cudaFuncSetAttribute(k_bonds_win<4, double>,
-                                               cudaFuncAttributeMaxDynamicSharedMemorySize, (int)sm);
-        else if (G->win == 2)
-            ce = G->f32 ? cudaFuncSetAttribute(k_bonds_win<2, float>,
-                                               cudaFuncAttributeMaxDynamicSharedMemorySize, (int)sm)
-                        : cudaFuncSetAttribute(k_bonds_win<2, double>,
-                                               cudaFuncAttributeMaxDynamicSharedMemorySize, (int)sm);
-        else
-            ce = G->f32 ? cudaFuncSetAttribute(k_bonds_win<1, float>,
-                                               cudaFuncAttributeMaxDynamicSharedMemorySize, (int)sm)
-                        : cudaFuncSetAttribute(k_bonds_win<1, double>,
-                                               cudaFuncAttributeMaxDynamicSharedMemorySize, (int)sm);
-        if (ce != cudaSuccess) {
-            uhpc_error_set(UHPC_EDEVICE, "CUDA: %zu bytes of shared memory for the bond windows: %s",
-                           sm, cudaGetErrorString(ce));
-            goto done;
-        }
-    }
-    rc = 0;
-done:
-    free(mark), free(slot), free(off), free(wp), free(eo), free(e);
-    return rc;
 }
 
 /* Host records <-> the device layout (BH_*). Runs at init and download only. */
@@ -1615,11 +1421,10 @@ static void gpu_free_all(gpu_impl *G)
         G->x,      G->v,       G->w,       G->f,       G->t,        G->R,       G->inv_m, G->inv_I,
         G->m,      G->wall_ft, G->wall_f,  G->wall_e,  G->x_ref,    G->phase,   G->bi,    G->bj,
         G->b_off,  G->b_idx,   G->btype,   G->L_init,  G->delta_n,  G->delta_s, G->bh,    G->bfl,
-        G->bcnt,   G->bo,      G->x_prev,  G->ci,      G->cj,       G->offi,    G->c_off, G->c_idx,
+        G->bcnt,   G->bo,      G->ci,      G->cj,       G->offi,    G->c_off, G->c_idx,
         G->c_ft,   G->co,      G->c_e,     G->ci2,     G->cj2,      G->offi2,   G->pc,    G->jcount,
         G->jfill,  G->tot,     G->c_ft2,   G->cid,     G->ccount,   G->cstart,  G->cfill, G->order,
-        G->part_t, G->part_b,  G->part_ke, G->part_ee, G->part_cnt, G->g,       G->red,   G->acc,
-        G->win_off, G->win_p, G->win_eo, G->win_e};
+        G->part_t, G->part_b,  G->part_ke, G->part_ee, G->part_cnt, G->g,       G->red,   G->acc};
     for (size_t k = 0; k < sizeof ptrs / sizeof ptrs[0]; k++)
         if (ptrs[k])
             cudaFree(ptrs[k]);
@@ -1718,7 +1523,7 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
         dalloc(&G->delta_n, nb, "delta_n") || dalloc(&G->delta_s, nb, "delta_s") ||
         dalloc(&G->bh, BH_N * nb, "bond states") || dalloc(&G->bfl, nb, "bond flags") ||
         dalloc(&G->bcnt, 3 * nb, "bond counters") ||
-        dalloc_out(G, &G->bo, 9 * nb, "bond outputs") || dalloc(&G->x_prev, 3 * np, "x_prev") ||
+        dalloc_out(G, &G->bo, 9 * nb, "bond outputs") ||
         dalloc(&G->ci, cap, "ci") || dalloc(&G->cj, cap, "cj") ||
         dalloc(&G->offi, np + 1, "offi") || dalloc(&G->c_off, np + 1, "c_off") ||
         dalloc(&G->c_idx, 2 * cap, "c_idx") || dalloc(&G->c_ft, 3 * cap, "c_ft") ||
@@ -1752,17 +1557,13 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
      * atomic float; the gather's bits are unchanged (the two branches write disjoint outputs) */
     G->overlap = ov ? atoi(ov) != 0 : 1;
     const char *bt = getenv("UHPC_GPU_BOND_TPB");
-    G->bond_tpb = bt ? atoi(bt) : TPB;
+    /* measured (docs/benchmarks.md, eighth session): at 104-110 registers a thread the register
+     * file holds 18 warps of the bond kernels per multiprocessor but only two 8-warp blocks of
+     * 256; blocks of 64 keep 18 resident (1.03-1.04x atomic, H200) */
+    G->bond_tpb = bt ? atoi(bt) : UHPC_GPU_BOND_TPB_DEFAULT;
     if (G->bond_tpb < 32 || G->bond_tpb > TPB || G->bond_tpb % 32)
         return uhpc_error_set(UHPC_EINVAL, "UHPC_GPU_BOND_TPB=%s: expected a multiple of 32 from "
                                            "32 to %d", bt, TPB);
-    const char *wi = getenv("UHPC_GPU_WIN");
-    G->win = wi ? atoi(wi) : 0;
-    if (G->win != 0 && G->win != 1 && G->win != 2 && G->win != 4)
-        return uhpc_error_set(UHPC_EINVAL, "UHPC_GPU_WIN=%s: expected 0, 1, 2 or 4 (bonds per "
-                                           "thread of the block windows)", wi);
-    if (!G->atomic)
-        G->win = 0;
     const char *mb = getenv("UHPC_GPU_BOND_MINB");
     G->bond_minb = mb ? atoi(mb) : UHPC_GPU_BOND_MINB_DEFAULT;
     if (G->atomic) {
@@ -1793,8 +1594,7 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
              up(G->b_off, s->b_off, np + 1) || up(G->b_idx, s->b_idx, 2 * nb) ||
              up(G->btype, s->btype, nb) || up(G->L_init, s->L_init, nb) ||
              up(G->delta_n, s->delta_n, nb) || up(G->delta_s, s->delta_s, nb) ||
-             up(G->x_prev, s->x, 3 * np) || upload_bonds(G, s) ||
-             (G->win && upload_windows(G, s)) || upload_contact_outputs(G, s) ||
+             upload_bonds(G, s) || upload_contact_outputs(G, s) ||
              up(G->ci, s->ci, s->nc) || up(G->cj, s->cj, s->nc) || up(G->offi, offi, np + 1) ||
              up(G->c_off, s->c_off, np + 1) || up(G->c_idx, s->c_idx, 2 * s->nc) ||
              up(G->c_ft, s->c_ft, 3 * s->nc) || up(G->c_e, s->c_e, s->nc);

@@ -171,12 +171,6 @@ static void run_parity(int f32, int atomic, parity *P)
     P->ct = P->same_pairs ? maxrel(a.c_ft, b.c_ft, 3 * a.nc, 1e-6) : INFINITY;
     const char *tag = atomic ? (f32 ? "parity (atomic, float)" : "parity (atomic)")
                              : (f32 ? "parity (float outputs)" : "parity");
-    char tagw[64];
-    if (atomic && getenv("UHPC_GPU_WIN")) {
-        snprintf(tagw, sizeof tagw, "%.*s, windows %s)", (int)strlen(tag) - 1, tag,
-                 getenv("UHPC_GPU_WIN"));
-        tag = tagw;
-    }
     printf("%s: %zu particles, %zu bonds, %lld CPU / %lld GPU neighbour rebuilds, %ld fatigue "
            "events CPU / %ld GPU (%ld normal events on compression-law bonds), %ld broken bonds\n",
            tag, np, nb, ra.rebuilds, rb.rebuilds, P->fat, P->fat_gpu, P->fat_c, P->broken);
@@ -283,49 +277,10 @@ static void test_parity_atomic_float(void **st)
     assert_true(fabs(P.ra.F_top - P.rb.F_top) <= 1e-6 * fabs(P.ra.F_top));
 }
 
-/* block windows (UHPC_GPU_WIN, k_bonds_win): each block sums its bonds' forces per particle
- * in shared memory in a fixed order and adds the partial sums atomically, so the sums are
- * reordered as in the atomic variant and the same bounds apply. K = 2 in double and K = 4 with
- * float sums, so that both instantiations and windows of several blocks (this system's 5,500
- * bonds make 11 and 6 blocks) are compared with the CPU. */
-static void run_win(const char *k, int f32, parity *P)
-{
-    setenv("UHPC_GPU_WIN", k, 1);
-    run_parity(f32, 1, P);
-    unsetenv("UHPC_GPU_WIN");
-}
-static void test_parity_atomic_win(void **st)
-{
-    (void)st;
-    parity P;
-    run_win("2", 0, &P);
-    assert_true(P.ra.rebuilds > 0 && P.ra.rebuilds == P.rb.rebuilds);
-    assert_true(P.fat > 0);
-    assert_true(P.ex < 1e-9 && P.es < 1e-9 && P.ed < 1e-9 && P.est < 1e-9);
-    assert_true(P.ev < 1e-6 && P.ew < 1e-6 && P.eo < 1e-5);
-    assert_true(fabs(P.ra.ee - P.rb.ee) <= 1e-9 * fabs(P.ra.ee));
-    assert_true(fabs(P.ra.F_top - P.rb.F_top) <= 1e-9 * fabs(P.ra.F_top));
-    assert_int_equal(P.flag_diff, 0);
-    assert_int_equal(P.fat, P.fat_gpu);
-    assert_true(P.same_pairs);
-}
-static void test_parity_atomic_win_float(void **st)
-{
-    (void)st;
-    parity P;
-    run_win("4", 1, &P);
-    assert_true(P.fat > 0);
-    assert_true(P.ex > 0);
-    assert_true(P.ex < 1e-9 && P.es < 1e-5);
-    assert_true(P.ev < 1e-3 && P.ew < 1e-3);
-    assert_true(labs(P.fat - P.fat_gpu) <= 0.02 * P.fat);
-}
-
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_parity), cmocka_unit_test(test_parity_float_outputs),
-        cmocka_unit_test(test_parity_atomic), cmocka_unit_test(test_parity_atomic_float),
-        cmocka_unit_test(test_parity_atomic_win), cmocka_unit_test(test_parity_atomic_win_float)};
+        cmocka_unit_test(test_parity_atomic), cmocka_unit_test(test_parity_atomic_float)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
