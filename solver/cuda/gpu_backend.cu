@@ -67,8 +67,9 @@ __constant__ uhpc_bond_params c_bpar[UHPC_NBONDTYPES];
  *    it is recomputed there from the state with the same uhpc_bond_energy(). */
 enum { BH_SIG = 0, BH_TAU = 1, BH_MT = 4, BH_MB = 5, BH_D = 8, BH_CAP = 9, BH_N = 10 };
 
-__host__ __device__ __forceinline__ void bh_load(const double *__restrict__ bh, size_t nb, size_t b,
-                                                 uhpc_bond_state *s)
+/* every component but the cap (see bond_update) */
+__host__ __device__ __forceinline__ void bh_load_hot(const double *__restrict__ bh, size_t nb,
+                                                     size_t b, uhpc_bond_state *s)
 {
     s->sigma = bh[BH_SIG * nb + b];
     for (int k = 0; k < 3; k++) {
@@ -77,8 +78,16 @@ __host__ __device__ __forceinline__ void bh_load(const double *__restrict__ bh, 
     }
     s->Mt = bh[BH_MT * nb + b];
     s->d = bh[BH_D * nb + b];
+}
+__host__ __device__ __forceinline__ void bh_load(const double *__restrict__ bh, size_t nb, size_t b,
+                                                 uhpc_bond_state *s)
+{
+    bh_load_hot(bh, nb, b, s);
     s->cap = bh[BH_CAP * nb + b];
 }
+/* 1: every bond that has not yielded has the initial cap sigma_ten,yield of its type (checked at
+ * upload), so bond_update need not read it */
+__constant__ int c_cap_lazy;
 
 /* the bond axis of positions x, as uhpc_bond_kinematics stores it in uhpc_bond_state.n */
 __host__ __device__ __forceinline__ uhpc_v3 axis_of(const double *x, int32_t i, int32_t j)
@@ -561,8 +570,13 @@ bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t 
     /* every load is issued before the broken-bond test: waiting for the flags first would
      * serialise two memory latencies for the few percent of bonds that are broken */
     int32_t fl = bfl[b];
+    uint8_t ty = btype[b];
     uhpc_bond_state s;
-    bh_load(bh, nb, b, &s);
+    bh_load_hot(bh, nb, b, &s);
+    /* the tensile cap moves only on the softening branch of Eq. 4, which sets the YIELDED flag;
+     * until then it is the type's sigma_ten,yield it started from (8 B per bond and step not
+     * read) */
+    s.cap = c_cap_lazy && !(fl & UHPC_BF_YIELDED) ? c_bpar[ty].sigma_yield : bh[BH_CAP * nb + b];
     if (fl & UHPC_BF_BROKEN) {
         *fi = *ti = *tj = v3_zero();
         return 0;
@@ -572,7 +586,7 @@ bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t 
     s.break_mode = UHPC_BREAK_NONE;
     s.n_fat_n = s.n_fat_s = 0; /* the law increments; the sums are added below */
     double energy; /* dead: the compiler drops uhpc_bond_energy() here (see BH_*) */
-    const uhpc_bond_params *P = &c_bpar[btype[b]];
+    const uhpc_bond_params *P = &c_bpar[ty];
     /* the damaging factors only where Eq. 7 or 10 can use them this step (laws' needs_delta);
      * 0 stands in for the others, which the law does not read */
     int need = uhpc_bond_needs_delta(P, &s);
@@ -1321,13 +1335,16 @@ static int upload_bonds(gpu_impl *G, const uhpc_sim *s)
     size_t nb = G->nb;
     double *h = (double *)malloc((BH_N * nb + 9 * nb + 1) * sizeof(double)), *o = h + BH_N * nb;
     int32_t *fl = (int32_t *)malloc((4 * nb + 1) * sizeof(int32_t)), *cnt = fl + nb;
-    int rc = -1;
+    int rc = -1, lazy = 1;
+    const char *cl;
     if (!h || !fl) {
         uhpc_error_set(UHPC_ENOMEM, "out of memory uploading %zu bonds", nb);
         goto done;
     }
     for (size_t b = 0; b < nb; b++) {
         const uhpc_bond_state *q = &s->bs[b];
+        if (!(q->flags & UHPC_BF_YIELDED) && q->cap != s->bpar[s->btype[b]].sigma_yield)
+            lazy = 0; /* a state from elsewhere: read every cap */
         h[BH_SIG * nb + b] = q->sigma;
         for (int k = 0; k < 3; k++) {
             h[(BH_TAU + k) * nb + b] = q->tau[k];
@@ -1350,6 +1367,11 @@ static int upload_bonds(gpu_impl *G, const uhpc_sim *s)
           up(G->bcnt, cnt, 3 * nb))
              ? -1
              : 0;
+    cl = getenv("UHPC_GPU_CAP_LAZY"); /* 0: read every cap (the benchmark's row) */
+    if (cl && atoi(cl) == 0)
+        lazy = 0;
+    if (!rc && cudaMemcpyToSymbol(c_cap_lazy, &lazy, sizeof lazy) != cudaSuccess)
+        rc = uhpc_error_set(UHPC_EDEVICE, "CUDA: cannot set constants");
 done:
     free(h);
     free(fl);
