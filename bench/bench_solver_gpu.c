@@ -141,6 +141,10 @@ int main(int argc, char **argv)
         {"gpu atomic f32 tpb 256", 1, 1, {{"UHPC_GPU_BOND_TPB", "256"}}},
         {"gpu gather, bond tpb 256", 0, 0, {{"UHPC_GPU_BOND_TPB", "256"}}},
         {"gpu atomic, read caps", 0, 1, {{"UHPC_GPU_CAP_LAZY", "0"}}}, /* every cap read */
+        /* the bond arrays of the next tile staged by cp.async while one tile computes */
+        {"gpu atomic, pipe", 0, 1, {{"UHPC_GPU_PIPE", "1"}}},
+        {"gpu atomic, pipe x2", 0, 1, {{"UHPC_GPU_PIPE", "2"}}},
+        {"gpu atomic f32, pipe", 1, 1, {{"UHPC_GPU_PIPE", "1"}}},
     };
     enum { NV = sizeof var / sizeof var[0] };
     double sps[NV];

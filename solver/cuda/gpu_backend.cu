@@ -29,6 +29,8 @@ extern "C" {
 }
 #include "warp_sums.cuh"
 
+#include <cuda_pipeline.h>
+
 #include <cuda_runtime.h>
 #include <math.h>
 #include <stdlib.h>
@@ -166,6 +168,7 @@ typedef struct {
     cudaEvent_t ev_fork, ev_join; /* the contacts' branch (overlap) */
     int cond; /* graphs skip the rebuild chain through a conditional node (UHPC_GPU_COND) */
     int bond_tpb; /* block size of k_bonds, k_bonds_acc (UHPC_GPU_BOND_TPB: 32, 64, ..., TPB) */
+    unsigned pipe_blocks; /* atomic variant: grid of k_bonds_pipe (UHPC_GPU_PIPE=1), 0: k_bonds_acc */
 } gpu_impl;
 
 /* Element type OT of the bond and contact outputs. They make a round trip through DRAM every
@@ -556,23 +559,17 @@ __global__ void k_rebuild_done(dglob *g)
 
 /* ---- forces ---- */
 
-/* One bond's step: the state is loaded, evaluated by the law (bond_dispatch.h) and written back;
- * returns 0 (forces zero) for a broken bond. Shared by the two force-accumulation variants. */
+/* One bond's step from its loaded hot state s (bh_load_hot), flags fl, type ty and initial
+ * length L: the law (bond_dispatch.h) evaluates it and the state is written back; returns 0
+ * (forces zero) for a broken bond. Shared by every bond kernel. */
 __device__ __forceinline__ int
-bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t *__restrict__ btype,
-            const double *__restrict__ delta_n, const double *__restrict__ delta_s,
-            const double *__restrict__ L_init, const double *__restrict__ x,
-            const double *__restrict__ v, const double *__restrict__ w,
-            const double *__restrict__ R, double *__restrict__ bh,
-            int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt, uhpc_v3 *fi, uhpc_v3 *ti,
-            uhpc_v3 *tj)
+bond_core(size_t nb, size_t b, int32_t i, int32_t j, double dt, uhpc_bond_state s, int32_t fl,
+          uint8_t ty, double L, const double *__restrict__ delta_n,
+          const double *__restrict__ delta_s, const double *__restrict__ x,
+          const double *__restrict__ v, const double *__restrict__ w, const double *__restrict__ R,
+          double *__restrict__ bh, int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt,
+          uhpc_v3 *fi, uhpc_v3 *ti, uhpc_v3 *tj)
 {
-    /* every load is issued before the broken-bond test: waiting for the flags first would
-     * serialise two memory latencies for the few percent of bonds that are broken */
-    int32_t fl = bfl[b];
-    uint8_t ty = btype[b];
-    uhpc_bond_state s;
-    bh_load_hot(bh, nb, b, &s);
     /* the tensile cap moves only on the softening branch of Eq. 4, which sets the YIELDED flag;
      * until then it is the type's sigma_ten,yield it started from (8 B per bond and step not
      * read) */
@@ -591,9 +588,9 @@ bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t 
      * 0 stands in for the others, which the law does not read */
     int need = uhpc_bond_needs_delta(P, &s);
     double dn = need & 1 ? delta_n[b] : 0, ds = need & 2 ? delta_s[b] : 0;
-    uhpc_bond_evaluate(P, dn, ds, L_init[b], v3_load(x + 3 * i), v3_load(x + 3 * j),
-                       v3_load(v + 3 * i), v3_load(v + 3 * j), v3_load(w + 3 * i),
-                       v3_load(w + 3 * j), R[i], R[j], dt, &s, fi, ti, tj, &energy);
+    uhpc_bond_evaluate(P, dn, ds, L, v3_load(x + 3 * i), v3_load(x + 3 * j), v3_load(v + 3 * i),
+                       v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j],
+                       dt, &s, fi, ti, tj, &energy);
     bh[BH_SIG * nb + b] = s.sigma;
     for (int k = 0; k < 3; k++) {
         bh[(BH_TAU + k) * nb + b] = s.tau[k];
@@ -613,6 +610,24 @@ bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t 
     if (s.n_fat_s)
         bcnt[2 * nb + b] += s.n_fat_s;
     return 1;
+}
+
+/* bond_core with the bond's own loads */
+__device__ __forceinline__ int
+bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t *__restrict__ btype,
+            const double *__restrict__ delta_n, const double *__restrict__ delta_s,
+            const double *__restrict__ L_init, const double *__restrict__ x,
+            const double *__restrict__ v, const double *__restrict__ w,
+            const double *__restrict__ R, double *__restrict__ bh,
+            int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt, uhpc_v3 *fi, uhpc_v3 *ti,
+            uhpc_v3 *tj)
+{
+    /* every load is issued before the broken-bond test: waiting for the flags first would
+     * serialise two memory latencies for the few percent of bonds that are broken */
+    uhpc_bond_state s;
+    bh_load_hot(bh, nb, b, &s);
+    return bond_core(nb, b, i, j, dt, s, bfl[b], btype[b], L_init[b], delta_n, delta_s, x, v, w,
+                     R, bh, bfl, bcnt, fi, ti, tj);
 }
 
 /* Gather variant. One thread per bond. MINB: minimum resident blocks per multiprocessor for
@@ -740,6 +755,83 @@ __global__ void __launch_bounds__(TPB, MINB)
             out_record(bo + 9 * b, ti, fi, tj);
     }
     acc_pair(acc, soa, i, j, fi, ti, tj, dedup);
+}
+
+/* ---- pipelined atomic bond kernel (UHPC_GPU_PIPE) ----
+ * At 110 registers a thread only 18 warps of k_bonds_acc fit on a multiprocessor, and each
+ * thread loads its bond, then computes it with no load in flight: DRAM ran at 44 % of its peak
+ * in that kernel (Nsight Compute, docs/benchmarks.md). Here each block of PTPB threads walks
+ * tiles of PTPB bonds (grid-stride over tiles) and, while it computes one tile, the next
+ * tile's bond arrays (the nine state components read every step, L_init, i, j, flags) are
+ * already on their way into shared memory through cp.async (sm_80+), which holds no registers
+ * while in flight. Each thread copies and reads back only its own slots, so no barrier is
+ * needed: the per-thread pipeline wait orders them. */
+#define PTPB 64
+enum { PIPE_D = 10, PIPE_I = 3 }; /* doubles, ints staged per bond */
+__device__ __forceinline__ void pipe_fetch(size_t nb, size_t b, const double *__restrict__ bh,
+                                           const double *__restrict__ L_init,
+                                           const int32_t *__restrict__ bi,
+                                           const int32_t *__restrict__ bj,
+                                           const int32_t *__restrict__ bfl, double *sd,
+                                           int32_t *si)
+{
+    int t = threadIdx.x;
+    if (b < nb) {
+        for (int k = 0; k < 9; k++) /* BH_SIG .. BH_D: all but the cap */
+            __pipeline_memcpy_async(sd + k * PTPB + t, bh + k * nb + b, sizeof(double));
+        __pipeline_memcpy_async(sd + 9 * PTPB + t, L_init + b, sizeof(double));
+        __pipeline_memcpy_async(si + t, bi + b, sizeof(int32_t));
+        __pipeline_memcpy_async(si + PTPB + t, bj + b, sizeof(int32_t));
+        __pipeline_memcpy_async(si + 2 * PTPB + t, bfl + b, sizeof(int32_t));
+    }
+    __pipeline_commit(); /* an empty group past the end keeps the wait counts uniform */
+}
+
+template <typename OT>
+__global__ void __launch_bounds__(PTPB)
+    k_bonds_pipe(size_t nb, double dt, const int32_t *__restrict__ bi,
+                 const int32_t *__restrict__ bj, const uint8_t *__restrict__ btype,
+                 const double *__restrict__ delta_n, const double *__restrict__ delta_s,
+                 const double *__restrict__ L_init, const double *__restrict__ x,
+                 const double *__restrict__ v, const double *__restrict__ w,
+                 const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
+                 int32_t *__restrict__ bcnt, OT *__restrict__ bo, OT *__restrict__ acc, int dedup,
+                 size_t soa)
+{
+    __shared__ double sd[2][PIPE_D * PTPB];
+    __shared__ int32_t si[2][PIPE_I * PTPB];
+    int t = threadIdx.x, st = 0;
+    size_t ntile = (nb + PTPB - 1) / PTPB, tile = blockIdx.x;
+    if (tile < ntile)
+        pipe_fetch(nb, tile * PTPB + t, bh, L_init, bi, bj, bfl, sd[0], si[0]);
+    for (; tile < ntile; tile += gridDim.x, st ^= 1) {
+        size_t b = tile * PTPB + t, nt = tile + gridDim.x;
+        /* the next tile's copies go out before this one's are awaited */
+        pipe_fetch(nb, nt < ntile ? nt * PTPB + t : nb, bh, L_init, bi, bj, bfl, sd[st ^ 1],
+                   si[st ^ 1]);
+        __pipeline_wait_prior(1);
+        uhpc_v3 fi = v3_zero(), ti = v3_zero(), tj = v3_zero();
+        int32_t i = -1, j = -1;
+        if (b < nb) {
+            const double *q = sd[st] + t;
+            uhpc_bond_state s;
+            s.sigma = q[BH_SIG * PTPB];
+            for (int k = 0; k < 3; k++) {
+                s.tau[k] = q[(BH_TAU + k) * PTPB];
+                s.Mb[k] = q[(BH_MB + k) * PTPB];
+            }
+            s.Mt = q[BH_MT * PTPB];
+            s.d = q[BH_D * PTPB];
+            i = si[st][t];
+            j = si[st][PTPB + t];
+            bond_core(nb, b, i, j, dt, s, si[st][2 * PTPB + t], btype[b], q[9 * PTPB], delta_n,
+                      delta_s, x, v, w, R, bh, bfl, bcnt, &fi, &ti, &tj);
+            if (bo)
+                out_record(bo + 9 * b, ti, fi, tj);
+        }
+        acc_pair(acc, soa, i, j, fi, ti, tj, dedup);
+    }
+    __pipeline_wait_prior(0);
 }
 
 typedef struct {
@@ -1117,7 +1209,9 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
 #define BONDS_ACC_ARGS                                                                             \
     nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->v,   \
         G->w, G->R, G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc, G->dedup, G->soa
-        if (nb && G->bond_minb >= 3)
+        if (nb && G->pipe_blocks)
+            k_bonds_pipe<OT><<<G->pipe_blocks, PTPB, 0, s>>>(BONDS_ACC_ARGS);
+        else if (nb && G->bond_minb >= 3)
             k_bonds_acc<3, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ACC_ARGS);
         else if (nb) /* smaller blocks fit the register file better (G->bond_tpb) */
             k_bonds_acc<1, OT><<<(unsigned)((nb + G->bond_tpb - 1) / G->bond_tpb), G->bond_tpb, 0,
@@ -1586,6 +1680,20 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     if (G->bond_tpb < 32 || G->bond_tpb > TPB || G->bond_tpb % 32)
         return uhpc_error_set(UHPC_EINVAL, "UHPC_GPU_BOND_TPB=%s: expected a multiple of 32 from "
                                            "32 to %d", bt, TPB);
+    const char *pp = getenv("UHPC_GPU_PIPE");
+    G->pipe_blocks = 0;
+    if (G->atomic && pp && atoi(pp) > 0) {
+        /* as many blocks as fit at once (times UHPC_GPU_PIPE), each walking its tiles */
+        int dev = 0, nsm = 0, per = 0;
+        cudaGetDevice(&dev);
+        cudaDeviceGetAttribute(&nsm, cudaDevAttrMultiProcessorCount, dev);
+        if (G->f32)
+            cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per, k_bonds_pipe<float>, PTPB, 0);
+        else
+            cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per, k_bonds_pipe<double>, PTPB, 0);
+        size_t ntile = (nb + PTPB - 1) / PTPB, want = (size_t)nsm * (per > 0 ? per : 1) * atoi(pp);
+        G->pipe_blocks = (unsigned)(want < ntile ? want : (ntile ? ntile : 1));
+    }
     const char *mb = getenv("UHPC_GPU_BOND_MINB");
     G->bond_minb = mb ? atoi(mb) : UHPC_GPU_BOND_MINB_DEFAULT;
     if (G->atomic) {
