@@ -140,11 +140,10 @@ int main(int argc, char **argv)
         {"gpu atomic, bond tpb 32", 0, 1, {{"UHPC_GPU_BOND_TPB", "32"}}},
         {"gpu atomic f32 tpb 256", 1, 1, {{"UHPC_GPU_BOND_TPB", "256"}}},
         {"gpu gather, bond tpb 256", 0, 0, {{"UHPC_GPU_BOND_TPB", "256"}}},
-        {"gpu atomic, read caps", 0, 1, {{"UHPC_GPU_CAP_LAZY", "0"}}}, /* every cap read */
-        /* the bond arrays of the next tile staged by cp.async while one tile computes */
-        {"gpu atomic, pipe", 0, 1, {{"UHPC_GPU_PIPE", "1"}}},
-        {"gpu atomic, pipe x2", 0, 1, {{"UHPC_GPU_PIPE", "2"}}},
-        {"gpu atomic f32, pipe", 1, 1, {{"UHPC_GPU_PIPE", "1"}}},
+        /* contacts that load every pair's velocities, touching or not */
+        {"gpu atomic, load all", 0, 1, {{"UHPC_GPU_TOUCH_FIRST", "0"}}},
+        {"gpu atomic f32 load all", 1, 1, {{"UHPC_GPU_TOUCH_FIRST", "0"}}},
+        {"gpu gather, load all", 0, 0, {{"UHPC_GPU_TOUCH_FIRST", "0"}}},
     };
     enum { NV = sizeof var / sizeof var[0] };
     double sps[NV];
@@ -174,7 +173,7 @@ int main(int argc, char **argv)
      * of solver/cuda/gpu_backend.cu, BH_*). Not counted: the particle data each bond and contact
      * reads for its two ends (x, v, w, R), which mostly hit in L2. */
     double per_bond = 8 + 1 + 24 + 4 /* ids, type, delta_n/delta_s/L_init, flags */
-                      + 72 + 64      /* state: 9 doubles read (the cap only once yielded), 8 written */
+                      + 80 + 64      /* state: 10 doubles read, 8 written (d, cap on events) */
                       + 72;          /* outputs [ti | fi | tj] */
     double per_bond_gather = 2 * (4 + 48); /* two ends: index + force + torque */
     /* ids, history r+w (written only where it changed: at most), outputs, gather; the pair

@@ -29,8 +29,6 @@ extern "C" {
 }
 #include "warp_sums.cuh"
 
-#include <cuda_pipeline.h>
-
 #include <cuda_runtime.h>
 #include <math.h>
 #include <stdlib.h>
@@ -69,9 +67,8 @@ __constant__ uhpc_bond_params c_bpar[UHPC_NBONDTYPES];
  *    it is recomputed there from the state with the same uhpc_bond_energy(). */
 enum { BH_SIG = 0, BH_TAU = 1, BH_MT = 4, BH_MB = 5, BH_D = 8, BH_CAP = 9, BH_N = 10 };
 
-/* every component but the cap (see bond_update) */
-__host__ __device__ __forceinline__ void bh_load_hot(const double *__restrict__ bh, size_t nb,
-                                                     size_t b, uhpc_bond_state *s)
+__host__ __device__ __forceinline__ void bh_load(const double *__restrict__ bh, size_t nb, size_t b,
+                                                 uhpc_bond_state *s)
 {
     s->sigma = bh[BH_SIG * nb + b];
     for (int k = 0; k < 3; k++) {
@@ -80,16 +77,9 @@ __host__ __device__ __forceinline__ void bh_load_hot(const double *__restrict__ 
     }
     s->Mt = bh[BH_MT * nb + b];
     s->d = bh[BH_D * nb + b];
-}
-__host__ __device__ __forceinline__ void bh_load(const double *__restrict__ bh, size_t nb, size_t b,
-                                                 uhpc_bond_state *s)
-{
-    bh_load_hot(bh, nb, b, s);
     s->cap = bh[BH_CAP * nb + b];
 }
-/* 1: every bond that has not yielded has the initial cap sigma_ten,yield of its type (checked at
- * upload), so bond_update need not read it */
-__constant__ int c_cap_lazy;
+
 
 /* the bond axis of positions x, as uhpc_bond_kinematics stores it in uhpc_bond_state.n */
 __host__ __device__ __forceinline__ uhpc_v3 axis_of(const double *x, int32_t i, int32_t j)
@@ -168,7 +158,6 @@ typedef struct {
     cudaEvent_t ev_fork, ev_join; /* the contacts' branch (overlap) */
     int cond; /* graphs skip the rebuild chain through a conditional node (UHPC_GPU_COND) */
     int bond_tpb; /* block size of k_bonds, k_bonds_acc (UHPC_GPU_BOND_TPB: 32, 64, ..., TPB) */
-    unsigned pipe_blocks; /* atomic variant: grid of k_bonds_pipe (UHPC_GPU_PIPE=1), 0: k_bonds_acc */
 } gpu_impl;
 
 /* Element type OT of the bond and contact outputs. They make a round trip through DRAM every
@@ -559,8 +548,7 @@ __global__ void k_rebuild_done(dglob *g)
 
 /* ---- forces ---- */
 
-/* One bond's step from its loaded hot state s (bh_load_hot), flags fl, type ty and initial
- * length L: the law (bond_dispatch.h) evaluates it and the state is written back; returns 0
+/* One bond's step from its loaded state s (bh_load), flags fl, type ty and initial length L: the law (bond_dispatch.h) evaluates it and the state is written back; returns 0
  * (forces zero) for a broken bond. Shared by every bond kernel. */
 __device__ __forceinline__ int
 bond_core(size_t nb, size_t b, int32_t i, int32_t j, double dt, uhpc_bond_state s, int32_t fl,
@@ -570,10 +558,6 @@ bond_core(size_t nb, size_t b, int32_t i, int32_t j, double dt, uhpc_bond_state 
           double *__restrict__ bh, int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt,
           uhpc_v3 *fi, uhpc_v3 *ti, uhpc_v3 *tj)
 {
-    /* the tensile cap moves only on the softening branch of Eq. 4, which sets the YIELDED flag;
-     * until then it is the type's sigma_ten,yield it started from (8 B per bond and step not
-     * read) */
-    s.cap = c_cap_lazy && !(fl & UHPC_BF_YIELDED) ? c_bpar[ty].sigma_yield : bh[BH_CAP * nb + b];
     if (fl & UHPC_BF_BROKEN) {
         *fi = *ti = *tj = v3_zero();
         return 0;
@@ -625,7 +609,7 @@ bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t 
     /* every load is issued before the broken-bond test: waiting for the flags first would
      * serialise two memory latencies for the few percent of bonds that are broken */
     uhpc_bond_state s;
-    bh_load_hot(bh, nb, b, &s);
+    bh_load(bh, nb, b, &s);
     return bond_core(nb, b, i, j, dt, s, bfl[b], btype[b], L_init[b], delta_n, delta_s, x, v, w,
                      R, bh, bfl, bcnt, fi, ti, tj);
 }
@@ -757,83 +741,6 @@ __global__ void __launch_bounds__(TPB, MINB)
     acc_pair(acc, soa, i, j, fi, ti, tj, dedup);
 }
 
-/* ---- pipelined atomic bond kernel (UHPC_GPU_PIPE) ----
- * At 110 registers a thread only 18 warps of k_bonds_acc fit on a multiprocessor, and each
- * thread loads its bond, then computes it with no load in flight: DRAM ran at 44 % of its peak
- * in that kernel (Nsight Compute, docs/benchmarks.md). Here each block of PTPB threads walks
- * tiles of PTPB bonds (grid-stride over tiles) and, while it computes one tile, the next
- * tile's bond arrays (the nine state components read every step, L_init, i, j, flags) are
- * already on their way into shared memory through cp.async (sm_80+), which holds no registers
- * while in flight. Each thread copies and reads back only its own slots, so no barrier is
- * needed: the per-thread pipeline wait orders them. */
-#define PTPB 64
-enum { PIPE_D = 10, PIPE_I = 3 }; /* doubles, ints staged per bond */
-__device__ __forceinline__ void pipe_fetch(size_t nb, size_t b, const double *__restrict__ bh,
-                                           const double *__restrict__ L_init,
-                                           const int32_t *__restrict__ bi,
-                                           const int32_t *__restrict__ bj,
-                                           const int32_t *__restrict__ bfl, double *sd,
-                                           int32_t *si)
-{
-    int t = threadIdx.x;
-    if (b < nb) {
-        for (int k = 0; k < 9; k++) /* BH_SIG .. BH_D: all but the cap */
-            __pipeline_memcpy_async(sd + k * PTPB + t, bh + k * nb + b, sizeof(double));
-        __pipeline_memcpy_async(sd + 9 * PTPB + t, L_init + b, sizeof(double));
-        __pipeline_memcpy_async(si + t, bi + b, sizeof(int32_t));
-        __pipeline_memcpy_async(si + PTPB + t, bj + b, sizeof(int32_t));
-        __pipeline_memcpy_async(si + 2 * PTPB + t, bfl + b, sizeof(int32_t));
-    }
-    __pipeline_commit(); /* an empty group past the end keeps the wait counts uniform */
-}
-
-template <typename OT>
-__global__ void __launch_bounds__(PTPB)
-    k_bonds_pipe(size_t nb, double dt, const int32_t *__restrict__ bi,
-                 const int32_t *__restrict__ bj, const uint8_t *__restrict__ btype,
-                 const double *__restrict__ delta_n, const double *__restrict__ delta_s,
-                 const double *__restrict__ L_init, const double *__restrict__ x,
-                 const double *__restrict__ v, const double *__restrict__ w,
-                 const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
-                 int32_t *__restrict__ bcnt, OT *__restrict__ bo, OT *__restrict__ acc, int dedup,
-                 size_t soa)
-{
-    __shared__ double sd[2][PIPE_D * PTPB];
-    __shared__ int32_t si[2][PIPE_I * PTPB];
-    int t = threadIdx.x, st = 0;
-    size_t ntile = (nb + PTPB - 1) / PTPB, tile = blockIdx.x;
-    if (tile < ntile)
-        pipe_fetch(nb, tile * PTPB + t, bh, L_init, bi, bj, bfl, sd[0], si[0]);
-    for (; tile < ntile; tile += gridDim.x, st ^= 1) {
-        size_t b = tile * PTPB + t, nt = tile + gridDim.x;
-        /* the next tile's copies go out before this one's are awaited */
-        pipe_fetch(nb, nt < ntile ? nt * PTPB + t : nb, bh, L_init, bi, bj, bfl, sd[st ^ 1],
-                   si[st ^ 1]);
-        __pipeline_wait_prior(1);
-        uhpc_v3 fi = v3_zero(), ti = v3_zero(), tj = v3_zero();
-        int32_t i = -1, j = -1;
-        if (b < nb) {
-            const double *q = sd[st] + t;
-            uhpc_bond_state s;
-            s.sigma = q[BH_SIG * PTPB];
-            for (int k = 0; k < 3; k++) {
-                s.tau[k] = q[(BH_TAU + k) * PTPB];
-                s.Mb[k] = q[(BH_MB + k) * PTPB];
-            }
-            s.Mt = q[BH_MT * PTPB];
-            s.d = q[BH_D * PTPB];
-            i = si[st][t];
-            j = si[st][PTPB + t];
-            bond_core(nb, b, i, j, dt, s, si[st][2 * PTPB + t], btype[b], q[9 * PTPB], delta_n,
-                      delta_s, x, v, w, R, bh, bfl, bcnt, &fi, &ti, &tj);
-            if (bo)
-                out_record(bo + 9 * b, ti, fi, tj);
-        }
-        acc_pair(acc, soa, i, j, fi, ti, tj, dedup);
-    }
-    __pipeline_wait_prior(0);
-}
-
 typedef struct {
     double kn[UHPC_NPHASES][UHPC_NPHASES], ks[UHPC_NPHASES][UHPC_NPHASES],
         mu[UHPC_NPHASES][UHPC_NPHASES];
@@ -854,6 +761,10 @@ template <int N> __device__ __forceinline__ void store_changed(double *dst, cons
             dst[k] = h[k];
 }
 
+/* 0: contact_update loads every pair's velocities (UHPC_GPU_TOUCH_FIRST=0, the benchmark's
+ * comparison row) */
+__constant__ int c_touch_first;
+
 /* one contact pair's step (laws/contact_linear.h); c_e: the pair energies, NULL on the steps
  * whose energies nothing reads (all but the last of an advance) */
 __device__ __forceinline__ void contact_update(size_t c, int32_t i, int32_t j, double dt,
@@ -862,11 +773,20 @@ __device__ __forceinline__ void contact_update(size_t c, int32_t i, int32_t j, d
                                                double *c_ft, double *c_e, uhpc_v3 *fi, uhpc_v3 *ti,
                                                uhpc_v3 *tj)
 {
-    int pi = phase[i], pj = phase[j];
     double ft[3] = {c_ft[3 * c], c_ft[3 * c + 1], c_ft[3 * c + 2]}, e;
-    uhpc_contact_linear(v3_load(x + 3 * i), v3_load(x + 3 * j), v3_load(v + 3 * i),
-                        v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j],
-                        c_ct.kn[pi][pj], c_ct.ks[pi][pj], c_ct.mu[pi][pj], dt, ft, fi, ti, tj, &e);
+    uhpc_v3 xi = v3_load(x + 3 * i), xj = v3_load(x + 3 * j), z = v3_zero();
+    uhpc_v3 vi = z, vj = z, wi = z, wj = z;
+    double Ri = R[i], Rj = R[j], kn = 0, ks = 0, mu = 0;
+    /* about half the pairs of the list do not touch (at paper scale 595,894 of 1,154,716
+     * touch), and for those the law's result does not depend on the velocities and the phases'
+     * stiffnesses: they are loaded only for a touching pair (96 B of gathers fewer per pair) */
+    if (!c_touch_first || uhpc_contact_linear_touching(xi, xj, Ri, Rj)) {
+        int pi = phase[i], pj = phase[j];
+        vi = v3_load(v + 3 * i), vj = v3_load(v + 3 * j);
+        wi = v3_load(w + 3 * i), wj = v3_load(w + 3 * j);
+        kn = c_ct.kn[pi][pj], ks = c_ct.ks[pi][pj], mu = c_ct.mu[pi][pj];
+    }
+    uhpc_contact_linear(xi, xj, vi, vj, wi, wj, Ri, Rj, kn, ks, mu, dt, ft, fi, ti, tj, &e);
     store_changed<3>(c_ft + 3 * c, ft);
     if (c_e)
         c_e[c] = e;
@@ -1209,9 +1129,7 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
 #define BONDS_ACC_ARGS                                                                             \
     nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->v,   \
         G->w, G->R, G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc, G->dedup, G->soa
-        if (nb && G->pipe_blocks)
-            k_bonds_pipe<OT><<<G->pipe_blocks, PTPB, 0, s>>>(BONDS_ACC_ARGS);
-        else if (nb && G->bond_minb >= 3)
+        if (nb && G->bond_minb >= 3)
             k_bonds_acc<3, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ACC_ARGS);
         else if (nb) /* smaller blocks fit the register file better (G->bond_tpb) */
             k_bonds_acc<1, OT><<<(unsigned)((nb + G->bond_tpb - 1) / G->bond_tpb), G->bond_tpb, 0,
@@ -1429,16 +1347,13 @@ static int upload_bonds(gpu_impl *G, const uhpc_sim *s)
     size_t nb = G->nb;
     double *h = (double *)malloc((BH_N * nb + 9 * nb + 1) * sizeof(double)), *o = h + BH_N * nb;
     int32_t *fl = (int32_t *)malloc((4 * nb + 1) * sizeof(int32_t)), *cnt = fl + nb;
-    int rc = -1, lazy = 1;
-    const char *cl;
+    int rc = -1;
     if (!h || !fl) {
         uhpc_error_set(UHPC_ENOMEM, "out of memory uploading %zu bonds", nb);
         goto done;
     }
     for (size_t b = 0; b < nb; b++) {
         const uhpc_bond_state *q = &s->bs[b];
-        if (!(q->flags & UHPC_BF_YIELDED) && q->cap != s->bpar[s->btype[b]].sigma_yield)
-            lazy = 0; /* a state from elsewhere: read every cap */
         h[BH_SIG * nb + b] = q->sigma;
         for (int k = 0; k < 3; k++) {
             h[(BH_TAU + k) * nb + b] = q->tau[k];
@@ -1461,11 +1376,6 @@ static int upload_bonds(gpu_impl *G, const uhpc_sim *s)
           up(G->bcnt, cnt, 3 * nb))
              ? -1
              : 0;
-    cl = getenv("UHPC_GPU_CAP_LAZY"); /* 0: read every cap (the benchmark's row) */
-    if (cl && atoi(cl) == 0)
-        lazy = 0;
-    if (!rc && cudaMemcpyToSymbol(c_cap_lazy, &lazy, sizeof lazy) != cudaSuccess)
-        rc = uhpc_error_set(UHPC_EDEVICE, "CUDA: cannot set constants");
 done:
     free(h);
     free(fl);
@@ -1680,20 +1590,6 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     if (G->bond_tpb < 32 || G->bond_tpb > TPB || G->bond_tpb % 32)
         return uhpc_error_set(UHPC_EINVAL, "UHPC_GPU_BOND_TPB=%s: expected a multiple of 32 from "
                                            "32 to %d", bt, TPB);
-    const char *pp = getenv("UHPC_GPU_PIPE");
-    G->pipe_blocks = 0;
-    if (G->atomic && pp && atoi(pp) > 0) {
-        /* as many blocks as fit at once (times UHPC_GPU_PIPE), each walking its tiles */
-        int dev = 0, nsm = 0, per = 0;
-        cudaGetDevice(&dev);
-        cudaDeviceGetAttribute(&nsm, cudaDevAttrMultiProcessorCount, dev);
-        if (G->f32)
-            cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per, k_bonds_pipe<float>, PTPB, 0);
-        else
-            cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per, k_bonds_pipe<double>, PTPB, 0);
-        size_t ntile = (nb + PTPB - 1) / PTPB, want = (size_t)nsm * (per > 0 ? per : 1) * atoi(pp);
-        G->pipe_blocks = (unsigned)(want < ntile ? want : (ntile ? ntile : 1));
-    }
     const char *mb = getenv("UHPC_GPU_BOND_MINB");
     G->bond_minb = mb ? atoi(mb) : UHPC_GPU_BOND_MINB_DEFAULT;
     if (G->atomic) {
@@ -1746,7 +1642,10 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     memcpy(ct.pE, s->pE, sizeof ct.pE);
     memcpy(ct.pnu, s->pnu, sizeof ct.pnu);
     memcpy(ct.pmu, s->pmu, sizeof ct.pmu);
+    const char *tf = getenv("UHPC_GPU_TOUCH_FIRST");
+    int touch_first = tf ? atoi(tf) != 0 : 1;
     if (cudaMemcpyToSymbol(c_ct, &ct, sizeof ct) != cudaSuccess ||
+        cudaMemcpyToSymbol(c_touch_first, &touch_first, sizeof touch_first) != cudaSuccess ||
         cudaMemcpyToSymbol(c_bpar, s->bpar, sizeof s->bpar) != cudaSuccess)
         return uhpc_error_set(UHPC_EDEVICE, "CUDA: cannot set constants");
     /* one CUDA graph of several steps: launch overhead per kernel drops to ~1 us */

@@ -277,30 +277,10 @@ static void test_parity_atomic_float(void **st)
     assert_true(fabs(P.ra.F_top - P.rb.F_top) <= 1e-6 * fabs(P.ra.F_top));
 }
 
-/* the pipelined bond kernel (UHPC_GPU_PIPE, k_bonds_pipe): the same bond arithmetic as the
- * atomic variant with the bond arrays staged through shared memory, so the atomic bounds */
-static void test_parity_atomic_pipe(void **st)
-{
-    (void)st;
-    parity P;
-    setenv("UHPC_GPU_PIPE", "1", 1);
-    run_parity(0, 1, &P);
-    unsetenv("UHPC_GPU_PIPE");
-    assert_true(P.ra.rebuilds > 0 && P.ra.rebuilds == P.rb.rebuilds);
-    assert_true(P.fat > 0);
-    assert_true(P.ex < 1e-9 && P.es < 1e-9 && P.ed < 1e-9 && P.est < 1e-9);
-    assert_true(P.ev < 1e-6 && P.ew < 1e-6 && P.eo < 1e-5);
-    assert_true(fabs(P.ra.ee - P.rb.ee) <= 1e-9 * fabs(P.ra.ee));
-    assert_int_equal(P.flag_diff, 0);
-    assert_int_equal(P.fat, P.fat_gpu);
-    assert_true(P.same_pairs);
-}
-
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_parity), cmocka_unit_test(test_parity_float_outputs),
-        cmocka_unit_test(test_parity_atomic), cmocka_unit_test(test_parity_atomic_float),
-        cmocka_unit_test(test_parity_atomic_pipe)};
+        cmocka_unit_test(test_parity_atomic), cmocka_unit_test(test_parity_atomic_float)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
