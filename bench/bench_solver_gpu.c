@@ -125,8 +125,8 @@ int main(int argc, char **argv)
         {"gpu gather, f32 out", 1, 0, {{NULL}}},
         {"gpu atomic", 0, 1, {{NULL}}},
         {"gpu atomic, f32", 1, 1, {{NULL}}},
-        /* the other choice of the j-end warp sums (default on in double, off in float) */
-        {"gpu atomic, no dedup", 0, 1, {{"UHPC_GPU_DEDUP", "0"}}},
+        /* the j-end warp sums (default off, eighth session) */
+        {"gpu atomic, dedup", 0, 1, {{"UHPC_GPU_DEDUP", "1"}}},
         {"gpu atomic f32 dedup", 1, 1, {{"UHPC_GPU_DEDUP", "1"}}},
         {"gpu atomic, no cond", 0, 1, {{"UHPC_GPU_COND", "0"}}},
         {"gpu atomic, minb 3", 0, 1, {{"UHPC_GPU_BOND_MINB", "3"}}},
@@ -140,10 +140,6 @@ int main(int argc, char **argv)
         {"gpu atomic, bond tpb 32", 0, 1, {{"UHPC_GPU_BOND_TPB", "32"}}},
         {"gpu atomic f32 tpb 256", 1, 1, {{"UHPC_GPU_BOND_TPB", "256"}}},
         {"gpu gather, bond tpb 256", 0, 0, {{"UHPC_GPU_BOND_TPB", "256"}}},
-        /* contacts that load every pair's velocities, touching or not */
-        {"gpu atomic, load all", 0, 1, {{"UHPC_GPU_TOUCH_FIRST", "0"}}},
-        {"gpu atomic f32 load all", 1, 1, {{"UHPC_GPU_TOUCH_FIRST", "0"}}},
-        {"gpu gather, load all", 0, 0, {{"UHPC_GPU_TOUCH_FIRST", "0"}}},
     };
     enum { NV = sizeof var / sizeof var[0] };
     double sps[NV];

@@ -645,7 +645,8 @@ __global__ void __launch_bounds__(TPB, MINB)
  * paper scale, resident in the 50 MB L2), so that traffic becomes L2 atomics. Bonds are sorted by
  * i and contacts by (i, j), so the i ends of a warp's 32 bonds fall on ~3.8 particles: a
  * segmented warp sum leaves one set of atomics per particle and warp for them (instead of one
- * per bond); the j ends (~21.4 distinct per warp) are summed per key first in double (dedup).
+ * per bond); the j ends (~21.4 distinct per warp) can be summed per key first (dedup, off by
+ * default since the eighth session: it no longer paid).
  * The atomics are what this variant pays for (bench_atomics: 343 us per paper-scale step for
  * six double atomics per j end, 239 us with the key sums, 115 us as float vector atomics,
  * against 29 us for the rest of the accumulation; docs/benchmarks.md). The first scatter (12
@@ -761,10 +762,6 @@ template <int N> __device__ __forceinline__ void store_changed(double *dst, cons
             dst[k] = h[k];
 }
 
-/* 0: contact_update loads every pair's velocities (UHPC_GPU_TOUCH_FIRST=0, the benchmark's
- * comparison row) */
-__constant__ int c_touch_first;
-
 /* one contact pair's step (laws/contact_linear.h); c_e: the pair energies, NULL on the steps
  * whose energies nothing reads (all but the last of an advance) */
 __device__ __forceinline__ void contact_update(size_t c, int32_t i, int32_t j, double dt,
@@ -773,20 +770,11 @@ __device__ __forceinline__ void contact_update(size_t c, int32_t i, int32_t j, d
                                                double *c_ft, double *c_e, uhpc_v3 *fi, uhpc_v3 *ti,
                                                uhpc_v3 *tj)
 {
+    int pi = phase[i], pj = phase[j];
     double ft[3] = {c_ft[3 * c], c_ft[3 * c + 1], c_ft[3 * c + 2]}, e;
-    uhpc_v3 xi = v3_load(x + 3 * i), xj = v3_load(x + 3 * j), z = v3_zero();
-    uhpc_v3 vi = z, vj = z, wi = z, wj = z;
-    double Ri = R[i], Rj = R[j], kn = 0, ks = 0, mu = 0;
-    /* about half the pairs of the list do not touch (at paper scale 595,894 of 1,154,716
-     * touch), and for those the law's result does not depend on the velocities and the phases'
-     * stiffnesses: they are loaded only for a touching pair (96 B of gathers fewer per pair) */
-    if (!c_touch_first || uhpc_contact_linear_touching(xi, xj, Ri, Rj)) {
-        int pi = phase[i], pj = phase[j];
-        vi = v3_load(v + 3 * i), vj = v3_load(v + 3 * j);
-        wi = v3_load(w + 3 * i), wj = v3_load(w + 3 * j);
-        kn = c_ct.kn[pi][pj], ks = c_ct.ks[pi][pj], mu = c_ct.mu[pi][pj];
-    }
-    uhpc_contact_linear(xi, xj, vi, vj, wi, wj, Ri, Rj, kn, ks, mu, dt, ft, fi, ti, tj, &e);
+    uhpc_contact_linear(v3_load(x + 3 * i), v3_load(x + 3 * j), v3_load(v + 3 * i),
+                        v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j],
+                        c_ct.kn[pi][pj], c_ct.ks[pi][pj], c_ct.mu[pi][pj], dt, ft, fi, ti, tj, &e);
     store_changed<3>(c_ft + 3 * c, ft);
     if (c_e)
         c_e[c] = e;
@@ -1571,9 +1559,11 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     const char *fu = getenv("UHPC_GPU_FUSE");
     G->fuse = fu ? atoi(fu) != 0 : 1;
     const char *dd = getenv("UHPC_GPU_DEDUP");
-    /* measured (docs/benchmarks.md, sixth session): the key sums pay with six double atomics
-     * per end (1.11x), not with two float vector atomics (0.99x) */
-    G->dedup = dd ? atoi(dd) == 1 : !G->f32;
+    /* measured (docs/benchmarks.md): the key sums paid with six double atomics per end into
+     * [f | t] records (1.11x, sixth session), but not into the component arrays with the bond
+     * kernels in blocks of 64 (0.99x, eighth session: lanes of nearby particles share a sector
+     * of each array either way), nor with float vector atomics (0.99x) */
+    G->dedup = dd ? atoi(dd) == 1 : 0;
     const char *so = getenv("UHPC_GPU_SOA");
     /* measured (docs/benchmarks.md, seventh session): 1.05x atomic double, the lanes of a warp
      * that add to particles a few indices apart sharing sectors of a component array */
@@ -1642,10 +1632,7 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     memcpy(ct.pE, s->pE, sizeof ct.pE);
     memcpy(ct.pnu, s->pnu, sizeof ct.pnu);
     memcpy(ct.pmu, s->pmu, sizeof ct.pmu);
-    const char *tf = getenv("UHPC_GPU_TOUCH_FIRST");
-    int touch_first = tf ? atoi(tf) != 0 : 1;
     if (cudaMemcpyToSymbol(c_ct, &ct, sizeof ct) != cudaSuccess ||
-        cudaMemcpyToSymbol(c_touch_first, &touch_first, sizeof touch_first) != cudaSuccess ||
         cudaMemcpyToSymbol(c_bpar, s->bpar, sizeof s->bpar) != cudaSuccess)
         return uhpc_error_set(UHPC_EDEVICE, "CUDA: cannot set constants");
     /* one CUDA graph of several steps: launch overhead per kernel drops to ~1 us */
