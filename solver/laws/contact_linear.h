@@ -26,15 +26,6 @@ UHPC_HD uhpc_v3 uhpc_tangential_carry(uhpc_v3 ft, uhpc_v3 n)
     return m1 > 0 ? v3_scale(t, sqrt(m0 / m1)) : v3_zero();
 }
 
-/* Whether a pair overlaps: the test uhpc_contact_linear starts with. A pair that does not gets
- * zero forces, zero energy and a zeroed history, whatever its velocities, so a caller may test
- * this first and skip loading them (the GPU's contact kernels do). */
-UHPC_HD int uhpc_contact_linear_touching(uhpc_v3 xi, uhpc_v3 xj, double Ri, double Rj)
-{
-    double dist = v3_norm(v3_sub(xj, xi));
-    return Ri + Rj - dist > 0 && dist > 0;
-}
-
 /* Evaluate one pair. ft[3] is the stored tangential force on j (history, in/out). Returns 1 when
  * the particles overlap. Outputs force on i, torques on i and j, stored elastic energy. */
 UHPC_HD int uhpc_contact_linear(uhpc_v3 xi, uhpc_v3 xj, uhpc_v3 vi, uhpc_v3 vj, uhpc_v3 wi,
@@ -45,7 +36,7 @@ UHPC_HD int uhpc_contact_linear(uhpc_v3 xi, uhpc_v3 xj, uhpc_v3 vi, uhpc_v3 vj, 
     uhpc_v3 dx = v3_sub(xj, xi);
     double dist = v3_norm(dx);
     double ov = Ri + Rj - dist;
-    if (!uhpc_contact_linear_touching(xi, xj, Ri, Rj)) {
+    if (!(ov > 0) || dist <= 0) {
         ft[0] = ft[1] = ft[2] = 0;
         *fi = *ti = *tj = v3_zero();
         *energy = 0;
