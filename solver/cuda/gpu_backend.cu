@@ -80,7 +80,6 @@ __host__ __device__ __forceinline__ void bh_load(const double *__restrict__ bh, 
     s->cap = bh[BH_CAP * nb + b];
 }
 
-
 /* the bond axis of positions x, as uhpc_bond_kinematics stores it in uhpc_bond_state.n */
 __host__ __device__ __forceinline__ uhpc_v3 axis_of(const double *x, int32_t i, int32_t j)
 {
@@ -120,10 +119,10 @@ typedef struct {
     int32_t *bi, *bj, *b_off, *b_idx;
     uint8_t *btype;
     double *L_init, *delta_n, *delta_s;
-    double *bh;     /* [BH_N nb] bond state, structure of arrays (see BH_*) */
-    int32_t *bfl;   /* [nb] bond flags */
-    int32_t *bcnt;  /* [3 nb] break mode, tensile and shear fatigue events (written on events) */
-    void *bo;       /* [9 nb] per-bond outputs: torque on i, force on i, torque on j (OT) */
+    double *bh;    /* [BH_N nb] bond state, structure of arrays (see BH_*) */
+    int32_t *bfl;  /* [nb] bond flags */
+    int32_t *bcnt; /* [3 nb] break mode, tensile and shear fatigue events (written on events) */
+    void *bo;      /* [9 nb] per-bond outputs: torque on i, force on i, torque on j (OT) */
     /* contacts (current) */
     int32_t *ci, *cj, *offi, *c_off, *c_idx;
     double *c_ft, *c_e;
@@ -156,7 +155,7 @@ typedef struct {
                       default on), 0: [f | t] per particle */
     int overlap;   /* contacts concurrent with the bonds (UHPC_GPU_OVERLAP, default on) */
     cudaEvent_t ev_fork, ev_join; /* the contacts' branch (overlap) */
-    int cond; /* graphs skip the rebuild chain through a conditional node (UHPC_GPU_COND) */
+    int cond;     /* graphs skip the rebuild chain through a conditional node (UHPC_GPU_COND) */
     int bond_tpb; /* block size of k_bonds, k_bonds_acc (UHPC_GPU_BOND_TPB: 32, 64, ..., TPB) */
 } gpu_impl;
 
@@ -196,17 +195,29 @@ typedef struct {
     uhpc_v3 x, v, w, f, t;
 } pstate;
 
-/* First half-kick and drift of particle i (velocity Verlet) from p, the new x, v, w stored, and the squared displacement since the last list build (skin criterion). One copy of
- * the arithmetic for k_kick_drift and the fused end of k_gather. */
+/* Velocity Verlet half-kick of p's velocities by its force and torque, the CPU loop's
+ * operations (v += dt/2 f/m, w += dt/2 t/I per component); im, iI: inverse mass and inertia.
+ * Both half-kicks of a step use it: the second in walls_kick, the next step's first in
+ * kick_drift_one. */
+__device__ __forceinline__ void half_kick(double dt, double im, double iI, pstate *p)
+{
+    double h = 0.5 * dt, *vc = &p->v.x, *wc = &p->w.x, *fc = &p->f.x, *tc = &p->t.x;
+    for (int k = 0; k < 3; k++) {
+        vc[k] += h * fc[k] * im;
+        wc[k] += h * tc[k] * iI;
+    }
+}
+
+/* First half-kick and drift of particle i (velocity Verlet) from p, the new x, v, w stored,
+ * and the squared displacement since the last list build (skin criterion). One copy of the
+ * arithmetic for k_kick_drift and the fused end of k_gather. */
 __device__ __forceinline__ double kick_drift_one(size_t i, double dt, pstate *p, double *x,
                                                  double *v, double *w, const double *inv_m,
                                                  const double *inv_I, const double *x_ref)
 {
-    double h = 0.5 * dt, d2 = 0, im = inv_m[i], iI = inv_I[i];
-    double *xc = &p->x.x, *vc = &p->v.x, *wc = &p->w.x, *fc = &p->f.x, *tc = &p->t.x;
+    double d2 = 0, *xc = &p->x.x, *vc = &p->v.x;
+    half_kick(dt, inv_m[i], inv_I[i], p);
     for (int k = 0; k < 3; k++) {
-        vc[k] += h * fc[k] * im;
-        wc[k] += h * tc[k] * iI;
         double xn = xc[k] + dt * vc[k];
         x[3 * i + k] = xn;
         double e = xn - x_ref[3 * i + k];
@@ -548,8 +559,9 @@ __global__ void k_rebuild_done(dglob *g)
 
 /* ---- forces ---- */
 
-/* One bond's step from its loaded state s (bh_load), flags fl, type ty and initial length L: the law (bond_dispatch.h) evaluates it and the state is written back; returns 0
- * (forces zero) for a broken bond. Shared by every bond kernel. */
+/* One bond's step from its loaded state s (bh_load), flags fl, type ty and initial length L: the
+ * law (bond_dispatch.h) evaluates it and the state is written back; returns 0 (forces zero) for a
+ * broken bond. Shared by every bond kernel. */
 __device__ __forceinline__ int
 bond_core(size_t nb, size_t b, int32_t i, int32_t j, double dt, uhpc_bond_state s, int32_t fl,
           uint8_t ty, double L, const double *__restrict__ delta_n,
@@ -566,15 +578,15 @@ bond_core(size_t nb, size_t b, int32_t i, int32_t j, double dt, uhpc_bond_state 
     s.flags = fl;
     s.break_mode = UHPC_BREAK_NONE;
     s.n_fat_n = s.n_fat_s = 0; /* the law increments; the sums are added below */
-    double energy; /* dead: the compiler drops uhpc_bond_energy() here (see BH_*) */
+    double energy;             /* dead: the compiler drops uhpc_bond_energy() here (see BH_*) */
     const uhpc_bond_params *P = &c_bpar[ty];
     /* the damaging factors only where Eq. 7 or 10 can use them this step (laws' needs_delta);
      * 0 stands in for the others, which the law does not read */
     int need = uhpc_bond_needs_delta(P, &s);
     double dn = need & 1 ? delta_n[b] : 0, ds = need & 2 ? delta_s[b] : 0;
     uhpc_bond_evaluate(P, dn, ds, L, v3_load(x + 3 * i), v3_load(x + 3 * j), v3_load(v + 3 * i),
-                       v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j],
-                       dt, &s, fi, ti, tj, &energy);
+                       v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j], dt,
+                       &s, fi, ti, tj, &energy);
     bh[BH_SIG * nb + b] = s.sigma;
     for (int k = 0; k < 3; k++) {
         bh[(BH_TAU + k) * nb + b] = s.tau[k];
@@ -602,16 +614,15 @@ bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t 
             const double *__restrict__ delta_n, const double *__restrict__ delta_s,
             const double *__restrict__ L_init, const double *__restrict__ x,
             const double *__restrict__ v, const double *__restrict__ w,
-            const double *__restrict__ R, double *__restrict__ bh,
-            int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt, uhpc_v3 *fi, uhpc_v3 *ti,
-            uhpc_v3 *tj)
+            const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
+            int32_t *__restrict__ bcnt, uhpc_v3 *fi, uhpc_v3 *ti, uhpc_v3 *tj)
 {
     /* every load is issued before the broken-bond test: waiting for the flags first would
      * serialise two memory latencies for the few percent of bonds that are broken */
     uhpc_bond_state s;
     bh_load(bh, nb, b, &s);
-    return bond_core(nb, b, i, j, dt, s, bfl[b], btype[b], L_init[b], delta_n, delta_s, x, v, w,
-                     R, bh, bfl, bcnt, fi, ti, tj);
+    return bond_core(nb, b, i, j, dt, s, bfl[b], btype[b], L_init[b], delta_n, delta_s, x, v, w, R,
+                     bh, bfl, bcnt, fi, ti, tj);
 }
 
 /* Gather variant. One thread per bond. MINB: minimum resident blocks per multiprocessor for
@@ -623,17 +634,16 @@ __global__ void __launch_bounds__(TPB, MINB)
             const uint8_t *__restrict__ btype, const double *__restrict__ delta_n,
             const double *__restrict__ delta_s, const double *__restrict__ L_init,
             const double *__restrict__ x, const double *__restrict__ v,
-            const double *__restrict__ w,
-            const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
-            int32_t *__restrict__ bcnt, OT *__restrict__ bo)
+            const double *__restrict__ w, const double *__restrict__ R, double *__restrict__ bh,
+            int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt, OT *__restrict__ bo)
 {
     size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     if (b >= nb)
         return;
     uhpc_v3 fi, ti, tj;
     /* a broken bond's outputs were written as zeros in the step it broke (and at upload) */
-    if (!bond_update(nb, b, bi[b], bj[b], dt, btype, delta_n, delta_s, L_init, x, v, w, R,
-                     bh, bfl, bcnt, &fi, &ti, &tj))
+    if (!bond_update(nb, b, bi[b], bj[b], dt, btype, delta_n, delta_s, L_init, x, v, w, R, bh, bfl,
+                     bcnt, &fi, &ti, &tj))
         return;
     out_record(bo + 9 * b, ti, fi, tj);
 }
@@ -724,9 +734,9 @@ __global__ void __launch_bounds__(TPB, MINB)
                 const double *__restrict__ delta_n, const double *__restrict__ delta_s,
                 const double *__restrict__ L_init, const double *__restrict__ x,
                 const double *__restrict__ v, const double *__restrict__ w,
-                const double *__restrict__ R, double *__restrict__ bh,
-                int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt, OT *__restrict__ bo,
-                OT *__restrict__ acc, int dedup, size_t soa)
+                const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
+                int32_t *__restrict__ bcnt, OT *__restrict__ bo, OT *__restrict__ acc, int dedup,
+                size_t soa)
 {
     size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     uhpc_v3 fi = v3_zero(), ti = v3_zero(), tj = v3_zero();
@@ -734,8 +744,8 @@ __global__ void __launch_bounds__(TPB, MINB)
     if (b < nb) {
         i = bi[b];
         j = bj[b];
-        bond_update(nb, b, i, j, dt, btype, delta_n, delta_s, L_init, x, v, w, R, bh, bfl,
-                    bcnt, &fi, &ti, &tj);
+        bond_update(nb, b, i, j, dt, btype, delta_n, delta_s, L_init, x, v, w, R, bh, bfl, bcnt,
+                    &fi, &ti, &tj);
         if (bo)
             out_record(bo + 9 * b, ti, fi, tj);
     }
@@ -884,12 +894,8 @@ walls_kick(size_t i, uhpc_v3 fs, uhpc_v3 ts, double dt, double alpha, const dglo
             tc[k] -= alpha * fabs(tc[k]) * (wc[k] > 0 ? 1.0 : (wc[k] < 0 ? -1.0 : 0.0));
         }
     }
-    double h = 0.5 * dt, im = inv_m[i], iI = inv_I[i];
-    for (int k = 0; k < 3; k++) {
-        vc[k] += h * fc[k] * im;
-        wc[k] += h * tc[k] * iI;
-    }
     *p = pstate{xi, vi, wi, fs, ts};
+    half_kick(dt, inv_m[i], inv_I[i], p);
 }
 
 /* CSR sums of one particle's bond and contact ends, in the CPU path's order */
@@ -1115,13 +1121,14 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
     }
     if (acc) {
 #define BONDS_ACC_ARGS                                                                             \
-    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->v,   \
-        G->w, G->R, G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc, G->dedup, G->soa
+    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->v, G->w, G->R,  \
+        G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc, G->dedup, G->soa
         if (nb && G->bond_minb >= 3)
             k_bonds_acc<3, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ACC_ARGS);
         else if (nb) /* smaller blocks fit the register file better (G->bond_tpb) */
-            k_bonds_acc<1, OT><<<(unsigned)((nb + G->bond_tpb - 1) / G->bond_tpb), G->bond_tpb, 0,
-                                 s>>>(BONDS_ACC_ARGS);
+            k_bonds_acc<1, OT>
+                <<<(unsigned)((nb + G->bond_tpb - 1) / G->bond_tpb), G->bond_tpb, 0, s>>>(
+                    BONDS_ACC_ARGS);
 #undef BONDS_ACC_ARGS
         k_contacts_acc<OT><<<GRID(G->cap), TPB, 0, cs>>>(
             G->g, G->dt, G->ci, G->cj, G->phase, G->x, G->v, G->w, G->R, G->c_ft, out ? co : NULL,
@@ -1129,13 +1136,14 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
     } else {
         if (nb) {
 #define BONDS_ARGS                                                                                 \
-    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->v,   \
-        G->w, G->R, G->bh, G->bfl, G->bcnt, bo
+    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->v, G->w, G->R,  \
+        G->bh, G->bfl, G->bcnt, bo
             if (G->bond_minb >= 3)
                 k_bonds<3, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
             else
-                k_bonds<1, OT><<<(unsigned)((nb + G->bond_tpb - 1) / G->bond_tpb), G->bond_tpb, 0,
-                                 s>>>(BONDS_ARGS);
+                k_bonds<1, OT>
+                    <<<(unsigned)((nb + G->bond_tpb - 1) / G->bond_tpb), G->bond_tpb, 0, s>>>(
+                        BONDS_ARGS);
 #undef BONDS_ARGS
         }
         /* a grid bounded at 1024 blocks (grid-stride): one thread per contact slot measured no
@@ -1432,13 +1440,14 @@ static int download_contact_outputs(gpu_impl *G, uhpc_sim *s, size_t nc)
 static void gpu_free_all(gpu_impl *G)
 {
     void *ptrs[] = {
-        G->x,      G->v,       G->w,       G->f,       G->t,        G->R,       G->inv_m, G->inv_I,
-        G->m,      G->wall_ft, G->wall_f,  G->wall_e,  G->x_ref,    G->phase,   G->bi,    G->bj,
-        G->b_off,  G->b_idx,   G->btype,   G->L_init,  G->delta_n,  G->delta_s, G->bh,    G->bfl,
-        G->bcnt,   G->bo,      G->ci,      G->cj,       G->offi,    G->c_off, G->c_idx,
-        G->c_ft,   G->co,      G->c_e,     G->ci2,     G->cj2,      G->offi2,   G->pc,    G->jcount,
-        G->jfill,  G->tot,     G->c_ft2,   G->cid,     G->ccount,   G->cstart,  G->cfill, G->order,
-        G->part_t, G->part_b,  G->part_ke, G->part_ee, G->part_cnt, G->g,       G->red,   G->acc};
+        G->x,       G->v,       G->w,        G->f,      G->t,      G->R,      G->inv_m,
+        G->inv_I,   G->m,       G->wall_ft,  G->wall_f, G->wall_e, G->x_ref,  G->phase,
+        G->bi,      G->bj,      G->b_off,    G->b_idx,  G->btype,  G->L_init, G->delta_n,
+        G->delta_s, G->bh,      G->bfl,      G->bcnt,   G->bo,     G->ci,     G->cj,
+        G->offi,    G->c_off,   G->c_idx,    G->c_ft,   G->co,     G->c_e,    G->ci2,
+        G->cj2,     G->offi2,   G->pc,       G->jcount, G->jfill,  G->tot,    G->c_ft2,
+        G->cid,     G->ccount,  G->cstart,   G->cfill,  G->order,  G->part_t, G->part_b,
+        G->part_ke, G->part_ee, G->part_cnt, G->g,      G->red,    G->acc};
     for (size_t k = 0; k < sizeof ptrs / sizeof ptrs[0]; k++)
         if (ptrs[k])
             cudaFree(ptrs[k]);
@@ -1537,12 +1546,11 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
         dalloc(&G->delta_n, nb, "delta_n") || dalloc(&G->delta_s, nb, "delta_s") ||
         dalloc(&G->bh, BH_N * nb, "bond states") || dalloc(&G->bfl, nb, "bond flags") ||
         dalloc(&G->bcnt, 3 * nb, "bond counters") ||
-        dalloc_out(G, &G->bo, 9 * nb, "bond outputs") ||
-        dalloc(&G->ci, cap, "ci") || dalloc(&G->cj, cap, "cj") ||
-        dalloc(&G->offi, np + 1, "offi") || dalloc(&G->c_off, np + 1, "c_off") ||
-        dalloc(&G->c_idx, 2 * cap, "c_idx") || dalloc(&G->c_ft, 3 * cap, "c_ft") ||
-        dalloc_out(G, &G->co, 9 * cap, "contact outputs") || dalloc(&G->c_e, cap, "c_e") ||
-        dalloc(&G->ci2, cap, "ci2") || dalloc(&G->cj2, cap, "cj2") ||
+        dalloc_out(G, &G->bo, 9 * nb, "bond outputs") || dalloc(&G->ci, cap, "ci") ||
+        dalloc(&G->cj, cap, "cj") || dalloc(&G->offi, np + 1, "offi") ||
+        dalloc(&G->c_off, np + 1, "c_off") || dalloc(&G->c_idx, 2 * cap, "c_idx") ||
+        dalloc(&G->c_ft, 3 * cap, "c_ft") || dalloc_out(G, &G->co, 9 * cap, "contact outputs") ||
+        dalloc(&G->c_e, cap, "c_e") || dalloc(&G->ci2, cap, "ci2") || dalloc(&G->cj2, cap, "cj2") ||
         dalloc(&G->offi2, np + 1, "offi2") || dalloc(&G->pc, np + 1, "pc") ||
         dalloc(&G->jcount, np + 1, "jcount") || dalloc(&G->jfill, np + 1, "jfill") ||
         dalloc(&G->tot, np + 1, "tot") || dalloc(&G->c_ft2, 3 * cap, "c_ft2") ||
@@ -1578,8 +1586,10 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
      * 256; blocks of 64 keep 18 resident (1.03-1.04x atomic, H200) */
     G->bond_tpb = bt ? atoi(bt) : UHPC_GPU_BOND_TPB_DEFAULT;
     if (G->bond_tpb < 32 || G->bond_tpb > TPB || G->bond_tpb % 32)
-        return uhpc_error_set(UHPC_EINVAL, "UHPC_GPU_BOND_TPB=%s: expected a multiple of 32 from "
-                                           "32 to %d", bt, TPB);
+        return uhpc_error_set(UHPC_EINVAL,
+                              "UHPC_GPU_BOND_TPB=%s: expected a multiple of 32 from "
+                              "32 to %d",
+                              bt, TPB);
     const char *mb = getenv("UHPC_GPU_BOND_MINB");
     G->bond_minb = mb ? atoi(mb) : UHPC_GPU_BOND_MINB_DEFAULT;
     if (G->atomic) {
@@ -1610,8 +1620,8 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
              up(G->b_off, s->b_off, np + 1) || up(G->b_idx, s->b_idx, 2 * nb) ||
              up(G->btype, s->btype, nb) || up(G->L_init, s->L_init, nb) ||
              up(G->delta_n, s->delta_n, nb) || up(G->delta_s, s->delta_s, nb) ||
-             upload_bonds(G, s) || upload_contact_outputs(G, s) ||
-             up(G->ci, s->ci, s->nc) || up(G->cj, s->cj, s->nc) || up(G->offi, offi, np + 1) ||
+             upload_bonds(G, s) || upload_contact_outputs(G, s) || up(G->ci, s->ci, s->nc) ||
+             up(G->cj, s->cj, s->nc) || up(G->offi, offi, np + 1) ||
              up(G->c_off, s->c_off, np + 1) || up(G->c_idx, s->c_idx, 2 * s->nc) ||
              up(G->c_ft, s->c_ft, 3 * s->nc) || up(G->c_e, s->c_e, s->nc);
     free(offi);
