@@ -6,6 +6,7 @@
  * GPU. docs/benchmarks.md ("Bond order and block windows") has the paper-scale numbers.
  * Usage: bench_bond_order SCENE.h5 */
 #include "uhpc/core.h"
+#include "uhpc/geometry.h"
 #include "uhpc/scene.h"
 
 #include <stdint.h>
@@ -28,17 +29,6 @@ static int cmp_rec(const void *a, const void *b)
     if (x->i != y->i)
         return x->i < y->i ? -1 : 1;
     return (x->j > y->j) - (x->j < y->j);
-}
-
-static uint64_t spread3(uint64_t v)
-{
-    v &= 0x1fffff;
-    v = (v | v << 32) & 0x1f00000000ffffULL;
-    v = (v | v << 16) & 0x1f0000ff0000ffULL;
-    v = (v | v << 8) & 0x100f00f00f00f00fULL;
-    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
-    v = (v | v << 2) & 0x1249249249249249ULL;
-    return v;
 }
 
 /* per warp: distinct i, distinct j, distinct over both ends; per block of B: distinct over both
@@ -135,7 +125,7 @@ int main(int argc, char **argv)
         uint64_t c[3];
         for (int k = 0; k < 3; k++)
             c[k] = (uint64_t)((0.5 * (s.pos[3 * r[b].i + k] + s.pos[3 * r[b].j + k]) - lo[k]) / dm);
-        r[b].k1 = spread3(c[0]) | spread3(c[1]) << 1 | spread3(c[2]) << 2, r[b].k2 = 0;
+        r[b].k1 = uhpc_morton_key(c[0], c[1], c[2]), r[b].k2 = 0;
     }
     qsort(r, nb, sizeof *r, cmp_rec);
     report("Z-order midpoints", r, nb, mark);

@@ -86,6 +86,11 @@ static uint64_t morton_spread(uint64_t v)
     return v;
 }
 
+uint64_t uhpc_morton_key(uint64_t cx, uint64_t cy, uint64_t cz)
+{
+    return morton_spread(cx) | morton_spread(cy) << 1 | morton_spread(cz) << 2;
+}
+
 typedef struct {
     uint64_t key;
     size_t idx;
@@ -117,7 +122,7 @@ static int order_morton(double *pos, double *radius, size_t n, double cell)
         uint64_t c[3];
         for (int k = 0; k < 3; k++)
             c[k] = (uint64_t)((pos[3 * i + k] - lo[k]) / cell);
-        r[i].key = morton_spread(c[0]) | morton_spread(c[1]) << 1 | morton_spread(c[2]) << 2;
+        r[i].key = uhpc_morton_key(c[0], c[1], c[2]);
         r[i].idx = i;
     }
     qsort(r, n, sizeof *r, cmp_morton);

@@ -241,6 +241,9 @@ typedef struct {
 } uhpc_pack_spec;
 
 enum { UHPC_PACK_ORDER_CELL = 0, UHPC_PACK_ORDER_MORTON = 1 };
+/* Z-order (Morton) key of a cell (cx, cy, cz), 21 bits per axis: the particle numbering of
+ * UHPC_PACK_ORDER_MORTON (bench_bond_order uses it for bond orders). */
+uint64_t uhpc_morton_key(uint64_t cx, uint64_t cy, uint64_t cz);
 
 typedef struct {
     size_t np[UHPC_NPHASES];

@@ -559,17 +559,21 @@ __global__ void k_rebuild_done(dglob *g)
 
 /* ---- forces ---- */
 
-/* One bond's step from its loaded state s (bh_load), flags fl, type ty and initial length L: the
- * law (bond_dispatch.h) evaluates it and the state is written back; returns 0 (forces zero) for a
- * broken bond. Shared by every bond kernel. */
+/* One bond's step: the state is loaded, evaluated by the law (bond_dispatch.h) and written back;
+ * returns 0 (forces zero) for a broken bond. Shared by the two force-accumulation variants. */
 __device__ __forceinline__ int
-bond_core(size_t nb, size_t b, int32_t i, int32_t j, double dt, uhpc_bond_state s, int32_t fl,
-          uint8_t ty, double L, const double *__restrict__ delta_n,
-          const double *__restrict__ delta_s, const double *__restrict__ x,
-          const double *__restrict__ v, const double *__restrict__ w, const double *__restrict__ R,
-          double *__restrict__ bh, int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt,
-          uhpc_v3 *fi, uhpc_v3 *ti, uhpc_v3 *tj)
+bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t *__restrict__ btype,
+            const double *__restrict__ delta_n, const double *__restrict__ delta_s,
+            const double *__restrict__ L_init, const double *__restrict__ x,
+            const double *__restrict__ v, const double *__restrict__ w,
+            const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
+            int32_t *__restrict__ bcnt, uhpc_v3 *fi, uhpc_v3 *ti, uhpc_v3 *tj)
 {
+    /* every load is issued before the broken-bond test: waiting for the flags first would
+     * serialise two memory latencies for the few percent of bonds that are broken */
+    int32_t fl = bfl[b];
+    uhpc_bond_state s;
+    bh_load(bh, nb, b, &s);
     if (fl & UHPC_BF_BROKEN) {
         *fi = *ti = *tj = v3_zero();
         return 0;
@@ -579,14 +583,14 @@ bond_core(size_t nb, size_t b, int32_t i, int32_t j, double dt, uhpc_bond_state 
     s.break_mode = UHPC_BREAK_NONE;
     s.n_fat_n = s.n_fat_s = 0; /* the law increments; the sums are added below */
     double energy;             /* dead: the compiler drops uhpc_bond_energy() here (see BH_*) */
-    const uhpc_bond_params *P = &c_bpar[ty];
+    const uhpc_bond_params *P = &c_bpar[btype[b]];
     /* the damaging factors only where Eq. 7 or 10 can use them this step (laws' needs_delta);
      * 0 stands in for the others, which the law does not read */
     int need = uhpc_bond_needs_delta(P, &s);
     double dn = need & 1 ? delta_n[b] : 0, ds = need & 2 ? delta_s[b] : 0;
-    uhpc_bond_evaluate(P, dn, ds, L, v3_load(x + 3 * i), v3_load(x + 3 * j), v3_load(v + 3 * i),
-                       v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j], dt,
-                       &s, fi, ti, tj, &energy);
+    uhpc_bond_evaluate(P, dn, ds, L_init[b], v3_load(x + 3 * i), v3_load(x + 3 * j),
+                       v3_load(v + 3 * i), v3_load(v + 3 * j), v3_load(w + 3 * i),
+                       v3_load(w + 3 * j), R[i], R[j], dt, &s, fi, ti, tj, &energy);
     bh[BH_SIG * nb + b] = s.sigma;
     for (int k = 0; k < 3; k++) {
         bh[(BH_TAU + k) * nb + b] = s.tau[k];
@@ -606,23 +610,6 @@ bond_core(size_t nb, size_t b, int32_t i, int32_t j, double dt, uhpc_bond_state 
     if (s.n_fat_s)
         bcnt[2 * nb + b] += s.n_fat_s;
     return 1;
-}
-
-/* bond_core with the bond's own loads */
-__device__ __forceinline__ int
-bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t *__restrict__ btype,
-            const double *__restrict__ delta_n, const double *__restrict__ delta_s,
-            const double *__restrict__ L_init, const double *__restrict__ x,
-            const double *__restrict__ v, const double *__restrict__ w,
-            const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
-            int32_t *__restrict__ bcnt, uhpc_v3 *fi, uhpc_v3 *ti, uhpc_v3 *tj)
-{
-    /* every load is issued before the broken-bond test: waiting for the flags first would
-     * serialise two memory latencies for the few percent of bonds that are broken */
-    uhpc_bond_state s;
-    bh_load(bh, nb, b, &s);
-    return bond_core(nb, b, i, j, dt, s, bfl[b], btype[b], L_init[b], delta_n, delta_s, x, v, w, R,
-                     bh, bfl, bcnt, fi, ti, tj);
 }
 
 /* Gather variant. One thread per bond. MINB: minimum resident blocks per multiprocessor for
@@ -1569,8 +1556,7 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     const char *dd = getenv("UHPC_GPU_DEDUP");
     /* measured (docs/benchmarks.md): the key sums paid with six double atomics per end into
      * [f | t] records (1.11x, sixth session), but not into the component arrays with the bond
-     * kernels in blocks of 64 (0.99x, eighth session: lanes of nearby particles share a sector
-     * of each array either way), nor with float vector atomics (0.99x) */
+     * kernels in blocks of 64 (0.98-0.99x, eighth session), nor with float vector atomics */
     G->dedup = dd ? atoi(dd) == 1 : 0;
     const char *so = getenv("UHPC_GPU_SOA");
     /* measured (docs/benchmarks.md, seventh session): 1.05x atomic double, the lanes of a warp
