@@ -277,10 +277,48 @@ static void test_parity_atomic_float(void **st)
     assert_true(fabs(P.ra.F_top - P.rb.F_top) <= 1e-6 * fabs(P.ra.F_top));
 }
 
+/* A bad block size for the bond kernels (UHPC_GPU_BOND_TPB) is refused at init with a message
+ * that names the variable, and leaves no backend behind; a good one runs. */
+static void test_bad_bond_tpb(void **st)
+{
+    (void)st;
+    uhpc_scene sc;
+    uhpc_sim s;
+    uhpc_error_clear();
+    rng = 0x9e3779b97f4a7c15ULL;
+    assert_int_equal(make_system(&sc, &s, 4), 0);
+    uhpc_backend gpu;
+    if (!uhpc_gpu_available()) {
+        fprintf(stderr, "SKIP: no CUDA device here\n");
+        uhpc_sim_free(&s);
+        uhpc_scene_free(&sc);
+        exit(77);
+    }
+    static const char *bad[] = {"48", "16", "512", "x"};
+    for (int k = 0; k < 4; k++) {
+        setenv("UHPC_GPU_BOND_TPB", bad[k], 1);
+        assert_int_equal(uhpc_backend_gpu(&gpu), 0);
+        assert_int_equal(gpu.init(&gpu, &s), -1);
+        assert_non_null(strstr(uhpc_error_message(), "UHPC_GPU_BOND_TPB"));
+        assert_null(gpu.impl);
+        uhpc_error_clear();
+    }
+    setenv("UHPC_GPU_BOND_TPB", "128", 1);
+    uhpc_reductions r;
+    assert_int_equal(uhpc_backend_gpu(&gpu), 0);
+    assert_int_equal(gpu.init(&gpu, &s), 0);
+    assert_int_equal(gpu.advance(&gpu, 10, &r), 0);
+    gpu.destroy(&gpu);
+    unsetenv("UHPC_GPU_BOND_TPB");
+    uhpc_sim_free(&s);
+    uhpc_scene_free(&sc);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_parity), cmocka_unit_test(test_parity_float_outputs),
-        cmocka_unit_test(test_parity_atomic), cmocka_unit_test(test_parity_atomic_float)};
+        cmocka_unit_test(test_parity_atomic), cmocka_unit_test(test_parity_atomic_float),
+        cmocka_unit_test(test_bad_bond_tpb)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
