@@ -262,7 +262,11 @@ static void test_parity_atomic(void **st)
  * particle's sum itself is float. Measured (same run as above): positions 4.1e-11, velocities
  * 6.9e-5, angular velocities 4.7e-4 (3x the float outputs' 1.5e-4), bond normal stress 5.1e-7,
  * the rest of the state 1.0e-6, outputs 2.8e-3, contact histories 2.7e-4; fatigue events
- * equal. Bounded like the float outputs'. */
+ * equal. Bounded like the float outputs', except the angular velocities: the order of the float
+ * atomics varies from run to run, and so does their error, with a long tail. The eighth
+ * session's 13 runs (2026-12-21; H100 and H200, docs/gpu.md) measured 2.2e-4 to 1.30e-3
+ * (2.20, 2.35, 2.75, 3.01, 3.01, 4.23, 4.54, 4.85, 5.95, 7.05, 7.99, 12.3, 13.0 x 1e-4), so the
+ * 1e-3 first set here failed two of them (H200, 22:14-22:15 UTC); the bound is 5e-3. */
 static void test_parity_atomic_float(void **st)
 {
     (void)st;
@@ -271,7 +275,7 @@ static void test_parity_atomic_float(void **st)
     assert_true(P.fat > 0);
     assert_true(P.ex > 0);
     assert_true(P.ex < 1e-9 && P.es < 1e-5);
-    assert_true(P.ev < 1e-3 && P.ew < 1e-3);
+    assert_true(P.ev < 1e-3 && P.ew < 5e-3);
     assert_true(labs(P.fat - P.fat_gpu) <= 0.02 * P.fat);
     assert_true(fabs(P.ra.ee - P.rb.ee) <= 1e-5 * fabs(P.ra.ee));
     assert_true(fabs(P.ra.F_top - P.rb.F_top) <= 1e-6 * fabs(P.ra.F_top));
