@@ -21,8 +21,8 @@ UHPC_HD void uhpc_bond_kinematics(uhpc_v3 xi, uhpc_v3 xj, uhpc_v3 vi, uhpc_v3 vj
     uhpc_v3 n = v3_scale(dx, 1.0 / dist);
     /* The previous step's axis: the drift moved both ends by dt times these mid-step
      * velocities, so dx - dt (vj - vi) is the previous centre difference (exact in exact
-     * arithmetic; rounding leaves ~1e-16 relative). Recomputed rather than read from s->n so
-     * that the GPU keeps no per-bond axis and no previous positions (docs/model.md, "previous
+     * arithmetic; rounding leaves the positions' last bit). Recomputed rather than read from s->n
+     * so that the GPU keeps no per-bond axis and no previous positions (docs/model.md, "previous
      * bond axis"); s->n is still written below for outputs and checkpoints. */
     uhpc_v3 dx0 = v3_sub(dx, v3_scale(v3_sub(vj, vi), dt));
     uhpc_v3 n0 = v3_scale(dx0, 1.0 / v3_norm(dx0));
