@@ -78,6 +78,67 @@ static void report(const char *name, const rec *r, size_t nb, int32_t *mark)
     printf("\n");
 }
 
+/* 32-byte L2 sectors the particle loads of one warp's bonds touch (scene order), for the
+ * particle data of the bond kernel (x, v, w: 3 doubles, R: 1 double per end) in two layouts:
+ * "arrays" (x, v, w as separate 24-byte-record arrays and R as its own array, the layout of
+ * gpu_backend.cu up to the ninth session) and "records" (one 96-byte record per particle:
+ * x, v, w, R and two more doubles). union: distinct sectors over all the warp's particle
+ * loads (what L2 serves if L1 keeps every sector the warp has fetched); per load: the sum
+ * over the load instructions of their distinct sectors (what L2 serves if L1 keeps none). */
+typedef struct {
+    int64_t *s;
+    int n;
+} sset;
+static void sadd(sset *q, int64_t v)
+{
+    for (int k = 0; k < q->n; k++)
+        if (q->s[k] == v)
+            return;
+    q->s[q->n++] = v;
+}
+static void report_sectors(const rec *r, size_t nb, size_t np)
+{
+    int64_t buf_u[64 * 16], buf_l[64 * 4];
+    double au = 0, al = 0, pu = 0, pl = 0;
+    size_t nw = (nb + 31) / 32;
+    /* base byte offsets of the arrays (each array starts at a 256-byte boundary) */
+    int64_t bx = 0, bv = ((int64_t)(24 * np + 255) / 256) * 256, bw = 2 * bv, bR = 3 * bv;
+    for (size_t w = 0; w < nw; w++) {
+        size_t b0 = 32 * w, b1 = b0 + 32 < nb ? b0 + 32 : nb;
+        for (int layout = 0; layout < 2; layout++) {
+            sset u = {buf_u, 0};
+            double perload = 0;
+            for (int end = 0; end < 2; end++) {
+                /* arrays: x, v, w components k = 0..2 and R; records: five 16-byte loads */
+                int nload = layout ? 5 : 10;
+                for (int L = 0; L < nload; L++) {
+                    sset l = {buf_l, 0};
+                    for (size_t b = b0; b < b1; b++) {
+                        int64_t p = end ? r[b].j : r[b].i, a;
+                        if (layout)
+                            a = 96 * p + 16 * L;
+                        else if (L < 9)
+                            a = (L < 3 ? bx : L < 6 ? bv : bw) + 24 * p + 8 * (L % 3);
+                        else
+                            a = bR + 8 * p;
+                        sadd(&u, a / 32);
+                        sadd(&l, a / 32);
+                    }
+                    perload += l.n;
+                }
+            }
+            if (layout)
+                pu += u.n, pl += perload;
+            else
+                au += u.n, al += perload;
+        }
+    }
+    printf("particle-load sectors per bond (scene order): arrays union %.3f per load %.3f | "
+           "96-byte records union %.3f per load %.3f | per step (x %zu bonds): arrays %.2f-%.2f M, "
+           "records %.2f-%.2f M\n",
+           au / nb, al / nb, pu / nb, pl / nb, nb, au / 1e6, al / 1e6, pu / 1e6, pl / 1e6);
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 2) {
@@ -103,6 +164,7 @@ int main(int argc, char **argv)
     for (size_t b = 0; b < nb; b++)
         r[b] = (rec){0, 0, s.bi[b], s.bj[b]};
     report("scene order", r, nb, mark);
+    report_sectors(r, nb, np);
     /* tiles of the adjacency: (i / T, j / T), then i, j */
     static const int T[] = {4, 8, 16, 64};
     for (int t = 0; t < 4; t++) {

@@ -77,10 +77,28 @@ UHPC_HD uhpc_v3 v3_rotate_onto(uhpc_v3 v, uhpc_v3 n0, uhpc_v3 n1)
         return v; /* axis flipped within one step: cannot happen physically; leave v unchanged */
     return v3_add(v3_add(v3_scale(v, c), v3_cross(k, v)), v3_scale(k, v3_dot(k, v) / (1.0 + c)));
 }
+/* sin and cos of phi. The bonds turn their stored vectors by the particles' mean spin each step
+ * (laws/bond_common.h), an angle of order w dt ~ 1e-6 rad, and there the Taylor polynomials to
+ * phi^5 and phi^4 are exact to double precision (the next terms are below 2^-69 of the result
+ * for |phi| < 2^-10), in a few multiplications instead of the argument reduction and full-range
+ * polynomials of sin and cos (docs/benchmarks.md, ninth session). Larger angles go to libm / CUDA.
+ * One function for the CPU and the GPU, so both round the same. */
+UHPC_HD void v3_sincos(double phi, double *s, double *c)
+{
+    if (fabs(phi) < 0x1p-10) {
+        double p2 = phi * phi;
+        *s = phi + phi * p2 * (-1.0 / 6.0 + p2 * (1.0 / 120.0));
+        *c = 1.0 + p2 * (-0.5 + p2 * (1.0 / 24.0));
+        return;
+    }
+    *s = sin(phi);
+    *c = cos(phi);
+}
 /* Rotate v about the unit axis n by angle phi. */
 UHPC_HD uhpc_v3 v3_rotate_about(uhpc_v3 v, uhpc_v3 n, double phi)
 {
-    double c = cos(phi), s = sin(phi);
+    double c, s;
+    v3_sincos(phi, &s, &c);
     return v3_add(v3_add(v3_scale(v, c), v3_scale(v3_cross(n, v), s)),
                   v3_scale(n, v3_dot(n, v) * (1.0 - c)));
 }
