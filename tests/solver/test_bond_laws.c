@@ -565,6 +565,32 @@ static void test_needs_delta(void **st)
     }
 }
 
+/* v3_sincos (laws/vec3.h): the small-angle polynomials agree with libm's sin and cos to 1 ulp
+ * over the range they serve (|phi| < 2^-10, log-spaced down to 1e-300 and both signs, and at
+ * the switch itself), and larger angles are libm's own values. */
+static void test_sincos_small_angles(void **st)
+{
+    (void)st;
+    int n = 0;
+    for (double a = 1e-300; a < 0x1p-10; a *= 1.0137) {
+        for (int sg = -1; sg <= 1; sg += 2) {
+            double phi = sg * a, s, c;
+            v3_sincos(phi, &s, &c);
+            assert_true(fabs(s - sin(phi)) <= nextafter(fabs(sin(phi)), INFINITY) - fabs(sin(phi)));
+            assert_true(fabs(c - cos(phi)) <= 1.0 - nextafter(1.0, 0.0));
+            n++;
+        }
+    }
+    assert_true(n > 80000);
+    double phi = nextafter(0x1p-10, 0.0), s, c;
+    v3_sincos(phi, &s, &c);
+    assert_true(fabs(s - sin(phi)) <= 2.2e-16 * phi && fabs(c - cos(phi)) <= 1.2e-16);
+    for (phi = 0x1p-10; phi < 7; phi *= 1.7) {
+        v3_sincos(phi, &s, &c);
+        assert_true(s == sin(phi) && c == cos(phi));
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {cmocka_unit_test(test_tension_branches),
@@ -577,6 +603,7 @@ int main(void)
                                        cmocka_unit_test(test_compression_fatigue_cycles),
                                        cmocka_unit_test(test_compression_law_equals_rheological),
                                        cmocka_unit_test(test_compression_parameter_checks),
-                                       cmocka_unit_test(test_needs_delta)};
+                                       cmocka_unit_test(test_needs_delta),
+                                       cmocka_unit_test(test_sincos_small_angles)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
