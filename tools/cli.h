@@ -1,4 +1,5 @@
-/* Shared pieces of the thin CLI: the command table and error printing. No work happens here. */
+/* Shared pieces of the thin CLI: the command table, error printing and the options several
+ * commands share. No work happens here. */
 #ifndef UHPC_TOOLS_CLI_H
 #define UHPC_TOOLS_CLI_H
 
@@ -20,6 +21,40 @@ int uhpc_cli_double(const char *opt, const char *s, double *v);
 int uhpc_cli_long(const char *opt, const char *s, long *v);
 /* "cpu" | "gpu" | "auto" -> UHPC_DEVICE_* */
 int uhpc_cli_device(const char *opt, const char *s, int *dev);
+
+/* The options several commands share, as data: what they set (--quiet sets uhpc_quiet), its
+ * defaults, and one getopt_long table entry each. A command lists those it takes in its table,
+ * keeps their characters out of its own switch and passes every other character to
+ * uhpc_cli_common_opt. */
+typedef struct {
+    const char *out, *pack, *params, *work; /* NULL when not given */
+    double tol_delta;                       /* --tol-delta D, in (0, 1); default 0.01 */
+    int device;                             /* --device cpu|gpu|auto; default cpu */
+    int keep;                               /* --keep-runs */
+    int json;                               /* --json */
+} uhpc_cli_common;
+/* clang-format off */
+#define UHPC_CLI_COMMON_INIT   {.tol_delta = 0.01, .device = UHPC_DEVICE_CPU}
+#define UHPC_CLI_OPT_OUT       {"out", required_argument, 0, 'o'}
+#define UHPC_CLI_OPT_PACK      {"pack", required_argument, 0, 'p'}
+#define UHPC_CLI_OPT_PARAMS    {"params", required_argument, 0, 'P'}
+#define UHPC_CLI_OPT_WORK      {"work", required_argument, 0, 'w'}
+#define UHPC_CLI_OPT_TOL_DELTA {"tol-delta", required_argument, 0, 'T'}
+#define UHPC_CLI_OPT_DEVICE    {"device", required_argument, 0, 'D'}
+#define UHPC_CLI_OPT_KEEP_RUNS {"keep-runs", no_argument, 0, 'k'}
+/* --json, --quiet, --help and the table's end */
+#define UHPC_CLI_OPTS_END      {"json", no_argument, 0, 'j'}, {"quiet", no_argument, 0, 'q'}, \
+                               {"help", no_argument, 0, 'h'}, {0, 0, 0, 0}
+/* clang-format on */
+
+/* uhpc_cli_common_opt took the option: parsing goes on. */
+#define UHPC_CLI_NEXT (-1)
+/* One option character c (argument arg) of a getopt_long loop that the command's own switch
+ * does not handle: a shared option is stored in *o (a bad value: usage error naming the
+ * option); 'h' prints help to stdout; anything else is a usage error "bad option". Returns
+ * UHPC_CLI_NEXT, or the exit status the command returns now (0 after --help, 2). */
+int uhpc_cli_common_opt(const char *cmd, const char *help, int c, const char *arg,
+                        uhpc_cli_common *o);
 
 /* The command table: one X(name, summary) line per command in tools/commands.def, in the order
  * of the method (images -> specimen -> simulation -> reports). */

@@ -86,18 +86,23 @@ int uhpc_cmd_calibrate(int argc, char **argv)
     }
     argc--;
     argv++;
-    static const struct option opts[] = {
-        {"targets", required_argument, 0, 't'},  {"scene", required_argument, 0, 's'},
-        {"pack", required_argument, 0, 'p'},     {"free", required_argument, 0, 'f'},
-        {"out", required_argument, 0, 'o'},      {"params", required_argument, 0, 'P'},
-        {"max-iter", required_argument, 0, 'i'}, {"strength-fraction", required_argument, 0, 'F'},
-        {"no-linearize", no_argument, 0, 'L'},   {"strength-limit", required_argument, 0, 'S'},
-        {"keep-runs", no_argument, 0, 'k'},      {"device", required_argument, 0, 'D'},
-        {"json", no_argument, 0, 'j'},           {"quiet", no_argument, 0, 'q'},
-        {"help", no_argument, 0, 'h'},           {0, 0, 0, 0}};
-    const char *targets = NULL, *pack = NULL, *freelist = NULL, *out = NULL, *params = NULL;
+    static const struct option opts[] = {{"targets", required_argument, 0, 't'},
+                                         {"scene", required_argument, 0, 's'},
+                                         UHPC_CLI_OPT_PACK,
+                                         {"free", required_argument, 0, 'f'},
+                                         UHPC_CLI_OPT_OUT,
+                                         UHPC_CLI_OPT_PARAMS,
+                                         {"max-iter", required_argument, 0, 'i'},
+                                         {"strength-fraction", required_argument, 0, 'F'},
+                                         {"no-linearize", no_argument, 0, 'L'},
+                                         {"strength-limit", required_argument, 0, 'S'},
+                                         UHPC_CLI_OPT_KEEP_RUNS,
+                                         UHPC_CLI_OPT_DEVICE,
+                                         UHPC_CLI_OPTS_END};
+    const char *targets = NULL, *freelist = NULL;
     const char *scenes[UHPC_CALIB_MAXSPEC];
-    int nsc = 0, json = 0, keep = 0, lin = 1, c, device = UHPC_DEVICE_CPU;
+    uhpc_cli_common co = UHPC_CLI_COMMON_INIT;
+    int nsc = 0, lin = 1, c, status;
     long max_iter = 6;
     double frac = 0.05;
     int slimit = UHPC_DSM_LIMIT_BREAK;
@@ -112,17 +117,8 @@ int uhpc_cmd_calibrate(int argc, char **argv)
                 return uhpc_cli_usage_error(cmd, "at most %d --scene", UHPC_CALIB_MAXSPEC);
             scenes[nsc++] = optarg;
             break;
-        case 'p':
-            pack = optarg;
-            break;
         case 'f':
             freelist = optarg;
-            break;
-        case 'o':
-            out = optarg;
-            break;
-        case 'P':
-            params = optarg;
             break;
         case 'i':
             if (uhpc_cli_long("--max-iter", optarg, &max_iter) || max_iter < 0 || max_iter > 100)
@@ -143,33 +139,18 @@ int uhpc_cmd_calibrate(int argc, char **argv)
             else
                 return uhpc_cli_usage_error(cmd, "--strength-limit must be break or yield");
             break;
-        case 'k':
-            keep = 1;
-            break;
-        case 'D':
-            if (uhpc_cli_device("--device", optarg, &device))
-                return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
-            break;
-        case 'j':
-            json = 1;
-            break;
-        case 'q':
-            uhpc_quiet = 1;
-            break;
-        case 'h':
-            fputs(help, stdout);
-            return 0;
         default:
-            return uhpc_cli_usage_error(cmd, "bad option");
+            if ((status = uhpc_cli_common_opt(cmd, help, c, optarg, &co)) != UHPC_CLI_NEXT)
+                return status;
         }
     }
     if (!targets)
         return uhpc_cli_usage_error(cmd, "missing --targets FILE");
     if (!freelist)
         return uhpc_cli_usage_error(cmd, "missing --free LIST");
-    if (!out)
+    if (!co.out)
         return uhpc_cli_usage_error(cmd, "missing --out DIR");
-    if ((nsc > 0) == (pack != NULL))
+    if ((nsc > 0) == (co.pack != NULL))
         return uhpc_cli_usage_error(cmd, "give either --scene (one or more) or --pack");
 
     /* every input is checked before anything is written */
@@ -183,9 +164,9 @@ int uhpc_cmd_calibrate(int argc, char **argv)
     uhpc_specimen_spec spec;
     uhpc_specimen_spec_default(&spec);
     int n = 0;
-    if (pack) {
+    if (co.pack) {
         uhpc_packfile pf;
-        if (uhpc_packfile_load(pack, &pf) ||
+        if (uhpc_packfile_load(co.pack, &pf) ||
             uhpc_packfile_scenes(&pf, pf.spec.aggregate_fraction, sc, UHPC_CALIB_MAXSPEC))
             return uhpc_cli_fail(cmd);
         n = pf.nseeds;
@@ -204,15 +185,15 @@ int uhpc_cmd_calibrate(int argc, char **argv)
     memset(&runner, 0, sizeof runner);
     uhpc_calib_result res;
     memset(&res, 0, sizeof res);
-    snprintf(path, sizeof path, "%s/runs", out);
-    if (uhpc_runner_init(&runner, path, params, keep)) {
+    snprintf(path, sizeof path, "%s/runs", co.out);
+    if (uhpc_runner_init(&runner, path, co.params, co.keep)) {
         rc = uhpc_cli_fail(cmd);
         goto done;
     }
-    runner.device = device;
+    runner.device = co.device;
     /* starting bond materials: the first specimen's (a pack gets Table 4) with the --params
      * file's "bond" entries over them, the same for all specimens */
-    if (uhpc_runner_take_materials(&runner, sc[0].bmat, params ? params : "")) {
+    if (uhpc_runner_take_materials(&runner, sc[0].bmat, co.params ? co.params : "")) {
         rc = uhpc_cli_fail(cmd);
         goto done;
     }
@@ -230,17 +211,17 @@ int uhpc_cmd_calibrate(int argc, char **argv)
     pb.max_iter = (int)max_iter;
     pb.quiet = uhpc_quiet;
     uhpc_install_signal_handlers();
-    if (uhpc_mkdir_p(out)) {
+    if (uhpc_mkdir_p(co.out)) {
         rc = uhpc_cli_fail(cmd);
         goto done;
     }
-    snprintf(path, sizeof path, "%s/specimens", out);
+    snprintf(path, sizeof path, "%s/specimens", co.out);
     if (uhpc_mkdir_p(path)) {
         rc = uhpc_cli_fail(cmd);
         goto done;
     }
     for (int i = 0; i < n; i++) {
-        snprintf(path, sizeof path, "%s/specimens/specimen_%02d.h5", out, i);
+        snprintf(path, sizeof path, "%s/specimens/specimen_%02d.h5", co.out, i);
         if (uhpc_scene_write(&sc[i], path)) {
             rc = uhpc_cli_fail(cmd);
             goto done;
@@ -262,7 +243,7 @@ int uhpc_cmd_calibrate(int argc, char **argv)
     json_object_set_new(o, "source", json_string(pb.targets.source));
     json_object_set_new(o, "n_specimens_measured", json_integer(pb.targets.n_specimens));
     json_object_set_new(o, "n_specimens_simulated", json_integer(n));
-    if (pack) {
+    if (co.pack) {
         json_t *ps =
             json_pack("{s:s,s:[f,f,f],s:f,s:f,s:f,s:I,s:I}", "generator", "random-network",
                       "dims_mm", spec.dims[0] * 1e3, spec.dims[1] * 1e3, spec.dims[2] * 1e3,
@@ -328,10 +309,10 @@ int uhpc_cmd_calibrate(int argc, char **argv)
     for (int t = 0; t < UHPC_NBONDTYPES; t++)
         json_object_set_new(bond, uhpc_bond_type_names[t], bmat_json(&res.bm_after[t]));
     json_object_set_new(cp, "bond", bond);
-    snprintf(path, sizeof path, "%s/calibrated_params.json", out);
+    snprintf(path, sizeof path, "%s/calibrated_params.json", co.out);
     int wrc = write_text(path, cp);
     json_decref(cp);
-    snprintf(path, sizeof path, "%s/calibration.json", out);
+    snprintf(path, sizeof path, "%s/calibration.json", co.out);
     if (!wrc)
         wrc = write_text(path, o);
     /* calibration.csv (per target) and evaluations.csv (every evaluation) */
@@ -350,7 +331,7 @@ int uhpc_cmd_calibrate(int argc, char **argv)
                         (res.sim_after[a] - mm) / mm);
             }
         fclose(m);
-        snprintf(path, sizeof path, "%s/calibration.csv", out);
+        snprintf(path, sizeof path, "%s/calibration.csv", co.out);
         wrc = uhpc_write_file_atomic(path, buf, len);
         free(buf);
     }
@@ -370,7 +351,7 @@ int uhpc_cmd_calibrate(int argc, char **argv)
                     res.evals[e].mean[2], res.evals[e].cost);
         }
         fclose(m);
-        snprintf(path, sizeof path, "%s/evaluations.csv", out);
+        snprintf(path, sizeof path, "%s/evaluations.csv", co.out);
         wrc = uhpc_write_file_atomic(path, buf, len);
         free(buf);
     }
@@ -379,7 +360,7 @@ int uhpc_cmd_calibrate(int argc, char **argv)
         rc = uhpc_cli_fail(cmd);
         goto done;
     }
-    if (json) {
+    if (co.json) {
         char *t = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(10));
         puts(t);
         free(t);
@@ -400,7 +381,7 @@ int uhpc_cmd_calibrate(int argc, char **argv)
                    uhpc_calib_get(&pb.free, k, res.bm_initial),
                    uhpc_calib_get(&pb.free, k, res.bm_after));
         printf("%d evaluations, %d runs (%.1f s of runs), %s/calibrated_params.json\n", res.n_evals,
-               res.n_runs, runner.seconds, out);
+               res.n_runs, runner.seconds, co.out);
     }
     json_decref(o);
     rc = 0;

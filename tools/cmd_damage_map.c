@@ -52,29 +52,23 @@ static const char *fit_help =
 static int fit_main(int argc, char **argv)
 {
     const char *cmd = "damage-map fit";
-    static const struct option opts[] = {
-        {"out", required_argument, 0, 'o'},     {"pack", required_argument, 0, 'p'},
-        {"params", required_argument, 0, 'P'},  {"delta-range", required_argument, 0, 'r'},
-        {"s-upper", required_argument, 0, 'u'}, {"s-lower", required_argument, 0, 'l'},
-        {"work", required_argument, 0, 'w'},    {"tol-delta", required_argument, 0, 'T'},
-        {"device", required_argument, 0, 'D'},  {"keep-runs", no_argument, 0, 'k'},
-        {"json", no_argument, 0, 'j'},          {"quiet", no_argument, 0, 'q'},
-        {"help", no_argument, 0, 'h'},          {0, 0, 0, 0}};
-    const char *out = NULL, *pack = NULL, *params = NULL, *work = NULL;
-    double dlo = 0.5, dhi = 12, su = 0.8, sl = 0.05, tol = 0.01;
-    int keep = 0, json = 0, c, device = UHPC_DEVICE_CPU;
+    static const struct option opts[] = {UHPC_CLI_OPT_OUT,
+                                         UHPC_CLI_OPT_PACK,
+                                         UHPC_CLI_OPT_PARAMS,
+                                         {"delta-range", required_argument, 0, 'r'},
+                                         {"s-upper", required_argument, 0, 'u'},
+                                         {"s-lower", required_argument, 0, 'l'},
+                                         UHPC_CLI_OPT_WORK,
+                                         UHPC_CLI_OPT_TOL_DELTA,
+                                         UHPC_CLI_OPT_DEVICE,
+                                         UHPC_CLI_OPT_KEEP_RUNS,
+                                         UHPC_CLI_OPTS_END};
+    uhpc_cli_common co = UHPC_CLI_COMMON_INIT;
+    double dlo = 0.5, dhi = 12, su = 0.8, sl = 0.05;
+    int c, status;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
-        case 'o':
-            out = optarg;
-            break;
-        case 'p':
-            pack = optarg;
-            break;
-        case 'P':
-            params = optarg;
-            break;
         case 'r':
             if (sscanf(optarg, "%lf,%lf", &dlo, &dhi) != 2 || !(dlo > 0) || !(dhi > dlo))
                 return uhpc_cli_usage_error(cmd, "--delta-range must be LO,HI with 0 < LO < HI");
@@ -87,36 +81,14 @@ static int fit_main(int argc, char **argv)
             if (uhpc_cli_double("--s-lower", optarg, &sl) || !(sl >= 0 && sl < 1.5))
                 return uhpc_cli_usage_error(cmd, "--s-lower must be in [0, 1.5)");
             break;
-        case 'w':
-            work = optarg;
-            break;
-        case 'T':
-            if (uhpc_cli_double("--tol-delta", optarg, &tol) || !(tol > 0 && tol < 1))
-                return uhpc_cli_usage_error(cmd, "--tol-delta must be in (0, 1)");
-            break;
-        case 'D':
-            if (uhpc_cli_device("--device", optarg, &device))
-                return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
-            break;
-        case 'k':
-            keep = 1;
-            break;
-        case 'j':
-            json = 1;
-            break;
-        case 'q':
-            uhpc_quiet = 1;
-            break;
-        case 'h':
-            fputs(fit_help, stdout);
-            return 0;
         default:
-            return uhpc_cli_usage_error(cmd, "bad option");
+            if ((status = uhpc_cli_common_opt(cmd, fit_help, c, optarg, &co)) != UHPC_CLI_NEXT)
+                return status;
         }
     }
     if (optind >= argc)
         return uhpc_cli_usage_error(cmd, "missing SPECIMENS.csv");
-    if (!out)
+    if (!co.out)
         return uhpc_cli_usage_error(cmd, "missing --out MAPPING.json");
     const char *csv = argv[optind];
     /* read and check everything before any run or output */
@@ -202,22 +174,22 @@ static int fit_main(int argc, char **argv)
         }
         cls[i] = k;
     }
-    if (pack) {
-        if (uhpc_packfile_load(pack, &pf)) {
+    if (co.pack) {
+        if (uhpc_packfile_load(co.pack, &pf)) {
             rc = uhpc_cli_fail(cmd);
             goto done;
         }
     } else {
         uhpc_packfile_default(&pf);
     }
-    snprintf(wdir, sizeof wdir, "%s", work ? work : out);
-    if (!work)
+    snprintf(wdir, sizeof wdir, "%s", co.work ? co.work : co.out);
+    if (!co.work)
         strncat(wdir, ".runs", sizeof wdir - strlen(wdir) - 1);
-    if (uhpc_runner_init(&runner, wdir, params, keep)) {
+    if (uhpc_runner_init(&runner, wdir, co.params, co.keep)) {
         rc = uhpc_cli_fail(cmd);
         goto done;
     }
-    runner.device = device;
+    runner.device = co.device;
     uhpc_bond_material bm[3];
     {
         uhpc_scene tmp;
@@ -225,7 +197,7 @@ static int fit_main(int argc, char **argv)
         uhpc_scene_default_materials(&tmp);
         memcpy(bm, tmp.bmat, sizeof bm);
     }
-    if (uhpc_runner_take_materials(&runner, bm, params ? params : "")) {
+    if (uhpc_runner_take_materials(&runner, bm, co.params ? co.params : "")) {
         rc = uhpc_cli_fail(cmd);
         goto done;
     }
@@ -268,7 +240,7 @@ static int fit_main(int argc, char **argv)
     pb.life_ctx = &lctx;
     pb.delta_lo = dlo;
     pb.delta_hi = dhi;
-    pb.tol_delta = tol;
+    pb.tol_delta = co.tol_delta;
     uhpc_damage_mapping_default(&pb.start);
     pb.start.delta_min = dlo;
     pb.start.delta_max = dhi;
@@ -313,23 +285,23 @@ static int fit_main(int argc, char **argv)
     }
     json_object_set_new(fit, "specimens", sa);
     char *txt = json_dumps(fit, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(8));
-    if (uhpc_damage_mapping_save_fit(out, &mp, fit)) {
+    if (uhpc_damage_mapping_save_fit(co.out, &mp, fit)) {
         free(txt);
         rc = uhpc_cli_fail(cmd);
         goto done;
     }
-    if (json) {
+    if (co.json) {
         puts(txt);
     } else if (!uhpc_quiet) {
         printf("%s: delta(x) = %.4g + %.4g (x - %.4g), sd %.3g / %.3g, from %d of %d specimens "
                "(%d fatigue simulations, %ld runs, %.1f s)\n",
-               out, mp.delta0, mp.k, mp.x_ref, sqrt(res.mapping.cov[0][0]),
+               co.out, mp.delta0, mp.k, mp.x_ref, sqrt(res.mapping.cov[0][0]),
                sqrt(res.mapping.cov[1][1]), res.n_used, n, res.n_sim, runner.nruns, runner.seconds);
     }
     free(txt);
     rc = 0;
 done:
-    if (!keep && runner.base)
+    if (!co.keep && runner.base)
         rmdir(wdir);
     uhpc_damage_fit_result_free(&res);
     uhpc_runner_free(&runner);
@@ -356,13 +328,11 @@ int uhpc_cmd_damage_map(int argc, char **argv)
     const char *cmd = "damage-map";
     static const struct option opts[] = {{"clinker", required_argument, 0, 'c'},
                                          {"mapping", required_argument, 0, 'm'},
-                                         {"out", required_argument, 0, 'o'},
-                                         {"json", no_argument, 0, 'j'},
-                                         {"quiet", no_argument, 0, 'q'},
-                                         {"help", no_argument, 0, 'h'},
-                                         {0, 0, 0, 0}};
-    const char *clinker = NULL, *mapping = NULL, *out = NULL;
-    int json = 0, c;
+                                         UHPC_CLI_OPT_OUT,
+                                         UHPC_CLI_OPTS_END};
+    const char *clinker = NULL, *mapping = NULL;
+    uhpc_cli_common co = UHPC_CLI_COMMON_INIT;
+    int c, status;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
@@ -372,25 +342,14 @@ int uhpc_cmd_damage_map(int argc, char **argv)
         case 'm':
             mapping = optarg;
             break;
-        case 'o':
-            out = optarg;
-            break;
-        case 'j':
-            json = 1;
-            break;
-        case 'q':
-            uhpc_quiet = 1;
-            break;
-        case 'h':
-            fputs(help, stdout);
-            return 0;
         default:
-            return uhpc_cli_usage_error(cmd, "bad option");
+            if ((status = uhpc_cli_common_opt(cmd, help, c, optarg, &co)) != UHPC_CLI_NEXT)
+                return status;
         }
     }
     if (optind >= argc)
         return uhpc_cli_usage_error(cmd, "missing SCENE.h5");
-    if (!out)
+    if (!co.out)
         return uhpc_cli_usage_error(cmd, "missing --out SCENE2.h5");
     const char *in = argv[optind];
     uhpc_damage_mapping m;
@@ -411,13 +370,13 @@ int uhpc_cmd_damage_map(int argc, char **argv)
     size_t len = strlen(s.command_line);
     snprintf(s.command_line + len, sizeof s.command_line - len, " | uhpc damage-map %s%s%s", in,
              clinker ? " --clinker " : "", clinker ? clinker : "");
-    int rc = uhpc_scene_write(&s, out);
+    int rc = uhpc_scene_write(&s, co.out);
     uhpc_scene_free(&s);
     if (rc)
         return uhpc_cli_fail(cmd);
-    if (json) {
+    if (co.json) {
         json_t *o = json_pack(
-            "{s:s,s:f,s:{s:I,s:I},s:f,s:f,s:f,s:I}", "scene", out, "clinker_ratio_global",
+            "{s:s,s:f,s:{s:I,s:I},s:f,s:f,s:f,s:I}", "scene", co.out, "clinker_ratio_global",
             isnan(x) ? -1.0 : x, "bonds_set", "binder", (json_int_t)st.bonds_set[UHPC_BOND_BINDER],
             "itz", (json_int_t)st.bonds_set[UHPC_BOND_ITZ], "delta_n_min", st.delta_n_min,
             "delta_n_max", st.delta_n_max, "delta_n_mean", st.delta_n_mean,
@@ -427,8 +386,9 @@ int uhpc_cmd_damage_map(int argc, char **argv)
         free(t);
         json_decref(o);
     } else if (!uhpc_quiet) {
-        printf("%s: delta_n set on %zu binder and %zu ITZ bonds (%.3g .. %.3g, mean %.3g)\n", out,
-               st.bonds_set[0], st.bonds_set[1], st.delta_n_min, st.delta_n_max, st.delta_n_mean);
+        printf("%s: delta_n set on %zu binder and %zu ITZ bonds (%.3g .. %.3g, mean %.3g)\n",
+               co.out, st.bonds_set[0], st.bonds_set[1], st.delta_n_min, st.delta_n_max,
+               st.delta_n_mean);
     }
     return 0;
 }

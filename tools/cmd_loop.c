@@ -83,25 +83,23 @@ static int curve_rate(const char *path, double *rate)
 int uhpc_cmd_loop(int argc, char **argv)
 {
     const char *cmd = "loop";
-    static const struct option opts[] = {{"out", required_argument, 0, 'o'},
+    static const struct option opts[] = {UHPC_CLI_OPT_OUT,
                                          {"curves", required_argument, 0, 'c'},
                                          {"response", required_argument, 0, 'r'},
                                          {"alpha", required_argument, 0, 'a'},
-                                         {"pack", required_argument, 0, 'p'},
-                                         {"params", required_argument, 0, 'P'},
+                                         UHPC_CLI_OPT_PACK,
+                                         UHPC_CLI_OPT_PARAMS,
                                          {"delta-levels", required_argument, 0, 'd'},
                                          {"offset", no_argument, 0, 'O'},
                                          {"permutations", required_argument, 0, 'n'},
                                          {"seed", required_argument, 0, 's'},
                                          {"check", required_argument, 0, 'C'},
                                          {"no-runs", no_argument, 0, 'N'},
-                                         {"device", required_argument, 0, 'D'},
-                                         {"keep-runs", no_argument, 0, 'k'},
-                                         {"json", no_argument, 0, 'j'},
-                                         {"quiet", no_argument, 0, 'q'},
-                                         {"help", no_argument, 0, 'h'},
-                                         {0, 0, 0, 0}};
-    const char *out = NULL, *curves = NULL, *response = NULL, *pack = NULL, *params = NULL;
+                                         UHPC_CLI_OPT_DEVICE,
+                                         UHPC_CLI_OPT_KEEP_RUNS,
+                                         UHPC_CLI_OPTS_END};
+    const char *curves = NULL, *response = NULL;
+    uhpc_cli_common co = UHPC_CLI_COMMON_INIT;
     uhpc_loop_opts o;
     memset(&o, 0, sizeof o);
     o.alpha = 0.05;
@@ -111,13 +109,10 @@ int uhpc_cmd_loop(int argc, char **argv)
     memcpy(o.delta_levels, dl, sizeof dl);
     o.n_delta = 6;
     long nperm = o.n_perm, seed = 1, ncheck = 2;
-    int keep = 0, json = 0, noruns = 0, c, device = UHPC_DEVICE_CPU;
+    int noruns = 0, c, status;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
-        case 'o':
-            out = optarg;
-            break;
         case 'c':
             curves = optarg;
             break;
@@ -127,12 +122,6 @@ int uhpc_cmd_loop(int argc, char **argv)
         case 'a':
             if (uhpc_cli_double("--alpha", optarg, &o.alpha) || !(o.alpha > 0 && o.alpha < 1))
                 return uhpc_cli_usage_error(cmd, "--alpha must be in (0, 1)");
-            break;
-        case 'p':
-            pack = optarg;
-            break;
-        case 'P':
-            params = optarg;
             break;
         case 'd': {
             o.n_delta = 0;
@@ -170,29 +159,14 @@ int uhpc_cmd_loop(int argc, char **argv)
         case 'N':
             noruns = 1;
             break;
-        case 'k':
-            keep = 1;
-            break;
-        case 'D':
-            if (uhpc_cli_device("--device", optarg, &device))
-                return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
-            break;
-        case 'j':
-            json = 1;
-            break;
-        case 'q':
-            uhpc_quiet = 1;
-            break;
-        case 'h':
-            fputs(help, stdout);
-            return 0;
         default:
-            return uhpc_cli_usage_error(cmd, "bad option");
+            if ((status = uhpc_cli_common_opt(cmd, help, c, optarg, &co)) != UHPC_CLI_NEXT)
+                return status;
         }
     }
     if (optind >= argc)
         return uhpc_cli_usage_error(cmd, "missing MEASURED.csv");
-    if (!out)
+    if (!co.out)
         return uhpc_cli_usage_error(cmd, "missing --out DIR");
     if (noruns && !response)
         return uhpc_cli_usage_error(cmd, "--no-runs needs --response FILE");
@@ -201,11 +175,11 @@ int uhpc_cmd_loop(int argc, char **argv)
     o.quiet = uhpc_quiet;
     /* default base parameters: the small-specimen set shipped with the sources */
     char defp[1200];
-    if (!params) {
+    if (!co.params) {
         const char *src = getenv("UHPC_SOURCE");
         snprintf(defp, sizeof defp, "%s/data/model/small_specimen_params.json", src ? src : ".");
         if (uhpc_file_exists(defp))
-            params = defp;
+            co.params = defp;
     }
     uhpc_loop_data d;
     if (uhpc_loop_data_read(argv[optind], &d))
@@ -241,7 +215,7 @@ int uhpc_cmd_loop(int argc, char **argv)
     }
     int rc = 1;
     char wdir[1400];
-    snprintf(wdir, sizeof wdir, "%s/runs", out);
+    snprintf(wdir, sizeof wdir, "%s/runs", co.out);
     uhpc_packfile pf;
     uhpc_runner runner;
     memset(&runner, 0, sizeof runner);
@@ -251,16 +225,16 @@ int uhpc_cmd_loop(int argc, char **argv)
     int built[2] = {0, 0};
     uhpc_loop_result res;
     memset(&res, 0, sizeof res);
-    if (pack) {
-        if (uhpc_packfile_load(pack, &pf))
+    if (co.pack) {
+        if (uhpc_packfile_load(co.pack, &pf))
             goto fail;
     } else {
         uhpc_packfile_default(&pf);
         pf.nseeds = 1;
     }
-    if (uhpc_runner_init(&runner, wdir, params, keep))
+    if (uhpc_runner_init(&runner, wdir, co.params, co.keep))
         goto fail;
-    runner.device = device;
+    runner.device = co.device;
     uhpc_bond_material bm[3];
     {
         uhpc_scene tmp;
@@ -268,7 +242,7 @@ int uhpc_cmd_loop(int argc, char **argv)
         uhpc_scene_default_materials(&tmp);
         memcpy(bm, tmp.bmat, sizeof bm);
     }
-    if (uhpc_runner_take_materials(&runner, bm, params ? params : ""))
+    if (uhpc_runner_take_materials(&runner, bm, co.params ? co.params : ""))
         goto fail;
     if (!noruns) {
         for (int m = 0; m < 2; m++) {
@@ -330,15 +304,15 @@ int uhpc_cmd_loop(int argc, char **argv)
              "aggregate fraction %.2f",
              pf.spec.dims[0] * 1e3, pf.spec.dims[1] * 1e3, pf.spec.dims[2] * 1e3,
              pf.spec.diameter * 1e3, pf.nseeds, pf.uhpc_aggregate_fraction);
-    if (uhpc_loop_write(out, &d, &o, &res, &x))
+    if (uhpc_loop_write(co.out, &d, &o, &res, &x))
         goto fail;
     if (response && uhpc_loop_response_save(&res.response, response))
         goto fail;
-    if (!keep)
+    if (!co.keep)
         rmdir(wdir);
-    if (json) {
+    if (co.json) {
         char p[1400];
-        snprintf(p, sizeof p, "%s/loop.json", out);
+        snprintf(p, sizeof p, "%s/loop.json", co.out);
         char *t;
         if (!uhpc_read_file(p, &t, NULL)) {
             fputs(t, stdout);
@@ -357,15 +331,15 @@ int uhpc_cmd_loop(int argc, char **argv)
                    res.after.pval[res.after.npar - 1], res.after.rmse, res.after.cv_rmse);
         else
             printf("effect: none (after = baseline)\n");
-        printf("%ld runs (%.1f s); %s/loop.json, %s/loop.html\n", runner.nruns, runner.seconds, out,
-               out);
+        printf("%ld runs (%.1f s); %s/loop.json, %s/loop.html\n", runner.nruns, runner.seconds,
+               co.out, co.out);
     }
     rc = 0;
     goto done;
 fail:
     rc = uhpc_cli_fail(cmd);
     rmdir(wdir); /* empty unless --keep-runs; the outputs are written last */
-    rmdir(out);
+    rmdir(co.out);
 done:
     uhpc_loop_result_free(&res);
     uhpc_runner_free(&runner);

@@ -63,6 +63,49 @@ int uhpc_cli_device(const char *opt, const char *s, int *dev)
     return 0;
 }
 
+int uhpc_cli_common_opt(const char *cmd, const char *help, int c, const char *arg,
+                        uhpc_cli_common *o)
+{
+    switch (c) {
+    case 'o':
+        o->out = arg;
+        break;
+    case 'p':
+        o->pack = arg;
+        break;
+    case 'P':
+        o->params = arg;
+        break;
+    case 'w':
+        o->work = arg;
+        break;
+    case 'T':
+        if (uhpc_cli_double("--tol-delta", arg, &o->tol_delta) ||
+            !(o->tol_delta > 0 && o->tol_delta < 1))
+            return uhpc_cli_usage_error(cmd, "--tol-delta must be in (0, 1)");
+        break;
+    case 'D':
+        if (uhpc_cli_device("--device", arg, &o->device))
+            return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
+        break;
+    case 'k':
+        o->keep = 1;
+        break;
+    case 'j':
+        o->json = 1;
+        break;
+    case 'q':
+        uhpc_quiet = 1;
+        break;
+    case 'h':
+        fputs(help, stdout);
+        return 0;
+    default:
+        return uhpc_cli_usage_error(cmd, "bad option");
+    }
+    return UHPC_CLI_NEXT;
+}
+
 static void usage(FILE *f)
 {
     fprintf(f,

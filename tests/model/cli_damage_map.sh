@@ -21,5 +21,13 @@ check "no clinker for field-less scene" '[ $rc -eq 2 ] && grep -q "no local clin
 printf 'specimen,material,clinker_ratio,cycles_to_failure\na,uhpc,0.1,10\nb,uhpc,0.2,20\n' > "$T/sp.csv"
 "$UHPC" damage-map fit "$T/sp.csv" --out "$T/fitmap.json" --device tpu 2>"$T/err"; rc=$?
 check "fit: bad --device exit 2" '[ $rc -eq 2 ] && grep -q -F -- "expected cpu, gpu or auto" "$T/err" && [ ! -e "$T/fitmap.json" ] && [ ! -e "$T/fitmap.json.runs" ]'
+for v in abc 1; do
+  "$UHPC" damage-map fit "$T/sp.csv" --out "$T/fitmap.json" --tol-delta $v 2>"$T/err"; rc=$?
+  check "fit: bad --tol-delta $v exit 2" '[ $rc -eq 2 ] && grep -q -F -- "uhpc damage-map fit: error: --tol-delta must be in (0, 1)" "$T/err" && [ ! -e "$T/fitmap.json" ] && [ ! -e "$T/fitmap.json.runs" ]'
+done
+"$UHPC" damage-map fit --keep-runs --help >"$T/h" 2>"$T/err"; rc=$?
+check "fit: --help exit 0, usage on stdout" '[ $rc -eq 0 ] && grep -q "^usage: uhpc damage-map fit SPECIMENS.csv" "$T/h" && [ ! -s "$T/err" ]'
+"$UHPC" damage-map "$T/s.h5" --out "$T/s6.h5" --work "$T/w" 2>"$T/err"; rc=$?
+check "--work not a damage-map option" '[ $rc -eq 2 ] && grep -q -F -- "uhpc damage-map: error: bad option" "$T/err" && [ ! -e "$T/s6.h5" ]'
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
