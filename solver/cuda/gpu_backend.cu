@@ -67,6 +67,38 @@ __constant__ uhpc_bond_params c_bpar[UHPC_NBONDTYPES];
  *    it is recomputed there from the state with the same uhpc_bond_energy(). */
 enum { BH_SIG = 0, BH_TAU = 1, BH_MT = 4, BH_MB = 5, BH_D = 8, BH_CAP = 9, BH_N = 10 };
 
+/* Device particle records (the host keeps separate arrays). Particle i's position, velocity,
+ * angular velocity, radius, inverse mass and inverse inertia are P[PS i + PX ...]: 96 bytes, three
+ * whole 32-byte sectors. The bond and contact kernels read x, v, w and R of both ends of each
+ * pair: as separate arrays those were ten 8-byte loads per end over up to seven sectors (a
+ * 24-byte record straddles two sectors one time in two), as a record five 16-byte loads over
+ * three sectors (bench_bond_order counts the L2 sectors the particle loads of a warp touch:
+ * docs/benchmarks.md, ninth session). */
+enum { PX = 0, PV = 3, PW = 6, PR = 9, PIM = 10, PII = 11, PS = 12 };
+
+/* x, v, w and R of particle i: five 16-byte loads (the record is 32-byte aligned) */
+__device__ __forceinline__ void prec_load(const double *__restrict__ P, size_t i, uhpc_v3 *x,
+                                          uhpc_v3 *v, uhpc_v3 *w, double *R)
+{
+    const double2 *q = (const double2 *)(P + PS * i);
+    double2 a = q[0], b = q[1], c = q[2], d = q[3], e = q[4];
+    *x = v3_make(a.x, a.y, b.x);
+    *v = v3_make(b.y, c.x, c.y);
+    *w = v3_make(d.x, d.y, e.x);
+    *R = e.y;
+}
+/* x, v and w of particle i into its record: four 16-byte stores and one of 8 bytes */
+__device__ __forceinline__ void prec_store(double *__restrict__ P, size_t i, uhpc_v3 x, uhpc_v3 v,
+                                           uhpc_v3 w)
+{
+    double2 *q = (double2 *)(P + PS * i);
+    q[0] = make_double2(x.x, x.y);
+    q[1] = make_double2(x.z, v.x);
+    q[2] = make_double2(v.y, v.z);
+    q[3] = make_double2(w.x, w.y);
+    P[PS * i + PW + 2] = w.z;
+}
+
 __host__ __device__ __forceinline__ void bh_load(const double *__restrict__ bh, size_t nb, size_t b,
                                                  uhpc_bond_state *s)
 {
@@ -113,7 +145,8 @@ typedef struct {
     uhpc_sim *host;
     size_t np, nb, cap;
     /* particles */
-    double *x, *v, *w, *f, *t, *R, *inv_m, *inv_I, *m, *wall_ft, *wall_f, *wall_e, *x_ref;
+    double *P; /* [PS np] particle records (PX, PV, ...) */
+    double *f, *t, *m, *wall_ft, *wall_f, *wall_e, *x_ref;
     uint8_t *phase;
     /* bonds */
     int32_t *bi, *bj, *b_off, *b_idx;
@@ -208,23 +241,19 @@ __device__ __forceinline__ void half_kick(double dt, double im, double iI, pstat
     }
 }
 
-/* First half-kick and drift of particle i (velocity Verlet) from p, the new x, v, w stored,
- * and the squared displacement since the last list build (skin criterion). One copy of the
+/* First half-kick and drift of particle i (velocity Verlet) in p, and the squared displacement
+ * since the last list build (skin criterion); the caller stores the new x, v, w. One copy of the
  * arithmetic for k_kick_drift and the fused end of k_gather. */
-__device__ __forceinline__ double kick_drift_one(size_t i, double dt, pstate *p, double *x,
-                                                 double *v, double *w, const double *inv_m,
-                                                 const double *inv_I, const double *x_ref)
+__device__ __forceinline__ double kick_drift_one(size_t i, double dt, pstate *p, double im,
+                                                 double iI, const double *x_ref)
 {
     double d2 = 0, *xc = &p->x.x, *vc = &p->v.x;
-    half_kick(dt, inv_m[i], inv_I[i], p);
+    half_kick(dt, im, iI, p);
     for (int k = 0; k < 3; k++) {
-        double xn = xc[k] + dt * vc[k];
-        x[3 * i + k] = xn;
-        double e = xn - x_ref[3 * i + k];
+        xc[k] = xc[k] + dt * vc[k];
+        double e = xc[k] - x_ref[3 * i + k];
         d2 += e * e;
     }
-    v3_store(v + 3 * i, p->v);
-    v3_store(w + 3 * i, p->w);
     return d2;
 }
 
@@ -243,8 +272,7 @@ __device__ __forceinline__ void max_d2(double d2, dglob *g)
 
 /* Nothing to do when the previous step's k_gather did this step's kick and drift already
  * (g->fused, every step of an advance but the first) */
-__global__ void k_kick_drift(size_t np, double dt, double *x, double *v, double *w, const double *f,
-                             const double *t, const double *inv_m, const double *inv_I,
+__global__ void k_kick_drift(size_t np, double dt, double *P, const double *f, const double *t,
                              const double *x_ref, dglob *g)
 {
     if (g->fused)
@@ -252,9 +280,11 @@ __global__ void k_kick_drift(size_t np, double dt, double *x, double *v, double 
     size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     double d2 = 0;
     if (i < np) {
-        pstate p = {v3_load(x + 3 * i), v3_load(v + 3 * i), v3_load(w + 3 * i), v3_load(f + 3 * i),
+        const double *q = P + PS * i;
+        pstate p = {v3_load(q + PX), v3_load(q + PV), v3_load(q + PW), v3_load(f + 3 * i),
                     v3_load(t + 3 * i)};
-        d2 = kick_drift_one(i, dt, &p, x, v, w, inv_m, inv_I, x_ref);
+        d2 = kick_drift_one(i, dt, &p, q[PIM], q[PII], x_ref);
+        prec_store(P, i, p.x, p.v, p.w);
     }
     max_d2(d2, g);
 }
@@ -310,8 +340,8 @@ __global__ void k_cell_assign(const dglob *g, size_t np, const double *x, double
     if (i >= np)
         return;
     /* clamping to the grid never loses a pair: it is monotone and non-expansive per axis */
-    int a = cell_coord(x[3 * i], lo0, cell, n0), b = cell_coord(x[3 * i + 1], lo1, cell, n1),
-        c = cell_coord(x[3 * i + 2], lo2, cell, n2);
+    int a = cell_coord(x[PS * i], lo0, cell, n0), b = cell_coord(x[PS * i + 1], lo1, cell, n1),
+        c = cell_coord(x[PS * i + 2], lo2, cell, n2);
     int id = (c * n1 + b) * n0 + a;
     cid[i] = id;
     atomicAdd(&ccount[id], 1);
@@ -367,7 +397,8 @@ __global__ void k_cell_fill(const dglob *g, size_t np, const int32_t *cid, int32
     order[pos] = (int32_t)i;
 }
 
-/* pairs (i < j) with |x_j - x_i| < R_i + R_j + skin, exactly the CPU criterion */
+/* pairs (i < j) with |x_j - x_i| < R_i + R_j + skin, exactly the CPU criterion. x, R: the
+ * particle records' position and radius fields (stride PS), as in every kernel below. */
 template <bool FILL>
 __device__ int scan_neighbours(size_t i, const double *x, const double *R, double skin,
                                const int32_t *cid, const int32_t *cstart, const int32_t *order,
@@ -376,7 +407,7 @@ __device__ int scan_neighbours(size_t i, const double *x, const double *R, doubl
     int id = cid[i];
     int c0 = id % n0, c1 = (id / n0) % n1, c2 = id / (n0 * n1);
     int cnt = 0;
-    double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], Ri = R[i];
+    double xi0 = x[PS * i], xi1 = x[PS * i + 1], xi2 = x[PS * i + 2], Ri = R[PS * i];
     for (int dz = -1; dz <= 1; dz++)
         for (int dy = -1; dy <= 1; dy++)
             for (int dx = -1; dx <= 1; dx++) {
@@ -388,12 +419,12 @@ __device__ int scan_neighbours(size_t i, const double *x, const double *R, doubl
                     int32_t j = order[q];
                     if ((size_t)j <= i)
                         continue;
-                    double e0 = x[3 * j] - xi0, e1 = x[3 * j + 1] - xi1, e2 = x[3 * j + 2] - xi2;
+                    double e0 = x[PS * j] - xi0, e1 = x[PS * j + 1] - xi1, e2 = x[PS * j + 2] - xi2;
                     double d2 = 0;
                     d2 += e0 * e0;
                     d2 += e1 * e1;
                     d2 += e2 * e2;
-                    double r = Ri + R[j] + skin;
+                    double r = Ri + R[PS * j] + skin;
                     if (d2 < r * r) {
                         if (FILL)
                             outj[cnt] = j;
@@ -546,7 +577,7 @@ __global__ void k_commit_particles(const dglob *g, size_t np, const int32_t *off
         offi[p] = offi2[p];
     if (p < np)
         for (int k = 0; k < 3; k++)
-            x_ref[3 * p + k] = x[3 * p + k];
+            x_ref[3 * p + k] = x[PS * p + k];
 }
 
 __global__ void k_rebuild_done(dglob *g)
@@ -564,16 +595,19 @@ __global__ void k_rebuild_done(dglob *g)
 __device__ __forceinline__ int
 bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t *__restrict__ btype,
             const double *__restrict__ delta_n, const double *__restrict__ delta_s,
-            const double *__restrict__ L_init, const double *__restrict__ x,
-            const double *__restrict__ v, const double *__restrict__ w,
-            const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
-            int32_t *__restrict__ bcnt, uhpc_v3 *fi, uhpc_v3 *ti, uhpc_v3 *tj)
+            const double *__restrict__ L_init, const double *__restrict__ P,
+            double *__restrict__ bh, int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt,
+            uhpc_v3 *fi, uhpc_v3 *ti, uhpc_v3 *tj)
 {
     /* every load is issued before the broken-bond test: waiting for the flags first would
      * serialise two memory latencies for the few percent of bonds that are broken */
     int32_t fl = bfl[b];
     uhpc_bond_state s;
     bh_load(bh, nb, b, &s);
+    uhpc_v3 xi, xj, vi, vj, wi, wj;
+    double Ri, Rj;
+    prec_load(P, i, &xi, &vi, &wi, &Ri);
+    prec_load(P, j, &xj, &vj, &wj, &Rj);
     if (fl & UHPC_BF_BROKEN) {
         *fi = *ti = *tj = v3_zero();
         return 0;
@@ -583,14 +617,13 @@ bond_update(size_t nb, size_t b, int32_t i, int32_t j, double dt, const uint8_t 
     s.break_mode = UHPC_BREAK_NONE;
     s.n_fat_n = s.n_fat_s = 0; /* the law increments; the sums are added below */
     double energy;             /* dead: the compiler drops uhpc_bond_energy() here (see BH_*) */
-    const uhpc_bond_params *P = &c_bpar[btype[b]];
+    const uhpc_bond_params *BP = &c_bpar[btype[b]];
     /* the damaging factors only where Eq. 7 or 10 can use them this step (laws' needs_delta);
      * 0 stands in for the others, which the law does not read */
-    int need = uhpc_bond_needs_delta(P, &s);
+    int need = uhpc_bond_needs_delta(BP, &s);
     double dn = need & 1 ? delta_n[b] : 0, ds = need & 2 ? delta_s[b] : 0;
-    uhpc_bond_evaluate(P, dn, ds, L_init[b], v3_load(x + 3 * i), v3_load(x + 3 * j),
-                       v3_load(v + 3 * i), v3_load(v + 3 * j), v3_load(w + 3 * i),
-                       v3_load(w + 3 * j), R[i], R[j], dt, &s, fi, ti, tj, &energy);
+    uhpc_bond_evaluate(BP, dn, ds, L_init[b], xi, xj, vi, vj, wi, wj, Ri, Rj, dt, &s, fi, ti, tj,
+                       &energy);
     bh[BH_SIG * nb + b] = s.sigma;
     for (int k = 0; k < 3; k++) {
         bh[(BH_TAU + k) * nb + b] = s.tau[k];
@@ -620,17 +653,16 @@ __global__ void __launch_bounds__(TPB, MINB)
     k_bonds(size_t nb, double dt, const int32_t *__restrict__ bi, const int32_t *__restrict__ bj,
             const uint8_t *__restrict__ btype, const double *__restrict__ delta_n,
             const double *__restrict__ delta_s, const double *__restrict__ L_init,
-            const double *__restrict__ x, const double *__restrict__ v,
-            const double *__restrict__ w, const double *__restrict__ R, double *__restrict__ bh,
-            int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt, OT *__restrict__ bo)
+            const double *__restrict__ P, double *__restrict__ bh, int32_t *__restrict__ bfl,
+            int32_t *__restrict__ bcnt, OT *__restrict__ bo)
 {
     size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     if (b >= nb)
         return;
     uhpc_v3 fi, ti, tj;
     /* a broken bond's outputs were written as zeros in the step it broke (and at upload) */
-    if (!bond_update(nb, b, bi[b], bj[b], dt, btype, delta_n, delta_s, L_init, x, v, w, R, bh, bfl,
-                     bcnt, &fi, &ti, &tj))
+    if (!bond_update(nb, b, bi[b], bj[b], dt, btype, delta_n, delta_s, L_init, P, bh, bfl, bcnt,
+                     &fi, &ti, &tj))
         return;
     out_record(bo + 9 * b, ti, fi, tj);
 }
@@ -719,11 +751,9 @@ __global__ void __launch_bounds__(TPB, MINB)
     k_bonds_acc(size_t nb, double dt, const int32_t *__restrict__ bi,
                 const int32_t *__restrict__ bj, const uint8_t *__restrict__ btype,
                 const double *__restrict__ delta_n, const double *__restrict__ delta_s,
-                const double *__restrict__ L_init, const double *__restrict__ x,
-                const double *__restrict__ v, const double *__restrict__ w,
-                const double *__restrict__ R, double *__restrict__ bh, int32_t *__restrict__ bfl,
-                int32_t *__restrict__ bcnt, OT *__restrict__ bo, OT *__restrict__ acc, int dedup,
-                size_t soa)
+                const double *__restrict__ L_init, const double *__restrict__ P,
+                double *__restrict__ bh, int32_t *__restrict__ bfl, int32_t *__restrict__ bcnt,
+                OT *__restrict__ bo, OT *__restrict__ acc, int dedup, size_t soa)
 {
     size_t b = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     uhpc_v3 fi = v3_zero(), ti = v3_zero(), tj = v3_zero();
@@ -731,8 +761,8 @@ __global__ void __launch_bounds__(TPB, MINB)
     if (b < nb) {
         i = bi[b];
         j = bj[b];
-        bond_update(nb, b, i, j, dt, btype, delta_n, delta_s, L_init, x, v, w, R, bh, bfl, bcnt,
-                    &fi, &ti, &tj);
+        bond_update(nb, b, i, j, dt, btype, delta_n, delta_s, L_init, P, bh, bfl, bcnt, &fi, &ti,
+                    &tj);
         if (bo)
             out_record(bo + 9 * b, ti, fi, tj);
     }
@@ -762,16 +792,17 @@ template <int N> __device__ __forceinline__ void store_changed(double *dst, cons
 /* one contact pair's step (laws/contact_linear.h); c_e: the pair energies, NULL on the steps
  * whose energies nothing reads (all but the last of an advance) */
 __device__ __forceinline__ void contact_update(size_t c, int32_t i, int32_t j, double dt,
-                                               const uint8_t *phase, const double *x,
-                                               const double *v, const double *w, const double *R,
+                                               const uint8_t *phase, const double *__restrict__ P,
                                                double *c_ft, double *c_e, uhpc_v3 *fi, uhpc_v3 *ti,
                                                uhpc_v3 *tj)
 {
     int pi = phase[i], pj = phase[j];
-    double ft[3] = {c_ft[3 * c], c_ft[3 * c + 1], c_ft[3 * c + 2]}, e;
-    uhpc_contact_linear(v3_load(x + 3 * i), v3_load(x + 3 * j), v3_load(v + 3 * i),
-                        v3_load(v + 3 * j), v3_load(w + 3 * i), v3_load(w + 3 * j), R[i], R[j],
-                        c_ct.kn[pi][pj], c_ct.ks[pi][pj], c_ct.mu[pi][pj], dt, ft, fi, ti, tj, &e);
+    double ft[3] = {c_ft[3 * c], c_ft[3 * c + 1], c_ft[3 * c + 2]}, e, Ri, Rj;
+    uhpc_v3 xi, xj, vi, vj, wi, wj;
+    prec_load(P, i, &xi, &vi, &wi, &Ri);
+    prec_load(P, j, &xj, &vj, &wj, &Rj);
+    uhpc_contact_linear(xi, xj, vi, vj, wi, wj, Ri, Rj, c_ct.kn[pi][pj], c_ct.ks[pi][pj],
+                        c_ct.mu[pi][pj], dt, ft, fi, ti, tj, &e);
     store_changed<3>(c_ft + 3 * c, ft);
     if (c_e)
         c_e[c] = e;
@@ -779,13 +810,13 @@ __device__ __forceinline__ void contact_update(size_t c, int32_t i, int32_t j, d
 
 template <typename OT>
 __global__ void k_contacts(const dglob *g, double dt, const int32_t *ci, const int32_t *cj,
-                           const uint8_t *phase, const double *x, const double *v, const double *w,
-                           const double *R, double *c_ft, OT *co, double *c_e)
+                           const uint8_t *phase, const double *__restrict__ P, double *c_ft, OT *co,
+                           double *c_e)
 {
     FOR_EACH(c, g->nc)
     {
         uhpc_v3 fi, ti, tj;
-        contact_update(c, ci[c], cj[c], dt, phase, x, v, w, R, c_ft, c_e, &fi, &ti, &tj);
+        contact_update(c, ci[c], cj[c], dt, phase, P, c_ft, c_e, &fi, &ti, &tj);
         out_record(co + 9 * c, ti, fi, tj);
     }
 }
@@ -794,9 +825,8 @@ __global__ void k_contacts(const dglob *g, double dt, const int32_t *ci, const i
  * first slot) so that every lane reaches the warp sums in acc_pair. */
 template <typename OT>
 __global__ void k_contacts_acc(const dglob *g, double dt, const int32_t *ci, const int32_t *cj,
-                               const uint8_t *phase, const double *x, const double *v,
-                               const double *w, const double *R, double *c_ft, OT *co, double *c_e,
-                               OT *acc, int dedup, size_t soa)
+                               const uint8_t *phase, const double *__restrict__ P, double *c_ft,
+                               OT *co, double *c_e, OT *acc, int dedup, size_t soa)
 {
     size_t nc = g->nc, lane = threadIdx.x & 31;
     for (size_t c = blockIdx.x * (size_t)blockDim.x + threadIdx.x; c - lane < nc;
@@ -805,7 +835,7 @@ __global__ void k_contacts_acc(const dglob *g, double dt, const int32_t *ci, con
         int32_t i = -1, j = -1;
         if (c < nc) {
             i = ci[c], j = cj[c];
-            contact_update(c, i, j, dt, phase, x, v, w, R, c_ft, c_e, &fi, &ti, &tj);
+            contact_update(c, i, j, dt, phase, P, c_ft, c_e, &fi, &ti, &tj);
             if (co)
                 out_record(co + 9 * c, ti, fi, tj);
         }
@@ -848,21 +878,25 @@ __device__ __forceinline__ void gather_end(const OT *__restrict__ out, int32_t e
  * only downloads and the end-of-advance reductions read (the last step of an advance). */
 __device__ __forceinline__ void
 walls_kick(size_t i, uhpc_v3 fs, uhpc_v3 ts, double dt, double alpha, const dglob *__restrict__ g,
-           const uint8_t *__restrict__ phase, const double *__restrict__ x,
-           const double *__restrict__ v, const double *__restrict__ w, const double *__restrict__ R,
-           const double *__restrict__ inv_m, const double *__restrict__ inv_I,
+           const uint8_t *__restrict__ phase, const double *__restrict__ P,
            double *__restrict__ wall_ft, double *__restrict__ wall_f, double *__restrict__ wall_e,
-           int wr, pstate *p, double *sb, double *st)
+           int wr, pstate *p, double *sb, double *st, double *Rp, double *im, double *iI)
 {
-    uhpc_v3 xi = v3_load(x + 3 * i), vi = v3_load(v + 3 * i), wi = v3_load(w + 3 * i);
+    uhpc_v3 xi, vi, wi;
+    double Ri;
+    prec_load(P, i, &xi, &vi, &wi, &Ri);
+    double2 mI = ((const double2 *)(P + PS * i))[5]; /* inverse mass and inertia */
+    *Rp = Ri;
+    *im = mI.x;
+    *iI = mI.y;
     int ph = phase[i];
     double e0, e1, ft[6];
     for (int k = 0; k < 6; k++)
         ft[k] = wall_ft[6 * i + k];
     uhpc_v3 fw0, tw0, fw1, tw1;
-    uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph], dt,
+    uhpc_contact_hertz_mindlin_wall(xi, vi, wi, Ri, c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph], dt,
                                     g->pl.z_bot, 1.0, 0.0, ft, &fw0, &tw0, &e0);
-    uhpc_contact_hertz_mindlin_wall(xi, vi, wi, R[i], c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph], dt,
+    uhpc_contact_hertz_mindlin_wall(xi, vi, wi, Ri, c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph], dt,
                                     g->pl.z_top, -1.0, g->pl.v_top, ft + 3, &fw1, &tw1, &e1);
     store_changed<6>(wall_ft + 6 * i, ft);
     if (wr) {
@@ -882,7 +916,7 @@ walls_kick(size_t i, uhpc_v3 fs, uhpc_v3 ts, double dt, double alpha, const dglo
         }
     }
     *p = pstate{xi, vi, wi, fs, ts};
-    half_kick(dt, inv_m[i], inv_I[i], p);
+    half_kick(dt, *im, *iI, p);
 }
 
 /* CSR sums of one particle's bond and contact ends, in the CPU path's order */
@@ -912,45 +946,65 @@ csr_sums(size_t i, const int32_t *__restrict__ b_off, const int32_t *__restrict_
  * -> 33 %, DRAM reads 558 -> 1,019 MB per step, Nsight Compute). acc != NULL (atomic variant):
  * the sums come from the accumulators instead of the CSR lists. */
 template <typename OT>
-__global__ void
-k_gather(size_t np, double dt, double alpha, dglob *__restrict__ g,
-         const int32_t *__restrict__ b_off, const int32_t *__restrict__ b_idx,
-         const OT *__restrict__ bo, const int32_t *__restrict__ c_off,
-         const int32_t *__restrict__ c_idx, const OT *__restrict__ co,
-         const uint8_t *__restrict__ phase, double *__restrict__ x, double *__restrict__ v,
-         double *__restrict__ w, const double *__restrict__ R, const double *__restrict__ inv_m,
-         const double *__restrict__ inv_I, double *__restrict__ f, double *__restrict__ t,
-         double *__restrict__ wall_ft, double *__restrict__ wall_f, double *__restrict__ wall_e,
-         double *part_t, double *part_b, OT *acc, size_t soa, int fuse, int last,
-         const double *__restrict__ x_ref)
+__global__ void k_gather(size_t np, double dt, double alpha, dglob *__restrict__ g,
+                         const int32_t *__restrict__ b_off, const int32_t *__restrict__ b_idx,
+                         const OT *__restrict__ bo, const int32_t *__restrict__ c_off,
+                         const int32_t *__restrict__ c_idx, const OT *__restrict__ co,
+                         const uint8_t *__restrict__ phase, double *__restrict__ P,
+                         double *__restrict__ f, double *__restrict__ t,
+                         double *__restrict__ wall_ft, double *__restrict__ wall_f,
+                         double *__restrict__ wall_e, double *part_t, double *part_b, OT *acc,
+                         size_t soa, int fuse, int last, const double *__restrict__ x_ref)
 {
     __shared__ double sh[TPB];
+    /* the fused kick's records of the block, staged so that each warp stores its 32 records as
+     * one contiguous run of 3 kB: whole 32-byte sectors, where each lane's own 16-byte stores
+     * would write every sector in two halves (a partial write each: 2.9 M sectors written per
+     * step against 1.9 M with the old arrays, Nsight Compute, ninth session) */
+    __shared__ double2 rec[6 * TPB];
     size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     double st = 0, sb = 0, d2 = 0;
+    pstate p;
+    double Ri = 0, im = 0, iI = 0;
     if (i < np) {
         uhpc_v3 fs, ts;
         if (acc)
             acc_take(acc, soa, i, &fs, &ts);
         else
             csr_sums(i, b_off, b_idx, bo, c_off, c_idx, co, &fs, &ts);
-        pstate p;
-        walls_kick(i, fs, ts, dt, alpha, g, phase, x, v, w, R, inv_m, inv_I, wall_ft, wall_f,
-                   wall_e, last, &p, &sb, &st);
+        walls_kick(i, fs, ts, dt, alpha, g, phase, P, wall_ft, wall_f, wall_e, last, &p, &sb, &st,
+                   &Ri, &im, &iI);
         /* fuse (warp-uniform): the next step's first half-kick and drift here, from the
          * registers (k_kick_drift then returns at once); the same operations in the same order,
          * so the bits do not change. Force, torque and the half-step velocities are then stored
          * by nobody: the next kick is this one, and a download follows only a step that does not
          * fuse. */
         if (fuse)
-            d2 = kick_drift_one(i, dt, &p, x, v, w, inv_m, inv_I, x_ref);
+            d2 = kick_drift_one(i, dt, &p, im, iI, x_ref);
         else {
             v3_store(f + 3 * i, p.f);
             v3_store(t + 3 * i, p.t);
-            v3_store(v + 3 * i, p.v);
-            v3_store(w + 3 * i, p.w);
+            v3_store(P + PS * i + PV, p.v);
+            v3_store(P + PS * i + PW, p.w);
         }
     }
     if (fuse) {
+        unsigned lane = threadIdx.x & 31;
+        double2 *wr = rec + 6 * (threadIdx.x - lane);
+        size_t i0 = i - lane, n = np > i0 ? np - i0 : 0;
+        if (i < np) {
+            double2 *q = wr + 6 * lane;
+            q[0] = make_double2(p.x.x, p.x.y);
+            q[1] = make_double2(p.x.z, p.v.x);
+            q[2] = make_double2(p.v.y, p.v.z);
+            q[3] = make_double2(p.w.x, p.w.y);
+            q[4] = make_double2(p.w.z, Ri);
+            q[5] = make_double2(im, iI);
+        }
+        __syncwarp();
+        double2 *dst = (double2 *)(P + PS * i0);
+        for (unsigned e = lane; e < 6 * 32 && e < 6 * n; e += 32)
+            dst[e] = wr[e];
         max_d2(d2, g);
         if (blockIdx.x == 0 && threadIdx.x == 0)
             g->fused = 1;
@@ -1005,17 +1059,16 @@ __global__ void k_reset_acc(dglob *g)
 
 /* ---- end-of-advance reductions (fixed trees) ---- */
 
-__global__ void k_red_particles(size_t np, const double *v, const double *w, const double *m,
-                                const double *inv_I, const double *wall_e, double *part_ke,
-                                double *part_ee)
+__global__ void k_red_particles(size_t np, const double *P, const double *m, const double *wall_e,
+                                double *part_ke, double *part_ee)
 {
     __shared__ double sh[TPB];
     size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     double ke = 0, ee = 0;
     if (i < np) {
-        const double *vi = v + 3 * i, *wi = w + 3 * i;
+        const double *vi = P + PS * i + PV, *wi = P + PS * i + PW;
         ke = 0.5 * m[i] * (vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]) +
-             0.5 / inv_I[i] * (wi[0] * wi[0] + wi[1] * wi[1] + wi[2] * wi[2]);
+             0.5 / P[PS * i + PII] * (wi[0] * wi[0] + wi[1] * wi[1] + wi[2] * wi[2]);
         ee = wall_e[i];
     }
     double a = block_sum(ke, sh), b = block_sum(ee, sh);
@@ -1108,8 +1161,8 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
     }
     if (acc) {
 #define BONDS_ACC_ARGS                                                                             \
-    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->v, G->w, G->R,  \
-        G->bh, G->bfl, G->bcnt, out ? bo : NULL, acc, G->dedup, G->soa
+    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->P, G->bh, G->bfl,     \
+        G->bcnt, out ? bo : NULL, acc, G->dedup, G->soa
         if (nb && G->bond_minb >= 3)
             k_bonds_acc<3, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ACC_ARGS);
         else if (nb) /* smaller blocks fit the register file better (G->bond_tpb) */
@@ -1118,13 +1171,13 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
                     BONDS_ACC_ARGS);
 #undef BONDS_ACC_ARGS
         k_contacts_acc<OT><<<GRID(G->cap), TPB, 0, cs>>>(
-            G->g, G->dt, G->ci, G->cj, G->phase, G->x, G->v, G->w, G->R, G->c_ft, out ? co : NULL,
+            G->g, G->dt, G->ci, G->cj, G->phase, G->P, G->c_ft, out ? co : NULL,
             last ? G->c_e : NULL, acc, G->dedup, G->soa);
     } else {
         if (nb) {
 #define BONDS_ARGS                                                                                 \
-    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->x, G->v, G->w, G->R,  \
-        G->bh, G->bfl, G->bcnt, bo
+    nb, G->dt, G->bi, G->bj, G->btype, G->delta_n, G->delta_s, G->L_init, G->P, G->bh, G->bfl,     \
+        G->bcnt, bo
             if (G->bond_minb >= 3)
                 k_bonds<3, OT><<<NBLK(nb), TPB, 0, s>>>(BONDS_ARGS);
             else
@@ -1135,18 +1188,17 @@ template <typename OT> static void enqueue_forces(gpu_impl *G, int last)
         }
         /* a grid bounded at 1024 blocks (grid-stride): one thread per contact slot measured no
          * faster (151 vs 142 us per step at paper scale, Nsight Compute) */
-        k_contacts<OT><<<GRID(G->cap), TPB, 0, cs>>>(G->g, G->dt, G->ci, G->cj, G->phase, G->x,
-                                                     G->v, G->w, G->R, G->c_ft, co,
-                                                     last ? G->c_e : NULL);
+        k_contacts<OT><<<GRID(G->cap), TPB, 0, cs>>>(G->g, G->dt, G->ci, G->cj, G->phase, G->P,
+                                                     G->c_ft, co, last ? G->c_e : NULL);
     }
     if (cs != s) {
         cudaEventRecord(G->ev_join, cs);
         cudaStreamWaitEvent(s, G->ev_join, 0);
     }
-    k_gather<OT><<<NBLK(np), TPB, 0, s>>>(
-        np, G->dt, G->damping, G->g, G->b_off, G->b_idx, bo, G->c_off, G->c_idx, co, G->phase, G->x,
-        G->v, G->w, G->R, G->inv_m, G->inv_I, G->f, G->t, G->wall_ft, G->wall_f, G->wall_e,
-        G->part_t, G->part_b, acc, G->soa, G->fuse && !last, last, G->x_ref);
+    k_gather<OT><<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->damping, G->g, G->b_off, G->b_idx, bo,
+                                          G->c_off, G->c_idx, co, G->phase, G->P, G->f, G->t,
+                                          G->wall_ft, G->wall_f, G->wall_e, G->part_t, G->part_b,
+                                          acc, G->soa, G->fuse && !last, last, G->x_ref);
 }
 
 /* the neighbour-list rebuild chain on stream s; every kernel returns at once unless the skin
@@ -1158,23 +1210,23 @@ static void enqueue_rebuild(gpu_impl *G, cudaStream_t s)
     k_zero_i32<<<GRID(G->ncell + 1), TPB, 0, s>>>(g, G->ccount, G->ncell + 1);
     k_zero_i32<<<GRID(np + 1), TPB, 0, s>>>(g, G->jcount, np + 1);
     k_zero_i32<<<GRID(np + 1), TPB, 0, s>>>(g, G->jfill, np + 1);
-    k_cell_assign<<<NBLK(np), TPB, 0, s>>>(g, np, G->x, G->lo[0], G->lo[1], G->lo[2], G->cell,
+    k_cell_assign<<<NBLK(np), TPB, 0, s>>>(g, np, G->P + PX, G->lo[0], G->lo[1], G->lo[2], G->cell,
                                            G->n[0], G->n[1], G->n[2], G->cid, G->ccount);
     k_scan1<<<1, 1024, 0, s>>>(g, G->ccount, G->cstart, G->cfill, G->ncell, NULL);
     k_cell_fill<<<NBLK(np), TPB, 0, s>>>(g, np, G->cid, G->cfill, G->order);
-    k_count_pairs<<<NBLK(np), TPB, 0, s>>>(g, np, G->x, G->R, G->skin, G->cid, G->cstart, G->order,
-                                           G->n[0], G->n[1], G->n[2], G->pc);
+    k_count_pairs<<<NBLK(np), TPB, 0, s>>>(g, np, G->P + PX, G->P + PR, G->skin, G->cid, G->cstart,
+                                           G->order, G->n[0], G->n[1], G->n[2], G->pc);
     k_scan1<<<1, 1024, 0, s>>>(g, G->pc, G->offi2, NULL, np, &g->nc_new);
     k_check_cap<<<1, 1, 0, s>>>(g, cap);
-    k_fill_pairs<<<NBLK(np), TPB, 0, s>>>(g, np, G->x, G->R, G->skin, G->cid, G->cstart, G->order,
-                                          G->n[0], G->n[1], G->n[2], G->offi2, G->ci2, G->cj2,
-                                          G->c_ft2, G->offi, G->cj, G->c_ft, G->jcount);
+    k_fill_pairs<<<NBLK(np), TPB, 0, s>>>(g, np, G->P + PX, G->P + PR, G->skin, G->cid, G->cstart,
+                                          G->order, G->n[0], G->n[1], G->n[2], G->offi2, G->ci2,
+                                          G->cj2, G->c_ft2, G->offi, G->cj, G->c_ft, G->jcount);
     k_csr_tot<<<NBLK(np), TPB, 0, s>>>(g, np, G->jcount, G->pc, G->tot);
     k_scan1<<<1, 1024, 0, s>>>(g, G->tot, G->c_off, NULL, np, NULL);
     k_csr_fill_j<<<GRID(cap), TPB, 0, s>>>(g, G->cj2, G->c_off, G->jfill, G->c_idx);
     k_csr_finish<<<NBLK(np), TPB, 0, s>>>(g, np, G->c_off, G->jcount, G->offi2, G->c_idx);
     k_commit_pairs<<<GRID(cap), TPB, 0, s>>>(g, G->ci2, G->cj2, G->c_ft2, G->ci, G->cj, G->c_ft);
-    k_commit_particles<<<NBLK(np + 1), TPB, 0, s>>>(g, np, G->offi2, G->offi, G->x, G->x_ref);
+    k_commit_particles<<<NBLK(np + 1), TPB, 0, s>>>(g, np, G->offi2, G->offi, G->P + PX, G->x_ref);
     k_rebuild_done<<<1, 1, 0, s>>>(g);
 }
 
@@ -1225,8 +1277,7 @@ static int enqueue_step(gpu_impl *G, int last, const step_ctl *c)
     dglob *g = G->g;
     double lim = 0.25 * G->skin * G->skin;
     if (c->kick) {
-        k_kick_drift<<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->x, G->v, G->w, G->f, G->t, G->inv_m,
-                                              G->inv_I, G->x_ref, g);
+        k_kick_drift<<<NBLK(np), TPB, 0, s>>>(np, G->dt, G->P, G->f, G->t, G->x_ref, g);
         k_platen_decide<<<1, 1, 0, s>>>(g, G->dt, lim, c->cond, c->h);
     }
     if (c->cond) {
@@ -1266,6 +1317,29 @@ template <typename T> static int down(T *h, const T *d, size_t n)
     if (!n)
         return 0;
     cudaError_t e = cudaMemcpy(h, d, n * sizeof(T), cudaMemcpyDeviceToHost);
+    if (e != cudaSuccess)
+        return uhpc_error_set(UHPC_EDEVICE, "CUDA download: %s", cudaGetErrorString(e));
+    return 0;
+}
+
+/* One field of n components of the particle records (offset off) from / into a host array of
+ * n-component records: a strided copy, no staging. */
+static int up_rec(gpu_impl *G, int off, const double *h, int n)
+{
+    if (!G->np)
+        return 0;
+    cudaError_t e = cudaMemcpy2D(G->P + off, PS * sizeof(double), h, n * sizeof(double),
+                                 n * sizeof(double), G->np, cudaMemcpyHostToDevice);
+    if (e != cudaSuccess)
+        return uhpc_error_set(UHPC_EDEVICE, "CUDA upload: %s", cudaGetErrorString(e));
+    return 0;
+}
+static int down_rec(gpu_impl *G, double *h, int off, int n)
+{
+    if (!G->np)
+        return 0;
+    cudaError_t e = cudaMemcpy2D(h, n * sizeof(double), G->P + off, PS * sizeof(double),
+                                 n * sizeof(double), G->np, cudaMemcpyDeviceToHost);
     if (e != cudaSuccess)
         return uhpc_error_set(UHPC_EDEVICE, "CUDA download: %s", cudaGetErrorString(e));
     return 0;
@@ -1426,15 +1500,15 @@ static int download_contact_outputs(gpu_impl *G, uhpc_sim *s, size_t nc)
 
 static void gpu_free_all(gpu_impl *G)
 {
-    void *ptrs[] = {
-        G->x,       G->v,       G->w,        G->f,      G->t,      G->R,      G->inv_m,
-        G->inv_I,   G->m,       G->wall_ft,  G->wall_f, G->wall_e, G->x_ref,  G->phase,
-        G->bi,      G->bj,      G->b_off,    G->b_idx,  G->btype,  G->L_init, G->delta_n,
-        G->delta_s, G->bh,      G->bfl,      G->bcnt,   G->bo,     G->ci,     G->cj,
-        G->offi,    G->c_off,   G->c_idx,    G->c_ft,   G->co,     G->c_e,    G->ci2,
-        G->cj2,     G->offi2,   G->pc,       G->jcount, G->jfill,  G->tot,    G->c_ft2,
-        G->cid,     G->ccount,  G->cstart,   G->cfill,  G->order,  G->part_t, G->part_b,
-        G->part_ke, G->part_ee, G->part_cnt, G->g,      G->red,    G->acc};
+    void *ptrs[] = {G->P,      G->f,      G->t,       G->m,       G->wall_ft,  G->wall_f,
+                    G->wall_e, G->x_ref,  G->phase,   G->bi,      G->bj,       G->b_off,
+                    G->b_idx,  G->btype,  G->L_init,  G->delta_n, G->delta_s,  G->bh,
+                    G->bfl,    G->bcnt,   G->bo,      G->ci,      G->cj,       G->offi,
+                    G->c_off,  G->c_idx,  G->c_ft,    G->co,      G->c_e,      G->ci2,
+                    G->cj2,    G->offi2,  G->pc,      G->jcount,  G->jfill,    G->tot,
+                    G->c_ft2,  G->cid,    G->ccount,  G->cstart,  G->cfill,    G->order,
+                    G->part_t, G->part_b, G->part_ke, G->part_ee, G->part_cnt, G->g,
+                    G->red,    G->acc};
     for (size_t k = 0; k < sizeof ptrs / sizeof ptrs[0]; k++)
         if (ptrs[k])
             cudaFree(ptrs[k]);
@@ -1515,19 +1589,28 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     }
     G->ncell = (size_t)G->n[0] * G->n[1] * G->n[2];
     unsigned nblk = NBLK(np);
+    /* settings first, so that a bad one is refused before any stream or array is made */
+    const char *bt = getenv("UHPC_GPU_BOND_TPB");
+    /* measured (docs/benchmarks.md, eighth session): at 104-110 registers a thread the register
+     * file holds 18 warps of the bond kernels per multiprocessor but only two 8-warp blocks of
+     * 256; blocks of 64 keep 18 resident (1.03-1.04x atomic, H200) */
+    G->bond_tpb = bt ? atoi(bt) : UHPC_GPU_BOND_TPB_DEFAULT;
+    if (G->bond_tpb < 32 || G->bond_tpb > TPB || G->bond_tpb % 32)
+        return uhpc_error_set(UHPC_EINVAL,
+                              "UHPC_GPU_BOND_TPB=%s: expected a multiple of 32 from "
+                              "32 to %d",
+                              bt, TPB);
     if (cudaStreamCreateWithFlags(&G->st, cudaStreamNonBlocking) != cudaSuccess ||
         cudaStreamCreateWithFlags(&G->st2, cudaStreamNonBlocking) != cudaSuccess ||
         cudaStreamCreateWithFlags(&G->st3, cudaStreamNonBlocking) != cudaSuccess ||
         cudaEventCreateWithFlags(&G->ev_fork, cudaEventDisableTiming) != cudaSuccess ||
         cudaEventCreateWithFlags(&G->ev_join, cudaEventDisableTiming) != cudaSuccess)
         return uhpc_error_set(UHPC_EDEVICE, "CUDA: cannot create a stream (no usable GPU?)");
-    if (dalloc(&G->x, 3 * np, "x") || dalloc(&G->v, 3 * np, "v") || dalloc(&G->w, 3 * np, "w") ||
-        dalloc(&G->f, 3 * np, "f") || dalloc(&G->t, 3 * np, "t") || dalloc(&G->R, np, "R") ||
-        dalloc(&G->inv_m, np, "inv_m") || dalloc(&G->inv_I, np, "inv_I") ||
-        dalloc(&G->m, np, "m") || dalloc(&G->wall_ft, 6 * np, "wall_ft") ||
-        dalloc(&G->wall_f, 6 * np, "wall_f") || dalloc(&G->wall_e, np, "wall_e") ||
-        dalloc(&G->x_ref, 3 * np, "x_ref") || dalloc(&G->phase, np, "phase") ||
-        dalloc(&G->bi, nb, "bi") || dalloc(&G->bj, nb, "bj") ||
+    if (dalloc(&G->P, PS * np, "particle records") || dalloc(&G->f, 3 * np, "f") ||
+        dalloc(&G->t, 3 * np, "t") || dalloc(&G->m, np, "m") ||
+        dalloc(&G->wall_ft, 6 * np, "wall_ft") || dalloc(&G->wall_f, 6 * np, "wall_f") ||
+        dalloc(&G->wall_e, np, "wall_e") || dalloc(&G->x_ref, 3 * np, "x_ref") ||
+        dalloc(&G->phase, np, "phase") || dalloc(&G->bi, nb, "bi") || dalloc(&G->bj, nb, "bj") ||
         dalloc(&G->b_off, np + 1, "b_off") || dalloc(&G->b_idx, 2 * nb, "b_idx") ||
         dalloc(&G->btype, nb, "btype") || dalloc(&G->L_init, nb, "L_init") ||
         dalloc(&G->delta_n, nb, "delta_n") || dalloc(&G->delta_s, nb, "delta_s") ||
@@ -1566,16 +1649,6 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     /* measured (docs/benchmarks.md, seventh session): 1.02x gather and atomic double, 1.01x
      * atomic float; the gather's bits are unchanged (the two branches write disjoint outputs) */
     G->overlap = ov ? atoi(ov) != 0 : 1;
-    const char *bt = getenv("UHPC_GPU_BOND_TPB");
-    /* measured (docs/benchmarks.md, eighth session): at 104-110 registers a thread the register
-     * file holds 18 warps of the bond kernels per multiprocessor but only two 8-warp blocks of
-     * 256; blocks of 64 keep 18 resident (1.03-1.04x atomic, H200) */
-    G->bond_tpb = bt ? atoi(bt) : UHPC_GPU_BOND_TPB_DEFAULT;
-    if (G->bond_tpb < 32 || G->bond_tpb > TPB || G->bond_tpb % 32)
-        return uhpc_error_set(UHPC_EINVAL,
-                              "UHPC_GPU_BOND_TPB=%s: expected a multiple of 32 from "
-                              "32 to %d",
-                              bt, TPB);
     const char *mb = getenv("UHPC_GPU_BOND_MINB");
     G->bond_minb = mb ? atoi(mb) : UHPC_GPU_BOND_MINB_DEFAULT;
     if (G->atomic) {
@@ -1597,9 +1670,9 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
         offi[s->ci[c] + 1]++;
     for (size_t i = 0; i < np; i++)
         offi[i + 1] += offi[i];
-    int rc = up(G->x, s->x, 3 * np) || up(G->v, s->v, 3 * np) || up(G->w, s->w, 3 * np) ||
-             up(G->f, s->f, 3 * np) || up(G->t, s->t, 3 * np) || up(G->R, s->R, np) ||
-             up(G->inv_m, s->inv_m, np) || up(G->inv_I, s->inv_I, np) || up(G->m, s->m, np) ||
+    int rc = up_rec(G, PX, s->x, 3) || up_rec(G, PV, s->v, 3) || up_rec(G, PW, s->w, 3) ||
+             up_rec(G, PR, s->R, 1) || up_rec(G, PIM, s->inv_m, 1) || up_rec(G, PII, s->inv_I, 1) ||
+             up(G->f, s->f, 3 * np) || up(G->t, s->t, 3 * np) || up(G->m, s->m, np) ||
              up(G->wall_ft, s->wall_ft, 6 * np) || up(G->wall_f, s->wall_f, 6 * np) ||
              up(G->wall_e, s->wall_e, np) || up(G->x_ref, s->x_ref, 3 * np) ||
              up(G->phase, s->phase, np) || up(G->bi, s->bi, nb) || up(G->bj, s->bj, nb) ||
@@ -1717,8 +1790,7 @@ static int gpu_advance(uhpc_backend *b, long long nsteps, uhpc_reductions *r)
     /* reductions for the end of the advance */
     cudaMemsetAsync(G->red, 0, sizeof(dred), s);
     cudaMemsetAsync(G->part_cnt, 0, 8 * sizeof(long long), s);
-    k_red_particles<<<nblk, TPB, 0, s>>>(np, G->v, G->w, G->m, G->inv_I, G->wall_e, G->part_ke,
-                                         G->part_ee);
+    k_red_particles<<<nblk, TPB, 0, s>>>(np, G->P, G->m, G->wall_e, G->part_ke, G->part_ee);
     k_red_sum<<<1, TPB, 0, s>>>(G->part_ke, nblk, &G->red->ke);
     k_red_sum<<<1, TPB, 0, s>>>(G->part_ee, nblk, &G->red->ee);
     if (nb) {
@@ -1810,7 +1882,7 @@ static int gpu_download(uhpc_backend *b, uhpc_sim *s)
     }
 #undef RE
     s->nc = nc;
-    if (down(s->x, G->x, 3 * np) || down(s->v, G->v, 3 * np) || down(s->w, G->w, 3 * np) ||
+    if (down_rec(G, s->x, PX, 3) || down_rec(G, s->v, PV, 3) || down_rec(G, s->w, PW, 3) ||
         down(s->f, G->f, 3 * np) || down(s->t, G->t, 3 * np) ||
         down(s->wall_ft, G->wall_ft, 6 * np) || down(s->wall_f, G->wall_f, 6 * np) ||
         down(s->wall_e, G->wall_e, np) || down(s->x_ref, G->x_ref, 3 * np) ||
