@@ -70,10 +70,11 @@ enum { BH_SIG = 0, BH_TAU = 1, BH_MT = 4, BH_MB = 5, BH_D = 8, BH_CAP = 9, BH_N 
 /* Device particle records (the host keeps separate arrays). Particle i's position, velocity,
  * angular velocity, radius, inverse mass and inverse inertia are P[PS i + PX ...]: 96 bytes, three
  * whole 32-byte sectors. The bond and contact kernels read x, v, w and R of both ends of each
- * pair: as separate arrays those were ten 8-byte loads per end over up to seven sectors (a
- * 24-byte record straddles two sectors one time in two), as a record five 16-byte loads over
- * three sectors (bench_bond_order counts the L2 sectors the particle loads of a warp touch:
- * docs/benchmarks.md, ninth session). */
+ * pair: as separate arrays that was ten 8-byte loads per end, as a record it is five 16-byte
+ * loads. Measured against the arrays (docs/benchmarks.md, ninth session): the bond kernel 358 ->
+ * 322 us per paper-scale step, 1.07x steps/s in double, 1.12x with float sums (H200), though the
+ * L2 sectors it reads hardly change (25.6 M -> 25.0 M): it issues fewer instructions (142.4 M ->
+ * 139.6 M a step) and keeps L2 busier (75 -> 83 % of its throughput). */
 enum { PX = 0, PV = 3, PW = 6, PR = 9, PIM = 10, PII = 11, PS = 12 };
 
 /* x, v, w and R of particle i: five 16-byte loads (the record is 32-byte aligned) */

@@ -78,11 +78,12 @@ UHPC_HD uhpc_v3 v3_rotate_onto(uhpc_v3 v, uhpc_v3 n0, uhpc_v3 n1)
     return v3_add(v3_add(v3_scale(v, c), v3_cross(k, v)), v3_scale(k, v3_dot(k, v) / (1.0 + c)));
 }
 /* sin and cos of phi. The bonds turn their stored vectors by the particles' mean spin each step
- * (laws/bond_common.h), an angle of order w dt ~ 1e-6 rad, and there the Taylor polynomials to
- * phi^5 and phi^4 are exact to double precision (the next terms are below 2^-69 of the result
- * for |phi| < 2^-10), in a few multiplications instead of the argument reduction and full-range
- * polynomials of sin and cos (docs/benchmarks.md, ninth session). Larger angles go to libm / CUDA.
- * One function for the CPU and the GPU, so both round the same. */
+ * (laws/bond_common.h), an angle of order w dt ~ 1e-6 rad. There the Taylor polynomials to phi^5
+ * and phi^4 leave out terms below 2^-69 of the result (|phi| < 2^-10) and agree with libm to one
+ * ulp (test_bond_laws), in a few multiplications instead of the argument reduction and full-range
+ * polynomials of sin and cos: 1.04x steps/s of the whole GPU step at paper scale (H200,
+ * docs/benchmarks.md, ninth session). Larger angles go to libm / CUDA. One function for the CPU
+ * and the GPU, so both round the same. */
 UHPC_HD void v3_sincos(double phi, double *s, double *c)
 {
     if (fabs(phi) < 0x1p-10) {
