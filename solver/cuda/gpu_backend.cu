@@ -399,7 +399,8 @@ __global__ void k_cell_fill(const dglob *g, size_t np, const int32_t *cid, int32
 }
 
 /* pairs (i < j) with |x_j - x_i| < R_i + R_j + skin, exactly the CPU criterion. x, R: the
- * particle records' position and radius fields (stride PS), as in every kernel below. */
+ * particle records' position and radius fields (stride PS), as in k_cell_assign and
+ * k_commit_particles. */
 template <bool FILL>
 __device__ int scan_neighbours(size_t i, const double *x, const double *R, double skin,
                                const int32_t *cid, const int32_t *cstart, const int32_t *order,
