@@ -176,11 +176,13 @@ int main(int argc, char **argv)
      * energies are written only on the last step of an advance */
     double per_contact = 8 + 48 + 72 + 2 * (4 + 48);
     /* per particle and step within an advance, the kick and drift fused into the gather (the
-     * state handed over in registers): CSR offsets 16, x, v, w read and written 144, x_ref 24,
-     * R, 1/m, 1/I 24, phase 1, wall histories read 48 (written only where they changed); force,
-     * torque, wall forces and energies are stored only on the last step; no previous positions
-     * (the bond kinematics recomputes the previous axis, laws/bond_common.h) */
-    double per_particle = 16 + 144 + 24 + 24 + 1 + 48;
+     * state handed over in registers): CSR offsets 16, the particle record (x, v, w, R, 1/m,
+     * 1/I: 96 B) read and written whole 192 (since the ninth session; before, x, v, w read and
+     * written 144 and R, 1/m, 1/I read 24), x_ref 24, phase 1, wall histories read 48 (written
+     * only where they changed); force, torque, wall forces and energies are stored only on the
+     * last step; no previous positions (the bond kinematics recomputes the previous axis,
+     * laws/bond_common.h) */
+    double per_particle = 16 + 192 + 24 + 1 + 48;
     double bytes = nb * (per_bond + per_bond_gather) + (double)nc * per_contact + np * per_particle;
     /* float outputs: 36 of the 72 B written per bond and contact, 24 of the 48 B read per end */
     double bytes_f = bytes - (nb + (double)nc) * (36 + 2 * 24);
