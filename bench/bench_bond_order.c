@@ -84,7 +84,10 @@ static void report(const char *name, const rec *r, size_t nb, int32_t *mark)
  * gpu_backend.cu up to the ninth session) and "records" (one 96-byte record per particle:
  * x, v, w, R and two more doubles). union: distinct sectors over all the warp's particle
  * loads (what L2 serves if L1 keeps every sector the warp has fetched); per load: the sum
- * over the load instructions of their distinct sectors (what L2 serves if L1 keeps none). */
+ * over the load instructions of their distinct sectors (what L2 serves if L1 keeps none).
+ * A model only, and a poor one: it gives arrays 9.6-23.3 M and records 8.0-14.3 M sectors per
+ * paper-scale step, but Nsight Compute saw the bond kernel's L2 reads go from 25.6 M to 25.0 M
+ * when the records came (docs/benchmarks.md, ninth session). */
 typedef struct {
     int64_t *s;
     int n;
