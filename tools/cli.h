@@ -56,6 +56,12 @@ typedef struct {
 int uhpc_cli_common_opt(const char *cmd, const char *help, int c, const char *arg,
                         uhpc_cli_common *o);
 
+/* The end of every command's option switch: 'j' sets *json, 'q' sets uhpc_quiet, 'h' prints
+ * help to stdout (exit status 0), anything else is the usage error "bad option" (2). Returns
+ * UHPC_CLI_NEXT or the exit status the command returns now. Commands whose own letters differ
+ * from uhpc_cli_common's call this one instead of uhpc_cli_common_opt. */
+int uhpc_cli_tail_opt(const char *cmd, const char *help, int c, int *json);
+
 /* The command table: one X(name, summary) line per command in tools/commands.def, in the order
  * of the method (images -> specimen -> simulation -> reports). */
 #define X(name, summary) int uhpc_cmd_##name(int argc, char **argv);

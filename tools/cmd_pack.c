@@ -273,19 +273,13 @@ int uhpc_cmd_pack(int argc, char **argv)
         case 'X':
             xdmf = optarg;
             break;
-        case 'j':
-            json = 1;
-            break;
-        case 'q':
-            uhpc_quiet = 1;
-            break;
-        case 'h':
-            fputs(pack_help, stdout);
-            free(mpaths);
-            return 0;
-        default:
-            free(mpaths);
-            return uhpc_cli_usage_error(cmd, "bad option");
+        default: {
+            int r = uhpc_cli_tail_opt(cmd, pack_help, c, &json);
+            if (r != UHPC_CLI_NEXT) {
+                free(mpaths);
+                return r;
+            }
+        }
         }
     }
 #undef FAIL

@@ -11,7 +11,8 @@
 static const char *help =
     "usage: uhpc pipeline CONFIG.json [--out DIR] [--force STAGE]... [--json] [--quiet]\n\n"
     "Runs the image-to-model chain: [stitch ->] segment -> correlation -> pack -> damage_map ->\n"
-    "run -> report, each stage in its own folder under DIR. A stage whose inputs (by content hash) and\n"
+    "run -> report, each stage in its own folder under DIR. A stage whose inputs (by content hash) "
+    "and\n"
     "parameters are unchanged is not run again; --force STAGE (or all) re-runs one. A failed\n"
     "stage stops the chain and leaves earlier results intact. Fields: docs/pipeline.md.\n\n"
     "example: uhpc pipeline data/example/pipeline.json --out out/example\n";
@@ -19,12 +20,10 @@ static const char *help =
 int uhpc_cmd_pipeline(int argc, char **argv)
 {
     const char *cmd = "pipeline";
-    static const struct option opts[] = {{"out", required_argument, 0, 'o'},
-                                         {"force", required_argument, 0, 'f'},
-                                         {"json", no_argument, 0, 'j'},
-                                         {"quiet", no_argument, 0, 'q'},
-                                         {"help", no_argument, 0, 'h'},
-                                         {0, 0, 0, 0}};
+    static const struct option opts[] = {
+        {"out", required_argument, 0, 'o'}, {"force", required_argument, 0, 'f'},
+        {"json", no_argument, 0, 'j'},      {"quiet", no_argument, 0, 'q'},
+        {"help", no_argument, 0, 'h'},      {0, 0, 0, 0}};
     uhpc_pipeline_opts o = {0};
     int json = 0, c;
     optind = 1;
@@ -37,20 +36,14 @@ int uhpc_cmd_pipeline(int argc, char **argv)
             if (o.nforce < 16)
                 o.force[o.nforce++] = optarg;
             break;
-        case 'j':
-            json = 1;
-            break;
-        case 'q':
-            o.quiet = 1;
-            uhpc_quiet = 1;
-            break;
-        case 'h':
-            fputs(help, stdout);
-            return 0;
-        default:
-            return uhpc_cli_usage_error(cmd, "bad option");
+        default: {
+            int r = uhpc_cli_tail_opt(cmd, help, c, &json);
+            if (r != UHPC_CLI_NEXT)
+                return r;
+        }
         }
     }
+    o.quiet = uhpc_quiet;
     if (optind >= argc)
         return uhpc_cli_usage_error(cmd, "missing CONFIG.json");
     static char exe[4096];

@@ -94,20 +94,14 @@ int uhpc_cmd_report(int argc, char **argv)
             o.height = h;
             break;
         }
-        case 'j':
-            json = 1;
-            break;
-        case 'q':
-            uhpc_quiet = 1;
-            o.quiet = 1;
-            break;
-        case 'h':
-            fputs(report_help, stdout);
-            return 0;
-        default:
-            return uhpc_cli_usage_error(cmd, "bad option");
+        default: {
+            int r = uhpc_cli_tail_opt(cmd, report_help, c, &json);
+            if (r != UHPC_CLI_NEXT)
+                return r;
+        }
         }
     }
+    o.quiet = uhpc_quiet;
     if (optind >= argc)
         return uhpc_cli_usage_error(cmd, "%s needs an input", sub);
     if (optind + 1 < argc)

@@ -102,20 +102,14 @@ int uhpc_cmd_run(int argc, char **argv)
             if (uhpc_cli_device("--device", optarg, &o.device))
                 return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
             break;
-        case 'j':
-            json = 1;
-            break;
-        case 'q':
-            uhpc_quiet = 1;
-            o.quiet = 1;
-            break;
-        case 'h':
-            fputs(run_help, stdout);
-            return 0;
-        default:
-            return uhpc_cli_usage_error(cmd, "bad option");
+        default: {
+            int r = uhpc_cli_tail_opt(cmd, run_help, c, &json);
+            if (r != UHPC_CLI_NEXT)
+                return r;
+        }
         }
     }
+    o.quiet = uhpc_quiet;
     if (optind >= argc)
         return uhpc_cli_usage_error(cmd, "a scene file is required");
     if (optind + 1 < argc)

@@ -15,7 +15,8 @@ static const char *scene_help =
     "info     counts of particles per phase and bonds per type, specimen and materials\n"
     "lattice  a simple-cubic bonded lattice (binder phase) for analytic checks;\n"
     "         lengths in mm (defaults: cylinder:4.8,9.6, D = 0.48, R = 1)\n\n"
-    "example: uhpc scene lattice --out lat.h5 --specimen cylinder:4.8,9.6 && uhpc scene info lat.h5\n";
+    "example: uhpc scene lattice --out lat.h5 --specimen cylinder:4.8,9.6 && uhpc scene info "
+    "lat.h5\n";
 
 static json_t *scene_summary(const uhpc_scene *s, const char *path)
 {
@@ -64,9 +65,6 @@ int uhpc_cmd_scene(int argc, char **argv)
     int c;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
-        case 'j':
-            json = 1;
-            break;
         case 'o':
             out = optarg;
             break;
@@ -81,14 +79,11 @@ int uhpc_cmd_scene(int argc, char **argv)
             if (uhpc_cli_double("--bond-ratio", optarg, &ratio))
                 return uhpc_cli_fail(cmd);
             break;
-        case 'q':
-            uhpc_quiet = 1;
-            break;
-        case 'h':
-            fputs(scene_help, stdout);
-            return 0;
-        default:
-            return uhpc_cli_usage_error(cmd, "bad option");
+        default: {
+            int r = uhpc_cli_tail_opt(cmd, scene_help, c, &json);
+            if (r != UHPC_CLI_NEXT)
+                return r;
+        }
         }
     }
     uhpc_scene s;
@@ -117,8 +112,10 @@ int uhpc_cmd_scene(int argc, char **argv)
         uhpc_lattice_spec ls = {.diameter = dmm * 1e-3, .bond_ratio = ratio};
         if (uhpc_specimen_parse(spec, &ls.shape, ls.dims) || uhpc_scene_lattice(&s, &ls))
             return uhpc_cli_fail(cmd);
-        snprintf(s.command_line, sizeof s.command_line, "uhpc scene lattice --specimen %s "
-                 "--particle-diameter %g --bond-ratio %g", spec, dmm, ratio);
+        snprintf(s.command_line, sizeof s.command_line,
+                 "uhpc scene lattice --specimen %s "
+                 "--particle-diameter %g --bond-ratio %g",
+                 spec, dmm, ratio);
         int rc = uhpc_scene_write(&s, out);
         if (!rc) {
             if (json) {

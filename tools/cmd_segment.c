@@ -250,8 +250,9 @@ static int segment_tiles(const char *cmd, const char *tiles, const uhpc_stitch_l
     base = base ? base + 1 : tiles;
     int config = !strncmp(base, "TileConfiguration", 17);
     if (!config && !(lay->rows > 0 && lay->cols > 0))
-        return uhpc_cli_usage_error(cmd, "--tiles %s needs --grid ROWSxCOLS (or a "
-                                         "TileConfiguration.txt)",
+        return uhpc_cli_usage_error(cmd,
+                                    "--tiles %s needs --grid ROWSxCOLS (or a "
+                                    "TileConfiguration.txt)",
                                     tiles);
     if (config ? uhpc_tileset_from_config(&ts, tiles)
                : uhpc_tileset_from_dir(&ts, lay, tiles, NULL, 0))
@@ -510,25 +511,20 @@ int uhpc_cmd_segment(int argc, char **argv)
             char tail;
             if (sscanf(optarg, "%lf,%lf,%lf%c", &a, &b, &cc, &tail) != 3 || !(a >= 0) ||
                 !(b >= 0) || !(cc >= 0) || a + b + cc >= 1)
-                return uhpc_cli_usage_error(cmd, "--fractions \"%s\": expected PORE,AGGREGATE,"
-                                                 "CLINKER area fractions >= 0 summing below 1",
+                return uhpc_cli_usage_error(cmd,
+                                            "--fractions \"%s\": expected PORE,AGGREGATE,"
+                                            "CLINKER area fractions >= 0 summing below 1",
                                             optarg);
             sp.target[UHPC_SEG_PORE] = a;
             sp.target[UHPC_SEG_AGGREGATE] = b;
             sp.target[UHPC_SEG_CLINKER] = cc;
             break;
         }
-        case 'j':
-            json = 1;
-            break;
-        case 'q':
-            uhpc_quiet = 1;
-            break;
-        case 'h':
-            fputs(segment_help, stdout);
-            return 0;
-        default:
-            return uhpc_cli_usage_error(cmd, "bad option");
+        default: {
+            int r = uhpc_cli_tail_opt(cmd, segment_help, c, &json);
+            if (r != UHPC_CLI_NEXT)
+                return r;
+        }
         }
     }
     if (synth) {

@@ -275,17 +275,11 @@ int uhpc_cmd_stitch(int argc, char **argv)
         case 'o':
             out = optarg;
             break;
-        case 'j':
-            json = 1;
-            break;
-        case 'q':
-            uhpc_quiet = 1;
-            break;
-        case 'h':
-            fputs(stitch_help, stdout);
-            return 0;
-        default:
-            return uhpc_cli_usage_error(cmd, "bad option");
+        default: {
+            int r = uhpc_cli_tail_opt(cmd, stitch_help, c, &json);
+            if (r != UHPC_CLI_NEXT)
+                return r;
+        }
         }
     }
     if (optind >= argc)

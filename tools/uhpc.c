@@ -91,19 +91,27 @@ int uhpc_cli_common_opt(const char *cmd, const char *help, int c, const char *ar
     case 'k':
         o->keep = 1;
         break;
+    default:
+        return uhpc_cli_tail_opt(cmd, help, c, &o->json);
+    }
+    return UHPC_CLI_NEXT;
+}
+
+int uhpc_cli_tail_opt(const char *cmd, const char *help, int c, int *json)
+{
+    switch (c) {
     case 'j':
-        o->json = 1;
-        break;
+        *json = 1;
+        return UHPC_CLI_NEXT;
     case 'q':
         uhpc_quiet = 1;
-        break;
+        return UHPC_CLI_NEXT;
     case 'h':
         fputs(help, stdout);
         return 0;
     default:
         return uhpc_cli_usage_error(cmd, "bad option");
     }
-    return UHPC_CLI_NEXT;
 }
 
 static void usage(FILE *f)
