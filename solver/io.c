@@ -1,4 +1,5 @@
-/* Result tables, snapshots, checkpoints and the results file (layout: docs/formats.md (results)). */
+/* Result tables, snapshots, checkpoints and the results file (layout: docs/formats.md (results)).
+ */
 #include "solver_internal.h"
 #include "uhpc/core.h"
 #include "uhpc/h5util.h"
@@ -159,7 +160,11 @@ done:
 
 /* ---------------- checkpoints ---------------- */
 
-#define BS_ND 15
+/* Per bond: 12 doubles (sigma, tau, Mt, Mb, d, cap, sigma_prev, tau_prev) and 4 ints. Format
+ * version 1 had 15 doubles, the bond axis last; it is read with the axis skipped, since the
+ * kinematics recomputes the axis from the positions (docs/model.md, "Previous bond axis"). */
+#define BS_ND 12
+#define BS_ND_V1 15
 #define BS_NI 4
 static void bs_pack(const uhpc_bond_state *b, double *d, int32_t *i)
 {
@@ -171,7 +176,6 @@ static void bs_pack(const uhpc_bond_state *b, double *d, int32_t *i)
     d[9] = b->cap;
     d[10] = b->sigma_prev;
     d[11] = b->tau_prev;
-    memcpy(d + 12, b->n, 3 * sizeof(double));
     i[0] = b->flags, i[1] = b->break_mode, i[2] = b->n_fat_n, i[3] = b->n_fat_s;
 }
 static void bs_unpack(uhpc_bond_state *b, const double *d, const int32_t *i)
@@ -184,7 +188,6 @@ static void bs_unpack(uhpc_bond_state *b, const double *d, const int32_t *i)
     b->cap = d[9];
     b->sigma_prev = d[10];
     b->tau_prev = d[11];
-    memcpy(b->n, d + 12, 3 * sizeof(double));
     b->flags = i[0], b->break_mode = i[1], b->n_fat_n = i[2], b->n_fat_s = i[3];
 }
 
@@ -208,13 +211,15 @@ static void pl_unpack(uhpc_platen *p, const double *d, const long long *i)
 #define DRV_D(X)                                                                                   \
     X(peak_stress)                                                                                 \
     X(peak_strain)                                                                                 \
-    X(c_smax) X(c_smin) X(c_pmax) X(c_pmin) X(c_work) X(c_keee) X(c_imb) X(strain_max_first)       \
-        X(F_lo) X(F_hi) X(ref_strength) X(ref_modulus) X(dt_crit) X(dt_safety)
+    X(c_smax)                                                                                      \
+    X(c_smin) X(c_pmax) X(c_pmin) X(c_work) X(c_keee) X(c_imb) X(strain_max_first) X(F_lo) X(F_hi) \
+        X(ref_strength) X(ref_modulus) X(dt_crit) X(dt_safety)
 #define DRV_I(Y)                                                                                   \
     Y(protocol)                                                                                    \
     Y(rolling_interval)                                                                            \
-    Y(peak_row) Y(done) Y(cur_cycle) Y(c_fat0) Y(n_f) Y(failed) Y(steps_cycle) Y(steps_ramp)       \
-        Y(output_every) Y(rows_since_ckpt)
+    Y(peak_row)                                                                                    \
+    Y(done) Y(cur_cycle) Y(c_fat0) Y(n_f) Y(failed) Y(steps_cycle) Y(steps_ramp) Y(output_every)   \
+        Y(rows_since_ckpt)
 
 int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver *d,
                           const char *scene_sha, const char *params_json)
@@ -243,7 +248,7 @@ int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver
     pl_pack(&s->pl, pd, pi);
     g = uhpc_h5_group(f, "sim", path);
     if (g < 0 || uhpc_h5_attr_string(f, "format", "uhpc-checkpoint", path) ||
-        uhpc_h5_attr_int(f, "format_version", 1, path) ||
+        uhpc_h5_attr_int(f, "format_version", 2, path) ||
         uhpc_h5_attr_string(f, "scene_sha256", scene_sha, path) ||
         uhpc_h5_attr_string(f, "params_json", params_json, path) ||
         uhpc_h5_attr_int(g, "np", (long long)s->np, path) ||
@@ -385,7 +390,8 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
     long long *si = NULL;
     int rc = -1;
     char fmt[64] = "";
-    long long np, nb, nc, ns;
+    long long np, nb, nc, ns, version;
+    int nd = BS_ND; /* doubles per bond state in this file's format version */
     if (f < 0) {
         uhpc_error_set(UHPC_EFORMAT, "%s: cannot open", path);
         goto done;
@@ -396,6 +402,15 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
         uhpc_error_set(UHPC_EFORMAT, "%s: format \"%s\", expected uhpc-checkpoint", path, fmt);
         goto done;
     }
+    if (uhpc_h5_get_attr_int(f, "format_version", &version, path))
+        goto done;
+    if (version != 1 && version != 2) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: checkpoint format_version %lld, expected 1 or 2", path,
+                       version);
+        goto done;
+    }
+    if (version == 1)
+        nd = BS_ND_V1;
     if (uhpc_h5_get_attr_string(f, "scene_sha256", scene_sha, 65, path) ||
         read_str_attr_alloc(f, "params_json", params_json, path))
         goto done;
@@ -424,7 +439,7 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
     s->c_e = calloc(cap, sizeof(double));
     s->nc = (size_t)nc;
     s->nc_cap = cap;
-    bd = malloc((BS_ND * nb + 1) * sizeof(double));
+    bd = malloc((nd * nb + 1) * sizeof(double));
     bi = malloc((BS_NI * nb + 1) * sizeof(int32_t));
     if (!s->ci || !s->cj || !s->c_ft || !s->c_fi || !s->c_ti || !s->c_tj || !s->c_e || !bd || !bi) {
         uhpc_error_set(UHPC_ENOMEM, "out of memory reading %s", path);
@@ -444,7 +459,7 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
         uhpc_h5_read(g, "wall_ft", H5T_NATIVE_DOUBLE, np, 6, s->wall_ft, path) ||
         uhpc_h5_read(g, "wall_f", H5T_NATIVE_DOUBLE, np, 6, s->wall_f, path) ||
         uhpc_h5_read(g, "wall_e", H5T_NATIVE_DOUBLE, np, 0, s->wall_e, path) ||
-        uhpc_h5_read(g, "bond_state_d", H5T_NATIVE_DOUBLE, nb, BS_ND, bd, path) ||
+        uhpc_h5_read(g, "bond_state_d", H5T_NATIVE_DOUBLE, nb, nd, bd, path) ||
         uhpc_h5_read(g, "bond_state_i", H5T_NATIVE_INT32, nb, BS_NI, bi, path) ||
         uhpc_h5_read(g, "bond_fi", H5T_NATIVE_DOUBLE, nb, 3, s->bond_fi, path) ||
         uhpc_h5_read(g, "bond_ti", H5T_NATIVE_DOUBLE, nb, 3, s->bond_ti, path) ||
@@ -461,7 +476,7 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
         uhpc_h5_read(g, "platen_i", H5T_NATIVE_LLONG, 3, 0, pi, path))
         goto done;
     for (long long b = 0; b < nb; b++)
-        bs_unpack(&s->bs[b], bd + BS_ND * b, bi + BS_NI * b);
+        bs_unpack(&s->bs[b], bd + nd * b, bi + BS_NI * b);
     pl_unpack(&s->pl, pd, pi);
     for (long long c = 0; c < nc; c++)
         if (s->ci[c] < 0 || s->cj[c] < 0 || s->ci[c] >= np || s->cj[c] >= np) {

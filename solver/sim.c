@@ -256,20 +256,38 @@ int uhpc_sim_init(uhpc_sim *s, const uhpc_scene *sc, double dt, double skin, dou
     s->skin = skin;
     s->damping = damping;
 #define AL(field, n, type)                                                                         \
-    if (!(s->field = uhpc_calloc((n) + 1, sizeof(type), "simulation state " #field)))              \
-        goto fail;
-    AL(x, 3 * np, double)
-    AL(v, 3 * np, double)
-    AL(w, 3 * np, double) AL(f, 3 * np, double) AL(t, 3 * np, double) AL(R, np, double)
-        AL(inv_m, np, double) AL(inv_I, np, double) AL(m, np, double) AL(phase, np, uint8_t)
-            AL(wall_ft, 6 * np, double) AL(wall_f, 6 * np, double) AL(wall_e, np, double)
-                AL(x_ref, 3 * np, double) AL(bi, nb, int32_t) AL(bj, nb, int32_t)
-                    AL(btype, nb, uint8_t) AL(L_init, nb, double) AL(d_init, nb, double)
-                        AL(delta_n, nb, double) AL(delta_s, nb, double) AL(bs, nb, uhpc_bond_state)
-                            AL(bond_fi, 3 * nb, double) AL(bond_ti, 3 * nb, double)
-                                AL(bond_tj, 3 * nb, double) AL(bond_e, nb, double)
+    do {                                                                                           \
+        if (!(s->field = uhpc_calloc((n) + 1, sizeof(type), "simulation state " #field)))          \
+            goto fail;                                                                             \
+    } while (0)
+    AL(x, 3 * np, double);
+    AL(v, 3 * np, double);
+    AL(w, 3 * np, double);
+    AL(f, 3 * np, double);
+    AL(t, 3 * np, double);
+    AL(R, np, double);
+    AL(inv_m, np, double);
+    AL(inv_I, np, double);
+    AL(m, np, double);
+    AL(phase, np, uint8_t);
+    AL(wall_ft, 6 * np, double);
+    AL(wall_f, 6 * np, double);
+    AL(wall_e, np, double);
+    AL(x_ref, 3 * np, double);
+    AL(bi, nb, int32_t);
+    AL(bj, nb, int32_t);
+    AL(btype, nb, uint8_t);
+    AL(L_init, nb, double);
+    AL(d_init, nb, double);
+    AL(delta_n, nb, double);
+    AL(delta_s, nb, double);
+    AL(bs, nb, uhpc_bond_state);
+    AL(bond_fi, 3 * nb, double);
+    AL(bond_ti, 3 * nb, double);
+    AL(bond_tj, 3 * nb, double);
+    AL(bond_e, nb, double);
 #undef AL
-                                    memcpy(s->x, sc->pos, 3 * np * sizeof(double));
+    memcpy(s->x, sc->pos, 3 * np * sizeof(double));
     memcpy(s->R, sc->radius, np * sizeof(double));
     memcpy(s->phase, sc->phase, np * sizeof(uint8_t));
     for (size_t i = 0; i < np; i++) {
@@ -301,14 +319,11 @@ int uhpc_sim_init(uhpc_sim *s, const uhpc_scene *sc, double dt, double skin, dou
     memcpy(s->delta_s, sc->delta_s, nb * sizeof(double));
     for (size_t b = 0; b < nb; b++) {
         uhpc_v3 xi = v3_load(s->x + 3 * s->bi[b]), xj = v3_load(s->x + 3 * s->bj[b]);
-        uhpc_v3 d = v3_sub(xj, xi);
-        double L = v3_norm(d);
-        if (!(L > 0)) {
+        if (!(v3_norm(v3_sub(xj, xi)) > 0)) {
             uhpc_error_set(UHPC_EFORMAT, "bond %zu joins two coincident particles", b);
             goto fail;
         }
-        uhpc_bond_state_init(&s->bs[b], s->d_init[b], v3_scale(d, 1.0 / L),
-                             s->bpar[s->btype[b]].sigma_yield);
+        uhpc_bond_state_init(&s->bs[b], s->d_init[b], s->bpar[s->btype[b]].sigma_yield);
     }
     if (build_bond_csr(s))
         goto fail;

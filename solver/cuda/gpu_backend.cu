@@ -54,13 +54,13 @@ __constant__ uhpc_bond_params c_bpar[UHPC_NBONDTYPES];
 /* Device bond state (the host keeps uhpc_bond_state records; the law functions still work on one
  * such record, loaded into registers). Structure of arrays: component k of bond b is
  * bh[k * nb + b], so a warp's load of one component is one coalesced transaction instead of 32
- * strided 136-byte records. Hot components (read and written every step): sigma, tau[3], Mt,
+ * strided 112-byte records. Hot components (read and written every step): sigma, tau[3], Mt,
  * Mb[3]; warm (read every step, written only when Eqs. 4, 7, 10 change them): d, cap; the flags
  * live in their own int32 array and are written only when they change; the break mode and the
  * fatigue counters (bcnt) are written only on events. Not stored at all:
- *  - the bond axis of the previous step (uhpc_bond_state.n): the kinematics recomputes it from
- *    the positions and mid-step velocities it reads anyway (laws/bond_common.h), so neither a
- *    per-bond axis nor per-particle previous positions are kept (48 B per bond gathered and
+ *  - the bond axis of the previous step: the kinematics recomputes it from the positions and
+ *    mid-step velocities it reads anyway (laws/bond_common.h), so neither a per-bond axis nor
+ *    per-particle previous positions are kept (48 B per bond gathered and
  *    24 B per particle stored fewer per step than with previous positions);
  *  - sigma_prev / tau_prev are no longer part of the state (nothing read them);
  *  - the per-bond stored energy, which only the end-of-advance reduction and downloads need:
@@ -111,13 +111,6 @@ __host__ __device__ __forceinline__ void bh_load(const double *__restrict__ bh, 
     s->Mt = bh[BH_MT * nb + b];
     s->d = bh[BH_D * nb + b];
     s->cap = bh[BH_CAP * nb + b];
-}
-
-/* the bond axis of positions x, as uhpc_bond_kinematics stores it in uhpc_bond_state.n */
-__host__ __device__ __forceinline__ uhpc_v3 axis_of(const double *x, int32_t i, int32_t j)
-{
-    uhpc_v3 dx = v3_sub(v3_load(x + 3 * j), v3_load(x + 3 * i));
-    return v3_scale(dx, 1.0 / v3_norm(dx));
 }
 
 /* device-side scalars: platen, counters, per-step accumulators */
@@ -1462,10 +1455,6 @@ static int download_bonds(gpu_impl *G, uhpc_sim *s)
         q->break_mode = cnt[b];
         q->n_fat_n = cnt[nb + b];
         q->n_fat_s = cnt[2 * nb + b];
-        /* the axis of an intact bond as the last step's kinematics stored it; a broken bond's
-         * axis is never used again and keeps its host value */
-        if (!(q->flags & UHPC_BF_BROKEN))
-            v3_store(q->n, axis_of(s->x, s->bi[b], s->bj[b]));
         s->bond_e[b] = uhpc_bond_energy(&s->bpar[s->btype[b]], q, s->L_init[b]);
     }
     outputs_unpack(o, s->bond_ti, s->bond_fi, s->bond_tj, nb);

@@ -21,9 +21,9 @@ UHPC_HD void uhpc_bond_kinematics(uhpc_v3 xi, uhpc_v3 xj, uhpc_v3 vi, uhpc_v3 vj
     uhpc_v3 n = v3_scale(dx, 1.0 / dist);
     /* The previous step's axis: the drift moved both ends by dt times these mid-step
      * velocities, so dx - dt (vj - vi) is the previous centre difference (exact in exact
-     * arithmetic; rounding leaves the positions' last bit). Recomputed rather than read from s->n
-     * so that the GPU keeps no per-bond axis and no previous positions (docs/model.md, "previous
-     * bond axis"); s->n is still written below for outputs and checkpoints. */
+     * arithmetic; rounding leaves the positions' last bit). Recomputed rather than stored per bond
+     * so that neither path keeps a per-bond axis or previous positions (docs/model.md,
+     * "Previous bond axis"). */
     uhpc_v3 dx0 = v3_sub(dx, v3_scale(v3_sub(vj, vi), dt));
     uhpc_v3 n0 = v3_scale(dx0, 1.0 / v3_norm(dx0));
     uhpc_v3 tau = v3_rotate_onto(v3_load(s->tau), n0, n);
@@ -33,7 +33,6 @@ UHPC_HD void uhpc_bond_kinematics(uhpc_v3 xi, uhpc_v3 xj, uhpc_v3 vi, uhpc_v3 vj
     mb = v3_tangential(v3_rotate_about(mb, n, spin), n);
     v3_store(s->tau, tau);
     v3_store(s->Mb, mb);
-    v3_store(s->n, n);
 
     /* Relative motion is projected on the mid-step axis (n0 + n)/|n0 + n|: the velocities are
      * mid-step ones, and with the end-of-step axis a rigid rotation would show a spurious

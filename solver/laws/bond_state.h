@@ -44,7 +44,6 @@ typedef struct {
     double cap;    /* current tensile cap: sigma_yield initially, lowered by softening (Eq. 4) */
     double sigma_prev;  /* sigma of the previous step (Eqs. 5-6), written by the step function */
     double tau_prev;    /* |tau| of the previous step (Eqs. 8-9) */
-    double n[3];        /* unit axis i -> j at the last step, to rotate tau and Mb with the bond */
     int32_t flags;      /* UHPC_BF_* */
     int32_t break_mode; /* UHPC_BREAK_* */
     int32_t n_fat_n;    /* number of normal-direction fatigue events so far: tensile (Eq. 7)
@@ -82,7 +81,7 @@ typedef struct {
     uhpc_v3 dkap_t; /* bending increment: w_rel,t dt / L_init */
 } uhpc_bond_kin;
 
-UHPC_HD void uhpc_bond_state_init(uhpc_bond_state *s, double d_init, uhpc_v3 n, double sigma_yield)
+UHPC_HD void uhpc_bond_state_init(uhpc_bond_state *s, double d_init, double sigma_yield)
 {
     s->sigma = 0;
     s->tau[0] = s->tau[1] = s->tau[2] = 0;
@@ -92,7 +91,6 @@ UHPC_HD void uhpc_bond_state_init(uhpc_bond_state *s, double d_init, uhpc_v3 n, 
     s->cap = sigma_yield;
     s->sigma_prev = 0;
     s->tau_prev = 0;
-    v3_store(s->n, n);
     s->flags = 0;
     s->break_mode = UHPC_BREAK_NONE;
     s->n_fat_n = 0;

@@ -137,14 +137,12 @@ static void run_parity(int f32, int atomic, parity *P)
         double e2 = fabs(p->d - r->d) / p->d;
         es = fmax(es, e1);
         ed = fmax(ed, e2);
-        /* the GPU stores the state in another layout and recomputes the bond axis and the
-         * stored energy (solver/cuda/gpu_backend.cu, BH_*): all of it must come back equal */
+        /* the GPU stores the state in another layout and recomputes the stored energy
+         * (solver/cuda/gpu_backend.cu, BH_*): all of it must come back equal */
         double m3 = fabs(p->Mt) + fabs(p->Mb[0]) + fabs(p->Mb[1]) + fabs(p->Mb[2]) + 1e-9;
         for (int k = 0; k < 3; k++) {
             est = fmax(est, fabs(p->tau[k] - r->tau[k]) / (fabs(p->tau[k]) + 1e6));
             est = fmax(est, fabs(p->Mb[k] - r->Mb[k]) / m3);
-            if (!(p->flags & UHPC_BF_BROKEN))
-                est = fmax(est, fabs(p->n[k] - r->n[k]));
             eo = fmax(eo, fabs(a.bond_fi[3 * q + k] - b.bond_fi[3 * q + k]) /
                               (fabs(a.bond_fi[3 * q + k]) + 1e-6));
             eo = fmax(eo, fabs(a.bond_tj[3 * q + k] - b.bond_tj[3 * q + k]) /

@@ -27,7 +27,7 @@ static uhpc_bond_params params(const uhpc_bond_material *m)
 
 static void fresh(uhpc_bond_state *s, const uhpc_bond_params *p, double d)
 {
-    uhpc_bond_state_init(s, d, v3_make(0, 0, 1), p->sigma_yield);
+    uhpc_bond_state_init(s, d, p->sigma_yield);
 }
 
 /* Figure 7b / Eq. 4: monotonic pull follows E eps up to eps_y, then sigma_y - alpha E (eps -

@@ -1,5 +1,6 @@
 /* Checkpoint / resume: a run resumed from a checkpoint written part-way gives results that are
- * bit-identical to the uninterrupted run (CPU path), for both protocols. */
+ * bit-identical to the uninterrupted run (CPU path), for both protocols, and from a checkpoint
+ * in format version 1 (which stored a bond axis) as well. */
 #include "solver_tu.h"
 
 static void compare(const char *a, const char *b, const char *name)
@@ -11,8 +12,40 @@ static void compare(const char *a, const char *b, const char *name)
     free(x), free(y);
 }
 
+/* The checkpoint rewritten as format version 1 wrote it: 15 doubles per bond state, the bond
+ * axis last. The axis is set to NaN: a reader that used it would spoil the resumed run. */
+static void to_version_1(const char *ck)
+{
+    uhpc_h5_quiet();
+    hid_t f = H5Fopen(ck, H5F_ACC_RDWR, H5P_DEFAULT);
+    assert_true(f >= 0);
+    hid_t ds = H5Dopen2(f, "sim/bond_state_d", H5P_DEFAULT);
+    assert_true(ds >= 0);
+    hid_t sp = H5Dget_space(ds);
+    hsize_t dims[2];
+    assert_int_equal(H5Sget_simple_extent_dims(sp, dims, NULL), 2);
+    assert_int_equal(dims[1], 12);
+    double *v2 = malloc(dims[0] * 12 * sizeof(double)), *v1 = malloc(dims[0] * 15 * sizeof(double));
+    assert_true(H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v2) >= 0);
+    H5Sclose(sp);
+    H5Dclose(ds);
+    for (hsize_t b = 0; b < dims[0]; b++) {
+        memcpy(v1 + 15 * b, v2 + 12 * b, 12 * sizeof(double));
+        v1[15 * b + 12] = v1[15 * b + 13] = v1[15 * b + 14] = NAN;
+    }
+    assert_true(H5Ldelete(f, "sim/bond_state_d", H5P_DEFAULT) >= 0);
+    hid_t g = H5Gopen2(f, "sim", H5P_DEFAULT);
+    assert_true(g >= 0);
+    assert_int_equal(uhpc_h5_write(g, "bond_state_d", H5T_NATIVE_DOUBLE, dims[0], 15, v1, ck), 0);
+    H5Gclose(g);
+    assert_true(H5Adelete(f, "format_version") >= 0);
+    assert_int_equal(uhpc_h5_attr_int(f, "format_version", 1, ck), 0);
+    H5Fclose(f);
+    free(v1), free(v2);
+}
+
 static void run_pair(int protocol, const char *params_full, const char *tag, const char **names,
-                     int nn)
+                     int nn, void (*mangle)(const char *ck))
 {
     uhpc_scene s;
     tu_lattice(&s, 3, 3, 6, 0.48e-3, 0.05, 0.85);
@@ -29,6 +62,8 @@ static void run_pair(int protocol, const char *params_full, const char *tag, con
     uhpc_run_summary sa, sb;
     assert_int_equal(tu_run(scene, a, params, protocol, NULL, &sa), 0);
     assert_true(uhpc_file_exists(ck));
+    if (mangle)
+        mangle(ck);
     /* run B continues from that checkpoint to the end */
     assert_int_equal(tu_run(scene, b, NULL, protocol, ck, &sb), 0);
     for (int k = 0; k < nn; k++)
@@ -42,9 +77,8 @@ static void run_pair(int protocol, const char *params_full, const char *tag, con
     }
 }
 
-static void test_resume_fatigue(void **st)
+static void resume_fatigue(const char *tag, void (*mangle)(const char *ck))
 {
-    (void)st;
     const char *names[] = {"timeseries/time_s",
                            "timeseries/strain",
                            "timeseries/stress_pa",
@@ -64,7 +98,43 @@ static void test_resume_fatigue(void **st)
         " \"max_cycles\": 4},"
         " \"output\": {\"output_every\": 100, \"checkpoint_every\": 2, \"keep_checkpoint\": true,"
         " \"checkpoint_path\": \"%s\"}}",
-        "fat", names, (int)(sizeof names / sizeof names[0]));
+        tag, names, (int)(sizeof names / sizeof names[0]), mangle);
+}
+
+static void test_resume_fatigue(void **st)
+{
+    (void)st;
+    resume_fatigue("fat", NULL);
+}
+
+static void test_resume_version_1(void **st)
+{
+    (void)st;
+    resume_fatigue("v1", to_version_1);
+}
+
+/* a format version this build does not know: a clear error naming the file, nothing resumed */
+static void test_unknown_version(void **st)
+{
+    (void)st;
+    char ck[1024];
+    snprintf(ck, sizeof ck, "%s/ck_v1.ckpt.h5", tu_tmpdir());
+    assert_true(uhpc_file_exists(ck)); /* left by test_resume_version_1 */
+    hid_t f = H5Fopen(ck, H5F_ACC_RDWR, H5P_DEFAULT);
+    assert_true(f >= 0);
+    assert_true(H5Adelete(f, "format_version") >= 0);
+    assert_int_equal(uhpc_h5_attr_int(f, "format_version", 3, ck), 0);
+    H5Fclose(f);
+    char scene[1024], out[1024];
+    snprintf(scene, sizeof scene, "%s/ck_v1_scene.h5", tu_tmpdir());
+    snprintf(out, sizeof out, "%s/ck_v3_out.h5", tu_tmpdir());
+    unlink(out);
+    uhpc_run_summary sr;
+    assert_int_not_equal(tu_run(scene, out, NULL, UHPC_PROTOCOL_FATIGUE, ck, &sr), 0);
+    assert_int_equal(uhpc_error_code(), UHPC_EFORMAT);
+    assert_non_null(strstr(uhpc_error_message(), "format_version 3, expected 1 or 2"));
+    assert_non_null(strstr(uhpc_error_message(), ck));
+    assert_false(uhpc_file_exists(out));
 }
 
 static void test_resume_static(void **st)
@@ -77,12 +147,13 @@ static void test_resume_static(void **st)
         "{\"damping\": 0.2, \"static\": {\"platen_speed\": 0.5, \"max_strain\": 0.003},"
         " \"output\": {\"output_every\": 50, \"checkpoint_every\": 7, \"keep_checkpoint\": true,"
         " \"checkpoint_path\": \"%s\"}}",
-        "st", names, (int)(sizeof names / sizeof names[0]));
+        "st", names, (int)(sizeof names / sizeof names[0]), NULL);
 }
 
 int main(void)
 {
-    const struct CMUnitTest tests[] = {cmocka_unit_test(test_resume_fatigue),
-                                       cmocka_unit_test(test_resume_static)};
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_resume_fatigue), cmocka_unit_test(test_resume_version_1),
+        cmocka_unit_test(test_unknown_version), cmocka_unit_test(test_resume_static)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
