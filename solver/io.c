@@ -1,5 +1,4 @@
-/* Result tables, snapshots, checkpoints and the results file (layout: docs/formats.md (results)).
- */
+/* Result tables, snapshots, checkpoints and the results file (layout: docs/formats.md). */
 #include "solver_internal.h"
 #include "uhpc/core.h"
 #include "uhpc/h5util.h"
@@ -208,18 +207,39 @@ static void pl_unpack(uhpc_platen *p, const double *d, const long long *i)
 }
 
 /* driver scalars by name: X(name) for doubles, Y(name) for long long / int fields */
+/* one name a line: clang-format reflows these lists differently from version to version */
+/* clang-format off */
 #define DRV_D(X)                                                                                   \
     X(peak_stress)                                                                                 \
     X(peak_strain)                                                                                 \
     X(c_smax)                                                                                      \
-    X(c_smin) X(c_pmax) X(c_pmin) X(c_work) X(c_keee) X(c_imb) X(strain_max_first) X(F_lo) X(F_hi) \
-        X(ref_strength) X(ref_modulus) X(dt_crit) X(dt_safety)
+    X(c_smin)                                                                                      \
+    X(c_pmax)                                                                                      \
+    X(c_pmin)                                                                                      \
+    X(c_work)                                                                                      \
+    X(c_keee)                                                                                      \
+    X(c_imb)                                                                                       \
+    X(strain_max_first)                                                                            \
+    X(F_lo)                                                                                        \
+    X(F_hi)                                                                                        \
+    X(ref_strength)                                                                                \
+    X(ref_modulus)                                                                                 \
+    X(dt_crit)                                                                                     \
+    X(dt_safety)
 #define DRV_I(Y)                                                                                   \
     Y(protocol)                                                                                    \
     Y(rolling_interval)                                                                            \
     Y(peak_row)                                                                                    \
-    Y(done) Y(cur_cycle) Y(c_fat0) Y(n_f) Y(failed) Y(steps_cycle) Y(steps_ramp) Y(output_every)   \
-        Y(rows_since_ckpt)
+    Y(done)                                                                                        \
+    Y(cur_cycle)                                                                                   \
+    Y(c_fat0)                                                                                      \
+    Y(n_f)                                                                                         \
+    Y(failed)                                                                                      \
+    Y(steps_cycle)                                                                                 \
+    Y(steps_ramp)                                                                                  \
+    Y(output_every)                                                                                \
+    Y(rows_since_ckpt)
+/* clang-format on */
 
 int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver *d,
                           const char *scene_sha, const char *params_json)
