@@ -21,6 +21,11 @@ void uhpc_params_defaults(uhpc_params *p, int protocol)
     p->break_at_zero_cap = 1;
     snprintf(p->gpu_outputs, sizeof p->gpu_outputs, "double");
     snprintf(p->gpu_forces, sizeof p->gpu_forces, "gather");
+    p->stress_scale = 1;
+    p->yield_scale = 1;
+    snprintf(p->softening, sizeof p->softening, "cap");
+    snprintf(p->shrink, sizeof p->shrink, "keep_stress");
+    snprintf(p->damage_base, sizeof p->damage_base, "current");
     p->st_speed = 0.1;
     p->st_stop_fraction = 0.8;
     p->st_max_strain = 0.05;
@@ -71,7 +76,40 @@ static const uhpc_cfg_field root_fields[] = {
     {"static", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "static protocol"},
     {"fatigue", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "fatigue protocol"},
     {"output", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "output settings"},
+    {"model", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "readings of the paper's bond law"},
 };
+static const uhpc_cfg_field model_fields[] = {
+    D("stress_scale", 0, 1e6, 1, stress_scale, "",
+      "factor on sigma_max, tau_max and sigma_yield of every bond type"),
+    D("yield_scale", 0, 1e6, 1, yield_scale, "", "further factor on sigma_yield alone"),
+    {"softening", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, softening), "",
+     "\"cap\" | \"persistent\" | \"plastic_strain\": Eq. 4 after the first yield"},
+    {"shrink", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, shrink), "",
+     "\"keep_stress\" | \"keep_force\": stored state after Eqs. 7, 10"},
+    {"damage_base", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, damage_base), "",
+     "\"current\" | \"initial\": the diameter Eqs. 7, 10 multiply"},
+};
+
+/* A string key's allowed values, in the order of their enum ids (laws/bond_state.h). */
+static int choice(const char *file, const char *key, const char *val, const char *const *names,
+                  int n, int *id)
+{
+    char list[256] = "";
+    for (int k = 0; k < n; k++) {
+        if (!strcmp(val, names[k])) {
+            *id = k;
+            return 0;
+        }
+        snprintf(list + strlen(list), sizeof list - strlen(list), "%s\"%s\"", k ? ", " : "",
+                 names[k]);
+    }
+    return uhpc_error_set(UHPC_EKEY, "%s: key \"%s\" = \"%s\": expected one of %s", file, key, val,
+                          list);
+}
+
+static const char *const softening_names[] = {"cap", "persistent", "plastic_strain"};
+static const char *const shrink_names[] = {"keep_stress", "keep_force"};
+static const char *const damage_base_names[] = {"current", "initial"};
 static const uhpc_cfg_field static_fields[] = {
     D("platen_speed", 0, 1e3, 1, st_speed, "m/s", "top platen speed"),
     D("stop_fraction", 0, 1, 1, st_stop_fraction, "", "stop below this fraction of the peak"),
@@ -222,6 +260,14 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
                               "\"atomic\"",
                               file, p->gpu_forces);
     const json_t *o;
+    if (uhpc_cfg_object(root, file, "", "model", 0, &o))
+        return -1;
+    if (o && uhpc_cfg_apply(o, file, "model", model_fields, NF(model_fields), p))
+        return -1;
+    if (choice(file, "model.softening", p->softening, softening_names, 3, &p->softening_id) ||
+        choice(file, "model.shrink", p->shrink, shrink_names, 2, &p->shrink_id) ||
+        choice(file, "model.damage_base", p->damage_base, damage_base_names, 2, &p->damage_base_id))
+        return -1;
     if (uhpc_cfg_object(root, file, "", "static", 0, &o))
         return -1;
     if (o) {
@@ -344,6 +390,13 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
             if (uhpc_bond_material_check(m, file, where))
                 return -1;
         }
+    }
+    /* model.stress_scale / yield_scale act on the materials after every override, so that a
+     * reading of Table 4's units applies to whatever set of strengths the run uses */
+    for (int k = 0; k < UHPC_NBONDTYPES; k++) {
+        sc->bmat[k].sigma_max *= p->stress_scale;
+        sc->bmat[k].tau_max *= p->stress_scale;
+        sc->bmat[k].sigma_yield *= p->stress_scale * p->yield_scale;
     }
     return uhpc_materials_check(sc, file);
 }

@@ -312,6 +312,11 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
     if (uhpc_sim_init(&c->sim, &c->sc, 0, c->p.skin_ratio * dmean, c->p.damping,
                       c->p.break_at_zero_cap))
         goto out;
+    for (int k = 0; k < UHPC_NBONDTYPES; k++) {
+        c->sim.bpar[k].softening = c->p.softening_id;
+        c->sim.bpar[k].shrink = c->p.shrink_id;
+        c->sim.bpar[k].damage_base = c->p.damage_base_id;
+    }
     c->sim.out_f32 = strcmp(c->p.gpu_outputs, "float") == 0;
     c->sim.gpu_atomic = strcmp(c->p.gpu_forces, "atomic") == 0;
     double dtc = uhpc_sim_dt_critical(&c->sim);

@@ -22,6 +22,13 @@ typedef struct {
     int break_at_zero_cap;
     char gpu_outputs[UHPC_CFG_STRLEN]; /* "double" | "float": GPU bond/contact outputs */
     char gpu_forces[UHPC_CFG_STRLEN];  /* "gather" | "atomic": GPU force accumulation */
+    /* readings of the paper's bond law (key "model", docs/model.md "Readings") */
+    double stress_scale;               /* factor on sigma_max, tau_max, sigma_yield */
+    double yield_scale;                /* further factor on sigma_yield alone */
+    char softening[UHPC_CFG_STRLEN];   /* Eq. 4 after yield: cap | persistent | plastic_strain */
+    char shrink[UHPC_CFG_STRLEN];      /* Eqs. 7, 10: keep_stress | keep_force */
+    char damage_base[UHPC_CFG_STRLEN]; /* Eqs. 7, 10: current | initial */
+    int softening_id, shrink_id, damage_base_id; /* the strings resolved (UHPC_SOFTEN_* ...) */
     /* static protocol */
     double st_speed;         /* top platen speed [m/s] */
     double st_stop_fraction; /* stop after the peak once stress < fraction * peak */

@@ -2,11 +2,13 @@
  *  - compression (Figure 7a): elastic, never damaged;
  *  - tension (Figure 7b): elastic up to a cap (initially sigma_ten,yield); loading beyond the cap
  *    softens with slope -alpha E_b (Eq. 4), i.e. the cap moves down and sigma sits on it;
- *    unloading/reloading below the cap are elastic; a cap of 0 means no tensile capacity left;
+ *    unloading/reloading below the cap are elastic; a cap of 0 means no tensile capacity left
+ *    (the reading UHPC_SOFTEN_CAP; p->softening selects the others);
  *  - fatigue in the elastic range: a down-crossing of sigma_ten,fatigue from below the yield
  *    limit (Eqs. 5-6) shrinks the diameter by (1 - 10^-delta_n) (Eq. 7), the same in shear with
- *    |tau|, tau_s,fatigue and delta_s (Eqs. 8-10). The factor applies to the CURRENT diameter so
- *    that repeated events compound (docs/model.md explains why);
+ *    |tau|, tau_s,fatigue and delta_s (Eqs. 8-10). The factor applies to the current diameter so
+ *    that repeated events compound, or to d_init as printed (p->damage_base); p->shrink says
+ *    what the reduction does to the stored stresses (docs/model.md, "Readings");
  *  - breakage by Eq. 11 or Eq. 12 with the current diameter. */
 #ifndef UHPC_LAWS_BOND_RHEOLOGICAL_H
 #define UHPC_LAWS_BOND_RHEOLOGICAL_H
@@ -27,20 +29,48 @@ UHPC_HD int uhpc_bond_rheological_step(const uhpc_bond_params *p, double delta_n
     s->sigma_prev = sp;
     s->tau_prev = tp;
 
-    /* Eqs. 2-3: elastic trial; Eq. 4: the part of a tensile increment beyond the cap lowers
-     * the cap by alpha times the elastic stress it would have produced. */
+    /* Eqs. 2-3: elastic trial. Eq. 4: on first yield the part of a tensile increment beyond the
+     * cap (initially sigma_ten,yield) softens with slope -alpha E_b; what a yielded bond does
+     * next is the reading p->softening (laws/bond_state.h, docs/model.md "Readings"). */
     double trial = sp + p->E * k->deps_n;
-    int plastic = k->deps_n > 0 && trial > s->cap;
-    if (plastic) {
-        double excess = trial - (sp > s->cap ? sp : s->cap);
-        double cap = s->cap - p->alpha * excess;
+    int plastic = 0;
+    if (k->deps_n > 0 && p->softening == UHPC_SOFTEN_PERSISTENT && (s->flags & UHPC_BF_YIELDED) &&
+        trial > 0) {
+        /* the softening persists: the tensile part of the increment follows -alpha E_b */
+        double base = sp > 0 ? sp : 0;
+        double sig = base - p->alpha * (trial - base);
+        plastic = 1;
+        if (sig < 0)
+            sig = 0;
+        s->cap = sig;
+        s->sigma = sig;
+    } else if ((k->deps_n > 0 || p->softening == UHPC_SOFTEN_PLASTIC_STRAIN) && trial > s->cap) {
+        /* plastic_strain corrects any stress above the cap, as a total-strain law does: after a
+         * plastic step the stress sits alpha^2 x above the new cap */
+        plastic = 1;
         if (!(s->flags & UHPC_BF_YIELDED))
             ev |= UHPC_EV_YIELD;
         s->flags |= UHPC_BF_YIELDED;
+        double sig, cap;
+        if (p->softening == UHPC_SOFTEN_PLASTIC_STRAIN) {
+            /* plastic strain d_eps_p = x (1 + alpha) / E_b for an excess x over the cap; the
+             * cap sigma_yield - alpha E_b eps_p falls by alpha (1 + alpha) x and the stress
+             * E_b (eps - eps_p) ends at cap - alpha x */
+            double x = trial - s->cap;
+            sig = s->cap - p->alpha * x;
+            cap = s->cap - p->alpha * (1.0 + p->alpha) * x;
+        } else {
+            /* the cap falls by alpha times the elastic stress the excess would have produced */
+            double excess = trial - (sp > s->cap ? sp : s->cap);
+            cap = s->cap - p->alpha * excess;
+            sig = cap;
+        }
         if (cap < 0)
             cap = 0;
+        if (sig < 0)
+            sig = 0;
         s->cap = cap;
-        s->sigma = cap;
+        s->sigma = sig;
     } else {
         s->sigma = trial;
     }
@@ -56,14 +86,14 @@ UHPC_HD int uhpc_bond_rheological_step(const uhpc_bond_params *p, double delta_n
      * stress drop on the softening branch is plastic, not fatigue ("Fatigue damage occurs in the
      * elastic range and thus is separated from plastic deformation", Section 5.2) */
     if (!plastic && sp > p->sigma_fat && sp < p->sigma_yield && s->sigma < p->sigma_fat) {
-        uhpc_bond_shrink(s, 1.0 - pow(10.0, -delta_n));
+        uhpc_bond_fatigue_shrink(p, delta_n, delta_s, UHPC_BF_DAMAGED_N, s);
         s->n_fat_n++;
         ev |= UHPC_EV_FATIGUE_N;
     }
     /* Eqs. 8-10: the same in shear with |tau| */
     double tc = sqrt(s->tau[0] * s->tau[0] + s->tau[1] * s->tau[1] + s->tau[2] * s->tau[2]);
     if (tp > p->tau_fat && tp < p->tau_max && tc < p->tau_fat) {
-        uhpc_bond_shrink(s, 1.0 - pow(10.0, -delta_s));
+        uhpc_bond_fatigue_shrink(p, delta_n, delta_s, UHPC_BF_DAMAGED_S, s);
         s->n_fat_s++;
         ev |= UHPC_EV_FATIGUE_S;
     }
@@ -86,7 +116,9 @@ UHPC_HD int uhpc_bond_rheological_step(const uhpc_bond_params *p, double delta_n
 UHPC_HD int uhpc_bond_rheological_needs_delta(const uhpc_bond_params *p, const uhpc_bond_state *s)
 {
     double tp = sqrt(s->tau[0] * s->tau[0] + s->tau[1] * s->tau[1] + s->tau[2] * s->tau[2]);
-    return (s->sigma > p->sigma_fat ? 1 : 0) | (tp > p->tau_fat ? 2 : 0);
+    int need = (s->sigma > p->sigma_fat ? 1 : 0) | (tp > p->tau_fat ? 2 : 0);
+    /* reductions relative to d_init need both modes' factors */
+    return need && p->damage_base == UHPC_DAMAGE_INITIAL ? 3 : need;
 }
 
 /* Parameter check (host): 0 = fine, else *key / *why describe the first problem. */
@@ -116,11 +148,6 @@ UHPC_HD int uhpc_bond_rheological_check(const uhpc_bond_material *m, const char 
     if (!(m->sigma_yield > 0) || isinf(m->sigma_yield)) {
         *key = "sigma_yield";
         *why = "must be finite and > 0";
-        return 1;
-    }
-    if (m->sigma_yield > m->sigma_max) {
-        *key = "sigma_yield";
-        *why = "must not exceed the normal strength sigma_max (yield above strength)";
         return 1;
     }
     if (!(m->alpha > 0) || isinf(m->alpha)) {

@@ -34,7 +34,7 @@ UHPC_HD int uhpc_bond_rheological_compression_step(const uhpc_bond_params *p, do
     /* the rheological step stored the stress before its update in sigma_prev */
     double sp = s->sigma_prev, sc = s->sigma;
     if (sp < 0 && -sp > p->sigma_cfat && -sc < p->sigma_cfat) {
-        uhpc_bond_shrink(s, p->cfat_factor);
+        uhpc_bond_shrink(s, p->cfat_factor, p->shrink);
         s->n_fat_n++;
         ev |= UHPC_EV_FATIGUE_C;
         int br = uhpc_bond_break_check(p, s);

@@ -16,8 +16,33 @@ enum {
     UHPC_BOND_NLAWS = 3
 };
 
-/* uhpc_bond_state.flags */
-enum { UHPC_BF_BROKEN = 1, UHPC_BF_YIELDED = 2 };
+/* uhpc_bond_state.flags; DAMAGED_N / DAMAGED_S record that a tensile / shear fatigue event has
+ * happened (the "initial" reading of Eqs. 7 and 10 needs them) */
+enum { UHPC_BF_BROKEN = 1, UHPC_BF_YIELDED = 2, UHPC_BF_DAMAGED_N = 4, UHPC_BF_DAMAGED_S = 8 };
+
+/* Readings of the paper's rheological law where its text admits more than one (docs/model.md,
+ * "Readings"). Eq. 4 after the first yield: */
+enum {
+    UHPC_SOFTEN_CAP = 0,           /* the cap falls by alpha E_b d_eps while loading beyond it;
+                                      unloading and reloading below the cap are elastic */
+    UHPC_SOFTEN_PERSISTENT = 1,    /* once yielded, every tensile increment of a bond in tension
+                                      follows -alpha E_b: cycles ratchet the stress down */
+    UHPC_SOFTEN_PLASTIC_STRAIN = 2 /* a plastic strain carries the softening: the cap is
+                                      sigma_yield - alpha E_b eps_p, the stress is E_b (eps -
+                                      eps_p) (the form of MUSEN's plastic concrete bond) */
+};
+/* What a diameter reduction (Eqs. 7, 10) does to the stored state: */
+enum {
+    UHPC_SHRINK_KEEP_STRESS = 0, /* sigma, tau kept; moments scaled by f^4 (same curvature) */
+    UHPC_SHRINK_KEEP_FORCE = 1   /* forces and moments kept: sigma, tau rise by 1/f^2, the
+                                    bending and torsion fibre stresses by 1/f^3 (a code that
+                                    stores forces) */
+};
+/* Which diameter Eqs. 7 and 10 multiply: */
+enum {
+    UHPC_DAMAGE_CURRENT = 0, /* d <- d (1 - 10^-delta): events compound */
+    UHPC_DAMAGE_INITIAL = 1  /* d <- d_init (1 - 10^-delta) as printed: one reduction per mode */
+};
 /* uhpc_bond_state.break_mode: why a bond was removed */
 enum {
     UHPC_BREAK_NONE = 0,
@@ -57,6 +82,9 @@ typedef struct {
     int law;               /* UHPC_BOND_LAW_* */
     int break_at_zero_cap; /* 1: a bond whose softening cap reaches 0 is broken
                               (docs/model.md) */
+    int softening;         /* UHPC_SOFTEN_* (Eq. 4 reading) */
+    int shrink;            /* UHPC_SHRINK_* (stored state after Eqs. 7, 10) */
+    int damage_base;       /* UHPC_DAMAGE_* (diameter that Eqs. 7, 10 multiply) */
     double E;              /* E_b [Pa] */
     double G;              /* G_b = E_b / (2 (1 + nu_b)) [Pa] */
     double sigma_max;      /* Eq. 12 [Pa] */
@@ -111,16 +139,48 @@ UHPC_HD double uhpc_bond_J(double d) /* polar second moment pi d^4 / 32 (I_T,b i
     return UHPC_PI * d * d * d * d / 32.0;
 }
 
-/* Scale the diameter by f (Eqs. 7 and 10): the stress state (sigma, tau) is kept, the moments
- * are scaled by f^4 so that the bond keeps its curvature (M = E I kappa, I ~ d^4). */
-UHPC_HD void uhpc_bond_shrink(uhpc_bond_state *s, double f)
+/* Scale the diameter by f (Eqs. 7 and 10). KEEP_STRESS: the stress state (sigma, tau) is kept,
+ * the moments are scaled by f^4 so that the bond keeps its curvature (M = E I kappa, I ~ d^4);
+ * the carried force falls by f^2. KEEP_FORCE: force (sigma A, tau A) and moments are kept, so
+ * sigma and tau rise by 1/f^2 and the fibre stresses M d / (2 I) by 1/f^3. */
+UHPC_HD void uhpc_bond_shrink(uhpc_bond_state *s, double f, int mode)
 {
-    double f4 = f * f * f * f;
     s->d *= f;
+    if (mode == UHPC_SHRINK_KEEP_FORCE) {
+        double g = 1.0 / (f * f);
+        s->sigma *= g;
+        s->tau[0] *= g;
+        s->tau[1] *= g;
+        s->tau[2] *= g;
+        return;
+    }
+    double f4 = f * f * f * f;
     s->Mt *= f4;
     s->Mb[0] *= f4;
     s->Mb[1] *= f4;
     s->Mb[2] *= f4;
+}
+
+/* One fatigue event of mode `flag` (UHPC_BF_DAMAGED_N: Eq. 7 with delta_n, _S: Eq. 10 with
+ * delta_s). CURRENT: d <- d (1 - 10^-delta). INITIAL: d <- d_init (1 - 10^-delta), read as "the
+ * diameter becomes that value": the bond's diameter relative to d_init is the smallest factor of
+ * the modes that already fired, so a repeated event of the same mode changes nothing. */
+UHPC_HD void uhpc_bond_fatigue_shrink(const uhpc_bond_params *p, double delta_n, double delta_s,
+                                      int flag, uhpc_bond_state *s)
+{
+    double fn = 1.0 - pow(10.0, -delta_n), fs = 1.0 - pow(10.0, -delta_s);
+    double f = flag == UHPC_BF_DAMAGED_N ? fn : fs;
+    if (p->damage_base == UHPC_DAMAGE_INITIAL) {
+        double now = 1.0;
+        if (s->flags & UHPC_BF_DAMAGED_N)
+            now = fmin(now, fn);
+        if (s->flags & UHPC_BF_DAMAGED_S)
+            now = fmin(now, fs);
+        f = fmin(now, f) / now;
+    }
+    s->flags |= flag;
+    if (f < 1.0)
+        uhpc_bond_shrink(s, f, p->shrink);
 }
 
 /* Breakage checks with the current diameter. Eq. 11: |tau| + |M_t| d / (2 J) > tau_max;

@@ -310,7 +310,7 @@ static void test_parameter_checks(void **st)
     } bad[] = {{"E_b", &m.E_b, -1e9},
                {"delta_n", &m.delta_n, 0},
                {"delta_s", &m.delta_s, -2},
-               {"sigma_yield", &m.sigma_yield, 2e9},
+               {"sigma_yield", &m.sigma_yield, -2e9},
                {"ratio_sigma_fat", &m.ratio_sigma_fat, 1.5},
                {"ratio_tau_fat", &m.ratio_tau_fat, 0}};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {

@@ -1,6 +1,6 @@
 /* Bad parameters are refused before anything is written, with a message naming file and key:
- * negative stiffness, delta <= 0, yield above strength, dt above the critical step, unknown
- * keys, unknown bond law, fatigue without a reference strength. */
+ * negative stiffness, delta <= 0, an unknown reading of the bond law, dt above the critical
+ * step, unknown keys, unknown bond law, fatigue without a reference strength. */
 #include "solver_tu.h"
 
 #include <sys/stat.h>
@@ -52,8 +52,11 @@ static void test_bad_parameters(void **st)
             "\"inf\"}}}",
             0, "bond.binder.sigma_max", "rheological_compression");
     refused("{\"bond\": {\"binder\": {\"delta_s\": -1}}}", 0, "delta_s", NULL);
-    refused("{\"bond\": {\"binder\": {\"sigma_yield\": 2e9}}}", 0, "sigma_yield",
-            "yield above strength");
+    refused("{\"bond\": {\"binder\": {\"sigma_yield\": -2e9}}}", 0, "sigma_yield", NULL);
+    refused("{\"model\": {\"softening\": \"ratchet\"}}", 0, "model.softening", "\"persistent\"");
+    refused("{\"model\": {\"shrink\": \"keep\"}}", 0, "model.shrink", "\"keep_force\"");
+    refused("{\"model\": {\"damage_base\": \"init\"}}", 0, "model.damage_base", "\"initial\"");
+    refused("{\"model\": {\"stress_scale\": 0}}", 0, "model.stress_scale", NULL);
     refused("{\"bond\": {\"binder\": {\"law\": \"plastic\"}}}", 0, "bond.binder.law",
             "elastic, rheological");
     refused("{\"dt\": 1e-6}", 0, "\"dt\"", "critical");
