@@ -30,6 +30,7 @@ void uhpc_params_defaults(uhpc_params *p, int protocol)
     p->st_stop_fraction = 0.8;
     p->st_max_strain = 0.05;
     p->st_min_strain = 1e-3;
+    snprintf(p->ref_mode, sizeof p->ref_mode, "given");
     p->s_upper = 0.80;
     p->s_lower = 0.05;
     p->cycle_period = 2e-5;
@@ -123,6 +124,8 @@ static const uhpc_cfg_field fatigue_fields[] = {
     D("reference_strength_pa", 0, 1e12, 1, ref_strength, "Pa", "static strength"),
     {"reference_results", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, ref_results), "",
      "static results.h5"},
+    {"reference_strength", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, ref_mode), "",
+     "\"given\" | \"static\": static test of the same specimen first"},
     D("cycle_period_s", 0, 1e3, 1, cycle_period, "s", "simulated cycle duration"),
     I("max_cycles", 1, 1e9, max_cycles, "cycle limit (runout)"),
     D("controller_tau", 0, 1, 1, ctrl_tau, "", "controller time constant / period"),
@@ -279,6 +282,17 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
     if (o) {
         if (uhpc_cfg_apply(o, file, "fatigue", fatigue_fields, NF(fatigue_fields), p))
             return -1;
+        if (strcmp(p->ref_mode, "given") && strcmp(p->ref_mode, "static"))
+            return uhpc_error_set(UHPC_EKEY,
+                                  "%s: key \"fatigue.reference_strength\" = \"%s\": expected "
+                                  "\"given\" or \"static\"",
+                                  file, p->ref_mode);
+        if (!strcmp(p->ref_mode, "static") && (p->ref_strength > 0 || p->ref_results[0]))
+            return uhpc_error_set(UHPC_EKEY,
+                                  "%s: key \"fatigue.reference_strength\" = \"static\" takes "
+                                  "the strength from the run's own static test; remove "
+                                  "fatigue.reference_strength_pa / reference_results",
+                                  file);
         if (p->s_lower >= p->s_upper)
             return uhpc_error_set(UHPC_ERANGE,
                                   "%s: key \"fatigue.s_lower\" = %g must be below fatigue.s_upper "

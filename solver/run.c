@@ -148,6 +148,51 @@ done:
     return rc;
 }
 
+/* fatigue.reference_strength = "static" (Section 6: "80% and 5% of the static strength of each
+ * simulated cylinder"): the static test of the same scene with the same parameters is run first
+ * into <out>.static.h5 (kept: it is the specimen's Table 3 row) and the fatigue levels come from
+ * its strength. An existing file of that name from the same scene is reused, so a resumed or
+ * repeated fatigue run does not repeat the static test; an interrupted static test resumes from
+ * its own checkpoint. */
+static int static_reference(uhpc_runctx *c, const uhpc_run_opts *o)
+{
+    char path[4096], ck[4200];
+    snprintf(path, sizeof path, "%s.static.h5", o->out_path);
+    snprintf(ck, sizeof ck, "%s.run/checkpoint.h5", path);
+    if (strlen(path) >= sizeof c->p.ref_results)
+        return uhpc_error_set(UHPC_EINVAL, "--out %s: path too long for the static reference",
+                              o->out_path);
+    if (uhpc_file_exists(path)) {
+        char sha[80] = "";
+        uhpc_h5_quiet();
+        hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+        int bad = f < 0 || uhpc_h5_get_attr_string(f, "scene_sha256", sha, sizeof sha, path);
+        if (f >= 0)
+            H5Fclose(f);
+        if (bad)
+            return -1;
+        if (strcmp(sha, c->scene_sha))
+            return uhpc_error_set(UHPC_EINVAL,
+                                  "%s: the static reference of this run belongs to another scene "
+                                  "(sha256 %.12s..., %s has %.12s...); remove it",
+                                  path, sha, o->scene_path, c->scene_sha);
+    } else {
+        uhpc_run_opts so = *o;
+        so.protocol = UHPC_PROTOCOL_STATIC;
+        so.out_path = path;
+        so.resume_path = uhpc_file_exists(ck) ? ck : NULL;
+        uhpc_run_summary ss;
+        if (!uhpc_quiet)
+            uhpc_note("uhpc run: fatigue.reference_strength = \"static\": static test of the "
+                      "same specimen first, into %s",
+                      path);
+        if (uhpc_run(&so, &ss))
+            return -1;
+    }
+    snprintf(c->p.ref_results, sizeof c->p.ref_results, "%s", path);
+    return 0;
+}
+
 static void rundir_cleanup(uhpc_runctx *c)
 {
     /* keep_checkpoint keeps the checkpoint together with the snapshot files it references */
@@ -282,6 +327,9 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
     }
     sum->protocol = protocol;
     double ref_strength = 0, ref_modulus = 0;
+    if (protocol == UHPC_PROTOCOL_FATIGUE && !strcmp(c->p.ref_mode, "static") &&
+        static_reference(c, o))
+        goto out;
     if (protocol == UHPC_PROTOCOL_FATIGUE) {
         if (read_ref_results(&c->p, &ref_strength, &ref_modulus, pfile))
             goto out;

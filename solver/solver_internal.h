@@ -39,6 +39,8 @@ typedef struct {
     double s_upper, s_lower;
     double ref_strength;               /* [Pa]; 0 = take it from ref_results */
     char ref_results[UHPC_CFG_STRLEN]; /* static results.h5 giving strength (and modulus) */
+    char ref_mode[UHPC_CFG_STRLEN];    /* "given" (ref_strength / ref_results) | "static": run
+                                          the static test of the same specimen first */
     double cycle_period;               /* simulated cycle duration [s] */
     int max_cycles;
     double ctrl_tau;            /* controller time constant / cycle period */
