@@ -57,8 +57,26 @@ int uhpc_pack_preset(uhpc_pack_spec *sp, const char *name)
         sp->diameter = 0.48e-3;
         sp->bond_gap = 0.355e-3;
         sp->bond_ratio = 1.0;
+    } else if (!strcmp(name, "table4")) {
+        /* Table 4's bond mix (binder / ITZ / aggregate bonds 56.4 / 15.2 / 28.4 %) at a tenth of
+         * the paper's particle count: the ITZ share falls with the grains' size relative to the
+         * 0.48 mm particles, so the grains stay large (4.5-6.5 mm) in a 13 x 26 mm cylinder.
+         * Counts per seed: docs/validation.md. Its binder twin is the same with
+         * --aggregate-fraction 0. */
+        sp->shape = UHPC_SPECIMEN_CYLINDER;
+        sp->dims[0] = 13e-3;
+        sp->dims[1] = 26e-3;
+        sp->nparticles = 0;
+        sp->density = 0.58;
+        sp->fraction = 0.30;
+        uhpc_grading_parse("sieve:4.5,6.5", &sp->grading);
+        sp->diameter = 0.48e-3;
+        sp->bond_gap = 0.355e-3;
+        sp->bond_ratio = 1.0;
+        sp->attempts = 30000; /* grains of half the cylinder's radius need many tries */
     } else
-        return uhpc_error_set(UHPC_EINVAL, "preset \"%s\": expected paper or small", name);
+        return uhpc_error_set(UHPC_EINVAL, "preset \"%s\": expected paper, small or table4",
+                              name);
     snprintf(sp->preset, sizeof sp->preset, "%s", name);
     return 0;
 }
