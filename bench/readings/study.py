@@ -6,7 +6,8 @@ usage: bench/readings/study.py --uhpc build/tools/uhpc --meshes data/grains --ou
            [--readings cap.keep_stress.current,persistent.keep_force.current,...]
            [--materials uhpc,binder] [--deltas 3,6,8] [--seeds 1,2,3] [--max-cycles N]
            [--specimen cylinder:8,12] [--grading sieve:1,2.5] [--fraction 0.3658]
-           [--damping 0.3] [--cycle-period 5e-5] [--dt 1e-8] [--deadline-s S]
+           [--preset small|table4] [--damping 0.3] [--cycle-period 5e-5] [--dt 1e-8]
+           [--deadline-s S]
 
 For each softening reading and material the common factor on Table 4's three stresses
 (model.stress_scale) is fitted first by static runs on seed 1 so that the static strength is
@@ -90,9 +91,13 @@ def scenes(args):
                 continue
             frac = args.fraction if m == "uhpc" else "0"
             extra = ["--packing-density", args.density] if args.density else []
-            cmd = [args.uhpc, "pack", "--specimen", args.specimen, "--grading", args.grading,
-                   "--aggregate-fraction", str(frac), "--seed", str(s), "--out", path,
-                   "--quiet"] + extra
+            if args.preset:
+                cmd = [args.uhpc, "pack", "--preset", args.preset, "--seed", str(s), "--out",
+                       path, "--quiet"] + ([] if m == "uhpc" else ["--aggregate-fraction", "0"])
+            else:
+                cmd = [args.uhpc, "pack", "--specimen", args.specimen, "--grading",
+                       args.grading, "--aggregate-fraction", str(frac), "--seed", str(s),
+                       "--out", path, "--quiet"] + extra
             if m == "uhpc":
                 cmd += ["--meshes", args.meshes]
             todo.append(cmd)
@@ -145,6 +150,7 @@ def main():
     ap.add_argument("--fraction", default="0.3658")
     ap.add_argument("--damping", type=float, default=0.3)
     ap.add_argument("--density", default="")
+    ap.add_argument("--preset", default="", help="uhpc pack preset (overrides the geometry)")
     ap.add_argument("--cycle-period", type=float, default=5e-5)
     ap.add_argument("--dt", type=float, default=1e-8)
     ap.add_argument("--deadline-s", type=float, default=1e9)
