@@ -193,7 +193,7 @@ def main():
         sc = scale[(rd.split(".")[0], m)]
         scene = f"{args.out}/scenes/{m}_s{sd}.h5"
         tag = f"{rd}_{m}_d{d:g}_s{sd}"
-        st_out = f"{args.out}/fat/static_{rd.split('.')[0]}_{m}_s{sd}.h5"
+        st_out = f"{args.out}/fat/static_{rd}_{m}_s{sd}.h5"
         run(args, scene, st_out, static_params(args, rd, m, sc), "static")
         p = base_params(args, rd, m, sc)
         for bt in ("binder", "itz"):
