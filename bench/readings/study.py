@@ -85,7 +85,7 @@ def scenes(args):
     os.makedirs(f"{args.out}/scenes", exist_ok=True)
     todo = []
     for m in args.materials:
-        for s in args.seeds:
+        for s in sorted(set(args.seeds) | {1}):  # seed 1 carries the stress-scale calibration
             path = f"{args.out}/scenes/{m}_s{s}.h5"
             if os.path.exists(path):
                 continue
