@@ -46,9 +46,10 @@ static int check_range(double v, const uhpc_cfg_field *f, const char *file, cons
     int bad = isnan(v) || v > f->hi || (f->lo_open ? !(v > f->lo) : v < f->lo);
     if (!bad)
         return 0;
-    return uhpc_error_set(UHPC_ERANGE, "%s: key \"%s%s%s\" = %g is out of range: expected %s%g .. %g%s%s",
-                          file, where, *where ? "." : "", f->key, v, f->lo_open ? "> " : "", f->lo,
-                          f->hi, f->unit && *f->unit ? " " : "", f->unit ? f->unit : "");
+    return uhpc_error_set(UHPC_ERANGE,
+                          "%s: key \"%s%s%s\" = %g is out of range: expected %s%g .. %g%s%s", file,
+                          where, *where ? "." : "", f->key, v, f->lo_open ? "> " : "", f->lo, f->hi,
+                          f->unit && *f->unit ? " " : "", f->unit ? f->unit : "");
 }
 
 int uhpc_cfg_apply(const json_t *obj, const char *file, const char *where,
@@ -158,4 +159,113 @@ int uhpc_cfg_object(const json_t *obj, const char *file, const char *where, cons
                               key);
     *out = v;
     return 0;
+}
+
+int uhpc_cfg_set_dotted_value(json_t *obj, const char *key, json_t *v, const char *what)
+{
+    if (!v)
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory");
+    if (!key[0] || key[0] == '.' || key[strlen(key) - 1] == '.' || strstr(key, "..")) {
+        json_decref(v);
+        return uhpc_error_set(UHPC_EKEY, "%s: \"%s\": expected a dotted key like bond.binder.E_b",
+                              what, key);
+    }
+    char part[256];
+    json_t *o = obj;
+    const char *k = key;
+    for (;;) {
+        const char *dot = strchr(k, '.');
+        if (!dot)
+            break;
+        size_t n = (size_t)(dot - k);
+        if (n >= sizeof part) {
+            json_decref(v);
+            return uhpc_error_set(UHPC_EKEY, "%s: key \"%s\" is too long", what, key);
+        }
+        memcpy(part, k, n);
+        part[n] = 0;
+        json_t *c = json_object_get(o, part);
+        if (!c) {
+            c = json_object();
+            json_object_set_new(o, part, c);
+        } else if (!json_is_object(c)) {
+            json_decref(v);
+            return uhpc_error_set(UHPC_EKEY, "%s: key \"%.*s\" is not an object", what,
+                                  (int)(dot - key), key);
+        }
+        o = c;
+        k = dot + 1;
+    }
+    json_object_set_new(o, k, v);
+    return 0;
+}
+
+int uhpc_cfg_set_dotted(json_t *obj, const char *key, const char *text, const char *what)
+{
+    json_error_t je;
+    json_t *v = json_loads(text, JSON_DECODE_ANY | JSON_REJECT_DUPLICATES, &je);
+    if (!v)
+        v = json_string(text);
+    if (!v)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: %s: the value is not valid UTF-8", what, key);
+    return uhpc_cfg_set_dotted_value(obj, key, v, what);
+}
+
+int uhpc_cfg_set_assignment(json_t *obj, const char *assignment, const char *what)
+{
+    const char *eq = strchr(assignment, '=');
+    if (!eq || eq == assignment)
+        return uhpc_error_set(UHPC_EINVAL, "%s \"%s\": expected KEY=VALUE", what, assignment);
+    char key[512];
+    if ((size_t)(eq - assignment) >= sizeof key)
+        return uhpc_error_set(UHPC_EKEY, "%s \"%s\": key too long", what, assignment);
+    memcpy(key, assignment, (size_t)(eq - assignment));
+    key[eq - assignment] = 0;
+    return uhpc_cfg_set_dotted(obj, key, eq + 1, what);
+}
+
+int uhpc_cfg_merge(json_t *dst, const json_t *src)
+{
+    const char *key;
+    json_t *val;
+    json_object_foreach((json_t *)src, key, val)
+    {
+        json_t *d = json_object_get(dst, key);
+        if (d && json_is_object(d) && json_is_object(val)) {
+            if (uhpc_cfg_merge(d, val))
+                return -1;
+        } else if (json_object_set_new(dst, key, json_deep_copy(val))) {
+            return uhpc_error_set(UHPC_ENOMEM, "out of memory");
+        }
+    }
+    return 0;
+}
+
+json_t *uhpc_cfg_dump(const uhpc_cfg_field *fields, size_t nfields, const void *src)
+{
+    json_t *o = json_object();
+    for (size_t i = 0; o && i < nfields; i++) {
+        const char *p = (const char *)src + fields[i].offset;
+        json_t *v = NULL;
+        switch (fields[i].type) {
+        case UHPC_CFG_DOUBLE: {
+            double d = *(const double *)p;
+            v = isinf(d) ? json_string(d > 0 ? "inf" : "-inf") : json_real(d);
+            break;
+        }
+        case UHPC_CFG_INT:
+            v = json_integer(*(const int *)p);
+            break;
+        case UHPC_CFG_BOOL:
+            v = json_boolean(*(const int *)p);
+            break;
+        case UHPC_CFG_STRING:
+            v = json_string(p);
+            break;
+        default:
+            continue;
+        }
+        json_object_set_new(o, fields[i].key, v);
+    }
+    return o;
 }

@@ -650,6 +650,8 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
     hid_t f = H5Fcreate(o.tmp_path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     hid_t g = -1;
     int rc = -1;
+    json_t *pj = NULL, *mj = NULL;
+    char *ptxt = NULL, *mtxt = NULL;
     (void)s;
     if (f < 0) {
         uhpc_error_set(UHPC_EIO, "%s: cannot create results file", path);
@@ -667,6 +669,43 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
         uhpc_h5_attr_double(f, "dt_s", sum->dt, path) ||
         uhpc_h5_attr_double(f, "dt_critical_s", sum->dt_critical, path) ||
         uhpc_h5_attr_double(f, "dt_safety", sum->dt_safety, path))
+        goto done;
+    /* what the run was given and what it used, so that a results file describes itself
+     * (docs/formats.md: parameters_given, parameters, materials) */
+    pj = uhpc_params_to_json(c->p);
+    mj = uhpc_materials_to_json(sc);
+    ptxt = pj ? json_dumps(pj, JSON_PRESERVE_ORDER | JSON_COMPACT | JSON_REAL_PRECISION(17)) : NULL;
+    mtxt = mj ? json_dumps(mj, JSON_PRESERVE_ORDER | JSON_COMPACT | JSON_REAL_PRECISION(17)) : NULL;
+    if (!ptxt || !mtxt) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory");
+        goto done;
+    }
+    /* the report's grouping keys (docs/report.md, report runs): material, and delta when
+     * every bond of a fatigue law shares one delta_n = delta_s (paper Table 5) */
+    char mat[UHPC_CFG_STRLEN];
+    int has_agg = 0;
+    for (size_t i = 0; i < sc->np; i++)
+        has_agg |= sc->phase[i] == UHPC_PHASE_AGGREGATE;
+    snprintf(mat, sizeof mat, "%s",
+             c->p->material[0] ? c->p->material
+             : has_agg         ? "uhpc"
+                               : "binder");
+    double delta = NAN;
+    int uniform = 1;
+    for (size_t b = 0; b < sc->nb && uniform; b++) {
+        const char *law = sc->bmat[sc->btype[b]].law;
+        if (strncmp(law, "rheological", 11))
+            continue;
+        if (isnan(delta))
+            delta = sc->delta_n[b];
+        uniform = sc->delta_n[b] == delta && sc->delta_s[b] == delta;
+    }
+    if (uhpc_h5_attr_string(f, "material", mat, path) ||
+        (uniform && isfinite(delta) && uhpc_h5_attr_double(f, "delta", delta, path)))
+        goto done;
+    if (uhpc_h5_attr_string(f, "parameters_given", c->params_json ? c->params_json : "{}", path) ||
+        uhpc_h5_attr_string(f, "parameters", ptxt, path) ||
+        uhpc_h5_attr_string(f, "materials", mtxt, path))
         goto done;
     const uhpc_ts *t = &d->ts;
     g = uhpc_h5_group(f, "timeseries", path);
@@ -738,7 +777,9 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
     if (g < 0 || uhpc_h5_attr_int(g, "n_particles", (long long)sc->np, path) ||
         uhpc_h5_attr_int(g, "n_bonds_binder", (long long)nbt[0], path) ||
         uhpc_h5_attr_int(g, "n_bonds_itz", (long long)nbt[1], path) ||
-        uhpc_h5_attr_int(g, "n_bonds_aggregate", (long long)nbt[2], path))
+        uhpc_h5_attr_int(g, "n_bonds_aggregate", (long long)nbt[2], path) ||
+        uhpc_h5_attr_int(g, "steps", sum->steps, path) ||
+        uhpc_h5_attr_double(g, "wall_seconds", sum->wall_seconds, path))
         goto done;
     if (!fat) {
         if (uhpc_h5_attr_double(g, "youngs_modulus_pa", sum->youngs_modulus_pa, path) ||
@@ -749,6 +790,7 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
     } else {
         if (uhpc_h5_attr_int(g, "cycles_to_failure", sum->cycles_to_failure, path) ||
             uhpc_h5_attr_int(g, "failed", sum->failed, path) ||
+            uhpc_h5_attr_int(g, "cycles_done", sum->cycles_done, path) ||
             uhpc_h5_attr_double(g, "s_upper", sum->s_upper, path) ||
             uhpc_h5_attr_double(g, "s_lower", sum->s_lower, path) ||
             uhpc_h5_attr_double(g, "reference_strength_pa", sum->reference_strength_pa, path) ||
@@ -758,6 +800,12 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
     }
     rc = 0;
 done:
+    if (pj)
+        json_decref(pj);
+    if (mj)
+        json_decref(mj);
+    free(ptxt);
+    free(mtxt);
     if (g >= 0)
         H5Gclose(g);
     if (f >= 0)

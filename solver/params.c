@@ -66,6 +66,8 @@ static const uhpc_cfg_field root_fields[] = {
      "\"double\" | \"float\": GPU per-bond/contact force outputs"},
     {"gpu_forces", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, gpu_forces), "",
      "\"gather\" | \"atomic\": GPU force accumulation"},
+    {"material", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, material), "",
+     "material name in the results (default: uhpc with aggregate particles, else binder)"},
     {"particle", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "per-phase particle materials"},
     {"bond", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "per-type bond materials"},
     {"static", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "static protocol"},
@@ -360,4 +362,116 @@ int uhpc_params_load(uhpc_params *p, uhpc_scene *sc, const char *path, const cha
     int rc = uhpc_params_apply(p, sc, root, path, scene_path);
     json_decref(root);
     return rc;
+}
+
+json_t *uhpc_params_sets(const char *const *sets, int nsets)
+{
+    json_t *ov = json_object();
+    if (!ov) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory");
+        return NULL;
+    }
+    for (int i = 0; i < nsets; i++)
+        if (uhpc_cfg_set_assignment(ov, sets[i], "--set")) {
+            json_decref(ov);
+            return NULL;
+        }
+    return ov;
+}
+
+json_t *uhpc_params_compose(const char *params_path, const char *const *sets, int nsets)
+{
+    json_t *root = NULL, *ov = NULL;
+    if (params_path) {
+        if (uhpc_cfg_load(params_path, &root))
+            return NULL;
+    } else if (!(root = json_object())) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory");
+        return NULL;
+    }
+    if (!(ov = uhpc_params_sets(sets, nsets)) || uhpc_cfg_merge(root, ov)) {
+        json_decref(root);
+        root = NULL;
+    }
+    if (ov)
+        json_decref(ov);
+    return root;
+}
+
+int uhpc_params_check(const char *scene_path, const json_t *params, const char *label, int protocol)
+{
+    uhpc_scene sc;
+    memset(&sc, 0, sizeof sc);
+    uhpc_params p;
+    uhpc_params_defaults(&p, protocol);
+    int rc = -1;
+    if (uhpc_scene_read(&sc, scene_path) || uhpc_materials_check(&sc, scene_path) ||
+        uhpc_params_apply(&p, &sc, params, label, scene_path))
+        goto done;
+    rc = 0;
+done:
+    uhpc_scene_free(&sc);
+    return rc;
+}
+
+json_t *uhpc_params_to_json(const uhpc_params *p)
+{
+    json_t *o = uhpc_cfg_dump(root_fields, NF(root_fields), p);
+    json_t *out = uhpc_cfg_dump(output_fields, NF(output_fields), p);
+    json_t *snap = json_array();
+    for (int i = 0; i < p->n_snap_cycles; i++)
+        json_array_append_new(snap, json_integer(p->snap_cycles[i]));
+    json_object_set_new(out, "snapshot_cycles", snap);
+    json_object_set_new(o, "static", uhpc_cfg_dump(static_fields, NF(static_fields), p));
+    json_object_set_new(o, "fatigue", uhpc_cfg_dump(fatigue_fields, NF(fatigue_fields), p));
+    json_object_set_new(o, "output", out);
+    return o;
+}
+
+json_t *uhpc_materials_to_json(const uhpc_scene *sc)
+{
+    json_t *o = json_object(), *pm = json_object(), *bm = json_object();
+    json_object_set_new(o, "particle", pm);
+    json_object_set_new(o, "bond", bm);
+    for (int k = 0; k < UHPC_NPHASES; k++) {
+        const uhpc_particle_material *m = &sc->pmat[k];
+        pmat_m mm = {m->E, m->nu, m->density, m->kn, m->ks, m->mu_sl};
+        json_object_set_new(pm, uhpc_phase_names[k],
+                            uhpc_cfg_dump(pmat_fields, NF(pmat_fields), &mm));
+    }
+    for (int k = 0; k < UHPC_NBONDTYPES; k++) {
+        const uhpc_bond_material *m = &sc->bmat[k];
+        bmat_m mm;
+        snprintf(mm.law, sizeof mm.law, "%s", m->law);
+        mm.E_b = m->E_b, mm.nu_b = m->nu_b, mm.sigma_max = m->sigma_max;
+        mm.tau_max = m->tau_max, mm.sigma_yield = m->sigma_yield, mm.alpha = m->alpha;
+        mm.ratio_sigma_fat = m->ratio_sigma_fat, mm.ratio_tau_fat = m->ratio_tau_fat;
+        mm.delta_n = m->delta_n, mm.delta_s = m->delta_s;
+        mm.ratio_sigma_cfat = m->ratio_sigma_cfat, mm.delta_c = m->delta_c;
+        json_t *b = uhpc_cfg_dump(bmat_fields, NF(bmat_fields), &mm);
+        /* the per-bond factors in use (the material's delta_n/delta_s are its defaults) */
+        size_t n = 0;
+        double sn = 0, ss = 0, lo_n = INFINITY, hi_n = -INFINITY, lo_s = INFINITY, hi_s = -INFINITY;
+        for (size_t i = 0; i < sc->nb; i++) {
+            if (sc->btype[i] != k)
+                continue;
+            n++;
+            sn += sc->delta_n[i], ss += sc->delta_s[i];
+            lo_n = fmin(lo_n, sc->delta_n[i]), hi_n = fmax(hi_n, sc->delta_n[i]);
+            lo_s = fmin(lo_s, sc->delta_s[i]), hi_s = fmax(hi_s, sc->delta_s[i]);
+        }
+        json_t *d = json_object();
+        json_object_set_new(d, "n_bonds", json_integer((json_int_t)n));
+        if (n) {
+            json_object_set_new(d, "delta_n_mean", json_real(sn / (double)n));
+            json_object_set_new(d, "delta_n_min", json_real(lo_n));
+            json_object_set_new(d, "delta_n_max", json_real(hi_n));
+            json_object_set_new(d, "delta_s_mean", json_real(ss / (double)n));
+            json_object_set_new(d, "delta_s_min", json_real(lo_s));
+            json_object_set_new(d, "delta_s_max", json_real(hi_s));
+        }
+        json_object_set_new(b, "per_bond_delta", d);
+        json_object_set_new(bm, uhpc_bond_type_names[k], b);
+    }
+    return o;
 }

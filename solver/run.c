@@ -239,26 +239,26 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
             goto out;
         }
         protocol = (int)proto;
-        if (o->params_path) {
-            char *txt = NULL;
-            size_t n = 0;
-            if (uhpc_read_file(o->params_path, &txt, &n))
-                goto out;
-            int same = !strcmp(txt, ck_params);
-            free(txt);
-            if (!same) {
-                uhpc_error_set(UHPC_EINVAL,
-                               "--params %s differs from the parameters stored in the checkpoint "
-                               "%s (a resumed run keeps its parameters; omit --params)",
-                               o->params_path, o->resume_path);
-                goto out;
-            }
-        }
         json_error_t je;
         root = json_loads(ck_params, 0, &je);
         if (!root) {
             uhpc_error_set(UHPC_EFORMAT, "%s: stored parameters are malformed", o->resume_path);
             goto out;
+        }
+        if (o->params_path || o->nsets > 0) {
+            /* compared as JSON values: the checkpoint stores the merged object */
+            json_t *given = uhpc_params_compose(o->params_path, o->sets, o->nsets);
+            if (!given)
+                goto out;
+            int same = json_equal(given, root);
+            json_decref(given);
+            if (!same) {
+                uhpc_error_set(UHPC_EINVAL,
+                               "--params/--set differ from the parameters stored in the checkpoint "
+                               "%s (a resumed run keeps its parameters; omit --params and --set)",
+                               o->resume_path);
+                goto out;
+            }
         }
         uhpc_params_defaults(&c->p, protocol);
         if (uhpc_materials_check(&c->sc, o->scene_path) ||
@@ -270,14 +270,32 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
         if (protocol < 0)
             protocol = UHPC_PROTOCOL_STATIC;
         uhpc_params_defaults(&c->p, protocol);
-        if (uhpc_params_load(&c->p, &c->sc, o->params_path, o->scene_path))
-            goto out;
+        /* the file first, then the --set overrides on top (messages name "--set" for those);
+         * the checkpoint and the results keep the merged object */
+        json_t *ov = NULL;
         if (o->params_path) {
-            size_t n;
-            if (uhpc_read_file(o->params_path, &c->params_json, &n))
+            if (uhpc_cfg_load(o->params_path, &root))
                 goto out;
-        } else {
-            c->params_json = strdup("{}");
+        } else if (!(root = json_object())) {
+            uhpc_error_set(UHPC_ENOMEM, "out of memory");
+            goto out;
+        }
+        if (uhpc_materials_check(&c->sc, o->scene_path) ||
+            uhpc_params_apply(&c->p, &c->sc, root, pfile, o->scene_path))
+            goto out;
+        if (o->nsets > 0) {
+            if (!(ov = uhpc_params_sets(o->sets, o->nsets)))
+                goto out;
+            int bad = uhpc_params_apply(&c->p, &c->sc, ov, "--set", o->scene_path) ||
+                      uhpc_cfg_merge(root, ov);
+            json_decref(ov);
+            if (bad)
+                goto out;
+        }
+        c->params_json = json_dumps(root, JSON_PRESERVE_ORDER | JSON_COMPACT);
+        if (!c->params_json) {
+            uhpc_error_set(UHPC_ENOMEM, "out of memory");
+            goto out;
         }
     }
     sum->protocol = protocol;
@@ -389,7 +407,9 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
                             c->scene_sha,
                             o->command_line,
                             dev == UHPC_DEVICE_GPU ? "gpu" : "cpu",
-                            &c->p};
+                            &c->p,
+                            c->params_json};
+    sum->wall_seconds = uhpc_now() - t0;
     if (uhpc_results_write(&rc_, &c->sim, &c->d, sum, &c->sc))
         goto out;
     rundir_cleanup(c);

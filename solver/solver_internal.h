@@ -22,6 +22,7 @@ typedef struct {
     int break_at_zero_cap;
     char gpu_outputs[UHPC_CFG_STRLEN]; /* "double" | "float": GPU bond/contact outputs */
     char gpu_forces[UHPC_CFG_STRLEN];  /* "gather" | "atomic": GPU force accumulation */
+    char material[UHPC_CFG_STRLEN];    /* name for reports; "" = "uhpc" or "binder" by the scene */
     /* static protocol */
     double st_speed;         /* top platen speed [m/s] */
     double st_stop_fraction; /* stop after the peak once stress < fraction * peak */
@@ -126,6 +127,7 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
 typedef struct {
     const char *out_path, *scene_path, *scene_sha, *command_line, *device;
     const uhpc_params *p;
+    const char *params_json; /* the parameters as given (file merged with --set) */
 } uhpc_results_ctx;
 int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_driver *d,
                        const uhpc_run_summary *sum, const uhpc_scene *sc);
@@ -133,6 +135,12 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
 /* Apply a parsed parameter object (from a file, or the copy stored in a checkpoint). */
 int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const char *file,
                       const char *scene_path);
+/* The --set overrides as one object (uhpc_cfg_set_assignment); NULL with the error set. */
+json_t *uhpc_params_sets(const char *const *sets, int nsets);
+/* The full parameter set after defaults (root, static, fatigue, output keys of docs/run.md) and
+ * the materials after overrides ({"particle": {...}, "bond": {...}}), for the results file. */
+json_t *uhpc_params_to_json(const uhpc_params *p);
+json_t *uhpc_materials_to_json(const uhpc_scene *sc);
 
 #endif
 

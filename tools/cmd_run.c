@@ -1,5 +1,5 @@
 /* uhpc run SCENE.h5 --out RESULTS.h5 [--protocol static|fatigue] [--params FILE]
- *          [--resume CHECKPOINT] [--device cpu|gpu|auto] [--json] [--quiet] */
+ *          [--set KEY=VALUE]... [--resume CHECKPOINT] [--device cpu|gpu|auto] [--json] [--quiet] */
 #include "cli.h"
 #include "uhpc/solver.h"
 
@@ -12,13 +12,18 @@
 
 static const char *run_help =
     "usage: uhpc run SCENE.h5 --out RESULTS.h5 [--protocol static|fatigue] [--params FILE]\n"
-    "                [--resume CHECKPOINT] [--device cpu|gpu|auto] [--json] [--quiet]\n\n"
+    "                [--set KEY=VALUE]... [--resume CHECKPOINT] [--device cpu|gpu|auto] [--json] "
+    "[--quiet]\n\n"
     "Bonded-particle DEM of the scene between two platens (paper Section 5):\n"
     "  static   strain-controlled compression until failure: stress-strain curve, Young's\n"
     "           modulus (secant 10-40 %% of strength, and tangent), strength, breakage strain\n"
     "  fatigue  force-controlled triangular cycles between S_l and S_u of a reference strength\n"
     "           (fatigue.reference_strength_pa or fatigue.reference_results): cycles to failure\n\n"
-    "--params FILE      JSON parameters (materials, protocol, dt, output; see docs/run.md)\n"
+    "--params FILE      JSON parameters (materials, protocol, dt, output; see docs/run.md);\n"
+    "                   given once\n"
+    "--set KEY=VALUE    override one parameter by its dotted key over --params (repeatable,\n"
+    "                   later wins), e.g. --set bond.binder.sigma_max=1.4e7 --set "
+    "fatigue.s_upper=0.8\n"
     "--resume CKPT      continue a run from its checkpoint (default <out>.run/checkpoint.h5)\n"
     "--device D         cpu, gpu (needs the CUDA build) or auto (gpu when available)\n"
     "--json             print a JSON summary on stdout\n\n"
@@ -67,15 +72,14 @@ int uhpc_cmd_run(int argc, char **argv)
     const char *cmd = "run";
     uhpc_run_opts o = {.protocol = -1, .device = UHPC_DEVICE_AUTO};
     int json = 0;
-    static const struct option opts[] = {{"out", required_argument, 0, 'o'},
-                                         {"protocol", required_argument, 0, 'p'},
-                                         {"params", required_argument, 0, 'P'},
-                                         {"resume", required_argument, 0, 'r'},
-                                         {"device", required_argument, 0, 'd'},
-                                         {"json", no_argument, 0, 'j'},
-                                         {"quiet", no_argument, 0, 'q'},
-                                         {"help", no_argument, 0, 'h'},
-                                         {0, 0, 0, 0}};
+    const char *sets[256];
+    int nsets = 0;
+    static const struct option opts[] = {
+        {"out", required_argument, 0, 'o'},    {"protocol", required_argument, 0, 'p'},
+        {"params", required_argument, 0, 'P'}, {"set", required_argument, 0, 'S'},
+        {"resume", required_argument, 0, 'r'}, {"device", required_argument, 0, 'd'},
+        {"json", no_argument, 0, 'j'},         {"quiet", no_argument, 0, 'q'},
+        {"help", no_argument, 0, 'h'},         {0, 0, 0, 0}};
     optind = 1;
     int c;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
@@ -93,7 +97,19 @@ int uhpc_cmd_run(int argc, char **argv)
                                             optarg);
             break;
         case 'P':
+            if (o.params_path)
+                return uhpc_cli_usage_error(cmd,
+                                            "--params given twice (\"%s\" and \"%s\"): give one "
+                                            "file and override single keys with --set KEY=VALUE",
+                                            o.params_path, optarg);
             o.params_path = optarg;
+            break;
+        case 'S':
+            if (!strchr(optarg, '=') || optarg[0] == '=')
+                return uhpc_cli_usage_error(cmd, "--set \"%s\": expected KEY=VALUE", optarg);
+            if (nsets == (int)(sizeof sets / sizeof sets[0]))
+                return uhpc_cli_usage_error(cmd, "more than %d --set options", nsets);
+            sets[nsets++] = optarg;
             break;
         case 'r':
             o.resume_path = optarg;
@@ -110,6 +126,8 @@ int uhpc_cmd_run(int argc, char **argv)
         }
     }
     o.quiet = uhpc_quiet;
+    o.sets = sets;
+    o.nsets = nsets;
     if (optind >= argc)
         return uhpc_cli_usage_error(cmd, "a scene file is required");
     if (optind + 1 < argc)

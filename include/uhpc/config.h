@@ -39,4 +39,19 @@ int uhpc_cfg_apply(const json_t *obj, const char *file, const char *where,
 int uhpc_cfg_object(const json_t *obj, const char *file, const char *where, const char *key,
                     int required, const json_t **out);
 
+/* Set the dotted key KEY ("bond.binder.sigma_max") in obj, creating the objects on the way, to
+ * the value of TEXT: its JSON value when it parses as one (1.4e7, true, "text", [1, 2]), else
+ * TEXT itself as a string. `what` names the origin in messages ("--set"). The value is not
+ * checked here: the field tables of the file it is merged into do that. */
+int uhpc_cfg_set_dotted(json_t *obj, const char *key, const char *text, const char *what);
+/* The same with a JSON value (the reference is stolen, also on failure). */
+int uhpc_cfg_set_dotted_value(json_t *obj, const char *key, json_t *value, const char *what);
+/* The same for "KEY=VALUE". */
+int uhpc_cfg_set_assignment(json_t *obj, const char *assignment, const char *what);
+/* Deep merge: objects merge key by key (recursively), any other value of src replaces dst's. */
+int uhpc_cfg_merge(json_t *dst, const json_t *src);
+/* The scalar fields of a table (numbers, booleans, strings) read from src as a JSON object;
+ * OBJECT and ARRAY fields are left to the caller. Infinite doubles are written as "inf". */
+json_t *uhpc_cfg_dump(const uhpc_cfg_field *fields, size_t nfields, const void *src);
+
 #endif

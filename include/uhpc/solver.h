@@ -4,6 +4,7 @@
 #ifndef UHPC_SOLVER_H
 #define UHPC_SOLVER_H
 
+#include <jansson.h>
 #include <stddef.h>
 
 #ifdef __cplusplus
@@ -22,6 +23,8 @@ typedef struct {
     int device;              /* UHPC_DEVICE_* */
     int quiet;
     const char *command_line; /* stored in the results */
+    const char *const *sets;  /* "KEY=VALUE" overrides merged over params_path (--set), or NULL */
+    int nsets;
 } uhpc_run_opts;
 
 typedef struct {
@@ -47,6 +50,16 @@ typedef struct {
 /* Run a protocol; writes out_path atomically. Returns 0, or -1 with the uhpc error set.
  * An interrupted run returns -1 with UHPC_EINTERRUPTED after writing a checkpoint. */
 int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum);
+
+/* The run's parameter object: the JSON file params_path (NULL: {}) with the "KEY=VALUE"
+ * overrides merged in (dotted keys, later ones win; docs/run.md "--set"). New reference, or NULL
+ * with the error set. Keys are checked by uhpc_params_check / uhpc_run, not here. */
+json_t *uhpc_params_compose(const char *params_path, const char *const *sets, int nsets);
+/* Check a parameter object as uhpc run would (field tables, material laws, per-bond delta factors
+ * of the scene); `label` names it in messages. Referenced files (fatigue.reference_results) are
+ * not opened. */
+int uhpc_params_check(const char *scene_path, const json_t *params, const char *label,
+                      int protocol);
 
 #ifdef __cplusplus
 }

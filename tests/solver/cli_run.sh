@@ -42,6 +42,26 @@ echo '{"damping": 0.2, "static": {"platen_speed": 0.5, "max_strain": 0.002}, "ou
 check "static run ok" '[ $rc -eq 0 ] && [ -f "$T/r.h5" ] && [ ! -e "$T/r.h5.run" ]'
 check "json summary" 'grep -q "youngs_modulus_pa" "$T/j" && grep -q "dt_critical_s" "$T/j"'
 check "xdmf written" '[ -f "$T/r_static_peak.xmf" ]'
+# --params once; --set KEY=VALUE checked through the same field tables, merged over --params
+"$UHPC" run "$T/s.h5" --out "$T/q.h5" --params "$T/p.json" --params "$T/p.json" 2>"$T/err"; rc=$?
+check "second --params exit 2" '[ $rc -eq 2 ] && grep -q -- "--params given twice" "$T/err" && [ ! -e "$T/q.h5" ]'
+"$UHPC" run "$T/s.h5" --out "$T/q.h5" --set bond.binder.sigmax=3 2>"$T/err"; rc=$?
+check "--set unknown key exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--set: unknown key \"bond.binder.sigmax\"" "$T/err" && [ ! -e "$T/q.h5" ]'
+"$UHPC" run "$T/s.h5" --out "$T/q.h5" --set fatigue.s_upper=high 2>"$T/err"; rc=$?
+check "--set mistyped value exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--set: key \"fatigue.s_upper\" must be a number" "$T/err" && [ ! -e "$T/q.h5" ]'
+"$UHPC" run "$T/s.h5" --out "$T/q.h5" --set fatigue.s_upper=2 2>"$T/err"; rc=$?
+check "--set out of range exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--set: key \"fatigue.s_upper\" = 2 is out of range" "$T/err" && [ ! -e "$T/q.h5" ]'
+"$UHPC" run "$T/s.h5" --out "$T/q.h5" --set damping 2>"$T/err"; rc=$?
+check "--set without = exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--set \"damping\": expected KEY=VALUE" "$T/err" && [ ! -e "$T/q.h5" ]'
+"$UHPC" run "$T/s.h5" --out "$T/set.h5" --params "$T/p.json" --set static.max_strain=0.001 --set bond.binder.delta_n=6 --set bond.binder.delta_s=6 --set material=lat --quiet; rc=$?
+check "--set run ok" '[ $rc -eq 0 ] && [ -f "$T/set.h5" ]'
+if command -v h5dump >/dev/null; then
+    h5dump -a /parameters_given "$T/set.h5" >"$T/pg"; h5dump -a /parameters "$T/set.h5" >"$T/pa"
+    h5dump -a /material "$T/set.h5" >"$T/ma"; h5dump -a /delta "$T/set.h5" >"$T/de"
+    check "results keep the merged parameters" 'grep -q "\"max_strain\":0.001}" "$T/pg" && grep -q "\"platen_speed\":0.5" "$T/pg"'
+    check "results keep the parameters after defaults" 'grep -q "\"dt_safety\":0.25" "$T/pa" && grep -q "\"max_cycles\":300" "$T/pa"'
+    check "results name material and delta" 'grep -q "\"lat\"" "$T/ma" && grep -q "(0): 6$" "$T/de"'
+fi
 # the bundled calibrated strengths (data/model, docs/validation.md 1c) are a valid --params file
 SRC="$(cd "$(dirname "$0")/../.." && pwd)"
 "$UHPC" run "$T/s.h5" --out "$T/cal.h5" --params "$SRC/data/model/uhpc_calibrated_strengths.json" --json --quiet >"$T/jc" 2>"$T/err"; rc=$?
