@@ -76,7 +76,7 @@ target_compile_definitions(uhpc_core PRIVATE UHPC_VERSION="${PROJECT_VERSION}"
                                              $<$<BOOL:${UHPC_HAVE_CUDA}>:UHPC_HAVE_CUDA>)
 target_link_libraries(uhpc_core PUBLIC PkgConfig::JANSSON ${HDF5_C_LIBRARIES} OpenSSL::Crypto m)
 
-foreach(mod imaging geometry solver report model pipeline)
+foreach(mod imaging geometry solver report model pipeline campaign)
   if(EXISTS ${CMAKE_SOURCE_DIR}/${mod}/CMakeLists.txt)
     add_subdirectory(${mod})
   endif()

@@ -1,0 +1,132 @@
+/* uhpc campaign submit: a Slurm job array over the campaign's tasks, each task one array element
+ * running `uhpc campaign task DIR INDEX` (idempotent; resumes from its checkpoint after a
+ * preemption or requeue). */
+#include "campaign_internal.h"
+#include "uhpc/core.h"
+
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+/* single-quoted for the shell */
+static void shq(char *o, size_t n, const char *s)
+{
+    size_t k = 0;
+    if (n < 3)
+        return;
+    o[k++] = '\'';
+    for (; *s && k + 5 < n; s++) {
+        if (*s == '\'') {
+            memcpy(o + k, "'\\''", 4);
+            k += 4;
+        } else {
+            o[k++] = *s;
+        }
+    }
+    o[k++] = '\'';
+    o[k] = 0;
+}
+
+int uhpc_campaign_sbatch(const char *dir, const uhpc_campaign_slurm_opts *o, char *path,
+                         size_t pathlen)
+{
+    uhpc_cmanifest m;
+    if (uhpc_cmanifest_load(dir, &m))
+        return -1;
+    int rc = -1;
+    char *buf = NULL, *arr = NULL;
+    char adir[PATH_MAX], exe[PATH_MAX], q1[2 * PATH_MAX], q2[2 * PATH_MAX], sd[PATH_MAX + 16];
+    if (!realpath(dir, adir)) {
+        uhpc_error_set(UHPC_ENOTFOUND, "%s: no such directory", dir);
+        goto out;
+    }
+    if (o && o->exe)
+        snprintf(exe, sizeof exe, "%s", o->exe);
+    else {
+        ssize_t k = readlink("/proc/self/exe", exe, sizeof exe - 1);
+        snprintf(exe + (k > 0 ? k : 0), sizeof exe - (size_t)(k > 0 ? k : 0), "%s",
+                 k > 0 ? "" : "uhpc");
+    }
+    /* the array lists the tasks that are not done (done ones would exit at once anyway) */
+    uhpc_campaign_counts c;
+    json_t *tasks = NULL;
+    if (uhpc_campaign_status(dir, &c, &tasks))
+        goto out;
+    size_t cap = 16 * (m.n + 1), len = 0, npend = 0;
+    arr = calloc(cap, 1);
+    if (!arr) {
+        json_decref(tasks);
+        uhpc_error_set(UHPC_ENOMEM, "out of memory");
+        goto out;
+    }
+    for (size_t i = 0; i < m.n; i++) {
+        const char *st = json_string_value(json_object_get(json_array_get(tasks, i), "state"));
+        if (!strcmp(st, "done"))
+            continue;
+        len += (size_t)snprintf(arr + len, cap - len, "%s%zu", npend ? "," : "", i);
+        npend++;
+    }
+    json_decref(tasks);
+    if (npend == m.n && m.n > 0)
+        snprintf(arr, cap, "0-%zu", m.n - 1);
+    if (npend == 0) {
+        uhpc_error_set(UHPC_EINVAL, "%s: every task is done; nothing to submit", dir);
+        goto out;
+    }
+    snprintf(sd, sizeof sd, "%s/slurm", adir);
+    if (uhpc_mkdir_p(sd))
+        goto out;
+    size_t bcap = 8192 + strlen(arr) + (o ? (size_t)o->nextra * 1024 : 0);
+    buf = malloc(bcap);
+    if (!buf) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory");
+        goto out;
+    }
+    const char *name = json_string_value(json_object_get(m.root, "name"));
+    size_t n = 0;
+    n += (size_t)snprintf(buf + n, bcap - n,
+                          "#!/bin/bash\n"
+                          "# written by uhpc campaign submit (docs/campaign.md): one array "
+                          "element per task\n"
+                          "#SBATCH --job-name=uhpc-%s\n"
+                          "#SBATCH --array=%s",
+                          name && name[0] ? name : "campaign", arr);
+    if (o && o->max_parallel > 0)
+        n += (size_t)snprintf(buf + n, bcap - n, "%%%d", o->max_parallel);
+    n += (size_t)snprintf(buf + n, bcap - n,
+                          "\n#SBATCH --output=%s/task-%%a.out\n"
+                          "#SBATCH --ntasks=1\n"
+                          "#SBATCH --requeue\n"
+                          "# SIGTERM two minutes before the time limit: the task checkpoints\n"
+                          "#SBATCH --signal=B:TERM@120\n",
+                          sd);
+    if (o && o->partition)
+        n += (size_t)snprintf(buf + n, bcap - n, "#SBATCH --partition=%s\n", o->partition);
+    if (o && o->gpus_per_task > 0)
+        n += (size_t)snprintf(buf + n, bcap - n, "#SBATCH --gpus-per-task=%d\n", o->gpus_per_task);
+    if (o && o->time)
+        n += (size_t)snprintf(buf + n, bcap - n, "#SBATCH --time=%s\n", o->time);
+    for (int k = 0; o && k < o->nextra; k++)
+        n += (size_t)snprintf(buf + n, bcap - n, "#SBATCH %s\n", o->extra[k]);
+    shq(q1, sizeof q1, exe);
+    shq(q2, sizeof q2, adir);
+    /* exec: the task is the batch step's process, so Slurm's SIGTERM reaches it directly */
+    n += (size_t)snprintf(buf + n, bcap - n,
+                          "exec %s campaign task %s \"$SLURM_ARRAY_TASK_ID\" --device %s\n", q1, q2,
+                          o && o->gpus_per_task > 0 ? "gpu" : "cpu");
+    if (n >= bcap) {
+        uhpc_error_set(UHPC_ERANGE, "%s: the sbatch script is too long", dir);
+        goto out;
+    }
+    snprintf(path, pathlen, "%s/array.sbatch", sd);
+    if (uhpc_write_file_atomic(path, buf, n))
+        goto out;
+    rc = 0;
+out:
+    free(buf);
+    free(arr);
+    uhpc_cmanifest_free(&m);
+    return rc;
+}
