@@ -139,6 +139,7 @@ static int build_pack_scene(const uhpc_cmanifest *m, const json_t *t, const char
     argv[k++] = (char *)out;
     argv[k] = NULL;
     const char *src = json_string_value(json_object_get(m->root, "source_dir"));
+    signal(SIGCHLD, SIG_DFL);
     fflush(NULL);
     pid_t pid = fork();
     if (pid < 0) {
@@ -436,8 +437,11 @@ int uhpc_campaign_run(const char *dir, const uhpc_campaign_run_opts *o, uhpc_cam
         uhpc_note("uhpc campaign run: %zu tasks, %zu done, %zu to run, %d at a time", m.n,
                   m.n - ntodo, ntodo, jobs);
     uhpc_install_signal_handlers();
+    /* an inherited SIGCHLD = SIG_IGN (some test drivers and shells) would reap the children
+     * before waitpid() sees them */
+    signal(SIGCHLD, SIG_DFL);
     pid_t parent = getpid();
-    while (next < ntodo || nrun > 0) {
+    while ((next < ntodo && !uhpc_interrupted()) || nrun > 0) {
         if (uhpc_interrupted() && !forwarded) {
             /* the children are in their own process groups (a terminal's Ctrl-C reaches only
              * this runner): each gets one SIGTERM, checkpoints and exits */
@@ -480,6 +484,10 @@ int uhpc_campaign_run(const char *dir, const uhpc_campaign_run_opts *o, uhpc_cam
         }
         int st;
         pid_t w = waitpid(-1, &st, WNOHANG);
+        if (w < 0 && errno == ECHILD) {
+            uhpc_error_set(UHPC_EINTERNAL, "the task processes vanished (reaped elsewhere)");
+            goto out;
+        }
         if (w <= 0) {
             struct timespec ts = {0, 20 * 1000 * 1000};
             nanosleep(&ts, NULL);

@@ -7,6 +7,7 @@
 #include "uhpc/report.h"
 
 #include <ftw.h>
+#include <sys/stat.h>
 #include <gsl/gsl_statistics_double.h>
 #include <math.h>
 #include <stdlib.h>
@@ -470,6 +471,20 @@ int uhpc_report_runs(const char *runs_dir, const char *out_dir, const char *band
         uhpc_error_set(UHPC_ENOTFOUND, "%s: no such directory", runs_dir);
         goto fail;
     }
+    /* a table given directly (e.g. from uhpc campaign collect): results relative to its folder */
+    struct stat rst;
+    char base_dir[4096];
+    snprintf(base_dir, sizeof base_dir, "%s", runs_dir);
+    if (stat(runs_dir, &rst) == 0 && S_ISREG(rst.st_mode)) {
+        snprintf(manifest, sizeof manifest, "%s", runs_dir);
+        char *sl = strrchr(base_dir, '/');
+        if (sl)
+            *sl = 0;
+        else
+            snprintf(base_dir, sizeof base_dir, ".");
+        if (!base_dir[0])
+            snprintf(base_dir, sizeof base_dir, "/");
+    }
     if (uhpc_file_exists(manifest)) {
         have_man = 1;
         if (uhpc_csv_read(manifest, &man))
@@ -485,18 +500,27 @@ int uhpc_report_runs(const char *runs_dir, const char *out_dir, const char *band
         }
         for (size_t i = 0; i < man.nrows; i++) {
             double d;
-            if (uhpc_csv_double(&man, i, cd, &d))
-                goto fail;
             const char *f = uhpc_csv_cell(&man, i, cr), *m = uhpc_csv_cell(&man, i, cm);
+            int cst = uhpc_csv_col(&man, "state", 0);
+            if (!*f && cst >= 0 && strcmp(uhpc_csv_cell(&man, i, cst), "done")) {
+                /* a campaign table's unfinished task */
+                char w[256];
+                snprintf(w, sizeof w, "%s: line %ld: task not done (state %s), skipped", manifest,
+                         man.line[i], uhpc_csv_cell(&man, i, cst));
+                json_array_append_new(warn, json_string(w));
+                continue;
+            }
             if (!*f || !*m) {
                 uhpc_error_set(UHPC_EFORMAT, "%s: line %ld: empty %s", manifest, man.line[i],
                                !*f ? "results" : "material");
                 goto fail;
             }
+            if (uhpc_csv_double(&man, i, cd, &d))
+                goto fail;
             if (f[0] == '/')
                 snprintf(path, sizeof path, "%s", f);
             else
-                snprintf(path, sizeof path, "%s/%s", runs_dir, f);
+                snprintf(path, sizeof path, "%s/%s", base_dir, f);
             int skip;
             if (load_run(path, m, d, &runs[nr], warn, &skip))
                 goto fail;

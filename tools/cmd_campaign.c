@@ -7,6 +7,7 @@
 #include <errno.h>
 #include <getopt.h>
 #include <jansson.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -238,6 +239,7 @@ int uhpc_cmd_campaign(int argc, char **argv)
         uhpc_error_set(UHPC_EIO, "pipe: %s", strerror(errno));
         return uhpc_cli_fail(cmd);
     }
+    signal(SIGCHLD, SIG_DFL);
     fflush(NULL);
     pid_t pid = fork();
     if (pid == 0) {
