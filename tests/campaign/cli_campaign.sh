@@ -118,6 +118,15 @@ check "the log holds the error" 'grep -q "critical time step" F/tasks/*/log.txt'
 "$UHPC" campaign status F --json > sj
 check "status --json" 'grep -q "\"failed\": 1" sj'
 
+# a pack recipe with a seed axis: each task builds its own scene
+SRC="${UHPC_SOURCE:-$(cd "$(dirname "$0")/../.." && pwd)}"
+pk="\"pack\": {\"args\": [\"--meshes\", \"$SRC/data/grains\", \"--specimen\", \"prism:1.92,1.92,3.84\", \"--aggregate-fraction\", \"0\", \"--packing-density\", \"0.5\", \"--quiet\"]}"
+bad "pack args with --seed" "{\"pack\": {\"args\": [\"--seed\", \"3\"]}, \"protocol\": \"static\"}" 'the campaign sets --out and --seed'
+echo "{$pk, \"protocol\": \"static\", \"params\": {\"damping\": 0.3, \"static\": {\"platen_speed\": 0.5, \"max_strain\": 0.0005}}, \"axes\": [{\"key\": \"seed\", \"values\": [1, 2]}]}" > p.json
+"$UHPC" campaign plan p.json --out P --quiet && "$UHPC" campaign run P --quiet 2>err; rc=$?
+check "pack campaign runs" '[ $rc -eq 0 ] && [ $(ls P/tasks/*/scene.h5 | wc -l) -eq 2 ]' || cat err P/tasks/*/log.txt
+check "each task packed with its seed" '[ "$(cat P/tasks/*/scene.pack.json | grep -o "\"seed\": *[0-9]*" | tr -d " " | sort | tr "\n" " ")" = "\"seed\":1 \"seed\":2 " ]'
+
 # uhpc report runs reads the collected table as its runs manifest
 "$UHPC" report runs A/table.csv --out rep --quiet 2>err; rc=$?
 check "report runs reads the table" '[ $rc -eq 0 ] && [ -f rep/runs.json ] && grep -q "\"material\": \"binder\"" rep/runs.json'
