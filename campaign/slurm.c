@@ -130,3 +130,63 @@ out:
     uhpc_cmanifest_free(&m);
     return rc;
 }
+
+/* one command's output lines "ID|STATE" counted by state; -1 when it could not run */
+static int count_states(const char *cmdline, json_t *states)
+{
+    FILE *p = popen(cmdline, "r");
+    if (!p)
+        return -1;
+    char line[512];
+    int n = 0;
+    while (fgets(line, sizeof line, p)) {
+        char *bar = strchr(line, '|');
+        if (!bar)
+            continue;
+        char *st = bar + 1;
+        st[strcspn(st, " \n+")] = 0;
+        /* sacct lists the batch step (ID.batch) beside its job: count jobs only */
+        *bar = 0;
+        if (strchr(line, '.') || !*st)
+            continue;
+        json_t *c = json_object_get(states, st);
+        json_object_set_new(states, st, json_integer(c ? json_integer_value(c) + 1 : 1));
+        n++;
+    }
+    int rc = pclose(p);
+    return rc == 0 ? n : -1;
+}
+
+int uhpc_campaign_slurm_status(const char *dir, json_t **out)
+{
+    *out = NULL;
+    char jp[PATH_MAX + 32], id[128] = "";
+    snprintf(jp, sizeof jp, "%s/slurm/job_id", dir);
+    FILE *f = fopen(jp, "r");
+    if (!f)
+        return 0; /* never submitted */
+    int ok = fgets(id, sizeof id, f) != NULL;
+    fclose(f);
+    id[strcspn(id, "\n")] = 0;
+    for (const char *c = id; ok && *c; c++)
+        ok = (*c >= '0' && *c <= '9') || *c == '_';
+    if (!ok || !id[0])
+        return uhpc_error_set(UHPC_EFORMAT, "%s: expected a Slurm job id", jp);
+    json_t *o = json_object(), *states = json_object();
+    json_object_set_new(o, "job_id", json_string(id));
+    json_object_set_new(o, "states", states);
+    char cmd[512];
+    /* sacct knows finished jobs too, but only with accounting; squeue the queued ones */
+    snprintf(cmd, sizeof cmd, "sacct -n -P -X -j %s -o JobID,State 2>/dev/null", id);
+    const char *src = "sacct";
+    if (count_states(cmd, states) <= 0) {
+        json_object_clear(states);
+        snprintf(cmd, sizeof cmd, "squeue -h -r -j %s -o '%%i|%%T' 2>/dev/null", id);
+        src = count_states(cmd, states) >= 0 ? "squeue" : "none";
+        if (!strcmp(src, "none"))
+            json_object_clear(states);
+    }
+    json_object_set_new(o, "source", json_string(src));
+    *out = o;
+    return 0;
+}

@@ -38,14 +38,19 @@ static int status_print(const char *dir, int json)
 {
     uhpc_campaign_counts c;
     json_t *tasks = NULL;
-    if (uhpc_campaign_status(dir, &c, &tasks))
+    json_t *slurm = NULL;
+    if (uhpc_campaign_status(dir, &c, &tasks) || uhpc_campaign_slurm_status(dir, &slurm)) {
+        if (tasks)
+            json_decref(tasks);
         return uhpc_cli_fail("campaign");
+    }
     if (json) {
         json_t *o =
             json_pack("{s:s,s:I,s:I,s:I,s:I,s:I,s:I,s:o}", "campaign", dir, "tasks",
                       (json_int_t)c.n, "done", (json_int_t)c.done, "running", (json_int_t)c.running,
                       "pending", (json_int_t)c.pending, "failed", (json_int_t)c.failed, "resumable",
                       (json_int_t)c.resumable, "task_states", tasks);
+        json_object_set_new(o, "slurm", slurm ? slurm : json_null());
         char *t = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER);
         puts(t);
         free(t);
@@ -55,6 +60,20 @@ static int status_print(const char *dir, int json)
     printf("%s: %zu tasks: %zu done, %zu running, %zu pending (%zu with a checkpoint), %zu "
            "failed\n",
            dir, c.n, c.done, c.running, c.pending, c.resumable, c.failed);
+    if (slurm) {
+        printf("  slurm job %s (%s):", json_string_value(json_object_get(slurm, "job_id")),
+               json_string_value(json_object_get(slurm, "source")));
+        const char *k;
+        json_t *v;
+        int any = 0;
+        json_object_foreach(json_object_get(slurm, "states"), k, v)
+        {
+            printf("%s %lld %s", any ? "," : "", (long long)json_integer_value(v), k);
+            any = 1;
+        }
+        printf("%s\n", any ? "" : " no array tasks queued");
+        json_decref(slurm);
+    }
     size_t i;
     json_t *t;
     json_array_foreach(tasks, i, t)

@@ -68,6 +68,12 @@ typedef struct {
 int uhpc_campaign_sbatch(const char *dir, const uhpc_campaign_slurm_opts *o, char *path,
                          size_t pathlen);
 
+/* The Slurm view of a submitted campaign (DIR/slurm/job_id): {job_id, source, states: {STATE:
+ * count}}, from sacct when accounting answers, else from squeue (queued and running array
+ * tasks only), source "none" when neither runs. *out = NULL when the campaign was never
+ * submitted. */
+int uhpc_campaign_slurm_status(const char *dir, json_t **out);
+
 #ifdef __cplusplus
 }
 #endif

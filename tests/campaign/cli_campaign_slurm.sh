@@ -101,6 +101,8 @@ check "local reference campaign" '[ $(wc -l < L/table.csv) -eq 7 ]'
 t0=$(date +%s)
 "$UHPC" campaign submit A --max-parallel 2 --quiet; rc=$?
 check "submit: job id written" '[ $rc -eq 0 ] && [ -s A/slurm/job_id ]'
+"$UHPC" campaign status A > st0
+check "status names the Slurm job and its queued tasks" 'grep -qE "slurm job $(cat A/slurm/job_id) \((squeue|sacct)\): [0-9]+ (PENDING|RUNNING)" st0' || cat st0
 drain 150; rc=$?; t1=$(date +%s)
 check "the 6-task array finished" '[ $rc -eq 0 ]'
 echo "6-task campaign through Slurm: $((t1 - t0)) s"
