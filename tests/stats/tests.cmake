@@ -1,0 +1,2 @@
+# statistics layer: censored S-N regression against R survreg, forward selection blind checks
+uhpc_unit_test(test_sn_regression SOURCES ${CMAKE_SOURCE_DIR}/tests/stats/test_sn_regression.c LIBS uhpc_model)
