@@ -550,6 +550,20 @@ double uhpc_sn_lr_p(double ll0, double ll1, int df)
     return gsl_cdf_chisq_Q(st, df);
 }
 
+double uhpc_sn_lr_p_small(double ll0, double ll1, int df, int n, int q)
+{
+    double st = 2 * (ll1 - ll0);
+    if (!(st > 0))
+        return 1;
+    if (n - q < 1)
+        return NAN;
+    /* uncensored Gaussian linear model: LR = n log(RSS0 / RSS1), so the exact F statistic is
+     * (exp(LR / n) - 1) (n - q) / df with q the larger model's parameters (here with sigma
+     * counted: q - 1 coefficients); with run-outs n = failures, which is conservative */
+    double F = expm1(st / n) * (n - (q - 1)) / df;
+    return gsl_cdf_fdist_Q(F, df, n - (q - 1));
+}
+
 /* rank check on the used rows: Cholesky of the column-scaled X'X */
 static int full_rank(const double *X, const int *use, int n, int p)
 {

@@ -114,6 +114,11 @@ double uhpc_sn_loglik(const double *X, const double *y, const int *cens, const d
                       const int *use, int n, int p, const double *beta, double log_sigma);
 /* Likelihood-ratio test of nested fits: p = P(chi2_df > 2 (ll1 - ll0)). */
 double uhpc_sn_lr_p(double ll0, double ll1, int df);
+/* Its small-sample form, used by the selection: the LR statistic turned into the F statistic
+ * (exp(LR / n) - 1) (n - k) / df, k the larger model's coefficients, p from F(df, n - k). Exact
+ * for uncensored Gaussian linear models (the LR is then n log(RSS0 / RSS1)); with run-outs n is
+ * the number of failures. q = k + 1 (sigma counted). */
+double uhpc_sn_lr_p_small(double ll0, double ll1, int df, int n, int q);
 /* Leave-one-out over the failures: refit without specimen i, predict it; RMSE of log10 N.
  * pred (optional, [n]) receives the out-of-sample predictions (NaN for run-outs). */
 int uhpc_sn_loo(const uhpc_sn_frame *f, const uhpc_sn_term *t, int nt, const double *offset,
@@ -167,6 +172,11 @@ typedef struct {
 int uhpc_sn_select(const uhpc_sn_frame *f, const uhpc_sn_term *base, int nbase,
                    const double *offset, const uhpc_sn_select_opts *o, uhpc_sn_select_result *r);
 void uhpc_sn_select_free(uhpc_sn_select_result *r);
+/* The loop's declared terms when none are given: s_max (required), the material column when it
+ * has two or more levels, clinker_ratio when present (the project's chain clinker ratio ->
+ * damage -> life). Errors name the frame's file when s_max is missing. */
+int uhpc_sn_declared_default(const uhpc_sn_frame *f, const uhpc_sn_select_opts *o, uhpc_sn_term *t,
+                             int *nt);
 
 #ifdef __cplusplus
 }

@@ -1,0 +1,362 @@
+/* Forward selection of missing terms in the censored S-N regression (include/uhpc/stats.h), the
+ * residual analysis of `uhpc loop` (docs/loop.md, "Statistics").
+ *
+ * Candidates, rebuilt every round from the frame's columns and the current model:
+ *   numeric column x:   x (pooled); x@material=m for every material m (an effect within one
+ *                       material); x:s_max (with x when x is not yet in the model: the
+ *                       interaction is not tested without its main effect); hinge(x, c) with the
+ *                       threshold c the best of a grid of quantiles (c counts as a parameter);
+ *   categorical g:      g (treatment contrasts); g:s_max with g;
+ *   material itself when not declared; s_max: s_max@material=m and hinge(s_max, c).
+ * Test: likelihood ratio against the current model (chi-square with df = added coefficients,
+ * + 1 for a fitted threshold), Holm's step-down correction over the round's candidates.
+ * Accepted: of the candidates with Holm p < alpha and effect size >= min_effect, the one with the
+ * smallest p. Effect size: the standard deviation over the specimens of the change in fitted
+ * log10 N that the candidate brings (refit with it minus the current fit). Why a minimum: with
+ * many specimens a term can be significant and still move lives by a few percent, which no
+ * fatigue test series resolves (its scatter is 0.1 to 0.5 log10 cycles); 0.05 log10 cycles (a
+ * factor 1.12 in life) is the default. */
+#include "uhpc/core.h"
+#include "uhpc/model.h"
+#include "uhpc/stats.h"
+
+#include <gsl/gsl_cdf.h>
+#include <gsl/gsl_sort.h>
+#include <gsl/gsl_statistics_double.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MAXCAND 512
+
+void uhpc_sn_select_opts_default(uhpc_sn_select_opts *o)
+{
+    o->alpha = 0.05;
+    o->min_effect = 0.05;
+    o->max_terms = 6;
+    o->hinge_grid = 9;
+    o->material = "material";
+    o->s_max = "s_max";
+}
+
+void uhpc_sn_select_free(uhpc_sn_select_result *r)
+{
+    free(r->last);
+    memset(r, 0, sizeof *r);
+}
+
+static int same_term(const uhpc_sn_term *a, const uhpc_sn_term *b)
+{
+    if (a->kind != b->kind || a->a != b->a)
+        return 0;
+    switch (a->kind) {
+    case UHPC_SN_INTER:
+        return a->b == b->b;
+    case UHPC_SN_WITHIN:
+        return a->b == b->b && a->level == b->level;
+    case UHPC_SN_HINGE:
+        return 1; /* one threshold per column */
+    default:
+        return 1;
+    }
+}
+
+static int has_term(const uhpc_sn_term *t, int nt, const uhpc_sn_term *q)
+{
+    for (int k = 0; k < nt; k++)
+        if (same_term(&t[k], q))
+            return 1;
+    /* a:b and b:a are one term */
+    if (q->kind == UHPC_SN_INTER) {
+        uhpc_sn_term r = *q;
+        r.a = q->b;
+        r.b = q->a;
+        for (int k = 0; k < nt; k++)
+            if (same_term(&t[k], &r))
+                return 1;
+    }
+    return 0;
+}
+
+typedef struct {
+    const uhpc_sn_frame *f;
+    const double *offset;
+    const uhpc_sn_term *cur;
+    int ncur;
+    const uhpc_sn_fit *fit0;
+} ctx;
+
+/* fit current + candidate terms; fills the candidate's statistics; 0 = tested, 1 = not
+ * identifiable on these data */
+static int try_cand(const ctx *c, uhpc_sn_cand *cd, int extra_df, uhpc_sn_fit *fit)
+{
+    uhpc_sn_term t[UHPC_SN_MAXTERM + 2];
+    if (c->ncur + cd->nterm > UHPC_SN_MAXTERM)
+        return 1;
+    memcpy(t, c->cur, c->ncur * sizeof *t);
+    memcpy(t + c->ncur, cd->term, cd->nterm * sizeof *t);
+    int nt = c->ncur + cd->nterm;
+    if (uhpc_sn_fit_terms(c->f, t, nt, NULL, c->offset, fit) || !fit->converged) {
+        uhpc_error_clear();
+        return 1;
+    }
+    cd->df = fit->p - c->fit0->p + extra_df;
+    cd->lr = 2 * (fit->loglik - c->fit0->loglik);
+    int nf = fit->n - fit->n_cens, p1 = fit->p + extra_df;
+    /* at least three failures beyond the parameters: the test needs residual degrees of freedom */
+    if (nf - p1 - 1 < 3)
+        return 1;
+    cd->p_raw = uhpc_sn_lr_p_small(c->fit0->loglik, fit->loglik, cd->df, nf, p1 + 1);
+    /* effect size: standard deviation over the specimens of the change in fitted log10 N
+     * (with the candidate minus without: invariant to centring and to the parameterisation);
+     * estimate: the candidate's largest-|z| coefficient */
+    double *X;
+    int p;
+    if (uhpc_sn_design(c->f, t, nt, &X, &p, NULL, NULL)) {
+        uhpc_error_clear();
+        return 1;
+    }
+    double s1 = 0, s2 = 0;
+    int p0 = c->fit0->p;
+    for (int i = 0; i < c->f->n; i++) {
+        double d = 0;
+        for (int j = 0; j < p; j++)
+            d += X[(size_t)i * p + j] * (fit->beta[j] - (j < p0 ? c->fit0->beta[j] : 0));
+        s1 += d;
+        s2 += d * d;
+    }
+    free(X);
+    double m1 = s1 / c->f->n;
+    cd->effect = sqrt(fmax(0, s2 / c->f->n - m1 * m1));
+    int jb = fit->p - 1;
+    for (int j = c->fit0->p; j < fit->p; j++)
+        if (fabs(fit->beta[j] / fit->se[j]) > fabs(fit->beta[jb] / fit->se[jb]))
+            jb = j;
+    double zc = gsl_cdf_ugaussian_Pinv(0.975);
+    cd->estimate = fit->beta[jb];
+    cd->se = fit->se[jb];
+    cd->ci_lo = cd->estimate - zc * cd->se;
+    cd->ci_hi = cd->estimate + zc * cd->se;
+    return 0;
+}
+
+static void add_cand(uhpc_sn_cand *list, int *n, const uhpc_sn_frame *f, const char *column,
+                     const uhpc_sn_term *a, const uhpc_sn_term *b)
+{
+    if (*n >= MAXCAND)
+        return;
+    uhpc_sn_cand *c = &list[(*n)++];
+    memset(c, 0, sizeof *c);
+    c->term[0] = *a;
+    c->nterm = 1;
+    if (b)
+        c->term[c->nterm++] = *b;
+    snprintf(c->column, sizeof c->column, "%s", column);
+    uhpc_sn_term_name(f, &c->term[c->nterm - 1], c->name, sizeof c->name);
+    if (c->nterm == 2) {
+        char n0[128];
+        uhpc_sn_term_name(f, &c->term[0], n0, sizeof n0);
+        char full[300];
+        snprintf(full, sizeof full, "%s + %s", n0, c->name);
+        snprintf(c->name, sizeof c->name, "%.127s", full);
+    }
+}
+
+/* one round: candidates tested against the current model, Holm-corrected */
+static int round_test(const ctx *c, const uhpc_sn_select_opts *o, uhpc_sn_cand *list, int *nout)
+{
+    const uhpc_sn_frame *f = c->f;
+    int n = 0;
+    int cs = o->s_max ? uhpc_sn_frame_col(f, o->s_max) : -1;
+    int cm = o->material ? uhpc_sn_frame_col(f, o->material) : -1;
+    if (cs >= 0 && f->col[cs].categorical)
+        cs = -1;
+    if (cm >= 0 && (!f->col[cm].categorical || f->col[cm].nlev < 2))
+        cm = -1;
+    uhpc_sn_fit *fit = malloc(sizeof *fit), *best = malloc(sizeof *best);
+    double *v = malloc(f->n * sizeof *v);
+    if (!fit || !best || !v) {
+        free(fit);
+        free(best);
+        free(v);
+        return uhpc_error_set(UHPC_ENOMEM, "statistics: out of memory");
+    }
+    uhpc_sn_cand *pend = malloc(MAXCAND * sizeof *pend);
+    int np = 0;
+    for (int k = 0; k < f->ncol; k++) {
+        const uhpc_sn_col *col = &f->col[k];
+        uhpc_sn_term m = {UHPC_SN_MAIN, k, 0, 0, 0};
+        int main_in = has_term(c->cur, c->ncur, &m);
+        if (!main_in)
+            add_cand(pend, &np, f, col->name, &m, NULL);
+        if (!col->categorical) {
+            /* with x in the model and two materials, x@m=first and x@m=second are the same
+             * model: test one */
+            int l0 = main_in && cm >= 0 && f->col[cm].nlev == 2 ? 1 : 0;
+            if (cm >= 0)
+                for (int l = l0; l < f->col[cm].nlev; l++) {
+                    uhpc_sn_term w = {UHPC_SN_WITHIN, k, cm, l, 0};
+                    if (!has_term(c->cur, c->ncur, &w))
+                        add_cand(pend, &np, f, col->name, &w, NULL);
+                }
+        }
+        if (cs >= 0 && k != cs && k != cm) {
+            uhpc_sn_term x = {UHPC_SN_INTER, k, cs, 0, 0};
+            if (!has_term(c->cur, c->ncur, &x))
+                add_cand(pend, &np, f, col->name, main_in ? &x : &m, main_in ? NULL : &x);
+        }
+    }
+    /* test the fixed-form candidates */
+    for (int q = 0; q < np && n < MAXCAND; q++)
+        if (!try_cand(c, &pend[q], 0, fit))
+            list[n++] = pend[q];
+    /* thresholds: the best hinge per numeric column over a grid of quantiles, with at least
+     * three specimens on each side */
+    for (int k = 0; k < f->ncol && n < MAXCAND; k++) {
+        const uhpc_sn_col *col = &f->col[k];
+        uhpc_sn_term h = {UHPC_SN_HINGE, k, 0, 0, 0};
+        if (col->categorical || has_term(c->cur, c->ncur, &h))
+            continue;
+        memcpy(v, col->v, f->n * sizeof *v);
+        gsl_sort(v, 1, f->n);
+        uhpc_sn_cand bestc;
+        int have = 0;
+        double lastc = NAN;
+        for (int g = 0; g < o->hinge_grid; g++) {
+            double qq = o->hinge_grid > 1 ? 0.2 + 0.6 * g / (o->hinge_grid - 1.0) : 0.5;
+            double th = gsl_stats_quantile_from_sorted_data(v, 1, f->n, qq);
+            if (th == lastc)
+                continue;
+            lastc = th;
+            int above = 0;
+            for (int i = 0; i < f->n; i++)
+                above += col->v[i] > th;
+            if (above < 3 || f->n - above < 3)
+                continue;
+            h.c = th;
+            uhpc_sn_cand cd;
+            int nn = 0;
+            add_cand(&cd, &nn, f, col->name, &h, NULL);
+            if (try_cand(c, &cd, 1, fit))
+                continue;
+            if (!have || cd.lr > bestc.lr) {
+                bestc = cd;
+                have = 1;
+            }
+        }
+        if (have)
+            list[n++] = bestc;
+    }
+    free(pend);
+    free(fit);
+    free(best);
+    free(v);
+    /* Holm step-down over the n tests */
+    int *ord = malloc((n ? n : 1) * sizeof *ord);
+    if (!ord)
+        return uhpc_error_set(UHPC_ENOMEM, "statistics: out of memory");
+    for (int q = 0; q < n; q++)
+        ord[q] = q;
+    for (int a = 1; a < n; a++) {
+        int t = ord[a], b = a;
+        while (b > 0 && list[ord[b - 1]].p_raw > list[t].p_raw) {
+            ord[b] = ord[b - 1];
+            b--;
+        }
+        ord[b] = t;
+    }
+    double run = 0;
+    for (int r = 0; r < n; r++) {
+        uhpc_sn_cand *cd = &list[ord[r]];
+        run = fmax(run, fmin(1.0, (n - r) * cd->p_raw));
+        cd->p_holm = run;
+        cd->significant = cd->p_holm < o->alpha;
+        cd->large_enough = cd->effect >= o->min_effect;
+    }
+    free(ord);
+    *nout = n;
+    return 0;
+}
+
+static void physical_name(const char *column, char *out, int size)
+{
+    out[0] = 0;
+    for (int e = 1; e < UHPC_NEFFECTS; e++)
+        if (uhpc_effect_tied(e, column)) {
+            snprintf(out, size, "%s", uhpc_effects[e].name);
+            return;
+        }
+}
+
+int uhpc_sn_select(const uhpc_sn_frame *f, const uhpc_sn_term *base, int nbase,
+                   const double *offset, const uhpc_sn_select_opts *o, uhpc_sn_select_result *r)
+{
+    memset(r, 0, sizeof *r);
+    if (nbase > UHPC_SN_MAXTERM)
+        return uhpc_error_set(UHPC_EINVAL, "statistics: %d declared terms (at most %d)", nbase,
+                              UHPC_SN_MAXTERM);
+    memcpy(r->term, base, nbase * sizeof *base);
+    r->nbase = r->nterm = nbase;
+    if (uhpc_sn_fit_terms(f, r->term, r->nterm, NULL, offset, &r->before))
+        return -1;
+    if (uhpc_sn_loo(f, r->term, r->nterm, offset, &r->cv_before, NULL))
+        return -1;
+    uhpc_sn_cand *list = malloc(MAXCAND * sizeof *list);
+    if (!list)
+        return uhpc_error_set(UHPC_ENOMEM, "statistics: out of memory");
+    r->after = r->before;
+    for (;;) {
+        ctx c = {f, offset, r->term, r->nterm, &r->after};
+        int n;
+        if (round_test(&c, o, list, &n)) {
+            free(list);
+            return -1;
+        }
+        r->rounds++;
+        r->ntested_total += n;
+        int kb = -1;
+        for (int q = 0; q < n; q++)
+            if (list[q].significant && list[q].large_enough &&
+                (kb < 0 || list[q].p_raw < list[kb].p_raw ||
+                 (list[q].p_raw == list[kb].p_raw && list[q].lr > list[kb].lr)))
+                kb = q;
+        if (kb < 0 || r->nstep >= o->max_terms || r->nterm + list[kb].nterm > UHPC_SN_MAXTERM) {
+            /* what was not found: the last round's tests */
+            r->last = list;
+            r->nlast = n;
+            break;
+        }
+        uhpc_sn_step *s = &r->step[r->nstep++];
+        s->cand = list[kb];
+        physical_name(list[kb].column, s->physical, sizeof s->physical);
+        s->ll_before = r->after.loglik;
+        for (int k = 0; k < list[kb].nterm; k++)
+            r->term[r->nterm++] = list[kb].term[k];
+        if (uhpc_sn_fit_terms(f, r->term, r->nterm, NULL, offset, &r->after)) {
+            free(list);
+            return -1;
+        }
+        s->ll_after = r->after.loglik;
+    }
+    if (uhpc_sn_loo(f, r->term, r->nterm, offset, &r->cv_after, NULL))
+        return -1;
+    return 0;
+}
+
+int uhpc_sn_declared_default(const uhpc_sn_frame *f, const uhpc_sn_select_opts *o, uhpc_sn_term *t,
+                             int *nt)
+{
+    *nt = 0;
+    int cs = uhpc_sn_frame_col(f, o->s_max);
+    if (cs < 0 || f->col[cs].categorical)
+        return uhpc_error_set(UHPC_EKEY, "%s: no numeric column %s (or Smax) that varies", f->path,
+                              o->s_max);
+    t[(*nt)++] = (uhpc_sn_term){UHPC_SN_MAIN, cs, 0, 0, 0};
+    int cm = o->material ? uhpc_sn_frame_col(f, o->material) : -1;
+    if (cm >= 0 && f->col[cm].categorical && f->col[cm].nlev >= 2)
+        t[(*nt)++] = (uhpc_sn_term){UHPC_SN_MAIN, cm, 0, 0, 0};
+    int cx = uhpc_sn_frame_col(f, "clinker_ratio");
+    if (cx >= 0 && !f->col[cx].categorical)
+        t[(*nt)++] = (uhpc_sn_term){UHPC_SN_MAIN, cx, 0, 0, 0};
+    return 0;
+}
