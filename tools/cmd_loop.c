@@ -11,37 +11,91 @@
 #include <unistd.h>
 
 static const char *help =
-    "usage: uhpc loop MEASURED.csv --out DIR [--curves DIR] [--response FILE] [--alpha A]\n"
-    "                 [--pack FILE] [--params BASE.json] [--delta-levels L1,L2,...]\n"
-    "                 [--offset] [--permutations N] [--seed S] [--check N] [--no-runs]\n"
-    "                 [--device cpu|gpu|auto] [--keep-runs] [--json] [--quiet]\n\n"
-    "Closes the loop between the model and measured fatigue lives (docs/loop.md): fits the\n"
-    "declared chain clinker ratio -> delta (damage map) -> BPM fatigue life, with the life\n"
-    "response built from real uhpc runs over a small design (delta x S_max x material) and\n"
-    "interpolated; tests the log10-cycle residuals against every candidate covariate, material,\n"
-    "load level and fitted value (Spearman rank correlation, permutation p-value, Holm\n"
-    "correction); for a significant pattern adds the catalogue effect tied to it as physics\n"
-    "(response rebuilt from runs of the changed model), refits, and keeps it only when the\n"
-    "leave-one-out error falls. No significant pattern: effect null, after = baseline.\n\n"
-    "MEASURED.csv   specimen, material (uhpc|binder), clinker_ratio (may be empty throughout),\n"
-    "               s_max, s_min, cycles_to_failure; optional runout, pore_fraction,\n"
-    "               aggregate_fraction, frequency_hz, clinker_grain_um, age_days, temperature_c\n"
-    "               and any numeric column (a candidate covariate)\n"
+    "usage: uhpc loop MEASURED.csv --out DIR [--terms T1,T2,...] [--alpha A] [--min-effect E]\n"
+    "                 [--max-terms K] [--json] [--quiet]\n"
+    "       uhpc loop MEASURED.csv --out DIR --model [--curves DIR] [--response FILE]\n"
+    "                 [--pack FILE] [--params BASE.json] [--delta-levels L1,L2,...] [--offset]\n"
+    "                 [--permutations N] [--seed S] [--check N] [--no-runs]\n"
+    "                 [--device cpu|gpu|auto] [--keep-runs] [statistics options]\n\n"
+    "Closes the loop between a model and measured fatigue lives (docs/loop.md). Baseline: the\n"
+    "censored Basquin regression log10 N = b0 + b1 S_max + declared terms, run-outs\n"
+    "right-censored, maximum likelihood. Its residuals are searched for missing terms: every\n"
+    "other column (numeric and categorical), pooled and within each material, interactions\n"
+    "with S_max, thresholds; likelihood-ratio tests with Holm's correction each round, a\n"
+    "minimum effect size; the best term is added, the model refitted and the residuals\n"
+    "retested until nothing is accepted. Errors before / after: leave-one-out RMSE of log10 N\n"
+    "on failures and the censored log-likelihood.\n"
+    "--model also fits the simulation-model baseline (real uhpc runs over a design, slow) and\n"
+    "reports it beside the statistical one; effects are searched on the better of the two.\n\n"
+    "MEASURED.csv   one row per specimen: cycles_to_failure (or N), s_max (or Smax); optional\n"
+    "               runout (0/1), specimen, material, clinker_ratio and any other column\n"
+    "               (numbers: numeric covariate; text: a factor). --model needs the columns\n"
+    "               specimen, material (uhpc|binder), clinker_ratio, s_max, s_min.\n"
+    "--terms LIST   declared terms (default: s_max, material when it has 2+ levels,\n"
+    "               clinker_ratio when present); syntax x, a:b, x@g=level, hinge(x,c)\n"
+    "--alpha A      family-wise level of each round's Holm-corrected tests (default 0.05)\n"
+    "--min-effect E minimum effect size: sd of the change in fitted log10 N (default 0.05)\n"
+    "--max-terms K  at most K terms added (default 6)\n"
+    "--model        fit the simulation-model baseline as well (outputs in DIR/model/); the\n"
+    "               options below apply to it only:\n"
     "--curves DIR   per-specimen strain histories DIR/<specimen>.csv (cycle, strain_max,\n"
     "               strain_min): their mid-life strain rate becomes a candidate covariate\n"
     "--response F   response design points to reuse (uhpc-loop-response JSON); the points run\n"
     "               now are added and F is rewritten\n"
     "--pack FILE    specimen settings and seeds for the runs (default 2.4 x 2.4 x 4.8 mm, seed 1)\n"
-    "--params FILE  base run parameters (default data/model/small_specimen_params.json when\n"
-    "               found); \"bond\" entries set the bond materials\n"
+    "--params FILE  base run parameters (default data/model/small_specimen_params.json of the\n"
+    "               source tree, found from the executable's location; error when not found)\n"
     "--delta-levels design levels of delta (default 1,1.5,2,2.5,3,3.5)\n"
-    "--offset       free global log10-life offset (data at another scale than the runs); with\n"
-    "               a constant clinker ratio delta0 is then held at the design centre\n"
+    "--offset       free global log10-life offset (data at another scale than the runs)\n"
     "--check N      fresh runs at off-grid design points to check the interpolation (default 2)\n"
     "--device D     cpu (default), gpu or auto: where every run goes (uhpc run --device)\n"
     "--no-runs      use only --response (error if a needed point is missing)\n\n"
-    "Outputs in DIR: loop.json, residuals.csv, response.json, loop.html, residual figures.\n\n"
-    "example: uhpc loop measured.csv --out loop/ --alpha 0.05\n";
+    "Outputs in DIR: loop.json, residuals.csv, loop.html (with --model also DIR/model/).\n\n"
+    "example: uhpc loop measured.csv --out loop/\n";
+
+/* The default base parameters of the model runs: data/model/small_specimen_params.json of the
+ * source tree, looked up in $UHPC_SOURCE, then next to the executable (build trees inside the
+ * sources: <src>/build/tools/uhpc), then in the source tree the executable was built from.
+ * Never relative to the working directory: a run from elsewhere must not lose its parameters. */
+static int default_params(char *out, size_t n)
+{
+    const char *rel = "data/model/small_specimen_params.json";
+    char tried[2048] = "";
+    const char *src = getenv("UHPC_SOURCE");
+    if (src) {
+        snprintf(out, n, "%s/%s", src, rel);
+        if (uhpc_file_exists(out))
+            return 0;
+        snprintf(tried, sizeof tried, "%s", out);
+    }
+    char exe[1024];
+    ssize_t k = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (k > 0) {
+        exe[k] = 0;
+        char *sl = strrchr(exe, '/');
+        if (sl)
+            *sl = 0;
+        static const char *const up[] = {"..", "../..", "../share/uhpc"};
+        for (int q = 0; q < 3; q++) {
+            snprintf(out, n, "%s/%s/%s", exe, up[q], rel);
+            if (uhpc_file_exists(out))
+                return 0;
+            size_t l = strlen(tried);
+            snprintf(tried + l, sizeof tried - l, "%s%s", l ? ", " : "", out);
+        }
+    }
+#ifdef UHPC_SOURCE_DIR
+    snprintf(out, n, "%s/%s", UHPC_SOURCE_DIR, rel);
+    if (uhpc_file_exists(out))
+        return 0;
+    size_t l = strlen(tried);
+    snprintf(tried + l, sizeof tried - l, "%s%s", l ? ", " : "", out);
+#endif
+    return uhpc_error_set(UHPC_ENOTFOUND,
+                          "default model parameters %s not found (looked for %s): pass --params "
+                          "FILE",
+                          rel, tried);
+}
 
 /* mid-life strain rate of one curve: least-squares slope of strain_max against N / N_f over
  * 0.2 <= N / N_f <= 0.8 (the secondary, stable branch of the fatigue strain curve) */
@@ -80,110 +134,14 @@ static int curve_rate(const char *path, double *rate)
     return rc ? -1 : 0;
 }
 
-int uhpc_cmd_loop(int argc, char **argv)
+/* The simulation-model baseline (real runs; outputs in mdir): fitted values per row. */
+static int model_baseline(const char *csv, const char *mdir, uhpc_cli_common *co, uhpc_loop_opts *o,
+                          const char *curves, const char *response, int noruns, long ncheck,
+                          int nrows, uhpc_loop_model_ref *mref, double *fitted)
 {
-    const char *cmd = "loop";
-    static const struct option opts[] = {UHPC_CLI_OPT_OUT,
-                                         {"curves", required_argument, 0, 'c'},
-                                         {"response", required_argument, 0, 'r'},
-                                         {"alpha", required_argument, 0, 'a'},
-                                         UHPC_CLI_OPT_PACK,
-                                         UHPC_CLI_OPT_PARAMS,
-                                         {"delta-levels", required_argument, 0, 'd'},
-                                         {"offset", no_argument, 0, 'O'},
-                                         {"permutations", required_argument, 0, 'n'},
-                                         {"seed", required_argument, 0, 's'},
-                                         {"check", required_argument, 0, 'C'},
-                                         {"no-runs", no_argument, 0, 'N'},
-                                         UHPC_CLI_OPT_DEVICE,
-                                         UHPC_CLI_OPT_KEEP_RUNS,
-                                         UHPC_CLI_OPTS_END};
-    const char *curves = NULL, *response = NULL;
-    uhpc_cli_common co = UHPC_CLI_COMMON_INIT;
-    uhpc_loop_opts o;
-    memset(&o, 0, sizeof o);
-    o.alpha = 0.05;
-    o.n_perm = 4999;
-    o.seed = 1;
-    double dl[] = {1, 1.5, 2, 2.5, 3, 3.5};
-    memcpy(o.delta_levels, dl, sizeof dl);
-    o.n_delta = 6;
-    long nperm = o.n_perm, seed = 1, ncheck = 2;
-    int noruns = 0, c, status;
-    optind = 1;
-    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
-        switch (c) {
-        case 'c':
-            curves = optarg;
-            break;
-        case 'r':
-            response = optarg;
-            break;
-        case 'a':
-            if (uhpc_cli_double("--alpha", optarg, &o.alpha) || !(o.alpha > 0 && o.alpha < 1))
-                return uhpc_cli_usage_error(cmd, "--alpha must be in (0, 1)");
-            break;
-        case 'd': {
-            o.n_delta = 0;
-            char buf[512];
-            snprintf(buf, sizeof buf, "%s", optarg);
-            char *save = NULL;
-            for (char *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
-                char *e;
-                double v = strtod(t, &e);
-                if (*e || !(v > 0) || o.n_delta >= 16 ||
-                    (o.n_delta && !(v > o.delta_levels[o.n_delta - 1])))
-                    return uhpc_cli_usage_error(cmd, "--delta-levels: up to 16 increasing "
-                                                     "positive numbers");
-                o.delta_levels[o.n_delta++] = v;
-            }
-            if (o.n_delta < 2)
-                return uhpc_cli_usage_error(cmd, "--delta-levels: at least 2 levels");
-            break;
-        }
-        case 'O':
-            o.offset = 1;
-            break;
-        case 'n':
-            if (uhpc_cli_long("--permutations", optarg, &nperm) || nperm < 99 || nperm > 1000000)
-                return uhpc_cli_usage_error(cmd, "--permutations must be 99..1000000");
-            break;
-        case 's':
-            if (uhpc_cli_long("--seed", optarg, &seed) || seed < 0)
-                return uhpc_cli_usage_error(cmd, "--seed must be >= 0");
-            break;
-        case 'C':
-            if (uhpc_cli_long("--check", optarg, &ncheck) || ncheck < 0 || ncheck > 8)
-                return uhpc_cli_usage_error(cmd, "--check must be 0..8");
-            break;
-        case 'N':
-            noruns = 1;
-            break;
-        default:
-            if ((status = uhpc_cli_common_opt(cmd, help, c, optarg, &co)) != UHPC_CLI_NEXT)
-                return status;
-        }
-    }
-    if (optind >= argc)
-        return uhpc_cli_usage_error(cmd, "missing MEASURED.csv");
-    if (!co.out)
-        return uhpc_cli_usage_error(cmd, "missing --out DIR");
-    if (noruns && !response)
-        return uhpc_cli_usage_error(cmd, "--no-runs needs --response FILE");
-    o.n_perm = (int)nperm;
-    o.seed = (uint64_t)seed;
-    o.quiet = uhpc_quiet;
-    /* default base parameters: the small-specimen set shipped with the sources */
-    char defp[1200];
-    if (!co.params) {
-        const char *src = getenv("UHPC_SOURCE");
-        snprintf(defp, sizeof defp, "%s/data/model/small_specimen_params.json", src ? src : ".");
-        if (uhpc_file_exists(defp))
-            co.params = defp;
-    }
     uhpc_loop_data d;
-    if (uhpc_loop_data_read(argv[optind], &d))
-        return uhpc_cli_fail(cmd);
+    if (uhpc_loop_data_read(csv, &d))
+        return -1;
     uhpc_loop_extra x;
     memset(&x, 0, sizeof x);
     /* curves: a candidate covariate only when every specimen has one */
@@ -198,7 +156,7 @@ int uhpc_cmd_loop(int argc, char **argv)
                 if (curve_rate(p, &rate[i])) {
                     free(rate);
                     uhpc_loop_data_free(&d);
-                    return uhpc_cli_fail(cmd);
+                    return -1;
                 }
                 have++;
             }
@@ -213,9 +171,9 @@ int uhpc_cmd_loop(int argc, char **argv)
             free(rate);
         }
     }
-    int rc = 1;
+    int rc = -1;
     char wdir[1400];
-    snprintf(wdir, sizeof wdir, "%s/runs", co.out);
+    snprintf(wdir, sizeof wdir, "%s/runs", mdir);
     uhpc_packfile pf;
     uhpc_runner runner;
     memset(&runner, 0, sizeof runner);
@@ -225,16 +183,16 @@ int uhpc_cmd_loop(int argc, char **argv)
     int built[2] = {0, 0};
     uhpc_loop_result res;
     memset(&res, 0, sizeof res);
-    if (co.pack) {
-        if (uhpc_packfile_load(co.pack, &pf))
+    if (co->pack) {
+        if (uhpc_packfile_load(co->pack, &pf))
             goto fail;
     } else {
         uhpc_packfile_default(&pf);
         pf.nseeds = 1;
     }
-    if (uhpc_runner_init(&runner, wdir, co.params, co.keep))
+    if (uhpc_runner_init(&runner, wdir, co->params, co->keep))
         goto fail;
-    runner.device = co.device;
+    runner.device = co->device;
     uhpc_bond_material bm[3];
     {
         uhpc_scene tmp;
@@ -242,7 +200,7 @@ int uhpc_cmd_loop(int argc, char **argv)
         uhpc_scene_default_materials(&tmp);
         memcpy(bm, tmp.bmat, sizeof bm);
     }
-    if (uhpc_runner_take_materials(&runner, bm, co.params ? co.params : ""))
+    if (uhpc_runner_take_materials(&runner, bm, co->params ? co->params : ""))
         goto fail;
     if (!noruns) {
         for (int m = 0; m < 2; m++) {
@@ -262,12 +220,12 @@ int uhpc_cmd_loop(int argc, char **argv)
             }
         }
         lc.runner = &runner;
-        o.life = uhpc_loop_life_runs;
-        o.life_ctx = &lc;
+        o->life = uhpc_loop_life_runs;
+        o->life_ctx = &lc;
     }
-    o.response_in = response;
+    o->response_in = response;
     uhpc_install_signal_handlers();
-    if (uhpc_loop_run(&d, &o, &res))
+    if (uhpc_loop_run(&d, o, &res))
         goto fail;
     /* check the interpolation against fresh runs at off-grid points (midpoints in delta at
      * the data's load levels) */
@@ -304,12 +262,206 @@ int uhpc_cmd_loop(int argc, char **argv)
              "aggregate fraction %.2f",
              pf.spec.dims[0] * 1e3, pf.spec.dims[1] * 1e3, pf.spec.dims[2] * 1e3,
              pf.spec.diameter * 1e3, pf.nseeds, pf.uhpc_aggregate_fraction);
-    if (uhpc_loop_write(co.out, &d, &o, &res, &x))
+    if (uhpc_loop_write(mdir, &d, o, &res, &x))
         goto fail;
     if (response && uhpc_loop_response_save(&res.response, response))
         goto fail;
-    if (!co.keep)
+    if (!co->keep)
         rmdir(wdir);
+    if (d.n != nrows) {
+        rc = uhpc_error_set(UHPC_EINTERNAL, "loop: %d rows for the model, %d for the statistics",
+                            d.n, nrows);
+        goto fail;
+    }
+    mref->have = 1;
+    mref->rmse = res.baseline.rmse;
+    mref->cv_rmse = res.baseline.cv_rmse;
+    mref->n_used = res.n_used;
+    memcpy(fitted, res.baseline.fitted, d.n * sizeof *fitted);
+    if (!uhpc_quiet) {
+        printf(
+            "model baseline: rmse %.4g, LOO %.4g log10 cycles (%ld runs, %.1f s); %s/loop.json\n",
+            res.baseline.rmse, res.baseline.cv_rmse, runner.nruns, runner.seconds, mdir);
+    }
+    rc = 0;
+    goto done;
+fail:
+    rc = -1;
+    rmdir(wdir); /* empty unless --keep-runs; the outputs are written last */
+done:
+    uhpc_loop_result_free(&res);
+    uhpc_runner_free(&runner);
+    for (int m2 = 0; m2 < 2; m2++)
+        if (built[m2])
+            for (int k = 0; k < pf.nseeds; k++)
+                uhpc_scene_free(&scenes[m2][k]);
+    uhpc_loop_data_free(&d);
+    return rc;
+}
+
+int uhpc_cmd_loop(int argc, char **argv)
+{
+    const char *cmd = "loop";
+    static const struct option opts[] = {UHPC_CLI_OPT_OUT,
+                                         {"terms", required_argument, 0, 't'},
+                                         {"alpha", required_argument, 0, 'a'},
+                                         {"min-effect", required_argument, 0, 'e'},
+                                         {"max-terms", required_argument, 0, 'K'},
+                                         {"model", no_argument, 0, 'M'},
+                                         {"curves", required_argument, 0, 'c'},
+                                         {"response", required_argument, 0, 'r'},
+                                         UHPC_CLI_OPT_PACK,
+                                         UHPC_CLI_OPT_PARAMS,
+                                         {"delta-levels", required_argument, 0, 'd'},
+                                         {"offset", no_argument, 0, 'O'},
+                                         {"permutations", required_argument, 0, 'n'},
+                                         {"seed", required_argument, 0, 's'},
+                                         {"check", required_argument, 0, 'C'},
+                                         {"no-runs", no_argument, 0, 'N'},
+                                         UHPC_CLI_OPT_DEVICE,
+                                         UHPC_CLI_OPT_KEEP_RUNS,
+                                         UHPC_CLI_OPTS_END};
+    const char *curves = NULL, *response = NULL, *terms = NULL, *model_only = NULL;
+    uhpc_cli_common co = UHPC_CLI_COMMON_INIT;
+    uhpc_loop_opts o;
+    memset(&o, 0, sizeof o);
+    o.alpha = 0.05;
+    o.n_perm = 4999;
+    o.seed = 1;
+    double dl[] = {1, 1.5, 2, 2.5, 3, 3.5};
+    memcpy(o.delta_levels, dl, sizeof dl);
+    o.n_delta = 6;
+    uhpc_sn_select_opts so;
+    uhpc_sn_select_opts_default(&so);
+    long nperm = o.n_perm, seed = 1, ncheck = 2, maxt = so.max_terms;
+    int noruns = 0, use_model = 0, c, status;
+    optind = 1;
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        switch (c) {
+        case 't':
+            terms = optarg;
+            break;
+        case 'a':
+            if (uhpc_cli_double("--alpha", optarg, &so.alpha) || !(so.alpha > 0 && so.alpha < 1))
+                return uhpc_cli_usage_error(cmd, "--alpha must be in (0, 1)");
+            o.alpha = so.alpha;
+            break;
+        case 'e':
+            if (uhpc_cli_double("--min-effect", optarg, &so.min_effect) ||
+                !(so.min_effect >= 0 && so.min_effect < 10))
+                return uhpc_cli_usage_error(cmd, "--min-effect must be in [0, 10) log10 cycles");
+            break;
+        case 'K':
+            if (uhpc_cli_long("--max-terms", optarg, &maxt) || maxt < 0 || maxt > 12)
+                return uhpc_cli_usage_error(cmd, "--max-terms must be 0..12");
+            so.max_terms = (int)maxt;
+            break;
+        case 'M':
+            use_model = 1;
+            break;
+        case 'c':
+            curves = optarg;
+            model_only = "--curves";
+            break;
+        case 'r':
+            response = optarg;
+            model_only = "--response";
+            break;
+        case 'd': {
+            model_only = "--delta-levels";
+            o.n_delta = 0;
+            char buf[512];
+            snprintf(buf, sizeof buf, "%s", optarg);
+            char *save = NULL;
+            for (char *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
+                char *e;
+                double v = strtod(t, &e);
+                if (*e || !(v > 0) || o.n_delta >= 16 ||
+                    (o.n_delta && !(v > o.delta_levels[o.n_delta - 1])))
+                    return uhpc_cli_usage_error(cmd, "--delta-levels: up to 16 increasing "
+                                                     "positive numbers");
+                o.delta_levels[o.n_delta++] = v;
+            }
+            if (o.n_delta < 2)
+                return uhpc_cli_usage_error(cmd, "--delta-levels: at least 2 levels");
+            break;
+        }
+        case 'O':
+            o.offset = 1;
+            model_only = "--offset";
+            break;
+        case 'n':
+            model_only = "--permutations";
+            if (uhpc_cli_long("--permutations", optarg, &nperm) || nperm < 99 || nperm > 1000000)
+                return uhpc_cli_usage_error(cmd, "--permutations must be 99..1000000");
+            break;
+        case 's':
+            model_only = "--seed";
+            if (uhpc_cli_long("--seed", optarg, &seed) || seed < 0)
+                return uhpc_cli_usage_error(cmd, "--seed must be >= 0");
+            break;
+        case 'C':
+            model_only = "--check";
+            if (uhpc_cli_long("--check", optarg, &ncheck) || ncheck < 0 || ncheck > 8)
+                return uhpc_cli_usage_error(cmd, "--check must be 0..8");
+            break;
+        case 'N':
+            model_only = "--no-runs";
+            noruns = 1;
+            break;
+        default:
+            if ((status = uhpc_cli_common_opt(cmd, help, c, optarg, &co)) != UHPC_CLI_NEXT)
+                return status;
+            if (c == 'p' || c == 'P' || c == 'D' || c == 'k')
+                model_only = c == 'p'   ? "--pack"
+                             : c == 'P' ? "--params"
+                             : c == 'D' ? "--device"
+                                        : "--keep-runs";
+        }
+    }
+    if (optind >= argc)
+        return uhpc_cli_usage_error(cmd, "missing MEASURED.csv");
+    if (!co.out)
+        return uhpc_cli_usage_error(cmd, "missing --out DIR");
+    if (model_only && !use_model)
+        return uhpc_cli_usage_error(cmd, "%s applies to the simulation-model baseline: add --model",
+                                    model_only);
+    if (noruns && !response)
+        return uhpc_cli_usage_error(cmd, "--no-runs needs --response FILE");
+    o.n_perm = (int)nperm;
+    o.seed = (uint64_t)seed;
+    o.quiet = uhpc_quiet;
+    const char *csv = argv[optind];
+    uhpc_sn_frame f;
+    if (uhpc_sn_frame_read(csv, &f))
+        return uhpc_cli_fail(cmd);
+    uhpc_sn_term base[UHPC_SN_MAXTERM];
+    int nb = 0, rc = 1, made_dir = !uhpc_file_exists(co.out);
+    uhpc_loop_model_ref m;
+    memset(&m, 0, sizeof m);
+    double *fitted = NULL;
+    uhpc_loop_stats_result r;
+    memset(&r, 0, sizeof r);
+    char defp[1400], mdir[1400];
+    if (terms ? uhpc_loop_parse_terms(&f, terms, base, &nb)
+              : uhpc_sn_declared_default(&f, &so, base, &nb))
+        goto fail;
+    if (use_model) {
+        if (!co.params) {
+            if (default_params(defp, sizeof defp))
+                goto fail;
+            co.params = defp;
+        }
+        fitted = malloc(f.n * sizeof *fitted);
+        snprintf(mdir, sizeof mdir, "%s/model", co.out);
+        if (!fitted || uhpc_mkdir_p(mdir) ||
+            model_baseline(csv, mdir, &co, &o, curves, response, noruns, ncheck, f.n, &m, fitted))
+            goto fail;
+        m.fitted = fitted;
+    }
+    if (uhpc_loop_stats_run(&f, base, nb, &so, &m, &r) ||
+        uhpc_loop_stats_write(co.out, &f, &so, &r, &m))
+        goto fail;
     if (co.json) {
         char p[1400];
         snprintf(p, sizeof p, "%s/loop.json", co.out);
@@ -319,34 +471,37 @@ int uhpc_cmd_loop(int argc, char **argv)
             free(t);
         }
     } else if (!uhpc_quiet) {
-        printf("baseline: rmse %.4g, LOO %.4g log10 cycles\n", res.baseline.rmse,
-               res.baseline.cv_rmse);
-        for (int k = 0; k < res.ncand; k++)
-            printf("  %-20s rho %+.3f  p %.4g  Holm %.4g%s\n", res.cand[k].covariate,
-                   res.cand[k].rho, res.cand[k].p, res.cand[k].p_holm,
-                   res.cand[k].significant ? "  *" : "");
-        if (res.effect)
-            printf("effect: %s (%s = %.4g); after: rmse %.4g, LOO %.4g\n",
-                   uhpc_effects[res.effect].name, uhpc_effects[res.effect].param,
-                   res.after.pval[res.after.npar - 1], res.after.rmse, res.after.cv_rmse);
-        else
-            printf("effect: none (after = baseline)\n");
-        printf("%ld runs (%.1f s); %s/loop.json, %s/loop.html\n", runner.nruns, runner.seconds,
-               co.out, co.out);
+        const uhpc_sn_select_result *s = r.sel;
+        printf("n = %d (%d run-outs); baseline: censored Basquin + declared terms, LOO %.4g, "
+               "log L %.4f\n",
+               f.n, r.stat.before.n_cens, r.stat.cv_before, r.stat.before.loglik);
+        if (m.have)
+            printf("model baseline: LOO %.4g (%s)\n", m.cv_rmse,
+                   r.searched_on_model ? "better: effects searched on it"
+                                       : "worse than the statistical baseline");
+        for (int k = 0; k < s->nstep; k++) {
+            const uhpc_sn_cand *cd = &s->step[k].cand;
+            printf("  + %-34s %-20s est %+.4g [%+.4g, %+.4g]  Holm p %.3g  effect sd %.3g\n",
+                   cd->name, s->step[k].physical[0] ? s->step[k].physical : "statistical term",
+                   cd->estimate, cd->ci_lo, cd->ci_hi, cd->p_holm, cd->effect);
+        }
+        if (!s->nstep)
+            printf("  no term added (%d LR tests; none with Holm p < %g and effect sd >= %g)\n",
+                   s->ntested_total, so.alpha, so.min_effect);
+        printf("after: LOO %.4g, log L %.4f; %s/loop.json, %s/loop.html\n", s->cv_after,
+               s->after.loglik, co.out, co.out);
     }
     rc = 0;
     goto done;
 fail:
     rc = uhpc_cli_fail(cmd);
-    rmdir(wdir); /* empty unless --keep-runs; the outputs are written last */
-    rmdir(co.out);
+    if (use_model)
+        rmdir(mdir);
+    if (made_dir)
+        rmdir(co.out);
 done:
-    uhpc_loop_result_free(&res);
-    uhpc_runner_free(&runner);
-    for (int m = 0; m < 2; m++)
-        if (built[m])
-            for (int k = 0; k < pf.nseeds; k++)
-                uhpc_scene_free(&scenes[m][k]);
-    uhpc_loop_data_free(&d);
+    uhpc_loop_stats_free(&r);
+    free(fitted);
+    uhpc_sn_frame_free(&f);
     return rc;
 }

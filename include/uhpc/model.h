@@ -3,6 +3,7 @@
 #ifndef UHPC_MODEL_H
 #define UHPC_MODEL_H
 
+#include "uhpc/stats.h"
 #include "uhpc/scene.h"
 #include "uhpc/solver.h"
 
@@ -435,5 +436,38 @@ typedef struct {
 /* loop.json, residuals.csv, response.json, loop.html + residual figures (PNG, SVG) in dir. */
 int uhpc_loop_write(const char *dir, const uhpc_loop_data *d, const uhpc_loop_opts *o,
                     const uhpc_loop_result *r, const uhpc_loop_extra *x);
+
+/* ---------------------------------------------------------------- loop, statistics ----
+ * The statistical loop (model/loop_stats.c): censored Basquin baseline + declared terms, forward
+ * selection of missing terms (include/uhpc/stats.h), and the simulation-model baseline beside it
+ * when it was fitted. */
+typedef struct {
+    int have;             /* the simulation-model baseline was fitted (uhpc loop --model) */
+    double rmse, cv_rmse; /* its in-sample and leave-one-out RMSE of log10 N on failures */
+    int n_used;           /* failures it was fitted on */
+    const double *fitted; /* [n] its prediction of log10 N per specimen (the frame's rows) */
+} uhpc_loop_model_ref;
+
+typedef struct {
+    uhpc_sn_select_result stat;    /* selection on the statistical baseline */
+    uhpc_sn_select_result onmodel; /* selection with the model prediction as offset */
+    const uhpc_sn_select_result
+        *sel; /* the one reported (stat, or onmodel when the model is better) */
+    int searched_on_model;
+    double *fit_before, *loo_before, *fit_after, *loo_after; /* [n] each */
+    double cv_check;
+} uhpc_loop_stats_result;
+
+/* Comma-separated terms ("s_max,material,hinge(pore_fraction,0.05)"). */
+int uhpc_loop_parse_terms(const uhpc_sn_frame *f, const char *list, uhpc_sn_term *t, int *nt);
+/* Select on the statistical baseline; when m has a model baseline with a lower LOO error,
+ * select again on it (its prediction as offset) and report that one. */
+int uhpc_loop_stats_run(const uhpc_sn_frame *f, const uhpc_sn_term *base, int nbase,
+                        const uhpc_sn_select_opts *o, const uhpc_loop_model_ref *m,
+                        uhpc_loop_stats_result *r);
+void uhpc_loop_stats_free(uhpc_loop_stats_result *r);
+/* loop.json, residuals.csv, loop.html in dir. */
+int uhpc_loop_stats_write(const char *dir, const uhpc_sn_frame *f, const uhpc_sn_select_opts *o,
+                          const uhpc_loop_stats_result *r, const uhpc_loop_model_ref *m);
 
 #endif

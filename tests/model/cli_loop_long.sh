@@ -4,7 +4,8 @@
 # one clinker ratio, S_max 0.8; fresh specimens (seeds 101.., 201..) for the data, seeds 1-3
 # for the loop's response (the mean over three realisations); log-normal scatter sd 0.05 on top of the specimen scatter. Checks: the
 # loop names porosity_weakening, the cross-validated error falls, beta is close to 1; on set 2
-# it reports no effect. Tens of runs of up to 60 cycles: several minutes on one core.
+# it reports no effect. The simulation-model baseline runs with --model; its outputs are in
+# DIR/model/, the statistical loop's beside them in DIR. Tens of runs of up to 60 cycles: several minutes on one core.
 set -u
 UHPC="$1"; GEN="$2"; T="$(mktemp -d)"; trap 'rm -rf "$T"' EXIT
 SRC="${UHPC_SOURCE:-$(cd "$(dirname "$0")/../.." && pwd)}"
@@ -15,25 +16,26 @@ num() { sed -nE "s/.*\"$1\": *([-0-9.eE+]+).*/\1/p" "$2" | head -1; }
 echo '{"dims_mm": [2.4, 2.4, 4.8], "seeds": [1, 2, 3]}' > "$T/pack.json"
 "$GEN" "$T/effect.csv" "$P" effect 14 101 1.0 || exit 1
 "$GEN" "$T/none.csv" "$P" none 14 201 1.0 || exit 1
-"$UHPC" loop "$T/effect.csv" --out "$T/l1" --params "$P" --pack "$T/pack.json" --delta-levels 1.5,2,2.5,3 \
+"$UHPC" loop "$T/effect.csv" --out "$T/l1" --model --params "$P" --pack "$T/pack.json" --delta-levels 1.5,2,2.5,3 \
   --response "$T/resp.json" --check 1 --quiet; rc=$?
-check "loop on the effect set ran" '[ $rc -eq 0 ] && [ -s "$T/l1/loop.json" ] && [ -s "$T/l1/loop.html" ]'
-python3 - "$T/l1/loop.json" <<'PY' || true
+check "loop on the effect set ran" '[ $rc -eq 0 ] && [ -s "$T/l1/model/loop.json" ] && [ -s "$T/l1/loop.html" ] && [ -s "$T/l1/loop.json" ]'
+check "model baseline reported beside the statistical one" 'grep -q "\"model_baseline\": {" "$T/l1/loop.json"'
+python3 - "$T/l1/model/loop.json" <<'PY' || true
 import json,sys; j=json.load(open(sys.argv[1]))
 print("effect set: baseline", j["baseline"], "\n effect", j["effect"], "\n after", j["after"])
 print(" candidates", [(c["covariate"], round(c["statistic"],3), c["p_value"]) for c in j["candidates"]])
 print(" response", j["response"])
 PY
-check "names porosity_weakening" 'grep -q "\"name\": \"porosity_weakening\"" "$T/l1/loop.json" && ! grep -q "\"effect\": null" "$T/l1/loop.json"'
-b=$(num cv_rmse_log10_cycles "$T/l1/loop.json")
-a=$(sed -n '/"after"/,$p' "$T/l1/loop.json" > "$T/after"; num cv_rmse_log10_cycles "$T/after")
-beta=$(num beta_porosity "$T/l1/loop.json")
+check "names porosity_weakening" 'grep -q "\"name\": \"porosity_weakening\"" "$T/l1/model/loop.json" && ! grep -q "\"effect\": null" "$T/l1/model/loop.json"'
+b=$(num cv_rmse_log10_cycles "$T/l1/model/loop.json")
+a=$(sed -n '/"after"/,$p' "$T/l1/model/loop.json" > "$T/after"; num cv_rmse_log10_cycles "$T/after")
+beta=$(num beta_porosity "$T/l1/model/loop.json")
 echo "cv before $b after $a, beta $beta (true 1)"
 check "cross-validated error falls" 'awk "BEGIN{exit !($a < $b)}"'
 check "beta within 0.5 of 1" 'awk "BEGIN{exit !(($beta-1)^2 < 0.25)}"'
-"$UHPC" loop "$T/none.csv" --out "$T/l2" --params "$P" --pack "$T/pack.json" --delta-levels 1.5,2,2.5,3 \
+"$UHPC" loop "$T/none.csv" --out "$T/l2" --model --params "$P" --pack "$T/pack.json" --delta-levels 1.5,2,2.5,3 \
   --response "$T/resp.json" --check 0 --quiet; rc=$?
 check "loop on the no-effect set ran" '[ $rc -eq 0 ]'
-check "no effect reported" 'grep -q "\"effect\": null" "$T/l2/loop.json" && grep -q "\"after_equals_baseline\": true" "$T/l2/loop.json"'
+check "no effect reported" 'grep -q "\"effect\": null" "$T/l2/model/loop.json" && grep -q "\"after_equals_baseline\": true" "$T/l2/model/loop.json"'
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# uhpc loop (statistical loop) CLI: the stored factor set (run-outs, a string column with a
+# hidden effect) from another working directory: every output, the effect found and named a
+# statistical term, errors before / after; bad inputs exit 2 with a message naming the file and
+# leave no output; model-only options without --model are refused.
+set -u
+UHPC="$1"; T="$(mktemp -d)"; trap 'rm -rf "$T"' EXIT
+SRC="${UHPC_SOURCE:-$(cd "$(dirname "$0")/../.." && pwd)}"
+fail=0; pass=0
+check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
+cd "$T" || exit 1
+"$UHPC" loop "$SRC/tests/stats/ref/factor.csv" --out "$T/o" --terms s_max,material > "$T/out"; rc=$?
+cat "$T/out"
+check "runs from another directory" '[ $rc -eq 0 ]'
+for f in loop.json loop.html residuals.csv; do check "writes $f" '[ -s "$T/o/$f" ]'; done
+check "36 specimens, 9 run-outs" 'grep -q "\"n_specimens\": 36" "$T/o/loop.json" && grep -q "\"n_runouts\": 9" "$T/o/loop.json"'
+check "curing found" 'grep -q "\"column\": \"curing\"" "$T/o/loop.json" && grep -q "+ curing" "$T/out"'
+check "named a statistical term" 'grep -q "\"kind\": \"statistical term\"" "$T/o/loop.json"'
+check "no model baseline without --model" 'grep -q "\"model_baseline\": null" "$T/o/loop.json"'
+check "residual rows" '[ $(wc -l < "$T/o/residuals.csv") -eq 37 ]'
+python3 - "$T/o/loop.json" <<'PY' || { echo "FAIL: loop.json content"; fail=$((fail+1)); }
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["cv_rmse_after"] < j["cv_rmse_before"], "LOO error did not fall"
+assert j["after"]["censored_loglik"] > j["statistical_baseline"]["censored_loglik"]
+e = j["effects"][0]
+assert e["p_value_holm"] < 0.05 and e["ci95_low"] < e["estimate"] < e["ci95_high"]
+assert j["not_found"] and all(c["p_value_holm"] >= 0.05 or c["effect_sd_log10_cycles"] < 0.05
+                              for c in j["not_found"])
+PY
+bad() { # name, csv text, expected message fragment, extra options
+  msg="$3"; printf "$2" > "$T/$1.csv"
+  "$UHPC" loop "$T/$1.csv" --out "$T/out_$1" $4 2>"$T/err"; rc=$?
+  check "$1: exit 2" '[ $rc -eq 2 ]'
+  check "$1: message" 'grep -q -F -- "$msg" "$T/err"'
+  check "$1: no output" '[ ! -e "$T/out_$1" ]'
+}
+bad nocycles 's_max,life\n0.8,100\n0.7,1000\n' "$T/nocycles.csv: no column cycles_to_failure" ""
+bad negative 's_max,cycles_to_failure\n0.8,100\n0.7,-3\n' "$T/negative.csv: line 3: cycles_to_failure = \"-3\" must be a positive number" ""
+bad runout 's_max,cycles_to_failure,runout\n0.8,100,0\n0.7,300,yes\n' 'runout = "yes" must be 0 or 1' ""
+bad hole 's_max,cycles_to_failure,age\n0.8,100,3\n0.7,300,\n' 'line 3: missing value in column age' ""
+bad nosmax 'load,cycles_to_failure\n0.8,100\n0.7,300\n0.75,200\n' 'no numeric column s_max' ""
+bad fewfail 's_max,cycles_to_failure\n0.8,100\n0.7,300\n' '2 failures for 2 coefficients' ""
+bad badterm 's_max,cycles_to_failure\n0.8,100\n0.7,300\n0.75,200\n0.7,400\n' 'term "x:s_max": no column "x"' "--terms s_max,x:s_max"
+bad modelopt 's_max,cycles_to_failure\n0.8,100\n' '--pack applies to the simulation-model baseline' "--pack p.json"
+echo "$pass passed, $fail failed"
+[ $fail -eq 0 ]
