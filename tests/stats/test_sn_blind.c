@@ -152,6 +152,40 @@ static void t_rwth(void **s)
     assert_true(r.cv_before <= 1.1 * cvb);
     assert_true(r.cv_after <= 1.1 * cvb);
     uhpc_sn_select_free(&r);
+    /* pooled with the C40 series (its S_min is not stated in the source): a grade column must
+     * be found as a term (the two concretes differ by about a decade at equal S_max) */
+    char p2[1200];
+    uhpc_sn_frame g;
+    if (tu_shared(p2, sizeof p2, "data/fatigue-rwth-confatmod/c40_constant_amplitude_sn.csv")) {
+        assert_int_equal(uhpc_sn_frame_read(p2, &g), 0);
+        int n = f.n + g.n, c8 = uhpc_sn_frame_col(&f, "s_max"), c4 = uhpc_sn_frame_col(&g, "s_max");
+        assert_true(c8 >= 0 && c4 >= 0);
+        double *y = malloc(n * sizeof *y), *sm = malloc(n * sizeof *sm),
+               *gr = malloc(n * sizeof *gr);
+        for (int i = 0; i < n; i++) {
+            int a = i < f.n;
+            y[i] = a ? f.y[i] : g.y[i - f.n];
+            sm[i] = a ? f.col[c8].v[i] : g.col[c4].v[i - f.n];
+            gr[i] = a ? 80 : 40;
+        }
+        uhpc_sn_frame pool;
+        assert_int_equal(uhpc_sn_frame_init(&pool, n, y, NULL), 0);
+        assert_int_equal(uhpc_sn_frame_add_num(&pool, "s_max", sm), 0);
+        assert_int_equal(uhpc_sn_frame_add_num(&pool, "grade_mpa", gr), 0);
+        assert_int_equal(uhpc_sn_declared_default(&pool, &o, base, &nb), 0);
+        assert_int_equal(uhpc_sn_select(&pool, base, nb, NULL, &o, &r), 0);
+        printf("  RWTH C80 + C40 pooled: n %d, LOO %.3f -> %.3f, first term %s (estimate %.4g, "
+               "Holm p %.2g)\n",
+               n, r.cv_before, r.cv_after, r.nstep ? r.step[0].cand.name : "none",
+               r.nstep ? r.step[0].cand.estimate : NAN, r.nstep ? r.step[0].cand.p_holm : NAN);
+        assert_true(r.nstep >= 1 && !strcmp(r.step[0].cand.column, "grade_mpa"));
+        uhpc_sn_select_free(&r);
+        uhpc_sn_frame_free(&pool);
+        uhpc_sn_frame_free(&g);
+        free(y);
+        free(sm);
+        free(gr);
+    }
     uhpc_sn_frame_free(&f);
 }
 
