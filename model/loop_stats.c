@@ -235,7 +235,8 @@ int uhpc_loop_stats_write(const char *dir, const uhpc_sn_frame *f, const uhpc_sn
         json_decref(root);
         return uhpc_error_set(UHPC_ENOMEM, "loop: out of memory");
     }
-    memcpy(last, s->last, s->nlast * sizeof *last);
+    if (s->nlast)
+        memcpy(last, s->last, s->nlast * sizeof *last);
     qsort(last, s->nlast, sizeof *last, cmp_cand);
     json_t *nfj = json_array();
     for (int k = 0; k < s->nlast; k++) {

@@ -93,7 +93,8 @@ static int try_cand(const ctx *c, uhpc_sn_cand *cd, int extra_df, uhpc_sn_fit *f
     uhpc_sn_term t[UHPC_SN_MAXTERM + 2];
     if (c->ncur + cd->nterm > UHPC_SN_MAXTERM)
         return 1;
-    memcpy(t, c->cur, c->ncur * sizeof *t);
+    if (c->ncur)
+        memcpy(t, c->cur, c->ncur * sizeof *t);
     memcpy(t + c->ncur, cd->term, cd->nterm * sizeof *t);
     int nt = c->ncur + cd->nterm;
     if (uhpc_sn_fit_terms(c->f, t, nt, NULL, c->offset, fit) || !fit->converged) {
@@ -295,7 +296,8 @@ int uhpc_sn_select(const uhpc_sn_frame *f, const uhpc_sn_term *base, int nbase,
     if (nbase > UHPC_SN_MAXTERM)
         return uhpc_error_set(UHPC_EINVAL, "statistics: %d declared terms (at most %d)", nbase,
                               UHPC_SN_MAXTERM);
-    memcpy(r->term, base, nbase * sizeof *base);
+    if (nbase)
+        memcpy(r->term, base, nbase * sizeof *base);
     r->nbase = r->nterm = nbase;
     if (uhpc_sn_fit_terms(f, r->term, r->nterm, NULL, offset, &r->before))
         return -1;

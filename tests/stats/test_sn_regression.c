@@ -34,9 +34,12 @@ static double ref(const char *set, int index, int want_se)
     return v;
 }
 
+static double worst; /* largest relative deviation from R, printed at the end */
+
 static void near(double got, double want, const char *what)
 {
     double tol = 1e-5 * fmax(fabs(want), 1e-3);
+    worst = fmax(worst, fabs(got - want) / fmax(fabs(want), 1e-3));
     if (!(fabs(got - want) <= tol))
         fail_msg("%s: got %.10g, R %.10g", what, got, want);
 }
@@ -200,5 +203,7 @@ int main(void)
         cmocka_unit_test(t_interaction),   cmocka_unit_test(t_offset_and_loo),
         cmocka_unit_test(t_reader_errors),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    int rc = cmocka_run_group_tests(tests, NULL, NULL);
+    printf("largest relative deviation from R survreg: %.2g\n", worst);
+    return rc;
 }
