@@ -181,10 +181,11 @@ int uhpc_loop_stats_write(const char *dir, const uhpc_sn_frame *f, const uhpc_sn
     json_object_set_new(root, "statistical_baseline", fit_json(f, st, 0));
     char cmp[512];
     if (m && m->have) {
-        json_object_set_new(root, "model_baseline",
-                            json_pack("{s:o,s:o,s:i,s:s}", "rmse_log10_cycles", jnum(m->rmse),
-                                      "cv_rmse_log10_cycles", jnum(m->cv_rmse), "n_used", m->n_used,
-                                      "details", "model/loop.json"));
+        json_t *mb = json_pack("{s:o,s:o,s:i,s:s}", "rmse_log10_cycles", jnum(m->rmse),
+                               "cv_rmse_log10_cycles", jnum(m->cv_rmse), "n_used", m->n_used,
+                               "details", "model/loop.json");
+        json_object_set_new(mb, "warning", m->warning[0] ? json_string(m->warning) : json_null());
+        json_object_set_new(root, "model_baseline", mb);
         if (r->searched_on_model)
             snprintf(cmp, sizeof cmp,
                      "the simulation-model baseline predicts better out of sample (LOO %.4g vs "
@@ -278,7 +279,10 @@ int uhpc_loop_stats_write(const char *dir, const uhpc_sn_frame *f, const uhpc_sn
     sb_esc(&h, sum);
     sb_puts(&h, "</p>\n<p>");
     sb_esc(&h, cmp);
-    sb_puts(&h, "</p>\n<table><tr><th></th><th>LOO RMSE [log10 cycles]</th><th>censored "
+    sb_puts(&h, "</p>\n");
+    if (m && m->have && m->warning[0])
+        html_warning(&h, m->warning);
+    sb_puts(&h, "<table><tr><th></th><th>LOO RMSE [log10 cycles]</th><th>censored "
                 "log-likelihood</th><th>sigma</th></tr>\n<tr><td>statistical baseline</td>");
     html_num(&h, root, "statistical_baseline/cv_rmse_log10_cycles");
     html_num(&h, root, "statistical_baseline/censored_loglik");

@@ -273,6 +273,39 @@ static int model_baseline(const char *csv, const char *mdir, uhpc_cli_common *co
                             d.n, nrows);
         goto fail;
     }
+    /* lives outside the simulated range: the response (plus the fitted offsets) bounds what the
+     * model can predict; a measured failure beyond it is extrapolated by clamping */
+    {
+        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY}, off = 0, moff = 0;
+        for (int k = 0; k < res.response.n; k++) {
+            const uhpc_loop_point *pt = &res.response.p[k];
+            if (pt->effect)
+                continue;
+            lo[pt->mat] = fmin(lo[pt->mat], pt->log10N);
+            hi[pt->mat] = fmax(hi[pt->mat], pt->log10N);
+        }
+        for (int q = 0; q < res.baseline.npar; q++) {
+            if (!strcmp(res.baseline.pname[q], "log10_life_offset"))
+                off = res.baseline.pval[q];
+            if (!strcmp(res.baseline.pname[q], "material_offset_uhpc"))
+                moff = res.baseline.pval[q];
+        }
+        int out = 0, nf = 0;
+        for (int i = 0; i < d.n; i++) {
+            if (d.runout[i])
+                continue;
+            nf++;
+            double sh = off + (d.mat[i] ? moff : 0);
+            out += d.y[i] < lo[d.mat[i]] + sh - 1e-9 || d.y[i] > hi[d.mat[i]] + sh + 1e-9;
+        }
+        if (out) {
+            snprintf(mref->warning, sizeof mref->warning,
+                     "%d of %d measured failures lie outside the life range the simulated "
+                     "response reaches (with the fitted offsets): the model baseline clamps them",
+                     out, nf);
+            uhpc_note("loop: warning: %s", mref->warning);
+        }
+    }
     mref->have = 1;
     mref->rmse = res.baseline.rmse;
     mref->cv_rmse = res.baseline.cv_rmse;

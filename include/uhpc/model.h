@@ -446,6 +446,7 @@ typedef struct {
     double rmse, cv_rmse; /* its in-sample and leave-one-out RMSE of log10 N on failures */
     int n_used;           /* failures it was fitted on */
     const double *fitted; /* [n] its prediction of log10 N per specimen (the frame's rows) */
+    char warning[512];    /* measured lives outside what the simulated response can reach */
 } uhpc_loop_model_ref;
 
 typedef struct {

@@ -28,6 +28,16 @@ assert e["p_value_holm"] < 0.05 and e["ci95_low"] < e["estimate"] < e["ci95_high
 assert j["not_found"] and all(c["p_value_holm"] >= 0.05 or c["effect_sd_log10_cycles"] < 0.05
                               for c in j["not_found"])
 PY
+# the simulation-model baseline beside the statistical one, from stored runs (--no-runs; the
+# response was computed by the command in docs/loop.md, "Simulation-model baseline")
+cp "$SRC/tests/stats/ref/model_response.json" "$T/resp.json"
+"$UHPC" loop "$SRC/tests/stats/ref/blind_covariate_1000.csv" --out "$T/m" --model --no-runs \
+  --response "$T/resp.json" --delta-levels 1.5,2.5,3.5 --check 0 > "$T/mout" 2>&1; rc=$?
+cat "$T/mout"
+check "--model from another directory (default parameters found)" '[ $rc -eq 0 ] && [ -s "$T/m/model/loop.json" ] && [ -s "$T/m/loop.json" ]'
+check "model worse: said with both numbers" 'grep -q "simulation-model baseline is worse than the statistical one (LOO 1.548 vs 0.3124" "$T/m/loop.json"'
+check "effects searched on the statistical baseline" 'grep -q "\"searched_on\": \"statistical\"" "$T/m/loop.json" && grep -q "+ pore_fraction" "$T/mout"'
+check "lives outside the simulated range: a warning" 'grep -q "25 of 36 measured failures lie outside" "$T/mout" && grep -q "\"warning\": \"25 of 36" "$T/m/loop.json"'
 bad() { # name, csv text, expected message fragment, extra options
   msg="$3"; printf "$2" > "$T/$1.csv"
   "$UHPC" loop "$T/$1.csv" --out "$T/out_$1" $4 2>"$T/err"; rc=$?
