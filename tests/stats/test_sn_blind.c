@@ -10,6 +10,7 @@
 #include "blind_gen.h"
 #include "test_util.h"
 #include "uhpc/core.h"
+#include "uhpc/model.h"
 #include "uhpc/stats.h"
 
 #include <math.h>
@@ -189,8 +190,64 @@ static void t_rwth(void **s)
     uhpc_sn_frame_free(&f);
 }
 
+/* A model baseline that predicts better than the statistical one is where effects are searched:
+ * a stand-in "model" with the generator's declared part exactly (what a good simulation would
+ * give) on the covariate set must be chosen, and the pore effect it lacks found on top of it. */
+static void t_model_offset(void **s)
+{
+    (void)s;
+    char p[1200];
+    snprintf(p, sizeof p, "%s/blind_model_offset.csv", tu_tmpdir());
+    assert_true(blind_write(BLIND_COVARIATE, BLIND_SEED, p) > 0);
+    uhpc_sn_frame f;
+    assert_int_equal(uhpc_sn_frame_read(p, &f), 0);
+    int cs = uhpc_sn_frame_col(&f, "s_max"), cx = uhpc_sn_frame_col(&f, "clinker_ratio");
+    int cm = uhpc_sn_frame_col(&f, "material");
+    assert_true(cs >= 0 && cx >= 0 && cm >= 0);
+    double *fit = malloc(f.n * sizeof *fit);
+    for (int i = 0; i < f.n; i++)
+        fit[i] = 3.3 + 0.5 * (f.col[cm].code[i] == 1) - 12 * (f.col[cs].v[i] - 0.8) +
+                 2 * (f.col[cx].v[i] - 0.15);
+    uhpc_sn_select_opts o;
+    uhpc_sn_select_opts_default(&o);
+    uhpc_sn_term base[4];
+    int nb;
+    assert_int_equal(uhpc_sn_declared_default(&f, &o, base, &nb), 0);
+    /* its LOO error: the prediction error of the fixed model (no parameters to refit) */
+    double ss = 0;
+    for (int i = 0; i < f.n; i++)
+        ss += (f.y[i] - fit[i]) * (f.y[i] - fit[i]);
+    uhpc_loop_model_ref m = {1, sqrt(ss / f.n), sqrt(ss / f.n), f.n, fit, ""};
+    uhpc_loop_stats_result r;
+    assert_int_equal(uhpc_loop_stats_run(&f, base, nb, &o, &m, &r), 0);
+    printf("  model offset: model LOO %.3f, statistical %.3f -> searched on %s, added %s, "
+           "LOO %.3f -> %.3f\n",
+           m.cv_rmse, r.stat.cv_before, r.searched_on_model ? "model" : "statistical",
+           r.sel->nstep ? r.sel->step[0].cand.name : "none", r.sel->cv_before, r.sel->cv_after);
+    assert_true(m.cv_rmse < r.stat.cv_before);
+    assert_true(r.searched_on_model && r.sel == &r.onmodel);
+    assert_true(r.sel->nstep >= 1);
+    for (int k = 0; k < r.sel->nstep; k++)
+        assert_string_equal(r.sel->step[k].cand.column, "pore_fraction");
+    assert_true(r.sel->cv_after < 0.6 * r.sel->cv_before);
+    /* and written: both numbers in the statement */
+    char d[1200];
+    snprintf(d, sizeof d, "%s/blind_model_offset_out", tu_tmpdir());
+    assert_int_equal(uhpc_loop_stats_write(d, &f, &o, &r, &m), 0);
+    snprintf(p, sizeof p, "%s/loop.json", d);
+    char *t;
+    assert_int_equal(uhpc_read_file(p, &t, NULL), 0);
+    assert_non_null(strstr(t, "\"searched_on\": \"model\""));
+    assert_non_null(strstr(t, "predicts better out of sample"));
+    free(t);
+    uhpc_loop_stats_free(&r);
+    free(fit);
+    uhpc_sn_frame_free(&f);
+}
+
 int main(void)
 {
-    const struct CMUnitTest tests[] = {cmocka_unit_test(t_blind), cmocka_unit_test(t_rwth)};
+    const struct CMUnitTest tests[] = {cmocka_unit_test(t_blind), cmocka_unit_test(t_rwth),
+                                       cmocka_unit_test(t_model_offset)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
