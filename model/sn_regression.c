@@ -703,6 +703,21 @@ int uhpc_sn_censreg(const double *X, const double *y, const int *cens, const dou
         for (int j = 0; j < p; j++)
             fit->se[j] = sqrt(fit->cov[j * q + j]);
         fit->se_log_sigma = sqrt(fit->cov[p * q + p]);
+        /* a coefficient driven to infinity (a level or range with run-outs only) leaves the
+         * gradient near zero but its standard error huge: more than 100 log10 cycles per
+         * standard deviation of its column is no finite maximum */
+        for (int j = 0; j < p; j++) {
+            double m1 = 0, m2 = 0;
+            for (int i = 0; i < n; i++)
+                if (!use || use[i]) {
+                    double v = X[(size_t)i * p + j];
+                    m1 += v;
+                    m2 += v * v;
+                }
+            double sd = j ? sqrt(fmax(0, m2 / nu - (m1 / nu) * (m1 / nu))) : 1;
+            if (!(fit->se[j] * sd < 100))
+                fit->converged = 0;
+        }
     } else {
         fit->converged = 0;
         for (int j = 0; j < q; j++)

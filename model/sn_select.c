@@ -301,6 +301,11 @@ int uhpc_sn_select(const uhpc_sn_frame *f, const uhpc_sn_term *base, int nbase,
     r->nbase = r->nterm = nbase;
     if (uhpc_sn_fit_terms(f, r->term, r->nterm, NULL, offset, &r->before))
         return -1;
+    if (!r->before.converged)
+        return uhpc_error_set(UHPC_EINVAL,
+                              "%s: the declared model's likelihood has no finite maximum (a level "
+                              "or range of a declared term with run-outs only?)",
+                              f->path[0] ? f->path : "statistics");
     if (uhpc_sn_loo(f, r->term, r->nterm, offset, &r->cv_before, NULL))
         return -1;
     uhpc_sn_cand *list = malloc(MAXCAND * sizeof *list);

@@ -52,6 +52,7 @@ bad hole 's_max,cycles_to_failure,age\n0.8,100,3\n0.7,300,\n' 'line 3: missing v
 bad nosmax 'load,cycles_to_failure\n0.8,100\n0.7,300\n0.75,200\n' 'no numeric column s_max' ""
 bad fewfail 's_max,cycles_to_failure\n0.8,100\n0.7,300\n' '2 failures for 2 coefficients' ""
 bad badterm 's_max,cycles_to_failure\n0.8,100\n0.7,300\n0.75,200\n0.7,400\n' 'term "x:s_max": no column "x"' "--terms s_max,x:s_max"
+bad separated 's_max,material,cycles_to_failure,runout\n0.8,a,100,0\n0.7,a,1000,0\n0.75,a,300,0\n0.85,a,50,0\n0.8,b,1000,1\n0.7,b,1000,1\n' 'no finite maximum (a level or range of a declared term with run-outs only?)' ""
 bad modelopt 's_max,cycles_to_failure\n0.8,100\n' '--pack applies to the simulation-model baseline' "--pack p.json"
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
