@@ -88,7 +88,7 @@ static const uhpc_cfg_field model_fields[] = {
     {"softening", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, softening), "",
      "\"cap\" | \"persistent\" | \"plastic_strain\": Eq. 4 after the first yield"},
     {"shrink", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, shrink), "",
-     "\"keep_stress\" | \"keep_force\": stored state after Eqs. 7, 10"},
+     "\"keep_stress\" | \"keep_force\" | \"keep_moment\": state after Eqs. 7, 10"},
     {"damage_base", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, damage_base), "",
      "\"current\" | \"initial\": the diameter Eqs. 7, 10 multiply"},
 };
@@ -111,7 +111,7 @@ static int choice(const char *file, const char *key, const char *val, const char
 }
 
 static const char *const softening_names[] = {"cap", "persistent", "plastic_strain"};
-static const char *const shrink_names[] = {"keep_stress", "keep_force"};
+static const char *const shrink_names[] = {"keep_stress", "keep_force", "keep_moment"};
 static const char *const damage_base_names[] = {"current", "initial"};
 static const uhpc_cfg_field static_fields[] = {
     D("platen_speed", 0, 1e3, 1, st_speed, "m/s", "top platen speed"),
@@ -270,7 +270,7 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
     if (o && uhpc_cfg_apply(o, file, "model", model_fields, NF(model_fields), p))
         return -1;
     if (choice(file, "model.softening", p->softening, softening_names, 3, &p->softening_id) ||
-        choice(file, "model.shrink", p->shrink, shrink_names, 2, &p->shrink_id) ||
+        choice(file, "model.shrink", p->shrink, shrink_names, 3, &p->shrink_id) ||
         choice(file, "model.damage_base", p->damage_base, damage_base_names, 2, &p->damage_base_id))
         return -1;
     if (uhpc_cfg_object(root, file, "", "static", 0, &o))

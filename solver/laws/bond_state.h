@@ -34,9 +34,12 @@ enum {
 /* What a diameter reduction (Eqs. 7, 10) does to the stored state: */
 enum {
     UHPC_SHRINK_KEEP_STRESS = 0, /* sigma, tau kept; moments scaled by f^4 (same curvature) */
-    UHPC_SHRINK_KEEP_FORCE = 1   /* forces and moments kept: sigma, tau rise by 1/f^2, the
+    UHPC_SHRINK_KEEP_FORCE = 1,  /* forces and moments kept: sigma, tau rise by 1/f^2, the
                                     bending and torsion fibre stresses by 1/f^3 (a code that
                                     stores forces) */
+    UHPC_SHRINK_KEEP_MOMENT = 2  /* sigma, tau kept, moments kept: the fibre stresses rise by
+                                    1/f^3 (MUSEN's elastic solid bond: normal and tangential
+                                    force from strain times the cross-cut, moments stored) */
 };
 /* Which diameter Eqs. 7 and 10 multiply: */
 enum {
@@ -142,10 +145,13 @@ UHPC_HD double uhpc_bond_J(double d) /* polar second moment pi d^4 / 32 (I_T,b i
 /* Scale the diameter by f (Eqs. 7 and 10). KEEP_STRESS: the stress state (sigma, tau) is kept,
  * the moments are scaled by f^4 so that the bond keeps its curvature (M = E I kappa, I ~ d^4);
  * the carried force falls by f^2. KEEP_FORCE: force (sigma A, tau A) and moments are kept, so
- * sigma and tau rise by 1/f^2 and the fibre stresses M d / (2 I) by 1/f^3. */
+ * sigma and tau rise by 1/f^2 and the fibre stresses M d / (2 I) by 1/f^3. KEEP_MOMENT: sigma,
+ * tau and the moments are kept (the fibre stresses rise by 1/f^3). */
 UHPC_HD void uhpc_bond_shrink(uhpc_bond_state *s, double f, int mode)
 {
     s->d *= f;
+    if (mode == UHPC_SHRINK_KEEP_MOMENT)
+        return;
     if (mode == UHPC_SHRINK_KEEP_FORCE) {
         double g = 1.0 / (f * f);
         s->sigma *= g;

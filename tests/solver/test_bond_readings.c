@@ -137,6 +137,15 @@ static void test_shrink_readings(void **st)
     uhpc_bond_shrink(&s, f, UHPC_SHRINK_KEEP_STRESS);
     assert_true(s.sigma == 3e6);
     assert_true(fabs(s.Mb[1] - 2e-4 * f * f * f * f) < 1e-18);
+
+    /* keep_moment: stresses and moments kept, the fibre stress rises by 1/f^3 */
+    uhpc_bond_state_init(&s, d0, 1e7);
+    s.sigma = 3e6;
+    s.Mb[1] = 2e-4;
+    uhpc_bond_shrink(&s, f, UHPC_SHRINK_KEEP_MOMENT);
+    assert_true(s.sigma == 3e6 && s.Mb[1] == 2e-4);
+    fib = s.Mb[1] * s.d / (2 * uhpc_bond_I(s.d));
+    assert_true(fabs(fib - fib0 / (f * f * f)) < 1e-9 * fib0);
 }
 
 /* initial: d_new = d_init (1 - 10^-delta) as printed: a repeated event of the same mode leaves
