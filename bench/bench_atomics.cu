@@ -1,4 +1,4 @@
-/* L2 atomic throughput with the bond list's own address pattern (issue: CUDA solver). The atomic
+/* L2 atomic throughput with the bond list's own address pattern. The atomic
  * force accumulation (gpu_forces = "atomic") measured L2-bound at paper scale: Nsight Compute
  * put k_bonds_acc at 76 % of L2 throughput and 38 % of DRAM (docs/benchmarks.md). This times
  * only the accumulation part of that kernel (one thread per bond of a scene, 3-vector force and

@@ -80,14 +80,14 @@ static void report(const char *name, const rec *r, size_t nb, int32_t *mark)
 
 /* 32-byte L2 sectors the particle loads of one warp's bonds touch (scene order), for the
  * particle data of the bond kernel (x, v, w: 3 doubles, R: 1 double per end) in two layouts:
- * "arrays" (x, v, w as separate 24-byte-record arrays and R as its own array, the layout of
- * gpu_backend.cu up to the ninth session) and "records" (one 96-byte record per particle:
+ * "arrays" (x, v, w as separate 24-byte-record arrays and R as its own array, an earlier layout of
+ * gpu_backend.cu) and "records" (one 96-byte record per particle:
  * x, v, w, R and two more doubles). union: distinct sectors over all the warp's particle
  * loads (what L2 serves if L1 keeps every sector the warp has fetched); per load: the sum
  * over the load instructions of their distinct sectors (what L2 serves if L1 keeps none).
  * A model only, and a poor one: it gives arrays 9.6-23.3 M and records 8.0-14.3 M sectors per
  * paper-scale step, but Nsight Compute saw the bond kernel's L2 reads go from 25.6 M to 25.0 M
- * when the records came (docs/benchmarks.md, ninth session). */
+ * when the records came (docs/benchmarks.md). */
 typedef struct {
     int64_t *s;
     int n;

@@ -1,4 +1,4 @@
-/* GPU solver benchmark (issue: CUDA solver). One command on the GPU machine:
+/* GPU solver benchmark. One command on the GPU machine:
  *   bench_solver_gpu [--scene SCENE.h5 | --lattice NX] [--steps N] [--cpu-steps N]
  *                    [--only gather|gather-f32|atomic|atomic-f32]
  * Times the CPU backend (all host threads) and the GPU backend in its two force-accumulation
@@ -125,7 +125,7 @@ int main(int argc, char **argv)
         {"gpu gather, f32 out", 1, 0, {{NULL}}},
         {"gpu atomic", 0, 1, {{NULL}}},
         {"gpu atomic, f32", 1, 1, {{NULL}}},
-        /* the j-end warp sums (default off, eighth session) */
+        /* the j-end warp sums (default off: measured slower) */
         {"gpu atomic, dedup", 0, 1, {{"UHPC_GPU_DEDUP", "1"}}},
         {"gpu atomic f32 dedup", 1, 1, {{"UHPC_GPU_DEDUP", "1"}}},
         {"gpu atomic, no cond", 0, 1, {{"UHPC_GPU_COND", "0"}}},
@@ -177,8 +177,7 @@ int main(int argc, char **argv)
     double per_contact = 8 + 48 + 72 + 2 * (4 + 48);
     /* per particle and step within an advance, the kick and drift fused into the gather (the
      * state handed over in registers): CSR offsets 16, the particle record (x, v, w, R, 1/m,
-     * 1/I: 96 B) read and written whole 192 (since the ninth session; before, x, v, w read and
-     * written 144 and R, 1/m, 1/I read 24), x_ref 24, phase 1, wall histories read 48 (written
+     * 1/I: 96 B) read and written whole 192, x_ref 24, phase 1, wall histories read 48 (written
      * only where they changed); force, torque, wall forces and energies are stored only on the
      * last step; no previous positions (the bond kinematics recomputes the previous axis,
      * laws/bond_common.h) */

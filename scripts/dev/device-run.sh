@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# Usage (device run, carry [".dev"]): [UHPC_BENCH=0] [UHPC_BENCH_ARGS="..."] bash scripts/dev/device-run.sh
 # Runs on the GPU machine (see docs/gpu.md): parity test, then the solver benchmarks; prints a
 # short table at the end and copies logs to $OUT.
 set -uo pipefail

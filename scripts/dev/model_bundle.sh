@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
+# Usage: scripts/dev/model_bundle.sh   (then a device run with carry [".dev"] and "bash scripts/dev/model_device.sh")
 # Collect the CPU build's uhpc and loop_gen with the shared libraries the device image lacks into
-# .dev/ (see scripts/device-bundle.sh, which does the same for the CUDA build).
+# .dev/ (see scripts/dev/device-bundle.sh, which does the same for the CUDA build).
 set -euo pipefail
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 B="${BUILD_DIR:-$root/build}"
 dev="$root/.dev"; rm -rf "$dev"; mkdir -p "$dev/bin" "$dev/lib" "$dev/tools"
 bins=("$B/tools/uhpc" "$B/tests/loop_gen")

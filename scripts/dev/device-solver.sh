@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# GPU solver session on the device machine (docs/gpu.md): parity, the paper-scale benchmark
+# GPU solver checks on the device machine (docs/gpu.md): parity, the paper-scale benchmark
 # (optionally against an older benchmark binary carried as .dev/bin/bench_solver_gpu.old), Nsight
 # Compute counters of the step kernels, and a paper-scale static compression run.
-# Usage (device run, carry [".dev"]): bash scripts/device-solver.sh [static-seconds]
+# Usage (device run, carry [".dev"]): bash scripts/dev/device-solver.sh [static-seconds]
 set -uo pipefail
 R=$PWD
-. "$R/scripts/device-env.sh"
+. "$R/scripts/dev/device-env.sh"
 B=$R/.dev/bin/bench_solver_gpu
 ST=${1:-300}
 nvidia-smi --query-gpu=name,driver_version,clocks.max.sm,clocks.max.mem --format=csv,noheader; nproc

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Regenerate the bundled example images (data/example/images) with uhpc's own synthetic BSE
 # generator: known phase areas, noise sigma 20, a smooth brightness gradient. The images are
-# made by the project, so they carry no third-party licence. Usage: scripts/make-example.sh [uhpc]
+# made by the project, so they carry no third-party licence. Usage: scripts/dev/make-example.sh [uhpc]
 set -euo pipefail
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 U="${1:-$root/build/tools/uhpc}"
 d="$root/data/example/images"
 mkdir -p "$d"

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# One 10-minute device command for the paper-scale checks (issues 6 and 7; docs/gpu.md):
+# One 10-minute device command for the paper-scale checks (docs/gpu.md):
 # CPU/GPU parity, the paper preset pack, a short benchmark, a static compression of the paper-
 # scale specimen (its strength is the fatigue reference: "80% and 5% of the static strength of
 # each simulated cylinder", Section 6), then the UHPC fatigue run at S_u/S_l = 0.80/0.05 with
 # delta = 3 on binder and ITZ bonds in the time that is left.
-# Usage (device run, carry [".dev"]): bash scripts/device-paper.sh [TOTAL_S] [STAGES] [REF_PA]
+# Usage (device run, carry [".dev"]): bash scripts/dev/device-paper.sh [TOTAL_S] [STAGES] [REF_PA]
 #   STAGES: any of parity,nf,bench,ncu,imaging,static,fatigue (default parity,bench,static,
 #   fatigue); REF_PA: the fatigue reference strength when no static run precedes it in the same
 #   command. nf: N_f of a small fatigue run on the CPU, the GPU and the GPU with float outputs.
@@ -16,11 +16,11 @@ set -uo pipefail
 T0=$(date +%s); TOTAL=${1:-575}; STAGES=${2:-parity,bench,static,fatigue}; REFPA=${3:-198.12e6}
 has() { [[ ",$STAGES," == *",$1,"* ]]; }
 R=$PWD
-. "$R/scripts/device-env.sh"
+. "$R/scripts/dev/device-env.sh"
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; nproc
 mkdir -p /tmp/t
 has parity && echo "== parity" && gpu_parity
-has nf && echo "== fatigue N_f: cpu, gpu, gpu with float outputs" && bash $R/scripts/device-nf.sh
+has nf && echo "== fatigue N_f: cpu, gpu, gpu with float outputs" && bash $R/scripts/dev/device-nf.sh
 echo "== pack paper preset"
 /usr/bin/time -f "pack wall %e s, max RSS %M KB" timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet 2>&1 | tail -1
 if has bench; then echo "== bench"; timeout 100 $R/.dev/bin/bench_solver_gpu --scene /tmp/t/paper.h5 --steps 300 --cpu-steps 0 > /tmp/t/bench.txt 2>&1; tail -24 /tmp/t/bench.txt; cp /tmp/t/bench.txt $OUT/
@@ -44,7 +44,7 @@ l1tex__t_sector_hit_rate.pct,launch__registers_per_thread \
   echo "rc=$?"; tail -3 $OUT/ncu.err; grep -E '"k_|"void' $OUT/ncu.csv | awk -F'","' '{print $5" | "$(NF-2)" | "$NF}' | head -60
 fi
 if has imaging; then
-  echo "== imaging"; UHPC_IMG_QUICK=1 bash $R/scripts/device-imaging.sh 2>&1 | tail -40
+  echo "== imaging"; UHPC_IMG_QUICK=1 bash $R/scripts/dev/device-imaging.sh 2>&1 | tail -40
 fi
 if has static; then
 SP=${UHPC_STATIC_PARAMS:-}

@@ -3,12 +3,12 @@
 # .dev/: the uhpc binary, the GPU test and benchmark binaries, and every shared library they load
 # that the GPU machine's image does not have (HDF5, jansson, FFTW, ...). The CUDA runtime is
 # linked statically, so only the driver (libcuda.so, present there) is needed.
-# Usage: scripts/device-bundle.sh   then   device run with carry [".dev"] and
-#        command "bash scripts/device-run.sh"
+# Usage: scripts/dev/device-bundle.sh   then   device run with carry [".dev"] and
+#        command "bash scripts/dev/device-run.sh"
 set -euo pipefail
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-export BUILD_DIR="${BUILD_DIR:-$root/build-cuda}"
-"$root/scripts/build.sh" -DUHPC_CUDA=ON
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+BUILD_DIR="${BUILD_DIR:-$root/build-cuda}"
+"$root/scripts/build.sh" --build-dir "$BUILD_DIR" -DUHPC_CUDA=ON
 dev="$root/.dev"
 rm -rf "$dev"; mkdir -p "$dev/bin" "$dev/lib"
 bins=("$BUILD_DIR/tools/uhpc")

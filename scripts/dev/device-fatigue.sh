@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Issue 6's fatigue target: a complete paper-scale UHPC fatigue run (delta_n = delta_s = 3 on
+# The paper-scale fatigue check: a complete paper-scale UHPC fatigue run (delta_n = delta_s = 3 on
 # binder and ITZ bonds, S_u / S_l = 0.80 / 0.05 of the specimen's static strength, paper
-# Section 6) in one device command, with the strengths calibrated by scripts/device-calibrate.sh
+# Section 6) in one device command, with the strengths calibrated by scripts/dev/device-calibrate.sh
 # (bundled as data/model/uhpc_calibrated_strengths.json; UHPC_CAL_PARAMS=FILE for another) and
 # the static strength that script measured (REF_PA).
-# Usage (device run, carry [".dev"]): bash scripts/device-fatigue.sh REF_PA [PERIOD_S] [TOTAL_S] [DT_S] [MAX_CYCLES]
+# Usage (device run, carry [".dev"]): bash scripts/dev/device-fatigue.sh REF_PA [PERIOD_S] [TOTAL_S] [DT_S] [MAX_CYCLES]
 #   A run cut by the time limit writes no results, so MAX_CYCLES should end it in time (about
 #   20.5 s per 2e-4 s cycle at dt 1e-8 s on an H100: 975 steps/s). UHPC_NO_PARITY=1 skips the
 #   parity test. UHPC_FAT_LAW=rheological_compression with UHPC_CFAT_RATIO (sigma_c,fat /
@@ -16,7 +16,7 @@ set -uo pipefail
 T0=$(date +%s); REF=${1:?reference strength [Pa]}; PER=${2:-1e-4}; TOTAL=${3:-575}; DT=${4:-4e-9}
 MAXC=${5:-200}
 R=$PWD
-. "$R/scripts/device-env.sh"
+. "$R/scripts/dev/device-env.sh"
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; date -u
 mkdir -p /tmp/t
 [ -z "${UHPC_NO_PARITY:-}" ] && echo "== parity" && gpu_parity

@@ -1,17 +1,17 @@
 #!/usr/bin/env bash
-# One device command for issue 7's open item (docs/validation.md 1b): Table 4's bond strengths
+# One device command for the calibration of docs/validation.md 1b: Table 4's bond strengths
 # give the paper-scale specimen no strength peak, so calibrate the binder/ITZ strengths
 # (sigma_max, tau_max; the yield limit follows sigma_max where it would exceed it) to Table 2's
 # UHPC strength and breakage strain on the `small` preset with every run on the GPU, then run the
 # paper-scale specimen statically with the calibrated strengths (its strength is the fatigue
-# reference of scripts/device-fatigue.sh). Optional first stage: the particle-order benchmark.
-# Usage (device run, carry [".dev"]): bash scripts/device-calibrate.sh [STAGES] [SIGMA0 TAU0]
+# reference of scripts/dev/device-fatigue.sh). Optional first stage: the particle-order benchmark.
+# Usage (device run, carry [".dev"]): bash scripts/dev/device-calibrate.sh [STAGES] [SIGMA0 TAU0]
 #   STAGES: any of order,calibrate,static (default all)
 set -uo pipefail
 STAGES=${1:-order,calibrate,static}; S0=${2:-20e6}; T0=${3:-40e6}
 has() { [[ ",$STAGES," == *",$1,"* ]]; }
 R=$PWD
-. "$R/scripts/device-env.sh"
+. "$R/scripts/dev/device-env.sh"
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; date -u
 mkdir -p /tmp/t
 timeout 100 $U pack --preset paper --meshes $R/data/grains --out /tmp/t/paper.h5 --quiet

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Runs on the GPU machine from the repository root with the bundle of scripts/device-bundle.sh
-# carried as .dev/ (docs/gpu.md; another bundle folder: UHPC_BUNDLE=DIR): the imaging parity test, then the issue-12 benchmark: the CPU
+# Usage (device run, carry [".dev"]): [UHPC_BUNDLE=DIR] [UHPC_IMG_QUICK=1] bash scripts/dev/device-imaging.sh
+# Runs on the GPU machine from the repository root with the bundle of scripts/dev/device-bundle.sh
+# carried as .dev/ (docs/gpu.md; another bundle folder: UHPC_BUNDLE=DIR): the imaging parity test, then the imaging benchmark: the CPU
 # pipeline and the GPU pipeline on the same 8000 x 8000 synthetic TIFF, wall time of the whole
 # command (TIFF read, CUDA init, all steps, every output) and the per-step times of segment.json;
 # a short table at the end. Real BSE images: copy ../shared/data/bse-cem3dmg to

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
+# Usage (device run, carry [".dev"]): bash scripts/dev/model_device.sh
 # Runs the model module's long validations in parallel on a many-core machine (each job is
 # single-threaded): Table 2 calibrations at reduced scale (binder, UHPC), uhpc loop on the RWTH
-# C80 data, and the three long tests. Needs .dev/ from bench/model_bundle.sh (uhpc, loop_gen,
+# C80 data, and the three long tests. Needs .dev/ from scripts/dev/model_bundle.sh (uhpc, loop_gen,
 # shared libraries). Logs and outputs go to $OUT.
 set -uo pipefail
 export LD_LIBRARY_PATH="$PWD/.dev/lib:${LD_LIBRARY_PATH:-}"

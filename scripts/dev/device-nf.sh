@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
-# Issue 6's fatigue parity: N_f of one small fatigue run that fails, on each DEVICE:OUTPUTS
+# Fatigue parity: N_f of one small fatigue run that fails, on each DEVICE:OUTPUTS
 # variant, a line each. The case is docs/validation.md 1c's: the `small` preset (6,042
 # particles) with data/model/uhpc_compression_fatigue.json, S = 0.80 / 0.05 of 187.3 MPa, 5e-5 s
 # cycles, dt 1e-8 s (N_f = 6 on the CPU, 30,200 steps; about 70 s on 16 cores, 3 s on an H100).
 # Called by device-paper.sh (nf stage) and device-validate.sh; per-cycle results under $OUT.
-# Usage (device run, carry [".dev"]): bash scripts/device-nf.sh [VARIANTS]
+# Usage (device run, carry [".dev"]): bash scripts/dev/device-nf.sh [VARIANTS]
 #   VARIANTS: space-separated DEVICE:OUTPUTS[:FORCES] (FORCES gather or atomic, gpu_forces),
 #   default "gpu:double gpu:float cpu:double".
 set -uo pipefail
 R=${R:-$PWD}
-. "$R/scripts/device-env.sh"
+. "$R/scripts/dev/device-env.sh"
 mkdir -p /tmp/s && cd /tmp/s || exit 1
 [ -f small.h5 ] || $U pack --preset small --meshes "$R/data/grains" --out small.h5 --quiet
 python3 - "$R/data/model/uhpc_compression_fatigue.json" <<'PY'

@@ -1,5 +1,6 @@
-# Sourced by the scripts/device-*.sh scripts on the GPU machine (repository root as working
-# directory, bundle of scripts/device-bundle.sh in .dev/): the bundle's libraries and the
+# Usage: . scripts/dev/device-env.sh   (sourced by the other device-*.sh scripts; not run alone)
+# Sourced by the scripts/dev/device-*.sh scripts on the GPU machine (repository root as working
+# directory, bundle of scripts/dev/device-bundle.sh in .dev/): the bundle's libraries and the
 # machine's cuFFT on the library path, the result folder, the uhpc binary.
 R=${R:-$PWD}
 CF=$(find /usr/local /usr/lib /opt -name "libcufft.so.12*" 2>/dev/null | head -1)
