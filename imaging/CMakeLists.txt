@@ -21,7 +21,7 @@ set_source_files_properties(nlm.c PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 set_property(GLOBAL APPEND PROPERTY UHPC_TOOL_SOURCES ${CMAKE_SOURCE_DIR}/tools/cmd_segment.c)
 set_property(GLOBAL APPEND PROPERTY UHPC_TOOL_LIBS uhpc_imaging)
 
-# CUDA versions of NLM and band-pass (issue 12); cuFFT is linked dynamically (the GPU machine has
+# CUDA versions of NLM and band-pass; cuFFT is linked dynamically (the GPU machine has
 # the CUDA toolkit's libcufft), without CUDA the stub refuses --device gpu.
 if(UHPC_HAVE_CUDA)
   target_sources(uhpc_imaging PRIVATE cuda/imaging_gpu.cu)
@@ -30,7 +30,7 @@ else()
   target_sources(uhpc_imaging PRIVATE gpu_stub.c)
 endif()
 
-# uhpc stitch (issue 11): tile grids into one mosaic (FIJI Grid/Collection stitching, ref. [28])
+# uhpc stitch: tile grids into one mosaic (FIJI Grid/Collection stitching, ref. [28])
 target_sources(uhpc_imaging PRIVATE stitch_layout.c stitch_register.c stitch_place.c stitch_fuse.c
                                     stitch_output.c)
 set_property(GLOBAL APPEND PROPERTY UHPC_TOOL_SOURCES ${CMAKE_SOURCE_DIR}/tools/cmd_stitch.c)

@@ -1,4 +1,4 @@
-/* Device-resident segmentation pipeline (issue 12): the image is uploaded once and stays on the
+/* Device-resident segmentation pipeline: the image is uploaded once and stays on the
  * GPU through NLM, band-pass, quantize, classification and particle analysis; only the histogram
  * (for the CPU's exact k-means), the final labels, the grey image and the particle records come
  * back. imaging/cuda/imaging_gpu.cu implements it, imaging/gpu_stub.c refuses. Private to the

@@ -1,4 +1,4 @@
-/* The image-to-model chain (issue: uhpc pipeline). Each stage is run through the uhpc command
+/* The image-to-model chain. Each stage is run through the uhpc command
  * itself, as a child process: a stage's options, checks and error messages are exactly those
  * of the command a user would type, a crash in one stage cannot corrupt the chain, and every
  * stage folder holds a log with the command line that made it. */

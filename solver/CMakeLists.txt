@@ -1,5 +1,5 @@
 # uhpc solver: bonded-particle DEM with the paper's rheological bond law (CPU reference path).
-# solver/laws/*.h are host/device headers; the CUDA backend (solver/gpu_*.cu, issue 6) includes
+# solver/laws/*.h are host/device headers; the CUDA backend (solver/cuda/*.cu) includes
 # them unchanged and replaces gpu_stub.c.
 add_library(uhpc_solver STATIC sim.c cpu_loop.c gpu_stub.c bond_registry.c params.c io.c run.c
                                protocol_static.c protocol_fatigue.c)
@@ -11,7 +11,7 @@ endif()
 set_property(GLOBAL APPEND PROPERTY UHPC_TOOL_SOURCES ${CMAKE_SOURCE_DIR}/tools/cmd_run.c)
 set_property(GLOBAL APPEND PROPERTY UHPC_TOOL_LIBS uhpc_solver)
 
-# CUDA backend (issue 6): the same law headers compiled by nvcc; without CUDA, gpu_stub.c
+# CUDA backend: the same law headers compiled by nvcc; without CUDA, gpu_stub.c
 # refuses --device gpu with a clear message.
 if(UHPC_HAVE_CUDA)
   target_sources(uhpc_solver PRIVATE cuda/gpu_backend.cu)

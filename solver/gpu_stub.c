@@ -1,5 +1,6 @@
-/* Placeholder for the CUDA backend (issue 6): the integrator replaces this file. It reports
- * that no GPU path is built, so --device gpu fails cleanly and --device auto picks the CPU. */
+/* Stand-in for the CUDA backend in builds without CUDA (solver/cuda/gpu_backend.cu replaces it). It
+ * reports that no GPU path is built, so --device gpu fails cleanly and --device auto picks the CPU.
+ */
 #include "backend.h"
 #include "uhpc/core.h"
 

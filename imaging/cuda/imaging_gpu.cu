@@ -1,4 +1,4 @@
-/* CUDA versions of the segmentation steps (issue 12), behind the same library calls as the CPU
+/* CUDA versions of the segmentation steps, behind the same library calls as the CPU
  * code (uhpc_nlm, uhpc_bandpass dispatch here for --device gpu|auto), plus the device-resident
  * pipeline of gpu_private.h that keeps the image on the GPU from NLM to particle analysis.
  *

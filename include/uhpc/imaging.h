@@ -20,7 +20,7 @@
 extern "C" {
 #endif
 
-/* ---- device selection (the CUDA path of issue 12 plugs in behind these functions) ---- */
+/* ---- device selection (the CUDA path plugs in behind these functions) ---- */
 typedef enum { UHPC_DEVICE_CPU = 0, UHPC_DEVICE_GPU = 1, UHPC_DEVICE_AUTO = 2 } uhpc_device;
 int uhpc_device_parse(const char *s, uhpc_device *d); /* "cpu" | "gpu" | "auto" */
 const char *uhpc_device_name(uhpc_device d);
@@ -289,7 +289,7 @@ void uhpc_synthetic_defaults(uhpc_synthetic_params *p);
 int uhpc_image_synthetic(const uhpc_synthetic_params *p, uhpc_image *img, uint8_t *truth,
                          double fraction[UHPC_SEG_NPHASES]);
 
-/* ==== stitch: tile grids into one large-area mosaic (issue 11) ====================================
+/* ==== stitch: tile grids into one large-area mosaic ====================================
  * The paper fuses ~1 mm BSE fields, acquired in a serpentine with 20 % overlap in x and y, into one
  * 8000 x 8000 px image with FIJI's Grid/Collection stitching (its ref. [28], Preibisch et al.
  * 2009) before segmenting (Section 3.2). Steps, each callable on its own:

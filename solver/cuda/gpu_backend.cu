@@ -1,4 +1,4 @@
-/* CUDA backend of the bonded-particle solver (issue: CUDA solver).
+/* CUDA backend of the bonded-particle solver.
  *
  * The physics is NOT written here: every kernel calls the same host/device law headers as the
  * CPU loop (solver/laws/*.h, UHPC_HD). This file only mirrors the phases of solver/cpu_loop.c
@@ -71,7 +71,7 @@ enum { BH_SIG = 0, BH_TAU = 1, BH_MT = 4, BH_MB = 5, BH_D = 8, BH_CAP = 9, BH_N 
  * angular velocity, radius, inverse mass and inverse inertia are P[PS i + PX ...]: 96 bytes, three
  * whole 32-byte sectors. The bond and contact kernels read x, v, w and R of both ends of each
  * pair: as separate arrays that was ten 8-byte loads per end, as a record it is five 16-byte
- * loads. Measured against the arrays (docs/benchmarks.md, ninth session): the bond kernel 358 ->
+ * loads. Measured against the arrays (docs/benchmarks.md): the bond kernel 358 ->
  * 322 us per paper-scale step, 1.07x steps/s in double, 1.12x with float sums (H200), though the
  * L2 sectors it reads hardly change (25.6 M -> 25.0 M): it issues fewer instructions (142.4 M ->
  * 139.6 M a step) and keeps L2 busier (75 -> 83 % of its throughput). */
@@ -670,7 +670,7 @@ __global__ void __launch_bounds__(TPB, MINB)
  * i and contacts by (i, j), so the i ends of a warp's 32 bonds fall on ~3.8 particles: a
  * segmented warp sum leaves one set of atomics per particle and warp for them (instead of one
  * per bond); the j ends (~21.4 distinct per warp) can be summed per key first (dedup, off by
- * default since the eighth session: it no longer paid).
+ * default: measured slower with the component arrays).
  * The atomics are what this variant pays for (bench_atomics: 343 us per paper-scale step for
  * six double atomics per j end, 239 us with the key sums, 115 us as float vector atomics,
  * against 29 us for the rest of the accumulation; docs/benchmarks.md). The first scatter (12
@@ -955,7 +955,7 @@ __global__ void k_gather(size_t np, double dt, double alpha, dglob *__restrict__
     /* the fused kick's records of the block, staged so that each warp stores its 32 records as
      * one contiguous run of 3 kB: whole 32-byte sectors, where each lane's own 16-byte stores
      * would write every sector in two halves (a partial write each: 2.9 M sectors written per
-     * step against 1.9 M with the old arrays, Nsight Compute, ninth session) */
+     * step against 1.9 M with the old arrays, Nsight Compute) */
     __shared__ double2 rec[6 * TPB];
     size_t i = blockIdx.x * (size_t)blockDim.x + threadIdx.x;
     double st = 0, sb = 0, d2 = 0;
@@ -1582,7 +1582,7 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     unsigned nblk = NBLK(np);
     /* settings first, so that a bad one is refused before any stream or array is made */
     const char *bt = getenv("UHPC_GPU_BOND_TPB");
-    /* measured (docs/benchmarks.md, eighth session): at 104-110 registers a thread the register
+    /* measured (docs/benchmarks.md): at 104-110 registers a thread the register
      * file holds 18 warps of the bond kernels per multiprocessor but only two 8-warp blocks of
      * 256; blocks of 64 keep 18 resident (1.03-1.04x atomic, H200) */
     G->bond_tpb = bt ? atoi(bt) : UHPC_GPU_BOND_TPB_DEFAULT;
@@ -1629,15 +1629,15 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     G->fuse = fu ? atoi(fu) != 0 : 1;
     const char *dd = getenv("UHPC_GPU_DEDUP");
     /* measured (docs/benchmarks.md): the key sums paid with six double atomics per end into
-     * [f | t] records (1.11x, sixth session), but not into the component arrays with the bond
-     * kernels in blocks of 64 (0.98-0.99x, eighth session), nor with float vector atomics */
+     * [f | t] records (1.11x), but not into the component arrays with the bond
+     * kernels in blocks of 64 (0.98-0.99x), nor with float vector atomics */
     G->dedup = dd ? atoi(dd) == 1 : 0;
     const char *so = getenv("UHPC_GPU_SOA");
-    /* measured (docs/benchmarks.md, seventh session): 1.05x atomic double, the lanes of a warp
+    /* measured (docs/benchmarks.md): 1.05x atomic double, the lanes of a warp
      * that add to particles a few indices apart sharing sectors of a component array */
     G->soa = (so ? atoi(so) != 0 : 1) && !G->f32 ? np : 0;
     const char *ov = getenv("UHPC_GPU_OVERLAP");
-    /* measured (docs/benchmarks.md, seventh session): 1.02x gather and atomic double, 1.01x
+    /* measured (docs/benchmarks.md): 1.02x gather and atomic double, 1.01x
      * atomic float; the gather's bits are unchanged (the two branches write disjoint outputs) */
     G->overlap = ov ? atoi(ov) != 0 : 1;
     const char *mb = getenv("UHPC_GPU_BOND_MINB");

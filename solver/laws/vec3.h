@@ -82,7 +82,7 @@ UHPC_HD uhpc_v3 v3_rotate_onto(uhpc_v3 v, uhpc_v3 n0, uhpc_v3 n1)
  * and phi^4 leave out terms below 2^-69 of the result (|phi| < 2^-10) and agree with libm to one
  * ulp (test_bond_laws), in a few multiplications instead of the argument reduction and full-range
  * polynomials of sin and cos: 1.04x steps/s of the whole GPU step at paper scale (H200,
- * docs/benchmarks.md, ninth session). Larger angles go to libm / CUDA. One function for the CPU
+ * docs/benchmarks.md). Larger angles go to libm / CUDA. One function for the CPU
  * and the GPU, so both round the same. */
 UHPC_HD void v3_sincos(double phi, double *s, double *c)
 {

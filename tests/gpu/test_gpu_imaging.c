@@ -1,4 +1,4 @@
-/* GPU imaging (issue 12): CUDA NLM (both weight modes) and cuFFT band-pass equal the CPU results
+/* GPU imaging: CUDA NLM (both weight modes) and cuFFT band-pass equal the CPU results
  * within one grey level on every pixel (8-bit) on random images, a synthetic BSE image and the
  * real BSE images of ../shared/data/bse-cem3dmg; banded processing (small GPU memory budget)
  * equals the single-band result exactly. GPU quantize and GPU connected components equal the CPU

@@ -1,4 +1,4 @@
-/* CPU/GPU parity (issue: CUDA solver): the same random bonded system advanced 1000 steps on
+/* CPU/GPU parity: the same random bonded system advanced 1000 steps on
  * both backends agrees in positions, velocities and bond states to 1e-9 relative; with the GPU's
  * bond and contact outputs in float the error is printed and bounded. Runs on a
  * machine with a CUDA device; elsewhere it is skipped (exit 77) after checking that the GPU
@@ -188,7 +188,7 @@ static void run_parity(int f32, int atomic, parity *P)
     uhpc_scene_free(&sc2);
 }
 
-/* double outputs (default): the GPU repeats the CPU's arithmetic, so 1e-9 relative (the issue's
+/* double outputs (default): the GPU repeats the CPU's arithmetic, so 1e-9 relative (the required
  * bound) everywhere; in practice the bits agree */
 static void test_parity(void **st)
 {
@@ -207,11 +207,11 @@ static void test_parity(void **st)
 }
 
 /* float outputs: every force and torque is rounded to 24 bits (2^-24 = 6e-8) once per step before
- * the double sums. The issue asks that the error be shown; these bounds hold what the first
- * device run measured (H100, 2026-12-14, docs/gpu.md "Float outputs") with headroom, and say
+ * the double sums. The error is shown, not hidden: these bounds hold what a device run measured
+ * (H100, docs/gpu.md "Float outputs") with headroom, and say
  * where it goes. The net force on a particle is a small difference of its bonds' forces, so its
  * rounding error is far above 6e-8 and the velocities integrate it: v and w differ by ~1e-4
- * (measured 8.4e-5, 1.5e-4), above the 1e-5 first guessed here and above the issue's 1e-9, which
+ * (measured 8.4e-5, 1.5e-4), above 1e-5 and above the 1e-9 required of the default path, which
  * is why float is not the default. Positions stay close (1.2e-11: relative to the position,
  * and the velocity error is integrated once more over only 1,000 steps of 5e-9 s), the bond
  * stresses too (3.7e-7), and the fatigue events, stored energy and platen force. */
@@ -231,9 +231,9 @@ static void test_parity_float_outputs(void **st)
 
 /* atomic forces in double: the same arithmetic per bond, but each particle's sum is added in
  * the order the atomics arrive, which differs from the CPU's CSR order and from run to run.
- * Measured on the device (H100, 2026-12-14 04:27 UTC, docs/gpu.md "Force accumulation") after
+ * Measured on the device (H100, docs/gpu.md "Force accumulation") after
  * 1,000 steps: positions 6.0e-15, bond normal stress 3.4e-10, the rest of the bond state
- * 2.5e-10, diameters 0: the issue's 1e-9 for positions and bond states holds, and is asserted.
+ * 2.5e-10, diameters 0: the required 1e-9 for positions and bond states holds, and is asserted.
  * The velocities (1.4e-8), angular velocities (2.6e-8), the last step's outputs (1.1e-7) and
  * the contact histories (7.4e-8) differ more than one rounding per sum and step would leave:
  * the run amplifies last-bit differences (a contact's Coulomb limit switches stick to slip on
@@ -261,10 +261,10 @@ static void test_parity_atomic(void **st)
  * 6.9e-5, angular velocities 4.7e-4 (3x the float outputs' 1.5e-4), bond normal stress 5.1e-7,
  * the rest of the state 1.0e-6, outputs 2.8e-3, contact histories 2.7e-4; fatigue events
  * equal. Bounded like the float outputs', except the angular velocities: the order of the float
- * atomics varies from run to run, and so does their error, with a long tail. The eighth
- * session's 13 runs (2026-12-21; H100 and H200, docs/gpu.md) measured 2.2e-4 to 1.30e-3
- * (2.20, 2.35, 2.75, 3.01, 3.01, 4.23, 4.54, 4.85, 5.95, 7.05, 7.99, 12.3, 13.0 x 1e-4), so the
- * 1e-3 first set here failed two of them (H200, 22:14-22:15 UTC); the bound is 5e-3. */
+ * atomics varies from run to run, and so does their error, with a long tail. Thirteen runs
+ * (H100 and H200, docs/gpu.md) measured 2.2e-4 to 1.30e-3
+ * (2.20, 2.35, 2.75, 3.01, 3.01, 4.23, 4.54, 4.85, 5.95, 7.05, 7.99, 12.3, 13.0 x 1e-4), so a
+ * bound of 1e-3 would fail two of them; the bound is 5e-3. */
 static void test_parity_atomic_float(void **st)
 {
     (void)st;

@@ -68,7 +68,7 @@ static void test_pair_subpixel_horizontal(void **state)
     run_pairs(0, 24, 30, 8, &maxe, &rms, &rej);
     fprintf(stderr, "horizontal pairs, jitter 30 px, noise 8: max error %.3f px, rms %.3f px\n",
             maxe, rms);
-    /* issue: 0.5 px; reached (measured): max 0.06 px, rms 0.03 px */
+    /* required: 0.5 px; reached (measured): max 0.06 px, rms 0.03 px */
     assert_int_equal(rej, 0);
     assert_true(maxe < 0.15);
     assert_true(rms < 0.08);
@@ -82,7 +82,7 @@ static void test_pair_subpixel_vertical(void **state)
     run_pairs(1, 24, 30, 8, &maxe, &rms, &rej);
     fprintf(stderr, "vertical pairs, jitter 30 px, noise 8: max error %.3f px, rms %.3f px\n", maxe,
             rms);
-    /* issue: 0.5 px; reached (measured): max 0.06 px, rms 0.03 px */
+    /* required: 0.5 px; reached (measured): max 0.06 px, rms 0.03 px */
     assert_int_equal(rej, 0);
     assert_true(maxe < 0.15);
     assert_true(rms < 0.08);
