@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Benchmark of `uhpc pack --preset paper` with the real VCCTL grain meshes: wall time, peak memory
+# Benchmark of `uhpc pack --preset paper` with the 33 VCCTL grain meshes (test-only data, docs/data.md): wall time, peak memory
 # and the per-stage times/memory from the report. Run it once; it takes ~30 s on 2 cores.
 #   bench/bench_pack.sh [BUILD_DIR] [THREADS]
 set -euo pipefail

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# uhpc loop on the RWTH high-strength concrete S-N data (../shared/data/fatigue-rwth-confatmod,
+# uhpc loop on the RWTH high-strength concrete S-N data (test-only data, docs/data.md: ../shared/data/fatigue-rwth-confatmod,
 # no licence: read in place, converted to the loop's columns in a temporary file, never copied
 # into the repository). C80 constant-amplitude tests: 12 cylinders, S_min = 0.2, S_max 0.85 and
 # 0.75. No clinker ratios (column left empty), one material (C80 contains aggregate: "uhpc"), a

@@ -1,5 +1,5 @@
-/* Particle analysis: the labelled cement image of ../shared/data/labels-nmhsa against an
- * independent flood fill, and hand-made patterns whose 8-connected counts are known. */
+/* Particle analysis: the labelled cement image of labels-nmhsa (test-only data, docs/data.md)
+ * against an independent flood fill, and hand-made patterns whose 8-connected counts are known. */
 #include "test_util.h"
 #include "uhpc/core.h"
 #include "uhpc/imaging.h"
