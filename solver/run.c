@@ -148,6 +148,50 @@ done:
     return rc;
 }
 
+/* uhpc run --reference / --threads over the parameter file: applied to the parameters and
+ * written into the stored parameter JSON, so that the results and a resumed run record them */
+static int apply_overrides(uhpc_runctx *c, const uhpc_run_opts *o)
+{
+    if (!o->reference_results && o->threads <= 0)
+        return 0;
+    json_error_t e;
+    json_t *j = json_loads(c->params_json, 0, &e);
+    if (!j)
+        return uhpc_error_set(UHPC_EFORMAT, "parameters: %s", e.text);
+    int rc = -1;
+    if (o->reference_results) {
+        if (strlen(o->reference_results) >= sizeof c->p.ref_results) {
+            uhpc_error_set(UHPC_EINVAL, "--reference: path longer than %zu characters",
+                           sizeof c->p.ref_results - 1);
+            goto done;
+        }
+        snprintf(c->p.ref_results, sizeof c->p.ref_results, "%s", o->reference_results);
+        c->p.ref_strength = 0; /* the file's strength, not the parameter file's */
+        json_t *f = json_object_get(j, "fatigue");
+        if (!json_is_object(f)) {
+            f = json_object();
+            json_object_set_new(j, "fatigue", f);
+        }
+        json_object_del(f, "reference_strength_pa");
+        json_object_set_new(f, "reference_results", json_string(o->reference_results));
+    }
+    if (o->threads > 0) {
+        c->p.threads = o->threads;
+        json_object_set_new(j, "threads", json_integer(o->threads));
+    }
+    char *t = json_dumps(j, JSON_INDENT(2) | JSON_PRESERVE_ORDER);
+    if (!t) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory");
+        goto done;
+    }
+    free(c->params_json);
+    c->params_json = t;
+    rc = 0;
+done:
+    json_decref(j);
+    return rc;
+}
+
 static void rundir_cleanup(uhpc_runctx *c)
 {
     /* keep_checkpoint keeps the checkpoint together with the snapshot files it references */
@@ -266,6 +310,14 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
             goto out;
         c->params_json = ck_params;
         ck_params = NULL;
+        if (o->reference_results) {
+            uhpc_error_set(UHPC_EINVAL,
+                           "--reference: a resumed run keeps the reference of its checkpoint %s",
+                           o->resume_path);
+            goto out;
+        }
+        if (o->threads > 0)
+            c->p.threads = o->threads;
     } else {
         if (protocol < 0)
             protocol = UHPC_PROTOCOL_STATIC;
@@ -279,6 +331,8 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
         } else {
             c->params_json = strdup("{}");
         }
+        if (apply_overrides(c, o))
+            goto out;
     }
     sum->protocol = protocol;
     double ref_strength = 0, ref_modulus = 0;
@@ -288,7 +342,7 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
         if (!(ref_strength > 0)) {
             uhpc_error_set(UHPC_EINVAL,
                            "%s: the fatigue protocol needs fatigue.reference_strength_pa or "
-                           "fatigue.reference_results (a static results file)",
+                           "fatigue.reference_results (a static results file), or --reference",
                            pfile);
             goto out;
         }

@@ -29,12 +29,12 @@ int uhpc_cli_device(const char *opt, const char *s, int *dev);
 typedef struct {
     const char *out, *pack, *params, *work; /* NULL when not given */
     double tol_delta;                       /* --tol-delta D, in (0, 1); default 0.01 */
-    int device;                             /* --device cpu|gpu|auto; default cpu */
+    int device;                             /* --device cpu|gpu|auto; default auto */
     int keep;                               /* --keep-runs */
     int json;                               /* --json */
 } uhpc_cli_common;
 /* clang-format off */
-#define UHPC_CLI_COMMON_INIT   {.tol_delta = 0.01, .device = UHPC_DEVICE_CPU}
+#define UHPC_CLI_COMMON_INIT   {.tol_delta = 0.01, .device = UHPC_DEVICE_AUTO}
 #define UHPC_CLI_OPT_OUT       {"out", required_argument, 0, 'o'}
 #define UHPC_CLI_OPT_PACK      {"pack", required_argument, 0, 'p'}
 #define UHPC_CLI_OPT_PARAMS    {"params", required_argument, 0, 'P'}
@@ -46,6 +46,12 @@ typedef struct {
 #define UHPC_CLI_OPTS_END      {"json", no_argument, 0, 'j'}, {"quiet", no_argument, 0, 'q'}, \
                                {"help", no_argument, 0, 'h'}, {0, 0, 0, 0}
 /* clang-format on */
+
+/* Printed after every command's --help text. */
+#define UHPC_CLI_HELP_FOOTER                                                                       \
+    "\nEvery command: --help (this text), --version (uhpc's version). Exit status: 0 done, 2 "     \
+    "bad\n"                                                                                        \
+    "input (nothing written), 1 internal error.\n"
 
 /* uhpc_cli_common_opt took the option: parsing goes on. */
 #define UHPC_CLI_NEXT (-1)

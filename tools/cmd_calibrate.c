@@ -14,7 +14,8 @@ static const char *help =
     "usage: uhpc calibrate static --targets FILE (--scene SCENE.h5 [--scene ...] | --pack FILE)\n"
     "                             --free E_b,sigma_max,... --out DIR [--params BASE.json]\n"
     "                             [--max-iter N] [--strength-fraction F] [--no-linearize]\n"
-    "                             [--device cpu|gpu|auto] [--keep-runs] [--json] [--quiet]\n\n"
+    "                             [--strength-limit break|yield] [--device cpu|gpu|auto]\n"
+    "                             [--keep-runs] [--json] [--quiet]\n\n"
     "Fits bond parameters to the mean Young's modulus, strength and breakage strain of static\n"
     "compression tests (paper Section 5.4, Table 2): an initial estimate by linearisation (direct\n"
     "stiffness method: network modulus and bond stress distribution at the elastic limit), then\n"
@@ -34,7 +35,13 @@ static const char *help =
     "                    linearised strength (default 0.05)\n"
     "--strength-limit L  break (sigma_max, tau_max: Eqs. 11-12; default) or yield\n"
     "                    (sigma_ten,yield, the end of the elastic range)\n"
-    "--device D          cpu (default), gpu or auto: where every run goes (uhpc run --device)\n\n"
+    "--no-linearize      skip the linearisation: start from the --scene / --params bond values\n"
+    "--out DIR           output folder (created; required)\n"
+    "--device D          cpu, gpu or auto (default: gpu when available): where every run goes\n"
+    "                    (uhpc run --device)\n"
+    "--keep-runs         keep every run's scene, parameters and results under DIR/runs/\n"
+    "--json              print calibration.json on stdout\n"
+    "--quiet             no progress output\n\n"
     "Outputs in DIR: calibration.json (per target measured / simulated before, initial, after /\n"
     "errors; parameters), calibrated_params.json (uhpc run --params file), calibration.csv,\n"
     "evaluations.csv, specimens/ (the scenes used).\n\n"
@@ -82,6 +89,7 @@ int uhpc_cmd_calibrate(int argc, char **argv)
                                          "--help)");
     if (strcmp(argv[1], "static")) {
         fputs(help, stdout);
+        fputs(UHPC_CLI_HELP_FOOTER, stdout);
         return 0;
     }
     argc--;

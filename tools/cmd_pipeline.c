@@ -15,6 +15,12 @@ static const char *help =
     "and\n"
     "parameters are unchanged is not run again; --force STAGE (or all) re-runs one. A failed\n"
     "stage stops the chain and leaves earlier results intact. Fields: docs/pipeline.md.\n\n"
+    "--out DIR      output folder, one sub-folder per stage (default: the configuration's\n"
+    "               \"output\", else out/NAME with NAME the configuration's \"name\")\n"
+    "--force STAGE  run STAGE (segment, correlation, pack, damage_map, run, report, stitch)\n"
+    "               even when up to date; all = every stage; repeatable\n"
+    "--json         print the summary (output paths, mean clinker ratio, stages) on stdout\n"
+    "--quiet        no progress output\n\n"
     "example: uhpc pipeline data/example/pipeline.json --out out/example\n";
 
 int uhpc_cmd_pipeline(int argc, char **argv)

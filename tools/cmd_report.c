@@ -30,7 +30,8 @@ static const char *report_help =
     "  --level P        confidence level (default 0.95)\n"
     "  --min-n N        warn when a material has fewer failures than N (default 10)\n"
     "  --size WxH       figure size in pixels (default 800x560)\n"
-    "  --json           print the report's JSON summary path list to stdout\n\n"
+    "  --json           print the report's JSON summary path list to stdout\n"
+    "  --quiet          no progress output\n\n"
     "outputs: PNG + SVG figures, an HTML report with the PNGs embedded, JSON and CSV numbers.\n"
     "example: uhpc report correlation specimens.csv --out rep/ && xdg-open rep/correlation.html\n";
 
@@ -39,6 +40,7 @@ int uhpc_cmd_report(int argc, char **argv)
     const char *cmd = "report";
     if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
         fputs(report_help, argc < 2 ? stderr : stdout);
+        fputs(UHPC_CLI_HELP_FOOTER, argc < 2 ? stderr : stdout);
         return argc < 2 ? 2 : 0;
     }
     const char *sub = argv[1];

@@ -1,5 +1,6 @@
 /* uhpc run SCENE.h5 --out RESULTS.h5 [--protocol static|fatigue] [--params FILE]
- *          [--resume CHECKPOINT] [--device cpu|gpu|auto] [--json] [--quiet] */
+ *          [--reference STATIC.h5] [--threads N] [--resume CHECKPOINT] [--device cpu|gpu|auto]
+ *          [--json] [--quiet] */
 #include "cli.h"
 #include "uhpc/solver.h"
 
@@ -12,16 +13,28 @@
 
 static const char *run_help =
     "usage: uhpc run SCENE.h5 --out RESULTS.h5 [--protocol static|fatigue] [--params FILE]\n"
-    "                [--resume CHECKPOINT] [--device cpu|gpu|auto] [--json] [--quiet]\n\n"
+    "                [--reference STATIC.h5] [--threads N] [--resume CHECKPOINT]\n"
+    "                [--device cpu|gpu|auto] [--json] [--quiet]\n\n"
     "Bonded-particle DEM of the scene between two platens (paper Section 5):\n"
     "  static   strain-controlled compression until failure: stress-strain curve, Young's\n"
-    "           modulus (secant 10-40 %% of strength, and tangent), strength, breakage strain\n"
-    "  fatigue  force-controlled triangular cycles between S_l and S_u of a reference strength\n"
-    "           (fatigue.reference_strength_pa or fatigue.reference_results): cycles to failure\n\n"
-    "--params FILE      JSON parameters (materials, protocol, dt, output; see docs/run.md)\n"
-    "--resume CKPT      continue a run from its checkpoint (default <out>.run/checkpoint.h5)\n"
-    "--device D         cpu, gpu (needs the CUDA build) or auto (gpu when available)\n"
-    "--json             print a JSON summary on stdout\n\n"
+    "           modulus (secant 10-40 % of strength, and tangent), strength, breakage strain\n"
+    "  fatigue  force-controlled triangular cycles between S_l and S_u times a reference\n"
+    "           strength: cycles to failure\n\n"
+    "--out FILE         the results file (HDF5, docs/formats.md); scratch files and the\n"
+    "                   checkpoint go to FILE.run/ (required)\n"
+    "--protocol P       static (default) or fatigue\n"
+    "--params FILE      JSON parameters (materials, protocol settings, dt, output; SI units;\n"
+    "                   docs/run.md); default: the scene's materials and built-in settings\n"
+    "--reference FILE   fatigue: the results file of a static run of the same specimen; its\n"
+    "                   strength is the reference (overrides fatigue.reference_strength_pa and\n"
+    "                   fatigue.reference_results of --params)\n"
+    "--threads N        CPU threads (default: the parameter file's threads, else\n"
+    "                   OMP_NUM_THREADS or all cores)\n"
+    "--resume CKPT      continue a run from its checkpoint (FILE.run/checkpoint.h5) with the\n"
+    "                   checkpoint's parameters\n"
+    "--device D         cpu, gpu (needs the CUDA build) or auto (default: gpu when available)\n"
+    "--json             print a JSON summary on stdout\n"
+    "--quiet            no progress output\n\n"
     "example: uhpc scene lattice --out lat.h5 --specimen cylinder:2.4,4.8 &&\n"
     "         uhpc run lat.h5 --out static.h5 --json\n";
 
@@ -72,6 +85,8 @@ int uhpc_cmd_run(int argc, char **argv)
                                          {"params", required_argument, 0, 'P'},
                                          {"resume", required_argument, 0, 'r'},
                                          {"device", required_argument, 0, 'd'},
+                                         {"reference", required_argument, 0, 'R'},
+                                         {"threads", required_argument, 0, 't'},
                                          {"json", no_argument, 0, 'j'},
                                          {"quiet", no_argument, 0, 'q'},
                                          {"help", no_argument, 0, 'h'},
@@ -102,6 +117,16 @@ int uhpc_cmd_run(int argc, char **argv)
             if (uhpc_cli_device("--device", optarg, &o.device))
                 return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
             break;
+        case 'R':
+            o.reference_results = optarg;
+            break;
+        case 't': {
+            long n;
+            if (uhpc_cli_long("--threads", optarg, &n) || n < 1 || n > 4096)
+                return uhpc_cli_usage_error(cmd, "--threads \"%s\": expected 1 to 4096", optarg);
+            o.threads = (int)n;
+            break;
+        }
         default: {
             int r = uhpc_cli_tail_opt(cmd, run_help, c, &json);
             if (r != UHPC_CLI_NEXT)
@@ -110,6 +135,8 @@ int uhpc_cmd_run(int argc, char **argv)
         }
     }
     o.quiet = uhpc_quiet;
+    if (o.reference_results && o.protocol != UHPC_PROTOCOL_FATIGUE && !o.resume_path)
+        return uhpc_cli_usage_error(cmd, "--reference is for --protocol fatigue");
     if (optind >= argc)
         return uhpc_cli_usage_error(cmd, "a scene file is required");
     if (optind + 1 < argc)

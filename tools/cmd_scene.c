@@ -12,9 +12,15 @@ static const char *scene_help =
     "usage: uhpc scene info SCENE.h5 [--json]\n"
     "       uhpc scene lattice --out SCENE.h5 [--specimen cylinder:D,H|prism:X,Y,Z]\n"
     "                          [--particle-diameter D] [--bond-ratio R]\n\n"
-    "info     counts of particles per phase and bonds per type, specimen and materials\n"
-    "lattice  a simple-cubic bonded lattice (binder phase) for analytic checks;\n"
-    "         lengths in mm (defaults: cylinder:4.8,9.6, D = 0.48, R = 1)\n\n"
+    "info     counts of particles per phase and bonds per type, specimen shape and size\n"
+    "         (--json: also the platen positions and the program that wrote the file)\n"
+    "lattice  a simple-cubic bonded lattice (binder phase) for analytic checks\n\n"
+    "--out FILE              the scene file to write (HDF5; required for lattice)\n"
+    "--specimen S            cylinder:D,H or prism:X,Y,Z in mm (default cylinder:4.8,9.6)\n"
+    "--particle-diameter D   particle diameter and lattice spacing in mm (default 0.48)\n"
+    "--bond-ratio R          bond diameter / particle diameter (default 1)\n"
+    "--json                  print the summary as JSON on stdout\n"
+    "--quiet                 no progress output\n\n"
     "example: uhpc scene lattice --out lat.h5 --specimen cylinder:4.8,9.6 && uhpc scene info "
     "lat.h5\n";
 
@@ -47,6 +53,7 @@ int uhpc_cmd_scene(int argc, char **argv)
     const char *cmd = "scene";
     if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
         fputs(scene_help, argc < 2 ? stderr : stdout);
+        fputs(UHPC_CLI_HELP_FOOTER, argc < 2 ? stderr : stdout);
         return argc < 2 ? 2 : 0;
     }
     const char *sub = argv[1];

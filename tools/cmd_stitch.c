@@ -17,7 +17,7 @@ static const char *stitch_help =
     "                   [--pattern NAME{ii}.tif [--first-index N]] --out OUTDIR [options]\n"
     "       uhpc stitch TileConfiguration.txt --out OUTDIR [options]\n\n"
     "Fuses overlapping BSE-SEM tiles into one large-area image, as the paper did with FIJI's\n"
-    "Grid/Collection stitching (serpentine acquisition, 20 %% overlap): phase correlation of "
+    "Grid/Collection stitching (serpentine acquisition, 20 % overlap): phase correlation of "
     "every\n"
     "pair of neighbouring overlaps (FFTW), the highest peaks checked by normalised cross-\n"
     "correlation (NCC) with a sub-pixel fit, pairs below a threshold rejected; global least-\n"

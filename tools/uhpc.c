@@ -108,10 +108,17 @@ int uhpc_cli_tail_opt(const char *cmd, const char *help, int c, int *json)
         return UHPC_CLI_NEXT;
     case 'h':
         fputs(help, stdout);
+        fputs(UHPC_CLI_HELP_FOOTER, stdout);
         return 0;
     default:
         return uhpc_cli_usage_error(cmd, "bad option");
     }
+}
+
+static void print_version(void)
+{
+    printf("uhpc %s (git %s, CUDA %s)\n", uhpc_version(), uhpc_git_revision(),
+           uhpc_have_cuda() ? "built in" : "not built");
 }
 
 static void usage(FILE *f)
@@ -129,7 +136,8 @@ static void usage(FILE *f)
                 *p = '-';
         fprintf(f, "  %-12s %s\n", name, commands[i].summary);
     }
-    fprintf(f, "\nRun 'uhpc <command> --help' for a command's options and an example.\n");
+    fprintf(f, "\nRun 'uhpc <command> --help' for a command's options and an example.\n%s",
+            UHPC_CLI_HELP_FOOTER);
 }
 
 int main(int argc, char **argv)
@@ -144,8 +152,7 @@ int main(int argc, char **argv)
         return 0;
     }
     if (!strcmp(c, "--version")) {
-        printf("uhpc %s (git %s, CUDA %s)\n", uhpc_version(), uhpc_git_revision(),
-               uhpc_have_cuda() ? "built in" : "not built");
+        print_version();
         return 0;
     }
     char name[64];
@@ -155,6 +162,12 @@ int main(int argc, char **argv)
             *p = '_';
     for (size_t i = 0; i < NCMD; i++)
         if (!strcmp(commands[i].name, name)) {
+            /* --version is the same for every command and sub-command */
+            for (int k = 2; k < argc && strcmp(argv[k], "--"); k++)
+                if (!strcmp(argv[k], "--version")) {
+                    print_version();
+                    return 0;
+                }
             uhpc_install_signal_handlers();
             return commands[i].main(argc - 1, argv + 1);
         }

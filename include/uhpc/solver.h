@@ -22,6 +22,10 @@ typedef struct {
     int device;              /* UHPC_DEVICE_* */
     int quiet;
     const char *command_line; /* stored in the results */
+    /* overrides of the parameter file (uhpc run --reference, --threads); recorded in the
+     * checkpoint's parameters (a resumed run keeps them). NULL / 0: the file's values */
+    const char *reference_results; /* fatigue.reference_results (static results.h5) */
+    int threads;                   /* threads (OpenMP) */
 } uhpc_run_opts;
 
 typedef struct {

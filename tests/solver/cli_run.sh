@@ -42,6 +42,21 @@ echo '{"damping": 0.2, "static": {"platen_speed": 0.5, "max_strain": 0.002}, "ou
 check "static run ok" '[ $rc -eq 0 ] && [ -f "$T/r.h5" ] && [ ! -e "$T/r.h5.run" ]'
 check "json summary" 'grep -q "youngs_modulus_pa" "$T/j" && grep -q "dt_critical_s" "$T/j"'
 check "xdmf written" '[ -f "$T/r_static_peak.xmf" ]'
+# --reference: the static run's strength is the fatigue reference, over the parameter file's
+out=$("$UHPC" run --version); rc=$?
+check "run --version" '[ $rc -eq 0 ] && [[ "$out" == "uhpc "* ]]'
+"$UHPC" run "$T/s.h5" --out "$T/f.h5" --reference "$T/r.h5" 2>"$T/err"; rc=$?
+check "--reference without fatigue exit 2" '[ $rc -eq 2 ] && grep -q -- "--reference is for --protocol fatigue" "$T/err" && [ ! -e "$T/f.h5" ]'
+"$UHPC" run "$T/s.h5" --out "$T/f.h5" --protocol fatigue --reference "$T/nostatic.h5" 2>"$T/err"; rc=$?
+check "--reference missing file exit 2" '[ $rc -eq 2 ] && grep -q "nostatic.h5: no such file" "$T/err" && [ ! -e "$T/f.h5" ] && [ ! -e "$T/f.h5.run" ]'
+"$UHPC" run "$T/s.h5" --out "$T/f.h5" --threads 0 2>"$T/err"; rc=$?
+check "--threads 0 exit 2" '[ $rc -eq 2 ] && grep -q -- "--threads" "$T/err" && [ ! -e "$T/f.h5" ]'
+echo '{"damping": 0.2, "fatigue": {"reference_strength_pa": 1e6, "max_cycles": 1, "cycle_period_s": 2e-5}, "output": {"output_every": 50}}' > "$T/pf.json"
+"$UHPC" run "$T/s.h5" --out "$T/f.h5" --protocol fatigue --params "$T/pf.json" --reference "$T/r.h5" --threads 1 --json --quiet >"$T/jf1" 2>"$T/err"; rc=$?
+s_static=$(grep -o '"strength_pa": [^,]*' "$T/j" | head -1 | cut -d' ' -f2)
+s_ref=$(grep -o '"reference_strength_pa": [^,]*' "$T/jf1" | head -1 | cut -d' ' -f2)
+check "fatigue with --reference uses the static strength" '[ $rc -eq 0 ] && [ -n "$s_static" ] && [ "$s_static" = "$s_ref" ]'
+check "--reference recorded in the results" 'h5dump -a command_line "$T/f.h5" 2>/dev/null | grep -q -- "--reference"'
 # the bundled calibrated strengths (data/model, docs/validation.md 1c) are a valid --params file
 SRC="$(cd "$(dirname "$0")/../.." && pwd)"
 "$UHPC" run "$T/s.h5" --out "$T/cal.h5" --params "$SRC/data/model/uhpc_calibrated_strengths.json" --json --quiet >"$T/jc" 2>"$T/err"; rc=$?
