@@ -35,6 +35,8 @@ static const char *run_help =
     "--device D         cpu, gpu (needs the CUDA build) or auto (default: gpu when available)\n"
     "--json             print a JSON summary on stdout\n"
     "--quiet            no progress output\n\n"
+    "Ctrl-C writes a checkpoint to FILE.run/ and exits with status 130 (continue with "
+    "--resume).\n\n"
     "example: uhpc scene lattice --out lat.h5 --specimen cylinder:2.4,4.8 &&\n"
     "         uhpc run lat.h5 --out static.h5 --json\n";
 
