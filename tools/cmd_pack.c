@@ -10,6 +10,9 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 static const char *pack_help =
     "usage: uhpc pack --out SCENE.h5 [--meshes DIR|FILE...] [options]\n\n"
@@ -39,7 +42,9 @@ static const char *pack_help =
     "  --attempts N             random positions per grain before it is dropped (default 3000)\n"
     "  --clinker SPEC           binder clinker ratio: const:V | image:LABELS.tif[,extrude]\n"
     "                           | image:LABELS.tif,patches[:EDGE_MM] | grf:MEAN,SD,CORR_MM\n"
-    "  --seed S                 random seed (default 1); same seed, same scene\n"
+    "  --seed S                 random seed (default 1); same seed, same scene (for any\n"
+    "                           --threads)\n"
+    "  --threads N              worker threads (default: OMP_NUM_THREADS or all cores)\n"
     "  --order cell|morton      particle numbering: the packer's cell order (default) or along\n"
     "                           a Z-order curve (GPU cache locality, docs/benchmarks.md)\n"
     "  --report FILE            pack.json report (default: SCENE with .pack.json)\n"
@@ -127,6 +132,7 @@ int uhpc_cmd_pack(int argc, char **argv)
                                          {"attempts", required_argument, 0, 'A'},
                                          {"clinker", required_argument, 0, 'c'},
                                          {"seed", required_argument, 0, 'e'},
+                                         {"threads", required_argument, 0, 'H'},
                                          {"order", required_argument, 0, 'Z'},
                                          {"out", required_argument, 0, 'o'},
                                          {"report", required_argument, 0, 'J'},
@@ -254,6 +260,15 @@ int uhpc_cmd_pack(int argc, char **argv)
             if (uhpc_cli_long("--seed", optarg, &l))
                 FAIL();
             sp.seed = (uint64_t)l;
+            break;
+        case 'H':
+            if (uhpc_cli_long("--threads", optarg, &l) || l < 1 || l > 4096) {
+                free(mpaths);
+                return uhpc_cli_usage_error(cmd, "--threads \"%s\": expected 1 to 4096", optarg);
+            }
+#ifdef _OPENMP
+            omp_set_num_threads((int)l);
+#endif
             break;
         case 'Z':
             if (!strcmp(optarg, "morton"))

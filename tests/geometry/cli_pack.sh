@@ -22,6 +22,13 @@ check "json on stdout" 'grep -q "\"itz\"" "$T/j"'
 check "no temp files" '[ -z "$(ls -A "$T/out" | grep tmp)" ]'
 "$UHPC" scene info "$T/out/s.h5" --json > "$T/info"; check "scene readable" 'grep -q "\"aggregate\": [1-9]" "$T/info"'
 rm -f "$T/out"/*
+# --threads: the same scene with one thread; a bad count refused
+"$UHPC" pack --preset small --specimen cylinder:6,8 --aggregate-fraction 0.3 --meshes "$SRC/data/grains" \
+    --out "$T/out/s1.h5" --quiet --seed 5 --clinker const:0.4 --threads 1 --json > "$T/j1"; rc=$?
+check "--threads 1 ok, same counts" '[ $rc -eq 0 ] && [ "$(grep -o "\"total\": [0-9]*" "$T/j")" = "$(grep -o "\"total\": [0-9]*" "$T/j1")" ]'
+"$UHPC" pack --preset small --meshes "$SRC/data/grains" --out "$T/out/s2.h5" --threads 0 2>"$T/err"; rc=$?
+check "--threads 0 exit 2" '[ $rc -eq 2 ] && grep -q -- "--threads" "$T/err" && [ ! -e "$T/out/s2.h5" ]'
+rm -f "$T/out"/*
 
 # bad meshes: open, NaN; missing directory; impossible fraction; bad option values
 printf 'OFF\n4 3 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n' > "$T/open.off"
