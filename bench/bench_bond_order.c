@@ -3,7 +3,7 @@
  * what the GPU's atomic force accumulation costs (solver/cuda/gpu_backend.cu, k_bonds_acc: one
  * set of six atomics per distinct i end per warp after the segmented sums, one per j end; L2
  * handles them per distinct address) and what a block-window variant could save; it needs no
- * GPU. docs/benchmarks.md ("Bond order and block windows") has the paper-scale numbers.
+ * GPU. docs/benchmarks.md ("Alternatives measured") has the measured result.
  * Usage: bench_bond_order SCENE.h5 */
 #include "uhpc/core.h"
 #include "uhpc/geometry.h"

@@ -208,7 +208,7 @@ static void test_parity(void **st)
 
 /* float outputs: every force and torque is rounded to 24 bits (2^-24 = 6e-8) once per step before
  * the double sums. The error is shown, not hidden: these bounds hold what a device run measured
- * (H100, docs/gpu.md "Float outputs") with headroom, and say
+ * (H100, docs/gpu.md "Accuracy against the CPU") with headroom, and say
  * where it goes. The net force on a particle is a small difference of its bonds' forces, so its
  * rounding error is far above 6e-8 and the velocities integrate it: v and w differ by ~1e-4
  * (measured 8.4e-5, 1.5e-4), above 1e-5 and above the 1e-9 required of the default path, which
@@ -231,7 +231,7 @@ static void test_parity_float_outputs(void **st)
 
 /* atomic forces in double: the same arithmetic per bond, but each particle's sum is added in
  * the order the atomics arrive, which differs from the CPU's CSR order and from run to run.
- * Measured on the device (H100, docs/gpu.md "Force accumulation") after
+ * Measured on the device (H100, docs/gpu.md "Accuracy against the CPU") after
  * 1,000 steps: positions 6.0e-15, bond normal stress 3.4e-10, the rest of the bond state
  * 2.5e-10, diameters 0: the required 1e-9 for positions and bond states holds, and is asserted.
  * The velocities (1.4e-8), angular velocities (2.6e-8), the last step's outputs (1.1e-7) and
