@@ -407,14 +407,18 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
                 return -1;
         }
     }
-    /* model.stress_scale / yield_scale act on the materials after every override, so that a
-     * reading of Table 4's units applies to whatever set of strengths the run uses */
+    return uhpc_materials_check(sc, file);
+}
+
+/* model.stress_scale / yield_scale act on the materials once, after the file and every --set
+ * override, so that a reading of Table 4's units applies to whatever strengths the run uses */
+void uhpc_params_scale_materials(const uhpc_params *p, uhpc_scene *sc)
+{
     for (int k = 0; k < UHPC_NBONDTYPES; k++) {
         sc->bmat[k].sigma_max *= p->stress_scale;
         sc->bmat[k].tau_max *= p->stress_scale;
         sc->bmat[k].sigma_yield *= p->stress_scale * p->yield_scale;
     }
-    return uhpc_materials_check(sc, file);
 }
 
 int uhpc_params_load(uhpc_params *p, uhpc_scene *sc, const char *path, const char *scene_path)

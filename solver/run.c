@@ -136,8 +136,9 @@ static int read_ref_results(uhpc_params *p, double *strength, double *modulus, c
         uhpc_error_set(UHPC_EFORMAT, "%s: strength_pa = %g is not positive", p->ref_results, s);
         goto done;
     }
-    if (!(*strength > 0))
-        *strength = s;
+    /* a static results file names the specimen's own strength: it wins over a number given
+     * beside it (uhpc run --reference over a parameter file's reference_strength_pa) */
+    *strength = s;
     if (!(*modulus > 0) && e > 0)
         *modulus = e;
     rc = 0;
@@ -343,6 +344,13 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
             goto out;
         }
     }
+    /* once, after the file and every --set: model.stress_scale and yield_scale act on the
+     * materials */
+    uhpc_params_scale_materials(&c->p, &c->sc);
+    if (uhpc_materials_check(&c->sc, pfile))
+        goto out;
+    if (o->threads > 0) /* a run-time choice, not a parameter: allowed on resume too */
+        c->p.threads = o->threads;
     sum->protocol = protocol;
     double ref_strength = 0, ref_modulus = 0;
     if (protocol == UHPC_PROTOCOL_FATIGUE && !strcmp(c->p.ref_mode, "static") &&
@@ -354,7 +362,8 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
         if (!(ref_strength > 0)) {
             uhpc_error_set(UHPC_EINVAL,
                            "%s: the fatigue protocol needs fatigue.reference_strength_pa or "
-                           "fatigue.reference_results (a static results file)",
+                           "fatigue.reference_results (a static results file), or "
+                           "fatigue.reference_strength = \"static\"",
                            pfile);
             goto out;
         }

@@ -29,7 +29,7 @@ typedef struct {
     char shrink[UHPC_CFG_STRLEN];      /* Eqs. 7, 10: keep_stress | keep_force */
     char damage_base[UHPC_CFG_STRLEN]; /* Eqs. 7, 10: current | initial */
     int softening_id, shrink_id, damage_base_id; /* the strings resolved (UHPC_SOFTEN_* ...) */
-    char material[UHPC_CFG_STRLEN];    /* name for reports; "" = "uhpc" or "binder" by the scene */
+    char material[UHPC_CFG_STRLEN]; /* name for reports; "" = "uhpc" or "binder" by the scene */
     /* static protocol */
     double st_speed;         /* top platen speed [m/s] */
     double st_stop_fraction; /* stop after the peak once stress < fraction * peak */
@@ -67,6 +67,8 @@ void uhpc_params_defaults(uhpc_params *p, int protocol);
 /* Load the file (may be NULL), apply material overrides to the scene copy, check everything
  * (material laws, per-bond delta factors). Messages name the file and key. */
 int uhpc_params_load(uhpc_params *p, uhpc_scene *sc, const char *path, const char *scene_path);
+/* Apply model.stress_scale / model.yield_scale to the materials (once, after all overrides). */
+void uhpc_params_scale_materials(const uhpc_params *p, uhpc_scene *sc);
 /* Validate scene materials (used for scenes without a params file too). */
 int uhpc_materials_check(const uhpc_scene *sc, const char *file);
 

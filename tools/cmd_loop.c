@@ -48,7 +48,8 @@ static const char *help =
     "--delta-levels design levels of delta (default 1,1.5,2,2.5,3,3.5)\n"
     "--offset       free global log10-life offset (data at another scale than the runs)\n"
     "--check N      fresh runs at off-grid design points to check the interpolation (default 2)\n"
-    "--device D     cpu (default), gpu or auto: where every run goes (uhpc run --device)\n"
+    "--device D     cpu, gpu or auto (default: gpu when available): where every run goes\n"
+    "               (uhpc run --device)\n"
     "--no-runs      use only --response (error if a needed point is missing)\n\n"
     "Outputs in DIR: loop.json, residuals.csv, loop.html (with --model also DIR/model/).\n\n"
     "example: uhpc loop measured.csv --out loop/\n";

@@ -10,12 +10,16 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 static const char *pack_help =
     "usage: uhpc pack --out SCENE.h5 [--meshes DIR|FILE...] [options]\n\n"
     "Three-phase UHPC specimen (paper Section 5.4): grains from micro-CT meshes placed without\n"
     "overlap, a dense random packing of spheres, binder/aggregate phases, binder/ITZ/aggregate\n"
     "bonds. Lengths in mm.\n\n"
+    "  --out FILE               the scene file (HDF5, docs/formats.md; required)\n"
     "  --meshes DIR|FILE...     grain library: mesh files or directories of .stl/.off/.ply/.obj\n"
     "  --mesh-units m|mm|um     units of the mesh files (default mm)\n"
     "  --repair                 remove degenerate faces and self-intersections instead of failing\n"
@@ -25,7 +29,7 @@ static const char *pack_help =
     "  --specimen cylinder:D,H | prism:X,Y,Z    (default cylinder:8,16)\n"
     "  --aggregate-fraction F   target grain volume fraction (default 0.3658, Table 1)\n"
     "  --grading sieve:A,B | table:FILE   grain sizes (equivalent-sphere diameter, mm; default\n"
-    "                           sieve:2,5); FILE: CSV rows size_mm,passing (%% or fraction)\n"
+    "                           sieve:2,5); FILE: CSV rows size_mm,passing (% or fraction)\n"
     "  --particle-diameter D    particle diameter (default 0.48, Table 4)\n"
     "  --particle-spread S      diameters uniform in D(1-S)..D(1+S) (default 0)\n"
     "  --packing-density PHI    solid fraction of the packing (default 0.58)\n"
@@ -39,7 +43,9 @@ static const char *pack_help =
     "  --attempts N             random positions per grain before it is dropped (default 3000)\n"
     "  --clinker SPEC           binder clinker ratio: const:V | image:LABELS.tif[,extrude]\n"
     "                           | image:LABELS.tif,patches[:EDGE_MM] | grf:MEAN,SD,CORR_MM\n"
-    "  --seed S                 random seed (default 1); same seed, same scene\n"
+    "  --seed S                 random seed (default 1); same seed, same scene (for any\n"
+    "                           --threads)\n"
+    "  --threads N              worker threads (default: OMP_NUM_THREADS or all cores)\n"
     "  --order cell|morton      particle numbering: the packer's cell order (default) or along\n"
     "                           a Z-order curve (GPU cache locality, docs/benchmarks.md)\n"
     "  --report FILE            pack.json report (default: SCENE with .pack.json)\n"
@@ -127,6 +133,7 @@ int uhpc_cmd_pack(int argc, char **argv)
                                          {"attempts", required_argument, 0, 'A'},
                                          {"clinker", required_argument, 0, 'c'},
                                          {"seed", required_argument, 0, 'e'},
+                                         {"threads", required_argument, 0, 'H'},
                                          {"order", required_argument, 0, 'Z'},
                                          {"out", required_argument, 0, 'o'},
                                          {"report", required_argument, 0, 'J'},
@@ -254,6 +261,15 @@ int uhpc_cmd_pack(int argc, char **argv)
             if (uhpc_cli_long("--seed", optarg, &l))
                 FAIL();
             sp.seed = (uint64_t)l;
+            break;
+        case 'H':
+            if (uhpc_cli_long("--threads", optarg, &l) || l < 1 || l > 4096) {
+                free(mpaths);
+                return uhpc_cli_usage_error(cmd, "--threads \"%s\": expected 1 to 4096", optarg);
+            }
+#ifdef _OPENMP
+            omp_set_num_threads((int)l);
+#endif
             break;
         case 'Z':
             if (!strcmp(optarg, "morton"))

@@ -25,6 +25,7 @@ typedef struct {
     const char *command_line; /* stored in the results */
     const char *const *sets;  /* "KEY=VALUE" overrides merged over params_path (--set), or NULL */
     int nsets;
+    int threads; /* OpenMP threads for this run (0: the parameters' "threads"); not stored */
 } uhpc_run_opts;
 
 typedef struct {
