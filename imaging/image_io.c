@@ -669,6 +669,31 @@ int uhpc_image_write_tiff(const char *path, const uhpc_image *img)
     return uhpc_out_commit(&o);
 }
 
+int uhpc_image_write_tiff_float(const char *path, const uhpc_image *img)
+{
+    uhpc_out o;
+    if (uhpc_out_begin(&o, path))
+        return -1;
+    TIFF *t = tiff_create(o.tmp_path, path, img->width, img->height, 32, img->pixel_size_um);
+    if (!t) {
+        uhpc_out_abort(&o);
+        return -1;
+    }
+    TIFFSetField(t, TIFFTAG_SAMPLEFORMAT, SAMPLEFORMAT_IEEEFP);
+    /* the horizontal predictor is for integers; floating-point data takes none (or predictor 3,
+     * which ImageJ does not read) */
+    if (TIFFIsCODECConfigured(COMPRESSION_ADOBE_DEFLATE))
+        TIFFSetField(t, TIFFTAG_PREDICTOR, PREDICTOR_NONE);
+    for (size_t y = 0; y < img->height; y++)
+        if (TIFFWriteScanline(t, img->data + y * img->width, (uint32_t)y, 0) < 0) {
+            TIFFClose(t);
+            uhpc_out_abort(&o);
+            return uhpc_error_set(UHPC_EIO, "%s: write failed: %s", path, tiff_reason());
+        }
+    TIFFClose(t);
+    return uhpc_out_commit(&o);
+}
+
 int uhpc_labels_read_tiff(const char *path, uint8_t **labels, size_t *width, size_t *height)
 {
     uhpc_image img;

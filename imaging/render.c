@@ -16,6 +16,9 @@ static const double tint[UHPC_SEG_NPHASES][4] = {
     {1.00, 0.20, 0.15, 0.60}, /* clinker: red */
 };
 
+/* outside the analysed area: darkened */
+static const double excluded_tint[4] = {0.0, 0.0, 0.0, 0.65};
+
 int uhpc_write_overlay_png(const char *path, const uhpc_image *img, const uint8_t *labels,
                            size_t max_side, int zlib_level)
 {
@@ -35,7 +38,8 @@ int uhpc_write_overlay_png(const char *path, const uhpc_image *img, const uint8_
                 for (size_t x = ox * f; x < (ox + 1) * f && x < W; x++) {
                     double g = img->data[y * W + x] * gs;
                     g = g < 0 ? 0 : g > 1 ? 1 : g;
-                    const double *t = tint[labels[y * W + x] & 3];
+                    const uint8_t l = labels[y * W + x];
+                    const double *t = l < 4 ? tint[l] : excluded_tint;
                     for (int k = 0; k < 3; k++)
                         c[k] += g * (1 - t[3]) + t[k] * t[3];
                     cnt++;

@@ -8,6 +8,8 @@
 
 #include <jansson.h>
 #include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -17,6 +19,13 @@
 
 const char *const uhpc_seg_phase_names[UHPC_SEG_NPHASES] = {"pore", "aggregate", "matrix",
                                                             "clinker"};
+/* phase sanity limits: pores and cracks above 30 % of a polished concrete or paste section are
+ * implausible; a cluster under 0.5 % is noise or a few outlier grains; neighbouring clusters
+ * closer than 3.5 pooled sd are one peak split in two (a Gaussian split at its mean gives 2.7) */
+#define UHPC_SEG_PORE_PLAUSIBLE 0.30
+#define UHPC_SEG_TINY_CLUSTER 0.005
+#define UHPC_SEG_MIN_SEPARATION 3.5
+
 const char *const uhpc_seg_time_names[UHPC_SEG_NTIMES] = {
     "sigma_estimate", "nlm", "bandpass", "quantize", "kmeans", "particles", "upload"};
 
@@ -45,6 +54,31 @@ void uhpc_segment_defaults(uhpc_segment_params *p)
     uhpc_segment_default_phases(4, p->phase_of);
     p->min_particle_px = 10;
     p->png_level = 1;
+    /* the paper's sigma and large limit are for 8-bit 8000 px mosaics: by default both follow the
+     * image (resolved in uhpc_segment) */
+    p->nlm.sigma = 0;
+    p->bandpass.filter_large = 0;
+    p->large_fraction = UHPC_SEG_LARGE_FRACTION;
+}
+
+void uhpc_segment_paper(uhpc_segment_params *p)
+{
+    p->nlm.sigma = UHPC_SEG_PAPER_SIGMA;
+    p->sigma_auto = 0;
+    p->bandpass.filter_small = UHPC_SEG_PAPER_SMALL;
+    p->bandpass.filter_large = UHPC_SEG_PAPER_LARGE;
+}
+
+static void warn(uhpc_segment_result *r, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+static void warn(uhpc_segment_result *r, const char *fmt, ...)
+{
+    if (r->nwarnings >= UHPC_SEG_MAX_WARNINGS)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(r->warning[r->nwarnings++], sizeof r->warning[0], fmt, ap);
+    va_end(ap);
 }
 
 int uhpc_segment_parse_phases(const char *s, int k, uint8_t *ph)
@@ -125,6 +159,12 @@ size_t uhpc_segment_memory_estimate(size_t W, size_t H, const uhpc_segment_param
 {
     double n = (double)W * (double)H;
     double base = 4 * n; /* input image, kept for the overlay */
+    if (p->mask || p->roi[2] > 0 || p->exclude_value_set)
+        base += 5 * n; /* analysed-area map + the input with excluded pixels filled */
+    if (p->save & UHPC_SEG_SAVE_DENOISED)
+        base += 4 * n;
+    if (p->save & UHPC_SEG_SAVE_BANDPASSED)
+        base += 4 * n;
     double nlm = p->do_nlm ? base + 4 * n : 0;
     double bp = base + 4 * n + (p->do_bandpass ? (double)uhpc_bandpass_work_bytes(W, H) : 0);
     double q = base + 4 * n + 2 * n;
@@ -211,7 +251,7 @@ static int phase_stats(uhpc_segment_result *r)
 /* area fractions and Eq. 1 from the final pixel count per phase */
 static void fractions(uhpc_segment_result *r, const uint64_t *cnt)
 {
-    const uint64_t n = (uint64_t)r->width * r->height;
+    const uint64_t n = r->analysed_px;
     for (int ph = 0; ph < UHPC_SEG_NPHASES; ph++)
         r->area_fraction[ph] = (double)cnt[ph] / (double)n;
     uint64_t binder = n - cnt[UHPC_SEG_AGGREGATE];
@@ -288,11 +328,115 @@ fail:
     return -1;
 }
 
-int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segment_result *r)
+/* Autoscale and quantise over the analysed pixels only (a uncovered mosaic border or a data bar
+ * would otherwise take the saturated tails); excluded pixels get grey level 0. */
+static int quantize_valid(const uhpc_image *w, const uint8_t *valid, uint64_t nv, uint16_t *grey,
+                          const uhpc_segment_params *p, double *lo, double *hi)
+{
+    const size_t n = w->width * w->height;
+    uhpc_image t = {.width = (size_t)nv, .height = 1, .bits = w->bits};
+    t.data = malloc(sizeof(float) * (size_t)nv);
+    uint16_t *tq = malloc(sizeof(uint16_t) * (size_t)nv);
+    if (!t.data || !tq) {
+        free(t.data);
+        free(tq);
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory in autoscale");
+    }
+    for (size_t i = 0, k = 0; i < n; i++)
+        if (valid[i])
+            t.data[k++] = w->data[i];
+    int rc =
+        uhpc_quantize(&t, tq, w->bits, p->bandpass.autoscale, p->bandpass.saturation_pct, lo, hi);
+    for (size_t i = 0, k = 0; !rc && i < n; i++)
+        grey[i] = valid[i] ? tq[k++] : 0;
+    free(t.data);
+    free(tq);
+    return rc;
+}
+
+/* Within-cluster standard deviation of cluster q from the histogram. */
+static double cluster_sd(const uhpc_segment_result *r, int q)
+{
+    double s = 0, c = r->km.center[q];
+    for (uint32_t v = r->km.first[q]; v <= r->km.last[q]; v++)
+        s += (double)r->hist[v] * ((double)v - c) * ((double)v - c);
+    return r->km.count[q] ? sqrt(s / (double)r->km.count[q]) : 0;
+}
+
+/* The clusters against what the phase mapping claims; each finding is a warning with its numbers
+ * and a remedy (the answer stays as computed). */
+static void phase_sanity(const uhpc_segment_params *p, uhpc_segment_result *r)
+{
+    const int K = r->km.k;
+    const double nv = (double)r->analysed_px, maxv = r->nbins - 1.0;
+    char ph[UHPC_KMEANS_MAX * 12] = "";
+    for (int q = 0; q < K; q++)
+        snprintf(ph + strlen(ph), sizeof ph - strlen(ph), "%s%s", q ? "," : "",
+                 uhpc_seg_phase_names[p->phase_of[q]]);
+    /* the current mapping with one phase replaced by matrix, as the remedy to type */
+    char alt[2][UHPC_KMEANS_MAX * 12] = {"", ""};
+    for (int q = 0; q < K; q++)
+        for (int a = 0; a < 2; a++) {
+            int f = p->phase_of[q];
+            if (f == (a ? UHPC_SEG_AGGREGATE : UHPC_SEG_PORE))
+                f = UHPC_SEG_MATRIX;
+            snprintf(alt[a] + strlen(alt[a]), sizeof alt[a] - strlen(alt[a]), "%s%s", q ? "," : "",
+                     uhpc_seg_phase_names[f]);
+        }
+    double pore = 0;
+    for (int q = 0; q < K; q++)
+        if (p->phase_of[q] == UHPC_SEG_PORE)
+            pore += (double)r->km.count[q] / nv;
+    if (pore > UHPC_SEG_PORE_PLAUSIBLE)
+        warn(r,
+             "the pore cluster holds %.1f %% of the analysed area, more than the %.0f %% pores and "
+             "cracks plausibly take: the darkest cluster is probably hydrated matrix (rare pores "
+             "form no cluster of their own); map it as matrix: --clusters %d --phases %s",
+             100 * pore, 100 * UHPC_SEG_PORE_PLAUSIBLE, K, alt[0]);
+    if (p->no_aggregate)
+        for (int q = 0; q < K; q++)
+            if (p->phase_of[q] == UHPC_SEG_AGGREGATE) {
+                warn(r,
+                     "cluster %d (centre %.0f, %.1f %% of the area) is mapped to aggregate in a "
+                     "material declared without aggregate: --clusters %d --phases %s",
+                     q + 1, r->km.center[q], 100.0 * (double)r->km.count[q] / nv, K, alt[1]);
+                break;
+            }
+    for (int q = 0; q < K; q++)
+        if ((double)r->km.count[q] < UHPC_SEG_TINY_CLUSTER * nv)
+            warn(r,
+                 "cluster %d (%s, centre %.0f) holds only %.2f %% of the analysed area: too many "
+                 "clusters for this image; try --clusters %d with a matching --phases",
+                 q + 1, uhpc_seg_phase_names[p->phase_of[q]], r->km.center[q],
+                 100.0 * (double)r->km.count[q] / nv, K - 1);
+    /* Two neighbouring clusters that are halves of one grey-level peak: k-means splits a single
+     * Gaussian at its mean into halves 1.6 sd apart with 0.6 sd each (separation 2.7); distinct
+     * phases lie several sd apart. */
+    for (int q = 0; q + 1 < K; q++) {
+        if (p->phase_of[q] == p->phase_of[q + 1])
+            continue;
+        double s0 = cluster_sd(r, q), s1 = cluster_sd(r, q + 1);
+        double sep = (r->km.center[q + 1] - r->km.center[q]) / sqrt(0.5 * (s0 * s0 + s1 * s1));
+        if (sep < UHPC_SEG_MIN_SEPARATION)
+            warn(r,
+                 "clusters %d (%s, centre %.0f, sd %.1f) and %d (%s, centre %.0f, sd %.1f) "
+                 "overlap (separation %.2f sd of %.0f grey levels, distinct phases give more "
+                 "than %.1f): they are probably one phase split in two; try --clusters %d or map "
+                 "both to the same phase with --phases (now %s)",
+                 q + 1, uhpc_seg_phase_names[p->phase_of[q]], r->km.center[q], s0, q + 2,
+                 uhpc_seg_phase_names[p->phase_of[q + 1]], r->km.center[q + 1], s1, sep, maxv,
+                 UHPC_SEG_MIN_SEPARATION, K - 1, ph);
+    }
+}
+
+int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_segment_result *r)
 {
     memset(r, 0, sizeof *r);
     const size_t W = img->width, H = img->height, n = W * H;
-    uhpc_image work = {0};
+    uhpc_image work = {0}, filled = {0};
+    uint8_t *valid = NULL;
+    uhpc_segment_params pp = *p_in;
+    const uhpc_segment_params *p = &pp;
     if (W == 0 || H == 0)
         return uhpc_error_set(UHPC_EINVAL, "image has zero size");
     if (p->clusters < 2 || p->clusters > UHPC_KMEANS_MAX)
@@ -309,6 +453,7 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segme
     r->width = W;
     r->height = H;
     r->bits = img->bits;
+    r->analysed_px = n;
     r->pixel_size_um = p->pixel_size_um > 0 ? p->pixel_size_um : img->pixel_size_um;
     r->min_particle_px = p->min_particle_px;
     if (p->min_particle_um2 > 0) {
@@ -319,6 +464,84 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segme
                                   p->min_particle_um2);
         r->min_particle_px = p->min_particle_um2 / (r->pixel_size_um * r->pixel_size_um);
     }
+    /* defaults that follow the image: the paper's 5000 px of 8000 (Section 3.2) as a fraction of
+     * the longer side, its 20 grey levels of 8 bit scaled to the depth */
+    const double side = (double)(W > H ? W : H), maxv = img->bits == 16 ? 65535.0 : 255.0;
+    if (p->do_bandpass) {
+        if (pp.bandpass.filter_large == 0) {
+            if (!(pp.large_fraction > 0 && pp.large_fraction <= 4))
+                return uhpc_error_set(UHPC_ERANGE, "band-pass large fraction %g: expected (0, 4]",
+                                      pp.large_fraction);
+            pp.bandpass.filter_large = pp.large_fraction * side;
+        } else if (pp.bandpass.filter_large > side)
+            warn(r,
+                 "band-pass large limit %g px exceeds the image (%.0f px): a brightness gradient "
+                 "across the image is kept; without --bandpass the limit follows the image "
+                 "(%g x %.0f = %.0f px; the paper's 3:5000 is for 8000 px mosaics)",
+                 pp.bandpass.filter_large, side, pp.large_fraction, side, pp.large_fraction * side);
+        if (pp.bandpass.filter_small > side)
+            warn(r, "band-pass small limit %g px exceeds the image (%.0f px)",
+                 pp.bandpass.filter_small, side);
+        if (!(pp.bandpass.filter_large > pp.bandpass.filter_small))
+            return uhpc_error_set(UHPC_ERANGE,
+                                  "band-pass limits %g:%g px: the large must exceed the small",
+                                  pp.bandpass.filter_small, pp.bandpass.filter_large);
+        r->filter_small = pp.bandpass.filter_small;
+        r->filter_large = pp.bandpass.filter_large;
+    }
+    if (pp.nlm.sigma == 0)
+        pp.nlm.sigma = UHPC_SEG_PAPER_SIGMA * maxv / 255.0;
+    /* the analysed area */
+    if (p->roi[2] || p->roi[3]) {
+        if (p->roi[0] < 0 || p->roi[1] < 0 || p->roi[2] <= 0 || p->roi[3] <= 0 ||
+            (size_t)(p->roi[0] + p->roi[2]) > W || (size_t)(p->roi[1] + p->roi[3]) > H)
+            return uhpc_error_set(UHPC_ERANGE,
+                                  "--roi %ld,%ld,%ld,%ld: expected x,y,w,h inside the %zu x %zu "
+                                  "image",
+                                  p->roi[0], p->roi[1], p->roi[2], p->roi[3], W, H);
+    }
+    if (p->mask || p->roi[2] > 0 || p->exclude_value_set) {
+        valid = malloc(n);
+        if (!valid)
+            return uhpc_error_set(UHPC_ENOMEM, "out of memory for the mask");
+        uint64_t nv = 0;
+        double sum = 0;
+        for (size_t y = 0; y < H; y++)
+            for (size_t x = 0; x < W; x++) {
+                size_t i = y * W + x;
+                int v = !p->mask || p->mask[i];
+                if (v && p->roi[2] > 0)
+                    v = (long)x >= p->roi[0] && (long)x < p->roi[0] + p->roi[2] &&
+                        (long)y >= p->roi[1] && (long)y < p->roi[1] + p->roi[3];
+                if (v && p->exclude_value_set)
+                    v = img->data[i] != (float)p->exclude_value;
+                valid[i] = (uint8_t)v;
+                nv += (uint64_t)v;
+                sum += v ? img->data[i] : 0;
+            }
+        r->analysed_px = nv;
+        if (nv < (uint64_t)p->clusters) {
+            uhpc_error_set(UHPC_EINVAL,
+                           "the analysed area (--mask, --roi, --exclude-value) leaves %llu of %zu "
+                           "pixels, fewer than the %d clusters",
+                           (unsigned long long)nv, n, p->clusters);
+            goto fail;
+        }
+        if (nv < n) {
+            /* excluded pixels take the mean of the analysed ones, so that the band-pass sees no
+             * step at the edge of the analysed area */
+            if (uhpc_image_alloc(&filled, W, H, img->bits))
+                goto fail;
+            filled.pixel_size_um = img->pixel_size_um;
+            const float mean = (float)(sum / (double)nv);
+            for (size_t i = 0; i < n; i++)
+                filled.data[i] = valid[i] ? img->data[i] : mean;
+        } else {
+            free(valid);
+            valid = NULL;
+        }
+    }
+    const uhpc_image *src = filled.data ? &filled : img;
     double t = uhpc_now();
     /* step 1: NLM parameters (sigma estimated on the CPU: one pass, all cores) */
     r->nlm = p->nlm;
@@ -326,7 +549,7 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segme
     r->pad_size = uhpc_bandpass_pad_size(W, H);
     if (p->do_nlm) {
         if (p->sigma_auto) {
-            if (uhpc_noise_sigma_immerkaer(img, &r->sigma))
+            if (uhpc_noise_sigma_immerkaer(src, &r->sigma))
                 goto fail;
             if (!(r->sigma > 0)) {
                 uhpc_error_set(UHPC_EINVAL,
@@ -342,19 +565,25 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segme
             goto fail;
     }
     r->nbins = img->bits == 16 ? 65536 : 256;
-    /* The device-resident pipeline when every enabled step asks for the GPU and its buffers fit;
-     * otherwise step by step (NLM / band-pass on their own device, the rest on the CPU). */
+    /* The device-resident pipeline when every enabled step asks for the GPU and its buffers fit
+     * (and neither a mask nor intermediate images are wanted); otherwise step by step (NLM /
+     * band-pass on their own device, the rest on the CPU). */
     uhpc_device dn = UHPC_DEVICE_GPU, db = UHPC_DEVICE_GPU;
     if ((p->do_nlm && uhpc_device_resolve(p->nlm.device, "nlm", &dn)) ||
         ((p->do_bandpass || !p->do_nlm) &&
          uhpc_device_resolve(p->bandpass.device, p->do_bandpass ? "bandpass" : "segment", &db)))
         goto fail;
-    if (dn == UHPC_DEVICE_GPU && db == UHPC_DEVICE_GPU && uhpc_gpu_seg_fits(W, H, p, &r->nlm))
-        return segment_gpu(img, p, r);
+    if (dn == UHPC_DEVICE_GPU && db == UHPC_DEVICE_GPU && !valid && !p->save &&
+        uhpc_gpu_seg_fits(W, H, p, &r->nlm)) {
+        if (segment_gpu(img, p, r))
+            return -1;
+        phase_sanity(p, r);
+        return 0;
+    }
     r->device = UHPC_DEVICE_CPU;
     if (p->do_nlm) {
         t = uhpc_now();
-        if (uhpc_nlm(img, &work, &r->nlm))
+        if (uhpc_nlm(src, &work, &r->nlm))
             goto fail;
         r->timings_s[UHPC_SEG_T_NLM] = uhpc_now() - t;
         if (dn == UHPC_DEVICE_GPU)
@@ -362,7 +591,15 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segme
     } else {
         if (uhpc_image_alloc(&work, W, H, img->bits))
             goto fail;
-        memcpy(work.data, img->data, sizeof(float) * n);
+        memcpy(work.data, src->data, sizeof(float) * n);
+    }
+    uhpc_image_free(&filled);
+    work.pixel_size_um = r->pixel_size_um;
+    if ((p->save & UHPC_SEG_SAVE_DENOISED)) {
+        if (uhpc_image_alloc(&r->denoised, W, H, img->bits))
+            goto fail;
+        memcpy(r->denoised.data, work.data, sizeof(float) * n);
+        r->denoised.pixel_size_um = r->pixel_size_um;
     }
     /* step 2: band-pass (in place) */
     if (p->do_bandpass) {
@@ -373,6 +610,12 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segme
         if (db == UHPC_DEVICE_GPU)
             r->device = UHPC_DEVICE_GPU;
     }
+    if ((p->save & UHPC_SEG_SAVE_BANDPASSED)) {
+        if (uhpc_image_alloc(&r->bandpassed, W, H, img->bits))
+            goto fail;
+        memcpy(r->bandpassed.data, work.data, sizeof(float) * n);
+        r->bandpassed.pixel_size_um = r->pixel_size_um;
+    }
     /* autoscale to integer grey levels, as ImageJ's 8/16-bit result */
     t = uhpc_now();
     r->grey = malloc(sizeof(uint16_t) * n);
@@ -382,12 +625,14 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segme
         uhpc_error_set(UHPC_ENOMEM, "out of memory for the segmented image");
         goto fail;
     }
-    if (uhpc_quantize(&work, r->grey, img->bits, p->bandpass.autoscale, p->bandpass.saturation_pct,
-                      &r->lo, &r->hi))
+    if (valid ? quantize_valid(&work, valid, r->analysed_px, r->grey, p, &r->lo, &r->hi)
+              : uhpc_quantize(&work, r->grey, img->bits, p->bandpass.autoscale,
+                              p->bandpass.saturation_pct, &r->lo, &r->hi))
         goto fail;
     uhpc_image_free(&work);
     for (size_t i = 0; i < n; i++)
-        r->hist[r->grey[i]]++;
+        if (!valid || valid[i])
+            r->hist[r->grey[i]]++;
     r->timings_s[UHPC_SEG_T_QUANTIZE] = uhpc_now() - t;
     /* step 3: k-means, clusters darkest to brightest -> phases */
     t = uhpc_now();
@@ -397,11 +642,14 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segme
             goto fail;
 #pragma omp parallel for schedule(static)
         for (size_t i = 0; i < n; i++)
-            r->labels[i] = lut[r->grey[i]];
+            r->labels[i] = !valid || valid[i] ? lut[r->grey[i]] : UHPC_SEG_EXCLUDED;
     }
     r->timings_s[UHPC_SEG_T_KMEANS] = uhpc_now() - t;
+    phase_sanity(p, r);
+    free(valid);
+    valid = NULL;
     /* step 4: particle analysis; non-matrix particles below the minimum are noise and count as
-     * matrix (the binder of Eq. 1) */
+     * matrix (the binder of Eq. 1); the excluded area is no particle */
     t = uhpc_now();
     {
         uhpc_particle_set all;
@@ -415,7 +663,7 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segme
             goto fail;
         }
         for (size_t c = 0; c < all.n; c++) {
-            if (all.p[c].phase == UHPC_SEG_MATRIX)
+            if (all.p[c].phase == UHPC_SEG_MATRIX || all.p[c].phase == UHPC_SEG_EXCLUDED)
                 continue;
             if ((double)all.p[c].area < r->min_particle_px)
                 drop[c] = 1;
@@ -436,15 +684,18 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segme
             goto fail;
     }
     r->timings_s[UHPC_SEG_T_PARTICLES] = uhpc_now() - t;
-    /* step 5: area fractions and Eq. 1 */
+    /* step 5: area fractions and Eq. 1 over the analysed area */
     {
         uint64_t cnt[UHPC_SEG_NPHASES] = {0};
         for (size_t i = 0; i < n; i++)
-            cnt[r->labels[i]]++;
+            if (r->labels[i] < UHPC_SEG_NPHASES)
+                cnt[r->labels[i]]++;
         fractions(r, cnt);
     }
     return 0;
 fail:
+    free(valid);
+    uhpc_image_free(&filled);
     uhpc_image_free(&work);
     uhpc_segment_result_free(r);
     return -1;
@@ -458,6 +709,8 @@ void uhpc_segment_result_free(uhpc_segment_result *r)
     free(r->grey);
     free(r->hist);
     uhpc_particles_free(&r->ps);
+    uhpc_image_free(&r->denoised);
+    uhpc_image_free(&r->bandpassed);
     r->labels = NULL;
     r->grey = NULL;
     r->hist = NULL;
@@ -507,6 +760,9 @@ char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
     for (int ph = 0; ph < UHPC_SEG_NPHASES; ph++)
         json_object_set_new(af, uhpc_seg_phase_names[ph], json_real(r->area_fraction[ph]));
     json_object_set_new(o, "area_fraction", af);
+    json_object_set_new(o, "analysed_px", json_integer((json_int_t)r->analysed_px));
+    json_object_set_new(o, "excluded_px",
+                        json_integer((json_int_t)(r->width * r->height - r->analysed_px)));
     json_object_set_new(o, "clinker_ratio", jnum(r->clinker_ratio));
     json_t *cc = json_array(), *lv = json_array(), *cp = json_array(), *cn = json_array();
     for (int q = 0; q < r->km.k; q++) {
@@ -520,6 +776,10 @@ char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
     json_object_set_new(o, "cluster_levels", lv);
     json_object_set_new(o, "cluster_phases", cp);
     json_object_set_new(o, "cluster_pixels", cn);
+    json_t *wa = json_array();
+    for (int k = 0; k < r->nwarnings; k++)
+        json_array_append_new(wa, json_string(r->warning[k]));
+    json_object_set_new(o, "warnings", wa);
     json_t *pa = json_object();
     for (int ph = 0; ph < UHPC_SEG_NPHASES; ph++) {
         if (ph == UHPC_SEG_MATRIX)
@@ -540,7 +800,11 @@ char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
     json_object_set_new(pr, "nlm", json_boolean(p->do_nlm));
     if (p->do_nlm) {
         json_object_set_new(pr, "sigma", json_real(r->sigma));
-        json_object_set_new(pr, "sigma_source", json_string(p->sigma_auto ? "immerkaer" : "given"));
+        json_object_set_new(pr, "sigma_source",
+                            json_string(p->sigma_auto       ? "immerkaer"
+                                        : p->nlm.sigma == 0 ? "default (20 grey levels of 8 bit "
+                                                              "scaled to the depth)"
+                                                            : "given"));
         json_object_set_new(pr, "nlm_mode",
                             json_string(r->nlm.mode == UHPC_NLM_IPOL ? "ipol" : "fiji"));
         json_object_set_new(pr, "nlm_patch", json_integer(2 * r->nlm.patch_radius + 1));
@@ -550,14 +814,29 @@ char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
     }
     json_object_set_new(pr, "bandpass", json_boolean(p->do_bandpass));
     if (p->do_bandpass) {
-        json_object_set_new(pr, "bandpass_small_px", json_real(p->bandpass.filter_small));
-        json_object_set_new(pr, "bandpass_large_px", json_real(p->bandpass.filter_large));
+        json_object_set_new(pr, "bandpass_small_px", json_real(r->filter_small));
+        json_object_set_new(pr, "bandpass_large_px", json_real(r->filter_large));
+        json_object_set_new(pr, "bandpass_large_source",
+                            json_string(p->bandpass.filter_large == 0 ? "image size" : "given"));
+        if (p->bandpass.filter_large == 0)
+            json_object_set_new(pr, "bandpass_large_fraction", json_real(p->large_fraction));
         json_object_set_new(pr, "bandpass_fft_size", json_integer((json_int_t)r->pad_size));
     }
     json_object_set_new(pr, "autoscale", json_boolean(p->bandpass.autoscale));
     json_object_set_new(pr, "saturation_pct", json_real(p->bandpass.saturation_pct));
     json_object_set_new(pr, "autoscale_range", json_pack("[f,f]", r->lo, r->hi));
     json_object_set_new(pr, "clusters", json_integer(p->clusters));
+    json_object_set_new(pr, "material", json_string(p->no_aggregate ? "paste" : "concrete"));
+    json_t *mk = json_object();
+    if (p->mask)
+        json_object_set_new(mk, "mask", json_true());
+    if (p->roi[2] > 0)
+        json_object_set_new(mk, "roi",
+                            json_pack("[I,I,I,I]", (json_int_t)p->roi[0], (json_int_t)p->roi[1],
+                                      (json_int_t)p->roi[2], (json_int_t)p->roi[3]));
+    if (p->exclude_value_set)
+        json_object_set_new(mk, "exclude_value", json_real(p->exclude_value));
+    json_object_set_new(pr, "mask", mk);
     json_object_set_new(pr, "min_particle_px", json_real(r->min_particle_px));
     if (p->min_particle_um2 > 0)
         json_object_set_new(pr, "min_particle_um2", json_real(p->min_particle_um2));
@@ -680,6 +959,31 @@ int uhpc_segment_write(const char *dir, const char *image_path, const uhpc_image
     if (write_particles_csv(path, r) || uhpc_pathlist_add(written, path))
         return -1;
     r->write_s[3] = uhpc_now() - t;
+    /* intermediate images on request, float (denoised, bandpassed) or the integer grey levels
+     * k-means saw (quantized), each with the pixel size */
+    if (r->denoised.data) {
+        snprintf(path, sizeof path, "%s/denoised.tif", dir);
+        if (uhpc_image_write_tiff_float(path, &r->denoised) || uhpc_pathlist_add(written, path))
+            return -1;
+    }
+    if (r->bandpassed.data) {
+        snprintf(path, sizeof path, "%s/bandpassed.tif", dir);
+        if (uhpc_image_write_tiff_float(path, &r->bandpassed) || uhpc_pathlist_add(written, path))
+            return -1;
+    }
+    if ((p->save & UHPC_SEG_SAVE_QUANTIZED) && r->grey) {
+        uhpc_image q = {0};
+        if (uhpc_image_alloc(&q, r->width, r->height, r->bits))
+            return -1;
+        q.pixel_size_um = r->pixel_size_um;
+        for (size_t i = 0; i < r->width * r->height; i++)
+            q.data[i] = r->grey[i];
+        snprintf(path, sizeof path, "%s/quantized.tif", dir);
+        int qrc = uhpc_image_write_tiff(path, &q);
+        uhpc_image_free(&q);
+        if (qrc || uhpc_pathlist_add(written, path))
+            return -1;
+    }
     char *js = uhpc_segment_json(image_path, p, r);
     if (!js)
         return uhpc_error_set(UHPC_ENOMEM, "out of memory for segment.json");

@@ -275,6 +275,79 @@ int uhpc_stitch_fuse_image(const uhpc_tileset *ts, const uhpc_stitch_params *p,
     return rc;
 }
 
+/* Row Y of the coverage: 1 where stitch_fuse_rows gives a weight (inside [x, x + W - 1] x
+ * [y, y + H - 1] of a tile), 0 where it leaves the uncovered value 0. */
+static void coverage_row(const uhpc_tileset *ts, const uhpc_stitch_result *r, size_t Y,
+                         uint8_t *row, uint8_t on)
+{
+    const size_t W = ts->width, H = ts->height, MW = r->width;
+    memset(row, 0, MW);
+    for (size_t i = 0; i < ts->n; i++) {
+        double ly = (double)Y - r->y[i];
+        if (ly < 0 || ly > (double)(H - 1))
+            continue;
+        double xa = ceil(r->x[i]), xb = floor(r->x[i] + (double)(W - 1));
+        long X0 = xa > 0 ? (long)xa : 0, X1 = xb < (double)(MW - 1) ? (long)xb : (long)MW - 1;
+        if (X1 >= X0)
+            memset(row + X0, on, (size_t)(X1 - X0 + 1));
+    }
+}
+
+void uhpc_stitch_coverage(const uhpc_tileset *ts, const uhpc_stitch_result *r, uint8_t *mask)
+{
+#pragma omp parallel for schedule(static)
+    for (size_t Y = 0; Y < r->height; Y++)
+        coverage_row(ts, r, Y, mask + Y * r->width, 1);
+}
+
+int uhpc_stitch_write_coverage(const char *path, const uhpc_tileset *ts,
+                               const uhpc_stitch_result *r)
+{
+    const size_t MW = r->width, MH = r->height;
+    uhpc_out o;
+    if (uhpc_out_begin(&o, path))
+        return -1;
+    uint8_t *row = malloc(MW ? MW : 1);
+    tiff_msg[0] = 0;
+    TIFFSetErrorHandler(tiff_err);
+    TIFFSetWarningHandler(NULL);
+    TIFF *t = row ? TIFFOpen(o.tmp_path, (double)MW * (double)MH > 3.5e9 ? "w8" : "w") : NULL;
+    if (!t) {
+        free(row);
+        uhpc_out_abort(&o);
+        return row ? uhpc_error_set(UHPC_EIO, "%s: cannot create TIFF: %s", path, tiff_msg)
+                   : uhpc_error_set(UHPC_ENOMEM, "%s: out of memory", path);
+    }
+    TIFFSetField(t, TIFFTAG_IMAGEWIDTH, (uint32_t)MW);
+    TIFFSetField(t, TIFFTAG_IMAGELENGTH, (uint32_t)MH);
+    TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, (uint16_t)8);
+    TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, (uint16_t)1);
+    TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+    TIFFSetField(t, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
+    if (TIFFIsCODECConfigured(COMPRESSION_ADOBE_DEFLATE))
+        TIFFSetField(t, TIFFTAG_COMPRESSION, COMPRESSION_ADOBE_DEFLATE);
+    TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, (uint32_t)64);
+    TIFFSetField(t, TIFFTAG_SOFTWARE, "uhpc stitch");
+    if (r->pixel_size_um > 0) {
+        TIFFSetField(t, TIFFTAG_RESOLUTIONUNIT, RESUNIT_CENTIMETER);
+        TIFFSetField(t, TIFFTAG_XRESOLUTION, (float)(10000.0 / r->pixel_size_um));
+        TIFFSetField(t, TIFFTAG_YRESOLUTION, (float)(10000.0 / r->pixel_size_um));
+    }
+    int rc = 0;
+    for (size_t Y = 0; Y < MH && !rc; Y++) {
+        coverage_row(ts, r, Y, row, 255);
+        if (TIFFWriteScanline(t, row, (uint32_t)Y, 0) < 0)
+            rc = uhpc_error_set(UHPC_EIO, "%s: write failed: %s", path, tiff_msg);
+    }
+    TIFFClose(t);
+    free(row);
+    if (rc) {
+        uhpc_out_abort(&o);
+        return -1;
+    }
+    return uhpc_out_commit(&o);
+}
+
 int uhpc_stitch_mosaic_to_image(const uhpc_tileset *ts, const uhpc_stitch_params *p,
                                 uhpc_image *out, uhpc_stitch_result *res)
 {

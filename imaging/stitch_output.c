@@ -168,6 +168,9 @@ int uhpc_stitch_write(const char *dir, const uhpc_tileset *ts, const uhpc_stitch
     snprintf(path, sizeof path, "%s/mosaic.tif", dir);
     if (uhpc_stitch_fuse_tiff(path, ts, p, r) || uhpc_pathlist_add(written, path))
         return -1;
+    snprintf(path, sizeof path, "%s/coverage.tif", dir);
+    if (uhpc_stitch_write_coverage(path, ts, r) || uhpc_pathlist_add(written, path))
+        return -1;
     snprintf(path, sizeof path, "%s/TileConfiguration.registered.txt", dir);
     char *cfg = registered_config(ts, r);
     if (!cfg)

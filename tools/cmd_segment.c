@@ -19,8 +19,10 @@ static const char *segment_help =
     "usage: uhpc segment IMAGE|DIR... --out DIR [options]\n"
     "       uhpc segment --synthetic OUT.tif [--size WxH] [--seed N] [--bits 8|16]\n"
     "                    [--noise S] [--gradient G] [--scale F] [--fractions P,A,C]\n"
-    "       uhpc segment --tiles DIR --grid RxC [--order O] [--start C] [--overlap F] --out DIR\n"
-    "                    (a tile set: stitched in memory as uhpc stitch does, then segmented)\n\n"
+    "       uhpc segment --tiles DIR --grid RxC [--order O] [--start C] [--overlap F]\n"
+    "                    [--pattern P [--first-index N]] [--stitch-crop X,Y,W,H] --out DIR\n"
+    "                    (a tile set: stitched in memory as uhpc stitch does, then segmented;\n"
+    "                    the uncovered border of the mosaic is left out of the analysis)\n\n"
     "Segments BSE-SEM images of polished concrete sections into pore/crack, aggregate, hydrated\n"
     "matrix and unhydrated clinker (paper Section 3.2) and reports the relative clinker content "
     "of\n"
@@ -36,15 +38,23 @@ static const char *segment_help =
     "  --out DIR              output folder (segment.json, labels.tif, overlay.png, "
     "histogram.png,\n"
     "                         particles.csv)\n"
-    "  --sigma S|auto         noise sigma in the image's grey units (default 20; ~20 x 257 for "
-    "the\n"
-    "                         same noise in 16-bit); auto = Immerkaer estimate\n"
+    "  --sigma S|auto         noise sigma in the image's grey units (default 20 grey levels of\n"
+    "                         8 bit scaled to the depth: 5140 in 16-bit); auto = Immerkaer\n"
     "  --nlm fiji|ipol|off    NLM weight: FIJI plugin (default), IPOL exponential, or no "
     "denoising\n"
     "  --smoothing F          NLM smoothing factor, multiplies h (default 1)\n"
-    "  --bandpass S:L|off     remove structures below S and above L px (default 3:5000)\n"
+    "  --bandpass S:L|off     remove structures below S and above L px (default 3 and 0.625 x\n"
+    "                         the longer image side: the paper's 5000 of 8000 px)\n"
+    "  --paper                the paper's exact settings: sigma 20, band-pass 3:5000 px\n"
+    "  --mask FILE            analyse only the nonzero pixels of FILE (same size as the image)\n"
+    "  --roi X,Y,W,H          analyse only this rectangle (px)\n"
+    "  --exclude-value V      leave pixels of input value V out (e.g. 0 for a black border)\n"
+    "  --material concrete|paste  paste: no aggregate (default phases pore,matrix...,clinker;\n"
+    "                         an aggregate cluster warns)\n"
+    "  --save LIST            also write denoised,bandpassed (float TIFF), quantized (the grey\n"
+    "                         levels k-means sees); labels.tif is always written; or all\n"
     "  --no-autoscale         do not stretch the band-passed image to the full grey range\n"
-    "  --saturation PCT       autoscale saturation, total percent (default 1 = 0.5 %% per tail)\n"
+    "  --saturation PCT       autoscale saturation, total percent (default 1 = 0.5 % per tail)\n"
     "  --clusters K           k-means clusters (default 4)\n"
     "  --phases LIST          phase of each cluster, darkest first (default for 4:\n"
     "                         pore,aggregate,matrix,clinker)\n"
@@ -54,7 +64,7 @@ static const char *segment_help =
     "                         from NLM to particle analysis (k-means stays on the CPU)\n"
     "  --png-level N          zlib level of overlay.png, 0..9 (default 1: fast; 9 smallest)\n"
     "  --threads N            worker threads (default: all cores)\n"
-    "  --memory-budget SIZE   refuse images needing more (default 80 %% of RAM; e.g. 4G)\n"
+    "  --memory-budget SIZE   refuse images needing more (default 80 % of RAM; e.g. 4G)\n"
     "  --json                 print segment.json (an array in batch mode) on stdout\n"
     "  --quiet                no progress output\n\n"
     "example:\n"
@@ -181,6 +191,23 @@ static int parse_min_particle(const char *s, double *px, double *um2)
     return 0;
 }
 
+/* cement paste without aggregate: pore, matrix (all middle clusters), clinker */
+static void paste_phases(int k, uint8_t *ph)
+{
+    for (int q = 0; q < k; q++)
+        ph[q] = UHPC_SEG_MATRIX;
+    ph[k - 1] = UHPC_SEG_CLINKER;
+    if (k >= 3)
+        ph[0] = UHPC_SEG_PORE;
+}
+
+/* the phase sanity checks and parameter warnings: stderr (also with --quiet) and JSON */
+static void print_warnings(const char *image, const uhpc_segment_result *r)
+{
+    for (int k = 0; k < r->nwarnings; k++)
+        fprintf(stderr, "uhpc segment: warning: %s: %s\n", image, r->warning[k]);
+}
+
 static int synthetic(const char *out, const char *size, uhpc_synthetic_params *sp, int json)
 {
     if (size && sscanf(size, "%zux%zu", &sp->width, &sp->height) != 2)
@@ -242,8 +269,11 @@ static int resolve_devices(const uhpc_segment_params *p)
 /* --tiles DIR --grid RxC: stitch in memory (uhpc stitch's library), segment the mosaic, write
  * the segment outputs and stitch.json; TileConfiguration*.txt as DIR uses its positions. */
 static int segment_tiles(const char *cmd, const char *tiles, const uhpc_stitch_layout *lay,
-                         const char *out, const uhpc_segment_params *p, int json)
+                         const char *pattern, int first_index, const long crop[4], const char *out,
+                         const uhpc_segment_params *p_in, int json, const uhpc_image *maskimg)
 {
+    uhpc_segment_params pp = *p_in, *p = &pp;
+    uint8_t *cover = NULL;
     uhpc_tileset ts;
     memset(&ts, 0, sizeof ts);
     const char *base = strrchr(tiles, '/');
@@ -255,10 +285,11 @@ static int segment_tiles(const char *cmd, const char *tiles, const uhpc_stitch_l
                                     "TileConfiguration.txt)",
                                     tiles);
     if (config ? uhpc_tileset_from_config(&ts, tiles)
-               : uhpc_tileset_from_dir(&ts, lay, tiles, NULL, 0))
+               : uhpc_tileset_from_dir(&ts, lay, tiles, pattern, first_index))
         return uhpc_cli_fail(cmd);
     uhpc_stitch_params sp;
     uhpc_stitch_defaults(&sp);
+    memcpy(sp.crop, crop, sizeof sp.crop);
     uhpc_stitch_result sr;
     memset(&sr, 0, sizeof sr);
     uhpc_image img;
@@ -270,9 +301,27 @@ static int segment_tiles(const char *cmd, const char *tiles, const uhpc_stitch_l
         uhpc_segment_check_memory(ts.source, sr.width, sr.height, p) ||
         uhpc_stitch_fuse_image(&ts, &sp, &sr, &img))
         goto fail;
+    if (maskimg && (maskimg->width != sr.width || maskimg->height != sr.height)) {
+        uhpc_error_set(UHPC_EINVAL, "--mask: %zu x %zu pixels, but the mosaic of %s is %zu x %zu",
+                       maskimg->width, maskimg->height, ts.source, sr.width, sr.height);
+        goto fail;
+    }
+    /* the uncovered border of the mosaic (value 0 from the fusion) is no phase: it joins any
+     * --mask given (same size as the mosaic) */
+    cover = malloc(sr.width * sr.height);
+    if (!cover) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory for the mosaic coverage");
+        goto fail;
+    }
+    uhpc_stitch_coverage(&ts, &sr, cover);
+    if (p->mask)
+        for (size_t i = 0; i < sr.width * sr.height; i++)
+            cover[i] = cover[i] && p->mask[i];
+    p->mask = cover;
     if (uhpc_segment(&img, p, &r))
         goto fail;
     have_r = 1;
+    print_warnings(ts.source, &r);
     if (uhpc_mkdir_p(out) || uhpc_segment_write(out, ts.source, &img, p, &r, NULL))
         goto fail;
     sj = uhpc_stitch_json(&ts, &sp, &sr);
@@ -291,6 +340,7 @@ static int segment_tiles(const char *cmd, const char *tiles, const uhpc_stitch_l
     rc = 0;
 fail:
     free(sj);
+    free(cover);
     if (have_r)
         uhpc_segment_result_free(&r);
     uhpc_image_free(&img);
@@ -336,6 +386,15 @@ int uhpc_cmd_segment(int argc, char **argv)
                                          {"order", required_argument, 0, 'O'},
                                          {"start", required_argument, 0, 'W'},
                                          {"overlap", required_argument, 0, 'V'},
+                                         {"paper", no_argument, 0, 'X'},
+                                         {"mask", required_argument, 0, 'K'},
+                                         {"roi", required_argument, 0, 'R'},
+                                         {"exclude-value", required_argument, 0, 'E'},
+                                         {"material", required_argument, 0, 'a'},
+                                         {"save", required_argument, 0, 'v'},
+                                         {"stitch-crop", required_argument, 0, 'C'},
+                                         {"pattern", required_argument, 0, 'Q'},
+                                         {"first-index", required_argument, 0, 'I'},
                                          {"json", no_argument, 0, 'j'},
                                          {"quiet", no_argument, 0, 'q'},
                                          {"help", no_argument, 0, 'h'},
@@ -345,7 +404,9 @@ int uhpc_cmd_segment(int argc, char **argv)
     long lv;
     double dv;
     /* tile sets: segment the in-memory mosaic of uhpc stitch (docs/stitch.md) */
-    const char *tiles = NULL;
+    const char *tiles = NULL, *pattern = NULL, *mask_path = NULL;
+    int first_index = 1, paper = 0, sigma_given = 0, bandpass_given = 0;
+    long stitch_crop[4] = {0, 0, 0, 0};
     uhpc_stitch_layout lay;
     uhpc_stitch_layout_defaults(&lay);
     while ((c = getopt_long(argc, argv, "o:hq", opts, NULL)) != -1) {
@@ -375,6 +436,69 @@ int uhpc_cmd_segment(int argc, char **argv)
         case 'o':
             out = optarg;
             break;
+        case 'X':
+            paper = 1;
+            break;
+        case 'K':
+            mask_path = optarg;
+            break;
+        case 'R':
+        case 'C': {
+            long v[4];
+            char tail;
+            const char *on = c == 'R' ? "--roi" : "--stitch-crop";
+            if (sscanf(optarg, "%ld,%ld,%ld,%ld%c", &v[0], &v[1], &v[2], &v[3], &tail) != 4 ||
+                v[0] < 0 || v[1] < 0 || v[2] <= 0 || v[3] <= 0)
+                return uhpc_cli_usage_error(cmd, "%s \"%s\": expected X,Y,W,H (pixels, W, H > 0)",
+                                            on, optarg);
+            memcpy(c == 'R' ? p.roi : stitch_crop, v, sizeof v);
+            break;
+        }
+        case 'E':
+            if (uhpc_cli_double("--exclude-value", optarg, &p.exclude_value))
+                return uhpc_cli_fail(cmd);
+            p.exclude_value_set = 1;
+            break;
+        case 'a':
+            if (!strcmp(optarg, "paste"))
+                p.no_aggregate = 1;
+            else if (!strcmp(optarg, "concrete"))
+                p.no_aggregate = 0;
+            else
+                return uhpc_cli_usage_error(cmd, "--material \"%s\": expected concrete or paste",
+                                            optarg);
+            break;
+        case 'v': {
+            char buf[256];
+            snprintf(buf, sizeof buf, "%s", optarg);
+            for (char *sv = NULL, *t = strtok_r(buf, ",", &sv); t; t = strtok_r(NULL, ",", &sv)) {
+                if (!strcmp(t, "denoised"))
+                    p.save |= UHPC_SEG_SAVE_DENOISED;
+                else if (!strcmp(t, "bandpassed"))
+                    p.save |= UHPC_SEG_SAVE_BANDPASSED;
+                else if (!strcmp(t, "quantized"))
+                    p.save |= UHPC_SEG_SAVE_QUANTIZED;
+                else if (!strcmp(t, "all"))
+                    p.save |=
+                        UHPC_SEG_SAVE_DENOISED | UHPC_SEG_SAVE_BANDPASSED | UHPC_SEG_SAVE_QUANTIZED;
+                else if (strcmp(t, "labels")) /* labels.tif is always written */
+                    return uhpc_cli_usage_error(cmd,
+                                                "--save \"%s\": expected a list of denoised, "
+                                                "bandpassed, quantized, labels (or all)",
+                                                t);
+            }
+            break;
+        }
+        case 'Q':
+            pattern = optarg;
+            break;
+        case 'I':
+            if (uhpc_cli_long("--first-index", optarg, &lv))
+                return uhpc_cli_fail(cmd);
+            if (lv < 0)
+                return uhpc_cli_usage_error(cmd, "--first-index %ld: must be >= 0", lv);
+            first_index = (int)lv;
+            break;
         case 's':
             if (!strcmp(optarg, "auto")) {
                 p.sigma_auto = 1;
@@ -382,6 +506,7 @@ int uhpc_cmd_segment(int argc, char **argv)
             }
             if (uhpc_cli_double("--sigma", optarg, &p.nlm.sigma))
                 return uhpc_cli_fail(cmd);
+            sigma_given = 1;
             if (!(p.nlm.sigma > 0) || !isfinite(p.nlm.sigma))
                 return uhpc_cli_usage_error(cmd, "--sigma %s: must be > 0 (or auto)", optarg);
             break;
@@ -417,6 +542,7 @@ int uhpc_cmd_segment(int argc, char **argv)
                     cmd, "--bandpass \"%s\": expected SMALL:LARGE with 0 <= SMALL < LARGE", optarg);
             p.bandpass.filter_small = a;
             p.bandpass.filter_large = b;
+            bandpass_given = 1;
             break;
         }
         case 'A':
@@ -538,8 +664,19 @@ int uhpc_cmd_segment(int argc, char **argv)
         return uhpc_cli_usage_error(cmd, "--tiles takes no further input images");
     if (!out)
         return uhpc_cli_usage_error(cmd, "--out DIR is required");
-    if (p.clusters != 4 || phases) {
+    if (paper) {
+        /* the paper's settings where no explicit number replaces them */
+        uhpc_segment_params ps = p;
+        uhpc_segment_paper(&ps);
+        if (!sigma_given && !p.sigma_auto)
+            p.nlm.sigma = ps.nlm.sigma;
+        if (!bandpass_given)
+            p.bandpass = ps.bandpass;
+    }
+    if (p.clusters != 4 || phases || p.no_aggregate) {
         uhpc_segment_default_phases(p.clusters, p.phase_of);
+        if (p.no_aggregate && !phases)
+            paste_phases(p.clusters, p.phase_of);
         if (phases && uhpc_segment_parse_phases(phases, p.clusters, p.phase_of))
             return uhpc_cli_fail(cmd);
     }
@@ -549,8 +686,37 @@ int uhpc_cmd_segment(int argc, char **argv)
                 (p.nlm.device != UHPC_DEVICE_CPU || p.bandpass.device != UHPC_DEVICE_CPU);
     if (!defer && resolve_devices(&p))
         return uhpc_cli_fail(cmd);
-    if (tiles)
-        return segment_tiles(cmd, tiles, &lay, out, &p, json);
+    if ((pattern || stitch_crop[2]) && !tiles)
+        return uhpc_cli_usage_error(cmd, "--pattern and --stitch-crop need --tiles");
+    uhpc_image maskimg = {0};
+    uint8_t *mask = NULL;
+    if (mask_path) {
+        if (uhpc_image_read(mask_path, &maskimg))
+            return uhpc_cli_fail(cmd);
+        const size_t mn = maskimg.width * maskimg.height;
+        mask = malloc(mn ? mn : 1);
+        if (!mask) {
+            uhpc_image_free(&maskimg);
+            uhpc_error_set(UHPC_ENOMEM, "%s: out of memory", mask_path);
+            return uhpc_cli_fail(cmd);
+        }
+        size_t on = 0;
+        for (size_t i = 0; i < mn; i++)
+            on += mask[i] = maskimg.data[i] != 0;
+        if (!on) {
+            uhpc_image_free(&maskimg);
+            free(mask);
+            return uhpc_cli_usage_error(cmd, "--mask %s: no nonzero (analysed) pixel", mask_path);
+        }
+        p.mask = mask;
+    }
+    if (tiles) {
+        int trc = segment_tiles(cmd, tiles, &lay, pattern, first_index, stitch_crop, out, &p, json,
+                                mask ? &maskimg : NULL);
+        uhpc_image_free(&maskimg);
+        free(mask);
+        return trc;
+    }
     char **inputs = NULL;
     size_t nin = 0;
     if (collect(argv + optind, argc - optind, &inputs, &nin))
@@ -568,6 +734,10 @@ int uhpc_cmd_segment(int argc, char **argv)
         if (uhpc_image_probe(inputs[i], &info) ||
             uhpc_segment_check_memory(inputs[i], info.width, info.height, &p))
             rc = -1;
+        else if (mask && (info.width != maskimg.width || info.height != maskimg.height))
+            rc = uhpc_error_set(UHPC_EINVAL, "--mask %s: %zu x %zu pixels, but %s is %zu x %zu",
+                                mask_path, maskimg.width, maskimg.height, inputs[i], info.width,
+                                info.height);
         else if (p.min_particle_um2 > 0 && !(p.pixel_size_um > 0) && !(info.pixel_size_um > 0))
             rc = uhpc_error_set(UHPC_EINVAL,
                                 "%s: --min-particle in um2 needs the pixel size, but the image has "
@@ -635,6 +805,7 @@ int uhpc_cmd_segment(int argc, char **argv)
             rc = -1;
             break;
         }
+        print_warnings(inputs[i], &r);
         r.read_s = read_s;
         r.gpu_init_s = init_s;
         r.gpu_wait_s = wait_s;
@@ -689,6 +860,8 @@ int uhpc_cmd_segment(int argc, char **argv)
     for (size_t i = 0; i < nin; i++)
         free(inputs[i]);
     free(inputs);
+    uhpc_image_free(&maskimg);
+    free(mask);
     if (rc) {
         cleanup_run(&cl);
         uhpc_pathlist_free(&cl.files);

@@ -60,6 +60,9 @@ int uhpc_image_probe(const char *path, uhpc_image_info *info);
 int uhpc_image_read(const char *path, uhpc_image *img);
 /* Grey TIFF of img->bits (values rounded and clamped), with the pixel size tags when known. */
 int uhpc_image_write_tiff(const char *path, const uhpc_image *img);
+/* 32-bit floating-point grey TIFF of img->data as is (intermediate images), with the pixel size
+ * tags when known; atomic. */
+int uhpc_image_write_tiff_float(const char *path, const uhpc_image *img);
 /* 8-bit label TIFF (deflate compressed; BigTIFF when large), atomic. */
 int uhpc_labels_write_tiff(const char *path, const uint8_t *labels, size_t width, size_t height,
                            double pixel_size_um);
@@ -167,15 +170,44 @@ void uhpc_particles_free(uhpc_particle_set *ps);
 /* ---- the pipeline ---- */
 enum { UHPC_SEG_PORE = 0, UHPC_SEG_AGGREGATE = 1, UHPC_SEG_MATRIX = 2, UHPC_SEG_CLINKER = 3 };
 #define UHPC_SEG_NPHASES 4
+/* label of pixels outside the analysed area (mask, ROI, excluded value, uncovered mosaic) */
+#define UHPC_SEG_EXCLUDED 255
+/* the paper's settings for its 8000 x 8000 px 8-bit mosaics (Section 3.2) */
+#define UHPC_SEG_PAPER_SIGMA 20.0
+#define UHPC_SEG_PAPER_LARGE 5000.0
+#define UHPC_SEG_PAPER_SMALL 3.0
+/* default large band-pass limit as a fraction of the longer image side: 5000 of 8000 px */
+#define UHPC_SEG_LARGE_FRACTION 0.625
+/* intermediate images kept for uhpc_segment_write (bit flags of uhpc_segment_params.save) */
+enum {
+    UHPC_SEG_SAVE_DENOISED = 1,   /* denoised.tif: NLM output, float */
+    UHPC_SEG_SAVE_BANDPASSED = 2, /* bandpassed.tif: band-pass output before autoscale, float */
+    UHPC_SEG_SAVE_QUANTIZED = 4   /* quantized.tif: the autoscaled grey levels k-means sees */
+};
+#define UHPC_SEG_MAX_WARNINGS 16
 extern const char *const uhpc_seg_phase_names[UHPC_SEG_NPHASES]; /* "pore", "aggregate", ... */
 
 typedef struct {
     int do_nlm;
     int sigma_auto; /* estimate sigma (Immerkaer) instead of nlm.sigma */
+    /* nlm.sigma == 0 (the default): UHPC_SEG_PAPER_SIGMA grey levels of an 8-bit image scaled to
+     * the image's depth (x 257 in 16-bit); > 0: in the image's own grey units */
     uhpc_nlm_params nlm;
     int do_bandpass;
+    /* bandpass.filter_large == 0 (the default): large_fraction x the longer image side */
     uhpc_bandpass_params bandpass;
-    int clusters;                      /* k (default 4) */
+    double large_fraction; /* default UHPC_SEG_LARGE_FRACTION */
+    /* analysed area: a pixel counts when mask[i] != 0 (NULL: all), it lies in the roi (w == 0:
+     * whole image) and, with exclude_value_set, its input value differs from exclude_value.
+     * Excluded pixels are filled with the mean of the analysed ones before filtering and get
+     * label UHPC_SEG_EXCLUDED; fractions, x, autoscale and k-means use the analysed pixels only */
+    const uint8_t *mask;
+    long roi[4]; /* x, y, w, h */
+    int exclude_value_set;
+    double exclude_value;
+    int no_aggregate; /* material without aggregate (cement paste): an aggregate cluster warns */
+    int save;         /* UHPC_SEG_SAVE_* flags */
+    int clusters;     /* k (default 4) */
     uint8_t phase_of[UHPC_KMEANS_MAX]; /* phase of each cluster, darkest first */
     double min_particle_px;            /* default 10 */
     double min_particle_um2;           /* > 0: overrides min_particle_px (needs pixel size) */
@@ -217,7 +249,13 @@ typedef struct {
     double area_fraction[UHPC_SEG_NPHASES];
     double clinker_ratio; /* Eq. 1 */
     uhpc_phase_particles particles[UHPC_SEG_NPHASES];
-    uint64_t dropped_px; /* pixels of particles below the minimum, counted as matrix */
+    uint64_t dropped_px;  /* pixels of particles below the minimum, counted as matrix */
+    uint64_t analysed_px; /* pixels inside the analysed area (all without a mask) */
+    double filter_large, filter_small; /* effective band-pass limits, px */
+    /* phase sanity checks and parameter warnings, each with its numbers and a remedy */
+    char warning[UHPC_SEG_MAX_WARNINGS][512];
+    int nwarnings;
+    uhpc_image denoised, bandpassed; /* kept with UHPC_SEG_SAVE_* (else data == NULL) */
     double timings_s[UHPC_SEG_NTIMES];
     uhpc_device device; /* where the steps ran: GPU = the device-resident pipeline */
     /* wall times outside uhpc_segment (filled by the caller and uhpc_segment_write; 0 = not
@@ -225,14 +263,16 @@ typedef struct {
      * wait for that thread after the read, and writing each output file */
     double read_s, gpu_init_s, gpu_wait_s;
     double write_s[4]; /* labels.tif, overlay.png, histogram.png, particles.csv */
-    uint8_t *labels; /* final phase per pixel (after particle filter) */
-    uint16_t *grey;  /* quantised band-passed image */
-    uint64_t *hist;  /* histogram of grey, nbins entries */
+    uint8_t *labels;   /* final phase per pixel (after particle filter) */
+    uint16_t *grey;    /* quantised band-passed image */
+    uint64_t *hist;    /* histogram of grey, nbins entries */
     size_t nbins;
     uhpc_particle_set ps; /* kept particles of every phase (no map) */
 } uhpc_segment_result;
 
 void uhpc_segment_defaults(uhpc_segment_params *p);
+/* The paper's exact settings: sigma 20 grey levels, band-pass 3:5000 px whatever the image. */
+void uhpc_segment_paper(uhpc_segment_params *p);
 /* Default phases for k clusters: 2 = matrix, clinker; 3 = pore, matrix, clinker; >= 4 = pore,
  * aggregate (k - 3 clusters), matrix, clinker. */
 void uhpc_segment_default_phases(int k, uint8_t *phase_of);
@@ -289,7 +329,8 @@ void uhpc_synthetic_defaults(uhpc_synthetic_params *p);
 int uhpc_image_synthetic(const uhpc_synthetic_params *p, uhpc_image *img, uint8_t *truth,
                          double fraction[UHPC_SEG_NPHASES]);
 
-/* ==== stitch: tile grids into one large-area mosaic (issue 11) ====================================
+/* clang-format off */
+/* ==== stitch: tile grids into one large-area mosaic ====================================
  * The paper fuses ~1 mm BSE fields, acquired in a serpentine with 20 % overlap in x and y, into one
  * 8000 x 8000 px image with FIJI's Grid/Collection stitching (its ref. [28], Preibisch et al.
  * 2009) before segmenting (Section 3.2). Steps, each callable on its own:
@@ -299,6 +340,7 @@ int uhpc_image_synthetic(const uhpc_synthetic_params *p, uhpc_image *img, uint8_
  *   uhpc_stitch_fuse_tiff()  blended, tiled BigTIFF written band by band
  *   uhpc_stitch_mosaic_to_image()  all of it into memory (for uhpc segment)
  * Coordinates: x to the right, y down, pixels; a tile's position is that of its top-left pixel. */
+/* clang-format on */
 typedef enum {
     UHPC_STITCH_ROW_BY_ROW = 0,
     UHPC_STITCH_COLUMN_BY_COLUMN = 1,
@@ -390,40 +432,45 @@ typedef struct {
 } uhpc_stitch_params;
 
 typedef enum {
-    UHPC_LINK_OK = 0,         /* used in the final placement */
-    UHPC_LINK_REJECTED = 1,   /* correlation below threshold, too small overlap or no peak */
-    UHPC_LINK_DROPPED = 2     /* removed by the global optimisation (residual too large) */
+    UHPC_LINK_OK = 0,       /* used in the final placement */
+    UHPC_LINK_REJECTED = 1, /* correlation below threshold, too small overlap or no peak */
+    UHPC_LINK_DROPPED = 2   /* removed by the global optimisation (residual too large) */
 } uhpc_stitch_link_status;
 
 typedef struct {
-    size_t a, b;             /* tile indices (canonical order), a < b */
-    double nominal[2];       /* approximate offset position(b) - position(a), px */
-    double shift[2];         /* measured offset, px (NAN when no candidate) */
-    double r;                /* NCC at the chosen integer shift */
-    double r_phase;          /* phase-correlation peak height of the chosen candidate */
-    int peak_rank;           /* which phase-correlation peak won (0 = highest) */
-    size_t overlap_px;       /* pixels of the overlap the NCC was computed over */
+    size_t a, b;       /* tile indices (canonical order), a < b */
+    double nominal[2]; /* approximate offset position(b) - position(a), px */
+    double shift[2];   /* measured offset, px (NAN when no candidate) */
+    double r;          /* NCC at the chosen integer shift */
+    double r_phase;    /* phase-correlation peak height of the chosen candidate */
+    int peak_rank;     /* which phase-correlation peak won (0 = highest) */
+    size_t overlap_px; /* pixels of the overlap the NCC was computed over */
     uhpc_stitch_link_status status;
     int drop_round;          /* optimisation round that dropped it (1-based), 0 otherwise */
     double residual;         /* |p_b - p_a - shift| in the final placement (NAN if not used) */
     double residual_dropped; /* the residual that got it dropped */
 } uhpc_stitch_link;
 
-enum { UHPC_STITCH_T_PROBE, UHPC_STITCH_T_REGISTER, UHPC_STITCH_T_PLACE, UHPC_STITCH_T_FUSE,
-       UHPC_STITCH_NTIMES };
+enum {
+    UHPC_STITCH_T_PROBE,
+    UHPC_STITCH_T_REGISTER,
+    UHPC_STITCH_T_PLACE,
+    UHPC_STITCH_T_FUSE,
+    UHPC_STITCH_NTIMES
+};
 extern const char *const uhpc_stitch_time_names[UHPC_STITCH_NTIMES];
 
 typedef struct {
     size_t n;
-    double *x, *y;          /* final positions in mosaic.tif pixels (after the crop) */
-    int *component;         /* connected component of accepted links (0 = largest) */
-    int *placed_by_layout;  /* 1: outside the largest group of linked tiles (e.g. a featureless
-                             * tile), positioned from the layout offsets to its neighbours */
+    double *x, *y;         /* final positions in mosaic.tif pixels (after the crop) */
+    int *component;        /* connected component of accepted links (0 = largest) */
+    int *placed_by_layout; /* 1: outside the largest group of linked tiles (e.g. a featureless
+                            * tile), positioned from the layout offsets to its neighbours */
     uhpc_stitch_link *link;
     size_t nlinks;
     size_t nrejected, ndropped;
     int ncomponents;
-    int rounds;             /* optimisation rounds */
+    int rounds;                         /* optimisation rounds */
     double residual_mean, residual_max; /* over the accepted links, px */
     size_t full_width, full_height;     /* bounding box of all placed tiles */
     long crop_x, crop_y;                /* crop origin inside the bounding box */
@@ -458,6 +505,13 @@ int uhpc_stitch_fuse_tiff(const char *path, const uhpc_tileset *ts, const uhpc_s
 /* The same mosaic in memory (out allocated; bits and pixel size of the tiles). */
 int uhpc_stitch_fuse_image(const uhpc_tileset *ts, const uhpc_stitch_params *p,
                            uhpc_stitch_result *r, uhpc_image *out);
+/* mask (r->width * r->height) = 1 where at least one tile covers the mosaic pixel, 0 where the
+ * fusion leaves the uncovered value 0 (the border of a jittered grid). */
+void uhpc_stitch_coverage(const uhpc_tileset *ts, const uhpc_stitch_result *r, uint8_t *mask);
+/* The same as an 8-bit TIFF, 255 covered / 0 uncovered, written row by row (coverage.tif of
+ * uhpc stitch: uhpc segment mosaic.tif --mask coverage.tif analyses the covered area only). */
+int uhpc_stitch_write_coverage(const char *path, const uhpc_tileset *ts,
+                               const uhpc_stitch_result *r);
 /* register + place + fuse_image: what uhpc segment calls for a tile set. r may be NULL. */
 int uhpc_stitch_mosaic_to_image(const uhpc_tileset *ts, const uhpc_stitch_params *p,
                                 uhpc_image *out, uhpc_stitch_result *r);

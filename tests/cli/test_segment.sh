@@ -24,6 +24,44 @@ check "no temp files" '[ -z "$(ls -A "$T/o" | grep tmp)" ]'
 "$UHPC" segment "$T/a.tif" --out "$T/o2" --bandpass 3:200 --pixel-size-um 0.7 --min-particle 5um2 --sigma auto --quiet; rc=$?
 check "um2 and auto sigma" '[ $rc -eq 0 ] && grep -q "\"pixel_size_um\": 0.7" "$T/o2/segment.json" && grep -q immerkaer "$T/o2/segment.json"'
 
+# the paper's exact settings on a small image: kept, with a warning (stderr and JSON)
+"$UHPC" segment "$T/a.tif" --out "$T/op" --paper --quiet 2>"$T/perr"; rc=$?
+check "--paper runs" '[ $rc -eq 0 ] && grep -q "\"bandpass_large_px\": 5000" "$T/op/segment.json"'
+check "--paper warns on stderr" 'grep -q "uhpc segment: warning: .*a.tif: band-pass large limit 5000 px exceeds the image (384 px)" "$T/perr"'
+check "--paper warning in JSON" 'grep -A2 "\"warnings\"" "$T/op/segment.json" | grep -q "exceeds the image"'
+check "default large limit follows the image" 'grep -q "\"bandpass_large_px\": 240" "$T/o2/segment.json" || "$UHPC" segment "$T/a.tif" --out "$T/od" --quiet && grep -q "\"bandpass_large_px\": 240" "$T/od/segment.json"'
+# intermediate images and an analysed region
+"$UHPC" segment "$T/a.tif" --out "$T/os" --save denoised,bandpassed,quantized,labels --roi 10,10,300,200 --pixel-size-um 0.5 --quiet; rc=$?
+check "--save writes the images" '[ $rc -eq 0 ] && [ -s "$T/os/denoised.tif" ] && [ -s "$T/os/bandpassed.tif" ] && [ -s "$T/os/quantized.tif" ]'
+check "--roi: analysed pixels" 'grep -q "\"analysed_px\": 60000" "$T/os/segment.json"'
+python3 - "$T/os" <<'PY' >"$T/tags" 2>&1
+import struct, sys
+# minimal TIFF IFD reader: BitsPerSample, SampleFormat, XResolution of each saved image
+def tags(path):
+    b = open(path, 'rb').read()
+    e = '<' if b[:2] == b'II' else '>'
+    off = struct.unpack(e + 'I', b[4:8])[0]
+    n = struct.unpack(e + 'H', b[off:off + 2])[0]
+    t = {}
+    for k in range(n):
+        tag, typ, cnt, val = struct.unpack(e + 'HHII', b[off + 2 + 12 * k: off + 14 + 12 * k])
+        if typ == 3:
+            val = struct.unpack(e + 'H', b[off + 10 + 12 * k: off + 12 + 12 * k])[0]
+        if typ == 5:
+            num, den = struct.unpack(e + 'II', b[val:val + 8])
+            val = num / den
+        t[tag] = val
+    return t
+for f in ('denoised', 'bandpassed', 'quantized'):
+    t = tags(sys.argv[1] + '/' + f + '.tif')
+    print(f, t.get(258), t.get(339, 1), round(t.get(282, 0)))
+PY
+check "float TIFFs with the pixel size" 'grep -q "denoised 32 3 20000" "$T/tags" && grep -q "bandpassed 32 3 20000" "$T/tags" && grep -q "quantized 8 1 20000" "$T/tags"'
+"$UHPC" segment "$T/a.tif" --out "$T/om" --mask "$T/os/quantized.tif" --exclude-value 0 --quiet; rc=$?
+check "--mask and --exclude-value" '[ $rc -eq 0 ] && grep -q "\"mask\": true" "$T/om/segment.json"'
+"$UHPC" segment "$T/a.tif" --out "$T/opa" --material paste --clusters 3 --quiet; rc=$?
+check "--material paste mapping" '[ $rc -eq 0 ] && grep -A4 "\"cluster_phases\"" "$T/opa/segment.json" | tr -d " \n" | grep -q "\"pore\",\"matrix\",\"clinker\""'
+
 # batch: a directory with two images
 mkdir "$T/in"; cp "$T/a.tif" "$T/in/a.tif"
 "$UHPC" segment --synthetic "$T/in/b.tif" --size 300x300 --seed 5 --quiet
@@ -61,5 +99,13 @@ bad "memory budget" "a.tif: 384 x 320 pixels needs about .* GiB" "$T/a.tif" --me
 bad "gpu without kernels" "gpu" "$T/a.tif" --device gpu
 bad "um2 without pixel size" "pixel size" "$T/a.tif" --min-particle 5um2
 bad "good then bad in batch" "trunc.tif" "$T/a.tif" "$T/trunc.tif"
+bad "roi outside" "--roi 300,0,200,100: expected x,y,w,h inside the 384 x 320 image" "$T/a.tif" --roi 300,0,200,100
+bad "roi malformed" "--roi \"1,2,3\"" "$T/a.tif" --roi 1,2,3
+"$UHPC" segment --synthetic "$T/small.tif" --size 200x100 --seed 6 --quiet
+bad "mask of another size" "--mask .*small.tif: 200 x 100 pixels, but .*a.tif is 384 x 320" "$T/a.tif" --mask "$T/small.tif"
+bad "mask missing" "nomask.tif: cannot open" "$T/a.tif" --mask "$T/nomask.tif"
+bad "save unknown" "--save \"noise\"" "$T/a.tif" --save denoised,noise
+bad "material unknown" "--material \"rock\"" "$T/a.tif" --material rock
+bad "exclude everything" "leaves 0 of 122880 pixels" "$T/os/quantized.tif" --roi 0,0,5,5 --exclude-value 0 --nlm off
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -151,6 +151,214 @@ static void test_real_bse(void **st)
         skip();
 }
 
+static int has_warning(const uhpc_segment_result *r, const char *part)
+{
+    for (int k = 0; k < r->nwarnings; k++)
+        if (strstr(r->warning[k], part))
+            return 1;
+    return 0;
+}
+
+/* x of Eq. 1 from the truth map over the pixels with ok[i] != 0 (all when ok is NULL) */
+static double truth_ratio(const uint8_t *truth, const uint8_t *ok, size_t n)
+{
+    uint64_t c[UHPC_SEG_NPHASES] = {0}, all = 0;
+    for (size_t i = 0; i < n; i++)
+        if (!ok || ok[i])
+            c[truth[i]]++, all++;
+    return (double)c[UHPC_SEG_CLINKER] / (double)(all - c[UHPC_SEG_AGGREGATE]);
+}
+
+static void synthetic_image(size_t size, int bits, uint64_t seed, uhpc_image *img, uint8_t **truth)
+{
+    uhpc_synthetic_params sp;
+    uhpc_synthetic_defaults(&sp);
+    sp.width = sp.height = size;
+    sp.seed = seed;
+    sp.bits = bits;
+    sp.gradient = 40;
+    *truth = malloc(size * size);
+    assert_non_null(*truth);
+    double fr[UHPC_SEG_NPHASES];
+    assert_int_equal(uhpc_image_synthetic(&sp, img, *truth, fr), 0);
+}
+
+/* Without --bandpass and --sigma the limits follow the image: 0.625 x the side, 20 grey levels of
+ * 8 bit x 257 in 16 bit; the paper's 3:5000 on a 1024 px image is flagged. */
+static void test_defaults_follow_image(void **st)
+{
+    (void)st;
+    uhpc_image img;
+    uint8_t *truth;
+    synthetic_image(SYN_SIZE, 16, 7, &img, &truth);
+    const double tx = truth_ratio(truth, NULL, img.width * img.height);
+    uhpc_segment_params p;
+    uhpc_segment_defaults(&p);
+    uhpc_segment_result r;
+    assert_int_equal(uhpc_segment(&img, &p, &r), 0);
+    fprintf(stderr,
+            "defaults, %d px 16-bit: x = %.5f, truth %.5f (error %+.5f), L = %g, sigma %g\n",
+            SYN_SIZE, r.clinker_ratio, tx, r.clinker_ratio - tx, r.filter_large, r.sigma);
+    assert_true(fabs(r.filter_large - 0.625 * SYN_SIZE) < 1e-9);
+    assert_true(fabs(r.filter_small - 3) < 1e-12);
+    assert_true(fabs(r.sigma - 20 * 257) < 1e-9);
+    assert_true(fabs(r.clinker_ratio - tx) < 0.005);
+    assert_int_equal(r.nwarnings, 0); /* four well separated synthetic phases: no sanity warning */
+    uhpc_segment_result_free(&r);
+    /* too many clusters for four phases: a cluster split off one phase is flagged */
+    p.clusters = 6;
+    uhpc_segment_default_phases(6, p.phase_of);
+    assert_int_equal(uhpc_segment(&img, &p, &r), 0);
+    for (int k = 0; k < r.nwarnings; k++)
+        fprintf(stderr, "  K = 6: %s\n", r.warning[k]);
+    assert_true(has_warning(&r, "overlap") || has_warning(&r, "holds only"));
+    uhpc_segment_result_free(&r);
+    /* the paper's exact settings */
+    uhpc_segment_defaults(&p);
+    uhpc_segment_paper(&p);
+    assert_int_equal(uhpc_segment(&img, &p, &r), 0);
+    assert_true(fabs(r.filter_large - 5000) < 1e-12);
+    assert_true(fabs(r.sigma - 20) < 1e-12);
+    assert_true(has_warning(&r, "large limit 5000 px exceeds the image"));
+    uhpc_segment_result_free(&r);
+    uhpc_image_free(&img);
+    free(truth);
+}
+
+/* A zero border (a stitched mosaic's uncovered edge, a data bar) is excluded by value, by a mask
+ * or by a region of interest: fractions and x are over the analysed pixels only. */
+static void test_mask(void **st)
+{
+    (void)st;
+    uhpc_image img;
+    uint8_t *truth;
+    synthetic_image(SYN_SIZE, 8, 11, &img, &truth);
+    const size_t W = img.width, H = img.height, n = W * H, bx = W / 10, by = H / 8;
+    uint8_t *ok = malloc(n);
+    assert_non_null(ok);
+    for (size_t y = 0; y < H; y++)
+        for (size_t x = 0; x < W; x++) {
+            ok[y * W + x] = x >= bx && y >= by;
+            if (!ok[y * W + x])
+                img.data[y * W + x] = 0;
+        }
+    const double tx = truth_ratio(truth, ok, n);
+    uhpc_segment_params p;
+    uhpc_segment_result r;
+    /* unmasked: the border is a phase of its own and x is off */
+    uhpc_segment_defaults(&p);
+    assert_int_equal(uhpc_segment(&img, &p, &r), 0);
+    const double x_unmasked = r.clinker_ratio, pore_unmasked = r.area_fraction[UHPC_SEG_PORE];
+    uhpc_segment_result_free(&r);
+    /* the mask */
+    p.mask = ok;
+    assert_int_equal(uhpc_segment(&img, &p, &r), 0);
+    const double x_mask = r.clinker_ratio;
+    fprintf(stderr,
+            "zero border (%.1f %% of the image): unmasked x %.5f, pore %.4f; with mask x %.5f, "
+            "pore %.4f; truth x %.5f\n",
+            100.0 * (double)(n - (W - bx) * (H - by)) / (double)n, x_unmasked, pore_unmasked,
+            x_mask, r.area_fraction[UHPC_SEG_PORE], tx);
+    /* unmasked, the border is counted as pore */
+    assert_true(pore_unmasked > 0.15);
+    assert_true(r.area_fraction[UHPC_SEG_PORE] < 0.05);
+    assert_true(fabs(x_mask - tx) < 0.005);
+    assert_int_equal(r.analysed_px, (W - bx) * (H - by));
+    assert_int_equal(r.labels[0], UHPC_SEG_EXCLUDED);
+    assert_true(r.labels[H * W - 1] < UHPC_SEG_NPHASES);
+    double sum = 0;
+    for (int k = 0; k < UHPC_SEG_NPHASES; k++)
+        sum += r.area_fraction[k];
+    assert_true(fabs(sum - 1) < 1e-12);
+    uint64_t hs = 0;
+    for (size_t v = 0; v < r.nbins; v++)
+        hs += r.hist[v];
+    assert_int_equal(hs, r.analysed_px); /* k-means saw the analysed pixels only */
+    for (size_t c = 0; c < r.ps.n; c++)
+        assert_true(r.ps.p[c].phase < UHPC_SEG_NPHASES && r.ps.p[c].phase != UHPC_SEG_MATRIX);
+    uhpc_segment_result_free(&r);
+    /* the same area as a region of interest: the same pixels analysed, the same answer */
+    p.mask = NULL;
+    p.roi[0] = (long)bx, p.roi[1] = (long)by, p.roi[2] = (long)(W - bx), p.roi[3] = (long)(H - by);
+    assert_int_equal(uhpc_segment(&img, &p, &r), 0);
+    assert_true(r.clinker_ratio == x_mask);
+    uhpc_segment_result_free(&r);
+    /* by value: the border and any interior 0 */
+    memset(p.roi, 0, sizeof p.roi);
+    p.exclude_value_set = 1;
+    p.exclude_value = 0;
+    assert_int_equal(uhpc_segment(&img, &p, &r), 0);
+    assert_true(fabs(r.clinker_ratio - tx) < 0.005);
+    assert_true(r.analysed_px <= (W - bx) * (H - by));
+    uhpc_segment_result_free(&r);
+    /* bad region: outside the image */
+    p.exclude_value_set = 0;
+    p.roi[0] = 10, p.roi[1] = 10, p.roi[2] = (long)W, p.roi[3] = 20;
+    uhpc_error_clear();
+    assert_int_equal(uhpc_segment(&img, &p, &r), -1);
+    assert_non_null(strstr(uhpc_error_message(), "--roi 10,10"));
+    uhpc_error_clear();
+    free(ok);
+    free(truth);
+    uhpc_image_free(&img);
+}
+
+/* Real cement paste (../shared/data/bse-cem3dmg): true pores are rare and form no cluster, so the
+ * darkest cluster is hydrated matrix. The sanity check says so; following its advice (map it as
+ * matrix) the clinker fraction agrees between K = 3 and K = 4 within 0.03. */
+static void test_phase_sanity_real(void **st)
+{
+    (void)st;
+    const char *names[3] = {"SampleA.bmp", "SampleB.bmp", "SampleC.bmp"};
+    int ran = 0;
+    for (int i = 0; i < 3; i++) {
+        char rel[256], path[4096];
+        snprintf(rel, sizeof rel, "data/bse-cem3dmg/%s", names[i]);
+        if (!tu_shared(path, sizeof path, rel))
+            continue;
+        ran++;
+        uhpc_image img;
+        assert_int_equal(uhpc_image_read(path, &img), 0);
+        uhpc_segment_params p;
+        uhpc_segment_result r;
+        /* the concrete mapping on a paste declared without aggregate */
+        uhpc_segment_defaults(&p);
+        p.no_aggregate = 1;
+        assert_int_equal(uhpc_segment(&img, &p, &r), 0);
+        for (int k = 0; k < r.nwarnings; k++)
+            fprintf(stderr, "%s K = 4: %s\n", names[i], r.warning[k]);
+        assert_true(r.area_fraction[UHPC_SEG_PORE] > 0.3);
+        assert_true(has_warning(&r, "pore cluster holds"));
+        assert_true(has_warning(&r, "material declared without aggregate"));
+        uhpc_segment_result_free(&r);
+        /* the advice followed, K = 3 and K = 4 */
+        double clk[2];
+        for (int k = 3; k <= 4; k++) {
+            uhpc_segment_defaults(&p);
+            p.no_aggregate = 1;
+            p.clusters = k;
+            assert_int_equal(uhpc_segment_parse_phases(k == 3 ? "matrix,matrix,clinker"
+                                                              : "matrix,matrix,matrix,clinker",
+                                                       k, p.phase_of),
+                             0);
+            assert_int_equal(uhpc_segment(&img, &p, &r), 0);
+            for (int w = 0; w < r.nwarnings; w++)
+                fprintf(stderr, "%s K = %d (advice): %s\n", names[i], k, r.warning[w]);
+            assert_false(has_warning(&r, "pore cluster holds"));
+            assert_false(has_warning(&r, "without aggregate"));
+            clk[k - 3] = r.area_fraction[UHPC_SEG_CLINKER];
+            uhpc_segment_result_free(&r);
+        }
+        fprintf(stderr, "%s: clinker fraction K = 3 %.4f, K = 4 %.4f\n", names[i], clk[0], clk[1]);
+        assert_true(fabs(clk[0] - clk[1]) < 0.03);
+        uhpc_image_free(&img);
+    }
+    if (!ran) {
+        fprintf(stderr, "notice: ../shared/data/bse-cem3dmg absent, real-image checks skipped\n");
+        skip();
+    }
+}
+
 static void test_errors(void **st)
 {
     (void)st;
@@ -186,6 +394,8 @@ int main(void)
     uhpc_quiet = 1;
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_synthetic_8bit), cmocka_unit_test(test_synthetic_16bit),
-        cmocka_unit_test(test_real_bse), cmocka_unit_test(test_errors)};
+        cmocka_unit_test(test_real_bse),       cmocka_unit_test(test_defaults_follow_image),
+        cmocka_unit_test(test_mask),           cmocka_unit_test(test_phase_sanity_real),
+        cmocka_unit_test(test_errors)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
