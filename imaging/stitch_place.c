@@ -287,13 +287,36 @@ int uhpc_stitch_place(const uhpc_tileset *ts, const uhpc_stitch_params *p, uhpc_
     size_t accepted = 0;
     for (size_t l = 0; l < r->nlinks; l++)
         accepted += r->link[l].status != UHPC_LINK_REJECTED;
-    if (r->nlinks && (double)accepted < p->min_accepted * (double)r->nlinks) {
+    /* at the limit already: a wrong order of a serpentine set rejects exactly half the pairs of
+     * a 3 x 3 grid, and the rest places some tiles in swapped cells */
+    if (r->nlinks && p->min_accepted > 0 &&
+        (double)accepted <= p->min_accepted * (double)r->nlinks) {
+        char list[1200] = "";
+        size_t shown = 0, len = 0;
+        for (size_t l = 0; l < r->nlinks; l++) {
+            if (r->link[l].status != UHPC_LINK_REJECTED)
+                continue;
+            if (shown++ == 8) {
+                snprintf(list + len, sizeof list - len, ", ...");
+                break;
+            }
+            const char *a = strrchr(ts->tile[r->link[l].a].path, '/');
+            const char *b = strrchr(ts->tile[r->link[l].b].path, '/');
+            a = a ? a + 1 : ts->tile[r->link[l].a].path;
+            b = b ? b + 1 : ts->tile[r->link[l].b].path;
+            int k = snprintf(list + len, sizeof list - len, "%s%.60s-%.60s (r = %.2f)",
+                             len ? ", " : "", a, b, r->link[l].r);
+            if (k > 0)
+                len = len + (size_t)k < sizeof list ? len + (size_t)k : sizeof list - 1;
+        }
         uhpc_error_set(UHPC_EINVAL,
-                       "%s: only %zu of %zu neighbouring tile pairs correlate (NCC >= %g); the "
-                       "layout is probably wrong: check the grid, order, start corner and overlap "
-                       "(or lower the threshold / the minimum accepted fraction %g)",
+                       "%s: only %zu of %zu neighbouring tile pairs correlate (NCC >= %g), at or "
+                       "below the accepted fraction %g: the layout is probably wrong; rejected: "
+                       "%s; check the grid, overlap and the tile order (--order row, column, "
+                       "snake-row, snake-column; --start corner)",
                        ts->source[0] ? ts->source : "stitch", accepted, r->nlinks, p->threshold,
-                       p->min_accepted);
+                       p->min_accepted, list);
+        r->layout_suspect = 1;
         goto done;
     }
     for (size_t i = 0; i < n; i++)
@@ -366,4 +389,73 @@ int stitch_geometry(const uhpc_tileset *ts, const uhpc_stitch_params *p, uhpc_st
     r->bits = ts->bits;
     r->pixel_size_um = p->pixel_size_um > 0 ? p->pixel_size_um : ts->pixel_size_um;
     return 0;
+}
+
+int uhpc_stitch_try_layouts(const uhpc_tileset *ts, const uhpc_stitch_layout *lay,
+                            const uhpc_stitch_params *p, char *out, size_t outlen)
+{
+    out[0] = 0;
+    if (!ts->rows || !ts->cols || ts->n != (size_t)ts->rows * (size_t)ts->cols)
+        return 0;
+    /* the files in acquisition order */
+    const char **paths = malloc(ts->n * sizeof *paths);
+    if (!paths)
+        return uhpc_error_set(UHPC_ENOMEM, "stitch: out of memory");
+    for (size_t i = 0; i < ts->n; i++)
+        paths[ts->tile[i].index] = ts->tile[i].path;
+    size_t len = 0, best = 0;
+    for (int o = 0; o < 4; o++)
+        for (int c = 0; c < 4; c++) {
+            uhpc_stitch_layout l = *lay;
+            l.order = (uhpc_stitch_order)o;
+            l.start = (uhpc_stitch_corner)c;
+            if (l.order == lay->order && l.start == lay->start)
+                continue;
+            uhpc_tileset t2;
+            uhpc_stitch_result r2;
+            memset(&r2, 0, sizeof r2);
+            if (uhpc_tileset_from_paths(&t2, &l, paths, ts->n)) {
+                uhpc_error_clear();
+                continue;
+            }
+            int ok = uhpc_stitch_register(&t2, p, &r2) == 0;
+            size_t acc = 0;
+            for (size_t k = 0; ok && k < r2.nlinks; k++)
+                acc += r2.link[k].status != UHPC_LINK_REJECTED;
+            if (ok && r2.nlinks && (double)acc > p->min_accepted * (double)r2.nlinks &&
+                acc >= best) {
+                if (acc > best)
+                    len = 0, out[0] = 0; /* keep only the best layouts */
+                best = acc;
+                int k = snprintf(out + len, outlen - len, "%s--order %s --start %s (%zu of %zu)",
+                                 len ? ", " : "", uhpc_stitch_order_name(l.order),
+                                 uhpc_stitch_corner_name(l.start), acc, r2.nlinks);
+                if (k > 0)
+                    len = len + (size_t)k < outlen ? len + (size_t)k : outlen - 1;
+            }
+            uhpc_error_clear();
+            uhpc_stitch_result_free(&r2);
+            uhpc_tileset_free(&t2);
+        }
+    free(paths);
+    return 0;
+}
+
+void uhpc_stitch_suggest_layouts(const uhpc_tileset *ts, const uhpc_stitch_layout *lay,
+                                 const uhpc_stitch_params *p)
+{
+    char msg[2048], best[1024];
+    snprintf(msg, sizeof msg, "%s", uhpc_error_message());
+    int code = uhpc_error_code(), q = uhpc_quiet;
+    uhpc_quiet = 1; /* the trial registrations show no progress */
+    int rc = uhpc_stitch_try_layouts(ts, lay, p, best, sizeof best);
+    uhpc_quiet = q;
+    uhpc_error_clear();
+    if (rc)
+        best[0] = 0;
+    uhpc_error_set(code, "%s; %s%s", msg,
+                   best[0] ? "the pairs correlate with "
+                           : "no other order or start corner "
+                             "correlates better",
+                   best);
 }

@@ -297,8 +297,12 @@ static int segment_tiles(const char *cmd, const char *tiles, const uhpc_stitch_l
     uhpc_segment_result r;
     int rc = -1, have_r = 0;
     char *sj = NULL;
-    if (uhpc_stitch_register(&ts, &sp, &sr) || uhpc_stitch_place(&ts, &sp, &sr) ||
-        uhpc_segment_check_memory(ts.source, sr.width, sr.height, p) ||
+    if (uhpc_stitch_register(&ts, &sp, &sr) || uhpc_stitch_place(&ts, &sp, &sr)) {
+        if (sr.layout_suspect && ts.rows > 0)
+            uhpc_stitch_suggest_layouts(&ts, lay, &sp);
+        goto fail;
+    }
+    if (uhpc_segment_check_memory(ts.source, sr.width, sr.height, p) ||
         uhpc_stitch_fuse_image(&ts, &sp, &sr, &img))
         goto fail;
     if (maskimg && (maskimg->width != sr.width || maskimg->height != sr.height)) {

@@ -323,8 +323,11 @@ int uhpc_cmd_stitch(int argc, char **argv)
     uhpc_install_signal_handlers();
     uhpc_pathlist written = {0};
     int made_dir = 0, rc = 0;
-    if (uhpc_stitch_register(&ts, &p, &r) || uhpc_stitch_place(&ts, &p, &r))
+    if (uhpc_stitch_register(&ts, &p, &r) || uhpc_stitch_place(&ts, &p, &r)) {
+        if (r.layout_suspect && ts.rows > 0)
+            uhpc_stitch_suggest_layouts(&ts, &lay, &p);
         goto fail;
+    }
     /* the output folder only once the input has proven good: bad input leaves nothing behind */
     if (stat(out, &st) == 0) {
         if (!S_ISDIR(st.st_mode)) {

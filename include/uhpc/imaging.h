@@ -479,6 +479,7 @@ typedef struct {
     double pixel_size_um;
     double timings_s[UHPC_STITCH_NTIMES];
     size_t peak_bytes[UHPC_STITCH_NTIMES]; /* largest working set the step allocated */
+    int layout_suspect; /* uhpc_stitch_place failed: too few pairs correlate for the layout */
 } uhpc_stitch_result;
 
 void uhpc_stitch_defaults(uhpc_stitch_params *p);
@@ -496,6 +497,15 @@ int uhpc_stitch_pair(const uhpc_image *a, const uhpc_image *b, const double nomi
 int uhpc_stitch_solve(size_t n, const double *x0, const double *y0, uhpc_stitch_link *links,
                       size_t nlinks, const uhpc_stitch_params *p, double *x, double *y,
                       int *component, int *placed_by_layout, int *ncomponents, int *rounds);
+/* After uhpc_stitch_place failed with r->layout_suspect on a grid set made with layout lay:
+ * register the same files under every other order and start corner and write the layouts whose
+ * pairs correlate best (above p->min_accepted) into out, e.g. "--order snake-row --start top-left
+ * (12 of 12)"; empty when none does. Costs one registration per layout (15). */
+int uhpc_stitch_try_layouts(const uhpc_tileset *ts, const uhpc_stitch_layout *lay,
+                            const uhpc_stitch_params *p, char *out, size_t outlen);
+/* The same, appended to the current error message (the CLI's answer to a suspect layout). */
+void uhpc_stitch_suggest_layouts(const uhpc_tileset *ts, const uhpc_stitch_layout *lay,
+                                 const uhpc_stitch_params *p);
 /* uhpc_stitch_solve on a registered set, then the mosaic geometry and the crop. */
 int uhpc_stitch_place(const uhpc_tileset *ts, const uhpc_stitch_params *p, uhpc_stitch_result *r);
 /* Blended mosaic as a tiled (Big)TIFF with the pixel size tags, written atomically in bands of

@@ -2,7 +2,8 @@
 # uhpc stitch CLI: a 3 x 3 serpentine tile set with known positions is stitched (positions within
 # 0.5 px RMS of the truth, featureless tile placed from the layout), the same field named row by row
 # gives the identical mosaic, the registered TileConfiguration is accepted as input, --crop works,
-# and bad input (missing tile, unequal size, unreadable file, wrong layout, bad options) exits 2
+# and bad input (missing tile, unequal size, unreadable file, wrong layout, a layout at the
+# rejection limit, bad options) exits 2
 # leaving no output.
 set -u
 UHPC="$1"; MK="$2"; T="$(mktemp -d)"; trap 'rm -rf "$T"' EXIT
@@ -79,6 +80,10 @@ cp -r "$T/snake" "$T/garbage"; echo "not an image" >"$T/garbage/tile_003.tif"
 bad "unreadable tile" "tile_003.tif" "$T/garbage" --grid 3x3
 bad "wrong tile count" "needs 16" "$T/snake" --grid 4x4
 bad "wrong order" "layout is probably wrong" "$T/snake" --grid 3x3 --order column
+# row order on a serpentine set rejects exactly half the pairs: at the limit is an error naming
+# the rejected pairs and the order that correlates
+"$MK" "$T/serp" 3 3 320 0.2 snake-row 8 4 5 >/dev/null 2>&1
+bad "at the rejection limit" "only 6 of 12 .*at or below the accepted fraction 0.5.*rejected: tile_001.tif-tile_004.tif (r = 0.[0-9]*).*correlate with --order snake-row --start top-left (12 of 12)" "$T/serp" --grid 3x3 --order row
 bad "bad grid" "expected ROWSxCOLS" "$T/snake" --grid 3by3
 bad "bad overlap" "overlap" "$T/snake" --grid 3x3 --overlap 1.2
 bad "bad order name" "zigzag" "$T/snake" --grid 3x3 --order zigzag
