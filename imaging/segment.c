@@ -228,9 +228,12 @@ static int phase_stats(uhpc_segment_result *r)
     for (int ph = 0; ph < UHPC_SEG_NPHASES; ph++) {
         size_t m = 0;
         uint64_t area = 0;
-        double sum = 0;
+        double sum = 0, circ = 0, fer = 0, ar = 0;
         for (size_t c = 0; c < kept; c++)
             if (r->ps.p[c].phase == ph) {
+                if (r->shape)
+                    circ += r->shape[c].circularity, fer += r->shape[c].feret,
+                        ar += r->shape[c].aspect_ratio;
                 d[m] = sqrt(4.0 * (double)r->ps.p[c].area / M_PI);
                 sum += d[m++];
                 area += r->ps.p[c].area;
@@ -240,12 +243,38 @@ static int phase_stats(uhpc_segment_result *r)
         pp->count = m;
         pp->area_px = area;
         pp->mean_equiv_diameter_px = m ? sum / (double)m : 0;
+        pp->mean_circularity = m ? circ / (double)m : 0;
+        pp->mean_feret_px = m ? fer / (double)m : 0;
+        pp->mean_aspect_ratio = m ? ar / (double)m : 0;
         pp->d10 = quantile(d, m, 0.1);
         pp->d50 = quantile(d, m, 0.5);
         pp->d90 = quantile(d, m, 0.9);
     }
     free(d);
     return 0;
+}
+
+/* shapes of the kept particles, then the list and its statistics without the particles on the
+ * edge (exclude_edges) or above the maximum size */
+static int finish_particles(const uhpc_segment_params *p, uhpc_segment_result *r)
+{
+    r->shape = malloc((r->ps.n ? r->ps.n : 1) * sizeof *r->shape);
+    if (!r->shape)
+        return uhpc_error_set(UHPC_ENOMEM, "out of memory for particle shapes");
+    if (uhpc_particles_shape(r->labels, r->width, r->height, &r->ps, r->shape))
+        return -1;
+    size_t k = 0;
+    for (size_t i = 0; i < r->ps.n; i++) {
+        if ((p->exclude_edges && r->shape[i].on_edge) ||
+            (p->max_particle_px > 0 && (double)r->ps.p[i].area > p->max_particle_px)) {
+            r->unlisted_particles++;
+            continue;
+        }
+        r->ps.p[k] = r->ps.p[i];
+        r->shape[k++] = r->shape[i];
+    }
+    r->ps.n = k;
+    return phase_stats(r);
 }
 
 /* area fractions and Eq. 1 from the final pixel count per phase */
@@ -316,7 +345,7 @@ static int segment_gpu(const uhpc_image *img, const uhpc_segment_params *p, uhpc
     t = uhpc_now();
     uint64_t cnt[UHPC_SEG_NPHASES] = {0};
     if (uhpc_gpu_seg_particles(g, r->min_particle_px, &r->ps, &r->dropped_px, cnt, r->labels) ||
-        phase_stats(r))
+        finish_particles(p, r))
         goto fail;
     r->timings_s[UHPC_SEG_T_PARTICLES] = uhpc_now() - t;
     uhpc_gpu_seg_end(g);
@@ -463,6 +492,14 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_se
                                   "tags or --pixel-size-um)",
                                   p->min_particle_um2);
         r->min_particle_px = p->min_particle_um2 / (r->pixel_size_um * r->pixel_size_um);
+    }
+    if (p->max_particle_um2 > 0) {
+        if (!(r->pixel_size_um > 0))
+            return uhpc_error_set(UHPC_EINVAL,
+                                  "--max-particle %g um2 needs the pixel size (TIFF resolution "
+                                  "tags or --pixel-size-um)",
+                                  p->max_particle_um2);
+        pp.max_particle_px = p->max_particle_um2 / (r->pixel_size_um * r->pixel_size_um);
     }
     /* defaults that follow the image: the paper's 5000 px of 8000 (Section 3.2) as a fraction of
      * the longer side, its 20 grey levels of 8 bit scaled to the depth */
@@ -680,7 +717,7 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_se
         all.map = NULL;
         all.n = kept;
         r->ps = all;
-        if (phase_stats(r))
+        if (finish_particles(p, r))
             goto fail;
     }
     r->timings_s[UHPC_SEG_T_PARTICLES] = uhpc_now() - t;
@@ -710,6 +747,8 @@ void uhpc_segment_result_free(uhpc_segment_result *r)
     free(r->hist);
     uhpc_particles_free(&r->ps);
     uhpc_image_free(&r->denoised);
+    free(r->shape);
+    r->shape = NULL;
     uhpc_image_free(&r->bandpassed);
     r->labels = NULL;
     r->grey = NULL;
@@ -789,12 +828,16 @@ char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
                               "mean_equiv_diameter_px", pp->mean_equiv_diameter_px,
                               "d10_equiv_diameter_px", pp->d10, "d50_equiv_diameter_px", pp->d50,
                               "d90_equiv_diameter_px", pp->d90, "area_px", (json_int_t)pp->area_px);
+        json_object_set_new(e, "mean_circularity", json_real(pp->mean_circularity));
+        json_object_set_new(e, "mean_feret_px", json_real(pp->mean_feret_px));
+        json_object_set_new(e, "mean_aspect_ratio", json_real(pp->mean_aspect_ratio));
         if (r->pixel_size_um > 0)
             json_object_set_new(e, "mean_equiv_diameter_um",
                                 json_real(pp->mean_equiv_diameter_px * r->pixel_size_um));
         json_object_set_new(pa, uhpc_seg_phase_names[ph], e);
     }
     json_object_set_new(pa, "dropped_px", json_integer((json_int_t)r->dropped_px));
+    json_object_set_new(pa, "unlisted", json_integer((json_int_t)r->unlisted_particles));
     json_object_set_new(o, "particles", pa);
     json_t *pr = json_object();
     json_object_set_new(pr, "nlm", json_boolean(p->do_nlm));
@@ -841,6 +884,9 @@ char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
     if (p->min_particle_um2 > 0)
         json_object_set_new(pr, "min_particle_um2", json_real(p->min_particle_um2));
     json_object_set_new(pr, "connectivity", json_integer(8));
+    json_object_set_new(pr, "exclude_edges", json_boolean(p->exclude_edges));
+    if (p->max_particle_px > 0)
+        json_object_set_new(pr, "max_particle_px", json_real(p->max_particle_px));
     json_object_set_new(pr, "device", json_string(uhpc_device_name(r->device)));
     json_object_set_new(pr, "png_level", json_integer(p->png_level));
     int th = 1;
@@ -880,21 +926,26 @@ char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
 
 /* one CSV line per particle; lines are formatted in parallel chunks (an 8000 x 8000 image has
  * 10^5 or more particles) and written in order */
-static size_t particle_line(char *b, size_t cap, const uhpc_particle *q, double px_um)
+static size_t particle_line(char *b, size_t cap, const uhpc_particle *q,
+                            const uhpc_particle_shape *s, double px_um)
 {
     double d = sqrt(4.0 * (double)q->area / M_PI);
-    int k = snprintf(b, cap, "%s,%llu,%.4f,%.3f,%.3f,%u,%u,%u,%u", uhpc_seg_phase_names[q->phase],
-                     (unsigned long long)q->area, d, q->cx, q->cy, q->x0, q->y0, q->x1, q->y1);
+    int k = snprintf(b, cap, "%s,%llu,%.4f,%.3f,%.3f,%u,%u,%u,%u,%.4f,%.4f,%.4f,%.4f,%.4f,%d",
+                     uhpc_seg_phase_names[q->phase], (unsigned long long)q->area, d, q->cx, q->cy,
+                     q->x0, q->y0, q->x1, q->y1, s->perimeter, s->circularity, s->feret,
+                     s->min_feret, s->aspect_ratio, s->on_edge);
     if (px_um > 0)
-        k += snprintf(b + k, cap - (size_t)k, ",%.6g,%.6g", q->area * px_um * px_um, d * px_um);
+        k += snprintf(b + k, cap - (size_t)k, ",%.6g,%.6g,%.6g,%.6g", q->area * px_um * px_um,
+                      d * px_um, s->perimeter * px_um, s->feret * px_um);
     b[k++] = '\n';
     return (size_t)k;
 }
 
 static int write_particles_csv(const char *path, const uhpc_segment_result *r)
 {
-    /* LINE bounds the longest possible line (u64 area, u32 box, %.6g um fields: < 150 chars) */
-    enum { CHUNK = 1024, LINE = 192, GROUP = 128 };
+    /* LINE bounds the longest possible line (u64 area, u32 box, shapes, %.6g um fields: < 280
+     * chars) */
+    enum { CHUNK = 1024, LINE = 320, GROUP = 128 };
     uhpc_out o;
     if (uhpc_out_begin(&o, path))
         return -1;
@@ -904,8 +955,10 @@ static int write_particles_csv(const char *path, const uhpc_segment_result *r)
         return uhpc_error_set(UHPC_EIO, "%s: cannot create", path);
     }
     int um = r->pixel_size_um > 0;
-    fprintf(f, "phase,area_px,equiv_diameter_px,cx_px,cy_px,x0,y0,x1,y1%s\n",
-            um ? ",area_um2,equiv_diameter_um" : "");
+    fprintf(f,
+            "phase,area_px,equiv_diameter_px,cx_px,cy_px,x0,y0,x1,y1,perimeter_px,circularity,"
+            "feret_px,min_feret_px,aspect_ratio,on_edge%s\n",
+            um ? ",area_um2,equiv_diameter_um,perimeter_um,feret_um" : "");
     const size_t nch = (r->ps.n + CHUNK - 1) / CHUNK;
     char *buf = malloc((size_t)CHUNK * LINE * GROUP);
     size_t len[GROUP];
@@ -917,7 +970,7 @@ static int write_particles_csv(const char *path, const uhpc_segment_result *r)
             char *b = buf + c * (size_t)CHUNK * LINE;
             size_t m = 0;
             for (size_t i = (g0 + c) * CHUNK; i < r->ps.n && i < (g0 + c + 1) * CHUNK; i++)
-                m += particle_line(b + m, LINE, r->ps.p + i, r->pixel_size_um);
+                m += particle_line(b + m, LINE, r->ps.p + i, r->shape + i, r->pixel_size_um);
             len[c] = m;
         }
         for (size_t c = 0; c < ng && !bad; c++)

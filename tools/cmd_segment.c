@@ -59,6 +59,9 @@ static const char *segment_help =
     "  --phases LIST          phase of each cluster, darkest first (default for 4:\n"
     "                         pore,aggregate,matrix,clinker)\n"
     "  --min-particle N[px|um2]  drop smaller particles (default 10 px; um2 needs the pixel size)\n"
+    "  --exclude-edges        particles touching the border are not listed (still in the\n"
+    "                         fractions)\n"
+    "  --max-particle N[px|um2]  larger particles are not listed (still in the fractions)\n"
     "  --pixel-size-um P      pixel size (overrides the TIFF resolution tags)\n"
     "  --device cpu|gpu|auto  where the steps run (default auto); gpu keeps the image on the GPU\n"
     "                         from NLM to particle analysis (k-means stays on the CPU)\n"
@@ -176,18 +179,18 @@ static void stem_of(const char *path, char *out, size_t n)
         *e = 0;
 }
 
-static int parse_min_particle(const char *s, double *px, double *um2)
+static int parse_particle_size(const char *opt, const char *s, double *px, double *um2)
 {
     char *end;
     double v = strtod(s, &end);
     if (end == s || !(v >= 0))
-        return uhpc_error_set(UHPC_EINVAL, "--min-particle \"%s\": expected N, Npx or Num2", s);
+        return uhpc_error_set(UHPC_EINVAL, "%s \"%s\": expected N, Npx or Num2", opt, s);
     if (!*end || !strcmp(end, "px"))
         *px = v, *um2 = 0;
     else if (!strcmp(end, "um2") || !strcmp(end, "um^2") || !strcmp(end, "\xc2\xb5m2"))
         *um2 = v > 0 ? v : 0, *px = 0;
     else
-        return uhpc_error_set(UHPC_EINVAL, "--min-particle \"%s\": unit must be px or um2", s);
+        return uhpc_error_set(UHPC_EINVAL, "%s \"%s\": unit must be px or um2", opt, s);
     return 0;
 }
 
@@ -391,6 +394,8 @@ int uhpc_cmd_segment(int argc, char **argv)
                                          {"start", required_argument, 0, 'W'},
                                          {"overlap", required_argument, 0, 'V'},
                                          {"paper", no_argument, 0, 'X'},
+                                         {"exclude-edges", no_argument, 0, 'x'},
+                                         {"max-particle", required_argument, 0, 'u'},
                                          {"mask", required_argument, 0, 'K'},
                                          {"roi", required_argument, 0, 'R'},
                                          {"exclude-value", required_argument, 0, 'E'},
@@ -442,6 +447,14 @@ int uhpc_cmd_segment(int argc, char **argv)
             break;
         case 'X':
             paper = 1;
+            break;
+        case 'x':
+            p.exclude_edges = 1;
+            break;
+        case 'u':
+            if (parse_particle_size("--max-particle", optarg, &p.max_particle_px,
+                                    &p.max_particle_um2))
+                return uhpc_cli_fail(cmd);
             break;
         case 'K':
             mask_path = optarg;
@@ -571,7 +584,8 @@ int uhpc_cmd_segment(int argc, char **argv)
             phases = optarg;
             break;
         case 'm':
-            if (parse_min_particle(optarg, &p.min_particle_px, &p.min_particle_um2))
+            if (parse_particle_size("--min-particle", optarg, &p.min_particle_px,
+                                    &p.min_particle_um2))
                 return uhpc_cli_fail(cmd);
             break;
         case 'p':

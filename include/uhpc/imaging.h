@@ -166,6 +166,20 @@ int uhpc_particles_find(const uint8_t *labels, size_t width, size_t height, uhpc
 int uhpc_particles_find_gpu(const uint8_t *labels, size_t width, size_t height,
                             uhpc_particle_set *ps, int keep_map);
 void uhpc_particles_free(uhpc_particle_set *ps);
+/* Shape measures of FIJI's Analyze Particles, from the outer pixel-edge outline (holes not
+ * included) traced with 8-connectivity */
+typedef struct {
+    double perimeter;   /* px: ImageJ's traced perimeter (sides minus (2 - sqrt 2) per corner) */
+    double circularity; /* 4 pi area / perimeter^2, at most 1 */
+    double feret,
+        min_feret;       /* px: largest vertex distance, smallest caliper width of the outline */
+    double aspect_ratio; /* major / minor axis of the ellipse of equal second moments */
+    int on_edge;         /* touches the image border */
+} uhpc_particle_shape;
+/* out[i] for each particle of ps, which must be components of labels (8-connected, equal
+ * label; e.g. the kept particles of uhpc_segment after the small ones became matrix). */
+int uhpc_particles_shape(const uint8_t *labels, size_t width, size_t height,
+                         const uhpc_particle_set *ps, uhpc_particle_shape *out);
 
 /* ---- the pipeline ---- */
 enum { UHPC_SEG_PORE = 0, UHPC_SEG_AGGREGATE = 1, UHPC_SEG_MATRIX = 2, UHPC_SEG_CLINKER = 3 };
@@ -210,11 +224,17 @@ typedef struct {
     int clusters;     /* k (default 4) */
     uint8_t phase_of[UHPC_KMEANS_MAX]; /* phase of each cluster, darkest first */
     double min_particle_px;            /* default 10 */
-    double min_particle_um2;           /* > 0: overrides min_particle_px (needs pixel size) */
-    double pixel_size_um;              /* > 0: overrides the image's pixel size */
-    size_t memory_budget;              /* bytes; 0: uhpc_memory_default_budget() */
-    int threads;                       /* 0: all cores */
-    int png_level;                     /* zlib level of overlay.png, 0..9 (default 1) */
+    /* particles listed and in the size statistics (they keep their phase in the fractions):
+     * not those touching the image border with exclude_edges (FIJI "Exclude on edges"), not
+     * those larger than max_particle_px (> 0; FIJI's size range) */
+    int exclude_edges;
+    double max_particle_px;
+    double max_particle_um2; /* > 0: overrides max_particle_px (needs the pixel size) */
+    double min_particle_um2; /* > 0: overrides min_particle_px (needs pixel size) */
+    double pixel_size_um;    /* > 0: overrides the image's pixel size */
+    size_t memory_budget;    /* bytes; 0: uhpc_memory_default_budget() */
+    int threads;             /* 0: all cores */
+    int png_level;           /* zlib level of overlay.png, 0..9 (default 1) */
 } uhpc_segment_params;
 
 typedef struct {
@@ -222,6 +242,7 @@ typedef struct {
     double mean_equiv_diameter_px;
     double d10, d50, d90; /* equivalent-diameter quantiles, px */
     uint64_t area_px;
+    double mean_circularity, mean_feret_px, mean_aspect_ratio;
 } uhpc_phase_particles;
 
 enum {
@@ -267,7 +288,9 @@ typedef struct {
     uint16_t *grey;    /* quantised band-passed image */
     uint64_t *hist;    /* histogram of grey, nbins entries */
     size_t nbins;
-    uhpc_particle_set ps; /* kept particles of every phase (no map) */
+    uhpc_particle_set ps;        /* kept particles of every phase (no map) */
+    uhpc_particle_shape *shape;  /* shape[i] of ps.p[i] */
+    uint64_t unlisted_particles; /* kept but left out of the list: on the edge or too large */
 } uhpc_segment_result;
 
 void uhpc_segment_defaults(uhpc_segment_params *p);

@@ -62,6 +62,12 @@ check "--mask and --exclude-value" '[ $rc -eq 0 ] && grep -q "\"mask\": true" "$
 "$UHPC" segment "$T/a.tif" --out "$T/opa" --material paste --clusters 3 --quiet; rc=$?
 check "--material paste mapping" '[ $rc -eq 0 ] && grep -A4 "\"cluster_phases\"" "$T/opa/segment.json" | tr -d " \n" | grep -q "\"pore\",\"matrix\",\"clinker\""'
 
+# particle measures; edge and size limits shorten the list, not the fractions
+check "particles.csv shape columns" 'head -1 "$T/o/particles.csv" | grep -q "perimeter_px,circularity,feret_px,min_feret_px,aspect_ratio,on_edge"'
+"$UHPC" segment "$T/a.tif" --out "$T/oe" --bandpass 3:200 --exclude-edges --max-particle 400 --quiet; rc=$?
+check "--exclude-edges --max-particle" '[ $rc -eq 0 ] && [ "$(awk -F, "NR>1 && (\$16==1 || \$2>400)" "$T/oe/particles.csv" | wc -l)" -eq 0 ] && [ "$(awk -F, "NR>1 && (\$16==1 || \$2>400)" "$T/o/particles.csv" | wc -l)" -gt 0 ]'
+check "same fractions with the limits" '[ "$(grep -A4 "\"area_fraction\"" "$T/oe/segment.json")" = "$(grep -A4 "\"area_fraction\"" "$T/o/segment.json")" ]'
+
 # batch: a directory with two images
 mkdir "$T/in"; cp "$T/a.tif" "$T/in/a.tif"
 "$UHPC" segment --synthetic "$T/in/b.tif" --size 300x300 --seed 5 --quiet
@@ -105,6 +111,7 @@ bad "roi malformed" "--roi \"1,2,3\"" "$T/a.tif" --roi 1,2,3
 bad "mask of another size" "--mask .*small.tif: 200 x 100 pixels, but .*a.tif is 384 x 320" "$T/a.tif" --mask "$T/small.tif"
 bad "mask missing" "nomask.tif: cannot open" "$T/a.tif" --mask "$T/nomask.tif"
 bad "save unknown" "--save \"noise\"" "$T/a.tif" --save denoised,noise
+bad "max-particle um2 without pixel size" "pixel size" "$T/a.tif" --max-particle 50um2
 bad "material unknown" "--material \"rock\"" "$T/a.tif" --material rock
 bad "exclude everything" "leaves 0 of 122880 pixels" "$T/os/quantized.tif" --roi 0,0,5,5 --exclude-value 0 --nlm off
 echo "$pass passed, $fail failed"

@@ -126,9 +126,93 @@ static void test_patterns(void **st)
     uhpc_particles_free(&ps);
 }
 
+/* the shape of the single particle of phase 1 in lab */
+static uhpc_particle_shape shape_of(const uint8_t *lab, size_t W, size_t H, uhpc_particle *rec)
+{
+    uhpc_particle_set all, one = {0};
+    assert_int_equal(uhpc_particles_find(lab, W, H, &all, 0), 0);
+    for (size_t i = 0; i < all.n; i++)
+        if (all.p[i].phase == 1) {
+            assert_null(one.p);
+            one.p = all.p + i;
+            one.n = 1;
+        }
+    assert_non_null(one.p);
+    uhpc_particle_shape s;
+    assert_int_equal(uhpc_particles_shape(lab, W, H, &one, &s), 0);
+    if (rec)
+        *rec = *one.p;
+    uhpc_particles_free(&all);
+    return s;
+}
+
+/* Shapes with values known by hand: ImageJ's traced perimeter is the outline length minus
+ * (2 - sqrt 2) per corner (a rectangle has 4, a single pixel 2), Feret the longest vertex
+ * distance, MinFeret the narrow width, AR from the second moments ((a^2 - 1)/12 + 1/12 = a^2/12
+ * per side a of a rectangle). */
+static void test_shapes(void **st)
+{
+    (void)st;
+    enum { W = 64, H = 48 };
+    uint8_t lab[W * H];
+    const double c = 2 - sqrt(2.0);
+    /* one pixel */
+    memset(lab, 0, sizeof lab);
+    lab[10 * W + 10] = 1;
+    uhpc_particle_shape s = shape_of(lab, W, H, NULL);
+    assert_true(fabs(s.perimeter - (4 - 2 * c)) < 1e-9);
+    assert_true(fabs(s.feret - sqrt(2.0)) < 1e-9);
+    assert_true(fabs(s.min_feret - 1) < 1e-9);
+    assert_true(fabs(s.aspect_ratio - 1) < 1e-9);
+    assert_true(s.circularity == 1); /* 4 pi / 2.83^2 > 1 is capped */
+    assert_int_equal(s.on_edge, 0);
+    /* a 10 x 5 rectangle, and the same with a hole (the outline excludes holes) */
+    memset(lab, 0, sizeof lab);
+    for (int y = 20; y < 25; y++)
+        for (int x = 30; x < 40; x++)
+            lab[y * W + x] = 1;
+    s = shape_of(lab, W, H, NULL);
+    assert_true(fabs(s.perimeter - (30 - 4 * c)) < 1e-9);
+    assert_true(fabs(s.feret - sqrt(125.0)) < 1e-9);
+    assert_true(fabs(s.min_feret - 5) < 1e-9);
+    assert_true(fabs(s.aspect_ratio - 2) < 1e-9);
+    assert_true(fabs(s.circularity - 4 * M_PI * 50 / ((30 - 4 * c) * (30 - 4 * c))) < 1e-9);
+    lab[22 * W + 34] = 0;
+    uhpc_particle_shape sh = shape_of(lab, W, H, NULL);
+    assert_true(fabs(sh.perimeter - s.perimeter) < 1e-9);
+    /* a diagonal line of 6 pixels is one 8-connected particle from corner (0,0) to (6,6) */
+    memset(lab, 0, sizeof lab);
+    for (int k = 0; k < 6; k++)
+        lab[(5 + k) * W + 5 + k] = 1;
+    s = shape_of(lab, W, H, NULL);
+    assert_true(fabs(s.feret - 6 * sqrt(2.0)) < 1e-9);
+    assert_true(fabs(s.min_feret - sqrt(2.0)) < 1e-9);
+    /* a disc of radius 15 touching the left border */
+    memset(lab, 0, sizeof lab);
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++)
+            if ((x - 14.5) * (x - 14.5) + (y - 24.5) * (y - 24.5) <= 15 * 15)
+                lab[y * W + x] = 1;
+    uhpc_particle rec;
+    s = shape_of(lab, W, H, &rec);
+    fprintf(stderr,
+            "disc r = 15: area %llu, perimeter %.3f, circularity %.4f, Feret %.3f, "
+            "MinFeret %.3f, AR %.4f\n",
+            (unsigned long long)rec.area, s.perimeter, s.circularity, s.feret, s.min_feret,
+            s.aspect_ratio);
+    assert_int_equal(s.on_edge, 1);
+    assert_true(fabs(s.aspect_ratio - 1) < 0.01);
+    assert_true(s.feret >= 30 && s.feret < 31.5);
+    assert_true(s.min_feret >= 29.5 && s.min_feret <= 30);
+    /* the traced polygon follows the staircase: ImageJ's estimate is a few % above 2 pi r */
+    assert_true(s.perimeter > 2 * M_PI * 15 && s.perimeter < 1.06 * 2 * M_PI * 15);
+    assert_true(s.circularity > 0.9 && s.circularity <= 1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {cmocka_unit_test(test_nmhsa),
-                                       cmocka_unit_test(test_patterns)};
+                                       cmocka_unit_test(test_patterns),
+                                       cmocka_unit_test(test_shapes)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
