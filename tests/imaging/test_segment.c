@@ -359,6 +359,35 @@ static void test_phase_sanity_real(void **st)
     }
 }
 
+/* The same micrograph in 16 bit (x 257) gives the same answer with the default sigma, which
+ * follows the depth (20 grey levels of 8 bit were 20 of 65535: hardly any denoising). */
+static void test_real_16bit(void **st)
+{
+    (void)st;
+    char path[4096];
+    if (!tu_shared(path, sizeof path, "data/bse-cem3dmg/SampleA.bmp")) {
+        fprintf(stderr, "notice: ../shared/data/bse-cem3dmg absent, 16-bit check skipped\n");
+        skip();
+    }
+    uhpc_image a, b;
+    assert_int_equal(uhpc_image_read(path, &a), 0);
+    assert_int_equal(uhpc_image_alloc(&b, a.width, a.height, 16), 0);
+    for (size_t i = 0; i < a.width * a.height; i++)
+        b.data[i] = a.data[i] * 257;
+    uhpc_segment_params p;
+    uhpc_segment_defaults(&p);
+    uhpc_segment_result r8, r16;
+    assert_int_equal(uhpc_segment(&a, &p, &r8), 0);
+    assert_int_equal(uhpc_segment(&b, &p, &r16), 0);
+    fprintf(stderr, "SampleA: x = %.4f in 8 bit, %.4f in 16 bit (sigma %g / %g)\n",
+            r8.clinker_ratio, r16.clinker_ratio, r8.sigma, r16.sigma);
+    assert_true(fabs(r8.clinker_ratio - r16.clinker_ratio) < 0.005);
+    uhpc_segment_result_free(&r8);
+    uhpc_segment_result_free(&r16);
+    uhpc_image_free(&a);
+    uhpc_image_free(&b);
+}
+
 static void test_errors(void **st)
 {
     (void)st;
@@ -396,6 +425,6 @@ int main(void)
         cmocka_unit_test(test_synthetic_8bit), cmocka_unit_test(test_synthetic_16bit),
         cmocka_unit_test(test_real_bse),       cmocka_unit_test(test_defaults_follow_image),
         cmocka_unit_test(test_mask),           cmocka_unit_test(test_phase_sanity_real),
-        cmocka_unit_test(test_errors)};
+        cmocka_unit_test(test_real_16bit),     cmocka_unit_test(test_errors)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
