@@ -87,7 +87,8 @@ static void tiff_quiet(const char *m, const char *f, va_list ap)
     (void)ap;
 }
 
-/* 8-bit single-channel label TIFF (uhpc segment's labels.tif) -> w x h bytes, labels 0..3. */
+/* 8-bit single-channel label TIFF (uhpc segment's labels.tif) -> w x h bytes, labels 0..3 and
+ * 255 outside the analysed area (not clinker). */
 static int read_labels(const char *path, uint8_t **img, int *w, int *h)
 {
     *img = NULL;
@@ -127,9 +128,10 @@ static int read_labels(const char *path, uint8_t **img, int *w, int *h)
         }
     TIFFClose(t);
     for (size_t i = 0; i < (size_t)W * H; i++)
-        if (p[i] > 3) {
+        if (p[i] > 3 && p[i] != 255) { /* 255: outside uhpc segment's analysed area */
             uhpc_error_set(UHPC_EFORMAT,
-                           "%s: pixel (%zu, %zu) has label %d; expected labels 0..3 (3 = clinker)",
+                           "%s: pixel (%zu, %zu) has label %d; expected labels 0..3 (3 = clinker) "
+                           "or 255 (not analysed)",
                            path, i % W, i / W, p[i]);
             free(p);
             return -1;
