@@ -4,6 +4,7 @@
  * deterministic. */
 #include "uhpc/core.h"
 #include "uhpc/imaging.h"
+#include "particles_private.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -277,47 +278,38 @@ static void feret(long *pts, size_t n, long *hull, double *out_max, double *out_
     *out_min = isfinite(wmin) ? wmin : 0;
 }
 
-int uhpc_particles_shape(const uint8_t *labels, size_t W, size_t H, const uhpc_particle_set *ps,
-                         uhpc_particle_shape *out)
+int uhpc_particles_shape_map(const uint32_t *map, size_t ncomp, size_t W, size_t H,
+                             const uhpc_particle *rec, const uint32_t *comp, size_t n,
+                             uhpc_particle_shape *out)
 {
-    uhpc_particle_set all;
-    if (uhpc_particles_find(labels, W, H, &all, 1))
-        return -1;
     int rc = -1;
-    size_t *of = malloc((ps->n ? ps->n : 1) * sizeof *of), cap = 0, nv = 0;
-    double *mom = calloc(all.n ? 3 * all.n : 1, sizeof *mom); /* sxx, syy, sxy per component */
+    size_t cap = 0, nv = 0;
+    uint32_t *kidx = malloc((ncomp ? ncomp : 1) * sizeof *kidx);
+    double *mom = calloc(n ? 3 * n : 1, sizeof *mom); /* sxx, syy, sxy per particle */
     long *vx = NULL, *vy = NULL, *pts = NULL, *hull = NULL;
-    if (!of || !mom) {
+    if (!kidx || !mom) {
         uhpc_error_set(UHPC_ENOMEM, "particle shapes: out of memory");
         goto done;
     }
-    /* both lists are in raster order of the first pixel: match the records one by one */
-    for (size_t i = 0, j = 0; i < ps->n; i++, j++) {
-        const uhpc_particle *a = ps->p + i;
-        while (j < all.n &&
-               !(all.p[j].area == a->area && all.p[j].phase == a->phase && all.p[j].x0 == a->x0 &&
-                 all.p[j].y0 == a->y0 && all.p[j].x1 == a->x1 && all.p[j].y1 == a->y1))
-            j++;
-        if (j == all.n) {
-            uhpc_error_set(UHPC_EINVAL,
-                           "particle shapes: particle %zu is no component of the labels", i);
-            goto done;
-        }
-        of[i] = j;
-    }
+    for (size_t c = 0; c < ncomp; c++)
+        kidx[c] = UINT32_MAX;
+    for (size_t i = 0; i < n; i++)
+        kidx[comp[i]] = (uint32_t)i;
     for (size_t y = 0; y < H; y++)
         for (size_t x = 0; x < W; x++) {
-            uint32_t c = all.map[y * W + x];
-            double dx = (double)x - all.p[c].cx, dy = (double)y - all.p[c].cy;
-            mom[3 * c] += dx * dx, mom[3 * c + 1] += dy * dy, mom[3 * c + 2] += dx * dy;
+            uint32_t k = kidx[map[y * W + x]];
+            if (k == UINT32_MAX)
+                continue;
+            double dx = (double)x - rec[k].cx, dy = (double)y - rec[k].cy;
+            mom[3 * k] += dx * dx, mom[3 * k + 1] += dy * dy, mom[3 * k + 2] += dx * dy;
         }
-    for (size_t i = 0; i < ps->n; i++) {
-        const uhpc_particle *q = all.p + of[i];
+    for (size_t i = 0; i < n; i++) {
+        const uhpc_particle *q = rec + i;
         uhpc_particle_shape *s = out + i;
         long sy = q->y0, sx = q->x0;
-        while (all.map[(size_t)sy * W + (size_t)sx] != of[i])
+        while (map[(size_t)sy * W + (size_t)sx] != comp[i])
             sx++;
-        if (trace_outline(all.map, W, H, (uint32_t)of[i], sx, sy, &vx, &vy, &nv, &cap))
+        if (trace_outline(map, W, H, comp[i], sx, sy, &vx, &vy, &nv, &cap))
             goto done;
         s->perimeter = traced_perimeter(vx, vy, nv);
         double circ = 4 * M_PI * (double)q->area / (s->perimeter * s->perimeter);
@@ -335,20 +327,52 @@ int uhpc_particles_shape(const uint8_t *labels, size_t W, size_t H, const uhpc_p
             pts[2 * k] = vx[k], pts[2 * k + 1] = vy[k];
         feret(pts, nv, hull, &s->feret, &s->min_feret);
         /* ImageJ's EllipseFitter: second moments with the 1/12 of a unit pixel added */
-        double n = (double)q->area, xx = mom[3 * of[i]] / n + 1.0 / 12,
-               yy = mom[3 * of[i] + 1] / n + 1.0 / 12, xy = mom[3 * of[i] + 2] / n;
+        double a = (double)q->area, xx = mom[3 * i] / a + 1.0 / 12,
+               yy = mom[3 * i + 1] / a + 1.0 / 12, xy = mom[3 * i + 2] / a;
         double tr = 0.5 * (xx + yy), dd = sqrt(0.25 * (xx - yy) * (xx - yy) + xy * xy);
         s->aspect_ratio = sqrt((tr + dd) / (tr - dd));
         s->on_edge = q->x0 == 0 || q->y0 == 0 || q->x1 + 1 == W || q->y1 + 1 == H;
     }
     rc = 0;
 done:
-    free(of);
+    free(kidx);
     free(mom);
     free(vx);
     free(vy);
     free(pts);
     free(hull);
+    return rc;
+}
+
+int uhpc_particles_shape(const uint8_t *labels, size_t W, size_t H, const uhpc_particle_set *ps,
+                         uhpc_particle_shape *out)
+{
+    uhpc_particle_set all;
+    if (uhpc_particles_find(labels, W, H, &all, 1))
+        return -1;
+    int rc = -1;
+    uint32_t *of = malloc((ps->n ? ps->n : 1) * sizeof *of);
+    if (!of) {
+        uhpc_error_set(UHPC_ENOMEM, "particle shapes: out of memory");
+        goto done;
+    }
+    /* both lists are in raster order of the first pixel: match the records one by one */
+    for (size_t i = 0, j = 0; i < ps->n; i++, j++) {
+        const uhpc_particle *a = ps->p + i;
+        while (j < all.n &&
+               !(all.p[j].area == a->area && all.p[j].phase == a->phase && all.p[j].x0 == a->x0 &&
+                 all.p[j].y0 == a->y0 && all.p[j].x1 == a->x1 && all.p[j].y1 == a->y1))
+            j++;
+        if (j == all.n) {
+            uhpc_error_set(UHPC_EINVAL,
+                           "particle shapes: particle %zu is no component of the labels", i);
+            goto done;
+        }
+        of[i] = (uint32_t)j;
+    }
+    rc = uhpc_particles_shape_map(all.map, all.n, W, H, ps->p, of, ps->n, out);
+done:
+    free(of);
     uhpc_particles_free(&all);
     return rc;
 }

@@ -5,6 +5,7 @@
 #include "uhpc/core.h"
 #include "uhpc/imaging.h"
 #include "gpu_private.h"
+#include "particles_private.h"
 
 #include <jansson.h>
 #include <math.h>
@@ -258,11 +259,13 @@ static int phase_stats(uhpc_segment_result *r)
  * edge (exclude_edges) or above the maximum size */
 static int finish_particles(const uhpc_segment_params *p, uhpc_segment_result *r)
 {
-    r->shape = malloc((r->ps.n ? r->ps.n : 1) * sizeof *r->shape);
-    if (!r->shape)
-        return uhpc_error_set(UHPC_ENOMEM, "out of memory for particle shapes");
-    if (uhpc_particles_shape(r->labels, r->width, r->height, &r->ps, r->shape))
-        return -1;
+    if (!r->shape) { /* the CPU path measured them from its component map already */
+        r->shape = malloc((r->ps.n ? r->ps.n : 1) * sizeof *r->shape);
+        if (!r->shape)
+            return uhpc_error_set(UHPC_ENOMEM, "out of memory for particle shapes");
+        if (uhpc_particles_shape(r->labels, r->width, r->height, &r->ps, r->shape))
+            return -1;
+    }
     size_t k = 0;
     for (size_t i = 0; i < r->ps.n; i++) {
         if ((p->exclude_edges && r->shape[i].on_edge) ||
@@ -694,7 +697,10 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_se
             goto fail;
         size_t kept = 0;
         uint8_t *drop = calloc(all.n ? all.n : 1, 1);
-        if (!drop) {
+        uint32_t *comp = malloc((all.n ? all.n : 1) * sizeof *comp);
+        if (!drop || !comp) {
+            free(drop);
+            free(comp);
             uhpc_particles_free(&all);
             uhpc_error_set(UHPC_ENOMEM, "out of memory in particle analysis");
             goto fail;
@@ -704,8 +710,10 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_se
                 continue;
             if ((double)all.p[c].area < r->min_particle_px)
                 drop[c] = 1;
-            else
+            else {
+                comp[kept] = (uint32_t)c;
                 all.p[kept++] = all.p[c];
+            }
         }
         for (size_t i = 0; i < n; i++)
             if (drop[all.map[i]]) {
@@ -713,6 +721,17 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_se
                 r->dropped_px++;
             }
         free(drop);
+        /* shapes from the component map (the dropped components are no longer asked for) */
+        r->shape = malloc((kept ? kept : 1) * sizeof *r->shape);
+        if (!r->shape ||
+            uhpc_particles_shape_map(all.map, all.n, W, H, all.p, comp, kept, r->shape)) {
+            if (!r->shape)
+                uhpc_error_set(UHPC_ENOMEM, "out of memory for particle shapes");
+            free(comp);
+            uhpc_particles_free(&all);
+            goto fail;
+        }
+        free(comp);
         free(all.map);
         all.map = NULL;
         all.n = kept;

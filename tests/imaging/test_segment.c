@@ -204,6 +204,19 @@ static void test_defaults_follow_image(void **st)
     assert_true(fabs(r.sigma - 20 * 257) < 1e-9);
     assert_true(fabs(r.clinker_ratio - tx) < 0.005);
     assert_int_equal(r.nwarnings, 0); /* four well separated synthetic phases: no sanity warning */
+    /* the shapes measured from the pipeline's component map equal those from the labels alone */
+    uhpc_particle_shape *sh = malloc((r.ps.n + 1) * sizeof *sh);
+    assert_non_null(sh);
+    assert_int_equal(uhpc_particles_shape(r.labels, r.width, r.height, &r.ps, sh), 0);
+    assert_true(r.ps.n > 100);
+    for (size_t i = 0; i < r.ps.n; i++) {
+        assert_true(sh[i].perimeter == r.shape[i].perimeter);
+        assert_true(sh[i].feret == r.shape[i].feret);
+        assert_true(sh[i].min_feret == r.shape[i].min_feret);
+        assert_true(sh[i].aspect_ratio == r.shape[i].aspect_ratio);
+        assert_int_equal(sh[i].on_edge, r.shape[i].on_edge);
+    }
+    free(sh);
     uhpc_segment_result_free(&r);
     /* too many clusters for four phases: a cluster split off one phase is flagged */
     p.clusters = 6;
