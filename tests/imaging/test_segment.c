@@ -11,14 +11,17 @@
 #include <string.h>
 #include <sys/stat.h>
 
-/* Sanitizer builds (Debug, ~20x slower) use smaller images so the suite stays within its time
- * budget; the assertions are the same. */
+/* Sanitizer builds (Debug, ~20x slower) use smaller images (and one of the three real images for
+ * the phase sanity checks) so the suite stays within its time budget; the assertions are the
+ * same. */
 #if defined(__SANITIZE_ADDRESS__)
 #define SYN_SIZE 640
 #define SYN_SCALE 1.5
 #define SYN_LARGE 250
 #define REAL_CROP 400
+#define REAL_SANITY_IMAGES 1
 #else
+#define REAL_SANITY_IMAGES 3
 #define SYN_SIZE 1024
 #define SYN_SCALE 2.0
 #define SYN_LARGE 300
@@ -324,7 +327,7 @@ static void test_phase_sanity_real(void **st)
     (void)st;
     const char *names[3] = {"SampleA.bmp", "SampleB.bmp", "SampleC.bmp"};
     int ran = 0;
-    for (int i = 0; i < 3; i++) {
+    for (int i = 0; i < REAL_SANITY_IMAGES; i++) {
         char rel[256], path[4096];
         snprintf(rel, sizeof rel, "data/bse-cem3dmg/%s", names[i]);
         if (!tu_shared(path, sizeof path, rel))
@@ -384,6 +387,11 @@ static void test_real_16bit(void **st)
     }
     uhpc_image a, b;
     assert_int_equal(uhpc_image_read(path, &a), 0);
+#if REAL_CROP
+    for (size_t y = 0; y < REAL_CROP; y++)
+        memmove(a.data + y * REAL_CROP, a.data + y * a.width, REAL_CROP * sizeof(float));
+    a.width = a.height = REAL_CROP;
+#endif
     assert_int_equal(uhpc_image_alloc(&b, a.width, a.height, 16), 0);
     for (size_t i = 0; i < a.width * a.height; i++)
         b.data[i] = a.data[i] * 257;
