@@ -50,55 +50,6 @@ int uhpc_h5_write(hid_t loc, const char *name, hid_t type, size_t rows, size_t c
     return rc;
 }
 
-long long uhpc_h5_rows(hid_t loc, const char *name, const char *file)
-{
-    if (!uhpc_h5_exists(loc, name)) {
-        uhpc_error_set(UHPC_EFORMAT, "%s: missing dataset %s", file, name);
-        return -1;
-    }
-    hid_t ds = H5Dopen2(loc, name, H5P_DEFAULT);
-    if (ds < 0) {
-        uhpc_error_set(UHPC_EFORMAT, "%s: cannot open dataset %s", file, name);
-        return -1;
-    }
-    hid_t sp = H5Dget_space(ds);
-    hsize_t dims[4] = {0};
-    int rank = H5Sget_simple_extent_dims(sp, dims, NULL);
-    H5Sclose(sp);
-    H5Dclose(ds);
-    if (rank < 1) {
-        uhpc_error_set(UHPC_EFORMAT, "%s: dataset %s is scalar, expected an array", file, name);
-        return -1;
-    }
-    return (long long)dims[0];
-}
-
-int uhpc_h5_read(hid_t loc, const char *name, hid_t type, size_t rows, size_t cols, void *data,
-                 const char *file)
-{
-    if (!uhpc_h5_exists(loc, name))
-        return uhpc_error_set(UHPC_EFORMAT, "%s: missing dataset %s", file, name);
-    hid_t ds = H5Dopen2(loc, name, H5P_DEFAULT);
-    if (ds < 0)
-        return uhpc_error_set(UHPC_EFORMAT, "%s: cannot open dataset %s", file, name);
-    hid_t sp = H5Dget_space(ds);
-    hsize_t dims[4] = {0};
-    int rank = H5Sget_simple_extent_dims(sp, dims, NULL);
-    H5Sclose(sp);
-    int want = cols ? 2 : 1;
-    int rc = 0;
-    if (rank != want || dims[0] != rows || (cols && dims[1] != cols))
-        rc = uhpc_error_set(UHPC_EFORMAT,
-                            "%s: dataset %s has shape %llu%s%llu, expected %zu%s%zu", file, name,
-                            (unsigned long long)dims[0], rank > 1 ? "x" : "",
-                            rank > 1 ? (unsigned long long)dims[1] : 0ULL, rows, cols ? "x" : "",
-                            cols);
-    else if (rows > 0 && H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
-        rc = uhpc_error_set(UHPC_EFORMAT, "%s: cannot read dataset %s", file, name);
-    H5Dclose(ds);
-    return rc;
-}
-
 static int attr_write(hid_t loc, const char *name, hid_t type, const void *v, const char *file)
 {
     if (H5Aexists(loc, name) > 0)
@@ -134,16 +85,259 @@ int uhpc_h5_attr_string(hid_t loc, const char *name, const char *v, const char *
     return rc;
 }
 
+/* ---------------- checked reads ----------------
+ * Every read states the type class, rank and shape it expects. A file is untrusted: the rank is
+ * asked for before any dims array is filled, declared sizes are checked against UHPC_H5_MAX_ROWS
+ * and against the storage the file really holds before the caller allocates, and anything else
+ * is a UHPC_EFORMAT error naming the file, the object and what was found. */
+
+static const char *class_name(H5T_class_t c)
+{
+    switch (c) {
+    case H5T_INTEGER:
+        return "integer";
+    case H5T_FLOAT:
+        return "float";
+    case H5T_STRING:
+        return "string";
+    case H5T_COMPOUND:
+        return "compound";
+    case H5T_ENUM:
+        return "enum";
+    case H5T_ARRAY:
+        return "array-typed";
+    case H5T_VLEN:
+        return "variable-length";
+    case H5T_BITFIELD:
+        return "bitfield";
+    case H5T_OPAQUE:
+        return "opaque";
+    case H5T_REFERENCE:
+        return "reference";
+    default:
+        return "unknown-typed";
+    }
+}
+
+/* "/group/name" for messages; loc may be a file or a group */
+static void obj_path(hid_t loc, const char *name, char *buf, size_t n)
+{
+    char base[512] = "";
+    ssize_t k = H5Iget_name(loc, base, sizeof base);
+    if (k <= 0 || strcmp(base, "/") == 0)
+        base[0] = 0;
+    snprintf(buf, n, "%s%s%s", base, name[0] == '/' ? "" : "/", name);
+}
+
+/* "scalar", "rank 6", "shape 16", "shape 16x3" */
+static void shape_text(hid_t sp, char *buf, size_t n)
+{
+    H5S_class_t sc = H5Sget_simple_extent_type(sp);
+    if (sc == H5S_SCALAR) {
+        snprintf(buf, n, "scalar");
+        return;
+    }
+    if (sc == H5S_NULL) {
+        snprintf(buf, n, "empty (null dataspace)");
+        return;
+    }
+    int rank = H5Sget_simple_extent_ndims(sp);
+    if (rank < 1 || rank > UHPC_H5_MAX_RANK) {
+        snprintf(buf, n, "rank %d", rank);
+        return;
+    }
+    hsize_t d[UHPC_H5_MAX_RANK];
+    H5Sget_simple_extent_dims(sp, d, NULL);
+    int o = snprintf(buf, n, "shape ");
+    for (int i = 0; i < rank && o > 0 && (size_t)o < n; i++)
+        o += snprintf(buf + o, n - (size_t)o, "%s%llu", i ? "x" : "", (unsigned long long)d[i]);
+}
+
+/* the file's type class must be convertible to the memory type without loss of meaning:
+ * integers into integers, integers or floats into floats */
+static int class_ok(hid_t ft, hid_t mem)
+{
+    H5T_class_t fc = H5Tget_class(ft), mc = H5Tget_class(mem);
+    if (mc == H5T_INTEGER)
+        return fc == H5T_INTEGER;
+    if (mc == H5T_FLOAT)
+        return fc == H5T_INTEGER || fc == H5T_FLOAT;
+    return 0;
+}
+
+/* does the file hold storage for every element (no silent fill values, no external files)? */
+static int storage_ok(hid_t ds, hsize_t npoints, const char *file, const char *what)
+{
+    if (npoints == 0)
+        return 0;
+    hid_t dcpl = H5Dget_create_plist(ds);
+    if (dcpl < 0)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: dataset %s: cannot read its layout", file, what);
+    int rc = 0;
+    H5D_layout_t lay = H5Pget_layout(dcpl);
+    if (H5Pget_external_count(dcpl) > 0) {
+        rc = uhpc_error_set(UHPC_EFORMAT, "%s: dataset %s is stored in external files, refused",
+                            file, what);
+    } else if (lay == H5D_CONTIGUOUS || lay == H5D_CHUNKED) {
+        hid_t ft = H5Dget_type(ds);
+        size_t es = H5Tget_size(ft);
+        H5Tclose(ft);
+        hsize_t have = H5Dget_storage_size(ds);
+        /* deflate, the only compressor a uhpc file uses, shrinks at most 1032:1 (zeros) */
+        hsize_t ratio = lay == H5D_CHUNKED && H5Pget_nfilters(dcpl) > 0 ? 1100 : 1;
+        if (es == 0 || (have <= ~(hsize_t)0 / ratio && (have * ratio) / es < npoints))
+            rc = uhpc_error_set(UHPC_EFORMAT,
+                                "%s: dataset %s declares %llu elements but the file holds %llu "
+                                "bytes of them",
+                                file, what, (unsigned long long)npoints, (unsigned long long)have);
+    } else if (lay != H5D_COMPACT) {
+        rc = uhpc_error_set(UHPC_EFORMAT, "%s: dataset %s has an unsupported layout", file, what);
+    }
+    H5Pclose(dcpl);
+    return rc;
+}
+
+/* open name, check rank (cols == 0: 1, else 2), second dimension, type class, row limit and
+ * storage; returns the open dataset and its row count */
+static hid_t ds_open_checked(hid_t loc, const char *name, hid_t mem, size_t cols,
+                             unsigned long long max_rows, unsigned long long *rows,
+                             const char *file)
+{
+    char what[600];
+    obj_path(loc, name, what, sizeof what);
+    if (H5Lexists(loc, name, H5P_DEFAULT) <= 0) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: missing dataset %s", file, what);
+        return -1;
+    }
+    H5O_info_t oi;
+    if (H5Oget_info_by_name(loc, name, &oi, H5P_DEFAULT) < 0 || oi.type != H5O_TYPE_DATASET) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: %s is not a dataset", file, what);
+        return -1;
+    }
+    hid_t ds = H5Dopen2(loc, name, H5P_DEFAULT);
+    if (ds < 0) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: cannot open dataset %s", file, what);
+        return -1;
+    }
+    hid_t sp = H5Dget_space(ds), ft = H5Dget_type(ds);
+    int want = cols ? 2 : 1;
+    char got[96];
+    shape_text(sp, got, sizeof got);
+    int rank = H5Sget_simple_extent_type(sp) == H5S_SIMPLE ? H5Sget_simple_extent_ndims(sp) : 0;
+    hsize_t d[2] = {0, 0};
+    int bad = 0;
+    if (rank != want) {
+        bad = 1;
+    } else {
+        H5Sget_simple_extent_dims(sp, d, NULL); /* rank <= 2 checked above */
+        bad = cols && d[1] != cols;
+    }
+    if (bad) {
+        if (cols)
+            uhpc_error_set(UHPC_EFORMAT, "%s: dataset %s has %s, expected shape Nx%zu", file, what,
+                           got, cols);
+        else
+            uhpc_error_set(UHPC_EFORMAT, "%s: dataset %s has %s, expected shape N (rank 1)", file,
+                           what, got);
+    } else if (!class_ok(ft, mem)) {
+        bad = 1;
+        uhpc_error_set(UHPC_EFORMAT, "%s: dataset %s is %s, expected %s", file, what,
+                       class_name(H5Tget_class(ft)),
+                       H5Tget_class(mem) == H5T_INTEGER ? "integer" : "numeric");
+    } else if (d[0] > max_rows) {
+        bad = 1;
+        uhpc_error_set(UHPC_EFORMAT, "%s: dataset %s declares %llu rows, more than the limit %llu",
+                       file, what, (unsigned long long)d[0], max_rows);
+    } else if (storage_ok(ds, d[0] * (cols ? cols : 1), file, what)) {
+        bad = 1;
+    }
+    H5Tclose(ft);
+    H5Sclose(sp);
+    if (bad) {
+        H5Dclose(ds);
+        return -1;
+    }
+    *rows = d[0];
+    return ds;
+}
+
+long long uhpc_h5_rows(hid_t loc, const char *name, hid_t type, size_t cols, const char *file)
+{
+    unsigned long long rows = 0;
+    hid_t ds = ds_open_checked(loc, name, type, cols, UHPC_H5_MAX_ROWS, &rows, file);
+    if (ds < 0)
+        return -1;
+    H5Dclose(ds);
+    return (long long)rows;
+}
+
+int uhpc_h5_read(hid_t loc, const char *name, hid_t type, size_t rows, size_t cols, void *data,
+                 const char *file)
+{
+    unsigned long long have = 0;
+    hid_t ds = ds_open_checked(loc, name, type, cols, UHPC_H5_MAX_ROWS, &have, file);
+    if (ds < 0)
+        return -1;
+    int rc = 0;
+    char what[600];
+    obj_path(loc, name, what, sizeof what);
+    if (have != rows)
+        rc = uhpc_error_set(UHPC_EFORMAT, "%s: dataset %s has %llu rows, expected %zu", file, what,
+                            have, rows);
+    else if (rows > 0 && H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
+        rc = uhpc_error_set(UHPC_EFORMAT, "%s: cannot read dataset %s", file, what);
+    H5Dclose(ds);
+    return rc;
+}
+
+/* open attribute name of loc and check it holds one element of an accepted class */
+static hid_t attr_open_checked(hid_t loc, const char *name, hid_t mem, const char *expect,
+                               const char *file)
+{
+    char what[600];
+    obj_path(loc, name, what, sizeof what);
+    if (H5Aexists(loc, name) <= 0) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: missing attribute %s", file, what);
+        return -1;
+    }
+    hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
+    if (a < 0) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: cannot open attribute %s", file, what);
+        return -1;
+    }
+    hid_t sp = H5Aget_space(a), ft = H5Aget_type(a);
+    H5S_class_t sc = H5Sget_simple_extent_type(sp);
+    /* a scalar, or the one-element array some writers make of a scalar */
+    int one = sc == H5S_SCALAR || (sc == H5S_SIMPLE && H5Sget_simple_extent_ndims(sp) == 1 &&
+                                   H5Sget_simple_extent_npoints(sp) == 1);
+    H5T_class_t fc = H5Tget_class(ft);
+    int type_ok = mem >= 0 ? class_ok(ft, mem) : fc == H5T_STRING;
+    if (!one || !type_ok) {
+        char got[96];
+        shape_text(sp, got, sizeof got);
+        uhpc_error_set(UHPC_EFORMAT, "%s: attribute %s is %s %s, expected a scalar %s", file, what,
+                       class_name(fc), got, expect);
+        H5Aclose(a);
+        a = -1;
+    }
+    H5Tclose(ft);
+    H5Sclose(sp);
+    return a;
+}
+
 static int attr_read(hid_t loc, const char *name, hid_t type, void *v, const char *file)
 {
-    if (H5Aexists(loc, name) <= 0)
-        return uhpc_error_set(UHPC_EFORMAT, "%s: missing attribute %s", file, name);
-    hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
+    hid_t a = attr_open_checked(loc, name, type,
+                                H5Tget_class(type) == H5T_INTEGER ? "integer" : "number", file);
+    if (a < 0)
+        return -1;
     int rc = 0;
-    if (a < 0 || H5Aread(a, type, v) < 0)
-        rc = uhpc_error_set(UHPC_EFORMAT, "%s: cannot read attribute %s", file, name);
-    if (a >= 0)
-        H5Aclose(a);
+    if (H5Aread(a, type, v) < 0) {
+        char what[600];
+        obj_path(loc, name, what, sizeof what);
+        rc = uhpc_error_set(UHPC_EFORMAT, "%s: cannot read attribute %s", file, what);
+    }
+    H5Aclose(a);
     return rc;
 }
 
@@ -157,29 +351,82 @@ int uhpc_h5_get_attr_int(hid_t loc, const char *name, long long *v, const char *
     return attr_read(loc, name, H5T_NATIVE_LLONG, v, file);
 }
 
-int uhpc_h5_get_attr_string(hid_t loc, const char *name, char *buf, size_t n, const char *file)
+int uhpc_h5_get_attr_string_alloc(hid_t loc, const char *name, size_t max_len, char **out,
+                                  const char *file)
 {
-    if (H5Aexists(loc, name) <= 0)
-        return uhpc_error_set(UHPC_EFORMAT, "%s: missing attribute %s", file, name);
-    hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
+    *out = NULL;
+    hid_t a = attr_open_checked(loc, name, -1, "string", file);
+    if (a < 0)
+        return -1;
+    char what[600];
+    obj_path(loc, name, what, sizeof what);
     hid_t ft = H5Aget_type(a);
-    size_t sz = H5Tget_size(ft);
+    hid_t mt = H5Tcopy(H5T_C_S1);
+    H5Tset_cset(mt, H5Tget_cset(ft));
+    char *s = NULL;
     int rc = 0;
-    if (H5Tget_class(ft) != H5T_STRING || H5Tis_variable_str(ft) > 0) {
-        rc = uhpc_error_set(UHPC_EFORMAT, "%s: attribute %s is not a fixed-length string", file,
-                            name);
+    if (H5Tis_variable_str(ft) > 0) {
+        char *vs = NULL;
+        H5Tset_size(mt, H5T_VARIABLE);
+        if (H5Aread(a, mt, &vs) < 0) {
+            rc = uhpc_error_set(UHPC_EFORMAT, "%s: cannot read attribute %s", file, what);
+        } else {
+            size_t n = vs ? strlen(vs) : 0;
+            if (n > max_len)
+                rc = uhpc_error_set(UHPC_EFORMAT,
+                                    "%s: attribute %s is a string of %zu characters, at most %zu "
+                                    "allowed",
+                                    file, what, n, max_len);
+            else if (!(s = uhpc_malloc(n + 1, "string attribute")))
+                rc = -1;
+            else
+                memcpy(s, vs ? vs : "", n + 1);
+        }
+        if (vs)
+            H5free_memory(vs);
     } else {
-        char *tmp = calloc(sz + 1, 1);
-        hid_t mt = H5Tcopy(H5T_C_S1);
-        H5Tset_size(mt, sz);
-        if (H5Aread(a, mt, tmp) < 0)
-            rc = uhpc_error_set(UHPC_EFORMAT, "%s: cannot read attribute %s", file, name);
-        else
-            snprintf(buf, n, "%s", tmp);
-        H5Tclose(mt);
-        free(tmp);
+        size_t sz = H5Tget_size(ft);
+        /* fixed strings carry their padding in the type: a NUL-terminated memory type one byte
+         * longer keeps the last character of NUL- and space-padded strings */
+        if (sz > max_len + 1) {
+            /* the declared width may be padding: read at most the limit's worth plus one */
+            if (sz > UHPC_H5_MAX_STRING)
+                rc = uhpc_error_set(UHPC_EFORMAT,
+                                    "%s: attribute %s is a fixed string of %zu bytes, at most %zu "
+                                    "allowed",
+                                    file, what, sz, max_len);
+        }
+        if (rc == 0 && !(s = uhpc_calloc(sz + 2, 1, "string attribute")))
+            rc = -1;
+        if (rc == 0) {
+            H5Tset_size(mt, sz + 1);
+            H5Tset_strpad(mt, H5T_STR_NULLTERM);
+            if (H5Aread(a, mt, s) < 0)
+                rc = uhpc_error_set(UHPC_EFORMAT, "%s: cannot read attribute %s", file, what);
+            else if (strlen(s) > max_len)
+                rc = uhpc_error_set(UHPC_EFORMAT,
+                                    "%s: attribute %s is a string of %zu characters, at most %zu "
+                                    "allowed",
+                                    file, what, strlen(s), max_len);
+        }
     }
+    H5Tclose(mt);
     H5Tclose(ft);
     H5Aclose(a);
-    return rc;
+    if (rc) {
+        free(s);
+        return -1;
+    }
+    *out = s;
+    return 0;
+}
+
+int uhpc_h5_get_attr_string(hid_t loc, const char *name, char *buf, size_t n, const char *file)
+{
+    char *s = NULL;
+    if (n == 0 || uhpc_h5_get_attr_string_alloc(loc, name, n - 1, &s, file))
+        return -1;
+    memcpy(buf, s, strlen(s) + 1);
+    free(s);
+    return 0;
 }

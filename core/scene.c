@@ -149,8 +149,8 @@ int uhpc_scene_validate(const uhpc_scene *s, const char *what)
                                   "indices in 0..%zu",
                                   what, b, s->bi[b], s->bj[b], s->np ? s->np - 1 : 0);
         if (s->btype[b] >= UHPC_NBONDTYPES)
-            return uhpc_error_set(UHPC_EFORMAT, "%s: bond %zu has type %d, expected 0..%d", what,
-                                  b, s->btype[b], UHPC_NBONDTYPES - 1);
+            return uhpc_error_set(UHPC_EFORMAT, "%s: bond %zu has type %d, expected 0..%d", what, b,
+                                  s->btype[b], UHPC_NBONDTYPES - 1);
         if (!(s->d_init[b] > 0) || !(s->L_init[b] > 0))
             return uhpc_error_set(UHPC_EFORMAT,
                                   "%s: bond %zu has diameter %g and length %g, expected > 0", what,
@@ -345,12 +345,13 @@ int uhpc_scene_read(uhpc_scene *s, const char *path)
         uhpc_h5_get_attr_int(f, "format_version", &ver, path))
         goto fail;
     if (strcmp(fmt, "uhpc-scene") != 0 || ver != UHPC_SCENE_FORMAT_VERSION) {
-        uhpc_error_set(UHPC_EFORMAT, "%s: format \"%s\" version %lld, expected uhpc-scene version %d",
-                       path, fmt, ver, UHPC_SCENE_FORMAT_VERSION);
+        uhpc_error_set(UHPC_EFORMAT,
+                       "%s: format \"%s\" version %lld, expected uhpc-scene version %d", path, fmt,
+                       ver, UHPC_SCENE_FORMAT_VERSION);
         goto fail;
     }
-    long long np = uhpc_h5_rows(f, "particles/radius", path);
-    long long nb = uhpc_h5_rows(f, "bonds/i", path);
+    long long np = uhpc_h5_rows(f, "particles/radius", H5T_NATIVE_DOUBLE, 0, path);
+    long long nb = uhpc_h5_rows(f, "bonds/i", H5T_NATIVE_INT32, 0, path);
     if (np < 0 || nb < 0)
         goto fail;
     if (uhpc_scene_alloc(s, (size_t)np, (size_t)nb))
@@ -384,8 +385,8 @@ int uhpc_scene_read(uhpc_scene *s, const char *path)
     else if (strcmp(shape, "prism") == 0)
         s->shape = UHPC_SPECIMEN_PRISM;
     else {
-        uhpc_error_set(UHPC_EFORMAT, "%s: /specimen shape \"%s\", expected cylinder or prism",
-                       path, shape);
+        uhpc_error_set(UHPC_EFORMAT, "%s: /specimen shape \"%s\", expected cylinder or prism", path,
+                       shape);
         goto fail;
     }
     H5Gclose(g);
@@ -415,26 +416,36 @@ int uhpc_scene_read(uhpc_scene *s, const char *path)
         H5Gclose(m);
         m = -1;
     }
-    if ((g = H5Gopen2(f, "provenance", H5P_DEFAULT)) >= 0) {
+    /* provenance is informative: a missing attribute is allowed, a malformed one is not */
+    if (H5Lexists(f, "provenance", H5P_DEFAULT) > 0 &&
+        (g = H5Gopen2(f, "provenance", H5P_DEFAULT)) >= 0) {
         long long seed = 0;
-        uhpc_h5_get_attr_string(g, "command_line", s->command_line, sizeof s->command_line, path);
-        uhpc_h5_get_attr_int(g, "seed", &seed, path);
-        uhpc_h5_get_attr_string(g, "inputs_sha256", s->inputs_sha256, sizeof s->inputs_sha256,
-                                path);
-        uhpc_h5_get_attr_string(g, "uhpc_version", s->created_by, sizeof s->created_by, path);
+        if ((H5Aexists(g, "command_line") > 0 &&
+             uhpc_h5_get_attr_string(g, "command_line", s->command_line, sizeof s->command_line,
+                                     path)) ||
+            (H5Aexists(g, "seed") > 0 && uhpc_h5_get_attr_int(g, "seed", &seed, path)) ||
+            (H5Aexists(g, "inputs_sha256") > 0 &&
+             uhpc_h5_get_attr_string(g, "inputs_sha256", s->inputs_sha256, sizeof s->inputs_sha256,
+                                     path)) ||
+            (H5Aexists(g, "uhpc_version") > 0 &&
+             uhpc_h5_get_attr_string(g, "uhpc_version", s->created_by, sizeof s->created_by, path)))
+            goto fail;
         s->seed = (uint64_t)seed;
         H5Gclose(g);
         g = -1;
-        uhpc_error_clear(); /* provenance is informative; a missing field is not an error */
     }
     H5Fclose(f);
-    return uhpc_scene_validate(s, path);
+    f = -1;
+    if (uhpc_scene_validate(s, path))
+        goto fail;
+    return 0;
 fail:
     if (m >= 0)
         H5Gclose(m);
     if (g >= 0)
         H5Gclose(g);
-    H5Fclose(f);
+    if (f >= 0)
+        H5Fclose(f);
     uhpc_scene_free(s);
     return -1;
 }
@@ -448,8 +459,10 @@ int uhpc_scene_write_xdmf(const uhpc_scene *s, const char *h5path, const char *x
     int n = snprintf(
         buf, sizeof buf,
         "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n  <Grid Name=\"particles\" "
-        "GridType=\"Uniform\">\n   <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%zu\"/>\n"
-        "   <Geometry GeometryType=\"XYZ\">\n    <DataItem Dimensions=\"%zu 3\" NumberType=\"Float\" "
+        "GridType=\"Uniform\">\n   <Topology TopologyType=\"Polyvertex\" "
+        "NumberOfElements=\"%zu\"/>\n"
+        "   <Geometry GeometryType=\"XYZ\">\n    <DataItem Dimensions=\"%zu 3\" "
+        "NumberType=\"Float\" "
         "Precision=\"8\" Format=\"HDF\">%s:/particles/position</DataItem>\n   </Geometry>\n"
         "   <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n    <DataItem "
         "Dimensions=\"%zu\" NumberType=\"Float\" Precision=\"8\" "

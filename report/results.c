@@ -1,4 +1,5 @@
-/* results.h5 reader: exactly the layout of docs/formats.md (results) (format "uhpc-results", v1). */
+/* results.h5 reader: exactly the layout of docs/formats.md (results) (format "uhpc-results", v1).
+ */
 #include "uhpc/core.h"
 #include "uhpc/h5util.h"
 #include "uhpc/report.h"
@@ -19,7 +20,7 @@ static int need_group(hid_t f, const char *g, const char *path)
 static int read1(hid_t f, const char *name, hid_t type, size_t esz, size_t *n, void **out,
                  const char *path)
 {
-    long long rows = uhpc_h5_rows(f, name, path);
+    long long rows = uhpc_h5_rows(f, name, type, 0, path);
     if (rows < 0)
         return -1;
     if (*n != (size_t)-1 && (size_t)rows != *n)
@@ -122,7 +123,8 @@ int uhpc_results_read(const char *path, uhpc_results *r)
     if (H5Aexists(f, "device") > 0 &&
         uhpc_h5_get_attr_string(f, "device", r->device, sizeof r->device, path))
         goto fail;
-    /* optional run labels for `report runs` (not in docs/formats.md (results) v1; see docs/report.md) */
+    /* optional run labels for `report runs` (not in docs/formats.md (results) v1; see
+     * docs/report.md) */
     if (H5Aexists(f, "material") > 0 &&
         uhpc_h5_get_attr_string(f, "material", r->material, sizeof r->material, path))
         goto fail;
@@ -223,9 +225,9 @@ int uhpc_results_read(const char *path, uhpc_results *r)
                       attr_dbl(sg, grp, "strain", &s->strain, path);
             char dsn[200];
             snprintf(dsn, sizeof dsn, "%s/position", grp);
-            long long np = bad ? -1 : uhpc_h5_rows(f, dsn, path);
+            long long np = bad ? -1 : uhpc_h5_rows(f, dsn, H5T_NATIVE_DOUBLE, 3, path);
             snprintf(dsn, sizeof dsn, "%s/bond_diameter", grp);
-            long long nb = np < 0 ? -1 : uhpc_h5_rows(f, dsn, path);
+            long long nb = np < 0 ? -1 : uhpc_h5_rows(f, dsn, H5T_NATIVE_DOUBLE, 0, path);
             H5Gclose(sg);
             if (bad || np < 0 || nb < 0)
                 goto fail;
@@ -270,7 +272,7 @@ int uhpc_snapshot_read(const char *path, const char *name, uhpc_snapshot *s)
     if (need_group(f, grp, path))
         goto done;
     snprintf(ds, sizeof ds, "%s/position", grp);
-    long long np = uhpc_h5_rows(f, ds, path);
+    long long np = uhpc_h5_rows(f, ds, H5T_NATIVE_DOUBLE, 3, path);
     if (np < 0)
         goto done;
     s->np = (size_t)np;
@@ -293,7 +295,7 @@ int uhpc_snapshot_read(const char *path, const char *name, uhpc_snapshot *s)
     for (size_t i = 0; i < s->np; i++)
         s->szz[i] = st[9 * i + 8]; /* sigma_zz: loading direction is z */
     snprintf(ds, sizeof ds, "%s/bond_diameter", grp);
-    long long nb = uhpc_h5_rows(f, ds, path);
+    long long nb = uhpc_h5_rows(f, ds, H5T_NATIVE_DOUBLE, 0, path);
     if (nb < 0)
         goto done;
     if (nb > 0) {

@@ -79,23 +79,11 @@ static int is_results_file(const char *p)
     hid_t f = H5Fopen(p, H5F_ACC_RDONLY, H5P_DEFAULT);
     if (f < 0)
         return 0;
-    int ok = 0;
-    if (H5Aexists(f, "format") > 0) {
-        hid_t a = H5Aopen(f, "format", H5P_DEFAULT);
-        hid_t t = H5Aget_type(a);
-        if (H5Tget_class(t) == H5T_STRING && H5Tis_variable_str(t) <= 0) {
-            size_t sz = H5Tget_size(t);
-            char *b = calloc(sz + 1, 1);
-            hid_t mt = H5Tcopy(H5T_C_S1);
-            H5Tset_size(mt, sz);
-            if (b && H5Aread(a, mt, b) >= 0)
-                ok = !strcmp(b, "uhpc-results");
-            H5Tclose(mt);
-            free(b);
-        }
-        H5Tclose(t);
-        H5Aclose(a);
-    }
+    char fmt[64] = "";
+    int ok = H5Aexists(f, "format") > 0 &&
+             uhpc_h5_get_attr_string(f, "format", fmt, sizeof fmt, p) == 0 &&
+             strcmp(fmt, "uhpc-results") == 0;
+    uhpc_error_clear();
     H5Fclose(f);
     return ok;
 }

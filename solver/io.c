@@ -378,21 +378,6 @@ done:
     return rc;
 }
 
-static int read_str_attr_alloc(hid_t loc, const char *name, char **out, const char *file)
-{
-    hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
-    if (a < 0)
-        return uhpc_error_set(UHPC_EFORMAT, "%s: missing attribute %s", file, name);
-    hid_t ty = H5Aget_type(a);
-    size_t n = H5Tget_size(ty);
-    H5Tclose(ty);
-    H5Aclose(a);
-    *out = calloc(n + 2, 1);
-    if (!*out)
-        return uhpc_error_set(UHPC_ENOMEM, "out of memory");
-    return uhpc_h5_get_attr_string(loc, name, *out, n + 2, file);
-}
-
 int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char scene_sha[65],
                          char **params_json)
 {
@@ -432,7 +417,7 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
     if (version == 1)
         nd = BS_ND_V1;
     if (uhpc_h5_get_attr_string(f, "scene_sha256", scene_sha, 65, path) ||
-        read_str_attr_alloc(f, "params_json", params_json, path))
+        uhpc_h5_get_attr_string_alloc(f, "params_json", UHPC_PARAMS_JSON_MAX, params_json, path))
         goto done;
     g = H5Gopen2(f, "sim", H5P_DEFAULT);
     h = H5Gopen2(f, "driver", H5P_DEFAULT);
@@ -529,7 +514,8 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
         if (uhpc_h5_get_attr_int(h, nm, &d->c_br0[k], path))
             goto done;
     }
-    long long nt = uhpc_h5_rows(h, "ts_time", path), ncy = uhpc_h5_rows(h, "cy_cycle", path);
+    long long nt = uhpc_h5_rows(h, "ts_time", H5T_NATIVE_DOUBLE, 0, path),
+              ncy = uhpc_h5_rows(h, "cy_cycle", H5T_NATIVE_INT32, 0, path);
     if (nt < 0 || ncy < 0 || ts_reserve(&d->ts, (size_t)nt + 1) ||
         cyc_reserve(&d->cyc, (size_t)ncy + 1))
         goto done;

@@ -206,19 +206,9 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
         hid_t h = H5Gopen2(f, "driver", H5P_DEFAULT);
         int bad = h < 0 || uhpc_h5_get_attr_int(h, "protocol", &proto, o->resume_path) ||
                   uhpc_h5_get_attr_string(f, "scene_sha256", ck_sha, sizeof ck_sha, o->resume_path);
-        size_t plen = 0;
-        if (!bad) {
-            hid_t a = H5Aopen(f, "params_json", H5P_DEFAULT);
-            hid_t ty = a >= 0 ? H5Aget_type(a) : -1;
-            plen = ty >= 0 ? H5Tget_size(ty) : 0;
-            if (ty >= 0)
-                H5Tclose(ty);
-            if (a >= 0)
-                H5Aclose(a);
-            ck_params = calloc(plen + 2, 1);
-            bad = !ck_params ||
-                  uhpc_h5_get_attr_string(f, "params_json", ck_params, plen + 2, o->resume_path);
-        }
+        if (!bad)
+            bad = uhpc_h5_get_attr_string_alloc(f, "params_json", UHPC_PARAMS_JSON_MAX, &ck_params,
+                                                o->resume_path);
         if (h >= 0)
             H5Gclose(h);
         H5Fclose(f);

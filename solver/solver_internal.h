@@ -117,6 +117,8 @@ int uhpc_cyc_grow(uhpc_cyc *c);
 int uhpc_snapshot_write(const uhpc_sim *s, const char *file, const uhpc_snapinfo *info);
 
 /* checkpoint */
+#define UHPC_PARAMS_JSON_MAX (16u << 20) /* characters of the parameters copy a checkpoint holds   \
+                                          */
 int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver *d,
                           const char *scene_sha, const char *params_json);
 int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char scene_sha[65],

@@ -33,3 +33,6 @@ file(GLOB module_tests ${CMAKE_CURRENT_SOURCE_DIR}/*/tests.cmake)
 foreach(f ${module_tests})
   include(${f})
 endforeach()
+
+# hostile input files (HDF5 written with the HDF5 API, JSON, options)
+uhpc_unit_test(test_hostile_scene SOURCES hostile/test_hostile_scene.c)
