@@ -4,6 +4,7 @@
 #include "uhpc/h5util.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -127,38 +128,151 @@ double uhpc_scene_cross_section(const uhpc_scene *s)
     return s->dims[0] * s->dims[1];
 }
 
+/* ---- validation: one table of per-element ranges, documented in docs/formats.md ---- */
+typedef struct {
+    const char *name; /* dataset path */
+    size_t off;       /* offsetof the array pointer in uhpc_scene */
+    int per_bond;     /* 0: np elements, 1: nb elements */
+    int width;        /* values per element */
+    double lo, hi;    /* allowed closed range */
+    int lo_open;      /* 1: value must be > lo */
+    int nan_ok;       /* 1: NaN means "unknown" and is allowed */
+    const char *unit;
+} scene_range;
+
+/* Positions and sizes are bounded so that the solver's cell-list casts (position / cell size
+ * to an integer) stay defined: a specimen of at most 1 km with particles of at least 1 nm. */
+static const scene_range scene_ranges[] = {
+    {"/particles/position", offsetof(uhpc_scene, pos), 0, 3, -1e3, 1e3, 0, 0, "m"},
+    {"/particles/radius", offsetof(uhpc_scene, radius), 0, 1, 1e-9, 1.0, 0, 0, "m"},
+    {"/particles/clinker_ratio", offsetof(uhpc_scene, clinker), 0, 1, 0.0, 1.0, 0, 1, ""},
+    {"/bonds/d_init", offsetof(uhpc_scene, d_init), 1, 1, 0.0, 2.0, 1, 0, "m"},
+    {"/bonds/L_init", offsetof(uhpc_scene, L_init), 1, 1, 0.0, 2e3, 1, 0, "m"},
+    {"/bonds/delta_n", offsetof(uhpc_scene, delta_n), 1, 1, 0.0, 1e3, 0, 0, ""},
+    {"/bonds/delta_s", offsetof(uhpc_scene, delta_s), 1, 1, 0.0, 1e3, 0, 0, ""},
+};
+
+static int range_bad(double v, double lo, double hi, int lo_open, int nan_ok)
+{
+    if (isnan(v))
+        return !nan_ok;
+    return v > hi || (lo_open ? !(v > lo) : v < lo);
+}
+
+static int cmp_pair(const void *a, const void *b)
+{
+    const int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+    return x < y ? -1 : x > y;
+}
+
 int uhpc_scene_validate(const uhpc_scene *s, const char *what)
 {
+    if (s->np == 0)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: the scene has no particles", what);
+    if (s->np > INT32_MAX || s->nb > INT32_MAX)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: %zu particles and %zu bonds, at most %d each",
+                              what, s->np, s->nb, INT32_MAX);
+    for (size_t t = 0; t < sizeof scene_ranges / sizeof scene_ranges[0]; t++) {
+        const scene_range *r = &scene_ranges[t];
+        const double *v = *(double *const *)((const char *)s + r->off);
+        size_t n = (r->per_bond ? s->nb : s->np) * (size_t)r->width;
+        for (size_t i = 0; i < n; i++)
+            if (range_bad(v[i], r->lo, r->hi, r->lo_open, r->nan_ok))
+                return uhpc_error_set(
+                    UHPC_EFORMAT, "%s: %s[%zu] = %g is out of range: expected %s%g .. %g%s%s%s",
+                    what, r->name, i / (size_t)r->width, v[i], r->lo_open ? "> " : "", r->lo, r->hi,
+                    *r->unit ? " " : "", r->unit, r->nan_ok ? " or NaN" : "");
+    }
     for (size_t i = 0; i < s->np; i++) {
-        if (!(s->radius[i] > 0) || !isfinite(s->radius[i]))
-            return uhpc_error_set(UHPC_EFORMAT, "%s: particle %zu has radius %g, expected > 0",
-                                  what, i, s->radius[i]);
-        for (int k = 0; k < 3; k++)
-            if (!isfinite(s->pos[3 * i + k]))
-                return uhpc_error_set(UHPC_EFORMAT, "%s: particle %zu has a non-finite position",
-                                      what, i);
         if (s->phase[i] >= UHPC_NPHASES)
             return uhpc_error_set(UHPC_EFORMAT, "%s: particle %zu has phase %d, expected 0..%d",
                                   what, i, s->phase[i], UHPC_NPHASES - 1);
+        if (s->grain[i] < -1)
+            return uhpc_error_set(UHPC_EFORMAT, "%s: particle %zu has grain %d, expected >= -1",
+                                  what, i, s->grain[i]);
     }
     for (size_t b = 0; b < s->nb; b++) {
         if (s->bi[b] < 0 || s->bj[b] < 0 || (size_t)s->bi[b] >= s->np ||
-            (size_t)s->bj[b] >= s->np || s->bi[b] == s->bj[b])
+            (size_t)s->bj[b] >= s->np || s->bi[b] >= s->bj[b])
             return uhpc_error_set(UHPC_EFORMAT,
-                                  "%s: bond %zu joins particles %d and %d, expected two distinct "
-                                  "indices in 0..%zu",
-                                  what, b, s->bi[b], s->bj[b], s->np ? s->np - 1 : 0);
+                                  "%s: bond %zu joins particles %d and %d, expected indices "
+                                  "i < j in 0..%zu",
+                                  what, b, s->bi[b], s->bj[b], s->np - 1);
         if (s->btype[b] >= UHPC_NBONDTYPES)
             return uhpc_error_set(UHPC_EFORMAT, "%s: bond %zu has type %d, expected 0..%d", what, b,
                                   s->btype[b], UHPC_NBONDTYPES - 1);
-        if (!(s->d_init[b] > 0) || !(s->L_init[b] > 0))
-            return uhpc_error_set(UHPC_EFORMAT,
-                                  "%s: bond %zu has diameter %g and length %g, expected > 0", what,
-                                  b, s->d_init[b], s->L_init[b]);
     }
+    if (s->nb > 1) {
+        int64_t *key = malloc(s->nb * sizeof *key);
+        if (!key)
+            return uhpc_error_set(UHPC_ENOMEM, "%s: out of memory checking bonds", what);
+        for (size_t b = 0; b < s->nb; b++)
+            key[b] = (int64_t)s->bi[b] << 32 | (int64_t)s->bj[b];
+        qsort(key, s->nb, sizeof *key, cmp_pair);
+        for (size_t b = 1; b < s->nb; b++)
+            if (key[b] == key[b - 1]) {
+                int i = (int)(key[b] >> 32), j = (int)(key[b] & 0xffffffff);
+                free(key);
+                return uhpc_error_set(UHPC_EFORMAT, "%s: particles %d and %d are bonded twice",
+                                      what, i, j);
+            }
+        free(key);
+    }
+    if (s->shape != UHPC_SPECIMEN_CYLINDER && s->shape != UHPC_SPECIMEN_PRISM)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: specimen shape %d, expected cylinder or prism",
+                              what, s->shape);
+    int nd = s->shape == UHPC_SPECIMEN_CYLINDER ? 2 : 3;
+    for (int k = 0; k < nd; k++)
+        if (range_bad(s->dims[k], 0.0, 1e3, 1, 0))
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: /specimen/dims[%d] = %g is out of range: expected > 0 .. "
+                                  "1000 m",
+                                  what, k, s->dims[k]);
+    if (!isfinite(s->z_bottom) || !isfinite(s->z_top) || fabs(s->z_bottom) > 1e3 ||
+        fabs(s->z_top) > 1e3)
+        return uhpc_error_set(
+            UHPC_EFORMAT, "%s: platens z_bottom = %g, z_top = %g, expected finite, |z| <= 1000 m",
+            what, s->z_bottom, s->z_top);
     if (!(s->z_top > s->z_bottom))
         return uhpc_error_set(UHPC_EFORMAT, "%s: top platen z=%g is not above bottom platen z=%g",
                               what, s->z_top, s->z_bottom);
+    if (range_bad(s->dt, 0.0, 1.0, 0, 0) || (s->dt > 0 && s->dt < 1e-15))
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: /specimen dt = %g s, expected 0 (estimate) or 1e-15 .. 1 s",
+                              what, s->dt);
+    for (int p = 0; p < UHPC_NPHASES; p++) {
+        const uhpc_particle_material *m = &s->pmat[p];
+        const double v[6] = {m->E, m->nu, m->density, m->kn, m->ks, m->mu_sl};
+        static const char *nm[6] = {"E", "nu", "density", "kn", "ks", "mu_sl"};
+        for (int k = 0; k < 6; k++)
+            if (!isfinite(v[k]) || v[k] < 0 || (k == 1 && v[k] >= 0.5) ||
+                (k != 1 && k != 5 && v[k] == 0))
+                return uhpc_error_set(UHPC_EFORMAT,
+                                      "%s: /materials/particle_%s %s = %g, expected finite and %s",
+                                      what, uhpc_phase_names[p], nm[k], v[k],
+                                      k == 1   ? "0 .. < 0.5"
+                                      : k == 5 ? ">= 0"
+                                               : "> 0");
+    }
+    for (int b = 0; b < UHPC_NBONDTYPES; b++) {
+        const uhpc_bond_material *m = &s->bmat[b];
+        const double v[12] = {m->E_b,         m->nu_b,    m->sigma_max,        m->tau_max,
+                              m->sigma_yield, m->alpha,   m->ratio_sigma_fat,  m->ratio_tau_fat,
+                              m->delta_n,     m->delta_s, m->ratio_sigma_cfat, m->delta_c};
+        static const char *nm[12] = {"E_b",         "nu_b",    "sigma_max",        "tau_max",
+                                     "sigma_yield", "alpha",   "ratio_sigma_fat",  "ratio_tau_fat",
+                                     "delta_n",     "delta_s", "ratio_sigma_cfat", "delta_c"};
+        for (int k = 0; k < 12; k++) {
+            /* strengths may be inf (unbreakable); everything else finite */
+            int inf_ok = k >= 2 && k <= 4;
+            if (isnan(v[k]) || v[k] < 0 || (!inf_ok && isinf(v[k])) || (k == 0 && v[k] == 0))
+                return uhpc_error_set(UHPC_EFORMAT, "%s: /materials/bond_%s %s = %g, expected %s",
+                                      what, uhpc_bond_type_names[b], nm[k], v[k],
+                                      k == 0   ? "finite and > 0"
+                                      : inf_ok ? ">= 0 or inf"
+                                               : "finite and >= 0");
+        }
+    }
     return 0;
 }
 

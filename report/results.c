@@ -75,6 +75,41 @@ static int cmp_snap(const void *a, const void *b)
     return (x->cycle > y->cycle) - (x->cycle < y->cycle);
 }
 
+/* ranges of the results fields the report code counts, indexes or divides with
+ * (docs/formats.md, results validation) */
+static int results_validate(const uhpc_results *r, const char *path)
+{
+    if (r->n_particles < 1 || r->n_bonds[0] < 0 || r->n_bonds[1] < 0 || r->n_bonds[2] < 0)
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: /summary counts n_particles = %ld, n_bonds = %ld, %ld, %ld, "
+                              "expected >= 1 particle and >= 0 bonds",
+                              path, r->n_particles, r->n_bonds[0], r->n_bonds[1], r->n_bonds[2]);
+    int fatigue = !strcmp(r->protocol, "fatigue");
+    if (fatigue && (r->failed < 0 || r->failed > 1 || r->cycles_to_failure < -1 ||
+                    r->max_cycles < 0 || r->cycles_to_failure > r->max_cycles))
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: /summary failed = %ld, cycles_to_failure = %ld, max_cycles = "
+                              "%ld, expected 0 or 1, -1 .. max_cycles, >= 0",
+                              path, r->failed, r->cycles_to_failure, r->max_cycles);
+    for (size_t i = 0; i < r->T; i++)
+        if (r->ts_cycle[i] < 0 || !isfinite(r->time_s[i]))
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: /timeseries row %zu has cycle %d and time %g, expected a "
+                                  "cycle >= 0 and a finite time",
+                                  path, i, r->ts_cycle[i], r->time_s[i]);
+    for (size_t i = 0; i < r->C; i++)
+        if (r->cycle[i] < 1 || r->broken[0][i] < 0 || r->broken[1][i] < 0 || r->broken[2][i] < 0)
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: /cycles row %zu has cycle %d, expected >= 1 and broken "
+                                  "counts >= 0",
+                                  path, i, r->cycle[i]);
+    for (size_t k = 0; k < r->nsnap; k++)
+        if (r->snap[k].cycle < 0)
+            return uhpc_error_set(UHPC_EFORMAT, "%s: /snapshots/%s cycle %ld, expected >= 0", path,
+                                  r->snap[k].name, r->snap[k].cycle);
+    return 0;
+}
+
 int uhpc_results_read(const char *path, uhpc_results *r)
 {
     memset(r, 0, sizeof *r);
@@ -240,11 +275,15 @@ int uhpc_results_read(const char *path, uhpc_results *r)
         qsort(r->snap, r->nsnap, sizeof *r->snap, cmp_snap);
     }
     H5Fclose(f);
+    f = -1;
+    if (results_validate(r, path))
+        goto fail;
     return 0;
 fail:
     if (g >= 0)
         H5Gclose(g);
-    H5Fclose(f);
+    if (f >= 0)
+        H5Fclose(f);
     uhpc_results_free(r);
     return -1;
 }

@@ -5,6 +5,8 @@
 
 #include <hdf5.h>
 #include <math.h>
+#include <stddef.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -210,35 +212,36 @@ static void pl_unpack(uhpc_platen *p, const double *d, const long long *i)
 /* one name a line: clang-format reflows these lists differently from version to version */
 /* clang-format off */
 #define DRV_D(X)                                                                                   \
-    X(peak_stress)                                                                                 \
-    X(peak_strain)                                                                                 \
-    X(c_smax)                                                                                      \
-    X(c_smin)                                                                                      \
-    X(c_pmax)                                                                                      \
-    X(c_pmin)                                                                                      \
-    X(c_work)                                                                                      \
-    X(c_keee)                                                                                      \
-    X(c_imb)                                                                                       \
-    X(strain_max_first)                                                                            \
-    X(F_lo)                                                                                        \
-    X(F_hi)                                                                                        \
-    X(ref_strength)                                                                                \
-    X(ref_modulus)                                                                                 \
-    X(dt_crit)                                                                                     \
-    X(dt_safety)
+    X(peak_stress, 0)                                                                              \
+    X(peak_strain, 0)                                                                              \
+    X(c_smax, 0)                                                                                   \
+    X(c_smin, 0)                                                                                   \
+    X(c_pmax, 0)                                                                                   \
+    X(c_pmin, 0)                                                                                   \
+    X(c_work, 0)                                                                                   \
+    X(c_keee, 0)                                                                                   \
+    X(c_imb, 0)                                                                                    \
+    X(strain_max_first, 0)                                                                         \
+    X(F_lo, 1)                                                                                     \
+    X(F_hi, 1)                                                                                     \
+    X(ref_strength, 1)                                                                             \
+    X(ref_modulus, 0)                                                                              \
+    X(dt_crit, 1)                                                                                  \
+    X(dt_safety, 1)
+/* Y(name, lo, hi): the range a checkpoint's value must lie in (docs/run.md, checkpoints) */
 #define DRV_I(Y)                                                                                   \
-    Y(protocol)                                                                                    \
-    Y(rolling_interval)                                                                            \
-    Y(peak_row)                                                                                    \
-    Y(done)                                                                                        \
-    Y(cur_cycle)                                                                                   \
-    Y(c_fat0)                                                                                      \
-    Y(n_f)                                                                                         \
-    Y(failed)                                                                                      \
-    Y(steps_cycle)                                                                                 \
-    Y(steps_ramp)                                                                                  \
-    Y(output_every)                                                                                \
-    Y(rows_since_ckpt)
+    Y(protocol, 0, 1)                                                                              \
+    Y(rolling_interval, 0, 1LL << 40)                                                              \
+    Y(peak_row, -1, 1LL << 40)                                                                     \
+    Y(done, 0, 1)                                                                                  \
+    Y(cur_cycle, 0, INT32_MAX)                                                                     \
+    Y(c_fat0, 0, 1LL << 62)                                                                        \
+    Y(n_f, -1, INT32_MAX)                                                                          \
+    Y(failed, 0, 1)                                                                                \
+    Y(steps_cycle, 0, 1LL << 40)                                                                   \
+    Y(steps_ramp, 0, 1LL << 40)                                                                    \
+    Y(output_every, 1, 1000000000)                                                                 \
+    Y(rows_since_ckpt, 0, 1LL << 40)
 /* clang-format on */
 
 int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver *d,
@@ -305,10 +308,10 @@ int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver
     h = uhpc_h5_group(f, "driver", path);
     if (h < 0)
         goto done;
-#define XD(n)                                                                                      \
+#define XD(n, fin)                                                                                 \
     if (uhpc_h5_attr_double(h, #n, d->n, path))                                                    \
         goto done;
-#define XI(n)                                                                                      \
+#define XI(n, lo, hi)                                                                              \
     if (uhpc_h5_attr_int(h, #n, (long long)d->n, path))                                            \
         goto done;
     DRV_D(XD)
@@ -378,6 +381,134 @@ done:
     return rc;
 }
 
+/* ---- checkpoint validation: every value the run loop divides by, indexes with or loops on is
+ * checked against its range (docs/run.md, "Checkpoint validation") ---- */
+typedef struct {
+    const char *name;
+    size_t off; /* offsetof the array in uhpc_sim */
+    int per;    /* 0: per particle, 1: per bond, 2: per contact */
+    int width;  /* values per element */
+} ck_array;
+
+static const ck_array ck_finite[] = {
+    {"/sim/x", offsetof(uhpc_sim, x), 0, 3},
+    {"/sim/v", offsetof(uhpc_sim, v), 0, 3},
+    {"/sim/w", offsetof(uhpc_sim, w), 0, 3},
+    {"/sim/f", offsetof(uhpc_sim, f), 0, 3},
+    {"/sim/t", offsetof(uhpc_sim, t), 0, 3},
+    {"/sim/x_ref", offsetof(uhpc_sim, x_ref), 0, 3},
+    {"/sim/wall_ft", offsetof(uhpc_sim, wall_ft), 0, 6},
+    {"/sim/wall_f", offsetof(uhpc_sim, wall_f), 0, 6},
+    {"/sim/wall_e", offsetof(uhpc_sim, wall_e), 0, 1},
+    {"/sim/bond_fi", offsetof(uhpc_sim, bond_fi), 1, 3},
+    {"/sim/bond_ti", offsetof(uhpc_sim, bond_ti), 1, 3},
+    {"/sim/bond_tj", offsetof(uhpc_sim, bond_tj), 1, 3},
+    {"/sim/bond_e", offsetof(uhpc_sim, bond_e), 1, 1},
+    {"/sim/c_ft", offsetof(uhpc_sim, c_ft), 2, 3},
+    {"/sim/c_fi", offsetof(uhpc_sim, c_fi), 2, 3},
+    {"/sim/c_ti", offsetof(uhpc_sim, c_ti), 2, 3},
+    {"/sim/c_tj", offsetof(uhpc_sim, c_tj), 2, 3},
+    {"/sim/c_e", offsetof(uhpc_sim, c_e), 2, 1},
+};
+
+static int snap_name_ok(const char *n)
+{
+    if (!*n)
+        return 0;
+    for (const char *p = n; *p; p++)
+        if (!((*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
+              *p == '_' || *p == '-'))
+            return 0;
+    return 1;
+}
+
+static int checkpoint_validate(const char *path, const uhpc_sim *s, const uhpc_driver *d)
+{
+    if (s->step < 0 || s->n_rebuilds < 0)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: /sim step %lld, n_rebuilds %lld, expected >= 0",
+                              path, (long long)s->step, (long long)s->n_rebuilds);
+    if (!(s->dt >= 1e-15 && s->dt <= 1.0))
+        return uhpc_error_set(UHPC_EFORMAT, "%s: /sim dt = %g s, expected 1e-15 .. 1 s", path,
+                              s->dt);
+    for (size_t t = 0; t < sizeof ck_finite / sizeof ck_finite[0]; t++) {
+        const ck_array *a = &ck_finite[t];
+        const double *v = *(double *const *)((const char *)s + a->off);
+        size_t n = (a->per == 0 ? s->np : a->per == 1 ? s->nb : s->nc) * (size_t)a->width;
+        for (size_t i = 0; i < n; i++)
+            if (!isfinite(v[i]))
+                return uhpc_error_set(UHPC_EFORMAT, "%s: %s row %zu holds %g, expected finite",
+                                      path, a->name, i / (size_t)a->width, v[i]);
+    }
+    for (size_t i = 0; i < 3 * s->np; i++)
+        if (fabs(s->x[i]) > 1e3)
+            return uhpc_error_set(UHPC_EFORMAT, "%s: /sim/x row %zu = %g m, expected |x| <= 1000 m",
+                                  path, i / 3, s->x[i]);
+    for (size_t b = 0; b < s->nb; b++) {
+        const uhpc_bond_state *bs = &s->bs[b];
+        const double v[5] = {bs->sigma, bs->Mt, bs->d, bs->sigma_prev, bs->tau_prev};
+        int fin = 1;
+        for (int k = 0; k < 5; k++)
+            fin = fin && isfinite(v[k]);
+        for (int k = 0; k < 3; k++)
+            fin = fin && isfinite(bs->tau[k]) && isfinite(bs->Mb[k]);
+        if (!fin || isnan(bs->cap) || bs->d < 0)
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: /sim/bond_state_d row %zu holds a non-finite value or a "
+                                  "negative diameter",
+                                  path, b);
+        if ((bs->flags & ~(UHPC_BF_BROKEN | UHPC_BF_YIELDED)) || bs->break_mode < 0 ||
+            bs->break_mode > UHPC_BREAK_SOFTENED || bs->n_fat_n < 0 || bs->n_fat_s < 0)
+            return uhpc_error_set(
+                UHPC_EFORMAT,
+                "%s: /sim/bond_state_i row %zu = (%d, %d, %d, %d), expected flags "
+                "0..3, break mode 0..3, event counts >= 0",
+                path, b, bs->flags, bs->break_mode, bs->n_fat_n, bs->n_fat_s);
+    }
+    for (size_t c = 0; c < s->nc; c++)
+        if (s->ci[c] < 0 || s->cj[c] < 0 || (size_t)s->ci[c] >= s->np ||
+            (size_t)s->cj[c] >= s->np || s->ci[c] == s->cj[c])
+            return uhpc_error_set(
+                UHPC_EFORMAT,
+                "%s: contact %zu joins particles %d and %d, expected two distinct "
+                "indices in 0..%zu",
+                path, c, s->ci[c], s->cj[c], s->np - 1);
+    const uhpc_platen *pl = &s->pl;
+    const double pv[PL_ND] = {pl->z_bot, pl->z_top, pl->z_top0, pl->v_top, pl->speed, pl->F_lo,
+                              pl->F_hi,  pl->k_est, pl->tau_c,  pl->v_max, pl->F_top, pl->F_bot};
+    for (int k = 0; k < PL_ND; k++)
+        if (!isfinite(pv[k]))
+            return uhpc_error_set(UHPC_EFORMAT, "%s: /sim/platen_d[%d] = %g, expected finite", path,
+                                  k, pv[k]);
+    if (pl->mode < UHPC_PLATEN_FIXED || pl->mode > UHPC_PLATEN_FORCE)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: /sim/platen_i[0] (mode) = %d, expected 0..2", path,
+                              pl->mode);
+    if (pl->steps_ramp < 0 || pl->steps_cycle < 0 ||
+        (pl->mode == UHPC_PLATEN_FORCE && (pl->steps_cycle < 2 || pl->steps_ramp < 1)))
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: /sim/platen_i steps_ramp = %lld, steps_cycle = %lld, expected "
+                              ">= 1 and >= 2 under force control",
+                              path, pl->steps_ramp, pl->steps_cycle);
+    if (d->protocol == 1 && (d->steps_cycle < 2 || d->steps_ramp < 1 || d->rolling_interval < 1))
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: /driver steps_cycle = %lld, steps_ramp = %lld, rolling_interval "
+                              "= %lld, expected >= 2, >= 1 and >= 1 for a fatigue run",
+                              path, d->steps_cycle, d->steps_ramp, d->rolling_interval);
+    for (size_t i = 0; i < d->ts.n; i++)
+        if (d->ts.cycle[i] < 0)
+            return uhpc_error_set(UHPC_EFORMAT, "%s: /driver/ts_cycle row %zu = %d, expected >= 0",
+                                  path, i, d->ts.cycle[i]);
+    for (size_t k = 0; k < d->nsnaps; k++) {
+        const uhpc_snapinfo *si = &d->snaps[k];
+        if (!snap_name_ok(si->name) || si->kind < 0 || si->kind > 2 || si->cycle < 0)
+            return uhpc_error_set(
+                UHPC_EFORMAT,
+                "%s: snapshot %zu (name \"%.63s\", kind %d, cycle %lld): expected "
+                "a name of letters, digits, _ or -, kind 0..2, cycle >= 0",
+                path, k, si->name, si->kind, si->cycle);
+    }
+    return 0;
+}
+
 int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char scene_sha[65],
                          char **params_json)
 {
@@ -432,6 +563,15 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
         uhpc_error_set(UHPC_EFORMAT,
                        "%s: checkpoint has %lld particles and %lld bonds, the scene %zu and %zu",
                        path, np, nb, s->np, s->nb);
+        goto done;
+    }
+    /* declared counts must match the stored datasets before anything is allocated from them */
+    long long nc_rows = uhpc_h5_rows(g, "ci", H5T_NATIVE_INT32, 0, path);
+    if (nc_rows < 0)
+        goto done;
+    if (nc != nc_rows) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: attribute /sim/nc = %lld but /sim/ci has %lld rows", path,
+                       nc, nc_rows);
         goto done;
     }
     /* contact list of the checkpoint replaces the one built at init */
@@ -496,13 +636,23 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
     memset(d, 0, sizeof *d);
     long long iv;
     double dv;
-#define XD(n)                                                                                      \
+#define XD(n, fin)                                                                                 \
     if (uhpc_h5_get_attr_double(h, #n, &dv, path))                                                 \
         goto done;                                                                                 \
+    if (isnan(dv) || (fin && !isfinite(dv))) {                                                     \
+        uhpc_error_set(UHPC_EFORMAT, "%s: attribute /driver/%s = %g, expected %s", path, #n, dv,   \
+                       fin ? "a finite number" : "a number (not NaN)");                            \
+        goto done;                                                                                 \
+    }                                                                                              \
     d->n = dv;
-#define XI(n)                                                                                      \
+#define XI(n, lo, hi)                                                                              \
     if (uhpc_h5_get_attr_int(h, #n, &iv, path))                                                    \
         goto done;                                                                                 \
+    if (iv < (long long)(lo) || iv > (long long)(hi)) {                                            \
+        uhpc_error_set(UHPC_EFORMAT, "%s: attribute /driver/%s = %lld, expected %lld .. %lld",     \
+                       path, #n, iv, (long long)(lo), (long long)(hi));                            \
+        goto done;                                                                                 \
+    }                                                                                              \
     d->n = iv;
     DRV_D(XD)
     DRV_I(XI)
@@ -551,6 +701,15 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
         goto done;
     if (uhpc_h5_get_attr_int(h, "nsnaps", &ns, path))
         goto done;
+    long long ns_rows = uhpc_h5_rows(h, "snap_d", H5T_NATIVE_DOUBLE, 4, path);
+    if (ns_rows < 0)
+        goto done;
+    if (ns != ns_rows) {
+        uhpc_error_set(UHPC_EFORMAT,
+                       "%s: attribute /driver/nsnaps = %lld but /driver/snap_d has %lld rows", path,
+                       ns, ns_rows);
+        goto done;
+    }
     d->snapcap = (size_t)ns + 8;
     d->snaps = calloc(d->snapcap, sizeof(uhpc_snapinfo));
     names = calloc(ns + 1, 64), files = calloc(ns + 1, 4096);
@@ -579,7 +738,7 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
             goto done;
         }
     }
-    rc = 0;
+    rc = checkpoint_validate(path, s, d);
 done:
     if (h >= 0)
         H5Gclose(h);

@@ -216,6 +216,13 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
             uhpc_error_set(UHPC_EFORMAT, "--resume %s: not a uhpc checkpoint", o->resume_path);
             goto out;
         }
+        if (proto != 0 && proto != 1) {
+            uhpc_error_set(UHPC_EFORMAT,
+                           "%s: attribute /driver/protocol = %lld, expected 0 (static) or 1 "
+                           "(fatigue)",
+                           o->resume_path, proto);
+            goto out;
+        }
         if (strcmp(ck_sha, c->scene_sha)) {
             uhpc_error_set(UHPC_EINVAL,
                            "--resume %s: the checkpoint belongs to another scene (sha256 %.12s..., "

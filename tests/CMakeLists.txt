@@ -36,3 +36,6 @@ endforeach()
 
 # hostile input files (HDF5 written with the HDF5 API, JSON, options)
 uhpc_unit_test(test_hostile_scene SOURCES hostile/test_hostile_scene.c)
+uhpc_unit_test(test_hostile_checkpoint SOURCES hostile/test_hostile_checkpoint.c LIBS uhpc_solver)
+uhpc_unit_test(test_hostile_results SOURCES hostile/test_hostile_results.c report/fixture.c
+               LIBS uhpc_report)

@@ -151,13 +151,61 @@ static void test_strings_of_any_padding(void **st)
     expect_refused("/materials/bond_binder/law", "99 characters");
 }
 
+/* values a scene must not hold; before the validation table these ran with exit 0 (or, for
+ * positions 1e308 and radius 1e-300, hit undefined float-to-integer casts in the cell list) */
+static void test_values_out_of_range(void **st)
+{
+    (void)st;
+    struct {
+        const char *ds;
+        hsize_t k;
+        double v;
+        const char *n1, *n2;
+    } c[] = {
+        {"specimen/dims", 0, NAN, "/specimen/dims[0]", "> 0"},
+        {"specimen/dims", 1, 0.0, "/specimen/dims[1]", "> 0"},
+        {"specimen/dims", 2, -1e-3, "/specimen/dims[2]", "> 0"},
+        {"specimen/dims", 2, INFINITY, "/specimen/dims[2]", "1000 m"},
+        {"bonds/L_init", 3, INFINITY, "/bonds/L_init[3]", "out of range"},
+        {"bonds/d_init", 3, 0.0, "/bonds/d_init[3]", "out of range"},
+        {"particles/clinker_ratio", 2, INFINITY, "/particles/clinker_ratio[2]", "or NaN"},
+        {"particles/radius", 7, 1e-300, "/particles/radius[7]", "1e-09"},
+        {"particles/position", 5, 1e308, "/particles/position[1]", "1000"},
+        {"particles/phase", 4, 9, "particle 4 has phase 9", NULL},
+        {"bonds/type", 4, 7, "bond 4 has type 7", NULL},
+        {"bonds/i", 0, 5, "bond 0 joins particles 5 and 1", "i < j"},
+    };
+    for (size_t i = 0; i < sizeof c / sizeof c[0]; i++) {
+        fresh_scene();
+        assert_int_equal(hm_set_double(g_path, c[i].ds, c[i].k, c[i].v), 0);
+        expect_refused(c[i].n1, c[i].n2);
+    }
+    /* the same pair bonded twice: the lattice's bond 0 joins particles 0 and 1 */
+    fresh_scene();
+    assert_int_equal(hm_set_double(g_path, "bonds/i", 1, 0), 0);
+    assert_int_equal(hm_set_double(g_path, "bonds/j", 1, 1), 0);
+    expect_refused("particles 0 and 1 are bonded twice", NULL);
+    fresh_scene();
+    assert_int_equal(hm_attr_double(g_path, "/materials/bond_binder", "E_b", NAN), 0);
+    expect_refused("/materials/bond_binder E_b", "finite");
+    fresh_scene();
+    assert_int_equal(hm_attr_double(g_path, "/specimen", "dt", 1e-320), 0);
+    expect_refused("dt", "1e-15");
+    /* a scene without particles */
+    uhpc_scene e;
+    memset(&e, 0, sizeof e);
+    e.z_top = 1;
+    uhpc_error_clear();
+    assert_int_equal(uhpc_scene_validate(&e, "empty"), -1);
+    assert_non_null(strstr(uhpc_error_message(), "no particles"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_array_attributes),
-        cmocka_unit_test(test_wrong_type_attributes),
-        cmocka_unit_test(test_dataset_shapes),
-        cmocka_unit_test(test_strings_of_any_padding),
+        cmocka_unit_test(test_array_attributes),    cmocka_unit_test(test_wrong_type_attributes),
+        cmocka_unit_test(test_dataset_shapes),      cmocka_unit_test(test_strings_of_any_padding),
+        cmocka_unit_test(test_values_out_of_range),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
