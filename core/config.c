@@ -1,6 +1,7 @@
 #include "uhpc/config.h"
 #include "uhpc/core.h"
 
+#include <limits.h>
 #include <math.h>
 #include <string.h>
 
@@ -46,9 +47,10 @@ static int check_range(double v, const uhpc_cfg_field *f, const char *file, cons
     int bad = isnan(v) || v > f->hi || (f->lo_open ? !(v > f->lo) : v < f->lo);
     if (!bad)
         return 0;
-    return uhpc_error_set(UHPC_ERANGE, "%s: key \"%s%s%s\" = %g is out of range: expected %s%g .. %g%s%s",
-                          file, where, *where ? "." : "", f->key, v, f->lo_open ? "> " : "", f->lo,
-                          f->hi, f->unit && *f->unit ? " " : "", f->unit ? f->unit : "");
+    return uhpc_error_set(UHPC_ERANGE,
+                          "%s: key \"%s%s%s\" = %g is out of range: expected %s%g .. %g%s%s", file,
+                          where, *where ? "." : "", f->key, v, f->lo_open ? "> " : "", f->lo, f->hi,
+                          f->unit && *f->unit ? " " : "", f->unit ? f->unit : "");
 }
 
 int uhpc_cfg_apply(const json_t *obj, const char *file, const char *where,
@@ -102,6 +104,9 @@ int uhpc_cfg_apply(const json_t *obj, const char *file, const char *where,
             double v = (double)json_integer_value(val);
             if (check_range(v, f, file, where))
                 return -1;
+            if (json_integer_value(val) < INT_MIN || json_integer_value(val) > INT_MAX)
+                return uhpc_error_set(UHPC_ERANGE, "%s: key \"%s%s%s\" = %lld does not fit an int",
+                                      file, where, sep, key, (long long)json_integer_value(val));
             *(int *)p = (int)json_integer_value(val);
             break;
         }
@@ -111,15 +116,23 @@ int uhpc_cfg_apply(const json_t *obj, const char *file, const char *where,
                                       key, type_name(f->type));
             *(int *)p = json_is_true(val);
             break;
-        case UHPC_CFG_STRING:
+        case UHPC_CFG_STRING: {
             if (!json_is_string(val))
                 return uhpc_error_set(UHPC_EKEY, "%s: key \"%s%s%s\" must be %s", file, where, sep,
                                       key, type_name(f->type));
-            if (strlen(json_string_value(val)) >= UHPC_CFG_STRLEN)
-                return uhpc_error_set(UHPC_ERANGE, "%s: key \"%s%s%s\" is too long", file, where,
-                                      sep, key);
-            snprintf(p, UHPC_CFG_STRLEN, "%s", json_string_value(val));
+            if (f->size == 0)
+                return uhpc_error_set(UHPC_EINTERNAL,
+                                      "%s: key \"%s%s%s\": the field table gives it no storage",
+                                      file, where, sep, key);
+            size_t len = strlen(json_string_value(val));
+            if (len >= f->size)
+                return uhpc_error_set(UHPC_ERANGE,
+                                      "%s: key \"%s%s%s\" is %zu characters long, at most %zu "
+                                      "allowed",
+                                      file, where, sep, key, len, f->size - 1);
+            memcpy(p, json_string_value(val), len + 1);
             break;
+        }
         case UHPC_CFG_OBJECT:
             if (!json_is_object(val))
                 return uhpc_error_set(UHPC_EKEY, "%s: key \"%s%s%s\" must be %s", file, where, sep,

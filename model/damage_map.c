@@ -48,10 +48,12 @@ typedef struct {
 } mapping_file;
 
 #define MF(field) offsetof(mapping_file, field)
+#define MF_SZ(field) UHPC_CFG_SIZE(mapping_file, field)
 static const uhpc_cfg_field mapping_fields[] = {
-    {"format", UHPC_CFG_STRING, 0, 0, 0, 0, MF(format), "", "\"uhpc-damage-mapping\""},
+    {"format", UHPC_CFG_STRING, 0, 0, 0, 0, MF(format), "", "\"uhpc-damage-mapping\"",
+     MF_SZ(format)},
     {"format_version", UHPC_CFG_INT, 0, 1, 1, 0, MF(version), "", ""},
-    {"kind", UHPC_CFG_STRING, 0, 0, 0, 0, MF(kind), "", "affine"},
+    {"kind", UHPC_CFG_STRING, 0, 0, 0, 0, MF(kind), "", "affine", MF_SZ(kind)},
     {"delta0", UHPC_CFG_DOUBLE, 1, 0, 100, 1, MF(m.delta0), "", "delta at x_ref"},
     {"k", UHPC_CFG_DOUBLE, 1, 0, INFINITY, 0, MF(m.k), "1/ratio",
      "slope d delta / d x (>= 0: monotone non-decreasing, Section 6)"},
@@ -65,6 +67,17 @@ static const uhpc_cfg_field mapping_fields[] = {
     {"fit", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "fit diagnostics (informative)"},
 };
 #undef MF
+#undef MF_SZ
+
+const uhpc_cfg_table *uhpc_damage_map_cfg_tables(size_t *n)
+{
+    static const uhpc_cfg_table t[] = {
+        {"damage mapping", mapping_fields, sizeof mapping_fields / sizeof mapping_fields[0],
+         sizeof(mapping_file)},
+    };
+    *n = sizeof t / sizeof t[0];
+    return t;
+}
 
 int uhpc_damage_mapping_load(const char *path, uhpc_damage_mapping *m)
 {

@@ -12,11 +12,14 @@
 
 typedef struct {
     double diameter_mm, bond_cutoff, aggregate_fraction, uhpc_aggregate_fraction, grain_radius_mm;
+    char generator[32];
 } packcfg;
 
 #define PF(f) offsetof(packcfg, f)
+#define PF_SZ(f) UHPC_CFG_SIZE(packcfg, f)
 static const uhpc_cfg_field pack_fields[] = {
-    {"generator", UHPC_CFG_STRING, 0, 0, 0, 0, 0, "", "\"random-network\""},
+    {"generator", UHPC_CFG_STRING, 0, 0, 0, 0, PF(generator), "", "\"random-network\"",
+     PF_SZ(generator)},
     {"dims_mm", UHPC_CFG_ARRAY, 0, 0, 0, 0, 0, "mm", "prism X, Y, Z"},
     {"diameter_mm", UHPC_CFG_DOUBLE, 0, 0, 100, 1, PF(diameter_mm), "mm", "particle diameter"},
     {"bond_cutoff", UHPC_CFG_DOUBLE, 0, 1, 2, 0, PF(bond_cutoff), "", "bond search / diameter"},
@@ -26,6 +29,16 @@ static const uhpc_cfg_field pack_fields[] = {
     {"seeds", UHPC_CFG_ARRAY, 1, 0, 0, 0, 0, "", "one specimen per seed"},
 };
 #undef PF
+#undef PF_SZ
+
+const uhpc_cfg_table *uhpc_packfile_cfg_tables(size_t *n)
+{
+    static const uhpc_cfg_table t[] = {
+        {"pack file", pack_fields, sizeof pack_fields / sizeof pack_fields[0], sizeof(packcfg)},
+    };
+    *n = sizeof t / sizeof t[0];
+    return t;
+}
 
 void uhpc_packfile_default(uhpc_packfile *pf)
 {

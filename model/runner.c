@@ -146,9 +146,10 @@ int uhpc_runner_fatigue(uhpc_runner *r, const uhpc_scene *s, double ref_strength
 }
 
 typedef struct {
-    char law[UHPC_CFG_STRLEN];
+    char law[UHPC_CFG_SIZE(uhpc_bond_material, law)];
     double E_b, nu_b, sigma_max, tau_max, sigma_yield, alpha, ratio_sigma_fat, ratio_tau_fat,
         ratio_sigma_cfat, delta_c;
+    double ignored_delta_n, ignored_delta_s; /* accepted keys without effect */
 } bmat_cfg;
 
 #define BF(k, lo, open)                                                                            \
@@ -156,7 +157,8 @@ typedef struct {
 #k, UHPC_CFG_DOUBLE, 0, lo, INFINITY, open, offsetof(bmat_cfg, k), "", ""                  \
     }
 static const uhpc_cfg_field bmat_fields[] = {
-    {"law", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(bmat_cfg, law), "", "bond law"},
+    {"law", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(bmat_cfg, law), "", "bond law",
+     UHPC_CFG_SIZE(bmat_cfg, law)},
     BF(E_b, 0, 1),
     BF(nu_b, -1, 1),
     BF(sigma_max, 0, 1),
@@ -167,10 +169,22 @@ static const uhpc_cfg_field bmat_fields[] = {
     BF(ratio_tau_fat, 0, 1),
     BF(ratio_sigma_cfat, 0, 1), /* law rheological_compression (not in the paper) */
     BF(delta_c, 0, 1),
-    {"delta_n", UHPC_CFG_DOUBLE, 0, 0, INFINITY, 1, 0, "", "ignored: per-bond arrays"},
-    {"delta_s", UHPC_CFG_DOUBLE, 0, 0, INFINITY, 1, 0, "", "ignored: per-bond arrays"},
+    {"delta_n", UHPC_CFG_DOUBLE, 0, 0, INFINITY, 1, offsetof(bmat_cfg, ignored_delta_n), "",
+     "ignored: per-bond arrays"},
+    {"delta_s", UHPC_CFG_DOUBLE, 0, 0, INFINITY, 1, offsetof(bmat_cfg, ignored_delta_s), "",
+     "ignored: per-bond arrays"},
 };
 #undef BF
+
+const uhpc_cfg_table *uhpc_runner_cfg_tables(size_t *n)
+{
+    static const uhpc_cfg_table t[] = {
+        {"materials.bond", bmat_fields, sizeof bmat_fields / sizeof bmat_fields[0],
+         sizeof(bmat_cfg)},
+    };
+    *n = sizeof t / sizeof t[0];
+    return t;
+}
 
 /* The base file's "bond" materials are the starting point of a fit, not fixed overrides: they
  * move into the scene materials and out of the run parameters, so that the fitted values reach

@@ -50,13 +50,14 @@ typedef struct {
 } top_cfg;
 
 #define TF(f) offsetof(top_cfg, f)
+#define TF_SZ(f) UHPC_CFG_SIZE(top_cfg, f)
 static const uhpc_cfg_field top_fields[] = {
-    {"format", UHPC_CFG_STRING, 0, 0, 0, 0, TF(format), "", "\"uhpc-pipeline\""},
+    {"format", UHPC_CFG_STRING, 0, 0, 0, 0, TF(format), "", "\"uhpc-pipeline\"", TF_SZ(format)},
     {"format_version", UHPC_CFG_INT, 0, 1, 1, 0, TF(version), "", "1"},
-    {"name", UHPC_CFG_STRING, 0, 0, 0, 0, TF(name), "", "example name"},
-    {"output", UHPC_CFG_STRING, 0, 0, 0, 0, TF(output), "", "output directory"},
+    {"name", UHPC_CFG_STRING, 0, 0, 0, 0, TF(name), "", "example name", TF_SZ(name)},
+    {"output", UHPC_CFG_STRING, 0, 0, 0, 0, TF(output), "", "output directory", TF_SZ(output)},
     {"specimens", UHPC_CFG_STRING, 1, 0, 0, 0, TF(specimens), "",
-     "CSV: specimen, material, image, cycles_to_failure[, runout]"},
+     "CSV: specimen, material, image, cycles_to_failure[, runout]", TF_SZ(specimens)},
     {"stitch", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "tile sets"},
     {"segment", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "segmentation options"},
     {"correlation", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "correlation report options"},
@@ -66,6 +67,7 @@ static const uhpc_cfg_field top_fields[] = {
     {"report", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "report options"},
 };
 #undef TF
+#undef TF_SZ
 
 typedef struct {
     double sigma;
@@ -78,16 +80,18 @@ typedef struct {
     char device[UHPC_CFG_STRLEN];
 } seg_cfg;
 #define SF(f) offsetof(seg_cfg, f)
+#define SF_SZ(f) UHPC_CFG_SIZE(seg_cfg, f)
 static const uhpc_cfg_field seg_fields[] = {
     {"sigma", UHPC_CFG_DOUBLE, 0, 0, 1e6, 1, SF(sigma), "grey levels", "NLM noise sigma"},
-    {"nlm", UHPC_CFG_STRING, 0, 0, 0, 0, SF(nlm), "", "fiji or ipol"},
-    {"bandpass", UHPC_CFG_STRING, 0, 0, 0, 0, SF(bandpass), "px", "SMALL:LARGE"},
+    {"nlm", UHPC_CFG_STRING, 0, 0, 0, 0, SF(nlm), "", "fiji or ipol", SF_SZ(nlm)},
+    {"bandpass", UHPC_CFG_STRING, 0, 0, 0, 0, SF(bandpass), "px", "SMALL:LARGE", SF_SZ(bandpass)},
     {"clusters", UHPC_CFG_INT, 0, 2, 16, 0, SF(clusters), "", "k-means clusters"},
     {"min_particle", UHPC_CFG_INT, 0, 1, 1e9, 0, SF(min_particle), "px", ""},
     {"pixel_size_um", UHPC_CFG_DOUBLE, 0, 0, 1e6, 1, SF(pixel_size_um), "um", ""},
-    {"device", UHPC_CFG_STRING, 0, 0, 0, 0, SF(device), "", "cpu, gpu or auto"},
+    {"device", UHPC_CFG_STRING, 0, 0, 0, 0, SF(device), "", "cpu, gpu or auto", SF_SZ(device)},
 };
 #undef SF
+#undef SF_SZ
 
 typedef struct {
     char grid[UHPC_CFG_STRLEN];
@@ -96,13 +100,18 @@ typedef struct {
     double overlap;
 } stitch_cfg;
 #define SCF(f) offsetof(stitch_cfg, f)
+#define SCF_SZ(f) UHPC_CFG_SIZE(stitch_cfg, f)
 static const uhpc_cfg_field stitch_fields[] = {
-    {"grid", UHPC_CFG_STRING, 1, 0, 0, 0, SCF(grid), "", "ROWSxCOLS of every tile set"},
-    {"order", UHPC_CFG_STRING, 0, 0, 0, 0, SCF(order), "", "row, column, snake-row, ..."},
-    {"start", UHPC_CFG_STRING, 0, 0, 0, 0, SCF(start), "", "corner of the first tile"},
+    {"grid", UHPC_CFG_STRING, 1, 0, 0, 0, SCF(grid), "", "ROWSxCOLS of every tile set",
+     SCF_SZ(grid)},
+    {"order", UHPC_CFG_STRING, 0, 0, 0, 0, SCF(order), "", "row, column, snake-row, ...",
+     SCF_SZ(order)},
+    {"start", UHPC_CFG_STRING, 0, 0, 0, 0, SCF(start), "", "corner of the first tile",
+     SCF_SZ(start)},
     {"overlap", UHPC_CFG_DOUBLE, 0, 0, 1, 1, SCF(overlap), "", "overlap fraction (0.2)"},
 };
 #undef SCF
+#undef SCF_SZ
 
 static int is_dir(const char *p)
 {
@@ -152,7 +161,7 @@ typedef struct {
 } dm_cfg;
 static const uhpc_cfg_field dm_fields[] = {
     {"mapping", UHPC_CFG_STRING, 1, 0, 0, 0, offsetof(dm_cfg, mapping), "",
-     "mapping JSON (docs/damage-map.md)"},
+     "mapping JSON (docs/damage-map.md)", UHPC_CFG_SIZE(dm_cfg, mapping)},
 };
 
 typedef struct {
@@ -166,18 +175,23 @@ typedef struct {
     double packing_density;
 } pack_cfg;
 #define PF(f) offsetof(pack_cfg, f)
+#define PF_SZ(f) UHPC_CFG_SIZE(pack_cfg, f)
 static const uhpc_cfg_field pack_fields[] = {
-    {"meshes", UHPC_CFG_STRING, 1, 0, 0, 0, PF(meshes), "", "grain mesh file or directory"},
-    {"specimen", UHPC_CFG_STRING, 0, 0, 0, 0, PF(specimen), "mm", "cylinder:D,H or prism:X,Y,Z"},
+    {"meshes", UHPC_CFG_STRING, 1, 0, 0, 0, PF(meshes), "", "grain mesh file or directory",
+     PF_SZ(meshes)},
+    {"specimen", UHPC_CFG_STRING, 0, 0, 0, 0, PF(specimen), "mm", "cylinder:D,H or prism:X,Y,Z",
+     PF_SZ(specimen)},
     {"aggregate_fraction", UHPC_CFG_DOUBLE, 0, 0, 0.74, 0, PF(aggregate_fraction), "", ""},
     {"particle_diameter", UHPC_CFG_DOUBLE, 0, 0, 1e3, 1, PF(particle_diameter), "mm", ""},
-    {"grading", UHPC_CFG_STRING, 0, 0, 0, 0, PF(grading), "mm", "sieve range MIN-MAX"},
+    {"grading", UHPC_CFG_STRING, 0, 0, 0, 0, PF(grading), "mm", "sieve range MIN-MAX",
+     PF_SZ(grading)},
     {"seed", UHPC_CFG_INT, 0, 0, 2147483647, 0, PF(seed), "", ""},
-    {"preset", UHPC_CFG_STRING, 0, 0, 0, 0, PF(preset), "", ""},
+    {"preset", UHPC_CFG_STRING, 0, 0, 0, 0, PF(preset), "", "", PF_SZ(preset)},
     {"packing_density", UHPC_CFG_DOUBLE, 0, 0, 0.74, 1, PF(packing_density), "",
      "solid fraction of the sphere packing"},
 };
 #undef PF
+#undef PF_SZ
 
 typedef struct {
     char protocol[UHPC_CFG_STRLEN];
@@ -185,12 +199,31 @@ typedef struct {
     char device[UHPC_CFG_STRLEN];
 } run_cfg;
 #define RF(f) offsetof(run_cfg, f)
+#define RF_SZ(f) UHPC_CFG_SIZE(run_cfg, f)
 static const uhpc_cfg_field run_fields[] = {
-    {"protocol", UHPC_CFG_STRING, 0, 0, 0, 0, RF(protocol), "", "static or fatigue"},
-    {"params", UHPC_CFG_STRING, 0, 0, 0, 0, RF(params), "", "solver parameter JSON"},
-    {"device", UHPC_CFG_STRING, 0, 0, 0, 0, RF(device), "", "cpu, gpu or auto"},
+    {"protocol", UHPC_CFG_STRING, 0, 0, 0, 0, RF(protocol), "", "static or fatigue",
+     RF_SZ(protocol)},
+    {"params", UHPC_CFG_STRING, 0, 0, 0, 0, RF(params), "", "solver parameter JSON", RF_SZ(params)},
+    {"device", UHPC_CFG_STRING, 0, 0, 0, 0, RF(device), "", "cpu, gpu or auto", RF_SZ(device)},
 };
 #undef RF
+#undef RF_SZ
+
+const uhpc_cfg_table *uhpc_pipeline_cfg_tables(size_t *n)
+{
+    static const uhpc_cfg_table t[] = {
+        {"pipeline", top_fields, sizeof top_fields / sizeof top_fields[0], sizeof(top_cfg)},
+        {"pipeline.segment", seg_fields, sizeof seg_fields / sizeof seg_fields[0], sizeof(seg_cfg)},
+        {"pipeline.stitch", stitch_fields, sizeof stitch_fields / sizeof stitch_fields[0],
+         sizeof(stitch_cfg)},
+        {"pipeline.damage_map", dm_fields, sizeof dm_fields / sizeof dm_fields[0], sizeof(dm_cfg)},
+        {"pipeline.pack", pack_fields, sizeof pack_fields / sizeof pack_fields[0],
+         sizeof(pack_cfg)},
+        {"pipeline.run", run_fields, sizeof run_fields / sizeof run_fields[0], sizeof(run_cfg)},
+    };
+    *n = sizeof t / sizeof t[0];
+    return t;
+}
 
 /* resolve a path from the config relative to the config file's directory */
 static void resolve(char *out, size_t n, const char *base_dir, const char *p)
@@ -241,8 +274,9 @@ static int run_stage(ctx_t *c, const char *name, const char *dir, const json_t *
     double t0 = uhpc_now();
     if (!is_forced(c, name) && uhpc_stage_up_to_date(dir, key_out)) {
         if (!c->o->quiet)
-            fprintf(stderr, "uhpc pipeline: stage %-12s up to date (inputs and parameters "
-                            "unchanged), not run\n",
+            fprintf(stderr,
+                    "uhpc pipeline: stage %-12s up to date (inputs and parameters "
+                    "unchanged), not run\n",
                     name);
         json_array_append_new(c->stages, json_pack("{s:s,s:s,s:f}", "name", name, "status",
                                                    "cached", "seconds", 0.0));
@@ -376,8 +410,8 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         goto fail;
     top_cfg top = {0};
     top.version = 1;
-    if (uhpc_cfg_apply(root, config_path, "", top_fields,
-                       sizeof top_fields / sizeof top_fields[0], &top))
+    if (uhpc_cfg_apply(root, config_path, "", top_fields, sizeof top_fields / sizeof top_fields[0],
+                       &top))
         goto fail;
     seg_cfg seg = {.sigma = 20, .clusters = 4, .min_particle = 10};
     dm_cfg dm = {{0}};
@@ -697,8 +731,7 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         }
         av_add(&cmd[0], "--quiet");
         const char *outs[] = {"results.h5"};
-        if (run_stage(&c, "run", rundir, obj_or_empty(root, "run"), ins, nin, cmd, 1, outs, 1,
-                      key))
+        if (run_stage(&c, "run", rundir, obj_or_empty(root, "run"), ins, nin, cmd, 1, outs, 1, key))
             goto fail;
         av_free(&cmd[0]);
     }
@@ -723,9 +756,9 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         char rep[4300], cr[4300];
         snprintf(rep, sizeof rep, "%s/run.html", repdir);
         snprintf(cr, sizeof cr, "%s/correlation.html", corr);
-        *summary = json_pack("{s:s,s:s,s:s,s:f,s:O}", "output", out, "report", rep,
-                             "correlation_report", cr, "clinker_ratio_mean", xmean, "stages",
-                             c.stages);
+        *summary =
+            json_pack("{s:s,s:s,s:s,s:f,s:O}", "output", out, "report", rep, "correlation_report",
+                      cr, "clinker_ratio_mean", xmean, "stages", c.stages);
     }
     rc = 0;
 fail:

@@ -63,9 +63,10 @@ static const uhpc_cfg_field root_fields[] = {
     I("threads", 0, 1024, threads, "OpenMP threads (0 = default)"),
     B("break_at_zero_cap", break_at_zero_cap, "softened-out bonds break"),
     {"gpu_outputs", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, gpu_outputs), "",
-     "\"double\" | \"float\": GPU per-bond/contact force outputs"},
+     "\"double\" | \"float\": GPU per-bond/contact force outputs",
+     UHPC_CFG_SIZE(uhpc_params, gpu_outputs)},
     {"gpu_forces", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, gpu_forces), "",
-     "\"gather\" | \"atomic\": GPU force accumulation"},
+     "\"gather\" | \"atomic\": GPU force accumulation", UHPC_CFG_SIZE(uhpc_params, gpu_forces)},
     {"particle", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "per-phase particle materials"},
     {"bond", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "per-type bond materials"},
     {"static", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "static protocol"},
@@ -84,7 +85,7 @@ static const uhpc_cfg_field fatigue_fields[] = {
     D("s_lower", 0, 1.5, 0, s_lower, "", "lower load / reference strength"),
     D("reference_strength_pa", 0, 1e12, 1, ref_strength, "Pa", "static strength"),
     {"reference_results", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, ref_results), "",
-     "static results.h5"},
+     "static results.h5", UHPC_CFG_SIZE(uhpc_params, ref_results)},
     D("cycle_period_s", 0, 1e3, 1, cycle_period, "s", "simulated cycle duration"),
     I("max_cycles", 1, 1e9, max_cycles, "cycle limit (runout)"),
     D("controller_tau", 0, 1, 1, ctrl_tau, "", "controller time constant / period"),
@@ -104,18 +105,18 @@ static const uhpc_cfg_field output_fields[] = {
     D("checkpoint_minutes", 0, 1e6, 0, checkpoint_minutes, "min", "wall-clock interval"),
     B("keep_checkpoint", keep_checkpoint, "keep the checkpoint after success"),
     {"checkpoint_path", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, checkpoint_path), "",
-     "checkpoint file"},
+     "checkpoint file", UHPC_CFG_SIZE(uhpc_params, checkpoint_path)},
 };
 #undef D
 #undef I
 #undef B
 
-/* material override mirrors (the cfg string type needs UHPC_CFG_STRLEN bytes) */
+/* material override mirrors */
 typedef struct {
     double E, nu, density, kn, ks, mu_sl;
 } pmat_m;
 typedef struct {
-    char law[UHPC_CFG_STRLEN];
+    char law[UHPC_CFG_SIZE(uhpc_bond_material, law)];
     double E_b, nu_b, sigma_max, tau_max, sigma_yield, alpha, ratio_sigma_fat, ratio_tau_fat,
         delta_n, delta_s, ratio_sigma_cfat, delta_c;
 } bmat_m;
@@ -131,7 +132,8 @@ static const uhpc_cfg_field pmat_fields[] = {PD(E), PD(nu), PD(density), PD(kn),
 #k, UHPC_CFG_DOUBLE, 0, -INFINITY, INFINITY, 0, offsetof(bmat_m, k), "", ""                \
     }
 static const uhpc_cfg_field bmat_fields[] = {
-    {"law", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(bmat_m, law), "", "bond law name"},
+    {"law", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(bmat_m, law), "", "bond law name",
+     UHPC_CFG_SIZE(bmat_m, law)},
     BD(E_b),
     BD(nu_b),
     BD(sigma_max),
@@ -150,6 +152,24 @@ static const uhpc_cfg_field bmat_fields[] = {
     {"delta_c", UHPC_CFG_DOUBLE, 0, 0, INFINITY, 1, offsetof(bmat_m, delta_c),
      "(bond law rheological_compression)", "compressive damaging factor (form of Eq. 7)"}};
 #undef BD
+
+const uhpc_cfg_table *uhpc_params_cfg_tables(size_t *n)
+{
+    static const uhpc_cfg_table t[] = {
+        {"params", root_fields, sizeof root_fields / sizeof root_fields[0], sizeof(uhpc_params)},
+        {"params.static", static_fields, sizeof static_fields / sizeof static_fields[0],
+         sizeof(uhpc_params)},
+        {"params.fatigue", fatigue_fields, sizeof fatigue_fields / sizeof fatigue_fields[0],
+         sizeof(uhpc_params)},
+        {"params.output", output_fields, sizeof output_fields / sizeof output_fields[0],
+         sizeof(uhpc_params)},
+        {"params.particle", pmat_fields, sizeof pmat_fields / sizeof pmat_fields[0],
+         sizeof(pmat_m)},
+        {"params.bond", bmat_fields, sizeof bmat_fields / sizeof bmat_fields[0], sizeof(bmat_m)},
+    };
+    *n = sizeof t / sizeof t[0];
+    return t;
+}
 #define NF(t) (sizeof t / sizeof t[0])
 
 static int particle_check(const uhpc_particle_material *m, const char *file, const char *where)

@@ -39,3 +39,5 @@ uhpc_unit_test(test_hostile_scene SOURCES hostile/test_hostile_scene.c)
 uhpc_unit_test(test_hostile_checkpoint SOURCES hostile/test_hostile_checkpoint.c LIBS uhpc_solver)
 uhpc_unit_test(test_hostile_results SOURCES hostile/test_hostile_results.c report/fixture.c
                LIBS uhpc_report)
+uhpc_unit_test(test_cfg_tables SOURCES hostile/test_cfg_tables.c
+               LIBS uhpc_model uhpc_pipeline uhpc_solver)

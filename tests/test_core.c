@@ -44,7 +44,8 @@ static const uhpc_cfg_field fields[] = {
     {"E", UHPC_CFG_DOUBLE, 1, 0, INFINITY, 1, offsetof(cfg_t, E), "Pa", "modulus"},
     {"n", UHPC_CFG_INT, 0, 1, 10, 0, offsetof(cfg_t, n), "", "count"},
     {"flag", UHPC_CFG_BOOL, 0, 0, 1, 0, offsetof(cfg_t, flag), "", ""},
-    {"name", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(cfg_t, name), "", ""},
+    {"name", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(cfg_t, name), "", "",
+     UHPC_CFG_SIZE(cfg_t, name)},
 };
 
 static int apply_text(const char *text, cfg_t *c)

@@ -11,7 +11,7 @@ typedef enum {
     UHPC_CFG_DOUBLE, /* double; JSON number, or the string "inf" when hi is INFINITY */
     UHPC_CFG_INT,    /* int */
     UHPC_CFG_BOOL,   /* int 0/1 */
-    UHPC_CFG_STRING, /* char[UHPC_CFG_STRLEN] */
+    UHPC_CFG_STRING, /* char[size]: the field's `size` is its storage (UHPC_CFG_SIZE) */
     UHPC_CFG_OBJECT, /* allowed key, checked by the caller (nested table) */
     UHPC_CFG_ARRAY   /* allowed key, checked by the caller */
 } uhpc_cfg_type;
@@ -27,7 +27,20 @@ typedef struct {
     size_t offset; /* offsetof() in the destination struct; ignored for OBJECT/ARRAY */
     const char *unit;
     const char *help;
+    size_t size; /* STRING: bytes of storage at offset (terminator included); 0 is a table bug */
 } uhpc_cfg_field;
+
+/* storage size of a struct member, for the `size` of a STRING field */
+#define UHPC_CFG_SIZE(type, member) sizeof(((type *)0)->member)
+
+/* A field table with the size of the struct it fills: modules list theirs so that one test can
+ * check every key of every table round-trips into its own storage and nothing beyond it. */
+typedef struct {
+    const char *name; /* file kind and key path, e.g. "params.output" */
+    const uhpc_cfg_field *fields;
+    size_t nfields;
+    size_t dst_size; /* sizeof the destination struct */
+} uhpc_cfg_table;
 
 /* Parse a JSON file; syntax errors name file, line and column. */
 int uhpc_cfg_load(const char *path, json_t **root);
@@ -38,5 +51,13 @@ int uhpc_cfg_apply(const json_t *obj, const char *file, const char *where,
 /* Fetch a nested object by key; missing is allowed (returns NULL) unless required. */
 int uhpc_cfg_object(const json_t *obj, const char *file, const char *where, const char *key,
                     int required, const json_t **out);
+
+/* The field tables of each module (model/packfile.c, model/damage_map.c, model/runner.c,
+ * pipeline/pipeline.c, solver/params.c), listed for the table tests. */
+const uhpc_cfg_table *uhpc_packfile_cfg_tables(size_t *n);
+const uhpc_cfg_table *uhpc_damage_map_cfg_tables(size_t *n);
+const uhpc_cfg_table *uhpc_runner_cfg_tables(size_t *n);
+const uhpc_cfg_table *uhpc_pipeline_cfg_tables(size_t *n);
+const uhpc_cfg_table *uhpc_params_cfg_tables(size_t *n);
 
 #endif
