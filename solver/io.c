@@ -4,6 +4,7 @@
 #include "uhpc/h5util.h"
 
 #include <hdf5.h>
+#include <limits.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -244,6 +245,51 @@ static void pl_unpack(uhpc_platen *p, const double *d, const long long *i)
     Y(rows_since_ckpt, 0, 1LL << 40)
 /* clang-format on */
 
+/* Snapshot scratch paths in a checkpoint: a file beside the checkpoint is stored by its name
+ * alone and resolved against the checkpoint's folder on reading, so a run folder can be resumed
+ * from any working directory or after being moved; other files are stored absolute. */
+static void dir_of(const char *path, char *dir, size_t n)
+{
+    const char *sl = strrchr(path, '/');
+    if (!sl)
+        snprintf(dir, n, ".");
+    else if (sl == path)
+        snprintf(dir, n, "/");
+    else
+        snprintf(dir, n, "%.*s", (int)(sl - path), path);
+}
+
+static void snap_path_store(const char *ckpt, const char *snap, char out[4096])
+{
+    char cd[4096], sd[4096], rc[PATH_MAX], rs[PATH_MAX];
+    dir_of(ckpt, cd, sizeof cd);
+    dir_of(snap, sd, sizeof sd);
+    const char *base = strrchr(snap, '/');
+    base = base ? base + 1 : snap;
+    memset(out, 0, 4096);
+    if (realpath(cd, rc) && realpath(sd, rs) && strcmp(rc, rs) == 0)
+        snprintf(out, 4096, "%s", base);
+    else if (snap[0] != '/' && realpath(sd, rs))
+        snprintf(out, 4096, "%s/%s", rs, base);
+    else
+        snprintf(out, 4096, "%s", snap);
+}
+
+/* stored -> usable path: relative names against the checkpoint's folder; checkpoints written
+ * before stored paths relative to the working directory, which is the fallback */
+static void snap_path_resolve(const char *ckpt, const char *stored, char out[4096])
+{
+    if (stored[0] == '/') {
+        snprintf(out, 4096, "%s", stored);
+        return;
+    }
+    char cd[4096];
+    dir_of(ckpt, cd, sizeof cd);
+    snprintf(out, 4096, "%.2000s/%.2000s", cd, stored);
+    if (!uhpc_file_exists(out) && uhpc_file_exists(stored))
+        snprintf(out, 4096, "%s", stored);
+}
+
 int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver *d,
                           const char *scene_sha, const char *params_json)
 {
@@ -354,7 +400,7 @@ int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver
         goto done;
     for (size_t k = 0; k < d->nsnaps; k++) {
         memcpy(names + 64 * k, d->snaps[k].name, 64);
-        memcpy(files + 4096 * k, d->snaps[k].file, 4096);
+        snap_path_store(path, d->snaps[k].file, files + 4096 * k);
         sd[4 * k] = d->snaps[k].time, sd[4 * k + 1] = d->snaps[k].stress;
         sd[4 * k + 2] = d->snaps[k].strain;
         si[2 * k] = d->snaps[k].cycle, si[2 * k + 1] = d->snaps[k].kind;
@@ -726,7 +772,10 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
     d->nsnaps = (size_t)ns;
     for (long long k = 0; k < ns; k++) {
         memcpy(d->snaps[k].name, names + 64 * k, 63);
-        memcpy(d->snaps[k].file, files + 4096 * k, 4095);
+        char stored[4096];
+        memcpy(stored, files + 4096 * k, 4095);
+        stored[4095] = 0;
+        snap_path_resolve(path, stored, d->snaps[k].file);
         d->snaps[k].time = sd[4 * k], d->snaps[k].stress = sd[4 * k + 1];
         d->snaps[k].strain = sd[4 * k + 2];
         d->snaps[k].cycle = si[2 * k], d->snaps[k].kind = (int)si[2 * k + 1];

@@ -8,11 +8,43 @@
 #include "uhpc/h5util.h"
 
 #include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+/* 1 when path names a snapshot scratch file ("snap_*.h5") directly inside the run folder: the
+ * only files besides its own checkpoint and lock that a run ever removes. Paths come from
+ * checkpoints, which are untrusted, so the folder is compared after resolving links. */
+static int own_scratch(const uhpc_runctx *c, const char *path)
+{
+    const char *base = strrchr(path, '/');
+    base = base ? base + 1 : path;
+    size_t n = strlen(base);
+    if (strncmp(base, "snap_", 5) != 0 || n < 9 || strcmp(base + n - 3, ".h5") != 0)
+        return 0;
+    char dir[4096], rd[PATH_MAX], pd[PATH_MAX];
+    if (base == path)
+        snprintf(dir, sizeof dir, ".");
+    else if (base - path == 1)
+        snprintf(dir, sizeof dir, "/");
+    else
+        snprintf(dir, sizeof dir, "%.*s", (int)(base - path - 1), path);
+    if (!realpath(c->rundir, rd) || !realpath(dir, pd))
+        return 0;
+    return strcmp(rd, pd) == 0;
+}
+
+static void unlink_scratch(const uhpc_runctx *c, const char *path)
+{
+    if (own_scratch(c, path))
+        unlink(path);
+}
 
 static int add_pending(uhpc_runctx *c, const char *file)
 {
@@ -31,7 +63,7 @@ static int add_pending(uhpc_runctx *c, const char *file)
 static void flush_pending(uhpc_runctx *c)
 {
     for (size_t k = 0; k < c->npending; k++)
-        unlink(c->pending[k]);
+        unlink_scratch(c, c->pending[k]);
     c->npending = 0;
 }
 
@@ -97,9 +129,9 @@ void uhpc_run_drop_snapshot(uhpc_runctx *c, size_t k)
     uhpc_driver *d = &c->d;
     /* a file referenced by the last checkpoint must survive until the next one is written */
     if (!c->resumed && !c->sum->checkpoint_path[0])
-        unlink(d->snaps[k].file);
+        unlink_scratch(c, d->snaps[k].file);
     else if (add_pending(c, d->snaps[k].file))
-        unlink(d->snaps[k].file); /* cannot defer: delete now */
+        unlink_scratch(c, d->snaps[k].file); /* cannot defer: delete now */
     memmove(d->snaps + k, d->snaps + k + 1, (d->nsnaps - k - 1) * sizeof *d->snaps);
     d->nsnaps--;
 }
@@ -148,17 +180,97 @@ done:
     return rc;
 }
 
+static void unlock_rundir(uhpc_runctx *c)
+{
+    if (c->lock_fd < 0)
+        return;
+    char lk[4096];
+    snprintf(lk, sizeof lk, "%s/lock", c->rundir);
+    unlink(lk); /* still held: no other run can be between its open and its flock here */
+    close(c->lock_fd);
+    c->lock_fd = -1;
+}
+
 static void rundir_cleanup(uhpc_runctx *c)
 {
     /* keep_checkpoint keeps the checkpoint together with the snapshot files it references */
-    if (c->p.keep_checkpoint)
+    if (c->p.keep_checkpoint) {
+        unlock_rundir(c);
         return;
+    }
     flush_pending(c);
     for (size_t k = 0; k < c->d.nsnaps; k++)
-        unlink(c->d.snaps[k].file);
-    if (!c->p.keep_checkpoint)
+        unlink_scratch(c, c->d.snaps[k].file);
+    if (c->ckpt_owned)
         unlink(c->ckpt);
+    unlock_rundir(c);
     rmdir(c->rundir); /* only succeeds when empty */
+}
+
+/* after a failure that left no checkpoint to resume from: remove this run's scratch files and
+ * the run folder it created; a checkpoint (and what it references) is kept */
+static void rundir_abandon(uhpc_runctx *c)
+{
+    if (c->sum->checkpoint_path[0] || c->resumed) {
+        unlock_rundir(c);
+        return;
+    }
+    flush_pending(c);
+    for (size_t k = 0; k < c->d.nsnaps; k++)
+        unlink_scratch(c, c->d.snaps[k].file);
+    unlock_rundir(c);
+    if (c->rundir_made)
+        rmdir(c->rundir);
+}
+
+/* flock <out>.run/lock: two runs with one --out would share the scratch folder and remove each
+ * other's files */
+static int lock_rundir(uhpc_runctx *c)
+{
+    char lk[4096];
+    snprintf(lk, sizeof lk, "%s/lock", c->rundir);
+    int fd = open(lk, O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0)
+        return uhpc_error_set(UHPC_EIO, "%s: cannot create the run lock: %s", lk, strerror(errno));
+    if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        int e = errno;
+        close(fd);
+        if (e == EWOULDBLOCK)
+            return uhpc_error_set(UHPC_EINVAL,
+                                  "%s: another uhpc run holds this lock: --out %.*s is in use "
+                                  "(choose another --out or wait for that run)",
+                                  lk, (int)(strlen(c->rundir) - 4), c->rundir);
+        return uhpc_error_set(UHPC_EIO, "%s: cannot lock: %s", lk, strerror(e));
+    }
+    c->lock_fd = fd;
+    return 0;
+}
+
+/* output.checkpoint_path may name a new file, or a checkpoint of this scene; never another file */
+static int check_checkpoint_path(uhpc_runctx *c)
+{
+    struct stat st;
+    if (stat(c->ckpt, &st) != 0)
+        return 0;
+    int ok = 0;
+    if (S_ISREG(st.st_mode) && H5Fis_hdf5(c->ckpt) > 0) {
+        hid_t f = H5Fopen(c->ckpt, H5F_ACC_RDONLY, H5P_DEFAULT);
+        char fmt[64] = "", sha[65] = "";
+        if (f >= 0 && H5Aexists(f, "format") > 0 && H5Aexists(f, "scene_sha256") > 0 &&
+            uhpc_h5_get_attr_string(f, "format", fmt, sizeof fmt, c->ckpt) == 0 &&
+            uhpc_h5_get_attr_string(f, "scene_sha256", sha, sizeof sha, c->ckpt) == 0)
+            ok = strcmp(fmt, "uhpc-checkpoint") == 0 && strcmp(sha, c->scene_sha) == 0;
+        if (f >= 0)
+            H5Fclose(f);
+        uhpc_error_clear();
+    }
+    if (!ok)
+        return uhpc_error_set(
+            UHPC_EINVAL,
+            "output.checkpoint_path %s: an existing file that is not a checkpoint "
+            "of this scene; refusing to overwrite it",
+            c->ckpt);
+    return 0;
 }
 
 int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
@@ -169,6 +281,7 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
     memset(sum, 0, sizeof *sum);
     c->o = o;
     c->sum = sum;
+    c->lock_fd = -1;
     int rc = -1;
     double t0 = uhpc_now();
     char *ck_params = NULL;
@@ -331,10 +444,15 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
 
     /* scratch directory for rolling snapshots and the checkpoint */
     snprintf(c->rundir, sizeof c->rundir, "%s.run", o->out_path);
-    if (c->p.checkpoint_path[0])
+    if (c->p.checkpoint_path[0]) {
         snprintf(c->ckpt, sizeof c->ckpt, "%s", c->p.checkpoint_path);
-    else
+        if (check_checkpoint_path(c))
+            goto out;
+        c->ckpt_owned = !uhpc_file_exists(c->ckpt);
+    } else {
         snprintf(c->ckpt, sizeof c->ckpt, "%s/checkpoint.h5", c->rundir);
+        c->ckpt_owned = 1;
+    }
 
     if (o->resume_path) {
         char sha[65];
@@ -351,6 +469,10 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
         }
         c->resumed = 1;
         snprintf(c->ckpt, sizeof c->ckpt, "%s", o->resume_path);
+        /* the checkpoint resumed from is removed at the end only when it is this run folder's */
+        char own[4096], rp[PATH_MAX], op[PATH_MAX];
+        snprintf(own, sizeof own, "%s/checkpoint.h5", c->rundir);
+        c->ckpt_owned = realpath(own, op) && realpath(c->ckpt, rp) && strcmp(op, rp) == 0;
     } else {
         c->d.protocol = protocol;
         c->d.dt_crit = dtc;
@@ -361,7 +483,8 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
                                               : uhpc_protocol_static_setup(c))
             goto out;
     }
-    if (uhpc_mkdir_p(c->rundir))
+    c->rundir_made = !uhpc_file_exists(c->rundir);
+    if (uhpc_mkdir_p(c->rundir) || lock_rundir(c))
         goto out;
     if (c->be.init(&c->be, &c->sim))
         goto out;
@@ -392,6 +515,8 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
     rundir_cleanup(c);
     rc = 0;
 out:
+    if (rc && c->lock_fd >= 0)
+        rundir_abandon(c);
     sum->wall_seconds = uhpc_now() - t0;
     if (c->be_ready && c->be.destroy)
         c->be.destroy(&c->be);

@@ -117,8 +117,9 @@ int uhpc_cyc_grow(uhpc_cyc *c);
 int uhpc_snapshot_write(const uhpc_sim *s, const char *file, const uhpc_snapinfo *info);
 
 /* checkpoint */
-#define UHPC_PARAMS_JSON_MAX (16u << 20) /* characters of the parameters copy a checkpoint holds   \
-                                          */
+#define UHPC_PARAMS_JSON_MAX                                                                       \
+    (16u << 20) /* characters of the parameters copy a checkpoint holds                            \
+                 */
 int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver *d,
                           const char *scene_sha, const char *params_json);
 int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char scene_sha[65],
@@ -156,6 +157,9 @@ typedef struct {
     size_t npending, pendcap;
     uhpc_run_summary *sum;
     int resumed;
+    int lock_fd;     /* flock'ed <out>.run/lock, -1 when not held */
+    int ckpt_owned;  /* 1: this run may remove c->ckpt (in its run folder, or created by it) */
+    int rundir_made; /* 1: this run created <out>.run */
 } uhpc_runctx;
 
 int uhpc_run_checkpoint(uhpc_runctx *c);
