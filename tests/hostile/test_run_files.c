@@ -59,6 +59,7 @@ static void test_checkpoint_path_not_a_checkpoint(void **st)
     snprintf(precious, sizeof precious, "%s/precious.txt", g_dir);
     snprintf(out, sizeof out, "%s/cp_out.h5", g_dir);
     write_text(precious, "user data\n");
+    unlink(out);
     snprintf(extra, sizeof extra, ", \"checkpoint_path\": \"%s\"", precious);
     snprintf(params, sizeof params, k_params, "false", extra);
     uhpc_run_summary sum;
@@ -151,6 +152,7 @@ static void test_two_runs_one_out(void **st)
     snprintf(out, sizeof out, "%s/locked.h5", g_dir);
     snprintf(rd, sizeof rd, "%s.run", out);
     snprintf(lk, sizeof lk, "%s/lock", rd);
+    unlink(out);
     mkdir(rd, 0755);
     int fd = open(lk, O_RDWR | O_CREAT, 0644);
     assert_true(fd >= 0);
