@@ -1,12 +1,35 @@
 #include "uhpc/h5util.h"
 #include "uhpc/core.h"
 
+#include <errno.h>
 #include <stdlib.h>
 #include <string.h>
 
 void uhpc_h5_quiet(void)
 {
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+}
+
+const char *uhpc_h5_io_reason(void)
+{
+    /* HDF5 reports a failed write() through its error stack; errno still tells why */
+    if (errno == ENOSPC || errno == EDQUOT || errno == EIO || errno == EFBIG || errno == EROFS)
+        return strerror(errno);
+    return "HDF5 write error";
+}
+
+int uhpc_h5_close_file(hid_t f, const char *file, int report)
+{
+    if (f < 0)
+        return 0;
+    errno = 0;
+    if (H5Fclose(f) < 0) {
+        if (report)
+            uhpc_error_set(UHPC_EIO, "%s: cannot finish writing the file: %s", file,
+                           uhpc_h5_io_reason());
+        return -1;
+    }
+    return 0;
 }
 
 hid_t uhpc_h5_group(hid_t loc, const char *name, const char *file)
@@ -17,7 +40,8 @@ hid_t uhpc_h5_group(hid_t loc, const char *name, const char *file)
     else
         g = H5Gcreate2(loc, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     if (g < 0)
-        uhpc_error_set(UHPC_EIO, "%s: cannot create or open group /%s", file, name);
+        uhpc_error_set(UHPC_EIO, "%s: cannot create or open group /%s: %s", file, name,
+                       uhpc_h5_io_reason());
     return g;
 }
 
@@ -31,6 +55,7 @@ int uhpc_h5_write(hid_t loc, const char *name, hid_t type, size_t rows, size_t c
 {
     hsize_t dims[2] = {rows, cols};
     int rank = cols ? 2 : 1;
+    errno = 0;
     hid_t sp = H5Screate_simple(rank, dims, NULL);
     hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
     /* chunked + deflate for large arrays keeps scenes of millions of bonds small on disk */
@@ -42,9 +67,12 @@ int uhpc_h5_write(hid_t loc, const char *name, hid_t type, size_t rows, size_t c
     hid_t ds = H5Dcreate2(loc, name, type, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
     int rc = 0;
     if (ds < 0 || (rows > 0 && H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0))
-        rc = uhpc_error_set(UHPC_EIO, "%s: cannot write dataset %s", file, name);
-    if (ds >= 0)
-        H5Dclose(ds);
+        rc = uhpc_error_set(UHPC_EIO, "%s: cannot write dataset %s: %s", file, name,
+                            uhpc_h5_io_reason());
+    /* a chunked dataset's data may reach the file only when it is closed */
+    if (ds >= 0 && H5Dclose(ds) < 0 && rc == 0)
+        rc = uhpc_error_set(UHPC_EIO, "%s: cannot write dataset %s: %s", file, name,
+                            uhpc_h5_io_reason());
     H5Pclose(dcpl);
     H5Sclose(sp);
     return rc;
@@ -58,7 +86,8 @@ static int attr_write(hid_t loc, const char *name, hid_t type, const void *v, co
     hid_t a = H5Acreate2(loc, name, type, sp, H5P_DEFAULT, H5P_DEFAULT);
     int rc = 0;
     if (a < 0 || H5Awrite(a, type, v) < 0)
-        rc = uhpc_error_set(UHPC_EIO, "%s: cannot write attribute %s", file, name);
+        rc = uhpc_error_set(UHPC_EIO, "%s: cannot write attribute %s: %s", file, name,
+                            uhpc_h5_io_reason());
     if (a >= 0)
         H5Aclose(a);
     H5Sclose(sp);

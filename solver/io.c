@@ -10,6 +10,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 /* ---------------- growable tables ---------------- */
 
@@ -150,8 +151,8 @@ int uhpc_snapshot_write(const uhpc_sim *s, const char *file, const uhpc_snapinfo
 done:
     if (g >= 0)
         H5Gclose(g);
-    if (f >= 0)
-        H5Fclose(f);
+    if (uhpc_h5_close_file(f, file, rc == 0))
+        rc = -1;
     free(st), free(bd), free(bb);
     if (rc == 0)
         rc = uhpc_out_commit(&o);
@@ -417,8 +418,8 @@ done:
         H5Gclose(h);
     if (g >= 0)
         H5Gclose(g);
-    if (f >= 0)
-        H5Fclose(f);
+    if (uhpc_h5_close_file(f, path, rc == 0))
+        rc = -1;
     free(bd), free(bi), free(names), free(files), free(sd), free(si);
     if (rc == 0)
         rc = uhpc_out_commit(&o);
@@ -801,15 +802,21 @@ done:
 
 /* ---------------- results ---------------- */
 
-static int write_xdmf(const char *out_path, const char *name, size_t np)
+/* <results without .h5>_<snapshot>.xmf */
+static void write_xdmf_name(const char *out_path, const char *name, char xmf[8300])
 {
-    char xmf[8300], base_dir[4096];
+    char base_dir[4096];
     snprintf(base_dir, sizeof base_dir, "%s", out_path);
     char *dot = strrchr(base_dir, '.');
     char *slash = strrchr(base_dir, '/');
     if (dot && (!slash || dot > slash))
         *dot = 0;
-    snprintf(xmf, sizeof xmf, "%s_%s.xmf", base_dir, name);
+    snprintf(xmf, 8300, "%s_%s.xmf", base_dir, name);
+}
+
+static int write_xdmf(const char *out_path, const char *name, size_t np, char xmf[8300])
+{
+    write_xdmf_name(out_path, name, xmf);
     const char *h5 = strrchr(out_path, '/');
     h5 = h5 ? h5 + 1 : out_path;
     char buf[8192];
@@ -833,6 +840,69 @@ static int write_xdmf(const char *out_path, const char *name, size_t np)
     return uhpc_write_file_atomic(xmf, buf, (size_t)n);
 }
 
+/* Copy one scratch snapshot into the results file dataset by dataset, every write checked.
+ * (H5Ocopy of HDF5 1.10 crashes in its error path when the disk fills during the copy.) */
+static int copy_snapshot(const char *file, hid_t dst, const char *name, size_t np, size_t nb,
+                         double n_over_nf, const char *path)
+{
+    hid_t sf = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT), sg = -1, g = -1;
+    double *buf = NULL;
+    int rc = -1;
+    if (sf < 0) {
+        uhpc_error_set(UHPC_EIO, "%s: cannot open scratch snapshot", file);
+        goto done;
+    }
+    if ((sg = H5Gopen2(sf, "snap", H5P_DEFAULT)) < 0) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: scratch snapshot has no group /snap", file);
+        goto done;
+    }
+    long long cycle;
+    double t, st, sn;
+    if (uhpc_h5_get_attr_int(sg, "cycle", &cycle, file) ||
+        uhpc_h5_get_attr_double(sg, "time_s", &t, file) ||
+        uhpc_h5_get_attr_double(sg, "stress_pa", &st, file) ||
+        uhpc_h5_get_attr_double(sg, "strain", &sn, file))
+        goto done;
+    if ((g = H5Gcreate2(dst, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT)) < 0) {
+        uhpc_error_set(UHPC_EIO, "%s: cannot create group /snapshots/%s: %s", path, name,
+                       uhpc_h5_io_reason());
+        goto done;
+    }
+    if (uhpc_h5_attr_int(g, "cycle", cycle, path) ||
+        uhpc_h5_attr_double(g, "n_over_nf", n_over_nf, path) ||
+        uhpc_h5_attr_double(g, "time_s", t, path) ||
+        uhpc_h5_attr_double(g, "stress_pa", st, path) || uhpc_h5_attr_double(g, "strain", sn, path))
+        goto done;
+    static const struct {
+        const char *name;
+        int per_bond, cols, u8;
+    } ds[] = {{"position", 0, 3, 0},      {"stress_tensor", 0, 9, 0}, {"phase", 0, 0, 1},
+              {"bond_diameter", 1, 0, 0}, {"bond_broken", 1, 0, 1},   {"bond_type", 1, 0, 1}};
+    buf = malloc((9 * (np > nb ? np : nb) + 1) * sizeof(double));
+    if (!buf) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory copying snapshot %s", name);
+        goto done;
+    }
+    for (size_t k = 0; k < sizeof ds / sizeof ds[0]; k++) {
+        hid_t ty = ds[k].u8 ? H5T_NATIVE_UINT8 : H5T_NATIVE_DOUBLE;
+        size_t rows = ds[k].per_bond ? nb : np;
+        if (uhpc_h5_read(sg, ds[k].name, ty, rows, (size_t)ds[k].cols, buf, file) ||
+            uhpc_h5_write(g, ds[k].name, ty, rows, (size_t)ds[k].cols, buf, path))
+            goto done;
+    }
+    rc = 0;
+done:
+    free(buf);
+    if (g >= 0 && H5Gclose(g) < 0 && rc == 0)
+        rc = uhpc_error_set(UHPC_EIO, "%s: cannot write /snapshots/%s: %s", path, name,
+                            uhpc_h5_io_reason());
+    if (sg >= 0)
+        H5Gclose(sg);
+    if (sf >= 0)
+        H5Fclose(sf);
+    return rc;
+}
+
 int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_driver *d,
                        const uhpc_run_summary *sum, const uhpc_scene *sc)
 {
@@ -846,7 +916,7 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
     int rc = -1;
     (void)s;
     if (f < 0) {
-        uhpc_error_set(UHPC_EIO, "%s: cannot create results file", path);
+        uhpc_error_set(UHPC_EIO, "%s: cannot create results file: %s", path, uhpc_h5_io_reason());
         goto done;
     }
     const int fat = d->protocol == UHPC_PROTOCOL_FATIGUE;
@@ -904,25 +974,9 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
         goto done;
     for (size_t k = 0; k < d->nsnaps; k++) {
         const uhpc_snapinfo *si = &d->snaps[k];
-        hid_t sf = H5Fopen(si->file, H5F_ACC_RDONLY, H5P_DEFAULT);
-        if (sf < 0) {
-            uhpc_error_set(UHPC_EIO, "%s: cannot open scratch snapshot", si->file);
+        double nf = fat && d->n_f > 0 ? (double)si->cycle / (double)d->n_f : NAN;
+        if (copy_snapshot(si->file, g, si->name, s->np, s->nb, nf, path))
             goto done;
-        }
-        herr_t e = H5Ocopy(sf, "snap", g, si->name, H5P_DEFAULT, H5P_DEFAULT);
-        H5Fclose(sf);
-        if (e < 0) {
-            uhpc_error_set(UHPC_EIO, "%s: cannot copy snapshot %s", path, si->name);
-            goto done;
-        }
-        if (fat && d->n_f > 0) {
-            hid_t sg = H5Gopen2(g, si->name, H5P_DEFAULT);
-            hid_t a = H5Aopen(sg, "n_over_nf", H5P_DEFAULT);
-            double v = (double)si->cycle / (double)d->n_f;
-            H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
-            H5Aclose(a);
-            H5Gclose(sg);
-        }
     }
     H5Gclose(g);
     g = uhpc_h5_group(f, "summary", path);
@@ -954,13 +1008,24 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
 done:
     if (g >= 0)
         H5Gclose(g);
-    if (f >= 0)
-        H5Fclose(f);
+    if (uhpc_h5_close_file(f, path, rc == 0))
+        rc = -1;
     if (rc == 0)
         rc = uhpc_out_commit(&o);
     else
         uhpc_out_abort(&o);
-    for (size_t k = 0; rc == 0 && k < d->nsnaps; k++)
-        rc = write_xdmf(path, d->snaps[k].name, sc->np);
+    /* the XDMF companions belong to the results: if one cannot be written, none is left and
+     * neither is the results file (the run fails as a whole) */
+    size_t nx = 0;
+    char xmf[8300];
+    for (; rc == 0 && nx < d->nsnaps; nx++)
+        rc = write_xdmf(path, d->snaps[nx].name, sc->np, xmf);
+    if (rc && nx > 0) {
+        for (size_t k = 0; k < nx; k++) {
+            write_xdmf_name(path, d->snaps[k].name, xmf);
+            unlink(xmf);
+        }
+        unlink(path);
+    }
     return rc;
 }

@@ -1,5 +1,6 @@
 /* uhpc: git-style front end. Option parsing and printing only; the work is in the libraries. */
 #include "cli.h"
+#include "uhpc/h5util.h"
 #include "uhpc/solver.h"
 
 #include <stdarg.h>
@@ -134,6 +135,9 @@ static void usage(FILE *f)
 
 int main(int argc, char **argv)
 {
+    /* every file is closed (and its close checked) by the code that wrote it; HDF5's own
+     * clean-up at exit would close again a file whose close failed (disk full) and crash */
+    H5dont_atexit();
     if (argc < 2) {
         usage(stderr);
         return 2;

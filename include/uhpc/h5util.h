@@ -10,6 +10,11 @@
 /* Silence HDF5's own error stack printing (we report errors ourselves). */
 void uhpc_h5_quiet(void);
 hid_t uhpc_h5_group(hid_t loc, const char *name, const char *file);
+/* Close a file being written; its data reaches the disk here, so the result is checked: -1 (and,
+ * when report, an error naming the file and errno's reason, e.g. "No space left on device"). */
+int uhpc_h5_close_file(hid_t f, const char *file, int report);
+/* strerror(errno) after a failed HDF5 write when errno tells a reason, else a generic text */
+const char *uhpc_h5_io_reason(void);
 
 /* Datasets: rank 1 (cols == 0) or rank 2 [rows x cols]. type: H5T_NATIVE_DOUBLE, ... */
 int uhpc_h5_write(hid_t loc, const char *name, hid_t type, size_t rows, size_t cols,
