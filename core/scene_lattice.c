@@ -18,8 +18,9 @@ int uhpc_scene_lattice(uhpc_scene *s, const uhpc_lattice_spec *sp)
     double Y = sp->shape == UHPC_SPECIMEN_CYLINDER ? sp->dims[0] : sp->dims[1];
     double Z = sp->shape == UHPC_SPECIMEN_CYLINDER ? sp->dims[1] : sp->dims[2];
     if (!(X >= d) || !(Y >= d) || !(Z >= d))
-        return uhpc_error_set(UHPC_ERANGE, "lattice: specimen %g x %g x %g m is smaller than one "
-                                           "particle of diameter %g m",
+        return uhpc_error_set(UHPC_ERANGE,
+                              "lattice: specimen %g x %g x %g m is smaller than one "
+                              "particle of diameter %g m",
                               X, Y, Z, d);
     long nx = (long)floor(X / d + 1e-9), ny = (long)floor(Y / d + 1e-9),
          nz = (long)floor(Z / d + 1e-9);
@@ -98,24 +99,24 @@ int uhpc_specimen_parse(const char *text, int *shape, double dims[3])
     char tail;
     dims[0] = dims[1] = dims[2] = 0;
     if (sscanf(text, "cylinder:%lf,%lf%c", &a, &b, &tail) == 2) {
-        if (!(a > 0) || !(b > 0))
-            return uhpc_error_set(UHPC_ERANGE, "specimen \"%s\": diameter and height must be > 0",
-                                  text);
+        if (!(a > 0) || !(b > 0) || !(a <= 1e6) || !(b <= 1e6))
+            return uhpc_error_set(
+                UHPC_ERANGE, "specimen \"%s\": diameter and height must be > 0 .. 1e6 mm", text);
         *shape = UHPC_SPECIMEN_CYLINDER;
         dims[0] = a * 1e-3;
         dims[1] = b * 1e-3;
         return 0;
     }
     if (sscanf(text, "prism:%lf,%lf,%lf%c", &a, &b, &c, &tail) == 3) {
-        if (!(a > 0) || !(b > 0) || !(c > 0))
-            return uhpc_error_set(UHPC_ERANGE, "specimen \"%s\": all edges must be > 0", text);
+        if (!(a > 0) || !(b > 0) || !(c > 0) || !(a <= 1e6) || !(b <= 1e6) || !(c <= 1e6))
+            return uhpc_error_set(UHPC_ERANGE, "specimen \"%s\": all edges must be > 0 .. 1e6 mm",
+                                  text);
         *shape = UHPC_SPECIMEN_PRISM;
         dims[0] = a * 1e-3;
         dims[1] = b * 1e-3;
         dims[2] = c * 1e-3;
         return 0;
     }
-    return uhpc_error_set(UHPC_EINVAL,
-                          "specimen \"%s\": expected cylinder:D,H or prism:X,Y,Z (millimetres)",
-                          text);
+    return uhpc_error_set(
+        UHPC_EINVAL, "specimen \"%s\": expected cylinder:D,H or prism:X,Y,Z (millimetres)", text);
 }

@@ -104,6 +104,9 @@ int uhpc_parse_size(const char *s, size_t *bytes)
     if (*end)
         return uhpc_error_set(UHPC_EINVAL, "memory size \"%s\": expected a number with K, M or G",
                               s);
+    /* 2^60 bytes bounds any real machine and keeps the cast to size_t defined */
+    if (!(v * m <= 1152921504606846976.0))
+        return uhpc_error_set(UHPC_EINVAL, "memory size \"%s\": at most 1 EiB (2^60 bytes)", s);
     *bytes = (size_t)(v * m);
     return 0;
 }

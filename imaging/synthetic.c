@@ -75,9 +75,17 @@ int uhpc_image_synthetic(const uhpc_synthetic_params *p, uhpc_image *img, uint8_
                          double fraction[UHPC_SEG_NPHASES])
 {
     memset(img, 0, sizeof *img);
-    if (p->width < 16 || p->height < 16)
-        return uhpc_error_set(UHPC_EINVAL, "synthetic image %zu x %zu: at least 16 x 16 needed",
+    if (p->width < 16 || p->height < 16 || p->width > 65536 || p->height > 65536)
+        return uhpc_error_set(UHPC_EINVAL,
+                              "synthetic image %zu x %zu: expected 16 .. 65536 pixels a side",
                               p->width, p->height);
+    /* parameters reach integer pixel values: finite and bounded (docs/segment.md) */
+    if (!(p->noise_sigma >= 0 && p->noise_sigma <= 255) || !(fabs(p->gradient) <= 255) ||
+        !(p->scale >= 0 && p->scale <= 1e4))
+        return uhpc_error_set(UHPC_EINVAL,
+                              "synthetic image: noise %g, gradient %g, scale %g: expected noise "
+                              "0 .. 255, |gradient| <= 255, scale 0 .. 1e4",
+                              p->noise_sigma, p->gradient, p->scale);
     if (p->bits != 8 && p->bits != 16)
         return uhpc_error_set(UHPC_EINVAL, "synthetic image: bits %d, expected 8 or 16", p->bits);
     const size_t W = p->width, H = p->height, n = W * H;

@@ -9,7 +9,9 @@
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 void uhpc_params_defaults(uhpc_params *p, int protocol)
 {
@@ -74,11 +76,11 @@ static const uhpc_cfg_field root_fields[] = {
     {"output", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "output settings"},
 };
 static const uhpc_cfg_field static_fields[] = {
-    D("platen_speed", 0, 1e3, 1, st_speed, "m/s", "top platen speed"),
+    D("platen_speed", 1e-6, 1e3, 0, st_speed, "m/s", "top platen speed"),
     D("stop_fraction", 0, 1, 1, st_stop_fraction, "", "stop below this fraction of the peak"),
     D("max_strain", 0, 1, 1, st_max_strain, "", "strain limit"),
     D("min_strain", 0, 1, 0, st_min_strain, "", "no post-peak stop below this strain"),
-    D("max_steps", 0, 1e15, 0, st_max_steps, "", "step limit (0 = none)"),
+    D("max_steps", 0, 1e12, 0, st_max_steps, "", "step limit (0 = none)"),
 };
 static const uhpc_cfg_field fatigue_fields[] = {
     D("s_upper", 0, 1.5, 1, s_upper, "", "upper load / reference strength"),
@@ -231,6 +233,19 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
     (void)scene_path;
     if (uhpc_cfg_apply(root, file, "", root_fields, NF(root_fields), p))
         return -1;
+    /* a subnormal step would never reach the end of a run */
+    if (p->dt != 0 && p->dt < 1e-15)
+        return uhpc_error_set(UHPC_ERANGE,
+                              "%s: key \"dt\" = %g is out of range: expected 0 (estimate) or "
+                              "1e-15 .. 1 s",
+                              file, p->dt);
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    const char *force = getenv("UHPC_FORCE_THREADS");
+    if (cores >= 1 && p->threads > cores && !(force && !strcmp(force, "1")))
+        return uhpc_error_set(UHPC_ERANGE,
+                              "%s: key \"threads\" = %d is more than the machine's %ld cores "
+                              "(set UHPC_FORCE_THREADS=1 to go beyond)",
+                              file, p->threads, cores);
     if (strcmp(p->gpu_outputs, "double") && strcmp(p->gpu_outputs, "float"))
         return uhpc_error_set(UHPC_EKEY,
                               "%s: key \"gpu_outputs\" = \"%s\": expected \"double\" or "

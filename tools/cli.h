@@ -19,6 +19,12 @@ int uhpc_cli_usage_error(const char *cmd, const char *fmt, ...)
 /* Parse a double option value; on failure sets the error naming the option. */
 int uhpc_cli_double(const char *opt, const char *s, double *v);
 int uhpc_cli_long(const char *opt, const char *s, long *v);
+/* The same with a range: lo (or > lo when lo_open) .. hi; the error names option, value, range */
+int uhpc_cli_double_in(const char *opt, const char *s, double lo, int lo_open, double hi,
+                       const char *unit, double *v);
+int uhpc_cli_long_in(const char *opt, const char *s, long lo, long hi, long *v);
+/* A thread count: 1 .. the machine's online cores, more only with UHPC_FORCE_THREADS=1 */
+int uhpc_cli_threads(const char *opt, const char *s, int *threads);
 /* "cpu" | "gpu" | "auto" -> UHPC_DEVICE_* */
 int uhpc_cli_device(const char *opt, const char *s, int *dev);
 

@@ -190,7 +190,7 @@ int uhpc_cmd_pack(int argc, char **argv)
                 grading_table = optarg + 6;
             break;
         case 'd':
-            if (uhpc_cli_double("--particle-diameter", optarg, &x))
+            if (uhpc_cli_double_in("--particle-diameter", optarg, 0, 1, 1e3, "mm", &x))
                 FAIL();
             sp.diameter = x * 1e-3;
             break;
@@ -204,12 +204,8 @@ int uhpc_cmd_pack(int argc, char **argv)
             sp.nparticles = 0;
             break;
         case 'N':
-            if (uhpc_cli_long("--particles", optarg, &l))
+            if (uhpc_cli_long_in("--particles", optarg, 1, INT32_MAX, &l))
                 FAIL();
-            if (l < 1) {
-                uhpc_error_set(UHPC_ERANGE, "--particles %ld: expected >= 1", l);
-                FAIL();
-            }
             sp.nparticles = (size_t)l;
             break;
         case 'O':
@@ -217,7 +213,7 @@ int uhpc_cmd_pack(int argc, char **argv)
                 FAIL();
             break;
         case 'I':
-            if (uhpc_cli_long("--max-iter", optarg, &l))
+            if (uhpc_cli_long_in("--max-iter", optarg, 0, 1000000000, &l))
                 FAIL();
             sp.max_iter = (int)l;
             break;
@@ -227,7 +223,7 @@ int uhpc_cmd_pack(int argc, char **argv)
             sp.bond_gap = x * 1e-3;
             break;
         case 'r':
-            if (uhpc_cli_double("--bond-ratio", optarg, &sp.bond_ratio))
+            if (uhpc_cli_double_in("--bond-ratio", optarg, 0, 1, 1, "", &sp.bond_ratio))
                 FAIL();
             break;
         case 'v':

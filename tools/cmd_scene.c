@@ -72,11 +72,11 @@ int uhpc_cmd_scene(int argc, char **argv)
             spec = optarg;
             break;
         case 'd':
-            if (uhpc_cli_double("--particle-diameter", optarg, &dmm))
+            if (uhpc_cli_double_in("--particle-diameter", optarg, 0, 1, 1e3, "mm", &dmm))
                 return uhpc_cli_fail(cmd);
             break;
         case 'r':
-            if (uhpc_cli_double("--bond-ratio", optarg, &ratio))
+            if (uhpc_cli_double_in("--bond-ratio", optarg, 0, 1, 1, "", &ratio))
                 return uhpc_cli_fail(cmd);
             break;
         default: {

@@ -380,10 +380,9 @@ int uhpc_cmd_segment(int argc, char **argv)
                 p.sigma_auto = 1;
                 break;
             }
-            if (uhpc_cli_double("--sigma", optarg, &p.nlm.sigma))
+            /* grey levels of a 16-bit image at most */
+            if (uhpc_cli_double_in("--sigma", optarg, 0, 1, 65535, "grey levels", &p.nlm.sigma))
                 return uhpc_cli_fail(cmd);
-            if (!(p.nlm.sigma > 0) || !isfinite(p.nlm.sigma))
-                return uhpc_cli_usage_error(cmd, "--sigma %s: must be > 0 (or auto)", optarg);
             break;
         case 'n':
             if (!strcmp(optarg, "fiji"))
@@ -397,10 +396,8 @@ int uhpc_cmd_segment(int argc, char **argv)
                                             optarg);
             break;
         case 'f':
-            if (uhpc_cli_double("--smoothing", optarg, &p.nlm.smoothing))
+            if (uhpc_cli_double_in("--smoothing", optarg, 0, 1, 100, "", &p.nlm.smoothing))
                 return uhpc_cli_fail(cmd);
-            if (!(p.nlm.smoothing > 0))
-                return uhpc_cli_usage_error(cmd, "--smoothing %s: must be > 0", optarg);
             break;
         case 'b': {
             if (!strcmp(optarg, "off")) {
@@ -412,9 +409,12 @@ int uhpc_cmd_segment(int argc, char **argv)
             if (e1 == optarg || *e1 != ':')
                 return uhpc_cli_usage_error(cmd, "--bandpass \"%s\": expected SMALL:LARGE", optarg);
             double b = strtod(e1 + 1, &e2);
-            if (e2 == e1 + 1 || *e2 || !(a >= 0) || !(b > a))
-                return uhpc_cli_usage_error(
-                    cmd, "--bandpass \"%s\": expected SMALL:LARGE with 0 <= SMALL < LARGE", optarg);
+            /* filter sizes are pixel distances: an image side of 1e6 px bounds them */
+            if (e2 == e1 + 1 || *e2 || !(a >= 0) || !(b > a) || !(b <= 1e6))
+                return uhpc_cli_usage_error(cmd,
+                                            "--bandpass \"%s\": expected SMALL:LARGE with 0 <= "
+                                            "SMALL < LARGE <= 1e6 px",
+                                            optarg);
             p.bandpass.filter_small = a;
             p.bandpass.filter_large = b;
             break;
@@ -445,10 +445,8 @@ int uhpc_cmd_segment(int argc, char **argv)
                 return uhpc_cli_fail(cmd);
             break;
         case 'p':
-            if (uhpc_cli_double("--pixel-size-um", optarg, &p.pixel_size_um))
+            if (uhpc_cli_double_in("--pixel-size-um", optarg, 0, 1, 1e6, "um", &p.pixel_size_um))
                 return uhpc_cli_fail(cmd);
-            if (!(p.pixel_size_um > 0))
-                return uhpc_cli_usage_error(cmd, "--pixel-size-um %s: must be > 0", optarg);
             break;
         case 'd': {
             uhpc_device dev;
@@ -458,11 +456,8 @@ int uhpc_cmd_segment(int argc, char **argv)
             break;
         }
         case 't':
-            if (uhpc_cli_long("--threads", optarg, &lv))
+            if (uhpc_cli_threads("--threads", optarg, &p.threads))
                 return uhpc_cli_fail(cmd);
-            if (lv < 1 || lv > 4096)
-                return uhpc_cli_usage_error(cmd, "--threads %ld: expected >= 1", lv);
-            p.threads = (int)lv;
             break;
         case 'L':
             if (uhpc_cli_long("--png-level", optarg, &lv))
@@ -487,22 +482,22 @@ int uhpc_cmd_segment(int argc, char **argv)
             sp.seed = (uint64_t)lv;
             break;
         case 'B':
-            if (uhpc_cli_long("--bits", optarg, &lv))
+            if (uhpc_cli_long_in("--bits", optarg, 8, 16, &lv))
                 return uhpc_cli_fail(cmd);
             sp.bits = (int)lv;
             break;
         case 'N':
-            if (uhpc_cli_double("--noise", optarg, &dv))
+            if (uhpc_cli_double_in("--noise", optarg, 0, 0, 255, "grey levels", &dv))
                 return uhpc_cli_fail(cmd);
             sp.noise_sigma = dv;
             break;
         case 'g':
-            if (uhpc_cli_double("--gradient", optarg, &dv))
+            if (uhpc_cli_double_in("--gradient", optarg, -255, 0, 255, "grey levels", &dv))
                 return uhpc_cli_fail(cmd);
             sp.gradient = dv;
             break;
         case 'c':
-            if (uhpc_cli_double("--scale", optarg, &dv))
+            if (uhpc_cli_double_in("--scale", optarg, 0, 1, 1e4, "px", &dv))
                 return uhpc_cli_fail(cmd);
             sp.scale = dv;
             break;

@@ -267,10 +267,8 @@ int uhpc_cmd_stitch(int argc, char **argv)
             p.tiff_tile = (size_t)lv;
             break;
         case O_THREADS:
-            if (uhpc_cli_long("--threads", optarg, &lv) ||
-                check_range("--threads", (double)lv, 1, 1024))
+            if (uhpc_cli_threads("--threads", optarg, &p.threads))
                 return uhpc_cli_fail(cmd);
-            p.threads = (int)lv;
             break;
         case 'o':
             out = optarg;

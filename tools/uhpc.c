@@ -3,10 +3,13 @@
 #include "uhpc/h5util.h"
 #include "uhpc/solver.h"
 
+#include <errno.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 static const uhpc_command commands[] = {
 #define X(name, summary) {#name, uhpc_cmd_##name, summary},
@@ -39,15 +42,59 @@ int uhpc_cli_double(const char *opt, const char *s, double *v)
     *v = strtod(s, &end);
     if (end == s || *end)
         return uhpc_error_set(UHPC_EINVAL, "option %s: \"%s\" is not a number", opt, s);
+    /* no option takes NaN or an infinity: they would reach integer casts and loop bounds */
+    if (!isfinite(*v))
+        return uhpc_error_set(UHPC_EINVAL, "option %s: \"%s\" is not a finite number", opt, s);
     return 0;
 }
 
 int uhpc_cli_long(const char *opt, const char *s, long *v)
 {
     char *end;
+    errno = 0;
     *v = strtol(s, &end, 10);
     if (end == s || *end)
         return uhpc_error_set(UHPC_EINVAL, "option %s: \"%s\" is not an integer", opt, s);
+    if (errno == ERANGE)
+        return uhpc_error_set(UHPC_EINVAL, "option %s: \"%s\" is too large", opt, s);
+    return 0;
+}
+
+int uhpc_cli_double_in(const char *opt, const char *s, double lo, int lo_open, double hi,
+                       const char *unit, double *v)
+{
+    if (uhpc_cli_double(opt, s, v))
+        return -1;
+    if (*v > hi || (lo_open ? !(*v > lo) : *v < lo))
+        return uhpc_error_set(UHPC_EINVAL, "option %s: %s is out of range: expected %s%g .. %g%s%s",
+                              opt, s, lo_open ? "> " : "", lo, hi, *unit ? " " : "", unit);
+    return 0;
+}
+
+int uhpc_cli_long_in(const char *opt, const char *s, long lo, long hi, long *v)
+{
+    if (uhpc_cli_long(opt, s, v))
+        return -1;
+    if (*v < lo || *v > hi)
+        return uhpc_error_set(UHPC_EINVAL, "option %s: %s is out of range: expected %ld .. %ld",
+                              opt, s, lo, hi);
+    return 0;
+}
+
+int uhpc_cli_threads(const char *opt, const char *s, int *threads)
+{
+    long n, cores = sysconf(_SC_NPROCESSORS_ONLN);
+    const char *force = getenv("UHPC_FORCE_THREADS");
+    if (cores < 1)
+        cores = 1;
+    if (uhpc_cli_long_in(opt, s, 1, 4096, &n))
+        return -1;
+    if (n > cores && !(force && !strcmp(force, "1")))
+        return uhpc_error_set(UHPC_EINVAL,
+                              "option %s: %ld threads on a machine with %ld cores: expected 1 .. "
+                              "%ld (set UHPC_FORCE_THREADS=1 to go beyond)",
+                              opt, n, cores, cores);
+    *threads = (int)n;
     return 0;
 }
 
