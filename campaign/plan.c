@@ -35,7 +35,7 @@ typedef struct {
 
 #define STR(T, k, req, help)                                                                       \
     {                                                                                              \
-#k, UHPC_CFG_STRING, req, 0, 0, 0, offsetof(T, k), "", help                                \
+#k, UHPC_CFG_STRING, req, 0, 0, 0, offsetof(T, k), "", help, UHPC_CFG_SIZE(T, k)           \
     }
 #define OBJ(k, help)                                                                               \
     {                                                                                              \

@@ -1,4 +1,5 @@
-/* results.h5 reader: exactly the layout of docs/formats.md (results) (format "uhpc-results", v1). */
+/* results.h5 reader: exactly the layout of docs/formats.md (results) (format "uhpc-results", v1).
+ */
 #include "uhpc/core.h"
 #include "uhpc/h5util.h"
 #include "uhpc/report.h"
@@ -19,7 +20,7 @@ static int need_group(hid_t f, const char *g, const char *path)
 static int read1(hid_t f, const char *name, hid_t type, size_t esz, size_t *n, void **out,
                  const char *path)
 {
-    long long rows = uhpc_h5_rows(f, name, path);
+    long long rows = uhpc_h5_rows(f, name, type, 0, path);
     if (rows < 0)
         return -1;
     if (*n != (size_t)-1 && (size_t)rows != *n)
@@ -74,6 +75,41 @@ static int cmp_snap(const void *a, const void *b)
     return (x->cycle > y->cycle) - (x->cycle < y->cycle);
 }
 
+/* ranges of the results fields the report code counts, indexes or divides with
+ * (docs/formats.md, results validation) */
+static int results_validate(const uhpc_results *r, const char *path)
+{
+    if (r->n_particles < 1 || r->n_bonds[0] < 0 || r->n_bonds[1] < 0 || r->n_bonds[2] < 0)
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: /summary counts n_particles = %ld, n_bonds = %ld, %ld, %ld, "
+                              "expected >= 1 particle and >= 0 bonds",
+                              path, r->n_particles, r->n_bonds[0], r->n_bonds[1], r->n_bonds[2]);
+    int fatigue = !strcmp(r->protocol, "fatigue");
+    if (fatigue && (r->failed < 0 || r->failed > 1 || r->cycles_to_failure < -1 ||
+                    r->max_cycles < 0 || r->cycles_to_failure > r->max_cycles))
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: /summary failed = %ld, cycles_to_failure = %ld, max_cycles = "
+                              "%ld, expected 0 or 1, -1 .. max_cycles, >= 0",
+                              path, r->failed, r->cycles_to_failure, r->max_cycles);
+    for (size_t i = 0; i < r->T; i++)
+        if (r->ts_cycle[i] < 0 || !isfinite(r->time_s[i]))
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: /timeseries row %zu has cycle %d and time %g, expected a "
+                                  "cycle >= 0 and a finite time",
+                                  path, i, r->ts_cycle[i], r->time_s[i]);
+    for (size_t i = 0; i < r->C; i++)
+        if (r->cycle[i] < 1 || r->broken[0][i] < 0 || r->broken[1][i] < 0 || r->broken[2][i] < 0)
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: /cycles row %zu has cycle %d, expected >= 1 and broken "
+                                  "counts >= 0",
+                                  path, i, r->cycle[i]);
+    for (size_t k = 0; k < r->nsnap; k++)
+        if (r->snap[k].cycle < 0)
+            return uhpc_error_set(UHPC_EFORMAT, "%s: /snapshots/%s cycle %ld, expected >= 0", path,
+                                  r->snap[k].name, r->snap[k].cycle);
+    return 0;
+}
+
 int uhpc_results_read(const char *path, uhpc_results *r)
 {
     memset(r, 0, sizeof *r);
@@ -122,7 +158,8 @@ int uhpc_results_read(const char *path, uhpc_results *r)
     if (H5Aexists(f, "device") > 0 &&
         uhpc_h5_get_attr_string(f, "device", r->device, sizeof r->device, path))
         goto fail;
-    /* optional run labels for `report runs` (not in docs/formats.md (results) v1; see docs/report.md) */
+    /* optional run labels for `report runs` (not in docs/formats.md (results) v1; see
+     * docs/report.md) */
     if (H5Aexists(f, "material") > 0 &&
         uhpc_h5_get_attr_string(f, "material", r->material, sizeof r->material, path))
         goto fail;
@@ -223,9 +260,9 @@ int uhpc_results_read(const char *path, uhpc_results *r)
                       attr_dbl(sg, grp, "strain", &s->strain, path);
             char dsn[200];
             snprintf(dsn, sizeof dsn, "%s/position", grp);
-            long long np = bad ? -1 : uhpc_h5_rows(f, dsn, path);
+            long long np = bad ? -1 : uhpc_h5_rows(f, dsn, H5T_NATIVE_DOUBLE, 3, path);
             snprintf(dsn, sizeof dsn, "%s/bond_diameter", grp);
-            long long nb = np < 0 ? -1 : uhpc_h5_rows(f, dsn, path);
+            long long nb = np < 0 ? -1 : uhpc_h5_rows(f, dsn, H5T_NATIVE_DOUBLE, 0, path);
             H5Gclose(sg);
             if (bad || np < 0 || nb < 0)
                 goto fail;
@@ -238,11 +275,15 @@ int uhpc_results_read(const char *path, uhpc_results *r)
         qsort(r->snap, r->nsnap, sizeof *r->snap, cmp_snap);
     }
     H5Fclose(f);
+    f = -1;
+    if (results_validate(r, path))
+        goto fail;
     return 0;
 fail:
     if (g >= 0)
         H5Gclose(g);
-    H5Fclose(f);
+    if (f >= 0)
+        H5Fclose(f);
     uhpc_results_free(r);
     return -1;
 }
@@ -270,7 +311,7 @@ int uhpc_snapshot_read(const char *path, const char *name, uhpc_snapshot *s)
     if (need_group(f, grp, path))
         goto done;
     snprintf(ds, sizeof ds, "%s/position", grp);
-    long long np = uhpc_h5_rows(f, ds, path);
+    long long np = uhpc_h5_rows(f, ds, H5T_NATIVE_DOUBLE, 3, path);
     if (np < 0)
         goto done;
     s->np = (size_t)np;
@@ -293,7 +334,7 @@ int uhpc_snapshot_read(const char *path, const char *name, uhpc_snapshot *s)
     for (size_t i = 0; i < s->np; i++)
         s->szz[i] = st[9 * i + 8]; /* sigma_zz: loading direction is z */
     snprintf(ds, sizeof ds, "%s/bond_diameter", grp);
-    long long nb = uhpc_h5_rows(f, ds, path);
+    long long nb = uhpc_h5_rows(f, ds, H5T_NATIVE_DOUBLE, 0, path);
     if (nb < 0)
         goto done;
     if (nb > 0) {

@@ -4,9 +4,13 @@
 #include "uhpc/h5util.h"
 
 #include <hdf5.h>
+#include <limits.h>
 #include <math.h>
+#include <stddef.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 /* ---------------- growable tables ---------------- */
 
@@ -147,8 +151,8 @@ int uhpc_snapshot_write(const uhpc_sim *s, const char *file, const uhpc_snapinfo
 done:
     if (g >= 0)
         H5Gclose(g);
-    if (f >= 0)
-        H5Fclose(f);
+    if (uhpc_h5_close_file(f, file, rc == 0))
+        rc = -1;
     free(st), free(bd), free(bb);
     if (rc == 0)
         rc = uhpc_out_commit(&o);
@@ -210,36 +214,82 @@ static void pl_unpack(uhpc_platen *p, const double *d, const long long *i)
 /* one name a line: clang-format reflows these lists differently from version to version */
 /* clang-format off */
 #define DRV_D(X)                                                                                   \
-    X(peak_stress)                                                                                 \
-    X(peak_strain)                                                                                 \
-    X(c_smax)                                                                                      \
-    X(c_smin)                                                                                      \
-    X(c_pmax)                                                                                      \
-    X(c_pmin)                                                                                      \
-    X(c_work)                                                                                      \
-    X(c_keee)                                                                                      \
-    X(c_imb)                                                                                       \
-    X(strain_max_first)                                                                            \
-    X(F_lo)                                                                                        \
-    X(F_hi)                                                                                        \
-    X(ref_strength)                                                                                \
-    X(ref_modulus)                                                                                 \
-    X(dt_crit)                                                                                     \
-    X(dt_safety)
+    X(peak_stress, 0)                                                                              \
+    X(peak_strain, 0)                                                                              \
+    X(c_smax, 0)                                                                                   \
+    X(c_smin, 0)                                                                                   \
+    X(c_pmax, 0)                                                                                   \
+    X(c_pmin, 0)                                                                                   \
+    X(c_work, 0)                                                                                   \
+    X(c_keee, 0)                                                                                   \
+    X(c_imb, 0)                                                                                    \
+    X(strain_max_first, 0)                                                                         \
+    X(F_lo, 1)                                                                                     \
+    X(F_hi, 1)                                                                                     \
+    X(ref_strength, 1)                                                                             \
+    X(ref_modulus, 0)                                                                              \
+    X(dt_crit, 1)                                                                                  \
+    X(dt_safety, 1)
+/* Y(name, lo, hi): the range a checkpoint's value must lie in (docs/run.md, checkpoints) */
 #define DRV_I(Y)                                                                                   \
-    Y(protocol)                                                                                    \
-    Y(rolling_interval)                                                                            \
-    Y(peak_row)                                                                                    \
-    Y(done)                                                                                        \
-    Y(cur_cycle)                                                                                   \
-    Y(c_fat0)                                                                                      \
-    Y(n_f)                                                                                         \
-    Y(failed)                                                                                      \
-    Y(steps_cycle)                                                                                 \
-    Y(steps_ramp)                                                                                  \
-    Y(output_every)                                                                                \
-    Y(rows_since_ckpt)
+    Y(protocol, 0, 1)                                                                              \
+    Y(rolling_interval, 0, 1LL << 40)                                                              \
+    Y(peak_row, -1, 1LL << 40)                                                                     \
+    Y(done, 0, 1)                                                                                  \
+    Y(cur_cycle, 0, INT32_MAX)                                                                     \
+    Y(c_fat0, 0, 1LL << 62)                                                                        \
+    Y(n_f, -1, INT32_MAX)                                                                          \
+    Y(failed, 0, 1)                                                                                \
+    Y(steps_cycle, 0, 1LL << 40)                                                                   \
+    Y(steps_ramp, 0, 1LL << 40)                                                                    \
+    Y(output_every, 1, 1000000000)                                                                 \
+    Y(rows_since_ckpt, 0, 1LL << 40)
 /* clang-format on */
+
+/* Snapshot scratch paths in a checkpoint: a file beside the checkpoint is stored by its name
+ * alone and resolved against the checkpoint's folder on reading, so a run folder can be resumed
+ * from any working directory or after being moved; other files are stored absolute. */
+static void dir_of(const char *path, char *dir, size_t n)
+{
+    const char *sl = strrchr(path, '/');
+    if (!sl)
+        snprintf(dir, n, ".");
+    else if (sl == path)
+        snprintf(dir, n, "/");
+    else
+        snprintf(dir, n, "%.*s", (int)(sl - path), path);
+}
+
+static void snap_path_store(const char *ckpt, const char *snap, char out[4096])
+{
+    char cd[4096], sd[4096], rc[PATH_MAX], rs[PATH_MAX];
+    dir_of(ckpt, cd, sizeof cd);
+    dir_of(snap, sd, sizeof sd);
+    const char *base = strrchr(snap, '/');
+    base = base ? base + 1 : snap;
+    memset(out, 0, 4096);
+    if (realpath(cd, rc) && realpath(sd, rs) && strcmp(rc, rs) == 0)
+        snprintf(out, 4096, "%s", base);
+    else if (snap[0] != '/' && realpath(sd, rs))
+        snprintf(out, 4096, "%s/%s", rs, base);
+    else
+        snprintf(out, 4096, "%s", snap);
+}
+
+/* stored -> usable path: relative names against the checkpoint's folder; checkpoints written
+ * before stored paths relative to the working directory, which is the fallback */
+static void snap_path_resolve(const char *ckpt, const char *stored, char out[4096])
+{
+    if (stored[0] == '/') {
+        snprintf(out, 4096, "%s", stored);
+        return;
+    }
+    char cd[4096];
+    dir_of(ckpt, cd, sizeof cd);
+    snprintf(out, 4096, "%.2000s/%.2000s", cd, stored);
+    if (!uhpc_file_exists(out) && uhpc_file_exists(stored))
+        snprintf(out, 4096, "%s", stored);
+}
 
 int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver *d,
                           const char *scene_sha, const char *params_json)
@@ -305,10 +355,10 @@ int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver
     h = uhpc_h5_group(f, "driver", path);
     if (h < 0)
         goto done;
-#define XD(n)                                                                                      \
+#define XD(n, fin)                                                                                 \
     if (uhpc_h5_attr_double(h, #n, d->n, path))                                                    \
         goto done;
-#define XI(n)                                                                                      \
+#define XI(n, lo, hi)                                                                              \
     if (uhpc_h5_attr_int(h, #n, (long long)d->n, path))                                            \
         goto done;
     DRV_D(XD)
@@ -351,7 +401,7 @@ int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver
         goto done;
     for (size_t k = 0; k < d->nsnaps; k++) {
         memcpy(names + 64 * k, d->snaps[k].name, 64);
-        memcpy(files + 4096 * k, d->snaps[k].file, 4096);
+        snap_path_store(path, d->snaps[k].file, files + 4096 * k);
         sd[4 * k] = d->snaps[k].time, sd[4 * k + 1] = d->snaps[k].stress;
         sd[4 * k + 2] = d->snaps[k].strain;
         si[2 * k] = d->snaps[k].cycle, si[2 * k + 1] = d->snaps[k].kind;
@@ -368,8 +418,8 @@ done:
         H5Gclose(h);
     if (g >= 0)
         H5Gclose(g);
-    if (f >= 0)
-        H5Fclose(f);
+    if (uhpc_h5_close_file(f, path, rc == 0))
+        rc = -1;
     free(bd), free(bi), free(names), free(files), free(sd), free(si);
     if (rc == 0)
         rc = uhpc_out_commit(&o);
@@ -378,19 +428,134 @@ done:
     return rc;
 }
 
-static int read_str_attr_alloc(hid_t loc, const char *name, char **out, const char *file)
+/* ---- checkpoint validation: every value the run loop divides by, indexes with or loops on is
+ * checked against its range (docs/run.md, "Checkpoint validation") ---- */
+typedef struct {
+    const char *name;
+    size_t off; /* offsetof the array in uhpc_sim */
+    int per;    /* 0: per particle, 1: per bond, 2: per contact */
+    int width;  /* values per element */
+} ck_array;
+
+static const ck_array ck_finite[] = {
+    {"/sim/x", offsetof(uhpc_sim, x), 0, 3},
+    {"/sim/v", offsetof(uhpc_sim, v), 0, 3},
+    {"/sim/w", offsetof(uhpc_sim, w), 0, 3},
+    {"/sim/f", offsetof(uhpc_sim, f), 0, 3},
+    {"/sim/t", offsetof(uhpc_sim, t), 0, 3},
+    {"/sim/x_ref", offsetof(uhpc_sim, x_ref), 0, 3},
+    {"/sim/wall_ft", offsetof(uhpc_sim, wall_ft), 0, 6},
+    {"/sim/wall_f", offsetof(uhpc_sim, wall_f), 0, 6},
+    {"/sim/wall_e", offsetof(uhpc_sim, wall_e), 0, 1},
+    {"/sim/bond_fi", offsetof(uhpc_sim, bond_fi), 1, 3},
+    {"/sim/bond_ti", offsetof(uhpc_sim, bond_ti), 1, 3},
+    {"/sim/bond_tj", offsetof(uhpc_sim, bond_tj), 1, 3},
+    {"/sim/bond_e", offsetof(uhpc_sim, bond_e), 1, 1},
+    {"/sim/c_ft", offsetof(uhpc_sim, c_ft), 2, 3},
+    {"/sim/c_fi", offsetof(uhpc_sim, c_fi), 2, 3},
+    {"/sim/c_ti", offsetof(uhpc_sim, c_ti), 2, 3},
+    {"/sim/c_tj", offsetof(uhpc_sim, c_tj), 2, 3},
+    {"/sim/c_e", offsetof(uhpc_sim, c_e), 2, 1},
+};
+
+static int snap_name_ok(const char *n)
 {
-    hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
-    if (a < 0)
-        return uhpc_error_set(UHPC_EFORMAT, "%s: missing attribute %s", file, name);
-    hid_t ty = H5Aget_type(a);
-    size_t n = H5Tget_size(ty);
-    H5Tclose(ty);
-    H5Aclose(a);
-    *out = calloc(n + 2, 1);
-    if (!*out)
-        return uhpc_error_set(UHPC_ENOMEM, "out of memory");
-    return uhpc_h5_get_attr_string(loc, name, *out, n + 2, file);
+    if (!*n)
+        return 0;
+    for (const char *p = n; *p; p++)
+        if (!((*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
+              *p == '_' || *p == '-'))
+            return 0;
+    return 1;
+}
+
+static int checkpoint_validate(const char *path, const uhpc_sim *s, const uhpc_driver *d)
+{
+    if (s->step < 0 || s->n_rebuilds < 0)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: /sim step %lld, n_rebuilds %lld, expected >= 0",
+                              path, (long long)s->step, (long long)s->n_rebuilds);
+    if (!(s->dt >= 1e-15 && s->dt <= 1.0))
+        return uhpc_error_set(UHPC_EFORMAT, "%s: /sim dt = %g s, expected 1e-15 .. 1 s", path,
+                              s->dt);
+    for (size_t t = 0; t < sizeof ck_finite / sizeof ck_finite[0]; t++) {
+        const ck_array *a = &ck_finite[t];
+        const double *v = *(double *const *)((const char *)s + a->off);
+        size_t n = (a->per == 0 ? s->np : a->per == 1 ? s->nb : s->nc) * (size_t)a->width;
+        for (size_t i = 0; i < n; i++)
+            if (!isfinite(v[i]))
+                return uhpc_error_set(UHPC_EFORMAT, "%s: %s row %zu holds %g, expected finite",
+                                      path, a->name, i / (size_t)a->width, v[i]);
+    }
+    for (size_t i = 0; i < 3 * s->np; i++)
+        if (fabs(s->x[i]) > 1e3)
+            return uhpc_error_set(UHPC_EFORMAT, "%s: /sim/x row %zu = %g m, expected |x| <= 1000 m",
+                                  path, i / 3, s->x[i]);
+    for (size_t b = 0; b < s->nb; b++) {
+        const uhpc_bond_state *bs = &s->bs[b];
+        const double v[5] = {bs->sigma, bs->Mt, bs->d, bs->sigma_prev, bs->tau_prev};
+        int fin = 1;
+        for (int k = 0; k < 5; k++)
+            fin = fin && isfinite(v[k]);
+        for (int k = 0; k < 3; k++)
+            fin = fin && isfinite(bs->tau[k]) && isfinite(bs->Mb[k]);
+        if (!fin || isnan(bs->cap) || bs->d < 0)
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: /sim/bond_state_d row %zu holds a non-finite value or a "
+                                  "negative diameter",
+                                  path, b);
+        if ((bs->flags &
+             ~(UHPC_BF_BROKEN | UHPC_BF_YIELDED | UHPC_BF_DAMAGED_N | UHPC_BF_DAMAGED_S)) ||
+            bs->break_mode < 0 || bs->break_mode > UHPC_BREAK_SOFTENED || bs->n_fat_n < 0 ||
+            bs->n_fat_s < 0)
+            return uhpc_error_set(
+                UHPC_EFORMAT,
+                "%s: /sim/bond_state_i row %zu = (%d, %d, %d, %d), expected flags "
+                "0..15, break mode 0..3, event counts >= 0",
+                path, b, bs->flags, bs->break_mode, bs->n_fat_n, bs->n_fat_s);
+    }
+    for (size_t c = 0; c < s->nc; c++)
+        if (s->ci[c] < 0 || s->cj[c] < 0 || (size_t)s->ci[c] >= s->np ||
+            (size_t)s->cj[c] >= s->np || s->ci[c] == s->cj[c])
+            return uhpc_error_set(
+                UHPC_EFORMAT,
+                "%s: contact %zu joins particles %d and %d, expected two distinct "
+                "indices in 0..%zu",
+                path, c, s->ci[c], s->cj[c], s->np - 1);
+    const uhpc_platen *pl = &s->pl;
+    const double pv[PL_ND] = {pl->z_bot, pl->z_top, pl->z_top0, pl->v_top, pl->speed, pl->F_lo,
+                              pl->F_hi,  pl->k_est, pl->tau_c,  pl->v_max, pl->F_top, pl->F_bot};
+    for (int k = 0; k < PL_ND; k++)
+        if (!isfinite(pv[k]))
+            return uhpc_error_set(UHPC_EFORMAT, "%s: /sim/platen_d[%d] = %g, expected finite", path,
+                                  k, pv[k]);
+    if (pl->mode < UHPC_PLATEN_FIXED || pl->mode > UHPC_PLATEN_FORCE)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: /sim/platen_i[0] (mode) = %d, expected 0..2", path,
+                              pl->mode);
+    if (pl->steps_ramp < 0 || pl->steps_cycle < 0 ||
+        (pl->mode == UHPC_PLATEN_FORCE && (pl->steps_cycle < 2 || pl->steps_ramp < 1)))
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: /sim/platen_i steps_ramp = %lld, steps_cycle = %lld, expected "
+                              ">= 1 and >= 2 under force control",
+                              path, pl->steps_ramp, pl->steps_cycle);
+    if (d->protocol == 1 && (d->steps_cycle < 2 || d->steps_ramp < 1 || d->rolling_interval < 1))
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: /driver steps_cycle = %lld, steps_ramp = %lld, rolling_interval "
+                              "= %lld, expected >= 2, >= 1 and >= 1 for a fatigue run",
+                              path, d->steps_cycle, d->steps_ramp, d->rolling_interval);
+    for (size_t i = 0; i < d->ts.n; i++)
+        if (d->ts.cycle[i] < 0)
+            return uhpc_error_set(UHPC_EFORMAT, "%s: /driver/ts_cycle row %zu = %d, expected >= 0",
+                                  path, i, d->ts.cycle[i]);
+    for (size_t k = 0; k < d->nsnaps; k++) {
+        const uhpc_snapinfo *si = &d->snaps[k];
+        if (!snap_name_ok(si->name) || si->kind < 0 || si->kind > 2 || si->cycle < 0)
+            return uhpc_error_set(
+                UHPC_EFORMAT,
+                "%s: snapshot %zu (name \"%.63s\", kind %d, cycle %lld): expected "
+                "a name of letters, digits, _ or -, kind 0..2, cycle >= 0",
+                path, k, si->name, si->kind, si->cycle);
+    }
+    return 0;
 }
 
 int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char scene_sha[65],
@@ -432,7 +597,7 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
     if (version == 1)
         nd = BS_ND_V1;
     if (uhpc_h5_get_attr_string(f, "scene_sha256", scene_sha, 65, path) ||
-        read_str_attr_alloc(f, "params_json", params_json, path))
+        uhpc_h5_get_attr_string_alloc(f, "params_json", UHPC_PARAMS_JSON_MAX, params_json, path))
         goto done;
     g = H5Gopen2(f, "sim", H5P_DEFAULT);
     h = H5Gopen2(f, "driver", H5P_DEFAULT);
@@ -447,6 +612,15 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
         uhpc_error_set(UHPC_EFORMAT,
                        "%s: checkpoint has %lld particles and %lld bonds, the scene %zu and %zu",
                        path, np, nb, s->np, s->nb);
+        goto done;
+    }
+    /* declared counts must match the stored datasets before anything is allocated from them */
+    long long nc_rows = uhpc_h5_rows(g, "ci", H5T_NATIVE_INT32, 0, path);
+    if (nc_rows < 0)
+        goto done;
+    if (nc != nc_rows) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: attribute /sim/nc = %lld but /sim/ci has %lld rows", path,
+                       nc, nc_rows);
         goto done;
     }
     /* contact list of the checkpoint replaces the one built at init */
@@ -511,13 +685,23 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
     memset(d, 0, sizeof *d);
     long long iv;
     double dv;
-#define XD(n)                                                                                      \
+#define XD(n, fin)                                                                                 \
     if (uhpc_h5_get_attr_double(h, #n, &dv, path))                                                 \
         goto done;                                                                                 \
+    if (isnan(dv) || (fin && !isfinite(dv))) {                                                     \
+        uhpc_error_set(UHPC_EFORMAT, "%s: attribute /driver/%s = %g, expected %s", path, #n, dv,   \
+                       fin ? "a finite number" : "a number (not NaN)");                            \
+        goto done;                                                                                 \
+    }                                                                                              \
     d->n = dv;
-#define XI(n)                                                                                      \
+#define XI(n, lo, hi)                                                                              \
     if (uhpc_h5_get_attr_int(h, #n, &iv, path))                                                    \
         goto done;                                                                                 \
+    if (iv < (long long)(lo) || iv > (long long)(hi)) {                                            \
+        uhpc_error_set(UHPC_EFORMAT, "%s: attribute /driver/%s = %lld, expected %lld .. %lld",     \
+                       path, #n, iv, (long long)(lo), (long long)(hi));                            \
+        goto done;                                                                                 \
+    }                                                                                              \
     d->n = iv;
     DRV_D(XD)
     DRV_I(XI)
@@ -529,7 +713,8 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
         if (uhpc_h5_get_attr_int(h, nm, &d->c_br0[k], path))
             goto done;
     }
-    long long nt = uhpc_h5_rows(h, "ts_time", path), ncy = uhpc_h5_rows(h, "cy_cycle", path);
+    long long nt = uhpc_h5_rows(h, "ts_time", H5T_NATIVE_DOUBLE, 0, path),
+              ncy = uhpc_h5_rows(h, "cy_cycle", H5T_NATIVE_INT32, 0, path);
     if (nt < 0 || ncy < 0 || ts_reserve(&d->ts, (size_t)nt + 1) ||
         cyc_reserve(&d->cyc, (size_t)ncy + 1))
         goto done;
@@ -565,6 +750,15 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
         goto done;
     if (uhpc_h5_get_attr_int(h, "nsnaps", &ns, path))
         goto done;
+    long long ns_rows = uhpc_h5_rows(h, "snap_d", H5T_NATIVE_DOUBLE, 4, path);
+    if (ns_rows < 0)
+        goto done;
+    if (ns != ns_rows) {
+        uhpc_error_set(UHPC_EFORMAT,
+                       "%s: attribute /driver/nsnaps = %lld but /driver/snap_d has %lld rows", path,
+                       ns, ns_rows);
+        goto done;
+    }
     d->snapcap = (size_t)ns + 8;
     d->snaps = calloc(d->snapcap, sizeof(uhpc_snapinfo));
     names = calloc(ns + 1, 64), files = calloc(ns + 1, 4096);
@@ -581,7 +775,10 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
     d->nsnaps = (size_t)ns;
     for (long long k = 0; k < ns; k++) {
         memcpy(d->snaps[k].name, names + 64 * k, 63);
-        memcpy(d->snaps[k].file, files + 4096 * k, 4095);
+        char stored[4096];
+        memcpy(stored, files + 4096 * k, 4095);
+        stored[4095] = 0;
+        snap_path_resolve(path, stored, d->snaps[k].file);
         d->snaps[k].time = sd[4 * k], d->snaps[k].stress = sd[4 * k + 1];
         d->snaps[k].strain = sd[4 * k + 2];
         d->snaps[k].cycle = si[2 * k], d->snaps[k].kind = (int)si[2 * k + 1];
@@ -593,7 +790,7 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
             goto done;
         }
     }
-    rc = 0;
+    rc = checkpoint_validate(path, s, d);
 done:
     if (h >= 0)
         H5Gclose(h);
@@ -607,15 +804,21 @@ done:
 
 /* ---------------- results ---------------- */
 
-static int write_xdmf(const char *out_path, const char *name, size_t np)
+/* <results without .h5>_<snapshot>.xmf */
+static void write_xdmf_name(const char *out_path, const char *name, char xmf[8300])
 {
-    char xmf[8300], base_dir[4096];
+    char base_dir[4096];
     snprintf(base_dir, sizeof base_dir, "%s", out_path);
     char *dot = strrchr(base_dir, '.');
     char *slash = strrchr(base_dir, '/');
     if (dot && (!slash || dot > slash))
         *dot = 0;
-    snprintf(xmf, sizeof xmf, "%s_%s.xmf", base_dir, name);
+    snprintf(xmf, 8300, "%s_%s.xmf", base_dir, name);
+}
+
+static int write_xdmf(const char *out_path, const char *name, size_t np, char xmf[8300])
+{
+    write_xdmf_name(out_path, name, xmf);
     const char *h5 = strrchr(out_path, '/');
     h5 = h5 ? h5 + 1 : out_path;
     char buf[8192];
@@ -639,6 +842,69 @@ static int write_xdmf(const char *out_path, const char *name, size_t np)
     return uhpc_write_file_atomic(xmf, buf, (size_t)n);
 }
 
+/* Copy one scratch snapshot into the results file dataset by dataset, every write checked.
+ * (H5Ocopy of HDF5 1.10 crashes in its error path when the disk fills during the copy.) */
+static int copy_snapshot(const char *file, hid_t dst, const char *name, size_t np, size_t nb,
+                         double n_over_nf, const char *path)
+{
+    hid_t sf = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT), sg = -1, g = -1;
+    double *buf = NULL;
+    int rc = -1;
+    if (sf < 0) {
+        uhpc_error_set(UHPC_EIO, "%s: cannot open scratch snapshot", file);
+        goto done;
+    }
+    if ((sg = H5Gopen2(sf, "snap", H5P_DEFAULT)) < 0) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: scratch snapshot has no group /snap", file);
+        goto done;
+    }
+    long long cycle;
+    double t, st, sn;
+    if (uhpc_h5_get_attr_int(sg, "cycle", &cycle, file) ||
+        uhpc_h5_get_attr_double(sg, "time_s", &t, file) ||
+        uhpc_h5_get_attr_double(sg, "stress_pa", &st, file) ||
+        uhpc_h5_get_attr_double(sg, "strain", &sn, file))
+        goto done;
+    if ((g = H5Gcreate2(dst, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT)) < 0) {
+        uhpc_error_set(UHPC_EIO, "%s: cannot create group /snapshots/%s: %s", path, name,
+                       uhpc_h5_io_reason());
+        goto done;
+    }
+    if (uhpc_h5_attr_int(g, "cycle", cycle, path) ||
+        uhpc_h5_attr_double(g, "n_over_nf", n_over_nf, path) ||
+        uhpc_h5_attr_double(g, "time_s", t, path) ||
+        uhpc_h5_attr_double(g, "stress_pa", st, path) || uhpc_h5_attr_double(g, "strain", sn, path))
+        goto done;
+    static const struct {
+        const char *name;
+        int per_bond, cols, u8;
+    } ds[] = {{"position", 0, 3, 0},      {"stress_tensor", 0, 9, 0}, {"phase", 0, 0, 1},
+              {"bond_diameter", 1, 0, 0}, {"bond_broken", 1, 0, 1},   {"bond_type", 1, 0, 1}};
+    buf = malloc((9 * (np > nb ? np : nb) + 1) * sizeof(double));
+    if (!buf) {
+        uhpc_error_set(UHPC_ENOMEM, "out of memory copying snapshot %s", name);
+        goto done;
+    }
+    for (size_t k = 0; k < sizeof ds / sizeof ds[0]; k++) {
+        hid_t ty = ds[k].u8 ? H5T_NATIVE_UINT8 : H5T_NATIVE_DOUBLE;
+        size_t rows = ds[k].per_bond ? nb : np;
+        if (uhpc_h5_read(sg, ds[k].name, ty, rows, (size_t)ds[k].cols, buf, file) ||
+            uhpc_h5_write(g, ds[k].name, ty, rows, (size_t)ds[k].cols, buf, path))
+            goto done;
+    }
+    rc = 0;
+done:
+    free(buf);
+    if (g >= 0 && H5Gclose(g) < 0 && rc == 0)
+        rc = uhpc_error_set(UHPC_EIO, "%s: cannot write /snapshots/%s: %s", path, name,
+                            uhpc_h5_io_reason());
+    if (sg >= 0)
+        H5Gclose(sg);
+    if (sf >= 0)
+        H5Fclose(sf);
+    return rc;
+}
+
 int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_driver *d,
                        const uhpc_run_summary *sum, const uhpc_scene *sc)
 {
@@ -654,7 +920,7 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
     char *ptxt = NULL, *mtxt = NULL;
     (void)s;
     if (f < 0) {
-        uhpc_error_set(UHPC_EIO, "%s: cannot create results file", path);
+        uhpc_error_set(UHPC_EIO, "%s: cannot create results file: %s", path, uhpc_h5_io_reason());
         goto done;
     }
     const int fat = d->protocol == UHPC_PROTOCOL_FATIGUE;
@@ -749,25 +1015,9 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
         goto done;
     for (size_t k = 0; k < d->nsnaps; k++) {
         const uhpc_snapinfo *si = &d->snaps[k];
-        hid_t sf = H5Fopen(si->file, H5F_ACC_RDONLY, H5P_DEFAULT);
-        if (sf < 0) {
-            uhpc_error_set(UHPC_EIO, "%s: cannot open scratch snapshot", si->file);
+        double nf = fat && d->n_f > 0 ? (double)si->cycle / (double)d->n_f : NAN;
+        if (copy_snapshot(si->file, g, si->name, s->np, s->nb, nf, path))
             goto done;
-        }
-        herr_t e = H5Ocopy(sf, "snap", g, si->name, H5P_DEFAULT, H5P_DEFAULT);
-        H5Fclose(sf);
-        if (e < 0) {
-            uhpc_error_set(UHPC_EIO, "%s: cannot copy snapshot %s", path, si->name);
-            goto done;
-        }
-        if (fat && d->n_f > 0) {
-            hid_t sg = H5Gopen2(g, si->name, H5P_DEFAULT);
-            hid_t a = H5Aopen(sg, "n_over_nf", H5P_DEFAULT);
-            double v = (double)si->cycle / (double)d->n_f;
-            H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
-            H5Aclose(a);
-            H5Gclose(sg);
-        }
     }
     H5Gclose(g);
     g = uhpc_h5_group(f, "summary", path);
@@ -808,13 +1058,24 @@ done:
     free(mtxt);
     if (g >= 0)
         H5Gclose(g);
-    if (f >= 0)
-        H5Fclose(f);
+    if (uhpc_h5_close_file(f, path, rc == 0))
+        rc = -1;
     if (rc == 0)
         rc = uhpc_out_commit(&o);
     else
         uhpc_out_abort(&o);
-    for (size_t k = 0; rc == 0 && k < d->nsnaps; k++)
-        rc = write_xdmf(path, d->snaps[k].name, sc->np);
+    /* the XDMF companions belong to the results: if one cannot be written, none is left and
+     * neither is the results file (the run fails as a whole) */
+    size_t nx = 0;
+    char xmf[8300];
+    for (; rc == 0 && nx < d->nsnaps; nx++)
+        rc = write_xdmf(path, d->snaps[nx].name, sc->np, xmf);
+    if (rc && nx > 0) {
+        for (size_t k = 0; k < nx; k++) {
+            write_xdmf_name(path, d->snaps[k].name, xmf);
+            unlink(xmf);
+        }
+        unlink(path);
+    }
     return rc;
 }

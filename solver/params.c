@@ -9,7 +9,9 @@
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 void uhpc_params_defaults(uhpc_params *p, int protocol)
 {
@@ -69,11 +71,13 @@ static const uhpc_cfg_field root_fields[] = {
     I("threads", 0, 1024, threads, "OpenMP threads (0 = default)"),
     B("break_at_zero_cap", break_at_zero_cap, "softened-out bonds break"),
     {"gpu_outputs", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, gpu_outputs), "",
-     "\"double\" | \"float\": GPU per-bond/contact force outputs"},
+     "\"double\" | \"float\": GPU per-bond/contact force outputs",
+     UHPC_CFG_SIZE(uhpc_params, gpu_outputs)},
     {"gpu_forces", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, gpu_forces), "",
-     "\"gather\" | \"atomic\": GPU force accumulation"},
+     "\"gather\" | \"atomic\": GPU force accumulation", UHPC_CFG_SIZE(uhpc_params, gpu_forces)},
     {"material", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, material), "",
-     "material name in the results (default: uhpc with aggregate particles, else binder)"},
+     "material name in the results (default: uhpc with aggregate particles, else binder)",
+     UHPC_CFG_SIZE(uhpc_params, material)},
     {"particle", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "per-phase particle materials"},
     {"bond", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "per-type bond materials"},
     {"static", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "static protocol"},
@@ -86,11 +90,14 @@ static const uhpc_cfg_field model_fields[] = {
       "factor on sigma_max, tau_max and sigma_yield of every bond type"),
     D("yield_scale", 0, 1e6, 1, yield_scale, "", "further factor on sigma_yield alone"),
     {"softening", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, softening), "",
-     "\"cap\" | \"persistent\" | \"plastic_strain\": Eq. 4 after the first yield"},
+     "\"cap\" | \"persistent\" | \"plastic_strain\": Eq. 4 after the first yield",
+     UHPC_CFG_SIZE(uhpc_params, softening)},
     {"shrink", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, shrink), "",
-     "\"keep_stress\" | \"keep_force\" | \"keep_moment\": state after Eqs. 7, 10"},
+     "\"keep_stress\" | \"keep_force\" | \"keep_moment\": state after Eqs. 7, 10",
+     UHPC_CFG_SIZE(uhpc_params, shrink)},
     {"damage_base", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, damage_base), "",
-     "\"current\" | \"initial\": the diameter Eqs. 7, 10 multiply"},
+     "\"current\" | \"initial\": the diameter Eqs. 7, 10 multiply",
+     UHPC_CFG_SIZE(uhpc_params, damage_base)},
 };
 
 /* A string key's allowed values, in the order of their enum ids (laws/bond_state.h). */
@@ -114,20 +121,21 @@ static const char *const softening_names[] = {"cap", "persistent", "plastic_stra
 static const char *const shrink_names[] = {"keep_stress", "keep_force", "keep_moment"};
 static const char *const damage_base_names[] = {"current", "initial"};
 static const uhpc_cfg_field static_fields[] = {
-    D("platen_speed", 0, 1e3, 1, st_speed, "m/s", "top platen speed"),
+    D("platen_speed", 1e-6, 1e3, 0, st_speed, "m/s", "top platen speed"),
     D("stop_fraction", 0, 1, 1, st_stop_fraction, "", "stop below this fraction of the peak"),
     D("max_strain", 0, 1, 1, st_max_strain, "", "strain limit"),
     D("min_strain", 0, 1, 0, st_min_strain, "", "no post-peak stop below this strain"),
-    D("max_steps", 0, 1e15, 0, st_max_steps, "", "step limit (0 = none)"),
+    D("max_steps", 0, 1e12, 0, st_max_steps, "", "step limit (0 = none)"),
 };
 static const uhpc_cfg_field fatigue_fields[] = {
     D("s_upper", 0, 1.5, 1, s_upper, "", "upper load / reference strength"),
     D("s_lower", 0, 1.5, 0, s_lower, "", "lower load / reference strength"),
     D("reference_strength_pa", 0, 1e12, 1, ref_strength, "Pa", "static strength"),
     {"reference_results", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, ref_results), "",
-     "static results.h5"},
+     "static results.h5", UHPC_CFG_SIZE(uhpc_params, ref_results)},
     {"reference_strength", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, ref_mode), "",
-     "\"given\" | \"static\": static test of the same specimen first"},
+     "\"given\" | \"static\": static test of the same specimen first",
+     UHPC_CFG_SIZE(uhpc_params, ref_mode)},
     D("cycle_period_s", 0, 1e3, 1, cycle_period, "s", "simulated cycle duration"),
     I("max_cycles", 1, 1e9, max_cycles, "cycle limit (runout)"),
     D("controller_tau", 0, 1, 1, ctrl_tau, "", "controller time constant / period"),
@@ -147,18 +155,18 @@ static const uhpc_cfg_field output_fields[] = {
     D("checkpoint_minutes", 0, 1e6, 0, checkpoint_minutes, "min", "wall-clock interval"),
     B("keep_checkpoint", keep_checkpoint, "keep the checkpoint after success"),
     {"checkpoint_path", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, checkpoint_path), "",
-     "checkpoint file"},
+     "checkpoint file", UHPC_CFG_SIZE(uhpc_params, checkpoint_path)},
 };
 #undef D
 #undef I
 #undef B
 
-/* material override mirrors (the cfg string type needs UHPC_CFG_STRLEN bytes) */
+/* material override mirrors */
 typedef struct {
     double E, nu, density, kn, ks, mu_sl;
 } pmat_m;
 typedef struct {
-    char law[UHPC_CFG_STRLEN];
+    char law[UHPC_CFG_SIZE(uhpc_bond_material, law)];
     double E_b, nu_b, sigma_max, tau_max, sigma_yield, alpha, ratio_sigma_fat, ratio_tau_fat,
         delta_n, delta_s, ratio_sigma_cfat, delta_c;
 } bmat_m;
@@ -174,7 +182,8 @@ static const uhpc_cfg_field pmat_fields[] = {PD(E), PD(nu), PD(density), PD(kn),
 #k, UHPC_CFG_DOUBLE, 0, -INFINITY, INFINITY, 0, offsetof(bmat_m, k), "", ""                \
     }
 static const uhpc_cfg_field bmat_fields[] = {
-    {"law", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(bmat_m, law), "", "bond law name"},
+    {"law", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(bmat_m, law), "", "bond law name",
+     UHPC_CFG_SIZE(bmat_m, law)},
     BD(E_b),
     BD(nu_b),
     BD(sigma_max),
@@ -193,6 +202,26 @@ static const uhpc_cfg_field bmat_fields[] = {
     {"delta_c", UHPC_CFG_DOUBLE, 0, 0, INFINITY, 1, offsetof(bmat_m, delta_c),
      "(bond law rheological_compression)", "compressive damaging factor (form of Eq. 7)"}};
 #undef BD
+
+const uhpc_cfg_table *uhpc_params_cfg_tables(size_t *n)
+{
+    static const uhpc_cfg_table t[] = {
+        {"params", root_fields, sizeof root_fields / sizeof root_fields[0], sizeof(uhpc_params)},
+        {"params.static", static_fields, sizeof static_fields / sizeof static_fields[0],
+         sizeof(uhpc_params)},
+        {"params.fatigue", fatigue_fields, sizeof fatigue_fields / sizeof fatigue_fields[0],
+         sizeof(uhpc_params)},
+        {"params.model", model_fields, sizeof model_fields / sizeof model_fields[0],
+         sizeof(uhpc_params)},
+        {"params.output", output_fields, sizeof output_fields / sizeof output_fields[0],
+         sizeof(uhpc_params)},
+        {"params.particle", pmat_fields, sizeof pmat_fields / sizeof pmat_fields[0],
+         sizeof(pmat_m)},
+        {"params.bond", bmat_fields, sizeof bmat_fields / sizeof bmat_fields[0], sizeof(bmat_m)},
+    };
+    *n = sizeof t / sizeof t[0];
+    return t;
+}
 #define NF(t) (sizeof t / sizeof t[0])
 
 static int particle_check(const uhpc_particle_material *m, const char *file, const char *where)
@@ -254,6 +283,19 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
     (void)scene_path;
     if (uhpc_cfg_apply(root, file, "", root_fields, NF(root_fields), p))
         return -1;
+    /* a subnormal step would never reach the end of a run */
+    if (p->dt != 0 && p->dt < 1e-15)
+        return uhpc_error_set(UHPC_ERANGE,
+                              "%s: key \"dt\" = %g is out of range: expected 0 (estimate) or "
+                              "1e-15 .. 1 s",
+                              file, p->dt);
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    const char *force = getenv("UHPC_FORCE_THREADS");
+    if (cores >= 1 && p->threads > cores && !(force && !strcmp(force, "1")))
+        return uhpc_error_set(UHPC_ERANGE,
+                              "%s: key \"threads\" = %d is more than the machine's %ld cores "
+                              "(set UHPC_FORCE_THREADS=1 to go beyond)",
+                              file, p->threads, cores);
     if (strcmp(p->gpu_outputs, "double") && strcmp(p->gpu_outputs, "float"))
         return uhpc_error_set(UHPC_EKEY,
                               "%s: key \"gpu_outputs\" = \"%s\": expected \"double\" or "

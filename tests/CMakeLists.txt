@@ -33,3 +33,14 @@ file(GLOB module_tests ${CMAKE_CURRENT_SOURCE_DIR}/*/tests.cmake)
 foreach(f ${module_tests})
   include(${f})
 endforeach()
+
+# hostile input files (HDF5 written with the HDF5 API, JSON, options)
+uhpc_unit_test(test_hostile_scene SOURCES hostile/test_hostile_scene.c)
+uhpc_unit_test(test_hostile_checkpoint SOURCES hostile/test_hostile_checkpoint.c LIBS uhpc_solver)
+uhpc_unit_test(test_hostile_results SOURCES hostile/test_hostile_results.c report/fixture.c
+               LIBS uhpc_report)
+uhpc_unit_test(test_cfg_tables SOURCES hostile/test_cfg_tables.c
+               LIBS uhpc_model uhpc_pipeline uhpc_solver)
+uhpc_unit_test(test_run_files SOURCES hostile/test_run_files.c LIBS uhpc_solver)
+uhpc_cli_test(cli_disk_full hostile/cli_disk_full.sh)
+uhpc_cli_test(cli_numeric_options hostile/cli_numeric_options.sh)
