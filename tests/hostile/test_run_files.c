@@ -130,11 +130,16 @@ static void test_resume_elsewhere_removes_nothing_foreign(void **st)
     H5Dclose(ds);
     char *pj = NULL;
     assert_int_equal(uhpc_h5_get_attr_string_alloc(f, "params_json", 1 << 20, &pj, ck), 0);
-    char *kp = strstr(pj, "\"keep_checkpoint\": true");
+    /* the stored parameters are compact JSON: "keep_checkpoint":true */
+    const char *key = "\"keep_checkpoint\":true";
+    char *kp = strstr(pj, key);
     assert_non_null(kp);
-    memcpy(kp, "\"keep_checkpoint\":false", 23);
+    size_t np = strlen(pj) + 2;
+    char *pj2 = malloc(np);
+    snprintf(pj2, np, "%.*s\"keep_checkpoint\":false%s", (int)(kp - pj), pj, kp + strlen(key));
     H5Fclose(f);
-    assert_int_equal(hm_attr_vlen_str(ck, "/", "params_json", pj), 0);
+    assert_int_equal(hm_attr_vlen_str(ck, "/", "params_json", pj2), 0);
+    free(pj2);
     free(pj);
     unlink("rel_c.h5");
     int rc = tu_run("../scene.h5", "rel_c.h5", NULL, UHPC_PROTOCOL_FATIGUE, ck, &sum);
