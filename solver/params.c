@@ -86,6 +86,9 @@ static const uhpc_cfg_field root_fields[] = {
     {"model", UHPC_CFG_OBJECT, 0, 0, 0, 0, 0, "", "readings of the paper's bond law"},
 };
 static const uhpc_cfg_field model_fields[] = {
+    {"name", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, model_name), "",
+     "a named set of the readings (model_presets); its keys can be overridden one by one",
+     UHPC_CFG_SIZE(uhpc_params, model_name)},
     D("stress_scale", 0, 1e6, 1, stress_scale, "",
       "factor on sigma_max, tau_max and sigma_yield of every bond type"),
     D("yield_scale", 0, 1e6, 1, yield_scale, "", "further factor on sigma_yield alone"),
@@ -114,6 +117,42 @@ static int choice(const char *file, const char *key, const char *val, const char
                  names[k]);
     }
     return uhpc_error_set(UHPC_EKEY, "%s: key \"%s\" = \"%s\": expected one of %s", file, key, val,
+                          list);
+}
+
+/* Named sets of readings (docs/model.md, "Readings"; docs/validation.md, "Readings study").
+ * "printed": Table 4 and Eqs. 4, 7, 10 as printed and read most directly (the defaults).
+ * "rybczynski2021": the reading that reproduced most of Tables 3 and 5 in the study: forces
+ * kept through a diameter reduction, and Table 4's three stresses times 0.01168, the factor that
+ * gave the table4 preset's UHPC Table 2's strength (190.5 MPa against 193.3 MPa). */
+static const struct {
+    const char *name, *softening, *shrink, *damage_base;
+    double stress_scale;
+} model_presets[] = {
+    {"printed", "cap", "keep_stress", "current", 1.0},
+    {"rybczynski2021", "cap", "keep_force", "current", 0.01168},
+};
+
+static int apply_model_name(uhpc_params *p, const json_t *o, const char *file)
+{
+    const json_t *nm = json_object_get(o, "name");
+    if (!json_is_string(nm))
+        return 0; /* absent; a wrong type is reported by the field table */
+    const char *v = json_string_value(nm);
+    char list[256] = "";
+    for (size_t k = 0; k < sizeof model_presets / sizeof model_presets[0]; k++) {
+        if (!strcmp(v, model_presets[k].name)) {
+            snprintf(p->softening, sizeof p->softening, "%s", model_presets[k].softening);
+            snprintf(p->shrink, sizeof p->shrink, "%s", model_presets[k].shrink);
+            snprintf(p->damage_base, sizeof p->damage_base, "%s", model_presets[k].damage_base);
+            p->stress_scale = model_presets[k].stress_scale;
+            p->yield_scale = 1.0;
+            return 0;
+        }
+        snprintf(list + strlen(list), sizeof list - strlen(list), "%s\"%s\"", k ? ", " : "",
+                 model_presets[k].name);
+    }
+    return uhpc_error_set(UHPC_EKEY, "%s: key \"model.name\" = \"%s\": expected one of %s", file, v,
                           list);
 }
 
@@ -309,7 +348,8 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
     const json_t *o;
     if (uhpc_cfg_object(root, file, "", "model", 0, &o))
         return -1;
-    if (o && uhpc_cfg_apply(o, file, "model", model_fields, NF(model_fields), p))
+    if (o && (apply_model_name(p, o, file) ||
+              uhpc_cfg_apply(o, file, "model", model_fields, NF(model_fields), p)))
         return -1;
     if (choice(file, "model.softening", p->softening, softening_names, 3, &p->softening_id) ||
         choice(file, "model.shrink", p->shrink, shrink_names, 3, &p->shrink_id) ||

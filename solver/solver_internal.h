@@ -23,6 +23,7 @@ typedef struct {
     char gpu_outputs[UHPC_CFG_STRLEN]; /* "double" | "float": GPU bond/contact outputs */
     char gpu_forces[UHPC_CFG_STRLEN];  /* "gather" | "atomic": GPU force accumulation */
     /* readings of the paper's bond law (key "model", docs/model.md "Readings") */
+    char model_name[UHPC_CFG_STRLEN];  /* a named set of the readings below, "" = none */
     double stress_scale;               /* factor on sigma_max, tau_max, sigma_yield */
     double yield_scale;                /* further factor on sigma_yield alone */
     char softening[UHPC_CFG_STRLEN];   /* Eq. 4 after yield: cap | persistent | plastic_strain */

@@ -57,6 +57,7 @@ static void test_bad_parameters(void **st)
     refused("{\"model\": {\"shrink\": \"keep\"}}", 0, "model.shrink", "\"keep_force\"");
     refused("{\"model\": {\"damage_base\": \"init\"}}", 0, "model.damage_base", "\"initial\"");
     refused("{\"model\": {\"stress_scale\": 0}}", 0, "model.stress_scale", NULL);
+    refused("{\"model\": {\"name\": \"rybczynski\"}}", 0, "model.name", "\"rybczynski2021\"");
     refused("{\"bond\": {\"binder\": {\"law\": \"plastic\"}}}", 0, "bond.binder.law",
             "elastic, rheological");
     refused("{\"dt\": 1e-6}", 0, "\"dt\"", "critical");
