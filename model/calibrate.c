@@ -12,10 +12,13 @@
 #include "uhpc/model.h"
 
 #include <gsl/gsl_blas.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_linalg.h>
 #include <gsl/gsl_multifit_nlinear.h>
 #include <gsl/gsl_vector.h>
 #include <jansson.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -25,6 +28,57 @@ const char *const uhpc_calib_target_names[UHPC_NTGT] = {"youngs_modulus_pa", "st
                                                         "breakage_strain"};
 
 /* ---------------------------------------------------------------- targets file ---- */
+
+/* Plausible ranges of the targets' means, in SI, for cementitious materials and anything a
+ * bonded-particle model of them could mean, and the narrower usual range used to guess which
+ * unit a value outside was written in (a modulus of 36 is 36 GPa, a strength of 172 is
+ * 172 MPa, a strain of 5.33 is 5.33 per mille). */
+static const struct {
+    double lo, hi, usual_lo, usual_hi;
+} tgt_range[UHPC_NTGT] = {
+    {1e8, 1e12, 1e9, 2e11},   /* Young's modulus [Pa]: 0.1-1000 GPa; usual 1-200 GPa */
+    {1e5, 1e10, 1e6, 1e9},    /* strength [Pa]: 0.1 MPa-10 GPa; usual 1-1000 MPa */
+    {1e-5, 0.2, 1e-4, 0.05}}; /* breakage strain [-]: 0.001-20 %; usual 0.01-5 % */
+
+static int plausible(const char *path, const char *k, int q, double mv, double sv)
+{
+    if (mv < tgt_range[q].lo || mv > tgt_range[q].hi) {
+        static const char *const pa_units[] = {"kPa", "MPa", "GPa"};
+        static const double pa_f[] = {1e3, 1e6, 1e9};
+        static const char *const st_units[] = {"%", "per mille"};
+        static const double st_f[] = {1e-2, 1e-3};
+        char hint[160] = "";
+        int n = q == UHPC_TGT_STRAIN ? 2 : 3;
+        for (int u = 0; u < n; u++) {
+            double f = q == UHPC_TGT_STRAIN ? st_f[u] : pa_f[u];
+            double v = mv * f;
+            if (v >= tgt_range[q].usual_lo && v <= tgt_range[q].usual_hi) {
+                snprintf(hint, sizeof hint, "; if it is in %s, write %g (the file is in SI: %s)",
+                         q == UHPC_TGT_STRAIN ? st_units[u] : pa_units[u], v,
+                         q == UHPC_TGT_STRAIN ? "strain as a fraction" : "Pa");
+                break;
+            }
+        }
+        return uhpc_error_set(UHPC_ERANGE,
+                              "%s: key \"targets.%s.mean\" = %g is implausible for a %s "
+                              "(expected %g to %g %s)%s",
+                              path, k, mv,
+                              q == 0   ? "Young's modulus in Pa"
+                              : q == 1 ? "compressive strength in Pa"
+                                       : "breakage strain (a fraction, not %)",
+                              tgt_range[q].lo, tgt_range[q].hi, q == UHPC_TGT_STRAIN ? "" : "Pa",
+                              hint);
+    }
+    /* the sd is in the mean's unit: a coefficient of variation outside 1e-4..1 is a unit
+     * mismatch between the two (e.g. a mean in Pa and an sd in MPa) */
+    if (sv / mv < 1e-4 || sv / mv > 1)
+        return uhpc_error_set(UHPC_ERANGE,
+                              "%s: key \"targets.%s.sd\" = %g is %.3g times the mean %g: the sd "
+                              "must be in the unit of the mean (coefficient of variation 1e-4 to "
+                              "1 expected)",
+                              path, k, sv, sv / mv, mv);
+    return 0;
+}
 
 int uhpc_calib_targets_load(const char *path, uhpc_calib_targets *t)
 {
@@ -114,6 +168,10 @@ int uhpc_calib_targets_load(const char *path, uhpc_calib_targets *t)
                 UHPC_ERANGE, "%s: key \"targets.%s.sd\" = %g must be finite and > 0", path, k, sv);
             goto out;
         }
+        if (plausible(path, k, q, mv, sv)) {
+            rc = -1;
+            goto out;
+        }
         t->have[q] = 1;
         t->mean[q] = mv;
         t->sd[q] = sv;
@@ -129,25 +187,34 @@ typedef struct {
     const char *name;
     size_t off;     /* offset in uhpc_bond_material */
     unsigned types; /* bit mask of bond types it sets */
+    double lo, hi;  /* physical bounds (docs/calibrate.md) */
 } pdef;
 
 #define BM(f) offsetof(uhpc_bond_material, f)
 #define BI ((1u << UHPC_BOND_BINDER) | (1u << UHPC_BOND_ITZ))
 /* Without a suffix a parameter sets binder and ITZ together (Section 5.4: "parameters of ITZ
  * and binder bonds were assumed to be equal"); _binder / _itz / _aggregate set one type. */
+/* Bounds: a bond modulus of 0.1-1000 GPa spans soft binders to diamond; strengths of 0.01 MPa
+ * to 100 GPa span fresh paste to the ideal strength of solids; the softening factor alpha of
+ * Eq. 4 is a ratio of slopes, 1e-3 to 10. A fit that wants more has the wrong targets or the
+ * wrong model. */
+#define EB 1e8, 1e12
+#define ST 1e4, 1e11
 static const pdef pdefs[] = {
-    {"E_b", BM(E_b), BI},
-    {"sigma_max", BM(sigma_max), BI},
-    {"tau_max", BM(tau_max), BI},
-    {"sigma_yield", BM(sigma_yield), BI},
-    {"alpha", BM(alpha), BI},
-    {"E_b_binder", BM(E_b), 1u << UHPC_BOND_BINDER},
-    {"E_b_itz", BM(E_b), 1u << UHPC_BOND_ITZ},
-    {"E_b_aggregate", BM(E_b), 1u << UHPC_BOND_AGGREGATE},
-    {"sigma_max_itz", BM(sigma_max), 1u << UHPC_BOND_ITZ},
-    {"tau_max_itz", BM(tau_max), 1u << UHPC_BOND_ITZ},
-    {"sigma_yield_itz", BM(sigma_yield), 1u << UHPC_BOND_ITZ},
+    {"E_b", BM(E_b), BI, EB},
+    {"sigma_max", BM(sigma_max), BI, ST},
+    {"tau_max", BM(tau_max), BI, ST},
+    {"sigma_yield", BM(sigma_yield), BI, ST},
+    {"alpha", BM(alpha), BI, 1e-3, 10},
+    {"E_b_binder", BM(E_b), 1u << UHPC_BOND_BINDER, EB},
+    {"E_b_itz", BM(E_b), 1u << UHPC_BOND_ITZ, EB},
+    {"E_b_aggregate", BM(E_b), 1u << UHPC_BOND_AGGREGATE, EB},
+    {"sigma_max_itz", BM(sigma_max), 1u << UHPC_BOND_ITZ, ST},
+    {"tau_max_itz", BM(tau_max), 1u << UHPC_BOND_ITZ, ST},
+    {"sigma_yield_itz", BM(sigma_yield), 1u << UHPC_BOND_ITZ, ST},
 };
+#undef EB
+#undef ST
 #undef BM
 #undef BI
 #define NPDEF (sizeof pdefs / sizeof pdefs[0])
@@ -220,6 +287,43 @@ void uhpc_calib_set(const uhpc_calib_free *f, int k, uhpc_bond_material bm[3], d
         }
 }
 
+void uhpc_calib_bounds(const uhpc_calib_free *f, int k, double *lo, double *hi)
+{
+    *lo = pdefs[f->id[k]].lo;
+    *hi = pdefs[f->id[k]].hi;
+}
+
+/* value and unit for messages: Pa parameters in GPa or MPa, ratios as they are */
+static void fmt_param(char *b, size_t n, const pdef *d, double v)
+{
+    if (d->off == offsetof(uhpc_bond_material, E_b))
+        snprintf(b, n, "%g GPa", v * 1e-9);
+    else if (d->off == offsetof(uhpc_bond_material, alpha))
+        snprintf(b, n, "%g", v);
+    else
+        snprintf(b, n, "%g MPa", v * 1e-6);
+}
+
+int uhpc_calib_check_start(const uhpc_calib_free *f, const uhpc_bond_material bm[3],
+                           const char *where)
+{
+    for (int k = 0; k < f->n; k++) {
+        const pdef *d = &pdefs[f->id[k]];
+        double v = uhpc_calib_get(f, k, bm);
+        if (!(v >= d->lo && v <= d->hi)) {
+            char a[64], lo[64], hi[64];
+            fmt_param(a, sizeof a, d, v);
+            fmt_param(lo, sizeof lo, d, d->lo);
+            fmt_param(hi, sizeof hi, d, d->hi);
+            return uhpc_error_set(UHPC_ERANGE,
+                                  "%s: starting value of free parameter %s = %s is outside its "
+                                  "physical bounds [%s, %s]",
+                                  where, d->name, a, lo, hi);
+        }
+    }
+    return 0;
+}
+
 int uhpc_calib_check(const uhpc_calib_targets *t, const uhpc_calib_free *f, const char *path)
 {
     int nt = 0;
@@ -247,13 +351,31 @@ typedef struct {
     int fail;
 } fitctx;
 
+/* The same materials to 1e-12 relative: log/exp round trips of the fit change the last bits,
+ * which must not cost a new set of runs. */
+static int bm_same(const uhpc_bond_material a[3], const uhpc_bond_material b[3])
+{
+    size_t o = offsetof(uhpc_bond_material, E_b);
+    size_t n = (sizeof(uhpc_bond_material) - o) / sizeof(double);
+    for (int t = 0; t < 3; t++) {
+        if (strcmp(a[t].law, b[t].law))
+            return 0;
+        const double *x = (const double *)((const char *)&a[t] + o);
+        const double *y = (const double *)((const char *)&b[t] + o);
+        for (size_t i = 0; i < n; i++)
+            if (x[i] != y[i] && !(fabs(x[i] - y[i]) <= 1e-12 * fabs(x[i])))
+                return 0;
+    }
+    return 1;
+}
+
 /* Mean over the specimens of the static response with the bond materials bm. */
 static int evaluate(const uhpc_calib_problem *pb, uhpc_calib_result *res,
                     const uhpc_bond_material bm[3], double out[UHPC_NTGT], double sd[UHPC_NTGT])
 {
     /* cache: the same parameters give the same deterministic runs */
     for (int e = 0; e < res->n_evals; e++) {
-        if (!memcmp(res->evals[e].bm, bm, sizeof(uhpc_bond_material) * 3)) {
+        if (bm_same(res->evals[e].bm, bm)) {
             memcpy(out, res->evals[e].mean, sizeof(double) * UHPC_NTGT);
             if (sd)
                 memcpy(sd, res->evals[e].sd, sizeof(double) * UHPC_NTGT);
@@ -481,32 +603,218 @@ static int linearize(const uhpc_calib_problem *pb, uhpc_calib_result *res, uhpc_
 
 /* ---------------------------------------------------------------- refinement ---- */
 
-static void apply_theta(const uhpc_calib_free *f, const gsl_vector *x,
-                        const uhpc_bond_material base[3], uhpc_bond_material bm[3])
+const char *const uhpc_calib_status_names[UHPC_CALIB_NSTATUS] = {
+    "small_step",  "small_gradient", "within_scatter", "max_iterations",
+    "no_progress", "at_bound",       "solver_error",   "not_refined"};
+
+static void warnf(uhpc_calib_result *res, int quiet, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static void warnf(uhpc_calib_result *res, int quiet, const char *fmt, ...)
 {
-    memcpy(bm, base, sizeof(uhpc_bond_material) * 3);
-    for (int k = 0; k < f->n; k++)
-        uhpc_calib_set(f, k, bm, exp(gsl_vector_get(x, k)));
+    if (res->n_warn >= UHPC_CALIB_MAXWARN)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(res->warn[res->n_warn], sizeof res->warn[0], fmt, ap);
+    va_end(ap);
+    if (!quiet)
+        uhpc_note("calibrate: warning: %s", res->warn[res->n_warn]);
+    res->n_warn++;
 }
 
-static int resid_f(const gsl_vector *x, void *data, gsl_vector *fv)
+static double clampd(double v, double lo, double hi)
 {
-    fitctx *c = data;
+    return v < lo ? lo : v > hi ? hi : v;
+}
+
+/* The fit runs over x = log(theta); a parameter outside its bounds is evaluated on the bound
+ * (the objective is flat beyond it, so the trust region turns back). */
+static void apply_theta(const uhpc_calib_free *f, const double *x, const uhpc_bond_material base[3],
+                        uhpc_bond_material bm[3])
+{
+    memcpy(bm, base, sizeof(uhpc_bond_material) * 3);
+    for (int k = 0; k < f->n; k++) {
+        const pdef *d = &pdefs[f->id[k]];
+        uhpc_calib_set(f, k, bm, clampd(exp(x[k]), d->lo, d->hi));
+    }
+}
+
+static int residuals(fitctx *c, const double *x, double *r)
+{
     const uhpc_calib_problem *pb = c->pb;
     uhpc_bond_material bm[3];
     apply_theta(&pb->free, x, c->base, bm);
     double out[UHPC_NTGT];
     if (c->fail || uhpc_interrupted() || evaluate(pb, c->res, bm, out, NULL)) {
         c->fail = 1;
-        return GSL_EBADFUNC;
+        return -1;
     }
-    int r = 0;
+    int q = 0;
     for (int a = 0; a < UHPC_NTGT; a++)
         if (pb->targets.have[a]) {
             double v = (out[a] - pb->targets.mean[a]) / pb->targets.sd[a];
-            gsl_vector_set(fv, r++, isfinite(v) ? v : 1e6);
+            r[q++] = isfinite(v) ? v : 1e6;
         }
+    return 0;
+}
+
+static double fd_step(const uhpc_calib_problem *pb)
+{
+    return pb->fd_step > 0 ? pb->fd_step : 0.04;
+}
+
+/* Forward differences with the relative step h on the parameter itself: theta_k -> theta_k
+ * (1 + h), i.e. log(1 + h) in x (backward, theta_k / (1 + h), on the upper bound). GSL's own
+ * difference scales its step by |x_k|, which in log-parameters is a factor e^(h |log theta|)
+ * (2.6 for E_b = 30 GPa at h = 0.04), far from the documented step. */
+static int jacobian(fitctx *c, const double *x, const double *r0, double J[][UHPC_CALIB_MAXFREE])
+{
+    const uhpc_calib_problem *pb = c->pb;
+    double h = log1p(fd_step(pb)), xp[UHPC_CALIB_MAXFREE], r1[UHPC_NTGT];
+    int nres = 0;
+    for (int a = 0; a < UHPC_NTGT; a++)
+        nres += pb->targets.have[a];
+    for (int k = 0; k < pb->free.n; k++) {
+        memcpy(xp, x, sizeof(double) * pb->free.n);
+        const pdef *d = &pdefs[pb->free.id[k]];
+        double dx = exp(x[k] + h) > d->hi ? -h : h;
+        xp[k] = x[k] + dx;
+        if (residuals(c, xp, r1))
+            return -1;
+        for (int q = 0; q < nres; q++)
+            J[q][k] = (r1[q] - r0[q]) / dx;
+    }
+    return 0;
+}
+
+static int resid_f(const gsl_vector *x, void *data, gsl_vector *fv)
+{
+    fitctx *c = data;
+    double xv[UHPC_CALIB_MAXFREE], r[UHPC_NTGT];
+    for (size_t k = 0; k < x->size; k++)
+        xv[k] = gsl_vector_get(x, k);
+    if (residuals(c, xv, r))
+        return GSL_EBADFUNC;
+    for (size_t q = 0; q < fv->size; q++)
+        gsl_vector_set(fv, q, r[q]);
     return GSL_SUCCESS;
+}
+
+static int resid_df(const gsl_vector *x, void *data, gsl_matrix *Jm)
+{
+    fitctx *c = data;
+    double xv[UHPC_CALIB_MAXFREE], r[UHPC_NTGT], J[UHPC_NTGT][UHPC_CALIB_MAXFREE];
+    for (size_t k = 0; k < x->size; k++)
+        xv[k] = gsl_vector_get(x, k);
+    if (residuals(c, xv, r) || jacobian(c, xv, r, J))
+        return GSL_EBADFUNC;
+    for (size_t q = 0; q < Jm->size1; q++)
+        for (size_t k = 0; k < Jm->size2; k++)
+            gsl_matrix_set(Jm, q, k, J[q][k]);
+    return GSL_SUCCESS;
+}
+
+/* cov into se (delta method: se(theta) = theta se(log theta)) and correlations */
+static void cov_out(int p, const gsl_matrix *C, const double *theta, double *se_log, double *se,
+                    double corr[][UHPC_CALIB_MAXFREE])
+{
+    for (int k = 0; k < p; k++) {
+        se_log[k] = sqrt(gsl_matrix_get(C, k, k));
+        se[k] = theta[k] * se_log[k];
+    }
+    for (int k = 0; k < p; k++)
+        for (int l = 0; l < p; l++)
+            corr[k][l] = gsl_matrix_get(C, k, l) / (se_log[k] * se_log[l]);
+}
+
+/* Standard errors at the solution from the Jacobian (see uhpc_calib_result). */
+static int statistics(fitctx *c, uhpc_calib_result *res, const double *x)
+{
+    const uhpc_calib_problem *pb = c->pb;
+    int p = pb->free.n, n = res->n_residuals;
+    double r0[UHPC_NTGT], theta[UHPC_CALIB_MAXFREE];
+    if (residuals(c, x, r0) || jacobian(c, x, r0, res->jac))
+        return -1;
+    for (int k = 0; k < p; k++)
+        theta[k] = exp(x[k]);
+    res->rss = 0;
+    for (int q = 0; q < n; q++)
+        res->rss += r0[q] * r0[q];
+    res->residual_variance = res->dof > 0 ? res->rss / res->dof : NAN;
+    /* variances in residual units: the simulated mean over n_scenes specimens has variance
+     * sd_sim^2 / n_scenes (unknown with one specimen: 0), the measured mean sd^2 / n_specimens */
+    double vseed[UHPC_NTGT] = {0}, vtgt[UHPC_NTGT];
+    int q = 0;
+    for (int a = 0; a < UHPC_NTGT; a++)
+        if (pb->targets.have[a]) {
+            double sdm = res->sd_after[a] / pb->targets.sd[a];
+            vseed[q] = pb->n_scenes > 1 && isfinite(sdm) ? sdm * sdm / pb->n_scenes : 0;
+            vtgt[q] = 1.0 / pb->targets.n_specimens;
+            q++;
+        }
+    gsl_matrix *A = gsl_matrix_calloc(p, p), *B = gsl_matrix_calloc(p, n),
+               *C = gsl_matrix_calloc(p, p);
+    if (!A || !B || !C) {
+        gsl_matrix_free(A), gsl_matrix_free(B), gsl_matrix_free(C);
+        return uhpc_error_set(UHPC_ENOMEM, "calibrate: out of memory");
+    }
+    for (int k = 0; k < p; k++)
+        for (int l = 0; l < p; l++) {
+            double v = 0;
+            for (int i = 0; i < n; i++)
+                v += res->jac[i][k] * res->jac[i][l];
+            gsl_matrix_set(A, k, l, v);
+        }
+    double rcond = 0;
+    gsl_vector *wk = gsl_vector_alloc(3 * p);
+    int ok = wk && gsl_linalg_cholesky_decomp1(A) == GSL_SUCCESS &&
+             gsl_linalg_cholesky_rcond(A, &rcond, wk) == GSL_SUCCESS && rcond > 1e-12 &&
+             gsl_linalg_cholesky_invert(A) == GSL_SUCCESS;
+    if (wk)
+        gsl_vector_free(wk);
+    if (!ok) {
+        snprintf(res->se_note, sizeof res->se_note,
+                 "J'J is singular at the solution (reciprocal condition %.2g): the targets do "
+                 "not determine the free parameters separately",
+                 rcond);
+        warnf(res, pb->quiet, "%s; no standard errors", res->se_note);
+    } else {
+        /* B = (J'J)^-1 J' */
+        for (int k = 0; k < p; k++)
+            for (int i = 0; i < n; i++) {
+                double v = 0;
+                for (int l = 0; l < p; l++)
+                    v += gsl_matrix_get(A, k, l) * res->jac[i][l];
+                gsl_matrix_set(B, k, i, v);
+            }
+        /* propagated: B diag(vtgt + vseed) B' */
+        for (int pass = 0; pass < 2; pass++) {
+            if (pass == 1 && res->dof <= 0)
+                break;
+            for (int k = 0; k < p; k++)
+                for (int l = 0; l < p; l++) {
+                    double v = pass ? res->residual_variance * gsl_matrix_get(A, k, l) : 0;
+                    for (int i = 0; i < n; i++)
+                        v += gsl_matrix_get(B, k, i) * gsl_matrix_get(B, l, i) *
+                             ((pass ? 0 : vtgt[i]) + vseed[i]);
+                    gsl_matrix_set(C, k, l, v);
+                }
+            if (pass == 0) {
+                cov_out(p, C, theta, res->se_targets_log, res->se_targets, res->corr_targets);
+                res->have_se_targets = 1;
+            } else {
+                cov_out(p, C, theta, res->se_log, res->se, res->corr);
+                res->have_se = 1;
+            }
+        }
+        if (res->dof <= 0)
+            snprintf(res->se_note, sizeof res->se_note,
+                     "%d targets for %d free parameters: an exact fit, no residual variance and "
+                     "no standard errors from it (se_from_targets propagates the targets' sd)",
+                     n, p);
+    }
+    gsl_matrix_free(A), gsl_matrix_free(B), gsl_matrix_free(C);
+    return 0;
 }
 
 int uhpc_calibrate(const uhpc_calib_problem *pb, uhpc_calib_result *res)
@@ -517,6 +825,21 @@ int uhpc_calibrate(const uhpc_calib_problem *pb, uhpc_calib_result *res)
         return uhpc_error_set(UHPC_EINVAL, "calibrate: 1..%d specimens, got %d", UHPC_CALIB_MAXSPEC,
                               pb->n_scenes);
     memcpy(res->bm_before, pb->scenes[0]->bmat, sizeof res->bm_before);
+    if (uhpc_calib_check_start(f, res->bm_before, "calibrate"))
+        return -1;
+    size_t nres = 0;
+    for (int a = 0; a < UHPC_NTGT; a++)
+        nres += pb->targets.have[a];
+    res->n_residuals = (int)nres;
+    res->dof = (int)nres - f->n;
+    res->fd_step = fd_step(pb);
+    res->status = UHPC_CALIB_NOT_REFINED;
+    snprintf(res->reason, sizeof res->reason, "no refinement (max_iter = 0)");
+    if (res->dof == 0)
+        warnf(res, pb->quiet,
+              "%zu targets for %d free parameters: zero degrees of freedom, an exact fit that "
+              "cannot show misfit; no standard errors from the residuals",
+              nres, f->n);
     /* before: the materials as given */
     if (evaluate(pb, res, res->bm_before, res->sim_before, res->sd_before))
         return -1;
@@ -525,6 +848,20 @@ int uhpc_calibrate(const uhpc_calib_problem *pb, uhpc_calib_result *res)
     if (pb->linearize) {
         if (linearize(pb, res, res->bm_initial))
             return -1;
+        for (int k = 0; k < f->n; k++) {
+            const pdef *d = &pdefs[f->id[k]];
+            double v = uhpc_calib_get(f, k, res->bm_initial);
+            if (!(v >= d->lo && v <= d->hi)) {
+                char a[64], b[64];
+                fmt_param(a, sizeof a, d, v);
+                fmt_param(b, sizeof b, d, clampd(v, d->lo, d->hi));
+                warnf(res, pb->quiet,
+                      "the linearisation gives %s = %s, outside its physical bounds: clamped to "
+                      "%s",
+                      d->name, a, b);
+                uhpc_calib_set(f, k, res->bm_initial, clampd(v, d->lo, d->hi));
+            }
+        }
         if (evaluate(pb, res, res->bm_initial, res->sim_initial, res->sd_initial))
             return -1;
     } else {
@@ -532,18 +869,12 @@ int uhpc_calibrate(const uhpc_calib_problem *pb, uhpc_calib_result *res)
         memcpy(res->sd_initial, res->sd_before, sizeof res->sd_initial);
     }
     /* 2. refinement over real runs */
-    size_t nres = 0;
-    for (int a = 0; a < UHPC_NTGT; a++)
-        nres += pb->targets.have[a];
     fitctx c = {pb, res, {{{0}}}, 0};
     memcpy(c.base, res->bm_initial, sizeof c.base);
     int rc = 0;
     if (pb->max_iter > 0) {
         gsl_multifit_nlinear_parameters fp = gsl_multifit_nlinear_default_parameters();
-        /* forward differences over log-parameters with a 4 % step: the response of a discrete
-         * specimen is piecewise smooth, a step near machine precision would only see noise */
-        fp.h_df = pb->fd_step > 0 ? pb->fd_step : 0.04;
-        gsl_multifit_nlinear_fdf fdf = {resid_f, NULL, NULL, nres, (size_t)f->n, &c, 0, 0, 0};
+        gsl_multifit_nlinear_fdf fdf = {resid_f, resid_df, NULL, nres, (size_t)f->n, &c, 0, 0, 0};
         gsl_multifit_nlinear_workspace *w =
             gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &fp, nres, f->n);
         gsl_vector *x0 = gsl_vector_alloc(f->n);
@@ -557,21 +888,50 @@ int uhpc_calibrate(const uhpc_calib_problem *pb, uhpc_calib_result *res)
         for (int k = 0; k < f->n; k++)
             gsl_vector_set(x0, k, log(uhpc_calib_get(f, k, res->bm_initial)));
         gsl_set_error_handler_off();
-        if (gsl_multifit_nlinear_init(x0, &fdf, w) == GSL_SUCCESS) {
+        int st = gsl_multifit_nlinear_init(x0, &fdf, w);
+        if (st != GSL_SUCCESS) {
+            res->status = UHPC_CALIB_SOLVER_ERROR;
+            snprintf(res->reason, sizeof res->reason, "GSL init failed: %s", gsl_strerror(st));
+        } else {
+            res->status = UHPC_CALIB_MAX_ITER;
+            snprintf(res->reason, sizeof res->reason,
+                     "not converged: %d iterations (--max-iter) without meeting the step, "
+                     "gradient or scatter test",
+                     pb->max_iter);
             int info = 0;
             for (int it = 0; it < pb->max_iter && !c.fail; it++) {
-                int st = gsl_multifit_nlinear_iterate(w);
+                st = gsl_multifit_nlinear_iterate(w);
                 res->iterations = it + 1;
-                if (st != GSL_SUCCESS && st != GSL_ENOPROG)
+                if (st != GSL_SUCCESS && st != GSL_ENOPROG) {
+                    res->status = UHPC_CALIB_SOLVER_ERROR;
+                    snprintf(res->reason, sizeof res->reason, "GSL iteration failed: %s",
+                             gsl_strerror(st));
                     break;
-                if (gsl_multifit_nlinear_test(1e-3, 1e-4, 0.0, &info, w) == GSL_SUCCESS)
+                }
+                if (gsl_multifit_nlinear_test(1e-3, 1e-4, 0.0, &info, w) == GSL_SUCCESS) {
+                    res->status = info == 1 ? UHPC_CALIB_SMALL_STEP : UHPC_CALIB_SMALL_GRADIENT;
+                    snprintf(res->reason, sizeof res->reason,
+                             info == 1 ? "converged: relative step below 1e-3"
+                                       : "converged: scaled gradient below 1e-4");
                     break;
+                }
                 /* a cost below 0.25 sd^2 per target is within the measurement scatter */
                 double cost = 0;
                 gsl_blas_ddot(gsl_multifit_nlinear_residual(w), gsl_multifit_nlinear_residual(w),
                               &cost);
-                if (cost < 0.25 * (double)nres)
+                if (cost < 0.25 * (double)nres) {
+                    res->status = UHPC_CALIB_WITHIN_SCATTER;
+                    snprintf(res->reason, sizeof res->reason,
+                             "converged: cost %.3g below 0.25 per target (within a quarter sd "
+                             "of every target)",
+                             cost);
                     break;
+                }
+                if (st == GSL_ENOPROG && it == pb->max_iter - 1) {
+                    res->status = UHPC_CALIB_NO_PROGRESS;
+                    snprintf(res->reason, sizeof res->reason,
+                             "not converged: the last trust-region step found no lower cost");
+                }
             }
         }
         gsl_multifit_nlinear_free(w);
@@ -592,6 +952,36 @@ int uhpc_calibrate(const uhpc_calib_problem *pb, uhpc_calib_result *res)
     memcpy(res->sd_after, res->evals[best].sd, sizeof res->sd_after);
     res->cost_before = res->evals[0].cost;
     res->cost_after = res->evals[best].cost;
+    for (int k = 0; k < f->n; k++) {
+        const pdef *d = &pdefs[f->id[k]];
+        double v = uhpc_calib_get(f, k, res->bm_after);
+        if (v <= d->lo * (1 + 1e-12) || v >= d->hi * (1 - 1e-12)) {
+            char a[64];
+            fmt_param(a, sizeof a, d, v);
+            res->status = UHPC_CALIB_AT_BOUND;
+            snprintf(res->reason, sizeof res->reason,
+                     "not converged: %s ended on its physical bound %s (the targets want a value "
+                     "beyond it)",
+                     d->name, a);
+            warnf(res, pb->quiet, "%s", res->reason);
+        }
+    }
+    res->converged = res->status <= UHPC_CALIB_WITHIN_SCATTER;
+    if (pb->max_iter > 0 && res->status != UHPC_CALIB_AT_BOUND &&
+        res->status != UHPC_CALIB_SOLVER_ERROR) {
+        /* x of the best evaluation: the parameters as the fit set them (the others come from
+         * c.base, so apply_theta(x) reproduces bm_after and the cache serves the runs) */
+        double x[UHPC_CALIB_MAXFREE];
+        for (int k = 0; k < f->n; k++)
+            x[k] = log(uhpc_calib_get(f, k, res->bm_after));
+        if (statistics(&c, res, x))
+            return -1;
+    } else if (!res->se_note[0]) {
+        snprintf(res->se_note, sizeof res->se_note, "no standard errors: %s", res->reason);
+    }
+    if (!res->converged && res->status != UHPC_CALIB_AT_BOUND &&
+        res->status != UHPC_CALIB_NOT_REFINED)
+        warnf(res, pb->quiet, "%s", res->reason);
     return 0;
 }
 

@@ -207,6 +207,11 @@ int uhpc_cmd_calibrate(int argc, char **argv)
     }
     for (int i = 1; i < n; i++)
         memcpy(sc[i].bmat, sc[0].bmat, sizeof sc[0].bmat);
+    if (uhpc_calib_check_start(&pb.free, sc[0].bmat,
+                               co.params ? co.params : (nsc ? scenes[0] : co.pack))) {
+        rc = uhpc_cli_fail(cmd);
+        goto done;
+    }
     const uhpc_scene *ptrs[UHPC_CALIB_MAXSPEC];
     for (int i = 0; i < n; i++)
         ptrs[i] = &sc[i];
@@ -286,14 +291,53 @@ int uhpc_cmd_calibrate(int argc, char **argv)
     json_object_set_new(o, "targets", tg);
     json_t *pr = json_array();
     for (int k = 0; k < pb.free.n; k++) {
+        double lo, hi;
+        uhpc_calib_bounds(&pb.free, k, &lo, &hi);
         json_array_append_new(
             pr,
-            json_pack("{s:s,s:o,s:o,s:o}", "name", uhpc_calib_free_name(&pb.free, k), "before",
+            json_pack("{s:s,s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:[f,f]}", "name",
+                      uhpc_calib_free_name(&pb.free, k), "before",
                       jnum_or_null(uhpc_calib_get(&pb.free, k, res.bm_before)), "initial_estimate",
                       jnum_or_null(uhpc_calib_get(&pb.free, k, res.bm_initial)), "after",
-                      jnum_or_null(uhpc_calib_get(&pb.free, k, res.bm_after))));
+                      jnum_or_null(uhpc_calib_get(&pb.free, k, res.bm_after)), "se",
+                      res.have_se ? jnum_or_null(res.se[k]) : json_null(), "relative_se",
+                      res.have_se ? jnum_or_null(res.se_log[k]) : json_null(), "se_from_targets",
+                      res.have_se_targets ? jnum_or_null(res.se_targets[k]) : json_null(),
+                      "relative_se_from_targets",
+                      res.have_se_targets ? jnum_or_null(res.se_targets_log[k]) : json_null(),
+                      "bounds", lo, hi));
     }
     json_object_set_new(o, "parameters", pr);
+    json_t *cr = json_array(), *crt = json_array(), *jac = json_array();
+    for (int k = 0; k < pb.free.n; k++) {
+        json_t *row = json_array(), *rowt = json_array();
+        for (int l = 0; l < pb.free.n; l++) {
+            json_array_append_new(row, res.have_se ? jnum_or_null(res.corr[k][l]) : json_null());
+            json_array_append_new(rowt, res.have_se_targets ? jnum_or_null(res.corr_targets[k][l])
+                                                            : json_null());
+        }
+        json_array_append_new(cr, row);
+        json_array_append_new(crt, rowt);
+    }
+    for (int i = 0; i < res.n_residuals && (res.have_se || res.have_se_targets); i++) {
+        json_t *row = json_array();
+        for (int l = 0; l < pb.free.n; l++)
+            json_array_append_new(row, jnum_or_null(res.jac[i][l]));
+        json_array_append_new(jac, row);
+    }
+    json_t *wa = json_array();
+    for (int w = 0; w < res.n_warn; w++)
+        json_array_append_new(wa, json_string(res.warn[w]));
+    json_object_set_new(o, "fit",
+                        json_pack("{s:b,s:s,s:s,s:i,s:i,s:i,s:f,s:o,s:o,s:o,s:o,s:o,s:s,s:o}",
+                                  "converged", res.converged, "status",
+                                  uhpc_calib_status_names[res.status], "reason", res.reason,
+                                  "residuals", res.n_residuals, "free_parameters", pb.free.n,
+                                  "degrees_of_freedom", res.dof, "fd_relative_step", res.fd_step,
+                                  "rss", jnum_or_null(res.have_se_targets ? res.rss : NAN),
+                                  "residual_variance", jnum_or_null(res.residual_variance),
+                                  "correlation", cr, "correlation_from_targets", crt,
+                                  "jacobian_dlog", jac, "se_note", res.se_note, "warnings", wa));
     json_object_set_new(o, "linearization",
                         json_pack("{s:o,s:o,s:o,s:o,s:f,s:s,s:I}", "dsm_modulus_before_pa",
                                   jnum_or_null(res.lin_modulus_before), "dsm_strength_before_pa",
@@ -368,6 +412,9 @@ int uhpc_cmd_calibrate(int argc, char **argv)
         rc = uhpc_cli_fail(cmd);
         goto done;
     }
+    if (uhpc_quiet)
+        for (int w = 0; w < res.n_warn; w++)
+            fprintf(stderr, "uhpc calibrate: warning: %s\n", res.warn[w]);
     if (co.json) {
         char *t = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(10));
         puts(t);
@@ -383,11 +430,30 @@ int uhpc_cmd_calibrate(int argc, char **argv)
                        res.sim_after[a], 100 * (res.sim_before[a] - mm) / mm,
                        100 * (res.sim_after[a] - mm) / mm);
             }
-        for (int k = 0; k < pb.free.n; k++)
-            printf("%-18s before %.5g  initial %.5g  after %.5g\n",
-                   uhpc_calib_free_name(&pb.free, k), uhpc_calib_get(&pb.free, k, res.bm_before),
+        printf("%-18s %12s %12s %12s %10s %10s\n", "parameter", "before", "initial", "after", "se",
+               "se targets");
+        for (int k = 0; k < pb.free.n; k++) {
+            char a[32] = "-", b[32] = "-";
+            if (res.have_se)
+                snprintf(a, sizeof a, "%.3g", res.se[k]);
+            if (res.have_se_targets)
+                snprintf(b, sizeof b, "%.3g", res.se_targets[k]);
+            printf("%-18s %12.5g %12.5g %12.5g %10s %10s\n", uhpc_calib_free_name(&pb.free, k),
+                   uhpc_calib_get(&pb.free, k, res.bm_before),
                    uhpc_calib_get(&pb.free, k, res.bm_initial),
-                   uhpc_calib_get(&pb.free, k, res.bm_after));
+                   uhpc_calib_get(&pb.free, k, res.bm_after), a, b);
+        }
+        if (res.have_se && pb.free.n > 1) {
+            printf("correlation (se):");
+            for (int k = 0; k < pb.free.n; k++)
+                for (int l = k + 1; l < pb.free.n; l++)
+                    printf("  %s/%s %.3f", uhpc_calib_free_name(&pb.free, k),
+                           uhpc_calib_free_name(&pb.free, l), res.corr[k][l]);
+            printf("\n");
+        }
+        printf("%s (%s); %d degrees of freedom%s%s\n",
+               res.converged ? "converged" : "NOT converged", res.reason, res.dof,
+               res.se_note[0] ? "; " : "", res.se_note);
         printf("%d evaluations, %d runs (%.1f s of runs), %s/calibrated_params.json\n", res.n_evals,
                res.n_runs, runner.seconds, co.out);
     }

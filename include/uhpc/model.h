@@ -168,6 +168,11 @@ double uhpc_calib_get(const uhpc_calib_free *f, int k, const uhpc_bond_material 
 void uhpc_calib_set(const uhpc_calib_free *f, int k, uhpc_bond_material bm[3], double v);
 /* Refuses fits with fewer specimens or target quantities than free parameters. */
 int uhpc_calib_check(const uhpc_calib_targets *t, const uhpc_calib_free *f, const char *path);
+/* Physical bounds of free parameter k (docs/calibrate.md): a fit never leaves them. */
+void uhpc_calib_bounds(const uhpc_calib_free *f, int k, double *lo, double *hi);
+/* Refuses starting values outside the bounds; `where` names their origin in the message. */
+int uhpc_calib_check_start(const uhpc_calib_free *f, const uhpc_bond_material bm[3],
+                           const char *where);
 
 /* Response of specimen i with bond materials bm: out = {E, strength, breakage strain}. NULL in
  * the problem = real static runs through the runner (tests pass closed-form responses). */
@@ -186,7 +191,7 @@ typedef struct {
     double strength_fraction; /* bond fraction at its limit = linearised strength */
     int strength_limit;       /* UHPC_DSM_LIMIT_YIELD or _BREAK (default) */
     int max_iter;             /* refinement iterations (0: linearisation only) */
-    double fd_step;           /* finite-difference step in log-parameter (default 0.04) */
+    double fd_step; /* relative finite-difference step: theta -> theta (1 + fd_step) (0.04) */
     int quiet;
 } uhpc_calib_problem;
 
@@ -196,8 +201,45 @@ typedef struct {
     double cost; /* sum of ((mean - target) / sd)^2 over the targets */
 } uhpc_calib_eval;
 
+/* How the refinement ended; the first three are converged. */
+enum {
+    UHPC_CALIB_SMALL_STEP = 0, /* GSL test: relative step below 1e-3 */
+    UHPC_CALIB_SMALL_GRADIENT, /* GSL test: scaled gradient below 1e-4 */
+    UHPC_CALIB_WITHIN_SCATTER, /* cost below 0.25 per target (a quarter sd each) */
+    UHPC_CALIB_MAX_ITER,       /* --max-iter reached first */
+    UHPC_CALIB_NO_PROGRESS,    /* the trust region found no lower cost */
+    UHPC_CALIB_AT_BOUND,       /* a parameter ended on its physical bound */
+    UHPC_CALIB_SOLVER_ERROR,   /* GSL failed */
+    UHPC_CALIB_NOT_REFINED,    /* max_iter = 0 */
+    UHPC_CALIB_NSTATUS
+};
+extern const char *const uhpc_calib_status_names[UHPC_CALIB_NSTATUS];
+#define UHPC_CALIB_MAXWARN 8
+
 typedef struct {
     uhpc_bond_material bm_before[3], bm_initial[3], bm_after[3];
+    /* status of the refinement and statistics at the solution (bm_after) */
+    int converged, status;
+    char reason[256];
+    int n_residuals, dof; /* targets, targets - free parameters */
+    double fd_step;       /* relative step used */
+    /* Jacobian of the residuals (sim - measured) / sd by log(theta) at the solution */
+    double jac[UHPC_NTGT][UHPC_CALIB_MAXFREE];
+    double rss, residual_variance; /* sum of squared residuals, rss / dof (NaN at dof 0) */
+    /* cov(log theta) = s^2 (J'J)^-1 + (J'J)^-1 J' V_seed J (J'J)^-1 with s^2 the residual
+     * variance and V_seed the variance of the simulated means over the specimens; se = theta *
+     * sqrt(diag) (delta method). Only with dof > 0. */
+    int have_se;
+    double se_log[UHPC_CALIB_MAXFREE], se[UHPC_CALIB_MAXFREE];
+    double corr[UHPC_CALIB_MAXFREE][UHPC_CALIB_MAXFREE];
+    /* the same propagated from the targets' standard errors sd / sqrt(n_specimens) and V_seed
+     * instead of the residual variance (defined at dof 0 too) */
+    int have_se_targets;
+    double se_targets_log[UHPC_CALIB_MAXFREE], se_targets[UHPC_CALIB_MAXFREE];
+    double corr_targets[UHPC_CALIB_MAXFREE][UHPC_CALIB_MAXFREE];
+    char se_note[256]; /* why an estimate is missing */
+    int n_warn;
+    char warn[UHPC_CALIB_MAXWARN][320];
     double sim_before[UHPC_NTGT], sim_initial[UHPC_NTGT], sim_after[UHPC_NTGT];
     double sd_before[UHPC_NTGT], sd_initial[UHPC_NTGT], sd_after[UHPC_NTGT];
     double lin_modulus_before, lin_strength_before, lin_modulus_after, lin_strength_after;
