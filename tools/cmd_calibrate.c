@@ -43,8 +43,12 @@ static const char *help =
     "--json              print calibration.json on stdout\n"
     "--quiet             no progress output\n\n"
     "Outputs in DIR: calibration.json (per target measured / simulated before, initial, after /\n"
-    "errors; parameters), calibrated_params.json (uhpc run --params file), calibration.csv,\n"
-    "evaluations.csv, specimens/ (the scenes used).\n\n"
+    "errors; parameters with standard errors and bounds; fit: converged, status and reason,\n"
+    "degrees of freedom, correlations, Jacobian, warnings), calibrated_params.json (uhpc run\n"
+    "--params file), calibration.csv, evaluations.csv, specimens/ (the scenes used).\n"
+    "Finite differences: relative step 4 % on each parameter. Parameters stay within physical\n"
+    "bounds (E_b 0.1-1000 GPa, strengths 0.01 MPa-100 GPa, alpha 0.001-10); target means must\n"
+    "be plausible in SI units (docs/calibrate.md).\n\n"
     "example: uhpc calibrate static --targets data/calibration/table2_binder.json \\\n"
     "           --pack pack.json --free E_b,sigma_max,tau_max --out calib/\n";
 
@@ -451,8 +455,7 @@ int uhpc_cmd_calibrate(int argc, char **argv)
                            uhpc_calib_free_name(&pb.free, l), res.corr[k][l]);
             printf("\n");
         }
-        printf("%s (%s); %d degrees of freedom%s%s\n",
-               res.converged ? "converged" : "NOT converged", res.reason, res.dof,
+        printf("fit: %s; %d degrees of freedom%s%s\n", res.reason, res.dof,
                res.se_note[0] ? "; " : "", res.se_note);
         printf("%d evaluations, %d runs (%.1f s of runs), %s/calibrated_params.json\n", res.n_evals,
                res.n_runs, runner.seconds, co.out);

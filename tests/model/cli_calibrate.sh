@@ -19,6 +19,8 @@ bad negative '{"n_specimens":3,"targets":{"youngs_modulus_pa":{"mean":-3e10,"sd"
 bad nosd '{"n_specimens":3,"targets":{"youngs_modulus_pa":{"mean":3e10},"strength_pa":{"mean":1.7e8,"sd":2e6}}}' 'targets.youngs_modulus_pa.sd" is missing'
 bad fewspec '{"n_specimens":1,"targets":{"youngs_modulus_pa":{"mean":3e10,"sd":1e9},"strength_pa":{"mean":1.7e8,"sd":2e6}}}' '1 specimen behind the targets, fewer than the 2 free parameters'
 bad fewtargets '{"n_specimens":3,"targets":{"youngs_modulus_pa":{"mean":3e10,"sd":1e9}}}' '1 target quantity for 2 free parameters'
+bad strength_pa_unit '{"n_specimens":3,"targets":{"youngs_modulus_pa":{"mean":3.6e10,"sd":1.6e9},"strength_pa":{"mean":172,"sd":1.63}}}' 'targets.strength_pa.mean" = 172 is implausible for a compressive strength in Pa (expected 100000 to 1e+10 Pa); if it is in MPa, write 1.72e+08'
+bad sd_unit '{"n_specimens":3,"targets":{"youngs_modulus_pa":{"mean":3.6e10,"sd":1.6e9},"strength_pa":{"mean":1.72e8,"sd":1.63}}}' 'targets.strength_pa.sd" = 1.63 is'
 bad unknownkey '{"n_specimens":3,"targets":{"youngs_modulus_gpa":{"mean":30,"sd":1}}}' 'unknown target "targets.youngs_modulus_gpa"'
 "$UHPC" calibrate static --targets "$SRC/data/calibration/table2_binder.json" --pack "$T/pack.json" \
   --free E_b,bogus --out "$T/o2" 2>"$T/err"; rc=$?
@@ -36,6 +38,27 @@ check "runs counted" 'grep -q "\"runs\": 1" "$T/c/calibration.json"'
 check "run files removed" '[ -z "$(ls "$T/c/runs" 2>/dev/null)" ]'
 "$UHPC" run "$T/c/specimens/specimen_00.h5" --out "$T/r.h5" --params "$T/c/calibrated_params.json" --quiet; rc=$?
 check "calibrated params accepted by uhpc run" '[ $rc -eq 0 ] && [ -s "$T/r.h5" ]'
+# a starting E_b outside the physical bounds is refused before anything is written
+echo '{"bond": {"binder": {"E_b": 5.69e12}, "itz": {"E_b": 5.69e12}}}' > "$T/absurd.json"
+"$UHPC" calibrate static --targets "$SRC/data/calibration/table2_binder.json" --pack "$T/pack.json" \
+  --free E_b --params "$T/absurd.json" --out "$T/o4" 2>"$T/err"; rc=$?
+check "absurd start E_b exit 2" '[ $rc -eq 2 ] && grep -q -F "E_b = 5690 GPa is outside its physical bounds [0.1 GPa, 1000 GPa]" "$T/err" && [ ! -e "$T/o4" ]'
+check "no-refinement status" 'grep -q "\"status\": \"not_refined\"" "$T/c/calibration.json" && grep -q "\"converged\": false" "$T/c/calibration.json"'
+# one refinement iteration on real runs (1 free parameter, 2 targets: 1 degree of freedom):
+# status, dof, a standard error and the fd step in the output
+echo '{"n_specimens":3,"targets":{"youngs_modulus_pa":{"mean":3.6e10,"sd":1.6e9},"strength_pa":{"mean":1.72e8,"sd":1.6e7}}}' > "$T/t2.json"
+"$UHPC" calibrate static --targets "$T/t2.json" --pack "$T/pack.json" --free E_b --no-linearize \
+  --max-iter 1 --out "$T/r1" --json --quiet > "$T/r1.json" 2>"$T/r1.err"; rc=$?
+check "one iteration ok" '[ $rc -eq 0 ]'
+check "fit block" 'grep -q "\"degrees_of_freedom\": 1" "$T/r1.json" && grep -q "\"fd_relative_step\": 0.04" "$T/r1.json" && grep -q "\"status\": \"" "$T/r1.json"'
+check "se is a number" 'grep -E -q "\"se\": [0-9]" "$T/r1.json" && grep -E -q "\"se_from_targets\": [0-9]" "$T/r1.json"'
+# zero degrees of freedom: warned on stderr (also with --quiet), no residual se
+echo '{"n_specimens":3,"targets":{"youngs_modulus_pa":{"mean":3.6e10,"sd":1.6e9}}}' > "$T/t1.json"
+"$UHPC" calibrate static --targets "$T/t1.json" --pack "$T/pack.json" --free E_b --no-linearize \
+  --max-iter 1 --out "$T/r0" --json --quiet > "$T/r0.json" 2>"$T/r0.err"; rc=$?
+check "exact fit ok" '[ $rc -eq 0 ]'
+check "exact fit warned" 'grep -q "warning: 1 targets for 1 free parameters: zero degrees of freedom" "$T/r0.err"'
+check "exact fit: se null" 'grep -q "\"se\": null" "$T/r0.json" && grep -q "\"degrees_of_freedom\": 0" "$T/r0.json"'
 # --device: a bad value is refused before anything is written
 "$UHPC" calibrate static --targets "$SRC/data/calibration/table2_binder.json" --pack "$T/pack.json" \
   --free E_b --device tpu --out "$T/o3" 2>"$T/err"; rc=$?
