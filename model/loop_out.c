@@ -175,6 +175,7 @@ static json_t *uhpc_loop_json(const uhpc_loop_data *d, const uhpc_loop_opts *o,
                            "points_loaded", R->n_loaded, "points_runout", nro);
     if (x) {
         json_object_set_new(rs, "runs", json_integer(x->runs));
+        json_object_set_new(rs, "cached_runs", json_integer(x->cached_runs));
         json_object_set_new(rs, "run_seconds", json_real(x->run_seconds));
         json_object_set_new(rs, "specimens_per_point", json_integer(x->specimens_per_point));
         json_object_set_new(rs, "specimen", json_string(x->specimen));

@@ -8,6 +8,7 @@
 
 #include <jansson.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -77,8 +78,210 @@ void uhpc_runner_free(uhpc_runner *r)
     r->base = NULL;
 }
 
+static int run_plain(uhpc_runner *r, const uhpc_scene *s, int protocol, json_t *extra,
+                     uhpc_run_summary *sum);
+
+/* ---------------------------------------------------------------- result cache ---- */
+
+/* The run's identity: the scene's content (not its HDF5 file, whose object headers carry
+ * modification times), the merged parameters as canonical JSON, protocol, device and the
+ * program's version and revision. Provenance fields (command line, input hashes) do not enter:
+ * they do not change the run. */
+static int run_key(const uhpc_scene *s, const json_t *p, int protocol, int device, char hex[65])
+{
+    char *buf = NULL;
+    size_t len = 0;
+    FILE *m = open_memstream(&buf, &len);
+    if (!m)
+        return uhpc_error_set(UHPC_ENOMEM, "runner: out of memory");
+    char *pj = json_dumps(p, JSON_SORT_KEYS | JSON_COMPACT | JSON_REAL_PRECISION(17));
+    fprintf(m, "uhpc-run-key-1\n%s %s\nprotocol %d device %d\n%s\n", uhpc_version(),
+            uhpc_git_revision(), protocol, device, pj ? pj : "");
+    free(pj);
+    fwrite(&s->np, sizeof s->np, 1, m);
+    fwrite(s->pos, sizeof(double), 3 * s->np, m);
+    fwrite(s->radius, sizeof(double), s->np, m);
+    fwrite(s->phase, 1, s->np, m);
+    if (s->grain)
+        fwrite(s->grain, sizeof(int32_t), s->np, m);
+    if (s->clinker)
+        fwrite(s->clinker, sizeof(double), s->np, m);
+    fwrite(&s->nb, sizeof s->nb, 1, m);
+    fwrite(s->bi, sizeof(int32_t), s->nb, m);
+    fwrite(s->bj, sizeof(int32_t), s->nb, m);
+    fwrite(s->btype, 1, s->nb, m);
+    fwrite(s->d_init, sizeof(double), s->nb, m);
+    fwrite(s->L_init, sizeof(double), s->nb, m);
+    if (s->delta_n)
+        fwrite(s->delta_n, sizeof(double), s->nb, m);
+    if (s->delta_s)
+        fwrite(s->delta_s, sizeof(double), s->nb, m);
+    fwrite(&s->shape, sizeof s->shape, 1, m);
+    fwrite(s->dims, sizeof(double), 3, m);
+    fwrite(&s->z_bottom, sizeof(double), 1, m);
+    fwrite(&s->z_top, sizeof(double), 1, m);
+    fwrite(&s->dt, sizeof(double), 1, m);
+    fwrite(s->pmat, sizeof s->pmat, 1, m); /* doubles only: no padding */
+    size_t o = offsetof(uhpc_bond_material, E_b);
+    for (int t = 0; t < UHPC_NBONDTYPES; t++) {
+        fprintf(m, "%s\n", s->bmat[t].law); /* the bytes after its NUL are not content */
+        fwrite((const char *)&s->bmat[t] + o, 1, sizeof(uhpc_bond_material) - o, m);
+    }
+    fclose(m);
+    uhpc_sha256_buf(buf, len, hex);
+    free(buf);
+    return 0;
+}
+
+static const char *const sum_keys[] = {"protocol",
+                                       "device",
+                                       "n_particles",
+                                       "n_bonds_binder",
+                                       "n_bonds_itz",
+                                       "n_bonds_aggregate",
+                                       "dt",
+                                       "dt_critical",
+                                       "dt_safety",
+                                       "steps",
+                                       "wall_seconds",
+                                       "youngs_modulus_pa",
+                                       "tangent_modulus_pa",
+                                       "strength_pa",
+                                       "breakage_strain",
+                                       "cycles_to_failure",
+                                       "failed",
+                                       "cycles_done",
+                                       "reference_strength_pa",
+                                       "s_upper",
+                                       "s_lower",
+                                       "cycle_period_s",
+                                       "wave_transit_s"};
+#define NSUMK (sizeof sum_keys / sizeof sum_keys[0])
+
+/* the summary's numbers in sum_keys order (doubles hold the integers exactly) */
+static void sum_pack(const uhpc_run_summary *u, double v[NSUMK])
+{
+    double a[NSUMK] = {u->protocol,
+                       u->device,
+                       (double)u->n_particles,
+                       (double)u->n_bonds[0],
+                       (double)u->n_bonds[1],
+                       (double)u->n_bonds[2],
+                       u->dt,
+                       u->dt_critical,
+                       u->dt_safety,
+                       (double)u->steps,
+                       u->wall_seconds,
+                       u->youngs_modulus_pa,
+                       u->tangent_modulus_pa,
+                       u->strength_pa,
+                       u->breakage_strain,
+                       (double)u->cycles_to_failure,
+                       u->failed,
+                       (double)u->cycles_done,
+                       u->reference_strength_pa,
+                       u->s_upper,
+                       u->s_lower,
+                       u->cycle_period_s,
+                       u->wave_transit_s};
+    memcpy(v, a, sizeof a);
+}
+
+static void sum_unpack(const double v[NSUMK], uhpc_run_summary *u)
+{
+    memset(u, 0, sizeof *u);
+    u->protocol = (int)v[0], u->device = (int)v[1], u->n_particles = (size_t)v[2];
+    for (int t = 0; t < 3; t++)
+        u->n_bonds[t] = (size_t)v[3 + t];
+    u->dt = v[6], u->dt_critical = v[7], u->dt_safety = v[8], u->steps = (long long)v[9];
+    u->wall_seconds = v[10], u->youngs_modulus_pa = v[11], u->tangent_modulus_pa = v[12];
+    u->strength_pa = v[13], u->breakage_strain = v[14], u->cycles_to_failure = (long long)v[15];
+    u->failed = (int)v[16], u->cycles_done = (long long)v[17], u->reference_strength_pa = v[18];
+    u->s_upper = v[19], u->s_lower = v[20], u->cycle_period_s = v[21], u->wave_transit_s = v[22];
+}
+
+/* 1 and *sum filled when the cache holds the run; a cache file that does not parse is a miss */
+static int cache_get(const uhpc_runner *r, const char *hex, uhpc_run_summary *sum)
+{
+    char path[1200];
+    snprintf(path, sizeof path, "%s/%s.json", r->cache_dir, hex);
+    json_t *j = json_load_file(path, 0, NULL);
+    if (!j)
+        return 0;
+    double v[NSUMK];
+    int ok = !strcmp(json_string_value(json_object_get(j, "key"))
+                         ? json_string_value(json_object_get(j, "key"))
+                         : "",
+                     hex);
+    for (size_t k = 0; ok && k < NSUMK; k++) {
+        json_t *x = json_object_get(j, sum_keys[k]);
+        if (json_is_number(x))
+            v[k] = json_number_value(x);
+        else if (json_is_null(x))
+            v[k] = NAN;
+        else if (json_is_string(x) && !strcmp(json_string_value(x), "inf"))
+            v[k] = INFINITY;
+        else if (json_is_string(x) && !strcmp(json_string_value(x), "-inf"))
+            v[k] = -INFINITY;
+        else
+            ok = 0;
+    }
+    json_decref(j);
+    if (ok)
+        sum_unpack(v, sum);
+    return ok;
+}
+
+static int cache_put(const uhpc_runner *r, const char *hex, const uhpc_run_summary *sum)
+{
+    if (uhpc_mkdir_p(r->cache_dir))
+        return -1;
+    double v[NSUMK];
+    sum_pack(sum, v);
+    json_t *j = json_object();
+    json_object_set_new(j, "format", json_string("uhpc-run-cache"));
+    json_object_set_new(j, "key", json_string(hex));
+    for (size_t k = 0; k < NSUMK; k++)
+        json_object_set_new(j, sum_keys[k],
+                            isnan(v[k])   ? json_null()
+                            : isinf(v[k]) ? json_string(v[k] > 0 ? "inf" : "-inf")
+                                          : json_real(v[k]));
+    char *t = json_dumps(j, JSON_INDENT(1) | JSON_REAL_PRECISION(17));
+    json_decref(j);
+    if (!t)
+        return uhpc_error_set(UHPC_ENOMEM, "runner: out of memory");
+    char path[1200];
+    snprintf(path, sizeof path, "%s/%s.json", r->cache_dir, hex);
+    int rc = uhpc_write_file_atomic(path, t, strlen(t));
+    free(t);
+    return rc;
+}
+
 static int run_one(uhpc_runner *r, const uhpc_scene *s, int protocol, json_t *extra,
                    uhpc_run_summary *sum)
+{
+    char key[65] = "";
+    if (r->cache_dir[0]) {
+        json_t *p = json_deep_copy((json_t *)r->base);
+        if (extra)
+            json_merge(p, extra);
+        int krc = run_key(s, p, protocol, r->device, key);
+        json_decref(p);
+        if (krc)
+            return -1;
+        if (cache_get(r, key, sum)) {
+            r->cache_hits++;
+            return 0;
+        }
+    }
+    int rc = run_plain(r, s, protocol, extra, sum);
+    if (!rc && key[0] && !sum->interrupted && cache_put(r, key, sum))
+        return -1;
+    return rc;
+}
+
+static int run_plain(uhpc_runner *r, const uhpc_scene *s, int protocol, json_t *extra,
+                     uhpc_run_summary *sum)
 {
     if (uhpc_mkdir_p(r->dir))
         return -1;

@@ -16,7 +16,8 @@ static const char *help =
     "       uhpc loop MEASURED.csv --out DIR --model [--curves DIR] [--response FILE]\n"
     "                 [--pack FILE] [--params BASE.json] [--delta-levels L1,L2,...] [--offset]\n"
     "                 [--permutations N] [--seed S] [--check N] [--no-runs]\n"
-    "                 [--device cpu|gpu|auto] [--keep-runs] [statistics options]\n\n"
+    "                 [--device cpu|gpu|auto] [--keep-runs] [--run-cache DIR]\n"
+    "                 [statistics options]\n\n"
     "Closes the loop between a model and measured fatigue lives (docs/loop.md). Baseline: the\n"
     "censored Basquin regression log10 N = b0 + b1 S_max + declared terms, run-outs\n"
     "right-censored, maximum likelihood. Its residuals are searched for missing terms: every\n"
@@ -50,7 +51,10 @@ static const char *help =
     "--check N      fresh runs at off-grid design points to check the interpolation (default 2)\n"
     "--device D     cpu, gpu or auto (default: gpu when available): where every run goes\n"
     "               (uhpc run --device)\n"
-    "--no-runs      use only --response (error if a needed point is missing)\n\n"
+    "--no-runs      use only --response (error if a needed point is missing)\n"
+    "--run-cache DIR  results of earlier runs by content hash (scene, parameters, protocol,\n"
+    "               device, uhpc version): a run already in DIR is not repeated; new runs are\n"
+    "               added (default: no cache)\n\n"
     "Outputs in DIR: loop.json, residuals.csv, loop.html (with --model also DIR/model/).\n\n"
     "example: uhpc loop measured.csv --out loop/\n";
 
@@ -136,6 +140,8 @@ static int curve_rate(const char *path, double *rate)
 }
 
 /* The simulation-model baseline (real runs; outputs in mdir): fitted values per row. */
+static const char *run_cache; /* --run-cache DIR */
+
 static int model_baseline(const char *csv, const char *mdir, uhpc_cli_common *co, uhpc_loop_opts *o,
                           const char *curves, const char *response, int noruns, long ncheck,
                           int nrows, uhpc_loop_model_ref *mref, double *fitted)
@@ -194,6 +200,8 @@ static int model_baseline(const char *csv, const char *mdir, uhpc_cli_common *co
     if (uhpc_runner_init(&runner, wdir, co->params, co->keep))
         goto fail;
     runner.device = co->device;
+    if (run_cache)
+        snprintf(runner.cache_dir, sizeof runner.cache_dir, "%s", run_cache);
     uhpc_bond_material bm[3];
     {
         uhpc_scene tmp;
@@ -256,6 +264,7 @@ static int model_baseline(const char *csv, const char *mdir, uhpc_cli_common *co
         x.check_rms = sqrt(ss / ncheck);
     }
     x.runs = runner.nruns;
+    x.cached_runs = runner.cache_hits;
     x.run_seconds = runner.seconds;
     x.specimens_per_point = pf.nseeds;
     snprintf(x.specimen, sizeof x.specimen,
@@ -313,9 +322,10 @@ static int model_baseline(const char *csv, const char *mdir, uhpc_cli_common *co
     mref->n_used = res.n_used;
     memcpy(fitted, res.baseline.fitted, d.n * sizeof *fitted);
     if (!uhpc_quiet) {
-        printf(
-            "model baseline: rmse %.4g, LOO %.4g log10 cycles (%ld runs, %.1f s); %s/loop.json\n",
-            res.baseline.rmse, res.baseline.cv_rmse, runner.nruns, runner.seconds, mdir);
+        printf("model baseline: rmse %.4g, LOO %.4g log10 cycles (%ld runs, %.1f s, %ld from the "
+               "run cache); %s/loop.json\n",
+               res.baseline.rmse, res.baseline.cv_rmse, runner.nruns, runner.seconds,
+               runner.cache_hits, mdir);
     }
     rc = 0;
     goto done;
@@ -352,6 +362,7 @@ int uhpc_cmd_loop(int argc, char **argv)
                                          {"seed", required_argument, 0, 's'},
                                          {"check", required_argument, 0, 'C'},
                                          {"no-runs", no_argument, 0, 'N'},
+                                         {"run-cache", required_argument, 0, 'R'},
                                          UHPC_CLI_OPT_DEVICE,
                                          UHPC_CLI_OPT_KEEP_RUNS,
                                          UHPC_CLI_OPTS_END};
@@ -442,6 +453,10 @@ int uhpc_cmd_loop(int argc, char **argv)
         case 'N':
             model_only = "--no-runs";
             noruns = 1;
+            break;
+        case 'R':
+            model_only = "--run-cache";
+            run_cache = optarg;
             break;
         default:
             if ((status = uhpc_cli_common_opt(cmd, help, c, optarg, &co)) != UHPC_CLI_NEXT)

@@ -125,6 +125,11 @@ typedef struct {
     int device; /* UHPC_DEVICE_* of every run (default CPU; set after uhpc_runner_init) */
     long nruns;
     double seconds;
+    /* content-hash cache of run results ("" = off): a run whose scene content, merged
+     * parameters, protocol, device and uhpc version/revision hash equal an earlier one's
+     * returns that run's summary from cache_dir/<sha256>.json without running */
+    char cache_dir[1024];
+    long cache_hits;
 } uhpc_runner;
 
 int uhpc_runner_init(uhpc_runner *r, const char *dir, const char *base_params, int keep);
@@ -463,6 +468,7 @@ int uhpc_loop_life_runs(void *ctx, int material, double delta, double s_max, dou
  * runs, notes. */
 typedef struct {
     long runs;
+    long cached_runs; /* runs served by the runner's content-hash cache */
     double run_seconds;
     int specimens_per_point;
     char specimen[256];
