@@ -67,6 +67,8 @@ check "bad --device exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--device: \"tpu\": 
 check "loop: bad --device exit 2" '[ $rc -eq 2 ] && grep -q -F -- "expected cpu, gpu or auto" "$T/err" && [ ! -e "$T/lo" ]'
 "$UHPC" loop "$T/none.csv" --out "$T/lo" --tol-delta 0.1 2>"$T/err"; rc=$?
 check "loop: unknown option exit 2" '[ $rc -eq 2 ] && grep -q -F -- "uhpc loop: error: bad option" "$T/err" && [ ! -e "$T/lo" ]'
+"$UHPC" loop "$T/none.csv" --out "$T/lo" --run-cache "$T/cache" 2>"$T/err"; rc=$?
+check "loop: --run-cache without --model exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--run-cache applies to the simulation-model baseline: add --model" "$T/err" && [ ! -e "$T/lo" ] && [ ! -e "$T/cache" ]'
 "$UHPC" calibrate static --json --help >"$T/h" 2>"$T/err"; rc=$?
 check "calibrate: --help exit 0, usage on stdout" '[ $rc -eq 0 ] && grep -q "^usage: uhpc calibrate static" "$T/h" && [ ! -s "$T/err" ]'
 echo "$pass passed, $fail failed"
