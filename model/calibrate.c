@@ -61,12 +61,12 @@ static int plausible(const char *path, const char *k, int q, double mv, double s
         }
         return uhpc_error_set(UHPC_ERANGE,
                               "%s: key \"targets.%s.mean\" = %g is implausible for a %s "
-                              "(expected %g to %g %s)%s",
+                              "(expected %g to %g%s)%s",
                               path, k, mv,
                               q == 0   ? "Young's modulus in Pa"
                               : q == 1 ? "compressive strength in Pa"
                                        : "breakage strain (a fraction, not %)",
-                              tgt_range[q].lo, tgt_range[q].hi, q == UHPC_TGT_STRAIN ? "" : "Pa",
+                              tgt_range[q].lo, tgt_range[q].hi, q == UHPC_TGT_STRAIN ? "" : " Pa",
                               hint);
     }
     /* the sd is in the mean's unit: a coefficient of variation outside 1e-4..1 is a unit
