@@ -1,4 +1,5 @@
-/* results.h5 reader: exactly the layout of docs/formats.md (results) (format "uhpc-results", v1). */
+/* results.h5 reader: exactly the layout of docs/formats.md (results) (format "uhpc-results", v1).
+ */
 #include "uhpc/core.h"
 #include "uhpc/h5util.h"
 #include "uhpc/report.h"
@@ -30,6 +31,21 @@ static int read1(hid_t f, const char *name, hid_t type, size_t esz, size_t *n, v
     if (!*out)
         return uhpc_error_set(UHPC_ENOMEM, "%s: out of memory reading %s", path, name);
     return uhpc_h5_read(f, name, type, (size_t)rows, 0, *out, path);
+}
+
+/* an optional per-cycle double series: NaN-filled when the file predates it */
+static int read_opt(hid_t f, const char *name, size_t n, double **out, const char *path)
+{
+    if (H5Lexists(f, name, H5P_DEFAULT) > 0) {
+        size_t m = n;
+        return read1(f, name, H5T_NATIVE_DOUBLE, 8, &m, (void **)out, path);
+    }
+    *out = malloc((n ? n : 1) * sizeof **out);
+    if (!*out)
+        return uhpc_error_set(UHPC_ENOMEM, "%s: out of memory reading %s", path, name);
+    for (size_t i = 0; i < n; i++)
+        (*out)[i] = NAN;
+    return 0;
 }
 
 static int attr_long(hid_t loc, const char *grp, const char *name, long *v, const char *path)
@@ -64,6 +80,10 @@ void uhpc_results_free(uhpc_results *r)
     free(r->secant_pa);
     for (int k = 0; k < 3; k++)
         free(r->broken[k]);
+    free(r->keee_pk);
+    free(r->imb_pk);
+    free(r->keee_max);
+    free(r->imb_max);
     free(r->snap);
     memset(r, 0, sizeof *r);
 }
@@ -122,7 +142,8 @@ int uhpc_results_read(const char *path, uhpc_results *r)
     if (H5Aexists(f, "device") > 0 &&
         uhpc_h5_get_attr_string(f, "device", r->device, sizeof r->device, path))
         goto fail;
-    /* optional run labels for `report runs` (not in docs/formats.md (results) v1; see docs/report.md) */
+    /* optional run labels for `report runs` (not in docs/formats.md (results) v1; see
+     * docs/report.md) */
     if (H5Aexists(f, "material") > 0 &&
         uhpc_h5_get_attr_string(f, "material", r->material, sizeof r->material, path))
         goto fail;
@@ -157,6 +178,12 @@ int uhpc_results_read(const char *path, uhpc_results *r)
             attr_dbl(g, "/summary", "s_lower", &r->s_lower, path) ||
             attr_dbl(g, "/summary", "reference_strength_pa", &r->reference_strength_pa, path))
             goto fail;
+        r->cycle_period_s = r->wave_transit_s = NAN;
+        if ((H5Aexists(g, "cycle_period_s") > 0 &&
+             attr_dbl(g, "/summary", "cycle_period_s", &r->cycle_period_s, path)) ||
+            (H5Aexists(g, "wave_transit_s") > 0 &&
+             attr_dbl(g, "/summary", "wave_transit_s", &r->wave_transit_s, path)))
+            goto fail;
     } else {
         if (attr_dbl(g, "/summary", "strength_pa", &r->strength_pa, path) ||
             attr_dbl(g, "/summary", "youngs_modulus_pa", &r->youngs_modulus_pa, path))
@@ -185,7 +212,11 @@ int uhpc_results_read(const char *path, uhpc_results *r)
             read1(f, "/cycles/broken_itz", H5T_NATIVE_INT64, 8, &r->C, (void **)&r->broken[1],
                   path) ||
             read1(f, "/cycles/broken_aggregate", H5T_NATIVE_INT64, 8, &r->C, (void **)&r->broken[2],
-                  path))
+                  path) ||
+            read_opt(f, "/cycles/ke_over_elastic_at_peak", r->C, &r->keee_pk, path) ||
+            read_opt(f, "/cycles/force_imbalance_at_peak", r->C, &r->imb_pk, path) ||
+            read_opt(f, "/cycles/ke_over_elastic_max", r->C, &r->keee_max, path) ||
+            read_opt(f, "/cycles/force_imbalance_max", r->C, &r->imb_max, path))
             goto fail;
     }
 

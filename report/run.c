@@ -7,6 +7,7 @@
 #include "uhpc/core.h"
 #include "uhpc/report.h"
 #include "uhpc/scene.h"
+#include "uhpc/solver.h"
 
 #include <gsl/gsl_sort.h>
 #include <gsl/gsl_statistics_double.h>
@@ -382,6 +383,47 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
             json_object_set_new(sm, "broken_ratio_itz_percent", jnum(ratio[1][C - 1]));
             json_object_set_new(sm, "broken_ratio_aggregate_percent", jnum(ratio[2][C - 1]));
         }
+        /* quasi-static indicators: worst over the cycles before the failure cycle, whose
+         * collapse is dynamic by definition (all cycles of a runout or a cycle-1 failure) */
+        size_t cq = C;
+        if (r.failed && C > 1 && r.cycle[C - 1] == r.cycles_to_failure)
+            cq--;
+        double wk = NAN, wi = NAN, wkm = NAN, wim = NAN;
+        long ck = 0, ci = 0;
+        for (size_t i = 0; i < cq; i++) {
+            if (isfinite(r.keee_pk[i]) && !(r.keee_pk[i] <= wk))
+                wk = r.keee_pk[i], ck = r.cycle[i];
+            if (isfinite(r.imb_pk[i]) && !(r.imb_pk[i] <= wi))
+                wi = r.imb_pk[i], ci = r.cycle[i];
+            if (isfinite(r.keee_max[i]) && !(r.keee_max[i] <= wkm))
+                wkm = r.keee_max[i];
+            if (isfinite(r.imb_max[i]) && !(r.imb_max[i] <= wim))
+                wim = r.imb_max[i];
+        }
+        json_object_set_new(sm, "cycle_period_s", jnum(r.cycle_period_s));
+        json_object_set_new(sm, "cycle_period_wave_transits",
+                            jnum(r.cycle_period_s / r.wave_transit_s));
+        json_object_set_new(sm, "ke_over_elastic_at_peak_worst", jnum(wk));
+        json_object_set_new(sm, "ke_over_elastic_at_peak_worst_cycle", json_integer(ck));
+        json_object_set_new(sm, "force_imbalance_at_peak_worst", jnum(wi));
+        json_object_set_new(sm, "force_imbalance_at_peak_worst_cycle", json_integer(ci));
+        json_object_set_new(sm, "ke_over_elastic_cycle_max_worst", jnum(wkm));
+        json_object_set_new(sm, "force_imbalance_cycle_max_worst", jnum(wim));
+        json_object_set_new(sm, "quasi_static_limit", jnum(UHPC_QUASI_STATIC_LIMIT));
+        if (C > 0 && isnan(wk) && isnan(wi))
+            json_array_append_new(warn, json_string("no quasi-static indicators at the upper load "
+                                                    "in /cycles (results written before they "
+                                                    "were recorded)"));
+        if (wk > UHPC_QUASI_STATIC_LIMIT || wi > UHPC_QUASI_STATIC_LIMIT) {
+            snprintf(buf, sizeof buf,
+                     "not quasi-static: at the upper load the kinetic / elastic energy ratio "
+                     "reached %.3g (cycle %ld) and the top / bottom force imbalance %.3g "
+                     "(cycle %ld), above the %.0f %% limit; the cycle period is %.1f wave "
+                     "transits of the specimen: lengthen fatigue.cycle_period_s",
+                     wk, ck, wi, ci, 100 * UHPC_QUASI_STATIC_LIMIT,
+                     r.cycle_period_s / r.wave_transit_s);
+            json_array_append_new(warn, json_string(buf));
+        }
     } else {
         json_object_set_new(sm, "strength_mpa", jnum(r.strength_pa * 1e-6));
         json_object_set_new(sm, "youngs_modulus_gpa", jnum(r.youngs_modulus_pa * 1e-9));
@@ -612,11 +654,15 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
     if (fatigue) {
         sb_puts(&csv, "cycle,n_over_nf,strain_max,strain_min,stress_max_pa,stress_min_pa,"
                       "secant_stiffness_pa,broken_ratio_binder,broken_ratio_itz,"
-                      "broken_ratio_aggregate\n");
+                      "broken_ratio_aggregate,ke_over_elastic_at_peak,force_imbalance_at_peak,"
+                      "ke_over_elastic_cycle_max,force_imbalance_cycle_max\n");
         for (size_t i = 0; i < C; i++)
-            sb_csvf(&csv, "%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", r.cycle[i],
-                    nn[i], r.strain_max[i], r.strain_min[i], r.stress_max_pa[i], r.stress_min_pa[i],
-                    r.secant_pa[i], ratio[0][i] / 100, ratio[1][i] / 100, ratio[2][i] / 100);
+            sb_csvf(&csv,
+                    "%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,"
+                    "%.17g\n",
+                    r.cycle[i], nn[i], r.strain_max[i], r.strain_min[i], r.stress_max_pa[i],
+                    r.stress_min_pa[i], r.secant_pa[i], ratio[0][i] / 100, ratio[1][i] / 100,
+                    ratio[2][i] / 100, r.keee_pk[i], r.imb_pk[i], r.keee_max[i], r.imb_max[i]);
         snprintf(buf, sizeof buf, "%s/cycles.csv", out_dir);
         if (sb_write(&csv, buf))
             goto fail;
@@ -686,6 +732,14 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
                         "broken_ratio_binder_percent",
                         "broken_ratio_itz_percent",
                         "broken_ratio_aggregate_percent",
+                        "cycle_period_s",
+                        "cycle_period_wave_transits",
+                        "ke_over_elastic_at_peak_worst",
+                        "ke_over_elastic_at_peak_worst_cycle",
+                        "force_imbalance_at_peak_worst",
+                        "force_imbalance_at_peak_worst_cycle",
+                        "ke_over_elastic_cycle_max_worst",
+                        "force_imbalance_cycle_max_worst",
                         "strength_mpa",
                         "youngs_modulus_gpa"};
     for (size_t q = 0; q < sizeof sk / sizeof *sk; q++) {

@@ -75,6 +75,8 @@ static int cyc_reserve(uhpc_cyc *c, size_t need)
     GROW(c->diss, cap, double);
     GROW(c->keee, cap, double);
     GROW(c->imb, cap, double);
+    GROW(c->keee_pk, cap, double);
+    GROW(c->imb_pk, cap, double);
     GROW(c->fat, cap, long long);
     for (int k = 0; k < 3; k++)
         GROW(c->br[k], cap, long long);
@@ -100,6 +102,7 @@ void uhpc_driver_free(uhpc_driver *d)
     uhpc_cyc *c = &d->cyc;
     free(c->cycle), free(c->smax), free(c->smin), free(c->pmax), free(c->pmin), free(c->stiff);
     free(c->diss), free(c->keee), free(c->imb), free(c->fat);
+    free(c->keee_pk), free(c->imb_pk);
     free(d->snaps);
     memset(d, 0, sizeof *d);
 }
@@ -219,6 +222,8 @@ static void pl_unpack(uhpc_platen *p, const double *d, const long long *i)
     X(c_work)                                                                                      \
     X(c_keee)                                                                                      \
     X(c_imb)                                                                                       \
+    X(c_keee_pk)                                                                                   \
+    X(c_imb_pk)                                                                                    \
     X(strain_max_first)                                                                            \
     X(F_lo)                                                                                        \
     X(F_hi)                                                                                        \
@@ -344,6 +349,8 @@ int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver
         uhpc_h5_write(h, "cy_diss", H5T_NATIVE_DOUBLE, c->n, 0, c->diss, path) ||
         uhpc_h5_write(h, "cy_keee", H5T_NATIVE_DOUBLE, c->n, 0, c->keee, path) ||
         uhpc_h5_write(h, "cy_imb", H5T_NATIVE_DOUBLE, c->n, 0, c->imb, path) ||
+        uhpc_h5_write(h, "cy_keee_pk", H5T_NATIVE_DOUBLE, c->n, 0, c->keee_pk, path) ||
+        uhpc_h5_write(h, "cy_imb_pk", H5T_NATIVE_DOUBLE, c->n, 0, c->imb_pk, path) ||
         uhpc_h5_write(h, "cy_fat", H5T_NATIVE_LLONG, c->n, 0, c->fat, path) ||
         uhpc_h5_write(h, "cy_br0", H5T_NATIVE_LLONG, c->n, 0, c->br[0], path) ||
         uhpc_h5_write(h, "cy_br1", H5T_NATIVE_LLONG, c->n, 0, c->br[1], path) ||
@@ -558,6 +565,8 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
         uhpc_h5_read(h, "cy_diss", H5T_NATIVE_DOUBLE, ncy, 0, c->diss, path) ||
         uhpc_h5_read(h, "cy_keee", H5T_NATIVE_DOUBLE, ncy, 0, c->keee, path) ||
         uhpc_h5_read(h, "cy_imb", H5T_NATIVE_DOUBLE, ncy, 0, c->imb, path) ||
+        uhpc_h5_read(h, "cy_keee_pk", H5T_NATIVE_DOUBLE, ncy, 0, c->keee_pk, path) ||
+        uhpc_h5_read(h, "cy_imb_pk", H5T_NATIVE_DOUBLE, ncy, 0, c->imb_pk, path) ||
         uhpc_h5_read(h, "cy_fat", H5T_NATIVE_LLONG, ncy, 0, c->fat, path) ||
         uhpc_h5_read(h, "cy_br0", H5T_NATIVE_LLONG, ncy, 0, c->br[0], path) ||
         uhpc_h5_read(h, "cy_br1", H5T_NATIVE_LLONG, ncy, 0, c->br[1], path) ||
@@ -739,7 +748,11 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
             uhpc_h5_write(g, "broken_itz", H5T_NATIVE_INT64, y->n, 0, y->br[1], path) ||
             uhpc_h5_write(g, "broken_aggregate", H5T_NATIVE_INT64, y->n, 0, y->br[2], path) ||
             uhpc_h5_write(g, "ke_over_elastic_max", H5T_NATIVE_DOUBLE, y->n, 0, y->keee, path) ||
-            uhpc_h5_write(g, "force_imbalance_max", H5T_NATIVE_DOUBLE, y->n, 0, y->imb, path))
+            uhpc_h5_write(g, "force_imbalance_max", H5T_NATIVE_DOUBLE, y->n, 0, y->imb, path) ||
+            uhpc_h5_write(g, "ke_over_elastic_at_peak", H5T_NATIVE_DOUBLE, y->n, 0, y->keee_pk,
+                          path) ||
+            uhpc_h5_write(g, "force_imbalance_at_peak", H5T_NATIVE_DOUBLE, y->n, 0, y->imb_pk,
+                          path))
             goto done;
         H5Gclose(g);
         g = -1;
@@ -795,6 +808,12 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
             uhpc_h5_attr_double(g, "s_lower", sum->s_lower, path) ||
             uhpc_h5_attr_double(g, "reference_strength_pa", sum->reference_strength_pa, path) ||
             uhpc_h5_attr_double(g, "cycle_period_s", sum->cycle_period_s, path) ||
+            uhpc_h5_attr_double(g, "wave_transit_s", sum->wave_transit_s, path) ||
+            uhpc_h5_attr_double(g, "ke_over_elastic_at_peak_worst", sum->qs_keee_peak, path) ||
+            uhpc_h5_attr_double(g, "force_imbalance_at_peak_worst", sum->qs_imb_peak, path) ||
+            uhpc_h5_attr_double(g, "ke_over_elastic_max_worst", sum->qs_keee_max, path) ||
+            uhpc_h5_attr_double(g, "force_imbalance_max_worst", sum->qs_imb_max, path) ||
+            uhpc_h5_attr_int(g, "quasi_static_worst_cycle", sum->qs_worst_cycle, path) ||
             uhpc_h5_attr_int(g, "max_cycles", c->p->max_cycles, path))
             goto done;
     }

@@ -40,6 +40,7 @@ static void cycle_reset(uhpc_driver *d, const uhpc_reductions *r)
     d->c_work = 0;
     d->c_keee = 0;
     d->c_imb = 0;
+    d->c_keee_pk = d->c_imb_pk = NAN;
     d->c_fat0 = r->fatigue_events;
     for (int k = 0; k < 3; k++)
         d->c_br0[k] = r->broken[k];
@@ -186,6 +187,8 @@ static int finish_cycle(uhpc_runctx *c, long long cyc, const uhpc_reductions *r)
     y->diss[i] = d->c_work;
     y->keee[i] = d->c_keee;
     y->imb[i] = d->c_imb;
+    y->keee_pk[i] = d->c_keee_pk;
+    y->imb_pk[i] = d->c_imb_pk;
     y->fat[i] = r->fatigue_events - d->c_fat0;
     for (int k = 0; k < 3; k++)
         y->br[k][i] = r->broken[k] - d->c_br0[k];
@@ -212,6 +215,34 @@ static int finish_cycle(uhpc_runctx *c, long long cyc, const uhpc_reductions *r)
     }
     cycle_reset(d, r);
     return 0;
+}
+
+/* Worst quasi-static indicators over the cycles before the failure cycle: the failure cycle
+ * itself collapses dynamically by definition and would flag every failed run. A cycle-1 failure
+ * keeps its only cycle, where a missed upper load is most often a dynamic artefact. */
+static void quasi_static_worst(const uhpc_driver *d, uhpc_run_summary *sm)
+{
+    const uhpc_cyc *y = &d->cyc;
+    size_t n = y->n;
+    if (d->failed && n > 1 && y->cycle[n - 1] == d->n_f)
+        n--;
+    sm->qs_keee_peak = sm->qs_imb_peak = sm->qs_keee_max = sm->qs_imb_max = NAN;
+    sm->qs_worst_cycle = 0;
+    double worst = -INFINITY;
+    for (size_t i = 0; i < n; i++) {
+        if (isfinite(y->keee_pk[i]))
+            sm->qs_keee_peak =
+                isnan(sm->qs_keee_peak) ? y->keee_pk[i] : fmax(sm->qs_keee_peak, y->keee_pk[i]);
+        if (isfinite(y->imb_pk[i]))
+            sm->qs_imb_peak =
+                isnan(sm->qs_imb_peak) ? y->imb_pk[i] : fmax(sm->qs_imb_peak, y->imb_pk[i]);
+        sm->qs_keee_max = isnan(sm->qs_keee_max) ? y->keee[i] : fmax(sm->qs_keee_max, y->keee[i]);
+        sm->qs_imb_max = isnan(sm->qs_imb_max) ? y->imb[i] : fmax(sm->qs_imb_max, y->imb[i]);
+        double w = fmax(isfinite(y->keee_pk[i]) ? y->keee_pk[i] : 0,
+                        isfinite(y->imb_pk[i]) ? y->imb_pk[i] : 0);
+        if (w > worst)
+            worst = w, sm->qs_worst_cycle = y->cycle[i];
+    }
 }
 
 int uhpc_protocol_fatigue_loop(uhpc_runctx *c)
@@ -261,8 +292,15 @@ int uhpc_protocol_fatigue_loop(uhpc_runctx *c)
         }
         if (step > d->steps_ramp) {
             long long sin_ = (step - d->steps_ramp) % d->steps_cycle;
-            if (sin_ == half && take_upper_snapshot(c, cyc, &r))
-                return -1;
+            if (sin_ == half) {
+                /* the indicators at the upper load: a quasi-static specimen carries the same
+                 * force at both platens and holds almost no kinetic energy there */
+                double fm = fmax(fabs(r.F_top), fabs(r.F_bot));
+                d->c_keee_pk = r.ee > 0 ? r.ke / r.ee : NAN;
+                d->c_imb_pk = fm > 0 ? fabs(r.F_top - r.F_bot) / fm : NAN;
+                if (take_upper_snapshot(c, cyc, &r))
+                    return -1;
+            }
             if (sin_ == 0) {
                 if (finish_cycle(c, cyc, &r))
                     return -1;
@@ -286,5 +324,6 @@ int uhpc_protocol_fatigue_loop(uhpc_runctx *c)
     sm->s_upper = p->s_upper;
     sm->s_lower = p->s_lower;
     sm->cycle_period_s = (double)d->steps_cycle * s->dt;
+    quasi_static_worst(d, sm);
     return 0;
 }

@@ -84,6 +84,7 @@ typedef struct {
     size_t n, cap;
     int32_t *cycle;
     double *smax, *smin, *pmax, *pmin, *stiff, *diss, *keee, *imb;
+    double *keee_pk, *imb_pk; /* at the upper load (the half-cycle row) */
     long long *fat, *br[3];
 } uhpc_cyc;
 
@@ -110,6 +111,7 @@ typedef struct {
     /* fatigue: running cycle accumulators */
     long long cur_cycle;
     double c_smax, c_smin, c_pmax, c_pmin, c_work, c_keee, c_imb;
+    double c_keee_pk, c_imb_pk; /* quasi-static indicators at this cycle's upper load */
     long long c_fat0, c_br0[3];
     double strain_max_first;
     long long n_f;

@@ -77,6 +77,9 @@ static json_t *summary_json(const uhpc_run_summary *s, const char *out)
         json_object_set_new(o, "s_lower", json_real(s->s_lower));
         json_object_set_new(o, "cycle_period_s", json_real(s->cycle_period_s));
         json_object_set_new(o, "wave_transit_s", json_real(s->wave_transit_s));
+        json_object_set_new(o, "ke_over_elastic_at_peak_worst", NUM(s->qs_keee_peak));
+        json_object_set_new(o, "force_imbalance_at_peak_worst", NUM(s->qs_imb_peak));
+        json_object_set_new(o, "quasi_static_worst_cycle", json_integer(s->qs_worst_cycle));
     }
 #undef NUM
     return o;
@@ -188,6 +191,16 @@ int uhpc_cmd_run(int argc, char **argv)
         int rc = uhpc_cli_fail(cmd);
         return code == UHPC_EINTERRUPTED ? 130 : rc;
     }
+    /* on stderr even with --quiet: a run that was not quasi-static is a result to distrust */
+    if (s.protocol == UHPC_PROTOCOL_FATIGUE &&
+        (s.qs_keee_peak > UHPC_QUASI_STATIC_LIMIT || s.qs_imb_peak > UHPC_QUASI_STATIC_LIMIT))
+        fprintf(stderr,
+                "uhpc run: warning: not quasi-static: at the upper load kinetic / elastic energy "
+                "reached %.3g and the top / bottom force imbalance %.3g (worst in cycle %lld; "
+                "limit %.2g); the cycle period %.3g s is %.1f wave transits: lengthen "
+                "fatigue.cycle_period_s\n",
+                s.qs_keee_peak, s.qs_imb_peak, s.qs_worst_cycle, UHPC_QUASI_STATIC_LIMIT,
+                s.cycle_period_s, s.cycle_period_s / s.wave_transit_s);
     if (json) {
         json_t *j = summary_json(&s, o.out_path);
         char *t = json_dumps(j, JSON_INDENT(2) | JSON_PRESERVE_ORDER);

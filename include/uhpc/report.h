@@ -39,7 +39,10 @@ int uhpc_csv_long(const uhpc_csv *t, size_t row, int col, long *v);
 
 /* ---------------------------------------------------------------- statistics ----
  * Least-squares line y = c0 + c1 x with GSL (gsl_fit_linear), the slope's Student-t confidence
- * interval, Pearson r (t-test p-value, Fisher-z CI) and Spearman rho (t-approximation p-value). */
+ * interval, Pearson r (Fisher-z CI) and Spearman rho. Two-sided p-values: for n <=
+ * UHPC_EXACT_P_MAX_N the exact permutation p (all n! orderings of y), else the t-test (Pearson)
+ * and the t-approximation (Spearman). */
+#define UHPC_EXACT_P_MAX_N 10
 typedef struct {
     size_t n;
     int ok;                     /* 0 when n < 3 or x is constant: nothing below is meaningful */
@@ -52,6 +55,7 @@ typedef struct {
     double pearson_r, pearson_p;
     double r_lo, r_hi; /* Fisher-z confidence interval of r (NaN when n <= 3) */
     double spearman_rho, spearman_p;
+    int p_exact; /* 1: both p-values are exact permutation p-values */
     double xmean;
 } uhpc_linfit;
 
@@ -61,6 +65,9 @@ int uhpc_linfit_compute(const double *x, const double *y, size_t n, double level
 void uhpc_linfit_band(const uhpc_linfit *f, double x, double *yhat, double *lo, double *hi);
 /* Two-sided p-value of a correlation coefficient r from n pairs (t = r sqrt((n-2)/(1-r^2))). */
 double uhpc_corr_pvalue(double r, size_t n);
+/* Exact two-sided permutation p-value of the correlation of x and y (share of the n! orderings
+ * of y whose |r| reaches the observed one); NaN when n < 2 or n > UHPC_EXACT_P_MAX_N. */
+double uhpc_corr_perm_pvalue(const double *x, const double *y, size_t n);
 
 /* Censored-normal (Tobit type I, right-censored) maximum-likelihood line:
  *   y_i = a + b x_i + e_i, e_i ~ N(0, sigma^2); failures contribute the density, runouts
@@ -108,10 +115,14 @@ typedef struct {
     int32_t *cycle;
     double *strain_max, *strain_min, *stress_max_pa, *stress_min_pa, *secant_pa;
     int64_t *broken[3]; /* per cycle, binder / itz / aggregate */
+    /* quasi-static indicators per cycle (NaN where the file predates them): kinetic / elastic
+     * energy and top / bottom force imbalance at the upper load and their cycle maxima */
+    double *keee_pk, *imb_pk, *keee_max, *imb_max;
     /* /summary */
     long n_particles, n_bonds[3];
     long cycles_to_failure, failed, max_cycles; /* fatigue */
     double s_upper, s_lower, reference_strength_pa;
+    double cycle_period_s, wave_transit_s; /* NaN when absent */
     double strength_pa, youngs_modulus_pa; /* static */
     /* /snapshots */
     size_t nsnap;

@@ -43,10 +43,19 @@ typedef struct {
     long long cycles_done;
     double reference_strength_pa, s_upper, s_lower, cycle_period_s;
     double wave_transit_s; /* H / sqrt(E / rho): longitudinal wave transit time of the specimen */
+    /* quasi-static indicators, worst over the cycles before the failure cycle (all cycles of a
+     * runout or of a cycle-1 failure): kinetic / elastic energy and |F_top - F_bot| /
+     * max(|F_top|, |F_bot|) at the upper load, and their maxima over the whole cycle */
+    double qs_keee_peak, qs_imb_peak, qs_keee_max, qs_imb_max;
+    long long qs_worst_cycle; /* cycle of the worst value at the upper load (0: no cycle) */
     /* interruption */
     int interrupted;            /* 1: stopped by SIGINT, checkpoint written */
     char checkpoint_path[4096]; /* last checkpoint written (empty if none) */
 } uhpc_run_summary;
+
+/* Limit on the quasi-static indicators at the upper load above which uhpc run and uhpc report
+ * run warn. */
+#define UHPC_QUASI_STATIC_LIMIT 0.05
 
 /* Run a protocol; writes out_path atomically. Returns 0, or -1 with the uhpc error set.
  * An interrupted run returns -1 with UHPC_EINTERRUPTED after writing a checkpoint. */

@@ -9,3 +9,4 @@ uhpc_unit_test(test_static_lattice SOURCES ${_s}/test_static_lattice.c LIBS uhpc
 uhpc_unit_test(test_checkpoint SOURCES ${_s}/test_checkpoint.c LIBS uhpc_solver)
 uhpc_unit_test(test_params SOURCES ${_s}/test_params.c LIBS uhpc_solver)
 uhpc_cli_test(cli_run solver/cli_run.sh)
+uhpc_cli_test(cli_quasi_static solver/cli_quasi_static.sh)
