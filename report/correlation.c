@@ -308,13 +308,21 @@ int uhpc_report_correlation(const char *csv_path, const char *out_dir, const uhp
         json_object_set_new(mj, "n_failures", json_integer((json_int_t)m->nfail));
         json_object_set_new(mj, "n_runouts", json_integer((json_int_t)m->nrun));
         json_object_set_new(mj, "ols", fit_json(m, o->level));
+        const char *pm = m->fit.p_exact ? "exact permutation" : "t-approximation";
+        const char *ci_note =
+            m->nfail <= 3 ? "omitted: the Fisher-z interval needs n > 3 (its variance is 1/(n-3))"
+            : fabs(m->fit.pearson_r) >= 1 ? "degenerate: |r| = 1"
+                                          : "Fisher z";
         json_object_set_new(mj, "pearson",
-                            json_pack("{s:o,s:o,s:o,s:o}", "r", jnum(m->fit.pearson_r), "p",
-                                      jnum(m->fit.pearson_p), "r_ci_low", jnum(m->fit.r_lo),
-                                      "r_ci_high", jnum(m->fit.r_hi)));
-        json_object_set_new(
-            mj, "spearman",
-            json_pack("{s:o,s:o}", "rho", jnum(m->fit.spearman_rho), "p", jnum(m->fit.spearman_p)));
+                            json_pack("{s:i,s:o,s:o,s:s,s:o,s:o,s:s}", "n", (int)m->nfail, "r",
+                                      jnum(m->fit.pearson_r), "p", jnum(m->fit.pearson_p),
+                                      "p_method", m->fit.p_exact ? pm : "t-test", "r_ci_low",
+                                      jnum(m->fit.r_lo), "r_ci_high", jnum(m->fit.r_hi),
+                                      "r_ci_method", ci_note));
+        json_object_set_new(mj, "spearman",
+                            json_pack("{s:i,s:o,s:o,s:s}", "n", (int)m->nfail, "rho",
+                                      jnum(m->fit.spearman_rho), "p", jnum(m->fit.spearman_p),
+                                      "p_method", pm));
         if (m->have_tobit) {
             uhpc_tobit *tb = &m->tob;
             json_object_set_new(mj, "censored",
@@ -340,12 +348,17 @@ int uhpc_report_correlation(const char *csv_path, const char *out_dir, const uhp
             WARN("%s: %zu failures%s: no line can be fitted (need at least 3 with distinct "
                  "clinker ratios)",
                  m->name, m->nfail, m->nrun ? " (runouts excluded)" : "");
+        else if ((long)m->nfail < o->min_n && m->nfail <= 3)
+            WARN("%s: n = %zu failures is too small to conclude anything about a correlation "
+                 "(fewer than %ld); no interval of r: the Fisher-z interval needs n > 3",
+                 m->name, m->nfail, o->min_n);
         else if ((long)m->nfail < o->min_n)
             WARN("%s: n = %zu failures is too small to conclude anything about a correlation "
                  "(fewer than %ld); the %.0f %% interval of r is [%.3g, %.3g]",
                  m->name, m->nfail, o->min_n, 100 * o->level, m->fit.r_lo, m->fit.r_hi);
         if (m->fit.ok && isfinite(m->fit.pearson_p) && m->fit.pearson_p >= 1 - o->level)
-            WARN("%s: the Pearson correlation is not significant (p = %.3g >= %.3g)", m->name,
+            WARN("%s: the Pearson correlation is not significant (n = %zu, %s p = %.3g >= %.3g)",
+                 m->name, m->nfail, m->fit.p_exact ? "exact permutation" : "t-test",
                  m->fit.pearson_p, 1 - o->level);
         if (m->nrun)
             WARN("%s: %zu runout(s) are censored: excluded from the least-squares fit and the "
@@ -442,20 +455,44 @@ int uhpc_report_correlation(const char *csv_path, const char *out_dir, const uhp
                 "line and confidence band");
     sb_puts(&html, "<h2>Least squares on failures</h2>\n<table>\n<tr><th class=\"l\">material"
                    "</th><th>n failed</th><th>n runout</th><th>intercept a</th><th>slope b</th>"
-                   "<th>SE(b)</th><th>b CI low</th><th>b CI high</th><th>Pearson r</th>"
-                   "<th>p</th><th>r CI low</th><th>r CI high</th><th>Spearman &rho;</th>"
-                   "<th>p</th></tr>\n");
+                   "<th>SE(b)</th><th>b CI low</th><th>b CI high</th></tr>\n");
     for (size_t k = 0; k < ng; k++) {
         sb_puts(&html, "<tr><td class=\"l\">");
         sb_esc(&html, g[k].name);
         sb_puts(&html, "</td>");
-        const char *keys[] = {"n_failures",        "n_runouts",         "ols/intercept",
-                              "ols/slope",         "ols/slope_se",      "ols/slope_ci_low",
-                              "ols/slope_ci_high", "pearson/r",         "pearson/p",
-                              "pearson/r_ci_low",  "pearson/r_ci_high", "spearman/rho",
-                              "spearman/p"};
+        const char *keys[] = {"n_failures",   "n_runouts",        "ols/intercept",    "ols/slope",
+                              "ols/slope_se", "ols/slope_ci_low", "ols/slope_ci_high"};
         for (size_t q = 0; q < sizeof keys / sizeof *keys; q++)
             html_numf(&html, root, "materials/%zu/%s", k, keys[q]);
+        sb_puts(&html, "</tr>\n");
+    }
+    sb_printf(&html,
+              "</table>\n<h2>Correlation on failures</h2>\n<p>Two-sided p-values: exact "
+              "permutation p (all n! orderings) for n &le; %d, else the t-test (Pearson) and "
+              "the t-approximation (Spearman). The %.0f %% interval of r is Fisher's z, defined "
+              "for n &gt; 3.</p>\n<table>\n<tr><th class=\"l\">material</th><th>n</th>"
+              "<th>Pearson r</th><th>p</th><th class=\"l\">p method</th><th>r CI low</th>"
+              "<th>r CI high</th><th>Spearman &rho;</th><th>p</th></tr>\n",
+              UHPC_EXACT_P_MAX_N, 100 * o->level);
+    for (size_t k = 0; k < ng; k++) {
+        sb_puts(&html, "<tr><td class=\"l\">");
+        sb_esc(&html, g[k].name);
+        sb_puts(&html, "</td>");
+        html_numf(&html, root, "materials/%zu/pearson/n", k);
+        html_numf(&html, root, "materials/%zu/pearson/r", k);
+        html_numf(&html, root, "materials/%zu/pearson/p", k);
+        sb_puts(&html, "<td class=\"l\">");
+        sb_esc(&html, json_string_value(json_object_get(
+                          json_object_get(json_array_get(mats, k), "pearson"), "p_method")));
+        sb_puts(&html, "</td>");
+        if (g[k].nfail <= 3) {
+            sb_puts(&html, "<td colspan=\"2\" class=\"l\">none: n &le; 3</td>");
+        } else {
+            html_numf(&html, root, "materials/%zu/pearson/r_ci_low", k);
+            html_numf(&html, root, "materials/%zu/pearson/r_ci_high", k);
+        }
+        html_numf(&html, root, "materials/%zu/spearman/rho", k);
+        html_numf(&html, root, "materials/%zu/spearman/p", k);
         sb_puts(&html, "</tr>\n");
     }
     sb_puts(&html, "</table>\n<h2>Censored (Tobit) maximum likelihood</h2>\n");

@@ -229,7 +229,7 @@ void html_num(sbuf *b, json_t *root, const char *path)
     if (json_is_integer(v))
         sb_printf(b, "%lld", (long long)json_integer_value(v));
     else if (json_is_real(v))
-        sb_printf(b, "%.6g", json_real_value(v));
+        sb_printf(b, "%.6g", json_real_value(v) + 0.0); /* + 0.0: no "-0" */
     else
         sb_puts(b, "n/a");
     sb_puts(b, "</td>");

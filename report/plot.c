@@ -168,15 +168,22 @@ void plot_title(cairo_t *cr, double w, double y, const char *s, double size)
 }
 
 /* "10" with a superscript exponent, anchored like plot_text */
-static void text_pow10(cairo_t *cr, double x, double y, int k, double size, double ax, double ay)
+/* "m x 10^k" with a superscript exponent ("10^k" for m = 1): every label of a log axis in one
+ * form, so 500, 10^3, 2000 reads 5 x 10^2, 10^3, 2 x 10^3 */
+static void text_pow10(cairo_t *cr, double x, double y, int m, int k, double size, double ax,
+                       double ay)
 {
-    char ex[16];
+    char ex[16], base[32];
     snprintf(ex, sizeof ex, "%d", k);
+    if (m == 1)
+        snprintf(base, sizeof base, "10");
+    else
+        snprintf(base, sizeof base, "%d\u00d710", m);
     cairo_save(cr);
     cairo_set_font_size(cr, size);
     cairo_text_extents_t e1, e2;
     cairo_font_extents_t fe;
-    cairo_text_extents(cr, "10", &e1);
+    cairo_text_extents(cr, base, &e1);
     cairo_font_extents(cr, &fe);
     cairo_set_font_size(cr, size * 0.7);
     cairo_text_extents(cr, ex, &e2);
@@ -184,7 +191,7 @@ static void text_pow10(cairo_t *cr, double x, double y, int k, double size, doub
     double bx = x - ax * wtot, by = y - ay * hgt + hgt;
     cairo_set_font_size(cr, size);
     cairo_move_to(cr, bx, by);
-    cairo_show_text(cr, "10");
+    cairo_show_text(cr, base);
     cairo_set_font_size(cr, size * 0.7);
     cairo_move_to(cr, bx + e1.x_advance, by - 0.45 * size);
     cairo_show_text(cr, ex);
@@ -312,8 +319,9 @@ static void fmt_tick(char *buf, size_t n, double v, double step)
     }
 }
 
-/* ticks of one axis: calls back with (value, major, label or NULL, pow10 exponent or INT_MIN) */
-typedef void (*tick_fn)(pax *a, double v, int major, const char *label, int p10, void *u);
+/* ticks of one axis: calls back with (value, major, label or NULL, mantissa m and exponent k of
+ * a log label m x 10^k, or k = -9999) */
+typedef void (*tick_fn)(pax *a, double v, int major, const char *label, int mant, int p10, void *u);
 
 static void each_tick(pax *a, double lo, double hi, int lg, int target, tick_fn fn, void *u)
 {
@@ -326,37 +334,48 @@ static void each_tick(pax *a, double lo, double hi, int lg, int target, tick_fn 
             int major = fabs(q - round(q)) < 1e-6;
             if (major) {
                 fmt_tick(lab, sizeof lab, round(q) * st, st);
-                fn(a, v, 1, lab, -9999, u);
+                fn(a, v, 1, lab, 1, -9999, u);
             } else {
-                fn(a, v, 0, NULL, -9999, u);
+                fn(a, v, 0, NULL, 1, -9999, u);
             }
         }
         return;
     }
+    plogtick t[512];
+    int nt = plot_log_ticks(lo, hi, t, 512);
+    for (int i = 0; i < nt; i++)
+        fn(a, t[i].v, t[i].major, t[i].exp != -9999 ? "" : NULL, t[i].mant, t[i].exp, u);
+}
+
+int plot_log_ticks(double lo, double hi, plogtick *t, int max)
+{
+    int n = 0;
+    if (!(lo > 0) || !(hi >= lo))
+        return 0;
     int k0 = (int)floor(log10(lo)), k1 = (int)ceil(log10(hi));
     int ndec = 0;
     for (int k = k0; k <= k1; k++)
         if (pow(10, k) >= lo * (1 - 1e-9) && pow(10, k) <= hi * (1 + 1e-9))
             ndec++;
     int stride = 1 + (k1 - k0) / 10; /* label every stride-th decade on very wide ranges */
-    for (int k = k0; k <= k1; k++) {
-        for (int m = 1; m <= 9; m++) {
+    for (int k = k0; k <= k1 && n < max; k++) {
+        for (int m = 1; m <= 9 && n < max; m++) {
             double v = m * pow(10, k);
             if (v < lo * (1 - 1e-9) || v > hi * (1 + 1e-9))
                 continue;
-            if (m == 1) {
-                fn(a, v, 1, (k % stride) == 0 ? "" : NULL, (k % stride) == 0 ? k : -9999, u);
-            } else if (ndec < 2 && (m == 2 || m == 5)) {
-                fmt_tick(lab, sizeof lab, v, pow(10, k));
-                fn(a, v, 1, lab, -9999, u);
-            } else if (k1 - k0 <= 12) {
-                fn(a, v, 0, NULL, -9999, u);
-            }
+            /* labels at 1, 2, 5 x 10^k while fewer than two decades show, else at 10^k */
+            if (m == 1)
+                t[n++] = (plogtick){v, 1, 1, (k % stride) == 0 ? k : -9999};
+            else if (ndec < 2 && (m == 2 || m == 5))
+                t[n++] = (plogtick){v, 1, m, k};
+            else if (k1 - k0 <= 12)
+                t[n++] = (plogtick){v, 0, 1, -9999};
         }
     }
+    return n;
 }
 
-static void xtick(pax *a, double v, int major, const char *label, int p10, void *u)
+static void xtick(pax *a, double v, int major, const char *label, int mant, int p10, void *u)
 {
     (void)u;
     cairo_t *cr = a->cr;
@@ -374,12 +393,12 @@ static void xtick(pax *a, double v, int major, const char *label, int p10, void 
     cairo_line_to(cr, px, a->y1 - (major ? 6 : 3) * a->font / 13);
     cairo_stroke(cr);
     if (p10 != -9999)
-        text_pow10(cr, px, a->y1 + 0.5 * a->font, p10, 0.85 * a->font, 0.5, 0);
+        text_pow10(cr, px, a->y1 + 0.5 * a->font, mant, p10, 0.85 * a->font, 0.5, 0);
     else if (label)
         plot_text(cr, px, a->y1 + 0.5 * a->font, label, 0.85 * a->font, 0.5, 0, 0);
 }
 
-static void ytick(pax *a, double v, int major, const char *label, int p10, void *u)
+static void ytick(pax *a, double v, int major, const char *label, int mant, int p10, void *u)
 {
     (void)u;
     cairo_t *cr = a->cr;
@@ -397,7 +416,7 @@ static void ytick(pax *a, double v, int major, const char *label, int p10, void 
     cairo_line_to(cr, a->x0 + (major ? 6 : 3) * a->font / 13, py);
     cairo_stroke(cr);
     if (p10 != -9999)
-        text_pow10(cr, a->x0 - 0.4 * a->font, py, p10, 0.85 * a->font, 1, 0.5);
+        text_pow10(cr, a->x0 - 0.4 * a->font, py, mant, p10, 0.85 * a->font, 1, 0.5);
     else if (label)
         plot_text(cr, a->x0 - 0.4 * a->font, py, label, 0.85 * a->font, 1, 0.5, 0);
 }

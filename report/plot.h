@@ -109,4 +109,12 @@ typedef struct {
 
 void plot_xy(cairo_t *cr, double w, double h, void *xyfig_ctx);
 
+/* Ticks of a log axis over [lo, hi]: every decade, and 2 and 5 x 10^k while fewer than two
+ * decades show; labelled ones carry mant x 10^exp (exp = -9999: no label). Returns the count. */
+typedef struct {
+    double v;
+    int major, mant, exp;
+} plogtick;
+int plot_log_ticks(double lo, double hi, plogtick *t, int max);
+
 #endif

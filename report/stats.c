@@ -25,6 +25,57 @@ double uhpc_corr_pvalue(double r, size_t n)
     return 2.0 * gsl_cdf_tdist_Q(t, df);
 }
 
+/* Midranks (ties share the mean of their ranks), as Spearman's rho uses them */
+static void midranks(const double *v, size_t n, double *rk)
+{
+    for (size_t i = 0; i < n; i++) {
+        double less = 0, equal = 0;
+        for (size_t j = 0; j < n; j++)
+            less += v[j] < v[i], equal += v[j] == v[i];
+        rk[i] = less + 0.5 * (equal + 1);
+    }
+}
+
+double uhpc_corr_perm_pvalue(const double *x, const double *y, size_t n)
+{
+    if (n < 2 || n > UHPC_EXACT_P_MAX_N)
+        return NAN;
+    /* r is proportional to S = sum xc_i yc_p(i) over the permutations p of y (means and variances
+     * do not change), so count |S_p| >= |S_obs| over all n! permutations (Heap's algorithm, one
+     * swap and an O(1) update of S per permutation) */
+    double xm = 0, ym = 0, xc[UHPC_EXACT_P_MAX_N], yc[UHPC_EXACT_P_MAX_N];
+    for (size_t i = 0; i < n; i++)
+        xm += x[i], ym += y[i];
+    xm /= (double)n, ym /= (double)n;
+    double S = 0, scale = 0;
+    for (size_t i = 0; i < n; i++) {
+        xc[i] = x[i] - xm, yc[i] = y[i] - ym;
+        S += xc[i] * yc[i];
+        scale += fabs(xc[i] * yc[i]);
+    }
+    double thr = fabs(S) - 1e-9 * (scale > 0 ? scale : 1);
+    unsigned long long count = fabs(S) >= thr, total = 1;
+    size_t c[UHPC_EXACT_P_MAX_N] = {0};
+    size_t i = 1;
+    while (i < n) {
+        if (c[i] < i) {
+            size_t j = (i % 2 == 0) ? 0 : c[i];
+            S += (xc[j] - xc[i]) * (yc[i] - yc[j]);
+            double t = yc[i];
+            yc[i] = yc[j];
+            yc[j] = t;
+            total++;
+            count += fabs(S) >= thr;
+            c[i]++;
+            i = 1;
+        } else {
+            c[i] = 0;
+            i++;
+        }
+    }
+    return (double)count / (double)total;
+}
+
 int uhpc_linfit_compute(const double *x, const double *y, size_t n, double level, uhpc_linfit *f)
 {
     memset(f, 0, sizeof *f);
@@ -60,7 +111,9 @@ int uhpc_linfit_compute(const double *x, const double *y, size_t n, double level
             f->pearson_r = 1;
         if (f->pearson_r < -1)
             f->pearson_r = -1;
-        f->pearson_p = uhpc_corr_pvalue(f->pearson_r, n);
+        f->p_exact = n <= UHPC_EXACT_P_MAX_N;
+        f->pearson_p =
+            f->p_exact ? uhpc_corr_perm_pvalue(x, y, n) : uhpc_corr_pvalue(f->pearson_r, n);
         double *work = malloc(2 * n * sizeof *work);
         if (!work)
             return uhpc_error_set(UHPC_ENOMEM, "out of memory (Spearman work space)");
@@ -70,8 +123,20 @@ int uhpc_linfit_compute(const double *x, const double *y, size_t n, double level
             f->spearman_rho = 1;
         if (f->spearman_rho < -1)
             f->spearman_rho = -1;
-        /* t-approximation (as scipy.stats.spearmanr); exact tables differ for n < 10 */
-        f->spearman_p = uhpc_corr_pvalue(f->spearman_rho, n);
+        /* small n: the exact permutation distribution of rho (the t-approximation of
+         * scipy.stats.spearmanr gives p = 0 for n = 3 and rho = 1, where the exact p is 1/3);
+         * larger n: the t-approximation */
+        if (f->p_exact) {
+            double *rx = malloc(2 * n * sizeof *rx);
+            if (!rx)
+                return uhpc_error_set(UHPC_ENOMEM, "out of memory (Spearman ranks)");
+            midranks(x, n, rx);
+            midranks(y, n, rx + n);
+            f->spearman_p = uhpc_corr_perm_pvalue(rx, rx + n, n);
+            free(rx);
+        } else {
+            f->spearman_p = uhpc_corr_pvalue(f->spearman_rho, n);
+        }
         if (n > 3 && fabs(f->pearson_r) < 1) {
             double z = atanh(f->pearson_r), zc = gsl_cdf_ugaussian_Pinv(0.5 + 0.5 * level);
             double sz = 1.0 / sqrt((double)n - 3.0);

@@ -2,6 +2,7 @@
  * the HTML equal those in the JSON; known values of a results.h5 fixture come out; a results
  * file missing a dataset gives an error naming it and leaves no output. */
 #include "fixture.h"
+#include "plot.h"
 #include "test_util.h"
 #include "uhpc/core.h"
 #include "uhpc/report.h"
@@ -12,6 +13,34 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
+
+/* log axes label 1, 2, 5 x 10^k in one form: 500..2000 -> 5 x 10^2, 10^3, 2 x 10^3 */
+static void log_tick_labels(void **state)
+{
+    (void)state;
+    plogtick t[64];
+    int n = plot_log_ticks(500, 2000, t, 64), nl = 0;
+    int want_m[3] = {5, 1, 2}, want_k[3] = {2, 3, 3};
+    for (int i = 0; i < n; i++) {
+        if (t[i].exp == -9999)
+            continue;
+        assert_true(nl < 3);
+        assert_int_equal(t[i].mant, want_m[nl]);
+        assert_int_equal(t[i].exp, want_k[nl]);
+        assert_true(fabs(t[i].v - want_m[nl] * pow(10, want_k[nl])) < 1e-9);
+        nl++;
+    }
+    assert_int_equal(nl, 3);
+    /* four decades: only the decades carry labels, all with mantissa 1 */
+    n = plot_log_ticks(3, 40000, t, 64);
+    nl = 0;
+    for (int i = 0; i < n; i++)
+        if (t[i].exp != -9999) {
+            assert_int_equal(t[i].mant, 1);
+            nl++;
+        }
+    assert_int_equal(nl, 4);
+}
 
 static void rm_rf(const char *dir)
 {
@@ -495,11 +524,9 @@ static void runs_with_real_band(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(correlation_report),
-        cmocka_unit_test(run_report),
-        cmocka_unit_test(static_and_runout_runs),
-        cmocka_unit_test(missing_dataset),
-        cmocka_unit_test(runs_report),
+        cmocka_unit_test(log_tick_labels),     cmocka_unit_test(correlation_report),
+        cmocka_unit_test(run_report),          cmocka_unit_test(static_and_runout_runs),
+        cmocka_unit_test(missing_dataset),     cmocka_unit_test(runs_report),
         cmocka_unit_test(runs_with_real_band),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -29,11 +29,16 @@ static void hand_set(void **state)
     assert_true(fabs(f.c1_lo - (0.8 - t975_df2() * sqrt(0.18))) < 1e-9);
     assert_true(fabs(f.c1_hi - (0.8 + t975_df2() * sqrt(0.18))) < 1e-9);
     assert_true(fabs(f.pearson_r - 0.8) < 1e-12);
-    /* t = 0.8 sqrt(2 / 0.36) = 1.8856; t(2) tail: Q = 1/2 - t / (2 sqrt(2 + t^2)) = 0.1 */
-    assert_true(fabs(f.pearson_p - 0.2) < 1e-9);
-    /* ranks equal the values -> rho = r = 0.8, same t-approximation p */
+    /* exact permutation p (n = 4 <= UHPC_EXACT_P_MAX_N): Sxy = sum i p(i) - 25 over the 24
+     * orderings p of y; observed 29 - 25 = 4. |Sxy| >= 4: sum 30 (identity), 29 (three adjacent
+     * swaps) and their mirrors 20, 21 -> 8 / 24 = 1/3 (the t-test would say 0.2) */
+    assert_true(f.p_exact);
+    assert_true(fabs(f.pearson_p - 1.0 / 3.0) < 1e-12);
+    /* ranks equal the values -> rho = r = 0.8, same permutation p */
     assert_true(fabs(f.spearman_rho - 0.8) < 1e-12);
-    assert_true(fabs(f.spearman_p - 0.2) < 1e-9);
+    assert_true(fabs(f.spearman_p - 1.0 / 3.0) < 1e-12);
+    /* t = 0.8 sqrt(2 / 0.36) = 1.8856; t(2) tail: Q = 1/2 - t / (2 sqrt(2 + t^2)) = 0.1 */
+    assert_true(fabs(uhpc_corr_pvalue(0.8, 4) - 0.2) < 1e-9);
     /* Fisher z: tanh(atanh(0.8) -+ 1.959964 / sqrt(n - 3)) */
     assert_true(fabs(f.r_lo - tanh(atanh(0.8) - 1.959963984540054)) < 1e-9);
     assert_true(fabs(f.r_hi - tanh(atanh(0.8) + 1.959963984540054)) < 1e-9);
@@ -59,9 +64,10 @@ static void perfect_set(void **state)
     assert_true(fabs(f.c1 - 10) < 1e-9);
     assert_true(fabs(f.c0 - 1) < 1e-9);
     assert_true(fabs(f.pearson_r - 1) < 1e-12);
-    assert_true(f.pearson_p < 1e-6);
+    /* only the identity and the reversal reach |r| = 1: 2 / 4! */
+    assert_true(fabs(f.pearson_p - 1.0 / 12.0) < 1e-12);
     assert_true(fabs(f.spearman_rho - 1) < 1e-12);
-    assert_true(f.spearman_p < 1e-6);
+    assert_true(fabs(f.spearman_p - 1.0 / 12.0) < 1e-12);
     assert_true(f.c1_hi - f.c1_lo < 1e-6);
     /* perfectly anti-correlated */
     const double yn[4] = {5, 4, 3, 2};
@@ -97,6 +103,20 @@ static void ties_and_small(void **state)
     uhpc_linfit f;
     assert_int_equal(uhpc_linfit_compute(x, y, 5, 0.95, &f), 0);
     assert_true(fabs(f.spearman_rho - 9.5 / sqrt(95.0)) < 1e-12);
+    /* n = 3 ranked perfectly: 2 of the 3! orderings reach |rho| = 1 -> p = 1/3 */
+    const double x3[3] = {0.08, 0.12, 0.17}, y3[3] = {4.1, 4.6, 5.3};
+    assert_int_equal(uhpc_linfit_compute(x3, y3, 3, 0.95, &f), 0);
+    assert_true(fabs(f.spearman_rho - 1) < 1e-12);
+    assert_true(fabs(f.spearman_p - 1.0 / 3.0) < 1e-12);
+    assert_true(isnan(f.r_lo) && isnan(f.r_hi));
+    /* above UHPC_EXACT_P_MAX_N the t-approximations: y = x^2 is monotone -> rho = 1, p = 0 */
+    double x11[11], y11[11];
+    for (int i = 0; i < 11; i++)
+        x11[i] = i + 1, y11[i] = (i + 1) * (i + 1);
+    assert_int_equal(uhpc_linfit_compute(x11, y11, 11, 0.95, &f), 0);
+    assert_false(f.p_exact);
+    assert_true(fabs(f.spearman_p) < 1e-12);
+    assert_true(fabs(f.pearson_p - uhpc_corr_pvalue(f.pearson_r, 11)) < 1e-15);
     /* n = 3, r = 0.5: t = 1/sqrt(3), t(1) is Cauchy: p = 1 - 2 atan(t) / pi = 2/3 */
     assert_true(fabs(uhpc_corr_pvalue(0.5, 3) - 2.0 / 3.0) < 1e-9);
     /* too few points / constant x: no fit, no error */
