@@ -6,6 +6,7 @@
 #include "uhpc/core.h"
 #include "uhpc/pipeline.h"
 #include "uhpc/report.h"
+#include "uhpc/scene.h"
 
 #include <dirent.h>
 #include <libgen.h>
@@ -240,10 +241,6 @@ static int run_stage(ctx_t *c, const char *name, const char *dir, const json_t *
         return -1;
     double t0 = uhpc_now();
     if (!is_forced(c, name) && uhpc_stage_up_to_date(dir, key_out)) {
-        if (!c->o->quiet)
-            fprintf(stderr, "uhpc pipeline: stage %-12s up to date (inputs and parameters "
-                            "unchanged), not run\n",
-                    name);
         json_array_append_new(c->stages, json_pack("{s:s,s:s,s:f}", "name", name, "status",
                                                    "cached", "seconds", 0.0));
         return 0;
@@ -253,10 +250,10 @@ static int run_stage(ctx_t *c, const char *name, const char *dir, const json_t *
     remove(manifest); /* a stage that fails now must not look finished later */
     snprintf(log, sizeof log, "%s/log.txt", dir);
     remove(log);
-    if (!c->o->quiet)
-        fprintf(stderr, "uhpc pipeline: stage %-12s running ...\n", name);
+    if (!c->o->quiet && c->o->verbose)
+        fprintf(stderr, "uhpc pipeline: stage %s running; its output follows\n", name);
     for (int k = 0; k < ncmds; k++) {
-        int st = uhpc_spawn(c->o->uhpc_exe, cmds[k].v, log);
+        int st = uhpc_spawn(c->o->uhpc_exe, cmds[k].v, log, !c->o->quiet && c->o->verbose);
         if (st != 0) {
             /* show the stage's own error line(s) */
             char *text = NULL;
@@ -286,6 +283,163 @@ static int run_stage(ctx_t *c, const char *name, const char *dir, const json_t *
     json_array_append_new(c->stages, json_pack("{s:s,s:s,s:f}", "name", name, "status", "ran",
                                                "seconds", uhpc_now() - t0));
     return rc;
+}
+
+/* The last stage's line: time (or "cached") and its key result, then the warning lines of its
+ * log (already on screen with --verbose). Both go into the summary's stage entry. */
+static void stage_report(ctx_t *c, const char *dir, const char *result)
+{
+    json_t *e = json_array_get(c->stages, json_array_size(c->stages) - 1);
+    if (!e)
+        return;
+    const char *name = json_string_value(json_object_get(e, "name"));
+    int cached = !strcmp(json_string_value(json_object_get(e, "status")), "cached");
+    double sec = json_number_value(json_object_get(e, "seconds"));
+    json_object_set_new(e, "result", json_string(result));
+    json_t *w = json_array();
+    char log[4200], *text = NULL;
+    snprintf(log, sizeof log, "%s/log.txt", dir);
+    if (uhpc_file_exists(log) && !uhpc_read_file(log, &text, NULL) && text) {
+        for (char *l = text; *l;) {
+            size_t n = strcspn(l, "\n");
+            char line[1024];
+            snprintf(line, sizeof line, "%.*s", (int)(n < sizeof line ? n : sizeof line - 1), l);
+            if (strstr(line, "warning:"))
+                json_array_append_new(w, json_string(line));
+            l += n + (l[n] == '\n');
+        }
+    }
+    uhpc_error_clear();
+    free(text);
+    json_object_set_new(e, "warnings", w);
+    if (c->o->quiet)
+        return;
+    if (cached)
+        fprintf(stderr, "uhpc pipeline: %-11s  cached    %s\n", name, result);
+    else
+        fprintf(stderr, "uhpc pipeline: %-11s %7.1f s  %s\n", name, sec, result);
+    if (!c->o->verbose || cached)
+        for (size_t i = 0; i < json_array_size(w); i++)
+            fprintf(stderr, "uhpc pipeline: %-11s   %s\n", name,
+                    json_string_value(json_array_get(w, i)));
+}
+
+void uhpc_pipeline_print_table(FILE *f, const json_t *summary)
+{
+    const json_t *st = json_object_get(summary, "stages");
+    fprintf(f, "%-12s %-7s %9s  %s\n", "stage", "status", "seconds", "result");
+    size_t i;
+    const json_t *e;
+    json_array_foreach(st, i, e)
+    {
+        const char *r = json_string_value(json_object_get(e, "result"));
+        size_t nw = json_array_size(json_object_get(e, "warnings"));
+        char wn[64] = "";
+        if (nw)
+            snprintf(wn, sizeof wn, " [%zu warning%s]", nw, nw > 1 ? "s" : "");
+        fprintf(f, "%-12s %-7s %9.1f  %s%s\n", json_string_value(json_object_get(e, "name")),
+                json_string_value(json_object_get(e, "status")),
+                json_number_value(json_object_get(e, "seconds")), r ? r : "", wn);
+    }
+}
+
+/* ---- key results of the stages, for the per-stage line and the summary table ---- */
+static void res_correlation(const char *corr_json, char *out, size_t n)
+{
+    json_error_t je;
+    json_t *j = json_load_file(corr_json, 0, &je);
+    size_t len = 0, i;
+    json_t *m;
+    out[0] = 0;
+    json_array_foreach(json_object_get(j, "materials"), i, m)
+    {
+        const json_t *sp = json_object_get(m, "spearman");
+        len +=
+            (size_t)snprintf(out + len, len < n ? n - len : 0,
+                             "%s%s: n = %lld, slope %.3g, Spearman rho %.3g (p %.3g)",
+                             i ? "; " : "", json_string_value(json_object_get(m, "material")),
+                             (long long)json_integer_value(json_object_get(m, "n_failures")),
+                             json_number_value(json_object_get(json_object_get(m, "ols"), "slope")),
+                             json_number_value(json_object_get(sp, "rho")),
+                             json_number_value(json_object_get(sp, "p")));
+    }
+    if (!j)
+        snprintf(out, n, "(no correlation.json)");
+    json_decref(j);
+}
+
+static void res_scene(const char *path, int deltas, char *out, size_t n)
+{
+    uhpc_scene sc;
+    memset(&sc, 0, sizeof sc);
+    if (uhpc_scene_read(&sc, path)) {
+        uhpc_error_clear();
+        snprintf(out, n, "(cannot read %s)", path);
+        return;
+    }
+    size_t nbt[3] = {0, 0, 0};
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t b = 0; b < sc.nb; b++) {
+        int t = sc.btype[b] < 3 ? sc.btype[b] : 0;
+        nbt[t]++;
+        if (sc.delta_n) {
+            lo[t] = fmin(lo[t], sc.delta_n[b]);
+            hi[t] = fmax(hi[t], sc.delta_n[b]);
+        }
+    }
+    if (!deltas) {
+        snprintf(out, n, "%zu particles, %zu bonds (%zu binder, %zu ITZ, %zu aggregate)", sc.np,
+                 sc.nb, nbt[0], nbt[1], nbt[2]);
+    } else {
+        static const char *const tn[3] = {"binder", "ITZ", "aggregate"};
+        size_t len = (size_t)snprintf(out, n, "delta_n");
+        for (int t = 0; t < 3; t++) {
+            if (!nbt[t] || len >= n)
+                continue;
+            if (hi[t] > lo[t])
+                len += (size_t)snprintf(out + len, n - len, " %s %.3g-%.3g", tn[t], lo[t], hi[t]);
+            else
+                len += (size_t)snprintf(out + len, n - len, " %s %.3g", tn[t], lo[t]);
+        }
+    }
+    uhpc_scene_free(&sc);
+}
+
+static void res_run(const char *path, char *out, size_t n)
+{
+    uhpc_results r;
+    if (uhpc_results_read(path, &r)) {
+        uhpc_error_clear();
+        snprintf(out, n, "(cannot read %s)", path);
+        return;
+    }
+    if (!strcmp(r.protocol, "static")) {
+        snprintf(out, n, "strength %.4g MPa, E %.4g GPa", r.strength_pa * 1e-6,
+                 r.youngs_modulus_pa * 1e-9);
+    } else {
+        /* worst quasi-static indicators at the upper load, before the failure cycle */
+        size_t cq = r.C;
+        if (r.failed && cq > 1 && r.cycle[cq - 1] == r.cycles_to_failure)
+            cq--;
+        double wk = NAN, wi = NAN;
+        for (size_t i = 0; i < cq; i++) {
+            if (isfinite(r.keee_pk[i]) && !(r.keee_pk[i] <= wk))
+                wk = r.keee_pk[i];
+            if (isfinite(r.imb_pk[i]) && !(r.imb_pk[i] <= wi))
+                wi = r.imb_pk[i];
+        }
+        char head[128];
+        if (r.failed)
+            snprintf(head, sizeof head, "failed: N_f = %ld", r.cycles_to_failure);
+        else
+            snprintf(head, sizeof head, "runout after %zu cycles", r.C);
+        snprintf(out, n,
+                 "%s at S = %.2f / %.2f of %.4g MPa; %.1f wave transits per cycle; at the peaks "
+                 "KE/elastic <= %.2g, force imbalance <= %.2g",
+                 head, r.s_upper, r.s_lower, r.reference_strength_pa * 1e-6,
+                 r.cycle_period_s / r.wave_transit_s, wk, wi);
+    }
+    uhpc_results_free(&r);
 }
 
 /* ---- specimens table (read with report/'s strict CSV reader) ---- */
@@ -376,8 +530,8 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         goto fail;
     top_cfg top = {0};
     top.version = 1;
-    if (uhpc_cfg_apply(root, config_path, "", top_fields,
-                       sizeof top_fields / sizeof top_fields[0], &top))
+    if (uhpc_cfg_apply(root, config_path, "", top_fields, sizeof top_fields / sizeof top_fields[0],
+                       &top))
         goto fail;
     seg_cfg seg = {.sigma = 20, .clusters = 4, .min_particle = 10};
     dm_cfg dm = {{0}};
@@ -469,7 +623,6 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
                 snprintf(od, sizeof od, "%s/%s", dir, rows[i].specimen);
                 av_add(a, "--out");
                 av_add(a, od);
-                av_add(a, "--quiet");
                 char rel[256];
                 snprintf(rel, sizeof rel, "%s/mosaic.tif", rows[i].specimen);
                 outs[k] = strdup(rel);
@@ -478,6 +631,11 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
             ins = (const char **)allf;
             if (!r)
                 r = run_stage(&c, "stitch", dir, stitch_obj, ins, nins, sc, k, outs, k, key);
+            if (!r) {
+                char res[128];
+                snprintf(res, sizeof res, "%d mosaic%s", k, k > 1 ? "s" : "");
+                stage_report(&c, dir, res);
+            }
             for (int q = 0; q < k; q++) {
                 av_free(&sc[q]);
                 free((char *)outs[q]);
@@ -538,7 +696,6 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         }
         av_add(&cmd[0], "--device");
         av_add(&cmd[0], seg.device);
-        av_add(&cmd[0], "--quiet");
         const char *outs[] = {"segment.csv"};
         if (run_stage(&c, "segment", dir, obj_or_empty(root, "segment"), ins, nrows, cmd, 1, outs,
                       1, key))
@@ -554,6 +711,8 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
     snprintf(table, sizeof table, "%s/specimens.csv", corr);
     double xsum = 0;
     {
+        char xres[2048];
+        size_t xl = (size_t)snprintf(xres, sizeof xres, "clinker ratio x:");
         size_t cap = 256 + (size_t)nrows * 256, len = 0;
         char *t = malloc(cap);
         len += snprintf(t + len, cap - len,
@@ -565,6 +724,9 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
                 goto fail;
             }
             xsum += x;
+            if (xl < sizeof xres)
+                xl +=
+                    (size_t)snprintf(xres + xl, sizeof xres - xl, " %s %.4f", rows[i].specimen, x);
             len += snprintf(t + len, cap - len, "%s,%s,%.6f,%.17g,%d\n", rows[i].specimen,
                             rows[i].material, x, rows[i].cycles, rows[i].runout);
         }
@@ -579,6 +741,7 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         free(t);
         if (w)
             goto fail;
+        stage_report(&c, dir, xres);
     }
     {
         const char *ins[] = {table};
@@ -588,11 +751,14 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         av_add(&cmd[0], table);
         av_add(&cmd[0], "--out");
         av_add(&cmd[0], corr);
-        av_add(&cmd[0], "--quiet");
         const char *outs[] = {"correlation.json", "correlation.html"};
         if (run_stage(&c, "correlation", corr, obj_or_empty(root, "correlation"), ins, 1, cmd, 1,
                       outs, 2, key))
             goto fail;
+        char res[2048], cj[4300];
+        snprintf(cj, sizeof cj, "%s/correlation.json", corr);
+        res_correlation(cj, res, sizeof res);
+        stage_report(&c, corr, res);
         av_free(&cmd[0]);
     }
     /* 3. pack the specimen, 4. damaging factors from the mean clinker ratio */
@@ -634,7 +800,6 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         }
         av_add(&cmd[0], "--seed");
         av_addf(&cmd[0], "%.0f", pk.seed);
-        av_add(&cmd[0], "--quiet");
         const char *ins[] = {meshes};
         int nin = uhpc_file_exists(meshes) ? 1 : 0;
         /* a directory is hashed by its name in the params; its files by the pack command's
@@ -646,6 +811,9 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         if (run_stage(&c, "pack", packdir, obj_or_empty(root, "pack"), ins, nin, cmd, 1, outs, 1,
                       key))
             goto fail;
+        char res[512];
+        res_scene(scene, 0, res, sizeof res);
+        stage_report(&c, packdir, res);
         av_free(&cmd[0]);
     }
     char dmdir[4200];
@@ -662,7 +830,6 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         av_add(&cmd[0], mapping);
         av_add(&cmd[0], "--out");
         av_add(&cmd[0], mapped);
-        av_add(&cmd[0], "--quiet");
         const char *ins[] = {mapping, scene};
         json_t *p = json_pack("{s:O,s:f}", "config", obj_or_empty(root, "damage_map"),
                               "clinker_ratio", xmean);
@@ -671,6 +838,10 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         json_decref(p);
         if (r)
             goto fail;
+        char res[512], r2[600];
+        res_scene(mapped, 1, res, sizeof res);
+        snprintf(r2, sizeof r2, "mean x %.4f -> %s", xmean, res);
+        stage_report(&c, dmdir, r2);
         av_free(&cmd[0]);
     }
     /* 5. simulate, 6. report */
@@ -695,11 +866,12 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
             av_add(&cmd[0], params);
             ins[nin++] = params;
         }
-        av_add(&cmd[0], "--quiet");
         const char *outs[] = {"results.h5"};
-        if (run_stage(&c, "run", rundir, obj_or_empty(root, "run"), ins, nin, cmd, 1, outs, 1,
-                      key))
+        if (run_stage(&c, "run", rundir, obj_or_empty(root, "run"), ins, nin, cmd, 1, outs, 1, key))
             goto fail;
+        char res[1024];
+        res_run(results, res, sizeof res);
+        stage_report(&c, rundir, res);
         av_free(&cmd[0]);
     }
     char repdir[4200];
@@ -711,21 +883,23 @@ int uhpc_pipeline_run(const char *config_path, const uhpc_pipeline_opts *o, json
         av_add(&cmd[0], results);
         av_add(&cmd[0], "--out");
         av_add(&cmd[0], repdir);
-        av_add(&cmd[0], "--quiet");
         const char *ins[] = {results};
         const char *outs[] = {"run.html", "run.json"};
         if (run_stage(&c, "report", repdir, obj_or_empty(root, "report"), ins, 1, cmd, 1, outs, 1,
                       key))
             goto fail;
+        char res[4400];
+        snprintf(res, sizeof res, "%s/run.html", repdir);
+        stage_report(&c, repdir, res);
         av_free(&cmd[0]);
     }
     if (summary) {
         char rep[4300], cr[4300];
         snprintf(rep, sizeof rep, "%s/run.html", repdir);
         snprintf(cr, sizeof cr, "%s/correlation.html", corr);
-        *summary = json_pack("{s:s,s:s,s:s,s:f,s:O}", "output", out, "report", rep,
-                             "correlation_report", cr, "clinker_ratio_mean", xmean, "stages",
-                             c.stages);
+        *summary =
+            json_pack("{s:s,s:s,s:s,s:f,s:O}", "output", out, "report", rep, "correlation_report",
+                      cr, "clinker_ratio_mean", xmean, "stages", c.stages);
     }
     rc = 0;
 fail:

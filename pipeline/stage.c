@@ -4,13 +4,14 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
-int uhpc_stage_key(const char *name, const json_t *params, const char *const *inputs,
-                   int ninputs, const char *const *upstream, int nup, char key[65])
+int uhpc_stage_key(const char *name, const json_t *params, const char *const *inputs, int ninputs,
+                   const char *const *upstream, int nup, char key[65])
 {
     /* canonical form: sorted keys, compact, so reordering a config does not re-run a stage */
     json_t *o = json_object();
@@ -67,9 +68,9 @@ int uhpc_stage_up_to_date(const char *dir, const char *key)
 int uhpc_stage_write_manifest(const char *dir, const char *key, const json_t *outputs,
                               double seconds)
 {
-    json_t *m = json_pack("{s:s,s:i,s:s,s:O,s:f,s:s}", "format", "uhpc-stage", "format_version", 1,
-                          "key", key, "outputs", outputs, "seconds", seconds, "uhpc_version",
-                          uhpc_version());
+    json_t *m =
+        json_pack("{s:s,s:i,s:s,s:O,s:f,s:s}", "format", "uhpc-stage", "format_version", 1, "key",
+                  key, "outputs", outputs, "seconds", seconds, "uhpc_version", uhpc_version());
     char *t = json_dumps(m, JSON_INDENT(2) | JSON_PRESERVE_ORDER);
     json_decref(m);
     char p[4200];
@@ -79,7 +80,7 @@ int uhpc_stage_write_manifest(const char *dir, const char *key, const json_t *ou
     return rc;
 }
 
-int uhpc_spawn(const char *exe, char *const args[], const char *log_path)
+int uhpc_spawn(const char *exe, char *const args[], const char *log_path, int echo)
 {
     int fd = open(log_path, O_WRONLY | O_CREAT | O_APPEND, 0644);
     if (fd < 0)
@@ -89,18 +90,46 @@ int uhpc_spawn(const char *exe, char *const args[], const char *log_path)
     for (int i = 1; args[i]; i++)
         dprintf(fd, " %s", args[i]);
     dprintf(fd, "\n");
+    int pp[2];
+    if (pipe(pp) != 0) {
+        close(fd);
+        return uhpc_error_set(UHPC_EINTERNAL, "cannot create a pipe: %s", strerror(errno));
+    }
     pid_t pid = fork();
     if (pid < 0) {
         close(fd);
+        close(pp[0]);
+        close(pp[1]);
         return uhpc_error_set(UHPC_EINTERNAL, "cannot fork: %s", strerror(errno));
     }
     if (pid == 0) {
-        dup2(fd, 1);
-        dup2(fd, 2);
+        dup2(pp[1], 1);
+        dup2(pp[1], 2);
+        close(pp[0]);
+        close(pp[1]);
         close(fd);
         execv(exe, args);
         _exit(127);
     }
+    close(pp[1]);
+    /* the stage's whole output goes to its log, and with echo to our stderr as it comes */
+    char buf[4096];
+    for (;;) {
+        ssize_t n = read(pp[0], buf, sizeof buf);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n <= 0)
+            break;
+        for (ssize_t off = 0; off < n;) {
+            ssize_t w = write(fd, buf + off, (size_t)(n - off));
+            if (w <= 0)
+                break;
+            off += w;
+        }
+        if (echo)
+            fwrite(buf, 1, (size_t)n, stderr);
+    }
+    close(pp[0]);
     close(fd);
     int status;
     while (waitpid(pid, &status, 0) < 0)

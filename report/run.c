@@ -778,6 +778,9 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
     snprintf(buf, sizeof buf, "%s/run.html", out_dir);
     if (sb_write(&html, buf))
         goto fail;
+    if (!o->quiet)
+        for (size_t i = 0; i < json_array_size(warn); i++)
+            uhpc_note("warning: %s", json_string_value(json_array_get(warn, i)));
     rc = 0;
 fail:
     for (int k = 0; k < MAXSTAGE; k++) {

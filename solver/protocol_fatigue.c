@@ -81,12 +81,12 @@ int uhpc_protocol_fatigue_setup(uhpc_runctx *c)
     double transit = s->H0 / sqrt(E / rho);
     c->sum->wave_transit_s = transit;
     if (p->cycle_period < 20 * transit)
-        uhpc_note(
-            "fatigue: the cycle period %.3g s is only %.1f wave transit times of the specimen "
-            "(H / sqrt(E / rho) = %.3g s); below ~20 the load is not quasi-static and the "
-            "controller may miss the upper load (a cycle-1 'failure'); consider "
-            "fatigue.cycle_period_s >= %.2g",
-            p->cycle_period, p->cycle_period / transit, transit, 20 * transit);
+        uhpc_note("warning: fatigue: the cycle period %.3g s is only %.1f wave transit times of "
+                  "the specimen "
+                  "(H / sqrt(E / rho) = %.3g s); below ~20 the load is not quasi-static and the "
+                  "controller may miss the upper load (a cycle-1 'failure'); consider "
+                  "fatigue.cycle_period_s >= %.2g",
+                  p->cycle_period, p->cycle_period / transit, transit, 20 * transit);
     uhpc_platen *pl = &s->pl;
     pl->mode = UHPC_PLATEN_FORCE;
     pl->F_lo = d->F_lo;

@@ -1,4 +1,4 @@
-/* uhpc pipeline CONFIG [--out DIR] [--force STAGE]... [--json] [--quiet] */
+/* uhpc pipeline CONFIG [--out DIR] [--force STAGE]... [--verbose] [--json] [--quiet] */
 #include "cli.h"
 #include "uhpc/pipeline.h"
 
@@ -9,7 +9,8 @@
 #include <unistd.h>
 
 static const char *help =
-    "usage: uhpc pipeline CONFIG.json [--out DIR] [--force STAGE]... [--json] [--quiet]\n\n"
+    "usage: uhpc pipeline CONFIG.json [--out DIR] [--force STAGE]... [--verbose] [--json]\n"
+    "                     [--quiet]\n\n"
     "Runs the image-to-model chain: [stitch ->] segment -> correlation -> pack -> damage_map ->\n"
     "run -> report, each stage in its own folder under DIR. A stage whose inputs (by content hash) "
     "and\n"
@@ -19,17 +20,26 @@ static const char *help =
     "               \"output\", else out/NAME with NAME the configuration's \"name\")\n"
     "--force STAGE  run STAGE (segment, correlation, pack, damage_map, run, report, stitch)\n"
     "               even when up to date; all = every stage; repeatable\n"
-    "--json         print the summary (output paths, mean clinker ratio, stages) on stdout\n"
-    "--quiet        no progress output\n\n"
+    "--verbose      show each stage's own output (progress, notes) as it runs; it always goes\n"
+    "               to the stage folder's log.txt\n"
+    "--json         print the summary (output paths, mean clinker ratio, stages with time,\n"
+    "               result and warnings) on stdout instead of the table\n"
+    "--quiet        no per-stage lines on stderr (the final table on stdout stays)\n\n"
+    "Output: per stage one line on stderr with its time and key result (clinker ratio per\n"
+    "image, correlation per material, particles and bonds, delta range, N_f or strength)\n"
+    "followed by the warning lines of its log, then a table of all stages on stdout.\n\n"
     "example: uhpc pipeline data/example/pipeline.json --out out/example\n";
 
 int uhpc_cmd_pipeline(int argc, char **argv)
 {
     const char *cmd = "pipeline";
-    static const struct option opts[] = {
-        {"out", required_argument, 0, 'o'}, {"force", required_argument, 0, 'f'},
-        {"json", no_argument, 0, 'j'},      {"quiet", no_argument, 0, 'q'},
-        {"help", no_argument, 0, 'h'},      {0, 0, 0, 0}};
+    static const struct option opts[] = {{"out", required_argument, 0, 'o'},
+                                         {"force", required_argument, 0, 'f'},
+                                         {"json", no_argument, 0, 'j'},
+                                         {"quiet", no_argument, 0, 'q'},
+                                         {"verbose", no_argument, 0, 'v'},
+                                         {"help", no_argument, 0, 'h'},
+                                         {0, 0, 0, 0}};
     uhpc_pipeline_opts o = {0};
     int json = 0, c;
     optind = 1;
@@ -41,6 +51,9 @@ int uhpc_cmd_pipeline(int argc, char **argv)
         case 'f':
             if (o.nforce < 16)
                 o.force[o.nforce++] = optarg;
+            break;
+        case 'v':
+            o.verbose = 1;
             break;
         default: {
             int r = uhpc_cli_tail_opt(cmd, help, c, &json);
@@ -67,13 +80,16 @@ int uhpc_cmd_pipeline(int argc, char **argv)
         free(t);
     }
     if (rc) {
+        if (!json && sum && json_array_size(json_object_get(sum, "stages")))
+            uhpc_pipeline_print_table(stdout, sum);
         json_decref(sum);
         return uhpc_cli_fail(cmd);
     }
-    if (!json)
-        printf("uhpc pipeline: finished; report: %s\n              correlation: %s\n",
-               json_string_value(json_object_get(sum, "report")),
+    if (!json) {
+        uhpc_pipeline_print_table(stdout, sum);
+        printf("report: %s\ncorrelation: %s\n", json_string_value(json_object_get(sum, "report")),
                json_string_value(json_object_get(sum, "correlation_report")));
+    }
     json_decref(sum);
     return 0;
 }

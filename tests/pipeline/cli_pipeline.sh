@@ -51,17 +51,25 @@ check "prints where the report is" 'grep -q "report: .*run.html" "$T/o1"'
 check "clinker ratios joined" '[ $(grep -c "^[UB][0-9],.*,0\.[0-9]" "$OUT/correlation/specimens.csv") -eq 6 ]'
 check "tile set stitched" '[ -s "$OUT/stitch/U3/mosaic.tif" ] && [ -s "$OUT/stitch/U3.tif" ] && grep -q "stitch.*tiles/U3" "$OUT/stitch/log.txt"'
 check "stage logs" '[ -s "$OUT/pack/log.txt" ] && grep -q "uhpc pack\|pack --meshes" "$OUT/pack/log.txt"'
+check "stage logs hold the stage output" 'grep -q "uhpc run: .* particles, .* bonds" "$OUT/run/log.txt"'
+check "per-stage line: time and key result" 'grep -q "^uhpc pipeline: segment *[0-9.]* s  clinker ratio x: U1 0\.[0-9]* U2 0\." "$T/e1" && grep -q "^uhpc pipeline: pack *[0-9.]* s  [0-9]* particles, [0-9]* bonds" "$T/e1" && grep -q "^uhpc pipeline: damage_map .*delta_n binder [0-9.]*" "$T/e1" && grep -q "^uhpc pipeline: run *[0-9.]* s  \(failed: N_f = [0-9]*\|runout after 2 cycles\)" "$T/e1" && grep -q "^uhpc pipeline: correlation .*uhpc: n = 3, slope" "$T/e1"'
+check "stage warnings forwarded" 'grep -q "^uhpc pipeline: run .*warning: fatigue: the cycle period" "$T/e1"'
+check "summary table on stdout" 'grep -q "^stage *status *seconds *result" "$T/o1" && [ $(grep -c "^[a-z_]* *ran *[0-9.]*" "$T/o1") -eq 7 ]'
+check "no stage output on the terminal without --verbose" '! grep -q "^uhpc run: " "$T/e1"'
+"$UHPC" pipeline "$T/cfg/pipeline.json" --out "$OUT" --force report --verbose > "$T/o1v" 2> "$T/e1v"; rc=$?
+check "--verbose shows the stage's own output" '[ $rc -eq 0 ] && grep -q "^uhpc pipeline: stage report running" "$T/e1v" && grep -q "^uhpc pipeline: report *[0-9.]* s" "$T/e1v" && grep -q "warning: runout\|warning:" "$T/e1v"'
 "$UHPC" pipeline "$T/cfg/pipeline.json" --out "$OUT" --json > "$T/j2" 2> "$T/e2"; rc=$?
 check "second run ok" '[ $rc -eq 0 ]'
-check "second run does nothing" '[ $(grep -c "up to date" "$T/e2") -eq 7 ] && ! grep -q "\"ran\"" "$T/j2"'
+check "second run does nothing" '[ $(grep -c "^uhpc pipeline: [a-z_]* *cached " "$T/e2") -eq 7 ] && ! grep -q "\"ran\"" "$T/j2"'
 params 3
 "$UHPC" pipeline "$T/cfg/pipeline.json" --out "$OUT" --json > "$T/j3" 2> "$T/e3"; rc=$?
 check "param change ok" '[ $rc -eq 0 ]'
-check "only run and report re-ran" 'grep -q "stage segment .*up to date" "$T/e3" && grep -q "stage pack .*up to date" "$T/e3" && grep -q "stage damage_map .*up to date" "$T/e3" && grep -q "stage run .*running" "$T/e3" && grep -q "stage report .*running" "$T/e3"'
+check "only run and report re-ran" 'grep -q "pipeline: segment *cached" "$T/e3" && grep -q "pipeline: pack *cached" "$T/e3" && grep -q "pipeline: damage_map *cached" "$T/e3" && grep -q "pipeline: run *[0-9.]* s " "$T/e3" && grep -q "pipeline: report *[0-9.]* s " "$T/e3"'
 write_cfg "$T/no-such-meshes"
 "$UHPC" pipeline "$T/cfg/pipeline.json" --out "$OUT" > "$T/o4" 2> "$T/e4"; rc=$?
 check "broken pack input exit 2" '[ $rc -eq 2 ] && grep -q "stage pack failed" "$T/e4"'
-check "stages 1-2 reused" 'grep -q "stage segment .*up to date" "$T/e4" && grep -q "stage correlation .*up to date" "$T/e4"'
+check "stages 1-2 reused" 'grep -q "pipeline: segment *cached" "$T/e4" && grep -q "pipeline: correlation *cached" "$T/e4"'
+check "table of the stages reached on a failure" 'grep -q "^correlation *cached" "$T/o4" && grep -q "^pack *failed" "$T/o4"'
 check "failed stage not marked done" '[ ! -e "$OUT/pack/.uhpc-stage.json" ]'
 echo '{"specimens": "specimens.csv", "bogus": 1}' > "$T/cfg/bad.json"
 "$UHPC" pipeline "$T/cfg/bad.json" --out "$T/out2" 2> "$T/e5"; rc=$?
