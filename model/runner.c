@@ -101,6 +101,7 @@ static int run_one(uhpc_runner *r, const uhpc_scene *s, int protocol, json_t *ex
                        .params_path = par,
                        .protocol = protocol,
                        .device = r->device,
+                       .threads = r->threads,
                        .quiet = 1,
                        .command_line = "uhpc model runner"};
     double t0 = uhpc_now();

@@ -31,6 +31,7 @@ typedef struct {
     double tol_delta;                       /* --tol-delta D, in (0, 1); default 0.01 */
     int device;                             /* --device cpu|gpu|auto; default auto */
     int keep;                               /* --keep-runs */
+    int threads;                            /* --threads N, 1..4096; 0 = not given */
     int json;                               /* --json */
 } uhpc_cli_common;
 /* clang-format off */
@@ -42,6 +43,7 @@ typedef struct {
 #define UHPC_CLI_OPT_TOL_DELTA {"tol-delta", required_argument, 0, 'T'}
 #define UHPC_CLI_OPT_DEVICE    {"device", required_argument, 0, 'D'}
 #define UHPC_CLI_OPT_KEEP_RUNS {"keep-runs", no_argument, 0, 'k'}
+#define UHPC_CLI_OPT_THREADS   {"threads", required_argument, 0, 'R'}
 /* --json, --quiet, --help and the table's end */
 #define UHPC_CLI_OPTS_END      {"json", no_argument, 0, 'j'}, {"quiet", no_argument, 0, 'q'}, \
                                {"help", no_argument, 0, 'h'}, {0, 0, 0, 0}

@@ -15,7 +15,7 @@ static const char *help =
     "                             --free E_b,sigma_max,... --out DIR [--params BASE.json]\n"
     "                             [--max-iter N] [--strength-fraction F] [--no-linearize]\n"
     "                             [--strength-limit break|yield] [--device cpu|gpu|auto]\n"
-    "                             [--keep-runs] [--json] [--quiet]\n\n"
+    "                             [--threads N] [--keep-runs] [--json] [--quiet]\n\n"
     "Fits bond parameters to the mean Young's modulus, strength and breakage strain of static\n"
     "compression tests (paper Section 5.4, Table 2): an initial estimate by linearisation (direct\n"
     "stiffness method: network modulus and bond stress distribution at the elastic limit), then\n"
@@ -39,6 +39,8 @@ static const char *help =
     "--out DIR           output folder (created; required)\n"
     "--device D          cpu, gpu or auto (default: gpu when available): where every run goes\n"
     "                    (uhpc run --device)\n"
+    "--threads N         CPU threads of every run (default 1: the small-specimen defaults'\n"
+    "                    \"threads\", or the --params file's)\n"
     "--keep-runs         keep every run's scene, parameters and results under DIR/runs/\n"
     "--json              print calibration.json on stdout\n"
     "--quiet             no progress output\n\n"
@@ -106,6 +108,7 @@ int uhpc_cmd_calibrate(int argc, char **argv)
                                          {"strength-limit", required_argument, 0, 'S'},
                                          UHPC_CLI_OPT_KEEP_RUNS,
                                          UHPC_CLI_OPT_DEVICE,
+                                         UHPC_CLI_OPT_THREADS,
                                          UHPC_CLI_OPTS_END};
     const char *targets = NULL, *freelist = NULL;
     const char *scenes[UHPC_CALIB_MAXSPEC];
@@ -199,6 +202,7 @@ int uhpc_cmd_calibrate(int argc, char **argv)
         goto done;
     }
     runner.device = co.device;
+    runner.threads = co.threads;
     /* starting bond materials: the first specimen's (a pack gets Table 4) with the --params
      * file's "bond" entries over them, the same for all specimens */
     if (uhpc_runner_take_materials(&runner, sc[0].bmat, co.params ? co.params : "")) {

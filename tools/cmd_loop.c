@@ -16,7 +16,8 @@ static const char *help =
     "       uhpc loop MEASURED.csv --out DIR --model [--curves DIR] [--response FILE]\n"
     "                 [--pack FILE] [--params BASE.json] [--delta-levels L1,L2,...] [--offset]\n"
     "                 [--permutations N] [--seed S] [--check N] [--no-runs]\n"
-    "                 [--device cpu|gpu|auto] [--keep-runs] [statistics options]\n\n"
+    "                 [--device cpu|gpu|auto] [--threads N] [--keep-runs]\n"
+    "                 [statistics options]\n\n"
     "Closes the loop between a model and measured fatigue lives (docs/loop.md). Baseline: the\n"
     "censored Basquin regression log10 N = b0 + b1 S_max + declared terms, run-outs\n"
     "right-censored, maximum likelihood. Its residuals are searched for missing terms: every\n"
@@ -50,6 +51,8 @@ static const char *help =
     "--check N      fresh runs at off-grid design points to check the interpolation (default 2)\n"
     "--device D     cpu, gpu or auto (default: gpu when available): where every run goes\n"
     "               (uhpc run --device)\n"
+    "--threads N    CPU threads of every run (default: the --params file's \"threads\", 1 in\n"
+    "               small_specimen_params.json)\n"
     "--no-runs      use only --response (error if a needed point is missing)\n\n"
     "Outputs in DIR: loop.json, residuals.csv, loop.html (with --model also DIR/model/).\n\n"
     "example: uhpc loop measured.csv --out loop/\n";
@@ -194,6 +197,7 @@ static int model_baseline(const char *csv, const char *mdir, uhpc_cli_common *co
     if (uhpc_runner_init(&runner, wdir, co->params, co->keep))
         goto fail;
     runner.device = co->device;
+    runner.threads = co->threads;
     uhpc_bond_material bm[3];
     {
         uhpc_scene tmp;
@@ -353,6 +357,7 @@ int uhpc_cmd_loop(int argc, char **argv)
                                          {"check", required_argument, 0, 'C'},
                                          {"no-runs", no_argument, 0, 'N'},
                                          UHPC_CLI_OPT_DEVICE,
+                                         UHPC_CLI_OPT_THREADS,
                                          UHPC_CLI_OPT_KEEP_RUNS,
                                          UHPC_CLI_OPTS_END};
     const char *curves = NULL, *response = NULL, *terms = NULL, *model_only = NULL;

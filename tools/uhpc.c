@@ -91,6 +91,13 @@ int uhpc_cli_common_opt(const char *cmd, const char *help, int c, const char *ar
     case 'k':
         o->keep = 1;
         break;
+    case 'R': {
+        long n;
+        if (uhpc_cli_long("--threads", arg, &n) || n < 1 || n > 4096)
+            return uhpc_cli_usage_error(cmd, "--threads \"%s\": expected 1 to 4096", arg);
+        o->threads = (int)n;
+        break;
+    }
     default:
         return uhpc_cli_tail_opt(cmd, help, c, &o->json);
     }

@@ -122,7 +122,8 @@ typedef struct {
     char dir[1024];
     void *base; /* json_t */
     int keep;
-    int device; /* UHPC_DEVICE_* of every run (default CPU; set after uhpc_runner_init) */
+    int device;  /* UHPC_DEVICE_* of every run (default CPU; set after uhpc_runner_init) */
+    int threads; /* CPU threads of every run (0: the base parameters' "threads", default 1) */
     long nruns;
     double seconds;
 } uhpc_runner;

@@ -23,9 +23,16 @@ bad unknownkey '{"n_specimens":3,"targets":{"youngs_modulus_gpa":{"mean":30,"sd"
 "$UHPC" calibrate static --targets "$SRC/data/calibration/table2_binder.json" --pack "$T/pack.json" \
   --free E_b,bogus --out "$T/o2" 2>"$T/err"; rc=$?
 check "unknown free parameter exit 2" '[ $rc -eq 2 ] && grep -q "unknown parameter \"bogus\"" "$T/err" && [ ! -e "$T/o2" ]'
+"$UHPC" calibrate static --targets "$SRC/data/calibration/table2_binder.json" --pack "$T/pack.json" \
+  --free E_b --out "$T/o3" --threads 0 2>"$T/err"; rc=$?
+check "--threads 0 exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--threads \"0\": expected 1 to 4096" "$T/err" && [ ! -e "$T/o3" ]'
+"$UHPC" loop "$T/none.csv" --out "$T/o4" --threads x 2>"$T/err"; rc=$?
+check "loop --threads x exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--threads \"x\": expected 1 to 4096" "$T/err" && [ ! -e "$T/o4" ]'
+out=$("$UHPC" calibrate --help); check "calibrate help lists --threads" '[[ "$out" == *"--threads N"* ]]'
+out=$("$UHPC" loop --help); check "loop help lists --threads" '[[ "$out" == *"--threads N"* ]]'
 # one evaluation (materials as given), no refinement: every output, parameter file usable
 "$UHPC" calibrate static --targets "$SRC/data/calibration/table2_binder.json" --pack "$T/pack.json" \
-  --free E_b --no-linearize --max-iter 0 --out "$T/c" --quiet; rc=$?
+  --free E_b --no-linearize --max-iter 0 --out "$T/c" --threads 2 --quiet; rc=$?
 check "one-evaluation run ok" '[ $rc -eq 0 ]'
 for f in calibration.json calibrated_params.json calibration.csv evaluations.csv specimens/specimen_00.h5; do
   check "output $f" '[ -s "$T/c/$f" ]'
