@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The README's test command: install what is missing, build, run the whole default test suite.
+# The README's test command: install what is missing, build, run the whole default test suite,
+# then name the tests that skipped checks for missing data (scripts/skipped-tests.sh).
 #   scripts/test.sh             default suite (Release build in build/)
 #   scripts/test.sh --sanitize  same unit tests built with -fsanitize=address,undefined (build-asan/)
 #   scripts/test.sh --long      also the tests labelled "long" (validation runs)
@@ -22,11 +23,14 @@ case "$mode" in
     sanitize)
         "$root/scripts/build.sh" --build-dir "$root/build-asan" --type Debug -DUHPC_SANITIZE=ON -DUHPC_CUDA=OFF
         export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-        cd "$root/build-asan" && ctest --output-on-failure -L unit -j 2 ;;
+        cd "$root/build-asan" && ctest --output-on-failure -L unit -j 2
+        "$root/scripts/skipped-tests.sh" "$root/build-asan" ;;
     long)
         "$root/scripts/build.sh"
-        cd "$root/build" && ctest --output-on-failure -j 2 ;;
+        cd "$root/build" && ctest --output-on-failure -j 2
+        "$root/scripts/skipped-tests.sh" "$root/build" ;;
     *)
         "$root/scripts/build.sh"
-        cd "$root/build" && ctest --output-on-failure -LE long -j 2 ;;
+        cd "$root/build" && ctest --output-on-failure -LE long -j 2
+        "$root/scripts/skipped-tests.sh" "$root/build" ;;
 esac

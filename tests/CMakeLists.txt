@@ -27,6 +27,7 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 uhpc_unit_test(test_core SOURCES test_core.c)
 uhpc_cli_test(cli_foundation cli/test_foundation.sh)
 uhpc_cli_test(cli_segment_tiles cli/test_segment_tiles.sh)
+uhpc_cli_test(cli_skipped_summary cli/test_skipped_summary.sh)
 
 # module tests register themselves here
 file(GLOB module_tests ${CMAKE_CURRENT_SOURCE_DIR}/*/tests.cmake)
