@@ -120,9 +120,17 @@ static void draw_corr(cairo_t *cr, double w, double h, void *ctx)
         any_run |= F->g[k].nrun > 0;
         any_tob |= F->g[k].have_tobit && F->g[k].tob.ok;
     }
-    snprintf(labs[ne], sizeof labs[ne], "%.0f %% confidence band of the mean", 100 * F->level);
-    e[ne] = (plegend){labs[ne], PL_BAND, {0.5, 0.5, 0.5, 0.3}, 0};
-    ne++;
+    /* one swatch per band, in its material's colour: a grey swatch would label no band drawn */
+    for (size_t k = 0; k < F->ng && ne < 28; k++) {
+        if (!F->g[k].fit.ok)
+            continue;
+        prgb cb = plot_color((int)k);
+        cb.a = 0.18;
+        snprintf(labs[ne], sizeof labs[ne], "%s: %.0f %% confidence band of the mean", F->g[k].name,
+                 100 * F->level);
+        e[ne] = (plegend){labs[ne], PL_BAND, cb, 0};
+        ne++;
+    }
     if (any_run)
         e[ne++] = (plegend){"runout (censored)", PL_MARKER | PL_HOLLOW, PLOT_GREY, PM_TRIANGLE};
     if (any_tob)
