@@ -746,7 +746,14 @@ int uhpc_report_run(const char *path, const char *out_dir, const uhpc_report_opt
         if (!json_object_get(sm, sk[q]))
             continue;
         sb_printf(&html, "<tr><th class=\"l\">%s</th>", sk[q]);
-        html_numf(&html, root, "summary/%s", sk[q]);
+        /* flags and the runout sentinel in words, not as raw -1 / 0 */
+        json_int_t iv = json_integer_value(json_object_get(sm, sk[q]));
+        if (!strcmp(sk[q], "failed"))
+            sb_printf(&html, "<td data-flag=\"summary/failed\">%s</td>", iv ? "yes" : "no");
+        else if (!strcmp(sk[q], "cycles_to_failure") && iv < 0)
+            sb_puts(&html, "<td data-flag=\"summary/cycles_to_failure\">none (runout)</td>");
+        else
+            html_numf(&html, root, "summary/%s", sk[q]);
         sb_puts(&html, "</tr>\n");
     }
     sb_puts(&html, "</table>\n");

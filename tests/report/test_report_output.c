@@ -90,7 +90,8 @@ static void check_png(const char *dir, const char *name, int w, int h, int min_w
     free(svg);
 }
 
-/* Every <td data-key="path">text</td> in the HTML shows the JSON value at path, and the JSON
+/* Every <td data-key="path">text</td> in the HTML shows the JSON value at path (flags shown in
+ * words carry data-flag instead), and the JSON
  * embedded in the HTML equals the JSON file. Returns the number of cells checked. */
 static int check_html_json(const char *html_path, const char *json_path)
 {

@@ -29,5 +29,6 @@ check "short cycle: uhpc run warns on stderr despite --quiet" 'grep -q "warning:
 check "short cycle: run.json and run.html warn" 'grep -q "not quasi-static" "$T/repshort/run.json" && grep -q "not quasi-static" "$T/repshort/run.html"'
 check "short cycle: run.json has the worst values" 'grep -q "\"force_imbalance_at_peak_worst\"" "$T/repshort/run.json" && grep -q "\"cycle_period_wave_transits\"" "$T/repshort/run.json"'
 check "long cycle: no warning anywhere" '! grep -q "quasi-static" "$T/long.err" && ! grep -q "not quasi-static" "$T/replong/run.json" && ! grep -q "not quasi-static" "$T/replong/run.html"'
+check "run.html names a runout in words" 'grep -q "none (runout)" "$T/replong/run.html" && grep -q "data-flag=\"summary/failed\">no<" "$T/replong/run.html"'
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
