@@ -79,6 +79,8 @@ static int cyc_reserve(uhpc_cyc *c, size_t need)
     GROW(c->diss, cap, double);
     GROW(c->keee, cap, double);
     GROW(c->imb, cap, double);
+    GROW(c->keee_pk, cap, double);
+    GROW(c->imb_pk, cap, double);
     GROW(c->fat, cap, long long);
     for (int k = 0; k < 3; k++)
         GROW(c->br[k], cap, long long);
@@ -104,6 +106,7 @@ void uhpc_driver_free(uhpc_driver *d)
     uhpc_cyc *c = &d->cyc;
     free(c->cycle), free(c->smax), free(c->smin), free(c->pmax), free(c->pmin), free(c->stiff);
     free(c->diss), free(c->keee), free(c->imb), free(c->fat);
+    free(c->keee_pk), free(c->imb_pk);
     free(d->snaps);
     memset(d, 0, sizeof *d);
 }
@@ -210,7 +213,8 @@ static void pl_unpack(uhpc_platen *p, const double *d, const long long *i)
     p->mode = (int)i[0], p->steps_ramp = i[1], p->steps_cycle = i[2];
 }
 
-/* driver scalars by name: X(name) for doubles, Y(name) for long long / int fields */
+/* driver scalars by name: X(name, fin) for doubles (fin 1: must be finite, 0: any number but
+ * NaN, -1: NaN allowed, "not seen yet"), Y(name) for long long / int fields */
 /* one name a line: clang-format reflows these lists differently from version to version */
 /* clang-format off */
 #define DRV_D(X)                                                                                   \
@@ -223,6 +227,8 @@ static void pl_unpack(uhpc_platen *p, const double *d, const long long *i)
     X(c_work, 0)                                                                                   \
     X(c_keee, 0)                                                                                   \
     X(c_imb, 0)                                                                                    \
+    X(c_keee_pk, -1)                                                                               \
+    X(c_imb_pk, -1)                                                                                \
     X(strain_max_first, 0)                                                                         \
     X(F_lo, 1)                                                                                     \
     X(F_hi, 1)                                                                                     \
@@ -394,6 +400,8 @@ int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver
         uhpc_h5_write(h, "cy_diss", H5T_NATIVE_DOUBLE, c->n, 0, c->diss, path) ||
         uhpc_h5_write(h, "cy_keee", H5T_NATIVE_DOUBLE, c->n, 0, c->keee, path) ||
         uhpc_h5_write(h, "cy_imb", H5T_NATIVE_DOUBLE, c->n, 0, c->imb, path) ||
+        uhpc_h5_write(h, "cy_keee_pk", H5T_NATIVE_DOUBLE, c->n, 0, c->keee_pk, path) ||
+        uhpc_h5_write(h, "cy_imb_pk", H5T_NATIVE_DOUBLE, c->n, 0, c->imb_pk, path) ||
         uhpc_h5_write(h, "cy_fat", H5T_NATIVE_LLONG, c->n, 0, c->fat, path) ||
         uhpc_h5_write(h, "cy_br0", H5T_NATIVE_LLONG, c->n, 0, c->br[0], path) ||
         uhpc_h5_write(h, "cy_br1", H5T_NATIVE_LLONG, c->n, 0, c->br[1], path) ||
@@ -688,7 +696,7 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
 #define XD(n, fin)                                                                                 \
     if (uhpc_h5_get_attr_double(h, #n, &dv, path))                                                 \
         goto done;                                                                                 \
-    if (isnan(dv) || (fin && !isfinite(dv))) {                                                     \
+    if ((fin >= 0 && isnan(dv)) || (fin > 0 && !isfinite(dv))) {                                   \
         uhpc_error_set(UHPC_EFORMAT, "%s: attribute /driver/%s = %g, expected %s", path, #n, dv,   \
                        fin ? "a finite number" : "a number (not NaN)");                            \
         goto done;                                                                                 \
@@ -743,6 +751,8 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
         uhpc_h5_read(h, "cy_diss", H5T_NATIVE_DOUBLE, ncy, 0, c->diss, path) ||
         uhpc_h5_read(h, "cy_keee", H5T_NATIVE_DOUBLE, ncy, 0, c->keee, path) ||
         uhpc_h5_read(h, "cy_imb", H5T_NATIVE_DOUBLE, ncy, 0, c->imb, path) ||
+        uhpc_h5_read(h, "cy_keee_pk", H5T_NATIVE_DOUBLE, ncy, 0, c->keee_pk, path) ||
+        uhpc_h5_read(h, "cy_imb_pk", H5T_NATIVE_DOUBLE, ncy, 0, c->imb_pk, path) ||
         uhpc_h5_read(h, "cy_fat", H5T_NATIVE_LLONG, ncy, 0, c->fat, path) ||
         uhpc_h5_read(h, "cy_br0", H5T_NATIVE_LLONG, ncy, 0, c->br[0], path) ||
         uhpc_h5_read(h, "cy_br1", H5T_NATIVE_LLONG, ncy, 0, c->br[1], path) ||
@@ -1005,7 +1015,11 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
             uhpc_h5_write(g, "broken_itz", H5T_NATIVE_INT64, y->n, 0, y->br[1], path) ||
             uhpc_h5_write(g, "broken_aggregate", H5T_NATIVE_INT64, y->n, 0, y->br[2], path) ||
             uhpc_h5_write(g, "ke_over_elastic_max", H5T_NATIVE_DOUBLE, y->n, 0, y->keee, path) ||
-            uhpc_h5_write(g, "force_imbalance_max", H5T_NATIVE_DOUBLE, y->n, 0, y->imb, path))
+            uhpc_h5_write(g, "force_imbalance_max", H5T_NATIVE_DOUBLE, y->n, 0, y->imb, path) ||
+            uhpc_h5_write(g, "ke_over_elastic_at_peak", H5T_NATIVE_DOUBLE, y->n, 0, y->keee_pk,
+                          path) ||
+            uhpc_h5_write(g, "force_imbalance_at_peak", H5T_NATIVE_DOUBLE, y->n, 0, y->imb_pk,
+                          path))
             goto done;
         H5Gclose(g);
         g = -1;
@@ -1045,6 +1059,12 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
             uhpc_h5_attr_double(g, "s_lower", sum->s_lower, path) ||
             uhpc_h5_attr_double(g, "reference_strength_pa", sum->reference_strength_pa, path) ||
             uhpc_h5_attr_double(g, "cycle_period_s", sum->cycle_period_s, path) ||
+            uhpc_h5_attr_double(g, "wave_transit_s", sum->wave_transit_s, path) ||
+            uhpc_h5_attr_double(g, "ke_over_elastic_at_peak_worst", sum->qs_keee_peak, path) ||
+            uhpc_h5_attr_double(g, "force_imbalance_at_peak_worst", sum->qs_imb_peak, path) ||
+            uhpc_h5_attr_double(g, "ke_over_elastic_max_worst", sum->qs_keee_max, path) ||
+            uhpc_h5_attr_double(g, "force_imbalance_max_worst", sum->qs_imb_max, path) ||
+            uhpc_h5_attr_int(g, "quasi_static_worst_cycle", sum->qs_worst_cycle, path) ||
             uhpc_h5_attr_int(g, "max_cycles", c->p->max_cycles, path))
             goto done;
     }

@@ -16,7 +16,7 @@ static const char *help =
     "       uhpc loop MEASURED.csv --out DIR --model [--curves DIR] [--response FILE]\n"
     "                 [--pack FILE] [--params BASE.json] [--delta-levels L1,L2,...] [--offset]\n"
     "                 [--permutations N] [--seed S] [--check N] [--no-runs]\n"
-    "                 [--device cpu|gpu|auto] [--keep-runs] [--run-cache DIR]\n"
+    "                 [--device cpu|gpu|auto] [--threads N] [--keep-runs] [--run-cache DIR]\n"
     "                 [statistics options]\n\n"
     "Closes the loop between a model and measured fatigue lives (docs/loop.md). Baseline: the\n"
     "censored Basquin regression log10 N = b0 + b1 S_max + declared terms, run-outs\n"
@@ -51,6 +51,8 @@ static const char *help =
     "--check N      fresh runs at off-grid design points to check the interpolation (default 2)\n"
     "--device D     cpu, gpu or auto (default: gpu when available): where every run goes\n"
     "               (uhpc run --device)\n"
+    "--threads N    CPU threads of every run (default: the --params file's \"threads\", 1 in\n"
+    "               small_specimen_params.json)\n"
     "--no-runs      use only --response (error if a needed point is missing)\n"
     "--run-cache DIR  results of earlier runs by content hash (scene, parameters, protocol,\n"
     "               device, uhpc version): a run already in DIR is not repeated; new runs are\n"
@@ -202,6 +204,7 @@ static int model_baseline(const char *csv, const char *mdir, uhpc_cli_common *co
     runner.device = co->device;
     if (run_cache)
         snprintf(runner.cache_dir, sizeof runner.cache_dir, "%s", run_cache);
+    runner.threads = co->threads;
     uhpc_bond_material bm[3];
     {
         uhpc_scene tmp;
@@ -362,8 +365,9 @@ int uhpc_cmd_loop(int argc, char **argv)
                                          {"seed", required_argument, 0, 's'},
                                          {"check", required_argument, 0, 'C'},
                                          {"no-runs", no_argument, 0, 'N'},
-                                         {"run-cache", required_argument, 0, 'R'},
+                                         {"run-cache", required_argument, 0, 1001},
                                          UHPC_CLI_OPT_DEVICE,
+                                         UHPC_CLI_OPT_THREADS,
                                          UHPC_CLI_OPT_KEEP_RUNS,
                                          UHPC_CLI_OPTS_END};
     const char *curves = NULL, *response = NULL, *terms = NULL, *model_only = NULL;
@@ -454,7 +458,7 @@ int uhpc_cmd_loop(int argc, char **argv)
             model_only = "--no-runs";
             noruns = 1;
             break;
-        case 'R':
+        case 1001: /* --run-cache ('R' is the shared --threads) */
             model_only = "--run-cache";
             run_cache = optarg;
             break;
