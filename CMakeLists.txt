@@ -69,7 +69,8 @@ endif()
 
 # ---- core library: errors, files, config, HDF5 scene ----
 add_library(uhpc_core STATIC core/error.c core/fileio.c core/progress.c core/config.c
-                             core/h5util.c core/scene.c core/scene_lattice.c)
+                             core/h5util.c core/scene.c core/scene_lattice.c
+                             core/xdmf.c)
 target_include_directories(uhpc_core PUBLIC ${CMAKE_SOURCE_DIR}/include ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(uhpc_core PRIVATE UHPC_VERSION="${PROJECT_VERSION}"
                                              UHPC_GIT_REV="${UHPC_GIT_REV}"

@@ -2,6 +2,7 @@
 #include "uhpc/scene.h"
 #include "uhpc/core.h"
 #include "uhpc/h5util.h"
+#include "uhpc/xdmf.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -149,8 +150,8 @@ int uhpc_scene_validate(const uhpc_scene *s, const char *what)
                                   "indices in 0..%zu",
                                   what, b, s->bi[b], s->bj[b], s->np ? s->np - 1 : 0);
         if (s->btype[b] >= UHPC_NBONDTYPES)
-            return uhpc_error_set(UHPC_EFORMAT, "%s: bond %zu has type %d, expected 0..%d", what,
-                                  b, s->btype[b], UHPC_NBONDTYPES - 1);
+            return uhpc_error_set(UHPC_EFORMAT, "%s: bond %zu has type %d, expected 0..%d", what, b,
+                                  s->btype[b], UHPC_NBONDTYPES - 1);
         if (!(s->d_init[b] > 0) || !(s->L_init[b] > 0))
             return uhpc_error_set(UHPC_EFORMAT,
                                   "%s: bond %zu has diameter %g and length %g, expected > 0", what,
@@ -265,6 +266,14 @@ int uhpc_scene_write(const uhpc_scene *s, const char *path)
         uhpc_h5_attr_string(g, "type_names", "0=binder 1=itz 2=aggregate", path))
         goto fail;
     H5Gclose(g);
+    /* cells of the XDMF view (include/uhpc/xdmf.h): particles, then bonds */
+    if ((g = uhpc_h5_group(f, "xdmf", path)) < 0)
+        goto fail;
+    if (uhpc_xdmf_write_topology(g, "topology", s->np, s->nb, s->bi, s->bj, path) ||
+        uhpc_xdmf_write_cells_u8(g, "bond_type", s->np, s->nb, s->btype, path) ||
+        uhpc_xdmf_write_cells_f64(g, "bond_d_init", s->np, s->nb, s->d_init, path))
+        goto fail;
+    H5Gclose(g);
     if ((g = uhpc_h5_group(f, "specimen", path)) < 0)
         goto fail;
     if (uhpc_h5_attr_string(g, "shape", s->shape == UHPC_SPECIMEN_CYLINDER ? "cylinder" : "prism",
@@ -345,8 +354,9 @@ int uhpc_scene_read(uhpc_scene *s, const char *path)
         uhpc_h5_get_attr_int(f, "format_version", &ver, path))
         goto fail;
     if (strcmp(fmt, "uhpc-scene") != 0 || ver != UHPC_SCENE_FORMAT_VERSION) {
-        uhpc_error_set(UHPC_EFORMAT, "%s: format \"%s\" version %lld, expected uhpc-scene version %d",
-                       path, fmt, ver, UHPC_SCENE_FORMAT_VERSION);
+        uhpc_error_set(UHPC_EFORMAT,
+                       "%s: format \"%s\" version %lld, expected uhpc-scene version %d", path, fmt,
+                       ver, UHPC_SCENE_FORMAT_VERSION);
         goto fail;
     }
     long long np = uhpc_h5_rows(f, "particles/radius", path);
@@ -384,8 +394,8 @@ int uhpc_scene_read(uhpc_scene *s, const char *path)
     else if (strcmp(shape, "prism") == 0)
         s->shape = UHPC_SPECIMEN_PRISM;
     else {
-        uhpc_error_set(UHPC_EFORMAT, "%s: /specimen shape \"%s\", expected cylinder or prism",
-                       path, shape);
+        uhpc_error_set(UHPC_EFORMAT, "%s: /specimen shape \"%s\", expected cylinder or prism", path,
+                       shape);
         goto fail;
     }
     H5Gclose(g);
@@ -441,26 +451,35 @@ fail:
 
 int uhpc_scene_write_xdmf(const uhpc_scene *s, const char *h5path, const char *xdmf_path)
 {
-    /* XDMF points at datasets in the HDF5 file by name relative to the .xmf location */
-    const char *base = strrchr(h5path, '/');
-    base = base ? base + 1 : h5path;
-    char buf[4096];
-    int n = snprintf(
-        buf, sizeof buf,
-        "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n  <Grid Name=\"particles\" "
-        "GridType=\"Uniform\">\n   <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%zu\"/>\n"
-        "   <Geometry GeometryType=\"XYZ\">\n    <DataItem Dimensions=\"%zu 3\" NumberType=\"Float\" "
-        "Precision=\"8\" Format=\"HDF\">%s:/particles/position</DataItem>\n   </Geometry>\n"
-        "   <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n    <DataItem "
-        "Dimensions=\"%zu\" NumberType=\"Float\" Precision=\"8\" "
-        "Format=\"HDF\">%s:/particles/radius</DataItem>\n   </Attribute>\n"
-        "   <Attribute Name=\"phase\" AttributeType=\"Scalar\" Center=\"Node\">\n    <DataItem "
-        "Dimensions=\"%zu\" NumberType=\"UChar\" Precision=\"1\" "
-        "Format=\"HDF\">%s:/particles/phase</DataItem>\n   </Attribute>\n"
-        "   <Attribute Name=\"grain\" AttributeType=\"Scalar\" Center=\"Node\">\n    <DataItem "
-        "Dimensions=\"%zu\" NumberType=\"Int\" Precision=\"4\" "
-        "Format=\"HDF\">%s:/particles/grain</DataItem>\n   </Attribute>\n"
-        "  </Grid>\n </Domain>\n</Xdmf>\n",
-        s->np, s->np, base, s->np, base, s->np, base, s->np, base);
-    return uhpc_write_file_atomic(xdmf_path, buf, (size_t)n);
+    char ref[4200], np[32], np3[40], nc[32];
+    if (uhpc_xdmf_h5_ref(ref, sizeof ref, h5path, xdmf_path))
+        return -1;
+    snprintf(np, sizeof np, "%zu", s->np);
+    snprintf(np3, sizeof np3, "%zu 3", s->np);
+    snprintf(nc, sizeof nc, "%zu", s->np + s->nb);
+    uhpc_strbuf b = {0};
+    uhpc_sb_printf(&b,
+                   "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+                   "  <Grid Name=\"scene\" GridType=\"Uniform\">\n"
+                   "   <Topology TopologyType=\"Polyline\" NodesPerElement=\"2\" "
+                   "NumberOfElements=\"%s\">\n"
+                   "    <DataItem Dimensions=\"%s 2\" NumberType=\"Int\" Precision=\"4\" "
+                   "Format=\"HDF\">%s:/xdmf/topology</DataItem>\n   </Topology>\n"
+                   "   <Geometry GeometryType=\"XYZ\">\n"
+                   "    <DataItem Dimensions=\"%s\" NumberType=\"Float\" Precision=\"8\" "
+                   "Format=\"HDF\">%s:/particles/position</DataItem>\n   </Geometry>\n",
+                   nc, nc, ref, np3, ref);
+    const char *I = "   ";
+    uhpc_xdmf_attr(&b, I, "radius", "Scalar", "Node", np, "Float 8", ref, "/particles/radius");
+    uhpc_xdmf_attr(&b, I, "phase", "Scalar", "Node", np, "UChar 1", ref, "/particles/phase");
+    uhpc_xdmf_attr(&b, I, "grain", "Scalar", "Node", np, "Int 4", ref, "/particles/grain");
+    uhpc_xdmf_attr(&b, I, "clinker_ratio", "Scalar", "Node", np, "Float 8", ref,
+                   "/particles/clinker_ratio");
+    uhpc_xdmf_attr(&b, I, "bond_type", "Scalar", "Cell", nc, "Int 4", ref, "/xdmf/bond_type");
+    uhpc_xdmf_attr(&b, I, "bond_d_init", "Scalar", "Cell", nc, "Float 8", ref, "/xdmf/bond_d_init");
+    uhpc_sb_printf(&b, "  </Grid>\n </Domain>\n</Xdmf>\n");
+    int rc = b.oom ? uhpc_error_set(UHPC_ENOMEM, "%s: out of memory", xdmf_path)
+                   : uhpc_write_file_atomic(xdmf_path, b.s, b.n);
+    uhpc_sb_free(&b);
+    return rc;
 }

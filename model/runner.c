@@ -11,7 +11,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <glob.h>
 #include <unistd.h>
 
 /* Settings that make a few-hundred-particle specimen run in seconds on one core (docs/
@@ -117,15 +116,10 @@ static int run_one(uhpc_runner *r, const uhpc_scene *s, int protocol, json_t *ex
         char side[1300];
         snprintf(side, sizeof side, "%s.run", out);
         rmdir(side);
-        /* the XDMF companions of the snapshots (RESULTS_FORMAT.md) */
-        char pat[1300];
-        snprintf(pat, sizeof pat, "%s/run_%06ld_results_*.xmf", r->dir, id);
-        glob_t g;
-        if (!glob(pat, 0, NULL, &g)) {
-            for (size_t k = 0; k < g.gl_pathc; k++)
-                unlink(g.gl_pathv[k]);
-            globfree(&g);
-        }
+        /* the XDMF companion of the results (docs/formats.md) */
+        char xmf[1300];
+        snprintf(xmf, sizeof xmf, "%s/run_%06ld_results.xmf", r->dir, id);
+        unlink(xmf);
     }
     return rc;
 }

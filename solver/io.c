@@ -2,6 +2,7 @@
 #include "solver_internal.h"
 #include "uhpc/core.h"
 #include "uhpc/h5util.h"
+#include "uhpc/xdmf.h"
 
 #include <hdf5.h>
 #include <math.h>
@@ -114,10 +115,12 @@ int uhpc_snapshot_write(const uhpc_sim *s, const char *file, const uhpc_snapinfo
         return -1;
     double *st = malloc((9 * s->np + 1) * sizeof(double));
     double *bd = malloc((s->nb + 1) * sizeof(double));
+    double *szz = malloc((s->np + 1) * sizeof(double));
+    int32_t *bfe = malloc((s->nb + 1) * sizeof(int32_t));
     uint8_t *bb = malloc(s->nb + 1);
     hid_t f = H5Fcreate(o.tmp_path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), g = -1;
     int rc = -1;
-    if (!st || !bd || !bb) {
+    if (!st || !bd || !bb || !szz || !bfe) {
         uhpc_error_set(UHPC_ENOMEM, "out of memory for a snapshot");
         goto done;
     }
@@ -129,7 +132,10 @@ int uhpc_snapshot_write(const uhpc_sim *s, const char *file, const uhpc_snapinfo
     for (size_t b = 0; b < s->nb; b++) {
         bd[b] = s->bs[b].d;
         bb[b] = (s->bs[b].flags & UHPC_BF_BROKEN) ? 1 : 0;
+        bfe[b] = s->bs[b].n_fat_n + s->bs[b].n_fat_s;
     }
+    for (size_t i = 0; i < s->np; i++)
+        szz[i] = st[9 * i + 8];
     g = uhpc_h5_group(f, "snap", file);
     if (g < 0 || uhpc_h5_attr_int(g, "cycle", info->cycle, file) ||
         uhpc_h5_attr_double(g, "n_over_nf", NAN, file) ||
@@ -141,7 +147,12 @@ int uhpc_snapshot_write(const uhpc_sim *s, const char *file, const uhpc_snapinfo
         uhpc_h5_write(g, "phase", H5T_NATIVE_UINT8, s->np, 0, s->phase, file) ||
         uhpc_h5_write(g, "bond_diameter", H5T_NATIVE_DOUBLE, s->nb, 0, bd, file) ||
         uhpc_h5_write(g, "bond_broken", H5T_NATIVE_UINT8, s->nb, 0, bb, file) ||
-        uhpc_h5_write(g, "bond_type", H5T_NATIVE_UINT8, s->nb, 0, s->btype, file))
+        uhpc_h5_write(g, "bond_type", H5T_NATIVE_UINT8, s->nb, 0, s->btype, file) ||
+        uhpc_h5_write(g, "stress_zz", H5T_NATIVE_DOUBLE, s->np, 0, szz, file) ||
+        uhpc_h5_write(g, "bond_fatigue_events", H5T_NATIVE_INT32, s->nb, 0, bfe, file) ||
+        uhpc_xdmf_write_cells_f64(g, "xdmf_bond_diameter", s->np, s->nb, bd, file) ||
+        uhpc_xdmf_write_cells_u8(g, "xdmf_bond_broken", s->np, s->nb, bb, file) ||
+        uhpc_xdmf_write_cells_i32(g, "xdmf_bond_fatigue_events", s->np, s->nb, bfe, -1, file))
         goto done;
     rc = 0;
 done:
@@ -149,7 +160,7 @@ done:
         H5Gclose(g);
     if (f >= 0)
         H5Fclose(f);
-    free(st), free(bd), free(bb);
+    free(st), free(bd), free(bb), free(szz), free(bfe);
     if (rc == 0)
         rc = uhpc_out_commit(&o);
     else
@@ -607,36 +618,66 @@ done:
 
 /* ---------------- results ---------------- */
 
-static int write_xdmf(const char *out_path, const char *name, size_t np)
+/* One temporal collection of all snapshots, beside the results file: RESULTS.xmf. */
+static int write_xdmf(const char *out_path, const uhpc_driver *d, size_t np, size_t nb)
 {
-    char xmf[8300], base_dir[4096];
-    snprintf(base_dir, sizeof base_dir, "%s", out_path);
-    char *dot = strrchr(base_dir, '.');
-    char *slash = strrchr(base_dir, '/');
+    char xmf[4200], ref[4200];
+    snprintf(xmf, sizeof xmf, "%s", out_path);
+    char *dot = strrchr(xmf, '.');
+    char *slash = strrchr(xmf, '/');
     if (dot && (!slash || dot > slash))
         *dot = 0;
-    snprintf(xmf, sizeof xmf, "%s_%s.xmf", base_dir, name);
-    const char *h5 = strrchr(out_path, '/');
-    h5 = h5 ? h5 + 1 : out_path;
-    char buf[8192];
-    int n = snprintf(
-        buf, sizeof buf,
-        "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n  <Grid Name=\"%s\" "
-        "GridType=\"Uniform\">\n   <Topology TopologyType=\"Polyvertex\" "
-        "NumberOfElements=\"%zu\"/>\n   <Geometry GeometryType=\"XYZ\">\n    <DataItem "
-        "Dimensions=\"%zu 3\" NumberType=\"Float\" Precision=\"8\" "
-        "Format=\"HDF\">%s:/snapshots/%s/position</DataItem>\n   </Geometry>\n"
-        "   <Attribute Name=\"stress_zz\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-        "    <DataItem ItemType=\"HyperSlab\" Dimensions=\"%zu 1\" Type=\"HyperSlab\">\n"
-        "     <DataItem Dimensions=\"3 2\" Format=\"XML\">0 8 1 1 %zu 1</DataItem>\n"
-        "     <DataItem Dimensions=\"%zu 9\" NumberType=\"Float\" Precision=\"8\" "
-        "Format=\"HDF\">%s:/snapshots/%s/stress_tensor</DataItem>\n    </DataItem>\n"
-        "   </Attribute>\n   <Attribute Name=\"phase\" AttributeType=\"Scalar\" "
-        "Center=\"Node\">\n    <DataItem Dimensions=\"%zu\" NumberType=\"UChar\" Precision=\"1\" "
-        "Format=\"HDF\">%s:/snapshots/%s/phase</DataItem>\n   </Attribute>\n  </Grid>\n "
-        "</Domain>\n</Xdmf>\n",
-        name, np, np, h5, name, np, np, np, h5, name, np, h5, name);
-    return uhpc_write_file_atomic(xmf, buf, (size_t)n);
+    strncat(xmf, ".xmf", sizeof xmf - strlen(xmf) - 1);
+    if (uhpc_xdmf_h5_ref(ref, sizeof ref, out_path, xmf))
+        return -1;
+    char snp[32], np3[40], np9[40], nc[32], ds[160];
+    snprintf(snp, sizeof snp, "%zu", np);
+    snprintf(np3, sizeof np3, "%zu 3", np);
+    snprintf(np9, sizeof np9, "%zu 9", np);
+    snprintf(nc, sizeof nc, "%zu", np + nb);
+    uhpc_strbuf b = {0};
+    uhpc_sb_printf(&b, "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+                       "  <Grid Name=\"results\" GridType=\"Collection\" "
+                       "CollectionType=\"Temporal\">\n");
+    const char *I = "    ";
+    for (size_t k = 0; k < d->nsnaps; k++) {
+        const char *nm = d->snaps[k].name;
+        /* %.17g: the snapshot's simulated time exactly */
+        uhpc_sb_printf(&b,
+                       "   <Grid Name=\"%s\" GridType=\"Uniform\">\n    <Time Value=\"%.17g\"/>\n"
+                       "    <Topology TopologyType=\"Polyline\" NodesPerElement=\"2\" "
+                       "NumberOfElements=\"%s\">\n"
+                       "     <DataItem Dimensions=\"%s 2\" NumberType=\"Int\" Precision=\"4\" "
+                       "Format=\"HDF\">%s:/xdmf/topology</DataItem>\n    </Topology>\n"
+                       "    <Geometry GeometryType=\"XYZ\">\n"
+                       "     <DataItem Dimensions=\"%s\" NumberType=\"Float\" Precision=\"8\" "
+                       "Format=\"HDF\">%s:/snapshots/%s/position</DataItem>\n    </Geometry>\n",
+                       nm, d->snaps[k].time, nc, nc, ref, np3, ref, nm);
+        uhpc_xdmf_attr(&b, I, "radius", "Scalar", "Node", snp, "Float 8", ref, "/particles/radius");
+        uhpc_xdmf_attr(&b, I, "grain", "Scalar", "Node", snp, "Int 4", ref, "/particles/grain");
+        uhpc_xdmf_attr(&b, I, "clinker_ratio", "Scalar", "Node", snp, "Float 8", ref,
+                       "/particles/clinker_ratio");
+#define SNAP(fld) (snprintf(ds, sizeof ds, "/snapshots/%s/%s", nm, fld), ds)
+        uhpc_xdmf_attr(&b, I, "phase", "Scalar", "Node", snp, "UChar 1", ref, SNAP("phase"));
+        uhpc_xdmf_attr(&b, I, "stress_zz", "Scalar", "Node", snp, "Float 8", ref,
+                       SNAP("stress_zz"));
+        uhpc_xdmf_attr(&b, I, "stress_tensor", "Tensor", "Node", np9, "Float 8", ref,
+                       SNAP("stress_tensor"));
+        uhpc_xdmf_attr(&b, I, "bond_type", "Scalar", "Cell", nc, "Int 4", ref, "/xdmf/bond_type");
+        uhpc_xdmf_attr(&b, I, "bond_diameter", "Scalar", "Cell", nc, "Float 8", ref,
+                       SNAP("xdmf_bond_diameter"));
+        uhpc_xdmf_attr(&b, I, "bond_broken", "Scalar", "Cell", nc, "Int 4", ref,
+                       SNAP("xdmf_bond_broken"));
+        uhpc_xdmf_attr(&b, I, "bond_fatigue_events", "Scalar", "Cell", nc, "Int 4", ref,
+                       SNAP("xdmf_bond_fatigue_events"));
+#undef SNAP
+        uhpc_sb_printf(&b, "   </Grid>\n");
+    }
+    uhpc_sb_printf(&b, "  </Grid>\n </Domain>\n</Xdmf>\n");
+    int rc = b.oom ? uhpc_error_set(UHPC_ENOMEM, "%s: out of memory", xmf)
+                   : uhpc_write_file_atomic(xmf, b.s, b.n);
+    uhpc_sb_free(&b);
+    return rc;
 }
 
 int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_driver *d,
@@ -707,6 +748,25 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
         uhpc_h5_attr_string(f, "parameters", ptxt, path) ||
         uhpc_h5_attr_string(f, "materials", mtxt, path))
         goto done;
+    /* the scene's constant particle fields and bond connectivity, and the XDMF cells, so that
+     * RESULTS.xmf needs no other file */
+    g = uhpc_h5_group(f, "particles", path);
+    if (g < 0 || uhpc_h5_write(g, "radius", H5T_NATIVE_DOUBLE, sc->np, 0, sc->radius, path) ||
+        uhpc_h5_write(g, "grain", H5T_NATIVE_INT32, sc->np, 0, sc->grain, path) ||
+        uhpc_h5_write(g, "clinker_ratio", H5T_NATIVE_DOUBLE, sc->np, 0, sc->clinker, path))
+        goto done;
+    H5Gclose(g);
+    g = uhpc_h5_group(f, "bonds", path);
+    if (g < 0 || uhpc_h5_write(g, "i", H5T_NATIVE_INT32, sc->nb, 0, sc->bi, path) ||
+        uhpc_h5_write(g, "j", H5T_NATIVE_INT32, sc->nb, 0, sc->bj, path) ||
+        uhpc_h5_write(g, "type", H5T_NATIVE_UINT8, sc->nb, 0, sc->btype, path))
+        goto done;
+    H5Gclose(g);
+    g = uhpc_h5_group(f, "xdmf", path);
+    if (g < 0 || uhpc_xdmf_write_topology(g, "topology", sc->np, sc->nb, sc->bi, sc->bj, path) ||
+        uhpc_xdmf_write_cells_u8(g, "bond_type", sc->np, sc->nb, sc->btype, path))
+        goto done;
+    H5Gclose(g);
     const uhpc_ts *t = &d->ts;
     g = uhpc_h5_group(f, "timeseries", path);
     if (g < 0 || uhpc_h5_write(g, "time_s", H5T_NATIVE_DOUBLE, t->n, 0, t->time, path) ||
@@ -814,7 +874,7 @@ done:
         rc = uhpc_out_commit(&o);
     else
         uhpc_out_abort(&o);
-    for (size_t k = 0; rc == 0 && k < d->nsnaps; k++)
-        rc = write_xdmf(path, d->snaps[k].name, sc->np);
+    if (rc == 0 && d->nsnaps)
+        rc = write_xdmf(path, d, sc->np, sc->nb);
     return rc;
 }

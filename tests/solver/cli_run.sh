@@ -41,7 +41,7 @@ echo '{"damping": 0.2, "static": {"platen_speed": 0.5, "max_strain": 0.002}, "ou
 "$UHPC" run "$T/s.h5" --out "$T/r.h5" --params "$T/p.json" --json --quiet >"$T/j"; rc=$?
 check "static run ok" '[ $rc -eq 0 ] && [ -f "$T/r.h5" ] && [ ! -e "$T/r.h5.run" ]'
 check "json summary" 'grep -q "youngs_modulus_pa" "$T/j" && grep -q "dt_critical_s" "$T/j"'
-check "xdmf written" '[ -f "$T/r_static_peak.xmf" ]'
+check "xdmf written" '[ -f "$T/r.xmf" ] && grep -q "CollectionType=\"Temporal\"" "$T/r.xmf"'
 # --params once; --set KEY=VALUE checked through the same field tables, merged over --params
 "$UHPC" run "$T/s.h5" --out "$T/q.h5" --params "$T/p.json" --params "$T/p.json" 2>"$T/err"; rc=$?
 check "second --params exit 2" '[ $rc -eq 2 ] && grep -q -- "--params given twice" "$T/err" && [ ! -e "$T/q.h5" ]'
