@@ -9,13 +9,31 @@ void uhpc_h5_quiet(void)
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
 }
 
+/* Object headers carry no access/modification times (HDF5 records them by default), and link
+ * creation order is not tracked (the default, kept explicit): identical contents then give
+ * identical bytes. */
+hid_t uhpc_h5_create(const char *path)
+{
+    hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
+    H5Pset_obj_track_times(fcpl, 0); /* the root group */
+    H5Pset_link_creation_order(fcpl, 0);
+    hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, fcpl, H5P_DEFAULT);
+    H5Pclose(fcpl);
+    return f;
+}
+
 hid_t uhpc_h5_group(hid_t loc, const char *name, const char *file)
 {
     hid_t g;
     if (H5Lexists(loc, name, H5P_DEFAULT) > 0)
         g = H5Gopen2(loc, name, H5P_DEFAULT);
-    else
-        g = H5Gcreate2(loc, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    else {
+        hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+        H5Pset_obj_track_times(gcpl, 0);
+        H5Pset_link_creation_order(gcpl, 0);
+        g = H5Gcreate2(loc, name, H5P_DEFAULT, gcpl, H5P_DEFAULT);
+        H5Pclose(gcpl);
+    }
     if (g < 0)
         uhpc_error_set(UHPC_EIO, "%s: cannot create or open group /%s", file, name);
     return g;
@@ -33,6 +51,7 @@ int uhpc_h5_write(hid_t loc, const char *name, hid_t type, size_t rows, size_t c
     int rank = cols ? 2 : 1;
     hid_t sp = H5Screate_simple(rank, dims, NULL);
     hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_obj_track_times(dcpl, 0);
     /* chunked + deflate for large arrays keeps scenes of millions of bonds small on disk */
     if (rows >= 4096) {
         hsize_t ch[2] = {rows < 65536 ? rows : 65536, cols ? cols : 1};
@@ -88,9 +107,8 @@ int uhpc_h5_read(hid_t loc, const char *name, hid_t type, size_t rows, size_t co
     int want = cols ? 2 : 1;
     int rc = 0;
     if (rank != want || dims[0] != rows || (cols && dims[1] != cols))
-        rc = uhpc_error_set(UHPC_EFORMAT,
-                            "%s: dataset %s has shape %llu%s%llu, expected %zu%s%zu", file, name,
-                            (unsigned long long)dims[0], rank > 1 ? "x" : "",
+        rc = uhpc_error_set(UHPC_EFORMAT, "%s: dataset %s has shape %llu%s%llu, expected %zu%s%zu",
+                            file, name, (unsigned long long)dims[0], rank > 1 ? "x" : "",
                             rank > 1 ? (unsigned long long)dims[1] : 0ULL, rows, cols ? "x" : "",
                             cols);
     else if (rows > 0 && H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)

@@ -234,7 +234,7 @@ int uhpc_scene_write(const uhpc_scene *s, const char *path)
     uhpc_out o;
     if (uhpc_out_begin(&o, path))
         return -1;
-    hid_t f = H5Fcreate(o.tmp_path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t f = uhpc_h5_create(o.tmp_path);
     hid_t g = -1, m = -1, mg = -1;
     if (f < 0) {
         uhpc_error_set(UHPC_EIO, "%s: cannot create HDF5 file", path);

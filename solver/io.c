@@ -118,7 +118,7 @@ int uhpc_snapshot_write(const uhpc_sim *s, const char *file, const uhpc_snapinfo
     double *szz = malloc((s->np + 1) * sizeof(double));
     int32_t *bfe = malloc((s->nb + 1) * sizeof(int32_t));
     uint8_t *bb = malloc(s->nb + 1);
-    hid_t f = H5Fcreate(o.tmp_path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), g = -1;
+    hid_t f = uhpc_h5_create(o.tmp_path), g = -1;
     int rc = -1;
     if (!st || !bd || !bb || !szz || !bfe) {
         uhpc_error_set(UHPC_ENOMEM, "out of memory for a snapshot");
@@ -259,7 +259,7 @@ int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver
     uhpc_out o;
     if (uhpc_out_begin(&o, path))
         return -1;
-    hid_t f = H5Fcreate(o.tmp_path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t f = uhpc_h5_create(o.tmp_path);
     hid_t g = -1, h = -1;
     size_t nb = s->nb;
     double *bd = malloc((BS_ND * nb + 1) * sizeof(double));
@@ -688,7 +688,7 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
     uhpc_out o;
     if (uhpc_out_begin(&o, path))
         return -1;
-    hid_t f = H5Fcreate(o.tmp_path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t f = uhpc_h5_create(o.tmp_path);
     hid_t g = -1;
     int rc = -1;
     json_t *pj = NULL, *mj = NULL;
@@ -839,7 +839,8 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
         uhpc_h5_attr_int(g, "n_bonds_itz", (long long)nbt[1], path) ||
         uhpc_h5_attr_int(g, "n_bonds_aggregate", (long long)nbt[2], path) ||
         uhpc_h5_attr_int(g, "steps", sum->steps, path) ||
-        uhpc_h5_attr_double(g, "wall_seconds", sum->wall_seconds, path))
+        uhpc_h5_attr_double(g, "wall_seconds", c->p->record_wall_time ? sum->wall_seconds : NAN,
+                            path))
         goto done;
     if (!fat) {
         if (uhpc_h5_attr_double(g, "youngs_modulus_pa", sum->youngs_modulus_pa, path) ||

@@ -46,6 +46,7 @@ void uhpc_params_defaults(uhpc_params *p, int protocol)
     p->max_rolling = 40;
     p->checkpoint_every = protocol == UHPC_PROTOCOL_FATIGUE ? 10 : 0;
     p->checkpoint_minutes = 30;
+    p->record_wall_time = 1;
 }
 
 #define D(key, lo, hi, open, field, unit, help)                                                    \
@@ -146,6 +147,7 @@ static const uhpc_cfg_field output_fields[] = {
     I("checkpoint_every", 0, 1e9, checkpoint_every, "cycles (fatigue) or rows (static)"),
     D("checkpoint_minutes", 0, 1e6, 0, checkpoint_minutes, "min", "wall-clock interval"),
     B("keep_checkpoint", keep_checkpoint, "keep the checkpoint after success"),
+    B("record_wall_time", record_wall_time, "summary wall_seconds measured (false: NaN)"),
     {"checkpoint_path", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, checkpoint_path), "",
      "checkpoint file"},
 };

@@ -60,6 +60,7 @@ typedef struct {
     int checkpoint_every;      /* cycles (fatigue) or timeseries rows (static); 0 = off */
     double checkpoint_minutes; /* wall-clock interval; 0 = off */
     int keep_checkpoint;       /* keep the last checkpoint after a successful run */
+    int record_wall_time;      /* false: /summary wall_seconds = NaN, for byte-identical reruns */
     char checkpoint_path[UHPC_CFG_STRLEN]; /* default <out>.run/checkpoint.h5 */
 } uhpc_params;
 

@@ -9,6 +9,10 @@
 
 /* Silence HDF5's own error stack printing (we report errors ourselves). */
 void uhpc_h5_quiet(void);
+/* Create (truncate) an HDF5 file whose objects record no timestamps; groups made with
+ * uhpc_h5_group and datasets with uhpc_h5_write record none either, so identical contents give
+ * identical files. */
+hid_t uhpc_h5_create(const char *path);
 hid_t uhpc_h5_group(hid_t loc, const char *name, const char *file);
 
 /* Datasets: rank 1 (cols == 0) or rank 2 [rows x cols]. type: H5T_NATIVE_DOUBLE, ... */

@@ -9,7 +9,7 @@ UHPC="$1"; T="$(mktemp -d)"; trap 'rm -rf "$T"' EXIT
 SRC="${UHPC_SOURCE:-.}"; HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 PY=/usr/bin/python3 # Debian's python3-meshio is installed for the system interpreter
 fail=0; pass=0
-check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
+check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); return 1; fi; }
 missing=""
 "$PY" -c "import meshio, h5py" 2>/dev/null || missing="$missing python3-meshio/python3-h5py"
 command -v pvbatch >/dev/null || missing="$missing paraview/python3-paraview (pvbatch)"
@@ -36,8 +36,14 @@ check "meshio results match HDF5" '[ $rc -eq 0 ]' || cat "$T/mr"
 check "meshio results: 250 points, 1 step" 'grep -q "^points 250 cells 875 steps 1" "$T/mr"'
 check "meshio results: fields" 'grep -q "point_data clinker_ratio grain phase radius stress_tensor stress_zz cell_data bond_broken bond_diameter bond_fatigue_events bond_type" "$T/mr"'
 # ParaView's default reader for .xmf; opened as sub/r.xmf from $T (a path relative to the cwd)
-(cd "$T" && timeout 120 xvfb-run -a pvbatch "$HERE/pv_render.py" sub/r.xmf stress_zz "$T/r.png") >"$T/pv" 2>&1; rc=$?
-check "pvbatch ok" '[ $rc -eq 0 ] && [ -s "$T/r.png" ]' || tail -20 "$T/pv"
+# xvfb-run -a can lose the race for a display number to another X server starting: one retry
+for try in 1 2; do
+    (cd "$T" && timeout 100 xvfb-run -a -s "-screen 0 640x480x24" pvbatch "$HERE/pv_render.py" \
+        sub/r.xmf stress_zz "$T/r.png") >"$T/pv" 2>&1; rc=$?
+    [ $rc -eq 0 ] && break
+    echo "cli_views: pvbatch attempt $try exit $rc:"; grep -v "^ *[0-9]* *0x" "$T/pv" | tail -8
+done
+check "pvbatch ok" '[ $rc -eq 0 ] && [ -s "$T/r.png" ]' 
 check "default reader Xdmf3ReaderS" 'grep -q "^reader Xdmf3ReaderS" "$T/pv"'
 check "paraview: 250 points, 875 cells" 'grep -q "^points 250" "$T/pv" && grep -q "^cells 875" "$T/pv"'
 check "paraview: point fields" 'grep -q "^point_arrays clinker_ratio grain phase radius stress_tensor stress_zz" "$T/pv"'
