@@ -84,6 +84,35 @@ foreach(mod imaging geometry solver report model pipeline campaign)
 endforeach()
 add_subdirectory(tools)
 
+# ---- install: the uhpc command, the core and solver libraries (static), the public headers,
+# uhpc.pc and a CMake package (find_package(uhpc): uhpc::core, uhpc::solver, uhpc::uhpc) ----
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS uhpc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS uhpc_core uhpc_solver ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(FILES include/uhpc/core.h include/uhpc/config.h include/uhpc/scene.h include/uhpc/h5util.h
+              include/uhpc/xdmf.h include/uhpc/solver.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/uhpc)
+set(UHPC_PC_OPENMP "")
+if(OpenMP_C_FOUND)
+  set(UHPC_PC_OPENMP "${OpenMP_C_FLAGS}")
+endif()
+if(NOT OpenMP_C_FOUND)
+  set(OpenMP_C_FOUND 0)
+endif()
+# the prefix is known only at install time (cmake --install --prefix P)
+install(CODE "set(PROJECT_VERSION \"${PROJECT_VERSION}\")
+  set(CMAKE_INSTALL_LIBDIR \"${CMAKE_INSTALL_LIBDIR}\")
+  set(CMAKE_INSTALL_INCLUDEDIR \"${CMAKE_INSTALL_INCLUDEDIR}\")
+  set(UHPC_PC_OPENMP \"${UHPC_PC_OPENMP}\")
+  configure_file(\"${CMAKE_SOURCE_DIR}/cmake/uhpc.pc.in\"
+    \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}/pkgconfig/uhpc.pc\" @ONLY)")
+configure_file(cmake/uhpcConfig.cmake.in ${CMAKE_BINARY_DIR}/uhpcConfig.cmake @ONLY)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/uhpcConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/uhpcConfig.cmake ${CMAKE_BINARY_DIR}/uhpcConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/uhpc)
+
 enable_testing()
 add_subdirectory(tests)
 if(EXISTS ${CMAKE_SOURCE_DIR}/bench/CMakeLists.txt)

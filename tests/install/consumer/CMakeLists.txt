@@ -1,0 +1,6 @@
+cmake_minimum_required(VERSION 3.20)
+project(uhpc_consumer C)
+find_package(uhpc REQUIRED)
+message(STATUS "uhpc_VERSION ${uhpc_VERSION}")
+add_executable(consumer consumer.c)
+target_link_libraries(consumer PRIVATE uhpc::solver)
