@@ -28,5 +28,12 @@ check "find_package(uhpc) build" '[ $rc -eq 0 ] && grep -q "uhpc_VERSION $V" "$T
 "$T/cb/consumer" "$T/o2" "$T/p.json" >"$T/r2" 2>&1; rc=$?
 check "CMake consumer runs" '[ $rc -eq 0 ] && grep -q "^version $V particles 16" "$T/r2"' || cat "$T/r2"
 check "both consumers agree" 'cmp -s "$T/r1" "$T/r2"'
+# one version everywhere
+check "CHANGELOG's newest entry is $V" '[ "$(grep -m1 -o "^## \[[0-9.]*\]" "$SRC/CHANGELOG.md")" = "## [$V]" ]'
+check "CITATION.cff version $V" 'grep -qx "version: $V" "$SRC/CITATION.cff"'
+check "CMake package version $V" 'grep -q "PACKAGE_VERSION \"$V\"" "$T/P/lib/cmake/uhpc/uhpcConfigVersion.cmake"'
+# the libraries export uhpc_* symbols only
+syms=$(nm -g --defined-only "$T/P/lib/libuhpc_core.a" "$T/P/lib/libuhpc_solver.a" | awk 'NF == 3 && $3 !~ /^uhpc_/ { print $3 }')
+check "only uhpc_ symbols exported" '[ -z "$syms" ]' || echo "$syms" | head
 echo "cli_install: $pass passed, $fail failed"
 [ $fail -eq 0 ]
