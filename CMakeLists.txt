@@ -70,7 +70,7 @@ endif()
 # ---- core library: errors, files, config, HDF5 scene ----
 add_library(uhpc_core STATIC core/error.c core/fileio.c core/progress.c core/config.c
                              core/h5util.c core/scene.c core/scene_lattice.c
-                             core/xdmf.c)
+                             core/xdmf.c core/export.c)
 target_include_directories(uhpc_core PUBLIC ${CMAKE_SOURCE_DIR}/include ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(uhpc_core PRIVATE UHPC_VERSION="${PROJECT_VERSION}"
                                              UHPC_GIT_REV="${UHPC_GIT_REV}"
@@ -91,7 +91,7 @@ include(CMakePackageConfigHelpers)
 install(TARGETS uhpc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS uhpc_core uhpc_solver ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(FILES include/uhpc/core.h include/uhpc/config.h include/uhpc/scene.h include/uhpc/h5util.h
-              include/uhpc/xdmf.h include/uhpc/solver.h
+              include/uhpc/xdmf.h include/uhpc/export.h include/uhpc/solver.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/uhpc)
 set(UHPC_PC_OPENMP "")
 if(OpenMP_C_FOUND)

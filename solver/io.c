@@ -705,6 +705,7 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
         uhpc_h5_attr_string(f, "scene", c->scene_path, path) ||
         uhpc_h5_attr_string(f, "scene_sha256", c->scene_sha, path) ||
         uhpc_h5_attr_string(f, "uhpc_version", uhpc_version(), path) ||
+        uhpc_h5_attr_string(f, "uhpc_git_revision", uhpc_git_revision(), path) ||
         uhpc_h5_attr_string(f, "command_line", c->command_line ? c->command_line : "", path) ||
         uhpc_h5_attr_string(f, "device", c->device, path) ||
         uhpc_h5_attr_double(f, "dt_s", sum->dt, path) ||
