@@ -54,5 +54,16 @@ check "paraview: stress_zz range negative (compression)" 'awk "/^range/ { exit !
 # not blank: grey-level variance; the side view of a 2.4 x 4.8 prism is twice as tall as wide
 check "render not blank" 'awk "/^variance/ { exit !(\$2 > 1000) }" "$T/pv"'
 check "render shows the silhouette (h/w 1.7..2.3)" 'awk "/^silhouette/ { exit !(\$3 > 0 && \$2 / \$3 > 1.7 && \$2 / \$3 < 2.3) }" "$T/pv"'
+# a fatigue run: one time step per snapshot, in both readers
+"$UHPC" scene lattice --out "$T/f.h5" --specimen prism:0.96,0.96,1.92 --particle-diameter 0.48 --quiet
+"$UHPC" run "$T/f.h5" --out "$T/sub/f.h5" --protocol fatigue --set fatigue.reference_strength_pa=3e7 \
+    --set fatigue.max_cycles=5 --set damping=0.2 --quiet; rc=$?
+check "fatigue run ok" '[ $rc -eq 0 ] && [ -f "$T/sub/f.xmf" ]'
+ns=$(h5ls "$T/sub/f.h5/snapshots" | wc -l)
+(cd / && "$PY" "$HERE/check_meshio.py" results "$T/sub/f.xmf" "$T/sub/f.h5") >"$T/mf" 2>&1; rc=$?
+check "meshio fatigue: $ns steps, match HDF5" '[ $rc -eq 0 ] && [ $ns -ge 3 ] && grep -q "steps $ns$" "$T/mf"' || cat "$T/mf"
+(cd "$T" && timeout 100 xvfb-run -a -s "-screen 0 640x480x24" pvbatch "$HERE/pv_render.py" \
+    sub/f.xmf stress_zz "$T/f.png") >"$T/pvf" 2>&1
+check "paraview fatigue: $ns time values" '[ "$(grep "^times" "$T/pvf" | wc -w)" = $((ns + 1)) ]' || grep -v "^ *[0-9]* *0x" "$T/pvf" | tail -5
 echo "cli_views: $pass passed, $fail failed"
 [ $fail -eq 0 ]
