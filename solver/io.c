@@ -618,6 +618,97 @@ done:
 
 /* ---------------- results ---------------- */
 
+/* Units of every results dataset, by dataset name ("1": dimensionless or a count). */
+static const struct {
+    const char *name, *units;
+} ds_units[] = {
+    {"time_s", "s"},
+    {"strain", "1"},
+    {"stress_pa", "Pa"},
+    {"force_top_n", "N"},
+    {"force_bottom_n", "N"},
+    {"kinetic_energy_j", "J"},
+    {"elastic_energy_j", "J"},
+    {"cycle", "1"},
+    {"broken_binder", "1"},
+    {"broken_itz", "1"},
+    {"broken_aggregate", "1"},
+    {"fatigue_events", "1"},
+    {"strain_max", "1"},
+    {"strain_min", "1"},
+    {"stress_max_pa", "Pa"},
+    {"stress_min_pa", "Pa"},
+    {"secant_stiffness_pa", "Pa"},
+    {"dissipated_energy_j", "J"},
+    {"ke_over_elastic_max", "1"},
+    {"force_imbalance_max", "1"},
+    {"radius", "m"},
+    {"grain", "1"},
+    {"clinker_ratio", "1"},
+    {"i", "1"},
+    {"j", "1"},
+    {"type", "1"},
+    {"topology", "1"},
+    {"bond_type", "1"},
+    {"position", "m"},
+    {"stress_tensor", "Pa"},
+    {"stress_zz", "Pa"},
+    {"phase", "1"},
+    {"bond_diameter", "m"},
+    {"bond_broken", "1"},
+    {"bond_fatigue_events", "1"},
+    {"xdmf_bond_diameter", "m"},
+    {"xdmf_bond_broken", "1"},
+    {"xdmf_bond_fatigue_events", "1"},
+};
+
+typedef struct {
+    const char *file;
+    int rc;
+} units_ctx;
+
+/* H5Ovisit's callback changed with HDF5 1.12 (H5O_info2_t, H5Ovisit3) */
+#if H5_VERSION_GE(1, 12, 0)
+typedef H5O_info2_t uhpc_oinfo;
+#define UHPC_OVISIT H5Ovisit3
+#else
+typedef H5O_info_t uhpc_oinfo;
+#define UHPC_OVISIT H5Ovisit2
+#endif
+
+static herr_t units_visit(hid_t loc, const char *name, const uhpc_oinfo *info, void *op)
+{
+    units_ctx *u = op;
+    if (info->type != H5O_TYPE_DATASET)
+        return 0;
+    const char *base = strrchr(name, '/');
+    base = base ? base + 1 : name;
+    for (size_t k = 0; k < sizeof ds_units / sizeof ds_units[0]; k++)
+        if (!strcmp(base, ds_units[k].name)) {
+            hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
+            int bad = d < 0 || uhpc_h5_attr_string(d, "units", ds_units[k].units, u->file);
+            if (d >= 0)
+                H5Dclose(d);
+            if (bad) {
+                u->rc = -1;
+                return 1;
+            }
+            return 0;
+        }
+    /* a dataset added without a unit is a programming error: fail loudly in the tests */
+    u->rc = uhpc_error_set(UHPC_EIO, "%s: dataset /%s has no unit in ds_units", u->file, name);
+    return 1;
+}
+
+/* every dataset of the results file gets a "units" attribute */
+static int set_units(hid_t f, const char *file)
+{
+    units_ctx u = {file, 0};
+    if (UHPC_OVISIT(f, H5_INDEX_NAME, H5_ITER_INC, units_visit, &u, H5O_INFO_BASIC) < 0 && !u.rc)
+        u.rc = uhpc_error_set(UHPC_EIO, "%s: cannot visit the datasets", file);
+    return u.rc;
+}
+
 /* One temporal collection of all snapshots, beside the results file: RESULTS.xmf. */
 static int write_xdmf(const char *out_path, const uhpc_driver *d, size_t np, size_t nb)
 {
@@ -860,6 +951,8 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
             uhpc_h5_attr_int(g, "max_cycles", c->p->max_cycles, path))
             goto done;
     }
+    if (set_units(f, path))
+        goto done;
     rc = 0;
 done:
     if (pj)

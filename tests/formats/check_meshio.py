@@ -38,6 +38,12 @@ if kind == "scene":
     same("bond_d_init", cd["bond_d_init"], cells_pad("", f["bonds/d_init"][()], npart, np.nan))
     print("point_data", " ".join(sorted(m.point_data)), "cell_data", " ".join(sorted(cd)))
 else:
+    # every dataset of a results file carries its unit
+    nounit = []
+    f.visititems(lambda n, o: nounit.append(n)
+                 if isinstance(o, h5py.Dataset) and "units" not in o.attrs else None)
+    if nounit:
+        bad.append("datasets without a units attribute: " + " ".join(nounit))
     snaps = f["snapshots"]
     names = sorted(snaps, key=lambda n: snaps[n].attrs["time_s"])
     with meshio.xdmf.TimeSeriesReader(xmf) as r:
