@@ -69,7 +69,8 @@ endif()
 
 # ---- core library: errors, files, config, HDF5 scene ----
 add_library(uhpc_core STATIC core/error.c core/fileio.c core/progress.c core/config.c
-                             core/h5util.c core/scene.c core/scene_lattice.c)
+                             core/h5util.c core/scene.c core/scene_lattice.c
+                             core/xdmf.c core/export.c)
 target_include_directories(uhpc_core PUBLIC ${CMAKE_SOURCE_DIR}/include ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(uhpc_core PRIVATE UHPC_VERSION="${PROJECT_VERSION}"
                                              UHPC_GIT_REV="${UHPC_GIT_REV}"
@@ -82,6 +83,43 @@ foreach(mod imaging geometry solver report model pipeline campaign)
   endif()
 endforeach()
 add_subdirectory(tools)
+
+# ---- install: the uhpc command, the core and solver libraries (static), the public headers,
+# uhpc.pc and a CMake package (find_package(uhpc): uhpc::core, uhpc::solver, uhpc::uhpc) ----
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS uhpc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS uhpc_core uhpc_solver ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(FILES include/uhpc/core.h include/uhpc/config.h include/uhpc/scene.h include/uhpc/h5util.h
+              include/uhpc/xdmf.h include/uhpc/export.h include/uhpc/solver.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/uhpc)
+set(UHPC_PC_OPENMP "")
+if(OpenMP_C_FOUND)
+  set(UHPC_PC_OPENMP "${OpenMP_C_FLAGS}")
+endif()
+if(NOT OpenMP_C_FOUND)
+  set(OpenMP_C_FOUND 0)
+endif()
+# a CUDA build's solver library holds the GPU backend: consumers link the CUDA runtime too
+set(UHPC_PC_CUDA "")
+set(UHPC_CONFIG_CUDA 0)
+if(UHPC_HAVE_CUDA)
+  set(UHPC_PC_CUDA "-L${CUDAToolkit_LIBRARY_DIR} -lcudart_static -ldl -lrt -lpthread -lstdc++")
+  set(UHPC_CONFIG_CUDA 1)
+endif()
+# the prefix is known only at install time (cmake --install --prefix P)
+install(CODE "set(PROJECT_VERSION \"${PROJECT_VERSION}\")
+  set(CMAKE_INSTALL_LIBDIR \"${CMAKE_INSTALL_LIBDIR}\")
+  set(CMAKE_INSTALL_INCLUDEDIR \"${CMAKE_INSTALL_INCLUDEDIR}\")
+  set(UHPC_PC_OPENMP \"${UHPC_PC_OPENMP}\")
+  set(UHPC_PC_CUDA \"${UHPC_PC_CUDA}\")
+  configure_file(\"${CMAKE_SOURCE_DIR}/cmake/uhpc.pc.in\"
+    \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}/pkgconfig/uhpc.pc\" @ONLY)")
+configure_file(cmake/uhpcConfig.cmake.in ${CMAKE_BINARY_DIR}/uhpcConfig.cmake @ONLY)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/uhpcConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/uhpcConfig.cmake ${CMAKE_BINARY_DIR}/uhpcConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/uhpc)
 
 enable_testing()
 add_subdirectory(tests)

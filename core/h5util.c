@@ -32,13 +32,31 @@ int uhpc_h5_close_file(hid_t f, const char *file, int report)
     return 0;
 }
 
+/* Object headers carry no access/modification times (HDF5 records them by default), and link
+ * creation order is not tracked (the default, kept explicit): identical contents then give
+ * identical bytes. */
+hid_t uhpc_h5_create(const char *path)
+{
+    hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
+    H5Pset_obj_track_times(fcpl, 0); /* the root group */
+    H5Pset_link_creation_order(fcpl, 0);
+    hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, fcpl, H5P_DEFAULT);
+    H5Pclose(fcpl);
+    return f;
+}
+
 hid_t uhpc_h5_group(hid_t loc, const char *name, const char *file)
 {
     hid_t g;
     if (H5Lexists(loc, name, H5P_DEFAULT) > 0)
         g = H5Gopen2(loc, name, H5P_DEFAULT);
-    else
-        g = H5Gcreate2(loc, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    else {
+        hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+        H5Pset_obj_track_times(gcpl, 0);
+        H5Pset_link_creation_order(gcpl, 0);
+        g = H5Gcreate2(loc, name, H5P_DEFAULT, gcpl, H5P_DEFAULT);
+        H5Pclose(gcpl);
+    }
     if (g < 0)
         uhpc_error_set(UHPC_EIO, "%s: cannot create or open group /%s: %s", file, name,
                        uhpc_h5_io_reason());
@@ -58,6 +76,7 @@ int uhpc_h5_write(hid_t loc, const char *name, hid_t type, size_t rows, size_t c
     errno = 0;
     hid_t sp = H5Screate_simple(rank, dims, NULL);
     hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_obj_track_times(dcpl, 0);
     /* chunked + deflate for large arrays keeps scenes of millions of bonds small on disk */
     if (rows >= 4096) {
         hsize_t ch[2] = {rows < 65536 ? rows : 65536, cols ? cols : 1};

@@ -2,6 +2,7 @@
 #include "uhpc/scene.h"
 #include "uhpc/core.h"
 #include "uhpc/h5util.h"
+#include "uhpc/xdmf.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -347,7 +348,7 @@ int uhpc_scene_write(const uhpc_scene *s, const char *path)
     uhpc_out o;
     if (uhpc_out_begin(&o, path))
         return -1;
-    hid_t f = H5Fcreate(o.tmp_path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t f = uhpc_h5_create(o.tmp_path);
     hid_t g = -1, m = -1, mg = -1;
     if (f < 0) {
         uhpc_error_set(UHPC_EIO, "%s: cannot create HDF5 file", path);
@@ -377,6 +378,14 @@ int uhpc_scene_write(const uhpc_scene *s, const char *path)
         uhpc_h5_write(g, "delta_n", H5T_NATIVE_DOUBLE, s->nb, 0, s->delta_n, path) ||
         uhpc_h5_write(g, "delta_s", H5T_NATIVE_DOUBLE, s->nb, 0, s->delta_s, path) ||
         uhpc_h5_attr_string(g, "type_names", "0=binder 1=itz 2=aggregate", path))
+        goto fail;
+    H5Gclose(g);
+    /* cells of the XDMF view (include/uhpc/xdmf.h): particles, then bonds */
+    if ((g = uhpc_h5_group(f, "xdmf", path)) < 0)
+        goto fail;
+    if (uhpc_xdmf_write_topology(g, "topology", s->np, s->nb, s->bi, s->bj, path) ||
+        uhpc_xdmf_write_cells_u8(g, "bond_type", s->np, s->nb, s->btype, path) ||
+        uhpc_xdmf_write_cells_f64(g, "bond_d_init", s->np, s->nb, s->d_init, path))
         goto fail;
     H5Gclose(g);
     if ((g = uhpc_h5_group(f, "specimen", path)) < 0)
@@ -566,28 +575,35 @@ fail:
 
 int uhpc_scene_write_xdmf(const uhpc_scene *s, const char *h5path, const char *xdmf_path)
 {
-    /* XDMF points at datasets in the HDF5 file by name relative to the .xmf location */
-    const char *base = strrchr(h5path, '/');
-    base = base ? base + 1 : h5path;
-    char buf[4096];
-    int n = snprintf(
-        buf, sizeof buf,
-        "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n  <Grid Name=\"particles\" "
-        "GridType=\"Uniform\">\n   <Topology TopologyType=\"Polyvertex\" "
-        "NumberOfElements=\"%zu\"/>\n"
-        "   <Geometry GeometryType=\"XYZ\">\n    <DataItem Dimensions=\"%zu 3\" "
-        "NumberType=\"Float\" "
-        "Precision=\"8\" Format=\"HDF\">%s:/particles/position</DataItem>\n   </Geometry>\n"
-        "   <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n    <DataItem "
-        "Dimensions=\"%zu\" NumberType=\"Float\" Precision=\"8\" "
-        "Format=\"HDF\">%s:/particles/radius</DataItem>\n   </Attribute>\n"
-        "   <Attribute Name=\"phase\" AttributeType=\"Scalar\" Center=\"Node\">\n    <DataItem "
-        "Dimensions=\"%zu\" NumberType=\"UChar\" Precision=\"1\" "
-        "Format=\"HDF\">%s:/particles/phase</DataItem>\n   </Attribute>\n"
-        "   <Attribute Name=\"grain\" AttributeType=\"Scalar\" Center=\"Node\">\n    <DataItem "
-        "Dimensions=\"%zu\" NumberType=\"Int\" Precision=\"4\" "
-        "Format=\"HDF\">%s:/particles/grain</DataItem>\n   </Attribute>\n"
-        "  </Grid>\n </Domain>\n</Xdmf>\n",
-        s->np, s->np, base, s->np, base, s->np, base, s->np, base);
-    return uhpc_write_file_atomic(xdmf_path, buf, (size_t)n);
+    char ref[4200], np[32], np3[40], nc[32];
+    if (uhpc_xdmf_h5_ref(ref, sizeof ref, h5path, xdmf_path))
+        return -1;
+    snprintf(np, sizeof np, "%zu", s->np);
+    snprintf(np3, sizeof np3, "%zu 3", s->np);
+    snprintf(nc, sizeof nc, "%zu", s->np + s->nb);
+    uhpc_strbuf b = {0};
+    uhpc_sb_printf(&b,
+                   "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+                   "  <Grid Name=\"scene\" GridType=\"Uniform\">\n"
+                   "   <Topology TopologyType=\"Polyline\" NodesPerElement=\"2\" "
+                   "NumberOfElements=\"%s\">\n"
+                   "    <DataItem Dimensions=\"%s 2\" NumberType=\"Int\" Precision=\"4\" "
+                   "Format=\"HDF\">%s:/xdmf/topology</DataItem>\n   </Topology>\n"
+                   "   <Geometry GeometryType=\"XYZ\">\n"
+                   "    <DataItem Dimensions=\"%s\" NumberType=\"Float\" Precision=\"8\" "
+                   "Format=\"HDF\">%s:/particles/position</DataItem>\n   </Geometry>\n",
+                   nc, nc, ref, np3, ref);
+    const char *I = "   ";
+    uhpc_xdmf_attr(&b, I, "radius", "Scalar", "Node", np, "Float 8", ref, "/particles/radius");
+    uhpc_xdmf_attr(&b, I, "phase", "Scalar", "Node", np, "UChar 1", ref, "/particles/phase");
+    uhpc_xdmf_attr(&b, I, "grain", "Scalar", "Node", np, "Int 4", ref, "/particles/grain");
+    uhpc_xdmf_attr(&b, I, "clinker_ratio", "Scalar", "Node", np, "Float 8", ref,
+                   "/particles/clinker_ratio");
+    uhpc_xdmf_attr(&b, I, "bond_type", "Scalar", "Cell", nc, "Int 4", ref, "/xdmf/bond_type");
+    uhpc_xdmf_attr(&b, I, "bond_d_init", "Scalar", "Cell", nc, "Float 8", ref, "/xdmf/bond_d_init");
+    uhpc_sb_printf(&b, "  </Grid>\n </Domain>\n</Xdmf>\n");
+    int rc = b.oom ? uhpc_error_set(UHPC_ENOMEM, "%s: out of memory", xdmf_path)
+                   : uhpc_write_file_atomic(xdmf_path, b.s, b.n);
+    uhpc_sb_free(&b);
+    return rc;
 }

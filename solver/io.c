@@ -2,6 +2,7 @@
 #include "solver_internal.h"
 #include "uhpc/core.h"
 #include "uhpc/h5util.h"
+#include "uhpc/xdmf.h"
 
 #include <hdf5.h>
 #include <limits.h>
@@ -121,10 +122,12 @@ int uhpc_snapshot_write(const uhpc_sim *s, const char *file, const uhpc_snapinfo
         return -1;
     double *st = malloc((9 * s->np + 1) * sizeof(double));
     double *bd = malloc((s->nb + 1) * sizeof(double));
+    double *szz = malloc((s->np + 1) * sizeof(double));
+    int32_t *bfe = malloc((s->nb + 1) * sizeof(int32_t));
     uint8_t *bb = malloc(s->nb + 1);
-    hid_t f = H5Fcreate(o.tmp_path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), g = -1;
+    hid_t f = uhpc_h5_create(o.tmp_path), g = -1;
     int rc = -1;
-    if (!st || !bd || !bb) {
+    if (!st || !bd || !bb || !szz || !bfe) {
         uhpc_error_set(UHPC_ENOMEM, "out of memory for a snapshot");
         goto done;
     }
@@ -136,7 +139,10 @@ int uhpc_snapshot_write(const uhpc_sim *s, const char *file, const uhpc_snapinfo
     for (size_t b = 0; b < s->nb; b++) {
         bd[b] = s->bs[b].d;
         bb[b] = (s->bs[b].flags & UHPC_BF_BROKEN) ? 1 : 0;
+        bfe[b] = s->bs[b].n_fat_n + s->bs[b].n_fat_s;
     }
+    for (size_t i = 0; i < s->np; i++)
+        szz[i] = st[9 * i + 8];
     g = uhpc_h5_group(f, "snap", file);
     if (g < 0 || uhpc_h5_attr_int(g, "cycle", info->cycle, file) ||
         uhpc_h5_attr_double(g, "n_over_nf", NAN, file) ||
@@ -148,7 +154,12 @@ int uhpc_snapshot_write(const uhpc_sim *s, const char *file, const uhpc_snapinfo
         uhpc_h5_write(g, "phase", H5T_NATIVE_UINT8, s->np, 0, s->phase, file) ||
         uhpc_h5_write(g, "bond_diameter", H5T_NATIVE_DOUBLE, s->nb, 0, bd, file) ||
         uhpc_h5_write(g, "bond_broken", H5T_NATIVE_UINT8, s->nb, 0, bb, file) ||
-        uhpc_h5_write(g, "bond_type", H5T_NATIVE_UINT8, s->nb, 0, s->btype, file))
+        uhpc_h5_write(g, "bond_type", H5T_NATIVE_UINT8, s->nb, 0, s->btype, file) ||
+        uhpc_h5_write(g, "stress_zz", H5T_NATIVE_DOUBLE, s->np, 0, szz, file) ||
+        uhpc_h5_write(g, "bond_fatigue_events", H5T_NATIVE_INT32, s->nb, 0, bfe, file) ||
+        uhpc_xdmf_write_cells_f64(g, "xdmf_bond_diameter", s->np, s->nb, bd, file) ||
+        uhpc_xdmf_write_cells_u8(g, "xdmf_bond_broken", s->np, s->nb, bb, file) ||
+        uhpc_xdmf_write_cells_i32(g, "xdmf_bond_fatigue_events", s->np, s->nb, bfe, -1, file))
         goto done;
     rc = 0;
 done:
@@ -156,7 +167,7 @@ done:
         H5Gclose(g);
     if (uhpc_h5_close_file(f, file, rc == 0))
         rc = -1;
-    free(st), free(bd), free(bb);
+    free(st), free(bd), free(bb), free(szz), free(bfe);
     if (rc == 0)
         rc = uhpc_out_commit(&o);
     else
@@ -304,7 +315,7 @@ int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver
     uhpc_out o;
     if (uhpc_out_begin(&o, path))
         return -1;
-    hid_t f = H5Fcreate(o.tmp_path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t f = uhpc_h5_create(o.tmp_path);
     hid_t g = -1, h = -1;
     size_t nb = s->nb;
     double *bd = malloc((BS_ND * nb + 1) * sizeof(double));
@@ -814,42 +825,159 @@ done:
 
 /* ---------------- results ---------------- */
 
-/* <results without .h5>_<snapshot>.xmf */
-static void write_xdmf_name(const char *out_path, const char *name, char xmf[8300])
+/* Units of every results dataset, by dataset name ("1": dimensionless or a count). */
+static const struct {
+    const char *name, *units;
+} ds_units[] = {
+    {"time_s", "s"},
+    {"strain", "1"},
+    {"stress_pa", "Pa"},
+    {"force_top_n", "N"},
+    {"force_bottom_n", "N"},
+    {"kinetic_energy_j", "J"},
+    {"elastic_energy_j", "J"},
+    {"cycle", "1"},
+    {"broken_binder", "1"},
+    {"broken_itz", "1"},
+    {"broken_aggregate", "1"},
+    {"fatigue_events", "1"},
+    {"strain_max", "1"},
+    {"strain_min", "1"},
+    {"stress_max_pa", "Pa"},
+    {"stress_min_pa", "Pa"},
+    {"secant_stiffness_pa", "Pa"},
+    {"dissipated_energy_j", "J"},
+    {"ke_over_elastic_max", "1"},
+    {"force_imbalance_max", "1"},
+    {"ke_over_elastic_at_peak", "1"},
+    {"force_imbalance_at_peak", "1"},
+    {"radius", "m"},
+    {"grain", "1"},
+    {"clinker_ratio", "1"},
+    {"i", "1"},
+    {"j", "1"},
+    {"type", "1"},
+    {"topology", "1"},
+    {"bond_type", "1"},
+    {"position", "m"},
+    {"stress_tensor", "Pa"},
+    {"stress_zz", "Pa"},
+    {"phase", "1"},
+    {"bond_diameter", "m"},
+    {"bond_broken", "1"},
+    {"bond_fatigue_events", "1"},
+    {"xdmf_bond_diameter", "m"},
+    {"xdmf_bond_broken", "1"},
+    {"xdmf_bond_fatigue_events", "1"},
+};
+
+typedef struct {
+    const char *file;
+    int rc;
+} units_ctx;
+
+/* H5Ovisit's callback changed with HDF5 1.12 (H5O_info2_t, H5Ovisit3) */
+#if H5_VERSION_GE(1, 12, 0)
+typedef H5O_info2_t uhpc_oinfo;
+#define UHPC_OVISIT H5Ovisit3
+#else
+typedef H5O_info_t uhpc_oinfo;
+#define UHPC_OVISIT H5Ovisit2
+#endif
+
+static herr_t units_visit(hid_t loc, const char *name, const uhpc_oinfo *info, void *op)
 {
-    char base_dir[4096];
-    snprintf(base_dir, sizeof base_dir, "%s", out_path);
-    char *dot = strrchr(base_dir, '.');
-    char *slash = strrchr(base_dir, '/');
-    if (dot && (!slash || dot > slash))
-        *dot = 0;
-    snprintf(xmf, 8300, "%s_%s.xmf", base_dir, name);
+    units_ctx *u = op;
+    if (info->type != H5O_TYPE_DATASET)
+        return 0;
+    const char *base = strrchr(name, '/');
+    base = base ? base + 1 : name;
+    for (size_t k = 0; k < sizeof ds_units / sizeof ds_units[0]; k++)
+        if (!strcmp(base, ds_units[k].name)) {
+            hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
+            int bad = d < 0 || uhpc_h5_attr_string(d, "units", ds_units[k].units, u->file);
+            if (d >= 0)
+                H5Dclose(d);
+            if (bad) {
+                u->rc = -1;
+                return 1;
+            }
+            return 0;
+        }
+    /* a dataset added without a unit is a programming error: fail loudly in the tests */
+    u->rc = uhpc_error_set(UHPC_EIO, "%s: dataset /%s has no unit in ds_units", u->file, name);
+    return 1;
 }
 
-static int write_xdmf(const char *out_path, const char *name, size_t np, char xmf[8300])
+/* every dataset of the results file gets a "units" attribute */
+static int set_units(hid_t f, const char *file)
 {
-    write_xdmf_name(out_path, name, xmf);
-    const char *h5 = strrchr(out_path, '/');
-    h5 = h5 ? h5 + 1 : out_path;
-    char buf[8192];
-    int n = snprintf(
-        buf, sizeof buf,
-        "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n  <Grid Name=\"%s\" "
-        "GridType=\"Uniform\">\n   <Topology TopologyType=\"Polyvertex\" "
-        "NumberOfElements=\"%zu\"/>\n   <Geometry GeometryType=\"XYZ\">\n    <DataItem "
-        "Dimensions=\"%zu 3\" NumberType=\"Float\" Precision=\"8\" "
-        "Format=\"HDF\">%s:/snapshots/%s/position</DataItem>\n   </Geometry>\n"
-        "   <Attribute Name=\"stress_zz\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-        "    <DataItem ItemType=\"HyperSlab\" Dimensions=\"%zu 1\" Type=\"HyperSlab\">\n"
-        "     <DataItem Dimensions=\"3 2\" Format=\"XML\">0 8 1 1 %zu 1</DataItem>\n"
-        "     <DataItem Dimensions=\"%zu 9\" NumberType=\"Float\" Precision=\"8\" "
-        "Format=\"HDF\">%s:/snapshots/%s/stress_tensor</DataItem>\n    </DataItem>\n"
-        "   </Attribute>\n   <Attribute Name=\"phase\" AttributeType=\"Scalar\" "
-        "Center=\"Node\">\n    <DataItem Dimensions=\"%zu\" NumberType=\"UChar\" Precision=\"1\" "
-        "Format=\"HDF\">%s:/snapshots/%s/phase</DataItem>\n   </Attribute>\n  </Grid>\n "
-        "</Domain>\n</Xdmf>\n",
-        name, np, np, h5, name, np, np, np, h5, name, np, h5, name);
-    return uhpc_write_file_atomic(xmf, buf, (size_t)n);
+    units_ctx u = {file, 0};
+    if (UHPC_OVISIT(f, H5_INDEX_NAME, H5_ITER_INC, units_visit, &u, H5O_INFO_BASIC) < 0 && !u.rc)
+        u.rc = uhpc_error_set(UHPC_EIO, "%s: cannot visit the datasets", file);
+    return u.rc;
+}
+
+/* One temporal collection of all snapshots, beside the results file: RESULTS.xmf. */
+static int write_xdmf(const char *out_path, const uhpc_driver *d, size_t np, size_t nb)
+{
+    char xmf[4200], ref[4200];
+    snprintf(xmf, sizeof xmf, "%s", out_path);
+    char *dot = strrchr(xmf, '.');
+    char *slash = strrchr(xmf, '/');
+    if (dot && (!slash || dot > slash))
+        *dot = 0;
+    strncat(xmf, ".xmf", sizeof xmf - strlen(xmf) - 1);
+    if (uhpc_xdmf_h5_ref(ref, sizeof ref, out_path, xmf))
+        return -1;
+    char snp[32], np3[40], np9[40], nc[32], ds[160];
+    snprintf(snp, sizeof snp, "%zu", np);
+    snprintf(np3, sizeof np3, "%zu 3", np);
+    snprintf(np9, sizeof np9, "%zu 9", np);
+    snprintf(nc, sizeof nc, "%zu", np + nb);
+    uhpc_strbuf b = {0};
+    uhpc_sb_printf(&b, "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+                       "  <Grid Name=\"results\" GridType=\"Collection\" "
+                       "CollectionType=\"Temporal\">\n");
+    const char *I = "    ";
+    for (size_t k = 0; k < d->nsnaps; k++) {
+        const char *nm = d->snaps[k].name;
+        /* %.17g: the snapshot's simulated time exactly */
+        uhpc_sb_printf(&b,
+                       "   <Grid Name=\"%s\" GridType=\"Uniform\">\n    <Time Value=\"%.17g\"/>\n"
+                       "    <Topology TopologyType=\"Polyline\" NodesPerElement=\"2\" "
+                       "NumberOfElements=\"%s\">\n"
+                       "     <DataItem Dimensions=\"%s 2\" NumberType=\"Int\" Precision=\"4\" "
+                       "Format=\"HDF\">%s:/xdmf/topology</DataItem>\n    </Topology>\n"
+                       "    <Geometry GeometryType=\"XYZ\">\n"
+                       "     <DataItem Dimensions=\"%s\" NumberType=\"Float\" Precision=\"8\" "
+                       "Format=\"HDF\">%s:/snapshots/%s/position</DataItem>\n    </Geometry>\n",
+                       nm, d->snaps[k].time, nc, nc, ref, np3, ref, nm);
+        uhpc_xdmf_attr(&b, I, "radius", "Scalar", "Node", snp, "Float 8", ref, "/particles/radius");
+        uhpc_xdmf_attr(&b, I, "grain", "Scalar", "Node", snp, "Int 4", ref, "/particles/grain");
+        uhpc_xdmf_attr(&b, I, "clinker_ratio", "Scalar", "Node", snp, "Float 8", ref,
+                       "/particles/clinker_ratio");
+#define SNAP(fld) (snprintf(ds, sizeof ds, "/snapshots/%s/%s", nm, fld), ds)
+        uhpc_xdmf_attr(&b, I, "phase", "Scalar", "Node", snp, "UChar 1", ref, SNAP("phase"));
+        uhpc_xdmf_attr(&b, I, "stress_zz", "Scalar", "Node", snp, "Float 8", ref,
+                       SNAP("stress_zz"));
+        uhpc_xdmf_attr(&b, I, "stress_tensor", "Tensor", "Node", np9, "Float 8", ref,
+                       SNAP("stress_tensor"));
+        uhpc_xdmf_attr(&b, I, "bond_type", "Scalar", "Cell", nc, "Int 4", ref, "/xdmf/bond_type");
+        uhpc_xdmf_attr(&b, I, "bond_diameter", "Scalar", "Cell", nc, "Float 8", ref,
+                       SNAP("xdmf_bond_diameter"));
+        uhpc_xdmf_attr(&b, I, "bond_broken", "Scalar", "Cell", nc, "Int 4", ref,
+                       SNAP("xdmf_bond_broken"));
+        uhpc_xdmf_attr(&b, I, "bond_fatigue_events", "Scalar", "Cell", nc, "Int 4", ref,
+                       SNAP("xdmf_bond_fatigue_events"));
+#undef SNAP
+        uhpc_sb_printf(&b, "   </Grid>\n");
+    }
+    uhpc_sb_printf(&b, "  </Grid>\n </Domain>\n</Xdmf>\n");
+    int rc = b.oom ? uhpc_error_set(UHPC_ENOMEM, "%s: out of memory", xmf)
+                   : uhpc_write_file_atomic(xmf, b.s, b.n);
+    uhpc_sb_free(&b);
+    return rc;
 }
 
 /* Copy one scratch snapshot into the results file dataset by dataset, every write checked.
@@ -875,7 +1003,12 @@ static int copy_snapshot(const char *file, hid_t dst, const char *name, size_t n
         uhpc_h5_get_attr_double(sg, "stress_pa", &st, file) ||
         uhpc_h5_get_attr_double(sg, "strain", &sn, file))
         goto done;
-    if ((g = H5Gcreate2(dst, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT)) < 0) {
+    /* no object times: identical runs give identical bytes */
+    hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+    H5Pset_obj_track_times(gcpl, 0);
+    g = H5Gcreate2(dst, name, H5P_DEFAULT, gcpl, H5P_DEFAULT);
+    H5Pclose(gcpl);
+    if (g < 0) {
         uhpc_error_set(UHPC_EIO, "%s: cannot create group /snapshots/%s: %s", path, name,
                        uhpc_h5_io_reason());
         goto done;
@@ -885,19 +1018,33 @@ static int copy_snapshot(const char *file, hid_t dst, const char *name, size_t n
         uhpc_h5_attr_double(g, "time_s", t, path) ||
         uhpc_h5_attr_double(g, "stress_pa", st, path) || uhpc_h5_attr_double(g, "strain", sn, path))
         goto done;
+    /* rows: 0 per particle, 1 per bond, 2 per XDMF cell (particles, then bonds); type: 0 double,
+     * 1 uint8, 2 int32 */
     static const struct {
         const char *name;
-        int per_bond, cols, u8;
-    } ds[] = {{"position", 0, 3, 0},      {"stress_tensor", 0, 9, 0}, {"phase", 0, 0, 1},
-              {"bond_diameter", 1, 0, 0}, {"bond_broken", 1, 0, 1},   {"bond_type", 1, 0, 1}};
-    buf = malloc((9 * (np > nb ? np : nb) + 1) * sizeof(double));
+        int rows, cols, type;
+    } ds[] = {{"position", 0, 3, 0},
+              {"stress_tensor", 0, 9, 0},
+              {"phase", 0, 0, 1},
+              {"bond_diameter", 1, 0, 0},
+              {"bond_broken", 1, 0, 1},
+              {"bond_type", 1, 0, 1},
+              {"stress_zz", 0, 0, 0},
+              {"bond_fatigue_events", 1, 0, 2},
+              {"xdmf_bond_diameter", 2, 0, 0},
+              {"xdmf_bond_broken", 2, 0, 2},
+              {"xdmf_bond_fatigue_events", 2, 0, 2}};
+    size_t most = 9 * np > np + nb ? 9 * np : np + nb;
+    buf = malloc((most + 1) * sizeof(double));
     if (!buf) {
         uhpc_error_set(UHPC_ENOMEM, "out of memory copying snapshot %s", name);
         goto done;
     }
     for (size_t k = 0; k < sizeof ds / sizeof ds[0]; k++) {
-        hid_t ty = ds[k].u8 ? H5T_NATIVE_UINT8 : H5T_NATIVE_DOUBLE;
-        size_t rows = ds[k].per_bond ? nb : np;
+        hid_t ty = ds[k].type == 1   ? H5T_NATIVE_UINT8
+                   : ds[k].type == 2 ? H5T_NATIVE_INT32
+                                     : H5T_NATIVE_DOUBLE;
+        size_t rows = ds[k].rows == 0 ? np : ds[k].rows == 1 ? nb : np + nb;
         if (uhpc_h5_read(sg, ds[k].name, ty, rows, (size_t)ds[k].cols, buf, file) ||
             uhpc_h5_write(g, ds[k].name, ty, rows, (size_t)ds[k].cols, buf, path))
             goto done;
@@ -923,7 +1070,7 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
     uhpc_out o;
     if (uhpc_out_begin(&o, path))
         return -1;
-    hid_t f = H5Fcreate(o.tmp_path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t f = uhpc_h5_create(o.tmp_path);
     hid_t g = -1;
     int rc = -1;
     json_t *pj = NULL, *mj = NULL;
@@ -940,6 +1087,7 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
         uhpc_h5_attr_string(f, "scene", c->scene_path, path) ||
         uhpc_h5_attr_string(f, "scene_sha256", c->scene_sha, path) ||
         uhpc_h5_attr_string(f, "uhpc_version", uhpc_version(), path) ||
+        uhpc_h5_attr_string(f, "uhpc_git_revision", uhpc_git_revision(), path) ||
         uhpc_h5_attr_string(f, "command_line", c->command_line ? c->command_line : "", path) ||
         uhpc_h5_attr_string(f, "device", c->device, path) ||
         uhpc_h5_attr_double(f, "dt_s", sum->dt, path) ||
@@ -983,6 +1131,25 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
         uhpc_h5_attr_string(f, "parameters", ptxt, path) ||
         uhpc_h5_attr_string(f, "materials", mtxt, path))
         goto done;
+    /* the scene's constant particle fields and bond connectivity, and the XDMF cells, so that
+     * RESULTS.xmf needs no other file */
+    g = uhpc_h5_group(f, "particles", path);
+    if (g < 0 || uhpc_h5_write(g, "radius", H5T_NATIVE_DOUBLE, sc->np, 0, sc->radius, path) ||
+        uhpc_h5_write(g, "grain", H5T_NATIVE_INT32, sc->np, 0, sc->grain, path) ||
+        uhpc_h5_write(g, "clinker_ratio", H5T_NATIVE_DOUBLE, sc->np, 0, sc->clinker, path))
+        goto done;
+    H5Gclose(g);
+    g = uhpc_h5_group(f, "bonds", path);
+    if (g < 0 || uhpc_h5_write(g, "i", H5T_NATIVE_INT32, sc->nb, 0, sc->bi, path) ||
+        uhpc_h5_write(g, "j", H5T_NATIVE_INT32, sc->nb, 0, sc->bj, path) ||
+        uhpc_h5_write(g, "type", H5T_NATIVE_UINT8, sc->nb, 0, sc->btype, path))
+        goto done;
+    H5Gclose(g);
+    g = uhpc_h5_group(f, "xdmf", path);
+    if (g < 0 || uhpc_xdmf_write_topology(g, "topology", sc->np, sc->nb, sc->bi, sc->bj, path) ||
+        uhpc_xdmf_write_cells_u8(g, "bond_type", sc->np, sc->nb, sc->btype, path))
+        goto done;
+    H5Gclose(g);
     const uhpc_ts *t = &d->ts;
     g = uhpc_h5_group(f, "timeseries", path);
     if (g < 0 || uhpc_h5_write(g, "time_s", H5T_NATIVE_DOUBLE, t->n, 0, t->time, path) ||
@@ -1043,7 +1210,8 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
         uhpc_h5_attr_int(g, "n_bonds_itz", (long long)nbt[1], path) ||
         uhpc_h5_attr_int(g, "n_bonds_aggregate", (long long)nbt[2], path) ||
         uhpc_h5_attr_int(g, "steps", sum->steps, path) ||
-        uhpc_h5_attr_double(g, "wall_seconds", sum->wall_seconds, path))
+        uhpc_h5_attr_double(g, "wall_seconds", c->p->record_wall_time ? sum->wall_seconds : NAN,
+                            path))
         goto done;
     if (!fat) {
         if (uhpc_h5_attr_double(g, "youngs_modulus_pa", sum->youngs_modulus_pa, path) ||
@@ -1068,6 +1236,8 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
             uhpc_h5_attr_int(g, "max_cycles", c->p->max_cycles, path))
             goto done;
     }
+    if (set_units(f, path))
+        goto done;
     rc = 0;
 done:
     if (pj)
@@ -1084,17 +1254,10 @@ done:
         rc = uhpc_out_commit(&o);
     else
         uhpc_out_abort(&o);
-    /* the XDMF companions belong to the results: if one cannot be written, none is left and
-     * neither is the results file (the run fails as a whole) */
-    size_t nx = 0;
-    char xmf[8300];
-    for (; rc == 0 && nx < d->nsnaps; nx++)
-        rc = write_xdmf(path, d->snaps[nx].name, sc->np, xmf);
-    if (rc && nx > 0) {
-        for (size_t k = 0; k < nx; k++) {
-            write_xdmf_name(path, d->snaps[k].name, xmf);
-            unlink(xmf);
-        }
+    /* the XDMF view belongs to the results: if it cannot be written, the results file is not
+     * left either (the run fails as a whole) */
+    if (rc == 0 && d->nsnaps && write_xdmf(path, d, sc->np, sc->nb)) {
+        rc = -1;
         unlink(path);
     }
     return rc;

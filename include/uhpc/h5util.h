@@ -9,6 +9,10 @@
 
 /* Silence HDF5's own error stack printing (we report errors ourselves). */
 void uhpc_h5_quiet(void);
+/* Create (truncate) an HDF5 file whose objects record no timestamps; groups made with
+ * uhpc_h5_group and datasets with uhpc_h5_write record none either, so identical contents give
+ * identical files. */
+hid_t uhpc_h5_create(const char *path);
 hid_t uhpc_h5_group(hid_t loc, const char *name, const char *file);
 /* Close a file being written; its data reaches the disk here, so the result is checked: -1 (and,
  * when report, an error naming the file and errno's reason, e.g. "No space left on device"). */

@@ -88,7 +88,7 @@ cat > c.json <<'JSON'
   "params": {"damping": 0.3,
              "bond": {"binder": {"sigma_yield": 6e6, "sigma_max": 60e6, "ratio_sigma_fat": 0.7}},
              "static": {"platen_speed": 0.5, "max_strain": 0.004},
-             "fatigue": {"cycle_period_s": 4e-5, "max_cycles": 6},
+             "fatigue": {"cycle_period_s": 4e-5, "max_cycles": 20},
              "output": {"output_every": 100, "checkpoint_every": 1}},
   "protocol": "static-then-fatigue",
   "axes": [{"key": "delta", "values": [1, 3]}, {"key": "s_upper", "values": [0.7, 0.8, 0.9]}]

@@ -18,13 +18,13 @@ fail=0; pass=0; in_results=0; ok_runs=0
 check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
 "$UHPC" scene lattice --out "$T/s.h5" --specimen prism:1.92,1.92,3.84 --particle-diameter 0.48 --quiet
 echo '{"damping": 0.2, "static": {"platen_speed": 0.5, "max_strain": 0.002}, "output": {"output_every": 50, "checkpoint_every": 0, "checkpoint_minutes": 0}}' > "$T/p.json"
-for kb in $(seq 8 4 96); do
+for kb in $(seq 8 8 400); do
     mount -t tmpfs -o size=${kb}k tmpfs "$M"
     "$UHPC" run "$T/s.h5" --out "$M/r.h5" --params "$T/p.json" --quiet 2>"$T/err"; rc=$?
     left=$(ls -A "$M" | tr '\n' ' ')
     if [ $rc -eq 0 ]; then
         ok_runs=$((ok_runs+1))
-        check "${kb}k: success leaves results and xdmf only" '[ "$left" = "r.h5 r_static_peak.xmf " ]'
+        check "${kb}k: success leaves results and xdmf only" '[ "$left" = "r.h5 r.xmf " ]'
     else
         check "${kb}k: exit 1 (got $rc)" '[ $rc -eq 1 ]'
         check "${kb}k: message names a file and the reason" 'grep -qE "$M/[^:]+: .*(No space left on device|write failed)" "$T/err"'
