@@ -128,10 +128,87 @@ static int finest_segment(const uhpc_grading *g)
     return 0;
 }
 
-static int cmp_desc(const void *a, const void *b)
+/* requested volume fraction passing size x (linear between the sieves) */
+double uhpc_grading_passing(const uhpc_grading *g, double x)
 {
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x < y) - (x > y);
+    if (x <= g->size[0])
+        return g->passing[0];
+    for (int k = 0; k < g->n - 1; k++)
+        if (x <= g->size[k + 1])
+            return g->passing[k] + (g->passing[k + 1] - g->passing[k]) * (x - g->size[k]) /
+                                       (g->size[k + 1] - g->size[k]);
+    return g->passing[g->n - 1];
+}
+
+/* The size s whose retained fraction 1 - P(s) equals (volume above it + half its own volume) /
+ * target: f(s) = (1 - P(s)) Vt - above - v(s)/2 falls strictly with s, so bisection finds it. */
+static double tracked_size(const uhpc_grading *g, double Vt, double above)
+{
+    double a = g->size[0], b = g->size[g->n - 1];
+#define F(x) ((1 - uhpc_grading_passing(g, x)) * Vt - above - M_PI / 12 * (x) * (x) * (x))
+    if (F(a) <= 0)
+        return a;
+    for (int it = 0; it < 60; it++) {
+        double m = 0.5 * (a + b);
+        if (F(m) > 0)
+            a = m;
+        else
+            b = m;
+    }
+#undef F
+    return 0.5 * (a + b);
+}
+
+static int cmp_size(const void *a, const void *b)
+{
+    const uhpc_grain *x = a, *y = b;
+    return (x->size > y->size) - (x->size < y->size);
+}
+
+/* Largest difference between the volume grading of the grains and the requested curve (the
+ * Kolmogorov-Smirnov distance): the achieved curve is a step function, so the supremum lies at a
+ * step, just below or at a grain size. */
+double uhpc_grading_ks(const uhpc_grading *g, const uhpc_grain *grains, size_t n)
+{
+    if (n == 0)
+        return 1;
+    uhpc_grain *s = malloc(n * sizeof *s);
+    if (!s)
+        return INFINITY;
+    memcpy(s, grains, n * sizeof *s);
+    qsort(s, n, sizeof *s, cmp_size);
+    double tot = 0, cum = 0, ks = 0;
+    for (size_t i = 0; i < n; i++)
+        tot += s[i].volume;
+    for (size_t i = 0; i < n; i++) {
+        double p = uhpc_grading_passing(g, s[i].size);
+        ks = fmax(ks, fabs(cum / tot - p));
+        cum += s[i].volume;
+        ks = fmax(ks, fabs(cum / tot - p));
+    }
+    free(s);
+    return ks;
+}
+
+double uhpc_grading_ks_floor(const uhpc_grain *grains, size_t n)
+{
+    double tot = 0, mx = 0;
+    for (size_t i = 0; i < n; i++) {
+        tot += grains[i].volume;
+        mx = fmax(mx, grains[i].volume);
+    }
+    return tot > 0 ? 0.5 * mx / tot : 0;
+}
+
+double uhpc_grains_passing(const uhpc_grain *grains, size_t n, double x)
+{
+    double tot = 0, below = 0;
+    for (size_t i = 0; i < n; i++) {
+        tot += grains[i].volume;
+        if (grains[i].size <= x)
+            below += grains[i].volume;
+    }
+    return tot > 0 ? below / tot : 0;
 }
 
 /* ---------------------------------------------------------------- specimen geometry */
@@ -363,8 +440,10 @@ static int inside_walls(int shape, const double dims[3], const local_vox *lv, si
     return 1;
 }
 
-int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nlib,
-                      uhpc_grain_set *out)
+/* One placement attempt with the random stream of `attempt`. Returns 0 when the target fraction
+ * was reached, 1 when it was not (no error set; out keeps the fraction reached), -1 on error. */
+static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nlib,
+                         uhpc_grain_set *out, unsigned attempt)
 {
     memset(out, 0, sizeof *out);
     out->target = sp->fraction;
@@ -416,7 +495,6 @@ int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nl
     size_t cap = 1024;
     out->g = malloc(cap * sizeof *out->g);
     out->per_template = calloc(nlib, sizeof(size_t));
-    double *sizes = NULL;
     int32_t *nbrs = NULL;
     size_t nbr_cap = 0;
     const size_t scan_budget = 2000000;
@@ -425,7 +503,9 @@ int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nl
         uhpc_error_set(UHPC_ENOMEM, "out of memory for the grain label grid (%zu voxels)", ng);
         goto done;
     }
-    gsl_rng_set(r, (unsigned long)uhpc_stream_seed(sp->seed, UHPC_STREAM_GRAINS));
+    /* attempt 0 uses the seed's own stream; restarts use independent ones */
+    gsl_rng_set(r, (unsigned long)uhpc_stream_seed(sp->seed + attempt * 0x9E3779B97F4A7C15ULL,
+                                                   UHPC_STREAM_GRAINS));
     for (int k = 0; k < n[2]; k++)
         for (int j = 0; j < n[1]; j++)
             for (int i = 0; i < n[0]; i++) {
@@ -434,56 +514,35 @@ int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nl
                 lab[((size_t)k * n[1] + j) * n[0] + i] =
                     wall_distance(sp->shape, sp->dims, x) >= sp->gap ? 0 : -1;
             }
-    /* draw sizes for the target volume, then sort largest first */
-    double Vt = sp->fraction * V, sum = 0;
-    size_t ns = 0, scap = 1024;
-    sizes = malloc(scap * sizeof *sizes);
-    if (!sizes) {
-        uhpc_error_set(UHPC_ENOMEM, "out of memory drawing grain sizes");
-        goto done;
-    }
-    while (sum < Vt) {
-        if (ns == scap) {
-            scap *= 2;
-            double *ns2 = realloc(sizes, scap * sizeof *sizes);
-            if (!ns2) {
-                uhpc_error_set(UHPC_ENOMEM, "out of memory drawing grain sizes");
-                goto done;
-            }
-            sizes = ns2;
-        }
-        if (ns > 50000000) {
-            uhpc_error_set(UHPC_ETOOBIG, "more than 5e7 grains needed; use a coarser grading");
-            goto done;
-        }
-        double s = draw_size(gr, r, 0, gr->n - 1, INFINITY);
-        sizes[ns++] = s;
-        sum += M_PI / 6 * s * s * s;
-    }
-    /* largest first (equal sizes are interchangeable, so qsort's instability is harmless) */
-    qsort(sizes, ns, sizeof *sizes, cmp_desc);
-    out->drawn = ns;
+    /* Sizes follow the requested curve, largest first: each grain's size is the one whose
+     * retained volume fraction is the midpoint of the grain's own step (tracked_size), so the
+     * placed grading stays within half a grain's volume share of the request whatever the seed.
+     * A grain that finds no place still advances the curve (its class is not retried at smaller
+     * sizes, which would bias the grading); the fill grains of the finest segment make up its
+     * volume and the grading check afterwards reports the drift. */
+    double Vt = sp->fraction * V, tracked = 0;
+    out->drawn = 0;
     double placed = 0;
     double vmin = M_PI / 6 * smin * smin * smin, tol = fmax(0.5 * vmin, 1e-3 * Vt);
     int fine = finest_segment(gr);
-    size_t next = 0;
     int fails_in_row = 0;
     double last = INFINITY;
     uhpc_progress pr;
     uhpc_progress_start(&pr, "grains", Vt, uhpc_quiet);
     while (placed < Vt - tol) {
         double s;
-        if (next < ns)
-            s = sizes[next++];
-        else {
-            if (fails_in_row >= sp->max_failures)
-                break;
-            /* fill grains: finest segment, never larger than the grains before (largest first) */
+        int fill = Vt - tracked < 0.5 * vmin;
+        if (fails_in_row >= sp->max_failures)
+            break;
+        if (!fill)
+            s = tracked_size(gr, Vt, tracked);
+        else /* fill grains: finest segment, never larger than the grains before */
             s = draw_size(gr, r, fine, fine + 1, last);
-            out->drawn++;
-        }
+        out->drawn++;
         last = s;
         double vs = M_PI / 6 * s * s * s;
+        if (!fill)
+            tracked += vs;
         if (placed + vs > Vt + 0.5 * vs)
             continue; /* would overshoot the target by more than half of itself */
         if (uhpc_interrupted()) {
@@ -623,29 +682,65 @@ int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nl
     }
     uhpc_progress_finish(&pr);
     out->reached = placed / V;
-    if (placed < Vt - tol) {
-        uhpc_error_set(UHPC_ERANGE,
-                       "aggregate placement reached a volume fraction of only %.4f of the "
-                       "requested %.4f (%zu grains placed, %zu found no free place); lower "
-                       "--aggregate-fraction, use a finer grading or a larger specimen",
-                       out->reached, sp->fraction, out->n, out->failed);
-        goto done;
-    }
-    rc = 0;
+    rc = placed < Vt - tol ? 1 : 0;
 done:
-    free(sizes);
     free(nbrs);
     free(lab);
     local_free(&lv);
     if (r)
         gsl_rng_free(r);
-    if (rc) {
-        double reached = out->reached;
+    if (rc < 0)
         uhpc_grain_set_free(out);
-        out->reached = reached;
-        out->target = sp->fraction;
-    }
     return rc;
+}
+
+int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nlib,
+                      uhpc_grain_set *out)
+{
+    /* Random sequential addition of grains half the specimen's radius jams at random: which
+     * seeds reach the target depends on where the first grains landed. A jammed attempt is
+     * discarded and the placement restarted with an independent stream (a sample of the same
+     * process, conditioned on reaching the target and the grading tolerance). */
+    int restarts = sp->restarts > 0 ? sp->restarts : 0;
+    double best_reached = 0, best_ks = INFINITY;
+    size_t best_n = 0, best_failed = 0;
+    for (int a = 0; a <= restarts; a++) {
+        int rc = place_attempt(sp, lib, nlib, out, (unsigned)a);
+        if (rc < 0)
+            return -1;
+        if (sp->fraction <= 0)
+            return 0;
+        out->ks = uhpc_grading_ks(&sp->grading, out->g, out->n);
+        out->restarts = a;
+        double excess = out->ks - uhpc_grading_ks_floor(out->g, out->n);
+        if (rc == 0 && (excess <= UHPC_GRADING_KS_ERROR || sp->allow_drift))
+            return 0;
+        if (rc == 0 ? excess < best_ks : best_ks == INFINITY && out->reached > best_reached) {
+            best_reached = out->reached;
+            best_ks = rc == 0 ? excess : INFINITY;
+            best_n = out->n;
+            best_failed = out->failed;
+        }
+        if (!uhpc_quiet && a < restarts)
+            uhpc_note("grains: attempt %d %s (fraction %.4f, KS %.3f); restarting", a + 1,
+                      rc ? "jammed" : "drifted from the grading", out->reached, out->ks);
+        uhpc_grain_set_free(out);
+    }
+    out->target = sp->fraction;
+    out->reached = best_reached;
+    if (best_ks < INFINITY)
+        return uhpc_error_set(UHPC_ERANGE,
+                              "aggregate placement: the grains placed deviate from the requested "
+                              "grading by KS %.3f more than their number must (> %.2f) in each "
+                              "of %d attempts; use "
+                              "--allow-grading-drift, a finer grading or a larger specimen",
+                              best_ks, UHPC_GRADING_KS_ERROR, restarts + 1);
+    return uhpc_error_set(UHPC_ERANGE,
+                          "aggregate placement reached a volume fraction of only %.4f of the "
+                          "requested %.4f (%zu grains placed, %zu found no free place) in each "
+                          "of %d attempts; lower --aggregate-fraction, use a finer grading or a "
+                          "larger specimen",
+                          best_reached, sp->fraction, best_n, best_failed, restarts + 1);
 }
 
 /* ---------------------------------------------------------------- classification */

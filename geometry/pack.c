@@ -4,6 +4,7 @@
 
 #include <jansson.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -25,6 +26,7 @@ void uhpc_pack_defaults(uhpc_pack_spec *sp)
     sp->voxel = 0;
     sp->grain_gap = 0;
     sp->attempts = 3000;
+    sp->restarts = 8;
     sp->clinker.mode = UHPC_CLINKER_NONE;
     sp->seed = 1;
     snprintf(sp->preset, sizeof sp->preset, "none");
@@ -75,8 +77,7 @@ int uhpc_pack_preset(uhpc_pack_spec *sp, const char *name)
         sp->bond_ratio = 1.0;
         sp->attempts = 30000; /* grains of half the cylinder's radius need many tries */
     } else
-        return uhpc_error_set(UHPC_EINVAL, "preset \"%s\": expected paper, small or table4",
-                              name);
+        return uhpc_error_set(UHPC_EINVAL, "preset \"%s\": expected paper, small or table4", name);
     snprintf(sp->preset, sizeof sp->preset, "%s", name);
     return 0;
 }
@@ -172,7 +173,9 @@ int uhpc_pack_build(const uhpc_pack_spec *sp, const uhpc_mesh *lib, size_t nlib,
                           .voxel = sp->voxel > 0 ? sp->voxel : 0.25 * sp->diameter,
                           .gap = sp->grain_gap,
                           .attempts = sp->attempts > 0 ? sp->attempts : 3000,
-                          .max_failures = 200,
+                          .max_failures = 20,
+                          .restarts = sp->restarts,
+                          .allow_drift = sp->allow_drift,
                           .seed = sp->seed};
     memcpy(gs.dims, sp->dims, sizeof gs.dims);
     if (uhpc_grains_place(&gs, lib, nlib, &r->grains))
@@ -180,8 +183,17 @@ int uhpc_pack_build(const uhpc_pack_spec *sp, const uhpc_mesh *lib, size_t nlib,
     t = uhpc_now();
     r->t_grains = t - t0;
     r->rss_grains_kb = uhpc_peak_rss_kb();
-    uhpc_note("grains: %zu placed, aggregate fraction %.4f (target %.4f), %.1f s", r->grains.n,
-              r->grains.reached, sp->fraction, r->t_grains);
+    uhpc_note("grains: %zu placed, aggregate fraction %.4f (target %.4f), grading KS %.3f, "
+              "%d restarts, %.1f s",
+              r->grains.n, r->grains.reached, sp->fraction, r->grains.ks, r->grains.restarts,
+              r->t_grains);
+    double floor_ks = uhpc_grading_ks_floor(r->grains.g, r->grains.n);
+    if (sp->fraction > 0 && r->grains.ks - floor_ks > UHPC_GRADING_KS_WARN)
+        fprintf(stderr,
+                "uhpc pack: warning: the placed grains deviate from the requested grading by KS "
+                "%.3f, %.3f more than %zu grains must (half the largest grain's volume share, "
+                "%.3f; warning above %.2f more)\n",
+                r->grains.ks, r->grains.ks - floor_ks, r->grains.n, floor_ks, UHPC_GRADING_KS_WARN);
 
     uhpc_sphere_pack_spec ps = {.shape = sp->shape,
                                 .diameter = sp->diameter,
@@ -349,6 +361,25 @@ char *uhpc_pack_report_json(const uhpc_pack_spec *sp, const uhpc_pack_report *r,
         json_array_append_new(
             gr, json_pack("[f,f]", sp->grading.size[i] * 1e3, sp->grading.passing[i]));
     json_object_set_new(a, "grading_mm_passing", gr);
+    /* achieved grading: passing at the sieves and at quarter points between them */
+    json_t *ach = json_array();
+    for (int i = 0; i < sp->grading.n; i++)
+        for (int q = 0; q < (i + 1 < sp->grading.n ? 4 : 1); q++) {
+            double x = sp->grading.size[i];
+            if (q)
+                x += 0.25 * q * (sp->grading.size[i + 1] - x);
+            json_array_append_new(ach, json_pack("{s:f,s:f,s:f}", "size_mm", x * 1e3, "requested",
+                                                 uhpc_grading_passing(&sp->grading, x), "achieved",
+                                                 uhpc_grains_passing(r->grains.g, r->grains.n, x)));
+        }
+    json_object_set_new(a, "grading_achieved", ach);
+    json_object_set_new(a, "grading_ks", json_real(r->grains.n ? r->grains.ks : 0));
+    json_object_set_new(a, "grading_ks_floor",
+                        json_real(uhpc_grading_ks_floor(r->grains.g, r->grains.n)));
+    json_object_set_new(a, "grading_ks_warn", json_real(UHPC_GRADING_KS_WARN));
+    json_object_set_new(a, "grading_ks_error", json_real(UHPC_GRADING_KS_ERROR));
+    json_object_set_new(a, "grading_drift_allowed", json_boolean(sp->allow_drift));
+    json_object_set_new(a, "placement_restarts", json_integer(r->grains.restarts));
     double smin = INFINITY, smax = 0;
     for (size_t i = 0; i < r->grains.n; i++) {
         smin = fmin(smin, r->grains.g[i].size);

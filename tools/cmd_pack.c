@@ -41,6 +41,8 @@ static const char *pack_help =
     "  --voxel H                grain occupancy voxel (default D/4)\n"
     "  --grain-gap G            extra clearance between grains and to the wall (default 0)\n"
     "  --attempts N             random positions per grain before it is dropped (default 3000)\n"
+    "  --restarts N             placement restarts after a jammed attempt (default 8)\n"
+    "  --allow-grading-drift    accept a grading KS distance above 0.08 (warning above 0.03)\n"
     "  --clinker SPEC           binder clinker ratio: const:V | image:LABELS.tif[,extrude]\n"
     "                           | image:LABELS.tif,patches[:EDGE_MM] | grf:MEAN,SD,CORR_MM\n"
     "  --seed S                 random seed (default 1); same seed, same scene (for any\n"
@@ -131,6 +133,8 @@ int uhpc_cmd_pack(int argc, char **argv)
                                          {"voxel", required_argument, 0, 'v'},
                                          {"grain-gap", required_argument, 0, 'G'},
                                          {"attempts", required_argument, 0, 'A'},
+                                         {"restarts", required_argument, 0, 'E'},
+                                         {"allow-grading-drift", no_argument, 0, 'W'},
                                          {"clinker", required_argument, 0, 'c'},
                                          {"seed", required_argument, 0, 'e'},
                                          {"threads", required_argument, 0, 'H'},
@@ -247,6 +251,18 @@ int uhpc_cmd_pack(int argc, char **argv)
             if (uhpc_cli_double("--grain-gap", optarg, &x))
                 FAIL();
             sp.grain_gap = x * 1e-3;
+            break;
+        case 'E':
+            if (uhpc_cli_long("--restarts", optarg, &l))
+                FAIL();
+            if (l < 0 || l > 1000) {
+                uhpc_error_set(UHPC_ERANGE, "--restarts %ld: expected 0 to 1000", l);
+                FAIL();
+            }
+            sp.restarts = (int)l;
+            break;
+        case 'W':
+            sp.allow_drift = 1;
             break;
         case 'A':
             if (uhpc_cli_long("--attempts", optarg, &l))

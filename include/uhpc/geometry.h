@@ -132,9 +132,17 @@ typedef struct {
     double gap;       /* minimum gap between grains (to the voxel size) and to the wall
                        * (exact) [m]; 0: grains may touch but never overlap */
     int attempts;     /* random positions tried per grain before giving up on it */
-    int max_failures; /* grains allowed to fail in a row before the placement stops */
+    int max_failures; /* grains allowed to fail in a row before the attempt stops */
+    int restarts;     /* placement attempts after a jammed or drifted one (0: none) */
+    int allow_drift;  /* accept a grading KS distance above UHPC_GRADING_KS_ERROR */
     uint64_t seed;
 } uhpc_grain_spec;
+
+/* Grading tolerance: KS distance between the placed and the requested volume grading, beyond
+ * uhpc_grading_ks_floor, above which pack warns, and above which it fails unless the drift is
+ * allowed. */
+#define UHPC_GRADING_KS_WARN 0.03
+#define UHPC_GRADING_KS_ERROR 0.08
 
 typedef struct {
     uhpc_grain *g;
@@ -147,10 +155,24 @@ typedef struct {
     size_t exact_tests;    /* CGAL mesh-mesh tests of voxel-adjacent grains */
     size_t exact_rejected; /* candidates those tests rejected */
     size_t *per_template;  /* [nlib] grains placed per library mesh */
+    double ks;             /* KS distance of the placed volume grading to the requested one */
+    int restarts;          /* attempts discarded before this one (jammed or drifted) */
 } uhpc_grain_set;
 
-/* Place grains (largest first, random sequential addition on the voxel grid). Fails with
- * UHPC_ERANGE, naming the fraction reached, when the target cannot be reached. */
+/* Requested volume fraction passing size x [m]. */
+double uhpc_grading_passing(const uhpc_grading *g, double x);
+/* Volume fraction of the grains whose size is <= x. */
+double uhpc_grains_passing(const uhpc_grain *grains, size_t n, double x);
+/* Half the largest grain's share of the grains' volume: no set of these grains follows a
+ * continuous curve more closely (KS). The tolerances apply to KS minus this floor. */
+double uhpc_grading_ks_floor(const uhpc_grain *grains, size_t n);
+/* Kolmogorov-Smirnov distance between the grains' volume grading and the requested curve. */
+double uhpc_grading_ks(const uhpc_grading *g, const uhpc_grain *grains, size_t n);
+
+/* Place grains (largest first, sizes tracking the grading, random sequential addition on the
+ * voxel grid; a jammed attempt is restarted). Fails with UHPC_ERANGE, naming the fraction
+ * reached, when the target cannot be reached, or the grading KS distance when it exceeds
+ * UHPC_GRADING_KS_ERROR without allow_drift. */
 int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nlib,
                       uhpc_grain_set *out);
 void uhpc_grain_set_free(uhpc_grain_set *gs);
@@ -234,6 +256,8 @@ typedef struct {
     double voxel;      /* 0: diameter / 4 */
     double grain_gap;
     int attempts;
+    int restarts;    /* placement restarts after a jammed attempt (default 8) */
+    int allow_drift; /* --allow-grading-drift */
     uhpc_clinker_spec clinker;
     uint64_t seed;
     char preset[32];

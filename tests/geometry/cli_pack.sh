@@ -50,10 +50,10 @@ check "NaN mesh message" 'grep -q "nan.stl: facet 2 has a non-finite coordinate"
 check "NaN mesh no output" 'empty'
 "$UHPC" pack --meshes "$T/nosuch" --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
 check "missing meshes exit 2" '[ $rc -eq 2 ] && grep -q "nosuch: no such file" "$T/err" && empty'
-"$UHPC" pack --meshes "$SRC/data/grains" --specimen cylinder:6,8 --aggregate-fraction 0.65 \
+"$UHPC" pack --meshes "$SRC/data/grains" --specimen cylinder:6,8 --aggregate-fraction 0.65 --restarts 1 \
     --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
 check "impossible fraction exit 2" '[ $rc -eq 2 ]'
-check "impossible fraction message" 'grep -q "reached a volume fraction of only" "$T/err"'
+check "impossible fraction message" 'grep -q "reached a volume fraction of only .* in each of 2 attempts" "$T/err"'
 check "impossible fraction no output" 'empty'
 "$UHPC" pack --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
 check "no meshes exit 2" '[ $rc -eq 2 ] && grep -q "needs grain meshes" "$T/err" && empty'

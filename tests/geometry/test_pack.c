@@ -235,6 +235,21 @@ static void test_grain_placement(void **st)
     }
     assert_true(fabs(sum / V - set.reached) < 1e-12);
     assert_true(set.reached > 0.30 - 0.01 && set.reached < 0.30 + 0.01);
+    /* the placed volume grading follows the linear curve: largest difference on a fine size
+     * grid, within half the largest grain's share plus the warning tolerance */
+    {
+        double ks = 0, vmax = 0;
+        for (size_t i = 0; i < set.n; i++)
+            vmax = fmax(vmax, set.g[i].volume);
+        for (int k = 0; k <= 800; k++) {
+            double x = 0.8e-3 + 0.8e-3 * k / 800.0, below = 0;
+            for (size_t i = 0; i < set.n; i++)
+                below += set.g[i].size <= x ? set.g[i].volume : 0;
+            ks = fmax(ks, fabs(below / sum - (x - 0.8e-3) / 0.8e-3));
+        }
+        assert_true(ks <= 0.5 * vmax / sum + UHPC_GRADING_KS_ERROR);
+        assert_true(set.ks >= ks - 1e-9); /* the exact supremum is at least the sampled one */
+    }
     /* no point lies in two grains: fine voxelization of every grain (on its own part of a
      * common lattice) into a counting grid */
     const double hf = 0.025e-3, org[3] = {-3e-3, -2.5e-3, 0};
@@ -285,6 +300,41 @@ static void test_grain_placement(void **st)
     uhpc_mesh_library_free(lib, nlib);
 }
 
+/* The table4 preset's grains (4.5-6.5 mm in a 13 x 26 mm cylinder) jam at random: with seed 4
+ * the first attempt stops short of the fraction, a restart reaches it. */
+static void test_grain_restart(void **st)
+{
+    (void)st;
+    size_t nlib;
+    uhpc_mesh *lib = bundled(&nlib);
+    uhpc_grain_spec gs = {.shape = UHPC_SPECIMEN_CYLINDER,
+                          .dims = {13e-3, 26e-3},
+                          .fraction = 0.30,
+                          .voxel = 0.12e-3,
+                          .attempts = 30000,
+                          .max_failures = 20,
+                          .restarts = 8,
+                          .seed = 4};
+    assert_int_equal(uhpc_grading_parse("sieve:4.5,6.5", &gs.grading), 0);
+    uhpc_grain_set set;
+    uhpc_error_clear();
+    int rc = uhpc_grains_place(&gs, lib, nlib, &set);
+    if (rc)
+        fprintf(stderr, "%s\n", uhpc_error_message());
+    assert_int_equal(rc, 0);
+    assert_true(set.restarts >= 1);
+    /* within half the smallest grain's volume of the target */
+    double V = M_PI / 4 * 13e-3 * 13e-3 * 26e-3, vmin = M_PI / 6 * pow(4.5e-3, 3);
+    assert_true(fabs(set.reached - 0.30) <= 0.5 * vmin / V + 1e-12);
+    uhpc_grain_set_free(&set);
+    /* without restarts the same seed fails, naming the attempts */
+    gs.restarts = 0;
+    uhpc_error_clear();
+    assert_int_equal(uhpc_grains_place(&gs, lib, nlib, &set), -1);
+    assert_non_null(strstr(uhpc_error_message(), "in each of 1 attempts"));
+    uhpc_mesh_library_free(lib, nlib);
+}
+
 static void test_grading(void **st)
 {
     (void)st;
@@ -292,6 +342,18 @@ static void test_grading(void **st)
     assert_int_equal(uhpc_grading_parse("sieve:0.125,0.5", &g), 0);
     assert_int_equal(g.n, 2);
     assert_true(fabs(g.size[0] - 0.125e-3) < 1e-18 && fabs(g.size[1] - 0.5e-3) < 1e-18);
+    /* KS of two grains of 1 and 2 mm against sieve:1,2: volume shares 1/9 and 8/9; just below
+     * 2 mm the placed curve passes 1/9 and the request 1 */
+    {
+        uhpc_grading g12;
+        assert_int_equal(uhpc_grading_parse("sieve:1,2", &g12), 0);
+        uhpc_grain two[2] = {{.size = 2e-3, .volume = M_PI / 6 * 8e-9},
+                             {.size = 1e-3, .volume = M_PI / 6 * 1e-9}};
+        assert_true(fabs(uhpc_grading_ks(&g12, two, 2) - 8.0 / 9.0) < 1e-12);
+        assert_true(fabs(uhpc_grading_ks_floor(two, 2) - 4.0 / 9.0) < 1e-12);
+        assert_true(fabs(uhpc_grains_passing(two, 2, 1.5e-3) - 1.0 / 9.0) < 1e-12);
+        assert_true(fabs(uhpc_grading_passing(&g12, 1.25e-3) - 0.25) < 1e-12);
+    }
     char path[1024];
     tu_path(path, sizeof path, "grading.csv");
     FILE *f = fopen(path, "w");
@@ -594,6 +656,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_bond_types_two_grains),
         cmocka_unit_test(test_packing),
         cmocka_unit_test(test_grain_placement),
+        cmocka_unit_test(test_grain_restart),
         cmocka_unit_test(test_grading),
         cmocka_unit_test(test_clinker),
         cmocka_unit_test(test_same_seed),
