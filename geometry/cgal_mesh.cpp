@@ -157,6 +157,9 @@ int check_and_build(const char *what, std::vector<P> &pts, Polys &polys, const u
                                   "%s: mesh self-intersects (%zu pairs of crossing faces); use "
                                   "--repair to try CGAL's self-intersection removal",
                                   what, pairs.size());
+        // the enclosed (signed) volume before and after: the removal cuts material away or
+        // fills pockets, and a grain whose volume moved by more than 1 % is another grain
+        double v0 = std::fabs(PMP::volume(mesh));
         bool ok = PMP::experimental::remove_self_intersections(mesh);
         mesh.collect_garbage();
         if (!ok || PMP::does_self_intersect(mesh) || !CGAL::is_closed(mesh))
@@ -164,6 +167,14 @@ int check_and_build(const char *what, std::vector<P> &pts, Polys &polys, const u
                                   "%s: mesh self-intersects (%zu pairs of crossing faces) and "
                                   "CGAL could not repair it",
                                   what, pairs.size());
+        double v1 = std::fabs(PMP::volume(mesh));
+        m->repair_volume_change = v0 > 0 ? (v1 - v0) / v0 : 0;
+        if (std::fabs(m->repair_volume_change) > 0.01 && !o->force)
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: repairing the self-intersections (%zu pairs of crossing "
+                                  "faces) changes the volume by %+.2f %% (more than 1 %%); use "
+                                  "--force to accept it",
+                                  what, pairs.size(), 100 * m->repair_volume_change);
         m->self_intersections_repaired = 1;
     }
     if (!PMP::is_outward_oriented(mesh)) {
@@ -239,6 +250,63 @@ long stl_binary_nonfinite(const char *path)
     return bad;
 }
 
+// A binary STL whose length disagrees with its triangle count is truncated or padded: CGAL
+// would read it short and report the missing triangles as an open mesh. ASCII files start with
+// "solid" and contain "facet"; everything else is taken as binary.
+int stl_binary_size_check(const char *path)
+{
+    FILE *f = std::fopen(path, "rb");
+    if (!f)
+        return 0;
+    char head[1024];
+    size_t got = std::fread(head, 1, sizeof head - 1, f);
+    head[got] = 0;
+    std::fseek(f, 0, SEEK_END);
+    long size = std::ftell(f);
+    std::fclose(f);
+    if (got >= 5 && !std::strncmp(head, "solid", 5) && std::strstr(head + 5, "facet"))
+        return 0; // ASCII
+    if (size < 84)
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: binary STL of %ld bytes is shorter than its 84-byte header",
+                              path, size);
+    uint32_t n;
+    std::memcpy(&n, head + 80, 4);
+    long want = 84 + 50L * (long)n;
+    if (size != want)
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: binary STL declares %u triangles (%ld bytes) but the file has "
+                              "%ld bytes (%s)",
+                              path, n, want, size, size < want ? "truncated" : "trailing data");
+    return 0;
+}
+
+// Shells: sets of faces connected through shared vertices (after merging equal points).
+std::size_t soup_components(std::size_t npts, const Polys &polys, std::vector<std::size_t> &comp)
+{
+    std::vector<std::size_t> up(npts);
+    for (std::size_t i = 0; i < npts; i++)
+        up[i] = i;
+    auto find = [&](std::size_t x) {
+        while (up[x] != x)
+            x = up[x] = up[up[x]];
+        return x;
+    };
+    for (auto &p : polys)
+        for (std::size_t a = 1; a < p.size(); a++)
+            up[find(p[a])] = find(p[0]);
+    std::vector<std::size_t> id(npts, (std::size_t)-1);
+    std::size_t nc = 0;
+    comp.resize(polys.size());
+    for (std::size_t f = 0; f < polys.size(); f++) {
+        std::size_t r = find(polys[f][0]);
+        if (id[r] == (std::size_t)-1)
+            id[r] = nc++;
+        comp[f] = id[r];
+    }
+    return nc;
+}
+
 int ext_ok(const char *path)
 {
     const char *dot = std::strrchr(path, '.');
@@ -252,10 +320,11 @@ int ext_ok(const char *path)
 }
 } // namespace
 
-extern "C" int uhpc_mesh_load(const char *path, const uhpc_mesh_opts *o, uhpc_mesh *m)
+extern "C" int uhpc_mesh_load_shells(const char *path, const uhpc_mesh_opts *o, uhpc_mesh **out,
+                                     size_t *nout)
 {
-    std::memset(m, 0, sizeof *m);
-    std::snprintf(m->path, sizeof m->path, "%s", path);
+    *out = NULL;
+    *nout = 0;
     struct stat st;
     if (stat(path, &st) != 0)
         return uhpc_error_set(UHPC_ENOTFOUND, "%s: no such file", path);
@@ -264,11 +333,15 @@ extern "C" int uhpc_mesh_load(const char *path, const uhpc_mesh_opts *o, uhpc_me
                               "%s: unknown mesh type, expected .stl, .off, .ply or .obj", path);
     const char *dot = std::strrchr(path, '.');
     if (dot && (!std::strcmp(dot, ".stl") || !std::strcmp(dot, ".STL"))) {
+        if (st.st_size > 0 && stl_binary_size_check(path))
+            return -1;
         long bad = stl_binary_nonfinite(path);
         if (bad >= 0)
             return uhpc_error_set(
                 UHPC_EFORMAT, "%s: facet %ld has a non-finite coordinate (NaN or inf)", path, bad);
     }
+    uhpc_mesh *ms = NULL;
+    size_t built = 0;
     try {
         std::vector<P> pts;
         Polys polys;
@@ -281,19 +354,84 @@ extern "C" int uhpc_mesh_load(const char *path, const uhpc_mesh_opts *o, uhpc_me
                                   "coordinates such as NaN)",
                                   path);
         }
-        int rc = check_and_build(path, pts, polys, o, m);
-        if (rc)
-            uhpc_mesh_free(m);
-        else
+        std::size_t nc = 1, merged0 = 0;
+        std::vector<std::size_t> comp;
+        bool finite = true;
+        for (auto &p : pts)
+            finite = finite && std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z());
+        bool indices_ok = true;
+        for (auto &p : polys)
+            for (std::size_t idx : p)
+                indices_ok = indices_ok && idx < pts.size();
+        if (finite && indices_ok && !polys.empty()) {
+            // duplicates merged first so that an STL's per-triangle corners connect
+            merged0 = PMP::merge_duplicate_points_in_polygon_soup(pts, polys);
+            nc = soup_components(pts.size(), polys, comp);
+        }
+        if (nc > 1 && !(o && o->split_shells))
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: mesh has %zu shells (separate surfaces); a grain must be "
+                                  "one closed surface; use --split-shells to take each as a grain",
+                                  path, nc);
+        ms = (uhpc_mesh *)uhpc_calloc(nc, sizeof *ms, "mesh shells");
+        if (!ms)
+            return -1;
+        for (std::size_t c = 0; c < nc; c++) {
+            std::vector<P> cp = pts;
+            Polys cpolys;
+            if (nc == 1)
+                cpolys = polys;
+            else
+                for (std::size_t f = 0; f < polys.size(); f++)
+                    if (comp[f] == c)
+                        cpolys.push_back(polys[f]);
+            if (nc > 1)
+                PMP::remove_isolated_points_in_polygon_soup(cp, cpolys);
+            uhpc_mesh *m = &ms[c];
+            std::snprintf(m->path, sizeof m->path, "%s", path);
+            m->shell = nc > 1 ? (int)c + 1 : 0;
+            m->shells = (int)nc;
+            char what[1100];
+            if (nc > 1)
+                std::snprintf(what, sizeof what, "%s (shell %zu of %zu)", path, c + 1, nc);
+            else
+                std::snprintf(what, sizeof what, "%s", path);
+            if (check_and_build(what, cp, cpolys, o, m)) {
+                uhpc_mesh_free(m);
+                goto fail;
+            }
             uhpc_mesh_finish(m);
-        return rc;
+            if (nc == 1)
+                m->merged_vertices += merged0;
+            built++;
+        }
+        *out = ms;
+        *nout = nc;
+        return 0;
     } catch (const std::exception &e) {
-        uhpc_mesh_free(m);
-        return uhpc_error_set(UHPC_EFORMAT, "%s: CGAL failed on this mesh: %s", path, e.what());
+        uhpc_error_set(UHPC_EFORMAT, "%s: CGAL failed on this mesh: %s", path, e.what());
     } catch (...) {
-        uhpc_mesh_free(m);
-        return uhpc_error_set(UHPC_EINTERNAL, "%s: CGAL failed on this mesh", path);
+        uhpc_error_set(UHPC_EINTERNAL, "%s: CGAL failed on this mesh", path);
     }
+fail:
+    for (size_t c = 0; c < built; c++)
+        uhpc_mesh_free(&ms[c]);
+    free(ms);
+    return -1;
+}
+
+extern "C" int uhpc_mesh_load(const char *path, const uhpc_mesh_opts *o, uhpc_mesh *m)
+{
+    std::memset(m, 0, sizeof *m);
+    uhpc_mesh_opts one = o ? *o : uhpc_mesh_opts{1.0, 0, 0, 0};
+    one.split_shells = 0;
+    uhpc_mesh *ms;
+    size_t n;
+    if (uhpc_mesh_load_shells(path, &one, &ms, &n))
+        return -1;
+    *m = ms[0];
+    free(ms);
+    return 0;
 }
 
 extern "C" int uhpc_mesh_from_triangles(const char *what, const double *v, size_t nv,

@@ -143,17 +143,37 @@ int uhpc_mesh_library_load(const char *const *paths, size_t npaths, const uhpc_m
         uhpc_error_set(UHPC_EINVAL, "no mesh files given");
         goto done;
     }
-    *lib = uhpc_calloc(nf, sizeof **lib, "mesh library");
+    size_t nl = 0, lcap = nf;
+    *lib = uhpc_calloc(lcap, sizeof **lib, "mesh library");
     if (!*lib)
         goto done;
     for (size_t i = 0; i < nf; i++) {
-        if (uhpc_mesh_load(files[i], o, &(*lib)[i])) {
-            uhpc_mesh_library_free(*lib, i);
+        uhpc_mesh *ms;
+        size_t k;
+        if (uhpc_mesh_load_shells(files[i], o, &ms, &k)) {
+            uhpc_mesh_library_free(*lib, nl);
             *lib = NULL;
             goto done;
         }
+        if (nl + k > lcap) {
+            lcap = 2 * (nl + k);
+            uhpc_mesh *l2 = realloc(*lib, lcap * sizeof **lib);
+            if (!l2) {
+                for (size_t c = 0; c < k; c++)
+                    uhpc_mesh_free(&ms[c]);
+                free(ms);
+                uhpc_mesh_library_free(*lib, nl);
+                *lib = NULL;
+                uhpc_error_set(UHPC_ENOMEM, "out of memory for the mesh library");
+                goto done;
+            }
+            *lib = l2;
+        }
+        memcpy(*lib + nl, ms, k * sizeof *ms);
+        nl += k;
+        free(ms);
     }
-    *n = nf;
+    *n = nl;
     rc = 0;
 done:
     for (size_t i = 0; i < nf; i++)

@@ -403,6 +403,9 @@ char *uhpc_pack_report_json(const uhpc_pack_spec *sp, const uhpc_pack_report *r,
                             json_integer((json_int_t)lib[i].degenerate_removed));
         json_object_set_new(m, "self_intersections_repaired",
                             json_boolean(lib[i].self_intersections_repaired));
+        json_object_set_new(m, "repair_volume_change", json_real(lib[i].repair_volume_change));
+        if (lib[i].shells > 1)
+            json_object_set_new(m, "shell", json_pack("[i,i]", lib[i].shell, lib[i].shells));
         json_array_append_new(used, m);
     }
     json_object_set_new(a, "grains_used", used);

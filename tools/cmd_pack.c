@@ -23,6 +23,8 @@ static const char *pack_help =
     "  --meshes DIR|FILE...     grain library: mesh files or directories of .stl/.off/.ply/.obj\n"
     "  --mesh-units m|mm|um     units of the mesh files (default mm)\n"
     "  --repair                 remove degenerate faces and self-intersections instead of failing\n"
+    "  --force                  accept a repair that changes a grain's volume by more than 1 %\n"
+    "  --split-shells           take each shell of a multi-shell mesh as a grain (else refused)\n"
     "  --preset paper|small|table4   paper: Table 4 counts (~327k particles, ~3.6M bonds);\n"
     "                           small: a few thousand particles (seconds); table4: Table 4's\n"
     "                           bond mix in a 13 x 26 mm cylinder (~35k particles)\n"
@@ -86,6 +88,8 @@ static void inputs_json(uhpc_scene *s, const uhpc_mesh *lib, size_t nlib, const 
     size_t alen = 0;
     for (size_t i = 0; i < nlib + (size_t)nextra; i++) {
         const char *p = i < nlib ? lib[i].path : extra[i - nlib];
+        if (i < nlib && lib[i].shell > 1)
+            continue; /* further shells of a file already hashed */
         char hex[65];
         if (uhpc_sha256_file(p, hex)) {
             uhpc_error_clear();
@@ -118,6 +122,8 @@ int uhpc_cmd_pack(int argc, char **argv)
     static const struct option opts[] = {{"meshes", required_argument, 0, 'm'},
                                          {"mesh-units", required_argument, 0, 'u'},
                                          {"repair", no_argument, 0, 'R'},
+                                         {"force", no_argument, 0, 'F'},
+                                         {"split-shells", no_argument, 0, 'K'},
                                          {"preset", required_argument, 0, 'P'},
                                          {"specimen", required_argument, 0, 's'},
                                          {"aggregate-fraction", required_argument, 0, 'f'},
@@ -184,6 +190,12 @@ int uhpc_cmd_pack(int argc, char **argv)
             break;
         case 'R':
             mo.repair = 1;
+            break;
+        case 'F':
+            mo.force = 1;
+            break;
+        case 'K':
+            mo.split_shells = 1;
             break;
         case 'P':
             break; /* applied above */
@@ -360,7 +372,11 @@ int uhpc_cmd_pack(int argc, char **argv)
                 uhpc_note("%s: %zu degenerate faces removed (--repair)", lib[i].path,
                           lib[i].degenerate_removed);
             if (lib[i].self_intersections_repaired)
-                uhpc_note("%s: self-intersections removed (--repair)", lib[i].path);
+                uhpc_note("%s: self-intersections removed (--repair), volume changed by %+.3f %%",
+                          lib[i].path, 100 * lib[i].repair_volume_change);
+            if (lib[i].shells > 1)
+                uhpc_note("%s: shell %d of %d taken as a grain (--split-shells)", lib[i].path,
+                          lib[i].shell, lib[i].shells);
         }
     }
     if (uhpc_pack_build(&sp, lib, nlib, &s, &r))

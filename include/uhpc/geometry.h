@@ -27,8 +27,10 @@ extern "C" {
 /* ---------------------------------------------------------------- triangle meshes */
 
 typedef struct {
-    double unit; /* metres per file unit: 1 (m), 1e-3 (mm, default), 1e-6 (um) */
-    int repair;  /* 1: remove degenerate faces and self-intersections instead of refusing */
+    double unit;      /* metres per file unit: 1 (m), 1e-3 (mm, default), 1e-6 (um) */
+    int repair;       /* 1: remove degenerate faces and self-intersections instead of refusing */
+    int force;        /* 1: accept a repair that changes the volume by more than 1 % */
+    int split_shells; /* 1: a file of several shells gives one mesh per shell (else refused) */
 } uhpc_mesh_opts;
 
 /* A closed, manifold, outward-oriented triangle mesh (after the checks of uhpc_mesh_load). */
@@ -48,7 +50,9 @@ typedef struct {
     size_t merged_vertices; /* duplicate vertices merged (STL stores each triangle separately) */
     size_t degenerate_removed;
     int self_intersections_repaired;
-    void *impl; /* CGAL surface mesh + AABB tree (geometry/cgal_mesh.cpp) */
+    double repair_volume_change; /* relative volume change of the self-intersection repair */
+    int shell, shells;           /* shell index in its file (1-based; 0: the whole file), count */
+    void *impl;                  /* CGAL surface mesh + AABB tree (geometry/cgal_mesh.cpp) */
 } uhpc_mesh;
 
 int uhpc_mesh_units_parse(const char *text, double *unit);
@@ -57,6 +61,9 @@ int uhpc_mesh_units_parse(const char *text, double *unit);
  * (these two refused unless o->repair), consistently oriented (fixed) and outward (fixed by
  * reversing all faces). Errors name the file and what is wrong. */
 int uhpc_mesh_load(const char *path, const uhpc_mesh_opts *o, uhpc_mesh *m);
+/* The same for a file of one or (with o->split_shells) several shells: *out = *n meshes
+ * (free each with uhpc_mesh_free, then the array with free). */
+int uhpc_mesh_load_shells(const char *path, const uhpc_mesh_opts *o, uhpc_mesh **out, size_t *n);
 /* The same checks on a triangle soup given in memory (coordinates already in metres). */
 int uhpc_mesh_from_triangles(const char *what, const double *v, size_t nv, const int32_t *f,
                              size_t nf, const uhpc_mesh_opts *o, uhpc_mesh *m);

@@ -48,6 +48,22 @@ z='\x00\x00\x00\x00'; o='\x00\x00\x80\x3f'; nan='\x00\x00\xc0\x7f'
 check "NaN mesh exit 2" '[ $rc -eq 2 ]'
 check "NaN mesh message" 'grep -q "nan.stl: facet 2 has a non-finite coordinate" "$T/err"'
 check "NaN mesh no output" 'empty'
+# two disjoint tetrahedra in one file: two shells, refused naming the count
+printf 'OFF\n8 8 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n5 0 0\n6 0 0\n5 1 0\n5 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n3 4 6 5\n3 4 5 7\n3 4 7 6\n3 5 6 7\n' > "$T/two.off"
+"$UHPC" pack --meshes "$T/two.off" --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
+check "two shells exit 2" '[ $rc -eq 2 ]'
+check "two shells message" 'grep -q "two.off: mesh has 2 shells .*--split-shells" "$T/err"'
+check "two shells no output" 'empty'
+"$UHPC" pack --preset small --specimen cylinder:6,8 --aggregate-fraction 0.2 --meshes "$T/two.off" --split-shells \
+    --out "$T/out/t.h5" --quiet 2>"$T/err"; rc=$?
+check "--split-shells: each shell a grain" '[ $rc -eq 0 ] && tr -d " \n" < "$T/out/t.pack.json" | grep -q "\"shell\":\[2,2\]"'
+rm -f "$T/out"/*
+# a binary STL cut short: its size disagrees with the triangle count in its header
+head -c $((84 + 50 * 3 + 20)) "$T/nan.stl" > "$T/short.stl"
+"$UHPC" pack --meshes "$T/short.stl" --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
+check "short STL exit 2" '[ $rc -eq 2 ]'
+check "short STL message" 'grep -q "short.stl: binary STL declares 4 triangles (284 bytes) but the file has 254 bytes (truncated)" "$T/err"'
+check "short STL no output" 'empty'
 "$UHPC" pack --meshes "$T/nosuch" --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
 check "missing meshes exit 2" '[ $rc -eq 2 ] && grep -q "nosuch: no such file" "$T/err" && empty'
 "$UHPC" pack --meshes "$SRC/data/grains" --specimen cylinder:6,8 --aggregate-fraction 0.65 --restarts 1 \

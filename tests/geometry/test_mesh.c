@@ -185,6 +185,30 @@ static void test_file_formats(void **st)
     tm_free(&s);
 }
 
+/* icosphere (k subdivisions) whose vertex 0 is moved 5 % outside the vertex of distance rank
+ * 6 * far from it: the faces around it fold over their neighbours (a self-intersection) */
+static tmesh folded_sphere(int k, int far)
+{
+    tmesh s = tm_sphere(1.0, k);
+    double th = 0, *d = malloc(s.nv * sizeof *d);
+    for (size_t i = 0; i < s.nv; i++) {
+        double dx = s.v[3 * i] - s.v[0], dy = s.v[3 * i + 1] - s.v[1], dz = s.v[3 * i + 2] - s.v[2];
+        d[i] = dx * dx + dy * dy + dz * dz;
+    }
+    size_t best = 0;
+    for (int r = 0; r < 6 * far; r++) {
+        double bd = 1e9;
+        for (size_t i = 1; i < s.nv; i++)
+            if (d[i] > th && d[i] < bd)
+                bd = d[i], best = i;
+        th = bd;
+    }
+    for (int c = 0; c < 3; c++)
+        s.v[c] = 1.05 * s.v[3 * best + c];
+    free(d);
+    return s;
+}
+
 static int expect_load_error(const char *path, const uhpc_mesh_opts *o, const char *needle)
 {
     uhpc_mesh m;
@@ -251,8 +275,8 @@ static void test_bad_meshes(void **st)
     uhpc_mesh_free(&m);
     remove(path);
     tm_free(&one);
-    /* self-intersecting: two overlapping cubes in one file; refused, even with --repair CGAL
-     * either repairs it into a valid closed mesh or the load fails with a message */
+    /* two overlapping cubes in one file are two shells: refused naming the count; with
+     * split_shells each is a mesh of its own (unit volume) */
     tmesh a = tm_box(0, 0, 0, 1, 1, 1), b = tm_box(0.5, 0.5, 0.5, 1.5, 1.5, 1.5);
     tmesh two = {16, 24, malloc(48 * sizeof(double)), malloc(72 * sizeof(int32_t))};
     memcpy(two.v, a.v, 24 * sizeof(double));
@@ -260,19 +284,63 @@ static void test_bad_meshes(void **st)
     memcpy(two.f, a.f, 36 * sizeof(int32_t));
     for (int i = 0; i < 36; i++)
         two.f[36 + i] = b.f[i] + 8;
-    tu_path(path, sizeof path, "selfx.off");
+    tu_path(path, sizeof path, "twoshells.off");
     tm_write_off(&two, path);
-    assert_true(expect_load_error(path, &M1, "self-intersects"));
-    uhpc_mesh_opts rep = {1.0, 1};
-    uhpc_error_clear();
-    if (uhpc_mesh_load(path, &rep, &m) == 0) {
-        assert_true(m.self_intersections_repaired);
-        assert_true(m.volume > 0);
-        uhpc_mesh_free(&m);
-    } else
-        assert_non_null(strstr(uhpc_error_message(), "self-intersect"));
+    assert_true(expect_load_error(path, &M1, "mesh has 2 shells"));
+    {
+        uhpc_mesh_opts sp = {1.0, 0, 0, 1};
+        uhpc_mesh *ms;
+        size_t nms;
+        assert_int_equal(uhpc_mesh_load_shells(path, &sp, &ms, &nms), 0);
+        assert_int_equal(nms, 2);
+        for (size_t i = 0; i < nms; i++) {
+            assert_true(fabs(ms[i].volume - 1.0) < 1e-12);
+            assert_int_equal(ms[i].shell, (int)i + 1);
+            uhpc_mesh_free(&ms[i]);
+        }
+        free(ms);
+    }
     remove(path);
     tm_free(&two);
+    /* self-intersecting, one shell: a cube whose corner (1,1,1) is pushed through the bottom
+     * face; refused, and beyond what CGAL's repair can fix */
+    tmesh pc = tm_box(0, 0, 0, 1, 1, 1);
+    pc.v[18] = 0.6, pc.v[19] = 0.6, pc.v[20] = -0.3;
+    tu_path(path, sizeof path, "selfx.off");
+    tm_write_off(&pc, path);
+    assert_true(expect_load_error(path, &M1, "self-intersects"));
+    uhpc_mesh_opts rep = {1.0, 1, 0, 0}, repf = {1.0, 1, 1, 0};
+    assert_true(expect_load_error(path, &rep, "CGAL could not repair it"));
+    remove(path);
+    tm_free(&pc);
+    /* icospheres with one vertex moved 5 % outside another's place, folding the surface over
+     * itself: CGAL's repair changes the enclosed volume by +2.7 % (refused without force) and
+     * -0.4 % (accepted); the change reported is the input's enclosed volume against the
+     * repaired mesh's */
+    for (int c = 0; c < 2; c++) {
+        tmesh sph = folded_sphere(c == 0 ? 1 : 2, c == 0 ? 2 : 4);
+        double v_in = fabs(tm_volume(&sph));
+        tu_path(path, sizeof path, "fold.off");
+        tm_write_off(&sph, path);
+        assert_true(expect_load_error(path, &M1, "self-intersects"));
+        uhpc_error_clear();
+        int r1 = uhpc_mesh_load(path, &rep, &m);
+        if (c == 0) {
+            assert_int_equal(r1, -1);
+            assert_non_null(strstr(uhpc_error_message(), "changes the volume by +"));
+            assert_non_null(strstr(uhpc_error_message(), "--force"));
+        } else {
+            assert_int_equal(r1, 0);
+            uhpc_mesh_free(&m);
+        }
+        assert_int_equal(uhpc_mesh_load(path, &repf, &m), 0);
+        assert_true(m.self_intersections_repaired);
+        assert_true(fabs(m.repair_volume_change - (m.volume - v_in) / v_in) < 1e-9);
+        assert_true(c == 0 ? m.repair_volume_change > 0.01 : fabs(m.repair_volume_change) < 0.01);
+        uhpc_mesh_free(&m);
+        remove(path);
+        tm_free(&sph);
+    }
     /* non-manifold: the two cubes sharing only the edge x = 1, y = 1 */
     tmesh e = tm_box(1, 1, 0, 2, 2, 1);
     tmesh nm = {16, 24, malloc(48 * sizeof(double)), malloc(72 * sizeof(int32_t))};
