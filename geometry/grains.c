@@ -556,7 +556,15 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
         const uhpc_mesh *tm = &lib[gg.tmpl];
         int ok = 0;
         double centre[3];
-        for (int rot = 0; rot < 3 && !ok; rot++) {
+        /* a grain that finds no place in three rotations (the last with a scan of every
+         * position) tries the other library meshes before it counts as failed: one shape may
+         * fit a hole another does not, and a failure costs the grading */
+        for (int rot = 0; rot < 3 * (int)nlib && !ok; rot++) {
+            if (rot && rot % 3 == 0) {
+                gg.tmpl = (gg.tmpl + 1) % (int)nlib;
+                gg.scale = s / lib[gg.tmpl].eq_diameter;
+                tm = &lib[gg.tmpl];
+            }
             quat_random(r, gg.q);
             double sub[3] = {gsl_rng_uniform(r) * h, gsl_rng_uniform(r) * h,
                              gsl_rng_uniform(r) * h};
@@ -577,7 +585,7 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
              * lattice position (from a random start, up to a budget), so that a hole that
              * exists is found even late in the filling */
             size_t per = (size_t)(sp->attempts / 3 + 1);
-            size_t nscan = rot == 2 ? (npos < scan_budget ? npos : scan_budget) : 0;
+            size_t nscan = rot % 3 == 2 ? (npos < scan_budget ? npos : scan_budget) : 0;
             size_t p0 = (size_t)(gsl_rng_uniform(r) * (double)npos) % npos;
             for (size_t a = 0; a < per + nscan && !ok; a++) {
                 size_t K[3];

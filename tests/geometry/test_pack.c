@@ -300,8 +300,9 @@ static void test_grain_placement(void **st)
     uhpc_mesh_library_free(lib, nlib);
 }
 
-/* The table4 preset's grains (4.5-6.5 mm in a 13 x 26 mm cylinder) jam at random: with seed 4
- * the first attempt stops short of the fraction, a restart reaches it. */
+/* The table4 preset's grains (4.5-6.5 mm in a 13 x 26 mm cylinder) jam at random: with one
+ * library mesh, a fraction of 0.31 and seed 1 the first attempt stops short, a restart reaches
+ * the fraction. */
 static void test_grain_restart(void **st)
 {
     (void)st;
@@ -309,28 +310,28 @@ static void test_grain_restart(void **st)
     uhpc_mesh *lib = bundled(&nlib);
     uhpc_grain_spec gs = {.shape = UHPC_SPECIMEN_CYLINDER,
                           .dims = {13e-3, 26e-3},
-                          .fraction = 0.30,
+                          .fraction = 0.31,
                           .voxel = 0.12e-3,
                           .attempts = 30000,
                           .max_failures = 20,
                           .restarts = 8,
-                          .seed = 4};
+                          .seed = 1};
     assert_int_equal(uhpc_grading_parse("sieve:4.5,6.5", &gs.grading), 0);
     uhpc_grain_set set;
     uhpc_error_clear();
-    int rc = uhpc_grains_place(&gs, lib, nlib, &set);
+    int rc = uhpc_grains_place(&gs, lib, 1, &set);
     if (rc)
         fprintf(stderr, "%s\n", uhpc_error_message());
     assert_int_equal(rc, 0);
     assert_true(set.restarts >= 1);
     /* within half the smallest grain's volume of the target */
     double V = M_PI / 4 * 13e-3 * 13e-3 * 26e-3, vmin = M_PI / 6 * pow(4.5e-3, 3);
-    assert_true(fabs(set.reached - 0.30) <= 0.5 * vmin / V + 1e-12);
+    assert_true(fabs(set.reached - 0.31) <= 0.5 * vmin / V + 1e-12);
     uhpc_grain_set_free(&set);
     /* without restarts the same seed fails, naming the attempts */
     gs.restarts = 0;
     uhpc_error_clear();
-    assert_int_equal(uhpc_grains_place(&gs, lib, nlib, &set), -1);
+    assert_int_equal(uhpc_grains_place(&gs, lib, 1, &set), -1);
     assert_non_null(strstr(uhpc_error_message(), "in each of 1 attempts"));
     uhpc_mesh_library_free(lib, nlib);
 }
