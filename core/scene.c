@@ -227,6 +227,12 @@ static int read_mat(hid_t g, void *m, const mat_attr *t, size_t n, const char *f
 
 int uhpc_scene_write(const uhpc_scene *s, const char *path)
 {
+    return uhpc_scene_write_ext(s, path, NULL, NULL);
+}
+
+int uhpc_scene_write_ext(const uhpc_scene *s, const char *path,
+                         int (*extra)(int64_t file, void *ctx, const char *path), void *ctx)
+{
     if (uhpc_scene_validate(s, path))
         return -1;
     uhpc_h5_quiet();
@@ -309,6 +315,8 @@ int uhpc_scene_write(const uhpc_scene *s, const char *path)
         goto fail;
     H5Gclose(g);
     g = -1;
+    if (extra && extra((int64_t)f, ctx, path))
+        goto fail;
     if (H5Fclose(f) < 0) {
         f = -1;
         uhpc_error_set(UHPC_EIO, "%s: cannot close HDF5 file", path);

@@ -682,6 +682,7 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
             uhpc_error_set(UHPC_ETOOBIG, "more than 2^31 grains");
             goto done;
         }
+        gg.voxel_volume = (double)lv.nin * h * h * h;
         out->g[out->n++] = gg;
         out->per_template[gg.tmpl]++;
         out->voxel_fraction += (double)lv.nin * h * h * h / V;

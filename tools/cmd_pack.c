@@ -77,6 +77,19 @@ static int dir_exists_for(const char *path)
 }
 
 /* {path: sha256} of the inputs, or one combined hash when the list would not fit */
+struct grains_ctx {
+    const uhpc_pack_report *r;
+    const uhpc_scene *s;
+    const uhpc_mesh *lib;
+    size_t nlib;
+};
+
+static int write_grains(int64_t file, void *ctx, const char *path)
+{
+    const struct grains_ctx *c = ctx;
+    return uhpc_grains_write_h5(file, path, &c->r->grains, c->s, c->lib, c->nlib);
+}
+
 static void inputs_json(uhpc_scene *s, const uhpc_mesh *lib, size_t nlib, const char *extra[],
                         int nextra)
 {
@@ -394,7 +407,8 @@ int uhpc_cmd_pack(int argc, char **argv)
         inputs_json(&s, lib, nlib, extra, ne);
     }
     double tw = uhpc_now();
-    if (uhpc_scene_write(&s, out))
+    struct grains_ctx gctx = {&r, &s, lib, nlib};
+    if (uhpc_scene_write_ext(&s, out, write_grains, &gctx))
         goto fail;
     if (uhpc_scene_write_xdmf(&s, out, xpath)) {
         unlink(out);

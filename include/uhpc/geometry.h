@@ -127,6 +127,7 @@ typedef struct {
     double T[12]; /* template -> world */
     double Tinv[12];
     double volume;       /* exact mesh volume after scaling [m^3] */
+    double voxel_volume; /* volume of its voxels on the placement grid [m^3] */
     double lo[3], hi[3]; /* world bounding box */
 } uhpc_grain;
 
@@ -185,6 +186,13 @@ int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nl
 void uhpc_grain_set_free(uhpc_grain_set *gs);
 /* Build the affine maps of a grain from its template, scale, quaternion and centre position. */
 void uhpc_grain_transform(uhpc_grain *g, const uhpc_mesh *tmpl, const double centre[3]);
+
+/* Write the placed grains as the group /grains of an open scene file (an hid_t, see
+ * uhpc_scene_write_ext): per grain the library mesh (index into the attribute "meshes", a JSON
+ * list of file, shell and SHA-256), scale, size, rotation, centre, exact volume, voxel volume
+ * and aggregate particle count (from s->grain). docs/formats.md. */
+int uhpc_grains_write_h5(int64_t file, const char *path, const uhpc_grain_set *gs,
+                         const uhpc_scene *s, const uhpc_mesh *lib, size_t nlib);
 
 /* Mark particles whose centre lies inside a grain as aggregate (phase 1, grain index), the rest
  * binder. *ambiguous (optional) = particles found inside two grains (kept in the first). */

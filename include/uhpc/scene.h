@@ -93,6 +93,11 @@ int uhpc_scene_validate(const uhpc_scene *s, const char *what);
 double uhpc_scene_cross_section(const uhpc_scene *s);
 
 int uhpc_scene_write(const uhpc_scene *s, const char *path);
+/* The same, with extra(file, ctx, path) called on the open HDF5 file (an hid_t) before it is
+ * closed and renamed, so that a writer of further groups (uhpc pack: /grains) stays within the
+ * one atomic write; extra returns 0 or -1 with the error set. */
+int uhpc_scene_write_ext(const uhpc_scene *s, const char *path,
+                         int (*extra)(int64_t file, void *ctx, const char *path), void *ctx);
 int uhpc_scene_read(uhpc_scene *s, const char *path);
 /* XDMF companion so ParaView opens the particles (coloured by phase) directly. */
 int uhpc_scene_write_xdmf(const uhpc_scene *s, const char *h5path, const char *xdmf_path);

@@ -3,6 +3,7 @@
 #include "test_util.h"
 #include "uhpc/core.h"
 #include "uhpc/geometry.h"
+#include "uhpc/h5util.h"
 
 #include <gsl/gsl_rng.h>
 #include <string.h>
@@ -537,6 +538,102 @@ static int same_scene(const uhpc_scene *a, const uhpc_scene *b)
            a->z_bottom == b->z_bottom && a->z_top == b->z_top;
 }
 
+/* /grains in the scene: read back and checked against the placement and the particle phases */
+struct gctx {
+    const uhpc_pack_report *r;
+    const uhpc_scene *s;
+    const uhpc_mesh *lib;
+    size_t nlib;
+};
+static int gwrite(int64_t f, void *ctx, const char *path)
+{
+    const struct gctx *c = ctx;
+    return uhpc_grains_write_h5(f, path, &c->r->grains, c->s, c->lib, c->nlib);
+}
+
+static void test_grains_in_scene(void **st)
+{
+    (void)st;
+    size_t nlib;
+    uhpc_mesh *lib = bundled(&nlib);
+    uhpc_scene s;
+    uhpc_pack_report r;
+    build_small_order(&s, &r, 2, lib, nlib, UHPC_PACK_ORDER_CELL);
+    char path[1024];
+    tu_path(path, sizeof path, "grains_scene.h5");
+    struct gctx c = {&r, &s, lib, nlib};
+    assert_int_equal(uhpc_scene_write_ext(&s, path, gwrite, &c), 0);
+    size_t n = r.grains.n;
+    assert_true(n > 10);
+    hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    assert_true(f >= 0);
+    hid_t g = H5Gopen(f, "grains", H5P_DEFAULT);
+    assert_true(g >= 0);
+    long long cnt = 0;
+    assert_int_equal(uhpc_h5_get_attr_int(g, "count", &cnt, path), 0);
+    assert_int_equal(cnt, (long long)n);
+    char meshes[8192];
+    assert_int_equal(uhpc_h5_get_attr_string(g, "meshes", meshes, sizeof meshes, path), 0);
+    char hex[65];
+    assert_int_equal(uhpc_sha256_file(lib[1].path, hex), 0);
+    assert_non_null(strstr(meshes, hex));
+    int32_t *mi = malloc(n * 4), *np = malloc(n * 4);
+    double *size = malloc(n * 8), *vol = malloc(n * 8), *pos = malloc(3 * n * 8),
+           *T = malloc(12 * n * 8), *q = malloc(4 * n * 8), *vv = malloc(n * 8);
+    assert_int_equal(uhpc_h5_read(g, "mesh", H5T_NATIVE_INT32, n, 0, mi, path), 0);
+    assert_int_equal(uhpc_h5_read(g, "particles", H5T_NATIVE_INT32, n, 0, np, path), 0);
+    assert_int_equal(uhpc_h5_read(g, "size", H5T_NATIVE_DOUBLE, n, 0, size, path), 0);
+    assert_int_equal(uhpc_h5_read(g, "volume", H5T_NATIVE_DOUBLE, n, 0, vol, path), 0);
+    assert_int_equal(uhpc_h5_read(g, "voxel_volume", H5T_NATIVE_DOUBLE, n, 0, vv, path), 0);
+    assert_int_equal(uhpc_h5_read(g, "position", H5T_NATIVE_DOUBLE, n, 3, pos, path), 0);
+    assert_int_equal(uhpc_h5_read(g, "transform", H5T_NATIVE_DOUBLE, n, 12, T, path), 0);
+    assert_int_equal(uhpc_h5_read(g, "rotation", H5T_NATIVE_DOUBLE, n, 4, q, path), 0);
+    H5Gclose(g);
+    H5Fclose(f);
+    /* particles per grain counted here from the phases */
+    size_t *mine = calloc(n, sizeof *mine), agg = 0;
+    for (size_t i = 0; i < s.np; i++)
+        if (s.phase[i] == UHPC_PHASE_AGGREGATE) {
+            mine[s.grain[i]]++;
+            agg++;
+        }
+    size_t sum = 0;
+    double vvsum = 0, V = M_PI / 4 * 6e-3 * 6e-3 * 8e-3;
+    for (size_t k = 0; k < n; k++) {
+        assert_int_equal((size_t)np[k], mine[k]);
+        sum += np[k];
+        assert_true(mi[k] >= 0 && (size_t)mi[k] < nlib);
+        assert_true(fabs(vol[k] - M_PI / 6 * pow(size[k], 3)) < 1e-9 * vol[k]);
+        assert_true(fabs(q[4 * k] * q[4 * k] + q[4 * k + 1] * q[4 * k + 1] +
+                         q[4 * k + 2] * q[4 * k + 2] + q[4 * k + 3] * q[4 * k + 3] - 1) < 1e-12);
+        /* the stored pose maps the template onto the grain: its volume scales by det(T) and
+         * every vertex lands inside the cylinder */
+        const double *t = T + 12 * k;
+        double det = t[0] * (t[4] * t[8] - t[5] * t[7]) - t[1] * (t[3] * t[8] - t[5] * t[6]) +
+                     t[2] * (t[3] * t[7] - t[4] * t[6]);
+        assert_true(fabs(det * lib[mi[k]].volume - vol[k]) < 1e-9 * vol[k]);
+        for (size_t v = 0; v < lib[mi[k]].nv; v++) {
+            double y[3];
+            uhpc_affine_apply(t, lib[mi[k]].v + 3 * v, y);
+            assert_true(hypot(y[0], y[1]) <= 3e-3 * (1 + 1e-9) && y[2] >= -1e-12 && y[2] <= 8e-3);
+        }
+        /* the position is the image of the template's centroid */
+        double x[3];
+        uhpc_affine_apply(t, lib[mi[k]].centroid, x);
+        for (int d = 0; d < 3; d++)
+            assert_true(fabs(x[d] - pos[3 * k + d]) < 1e-15);
+        vvsum += vv[k];
+    }
+    assert_int_equal(sum, agg);
+    assert_true(fabs(vvsum / V - r.grains.voxel_fraction) < 1e-9);
+    assert_true(fabs(vvsum / V - r.grains.reached) < 0.02);
+    free(mine), free(mi), free(np), free(size), free(vol), free(pos), free(T), free(q), free(vv);
+    remove(path);
+    uhpc_scene_free(&s);
+    uhpc_pack_report_free(&r);
+    uhpc_mesh_library_free(lib, nlib);
+}
+
 static void test_same_seed(void **st)
 {
     (void)st;
@@ -660,6 +757,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_grain_restart),
         cmocka_unit_test(test_grading),
         cmocka_unit_test(test_clinker),
+        cmocka_unit_test(test_grains_in_scene),
         cmocka_unit_test(test_same_seed),
         cmocka_unit_test(test_order),
     };
