@@ -43,9 +43,31 @@ int uhpc_grading_parse(const char *text, uhpc_grading *g)
     memset(g, 0, sizeof *g);
     double a, b;
     char tail;
-    if (!strncmp(text, "sieve:", 6)) {
-        if (sscanf(text + 6, "%lf,%lf%c", &a, &b, &tail) != 2)
-            return uhpc_error_set(UHPC_EINVAL, "grading \"%s\": expected sieve:MIN,MAX (mm)", text);
+    if (!strncmp(text, "fuller:", 7)) {
+        /* Fuller-Thompson: passing (d / MAX)^N, sampled on 32 geometric steps (the curve is
+         * linear between them); rescaled to 0 at MIN like any table */
+        double nexp;
+        if (sscanf(text + 7, "%lf,%lf,%lf%c", &nexp, &a, &b, &tail) != 3 || !(nexp > 0) ||
+            !(a > 0) || !(b > a))
+            return uhpc_error_set(UHPC_EINVAL,
+                                  "grading \"%s\": expected fuller:N,MIN,MAX (N > 0, 0 < MIN < "
+                                  "MAX, mm)",
+                                  text);
+        g->n = 33;
+        for (int i = 0; i < g->n; i++) {
+            double d = a * pow(b / a, i / 32.0);
+            g->size[i] = d * 1e-3;
+            g->passing[i] = pow(d / b, nexp);
+        }
+        g->size[g->n - 1] = b * 1e-3;
+        g->passing[g->n - 1] = 1;
+        return grading_check(g, text);
+    }
+    if (!strncmp(text, "sieve:", 6) || !strncmp(text, "linear:", 7)) {
+        const char *nums = text + (text[0] == 's' ? 6 : 7);
+        if (sscanf(nums, "%lf,%lf%c", &a, &b, &tail) != 2)
+            return uhpc_error_set(
+                UHPC_EINVAL, "grading \"%s\": expected sieve:MIN,MAX or linear:MIN,MAX (mm)", text);
         g->n = 2;
         g->size[0] = a * 1e-3;
         g->size[1] = b * 1e-3;
@@ -93,7 +115,9 @@ int uhpc_grading_parse(const char *text, uhpc_grading *g)
                 g->passing[i] *= 0.01;
         return grading_check(g, path);
     }
-    return uhpc_error_set(UHPC_EINVAL, "grading \"%s\": expected sieve:MIN,MAX or table:FILE",
+    return uhpc_error_set(UHPC_EINVAL,
+                          "grading \"%s\": expected sieve:MIN,MAX, linear:MIN,MAX, "
+                          "fuller:N,MIN,MAX or table:FILE",
                           text);
 }
 

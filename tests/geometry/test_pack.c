@@ -334,6 +334,16 @@ static void test_grain_restart(void **st)
     uhpc_error_clear();
     assert_int_equal(uhpc_grains_place(&gs, lib, 1, &set), -1);
     assert_non_null(strstr(uhpc_error_message(), "in each of 1 attempts"));
+    /* seed 2 reaches the fraction, but with failed grains made up by the finest: refused for
+     * the grading unless the drift is allowed */
+    gs.seed = 2;
+    uhpc_error_clear();
+    assert_int_equal(uhpc_grains_place(&gs, lib, 1, &set), -1);
+    assert_non_null(strstr(uhpc_error_message(), "deviate from the requested grading by KS"));
+    gs.allow_drift = 1;
+    assert_int_equal(uhpc_grains_place(&gs, lib, 1, &set), 0);
+    assert_true(set.ks - uhpc_grading_ks_floor(set.g, set.n) > UHPC_GRADING_KS_ERROR);
+    uhpc_grain_set_free(&set);
     uhpc_mesh_library_free(lib, nlib);
 }
 
@@ -375,6 +385,16 @@ static void test_grading(void **st)
     assert_int_equal(uhpc_grading_parse(spec, &g), -1);
     assert_non_null(strstr(uhpc_error_message(), "increase"));
     remove(path);
+    /* Fuller with exponent 0.5 from 1 to 4 mm: passing (sqrt(d/4) - 1/2) / (1 - 1/2) */
+    assert_int_equal(uhpc_grading_parse("fuller:0.5,1,4", &g), 0);
+    assert_true(fabs(uhpc_grading_passing(&g, 2e-3) - (sqrt(0.5) - 0.5) / 0.5) < 1e-12);
+    assert_true(fabs(uhpc_grading_passing(&g, 3e-3) - (sqrt(0.75) - 0.5) / 0.5) < 2e-3);
+    assert_true(fabs(uhpc_grading_passing(&g, 4e-3) - 1) < 1e-15);
+    assert_int_equal(uhpc_grading_parse("linear:1,2", &g), 0);
+    assert_true(fabs(uhpc_grading_passing(&g, 1.25e-3) - 0.25) < 1e-12);
+    uhpc_error_clear();
+    assert_int_equal(uhpc_grading_parse("fuller:0.5,4,1", &g), -1);
+    assert_non_null(strstr(uhpc_error_message(), "fuller:N,MIN,MAX"));
     assert_int_equal(uhpc_grading_parse("sieve:2,1", &g), -1);
     assert_int_equal(uhpc_grading_parse("bogus", &g), -1);
 }
