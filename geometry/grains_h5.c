@@ -5,7 +5,7 @@
 #include "uhpc/core.h"
 #include "uhpc/h5util.h"
 
-#include <jansson.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -22,10 +22,19 @@ int uhpc_grains_write_h5(int64_t file, const char *path, const uhpc_grain_set *g
     double *q = malloc(4 * (n ? n : 1) * sizeof(double)),
            *c = malloc(3 * (n ? n : 1) * sizeof(double));
     double *T = malloc(12 * (n ? n : 1) * sizeof(double));
-    json_t *meshes = json_array();
-    char *mtxt = NULL;
+    /* the library as datasets (an attribute is limited to 64 kB, a large library is not) */
+    size_t nm = nlib ? nlib : 1;
+    char *files = calloc(nm, 1024), *sha = calloc(nm, 65);
+    int32_t *shell = calloc(nm, sizeof *shell);
+    double *mvol = calloc(nm, sizeof *mvol), *meq = calloc(nm, sizeof *meq);
+    hid_t tf = H5Tcopy(H5T_C_S1), th = H5Tcopy(H5T_C_S1);
     int rc = -1;
-    if (!tmpl || !np || !scale || !size || !vol || !vvol || !q || !c || !T || !meshes) {
+    if (tf < 0 || th < 0 || H5Tset_size(tf, 1024) < 0 || H5Tset_size(th, 65) < 0) {
+        uhpc_error_set(UHPC_EIO, "%s: cannot create HDF5 string types", path);
+        goto done;
+    }
+    if (!tmpl || !np || !scale || !size || !vol || !vvol || !q || !c || !T || !files || !sha ||
+        !shell || !mvol || !meq) {
         uhpc_error_set(UHPC_ENOMEM, "%s: out of memory writing the grains", path);
         goto done;
     }
@@ -45,23 +54,21 @@ int uhpc_grains_write_h5(int64_t file, const char *path, const uhpc_grain_set *g
         if (s->phase[p] == UHPC_PHASE_AGGREGATE && s->grain[p] >= 0 && (size_t)s->grain[p] < n)
             np[s->grain[p]]++;
     for (size_t k = 0; k < nlib; k++) {
-        char hex[65] = "";
-        if (uhpc_sha256_file(lib[k].path, hex))
+        if (uhpc_sha256_file(lib[k].path, sha + 65 * k))
             goto done;
-        json_array_append_new(meshes,
-                              json_pack("{s:s,s:i,s:s,s:f,s:f}", "file", lib[k].path, "shell",
-                                        lib[k].shell, "sha256", hex, "volume_m3", lib[k].volume,
-                                        "eq_diameter_m", lib[k].eq_diameter));
-    }
-    mtxt = json_dumps(meshes, JSON_COMPACT | JSON_REAL_PRECISION(17));
-    if (!mtxt) {
-        uhpc_error_set(UHPC_ENOMEM, "%s: out of memory writing the grains", path);
-        goto done;
+        snprintf(files + 1024 * k, 1024, "%s", lib[k].path);
+        shell[k] = lib[k].shell;
+        mvol[k] = lib[k].volume;
+        meq[k] = lib[k].eq_diameter;
     }
     if ((g = uhpc_h5_group(f, "grains", path)) < 0)
         goto done;
     if (uhpc_h5_attr_int(g, "count", (long long)n, path) ||
-        uhpc_h5_attr_string(g, "meshes", mtxt, path) ||
+        uhpc_h5_write(g, "mesh_file", tf, nlib, 0, files, path) ||
+        uhpc_h5_write(g, "mesh_sha256", th, nlib, 0, sha, path) ||
+        uhpc_h5_write(g, "mesh_shell", H5T_NATIVE_INT32, nlib, 0, shell, path) ||
+        uhpc_h5_write(g, "mesh_volume", H5T_NATIVE_DOUBLE, nlib, 0, mvol, path) ||
+        uhpc_h5_write(g, "mesh_eq_diameter", H5T_NATIVE_DOUBLE, nlib, 0, meq, path) ||
         uhpc_h5_attr_string(g, "transform_convention",
                             "world = T[0:9] (row-major 3x3) * template + T[9:12]; "
                             "T[0:9] = scale * R(rotation)",
@@ -80,8 +87,11 @@ int uhpc_grains_write_h5(int64_t file, const char *path, const uhpc_grain_set *g
 done:
     if (g >= 0)
         H5Gclose(g);
-    json_decref(meshes);
-    free(mtxt);
+    if (tf >= 0)
+        H5Tclose(tf);
+    if (th >= 0)
+        H5Tclose(th);
+    free(files), free(sha), free(shell), free(mvol), free(meq);
     free(tmpl), free(np), free(scale), free(size), free(vol), free(vvol), free(q), free(c), free(T);
     return rc;
 }

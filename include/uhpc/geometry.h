@@ -188,9 +188,9 @@ void uhpc_grain_set_free(uhpc_grain_set *gs);
 void uhpc_grain_transform(uhpc_grain *g, const uhpc_mesh *tmpl, const double centre[3]);
 
 /* Write the placed grains as the group /grains of an open scene file (an hid_t, see
- * uhpc_scene_write_ext): per grain the library mesh (index into the attribute "meshes", a JSON
- * list of file, shell and SHA-256), scale, size, rotation, centre, exact volume, voxel volume
- * and aggregate particle count (from s->grain). docs/formats.md. */
+ * uhpc_scene_write_ext): the library meshes (file, SHA-256, shell) and per grain its mesh,
+ * scale, size, rotation, centre, exact volume, voxel volume and aggregate particle count (from
+ * s->grain). docs/formats.md. */
 int uhpc_grains_write_h5(int64_t file, const char *path, const uhpc_grain_set *gs,
                          const uhpc_scene *s, const uhpc_mesh *lib, size_t nlib);
 

@@ -592,11 +592,21 @@ static void test_grains_in_scene(void **st)
     long long cnt = 0;
     assert_int_equal(uhpc_h5_get_attr_int(g, "count", &cnt, path), 0);
     assert_int_equal(cnt, (long long)n);
-    char meshes[8192];
-    assert_int_equal(uhpc_h5_get_attr_string(g, "meshes", meshes, sizeof meshes, path), 0);
-    char hex[65];
-    assert_int_equal(uhpc_sha256_file(lib[1].path, hex), 0);
-    assert_non_null(strstr(meshes, hex));
+    {
+        char *files = malloc(nlib * 1024), *sha = malloc(nlib * 65), hex[65];
+        hid_t tf = H5Tcopy(H5T_C_S1), th = H5Tcopy(H5T_C_S1);
+        H5Tset_size(tf, 1024);
+        H5Tset_size(th, 65);
+        assert_int_equal(uhpc_h5_read(g, "mesh_file", tf, nlib, 0, files, path), 0);
+        assert_int_equal(uhpc_h5_read(g, "mesh_sha256", th, nlib, 0, sha, path), 0);
+        for (size_t k = 0; k < nlib; k++) {
+            assert_string_equal(files + 1024 * k, lib[k].path);
+            assert_int_equal(uhpc_sha256_file(lib[k].path, hex), 0);
+            assert_string_equal(sha + 65 * k, hex);
+        }
+        H5Tclose(tf), H5Tclose(th);
+        free(files), free(sha);
+    }
     int32_t *mi = malloc(n * 4), *np = malloc(n * 4);
     double *size = malloc(n * 8), *vol = malloc(n * 8), *pos = malloc(3 * n * 8),
            *T = malloc(12 * n * 8), *q = malloc(4 * n * 8), *vv = malloc(n * 8);
