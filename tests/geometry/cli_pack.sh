@@ -71,6 +71,16 @@ check "missing meshes exit 2" '[ $rc -eq 2 ] && grep -q "nosuch: no such file" "
 check "impossible fraction exit 2" '[ $rc -eq 2 ]'
 check "impossible fraction message" 'grep -q "reached a volume fraction of only .* in each of 2 attempts" "$T/err"'
 check "impossible fraction no output" 'empty'
+# grading drift: table4's grains from one mesh, seed 2, no restart: failed grains made up by the
+# finest move the grading beyond the tolerance; refused, then accepted with a warning
+one="$SRC/data/grains/MA118C-5-fine-anm-00019.stl"
+"$UHPC" pack --preset table4 --meshes "$one" --aggregate-fraction 0.31 --seed 2 --restarts 0 \
+    --out "$T/out/d.h5" --quiet 2>"$T/err"; rc=$?
+check "grading drift exit 2" '[ $rc -eq 2 ] && grep -q "deviate from the requested grading by KS .*--allow-grading-drift" "$T/err" && empty'
+"$UHPC" pack --preset table4 --meshes "$one" --aggregate-fraction 0.31 --seed 2 --restarts 0 \
+    --allow-grading-drift --out "$T/out/d.h5" --quiet 2>"$T/err"; rc=$?
+check "--allow-grading-drift: written, warned" '[ $rc -eq 0 ] && grep -q "warning: the placed grains deviate from the requested grading" "$T/err" && grep -q "\"grading_drift_allowed\": true" "$T/out/d.pack.json"'
+rm -f "$T/out"/*
 "$UHPC" pack --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
 check "no meshes exit 2" '[ $rc -eq 2 ] && grep -q "needs grain meshes" "$T/err" && empty'
 "$UHPC" pack --aggregate-fraction 0 --specimen cylinder:4,4 --packing-density 0.7 --out "$T/out/x.h5" --quiet 2>"$T/err"; rc=$?
