@@ -23,13 +23,16 @@ static const char *pack_help =
     "  --meshes DIR|FILE...     grain library: mesh files or directories of .stl/.off/.ply/.obj\n"
     "  --mesh-units m|mm|um     units of the mesh files (default mm)\n"
     "  --repair                 remove degenerate faces and self-intersections instead of failing\n"
+    "  --force                  accept a repair that changes a grain's volume by more than 1 %\n"
+    "  --split-shells           take each shell of a multi-shell mesh as a grain (else refused)\n"
     "  --preset paper|small|table4   paper: Table 4 counts (~327k particles, ~3.6M bonds);\n"
     "                           small: a few thousand particles (seconds); table4: Table 4's\n"
     "                           bond mix in a 13 x 26 mm cylinder (~35k particles)\n"
     "  --specimen cylinder:D,H | prism:X,Y,Z    (default cylinder:8,16)\n"
     "  --aggregate-fraction F   target grain volume fraction (default 0.3658, Table 1)\n"
-    "  --grading sieve:A,B | table:FILE   grain sizes (equivalent-sphere diameter, mm; default\n"
-    "                           sieve:2,5); FILE: CSV rows size_mm,passing (% or fraction)\n"
+    "  --grading sieve:A,B | linear:A,B | fuller:N,A,B | table:FILE   grain sizes (equivalent-\n"
+    "                           sphere diameter, mm; default sieve:1,2.5); FILE: CSV rows\n"
+    "                           size_mm,passing (% or fraction)\n"
     "  --particle-diameter D    particle diameter (default 0.48, Table 4)\n"
     "  --particle-spread S      diameters uniform in D(1-S)..D(1+S) (default 0)\n"
     "  --packing-density PHI    solid fraction of the packing (default 0.58)\n"
@@ -41,6 +44,8 @@ static const char *pack_help =
     "  --voxel H                grain occupancy voxel (default D/4)\n"
     "  --grain-gap G            extra clearance between grains and to the wall (default 0)\n"
     "  --attempts N             random positions per grain before it is dropped (default 3000)\n"
+    "  --restarts N             placement restarts after a jammed attempt (default 8)\n"
+    "  --allow-grading-drift    accept a grading KS distance above 0.08 (warning above 0.03)\n"
     "  --clinker SPEC           binder clinker ratio: const:V | image:LABELS.tif[,extrude]\n"
     "                           | image:LABELS.tif,patches[:EDGE_MM] | grf:MEAN,SD,CORR_MM\n"
     "  --seed S                 random seed (default 1); same seed, same scene (for any\n"
@@ -73,6 +78,19 @@ static int dir_exists_for(const char *path)
 }
 
 /* {path: sha256} of the inputs, or one combined hash when the list would not fit */
+struct grains_ctx {
+    const uhpc_pack_report *r;
+    const uhpc_scene *s;
+    const uhpc_mesh *lib;
+    size_t nlib;
+};
+
+static int write_grains(int64_t file, void *ctx, const char *path)
+{
+    const struct grains_ctx *c = ctx;
+    return uhpc_grains_write_h5(file, path, &c->r->grains, c->s, c->lib, c->nlib);
+}
+
 static void inputs_json(uhpc_scene *s, const uhpc_mesh *lib, size_t nlib, const char *extra[],
                         int nextra)
 {
@@ -84,6 +102,8 @@ static void inputs_json(uhpc_scene *s, const uhpc_mesh *lib, size_t nlib, const 
     size_t alen = 0;
     for (size_t i = 0; i < nlib + (size_t)nextra; i++) {
         const char *p = i < nlib ? lib[i].path : extra[i - nlib];
+        if (i < nlib && lib[i].shell > 1)
+            continue; /* further shells of a file already hashed */
         char hex[65];
         if (uhpc_sha256_file(p, hex)) {
             uhpc_error_clear();
@@ -116,6 +136,8 @@ int uhpc_cmd_pack(int argc, char **argv)
     static const struct option opts[] = {{"meshes", required_argument, 0, 'm'},
                                          {"mesh-units", required_argument, 0, 'u'},
                                          {"repair", no_argument, 0, 'R'},
+                                         {"force", no_argument, 0, 'F'},
+                                         {"split-shells", no_argument, 0, 'K'},
                                          {"preset", required_argument, 0, 'P'},
                                          {"specimen", required_argument, 0, 's'},
                                          {"aggregate-fraction", required_argument, 0, 'f'},
@@ -131,6 +153,8 @@ int uhpc_cmd_pack(int argc, char **argv)
                                          {"voxel", required_argument, 0, 'v'},
                                          {"grain-gap", required_argument, 0, 'G'},
                                          {"attempts", required_argument, 0, 'A'},
+                                         {"restarts", required_argument, 0, 'E'},
+                                         {"allow-grading-drift", no_argument, 0, 'W'},
                                          {"clinker", required_argument, 0, 'c'},
                                          {"seed", required_argument, 0, 'e'},
                                          {"threads", required_argument, 0, 'H'},
@@ -180,6 +204,12 @@ int uhpc_cmd_pack(int argc, char **argv)
             break;
         case 'R':
             mo.repair = 1;
+            break;
+        case 'F':
+            mo.force = 1;
+            break;
+        case 'K':
+            mo.split_shells = 1;
             break;
         case 'P':
             break; /* applied above */
@@ -243,6 +273,18 @@ int uhpc_cmd_pack(int argc, char **argv)
             if (uhpc_cli_double("--grain-gap", optarg, &x))
                 FAIL();
             sp.grain_gap = x * 1e-3;
+            break;
+        case 'E':
+            if (uhpc_cli_long("--restarts", optarg, &l))
+                FAIL();
+            if (l < 0 || l > 1000) {
+                uhpc_error_set(UHPC_ERANGE, "--restarts %ld: expected 0 to 1000", l);
+                FAIL();
+            }
+            sp.restarts = (int)l;
+            break;
+        case 'W':
+            sp.allow_drift = 1;
             break;
         case 'A':
             if (uhpc_cli_long("--attempts", optarg, &l))
@@ -340,7 +382,11 @@ int uhpc_cmd_pack(int argc, char **argv)
                 uhpc_note("%s: %zu degenerate faces removed (--repair)", lib[i].path,
                           lib[i].degenerate_removed);
             if (lib[i].self_intersections_repaired)
-                uhpc_note("%s: self-intersections removed (--repair)", lib[i].path);
+                uhpc_note("%s: self-intersections removed (--repair), volume changed by %+.3f %%",
+                          lib[i].path, 100 * lib[i].repair_volume_change);
+            if (lib[i].shells > 1)
+                uhpc_note("%s: shell %d of %d taken as a grain (--split-shells)", lib[i].path,
+                          lib[i].shell, lib[i].shells);
         }
     }
     if (uhpc_pack_build(&sp, lib, nlib, &s, &r))
@@ -358,7 +404,8 @@ int uhpc_cmd_pack(int argc, char **argv)
         inputs_json(&s, lib, nlib, extra, ne);
     }
     double tw = uhpc_now();
-    if (uhpc_scene_write(&s, out))
+    struct grains_ctx gctx = {&r, &s, lib, nlib};
+    if (uhpc_scene_write_ext(&s, out, write_grains, &gctx))
         goto fail;
     if (uhpc_scene_write_xdmf(&s, out, xpath)) {
         unlink(out);

@@ -27,8 +27,10 @@ extern "C" {
 /* ---------------------------------------------------------------- triangle meshes */
 
 typedef struct {
-    double unit; /* metres per file unit: 1 (m), 1e-3 (mm, default), 1e-6 (um) */
-    int repair;  /* 1: remove degenerate faces and self-intersections instead of refusing */
+    double unit;      /* metres per file unit: 1 (m), 1e-3 (mm, default), 1e-6 (um) */
+    int repair;       /* 1: remove degenerate faces and self-intersections instead of refusing */
+    int force;        /* 1: accept a repair that changes the volume by more than 1 % */
+    int split_shells; /* 1: a file of several shells gives one mesh per shell (else refused) */
 } uhpc_mesh_opts;
 
 /* A closed, manifold, outward-oriented triangle mesh (after the checks of uhpc_mesh_load). */
@@ -48,7 +50,9 @@ typedef struct {
     size_t merged_vertices; /* duplicate vertices merged (STL stores each triangle separately) */
     size_t degenerate_removed;
     int self_intersections_repaired;
-    void *impl; /* CGAL surface mesh + AABB tree (geometry/cgal_mesh.cpp) */
+    double repair_volume_change; /* relative volume change of the self-intersection repair */
+    int shell, shells;           /* shell index in its file (1-based; 0: the whole file), count */
+    void *impl;                  /* CGAL surface mesh + AABB tree (geometry/cgal_mesh.cpp) */
 } uhpc_mesh;
 
 int uhpc_mesh_units_parse(const char *text, double *unit);
@@ -57,6 +61,9 @@ int uhpc_mesh_units_parse(const char *text, double *unit);
  * (these two refused unless o->repair), consistently oriented (fixed) and outward (fixed by
  * reversing all faces). Errors name the file and what is wrong. */
 int uhpc_mesh_load(const char *path, const uhpc_mesh_opts *o, uhpc_mesh *m);
+/* The same for a file of one or (with o->split_shells) several shells: *out = *n meshes
+ * (free each with uhpc_mesh_free, then the array with free). */
+int uhpc_mesh_load_shells(const char *path, const uhpc_mesh_opts *o, uhpc_mesh **out, size_t *n);
 /* The same checks on a triangle soup given in memory (coordinates already in metres). */
 int uhpc_mesh_from_triangles(const char *what, const double *v, size_t nv, const int32_t *f,
                              size_t nf, const uhpc_mesh_opts *o, uhpc_mesh *m);
@@ -120,6 +127,7 @@ typedef struct {
     double T[12]; /* template -> world */
     double Tinv[12];
     double volume;       /* exact mesh volume after scaling [m^3] */
+    double voxel_volume; /* volume of its voxels on the placement grid [m^3] */
     double lo[3], hi[3]; /* world bounding box */
 } uhpc_grain;
 
@@ -132,9 +140,17 @@ typedef struct {
     double gap;       /* minimum gap between grains (to the voxel size) and to the wall
                        * (exact) [m]; 0: grains may touch but never overlap */
     int attempts;     /* random positions tried per grain before giving up on it */
-    int max_failures; /* grains allowed to fail in a row before the placement stops */
+    int max_failures; /* grains allowed to fail in a row before the attempt stops */
+    int restarts;     /* placement attempts after a jammed or drifted one (0: none) */
+    int allow_drift;  /* accept a grading KS distance above UHPC_GRADING_KS_ERROR */
     uint64_t seed;
 } uhpc_grain_spec;
+
+/* Grading tolerance: KS distance between the placed and the requested volume grading, beyond
+ * uhpc_grading_ks_floor, above which pack warns, and above which it fails unless the drift is
+ * allowed. */
+#define UHPC_GRADING_KS_WARN 0.03
+#define UHPC_GRADING_KS_ERROR 0.08
 
 typedef struct {
     uhpc_grain *g;
@@ -147,15 +163,36 @@ typedef struct {
     size_t exact_tests;    /* CGAL mesh-mesh tests of voxel-adjacent grains */
     size_t exact_rejected; /* candidates those tests rejected */
     size_t *per_template;  /* [nlib] grains placed per library mesh */
+    double ks;             /* KS distance of the placed volume grading to the requested one */
+    int restarts;          /* attempts discarded before this one (jammed or drifted) */
 } uhpc_grain_set;
 
-/* Place grains (largest first, random sequential addition on the voxel grid). Fails with
- * UHPC_ERANGE, naming the fraction reached, when the target cannot be reached. */
+/* Requested volume fraction passing size x [m]. */
+double uhpc_grading_passing(const uhpc_grading *g, double x);
+/* Volume fraction of the grains whose size is <= x. */
+double uhpc_grains_passing(const uhpc_grain *grains, size_t n, double x);
+/* Half the largest grain's share of the grains' volume: no set of these grains follows a
+ * continuous curve more closely (KS). The tolerances apply to KS minus this floor. */
+double uhpc_grading_ks_floor(const uhpc_grain *grains, size_t n);
+/* Kolmogorov-Smirnov distance between the grains' volume grading and the requested curve. */
+double uhpc_grading_ks(const uhpc_grading *g, const uhpc_grain *grains, size_t n);
+
+/* Place grains (largest first, sizes tracking the grading, random sequential addition on the
+ * voxel grid; a jammed attempt is restarted). Fails with UHPC_ERANGE, naming the fraction
+ * reached, when the target cannot be reached, or the grading KS distance when it exceeds
+ * UHPC_GRADING_KS_ERROR without allow_drift. */
 int uhpc_grains_place(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nlib,
                       uhpc_grain_set *out);
 void uhpc_grain_set_free(uhpc_grain_set *gs);
 /* Build the affine maps of a grain from its template, scale, quaternion and centre position. */
 void uhpc_grain_transform(uhpc_grain *g, const uhpc_mesh *tmpl, const double centre[3]);
+
+/* Write the placed grains as the group /grains of an open scene file (an hid_t, see
+ * uhpc_scene_write_ext): the library meshes (file, SHA-256, shell) and per grain its mesh,
+ * scale, size, rotation, centre, exact volume, voxel volume and aggregate particle count (from
+ * s->grain). docs/formats.md. */
+int uhpc_grains_write_h5(int64_t file, const char *path, const uhpc_grain_set *gs,
+                         const uhpc_scene *s, const uhpc_mesh *lib, size_t nlib);
 
 /* Mark particles whose centre lies inside a grain as aggregate (phase 1, grain index), the rest
  * binder. *ambiguous (optional) = particles found inside two grains (kept in the first). */
@@ -234,6 +271,8 @@ typedef struct {
     double voxel;      /* 0: diameter / 4 */
     double grain_gap;
     int attempts;
+    int restarts;    /* placement restarts after a jammed attempt (default 8) */
+    int allow_drift; /* --allow-grading-drift */
     uhpc_clinker_spec clinker;
     uint64_t seed;
     char preset[32];

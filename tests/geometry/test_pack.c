@@ -3,6 +3,7 @@
 #include "test_util.h"
 #include "uhpc/core.h"
 #include "uhpc/geometry.h"
+#include "uhpc/h5util.h"
 
 #include <gsl/gsl_rng.h>
 #include <string.h>
@@ -235,6 +236,21 @@ static void test_grain_placement(void **st)
     }
     assert_true(fabs(sum / V - set.reached) < 1e-12);
     assert_true(set.reached > 0.30 - 0.01 && set.reached < 0.30 + 0.01);
+    /* the placed volume grading follows the linear curve: largest difference on a fine size
+     * grid, within half the largest grain's share plus the warning tolerance */
+    {
+        double ks = 0, vmax = 0;
+        for (size_t i = 0; i < set.n; i++)
+            vmax = fmax(vmax, set.g[i].volume);
+        for (int k = 0; k <= 800; k++) {
+            double x = 0.8e-3 + 0.8e-3 * k / 800.0, below = 0;
+            for (size_t i = 0; i < set.n; i++)
+                below += set.g[i].size <= x ? set.g[i].volume : 0;
+            ks = fmax(ks, fabs(below / sum - (x - 0.8e-3) / 0.8e-3));
+        }
+        assert_true(ks <= 0.5 * vmax / sum + UHPC_GRADING_KS_ERROR);
+        assert_true(set.ks >= ks - 1e-9); /* the exact supremum is at least the sampled one */
+    }
     /* no point lies in two grains: fine voxelization of every grain (on its own part of a
      * common lattice) into a counting grid */
     const double hf = 0.025e-3, org[3] = {-3e-3, -2.5e-3, 0};
@@ -285,6 +301,52 @@ static void test_grain_placement(void **st)
     uhpc_mesh_library_free(lib, nlib);
 }
 
+/* The table4 preset's grains (4.5-6.5 mm in a 13 x 26 mm cylinder) jam at random: with one
+ * library mesh, a fraction of 0.31 and seed 1 the first attempt stops short, a restart reaches
+ * the fraction. */
+static void test_grain_restart(void **st)
+{
+    (void)st;
+    size_t nlib;
+    uhpc_mesh *lib = bundled(&nlib);
+    uhpc_grain_spec gs = {.shape = UHPC_SPECIMEN_CYLINDER,
+                          .dims = {13e-3, 26e-3},
+                          .fraction = 0.31,
+                          .voxel = 0.12e-3,
+                          .attempts = 30000,
+                          .max_failures = 20,
+                          .restarts = 8,
+                          .seed = 1};
+    assert_int_equal(uhpc_grading_parse("sieve:4.5,6.5", &gs.grading), 0);
+    uhpc_grain_set set;
+    uhpc_error_clear();
+    int rc = uhpc_grains_place(&gs, lib, 1, &set);
+    if (rc)
+        fprintf(stderr, "%s\n", uhpc_error_message());
+    assert_int_equal(rc, 0);
+    assert_true(set.restarts >= 1);
+    /* within half the smallest grain's volume of the target */
+    double V = M_PI / 4 * 13e-3 * 13e-3 * 26e-3, vmin = M_PI / 6 * pow(4.5e-3, 3);
+    assert_true(fabs(set.reached - 0.31) <= 0.5 * vmin / V + 1e-12);
+    uhpc_grain_set_free(&set);
+    /* without restarts the same seed fails, naming the attempts */
+    gs.restarts = 0;
+    uhpc_error_clear();
+    assert_int_equal(uhpc_grains_place(&gs, lib, 1, &set), -1);
+    assert_non_null(strstr(uhpc_error_message(), "in each of 1 attempts"));
+    /* seed 2 reaches the fraction, but with failed grains made up by the finest: refused for
+     * the grading unless the drift is allowed */
+    gs.seed = 2;
+    uhpc_error_clear();
+    assert_int_equal(uhpc_grains_place(&gs, lib, 1, &set), -1);
+    assert_non_null(strstr(uhpc_error_message(), "deviate from the requested grading by KS"));
+    gs.allow_drift = 1;
+    assert_int_equal(uhpc_grains_place(&gs, lib, 1, &set), 0);
+    assert_true(set.ks - uhpc_grading_ks_floor(set.g, set.n) > UHPC_GRADING_KS_ERROR);
+    uhpc_grain_set_free(&set);
+    uhpc_mesh_library_free(lib, nlib);
+}
+
 static void test_grading(void **st)
 {
     (void)st;
@@ -292,6 +354,18 @@ static void test_grading(void **st)
     assert_int_equal(uhpc_grading_parse("sieve:0.125,0.5", &g), 0);
     assert_int_equal(g.n, 2);
     assert_true(fabs(g.size[0] - 0.125e-3) < 1e-18 && fabs(g.size[1] - 0.5e-3) < 1e-18);
+    /* KS of two grains of 1 and 2 mm against sieve:1,2: volume shares 1/9 and 8/9; just below
+     * 2 mm the placed curve passes 1/9 and the request 1 */
+    {
+        uhpc_grading g12;
+        assert_int_equal(uhpc_grading_parse("sieve:1,2", &g12), 0);
+        uhpc_grain two[2] = {{.size = 2e-3, .volume = M_PI / 6 * 8e-9},
+                             {.size = 1e-3, .volume = M_PI / 6 * 1e-9}};
+        assert_true(fabs(uhpc_grading_ks(&g12, two, 2) - 8.0 / 9.0) < 1e-12);
+        assert_true(fabs(uhpc_grading_ks_floor(two, 2) - 4.0 / 9.0) < 1e-12);
+        assert_true(fabs(uhpc_grains_passing(two, 2, 1.5e-3) - 1.0 / 9.0) < 1e-12);
+        assert_true(fabs(uhpc_grading_passing(&g12, 1.25e-3) - 0.25) < 1e-12);
+    }
     char path[1024];
     tu_path(path, sizeof path, "grading.csv");
     FILE *f = fopen(path, "w");
@@ -311,6 +385,16 @@ static void test_grading(void **st)
     assert_int_equal(uhpc_grading_parse(spec, &g), -1);
     assert_non_null(strstr(uhpc_error_message(), "increase"));
     remove(path);
+    /* Fuller with exponent 0.5 from 1 to 4 mm: passing (sqrt(d/4) - 1/2) / (1 - 1/2) */
+    assert_int_equal(uhpc_grading_parse("fuller:0.5,1,4", &g), 0);
+    assert_true(fabs(uhpc_grading_passing(&g, 2e-3) - (sqrt(0.5) - 0.5) / 0.5) < 1e-12);
+    assert_true(fabs(uhpc_grading_passing(&g, 3e-3) - (sqrt(0.75) - 0.5) / 0.5) < 2e-3);
+    assert_true(fabs(uhpc_grading_passing(&g, 4e-3) - 1) < 1e-15);
+    assert_int_equal(uhpc_grading_parse("linear:1,2", &g), 0);
+    assert_true(fabs(uhpc_grading_passing(&g, 1.25e-3) - 0.25) < 1e-12);
+    uhpc_error_clear();
+    assert_int_equal(uhpc_grading_parse("fuller:0.5,4,1", &g), -1);
+    assert_non_null(strstr(uhpc_error_message(), "fuller:N,MIN,MAX"));
     assert_int_equal(uhpc_grading_parse("sieve:2,1", &g), -1);
     assert_int_equal(uhpc_grading_parse("bogus", &g), -1);
 }
@@ -474,6 +558,118 @@ static int same_scene(const uhpc_scene *a, const uhpc_scene *b)
            a->z_bottom == b->z_bottom && a->z_top == b->z_top;
 }
 
+/* /grains in the scene: read back and checked against the placement and the particle phases */
+struct gctx {
+    const uhpc_pack_report *r;
+    const uhpc_scene *s;
+    const uhpc_mesh *lib;
+    size_t nlib;
+};
+static int gwrite(int64_t f, void *ctx, const char *path)
+{
+    const struct gctx *c = ctx;
+    return uhpc_grains_write_h5(f, path, &c->r->grains, c->s, c->lib, c->nlib);
+}
+
+static void test_grains_in_scene(void **st)
+{
+    (void)st;
+    size_t nlib;
+    uhpc_mesh *lib = bundled(&nlib);
+    uhpc_scene s;
+    uhpc_pack_report r;
+    build_small_order(&s, &r, 2, lib, nlib, UHPC_PACK_ORDER_CELL);
+    char path[1024];
+    tu_path(path, sizeof path, "grains_scene.h5");
+    struct gctx c = {&r, &s, lib, nlib};
+    assert_int_equal(uhpc_scene_write_ext(&s, path, gwrite, &c), 0);
+    size_t n = r.grains.n;
+    assert_true(n > 10);
+    hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    assert_true(f >= 0);
+    hid_t g = H5Gopen(f, "grains", H5P_DEFAULT);
+    assert_true(g >= 0);
+    long long cnt = 0;
+    assert_int_equal(uhpc_h5_get_attr_int(g, "count", &cnt, path), 0);
+    assert_int_equal(cnt, (long long)n);
+    {
+        char *files = malloc(nlib * 1024), *sha = malloc(nlib * 65), hex[65];
+        hid_t tf = H5Tcopy(H5T_C_S1), th = H5Tcopy(H5T_C_S1);
+        H5Tset_size(tf, 1024);
+        H5Tset_size(th, 65);
+        /* string datasets: read with HDF5 directly (uhpc's checked reader takes numbers) */
+        hid_t d1 = H5Dopen2(g, "mesh_file", H5P_DEFAULT),
+              d2 = H5Dopen2(g, "mesh_sha256", H5P_DEFAULT);
+        assert_true(d1 >= 0 && d2 >= 0);
+        assert_true(H5Dread(d1, tf, H5S_ALL, H5S_ALL, H5P_DEFAULT, files) >= 0);
+        assert_true(H5Dread(d2, th, H5S_ALL, H5S_ALL, H5P_DEFAULT, sha) >= 0);
+        H5Dclose(d1);
+        H5Dclose(d2);
+        for (size_t k = 0; k < nlib; k++) {
+            assert_string_equal(files + 1024 * k, lib[k].path);
+            assert_int_equal(uhpc_sha256_file(lib[k].path, hex), 0);
+            assert_string_equal(sha + 65 * k, hex);
+        }
+        H5Tclose(tf), H5Tclose(th);
+        free(files), free(sha);
+    }
+    int32_t *mi = malloc(n * 4), *np = malloc(n * 4);
+    double *size = malloc(n * 8), *vol = malloc(n * 8), *pos = malloc(3 * n * 8),
+           *T = malloc(12 * n * 8), *q = malloc(4 * n * 8), *vv = malloc(n * 8);
+    assert_int_equal(uhpc_h5_read(g, "mesh", H5T_NATIVE_INT32, n, 0, mi, path), 0);
+    assert_int_equal(uhpc_h5_read(g, "particles", H5T_NATIVE_INT32, n, 0, np, path), 0);
+    assert_int_equal(uhpc_h5_read(g, "size", H5T_NATIVE_DOUBLE, n, 0, size, path), 0);
+    assert_int_equal(uhpc_h5_read(g, "volume", H5T_NATIVE_DOUBLE, n, 0, vol, path), 0);
+    assert_int_equal(uhpc_h5_read(g, "voxel_volume", H5T_NATIVE_DOUBLE, n, 0, vv, path), 0);
+    assert_int_equal(uhpc_h5_read(g, "position", H5T_NATIVE_DOUBLE, n, 3, pos, path), 0);
+    assert_int_equal(uhpc_h5_read(g, "transform", H5T_NATIVE_DOUBLE, n, 12, T, path), 0);
+    assert_int_equal(uhpc_h5_read(g, "rotation", H5T_NATIVE_DOUBLE, n, 4, q, path), 0);
+    H5Gclose(g);
+    H5Fclose(f);
+    /* particles per grain counted here from the phases */
+    size_t *mine = calloc(n, sizeof *mine), agg = 0;
+    for (size_t i = 0; i < s.np; i++)
+        if (s.phase[i] == UHPC_PHASE_AGGREGATE) {
+            mine[s.grain[i]]++;
+            agg++;
+        }
+    size_t sum = 0;
+    double vvsum = 0, V = M_PI / 4 * 6e-3 * 6e-3 * 8e-3;
+    for (size_t k = 0; k < n; k++) {
+        assert_int_equal((size_t)np[k], mine[k]);
+        sum += np[k];
+        assert_true(mi[k] >= 0 && (size_t)mi[k] < nlib);
+        assert_true(fabs(vol[k] - M_PI / 6 * pow(size[k], 3)) < 1e-9 * vol[k]);
+        assert_true(fabs(q[4 * k] * q[4 * k] + q[4 * k + 1] * q[4 * k + 1] +
+                         q[4 * k + 2] * q[4 * k + 2] + q[4 * k + 3] * q[4 * k + 3] - 1) < 1e-12);
+        /* the stored pose maps the template onto the grain: its volume scales by det(T) and
+         * every vertex lands inside the cylinder */
+        const double *t = T + 12 * k;
+        double det = t[0] * (t[4] * t[8] - t[5] * t[7]) - t[1] * (t[3] * t[8] - t[5] * t[6]) +
+                     t[2] * (t[3] * t[7] - t[4] * t[6]);
+        assert_true(fabs(det * lib[mi[k]].volume - vol[k]) < 1e-9 * vol[k]);
+        for (size_t v = 0; v < lib[mi[k]].nv; v++) {
+            double y[3];
+            uhpc_affine_apply(t, lib[mi[k]].v + 3 * v, y);
+            assert_true(hypot(y[0], y[1]) <= 3e-3 * (1 + 1e-9) && y[2] >= -1e-12 && y[2] <= 8e-3);
+        }
+        /* the position is the image of the template's centroid */
+        double x[3];
+        uhpc_affine_apply(t, lib[mi[k]].centroid, x);
+        for (int d = 0; d < 3; d++)
+            assert_true(fabs(x[d] - pos[3 * k + d]) < 1e-15);
+        vvsum += vv[k];
+    }
+    assert_int_equal(sum, agg);
+    assert_true(fabs(vvsum / V - r.grains.voxel_fraction) < 1e-9);
+    assert_true(fabs(vvsum / V - r.grains.reached) < 0.02);
+    free(mine), free(mi), free(np), free(size), free(vol), free(pos), free(T), free(q), free(vv);
+    remove(path);
+    uhpc_scene_free(&s);
+    uhpc_pack_report_free(&r);
+    uhpc_mesh_library_free(lib, nlib);
+}
+
 static void test_same_seed(void **st)
 {
     (void)st;
@@ -594,8 +790,10 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_bond_types_two_grains),
         cmocka_unit_test(test_packing),
         cmocka_unit_test(test_grain_placement),
+        cmocka_unit_test(test_grain_restart),
         cmocka_unit_test(test_grading),
         cmocka_unit_test(test_clinker),
+        cmocka_unit_test(test_grains_in_scene),
         cmocka_unit_test(test_same_seed),
         cmocka_unit_test(test_order),
     };
