@@ -32,54 +32,52 @@ void uhpc_pack_defaults(uhpc_pack_spec *sp)
     snprintf(sp->preset, sizeof sp->preset, "none");
 }
 
+/* The presets: cylinders of Table 4's 0.48 mm particles, bond diameter = particle diameter
+ * (Table 4), bond-creation gap 0.355 mm (~22 bonds per particle, as Table 4's counts imply). */
+static const struct {
+    const char *name, *grading;
+    double D, H;       /* cylinder [m] */
+    double density;    /* packing density (0: keep the default) */
+    double fraction;   /* aggregate volume fraction */
+    size_t nparticles; /* exact particle count (0: from the density) */
+    int attempts;      /* placement tries per grain (0: keep the default) */
+} presets[] = {
+    /* paper: Table 4's 208,125 binder + 118,687 aggregate particles; 2,053,425 binder, 554,082
+     * ITZ and 1,031,387 aggregate bonds. Geometry, grading and bond distance are our choice (the
+     * paper does not give them): docs/model.md explains the fit. */
+    {"paper", "sieve:2.5,9", 27.2e-3, 54.4e-3, 0, 0.3554, 326812, 0},
+    /* small: a few thousand particles in seconds, for examples and smoke tests */
+    {"small", "sieve:1,2.5", 8e-3, 12e-3, 0.58, 0.3658, 0, 0},
+    /* table4: Table 4's bond mix (binder / ITZ / aggregate bonds 56.4 / 15.2 / 28.4 %) at a tenth
+     * of the paper's particle count: the ITZ share falls with the grains' size relative to the
+     * particles, so the grains stay large (4.5-6.5 mm) in a 13 x 26 mm cylinder, and grains of
+     * half the cylinder's radius need many placement tries. Counts per seed: docs/pack.md. Its
+     * binder twin is the same with --aggregate-fraction 0. */
+    {"table4", "sieve:4.5,6.5", 13e-3, 26e-3, 0.58, 0.30, 0, 30000},
+};
+
 int uhpc_pack_preset(uhpc_pack_spec *sp, const char *name)
 {
-    if (!strcmp(name, "paper")) {
-        /* Table 4: 208,125 binder + 118,687 aggregate particles of 0.48 mm; 2,053,425 binder,
-         * 554,082 ITZ and 1,031,387 aggregate bonds. Geometry, grading and bond distance are our
-         * choice (the paper does not give them): docs/model.md explains the fit. */
+    for (size_t k = 0; k < sizeof presets / sizeof presets[0]; k++) {
+        if (strcmp(name, presets[k].name))
+            continue;
         sp->shape = UHPC_SPECIMEN_CYLINDER;
-        sp->dims[0] = 27.2e-3;
-        sp->dims[1] = 54.4e-3;
-        sp->nparticles = 326812;
-        sp->fraction = 0.3554;
-        uhpc_grading_parse("sieve:2.5,9", &sp->grading);
+        sp->dims[0] = presets[k].D;
+        sp->dims[1] = presets[k].H;
+        sp->nparticles = presets[k].nparticles;
+        if (presets[k].density > 0)
+            sp->density = presets[k].density;
+        sp->fraction = presets[k].fraction;
+        uhpc_grading_parse(presets[k].grading, &sp->grading);
         sp->diameter = 0.48e-3;
         sp->bond_gap = 0.355e-3;
         sp->bond_ratio = 1.0;
-    } else if (!strcmp(name, "small")) {
-        /* a few thousand particles in seconds, for examples and smoke tests */
-        sp->shape = UHPC_SPECIMEN_CYLINDER;
-        sp->dims[0] = 8e-3;
-        sp->dims[1] = 12e-3;
-        sp->nparticles = 0;
-        sp->density = 0.58;
-        sp->fraction = 0.3658;
-        uhpc_grading_parse("sieve:1,2.5", &sp->grading);
-        sp->diameter = 0.48e-3;
-        sp->bond_gap = 0.355e-3;
-        sp->bond_ratio = 1.0;
-    } else if (!strcmp(name, "table4")) {
-        /* Table 4's bond mix (binder / ITZ / aggregate bonds 56.4 / 15.2 / 28.4 %) at a tenth of
-         * the paper's particle count: the ITZ share falls with the grains' size relative to the
-         * 0.48 mm particles, so the grains stay large (4.5-6.5 mm) in a 13 x 26 mm cylinder.
-         * Counts per seed: docs/validation.md. Its binder twin is the same with
-         * --aggregate-fraction 0. */
-        sp->shape = UHPC_SPECIMEN_CYLINDER;
-        sp->dims[0] = 13e-3;
-        sp->dims[1] = 26e-3;
-        sp->nparticles = 0;
-        sp->density = 0.58;
-        sp->fraction = 0.30;
-        uhpc_grading_parse("sieve:4.5,6.5", &sp->grading);
-        sp->diameter = 0.48e-3;
-        sp->bond_gap = 0.355e-3;
-        sp->bond_ratio = 1.0;
-        sp->attempts = 30000; /* grains of half the cylinder's radius need many tries */
-    } else
-        return uhpc_error_set(UHPC_EINVAL, "preset \"%s\": expected paper, small or table4", name);
-    snprintf(sp->preset, sizeof sp->preset, "%s", name);
-    return 0;
+        if (presets[k].attempts > 0)
+            sp->attempts = presets[k].attempts;
+        snprintf(sp->preset, sizeof sp->preset, "%s", name);
+        return 0;
+    }
+    return uhpc_error_set(UHPC_EINVAL, "preset \"%s\": expected paper, small or table4", name);
 }
 
 void uhpc_pack_report_free(uhpc_pack_report *r)
