@@ -368,11 +368,10 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
     if (o) {
         if (uhpc_cfg_apply(o, file, "fatigue", fatigue_fields, NF(fatigue_fields), p))
             return -1;
-        if (strcmp(p->ref_mode, "given") && strcmp(p->ref_mode, "static"))
-            return uhpc_error_set(UHPC_EKEY,
-                                  "%s: key \"fatigue.reference_strength\" = \"%s\": expected "
-                                  "\"given\" or \"static\"",
-                                  file, p->ref_mode);
+        static const char *const ref_modes[] = {"given", "static"};
+        int ref_id;
+        if (choice(file, "fatigue.reference_strength", p->ref_mode, ref_modes, 2, &ref_id))
+            return -1;
         if (!strcmp(p->ref_mode, "static") && (p->ref_strength > 0 || p->ref_results[0]))
             return uhpc_error_set(UHPC_EKEY,
                                   "%s: key \"fatigue.reference_strength\" = \"static\" takes "

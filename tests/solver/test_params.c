@@ -58,6 +58,8 @@ static void test_bad_parameters(void **st)
     refused("{\"model\": {\"damage_base\": \"init\"}}", 0, "model.damage_base", "\"initial\"");
     refused("{\"model\": {\"stress_scale\": 0}}", 0, "model.stress_scale", NULL);
     refused("{\"model\": {\"name\": \"rybczynski\"}}", 0, "model.name", "\"rybczynski2021\"");
+    refused("{\"fatigue\": {\"reference_strength\": \"own\"}}", 1, "fatigue.reference_strength",
+            "\"static\"");
     refused("{\"bond\": {\"binder\": {\"law\": \"plastic\"}}}", 0, "bond.binder.law",
             "elastic, rheological");
     refused("{\"dt\": 1e-6}", 0, "\"dt\"", "critical");
