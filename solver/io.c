@@ -209,19 +209,20 @@ static void bs_unpack(uhpc_bond_state *b, const double *d, const int32_t *i)
 }
 
 #define PL_ND 12
+#define PL_NI 4 /* format version 3; versions 1-2 stored the first 3 (no reversal count) */
 static void pl_pack(const uhpc_platen *p, double *d, long long *i)
 {
     double v[PL_ND] = {p->z_bot, p->z_top, p->z_top0, p->v_top, p->speed, p->F_lo,
                        p->F_hi,  p->k_est, p->tau_c,  p->v_max, p->F_top, p->F_bot};
     memcpy(d, v, sizeof v);
-    i[0] = p->mode, i[1] = p->steps_ramp, i[2] = p->steps_cycle;
+    i[0] = p->mode, i[1] = p->steps_ramp, i[2] = p->steps_cycle, i[3] = p->n_rev;
 }
 static void pl_unpack(uhpc_platen *p, const double *d, const long long *i)
 {
     p->z_bot = d[0], p->z_top = d[1], p->z_top0 = d[2], p->v_top = d[3], p->speed = d[4];
     p->F_lo = d[5], p->F_hi = d[6], p->k_est = d[7], p->tau_c = d[8], p->v_max = d[9];
     p->F_top = d[10], p->F_bot = d[11];
-    p->mode = (int)i[0], p->steps_ramp = i[1], p->steps_cycle = i[2];
+    p->mode = (int)i[0], p->steps_ramp = i[1], p->steps_cycle = i[2], p->n_rev = i[3];
 }
 
 /* driver scalars by name: X(name, fin) for doubles (fin 1: must be finite, 0: any number but
@@ -331,11 +332,11 @@ int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver
     for (size_t b = 0; b < nb; b++)
         bs_pack(&s->bs[b], bd + BS_ND * b, bi + BS_NI * b);
     double pd[PL_ND];
-    long long pi[3];
+    long long pi[PL_NI] = {0};
     pl_pack(&s->pl, pd, pi);
     g = uhpc_h5_group(f, "sim", path);
     if (g < 0 || uhpc_h5_attr_string(f, "format", "uhpc-checkpoint", path) ||
-        uhpc_h5_attr_int(f, "format_version", 2, path) ||
+        uhpc_h5_attr_int(f, "format_version", 3, path) ||
         uhpc_h5_attr_string(f, "scene_sha256", scene_sha, path) ||
         uhpc_h5_attr_string(f, "params_json", params_json, path) ||
         uhpc_h5_attr_int(g, "np", (long long)s->np, path) ||
@@ -367,7 +368,7 @@ int uhpc_checkpoint_write(const char *path, const uhpc_sim *s, const uhpc_driver
         uhpc_h5_write(g, "c_tj", H5T_NATIVE_DOUBLE, s->nc, 3, s->c_tj, path) ||
         uhpc_h5_write(g, "c_e", H5T_NATIVE_DOUBLE, s->nc, 0, s->c_e, path) ||
         uhpc_h5_write(g, "platen_d", H5T_NATIVE_DOUBLE, PL_ND, 0, pd, path) ||
-        uhpc_h5_write(g, "platen_i", H5T_NATIVE_LLONG, 3, 0, pi, path))
+        uhpc_h5_write(g, "platen_i", H5T_NATIVE_LLONG, PL_NI, 0, pi, path))
         goto done;
     h = uhpc_h5_group(f, "driver", path);
     if (h < 0)
@@ -547,9 +548,14 @@ static int checkpoint_validate(const char *path, const uhpc_sim *s, const uhpc_d
         if (!isfinite(pv[k]))
             return uhpc_error_set(UHPC_EFORMAT, "%s: /sim/platen_d[%d] = %g, expected finite", path,
                                   k, pv[k]);
-    if (pl->mode < UHPC_PLATEN_FIXED || pl->mode > UHPC_PLATEN_FORCE)
-        return uhpc_error_set(UHPC_EFORMAT, "%s: /sim/platen_i[0] (mode) = %d, expected 0..2", path,
+    if (pl->mode < UHPC_PLATEN_FIXED || pl->mode > UHPC_PLATEN_REVERSAL)
+        return uhpc_error_set(UHPC_EFORMAT, "%s: /sim/platen_i[0] (mode) = %d, expected 0..3", path,
                               pl->mode);
+    if (pl->n_rev < 0 || (pl->mode == UHPC_PLATEN_REVERSAL && !(pl->speed > 0)))
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: /sim/platen_i[3] (reversals) = %lld, speed %g, expected >= 0 "
+                              "and a positive speed under force reversal",
+                              path, pl->n_rev, pl->speed);
     if (pl->steps_ramp < 0 || pl->steps_cycle < 0 ||
         (pl->mode == UHPC_PLATEN_FORCE && (pl->steps_cycle < 2 || pl->steps_ramp < 1)))
         return uhpc_error_set(UHPC_EFORMAT,
@@ -608,8 +614,8 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
     }
     if (uhpc_h5_get_attr_int(f, "format_version", &version, path))
         goto done;
-    if (version != 1 && version != 2) {
-        uhpc_error_set(UHPC_EFORMAT, "%s: checkpoint format_version %lld, expected 1 or 2", path,
+    if (version < 1 || version > 3) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: checkpoint format_version %lld, expected 1, 2 or 3", path,
                        version);
         goto done;
     }
@@ -659,7 +665,7 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
         goto done;
     }
     double pd[PL_ND];
-    long long pi[3];
+    long long pi[PL_NI] = {0};
     if (uhpc_h5_get_attr_int(g, "step", &s->step, path) ||
         uhpc_h5_get_attr_int(g, "n_rebuilds", &s->n_rebuilds, path) ||
         uhpc_h5_get_attr_double(g, "dt", &s->dt, path) ||
@@ -686,7 +692,7 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
         uhpc_h5_read(g, "c_tj", H5T_NATIVE_DOUBLE, nc, 3, s->c_tj, path) ||
         uhpc_h5_read(g, "c_e", H5T_NATIVE_DOUBLE, nc, 0, s->c_e, path) ||
         uhpc_h5_read(g, "platen_d", H5T_NATIVE_DOUBLE, PL_ND, 0, pd, path) ||
-        uhpc_h5_read(g, "platen_i", H5T_NATIVE_LLONG, 3, 0, pi, path))
+        uhpc_h5_read(g, "platen_i", H5T_NATIVE_LLONG, version >= 3 ? PL_NI : 3, 0, pi, path))
         goto done;
     for (long long b = 0; b < nb; b++)
         bs_unpack(&s->bs[b], bd + nd * b, bi + BS_NI * b);

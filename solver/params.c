@@ -22,7 +22,8 @@ void uhpc_params_defaults(uhpc_params *p, int protocol)
     p->skin_ratio = 0.1;
     p->break_at_zero_cap = 1;
     snprintf(p->gpu_outputs, sizeof p->gpu_outputs, "double");
-    snprintf(p->gpu_forces, sizeof p->gpu_forces, "gather");
+    p->gpu_forces[0] = 0; /* resolved by "deterministic" after reading */
+    p->deterministic = 0;
     p->stress_scale = 1;
     p->yield_scale = 1;
     snprintf(p->softening, sizeof p->softening, "cap");
@@ -33,6 +34,7 @@ void uhpc_params_defaults(uhpc_params *p, int protocol)
     p->st_max_strain = 0.05;
     p->st_min_strain = 1e-3;
     snprintf(p->ref_mode, sizeof p->ref_mode, "given");
+    snprintf(p->control, sizeof p->control, "servo");
     p->s_upper = 0.80;
     p->s_lower = 0.05;
     p->cycle_period = 2e-5;
@@ -76,6 +78,7 @@ static const uhpc_cfg_field root_fields[] = {
      UHPC_CFG_SIZE(uhpc_params, gpu_outputs)},
     {"gpu_forces", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, gpu_forces), "",
      "\"gather\" | \"atomic\": GPU force accumulation", UHPC_CFG_SIZE(uhpc_params, gpu_forces)},
+    B("deterministic", deterministic, "GPU: bit-identical to the CPU (gather) instead of atomics"),
     {"material", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, material), "",
      "material name in the results (default: uhpc with aggregate particles, else binder)",
      UHPC_CFG_SIZE(uhpc_params, material)},
@@ -177,6 +180,8 @@ static const uhpc_cfg_field fatigue_fields[] = {
      "\"given\" | \"static\": static test of the same specimen first",
      UHPC_CFG_SIZE(uhpc_params, ref_mode)},
     D("cycle_period_s", 0, 1e3, 1, cycle_period, "s", "simulated cycle duration"),
+    {"control", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, control), "",
+     "\"servo\" | \"reversal\": platen control", UHPC_CFG_SIZE(uhpc_params, control)},
     I("max_cycles", 1, 1e9, max_cycles, "cycle limit (runout)"),
     D("controller_tau", 0, 1, 1, ctrl_tau, "", "controller time constant / period"),
     D("stiffness_estimate_pa", 0, 1e13, 0, stiffness_est, "Pa", "specimen modulus estimate"),
@@ -342,6 +347,14 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
                               "%s: key \"gpu_outputs\" = \"%s\": expected \"double\" or "
                               "\"float\"",
                               file, p->gpu_outputs);
+    /* the fast path is the default on the GPU; "deterministic" asks for the CPU's bits */
+    if (!p->gpu_forces[0])
+        snprintf(p->gpu_forces, sizeof p->gpu_forces, "%s", p->deterministic ? "gather" : "atomic");
+    if (p->deterministic && (strcmp(p->gpu_forces, "gather") || strcmp(p->gpu_outputs, "double")))
+        return uhpc_error_set(UHPC_EKEY,
+                              "%s: key \"deterministic\" = true needs gpu_forces \"gather\" and "
+                              "gpu_outputs \"double\" (got \"%s\" and \"%s\")",
+                              file, p->gpu_forces, p->gpu_outputs);
     if (strcmp(p->gpu_forces, "gather") && strcmp(p->gpu_forces, "atomic"))
         return uhpc_error_set(UHPC_EKEY,
                               "%s: key \"gpu_forces\" = \"%s\": expected \"gather\" or "
@@ -371,6 +384,10 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
         static const char *const ref_modes[] = {"given", "static"};
         int ref_id;
         if (choice(file, "fatigue.reference_strength", p->ref_mode, ref_modes, 2, &ref_id))
+            return -1;
+        static const char *const controls[] = {"servo", "reversal"};
+        int control_id;
+        if (choice(file, "fatigue.control", p->control, controls, 2, &control_id))
             return -1;
         if (!strcmp(p->ref_mode, "static") && (p->ref_strength > 0 || p->ref_results[0]))
             return uhpc_error_set(UHPC_EKEY,

@@ -4,7 +4,11 @@
  * the kinetic/elastic energy ratio and the top/bottom force imbalance per cycle tell whether the
  * run stayed quasi-static. Failure: the upper load is no longer reached, or the strain runs
  * away. Chunk boundaries (timeseries rows) fall on every half cycle, so snapshots at the upper
- * load and cycle statistics are exact and a resumed run repeats the same chunks. */
+ * load and cycle statistics are exact and a resumed run repeats the same chunks.
+ * fatigue.control "reversal" moves the platen at one constant speed, reversed on the step after
+ * the force reaches the upper or the lower load (MUSEN's force-dependent wall motion); its
+ * cycles end at the chunk in which the lower reversal happened, so their statistics are exact
+ * to one chunk (a hundredth of the nominal period by default). */
 #include "laws/bond_common.h"
 #include "solver_internal.h"
 #include "uhpc/core.h"
@@ -44,6 +48,14 @@ static void cycle_reset(uhpc_driver *d, const uhpc_reductions *r)
     d->c_fat0 = r->fatigue_events;
     for (int k = 0; k < 3; k++)
         d->c_br0[k] = r->broken[k];
+}
+
+/* Under force reversal: the constant speed at which a specimen of stiffness k_est spans
+ * F_lo..F_hi in half the period, with the current direction kept. */
+static void reversal_speed(uhpc_platen *pl, double period)
+{
+    pl->speed = 2.0 * (pl->F_hi - pl->F_lo) / pl->k_est / period;
+    pl->v_top = pl->v_top > 0 ? pl->speed : -pl->speed;
 }
 
 int uhpc_protocol_fatigue_setup(uhpc_runctx *c)
@@ -88,6 +100,27 @@ int uhpc_protocol_fatigue_setup(uhpc_runctx *c)
                   "fatigue.cycle_period_s >= %.2g",
                   p->cycle_period, p->cycle_period / transit, transit, 20 * transit);
     uhpc_platen *pl = &s->pl;
+    if (!strcmp(p->control, "reversal")) {
+        /* the speed at which the elastic specimen would span F_lo..F_hi in half the period */
+        pl->mode = UHPC_PLATEN_REVERSAL;
+        pl->F_lo = d->F_lo;
+        pl->F_hi = d->F_hi;
+        pl->n_rev = 0;
+        pl->steps_ramp = d->steps_ramp;
+        pl->steps_cycle = d->steps_cycle;
+        pl->k_est = E * s->area / s->H0;
+        pl->v_top = -1;
+        reversal_speed(pl, p->cycle_period);
+        pl->tau_c = p->ctrl_tau * (double)d->steps_cycle * dt;
+        pl->v_max = p->v_max;
+        d->rolling_interval = 1;
+        d->cur_cycle = 0; /* reversals seen by the loop */
+        d->n_f = -1;
+        uhpc_reductions r0;
+        memset(&r0, 0, sizeof r0);
+        cycle_reset(d, &r0);
+        return 0;
+    }
     pl->mode = UHPC_PLATEN_FORCE;
     pl->F_lo = d->F_lo;
     pl->F_hi = d->F_hi;
@@ -203,13 +236,16 @@ static int finish_cycle(uhpc_runctx *c, long long cyc, const uhpc_reductions *r)
     } else if (cyc >= p->max_cycles) {
         d->done = 1;
     }
-    /* the specimen softens: retune the controller's stiffness to the measured secant */
+    /* the specimen softens: retune the controller's stiffness to the measured secant (under
+     * force reversal, the speed for the next cycle, so that cycles keep the stated period) */
     double st = y->stiff[i];
     if (!d->done && isfinite(st) && st > 0) {
         uhpc_platen pl;
         if (c->be.get_platen(&c->be, &pl))
             return -1;
         pl.k_est = st * s->area / s->H0;
+        if (pl.mode == UHPC_PLATEN_REVERSAL)
+            reversal_speed(&pl, p->cycle_period);
         if (c->be.set_platen(&c->be, &pl))
             return -1;
     }
@@ -245,6 +281,81 @@ static void quasi_static_worst(const uhpc_driver *d, uhpc_run_summary *sm)
     }
 }
 
+static void accumulate(uhpc_driver *d, const uhpc_reductions *r)
+{
+    d->c_smax = fmax(d->c_smax, r->strain_max);
+    d->c_smin = fmin(d->c_smin, r->strain_min);
+    d->c_pmax = fmax(d->c_pmax, r->stress_max);
+    d->c_pmin = fmin(d->c_pmin, r->stress_min);
+    d->c_work += r->work;
+    if (r->ee > 0)
+        d->c_keee = fmax(d->c_keee, r->ke / r->ee);
+    d->c_imb = fmax(d->c_imb, r->imbalance_max);
+}
+
+static void upper_indicators(uhpc_driver *d, const uhpc_reductions *r)
+{
+    /* a quasi-static specimen carries the same force at both platens and holds almost no
+     * kinetic energy at the upper load */
+    double fm = fmax(fabs(r->F_top), fabs(r->F_bot));
+    d->c_keee_pk = r->ee > 0 ? r->ke / r->ee : NAN;
+    d->c_imb_pk = fm > 0 ? fabs(r->F_top - r->F_bot) / fm : NAN;
+}
+
+/* fatigue.control "reversal": the cycles are counted from the platen's reversals (odd: upper,
+ * even: lower) read after every chunk; d->cur_cycle holds the count already handled. A specimen
+ * that can no longer carry the upper load never reverses and fails by fatigue.fail_strain. */
+static int reversal_loop(uhpc_runctx *c, uhpc_progress *pr)
+{
+    uhpc_driver *d = &c->d;
+    uhpc_params *p = &c->p;
+    uhpc_reductions r;
+    while (!d->done) {
+        if (c->be.advance(&c->be, d->output_every, &r))
+            return -1;
+        uhpc_platen pl;
+        if (c->be.get_platen(&c->be, &pl))
+            return -1;
+        long long cyc = d->cur_cycle / 2 + 1;
+        if (uhpc_ts_push(&d->ts, &r, (int)cyc))
+            return -1;
+        accumulate(d, &r);
+        if (r.strain_max > p->fail_strain) {
+            d->failed = 1;
+            d->n_f = cyc;
+            d->done = 1;
+            break;
+        }
+        for (long long k = d->cur_cycle + 1; k <= pl.n_rev && !d->done; k++) {
+            if (k == 1 && r.strain > 0 && r.F_top > 0) {
+                /* the first loading's secant replaces the network estimate */
+                pl.k_est = r.F_top / (c->sim.H0 * r.strain);
+                reversal_speed(&pl, p->cycle_period);
+                if (c->be.set_platen(&c->be, &pl))
+                    return -1;
+            }
+            if (k % 2) {
+                upper_indicators(d, &r);
+                if (take_upper_snapshot(c, k / 2 + 1, &r))
+                    return -1;
+            } else {
+                if (finish_cycle(c, k / 2, &r))
+                    return -1;
+                uhpc_progress_update(pr, (double)(k / 2));
+                if (!d->done && p->checkpoint_every > 0 && (k / 2) % p->checkpoint_every == 0) {
+                    d->cur_cycle = k;
+                    if (uhpc_run_checkpoint(c))
+                        return -1;
+                }
+            }
+            d->cur_cycle = k;
+        }
+        if (!d->done && uhpc_run_poll(c))
+            return -1;
+    }
+    return 0;
+}
+
 int uhpc_protocol_fatigue_loop(uhpc_runctx *c)
 {
     uhpc_driver *d = &c->d;
@@ -254,6 +365,8 @@ int uhpc_protocol_fatigue_loop(uhpc_runctx *c)
     uhpc_progress_start(&pr, "fatigue cycles", p->max_cycles, c->o->quiet || uhpc_quiet);
     uhpc_reductions r;
     long long half = d->steps_cycle / 2;
+    if (!strcmp(p->control, "reversal") && reversal_loop(c, &pr))
+        return -1;
     while (!d->done) {
         if (c->be.advance(&c->be, d->output_every, &r))
             return -1;
@@ -261,16 +374,8 @@ int uhpc_protocol_fatigue_loop(uhpc_runctx *c)
         long long cyc = step <= d->steps_ramp ? 0 : (step - d->steps_ramp - 1) / d->steps_cycle + 1;
         if (uhpc_ts_push(&d->ts, &r, (int)cyc))
             return -1;
-        if (cyc >= 1) {
-            d->c_smax = fmax(d->c_smax, r.strain_max);
-            d->c_smin = fmin(d->c_smin, r.strain_min);
-            d->c_pmax = fmax(d->c_pmax, r.stress_max);
-            d->c_pmin = fmin(d->c_pmin, r.stress_min);
-            d->c_work += r.work;
-            if (r.ee > 0)
-                d->c_keee = fmax(d->c_keee, r.ke / r.ee);
-            d->c_imb = fmax(d->c_imb, r.imbalance_max);
-        }
+        if (cyc >= 1)
+            accumulate(d, &r);
         if (step == d->steps_ramp) {
             cycle_reset(d, &r);
             /* retune the controller to the secant stiffness measured over the ramp */
@@ -293,11 +398,7 @@ int uhpc_protocol_fatigue_loop(uhpc_runctx *c)
         if (step > d->steps_ramp) {
             long long sin_ = (step - d->steps_ramp) % d->steps_cycle;
             if (sin_ == half) {
-                /* the indicators at the upper load: a quasi-static specimen carries the same
-                 * force at both platens and holds almost no kinetic energy there */
-                double fm = fmax(fabs(r.F_top), fabs(r.F_bot));
-                d->c_keee_pk = r.ee > 0 ? r.ke / r.ee : NAN;
-                d->c_imb_pk = fm > 0 ? fabs(r.F_top - r.F_bot) / fm : NAN;
+                upper_indicators(d, &r);
                 if (take_upper_snapshot(c, cyc, &r))
                     return -1;
             }

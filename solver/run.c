@@ -503,7 +503,9 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
         c->sim.bpar[k].damage_base = c->p.damage_base_id;
     }
     c->sim.out_f32 = strcmp(c->p.gpu_outputs, "float") == 0;
-    c->sim.gpu_atomic = strcmp(c->p.gpu_forces, "atomic") == 0;
+    /* without a parameter file the fields keep their defaults: "" is the fast path */
+    c->sim.gpu_atomic =
+        !strcmp(c->p.gpu_forces, "atomic") || (!c->p.gpu_forces[0] && !c->p.deterministic);
     double dtc = uhpc_sim_dt_critical(&c->sim);
     double dt = c->p.dt > 0 ? c->p.dt : (c->sc.dt > 0 ? c->sc.dt : c->p.dt_safety * dtc);
     const char *dt_src = c->p.dt > 0 ? pfile : o->scene_path;

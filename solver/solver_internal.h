@@ -21,7 +21,9 @@ typedef struct {
     int threads;       /* OpenMP threads, 0 = default */
     int break_at_zero_cap;
     char gpu_outputs[UHPC_CFG_STRLEN]; /* "double" | "float": GPU bond/contact outputs */
-    char gpu_forces[UHPC_CFG_STRLEN];  /* "gather" | "atomic": GPU force accumulation */
+    char gpu_forces[UHPC_CFG_STRLEN];  /* "gather" | "atomic": GPU force accumulation; "" =
+                                          by `deterministic` */
+    int deterministic;                 /* GPU: the bit-identical gather (else atomic sums) */
     /* readings of the paper's bond law (key "model", docs/model.md "Readings") */
     char model_name[UHPC_CFG_STRLEN];  /* a named set of the readings below, "" = none */
     double stress_scale;               /* factor on sigma_max, tau_max, sigma_yield */
@@ -44,6 +46,8 @@ typedef struct {
     char ref_mode[UHPC_CFG_STRLEN];    /* "given" (ref_strength / ref_results) | "static": run
                                           the static test of the same specimen first */
     double cycle_period;               /* simulated cycle duration [s] */
+    char control[UHPC_CFG_STRLEN];     /* "servo" (force servo on a triangular target) |
+                                          "reversal" (constant speed, reversed at the limits) */
     int max_cycles;
     double ctrl_tau;            /* controller time constant / cycle period */
     double stiffness_est;       /* specimen modulus estimate [Pa]; 0 = from ref or bonds */

@@ -7,7 +7,11 @@ usage: bench/readings/study.py --uhpc build/tools/uhpc --meshes data/grains --ou
            [--materials uhpc,binder] [--deltas 3,6,8] [--seeds 1,2,3] [--max-cycles N]
            [--specimen cylinder:8,12] [--grading sieve:1,2.5] [--fraction 0.3658]
            [--preset small|table4] [--damping 0.3] [--cycle-period 5e-5] [--dt 1e-8]
-           [--deadline-s S]
+           [--deadline-s S] [--scale uhpc=0.01,binder=0.01] [--set KEY=VALUE ...]
+
+--scale skips the calibration and uses the given model.stress_scale per material; each --set
+puts a dotted parameter key (e.g. fatigue.protocol=reversal, damping=0) into every run's
+parameters (numbers as numbers). fatigue.csv is appended as runs finish.
 
 For each softening reading and material the common factor on Table 4's three stresses
 (model.stress_scale) is fitted first by static runs on seed 1 so that the static strength is
@@ -65,6 +69,20 @@ def run(args, scene, out, params, protocol):
     return time.time() - t0
 
 
+def put(p, key, value):
+    *head, last = key.split(".")
+    for k in head:
+        p = p.setdefault(k, {})
+    p[last] = value
+
+
+def parse_value(v):
+    try:
+        return json.loads(v)
+    except ValueError:
+        return v
+
+
 def base_params(args, reading, material, scale):
     soft, shrink, base = reading.split(".")
     p = {"damping": args.damping, "dt": args.dt,
@@ -72,6 +90,10 @@ def base_params(args, reading, material, scale):
                    "stress_scale": scale},
          "output": {"peak_snapshots": False, "snapshot_fractions": False,
                     "checkpoint_every": 0}}
+    for kv in args.set:
+        k, v = kv.split("=", 1)
+        if not k.startswith("fatigue."):
+            put(p, k, parse_value(v))
     return p
 
 
@@ -82,11 +104,11 @@ def static_params(args, reading, material, scale):
 
 
 def scenes(args):
-    os.makedirs(f"{args.out}/scenes", exist_ok=True)
+    os.makedirs(args.scenes, exist_ok=True)
     todo = []
     for m in args.materials:
         for s in sorted(set(args.seeds) | {1}):  # seed 1 carries the stress-scale calibration
-            path = f"{args.out}/scenes/{m}_s{s}.h5"
+            path = f"{args.scenes}/{m}_s{s}.h5"
             if os.path.exists(path):
                 continue
             frac = args.fraction if m == "uhpc" else "0"
@@ -109,7 +131,7 @@ def scenes(args):
 
 def calibrate(args, softening, material):
     """Secant iteration on model.stress_scale for the static strength of seed 1."""
-    scene = f"{args.out}/scenes/{material}_s1.h5"
+    scene = f"{args.scenes}/{material}_s1.h5"
     target = TABLE2[material]
     reading = f"{softening}.keep_stress.current"
     rows, s = [], 0.01
@@ -154,7 +176,11 @@ def main():
     ap.add_argument("--cycle-period", type=float, default=5e-5)
     ap.add_argument("--dt", type=float, default=1e-8)
     ap.add_argument("--deadline-s", type=float, default=1e9)
+    ap.add_argument("--scale", default="", help="material=stress_scale,... (skips calibration)")
+    ap.add_argument("--scenes", default="", help="scene folder (default OUT/scenes), shared")
+    ap.add_argument("--set", action="append", default=[], help="KEY=VALUE parameter override")
     args = ap.parse_args()
+    args.scenes = args.scenes or f"{args.out}/scenes"
     args.materials = args.materials.split(",")
     args.seeds = [int(s) for s in args.seeds.split(",")]
     readings = args.readings.split(",")
@@ -165,12 +191,17 @@ def main():
     softs = sorted({r.split(".")[0] for r in readings})
     scale = {}
     calrows = []
-    with cf.ThreadPoolExecutor(args.jobs) as ex:
-        futs = {ex.submit(calibrate, args, sf, m): (sf, m) for sf in softs for m in args.materials}
-        for f in cf.as_completed(futs):
-            s, rows = f.result()
-            scale[futs[f]] = s
-            calrows += rows
+    if args.scale:
+        given = dict(kv.split("=") for kv in args.scale.split(","))
+        scale = {(sf, m): float(given[m]) for sf in softs for m in args.materials}
+    else:
+        with cf.ThreadPoolExecutor(args.jobs) as ex:
+            futs = {ex.submit(calibrate, args, sf, m): (sf, m)
+                    for sf in softs for m in args.materials}
+            for f in cf.as_completed(futs):
+                s, rows = f.result()
+                scale[futs[f]] = s
+                calrows += rows
     with open(f"{args.out}/calibration.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["material", "softening", "stress_scale", "strength_pa", "youngs_modulus_pa",
@@ -191,16 +222,19 @@ def main():
         if time.time() > t_end:
             return None
         sc = scale[(rd.split(".")[0], m)]
-        scene = f"{args.out}/scenes/{m}_s{sd}.h5"
+        scene = f"{args.scenes}/{m}_s{sd}.h5"
         tag = f"{rd}_{m}_d{d:g}_s{sd}"
         st_out = f"{args.out}/fat/static_{rd}_{m}_s{sd}.h5"
-        run(args, scene, st_out, static_params(args, rd, m, sc), "static")
         p = base_params(args, rd, m, sc)
         for bt in ("binder", "itz"):
             p.setdefault("bond", {})[bt] = {"delta_n": d, "delta_s": d}
         p["fatigue"] = {"reference_results": os.path.abspath(st_out), "s_upper": 0.8,
                         "s_lower": 0.05, "cycle_period_s": args.cycle_period,
                         "max_cycles": args.max_cycles}
+        for kv in args.set:
+            k, v = kv.split("=", 1)
+            if k.startswith("fatigue."):
+                put(p, k, parse_value(v))
         out = f"{args.out}/fat/{tag}.h5"
         w = run(args, scene, out, p, "fatigue")
         if not os.path.exists(out):
@@ -218,19 +252,34 @@ def main():
                 f"{epb[0]:.4g}" if epb else "", f"{epb[-1]:.4g}" if epb else "",
                 f"{br[0]:.0f}" if br else "", f"{br[-1]:.0f}" if br else "", f"{w:.1f}"]
 
-    rows = []
+    # the static tests first, once per (reading, material, seed): runs of several deltas share
+    # one, and two runs must not write the same results file at once
+    statics = sorted({(rd, m, sd) for rd, m, _, sd in jobs})
+
+    def static_one(key):
+        rd, m, sd = key
+        sc = scale[(rd.split(".")[0], m)]
+        run(args, f"{args.scenes}/{m}_s{sd}.h5", f"{args.out}/fat/static_{rd}_{m}_s{sd}.h5",
+            static_params(args, rd, m, sc), "static")
+
     with cf.ThreadPoolExecutor(args.jobs) as ex:
+        list(ex.map(static_one, statics))
+    path = f"{args.out}/fatigue.csv"
+    new = not os.path.exists(path)
+    with open(path, "a", newline="") as f, cf.ThreadPoolExecutor(args.jobs) as ex:
+        w = csv.writer(f)
+        if new:
+            w.writerow(["reading", "material", "delta", "seed", "stress_scale",
+                        "static_strength_pa", "cycles_to_failure", "cycles_done",
+                        "events_per_bond_first_cycle", "events_per_bond_last_cycle",
+                        "broken_first_cycle", "broken_last_cycle", "wall_s", "settings"])
         for r in ex.map(one, jobs):
             if r:
-                rows.append(r)
+                r.append(";".join(args.set + [f"period={args.cycle_period:g}",
+                                              f"dt={args.dt:g}", f"damping={args.damping:g}"]))
+                w.writerow(r)
+                f.flush()
                 print(",".join(str(x) for x in r), flush=True)
-    with open(f"{args.out}/fatigue.csv", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["reading", "material", "delta", "seed", "stress_scale", "static_strength_pa",
-                    "cycles_to_failure", "cycles_done", "events_per_bond_first_cycle",
-                    "events_per_bond_last_cycle", "broken_first_cycle", "broken_last_cycle",
-                    "wall_s"])
-        w.writerows(rows)
 
 
 if __name__ == "__main__":

@@ -1,14 +1,21 @@
-/* Platen motion: fixed bottom platen, top platen either strain-controlled (constant speed) or
+/* Platen motion: fixed bottom platen, top platen either strain-controlled (constant speed),
  * force-controlled along a triangular target (the paper's fatigue protocol: triangular load
- * between S_l and S_u of the static strength, paper_tables.json "fatigue_test_protocol").
- * Time is counted in integer steps so the target is reproducible bit for bit on resume. */
+ * between S_l and S_u of the static strength, paper_tables.json "fatigue_test_protocol"), or
+ * moved at a constant speed that reverses whenever the measured force reaches the upper or the
+ * lower load (MUSEN's force-dependent wall motion, the code the paper ran). Time is counted in
+ * integer steps so the target is reproducible bit for bit on resume. */
 #ifndef UHPC_LAWS_PLATEN_CONTROL_H
 #define UHPC_LAWS_PLATEN_CONTROL_H
 
 #include "hd.h"
 #include <math.h>
 
-enum { UHPC_PLATEN_FIXED = 0, UHPC_PLATEN_VELOCITY = 1, UHPC_PLATEN_FORCE = 2 };
+enum {
+    UHPC_PLATEN_FIXED = 0,
+    UHPC_PLATEN_VELOCITY = 1,
+    UHPC_PLATEN_FORCE = 2,
+    UHPC_PLATEN_REVERSAL = 3
+};
 
 typedef struct {
     int mode;              /* UHPC_PLATEN_* for the top platen; the bottom platen never moves */
@@ -25,6 +32,7 @@ typedef struct {
     double v_max;          /* FORCE: speed limit [m/s] */
     double F_top;          /* last measured top force, compressive positive [N] */
     double F_bot;          /* last measured bottom force, compressive positive [N] */
+    long long n_rev;       /* REVERSAL: reversals so far (odd: at or after an upper reversal) */
 } uhpc_platen;
 
 /* Triangular target at step `step`: ramp 0 -> F_lo over steps_ramp, then cycles that rise
@@ -54,6 +62,8 @@ UHPC_HD void uhpc_platen_target(const uhpc_platen *p, long long step, double dt,
 /* 1-based load cycle that step `step` belongs to (0 during the ramp). */
 UHPC_HD long long uhpc_platen_cycle(const uhpc_platen *p, long long step)
 {
+    if (p->mode == UHPC_PLATEN_REVERSAL)
+        return p->n_rev / 2 + 1;
     if (p->mode != UHPC_PLATEN_FORCE || step < p->steps_ramp)
         return 0;
     return (step - p->steps_ramp) / p->steps_cycle + 1;
@@ -77,6 +87,19 @@ UHPC_HD void uhpc_platen_advance(uhpc_platen *p, long long step, double dt)
             v = -p->v_max;
         p->v_top = v;
         p->z_top += v * dt;
+    } else if (p->mode == UHPC_PLATEN_REVERSAL) {
+        /* F_top is the force of the step just computed: the platen turns on the step after the
+         * limit is reached, as a wall whose motion is switched by a force criterion does */
+        if (p->v_top == 0)
+            p->v_top = -p->speed;
+        if (p->v_top < 0 && p->F_top >= p->F_hi) {
+            p->v_top = p->speed;
+            p->n_rev++;
+        } else if (p->v_top > 0 && p->F_top <= p->F_lo) {
+            p->v_top = -p->speed;
+            p->n_rev++;
+        }
+        p->z_top += p->v_top * dt;
     } else {
         p->v_top = 0;
     }

@@ -37,6 +37,14 @@ static void to_version_1(const char *ck)
     hid_t g = H5Gopen2(f, "sim", H5P_DEFAULT);
     assert_true(g >= 0);
     assert_int_equal(uhpc_h5_write(g, "bond_state_d", H5T_NATIVE_DOUBLE, dims[0], 15, v1, ck), 0);
+    /* versions 1 and 2 stored three platen integers (no reversal count) */
+    long long pi[4];
+    ds = H5Dopen2(f, "sim/platen_i", H5P_DEFAULT);
+    assert_true(ds >= 0);
+    assert_true(H5Dread(ds, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, pi) >= 0);
+    H5Dclose(ds);
+    assert_true(H5Ldelete(f, "sim/platen_i", H5P_DEFAULT) >= 0);
+    assert_int_equal(uhpc_h5_write(g, "platen_i", H5T_NATIVE_LLONG, 3, 0, pi, ck), 0);
     H5Gclose(g);
     assert_true(H5Adelete(f, "format_version") >= 0);
     assert_int_equal(uhpc_h5_attr_int(f, "format_version", 1, ck), 0);
@@ -61,6 +69,8 @@ static void run_pair(int protocol, const char *params_full, const char *tag, con
     snprintf(params, sizeof params, params_full, ck);
     uhpc_run_summary sa, sb;
     assert_int_equal(tu_run(scene, a, params, protocol, NULL, &sa), 0);
+    fprintf(stderr, "%s: run A: failed %d, N_f %lld, cycles %lld\n", tag, sa.failed,
+            sa.cycles_to_failure, sa.cycles_done);
     assert_true(uhpc_file_exists(ck));
     if (mangle)
         mangle(ck);
@@ -77,7 +87,8 @@ static void run_pair(int protocol, const char *params_full, const char *tag, con
     }
 }
 
-static void resume_fatigue(const char *tag, void (*mangle)(const char *ck))
+static void resume_fatigue_ctl(const char *tag, const char *control, double delta,
+                               void (*mangle)(const char *ck))
 {
     const char *names[] = {"timeseries/time_s",
                            "timeseries/strain",
@@ -90,15 +101,30 @@ static void resume_fatigue(const char *tag, void (*mangle)(const char *ck))
                            "cycles/dissipated_energy_j",
                            "snapshots/cycle_000001/position",
                            "snapshots/cycle_000001/stress_tensor"};
-    run_pair(
-        UHPC_PROTOCOL_FATIGUE,
-        "{\"damping\": 0.3, \"bond\": {\"binder\": {\"sigma_yield\": 6e6, \"sigma_max\": 60e6,"
-        " \"ratio_sigma_fat\": 0.7, \"delta_n\": 1.0, \"delta_s\": 1.0}},"
-        " \"fatigue\": {\"reference_strength_pa\": 40e6, \"cycle_period_s\": 4e-5,"
-        " \"max_cycles\": 4},"
-        " \"output\": {\"output_every\": 100, \"checkpoint_every\": 2, \"keep_checkpoint\": true,"
-        " \"checkpoint_path\": \"%s\"}}",
-        tag, names, (int)(sizeof names / sizeof names[0]), mangle);
+    char fmt[2048];
+    snprintf(fmt, sizeof fmt,
+             "{\"damping\": 0.3, \"bond\": {\"binder\": {\"sigma_yield\": 6e6, \"sigma_max\": 60e6,"
+             " \"ratio_sigma_fat\": 0.7, \"delta_n\": %g, \"delta_s\": %g}},"
+             " \"fatigue\": {\"reference_strength_pa\": 40e6, \"cycle_period_s\": 4e-5,"
+             " \"max_cycles\": 4, \"control\": \"%s\"},"
+             " \"output\": {\"output_every\": 100, \"checkpoint_every\": 2,"
+             " \"keep_checkpoint\": true, \"checkpoint_path\": \"%%s\"}}",
+             delta, delta, control);
+    run_pair(UHPC_PROTOCOL_FATIGUE, fmt, tag, names, (int)(sizeof names / sizeof names[0]), mangle);
+}
+
+static void resume_fatigue(const char *tag, void (*mangle)(const char *ck))
+{
+    resume_fatigue_ctl(tag, "servo", 1.0, mangle);
+}
+
+/* the force-reversal platen resumes bit-identically too: the reversal count and the count the
+ * loop has handled travel in the checkpoint (a smaller crack per event than the servo case, so
+ * that the specimen lives past the checkpoint of cycle 2) */
+static void test_resume_reversal(void **st)
+{
+    (void)st;
+    resume_fatigue_ctl("rev", "reversal", 2.0, NULL);
 }
 
 static void test_resume_fatigue(void **st)
@@ -123,16 +149,16 @@ static void test_unknown_version(void **st)
     hid_t f = H5Fopen(ck, H5F_ACC_RDWR, H5P_DEFAULT);
     assert_true(f >= 0);
     assert_true(H5Adelete(f, "format_version") >= 0);
-    assert_int_equal(uhpc_h5_attr_int(f, "format_version", 3, ck), 0);
+    assert_int_equal(uhpc_h5_attr_int(f, "format_version", 4, ck), 0);
     H5Fclose(f);
     char scene[1024], out[1024];
     snprintf(scene, sizeof scene, "%s/ck_v1_scene.h5", tu_tmpdir());
-    snprintf(out, sizeof out, "%s/ck_v3_out.h5", tu_tmpdir());
+    snprintf(out, sizeof out, "%s/ck_v4_out.h5", tu_tmpdir());
     unlink(out);
     uhpc_run_summary sr;
     assert_int_not_equal(tu_run(scene, out, NULL, UHPC_PROTOCOL_FATIGUE, ck, &sr), 0);
     assert_int_equal(uhpc_error_code(), UHPC_EFORMAT);
-    assert_non_null(strstr(uhpc_error_message(), "format_version 3, expected 1 or 2"));
+    assert_non_null(strstr(uhpc_error_message(), "format_version 4, expected 1, 2 or 3"));
     assert_non_null(strstr(uhpc_error_message(), ck));
     assert_false(uhpc_file_exists(out));
 }
@@ -153,7 +179,8 @@ static void test_resume_static(void **st)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_resume_fatigue), cmocka_unit_test(test_resume_version_1),
-        cmocka_unit_test(test_unknown_version), cmocka_unit_test(test_resume_static)};
+        cmocka_unit_test(test_resume_fatigue), cmocka_unit_test(test_resume_reversal),
+        cmocka_unit_test(test_resume_version_1), cmocka_unit_test(test_unknown_version),
+        cmocka_unit_test(test_resume_static)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -2,6 +2,8 @@
  * maximum strain rises and the secant stiffness falls over the cycles (Figure 1a, 10a). */
 #include "solver_tu.h"
 
+#include "laws/platen_control.h"
+
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -96,9 +98,87 @@ static void test_reference_from_static(void **state)
     assert_int_equal(uhpc_status_exit_code(uhpc_error_code()), 2);
 }
 
+/* MUSEN's force-dependent platen: constant speed, reversed on the step after the measured force
+ * reaches the upper load (compressing) or the lower load (retracting), one count a reversal. */
+static void test_reversal_law(void **state)
+{
+    (void)state;
+    uhpc_platen p;
+    memset(&p, 0, sizeof p);
+    p.mode = UHPC_PLATEN_REVERSAL;
+    p.speed = 0.5;
+    p.F_lo = 10, p.F_hi = 100;
+    p.z_top = 1e-2;
+    const double dt = 1e-6;
+    /* a force path that rises past F_hi, falls past F_lo and rises again */
+    const double F[] = {0, 50, 99, 100, 120, 100, 50, 11, 10, 5, 50, 99};
+    const double v_after[] = {-0.5, -0.5, -0.5, 0.5, 0.5, 0.5, 0.5, 0.5, -0.5, -0.5, -0.5, -0.5};
+    const long long rev_after[] = {0, 0, 0, 1, 1, 1, 1, 1, 2, 2, 2, 2};
+    double z = p.z_top;
+    for (size_t k = 0; k < sizeof F / sizeof F[0]; k++) {
+        p.F_top = F[k];
+        uhpc_platen_advance(&p, (long long)k, dt);
+        assert_true(p.v_top == v_after[k]);
+        assert_int_equal(p.n_rev, rev_after[k]);
+        z += v_after[k] * dt;
+        assert_true(fabs(p.z_top - z) < 1e-15);
+        assert_int_equal(uhpc_platen_cycle(&p, (long long)k), rev_after[k] / 2 + 1);
+    }
+}
+
+/* A run under fatigue.control "reversal" cycles between the loads: every cycle's peak stress is
+ * at or just above S_u times the reference strength and its lowest stress at or below S_l's,
+ * and the cycles take about the nominal period (the speed is set from it and the modulus). */
+static void test_reversal_run(void **state)
+{
+    (void)state;
+    uhpc_scene s;
+    tu_lattice(&s, 3, 3, 6, 0.48e-3, 0.05, 0.85);
+    char scene[4096], out[4096];
+    tu_path(scene, sizeof scene, "rev_scene.h5");
+    tu_path(out, sizeof out, "rev_results.h5");
+    assert_int_equal(uhpc_scene_write(&s, scene), 0);
+    uhpc_scene_free(&s);
+    const char *params = "{\"damping\": 0.3,"
+                         " \"fatigue\": {\"reference_strength_pa\": 40e6, \"cycle_period_s\": 4e-5,"
+                         "  \"max_cycles\": 4, \"control\": \"reversal\"},"
+                         " \"output\": {\"output_every\": 20, \"checkpoint_every\": 0}}";
+    uhpc_run_summary sum;
+    assert_int_equal(tu_run(scene, out, params, UHPC_PROTOCOL_FATIGUE, NULL, &sum), 0);
+    double *pmax, *pmin, *t, *cyc;
+    long long n = tu_read(out, "cycles/stress_max_pa", &pmax);
+    assert_int_equal(tu_read(out, "cycles/stress_min_pa", &pmin), n);
+    long long nt = tu_read(out, "timeseries/time_s", &t);
+    assert_int_equal(tu_read(out, "timeseries/cycle", &cyc), nt);
+    assert_int_equal(n, 4);
+    assert_false(sum.failed);
+    for (long long i = 0; i < n; i++) {
+        fprintf(stderr, "cycle %lld: stress %.4g .. %.4g MPa\n", i + 1, pmin[i] * 1e-6,
+                pmax[i] * 1e-6);
+        assert_true(pmax[i] >= 0.99 * 32e6 && pmax[i] < 1.15 * 32e6);
+        if (i > 0) /* cycle 1 starts from zero load */
+            assert_true(pmin[i] <= 1.01 * 2e6 && pmin[i] > -1e6);
+    }
+    /* cycles 2 and 3 last the stated period within 30 % (the speed is retuned to the measured
+     * secant after the first loading and after every cycle) */
+    double t_start[6] = {0};
+    for (long long k = 1; k < nt; k++)
+        if (cyc[k] != cyc[k - 1] && cyc[k] < 6)
+            t_start[(int)cyc[k]] = t[k];
+    for (int c = 2; c <= 4; c++) {
+        double len = t_start[c + 1 > 4 ? 4 : c + 1] - t_start[c];
+        if (c < 4) {
+            fprintf(stderr, "cycle %d lasts %.3g s\n", c, len);
+            assert_true(len > 0.7 * 4e-5 && len < 1.3 * 4e-5);
+        }
+    }
+    free(pmax), free(pmin), free(t), free(cyc);
+}
+
 int main(void)
 {
-    const struct CMUnitTest tests[] = {cmocka_unit_test(test_fatigue_fails),
-                                       cmocka_unit_test(test_reference_from_static)};
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_fatigue_fails), cmocka_unit_test(test_reference_from_static),
+        cmocka_unit_test(test_reversal_law), cmocka_unit_test(test_reversal_run)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
