@@ -22,8 +22,8 @@ void uhpc_params_defaults(uhpc_params *p, int protocol)
     p->skin_ratio = 0.1;
     p->break_at_zero_cap = 1;
     snprintf(p->gpu_outputs, sizeof p->gpu_outputs, "double");
-    p->gpu_forces[0] = 0; /* resolved by "deterministic" after reading */
-    p->deterministic = 0;
+    p->gpu_forces[0] = 0;  /* "" = by "deterministic" (run.c) */
+    p->deterministic = -1; /* not given: the gather, unless gpu_forces says otherwise */
     p->stress_scale = 1;
     p->yield_scale = 1;
     snprintf(p->softening, sizeof p->softening, "cap");
@@ -78,7 +78,7 @@ static const uhpc_cfg_field root_fields[] = {
      UHPC_CFG_SIZE(uhpc_params, gpu_outputs)},
     {"gpu_forces", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, gpu_forces), "",
      "\"gather\" | \"atomic\": GPU force accumulation", UHPC_CFG_SIZE(uhpc_params, gpu_forces)},
-    B("deterministic", deterministic, "GPU: bit-identical to the CPU (gather) instead of atomics"),
+    B("deterministic", deterministic, "GPU: true the bit-identical gather, false atomic sums"),
     {"material", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, material), "",
      "material name in the results (default: uhpc with aggregate particles, else binder)",
      UHPC_CFG_SIZE(uhpc_params, material)},
@@ -347,15 +347,15 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
                               "%s: key \"gpu_outputs\" = \"%s\": expected \"double\" or "
                               "\"float\"",
                               file, p->gpu_outputs);
-    /* the fast path is the default on the GPU; "deterministic" asks for the CPU's bits */
-    if (!p->gpu_forces[0])
-        snprintf(p->gpu_forces, sizeof p->gpu_forces, "%s", p->deterministic ? "gather" : "atomic");
-    if (p->deterministic && (strcmp(p->gpu_forces, "gather") || strcmp(p->gpu_outputs, "double")))
+    /* gpu_forces "" is resolved where the run starts (run.c), so that a later "deterministic"
+     * (from --set) still decides; only explicit choices can contradict it */
+    if (p->deterministic == 1 &&
+        (!strcmp(p->gpu_forces, "atomic") || strcmp(p->gpu_outputs, "double")))
         return uhpc_error_set(UHPC_EKEY,
                               "%s: key \"deterministic\" = true needs gpu_forces \"gather\" and "
                               "gpu_outputs \"double\" (got \"%s\" and \"%s\")",
-                              file, p->gpu_forces, p->gpu_outputs);
-    if (strcmp(p->gpu_forces, "gather") && strcmp(p->gpu_forces, "atomic"))
+                              file, p->gpu_forces[0] ? p->gpu_forces : "gather", p->gpu_outputs);
+    if (p->gpu_forces[0] && strcmp(p->gpu_forces, "gather") && strcmp(p->gpu_forces, "atomic"))
         return uhpc_error_set(UHPC_EKEY,
                               "%s: key \"gpu_forces\" = \"%s\": expected \"gather\" or "
                               "\"atomic\"",

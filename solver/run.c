@@ -503,9 +503,11 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
         c->sim.bpar[k].damage_base = c->p.damage_base_id;
     }
     c->sim.out_f32 = strcmp(c->p.gpu_outputs, "float") == 0;
-    /* without a parameter file the fields keep their defaults: "" is the fast path */
+    /* gpu_forces decides where given; else "deterministic": false asks for the atomic sums.
+     * The gather stays the default: the atomic sums change N_f by round-off amplification
+     * (docs/gpu.md, "Accuracy against the CPU") */
     c->sim.gpu_atomic =
-        !strcmp(c->p.gpu_forces, "atomic") || (!c->p.gpu_forces[0] && !c->p.deterministic);
+        !strcmp(c->p.gpu_forces, "atomic") || (!c->p.gpu_forces[0] && c->p.deterministic == 0);
     double dtc = uhpc_sim_dt_critical(&c->sim);
     double dt = c->p.dt > 0 ? c->p.dt : (c->sc.dt > 0 ? c->sc.dt : c->p.dt_safety * dtc);
     const char *dt_src = c->p.dt > 0 ? pfile : o->scene_path;

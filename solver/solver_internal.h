@@ -23,7 +23,7 @@ typedef struct {
     char gpu_outputs[UHPC_CFG_STRLEN]; /* "double" | "float": GPU bond/contact outputs */
     char gpu_forces[UHPC_CFG_STRLEN];  /* "gather" | "atomic": GPU force accumulation; "" =
                                           by `deterministic` */
-    int deterministic;                 /* GPU: the bit-identical gather (else atomic sums) */
+    int deterministic; /* GPU: 1 the bit-identical gather, 0 atomic sums, -1 not given (gather) */
     /* readings of the paper's bond law (key "model", docs/model.md "Readings") */
     char model_name[UHPC_CFG_STRLEN];  /* a named set of the readings below, "" = none */
     double stress_scale;               /* factor on sigma_max, tau_max, sigma_yield */

@@ -60,6 +60,8 @@ static void test_bad_parameters(void **st)
     refused("{\"model\": {\"name\": \"rybczynski\"}}", 0, "model.name", "\"rybczynski2021\"");
     refused("{\"fatigue\": {\"reference_strength\": \"own\"}}", 1, "fatigue.reference_strength",
             "\"static\"");
+    refused("{\"deterministic\": true, \"gpu_forces\": \"atomic\"}", 0, "\"deterministic\" = true",
+            "gpu_forces \"gather\"");
     refused("{\"fatigue\": {\"control\": \"musen\", \"reference_strength_pa\": 1e8}}", 1,
             "fatigue.control", "\"reversal\"");
     refused("{\"bond\": {\"binder\": {\"law\": \"plastic\"}}}", 0, "bond.binder.law",
