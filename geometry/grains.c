@@ -166,10 +166,14 @@ double uhpc_grading_passing(const uhpc_grading *g, double x)
 
 /* The size s whose retained fraction 1 - P(s) equals (volume above it + half its own volume) /
  * target: f(s) = (1 - P(s)) Vt - above - v(s)/2 falls strictly with s, so bisection finds it. */
-static double tracked_size(const uhpc_grading *g, double Vt, double above)
+static double grown_volume(int shape, const double d[3], double r);
+static double tracked_size(const uhpc_grading *g, double Vt, double above,
+                           const uhpc_grain_spec *cut, double V)
 {
     double a = g->size[0], b = g->size[g->n - 1];
-#define F(x) ((1 - uhpc_grading_passing(g, x)) * Vt - above - M_PI / 12 * (x) * (x) * (x))
+    /* with a cut surface, volumes count inside the specimen: a grain's expected share there */
+#define SHARE(x) (cut ? V / grown_volume(cut->shape, cut->dims, 0.5 * (x)) : 1.0)
+#define F(x) ((1 - uhpc_grading_passing(g, x)) * Vt - above - M_PI / 12 * (x) * (x) * (x)*SHARE(x))
     if (F(a) <= 0)
         return a;
     for (int it = 0; it < 60; it++) {
@@ -180,7 +184,15 @@ static double tracked_size(const uhpc_grading *g, double Vt, double above)
             b = m;
     }
 #undef F
+#undef SHARE
     return 0.5 * (a + b);
+}
+
+/* a grain's weight in the grading: its volume inside the specimen (= its volume unless a cut
+ * surface clips it; grains built by hand may leave inside_volume 0) */
+static double gweight(const uhpc_grain *g)
+{
+    return g->inside_volume > 0 ? g->inside_volume : g->volume;
 }
 
 static int cmp_size(const void *a, const void *b)
@@ -203,11 +215,11 @@ double uhpc_grading_ks(const uhpc_grading *g, const uhpc_grain *grains, size_t n
     qsort(s, n, sizeof *s, cmp_size);
     double tot = 0, cum = 0, ks = 0;
     for (size_t i = 0; i < n; i++)
-        tot += s[i].volume;
+        tot += gweight(&s[i]);
     for (size_t i = 0; i < n; i++) {
         double p = uhpc_grading_passing(g, s[i].size);
         ks = fmax(ks, fabs(cum / tot - p));
-        cum += s[i].volume;
+        cum += gweight(&s[i]);
         ks = fmax(ks, fabs(cum / tot - p));
     }
     free(s);
@@ -218,8 +230,8 @@ double uhpc_grading_ks_floor(const uhpc_grain *grains, size_t n)
 {
     double tot = 0, mx = 0;
     for (size_t i = 0; i < n; i++) {
-        tot += grains[i].volume;
-        mx = fmax(mx, grains[i].volume);
+        tot += gweight(&grains[i]);
+        mx = fmax(mx, gweight(&grains[i]));
     }
     return tot > 0 ? 0.5 * mx / tot : 0;
 }
@@ -228,9 +240,9 @@ double uhpc_grains_passing(const uhpc_grain *grains, size_t n, double x)
 {
     double tot = 0, below = 0;
     for (size_t i = 0; i < n; i++) {
-        tot += grains[i].volume;
+        tot += gweight(&grains[i]);
         if (grains[i].size <= x)
-            below += grains[i].volume;
+            below += gweight(&grains[i]);
     }
     return tot > 0 ? below / tot : 0;
 }
@@ -266,6 +278,27 @@ static double wall_distance(int shape, const double d[3], const double x[3])
     if (shape == UHPC_SPECIMEN_CYLINDER)
         return fmin(dz, 0.5 * d[0] - sqrt(x[0] * x[0] + x[1] * x[1]));
     return fmin(dz, fmin(fmin(x[0] - lo[0], hi[0] - x[0]), fmin(x[1] - lo[1], hi[1] - x[1])));
+}
+
+int uhpc_surface_parse(const char *text, int *surface)
+{
+    if (!strcmp(text, "cast") || !strcmp(text, "wall"))
+        *surface = UHPC_SURFACE_CAST;
+    else if (!strcmp(text, "cut"))
+        *surface = UHPC_SURFACE_CUT;
+    else
+        return uhpc_error_set(UHPC_EINVAL, "--surface %s: expected cast or cut", text);
+    return 0;
+}
+
+/* Volume of the specimen grown by r on every side (a prism's rounded edges taken square): a
+ * grain of equivalent radius r whose centre is uniform in it has, on average, the share
+ * V / grown_volume(r) of its volume inside the specimen (Fubini). */
+static double grown_volume(int shape, const double d[3], double r)
+{
+    if (shape == UHPC_SPECIMEN_CYLINDER)
+        return M_PI * 0.25 * (d[0] + 2 * r) * (d[0] + 2 * r) * (d[1] + 2 * r);
+    return (d[0] + 2 * r) * (d[1] + 2 * r) * (d[2] + 2 * r);
 }
 
 /* ---------------------------------------------------------------- grains */
@@ -490,7 +523,8 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
         return uhpc_error_set(UHPC_ERANGE, "grain gap %g must be >= 0", sp->gap);
     double blo[3], bhi[3];
     specimen_box(sp->shape, sp->dims, blo, bhi);
-    double smin = gr->size[0];
+    const int cut = sp->surface == UHPC_SURFACE_CUT;
+    double smin = gr->size[0], smax = gr->size[gr->n - 1];
     double mind = fmin(bhi[0] - blo[0], fmin(bhi[1] - blo[1], bhi[2] - blo[2]));
     if (smin >= mind)
         return uhpc_error_set(UHPC_ERANGE,
@@ -503,6 +537,25 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
     /* ring layers: the outermost finds the neighbours to test exactly; the inner ones (only with
      * a gap) must be free of other grains */
     int layers = 1 + (int)ceil(sp->gap / h - 1e-9);
+    /* cut surface: the grid grows by the largest grain's reach from its centroid (largest
+     * vertex distance / equivalent diameter over the library) so that a grain whose centroid
+     * lies outside the specimen by up to half its size still fits */
+    if (cut) {
+        double rho = 0.5;
+        for (size_t t = 0; t < nlib; t++)
+            for (size_t i = 0; i < lib[t].nv; i++) {
+                const double *x = lib[t].v + 3 * i;
+                double d2 = 0;
+                for (int k = 0; k < 3; k++)
+                    d2 += (x[k] - lib[t].centroid[k]) * (x[k] - lib[t].centroid[k]);
+                rho = fmax(rho, sqrt(d2) / lib[t].eq_diameter);
+            }
+        double margin = (rho + 0.5) * smax + (layers + 2) * h;
+        for (int k = 0; k < 3; k++) {
+            blo[k] -= margin;
+            bhi[k] += margin;
+        }
+    }
     int n[3];
     for (int k = 0; k < 3; k++)
         n[k] = (int)ceil((bhi[k] - blo[k]) / h);
@@ -536,7 +589,7 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
                 double x[3] = {blo[0] + (i + 0.5) * h, blo[1] + (j + 0.5) * h,
                                blo[2] + (k + 0.5) * h};
                 lab[((size_t)k * n[1] + j) * n[0] + i] =
-                    wall_distance(sp->shape, sp->dims, x) >= sp->gap ? 0 : -1;
+                    cut || wall_distance(sp->shape, sp->dims, x) >= sp->gap ? 0 : -1;
             }
     /* Sizes follow the requested curve, largest first: each grain's size is the one whose
      * retained volume fraction is the midpoint of the grain's own step (tracked_size), so the
@@ -545,6 +598,11 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
      * sizes, which would bias the grading); the fill grains of the finest segment make up its
      * volume and the grading check afterwards reports the drift. */
     double Vt = sp->fraction * V, tracked = 0;
+    /* cut surface: the grading and the target count the grains' volume inside the specimen
+     * (in a body the specimen is cut from, the grading of the grain volume at any point is the
+     * requested one); a grain's inside share is predicted before it is placed (grown_volume)
+     * and the tracked volume corrected by its actual share once it is */
+    const double Vtrack = Vt;
     out->drawn = 0;
     double placed = 0;
     double vmin = M_PI / 6 * smin * smin * smin, tol = fmax(0.5 * vmin, 1e-3 * Vt);
@@ -552,22 +610,35 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
     int fails_in_row = 0;
     double last = INFINITY;
     uhpc_progress pr;
-    uhpc_progress_start(&pr, "grains", Vt, uhpc_quiet);
+    {
+        /* the expected number of grains (number density of the volume grading, draw_size) */
+        double ng_exp = 0;
+        for (int k = 0; k + 1 < gr->n; k++) {
+            double a = gr->size[k], b = gr->size[k + 1], dp = gr->passing[k + 1] - gr->passing[k];
+            ng_exp += Vt * dp / (b - a) * 6 / M_PI * 0.5 * (1 / (a * a) - 1 / (b * b));
+        }
+        if (ng_exp > 5000 && !attempt)
+            uhpc_note("grains: about %.0f grains of %.3g-%.3g mm to place on a grid of %d x %d x "
+                      "%d voxels of %.3g mm (progress in mm^3 of grain volume)",
+                      ng_exp, smin * 1e3, smax * 1e3, n[0], n[1], n[2], h * 1e3);
+    }
+    uhpc_progress_start(&pr, "grains", Vt * 1e9, uhpc_quiet);
     while (placed < Vt - tol) {
         double s;
-        int fill = Vt - tracked < 0.5 * vmin;
+        int fill = Vtrack - tracked < 0.5 * vmin;
         if (fails_in_row >= sp->max_failures)
             break;
         if (!fill)
-            s = tracked_size(gr, Vt, tracked);
+            s = tracked_size(gr, Vtrack, tracked, cut ? sp : NULL, V);
         else /* fill grains: finest segment, never larger than the grains before */
             s = draw_size(gr, r, fine, fine + 1, last);
         out->drawn++;
         last = s;
         double vs = M_PI / 6 * s * s * s;
+        double vin = cut ? vs * V / grown_volume(sp->shape, sp->dims, 0.5 * s) : vs;
         if (!fill)
-            tracked += vs;
-        if (placed + vs > Vt + 0.5 * vs)
+            tracked += vin;
+        if (placed + vin > Vt + 0.5 * vin)
             continue; /* would overshoot the target by more than half of itself */
         if (uhpc_interrupted()) {
             uhpc_error_set(UHPC_EINTERRUPTED, "grain placement interrupted");
@@ -580,6 +651,7 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
         const uhpc_mesh *tm = &lib[gg.tmpl];
         int ok = 0;
         double centre[3];
+        size_t nin_spec = 0;
         /* a grain that finds no place in three rotations (the last with a scan of every
          * position) tries the other library meshes before it counts as failed: one shape may
          * fit a hole another does not, and a failure costs the grading */
@@ -663,7 +735,23 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
                 double c[3];
                 for (int k = 0; k < 3; k++)
                     c[k] = blo[k] + ((double)K[k] + kmin[k]) * h + sub[k];
-                if (!inside_walls(sp->shape, sp->dims, &lv, tm->nv, c, sp->gap))
+                size_t nspec = lv.nin;
+                if (cut) {
+                    /* centroid within half its size of the specimen, some of it inside */
+                    if (wall_distance(sp->shape, sp->dims, c) < -0.5 * s)
+                        continue;
+                    nspec = 0;
+                    for (size_t cc = 0; cc < lv.nin; cc++) {
+                        int64_t id = base + lv.in_off[cc];
+                        int64_t ii = id % n[0], jj = (id / n[0]) % n[1],
+                                kk = id / ((int64_t)n[0] * n[1]);
+                        double x[3] = {blo[0] + (ii + 0.5) * h, blo[1] + (jj + 0.5) * h,
+                                       blo[2] + (kk + 0.5) * h};
+                        nspec += wall_distance(sp->shape, sp->dims, x) >= 0;
+                    }
+                    if (nspec == 0)
+                        continue;
+                } else if (!inside_walls(sp->shape, sp->dims, &lv, tm->nv, c, sp->gap))
                     continue;
                 /* exact test against the grains the voxel ring touches (CGAL) */
                 uhpc_grain cand = gg;
@@ -681,6 +769,7 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
                     continue;
                 }
                 ok = 1;
+                nin_spec = nspec;
                 for (size_t cc = 0; cc < lv.nin; cc++)
                     lab[base + lv.in_off[cc]] = (int32_t)out->n + 1;
                 memcpy(centre, c, sizeof c);
@@ -707,11 +796,14 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
             goto done;
         }
         gg.voxel_volume = (double)lv.nin * h * h * h;
+        gg.inside_volume = cut ? gg.volume * (double)nin_spec / (double)lv.nin : gg.volume;
         out->g[out->n++] = gg;
         out->per_template[gg.tmpl]++;
-        out->voxel_fraction += (double)lv.nin * h * h * h / V;
-        placed += gg.volume;
-        uhpc_progress_update(&pr, placed);
+        out->voxel_fraction += (double)nin_spec * h * h * h / V;
+        placed += gg.inside_volume;
+        if (cut && !fill)
+            tracked += gg.inside_volume - vin;
+        uhpc_progress_update(&pr, placed * 1e9);
     }
     uhpc_progress_finish(&pr);
     out->reached = placed / V;

@@ -41,19 +41,24 @@ static const struct {
     double fraction;   /* aggregate volume fraction */
     size_t nparticles; /* exact particle count (0: from the density) */
     int attempts;      /* placement tries per grain (0: keep the default) */
+    int surface;       /* UHPC_SURFACE_* */
 } presets[] = {
     /* paper: Table 4's 208,125 binder + 118,687 aggregate particles; 2,053,425 binder, 554,082
      * ITZ and 1,031,387 aggregate bonds. Geometry, grading and bond distance are our choice (the
-     * paper does not give them): docs/model.md explains the fit. */
-    {"paper", "sieve:2.5,9", 27.2e-3, 54.4e-3, 0, 0.3554, 326812, 0},
+     * paper does not give them): docs/model.md explains the fit. The surface is cut, as the
+     * paper's cylinders were sawn and ground (Section 2): with grains kept inside, the
+     * binder-rich outer layer held too few binder bonds and the aggregate particles too many.
+     * The grading sets the grains' surface per volume, hence the ITZ count; the fraction, the
+     * aggregate particle count. Counts per seed: docs/pack.md. */
+    {"paper", "sieve:2.8,10", 27.2e-3, 54.4e-3, 0, 0.3634, 326812, 0, UHPC_SURFACE_CUT},
     /* small: a few thousand particles in seconds, for examples and smoke tests */
-    {"small", "sieve:1,2.5", 8e-3, 12e-3, 0.58, 0.3658, 0, 0},
+    {"small", "sieve:1,2.5", 8e-3, 12e-3, 0.58, 0.3658, 0, 0, UHPC_SURFACE_CAST},
     /* table4: Table 4's bond mix (binder / ITZ / aggregate bonds 56.4 / 15.2 / 28.4 %) at a tenth
      * of the paper's particle count: the ITZ share falls with the grains' size relative to the
      * particles, so the grains stay large (4.5-6.5 mm) in a 13 x 26 mm cylinder, and grains of
      * half the cylinder's radius need many placement tries. Counts per seed: docs/pack.md. Its
      * binder twin is the same with --aggregate-fraction 0. */
-    {"table4", "sieve:4.5,6.5", 13e-3, 26e-3, 0.58, 0.30, 0, 30000},
+    {"table4", "sieve:4.5,6.5", 13e-3, 26e-3, 0.58, 0.30, 0, 30000, UHPC_SURFACE_CAST},
 };
 
 int uhpc_pack_preset(uhpc_pack_spec *sp, const char *name)
@@ -74,6 +79,7 @@ int uhpc_pack_preset(uhpc_pack_spec *sp, const char *name)
         sp->bond_ratio = 1.0;
         if (presets[k].attempts > 0)
             sp->attempts = presets[k].attempts;
+        sp->surface = presets[k].surface;
         snprintf(sp->preset, sizeof sp->preset, "%s", name);
         return 0;
     }
@@ -153,6 +159,21 @@ static int order_morton(double *pos, double *radius, size_t n, double cell)
     return 0;
 }
 
+/* The occupancy voxel: a quarter of the particle diameter, or of the finest grain size when
+ * that is smaller. A grain one voxel across passes the voxel test wherever it overlaps its
+ * neighbours by less than a voxel, and each such candidate costs exact mesh-mesh tests: the
+ * 0.125-0.5 mm sand of Table 1 did not finish in 600 s with 0.12 mm voxels, and takes 33 s of
+ * CPU with 0.031 mm ones (docs/pack.md, "Fine gradings"). */
+static double pack_voxel(const uhpc_pack_spec *sp)
+{
+    if (sp->voxel > 0)
+        return sp->voxel;
+    double d = sp->diameter;
+    if (sp->fraction > 0 && sp->grading.n > 0)
+        d = fmin(d, sp->grading.size[0]);
+    return 0.25 * d;
+}
+
 int uhpc_pack_build(const uhpc_pack_spec *sp, const uhpc_mesh *lib, size_t nlib, uhpc_scene *s,
                     uhpc_pack_report *r)
 {
@@ -168,12 +189,13 @@ int uhpc_pack_build(const uhpc_pack_spec *sp, const uhpc_mesh *lib, size_t nlib,
     uhpc_grain_spec gs = {.shape = sp->shape,
                           .fraction = sp->fraction,
                           .grading = sp->grading,
-                          .voxel = sp->voxel > 0 ? sp->voxel : 0.25 * sp->diameter,
+                          .voxel = pack_voxel(sp),
                           .gap = sp->grain_gap,
                           .attempts = sp->attempts > 0 ? sp->attempts : 3000,
                           .max_failures = 20,
                           .restarts = sp->restarts,
                           .allow_drift = sp->allow_drift,
+                          .surface = sp->surface,
                           .seed = sp->seed};
     memcpy(gs.dims, sp->dims, sizeof gs.dims);
     if (uhpc_grains_place(&gs, lib, nlib, &r->grains))
@@ -265,6 +287,9 @@ int uhpc_pack_build(const uhpc_pack_spec *sp, const uhpc_mesh *lib, size_t nlib,
     for (int p = 0; p < UHPC_NPHASES; p++)
         r->coord_phase[p] = r->np[p] ? (double)inc[p] / r->np[p] : 0;
     r->coord_bonds = s->np ? 2.0 * s->nb / s->np : 0;
+    /* the outer ring: as wide as the finest grains, where a cast specimen's wall keeps them out */
+    r->ring_width = fmax(sp->grading.size[0], 2 * sp->diameter);
+    uhpc_pack_surface_profile(s, r->ring_width, 0, NULL, NULL, &r->core_share, &r->outer_share);
     r->particle_fraction = s->np ? (double)r->np[UHPC_PHASE_AGGREGATE] / s->np : 0;
     r->t_total = uhpc_now() - t0;
     r->peak_rss_kb = uhpc_peak_rss_kb();
@@ -273,6 +298,44 @@ fail:
     uhpc_scene_free(s);
     uhpc_pack_report_free(r);
     return -1;
+}
+
+/* distance of a particle centre to the lateral surface */
+static double lateral_distance(const uhpc_scene *s, const double *x)
+{
+    if (s->shape == UHPC_SPECIMEN_CYLINDER)
+        return 0.5 * s->dims[0] - sqrt(x[0] * x[0] + x[1] * x[1]);
+    return fmin(fmin(0.5 * s->dims[0] - x[0], x[0] + 0.5 * s->dims[0]),
+                fmin(0.5 * s->dims[1] - x[1], x[1] + 0.5 * s->dims[1]));
+}
+
+void uhpc_pack_surface_profile(const uhpc_scene *s, double w, int nring, double *share,
+                               size_t *count, double *core, double *outer)
+{
+    size_t n[2] = {0, 0}, a[2] = {0, 0};
+    for (int k = 0; k < nring; k++) {
+        if (share)
+            share[k] = 0;
+        if (count)
+            count[k] = 0;
+    }
+    for (size_t i = 0; i < s->np; i++) {
+        double d = lateral_distance(s, s->pos + 3 * i);
+        int agg = s->phase[i] == UHPC_PHASE_AGGREGATE, o = d < w;
+        n[o]++;
+        a[o] += agg;
+        if (nring > 0 && share && count) {
+            int k = d < 0 ? 0 : d / w >= nring ? nring - 1 : (int)(d / w);
+            count[k]++;
+            share[k] += agg;
+        }
+    }
+    for (int k = 0; k < nring && share && count; k++)
+        share[k] = count[k] ? share[k] / (double)count[k] : 0;
+    if (core)
+        *core = n[0] ? (double)a[0] / n[0] : 0;
+    if (outer)
+        *outer = n[1] ? (double)a[1] / n[1] : 0;
 }
 
 static json_t *mm3(const double v[3])
@@ -351,9 +414,33 @@ char *uhpc_pack_report_json(const uhpc_pack_spec *sp, const uhpc_pack_report *r,
     json_object_set_new(a, "exact_mesh_tests", json_integer((json_int_t)r->grains.exact_tests));
     json_object_set_new(a, "exact_mesh_rejections",
                         json_integer((json_int_t)r->grains.exact_rejected));
-    json_object_set_new(a, "voxel_mm",
-                        json_real((sp->voxel > 0 ? sp->voxel : 0.25 * sp->diameter) * 1e3));
+    json_object_set_new(a, "voxel_mm", json_real(pack_voxel(sp) * 1e3));
     json_object_set_new(a, "particles_in_two_grains", json_integer((json_int_t)r->ambiguous));
+    json_object_set_new(a, "surface",
+                        json_string(sp->surface == UHPC_SURFACE_CUT ? "cut" : "cast"));
+    {
+        /* aggregate share of the particles by distance from the lateral surface */
+        json_t *prof = json_object();
+        double w = r->ring_width;
+        double half =
+            0.5 * (s->shape == UHPC_SPECIMEN_CYLINDER ? s->dims[0] : fmin(s->dims[0], s->dims[1]));
+        int nring = w > 0 ? (int)ceil(half / w - 1e-9) : 0;
+        nring = nring < 1 ? 1 : nring > 64 ? 64 : nring;
+        double share[64];
+        size_t count[64];
+        uhpc_pack_surface_profile(s, w, nring, share, count, NULL, NULL);
+        json_object_set_new(prof, "ring_width_mm", json_real(w * 1e3));
+        json_object_set_new(prof, "core_aggregate_share", json_real(r->core_share));
+        json_object_set_new(prof, "outer_aggregate_share", json_real(r->outer_share));
+        json_t *rings = json_array();
+        for (int k = 0; k < nring; k++)
+            json_array_append_new(rings,
+                                  json_pack("{s:[f,f],s:I,s:f}", "depth_mm", k * w * 1e3,
+                                            (k + 1 < nring ? (k + 1) * w : half) * 1e3, "particles",
+                                            (json_int_t)count[k], "aggregate_share", share[k]));
+        json_object_set_new(prof, "rings", rings);
+        json_object_set_new(a, "surface_profile", prof);
+    }
     json_t *gr = json_array();
     for (int i = 0; i < sp->grading.n; i++)
         json_array_append_new(

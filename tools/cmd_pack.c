@@ -46,6 +46,9 @@ static const char *pack_help =
     "  --attempts N             random positions per grain before it is dropped (default 3000)\n"
     "  --restarts N             placement restarts after a jammed attempt (default 8)\n"
     "  --allow-grading-drift    accept a grading KS distance above 0.08 (warning above 0.03)\n"
+    "  --surface cast|cut       cast: grains stay inside the specimen (default; binder-rich\n"
+    "                           outer layer); cut: grains cross the surface and are clipped\n"
+    "                           (a sawn or drilled specimen)\n"
     "  --clinker SPEC           binder clinker ratio: const:V | image:LABELS.tif[,extrude]\n"
     "                           | image:LABELS.tif,patches[:EDGE_MM] | grf:MEAN,SD,CORR_MM\n"
     "  --seed S                 random seed (default 1); same seed, same scene (for any\n"
@@ -155,6 +158,7 @@ int uhpc_cmd_pack(int argc, char **argv)
                                          {"attempts", required_argument, 0, 'A'},
                                          {"restarts", required_argument, 0, 'E'},
                                          {"allow-grading-drift", no_argument, 0, 'W'},
+                                         {"surface", required_argument, 0, 'T'},
                                          {"clinker", required_argument, 0, 'c'},
                                          {"seed", required_argument, 0, 'e'},
                                          {"threads", required_argument, 0, 'H'},
@@ -285,6 +289,10 @@ int uhpc_cmd_pack(int argc, char **argv)
             break;
         case 'W':
             sp.allow_drift = 1;
+            break;
+        case 'T':
+            if (uhpc_surface_parse(optarg, &sp.surface))
+                FAIL();
             break;
         case 'A':
             if (uhpc_cli_long("--attempts", optarg, &l))

@@ -118,6 +118,14 @@ typedef struct {
  * with passing in percent or fraction, header optional). */
 int uhpc_grading_parse(const char *text, uhpc_grading *g);
 
+/* How grains meet the specimen surface. CAST: every grain lies inside the specimen (the wall
+ * effect of a cast specimen: the outer layer is binder-rich). CUT: the specimen is cut from a
+ * larger body (sawn and ground, like the paper's test cylinders): grains are placed in the
+ * specimen grown by the largest grain and clipped by its surface (particles outside a grain's
+ * clipped part are binder), so the aggregate share is the same at the surface as in the core. */
+enum { UHPC_SURFACE_CAST = 0, UHPC_SURFACE_CUT = 1 };
+int uhpc_surface_parse(const char *text, int *surface);
+
 /* A placed grain: template mesh, scale, rotation, position. world = T(template coordinates). */
 typedef struct {
     int tmpl;     /* index into the mesh library */
@@ -126,9 +134,11 @@ typedef struct {
     double q[4];  /* unit quaternion (w, x, y, z) of the rotation */
     double T[12]; /* template -> world */
     double Tinv[12];
-    double volume;       /* exact mesh volume after scaling [m^3] */
-    double voxel_volume; /* volume of its voxels on the placement grid [m^3] */
-    double lo[3], hi[3]; /* world bounding box */
+    double volume;        /* exact mesh volume after scaling [m^3] */
+    double voxel_volume;  /* volume of its voxels on the placement grid [m^3] */
+    double inside_volume; /* the part inside the specimen [m^3]: volume, or with
+                           * UHPC_SURFACE_CUT volume x its voxels inside / all its voxels */
+    double lo[3], hi[3];  /* world bounding box */
 } uhpc_grain;
 
 typedef struct {
@@ -143,6 +153,7 @@ typedef struct {
     int max_failures; /* grains allowed to fail in a row before the attempt stops */
     int restarts;     /* placement attempts after a jammed or drifted one (0: none) */
     int allow_drift;  /* accept a grading KS distance above UHPC_GRADING_KS_ERROR */
+    int surface;      /* UHPC_SURFACE_CAST (default) or UHPC_SURFACE_CUT */
     uint64_t seed;
 } uhpc_grain_spec;
 
@@ -156,7 +167,7 @@ typedef struct {
     uhpc_grain *g;
     size_t n;
     double target;         /* requested fraction */
-    double reached;        /* sum of exact grain volumes / specimen volume */
+    double reached;        /* sum of the grains' exact volumes inside the specimen / its volume */
     double voxel_fraction; /* grain voxels / specimen volume (check of the voxelization) */
     size_t drawn, failed;  /* grains drawn from the grading, grains that found no place */
     size_t tries;          /* positions tested in total */
@@ -273,6 +284,7 @@ typedef struct {
     int attempts;
     int restarts;    /* placement restarts after a jammed attempt (default 8) */
     int allow_drift; /* --allow-grading-drift */
+    int surface;     /* UHPC_SURFACE_CAST or _CUT (--surface) */
     uhpc_clinker_spec clinker;
     uint64_t seed;
     char preset[32];
@@ -293,6 +305,9 @@ typedef struct {
     uhpc_grain_set grains;            /* placed grains (owned; freed by uhpc_pack_report_free) */
     double particle_fraction;         /* aggregate particles / all particles */
     size_t ambiguous;
+    /* aggregate share of the particles within ring_width of the lateral surface (outer) and
+     * farther in (core); uhpc_pack_surface_profile */
+    double ring_width, core_share, outer_share;
     double t_grains, t_pack, t_classify, t_bonds, t_clinker, t_total; /* s */
     size_t peak_rss_kb;
     /* peak resident memory reached by the end of each stage [kB] (getrusage maxrss) */
@@ -305,6 +320,12 @@ int uhpc_pack_preset(uhpc_pack_spec *sp, const char *name);
 int uhpc_pack_build(const uhpc_pack_spec *sp, const uhpc_mesh *lib, size_t nlib, uhpc_scene *s,
                     uhpc_pack_report *r);
 void uhpc_pack_report_free(uhpc_pack_report *r);
+/* Aggregate share of the particles by distance from the specimen's lateral surface (cylinder:
+ * R - r; prism: the nearest side face): share[k] (k < nring) over distances [k w, (k+1) w), the
+ * last ring open inwards; count[k] particles in it (both arrays or neither). *core / *outer
+ * (optional): the share farther than w / within w. */
+void uhpc_pack_surface_profile(const uhpc_scene *s, double w, int nring, double *share,
+                               size_t *count, double *core, double *outer);
 /* pack.json text (malloc'd; NULL on out-of-memory): counts per phase and bond type, fractions,
  * packing density, coordination, grains used, seed, timings (t_write added by the caller). */
 char *uhpc_pack_report_json(const uhpc_pack_spec *sp, const uhpc_pack_report *r,
