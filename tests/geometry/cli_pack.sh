@@ -94,5 +94,12 @@ check "missing label image exit 2" '[ $rc -eq 2 ] && grep -q "none.tif: no such 
 check "bad units exit 2" '[ $rc -eq 2 ] && grep -q "expected m, mm or um" "$T/err"'
 "$UHPC" pack --preset small --meshes "$SRC/data/grains" --order hilbert --out "$T/out/o.h5" --quiet 2>"$T/err"; rc=$?
 check "bad --order exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--order hilbert: expected morton or cell" "$T/err" && [ ! -e "$T/out/o.h5" ]'
+# --surface: cut written to the report with the aggregate profile; a bad value refused
+"$UHPC" pack --preset small --specimen cylinder:6,8 --aggregate-fraction 0.3 --meshes "$SRC/data/grains" \
+    --surface cut --out "$T/out/c.h5" --quiet 2>"$T/err"; rc=$?
+check "--surface cut ok" '[ $rc -eq 0 ] && grep -q "\"surface\": \"cut\"" "$T/out/c.pack.json" && grep -q "\"outer_aggregate_share\"" "$T/out/c.pack.json"'
+rm -f "$T/out"/*
+"$UHPC" pack --preset small --meshes "$SRC/data/grains" --surface sawn --out "$T/out/c.h5" --quiet 2>"$T/err"; rc=$?
+check "bad --surface exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--surface sawn: expected cast or cut" "$T/err" && empty'
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -781,6 +781,85 @@ static void test_order(void **st)
     uhpc_mesh_library_free(lib, nlib);
 }
 
+/* ---- how grains meet the surface: cast keeps them inside (binder-rich outer ring), cut
+ * clips them (the same aggregate share in the outer ring as in the core) ---- */
+static void build_surface(uhpc_scene *s, uhpc_pack_report *r, int surface, const uhpc_mesh *lib,
+                          size_t nlib)
+{
+    uhpc_pack_spec sp;
+    uhpc_pack_defaults(&sp);
+    assert_int_equal(uhpc_pack_preset(&sp, "small"), 0);
+    sp.surface = surface;
+    sp.seed = 3;
+    uhpc_error_clear();
+    int rc = uhpc_pack_build(&sp, lib, nlib, s, r);
+    if (rc)
+        fprintf(stderr, "%s\n", uhpc_error_message());
+    assert_int_equal(rc, 0);
+}
+
+static void test_surface(void **st)
+{
+    (void)st;
+    size_t nlib;
+    uhpc_mesh *lib = bundled(&nlib);
+    double R = 4e-3, H = 12e-3, V = M_PI * R * R * H;
+    double share[2][2];
+    for (int cut = 0; cut < 2; cut++) {
+        uhpc_scene s;
+        uhpc_pack_report r;
+        build_surface(&s, &r, cut ? UHPC_SURFACE_CUT : UHPC_SURFACE_CAST, lib, nlib);
+        /* the shares by hand from the particles: within 1 mm (the finest grain) of the mantle */
+        size_t n[2] = {0, 0}, a[2] = {0, 0};
+        for (size_t i = 0; i < s.np; i++) {
+            const double *x = s.pos + 3 * i;
+            int o = R - sqrt(x[0] * x[0] + x[1] * x[1]) < 1e-3;
+            n[o]++;
+            a[o] += s.phase[i] == UHPC_PHASE_AGGREGATE;
+        }
+        share[cut][0] = (double)a[0] / n[0];
+        share[cut][1] = (double)a[1] / n[1];
+        assert_true(fabs(r.core_share - share[cut][0]) < 1e-12);
+        assert_true(fabs(r.outer_share - share[cut][1]) < 1e-12);
+        /* grains: inside volumes add up to the fraction reached; cut grains cross the mantle */
+        double in = 0;
+        size_t crossing = 0, clipped = 0;
+        for (size_t g = 0; g < r.grains.n; g++) {
+            const uhpc_grain *gg = &r.grains.g[g];
+            in += gg->inside_volume;
+            assert_true(gg->inside_volume > 0 && gg->inside_volume <= gg->volume * (1 + 1e-12));
+            clipped += gg->inside_volume < gg->volume;
+            double rmax = fmax(fmax(fabs(gg->lo[0]), fabs(gg->hi[0])),
+                               fmax(fabs(gg->lo[1]), fabs(gg->hi[1])));
+            crossing += rmax > R * 1.05 || gg->lo[2] < -0.05 * R || gg->hi[2] > H + 0.05 * R;
+        }
+        assert_true(fabs(in / V - r.grains.reached) < 1e-9);
+        assert_true(fabs(r.grains.reached - 0.3658) < 0.01);
+        if (cut) {
+            assert_true(clipped >= 10 && crossing >= 10);
+            /* the clipped volume is what classifies particles: the particle share follows it */
+            assert_true(fabs(r.particle_fraction - r.grains.reached) < 0.03);
+        } else
+            assert_true(clipped == 0 && crossing == 0);
+        assert_true(r.grains.ks - uhpc_grading_ks_floor(r.grains.g, r.grains.n) <
+                    UHPC_GRADING_KS_WARN);
+        uhpc_scene_free(&s);
+        uhpc_pack_report_free(&r);
+    }
+    /* cast: the wall keeps grains out of the outer ring; cut: the ring is like the core */
+    assert_true(share[0][1] < 0.75 * share[0][0]);
+    assert_true(share[1][1] > 0.85 * share[1][0] && share[1][1] < 1.15 * share[1][0]);
+    int sf = -1;
+    assert_int_equal(uhpc_surface_parse("cut", &sf), 0);
+    assert_int_equal(sf, UHPC_SURFACE_CUT);
+    assert_int_equal(uhpc_surface_parse("cast", &sf), 0);
+    assert_int_equal(sf, UHPC_SURFACE_CAST);
+    uhpc_error_clear();
+    assert_int_equal(uhpc_surface_parse("sawn", &sf), -1);
+    assert_non_null(strstr(uhpc_error_message(), "--surface sawn: expected cast or cut"));
+    uhpc_mesh_library_free(lib, nlib);
+}
+
 int main(int argc, char **argv)
 {
     uhpc_quiet = 1;
@@ -796,6 +875,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_grains_in_scene),
         cmocka_unit_test(test_same_seed),
         cmocka_unit_test(test_order),
+        cmocka_unit_test(test_surface),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
