@@ -18,7 +18,8 @@ int uhpc_grains_write_h5(int64_t file, const char *path, const uhpc_grain_set *g
     double *scale = malloc((n ? n : 1) * sizeof(double)),
            *size = malloc((n ? n : 1) * sizeof(double));
     double *vol = malloc((n ? n : 1) * sizeof(double)),
-           *vvol = malloc((n ? n : 1) * sizeof(double));
+           *vvol = malloc((n ? n : 1) * sizeof(double)),
+           *ivol = malloc((n ? n : 1) * sizeof(double));
     double *q = malloc(4 * (n ? n : 1) * sizeof(double)),
            *c = malloc(3 * (n ? n : 1) * sizeof(double));
     double *T = malloc(12 * (n ? n : 1) * sizeof(double));
@@ -33,8 +34,8 @@ int uhpc_grains_write_h5(int64_t file, const char *path, const uhpc_grain_set *g
         uhpc_error_set(UHPC_EIO, "%s: cannot create HDF5 string types", path);
         goto done;
     }
-    if (!tmpl || !np || !scale || !size || !vol || !vvol || !q || !c || !T || !files || !sha ||
-        !shell || !mvol || !meq) {
+    if (!tmpl || !np || !scale || !size || !vol || !vvol || !ivol || !q || !c || !T || !files ||
+        !sha || !shell || !mvol || !meq) {
         uhpc_error_set(UHPC_ENOMEM, "%s: out of memory writing the grains", path);
         goto done;
     }
@@ -46,6 +47,7 @@ int uhpc_grains_write_h5(int64_t file, const char *path, const uhpc_grain_set *g
         size[i] = gr->size;
         vol[i] = gr->volume;
         vvol[i] = gr->voxel_volume;
+        ivol[i] = gr->inside_volume > 0 ? gr->inside_volume : gr->volume;
         memcpy(q + 4 * i, gr->q, 4 * sizeof(double));
         memcpy(T + 12 * i, gr->T, 12 * sizeof(double));
         uhpc_affine_apply(gr->T, t->centroid, c + 3 * i); /* the template centroid's place */
@@ -81,6 +83,7 @@ int uhpc_grains_write_h5(int64_t file, const char *path, const uhpc_grain_set *g
         uhpc_h5_write(g, "transform", H5T_NATIVE_DOUBLE, n, 12, T, path) ||
         uhpc_h5_write(g, "volume", H5T_NATIVE_DOUBLE, n, 0, vol, path) ||
         uhpc_h5_write(g, "voxel_volume", H5T_NATIVE_DOUBLE, n, 0, vvol, path) ||
+        uhpc_h5_write(g, "inside_volume", H5T_NATIVE_DOUBLE, n, 0, ivol, path) ||
         uhpc_h5_write(g, "particles", H5T_NATIVE_INT32, n, 0, np, path))
         goto done;
     rc = 0;
@@ -92,6 +95,7 @@ done:
     if (th >= 0)
         H5Tclose(th);
     free(files), free(sha), free(shell), free(mvol), free(meq);
-    free(tmpl), free(np), free(scale), free(size), free(vol), free(vvol), free(q), free(c), free(T);
+    free(tmpl), free(np), free(scale), free(size), free(vol), free(vvol), free(ivol), free(q),
+        free(c), free(T);
     return rc;
 }
