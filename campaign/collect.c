@@ -218,8 +218,13 @@ int uhpc_campaign_collect(const char *dir, const char *out_csv, size_t *nrows)
         if ((proto != UHPC_CAMPAIGN_FATIGUE && read_summary(ps, &st)) ||
             (proto != UHPC_CAMPAIGN_STATIC && read_summary(pf, &fa)))
             goto out;
-        if (proto == UHPC_CAMPAIGN_FATIGUE)
-            read_summary("", &st);
+        /* fatigue.reference_strength = "static": uhpc run's own static test of the specimen */
+        if (proto == UHPC_CAMPAIGN_FATIGUE) {
+            char pr[PATH_MAX + 64];
+            uhpc_ctask_path(&m, t, "fatigue.h5.static.h5", pr, sizeof pr);
+            if (read_summary(pr, &st))
+                goto out;
+        }
         if (proto == UHPC_CAMPAIGN_STATIC)
             read_summary("", &fa);
         int done = uhpc_file_exists(pd);

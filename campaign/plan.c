@@ -72,7 +72,9 @@ static const uhpc_cfg_field pack_fields[] = {
      "uhpc pack options (strings), without --out/--seed"},
 };
 static const uhpc_cfg_field axis_fields[] = {
-    STR(axis_cfg, key, 1, "material, seed, delta, s_upper, s_lower or a dotted parameter key"),
+    STR(axis_cfg, key, 0, "material, seed, delta, s_upper, s_lower or a dotted parameter key"),
+    {"keys", UHPC_CFG_ARRAY, 0, 0, 0, 0, 0, "",
+     "several keys that vary together (values: one array of their values per step)"},
     {"values", UHPC_CFG_ARRAY, 1, 0, 0, 0, 0, "", "the axis values"},
 };
 #undef STR
@@ -114,9 +116,12 @@ typedef struct {
     json_t *params; /* merged over the base */
 } material;
 
+/* one key of an axis entry; the keys of a "keys" entry share its group (one index) */
 typedef struct {
     char key[S];
     const json_t *values;
+    json_t *owned; /* the values of one key of a "keys" entry */
+    size_t grp;
 } axis;
 
 typedef struct {
@@ -449,42 +454,109 @@ int uhpc_campaign_plan(const char *file, const char *dir, size_t *ntasks)
         uhpc_error_set(UHPC_ENOMEM, "out of memory");
         goto fail;
     }
+    size_t ngrp = 0, glen[64];
     if (ao) {
         size_t i;
         json_t *v;
+        /* every key of a "keys" entry is an axis of its own in the manifest and the table */
+        size_t nkeys = 0;
+        json_array_foreach(ao, i, v)
+        {
+            const json_t *ks = json_is_object(v) ? json_object_get(v, "keys") : NULL;
+            nkeys += json_is_array(ks) ? json_array_size(ks) : 1;
+        }
+        axis *ax2 = realloc(axes, (nkeys + 1) * sizeof *axes);
+        if (!ax2) {
+            uhpc_error_set(UHPC_ENOMEM, "out of memory");
+            goto fail;
+        }
+        axes = ax2;
+        memset(axes, 0, (nkeys + 1) * sizeof *axes);
         json_array_foreach(ao, i, v)
         {
             char where[32];
             snprintf(where, sizeof where, "axes[%zu]", i);
-            axis_cfg ac;
+            axis_cfg ac = {""};
             if (uhpc_cfg_apply(v, file, where, axis_fields, NF(axis_fields), &ac))
                 goto fail;
-            for (size_t k = 0; k < nax; k++)
-                if (!strcmp(axes[k].key, ac.key)) {
-                    uhpc_error_set(UHPC_EKEY, "%s: key \"axes[%zu].key\" = \"%s\" repeats axis %zu",
-                                   file, i, ac.key, k);
+            const json_t *ks = json_object_get(v, "keys"), *vals = json_object_get(v, "values");
+            if ((ac.key[0] != 0) == (ks != NULL)) {
+                uhpc_error_set(UHPC_EKEY,
+                               "%s: %s: give \"key\" (one axis) or \"keys\" (axes "
+                               "that vary together)",
+                               file, where);
+                goto fail;
+            }
+            if (ngrp == 64) {
+                uhpc_error_set(UHPC_ERANGE, "%s: more than 64 axes", file);
+                goto fail;
+            }
+            size_t nk = ks ? json_array_size(ks) : 1, len = json_array_size(vals);
+            if (ks && nk == 0) {
+                uhpc_error_set(UHPC_EKEY, "%s: key \"%s.keys\" is empty", file, where);
+                goto fail;
+            }
+            for (size_t j = 0; j < nk; j++) {
+                axis *a = &axes[nax];
+                const char *kj = ks ? json_string_value(json_array_get(ks, j)) : ac.key;
+                if (!kj || !kj[0] || strlen(kj) >= S) {
+                    uhpc_error_set(UHPC_EKEY,
+                                   "%s: key \"%s.keys[%zu]\" must be a non-empty "
+                                   "string",
+                                   file, where, j);
                     goto fail;
                 }
-            snprintf(axes[nax].key, S, "%s", ac.key);
-            axes[nax].values = json_object_get(v, "values");
-            if (check_axis(c, &axes[nax], i, mats, nmat))
-                goto fail;
-            size_t len = json_array_size(axes[nax].values);
-            if (zip && nax > 0 && len != json_array_size(axes[0].values)) {
+                for (size_t k = 0; k < nax; k++)
+                    if (!strcmp(axes[k].key, kj)) {
+                        uhpc_error_set(UHPC_EKEY, "%s: key \"%s\" of axes[%zu] repeats axis %zu",
+                                       file, kj, i, k);
+                        goto fail;
+                    }
+                snprintf(a->key, S, "%s", kj);
+                a->grp = ngrp;
+                if (ks) {
+                    /* column j of the value rows */
+                    if (!(a->owned = json_array())) {
+                        uhpc_error_set(UHPC_ENOMEM, "out of memory");
+                        goto fail;
+                    }
+                    size_t r;
+                    json_t *row;
+                    json_array_foreach(vals, r, row)
+                    {
+                        if (!json_is_array(row) || json_array_size(row) != nk) {
+                            uhpc_error_set(UHPC_EKEY,
+                                           "%s: key \"%s.values[%zu]\": expected an array of %zu "
+                                           "values (one per key of \"keys\")",
+                                           file, where, r, nk);
+                            nax++;
+                            goto fail;
+                        }
+                        json_array_append(a->owned, json_array_get(row, j));
+                    }
+                    a->values = a->owned;
+                } else {
+                    a->values = vals;
+                }
+                nax++;
+                if (check_axis(c, a, i, mats, nmat))
+                    goto fail;
+                json_array_append_new(keys, json_string(kj));
+            }
+            if (zip && ngrp > 0 && len != glen[0]) {
                 uhpc_error_set(UHPC_EKEY,
                                "%s: \"combine\": \"zip\" needs axes of one length: axes[%zu] (%s) "
                                "has %zu values, axes[0] (%s) %zu",
-                               file, i, ac.key, len, axes[0].key, json_array_size(axes[0].values));
+                               file, i, axes[nax - 1].key, len, axes[0].key, glen[0]);
                 goto fail;
             }
+            glen[ngrp++] = len;
             count = zip ? len : count * len;
             if (count > MAX_TASKS) {
                 uhpc_error_set(UHPC_ERANGE, "%s: the axes make more than %d tasks", file,
                                MAX_TASKS);
                 goto fail;
             }
-            json_array_append_new(keys, json_string(ac.key));
-            nax++;
         }
     }
     int has_mat_axis = 0;
@@ -531,24 +603,20 @@ int uhpc_campaign_plan(const char *file, const char *dir, size_t *ntasks)
         goto fail;
     }
     for (size_t t = 0; t < count; t++) {
-        size_t idx[64] = {0}, rem = t;
-        if (nax > 64) {
-            uhpc_error_set(UHPC_ERANGE, "%s: more than 64 axes", file);
-            goto fail;
-        }
+        size_t gidx[64] = {0}, rem = t;
         /* cross: the last axis varies fastest */
-        for (size_t k = nax; k-- > 0;) {
-            size_t len = json_array_size(axes[k].values);
-            idx[k] = zip ? t : rem % len;
+        for (size_t g = ngrp; g-- > 0;) {
+            gidx[g] = zip ? t : rem % glen[g];
             if (!zip)
-                rem /= len;
+                rem /= glen[g];
         }
+#define idx_of(k) gidx[axes[k].grp]
         json_t *p = json_deep_copy(base), *av = json_object();
         const material *m = NULL;
         long long seed = -1;
         tparams[t] = p;
         for (size_t k = 0; k < nax; k++) {
-            const json_t *v = json_array_get(axes[k].values, idx[k]);
+            const json_t *v = json_array_get(axes[k].values, idx_of(k));
             json_object_set_new(av, axes[k].key, json_deep_copy(v));
             if (!strcmp(axes[k].key, "material")) {
                 for (size_t q = 0; q < nmat; q++)
@@ -563,7 +631,7 @@ int uhpc_campaign_plan(const char *file, const char *dir, size_t *ntasks)
             json_object_set_new(p, "material", json_string(m->name));
         }
         for (size_t k = 0; k < nax; k++)
-            if (apply_axis(axes[k].key, json_array_get(axes[k].values, idx[k]), p)) {
+            if (apply_axis(axes[k].key, json_array_get(axes[k].values, idx_of(k)), p)) {
                 json_decref(av);
                 goto fail;
             }
@@ -592,12 +660,19 @@ int uhpc_campaign_plan(const char *file, const char *dir, size_t *ntasks)
             resolve(c, json_string_value(rr), ab, sizeof ab);
             json_object_set_new(fo, "reference_results", json_string(ab));
         }
+        json_t *rs = fo ? json_object_get(fo, "reference_strength") : NULL;
+        int ref_static = rs && json_is_string(rs) && !strcmp(json_string_value(rs), "static");
+        /* static-then-fatigue is the static reference: its fatigue stage cycles at the
+         * strength of the task's own static.h5; the key would contradict reference_results */
+        if (ref_static && protocol == UHPC_CAMPAIGN_STATIC_THEN_FATIGUE)
+            json_object_del(fo, "reference_strength");
         if (protocol == UHPC_CAMPAIGN_FATIGUE &&
             !(fo && (json_object_get(fo, "reference_strength_pa") ||
-                     json_object_get(fo, "reference_results")))) {
+                     json_object_get(fo, "reference_results") || ref_static))) {
             uhpc_error_set(UHPC_EKEY,
-                           "%s: protocol fatigue needs fatigue.reference_strength_pa or "
-                           "fatigue.reference_results (or use static-then-fatigue)",
+                           "%s: protocol fatigue needs fatigue.reference_strength_pa, "
+                           "fatigue.reference_results or fatigue.reference_strength = \"static\" "
+                           "(or use static-then-fatigue)",
                            label);
             json_decref(av);
             goto fail;
@@ -733,6 +808,9 @@ fail:
                 json_decref(tparams[t]);
     free(tparams);
     free(mats);
+    for (size_t k = 0; axes && k < nax; k++)
+        if (axes[k].owned)
+            json_decref(axes[k].owned);
     free(axes);
     if (root)
         json_decref(root);

@@ -54,7 +54,7 @@ int uhpc_campaign_sbatch(const char *dir, const uhpc_campaign_slurm_opts *o, cha
     json_t *tasks = NULL;
     if (uhpc_campaign_status(dir, &c, &tasks))
         goto out;
-    size_t cap = 16 * (m.n + 1), len = 0, npend = 0;
+    size_t cap = 16 * (m.n + 1), len = 0, npend = 0, nfailed = 0;
     arr = calloc(cap, 1);
     if (!arr) {
         json_decref(tasks);
@@ -63,8 +63,10 @@ int uhpc_campaign_sbatch(const char *dir, const uhpc_campaign_slurm_opts *o, cha
     }
     for (size_t i = 0; i < m.n; i++) {
         const char *st = json_string_value(json_object_get(json_array_get(tasks, i), "state"));
-        if (!strcmp(st, "done"))
+        if (!strcmp(st, "done") || (!strcmp(st, "failed") && !(o && o->retry_failed))) {
+            nfailed += !strcmp(st, "failed");
             continue;
+        }
         len += (size_t)snprintf(arr + len, cap - len, "%s%zu", npend ? "," : "", i);
         npend++;
     }
@@ -72,7 +74,13 @@ int uhpc_campaign_sbatch(const char *dir, const uhpc_campaign_slurm_opts *o, cha
     if (npend == m.n && m.n > 0)
         snprintf(arr, cap, "0-%zu", m.n - 1);
     if (npend == 0) {
-        uhpc_error_set(UHPC_EINVAL, "%s: every task is done; nothing to submit", dir);
+        if (nfailed)
+            uhpc_error_set(UHPC_EINVAL,
+                           "%s: every task is done or failed (%zu failed; --retry-failed submits "
+                           "them again); nothing to submit",
+                           dir, nfailed);
+        else
+            uhpc_error_set(UHPC_EINVAL, "%s: every task is done; nothing to submit", dir);
         goto out;
     }
     snprintf(sd, sizeof sd, "%s/slurm", adir);
@@ -114,8 +122,9 @@ int uhpc_campaign_sbatch(const char *dir, const uhpc_campaign_slurm_opts *o, cha
     shq(q2, sizeof q2, adir);
     /* exec: the task is the batch step's process, so Slurm's SIGTERM reaches it directly */
     n += (size_t)snprintf(buf + n, bcap - n,
-                          "exec %s campaign task %s \"$SLURM_ARRAY_TASK_ID\" --device %s\n", q1, q2,
-                          o && o->gpus_per_task > 0 ? "gpu" : "cpu");
+                          "exec %s campaign task %s \"$SLURM_ARRAY_TASK_ID\" --device %s%s\n", q1,
+                          q2, o && o->gpus_per_task > 0 ? "gpu" : "cpu",
+                          o && o->retry_failed ? " --retry-failed" : "");
     if (n >= bcap) {
         uhpc_error_set(UHPC_ERANGE, "%s: the sbatch script is too long", dir);
         goto out;

@@ -200,7 +200,24 @@ int uhpc_campaign_task(const char *dir, size_t index, const uhpc_campaign_run_op
         goto out;
     }
     snprintf(p, sizeof p, "%s/failed.json", td);
-    unlink(p);
+    if (uhpc_file_exists(p)) {
+        /* a failure is kept until asked: a deterministic one would only fail again */
+        if (!(o && o->retry_failed)) {
+            json_error_t je;
+            json_t *f = json_load_file(p, 0, &je);
+            const char *fs = f ? json_string_value(json_object_get(f, "stage")) : NULL;
+            const char *fe = f ? json_string_value(json_object_get(f, "error")) : NULL;
+            uhpc_error_set(UHPC_EINTERNAL,
+                           "task %zu (%s) failed earlier in %s: %s (log %s/%s); --retry-failed "
+                           "runs it again",
+                           index, uhpc_ctask_str(t, "dir"), fs ? fs : "?", fe ? fe : "?", dir,
+                           logrel);
+            if (f)
+                json_decref(f);
+            goto out;
+        }
+        unlink(p);
+    }
 
     /* the task's output goes to its log; the run works inside the task folder so that the
      * paths it stores (reference results, checkpoints) stay valid when DIR moves */
@@ -291,9 +308,10 @@ fail:
     if (uhpc_error_code() != UHPC_EINTERRUPTED) {
         fprintf(stderr, "uhpc campaign task %zu: %s failed: %s\n", index, stage,
                 uhpc_error_message());
-        json_t *f = json_pack("{s:s,s:I,s:s,s:s,s:s}", "id", uhpc_ctask_str(t, "id"), "index",
-                              (json_int_t)index, "stage", stage, "error", uhpc_error_message(),
-                              "log", logrel);
+        json_t *f =
+            json_pack("{s:s,s:I,s:s,s:s,s:s,s:i}", "id", uhpc_ctask_str(t, "id"), "index",
+                      (json_int_t)index, "stage", stage, "error", uhpc_error_message(), "log",
+                      logrel, "exit_status", uhpc_status_exit_code(uhpc_error_code()));
         write_json_file("failed.json", f); /* the first error set stays the message */
     } else {
         fprintf(stderr, "uhpc campaign task %zu: %s interrupted: %s\n", index, stage,
@@ -353,6 +371,29 @@ static int task_state(const uhpc_cmanifest *m, const json_t *t, int *resumable, 
     return UHPC_TASK_PENDING;
 }
 
+/* the last non-empty line of a log (its final message), "" when there is none */
+static void log_tail(const char *path, char *out, size_t n)
+{
+    out[0] = 0;
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return;
+    char buf[4096];
+    long len = 0;
+    if (fseek(f, 0, SEEK_END) == 0 && (len = ftell(f)) > 0) {
+        long from = len > (long)sizeof buf - 1 ? len - (long)sizeof buf + 1 : 0;
+        if (fseek(f, from, SEEK_SET) == 0) {
+            size_t k = fread(buf, 1, sizeof buf - 1, f);
+            buf[k] = 0;
+            while (k > 0 && (buf[k - 1] == '\n' || buf[k - 1] == '\r'))
+                buf[--k] = 0;
+            char *nl = strrchr(buf, '\n');
+            snprintf(out, n, "%s", nl ? nl + 1 : buf);
+        }
+    }
+    fclose(f);
+}
+
 static const char *state_name(int s)
 {
     static const char *const n[] = {"pending", "running", "done", "failed"};
@@ -387,8 +428,14 @@ int uhpc_campaign_status(const char *dir, uhpc_campaign_counts *c, json_t **task
             snprintf(lp, sizeof lp, "%s/%s/log.txt", dir, uhpc_ctask_str(t, "dir"));
             json_object_set_new(o, "log", json_string(lp));
             if (f) {
+                char tail[1024];
+                log_tail(lp, tail, sizeof tail);
                 json_object_set(o, "stage", json_object_get(f, "stage"));
                 json_object_set(o, "error", json_object_get(f, "error"));
+                json_t *es = json_object_get(f, "exit_status");
+                json_object_set_new(o, "exit_status",
+                                    json_integer(json_is_integer(es) ? json_integer_value(es) : 1));
+                json_object_set_new(o, "log_tail", json_string(tail));
             }
             json_array_append_new(arr, o);
         }
@@ -409,6 +456,43 @@ typedef struct {
     double t0;
 } child;
 
+/* A task process that ended badly without writing failed.json (killed by a signal, or failed
+ * before its log was open): record it, so that the task counts as failed, not pending. */
+static void record_crash(const uhpc_cmanifest *m, const json_t *t, size_t index, const int *st)
+{
+    char p[PATH_MAX + 64], msg[256], logrel[PATH_MAX];
+    uhpc_ctask_path(m, t, "failed.json", p, sizeof p);
+    if (uhpc_file_exists(p))
+        return;
+    int code = WIFEXITED(*st) ? WEXITSTATUS(*st) : 128 + WTERMSIG(*st);
+    if (WIFSIGNALED(*st))
+        snprintf(msg, sizeof msg, "the task process was killed by signal %d (%s)", WTERMSIG(*st),
+                 strsignal(WTERMSIG(*st)));
+    else
+        snprintf(msg, sizeof msg,
+                 "the task process exited with status %d before writing its result (its message "
+                 "is on the runner's error output)",
+                 code);
+    snprintf(logrel, sizeof logrel, "%s/log.txt", uhpc_ctask_str(t, "dir"));
+    uhpc_ctask_path(m, t, "", p, sizeof p);
+    if (uhpc_mkdir_p(p))
+        return;
+    uhpc_ctask_path(m, t, "failed.json", p, sizeof p);
+    json_t *f = json_pack("{s:s,s:I,s:s,s:s,s:s,s:i}", "id", uhpc_ctask_str(t, "id"), "index",
+                          (json_int_t)index, "stage", "process", "error", msg, "log", logrel,
+                          "exit_status", code);
+    uhpc_error_clear();
+    write_json_file(p, f);
+    uhpc_error_clear(); /* a failure to record it is not the campaign's error */
+    /* the message also ends the task's log, where status looks for the last line */
+    uhpc_ctask_path(m, t, "log.txt", p, sizeof p);
+    FILE *lf = fopen(p, "a");
+    if (lf) {
+        fprintf(lf, "uhpc campaign: task %zu: %s\n", index, msg);
+        fclose(lf);
+    }
+}
+
 int uhpc_campaign_run(const char *dir, const uhpc_campaign_run_opts *o, uhpc_campaign_counts *c)
 {
     uhpc_cmanifest m;
@@ -419,7 +503,8 @@ int uhpc_campaign_run(const char *dir, const uhpc_campaign_run_opts *o, uhpc_cam
     size_t *todo = calloc(m.n + 1, sizeof *todo), ntodo = 0, next = 0;
     child *ch = calloc((size_t)jobs, sizeof *ch);
     int nrun = 0, forwarded = 0, rc = -1;
-    size_t nok = 0, nfail = 0, nbusy = 0, nint = 0;
+    size_t nok = 0, nfail = 0, nbusy = 0, nint = 0, nskip = 0;
+    int retry = o && o->retry_failed;
     if (!todo || !ch) {
         uhpc_error_set(UHPC_ENOMEM, "out of memory");
         goto out;
@@ -430,12 +515,18 @@ int uhpc_campaign_run(const char *dir, const uhpc_campaign_run_opts *o, uhpc_cam
         int s = task_state(&m, json_array_get(m.tasks, i), &res, &f);
         if (f)
             json_decref(f);
-        if (s != UHPC_TASK_DONE)
+        if (s == UHPC_TASK_FAILED && !retry)
+            nskip++;
+        else if (s != UHPC_TASK_DONE)
             todo[ntodo++] = i;
     }
     if (o && !o->quiet)
         uhpc_note("uhpc campaign run: %zu tasks, %zu done, %zu to run, %d at a time", m.n,
-                  m.n - ntodo, ntodo, jobs);
+                  m.n - ntodo - nskip, ntodo, jobs);
+    if (o && !o->quiet && nskip)
+        uhpc_note("uhpc campaign run: %zu failed tasks not run again (uhpc campaign status %s "
+                  "names them; --retry-failed runs them)",
+                  nskip, dir);
     uhpc_install_signal_handlers();
     /* an inherited SIGCHLD = SIG_IGN (some test drivers and shells) would reap the children
      * before waitpid() sees them */
@@ -506,6 +597,8 @@ int uhpc_campaign_run(const char *dir, const uhpc_campaign_run_opts *o, uhpc_cam
                                        : "FAILED";
         nok += code == 0, nint += code == 3, nbusy += code == 4;
         nfail += code != 0 && code != 3 && code != 4;
+        if (code != 0 && code != 3 && code != 4 && !uhpc_interrupted())
+            record_crash(&m, t, ch[k].index, &st);
         if (o && !o->quiet)
             uhpc_note("uhpc campaign: task %zu (%s) %s after %.1f s (%zu/%zu finished)",
                       ch[k].index, uhpc_ctask_str(t, "dir"), what, uhpc_now() - ch[k].t0,
@@ -522,10 +615,11 @@ int uhpc_campaign_run(const char *dir, const uhpc_campaign_run_opts *o, uhpc_cam
                        c->done, nint);
         goto out;
     }
-    if (nfail) {
+    if (c->failed) {
         uhpc_error_set(UHPC_EINTERNAL,
-                       "%zu of %zu tasks failed (uhpc campaign status %s names their logs)", nfail,
-                       ntodo, dir);
+                       "%zu of %zu tasks failed (%zu in this run; uhpc campaign status %s names "
+                       "their logs; --retry-failed runs them again)",
+                       c->failed, c->n, nfail, dir);
         goto out;
     }
     rc = 0;

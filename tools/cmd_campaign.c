@@ -16,18 +16,21 @@
 
 static const char *campaign_help =
     "usage: uhpc campaign plan FILE --out DIR\n"
-    "       uhpc campaign run DIR [--jobs N] [--device cpu|gpu|auto]\n"
-    "       uhpc campaign task DIR INDEX [--device cpu|gpu|auto]\n"
+    "       uhpc campaign run DIR [--jobs N] [--device cpu|gpu|auto] [--retry-failed]\n"
+    "       uhpc campaign task DIR INDEX [--device cpu|gpu|auto] [--retry-failed]\n"
     "       uhpc campaign status DIR [--json]\n"
     "       uhpc campaign collect DIR --out TABLE.csv\n"
     "       uhpc campaign submit DIR [--partition P] [--gpus-per-task G] [--time T]\n"
-    "                            [--max-parallel M] [--sbatch-arg ARG]... [--no-submit]\n\n"
+    "                            [--max-parallel M] [--sbatch-arg ARG]... [--no-submit]\n"
+    "                            [--retry-failed]\n\n"
     "plan     expand a campaign file (base scene, parameters, axes, protocol) into task\n"
     "         folders named by the SHA-256 of their inputs and DIR/campaign.json\n"
     "run      run the tasks that are not done, N at a time (default 1), with checkpoints;\n"
-    "         run again after an interruption to resume\n"
+    "         run again after an interruption to resume; a failed task stays failed\n"
+    "         (exit status and message in its failed.json) unless --retry-failed\n"
     "task     run one task (idempotent: done -> exit 0; a checkpoint -> resume)\n"
-    "status   tasks done / running / pending / failed (failed ones name their log)\n"
+    "status   tasks done / running / pending / failed (failed ones: exit status, log and\n"
+    "         its last line), from the task folders (no Slurm accounting needed)\n"
     "collect  one CSV row per task: axis values, modulus, strength, strain at peak, N_f or\n"
     "         run-out, cycles, wall time, device (a runs manifest for uhpc report runs)\n"
     "submit   write DIR/slurm/array.sbatch (a Slurm job array of `campaign task`) and sbatch it\n\n"
@@ -80,12 +83,15 @@ static int status_print(const char *dir, int json)
     {
         if (strcmp(json_string_value(json_object_get(t, "state")), "failed"))
             continue;
-        printf("  task %lld (%s) failed in %s: %s\n    log: %s\n",
+        printf("  task %lld (%s) failed in %s, exit status %lld: %s\n    log: %s\n    last log "
+               "line: %s\n",
                (long long)json_integer_value(json_object_get(t, "index")),
                json_string_value(json_object_get(t, "dir")),
                json_string_value(json_object_get(t, "stage")) ?: "?",
+               (long long)json_integer_value(json_object_get(t, "exit_status")),
                json_string_value(json_object_get(t, "error")) ?: "?",
-               json_string_value(json_object_get(t, "log")));
+               json_string_value(json_object_get(t, "log")),
+               json_string_value(json_object_get(t, "log_tail")) ?: "");
     }
     json_decref(tasks);
     return 0;
@@ -107,7 +113,7 @@ int uhpc_cmd_campaign(int argc, char **argv)
                                     sub);
     const char *out = NULL, *partition = NULL, *time_ = NULL;
     long jobs = 1, gpus = 0, maxpar = 0;
-    int json = 0, device = UHPC_DEVICE_AUTO, no_submit = 0;
+    int json = 0, device = UHPC_DEVICE_AUTO, no_submit = 0, retry = 0;
     const char *extra[64];
     int nextra = 0;
     static const struct option opts[] = {{"out", required_argument, 0, 'o'},
@@ -119,6 +125,7 @@ int uhpc_cmd_campaign(int argc, char **argv)
                                          {"max-parallel", required_argument, 0, 'm'},
                                          {"sbatch-arg", required_argument, 0, 'a'},
                                          {"no-submit", no_argument, 0, 'n'},
+                                         {"retry-failed", no_argument, 0, 'r'},
                                          {"json", no_argument, 0, 'j'},
                                          {"quiet", no_argument, 0, 'q'},
                                          {"help", no_argument, 0, 'h'},
@@ -165,6 +172,9 @@ int uhpc_cmd_campaign(int argc, char **argv)
         case 'n':
             no_submit = 1;
             break;
+        case 'r':
+            retry = 1;
+            break;
         default: {
             int r = uhpc_cli_tail_opt(cmd, campaign_help, c, &json);
             if (r != UHPC_CLI_NEXT)
@@ -182,7 +192,8 @@ int uhpc_cmd_campaign(int argc, char **argv)
                                                            : "a campaign DIR");
     if (npos > want)
         return uhpc_cli_usage_error(cmd, "unexpected argument \"%s\"", pos[want]);
-    uhpc_campaign_run_opts ro = {.jobs = (int)jobs, .device = device, .quiet = uhpc_quiet};
+    uhpc_campaign_run_opts ro = {
+        .jobs = (int)jobs, .device = device, .quiet = uhpc_quiet, .retry_failed = retry};
 
     if (!strcmp(sub, "plan")) {
         if (!out)
@@ -240,7 +251,8 @@ int uhpc_cmd_campaign(int argc, char **argv)
                                    .time = time_,
                                    .max_parallel = (int)maxpar,
                                    .extra = extra,
-                                   .nextra = nextra};
+                                   .nextra = nextra,
+                                   .retry_failed = retry};
     char path[4200];
     if (uhpc_campaign_sbatch(pos[0], &so, path, sizeof path))
         return uhpc_cli_fail(cmd);

@@ -30,24 +30,31 @@ typedef struct {
     size_t n, pending, running, done, failed, resumable;
 } uhpc_campaign_counts;
 
-/* Counts, and (when tasks != NULL) a JSON array: {index, id, dir, state, resumable, log, error}. */
+/* Counts, and (when tasks != NULL) a JSON array: {index, id, dir, state, resumable, log}, and for
+ * a failed task also {stage, error, exit_status, log_tail} (log_tail: the last line of its log).
+ * The states come from the task folders alone (done.json, failed.json, the lock), whether the
+ * tasks ran here or under Slurm: no Slurm accounting is needed. */
 int uhpc_campaign_status(const char *dir, uhpc_campaign_counts *c, json_t **tasks);
 
 typedef struct {
-    int jobs;        /* tasks at a time (>= 1) */
-    int device;      /* UHPC_DEVICE_* of uhpc/solver.h */
-    int quiet;       /* no progress lines on stderr */
-    const char *exe; /* the uhpc executable (for pack recipes); NULL = /proc/self/exe */
+    int jobs;         /* tasks at a time (>= 1) */
+    int device;       /* UHPC_DEVICE_* of uhpc/solver.h */
+    int quiet;        /* no progress lines on stderr */
+    int retry_failed; /* run failed tasks again (default: leave them failed) */
+    const char *exe;  /* the uhpc executable (for pack recipes); NULL = /proc/self/exe */
 } uhpc_campaign_run_opts;
 
-/* Run every task that is not done, jobs at a time, each in a child process (its output in
- * tasks/ID/log.txt). SIGINT/SIGTERM: the running tasks checkpoint, then -1 with
- * UHPC_EINTERRUPTED. Failed tasks are retried. Returns -1 with UHPC_EINTERNAL when a task
- * failed (c tells how many). */
+/* Run every task that is neither done nor failed (failed ones too with retry_failed), jobs at a
+ * time, each in a child process (its output in tasks/ID/log.txt). A task that fails gets
+ * failed.json (stage, message, exit status; also for a task process killed by a signal) and is
+ * not run again unless retry_failed; the other tasks go on. SIGINT/SIGTERM: the running tasks
+ * checkpoint, then -1 with UHPC_EINTERRUPTED. Returns -1 with UHPC_EINTERNAL when any task of
+ * the campaign is failed at the end (c tells how many). */
 int uhpc_campaign_run(const char *dir, const uhpc_campaign_run_opts *o, uhpc_campaign_counts *c);
 
-/* Run one task in this process (idempotent: done -> 0 at once; a checkpoint -> resume; its lock
- * held by another process -> -1 with UHPC_EINVAL). Output goes to the task's log.txt. */
+/* Run one task in this process (idempotent: done -> 0 at once; a checkpoint -> resume; failed
+ * earlier -> -1 with UHPC_EINTERNAL unless o->retry_failed; its lock held by another process ->
+ * -1 with UHPC_EINVAL). Output goes to the task's log.txt. */
 int uhpc_campaign_task(const char *dir, size_t index, const uhpc_campaign_run_opts *o);
 
 /* One CSV row per task: axis values, then the results (docs/campaign.md, collect). The table is
@@ -61,10 +68,12 @@ typedef struct {
     int max_parallel;         /* %M of --array; 0: no limit */
     const char *const *extra; /* further #SBATCH lines' arguments */
     int nextra;
-    const char *exe; /* uhpc executable written into the script; NULL = /proc/self/exe */
+    const char *exe;  /* uhpc executable written into the script; NULL = /proc/self/exe */
+    int retry_failed; /* include the failed tasks (their elements run with --retry-failed) */
 } uhpc_campaign_slurm_opts;
 
-/* Write DIR/slurm/array.sbatch (a job array over the tasks, each `uhpc campaign task DIR I`). */
+/* Write DIR/slurm/array.sbatch (a job array over the tasks that are not done, nor failed unless
+ * retry_failed; each element `uhpc campaign task DIR I`). */
 int uhpc_campaign_sbatch(const char *dir, const uhpc_campaign_slurm_opts *o, char *path,
                          size_t pathlen);
 
