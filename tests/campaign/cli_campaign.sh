@@ -107,16 +107,44 @@ check "resume after SIGKILL ok" '[ $rc -eq 0 ]'
 check "SIGKILL + resume: same table" 'diff <(nowall A/table.csv) <(nowall C/table.csv)'
 if command -v h5diff >/dev/null; then check "SIGKILL + resume: same results" 'same_results C'; fi
 
-# a task that fails at run time (dt above the critical step): status names its log
-echo "{$base, \"protocol\": \"static\", \"params\": {\"dt\": 1e-3}, \"axes\": [{\"key\": \"delta\", \"values\": [3]}]}" > f.json
+# a task that fails at run time on one axis value (dt 1e-3 s is above the critical step, found
+# when the run starts): the other tasks finish; the failure (stage, message, exit status) is
+# recorded and the task is not run again unless --retry-failed
+echo "{$base, \"protocol\": \"static\", \"params\": {\"damping\": 0.3, \"static\": {\"platen_speed\": 0.5, \"max_strain\": 0.0005}}, \"axes\": [{\"key\": \"dt\", \"values\": [0, 1e-3, 5e-9]}]}" > f.json
 "$UHPC" campaign plan f.json --out F --quiet
-"$UHPC" campaign run F --quiet 2>err; rc=$?
-check "failed task: exit 1" '[ $rc -eq 1 ] && grep -q "1 of 1 tasks failed" err'
+"$UHPC" campaign run F --jobs 2 --quiet 2>err; rc=$?
+check "failed task: exit 1, message" '[ $rc -eq 1 ] && grep -q "1 of 3 tasks failed (1 in this run; uhpc campaign status F names their logs; --retry-failed runs them again)" err' || cat err
 "$UHPC" campaign status F > st
-check "status names the failed task and its log" 'grep -q "1 failed" st && grep -q "critical time step" st && grep -q "log: F/tasks/.*/log.txt" st'
-check "the log holds the error" 'grep -q "critical time step" F/tasks/*/log.txt'
+check "the other tasks finished" 'grep -q "3 tasks: 2 done, 0 running, 0 pending (0 with a checkpoint), 1 failed" st' || cat st
+check "status: the failed task, its exit status and message" 'grep -q "task 1 (tasks/[0-9a-f]*) failed in static, exit status 2: .*critical time step" st'
+check "status: its log and the last line of it" 'grep -q "log: F/tasks/.*/log.txt" st && grep -q "last log line: uhpc campaign task 1: static failed: .*critical time step" st'
+flog=$(ls F/tasks/*/failed.json | head -1); flog=$(dirname "$flog")/log.txt
+check "the log holds the error" 'grep -q "critical time step" "$flog"'
+check "failed.json records the exit status" 'grep -q "\"exit_status\": 2" F/tasks/*/failed.json'
 "$UHPC" campaign status F --json > sj
-check "status --json" 'grep -q "\"failed\": 1" sj'
+check "status --json: failed task with exit_status and log_tail" 'grep -q "\"failed\": 1" sj && grep -q "\"exit_status\": 2" sj && grep -q "\"log_tail\": \"uhpc campaign task 1: static failed" sj'
+"$UHPC" campaign run F --quiet 2>err; rc=$?
+check "rerun: the failed task is not run again" '[ $rc -eq 1 ] && [ $(grep -c "start, pid" "$flog") -eq 1 ] && grep -q "1 of 3 tasks failed (0 in this run" err' || cat err
+"$UHPC" campaign run F 2>err >/dev/null
+check "rerun: the runner says so" 'grep -q "1 failed tasks not run again (uhpc campaign status F names them; --retry-failed runs them)" err' || cat err
+"$UHPC" campaign task F 1 2>err; rc=$?
+check "campaign task on a failed task: exit 1, names --retry-failed" '[ $rc -eq 1 ] && grep -q "task 1 (tasks/[0-9a-f]*) failed earlier in static: .*critical time step.*--retry-failed runs it again" err' || cat err
+"$UHPC" campaign submit F --no-submit 2>err; rc=$?
+check "submit leaves the failed task out" '[ $rc -eq 2 ] && grep -q "every task is done or failed (1 failed; --retry-failed submits them again)" err && [ ! -e F/slurm/array.sbatch ]' || cat err
+"$UHPC" campaign submit F --no-submit --retry-failed --quiet
+check "submit --retry-failed: the failed task, run with --retry-failed" 'grep -q "^#SBATCH --array=1$" F/slurm/array.sbatch && grep -q "\"\$SLURM_ARRAY_TASK_ID\" --device cpu --retry-failed$" F/slurm/array.sbatch'
+"$UHPC" campaign run F --retry-failed --quiet 2>err; rc=$?
+check "--retry-failed runs it again (and it fails again)" '[ $rc -eq 1 ] && [ $(grep -c "start, pid" "$flog") -eq 2 ] && grep -q "1 of 3 tasks failed (1 in this run" err'
+# a task process killed from outside (SIGKILL, as by the OOM killer) is recorded as failed
+echo "{$base, \"protocol\": \"static\", \"params\": {\"damping\": 0.3, \"static\": {\"platen_speed\": 0.05, \"max_strain\": 0.004}}}" > k.json
+"$UHPC" campaign plan k.json --out KL --quiet
+"$UHPC" campaign run KL --quiet 2>err & rpid=$!
+for i in $(seq 100); do grep -q "static" KL/tasks/*/log.txt 2>/dev/null && break; sleep 0.1; done
+tpid=$(pgrep -P $rpid | head -1)
+[ -n "$tpid" ] && kill -KILL "$tpid"
+wait $rpid; rc=$?
+"$UHPC" campaign status KL > st
+check "killed task: runner exit 1, failed with exit status 137" '[ -n "$tpid" ] && [ $rc -eq 1 ] && grep -q "1 failed" st && grep -q "failed in process, exit status 137: the task process was killed by signal 9" st' || { cat err st; }
 
 # a pack recipe with a seed axis: each task builds its own scene
 SRC="${UHPC_SOURCE:-$(cd "$(dirname "$0")/../.." && pwd)}"
