@@ -3,6 +3,8 @@
 # root, proctrack/linuxproc, task/none: no systemd or cgroups needed). A 6-task campaign through
 # the job array gives the table of `uhpc campaign run`; a second one, with one array task
 # cancelled (scancel) and one sent SIGTERM mid-run, resubmitted, gives the same table again.
+# The cluster has no accounting (slurmdbd needs MySQL): campaign status counts from the task
+# folders; where sacct answers (a cluster with accounting), its states are checked as well.
 # Without the Slurm binaries or root: skipped (77), unless UHPC_REQUIRE_SLURM=1 (CI), then failed.
 set -u
 UHPC="$1"; T="$(mktemp -d)"; chmod 755 "$T"
@@ -88,7 +90,7 @@ cat > c.json <<'JSON'
   "params": {"damping": 0.3,
              "bond": {"binder": {"sigma_yield": 6e6, "sigma_max": 60e6, "ratio_sigma_fat": 0.7}},
              "static": {"platen_speed": 0.5, "max_strain": 0.004},
-             "fatigue": {"cycle_period_s": 4e-5, "max_cycles": 20},
+             "fatigue": {"cycle_period_s": 2e-5, "max_cycles": 6},
              "output": {"output_every": 100, "checkpoint_every": 1}},
   "protocol": "static-then-fatigue",
   "axes": [{"key": "delta", "values": [1, 3]}, {"key": "s_upper", "values": [0.7, 0.8, 0.9]}]
@@ -103,29 +105,40 @@ t0=$(date +%s)
 check "submit: job id written" '[ $rc -eq 0 ] && [ -s A/slurm/job_id ]'
 "$UHPC" campaign status A > st0
 check "status names the Slurm job and its queued tasks" 'grep -qE "slurm job $(cat A/slurm/job_id) \((squeue|sacct)\): [0-9]+ (PENDING|RUNNING)" st0' || cat st0
-drain 150; rc=$?; t1=$(date +%s)
+drain 45; rc=$?; t1=$(date +%s)
 check "the 6-task array finished" '[ $rc -eq 0 ]'
 echo "6-task campaign through Slurm: $((t1 - t0)) s"
 "$UHPC" campaign status A > st
-check "status after Slurm: all done" 'grep -q "6 tasks: 6 done" st' || cat st
+check "status after Slurm: all done, from the task folders" 'grep -q "6 tasks: 6 done, 0 running, 0 pending (0 with a checkpoint), 0 failed" st' || cat st
+if sacct -n -X -j "$(cat A/slurm/job_id)" >/dev/null 2>&1; then
+    # accounting: every array task COMPLETED, and status reports sacct's view
+    check "sacct: 6 array tasks COMPLETED" '[ "$(sacct -n -P -X -j "$(cat A/slurm/job_id)" -o State | grep -c "^COMPLETED")" -eq 6 ]'
+    check "status shows the sacct view" 'grep -q "(sacct): 6 COMPLETED" st' || cat st
+else
+    echo "sacct: no accounting on this cluster (no slurmdbd); the counts come from the task folders"
+    check "status: the Slurm job has left the queue" 'grep -q "slurm job $(cat A/slurm/job_id) (squeue): no array tasks queued" st' || cat st
+fi
 "$UHPC" campaign collect A --out A/table.csv --quiet
 check "Slurm table == local table" 'diff <(nowall L/table.csv) <(nowall A/table.csv)'
 
 # scancel one running array task, SIGTERM another, then resubmit
 "$UHPC" campaign submit K --max-parallel 2 --quiet
 job=$(cat K/slurm/job_id)
-for i in $(seq 100); do [ "$(squeue -h -t R -j "$job" | wc -l)" -ge 2 ] && break; sleep 0.1; done
-sleep 1
+# interrupt the first two tasks once each has written a fatigue checkpoint (mid-run)
+for i in $(seq 300); do
+    [ "$(ls K/tasks/*/fatigue.h5.run/checkpoint.h5 2>/dev/null | wc -l)" -ge 2 ] && break
+    sleep 0.1
+done
 running=($(squeue -h -t R -j "$job" -o %i | head -2))
 check "two array tasks running" '[ ${#running[@]} -eq 2 ]'
 scancel "${running[0]}"
 scancel --batch --signal=TERM "${running[1]}"
-drain 150
+drain 45
 "$UHPC" campaign status K > st
 check "interrupted tasks left pending with a checkpoint" 'grep -qE "pending \([1-9]" st' || { cat st; cat K/slurm/*.out; }
 "$UHPC" campaign submit K --max-parallel 2 --quiet; rc=$?
 check "resubmit ok" '[ $rc -eq 0 ]'
-drain 150
+drain 45
 "$UHPC" campaign status K > st
 check "after resubmit: all done" 'grep -q "6 tasks: 6 done" st' || cat st
 "$UHPC" campaign collect K --out K/table.csv --quiet
