@@ -662,13 +662,139 @@ static void test_collect(void **st)
     uhpc_error_clear();
 }
 
+/* fatigue.reference_strength = "static": accepted by protocol fatigue (uhpc run's own static
+ * test, fatigue.h5.static.h5, gives the table's static columns) and by static-then-fatigue
+ * (whose static stage is that test: the key is dropped, the task the same as without it) */
+static void test_reference_static(void **st)
+{
+    (void)st;
+    char dir[512], p[8192], a[65], b[65];
+    size_t n = 0;
+    const char *fat = "{" LAT ", \"params\": {\"damping\": 0.3, \"fatigue\": "
+                      "{\"reference_strength\": \"static\", \"max_cycles\": 4}}, \"protocol\": "
+                      "\"fatigue\"}";
+    if (plan("rsf", fat, &n, dir, sizeof dir))
+        fail_msg("%s", uhpc_error_message());
+    uhpc_cmanifest m;
+    assert_int_equal(uhpc_cmanifest_load(dir, &m), 0);
+    json_t *pj = task_params(&m, 0);
+    assert_string_equal(
+        json_string_value(json_object_get(json_object_get(pj, "fatigue"), "reference_strength")),
+        "static");
+    json_decref(pj);
+    double sv[] = {2e10, 1.5e8, 0.004, 1}, fv[] = {0.8, 0.05, 2};
+    static const char *const sn[] = {"youngs_modulus_pa", "strength_pa", "breakage_strain",
+                                     "wall_seconds"};
+    static const char *const fn[] = {"s_upper", "s_lower", "wall_seconds"};
+    static const char *const in[] = {"cycles_to_failure", "failed", "cycles_done"};
+    long long iv[] = {3, 1, 3};
+    uhpc_ctask_path(&m, task_of(&m, 0), "fatigue.h5.static.h5", p, sizeof p);
+    results(p, "binder", 0, sv, sn, 4, NULL, NULL, 0);
+    uhpc_ctask_path(&m, task_of(&m, 0), "fatigue.h5", p, sizeof p);
+    results(p, "binder", 0, fv, fn, 3, iv, in, 3);
+    char csv[600], v[64];
+    snprintf(csv, sizeof csv, "%s/t.csv", dir);
+    assert_int_equal(uhpc_campaign_collect(dir, csv, &n), 0);
+    char *txt = NULL;
+    size_t len = 0;
+    assert_int_equal(uhpc_read_file(csv, &txt, &len), 0);
+    cell(txt, 0, "strength_pa", v, sizeof v);
+    assert_string_equal(v, "150000000");
+    cell(txt, 0, "cycles_to_failure", v, sizeof v);
+    assert_string_equal(v, "3");
+    cell(txt, 0, "wall_s", v, sizeof v);
+    assert_string_equal(v, "3");
+    free(txt);
+    uhpc_cmanifest_free(&m);
+
+    id_of("rs1", "{" LAT ", " PARAMS ", \"protocol\": \"static-then-fatigue\"}", 0, a);
+    id_of("rs2",
+          "{" LAT ", \"params\": {\"damping\": 0.3, \"static\": {\"platen_speed\": 0.5, "
+          "\"max_strain\": 0.004}, \"fatigue\": {\"cycle_period_s\": 4e-5, \"max_cycles\": 4, "
+          "\"reference_strength\": \"static\"}}, \"protocol\": \"static-then-fatigue\"}",
+          0, b);
+    assert_string_equal(a, b);
+}
+
+/* the readings study as campaigns (bench/readings): planned, not run */
+static void test_readings_files(void **st)
+{
+    (void)st;
+    const char *src = getenv("UHPC_SOURCE");
+    char file[1024], dir[512];
+    size_t n = 0;
+    snprintf(dir, sizeof dir, "%s/readings-t5", tu_tmpdir());
+    rmrf(dir);
+    snprintf(file, sizeof file, "%s/bench/readings/table5.campaign.json", src ? src : ".");
+    uhpc_error_clear();
+    if (uhpc_campaign_plan(file, dir, &n))
+        fail_msg("%s", uhpc_error_message());
+    /* (material, its stress scale) x 2 readings x 3 deltas x 3 seeds */
+    assert_int_equal(n, 2 * 2 * 3 * 3);
+    uhpc_cmanifest m;
+    assert_int_equal(uhpc_cmanifest_load(dir, &m), 0);
+    static const char *const keys[] = {"material", "model.stress_scale", "model.name", "delta",
+                                       "seed"};
+    assert_int_equal(json_array_size(m.axis_keys), 5);
+    for (size_t k = 0; k < 5; k++)
+        assert_string_equal(json_string_value(json_array_get(m.axis_keys, k)), keys[k]);
+    size_t nuhpc = 0;
+    for (size_t i = 0; i < n; i++) {
+        const json_t *t = task_of(&m, i);
+        const json_t *ax = json_object_get(t, "axes");
+        const char *mat = json_string_value(json_object_get(ax, "material"));
+        double sc = json_number_value(json_object_get(ax, "model.stress_scale"));
+        int uh = !strcmp(mat, "uhpc");
+        nuhpc += uh;
+        /* each material with its own calibrated scale (docs/validation.md) */
+        assert_true(sc == (uh ? 0.011682 : 0.011553));
+        json_t *p = task_params(&m, i);
+        assert_string_equal(json_string_value(json_object_get(p, "material")), mat);
+        const json_t *mo = json_object_get(p, "model");
+        assert_true(json_number_value(json_object_get(mo, "stress_scale")) == sc);
+        assert_string_equal(json_string_value(json_object_get(mo, "name")),
+                            json_string_value(json_object_get(ax, "model.name")));
+        /* static-then-fatigue: the fatigue stage cycles at the task's own static strength */
+        assert_null(json_object_get(json_object_get(p, "fatigue"), "reference_strength"));
+        assert_true(dotted(p, "fatigue", "s_upper", NULL) == 0.8);
+        json_decref(p);
+        /* the table4 preset; the binder twin without aggregate, with the task's seed */
+        const json_t *pk = json_object_get(t, "pack");
+        char *args = json_dumps(json_object_get(pk, "args"), JSON_COMPACT);
+        assert_non_null(strstr(args, "\"--preset\",\"table4\""));
+        assert_int_equal(strstr(args, "\"--aggregate-fraction\",\"0\"") != NULL, !uh);
+        free(args);
+        assert_int_equal(json_integer_value(json_object_get(pk, "seed")),
+                         json_integer_value(json_object_get(ax, "seed")));
+        assert_int_equal(uhpc_ctask_protocol(t), UHPC_CAMPAIGN_STATIC_THEN_FATIGUE);
+    }
+    assert_int_equal(nuhpc, n / 2);
+    uhpc_cmanifest_free(&m);
+
+    snprintf(file, sizeof file, "%s/bench/readings/calibrate.campaign.json", src ? src : ".");
+    snprintf(dir, sizeof dir, "%s/readings-cal", tu_tmpdir());
+    rmrf(dir);
+    if (uhpc_campaign_plan(file, dir, &n))
+        fail_msg("%s", uhpc_error_message());
+    assert_int_equal(n, 2 * 5); /* 2 materials x 5 scales, seed 1 */
+    assert_int_equal(uhpc_cmanifest_load(dir, &m), 0);
+    for (size_t i = 0; i < n; i++)
+        assert_int_equal(uhpc_ctask_protocol(task_of(&m, i)), UHPC_CAMPAIGN_STATIC);
+    uhpc_cmanifest_free(&m);
+}
+
 int main(void)
 {
     uhpc_quiet = 1;
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_cross),      cmocka_unit_test(test_zip_and_keys),
-        cmocka_unit_test(test_hash_names), cmocka_unit_test(test_manifest),
-        cmocka_unit_test(test_status),     cmocka_unit_test(test_collect),
+        cmocka_unit_test(test_cross),
+        cmocka_unit_test(test_zip_and_keys),
+        cmocka_unit_test(test_hash_names),
+        cmocka_unit_test(test_manifest),
+        cmocka_unit_test(test_status),
+        cmocka_unit_test(test_collect),
+        cmocka_unit_test(test_reference_static),
+        cmocka_unit_test(test_readings_files),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
