@@ -714,7 +714,23 @@ int uhpc_campaign_plan(const char *file, const char *dir, size_t *ntasks)
         json_object_set_new(task, "axes", av);
         json_object_set_new(task, "protocol", json_string(uhpc_campaign_protocol_name(protocol)));
         if (src->kind == SRC_PACK) {
-            json_object_set_new(task, "scene", json_string("scene.h5"));
+            /* one scene per recipe and seed, shared by the tasks that differ only in their
+             * parameters; built by the first task that runs */
+            json_t *pid = json_pack("{s:O,s:I}", "args", src->pack_args, "seed",
+                                    (json_int_t)(seed >= 0 ? seed : 0));
+            char *pt = pid ? canonical(pid) : NULL;
+            if (pid)
+                json_decref(pid);
+            if (!pt) {
+                uhpc_error_set(UHPC_ENOMEM, "out of memory");
+                json_decref(task);
+                goto fail;
+            }
+            char ph[65], r2[128];
+            uhpc_sha256_buf(pt, strlen(pt), ph);
+            free(pt);
+            snprintf(r2, sizeof r2, "../../scenes/pack-%.16s.h5", ph);
+            json_object_set_new(task, "scene", json_string(r2));
         } else {
             char r2[128];
             snprintf(r2, sizeof r2, "../../%s", rel);

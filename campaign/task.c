@@ -164,6 +164,39 @@ static int build_pack_scene(const uhpc_cmanifest *m, const json_t *t, const char
     return 0;
 }
 
+/* The scene of a pack recipe and seed is shared by every task with them (DIR/scenes/pack-*.h5):
+ * the first task to need it builds it while holding its lock file, the others wait for it and
+ * find it made. An interrupt while waiting returns UHPC_EINTERRUPTED. */
+static int shared_pack_scene(const uhpc_cmanifest *m, const json_t *t, const char *out,
+                             const uhpc_campaign_run_opts *o)
+{
+    char d[PATH_MAX + 16], lk[PATH_MAX + 32];
+    snprintf(d, sizeof d, "%s", out);
+    char *sl = strrchr(d, '/');
+    if (sl)
+        *sl = 0;
+    if (sl && uhpc_mkdir_p(d))
+        return -1;
+    snprintf(lk, sizeof lk, "%s.lock", out);
+    int fd = open(lk, O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    if (fd < 0)
+        return uhpc_error_set(UHPC_EIO, "%s: %s", lk, strerror(errno));
+    int said = 0;
+    while (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        if (uhpc_interrupted()) {
+            close(fd);
+            return uhpc_error_set(UHPC_EINTERRUPTED, "interrupted while waiting for %s", out);
+        }
+        if (!said++)
+            fprintf(stderr, "uhpc campaign: waiting for another task to pack %s\n", out);
+        struct timespec ts = {0, 200 * 1000 * 1000};
+        nanosleep(&ts, NULL);
+    }
+    int rc = uhpc_file_exists(out) ? 0 : build_pack_scene(m, t, out, o);
+    close(fd); /* releases the lock */
+    return rc;
+}
+
 int uhpc_campaign_task(const char *dir, size_t index, const uhpc_campaign_run_opts *o)
 {
     uhpc_cmanifest m;
@@ -244,16 +277,13 @@ int uhpc_campaign_task(const char *dir, size_t index, const uhpc_campaign_run_op
     if (json_object_get(t, "pack") && !uhpc_file_exists(scene)) {
         stage = "pack";
         char abs[PATH_MAX + 16];
-        snprintf(abs, sizeof abs, "%s/scene.h5", td);
-        if (td[0] != '/') {
-            char rp[PATH_MAX];
-            if (!realpath(".", rp)) {
-                uhpc_error_set(UHPC_EIO, "%s: %s", td, strerror(errno));
-                goto fail;
-            }
-            snprintf(abs, sizeof abs, "%s/scene.h5", rp);
+        char rp[PATH_MAX];
+        if (!realpath(".", rp)) {
+            uhpc_error_set(UHPC_EIO, "%s: %s", td, strerror(errno));
+            goto fail;
         }
-        if (build_pack_scene(&m, t, abs, o))
+        snprintf(abs, sizeof abs, "%s/%s", rp, scene);
+        if (shared_pack_scene(&m, t, abs, o))
             goto fail;
     }
     int proto = uhpc_ctask_protocol(t);

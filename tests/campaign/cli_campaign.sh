@@ -150,10 +150,13 @@ check "killed task: runner exit 1, failed with exit status 137" '[ -n "$tpid" ] 
 SRC="${UHPC_SOURCE:-$(cd "$(dirname "$0")/../.." && pwd)}"
 pk="\"pack\": {\"args\": [\"--meshes\", \"$SRC/data/grains\", \"--specimen\", \"prism:1.92,1.92,3.84\", \"--aggregate-fraction\", \"0\", \"--packing-density\", \"0.5\", \"--quiet\"]}"
 bad "pack args with --seed" "{\"pack\": {\"args\": [\"--seed\", \"3\"]}, \"protocol\": \"static\"}" 'the campaign sets --out and --seed'
-echo "{$pk, \"protocol\": \"static\", \"params\": {\"damping\": 0.3, \"static\": {\"platen_speed\": 0.5, \"max_strain\": 0.0005}}, \"axes\": [{\"key\": \"seed\", \"values\": [1, 2]}]}" > p.json
-"$UHPC" campaign plan p.json --out P --quiet && "$UHPC" campaign run P --quiet 2>err; rc=$?
-check "pack campaign runs" '[ $rc -eq 0 ] && [ $(ls P/tasks/*/scene.h5 | wc -l) -eq 2 ]' || cat err P/tasks/*/log.txt
-check "each task packed with its seed" '[ "$(cat P/tasks/*/scene.pack.json | grep -o "\"seed\": *[0-9]*" | tr -d " " | sort | tr "\n" " ")" = "\"seed\":1 \"seed\":2 " ]'
+# 2 seeds x 2 dampings: 4 tasks, 2 scenes (a recipe and seed is packed once, for every task
+# that uses it)
+echo "{$pk, \"protocol\": \"static\", \"params\": {\"static\": {\"platen_speed\": 0.5, \"max_strain\": 0.0005}}, \"axes\": [{\"key\": \"seed\", \"values\": [1, 2]}, {\"key\": \"damping\", \"values\": [0.3, 0.31]}]}" > p.json
+"$UHPC" campaign plan p.json --out P --quiet && "$UHPC" campaign run P --jobs 2 --quiet 2>err; rc=$?
+check "pack campaign runs" '[ $rc -eq 0 ] && grep -q "4 tasks: 4 done" <("$UHPC" campaign status P)' || cat err P/tasks/*/log.txt
+check "one scene per seed, shared by its tasks" '[ $(ls P/scenes/pack-*.h5 | wc -l) -eq 2 ] && [ $(ls P/tasks/*/scene.h5 2>/dev/null | wc -l) -eq 0 ]'
+check "each scene packed with its seed" '[ "$(cat P/scenes/pack-*.pack.json | grep -o "\"seed\": *[0-9]*" | tr -d " " | sort | tr "\n" " ")" = "\"seed\":1 \"seed\":2 " ]'
 
 # uhpc report runs reads the collected table as its runs manifest
 "$UHPC" report runs A/table.csv --out rep --quiet 2>err; rc=$?
