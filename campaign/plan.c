@@ -135,6 +135,7 @@ typedef struct {
     size_t nscenes;
     char created[256][PATH_MAX]; /* files created here, removed when the plan fails */
     size_t ncreated;
+    char standin[PATH_MAX + 64]; /* the scene pack tasks' parameters are checked against */
 } plan_ctx;
 
 static void resolve(const plan_ctx *c, const char *p, char *out, size_t n)
@@ -299,6 +300,32 @@ static int scene_file(plan_ctx *c, const scene_src *s, char rel[96], char ident[
         memcpy(c->scenes[c->nscenes].rel, rel, 96);
         c->nscenes++;
     }
+    return 0;
+}
+
+/* A pack task's scene is built when it runs; its parameters are checked now against a small
+ * lattice (the field tables, value ranges and bond-law checks: what does not depend on the
+ * packing), removed when the plan ends. */
+static int standin_scene(plan_ctx *c)
+{
+    if (c->standin[0])
+        return 0;
+    char dir[PATH_MAX + 16];
+    snprintf(dir, sizeof dir, "%s/scenes", c->out_dir);
+    if (uhpc_mkdir_p(dir))
+        return -1;
+    uhpc_scene sc;
+    uhpc_lattice_spec sp = {0};
+    uhpc_specimen_parse("prism:1.44,1.44,2.88", &sp.shape, sp.dims);
+    sp.diameter = 0.48e-3;
+    sp.bond_ratio = 1.0;
+    char path[PATH_MAX + 64];
+    snprintf(path, sizeof path, "%s/.params-check.h5", dir);
+    int bad = uhpc_scene_lattice(&sc, &sp) || uhpc_scene_write(&sc, path);
+    uhpc_scene_free(&sc);
+    if (bad)
+        return -1;
+    snprintf(c->standin, sizeof c->standin, "%s", path);
     return 0;
 }
 
@@ -686,6 +713,11 @@ int uhpc_campaign_plan(const char *file, const char *dir, size_t *ntasks)
             json_object_set_new(task, "pack",
                                 json_pack("{s:O,s:I}", "args", src->pack_args, "seed",
                                           (json_int_t)(seed >= 0 ? seed : 0)));
+            if (standin_scene(c) ||
+                uhpc_params_check(c->standin, p, label, protocol == UHPC_CAMPAIGN_FATIGUE)) {
+                json_decref(av), json_decref(ident), json_decref(task);
+                goto fail;
+            }
         } else {
             if (scene_file(c, src, rel, sid)) {
                 json_decref(av), json_decref(ident), json_decref(task);
@@ -806,6 +838,8 @@ int uhpc_campaign_plan(const char *file, const char *dir, size_t *ntasks)
         *ntasks = nt;
     rc = 0;
 fail:
+    if (c->standin[0])
+        unlink(c->standin);
     if (rc) {
         cleanup_created(c);
         if (made_dir) {

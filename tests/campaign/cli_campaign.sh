@@ -149,6 +149,7 @@ check "killed task: runner exit 1, failed with exit status 137" '[ -n "$tpid" ] 
 # a pack recipe with a seed axis: each task builds its own scene
 SRC="${UHPC_SOURCE:-$(cd "$(dirname "$0")/../.." && pwd)}"
 pk="\"pack\": {\"args\": [\"--meshes\", \"$SRC/data/grains\", \"--specimen\", \"prism:1.92,1.92,3.84\", \"--aggregate-fraction\", \"0\", \"--packing-density\", \"0.5\", \"--quiet\"]}"
+bad "pack task parameters checked at plan time" "{$pk, \"protocol\": \"static\", \"params\": {\"fatigue\": {\"s_uper\": 0.8}}, \"axes\": [{\"key\": \"seed\", \"values\": [1, 2]}]}" 'bad.json: task 0: unknown key "fatigue.s_uper"'
 bad "pack args with --seed" "{\"pack\": {\"args\": [\"--seed\", \"3\"]}, \"protocol\": \"static\"}" 'the campaign sets --out and --seed'
 # 2 seeds x 2 dampings: 4 tasks, 2 scenes (a recipe and seed is packed once, for every task
 # that uses it)
