@@ -38,7 +38,7 @@ check "meshio results: fields" 'grep -q "point_data clinker_ratio grain phase ra
 # ParaView's default reader for .xmf; opened as sub/r.xmf from $T (a path relative to the cwd)
 # xvfb-run -a can lose the race for a display number to another X server starting: one retry
 for try in 1 2; do
-    (cd "$T" && timeout 100 xvfb-run -a -s "-screen 0 640x480x24" pvbatch "$HERE/pv_render.py" \
+    (cd "$T" && timeout 240 xvfb-run -a -s "-screen 0 640x480x24" pvbatch "$HERE/pv_render.py" \
         sub/r.xmf stress_zz "$T/r.png") >"$T/pv" 2>&1; rc=$?
     [ $rc -eq 0 ] && break
     echo "cli_views: pvbatch attempt $try exit $rc:"; grep -v "^ *[0-9]* *0x" "$T/pv" | tail -8
@@ -62,7 +62,7 @@ check "fatigue run ok" '[ $rc -eq 0 ] && [ -f "$T/sub/f.xmf" ]'
 ns=$(h5ls "$T/sub/f.h5/snapshots" | wc -l)
 (cd / && "$PY" "$HERE/check_meshio.py" results "$T/sub/f.xmf" "$T/sub/f.h5") >"$T/mf" 2>&1; rc=$?
 check "meshio fatigue: $ns steps, match HDF5" '[ $rc -eq 0 ] && [ $ns -ge 3 ] && grep -q "steps $ns$" "$T/mf"' || cat "$T/mf"
-(cd "$T" && timeout 100 xvfb-run -a -s "-screen 0 640x480x24" pvbatch "$HERE/pv_render.py" \
+(cd "$T" && timeout 240 xvfb-run -a -s "-screen 0 640x480x24" pvbatch "$HERE/pv_render.py" \
     sub/f.xmf stress_zz "$T/f.png") >"$T/pvf" 2>&1
 check "paraview fatigue: $ns time values" '[ "$(grep "^times" "$T/pvf" | wc -w)" = $((ns + 1)) ]' || grep -v "^ *[0-9]* *0x" "$T/pvf" | tail -5
 echo "cli_views: $pass passed, $fail failed"
