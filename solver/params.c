@@ -342,11 +342,11 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
                               "%s: key \"threads\" = %d is more than the machine's %ld cores "
                               "(set UHPC_FORCE_THREADS=1 to go beyond)",
                               file, p->threads, cores);
-    if (strcmp(p->gpu_outputs, "double") && strcmp(p->gpu_outputs, "float"))
-        return uhpc_error_set(UHPC_EKEY,
-                              "%s: key \"gpu_outputs\" = \"%s\": expected \"double\" or "
-                              "\"float\"",
-                              file, p->gpu_outputs);
+    static const char *const outputs[] = {"double", "float"}, *const forces[] = {"gather",
+                                                                                 "atomic"};
+    int id;
+    if (choice(file, "gpu_outputs", p->gpu_outputs, outputs, 2, &id))
+        return -1;
     /* gpu_forces "" is resolved where the run starts (run.c), so that a later "deterministic"
      * (from --set) still decides; only explicit choices can contradict it */
     if (p->deterministic == 1 &&
@@ -355,11 +355,8 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
                               "%s: key \"deterministic\" = true needs gpu_forces \"gather\" and "
                               "gpu_outputs \"double\" (got \"%s\" and \"%s\")",
                               file, p->gpu_forces[0] ? p->gpu_forces : "gather", p->gpu_outputs);
-    if (p->gpu_forces[0] && strcmp(p->gpu_forces, "gather") && strcmp(p->gpu_forces, "atomic"))
-        return uhpc_error_set(UHPC_EKEY,
-                              "%s: key \"gpu_forces\" = \"%s\": expected \"gather\" or "
-                              "\"atomic\"",
-                              file, p->gpu_forces);
+    if (p->gpu_forces[0] && choice(file, "gpu_forces", p->gpu_forces, forces, 2, &id))
+        return -1;
     const json_t *o;
     if (uhpc_cfg_object(root, file, "", "model", 0, &o))
         return -1;

@@ -23,10 +23,10 @@ echo '{"bond": {"binder": {"delta_n": 0}}}' > "$T/p.json"
 check "delta 0 exit 2" '[ $rc -eq 2 ] && grep -q "p.json.*delta_n" "$T/err" && noout'
 echo '{"gpu_outputs": "half"}' > "$T/p.json"
 "$UHPC" run "$T/s.h5" --out "$T/r.h5" --params "$T/p.json" 2>"$T/err"; rc=$?
-check "bad gpu_outputs exit 2" '[ $rc -eq 2 ] && grep -q -F "p.json: key \"gpu_outputs\" = \"half\": expected \"double\" or \"float\"" "$T/err" && noout'
+check "bad gpu_outputs exit 2" '[ $rc -eq 2 ] && grep -q -F "p.json: key \"gpu_outputs\" = \"half\": expected one of \"double\", \"float\"" "$T/err" && noout'
 echo '{"gpu_forces": "scatter"}' > "$T/p.json"
 "$UHPC" run "$T/s.h5" --out "$T/r.h5" --params "$T/p.json" 2>"$T/err"; rc=$?
-check "bad gpu_forces exit 2" '[ $rc -eq 2 ] && grep -q -F "p.json: key \"gpu_forces\" = \"scatter\": expected \"gather\" or \"atomic\"" "$T/err" && noout'
+check "bad gpu_forces exit 2" '[ $rc -eq 2 ] && grep -q -F "p.json: key \"gpu_forces\" = \"scatter\": expected one of \"gather\", \"atomic\"" "$T/err" && noout'
 echo '{"dt": 1e-3' > "$T/p.json"
 "$UHPC" run "$T/s.h5" --out "$T/r.h5" --params "$T/p.json" 2>"$T/err"; rc=$?
 check "malformed JSON exit 2" '[ $rc -eq 2 ] && grep -q "p.json:" "$T/err" && noout'
