@@ -29,6 +29,8 @@ void uhpc_params_defaults(uhpc_params *p, int protocol)
     snprintf(p->softening, sizeof p->softening, "cap");
     snprintf(p->shrink, sizeof p->shrink, "keep_stress");
     snprintf(p->damage_base, sizeof p->damage_base, "current");
+    snprintf(p->events, sizeof p->events, "every_crossing");
+    p->rearm = 0.5;
     p->st_speed = 0.1;
     p->st_stop_fraction = 0.8;
     p->st_max_strain = 0.05;
@@ -105,6 +107,10 @@ static const uhpc_cfg_field model_fields[] = {
     {"damage_base", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, damage_base), "",
      "\"current\" | \"initial\": the diameter Eqs. 7, 10 multiply",
      UHPC_CFG_SIZE(uhpc_params, damage_base)},
+    {"events", UHPC_CFG_STRING, 0, 0, 0, 0, offsetof(uhpc_params, events), "",
+     "\"every_crossing\" | \"once_per_cycle\": which crossings of Eqs. 5-6, 8-9 count",
+     UHPC_CFG_SIZE(uhpc_params, events)},
+    D("rearm", 0, 1, 1, rearm, "", "once_per_cycle: re-arm below this x the fatigue level"),
 };
 
 /* A string key's allowed values, in the order of their enum ids (laws/bond_state.h). */
@@ -163,6 +169,7 @@ static int apply_model_name(uhpc_params *p, const json_t *o, const char *file)
 static const char *const softening_names[] = {"cap", "persistent", "plastic_strain"};
 static const char *const shrink_names[] = {"keep_stress", "keep_force", "keep_moment"};
 static const char *const damage_base_names[] = {"current", "initial"};
+static const char *const events_names[] = {"every_crossing", "once_per_cycle"};
 static const uhpc_cfg_field static_fields[] = {
     D("platen_speed", 1e-6, 1e3, 0, st_speed, "m/s", "top platen speed"),
     D("stop_fraction", 0, 1, 1, st_stop_fraction, "", "stop below this fraction of the peak"),
@@ -365,7 +372,9 @@ int uhpc_params_apply(uhpc_params *p, uhpc_scene *sc, const json_t *root, const 
         return -1;
     if (choice(file, "model.softening", p->softening, softening_names, 3, &p->softening_id) ||
         choice(file, "model.shrink", p->shrink, shrink_names, 3, &p->shrink_id) ||
-        choice(file, "model.damage_base", p->damage_base, damage_base_names, 2, &p->damage_base_id))
+        choice(file, "model.damage_base", p->damage_base, damage_base_names, 2,
+               &p->damage_base_id) ||
+        choice(file, "model.events", p->events, events_names, 2, &p->events_id))
         return -1;
     if (uhpc_cfg_object(root, file, "", "static", 0, &o))
         return -1;

@@ -501,6 +501,8 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
         c->sim.bpar[k].softening = c->p.softening_id;
         c->sim.bpar[k].shrink = c->p.shrink_id;
         c->sim.bpar[k].damage_base = c->p.damage_base_id;
+        c->sim.bpar[k].events = c->p.events_id;
+        c->sim.bpar[k].rearm = c->p.rearm;
     }
     c->sim.out_f32 = strcmp(c->p.gpu_outputs, "float") == 0;
     /* gpu_forces decides where given; else "deterministic": false asks for the atomic sums.

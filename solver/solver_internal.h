@@ -31,7 +31,9 @@ typedef struct {
     char softening[UHPC_CFG_STRLEN];   /* Eq. 4 after yield: cap | persistent | plastic_strain */
     char shrink[UHPC_CFG_STRLEN];      /* Eqs. 7, 10: keep_stress | keep_force */
     char damage_base[UHPC_CFG_STRLEN]; /* Eqs. 7, 10: current | initial */
-    int softening_id, shrink_id, damage_base_id; /* the strings resolved (UHPC_SOFTEN_* ...) */
+    char events[UHPC_CFG_STRLEN];      /* Eqs. 5-6, 8-9: every_crossing | once_per_cycle */
+    double rearm;                      /* once_per_cycle: re-arm below rearm x the fatigue level */
+    int softening_id, shrink_id, damage_base_id, events_id; /* the strings resolved */
     char material[UHPC_CFG_STRLEN]; /* name for reports; "" = "uhpc" or "binder" by the scene */
     /* static protocol */
     double st_speed;         /* top platen speed [m/s] */

@@ -8,7 +8,8 @@
  *    limit (Eqs. 5-6) shrinks the diameter by (1 - 10^-delta_n) (Eq. 7), the same in shear with
  *    |tau|, tau_s,fatigue and delta_s (Eqs. 8-10). The factor applies to the current diameter so
  *    that repeated events compound, or to d_init as printed (p->damage_base); p->shrink says
- *    what the reduction does to the stored stresses (docs/model.md, "Readings");
+ *    what the reduction does to the stored stresses, p->events which crossings count
+ *    (docs/model.md, "Readings");
  *  - breakage by Eq. 11 or Eq. 12 with the current diameter. */
 #ifndef UHPC_LAWS_BOND_RHEOLOGICAL_H
 #define UHPC_LAWS_BOND_RHEOLOGICAL_H
@@ -85,18 +86,29 @@ UHPC_HD int uhpc_bond_rheological_step(const uhpc_bond_params *p, double delta_n
     /* Eqs. 5-7: tensile fatigue event on a down-crossing of sigma_fat in the elastic range; a
      * stress drop on the softening branch is plastic, not fatigue ("Fatigue damage occurs in the
      * elastic range and thus is separated from plastic deformation", Section 5.2) */
-    if (!plastic && sp > p->sigma_fat && sp < p->sigma_yield && s->sigma < p->sigma_fat) {
+    const int once = p->events == UHPC_EVENTS_ONCE_PER_CYCLE;
+    if (!plastic && sp > p->sigma_fat && sp < p->sigma_yield && s->sigma < p->sigma_fat &&
+        !(once && (s->flags & UHPC_BF_SPENT_N))) {
         uhpc_bond_fatigue_shrink(p, delta_n, delta_s, UHPC_BF_DAMAGED_N, s);
         s->n_fat_n++;
         ev |= UHPC_EV_FATIGUE_N;
+        if (once)
+            s->flags |= UHPC_BF_SPENT_N;
     }
+    if (once && s->sigma < p->rearm * p->sigma_fat)
+        s->flags &= ~UHPC_BF_SPENT_N;
     /* Eqs. 8-10: the same in shear with |tau| */
     double tc = sqrt(s->tau[0] * s->tau[0] + s->tau[1] * s->tau[1] + s->tau[2] * s->tau[2]);
-    if (tp > p->tau_fat && tp < p->tau_max && tc < p->tau_fat) {
+    if (tp > p->tau_fat && tp < p->tau_max && tc < p->tau_fat &&
+        !(once && (s->flags & UHPC_BF_SPENT_S))) {
         uhpc_bond_fatigue_shrink(p, delta_n, delta_s, UHPC_BF_DAMAGED_S, s);
         s->n_fat_s++;
         ev |= UHPC_EV_FATIGUE_S;
+        if (once)
+            s->flags |= UHPC_BF_SPENT_S;
     }
+    if (once && tc < p->rearm * p->tau_fat)
+        s->flags &= ~UHPC_BF_SPENT_S;
 
     int br = uhpc_bond_break_check(p, s);
     if (!br && p->break_at_zero_cap && (s->flags & UHPC_BF_YIELDED) && s->cap <= 0)

@@ -19,6 +19,9 @@ enum {
 /* uhpc_bond_state.flags; DAMAGED_N / DAMAGED_S record that a tensile / shear fatigue event has
  * happened (the "initial" reading of Eqs. 7 and 10 needs them) */
 enum { UHPC_BF_BROKEN = 1, UHPC_BF_YIELDED = 2, UHPC_BF_DAMAGED_N = 4, UHPC_BF_DAMAGED_S = 8 };
+/* UHPC_EVENTS_ONCE_PER_CYCLE: the tensile / shear event of this load excursion has been counted;
+ * cleared when the stress falls below rearm x the fatigue level */
+enum { UHPC_BF_SPENT_N = 16, UHPC_BF_SPENT_S = 32 };
 
 /* Readings of the paper's rheological law where its text admits more than one (docs/model.md,
  * "Readings"). Eq. 4 after the first yield: */
@@ -40,6 +43,14 @@ enum {
     UHPC_SHRINK_KEEP_MOMENT = 2  /* sigma, tau kept, moments kept: the fibre stresses rise by
                                     1/f^3 (MUSEN's elastic solid bond: normal and tangential
                                     force from strain times the cross-cut, moments stored) */
+};
+/* Which down-crossings of the fatigue levels are events (Eqs. 5-6, 8-9): */
+enum {
+    UHPC_EVENTS_EVERY_CROSSING = 0, /* as printed: every step whose previous stress was above the
+                                       level and whose current stress is below it */
+    UHPC_EVENTS_ONCE_PER_CYCLE = 1  /* not in the paper: a crossing counts only once until the
+                                       stress has fallen below rearm x the level, so vibration
+                                       around the level within one load excursion is one event */
 };
 /* Which diameter Eqs. 7 and 10 multiply: */
 enum {
@@ -88,6 +99,8 @@ typedef struct {
     int softening;         /* UHPC_SOFTEN_* (Eq. 4 reading) */
     int shrink;            /* UHPC_SHRINK_* (stored state after Eqs. 7, 10) */
     int damage_base;       /* UHPC_DAMAGE_* (diameter that Eqs. 7, 10 multiply) */
+    int events;            /* UHPC_EVENTS_* (which crossings of Eqs. 5-6, 8-9 count) */
+    double rearm;          /* UHPC_EVENTS_ONCE_PER_CYCLE: re-arm below rearm x the level */
     double E;              /* E_b [Pa] */
     double G;              /* G_b = E_b / (2 (1 + nu_b)) [Pa] */
     double sigma_max;      /* Eq. 12 [Pa] */

@@ -182,6 +182,63 @@ static void test_damage_base(void **st)
 
 /* Through the law: 12 elastic cycles across sigma_fat with delta_n = 2 give 12 events; the
  * diameter is d0 0.99^12 (current) or d0 0.99 (initial). */
+/* events: a stress that dithers across sigma_fat (vibration around the level within one load
+ * excursion) is one event per dither as printed (every_crossing) and one event in all under
+ * once_per_cycle, until the stress falls below rearm x sigma_fat; then the next excursion counts
+ * again. Shear the same with |tau|. */
+static void test_event_counting(void **st)
+{
+    (void)st;
+    for (int once = 0; once < 2; once++) {
+        uhpc_bond_params p = table4(UHPC_SOFTEN_CAP, UHPC_SHRINK_KEEP_STRESS, 0);
+        p.events = once ? UHPC_EVENTS_ONCE_PER_CYCLE : UHPC_EVENTS_EVERY_CROSSING;
+        p.rearm = 0.5;
+        double E = p.E, sf = p.sigma_fat;
+        uhpc_bond_state s;
+        uhpc_bond_state_init(&s, 0.48e-3, p.sigma_yield);
+        pull(&p, &s, 1.02 * sf / E); /* just above the level */
+        int n = 0;
+        for (int k = 0; k < 5; k++) { /* five dithers of +-4 % around the level */
+            n += (pull(&p, &s, -0.04 * sf / E) & UHPC_EV_FATIGUE_N) != 0;
+            n += (pull(&p, &s, 0.04 * sf / E) & UHPC_EV_FATIGUE_N) != 0;
+        }
+        assert_int_equal(n, once ? 1 : 5);
+        assert_int_equal(s.n_fat_n, once ? 1 : 5);
+        /* unloading to 0.6 sf does not re-arm (above rearm 0.5), reloading does not count */
+        double cur = s.sigma;
+        pull(&p, &s, (0.6 * sf - cur) / E);
+        pull(&p, &s, (1.02 * sf - s.sigma) / E);
+        assert_int_equal(pull(&p, &s, -0.04 * sf / E) & UHPC_EV_FATIGUE_N,
+                         once ? 0 : UHPC_EV_FATIGUE_N);
+        /* unloading to 0.4 sf re-arms: the next excursion counts in both readings */
+        pull(&p, &s, (0.4 * sf - s.sigma) / E);
+        assert_int_equal(s.flags & UHPC_BF_SPENT_N, 0);
+        pull(&p, &s, (1.02 * sf - s.sigma) / E);
+        assert_int_equal(pull(&p, &s, -0.04 * sf / E) & UHPC_EV_FATIGUE_N, UHPC_EV_FATIGUE_N);
+    }
+    /* shear: a tangential dither across tau_fat */
+    for (int once = 0; once < 2; once++) {
+        uhpc_bond_params p = table4(UHPC_SOFTEN_CAP, UHPC_SHRINK_KEEP_STRESS, 0);
+        p.events = once ? UHPC_EVENTS_ONCE_PER_CYCLE : UHPC_EVENTS_EVERY_CROSSING;
+        p.rearm = 0.5;
+        uhpc_bond_state s;
+        uhpc_bond_state_init(&s, 0.48e-3, p.sigma_yield);
+        uhpc_bond_kin k;
+        memset(&k, 0, sizeof k);
+        k.n = v3_make(0, 0, 1);
+        k.dgam = v3_make(-1.02 * p.tau_fat / p.G, 0, 0); /* tau = -G dgam */
+        uhpc_bond_rheological_step(&p, 3, 3, &k, &s);
+        int n = 0;
+        for (int j = 0; j < 5; j++) {
+            k.dgam = v3_make(0.04 * p.tau_fat / p.G, 0, 0);
+            n += (uhpc_bond_rheological_step(&p, 3, 3, &k, &s) & UHPC_EV_FATIGUE_S) != 0;
+            k.dgam = v3_make(-0.04 * p.tau_fat / p.G, 0, 0);
+            n += (uhpc_bond_rheological_step(&p, 3, 3, &k, &s) & UHPC_EV_FATIGUE_S) != 0;
+        }
+        assert_int_equal(n, once ? 1 : 5);
+    }
+}
+
 static void test_cycles_through_law(void **st)
 {
     (void)st;
@@ -212,7 +269,9 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_persistent_softening),
         cmocka_unit_test(test_plastic_strain_equals_total_strain_law),
-        cmocka_unit_test(test_shrink_readings), cmocka_unit_test(test_damage_base),
-        cmocka_unit_test(test_cycles_through_law)};
+        cmocka_unit_test(test_shrink_readings),
+        cmocka_unit_test(test_damage_base),
+        cmocka_unit_test(test_cycles_through_law),
+        cmocka_unit_test(test_event_counting)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -56,6 +56,8 @@ static void test_bad_parameters(void **st)
     refused("{\"model\": {\"softening\": \"ratchet\"}}", 0, "model.softening", "\"persistent\"");
     refused("{\"model\": {\"shrink\": \"keep\"}}", 0, "model.shrink", "\"keep_force\"");
     refused("{\"model\": {\"damage_base\": \"init\"}}", 0, "model.damage_base", "\"initial\"");
+    refused("{\"model\": {\"events\": \"once\"}}", 0, "model.events", "\"once_per_cycle\"");
+    refused("{\"model\": {\"rearm\": 1.5}}", 0, "model.rearm", NULL);
     refused("{\"model\": {\"stress_scale\": 0}}", 0, "model.stress_scale", NULL);
     refused("{\"model\": {\"name\": \"rybczynski\"}}", 0, "model.name", "\"rybczynski2021\"");
     refused("{\"fatigue\": {\"reference_strength\": \"own\"}}", 1, "fatigue.reference_strength",
