@@ -12,17 +12,17 @@
 #include <stdio.h>
 
 const blind_set blind_sets[BLIND_NSETS] = {
-    {"covariate", "pore_fraction", 1},
-    {"within_material", "age_days", 1},
-    {"interaction", "temperature_c", 1},
-    {"threshold", "pore_fraction", 1},
-    {"runouts", "frequency_hz", 1},
-    {"categorical", "curing_regime", 1},
-    {"n12", "age_days", 1},
-    {"distractor", "pore_fraction", 1},
-    {"two_effects", "pore_fraction,age_days", 0},
-    {"null", "", 0},
-    {"null_hard", "", 0},
+    {"covariate", "pore_fraction", 1, "pore_fraction"},
+    {"within_material", "age_days", 1, "age_days@material=uhpc"},
+    {"interaction", "temperature_c", 1, "temperature_c;temperature_c:s_max"},
+    {"threshold", "pore_fraction", 1, "hinge(pore_fraction,0.05)"},
+    {"runouts", "frequency_hz", 1, "frequency_hz"},
+    {"categorical", "curing_regime", 1, "curing_regime"},
+    {"n12", "age_days", 1, "age_days"},
+    {"distractor", "pore_fraction", 1, "pore_fraction"},
+    {"two_effects", "pore_fraction,age_days", 0, "pore_fraction;age_days"},
+    {"null", "", 0, ""},
+    {"null_hard", "", 0, ""},
 };
 
 int blind_write(int k, unsigned long seed, const char *path)

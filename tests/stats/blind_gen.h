@@ -5,8 +5,10 @@
 
 typedef struct {
     const char *name;
-    const char *truth; /* comma-separated columns that carry a hidden effect ("" = none) */
-    int one_effect;    /* 1: one hidden effect (the 40 % cross-validated error cut applies) */
+    const char *truth;  /* comma-separated columns that carry a hidden effect ("" = none) */
+    int one_effect;     /* 1: one hidden effect (the 40 % cross-validated error cut applies) */
+    const char *oracle; /* the hidden effect as terms of the candidate set, ';'-separated (the model
+                         * a selection that knew the truth would fit; "" = none) */
 } blind_set;
 
 enum {

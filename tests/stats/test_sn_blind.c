@@ -29,7 +29,25 @@ static int in_truth(const char *truth, const char *col)
 
 /* run set k; returns 1 when every check passes, prints one line; *right: the right columns
  * found and no other */
-static int run_set(int k, unsigned long seed, int verbose, int *right)
+/* LOO cut of the oracle: the declared terms plus the hidden effect's own terms (what a selection
+ * that knew the truth would fit); separates a cut the data cannot give from a selection fault */
+static double oracle_cut(const uhpc_sn_frame *f, const uhpc_sn_term *base, int nb,
+                         const char *oracle, double cv0)
+{
+    uhpc_sn_term t[UHPC_SN_MAXTERM];
+    int nt = nb;
+    memcpy(t, base, nb * sizeof *t);
+    char b[256];
+    snprintf(b, sizeof b, "%s", oracle);
+    for (char *s = NULL, *q = strtok_r(b, ";", &s); q; q = strtok_r(NULL, ";", &s))
+        if (uhpc_sn_term_parse(f, q, &t[nt++]))
+            fail_msg("%s", uhpc_error_message());
+    double cv;
+    assert_int_equal(uhpc_sn_loo(f, t, nt, NULL, &cv, NULL), 0);
+    return 1 - cv / cv0;
+}
+
+static int run_set(int k, unsigned long seed, int verbose, int *right, int *oracle_ok)
 {
     const blind_set *B = &blind_sets[k];
     char p[1200];
@@ -74,9 +92,13 @@ static int run_set(int k, unsigned long seed, int verbose, int *right)
     double cut = 1 - r.cv_after / r.cv_before;
     *right = all && !wrong && (ntruth || r.nstep == 0);
     ok = *right && (!B->one_effect || cut >= 0.4);
+    double ocut = B->one_effect ? oracle_cut(&f, base, nb, B->oracle, r.cv_before) : 1;
+    *oracle_ok = ocut >= 0.4;
     if (verbose || !ok)
-        printf("  %-16s n %2d  LOO %.3f -> %.3f (cut %3.0f %%)  added: %s%s\n", B->name, f.n,
-               r.cv_before, r.cv_after, 100 * cut, r.nstep ? got : "none", ok ? "" : "  FAIL");
+        printf("  %-16s seed %4lu n %2d  LOO %.3f -> %.3f (cut %3.0f %%, oracle %3.0f %%)  added: "
+               "%s%s\n",
+               B->name, seed, f.n, r.cv_before, r.cv_after, 100 * cut, 100 * ocut,
+               r.nstep ? got : "none", ok ? "" : "  FAIL");
     (void)found;
     uhpc_sn_select_free(&r);
     uhpc_sn_frame_free(&f);
@@ -95,24 +117,28 @@ static void t_blind(void **s)
     const char *ns = getenv("UHPC_BLIND_SEEDS");
     if (ns) {
         int N = atoi(ns);
+        const char *s0 = getenv("UHPC_BLIND_SEED0");
+        unsigned long first = s0 ? strtoul(s0, NULL, 10) : 1000;
         for (int k = 0; k < BLIND_NSETS; k++) {
-            int pass = 0, right = 0, rt;
+            int pass = 0, right = 0, orc = 0, rt, ok;
             for (int q = 0; q < N; q++) {
-                pass += run_set(k, 1000 + q, 0, &rt);
+                pass += run_set(k, first + q, 0, &rt, &ok);
                 right += rt;
+                orc += ok;
             }
-            printf("%-16s right columns (and nothing else) %3d / %d, all checks %3d / %d\n",
-                   blind_sets[k].name, right, N, pass, N);
+            printf("%-16s right columns (and nothing else) %3d / %d, all checks %3d / %d,"
+                   " oracle cut >= 40 %% %3d / %d (seeds %lu-%lu)\n",
+                   blind_sets[k].name, right, N, pass, N, orc, N, first, first + N - 1);
         }
         return;
     }
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    int bad = 0, rt;
+    int bad = 0, rt, ok;
     const char *es = getenv("UHPC_BLIND_SEED");
     unsigned long seed = es ? strtoul(es, NULL, 10) : BLIND_SEED;
     for (int k = 0; k < BLIND_NSETS; k++)
-        bad += !run_set(k, seed, 1, &rt);
+        bad += !run_set(k, seed, 1, &rt, &ok);
     clock_gettime(CLOCK_MONOTONIC, &t1);
     printf("  %d sets in %.2f s\n", BLIND_NSETS,
            (t1.tv_sec - t0.tv_sec) + 1e-9 * (t1.tv_nsec - t0.tv_nsec));
