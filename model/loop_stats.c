@@ -166,12 +166,14 @@ int uhpc_loop_stats_write(const char *dir, const uhpc_sn_frame *f, const uhpc_sn
     json_object_set_new(root, "n_failures", json_integer(nf));
     json_object_set_new(root, "n_runouts", json_integer(f->n - nf));
     json_object_set_new(root, "criterion",
-                        json_pack("{s:s,s:s,s:f,s:f,s:i,s:i,s:s}", "test",
+                        json_pack("{s:s,s:s,s:f,s:s,s:f,s:i,s:i,s:s}", "test",
                                   "likelihood ratio against the current model, small-sample F form",
-                                  "correction", "Holm over each round's candidates", "alpha",
-                                  o->alpha, "min_effect_sd_log10_cycles", o->min_effect,
-                                  "max_terms", o->max_terms, "threshold_grid", o->hinge_grid,
-                                  "cross_validation",
+                                  "correction",
+                                  "weighted Holm over each round's candidates (each column the "
+                                  "same weight, half on its pooled term)",
+                                  "alpha", o->alpha, "round_level", "alpha 2^-r in round r",
+                                  "min_effect_sd_log10_cycles", o->min_effect, "max_terms",
+                                  o->max_terms, "threshold_grid", o->hinge_grid, "cross_validation",
                                   "leave-one-out over the failures, refit of all coefficients"));
     json_t *sk = json_array();
     for (int k = 0; k < f->nskipped; k++)
@@ -243,7 +245,7 @@ int uhpc_loop_stats_write(const char *dir, const uhpc_sn_frame *f, const uhpc_sn
     for (int k = 0; k < s->nlast; k++) {
         json_t *e = cand_json(&last[k]);
         json_object_set_new(e, "why_not",
-                            json_string(!last[k].significant    ? "Holm p >= alpha"
+                            json_string(!last[k].significant    ? "Holm p >= the round's level"
                                         : !last[k].large_enough ? "effect below the minimum"
                                                                 : "maximum number of terms"));
         json_array_append_new(nfj, e);

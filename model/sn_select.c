@@ -8,14 +8,22 @@
  *                       threshold c the best of a grid of quantiles (c counts as a parameter);
  *   categorical g:      g (treatment contrasts); g:s_max with g;
  *   material itself when not declared; s_max: s_max@material=m and hinge(s_max, c).
- * Test: likelihood ratio against the current model (chi-square with df = added coefficients,
- * + 1 for a fitted threshold), Holm's step-down correction over the round's candidates.
- * Accepted: of the candidates with Holm p < alpha and effect size >= min_effect, the one with the
- * smallest p. Effect size: the standard deviation over the specimens of the change in fitted
- * log10 N that the candidate brings (refit with it minus the current fit). Why a minimum: with
- * many specimens a term can be significant and still move lives by a few percent, which no
- * fatigue test series resolves (its scatter is 0.1 to 0.5 log10 cycles); 0.05 log10 cycles (a
- * factor 1.12 in life) is the default. */
+ * Test: likelihood ratio against the current model in its small-sample F form (df = added
+ * coefficients, + 1 for a fitted threshold), weighted Holm step-down over the round's candidates.
+ * Weights: every column carries the same weight; half of it is on its pooled term, half shared
+ * by its structured forms. Why: a column offers up to five structured forms and one pooled term;
+ * unweighted, the simplest and most common effect (pooled, linear) paid for every form tried,
+ * and a factor column with two forms was favoured over a numeric one with six.
+ * Level: round r is tested at alpha 2^-r (uhpc_sn_round_alpha): the levels sum to less than
+ * alpha, so alpha bounds the chance of adding any term without effect over the whole selection.
+ * Why: at alpha in every round, a term without effect entered after the true one in 3-8 % of
+ * the one-effect blind sets (docs/loop.md).
+ * Accepted: of the candidates with Holm p below the round's level and effect size >=
+ * min_effect, the one with the smallest p. Effect size: the standard deviation over the specimens
+ * of the change in fitted log10 N that the candidate brings (refit with it minus the current fit).
+ * Why a minimum: with many specimens a term can be significant and still move lives by a few
+ * percent, which no fatigue test series resolves (its scatter is 0.1 to 0.5 log10 cycles); 0.05
+ * log10 cycles (a factor 1.12 in life) is the default. */
 #include "uhpc/core.h"
 #include "uhpc/model.h"
 #include "uhpc/stats.h"
@@ -37,6 +45,11 @@ void uhpc_sn_select_opts_default(uhpc_sn_select_opts *o)
     o->hinge_grid = 9;
     o->material = "material";
     o->s_max = "s_max";
+}
+
+double uhpc_sn_round_alpha(double alpha, int round)
+{
+    return ldexp(alpha, -round);
 }
 
 void uhpc_sn_select_free(uhpc_sn_select_result *r)
@@ -163,8 +176,15 @@ static void add_cand(uhpc_sn_cand *list, int *n, const uhpc_sn_frame *f, const c
     }
 }
 
+/* the column's pooled linear term (or a factor's main effect) */
+static int is_pooled(const uhpc_sn_cand *c)
+{
+    return c->nterm == 1 && c->term[0].kind == UHPC_SN_MAIN;
+}
+
 /* one round: candidates tested against the current model, Holm-corrected */
-static int round_test(const ctx *c, const uhpc_sn_select_opts *o, uhpc_sn_cand *list, int *nout)
+static int round_test(const ctx *c, const uhpc_sn_select_opts *o, uhpc_sn_cand *list, int *nout,
+                      double alpha_r)
 {
     const uhpc_sn_frame *f = c->f;
     int n = 0;
@@ -258,22 +278,43 @@ static int round_test(const ctx *c, const uhpc_sn_select_opts *o, uhpc_sn_cand *
         return uhpc_error_set(UHPC_ENOMEM, "statistics: out of memory");
     for (int q = 0; q < n; q++)
         ord[q] = q;
+    /* weights: every column carries weight 1; with both kinds present, half of it goes to the
+     * column's pooled linear term and half is shared by its structured forms (within one
+     * material, with S_max, threshold) */
+    double *w = malloc((n ? n : 1) * sizeof *w);
+    if (!w) {
+        free(ord);
+        return uhpc_error_set(UHPC_ENOMEM, "statistics: out of memory");
+    }
+    double wsum = 0;
+    for (int q = 0; q < n; q++) {
+        int pooled = 0, structured = 0;
+        for (int u = 0; u < n; u++)
+            if (!strcmp(list[u].column, list[q].column))
+                is_pooled(&list[u]) ? pooled++ : structured++;
+        double share = pooled && structured ? 0.5 : 1.0;
+        w[q] = share / (is_pooled(&list[q]) ? pooled : structured);
+        wsum += w[q];
+    }
+    /* order by p / w */
     for (int a = 1; a < n; a++) {
         int t = ord[a], b = a;
-        while (b > 0 && list[ord[b - 1]].p_raw > list[t].p_raw) {
+        while (b > 0 && list[ord[b - 1]].p_raw / w[ord[b - 1]] > list[t].p_raw / w[t]) {
             ord[b] = ord[b - 1];
             b--;
         }
         ord[b] = t;
     }
-    double run = 0;
+    double run = 0, rem = wsum;
     for (int r = 0; r < n; r++) {
         uhpc_sn_cand *cd = &list[ord[r]];
-        run = fmax(run, fmin(1.0, (n - r) * cd->p_raw));
+        run = fmax(run, fmin(1.0, rem / w[ord[r]] * cd->p_raw));
+        rem -= w[ord[r]];
         cd->p_holm = run;
-        cd->significant = cd->p_holm < o->alpha;
+        cd->significant = cd->p_holm < alpha_r;
         cd->large_enough = cd->effect >= o->min_effect;
     }
+    free(w);
     free(ord);
     *nout = n;
     return 0;
@@ -315,7 +356,9 @@ int uhpc_sn_select(const uhpc_sn_frame *f, const uhpc_sn_term *base, int nbase,
     for (;;) {
         ctx c = {f, offset, r->term, r->nterm, &r->after};
         int n;
-        if (round_test(&c, o, list, &n)) {
+        double alpha_r = uhpc_sn_round_alpha(o->alpha, r->rounds + 1);
+        r->alpha_last = alpha_r;
+        if (round_test(&c, o, list, &n, alpha_r)) {
             free(list);
             return -1;
         }

@@ -34,7 +34,7 @@ static const char *help =
     "               specimen, material (uhpc|binder), clinker_ratio, s_max, s_min.\n"
     "--terms LIST   declared terms (default: s_max, material when it has 2+ levels,\n"
     "               clinker_ratio when present); syntax x, a:b, x@g=level, hinge(x,c)\n"
-    "--alpha A      family-wise level of each round's Holm-corrected tests (default 0.05)\n"
+    "--alpha A      family-wise level of the selection, alpha 2^-r in round r (default 0.05)\n"
     "--min-effect E minimum effect size: sd of the change in fitted log10 N (default 0.05)\n"
     "--max-terms K  at most K terms added (default 6)\n"
     "--model        fit the simulation-model baseline as well (outputs in DIR/model/); the\n"
@@ -540,7 +540,7 @@ int uhpc_cmd_loop(int argc, char **argv)
         }
         if (!s->nstep)
             printf("  no term added (%d LR tests; none with Holm p < %g and effect sd >= %g)\n",
-                   s->ntested_total, so.alpha, so.min_effect);
+                   s->ntested_total, s->alpha_last, so.min_effect);
         printf("after: LOO %.4g, log L %.4f; %s/loop.json, %s/loop.html\n", s->cv_after,
                s->after.loglik, co.out, co.out);
     }

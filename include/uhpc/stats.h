@@ -126,7 +126,7 @@ int uhpc_sn_loo(const uhpc_sn_frame *f, const uhpc_sn_term *t, int nt, const dou
 
 /* ---------------------------------------------------------------- forward selection ---- */
 typedef struct {
-    double alpha;         /* family-wise level of the Holm-corrected LR tests (0.05) */
+    double alpha;         /* family-wise level of the whole selection (0.05; round r: 2^-r of it) */
     double min_effect;    /* minimum effect size, log10 cycles (0.1, see sn_select.c) */
     int max_terms;        /* most terms added (6) */
     int hinge_grid;       /* thresholds tried per numeric column (9) */
@@ -162,13 +162,20 @@ typedef struct {
     uhpc_sn_cand *last;
     int ntested_total; /* LR tests over all rounds */
     int rounds;
+    double alpha_last; /* family-wise level of the last round (uhpc_sn_round_alpha) */
 } uhpc_sn_select_result;
 
+/* Family-wise level of round r = 1, 2, ...: alpha 2^-r. The rounds' levels sum to less than
+ * alpha, so the chance of adding any term without effect over the whole selection is below alpha
+ * (Bonferroni over the rounds, Holm within each). */
+double uhpc_sn_round_alpha(double alpha, int round);
 /* Forward selection from the declared terms base[0..nbase) (offset: optional known part of the
  * mean, e.g. the simulation model's prediction). Each round: every candidate built from the
  * frame's columns is fitted and tested by LR against the current model; Holm over the round's
- * candidates; the candidate with the smallest p is accepted when its Holm p < alpha and its
- * effect size >= min_effect; refit and repeat until none is accepted. */
+ * candidates (weighted: each column carries the same weight, half on its pooled term and half
+ * shared by its structured forms); the candidate with the smallest p is accepted when its Holm p
+ * is below the round's level (uhpc_sn_round_alpha) and its effect size >= min_effect; refit and
+ * repeat until none is accepted. */
 int uhpc_sn_select(const uhpc_sn_frame *f, const uhpc_sn_term *base, int nbase,
                    const double *offset, const uhpc_sn_select_opts *o, uhpc_sn_select_result *r);
 void uhpc_sn_select_free(uhpc_sn_select_result *r);
