@@ -11,6 +11,7 @@
 #include "uhpc/report.h"
 
 #include <gsl/gsl_blas.h>
+#include <gsl/gsl_linalg.h>
 #include <gsl/gsl_multifit_nlinear.h>
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
@@ -440,7 +441,8 @@ int uhpc_loop_response_load(uhpc_loop_response *r, const char *path)
 
 /* ---------------------------------------------------------------- model and fit ---- */
 
-enum { P_D0, P_K, P_MAT, P_OFF, P_BETA, P_N };
+/* P_BETA last: the effect's parameter is the last one exported */
+enum { P_D0, P_K, P_MAT, P_OFF, P_SCALE, P_BETA, P_N };
 
 typedef struct {
     const uhpc_loop_data *d;
@@ -484,7 +486,7 @@ static double predict(const model *m, const double *th, int i)
     delta = fmin(m->dhi, fmax(m->dlo, delta));
     double z = effect_z(m, i, par(m, th, P_BETA));
     double v = uhpc_loop_response_eval(m->r, m->d->mat[i], m->eff, delta, m->d->smax[i], z);
-    return v + par(m, th, P_OFF) + (m->d->mat[i] ? par(m, th, P_MAT) : 0);
+    return par(m, th, P_SCALE) * v + par(m, th, P_OFF) + (m->d->mat[i] ? par(m, th, P_MAT) : 0);
 }
 
 static int fit_f(const gsl_vector *x, void *data, gsl_vector *f)
@@ -565,6 +567,42 @@ static int fit_model(const model *m, int np, const double *start, double *best, 
     return 0;
 }
 
+/* Standard errors of the least-squares parameters: s^2 (J'J)^-1, s^2 = SSE / (n - np), J the
+ * Jacobian of the prediction by central differences (the response is piecewise linear: a
+ * parameter on a clamped plateau has a zero column and no standard error, NaN) */
+static void param_se(const model *m, int np, const double *th, double sse, int n, double *se)
+{
+    for (int k = 0; k < 8; k++)
+        se[k] = NAN;
+    if (n <= np)
+        return;
+    gsl_matrix *J = gsl_matrix_calloc(n, np), *A = gsl_matrix_alloc(np, np);
+    if (!J || !A)
+        goto out;
+    double t[P_N];
+    for (int k = 0; k < np; k++) {
+        memcpy(t, th, sizeof t);
+        double h = 1e-4 * fmax(1, fabs(th[k]));
+        for (int i = 0, r = 0; i < m->d->n; i++) {
+            if (!m->use[i])
+                continue;
+            t[k] = th[k] + h;
+            double up = predict(m, t, i);
+            t[k] = th[k] - h;
+            gsl_matrix_set(J, r++, k, (up - predict(m, t, i)) / (2 * h));
+        }
+    }
+    gsl_blas_dgemm(CblasTrans, CblasNoTrans, 1, J, J, 0, A);
+    gsl_set_error_handler_off();
+    if (gsl_linalg_cholesky_decomp1(A) || gsl_linalg_cholesky_invert(A))
+        goto out;
+    for (int k = 0; k < np; k++)
+        se[k] = sqrt(sse / (n - np) * gsl_matrix_get(A, k, k));
+out:
+    gsl_matrix_free(J);
+    gsl_matrix_free(A);
+}
+
 static int fit_and_score(model *m, int np, const double *start, uhpc_loop_fit *out)
 {
     double th[P_N];
@@ -577,6 +615,7 @@ static int fit_and_score(model *m, int np, const double *start, uhpc_loop_fit *o
     out->np = np;
     memcpy(out->theta, th, sizeof th);
     out->rmse = sqrt(sse / n);
+    param_se(m, np, th, sse, n, out->pse);
     for (int i = 0; i < m->d->n; i++) {
         out->fitted[i] = predict(m, th, i);
         out->resid[i] = m->d->y[i] - out->fitted[i];
@@ -768,15 +807,18 @@ static void setup_model(model *m, const uhpc_loop_data *d, const uhpc_loop_respo
     int xvar = !d->x_missing && !is_constant(d->x, use, d->n);
     /* with a free offset and no clinker variation delta0 only shifts the life like the
      * offset does: hold it at the design centre */
-    if (!(o->offset && !xvar))
+    if (!((o->offset || o->transfer) && !xvar))
         m->idx[P_D0] = k++;
     m->fixed[P_D0] = 0.5 * (m->dlo + m->dhi);
     if (xvar)
         m->idx[P_K] = k++;
     if (mats[0] && mats[1])
         m->idx[P_MAT] = k++;
-    if (o->offset)
+    if (o->offset || o->transfer)
         m->idx[P_OFF] = k++;
+    m->fixed[P_SCALE] = 1;
+    if (o->transfer)
+        m->idx[P_SCALE] = k++;
     if (eff) {
         m->idx[P_BETA] = k++;
         m->cov = uhpc_loop_cov(d, uhpc_effects[eff].covariate);
@@ -805,12 +847,14 @@ static void start_theta(const model *m, double *th)
         th[m->idx[P_MAT]] = 0;
     if (m->idx[P_OFF] >= 0)
         th[m->idx[P_OFF]] = 0;
+    if (m->idx[P_SCALE] >= 0)
+        th[m->idx[P_SCALE]] = 1;
     if (m->idx[P_BETA] >= 0)
         th[m->idx[P_BETA]] = 0;
 }
 
-static const char *const pnames[P_N] = {"delta0", "k", "material_offset_uhpc", "log10_life_offset",
-                                        "beta"};
+static const char *const pnames[P_N] = {
+    "delta0", "k", "material_offset_uhpc", "log10_life_offset", "transfer_slope", "beta"};
 
 static void export_params(const model *m, const uhpc_loop_fit *f, uhpc_loop_fit *out)
 {
@@ -820,6 +864,7 @@ static void export_params(const model *m, const uhpc_loop_fit *f, uhpc_loop_fit 
             continue;
         const char *nm = q == P_BETA ? uhpc_effects[m->eff].param : pnames[q];
         snprintf(out->pname[out->npar], sizeof out->pname[0], "%s", nm);
+        out->pse[out->npar] = f->pse[m->idx[q]];
         out->pval[out->npar++] = f->theta[m->idx[q]];
     }
     out->x_ref = m->xmean;
@@ -950,8 +995,16 @@ int uhpc_loop_run(const uhpc_loop_data *d, const uhpc_loop_opts *o, uhpc_loop_re
                 snprintf(tr->note, sizeof tr->note, "needs both materials");
                 continue;
             }
-            if (resp_build(r, o, mats, nm, e))
-                goto fail;
+            if (resp_build(r, o, mats, nm, e)) {
+                if (o->life)
+                    goto fail;
+                /* no runs allowed (--no-runs): the baseline stands, the effect is not tried */
+                uhpc_error_clear();
+                snprintf(tr->note, sizeof tr->note,
+                         "not tried: the response lacks the effect's points and no runs are "
+                         "allowed");
+                continue;
+            }
             model me;
             int npe;
             setup_model(&me, d, r, use, o, e, &npe);

@@ -68,12 +68,14 @@ int uhpc_loop_life_runs(void *ctx, int material, double delta, double s_max, dou
 
 static json_t *fit_json(const uhpc_loop_fit *f)
 {
-    json_t *p = json_object();
-    for (int k = 0; k < f->npar; k++)
+    json_t *p = json_object(), *se = json_object();
+    for (int k = 0; k < f->npar; k++) {
         json_object_set_new(p, f->pname[k], jnum(f->pval[k]));
-    return json_pack("{s:o,s:o,s:o,s:i,s:o}", "rmse_log10_cycles", jnum(f->rmse),
-                     "cv_rmse_log10_cycles", jnum(f->cv_rmse), "parameters", p, "n_parameters",
-                     f->npar, "clinker_reference", jnum(f->x_ref));
+        json_object_set_new(se, f->pname[k], jnum(f->pse[k]));
+    }
+    return json_pack("{s:o,s:o,s:o,s:o,s:i,s:o}", "rmse_log10_cycles", jnum(f->rmse),
+                     "cv_rmse_log10_cycles", jnum(f->cv_rmse), "parameters", p, "standard_errors",
+                     se, "n_parameters", f->npar, "clinker_reference", jnum(f->x_ref));
 }
 
 static const char *tied_names(const char *cov, char *buf, size_t n)

@@ -187,6 +187,13 @@ int uhpc_loop_stats_write(const char *dir, const uhpc_sn_frame *f, const uhpc_sn
                                "cv_rmse_log10_cycles", jnum(m->cv_rmse), "n_used", m->n_used,
                                "details", "model/loop.json");
         json_object_set_new(mb, "warning", m->warning[0] ? json_string(m->warning) : json_null());
+        json_t *pv = json_object(), *pe = json_object();
+        for (int k = 0; k < m->npar; k++) {
+            json_object_set_new(pv, m->pname[k], jnum(m->pval[k]));
+            json_object_set_new(pe, m->pname[k], jnum(m->pse[k]));
+        }
+        json_object_set_new(mb, "parameters", pv);
+        json_object_set_new(mb, "standard_errors", pe);
         json_object_set_new(root, "model_baseline", mb);
         if (r->searched_on_model)
             snprintf(cmp, sizeof cmp,

@@ -15,7 +15,7 @@ static const char *help =
     "                 [--max-terms K] [--json] [--quiet]\n"
     "       uhpc loop MEASURED.csv --out DIR --model [--curves DIR] [--response FILE]\n"
     "                 [--pack FILE] [--params BASE.json] [--delta-levels L1,L2,...] [--offset]\n"
-    "                 [--permutations N] [--seed S] [--check N] [--no-runs]\n"
+    "                 [--no-transfer] [--permutations N] [--seed S] [--check N] [--no-runs]\n"
     "                 [--device cpu|gpu|auto] [--threads N] [--keep-runs] [--run-cache DIR]\n"
     "                 [statistics options]\n\n"
     "Closes the loop between a model and measured fatigue lives (docs/loop.md). Baseline: the\n"
@@ -48,6 +48,8 @@ static const char *help =
     "               source tree, found from the executable's location; error when not found)\n"
     "--delta-levels design levels of delta (default 1,1.5,2,2.5,3,3.5)\n"
     "--offset       free global log10-life offset (data at another scale than the runs)\n"
+    "--no-transfer  fit the model without the transfer log10 N = a + o [uhpc] + b log10 N_sim\n"
+    "               (default: a and b fitted, reported with standard errors)\n"
     "--check N      fresh runs at off-grid design points to check the interpolation (default 2)\n"
     "--device D     cpu, gpu or auto (default: gpu when available): where every run goes\n"
     "               (uhpc run --device)\n"
@@ -289,7 +291,8 @@ static int model_baseline(const char *csv, const char *mdir, uhpc_cli_common *co
     /* lives outside the simulated range: the response (plus the fitted offsets) bounds what the
      * model can predict; a measured failure beyond it is extrapolated by clamping */
     {
-        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY}, off = 0, moff = 0;
+        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY}, off = 0, moff = 0,
+               b = 1;
         for (int k = 0; k < res.response.n; k++) {
             const uhpc_loop_point *pt = &res.response.p[k];
             if (pt->effect)
@@ -302,6 +305,8 @@ static int model_baseline(const char *csv, const char *mdir, uhpc_cli_common *co
                 off = res.baseline.pval[q];
             if (!strcmp(res.baseline.pname[q], "material_offset_uhpc"))
                 moff = res.baseline.pval[q];
+            if (!strcmp(res.baseline.pname[q], "transfer_slope"))
+                b = res.baseline.pval[q];
         }
         int out = 0, nf = 0;
         for (int i = 0; i < d.n; i++) {
@@ -309,7 +314,8 @@ static int model_baseline(const char *csv, const char *mdir, uhpc_cli_common *co
                 continue;
             nf++;
             double sh = off + (d.mat[i] ? moff : 0);
-            out += d.y[i] < lo[d.mat[i]] + sh - 1e-9 || d.y[i] > hi[d.mat[i]] + sh + 1e-9;
+            double a = b * lo[d.mat[i]] + sh, z = b * hi[d.mat[i]] + sh;
+            out += d.y[i] < fmin(a, z) - 1e-9 || d.y[i] > fmax(a, z) + 1e-9;
         }
         if (out) {
             snprintf(mref->warning, sizeof mref->warning,
@@ -323,6 +329,10 @@ static int model_baseline(const char *csv, const char *mdir, uhpc_cli_common *co
     mref->rmse = res.baseline.rmse;
     mref->cv_rmse = res.baseline.cv_rmse;
     mref->n_used = res.n_used;
+    mref->npar = res.baseline.npar;
+    memcpy(mref->pname, res.baseline.pname, sizeof mref->pname);
+    memcpy(mref->pval, res.baseline.pval, sizeof mref->pval);
+    memcpy(mref->pse, res.baseline.pse, sizeof mref->pse);
     memcpy(fitted, res.baseline.fitted, d.n * sizeof *fitted);
     if (!uhpc_quiet) {
         printf("model baseline: rmse %.4g, LOO %.4g log10 cycles (%ld runs, %.1f s, %ld from the "
@@ -361,6 +371,7 @@ int uhpc_cmd_loop(int argc, char **argv)
                                          UHPC_CLI_OPT_PARAMS,
                                          {"delta-levels", required_argument, 0, 'd'},
                                          {"offset", no_argument, 0, 'O'},
+                                         {"no-transfer", no_argument, 0, 'X'},
                                          {"permutations", required_argument, 0, 'n'},
                                          {"seed", required_argument, 0, 's'},
                                          {"check", required_argument, 0, 'C'},
@@ -380,6 +391,7 @@ int uhpc_cmd_loop(int argc, char **argv)
     double dl[] = {1, 1.5, 2, 2.5, 3, 3.5};
     memcpy(o.delta_levels, dl, sizeof dl);
     o.n_delta = 6;
+    o.transfer = 1;
     uhpc_sn_select_opts so;
     uhpc_sn_select_opts_default(&so);
     long nperm = o.n_perm, seed = 1, ncheck = 2, maxt = so.max_terms;
@@ -438,6 +450,10 @@ int uhpc_cmd_loop(int argc, char **argv)
         case 'O':
             o.offset = 1;
             model_only = "--offset";
+            break;
+        case 'X':
+            o.transfer = 0;
+            model_only = "--no-transfer";
             break;
         case 'n':
             model_only = "--permutations";

@@ -406,7 +406,8 @@ typedef struct {
     uint64_t seed;
     double delta_levels[16];
     int n_delta;
-    int offset; /* free global log10-life offset (data at another scale than the runs) */
+    int offset;   /* free global log10-life offset (data at another scale than the runs) */
+    int transfer; /* log10 N = a + o [uhpc] + b R: intercept a and slope b on the simulated life */
     uhpc_loop_life_fn life;
     void *life_ctx;
     const char *response_in; /* response file to start from (may be NULL or absent) */
@@ -418,6 +419,7 @@ typedef struct {
     double theta[8];
     char pname[8][32];
     double pval[8];
+    double pse[8]; /* standard errors from the Jacobian, s^2 (J'J)^-1 (NaN: not determined) */
     double x_ref, cov_ref;
     double rmse, cv_rmse;
     double *fitted, *resid, *loo; /* [n] each */
@@ -496,6 +498,9 @@ typedef struct {
     int n_used;           /* failures it was fitted on */
     const double *fitted; /* [n] its prediction of log10 N per specimen (the frame's rows) */
     char warning[512];    /* measured lives outside what the simulated response can reach */
+    int npar;             /* its fitted parameters with standard errors (0: not given) */
+    char pname[8][32];
+    double pval[8], pse[8];
 } uhpc_loop_model_ref;
 
 typedef struct {

@@ -35,9 +35,23 @@ cp "$SRC/tests/stats/ref/model_response.json" "$T/resp.json"
   --response "$T/resp.json" --delta-levels 1.5,2.5,3.5 --check 0 > "$T/mout" 2>&1; rc=$?
 cat "$T/mout"
 check "--model from another directory (default parameters found)" '[ $rc -eq 0 ] && [ -s "$T/m/model/loop.json" ] && [ -s "$T/m/loop.json" ]'
-check "model worse: said with both numbers" 'grep -q "simulation-model baseline is worse than the statistical one (LOO 1.548 vs 0.3124" "$T/m/loop.json"'
+check "model worse: said with both numbers" 'grep -q "simulation-model baseline is worse than the statistical one (LOO 0.414 vs 0.3124" "$T/m/loop.json"'
 check "effects searched on the statistical baseline" 'grep -q "\"searched_on\": \"statistical\"" "$T/m/loop.json" && grep -q "+ pore_fraction" "$T/mout"'
-check "lives outside the simulated range: a warning" 'grep -q "25 of 36 measured failures lie outside" "$T/mout" && grep -q "\"warning\": \"25 of 36" "$T/m/loop.json"'
+check "lives outside the simulated range: a warning" 'grep -q "7 of 36 measured failures lie outside" "$T/mout" && grep -q "\"warning\": \"7 of 36" "$T/m/loop.json"'
+# without the transfer (log10 N = a + o [uhpc] + b log10 N_sim): the bare model, far worse
+cp "$SRC/tests/stats/ref/model_response.json" "$T/resp0.json"
+"$UHPC" loop "$SRC/tests/stats/ref/blind_covariate_1000.csv" --out "$T/m0" --model --no-runs \
+  --response "$T/resp0.json" --delta-levels 1.5,2.5,3.5 --check 0 --no-transfer > "$T/mout0" 2>&1
+check "--no-transfer: both numbers" 'grep -q "simulation-model baseline is worse than the statistical one (LOO 1.548 vs 0.3124" "$T/m0/loop.json"'
+check "--no-transfer: lives outside the simulated range" 'grep -q "\"warning\": \"25 of 36" "$T/m0/loop.json"'
+check "transfer: slope and intercept with standard errors, LOO below the bare model's" 'python3 - "$T/m/loop.json" "$T/m0/loop.json" <<PY
+import json, math, sys
+a, b = (json.load(open(p))["model_baseline"] for p in sys.argv[1:3])
+se = a["standard_errors"]
+assert "transfer_slope" in a["parameters"] and "transfer_slope" not in b["parameters"]
+assert all(se[k] is not None and 0 < se[k] < 1 for k in ("transfer_slope", "log10_life_offset"))
+assert a["cv_rmse_log10_cycles"] < 0.5 * b["cv_rmse_log10_cycles"]
+PY'
 bad() { # name, csv text, expected message fragment, extra options
   msg="$3"; printf "$2" > "$T/$1.csv"
   "$UHPC" loop "$T/$1.csv" --out "$T/out_$1" $4 2>"$T/err"; rc=$?
