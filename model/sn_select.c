@@ -11,13 +11,13 @@
  * Test: likelihood ratio against the current model in its small-sample F form (df = added
  * coefficients, + 1 for a fitted threshold), weighted Holm step-down over the round's candidates.
  * Weights: every column carries the same weight; half of it is on its pooled term, half shared
- * by its structured forms. Why: a column offers up to five structured forms and one pooled term;
+ * by its structured forms. Why: a column offers up to four structured forms and one pooled term;
  * unweighted, the simplest and most common effect (pooled, linear) paid for every form tried,
  * and a factor column with two forms was favoured over a numeric one with six.
  * Level: round r is tested at alpha 2^-r (uhpc_sn_round_alpha): the levels sum to less than
  * alpha, so alpha bounds the chance of adding any term without effect over the whole selection.
- * Why: at alpha in every round, a term without effect entered after the true one in 3-8 % of
- * the one-effect blind sets (docs/loop.md).
+ * Why: at alpha in every round, a term without effect entered after the true one, or instead of
+ * it, in 55 of 1600 one-effect blind runs (docs/loop.md).
  * Accepted: of the candidates with Holm p below the round's level and effect size >=
  * min_effect, the one with the smallest p. Effect size: the standard deviation over the specimens
  * of the change in fitted log10 N that the candidate brings (refit with it minus the current fit).
