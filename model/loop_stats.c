@@ -306,8 +306,22 @@ int uhpc_loop_stats_write(const char *dir, const uhpc_sn_frame *f, const uhpc_sn
     html_num(&h, root, "after/cv_rmse_log10_cycles");
     html_num(&h, root, "after/censored_loglik");
     html_num(&h, root, "after/sigma_log10_cycles");
+    sb_puts(&h, "</tr></table>\n");
+    if (m && m->have && m->npar) {
+        sb_puts(&h, "<h2>Simulation-model baseline: fitted parameters</h2>\n<table><tr><th>"
+                    "parameter</th><th>estimate</th><th>standard error</th></tr>\n");
+        for (int k = 0; k < m->npar; k++) {
+            sb_puts(&h, "<tr><td>");
+            sb_esc(&h, m->pname[k]);
+            sb_puts(&h, "</td>");
+            html_numf(&h, root, "model_baseline/parameters/%s", m->pname[k]);
+            html_numf(&h, root, "model_baseline/standard_errors/%s", m->pname[k]);
+            sb_puts(&h, "</tr>\n");
+        }
+        sb_puts(&h, "</table>\n");
+    }
     sb_puts(&h,
-            "</tr></table>\n<h2>Accepted terms</h2>\n<table><tr><th>term</th><th>name</th>"
+            "<h2>Accepted terms</h2>\n<table><tr><th>term</th><th>name</th>"
             "<th>estimate</th><th>95 % CI</th><th></th><th>Holm p</th><th>effect sd</th></tr>\n");
     for (int k = 0; k < s->nstep; k++) {
         sb_puts(&h, "<tr><td>");
