@@ -166,12 +166,14 @@ int uhpc_loop_stats_write(const char *dir, const uhpc_sn_frame *f, const uhpc_sn
     json_object_set_new(root, "n_failures", json_integer(nf));
     json_object_set_new(root, "n_runouts", json_integer(f->n - nf));
     json_object_set_new(root, "criterion",
-                        json_pack("{s:s,s:s,s:f,s:f,s:i,s:i,s:s}", "test",
+                        json_pack("{s:s,s:s,s:f,s:s,s:f,s:i,s:i,s:s}", "test",
                                   "likelihood ratio against the current model, small-sample F form",
-                                  "correction", "Holm over each round's candidates", "alpha",
-                                  o->alpha, "min_effect_sd_log10_cycles", o->min_effect,
-                                  "max_terms", o->max_terms, "threshold_grid", o->hinge_grid,
-                                  "cross_validation",
+                                  "correction",
+                                  "weighted Holm over each round's candidates (each column the "
+                                  "same weight, half on its pooled term)",
+                                  "alpha", o->alpha, "round_level", "alpha 2^-r in round r",
+                                  "min_effect_sd_log10_cycles", o->min_effect, "max_terms",
+                                  o->max_terms, "threshold_grid", o->hinge_grid, "cross_validation",
                                   "leave-one-out over the failures, refit of all coefficients"));
     json_t *sk = json_array();
     for (int k = 0; k < f->nskipped; k++)
@@ -185,6 +187,13 @@ int uhpc_loop_stats_write(const char *dir, const uhpc_sn_frame *f, const uhpc_sn
                                "cv_rmse_log10_cycles", jnum(m->cv_rmse), "n_used", m->n_used,
                                "details", "model/loop.json");
         json_object_set_new(mb, "warning", m->warning[0] ? json_string(m->warning) : json_null());
+        json_t *pv = json_object(), *pe = json_object();
+        for (int k = 0; k < m->npar; k++) {
+            json_object_set_new(pv, m->pname[k], jnum(m->pval[k]));
+            json_object_set_new(pe, m->pname[k], jnum(m->pse[k]));
+        }
+        json_object_set_new(mb, "parameters", pv);
+        json_object_set_new(mb, "standard_errors", pe);
         json_object_set_new(root, "model_baseline", mb);
         if (r->searched_on_model)
             snprintf(cmp, sizeof cmp,
@@ -243,7 +252,7 @@ int uhpc_loop_stats_write(const char *dir, const uhpc_sn_frame *f, const uhpc_sn
     for (int k = 0; k < s->nlast; k++) {
         json_t *e = cand_json(&last[k]);
         json_object_set_new(e, "why_not",
-                            json_string(!last[k].significant    ? "Holm p >= alpha"
+                            json_string(!last[k].significant    ? "Holm p >= the round's level"
                                         : !last[k].large_enough ? "effect below the minimum"
                                                                 : "maximum number of terms"));
         json_array_append_new(nfj, e);
@@ -297,8 +306,22 @@ int uhpc_loop_stats_write(const char *dir, const uhpc_sn_frame *f, const uhpc_sn
     html_num(&h, root, "after/cv_rmse_log10_cycles");
     html_num(&h, root, "after/censored_loglik");
     html_num(&h, root, "after/sigma_log10_cycles");
+    sb_puts(&h, "</tr></table>\n");
+    if (m && m->have && m->npar) {
+        sb_puts(&h, "<h2>Simulation-model baseline: fitted parameters</h2>\n<table><tr><th>"
+                    "parameter</th><th>estimate</th><th>standard error</th></tr>\n");
+        for (int k = 0; k < m->npar; k++) {
+            sb_puts(&h, "<tr><td>");
+            sb_esc(&h, m->pname[k]);
+            sb_puts(&h, "</td>");
+            html_numf(&h, root, "model_baseline/parameters/%s", m->pname[k]);
+            html_numf(&h, root, "model_baseline/standard_errors/%s", m->pname[k]);
+            sb_puts(&h, "</tr>\n");
+        }
+        sb_puts(&h, "</table>\n");
+    }
     sb_puts(&h,
-            "</tr></table>\n<h2>Accepted terms</h2>\n<table><tr><th>term</th><th>name</th>"
+            "<h2>Accepted terms</h2>\n<table><tr><th>term</th><th>name</th>"
             "<th>estimate</th><th>95 % CI</th><th></th><th>Holm p</th><th>effect sd</th></tr>\n");
     for (int k = 0; k < s->nstep; k++) {
         sb_puts(&h, "<tr><td>");
