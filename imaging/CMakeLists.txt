@@ -9,12 +9,13 @@ if(NOT OpenMP_C_FOUND)
 endif()
 find_path(STB_IMAGE_INCLUDE stb/stb_image.h REQUIRED)
 find_package(ZLIB REQUIRED) # labels.tif strips are deflated in parallel (image_io.c)
+find_package(JPEG REQUIRED) # JPEG input (Debian package libjpeg-dev)
 
 add_library(uhpc_imaging STATIC image_io.c stb_image_impl.c nlm.c bandpass.c kmeans.c
                                 particles.c segment.c render.c synthetic.c)
 target_include_directories(uhpc_imaging PRIVATE ${STB_IMAGE_INCLUDE})
 target_link_libraries(uhpc_imaging PUBLIC uhpc_core ${FFTW3F_THREADS_LIB} PkgConfig::FFTW3F
-                      PkgConfig::CAIRO PkgConfig::GSL TIFF::TIFF PNG::PNG ZLIB::ZLIB OpenMP::OpenMP_C m)
+                      PkgConfig::CAIRO PkgConfig::GSL TIFF::TIFF PNG::PNG JPEG::JPEG ZLIB::ZLIB OpenMP::OpenMP_C m)
 # IPOL weights call expf in the inner loop: no errno so that it vectorises (libmvec)
 set_source_files_properties(nlm.c PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 

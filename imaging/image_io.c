@@ -1,17 +1,25 @@
-/* Image input/output: libtiff (8/16-bit grey, striped or tiled, BigTIFF, page 0), libpng and
- * stb_image (BMP). Colour images whose three channels are equal are grey; others are an error. */
+/* Image input/output: libtiff (8/16-bit grey, striped or tiled, BigTIFF, any page), libjpeg,
+ * libpng and stb_image (BMP). Colour images whose three channels are equal are grey; others are an
+ * error. The pixel size comes from the SEM vendors' private TIFF tags (FEI/Thermo Fisher, Zeiss)
+ * before the resolution tags; a resolution in dots per inch of print or screen (below 2540 dpi) is
+ * no pixel size and is only reported. */
 #include "uhpc/core.h"
 #include "uhpc/imaging.h"
 
 #include <errno.h>
 #include <math.h>
 #include <png.h>
+#include <setjmp.h>
 #include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 #include <tiffio.h>
 #include <zlib.h>
+
+#include <jpeglib.h>
 
 #include <stb/stb_image.h>
 
@@ -65,7 +73,7 @@ static const char *tiff_reason(void)
     return tiff_msg[0] ? tiff_msg : "libtiff gave no reason";
 }
 
-typedef enum { FMT_UNKNOWN, FMT_TIFF, FMT_PNG, FMT_BMP, FMT_MISSING } img_format;
+typedef enum { FMT_UNKNOWN, FMT_TIFF, FMT_PNG, FMT_BMP, FMT_JPEG, FMT_MISSING } img_format;
 
 static img_format sniff(const char *path)
 {
@@ -82,6 +90,8 @@ static img_format sniff(const char *path)
         return FMT_PNG;
     if (n >= 2 && m[0] == 'B' && m[1] == 'M')
         return FMT_BMP;
+    if (n >= 3 && m[0] == 0xff && m[1] == 0xd8 && m[2] == 0xff)
+        return FMT_JPEG;
     return FMT_UNKNOWN;
 }
 
@@ -92,37 +102,172 @@ static int open_error(const char *path, img_format f)
         return uhpc_error_set(e == ENOENT ? UHPC_ENOTFOUND : UHPC_EIO, "%s: cannot open: %s", path,
                               strerror(e));
     }
-    return uhpc_error_set(UHPC_EFORMAT,
-                          "%s: not a TIFF, PNG or BMP image (unrecognised file signature)", path);
+    return uhpc_error_set(
+        UHPC_EFORMAT, "%s: not a TIFF, JPEG, PNG or BMP image (unrecognised file signature)", path);
 }
 
-/* Pixel size from TIFF tags: XResolution per ResolutionUnit (inch, cm) or, for ImageJ files with
- * no unit, the "unit=" entry of ImageDescription. */
-static double tiff_pixel_size_um(TIFF *t)
+/* A resolution in dots per inch gives pixels of 25400 / dpi um. Below 2540 dpi (pixels above
+ * 10 um) it is the print or screen setting (72, 96, 300 dpi) that image software writes whatever
+ * the magnification, not a size on the specimen: not used, reported for a warning. */
+#define DPI_PHYSICAL_MIN 2540.0
+
+static double dpi_pixel_size(double dpi, uhpc_image_info *info)
 {
+    if (dpi >= DPI_PHYSICAL_MIN)
+        return 25400.0 / dpi;
+    if (info)
+        info->dpi = dpi;
+    return 0;
+}
+
+/* Text of a private TIFF tag (libtiff keeps tags it does not know as anonymous fields: a count and
+ * the bytes), NULs turned into line ends; 0 when the tag is absent. */
+static int tiff_tag_text(TIFF *t, uint32_t tag, char *buf, size_t cap)
+{
+    const TIFFField *f = TIFFFindField(t, tag, TIFF_ANY);
+    if (!f)
+        return 0;
+    const void *d = NULL;
+    size_t n = 0;
+    if (TIFFFieldPassCount(f)) {
+        if (TIFFFieldReadCount(f) == TIFF_VARIABLE2) {
+            uint32_t c = 0;
+            if (!TIFFGetField(t, tag, &c, &d))
+                return 0;
+            n = c;
+        } else {
+            uint16_t c = 0;
+            if (!TIFFGetField(t, tag, &c, &d))
+                return 0;
+            n = c;
+        }
+    } else {
+        if (TIFFFieldDataType(f) != TIFF_ASCII || !TIFFGetField(t, tag, &d) || !d)
+            return 0;
+        n = strlen(d);
+    }
+    if (!d || n == 0)
+        return 0;
+    if (n > cap - 1)
+        n = cap - 1;
+    memcpy(buf, d, n);
+    for (size_t i = 0; i < n; i++)
+        if (!buf[i])
+            buf[i] = '\n';
+    buf[n] = 0;
+    return 1;
+}
+
+/* A length with its unit at s ("2.233 nm", "1.5 \xb5m"), in um; 0 when unreadable. */
+static double length_um(const char *s)
+{
+    char *e;
+    double v = strtod(s, &e);
+    if (e == s || !(v > 0) || !isfinite(v))
+        return 0;
+    while (*e == ' ' || *e == '\t')
+        e++;
+    if (!strncmp(e, "pm", 2))
+        return v * 1e-6;
+    if (!strncmp(e, "nm", 2))
+        return v * 1e-3;
+    if (!strncmp(e, "um", 2) || !strncmp(e, "\xc2\xb5m", 3) || !strncmp(e, "\xb5m", 2) ||
+        !strncmp(e, "\xce\xbcm", 3) || !strncmp(e, "micron", 6))
+        return v;
+    if (!strncmp(e, "mm", 2))
+        return v * 1e3;
+    return 0;
+}
+
+/* Pixel size from the SEM vendors' tags: FEI/Thermo Fisher (34680 FEI_SFEG, 34682 FEI_HELIOS:
+ * INI text whose [Scan] section has PixelWidth in metres) and Zeiss SmartSEM (34118 CZ_SEM:
+ * "Image Pixel Size = 2.233 nm"). */
+static double vendor_pixel_size_um(TIFF *t, char *source, size_t source_len)
+{
+    enum { CAP = 65536 };
+    char *txt = malloc(CAP);
+    double um = 0;
+    if (!txt)
+        return 0;
+    static const uint32_t fei[] = {34682, 34680};
+    for (int k = 0; k < 2 && !um; k++) {
+        if (!tiff_tag_text(t, fei[k], txt, CAP))
+            continue;
+        const char *sc = strstr(txt, "[Scan]");
+        const char *pw = strstr(sc ? sc : txt, "PixelWidth=");
+        if (!pw)
+            pw = strstr(txt, "PixelWidth=");
+        if (pw) {
+            char *e;
+            double v = strtod(pw + 11, &e);
+            if (e != pw + 11 && v > 0 && v < 1) {
+                snprintf(source, source_len, "fei");
+                um = v * 1e6;
+            }
+        }
+    }
+    if (!um && tiff_tag_text(t, 34118, txt, CAP)) {
+        const char *keys[] = {"Image Pixel Size", "Pixel Size"};
+        for (int k = 0; k < 2; k++) {
+            const char *q = strstr(txt, keys[k]);
+            if (!q)
+                continue;
+            q += strlen(keys[k]);
+            while (*q == ' ' || *q == '=' || *q == ':')
+                q++;
+            double v = length_um(q);
+            if (v > 0) {
+                snprintf(source, source_len, "zeiss");
+                um = v;
+                break;
+            }
+        }
+    }
+    free(txt);
+    return um;
+}
+
+/* Pixel size from TIFF tags: the vendors' tags, else XResolution per ResolutionUnit (cm; inch
+ * only as a physical resolution, see DPI_PHYSICAL_MIN) or, for ImageJ files with no unit, the
+ * "unit=" entry of ImageDescription. */
+static double tiff_pixel_size_um(TIFF *t, uhpc_image_info *info)
+{
+    char src[16] = "";
+    double v = vendor_pixel_size_um(t, src, sizeof src);
+    if (v > 0) {
+        if (info)
+            snprintf(info->pixel_size_source, sizeof info->pixel_size_source, "%s", src);
+        return v;
+    }
     float xres = 0;
     uint16_t unit = RESUNIT_INCH;
     if (!TIFFGetField(t, TIFFTAG_XRESOLUTION, &xres) || !(xres > 0))
         return 0;
     TIFFGetFieldDefaulted(t, TIFFTAG_RESOLUTIONUNIT, &unit);
-    if (unit == RESUNIT_INCH)
-        return 25400.0 / xres;
-    if (unit == RESUNIT_CENTIMETER)
-        return 10000.0 / xres;
+    if (unit == RESUNIT_INCH || unit == RESUNIT_CENTIMETER) {
+        v = unit == RESUNIT_INCH ? dpi_pixel_size(xres, info) : 10000.0 / xres;
+        if (v > 0 && info)
+            snprintf(info->pixel_size_source, sizeof info->pixel_size_source, "resolution");
+        return v;
+    }
     char *desc = NULL;
     if (TIFFGetField(t, TIFFTAG_IMAGEDESCRIPTION, &desc) && desc) {
         const char *u = strstr(desc, "unit=");
         if (u) {
             u += 5;
             double f = 0;
-            if (!strncmp(u, "micron", 6) || !strncmp(u, "um", 2) || !strncmp(u, "\xc2\xb5m", 3))
+            if (!strncmp(u, "micron", 6) || !strncmp(u, "um", 2) || !strncmp(u, "\xc2\xb5m", 3) ||
+                !strncmp(u, "\\u00B5m", 7))
                 f = 1;
             else if (!strncmp(u, "nm", 2))
                 f = 1e-3;
             else if (!strncmp(u, "mm", 2))
                 f = 1e3;
-            if (f > 0)
+            if (f > 0) {
+                if (info)
+                    snprintf(info->pixel_size_source, sizeof info->pixel_size_source, "imagej");
                 return f / xres;
+            }
         }
     }
     return 0;
@@ -221,31 +366,75 @@ static int tiff_row(const tiff_hdr *hd, const unsigned char *src, size_t n, floa
     return 0;
 }
 
-static int tiff_read(const char *path, uhpc_image *img, uhpc_image_info *info)
+/* Every strip or tile inside the file: a cut file is named as such (libtiff would report a read
+ * of a negative byte count as a huge unsigned one). */
+static int tiff_check_extent(TIFF *t, const char *path)
+{
+    struct stat st;
+    if (stat(path, &st) != 0)
+        return 0;
+    const uint64_t fsize = (uint64_t)st.st_size;
+    const int tiled = TIFFIsTiled(t);
+    const uint32_t n = tiled ? TIFFNumberOfTiles(t) : TIFFNumberOfStrips(t);
+    uint32_t rps = 0;
+    if (!tiled)
+        TIFFGetFieldDefaulted(t, TIFFTAG_ROWSPERSTRIP, &rps);
+    for (uint32_t k = 0; k < n; k++) {
+        uint64_t off = TIFFGetStrileOffset(t, k), cnt = TIFFGetStrileByteCount(t, k);
+        if (cnt == 0 || (off <= fsize && cnt <= fsize - off))
+            continue;
+        if (tiled)
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: truncated file: tile %u of %u lies at bytes %llu..%llu, "
+                                  "but the file has %llu bytes",
+                                  path, k, n, (unsigned long long)off,
+                                  (unsigned long long)(off + cnt - 1), (unsigned long long)fsize);
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: truncated file: the strip of rows %llu.. (strip %u of %u) lies "
+                              "at bytes %llu..%llu, but the file has %llu bytes",
+                              path, (unsigned long long)k * rps, k, n, (unsigned long long)off,
+                              (unsigned long long)(off + cnt - 1), (unsigned long long)fsize);
+    }
+    return 0;
+}
+
+static int tiff_read(const char *path, int page, uhpc_image *img, uhpc_image_info *info)
 {
     tiff_quiet();
     TIFF *t = TIFFOpen(path, "r");
     if (!t)
-        return uhpc_error_set(UHPC_EFORMAT, "%s: unreadable TIFF: %s", path, tiff_reason());
+        return uhpc_error_set(UHPC_EFORMAT, "%s: unreadable TIFF (damaged or cut short?): %s", path,
+                              tiff_reason());
     tiff_hdr hd;
     unsigned char *buf = NULL;
+    const int pages = (int)TIFFNumberOfDirectories(t);
+    if (page >= pages) {
+        uhpc_error_set(UHPC_ERANGE, "%s: page %d asked for, but the file has %d page%s (0..%d)",
+                       path, page, pages, pages == 1 ? "" : "s", pages - 1);
+        goto fail;
+    }
+    if (page > 0 && !TIFFSetDirectory(t, (tdir_t)page)) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: unreadable page %d: %s", path, page, tiff_reason());
+        goto fail;
+    }
     if (tiff_header(t, path, &hd))
         goto fail;
     if (info) {
         info->width = hd.w;
         info->height = hd.h;
         info->bits = hd.bps;
-        info->pixel_size_um = tiff_pixel_size_um(t);
+        info->pixel_size_um = tiff_pixel_size_um(t, info);
         snprintf(info->format, sizeof info->format, "tiff");
-        info->pages = TIFFNumberOfDirectories(t);
+        info->pages = pages;
+        info->page = page;
     }
     if (!img) {
         TIFFClose(t);
         return 0;
     }
-    if (uhpc_image_alloc(img, hd.w, hd.h, hd.bps))
+    if (tiff_check_extent(t, path) || uhpc_image_alloc(img, hd.w, hd.h, hd.bps))
         goto fail;
-    img->pixel_size_um = tiff_pixel_size_um(t);
+    img->pixel_size_um = tiff_pixel_size_um(t, NULL);
     if (TIFFIsTiled(t)) {
         uint32_t tw = 0, th = 0;
         TIFFGetField(t, TIFFTAG_TILEWIDTH, &tw);
@@ -297,6 +486,10 @@ static int tiff_read(const char *path, uhpc_image *img, uhpc_image_info *info)
         {
             tiff_msg[0] = 0;
             TIFF *tt = TIFFOpen(path, "r");
+            if (tt && page > 0 && !TIFFSetDirectory(tt, (tdir_t)page)) {
+                TIFFClose(tt);
+                tt = NULL;
+            }
             unsigned char *b = malloc((size_t)ss);
 #pragma omp for schedule(dynamic, 8)
             for (uint32_t s = 0; s < ns; s++) {
@@ -508,36 +701,194 @@ static int bmp_read(const char *path, uhpc_image *img, uhpc_image_info *info)
     return 0;
 }
 
-int uhpc_image_probe(const char *path, uhpc_image_info *info)
+/* ---- JPEG (libjpeg): grey, or colour whose chroma is neutral (a grey image saved as colour).
+ * libjpeg's warnings (a truncated file, corrupt data) are errors: it would otherwise fill the
+ * missing rows with grey and return an image. ---- */
+typedef struct {
+    struct jpeg_error_mgr pub;
+    jmp_buf jb;
+    char msg[JMSG_LENGTH_MAX];
+} jpeg_err;
+
+static void jpeg_error_exit(j_common_ptr c)
+{
+    jpeg_err *e = (jpeg_err *)c->err;
+    if (!e->msg[0])
+        (*c->err->format_message)(c, e->msg);
+    longjmp(e->jb, 1);
+}
+
+static void jpeg_emit(j_common_ptr c, int level)
+{
+    if (level < 0)
+        jpeg_error_exit(c);
+}
+
+/* chroma of a grey image is 128 up to rounding in the colour conversion and the DCT */
+#define JPEG_GREY_TOL 2
+
+static int jpeg_read(const char *path, uhpc_image *img, uhpc_image_info *info)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return open_error(path, FMT_MISSING);
+    struct jpeg_decompress_struct ci;
+    jpeg_err je;
+    memset(&je, 0, sizeof je);
+    ci.err = jpeg_std_error(&je.pub);
+    je.pub.error_exit = jpeg_error_exit;
+    je.pub.emit_message = jpeg_emit;
+    unsigned char *volatile row = NULL;
+    volatile int have_img = 0;
+    if (setjmp(je.jb)) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: unreadable or truncated JPEG: %s", path, je.msg);
+        goto fail;
+    }
+    jpeg_create_decompress(&ci);
+    jpeg_stdio_src(&ci, f);
+    jpeg_read_header(&ci, TRUE);
+    if (ci.image_width == 0 || ci.image_height == 0) {
+        uhpc_error_set(UHPC_EFORMAT, "%s: image has zero size", path);
+        goto fail;
+    }
+    if (ci.jpeg_color_space == JCS_GRAYSCALE)
+        ci.out_color_space = JCS_GRAYSCALE;
+    else if (ci.jpeg_color_space == JCS_YCbCr)
+        ci.out_color_space = JCS_YCbCr;
+    else if (ci.jpeg_color_space == JCS_RGB)
+        ci.out_color_space = JCS_RGB;
+    else {
+        uhpc_error_set(UHPC_EFORMAT, "%s: CMYK/YCCK JPEG is not supported; expected greyscale",
+                       path);
+        goto fail;
+    }
+    double ps = 0;
+    if (info) {
+        memset(info, 0, sizeof *info);
+        info->width = ci.image_width;
+        info->height = ci.image_height;
+        info->bits = 8;
+        snprintf(info->format, sizeof info->format, "jpeg");
+        info->pages = 1;
+    }
+    if (ci.saw_JFIF_marker && ci.X_density > 0) {
+        if (ci.density_unit == 2)
+            ps = 10000.0 / ci.X_density;
+        else if (ci.density_unit == 1)
+            ps = dpi_pixel_size(ci.X_density, info);
+        if (ps > 0 && info)
+            snprintf(info->pixel_size_source, sizeof info->pixel_size_source, "resolution");
+    }
+    if (info)
+        info->pixel_size_um = ps;
+    if (!img) {
+        jpeg_destroy_decompress(&ci);
+        fclose(f);
+        return 0;
+    }
+    jpeg_start_decompress(&ci);
+    const size_t W = ci.output_width, H = ci.output_height, ch = (size_t)ci.output_components;
+    row = malloc(W * ch);
+    if (!row || uhpc_image_alloc(img, W, H, 8)) {
+        if (!row)
+            uhpc_error_set(UHPC_ENOMEM, "%s: out of memory decoding a %zu x %zu JPEG", path, W, H);
+        goto fail;
+    }
+    have_img = 1;
+    img->pixel_size_um = ps;
+    while (ci.output_scanline < ci.output_height) {
+        size_t y = ci.output_scanline;
+        JSAMPROW rp = row;
+        jpeg_read_scanlines(&ci, &rp, 1);
+        for (size_t x = 0; x < W; x++) {
+            const unsigned char *px = row + x * ch;
+            int v = px[0];
+            if (ch == 3) {
+                int d1 = ci.out_color_space == JCS_YCbCr ? px[1] - 128 : px[1] - px[0];
+                int d2 = ci.out_color_space == JCS_YCbCr ? px[2] - 128 : px[2] - px[0];
+                if (abs(d1) > JPEG_GREY_TOL || abs(d2) > JPEG_GREY_TOL) {
+                    uhpc_error_set(UHPC_EFORMAT,
+                                   "%s: colour JPEG (pixel %zu,%zu is not grey); expected "
+                                   "greyscale",
+                                   path, x, y);
+                    goto fail;
+                }
+                if (ci.out_color_space == JCS_RGB)
+                    v = (px[0] + px[1] + px[2] + 1) / 3;
+            }
+            img->data[y * W + x] = (float)v;
+        }
+    }
+    jpeg_finish_decompress(&ci);
+    jpeg_destroy_decompress(&ci);
+    free(row);
+    fclose(f);
+    return 0;
+fail:
+    jpeg_destroy_decompress(&ci);
+    free(row);
+    if (have_img)
+        uhpc_image_free(img);
+    fclose(f);
+    return -1;
+}
+
+static int one_page(const char *path, const char *what, int page)
+{
+    if (page > 0)
+        return uhpc_error_set(UHPC_ERANGE, "%s: page %d asked for, but a %s file has one page (0)",
+                              path, page, what);
+    return 0;
+}
+
+int uhpc_image_probe_page(const char *path, int page, uhpc_image_info *info)
 {
     memset(info, 0, sizeof *info);
+    if (page < 0)
+        return uhpc_error_set(UHPC_ERANGE, "%s: page %d: expected >= 0", path, page);
     img_format f = sniff(path);
     switch (f) {
     case FMT_TIFF:
-        return tiff_read(path, NULL, info);
+        return tiff_read(path, page, NULL, info);
     case FMT_PNG:
-        return png_read(path, NULL, info);
+        return one_page(path, "PNG", page) ? -1 : png_read(path, NULL, info);
     case FMT_BMP:
-        return bmp_read(path, NULL, info);
+        return one_page(path, "BMP", page) ? -1 : bmp_read(path, NULL, info);
+    case FMT_JPEG:
+        return one_page(path, "JPEG", page) ? -1 : jpeg_read(path, NULL, info);
     default:
         return open_error(path, f);
     }
 }
 
-int uhpc_image_read(const char *path, uhpc_image *img)
+int uhpc_image_read_page(const char *path, int page, uhpc_image *img)
 {
     memset(img, 0, sizeof *img);
+    if (page < 0)
+        return uhpc_error_set(UHPC_ERANGE, "%s: page %d: expected >= 0", path, page);
     img_format f = sniff(path);
     switch (f) {
     case FMT_TIFF:
-        return tiff_read(path, img, NULL);
+        return tiff_read(path, page, img, NULL);
     case FMT_PNG:
-        return png_read(path, img, NULL);
+        return one_page(path, "PNG", page) ? -1 : png_read(path, img, NULL);
     case FMT_BMP:
-        return bmp_read(path, img, NULL);
+        return one_page(path, "BMP", page) ? -1 : bmp_read(path, img, NULL);
+    case FMT_JPEG:
+        return one_page(path, "JPEG", page) ? -1 : jpeg_read(path, img, NULL);
     default:
         return open_error(path, f);
     }
+}
+
+int uhpc_image_probe(const char *path, uhpc_image_info *info)
+{
+    return uhpc_image_probe_page(path, 0, info);
+}
+
+int uhpc_image_read(const char *path, uhpc_image *img)
+{
+    return uhpc_image_read_page(path, 0, img);
 }
 
 /* ---- TIFF writers ---- */

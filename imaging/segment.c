@@ -307,6 +307,12 @@ static void *alloc_touched(size_t bytes)
     return b;
 }
 
+static void step(const uhpc_segment_params *p, const char *name)
+{
+    if (p->on_step)
+        p->on_step(p->on_step_ctx, name);
+}
+
 /* The device-resident pipeline (gpu_private.h): same steps, same CPU k-means, same outputs. */
 static int segment_gpu(const uhpc_image *img, const uhpc_segment_params *p, uhpc_segment_result *r)
 {
@@ -318,17 +324,20 @@ static int segment_gpu(const uhpc_image *img, const uhpc_segment_params *p, uhpc
         goto fail;
     r->timings_s[UHPC_SEG_T_UPLOAD] = uhpc_now() - t;
     if (p->do_nlm) {
+        step(p, "nlm");
         t = uhpc_now();
         if (uhpc_gpu_seg_nlm(g, &r->nlm))
             goto fail;
         r->timings_s[UHPC_SEG_T_NLM] = uhpc_now() - t;
     }
     if (p->do_bandpass) {
+        step(p, "band-pass");
         t = uhpc_now();
         if (uhpc_gpu_seg_bandpass(g, &p->bandpass))
             goto fail;
         r->timings_s[UHPC_SEG_T_BANDPASS] = uhpc_now() - t;
     }
+    step(p, "quantize");
     t = uhpc_now();
     r->grey = alloc_touched(sizeof(uint16_t) * n);
     r->hist = calloc(r->nbins, sizeof(uint64_t));
@@ -341,6 +350,7 @@ static int segment_gpu(const uhpc_image *img, const uhpc_segment_params *p, uhpc
                               &r->lo, &r->hi, r->hist, r->nbins, r->grey))
         goto fail;
     r->timings_s[UHPC_SEG_T_QUANTIZE] = uhpc_now() - t;
+    step(p, "k-means");
     t = uhpc_now();
     {
         uint8_t lut[65536];
@@ -348,6 +358,7 @@ static int segment_gpu(const uhpc_image *img, const uhpc_segment_params *p, uhpc
             goto fail;
     }
     r->timings_s[UHPC_SEG_T_KMEANS] = uhpc_now() - t;
+    step(p, "particles");
     t = uhpc_now();
     uint64_t cnt[UHPC_SEG_NPHASES] = {0};
     if (uhpc_gpu_seg_particles(g, r->min_particle_px, &r->ps, &r->dropped_px, cnt, r->labels) ||
@@ -464,6 +475,20 @@ static void phase_sanity(const uhpc_segment_params *p, uhpc_segment_result *r)
     }
 }
 
+/* An image smaller than the NLM patch (2 n + 1 px; without NLM, UHPC_SEG_MIN_SIDE) has no
+ * patch to compare and no phases to find: refused rather than segmented into nothing. */
+static int too_small(size_t W, size_t H, const uhpc_nlm_params *nlm)
+{
+    const size_t min_side = nlm ? (size_t)(2 * nlm->patch_radius + 1) : UHPC_SEG_MIN_SIDE;
+    if (W >= min_side && H >= min_side && W >= UHPC_SEG_MIN_SIDE && H >= UHPC_SEG_MIN_SIDE)
+        return 0;
+    return uhpc_error_set(UHPC_EINVAL,
+                          "image of %zu x %zu px is too small: %s needs at least %zu x %zu px", W,
+                          H, nlm ? "the NLM patch" : "segmentation",
+                          min_side > UHPC_SEG_MIN_SIDE ? min_side : UHPC_SEG_MIN_SIDE,
+                          min_side > UHPC_SEG_MIN_SIDE ? min_side : UHPC_SEG_MIN_SIDE);
+}
+
 int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_segment_result *r)
 {
     memset(r, 0, sizeof *r);
@@ -481,6 +506,15 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_se
         return uhpc_error_set(UHPC_ERANGE, "--min-particle %g: must be >= 0", p->min_particle_px);
     if (uhpc_segment_check_memory("image", W, H, p))
         return -1;
+    {
+        /* the patch of the sigma given (or the default's, before an automatic estimate) */
+        uhpc_nlm_params q = p->nlm;
+        if (q.sigma == 0 || p->sigma_auto)
+            q.sigma = UHPC_SEG_PAPER_SIGMA * (img->bits == 16 ? 257.0 : 1.0);
+        if (p->do_nlm && uhpc_nlm_resolve(&q, img->bits) == 0 ? too_small(W, H, &q)
+                                                              : too_small(W, H, NULL))
+            return -1;
+    }
 #ifdef _OPENMP
     if (p->threads > 0)
         omp_set_num_threads(p->threads);
@@ -592,6 +626,7 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_se
     r->pad_size = uhpc_bandpass_pad_size(W, H);
     if (p->do_nlm) {
         if (p->sigma_auto) {
+            step(p, "sigma");
             if (uhpc_noise_sigma_immerkaer(src, &r->sigma))
                 goto fail;
             if (!(r->sigma > 0)) {
@@ -607,6 +642,8 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_se
         if (uhpc_nlm_resolve(&r->nlm, img->bits))
             goto fail;
     }
+    if (p->do_nlm && too_small(W, H, &r->nlm))
+        goto fail;
     r->nbins = img->bits == 16 ? 65536 : 256;
     /* The device-resident pipeline when every enabled step asks for the GPU and its buffers fit
      * (and neither a mask nor intermediate images are wanted); otherwise step by step (NLM /
@@ -625,6 +662,7 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_se
     }
     r->device = UHPC_DEVICE_CPU;
     if (p->do_nlm) {
+        step(p, "nlm");
         t = uhpc_now();
         if (uhpc_nlm(src, &work, &r->nlm))
             goto fail;
@@ -646,6 +684,7 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_se
     }
     /* step 2: band-pass (in place) */
     if (p->do_bandpass) {
+        step(p, "band-pass");
         t = uhpc_now();
         if (uhpc_bandpass(&work, &work, &p->bandpass))
             goto fail;
@@ -660,6 +699,7 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_se
         r->bandpassed.pixel_size_um = r->pixel_size_um;
     }
     /* autoscale to integer grey levels, as ImageJ's 8/16-bit result */
+    step(p, "quantize");
     t = uhpc_now();
     r->grey = malloc(sizeof(uint16_t) * n);
     r->hist = calloc(r->nbins, sizeof(uint64_t));
@@ -678,6 +718,7 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_se
             r->hist[r->grey[i]]++;
     r->timings_s[UHPC_SEG_T_QUANTIZE] = uhpc_now() - t;
     /* step 3: k-means, clusters darkest to brightest -> phases */
+    step(p, "k-means");
     t = uhpc_now();
     {
         uint8_t lut[65536];
@@ -693,6 +734,7 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_se
     valid = NULL;
     /* step 4: particle analysis; non-matrix particles below the minimum are noise and count as
      * matrix (the binder of Eq. 1); the excluded area is no particle */
+    step(p, "particles");
     t = uhpc_now();
     {
         uhpc_particle_set all;

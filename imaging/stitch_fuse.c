@@ -2,7 +2,8 @@
  * bilinearly at the sub-pixel positions; the weights fall off towards each tile's border (FIJI's
  * "Linear Blending": per axis a ramp over fraction/2 of the tile size, multiplied, then shaped by
  * (cos((1 - m) pi) + 1) / 2; paper ref. [28]). The mosaic is produced in bands of rows, so that
- * only one band and the tiles crossing it are in memory, and written as a tiled BigTIFF. */
+ * only one band and the tiles crossing it are in memory, and written as TIFF strips (tiled BigTIFF
+ * for mosaics beyond classic TIFF). */
 #include "stitch_private.h"
 #include "uhpc/core.h"
 
@@ -104,7 +105,10 @@ int stitch_fuse_rows(stitch_cache *c, const uhpc_stitch_params *p, const uhpc_st
     return 0;
 }
 
-/* ---- tiled BigTIFF output ---- */
+/* ---- TIFF output: classic TIFF in strips where it fits (4 GiB), which plain ImageJ opens
+ * (ImageJ reads neither tiles nor BigTIFF); tiled BigTIFF beyond, for Bio-Formats, libtiff,
+ * QuPath. ---- */
+#define MOSAIC_ROWS_PER_STRIP 16 /* divides the band height (a multiple of 16) */
 static _Thread_local char tiff_msg[512];
 
 static void tiff_err(const char *module, const char *fmt, va_list ap)
@@ -134,7 +138,10 @@ int uhpc_stitch_fuse_tiff(const char *path, const uhpc_tileset *ts, const uhpc_s
                               T);
     const int bits = ts->bits == 16 ? 16 : 8, bps = bits / 8;
     const double maxv = bits == 16 ? 65535 : 255;
-    if (!p->bigtiff && (double)MW * (double)MH * bps > 4.0e9)
+    /* auto: classic below 3.5e9 bytes of pixels, which leaves room for the strip tables and
+     * compression that does not pay within the 4 GiB offsets */
+    const int big = p->bigtiff > 0 || (p->bigtiff < 0 && (double)MW * (double)MH * bps > 3.5e9);
+    if (!big && (double)MW * (double)MH * bps > 4.0e9)
         return uhpc_error_set(UHPC_ETOOBIG,
                               "%s: a %zu x %zu mosaic needs BigTIFF (classic TIFF is limited to "
                               "4 GiB)",
@@ -154,7 +161,7 @@ int uhpc_stitch_fuse_tiff(const char *path, const uhpc_tileset *ts, const uhpc_s
         goto fail;
     band = malloc(T * MW * sizeof *band);
     wsum = malloc(T * MW * sizeof *wsum);
-    tb = malloc(T * T * (size_t)bps);
+    tb = malloc(big ? T * T * (size_t)bps : MOSAIC_ROWS_PER_STRIP * MW * (size_t)bps);
     if (!band || !wsum || !tb) {
         uhpc_error_set(UHPC_ENOMEM, "%s: out of memory for a %zu x %zu fusion band", path, MW, T);
         goto fail;
@@ -162,7 +169,7 @@ int uhpc_stitch_fuse_tiff(const char *path, const uhpc_tileset *ts, const uhpc_s
     tiff_msg[0] = 0;
     TIFFSetErrorHandler(tiff_err);
     TIFFSetWarningHandler(NULL);
-    t = TIFFOpen(o.tmp_path, p->bigtiff ? "w8" : "w");
+    t = TIFFOpen(o.tmp_path, big ? "w8" : "w");
     if (!t) {
         uhpc_error_set(UHPC_EIO, "%s: cannot create TIFF: %s", path, tiff_msg);
         goto fail;
@@ -174,8 +181,11 @@ int uhpc_stitch_fuse_tiff(const char *path, const uhpc_tileset *ts, const uhpc_s
     TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
     TIFFSetField(t, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
     TIFFSetField(t, TIFFTAG_SAMPLEFORMAT, SAMPLEFORMAT_UINT);
-    TIFFSetField(t, TIFFTAG_TILEWIDTH, (uint32_t)T);
-    TIFFSetField(t, TIFFTAG_TILELENGTH, (uint32_t)T);
+    if (big) {
+        TIFFSetField(t, TIFFTAG_TILEWIDTH, (uint32_t)T);
+        TIFFSetField(t, TIFFTAG_TILELENGTH, (uint32_t)T);
+    } else
+        TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, (uint32_t)MOSAIC_ROWS_PER_STRIP);
     if (TIFFIsCODECConfigured(COMPRESSION_ADOBE_DEFLATE)) {
         TIFFSetField(t, TIFFTAG_COMPRESSION, COMPRESSION_ADOBE_DEFLATE);
         TIFFSetField(t, TIFFTAG_PREDICTOR, PREDICTOR_HORIZONTAL);
@@ -196,7 +206,23 @@ int uhpc_stitch_fuse_tiff(const char *path, const uhpc_tileset *ts, const uhpc_s
         size_t rows = MH - y0 < T ? MH - y0 : T;
         if (stitch_fuse_rows(&c, p, r, y0, rows, band, wsum))
             goto fail;
-        for (size_t x0 = 0; x0 < MW; x0 += T) {
+        for (size_t j0 = 0; !big && j0 < rows; j0 += MOSAIC_ROWS_PER_STRIP) {
+            size_t sr = rows - j0 < MOSAIC_ROWS_PER_STRIP ? rows - j0 : MOSAIC_ROWS_PER_STRIP;
+            for (size_t k = 0; k < sr * MW; k++) {
+                double v = clampq(band[j0 * MW + k], maxv);
+                if (bits == 8)
+                    tb[k] = (uint8_t)v;
+                else
+                    ((uint16_t *)tb)[k] = (uint16_t)v;
+            }
+            uint32_t strip = (uint32_t)((y0 + j0) / MOSAIC_ROWS_PER_STRIP);
+            if (TIFFWriteEncodedStrip(t, strip, tb, (tmsize_t)(sr * MW * (size_t)bps)) < 0) {
+                uhpc_error_set(UHPC_EIO, "%s: write failed at row %zu: %s", path, y0 + j0,
+                               tiff_msg[0] ? tiff_msg : "libtiff gave no reason");
+                goto fail;
+            }
+        }
+        for (size_t x0 = 0; big && x0 < MW; x0 += T) {
             memset(tb, 0, T * T * (size_t)bps);
             size_t cols = MW - x0 < T ? MW - x0 : T;
             for (size_t j = 0; j < rows; j++)
@@ -230,7 +256,9 @@ fail:
         TIFFClose(t);
     if (rc)
         uhpc_out_abort(&o);
-    r->peak_bytes[UHPC_STITCH_T_FUSE] = c.peak + 2 * T * MW * sizeof(float) + T * T * (size_t)bps;
+    r->peak_bytes[UHPC_STITCH_T_FUSE] =
+        c.peak + 2 * T * MW * sizeof(float) +
+        (big ? T * T * (size_t)bps : MOSAIC_ROWS_PER_STRIP * MW * (size_t)bps);
     stitch_cache_free(&c);
     free(band);
     free(wsum);

@@ -32,7 +32,7 @@ void uhpc_stitch_defaults(uhpc_stitch_params *p)
     p->blend = UHPC_BLEND_FIJI;
     p->blend_fraction = 0.2;
     p->interpolate = 1;
-    p->bigtiff = 1;
+    p->bigtiff = -1;
     p->tiff_tile = 512;
     p->min_accepted = 0.5;
 }

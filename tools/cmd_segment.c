@@ -30,10 +30,11 @@ static const char *segment_help =
     "band-pass (ImageJ semantics), exact k-means on the grey-level histogram, 8-connected "
     "particle\n"
     "analysis (small particles count as matrix), area fractions.\n\n"
-    "input: 8/16-bit grey TIFF (striped/tiled, BigTIFF, page 0), PNG, BMP; RGB with equal "
-    "channels\n"
-    "is grey. A directory means all *.tif/*.tiff/*.png/*.bmp in it (batch). Several images write\n"
-    "one sub-folder each plus DIR/segment.csv.\n\n"
+    "input: 8/16-bit grey TIFF (striped/tiled, BigTIFF, any page), JPEG, PNG, BMP; RGB with\n"
+    "equal channels is grey. A directory means all *.tif/*.tiff/*.jpg/*.jpeg/*.png/*.bmp in it\n"
+    "(batch). Several images write one sub-folder each plus DIR/segment.csv. The pixel size is\n"
+    "read from FEI/Thermo Fisher and Zeiss SEM tags, else the resolution tags; a resolution in\n"
+    "dpi below 2540 (print or screen) is no pixel size and is ignored with a warning.\n\n"
     "options:\n"
     "  --out DIR              output folder (segment.json, labels.tif, overlay.png, "
     "histogram.png,\n"
@@ -62,14 +63,16 @@ static const char *segment_help =
     "  --exclude-edges        particles touching the border are not listed (still in the\n"
     "                         fractions)\n"
     "  --max-particle N[px|um2]  larger particles are not listed (still in the fractions)\n"
-    "  --pixel-size-um P      pixel size (overrides the TIFF resolution tags)\n"
+    "  --pixel-size-um P      pixel size in um (overrides the SEM and resolution tags)\n"
+    "  --page N               page of a multi-page TIFF, 0 = the first (default 0; a note says\n"
+    "                         when a file has more)\n"
     "  --device cpu|gpu|auto  where the steps run (default auto); gpu keeps the image on the GPU\n"
     "                         from NLM to particle analysis (k-means stays on the CPU)\n"
     "  --png-level N          zlib level of overlay.png, 0..9 (default 1: fast; 9 smallest)\n"
     "  --threads N            worker threads (default: all cores)\n"
     "  --memory-budget SIZE   refuse images needing more (default 80 % of RAM; e.g. 4G)\n"
     "  --json                 print segment.json (an array in batch mode) on stdout\n"
-    "  --quiet                no progress output\n\n"
+    "  --quiet                no progress output (the step lines with elapsed time on stderr)\n\n"
     "example:\n"
     "  uhpc segment --synthetic example.tif --size 1024x1024 --seed 1\n"
     "  uhpc segment example.tif --out seg --bandpass 3:300 && cat seg/segment.json\n";
@@ -107,7 +110,22 @@ static int has_image_ext(const char *n)
 {
     const char *e = strrchr(n, '.');
     return e && (!strcasecmp(e, ".tif") || !strcasecmp(e, ".tiff") || !strcasecmp(e, ".png") ||
-                 !strcasecmp(e, ".bmp"));
+                 !strcasecmp(e, ".bmp") || !strcasecmp(e, ".jpg") || !strcasecmp(e, ".jpeg"));
+}
+
+/* progress of long runs: a line on stderr as each step starts, with the time since the image's
+ * start (--quiet: none) */
+typedef struct {
+    const char *image;
+    double t0;
+} step_ctx;
+
+static void step_line(void *ctx, const char *step)
+{
+    const step_ctx *c = ctx;
+    if (!uhpc_quiet)
+        fprintf(stderr, "uhpc segment: %s: %s (%.1f s elapsed)\n", c->image, step,
+                uhpc_now() - c->t0);
 }
 
 static int cmp_str(const void *a, const void *b)
@@ -300,13 +318,18 @@ static int segment_tiles(const char *cmd, const char *tiles, const uhpc_stitch_l
     uhpc_segment_result r;
     int rc = -1, have_r = 0;
     char *sj = NULL;
-    if (uhpc_stitch_register(&ts, &sp, &sr) || uhpc_stitch_place(&ts, &sp, &sr)) {
+    step_ctx sc = {ts.source, uhpc_now()};
+    pp.on_step = step_line;
+    pp.on_step_ctx = &sc;
+    step_line(&sc, "stitch: registering the tile pairs");
+    if (uhpc_stitch_register(&ts, &sp, &sr) ||
+        (step_line(&sc, "stitch: placing the tiles"), uhpc_stitch_place(&ts, &sp, &sr))) {
         if (sr.layout_suspect && ts.rows > 0)
             uhpc_stitch_suggest_layouts(&ts, lay, &sp);
         goto fail;
     }
     if (uhpc_segment_check_memory(ts.source, sr.width, sr.height, p) ||
-        uhpc_stitch_fuse_image(&ts, &sp, &sr, &img))
+        (step_line(&sc, "stitch: fusing the mosaic"), uhpc_stitch_fuse_image(&ts, &sp, &sr, &img)))
         goto fail;
     if (maskimg && (maskimg->width != sr.width || maskimg->height != sr.height)) {
         uhpc_error_set(UHPC_EINVAL, "--mask: %zu x %zu pixels, but the mosaic of %s is %zu x %zu",
@@ -329,6 +352,7 @@ static int segment_tiles(const char *cmd, const char *tiles, const uhpc_stitch_l
         goto fail;
     have_r = 1;
     print_warnings(ts.source, &r);
+    step_line(&sc, "writing");
     if (uhpc_mkdir_p(out) || uhpc_segment_write(out, ts.source, &img, p, &r, NULL))
         goto fail;
     sj = uhpc_stitch_json(&ts, &sp, &sr);
@@ -404,6 +428,7 @@ int uhpc_cmd_segment(int argc, char **argv)
                                          {"stitch-crop", required_argument, 0, 'C'},
                                          {"pattern", required_argument, 0, 'Q'},
                                          {"first-index", required_argument, 0, 'I'},
+                                         {"page", required_argument, 0, 'H'},
                                          {"json", no_argument, 0, 'j'},
                                          {"quiet", no_argument, 0, 'q'},
                                          {"help", no_argument, 0, 'h'},
@@ -414,7 +439,7 @@ int uhpc_cmd_segment(int argc, char **argv)
     double dv;
     /* tile sets: segment the in-memory mosaic of uhpc stitch (docs/stitch.md) */
     const char *tiles = NULL, *pattern = NULL, *mask_path = NULL;
-    int first_index = 1, paper = 0, sigma_given = 0, bandpass_given = 0;
+    int first_index = 1, paper = 0, sigma_given = 0, bandpass_given = 0, page = 0, page_given = 0;
     long stitch_crop[4] = {0, 0, 0, 0};
     uhpc_stitch_layout lay;
     uhpc_stitch_layout_defaults(&lay);
@@ -458,6 +483,12 @@ int uhpc_cmd_segment(int argc, char **argv)
             break;
         case 'K':
             mask_path = optarg;
+            break;
+        case 'H':
+            if (uhpc_cli_long_in("--page", optarg, 0, 65535, &lv))
+                return uhpc_cli_fail(cmd);
+            page = (int)lv;
+            page_given = 1;
             break;
         case 'R':
         case 'C': {
@@ -701,6 +732,8 @@ int uhpc_cmd_segment(int argc, char **argv)
         return uhpc_cli_fail(cmd);
     if ((pattern || stitch_crop[2]) && !tiles)
         return uhpc_cli_usage_error(cmd, "--pattern and --stitch-crop need --tiles");
+    if (page_given && tiles)
+        return uhpc_cli_usage_error(cmd, "--page applies to image files, not to --tiles");
     uhpc_image maskimg = {0};
     uint8_t *mask = NULL;
     if (mask_path) {
@@ -744,7 +777,7 @@ int uhpc_cmd_segment(int argc, char **argv)
     for (size_t i = 0; i < nin && !rc; i++) {
         uhpc_image_info info;
         memset(&info, 0, sizeof info);
-        if (uhpc_image_probe(inputs[i], &info) ||
+        if (uhpc_image_probe_page(inputs[i], page, &info) ||
             uhpc_segment_check_memory(inputs[i], info.width, info.height, &p))
             rc = -1;
         else if (mask && (info.width != maskimg.width || info.height != maskimg.height))
@@ -758,6 +791,16 @@ int uhpc_cmd_segment(int argc, char **argv)
                                 inputs[i]);
         if (i == 0)
             w0 = info.width, h0 = info.height;
+        if (!rc && info.pages > 1 && !page_given)
+            uhpc_note("uhpc segment: note: %s has %d pages; page 0 is read (--page N for another)",
+                      inputs[i], info.pages);
+        /* also with --quiet: the result would carry no physical size */
+        if (!rc && info.dpi > 0 && !(p.pixel_size_um > 0))
+            fprintf(stderr,
+                    "uhpc segment: warning: %s: its resolution of %.0f dpi is a print or screen "
+                    "setting, not a pixel size; the pixel size is unknown (give --pixel-size-um "
+                    "for sizes in um)\n",
+                    inputs[i], info.dpi);
         char si[4096], sj[4096];
         stem_of(inputs[i], si, sizeof si);
         for (size_t j = 0; j < i && batch && !rc; j++) {
@@ -792,7 +835,11 @@ int uhpc_cmd_segment(int argc, char **argv)
         double t0 = uhpc_now();
         uhpc_image img;
         uhpc_segment_result r;
-        if (uhpc_image_read(inputs[i], &img)) {
+        step_ctx sc = {inputs[i], t0};
+        p.on_step = step_line;
+        p.on_step_ctx = &sc;
+        step_line(&sc, "reading");
+        if (uhpc_image_read_page(inputs[i], page, &img)) {
             rc = -1;
             break;
         }
@@ -819,6 +866,7 @@ int uhpc_cmd_segment(int argc, char **argv)
             break;
         }
         print_warnings(inputs[i], &r);
+        step_line(&sc, "writing");
         r.read_s = read_s;
         r.gpu_init_s = init_s;
         r.gpu_wait_s = wait_s;

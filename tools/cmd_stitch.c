@@ -22,7 +22,8 @@ static const char *stitch_help =
     "pair of neighbouring overlaps (FFTW), the highest peaks checked by normalised cross-\n"
     "correlation (NCC) with a sub-pixel fit, pairs below a threshold rejected; global least-\n"
     "squares positions with iterative removal of links whose residual is far above the rest;\n"
-    "tiles without links placed from the layout; linear blending; tiled BigTIFF output.\n\n"
+    "tiles without links placed from the layout; linear blending; a TIFF in strips that plain\n"
+    "ImageJ opens (tiled BigTIFF only beyond classic TIFF's 4 GiB).\n\n"
     "layout (tiles = the images of DIR in natural name order, or --pattern):\n"
     "  --grid RxC             rows x columns\n"
     "  --order O              row | column | snake-row | snake-column (default snake-row)\n"
@@ -50,15 +51,24 @@ static const char *stitch_help =
     "  --no-interpolation     round positions to whole pixels instead of bilinear sampling\n"
     "  --crop X,Y,W,H         keep this rectangle of the mosaic (e.g. to exclude specimen edges)\n"
     "  --pixel-size-um P      pixel size for the TIFF tags (default: from the tiles)\n"
-    "  --classic-tiff         classic TIFF instead of BigTIFF (mosaics below 4 GiB)\n"
-    "  --tile-size N          TIFF tile edge = fusion band height (default 512)\n"
+    "  --classic-tiff         always classic TIFF in strips (refused above 4 GiB)\n"
+    "  --bigtiff              always tiled BigTIFF (default: only above 3.5e9 bytes of pixels)\n"
+    "  --tile-size N          fusion band height = BigTIFF tile edge, px (default 512)\n"
     "  --threads N            worker threads (default: all cores)\n"
     "  --json                 print stitch.json on stdout\n"
-    "  --quiet                no progress output\n\n"
+    "  --quiet                no progress output (the stage lines with elapsed time on stderr)\n\n"
     "example:\n"
     "  uhpc stitch tiles/ --grid 7x7 --order snake-row --overlap 0.2 --out mosaic\n"
     "  uhpc stitch tiles/ --grid 7x7 --out mosaic --crop 300,300,8000,8000 && cat "
     "mosaic/stitch.json\n";
+
+/* progress of long runs: a line on stderr as each stage starts, with the time since the start
+ * (--quiet: none) */
+static void stage_line(const char *src, double t0, const char *stage)
+{
+    if (!uhpc_quiet)
+        fprintf(stderr, "uhpc stitch: %s: %s (%.1f s elapsed)\n", src, stage, uhpc_now() - t0);
+}
 
 static int parse_overlap(const char *s, double *ox, double *oy)
 {
@@ -125,6 +135,7 @@ int uhpc_cmd_stitch(int argc, char **argv)
         O_CROP,
         O_PIXEL,
         O_CLASSIC,
+        O_BIGTIFF,
         O_TILESIZE,
         O_THREADS
     };
@@ -148,6 +159,7 @@ int uhpc_cmd_stitch(int argc, char **argv)
                                          {"crop", required_argument, 0, O_CROP},
                                          {"pixel-size-um", required_argument, 0, O_PIXEL},
                                          {"classic-tiff", no_argument, 0, O_CLASSIC},
+                                         {"bigtiff", no_argument, 0, O_BIGTIFF},
                                          {"tile-size", required_argument, 0, O_TILESIZE},
                                          {"threads", required_argument, 0, O_THREADS},
                                          {"out", required_argument, 0, 'o'},
@@ -258,6 +270,9 @@ int uhpc_cmd_stitch(int argc, char **argv)
         case O_CLASSIC:
             p.bigtiff = 0;
             break;
+        case O_BIGTIFF:
+            p.bigtiff = 1;
+            break;
         case O_TILESIZE:
             if (uhpc_cli_long("--tile-size", optarg, &lv) ||
                 check_range("--tile-size", (double)lv, 16, 8192))
@@ -321,7 +336,9 @@ int uhpc_cmd_stitch(int argc, char **argv)
     uhpc_install_signal_handlers();
     uhpc_pathlist written = {0};
     int made_dir = 0, rc = 0;
-    if (uhpc_stitch_register(&ts, &p, &r) || uhpc_stitch_place(&ts, &p, &r)) {
+    stage_line(src, t0, "registering the tile pairs");
+    if (uhpc_stitch_register(&ts, &p, &r) ||
+        (stage_line(src, t0, "placing the tiles"), uhpc_stitch_place(&ts, &p, &r))) {
         if (r.layout_suspect && ts.rows > 0)
             uhpc_stitch_suggest_layouts(&ts, &lay, &p);
         goto fail;
@@ -337,8 +354,10 @@ int uhpc_cmd_stitch(int argc, char **argv)
             goto fail;
         made_dir = 1;
     }
+    stage_line(src, t0, "fusing and writing the mosaic");
     if (uhpc_stitch_write(out, &ts, &p, &r, &written))
         goto fail;
+    stage_line(src, t0, "done");
     if (json) {
         char *s = uhpc_stitch_json(&ts, &p, &r);
         if (s) {

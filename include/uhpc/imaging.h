@@ -2,7 +2,8 @@
  * relative clinker content of the binder (paper Section 3.2, Eq. 1).
  *
  * Every step of the pipeline is usable on its own:
- *   uhpc_image_read()        8/16-bit grey TIFF (striped, tiled, BigTIFF), PNG, BMP
+ *   uhpc_image_read()        8/16-bit grey TIFF (striped, tiled, BigTIFF, any page), JPEG, PNG,
+ *                            BMP
  *   uhpc_nlm()               non-local means (FIJI "Non-local Means Denoise" semantics or IPOL)
  *   uhpc_bandpass()          FFT band-pass with ImageJ "Bandpass Filter" semantics
  *   uhpc_quantize()          autoscale with saturation to integer grey levels
@@ -48,9 +49,16 @@ typedef struct {
 typedef struct {
     size_t width, height;
     int bits;
-    double pixel_size_um; /* from the resolution tags, 0 when unknown */
-    char format[8];       /* "tiff", "png", "bmp" */
-    int pages;            /* TIFF directories (only page 0 is read) */
+    /* from the SEM vendor tags (FEI/Thermo Fisher 34680/34682, Zeiss 34118), else the resolution
+     * tags (TIFF, PNG pHYs, JPEG JFIF density); 0 when unknown */
+    double pixel_size_um;
+    char pixel_size_source[12]; /* "fei", "zeiss", "resolution", "imagej" or "" */
+    /* a resolution in dots per inch below 2540 dpi (pixels above 10 um): the print or screen
+     * setting of image software, not a pixel size, so not used; 0 when none */
+    double dpi;
+    char format[8]; /* "tiff", "jpeg", "png", "bmp" */
+    int pages;      /* TIFF directories (1 for other formats) */
+    int page;       /* the page described */
 } uhpc_image_info;
 
 int uhpc_image_alloc(uhpc_image *img, size_t width, size_t height, int bits);
@@ -58,6 +66,10 @@ void uhpc_image_free(uhpc_image *img);
 /* Header only: size, depth, pixel size; rejects colour, float and unsupported depths. */
 int uhpc_image_probe(const char *path, uhpc_image_info *info);
 int uhpc_image_read(const char *path, uhpc_image *img);
+/* The same for page `page` (0 = the first) of a multi-page TIFF; other formats have page 0 only.
+ * A page beyond the file is UHPC_ERANGE naming the number of pages. */
+int uhpc_image_probe_page(const char *path, int page, uhpc_image_info *info);
+int uhpc_image_read_page(const char *path, int page, uhpc_image *img);
 /* Grey TIFF of img->bits (values rounded and clamped), with the pixel size tags when known. */
 int uhpc_image_write_tiff(const char *path, const uhpc_image *img);
 /* 32-bit floating-point grey TIFF of img->data as is (intermediate images), with the pixel size
@@ -235,7 +247,13 @@ typedef struct {
     size_t memory_budget;    /* bytes; 0: uhpc_memory_default_budget() */
     int threads;             /* 0: all cores */
     int png_level;           /* zlib level of overlay.png, 0..9 (default 1) */
+    /* called as each step starts ("sigma", "nlm", "band-pass", "quantize", "k-means",
+     * "particles"; NULL: none), for progress lines of long runs */
+    void (*on_step)(void *ctx, const char *step);
+    void *on_step_ctx;
 } uhpc_segment_params;
+/* smallest image side uhpc_segment accepts without NLM (with NLM: the NLM patch, 2 n + 1) */
+#define UHPC_SEG_MIN_SIDE 3
 
 typedef struct {
     uint64_t count;
@@ -447,11 +465,13 @@ typedef struct {
     int interpolate;       /* 1: bilinear at sub-pixel positions; 0: positions rounded */
     long crop[4];          /* x, y, w, h in mosaic pixels; w == 0: no crop */
     double pixel_size_um;  /* > 0: overrides the tiles' pixel size */
-    int bigtiff;           /* 1: BigTIFF (default), 0: classic TIFF (refused above 4 GiB) */
-    size_t tiff_tile;      /* TIFF tile edge (multiple of 16, default 512) = fusion band height */
-    double min_accepted;   /* fail (UHPC_EINVAL) when fewer than this fraction of the compared
-                            * pairs correlate: the layout is wrong (default 0.5; 0 disables) */
-    int threads;           /* 0: all cores */
+    /* -1 (default): classic TIFF in strips (plain ImageJ opens it) up to 3.5e9 bytes of pixels,
+     * tiled BigTIFF above; 1: tiled BigTIFF; 0: classic in strips (refused above 4 GiB) */
+    int bigtiff;
+    size_t tiff_tile;    /* fusion band height = BigTIFF tile edge (multiple of 16, default 512) */
+    double min_accepted; /* fail (UHPC_EINVAL) when fewer than this fraction of the compared
+                          * pairs correlate: the layout is wrong (default 0.5; 0 disables) */
+    int threads;         /* 0: all cores */
 } uhpc_stitch_params;
 
 typedef enum {
@@ -531,8 +551,8 @@ void uhpc_stitch_suggest_layouts(const uhpc_tileset *ts, const uhpc_stitch_layou
                                  const uhpc_stitch_params *p);
 /* uhpc_stitch_solve on a registered set, then the mosaic geometry and the crop. */
 int uhpc_stitch_place(const uhpc_tileset *ts, const uhpc_stitch_params *p, uhpc_stitch_result *r);
-/* Blended mosaic as a tiled (Big)TIFF with the pixel size tags, written atomically in bands of
- * p->tiff_tile rows; holds one band and the tiles crossing it. */
+/* Blended mosaic as a TIFF (strips or tiled BigTIFF, see bigtiff) with the pixel size tags,
+ * written atomically in bands of p->tiff_tile rows; holds one band and the tiles crossing it. */
 int uhpc_stitch_fuse_tiff(const char *path, const uhpc_tileset *ts, const uhpc_stitch_params *p,
                           uhpc_stitch_result *r);
 /* The same mosaic in memory (out allocated; bits and pixel size of the tiles). */

@@ -5,7 +5,8 @@
  * the featureless tile placed from the layout and reported, the wrong link dropped, the mosaic
  * equal to the source in the interior (noise-free: to interpolation accuracy; noisy: within the
  * noise), serpentine and row-by-row files giving the identical mosaic, TileConfiguration input,
- * the TIFF output (BigTIFF, tiled, pixel size, equal to the in-memory mosaic), the crop, and the
+ * the TIFF output (classic in strips by default, tiled BigTIFF on request, pixel size, equal to
+ * the in-memory mosaic), the crop, and the
  * real BSE image SampleA cut into tiles (skipped when ../shared is absent). */
 #include "stitch_tu.h"
 #include "test_util.h"
@@ -372,7 +373,24 @@ static void test_tiff_output_and_crop(void **state)
     assert_int_equal(back.bits, 8);
     assert_true(fabs(back.pixel_size_um - 0.7) < 1e-4);
     assert_memory_equal(back.data, m.data, m.width * m.height * sizeof(float));
+    /* the default mosaic is what plain ImageJ opens: classic TIFF (no BigTIFF) in strips */
     TIFF *t = TIFFOpen(path, "r");
+    assert_non_null(t);
+    assert_false(TIFFIsTiled(t));
+    assert_false(TIFFIsBigTIFF(t));
+    uint32_t rps = 0;
+    assert_true(TIFFGetField(t, TIFFTAG_ROWSPERSTRIP, &rps));
+    assert_true(rps > 0 && rps < r.height);
+    TIFFClose(t);
+    uhpc_image_free(&back);
+    /* --bigtiff: tiled BigTIFF, the same pixels */
+    uhpc_stitch_params pb = p;
+    pb.bigtiff = 1;
+    tu_path(path, sizeof path, "stitch_mosaic_big.tif");
+    assert_int_equal(uhpc_stitch_fuse_tiff(path, &ts, &pb, &r), 0);
+    assert_int_equal(uhpc_image_read(path, &back), 0);
+    assert_memory_equal(back.data, m.data, m.width * m.height * sizeof(float));
+    t = TIFFOpen(path, "r");
     assert_non_null(t);
     assert_true(TIFFIsTiled(t));
     assert_true(TIFFIsBigTIFF(t));
