@@ -1,6 +1,8 @@
 /* Image input: TIFF (striped, tiled, BigTIFF, multi-page, 16-bit, min-is-white, resolution tags),
  * PNG (8/16-bit grey, RGB with equal channels), and the errors for truncated, unreadable,
- * zero-size, float and colour files; the memory budget. */
+ * zero-size, float and colour files; the memory budget; JPEG, pages, SEM vendor pixel-size tags,
+ * dpi-only resolutions, strips beyond the end of the file and images too small to segment. */
+#include "imaging/image_fixtures.h"
 #include "test_util.h"
 #include "uhpc/core.h"
 #include "uhpc/imaging.h"
@@ -331,11 +333,163 @@ static void test_memory_budget(void **st)
     uhpc_error_clear();
 }
 
+/* JPEG: grey within the compression's few grey levels; the grey image saved as colour the same;
+ * colour, truncated and multi-page requests refused; JFIF density per cm is a pixel size, 96 dpi
+ * is not */
+static void test_jpeg(void **st)
+{
+    (void)st;
+    char p[4096];
+    uhpc_image src, im;
+    assert_int_equal(fx_pattern_image(&src, 64, 48), 0);
+    for (int colour = 0; colour < 2; colour++) {
+        tu_path(p, sizeof p, "io_grey.jpg");
+        assert_int_equal(fx_write_jpeg(p, &src, colour, 0, 0), 0);
+        assert_int_equal(uhpc_image_read(p, &im), 0);
+        assert_int_equal(im.width, 64);
+        assert_int_equal(im.height, 48);
+        assert_int_equal(im.bits, 8);
+        double maxd = 0, sum = 0;
+        for (size_t i = 0; i < 64 * 48; i++) {
+            double d = fabs(im.data[i] - src.data[i]);
+            maxd = d > maxd ? d : maxd;
+            sum += d;
+        }
+        /* quality 95 on steps of 50 grey levels: ringing of a few levels at the steps */
+        assert_true(sum / (64 * 48) < 2.0);
+        assert_true(maxd < 20);
+        assert_true(im.pixel_size_um == 0);
+        uhpc_image_free(&im);
+    }
+    uhpc_image_info info;
+    tu_path(p, sizeof p, "io_cm.jpg");
+    assert_int_equal(fx_write_jpeg(p, &src, 0, 20000, 2), 0); /* 20000 dots per cm = 0.5 um */
+    assert_int_equal(uhpc_image_probe(p, &info), 0);
+    assert_string_equal(info.format, "jpeg");
+    assert_true(fabs(info.pixel_size_um - 0.5) < 1e-9);
+    assert_true(info.dpi == 0);
+    tu_path(p, sizeof p, "io_dpi.jpg");
+    assert_int_equal(fx_write_jpeg(p, &src, 0, 96, 1), 0);
+    assert_int_equal(uhpc_image_probe(p, &info), 0);
+    assert_true(info.pixel_size_um == 0);
+    assert_true(info.dpi == 96);
+    uhpc_error_clear();
+    assert_int_equal(uhpc_image_read_page(p, 1, &im), -1);
+    assert_int_equal(uhpc_error_code(), UHPC_ERANGE);
+    assert_non_null(strstr(uhpc_error_message(), "one page"));
+    uhpc_error_clear();
+    tu_path(p, sizeof p, "io_colour.jpg");
+    assert_int_equal(fx_write_jpeg(p, &src, 2, 0, 0), 0);
+    expect_error(p, UHPC_EFORMAT, "colour JPEG");
+    tu_path(p, sizeof p, "io_cut.jpg");
+    assert_int_equal(fx_write_jpeg(p, &src, 0, 0, 0), 0);
+    FILE *f = fopen(p, "rb");
+    fseek(f, 0, SEEK_END);
+    long len = ftell(f);
+    fclose(f);
+    assert_int_equal(fx_truncate(p, len / 2), 0);
+    expect_error(p, UHPC_EFORMAT, "truncated JPEG");
+    uhpc_image_free(&src);
+}
+
+/* pages: each page read as written, a page beyond the file refused with the count; the SEM
+ * vendors' pixel-size tags win over a 96 dpi resolution, which alone is no pixel size; a strip
+ * beyond the end of the file is named with the file's size */
+static void test_pages_and_tags(void **st)
+{
+    (void)st;
+    char p[4096];
+    uhpc_image src, im;
+    uhpc_image_info info;
+    assert_int_equal(fx_pattern_image(&src, 40, 30), 0);
+    tu_path(p, sizeof p, "io_pages.tif");
+    fx_tiff_opts o = {0};
+    o.pages = 3;
+    assert_int_equal(fx_write_tiff(p, &src, &o), 0);
+    for (int pg = 0; pg < 3; pg++) {
+        assert_int_equal(uhpc_image_probe_page(p, pg, &info), 0);
+        assert_int_equal(info.pages, 3);
+        assert_int_equal(info.page, pg);
+        assert_int_equal(uhpc_image_read_page(p, pg, &im), 0);
+        for (size_t y = 0; y < 30; y++)
+            for (size_t x = 0; x < 40; x++)
+                assert_true(im.data[y * 40 + x] == (float)fx_pattern(x, y, pg));
+        uhpc_image_free(&im);
+    }
+    uhpc_error_clear();
+    assert_int_equal(uhpc_image_read_page(p, 3, &im), -1);
+    assert_int_equal(uhpc_error_code(), UHPC_ERANGE);
+    assert_non_null(strstr(uhpc_error_message(), "the file has 3 pages (0..2)"));
+    assert_null(im.data);
+    uhpc_error_clear();
+    struct {
+        const char *name, *fei, *zeiss, *source;
+        double dpi, um, dpi_left;
+    } v[] = {
+        {"io_fei.tif", "[User]\r\nUser=x\r\n[Scan]\r\nPixelWidth=1.234e-08\r\n", NULL, "fei", 96,
+         0.01234, 0},
+        {"io_zeiss.tif", NULL, "AP_PIXEL_SIZE\r\nPixel Size = 2.5 \xb5m\r\n", "zeiss", 0, 2.5, 0},
+        {"io_zeiss_nm.tif", NULL, "AP_IMAGE_PIXEL_SIZE\r\nImage Pixel Size = 350 nm\r\n", "zeiss",
+         72, 0.35, 0},
+        {"io_dpi.tif", NULL, NULL, "", 219, 0, 219},
+        {"io_hidpi.tif", NULL, NULL, "resolution", 25400 / 0.7, 0.7, 0},
+    };
+    for (size_t k = 0; k < sizeof v / sizeof v[0]; k++) {
+        fx_tiff_opts t = {0};
+        t.fei = v[k].fei;
+        t.zeiss = v[k].zeiss;
+        t.dpi = v[k].dpi;
+        tu_path(p, sizeof p, v[k].name);
+        assert_int_equal(fx_write_tiff(p, &src, &t), 0);
+        assert_int_equal(uhpc_image_probe(p, &info), 0);
+        fprintf(stderr, "%s: pixel %g um from \"%s\", dpi %g\n", v[k].name, info.pixel_size_um,
+                info.pixel_size_source, info.dpi);
+        assert_true(fabs(info.pixel_size_um - v[k].um) < 1e-6 * (v[k].um + 1e-3));
+        assert_string_equal(info.pixel_size_source, v[k].source);
+        assert_true(fabs(info.dpi - v[k].dpi_left) < 1e-3);
+        assert_int_equal(uhpc_image_read(p, &im), 0);
+        assert_true(fabs(im.pixel_size_um - v[k].um) < 1e-6 * (v[k].um + 1e-3));
+        uhpc_image_free(&im);
+    }
+    tu_path(p, sizeof p, "io_beyond.tif");
+    assert_int_equal(fx_write_truncated_strip_tiff(p), 0);
+    expect_error(p, UHPC_EFORMAT,
+                 "truncated file: the strip of rows 0.. (strip 0 of 1) lies at "
+                 "bytes 110..309, but the file has 230 bytes");
+    uhpc_image_free(&src);
+}
+
+/* uhpc_segment refuses an image smaller than the NLM patch (or than 3 x 3 without NLM) */
+static void test_tiny(void **st)
+{
+    (void)st;
+    uhpc_image im;
+    uhpc_segment_params sp;
+    uhpc_segment_defaults(&sp);
+    uhpc_segment_result r;
+    assert_int_equal(fx_pattern_image(&im, 4, 40), 0);
+    uhpc_error_clear();
+    assert_int_equal(uhpc_segment(&im, &sp, &r), -1);
+    assert_non_null(strstr(uhpc_error_message(), "4 x 40 px is too small: the NLM patch needs"));
+    uhpc_error_clear();
+    uhpc_image_free(&im);
+    assert_int_equal(fx_pattern_image(&im, 2, 2), 0);
+    sp.do_nlm = 0;
+    assert_int_equal(uhpc_segment(&im, &sp, &r), -1);
+    assert_non_null(strstr(uhpc_error_message(), "segmentation needs at least 3 x 3 px"));
+    uhpc_error_clear();
+    uhpc_image_free(&im);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {cmocka_unit_test(test_tiff_variants),
                                        cmocka_unit_test(test_tiff_errors),
-                                       cmocka_unit_test(test_png), cmocka_unit_test(test_bmp_real),
-                                       cmocka_unit_test(test_memory_budget)};
+                                       cmocka_unit_test(test_png),
+                                       cmocka_unit_test(test_bmp_real),
+                                       cmocka_unit_test(test_memory_budget),
+                                       cmocka_unit_test(test_jpeg),
+                                       cmocka_unit_test(test_pages_and_tags),
+                                       cmocka_unit_test(test_tiny)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -97,5 +97,30 @@ mkdir -p "$T/keep"; echo x >"$T/keep/other.txt"
 "$UHPC" stitch "$T/missing" --grid 3x3 --out "$T/keep" --quiet 2>/dev/null; rc=$?
 check "existing folder kept as it was" '[ $rc -eq 2 ] && [ "$(ls -A "$T/keep")" = "other.txt" ]'
 
+# progress: a line per stage with the elapsed time on stderr (--quiet: none); the mosaic is a
+# classic TIFF in strips (what plain ImageJ opens), tiled BigTIFF with --bigtiff
+"$UHPC" stitch "$T/snake" --grid 3x3 --out "$T/op" 2>"$T/eprog" >/dev/null; rc=$?
+for s in "registering the tile pairs" "placing the tiles" "fusing and writing the mosaic" done; do
+  check "stage line: $s" 'grep -Eq "^uhpc stitch: .*snake: $s \([0-9]+\.[0-9] s elapsed\)$" "$T/eprog"'
+done
+tiff_kind() { python3 - "$1" <<'PY'
+import struct, sys
+b = open(sys.argv[1], 'rb').read(16)
+e = '<' if b[:2] == b'II' else '>'
+ver = struct.unpack(e + 'H', b[2:4])[0]
+if ver == 43:
+    print('bigtiff'); sys.exit()
+off = struct.unpack(e + 'I', b[4:8])[0]
+d = open(sys.argv[1], 'rb').read()
+n = struct.unpack(e + 'H', d[off:off + 2])[0]
+tags = {struct.unpack(e + 'H', d[off + 2 + 12 * k: off + 4 + 12 * k])[0] for k in range(n)}
+print('tiled' if 322 in tags else 'strips' if 273 in tags else 'unknown')
+PY
+}
+check "default mosaic: classic TIFF in strips" '[ "$(tiff_kind "$T/op/mosaic.tif")" = strips ]'
+"$UHPC" stitch "$T/snake" --grid 3x3 --out "$T/ob" --bigtiff --quiet 2>"$T/eq"; rc=$?
+check "--bigtiff: BigTIFF" '[ $rc -eq 0 ] && [ "$(tiff_kind "$T/ob/mosaic.tif")" = bigtiff ]'
+check "--quiet: no stage lines" '[ -s "$T/ob/mosaic.tif" ] && ! grep -q "elapsed" "$T/eq"'
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
