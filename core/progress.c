@@ -52,6 +52,15 @@ void uhpc_note(const char *fmt, ...)
     fputc('\n', stderr);
 }
 
+static uhpc_progress_sink sink;
+static void *sink_ctx;
+
+void uhpc_progress_set_sink(uhpc_progress_sink fn, void *ctx)
+{
+    sink = fn;
+    sink_ctx = ctx;
+}
+
 void uhpc_progress_start(uhpc_progress *p, const char *label, double total, int quiet)
 {
     memset(p, 0, sizeof *p);
@@ -60,6 +69,8 @@ void uhpc_progress_start(uhpc_progress *p, const char *label, double total, int 
     p->t0 = p->last = uhpc_now();
     p->tty = isatty(2);
     p->quiet = quiet || uhpc_quiet;
+    if (sink && !p->quiet)
+        sink(sink_ctx, label, 0, total, 0);
 }
 
 void uhpc_progress_update(uhpc_progress *p, double done)
@@ -67,6 +78,10 @@ void uhpc_progress_update(uhpc_progress *p, double done)
     if (p->quiet)
         return;
     double t = uhpc_now();
+    if (sink) {
+        sink(sink_ctx, p->label, done, p->total, t - p->t0);
+        return;
+    }
     /* terminals: redraw at most 10 times a second; logs: one line every 10 s */
     if (t - p->last < (p->tty ? 0.1 : 10.0))
         return;
@@ -92,7 +107,7 @@ void uhpc_progress_update(uhpc_progress *p, double done)
 
 void uhpc_progress_finish(uhpc_progress *p)
 {
-    if (p->quiet)
+    if (p->quiet || sink)
         return;
     if (p->tty)
         fputc('\n', stderr);

@@ -413,7 +413,10 @@ int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
     int npos = 0, it = 0, maxit = sp->max_iter > 0 ? sp->max_iter : 20000;
     double mx = INFINITY, best = INFINITY, best_prev = INFINITY;
     uhpc_progress pr;
-    uhpc_progress_start(&pr, "packing", maxit, uhpc_quiet);
+    /* progress: the largest overlap's way down to the tolerance on a log scale (FIRE shrinks it
+     * roughly geometrically), so that the ETA follows the convergence, not max_iter */
+    uhpc_progress_start(&pr, "packing", 1, uhpc_quiet);
+    double mx0 = -1;
     for (it = 0; it < maxit; it++) {
         double tf0 = uhpc_now();
         forces(&L, &c, L.v, f, bk, nblk);
@@ -470,8 +473,11 @@ int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
             tbuild += uhpc_now() - tb0;
             out->rebuilds++;
         }
-        if ((it & 63) == 0)
-            uhpc_progress_update(&pr, it);
+        if ((it & 63) == 0) {
+            if (mx0 < 0)
+                mx0 = mx;
+            uhpc_progress_update(&pr, mx0 > tol && mx < mx0 ? log(mx0 / mx) / log(mx0 / tol) : 0);
+        }
     }
     uhpc_progress_finish(&pr);
     if (trace)

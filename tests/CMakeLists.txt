@@ -28,6 +28,7 @@ uhpc_unit_test(test_core SOURCES test_core.c)
 uhpc_cli_test(cli_foundation cli/test_foundation.sh)
 uhpc_cli_test(cli_segment_tiles cli/test_segment_tiles.sh)
 uhpc_cli_test(cli_skipped_summary cli/test_skipped_summary.sh)
+uhpc_cli_test(cli_pack_progress cli/test_pack_progress.sh)
 
 # module tests register themselves here
 file(GLOB module_tests ${CMAKE_CURRENT_SOURCE_DIR}/*/tests.cmake)

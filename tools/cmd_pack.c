@@ -56,7 +56,8 @@ static const char *pack_help =
     "  --report FILE            pack.json report (default: SCENE with .pack.json)\n"
     "  --xdmf FILE              ParaView view (default: SCENE with .xmf)\n"
     "  --json                   print the report on stdout\n"
-    "  --quiet                  no progress output\n\n"
+    "  --quiet                  no progress output (the lines on stderr: grains placed / target\n"
+    "                           volume, packing convergence, elapsed time and ETA)\n\n"
     "example: uhpc pack --preset small --meshes data/grains --out out/small.h5\n";
 
 static void stem_path(char *dst, size_t n, const char *path, const char *ext)
@@ -128,6 +129,42 @@ static void inputs_json(uhpc_scene *s, const uhpc_mesh *lib, size_t nlib, const 
         return;
     }
     snprintf(buf + len, cap - len, "}");
+}
+
+/* Progress of the long stages on stderr: a line as each starts and then every 2 s (--quiet:
+ * none). The library reports the grains stage as placed / target aggregate volume (m^3) and the
+ * packing as the fraction of the largest overlap's way down to --max-overlap on a log scale;
+ * the ETA extrapolates the fraction done at the stage's mean rate. */
+typedef struct {
+    char label[32];
+    double last;
+} pack_progress;
+
+static void pack_progress_line(void *ctx, const char *label, double done, double total,
+                               double elapsed)
+{
+    pack_progress *c = ctx;
+    if (!strcmp(c->label, label) && elapsed - c->last < 2.0)
+        return;
+    snprintf(c->label, sizeof c->label, "%s", label);
+    c->last = elapsed;
+    double f = total > 0 ? done / total : 0;
+    f = f < 0 ? 0 : f > 1 ? 1 : f;
+    char eta[48] = "ETA unknown";
+    if (f > 0 && elapsed > 0)
+        snprintf(eta, sizeof eta, "ETA %.0f s", elapsed * (1 - f) / f);
+    if (!strcmp(label, "grains"))
+        fprintf(stderr,
+                "uhpc pack: grains: %.1f of %.1f mm^3 placed (%.1f %%), %.1f s elapsed, %s\n",
+                done * 1e9, total * 1e9, 100 * f, elapsed, eta);
+    else if (!strcmp(label, "packing"))
+        fprintf(stderr,
+                "uhpc pack: packing: %.1f %% converged (largest overlap down to --max-overlap, "
+                "log scale), %.1f s elapsed, %s\n",
+                100 * f, elapsed, eta);
+    else
+        fprintf(stderr, "uhpc pack: %s: %.1f %%, %.1f s elapsed, %s\n", label, 100 * f, elapsed,
+                eta);
 }
 
 int uhpc_cmd_pack(int argc, char **argv)
@@ -389,7 +426,11 @@ int uhpc_cmd_pack(int argc, char **argv)
                           lib[i].shell, lib[i].shells);
         }
     }
-    if (uhpc_pack_build(&sp, lib, nlib, &s, &r))
+    pack_progress prog = {"", 0};
+    uhpc_progress_set_sink(pack_progress_line, &prog);
+    int built = uhpc_pack_build(&sp, lib, nlib, &s, &r);
+    uhpc_progress_set_sink(NULL, NULL);
+    if (built)
         goto fail;
     {
         size_t len = 0, cap = sizeof s.command_line;

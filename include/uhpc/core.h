@@ -45,7 +45,8 @@ const char *uhpc_status_name(int status);
 int uhpc_status_exit_code(int status);
 
 /* Record an error. The first message set since the last uhpc_error_clear() wins, so the
- * place that found the problem owns the message. Always returns -1 for `return uhpc_error_set(...)`. */
+ * place that found the problem owns the message. Always returns -1 for `return
+ * uhpc_error_set(...)`. */
 int uhpc_error_set(int status, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 int uhpc_error_code(void);
 const char *uhpc_error_message(void);
@@ -57,8 +58,8 @@ void *uhpc_malloc(size_t size, const char *what);
 
 /* ---- atomic output ----
  * uhpc_out_begin() reserves "<dir>/.<name>.tmp.<pid>.<k>" next to the final path and registers it,
- * so that it is removed on failure, on exit and on SIGINT/SIGTERM; uhpc_out_commit() renames it over
- * the final path. A killed run therefore never leaves a partial file under the final name. */
+ * so that it is removed on failure, on exit and on SIGINT/SIGTERM; uhpc_out_commit() renames it
+ * over the final path. A killed run therefore never leaves a partial file under the final name. */
 typedef struct {
     char final_path[4096];
     char tmp_path[4096];
@@ -96,6 +97,13 @@ typedef struct {
 } uhpc_progress;
 
 void uhpc_progress_start(uhpc_progress *p, const char *label, double total, int quiet);
+/* A sink for the progress of library loops: while set, uhpc_progress_start (done = 0) and every
+ * uhpc_progress_update call it, unthrottled, instead of printing (not with quiet), with the
+ * label, done, total and the seconds since the start, so that a command words its lines in its
+ * own units; NULL restores the built-in output. */
+typedef void (*uhpc_progress_sink)(void *ctx, const char *label, double done, double total,
+                                   double elapsed_s);
+void uhpc_progress_set_sink(uhpc_progress_sink fn, void *ctx);
 void uhpc_progress_update(uhpc_progress *p, double done);
 void uhpc_progress_finish(uhpc_progress *p);
 double uhpc_now(void); /* monotonic seconds */
