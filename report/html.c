@@ -254,6 +254,8 @@ void html_warning(sbuf *b, const char *text)
 
 void html_end(sbuf *b, json_t *root)
 {
+    if (html_fit_tables(b, HTML_PAGE_PX))
+        b->bad = 1;
     char *t = json_dumps(root, JSON_COMPACT | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(15));
     sb_puts(b, "<script type=\"application/json\" id=\"uhpc-data\">\n");
     if (t) {

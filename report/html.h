@@ -40,7 +40,31 @@ void html_num(sbuf *b, json_t *root, const char *path);
 /* like html_num with a printf-built path */
 void html_numf(sbuf *b, json_t *root, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 void html_warning(sbuf *b, const char *text);
-/* Embed the JSON (<script type="application/json" id="uhpc-data">) and close the document. */
+/* Embed the JSON (<script type="application/json" id="uhpc-data">) and close the document; the
+ * tables are laid out to fit HTML_PAGE_PX first (html_fit_tables). */
 void html_end(sbuf *b, json_t *root);
+
+/* ---- tables that fit the page (table_fit.c) ---- */
+#define HTML_PAGE_PX 1100.0 /* the body's max-width in html_begin's style */
+#define HTML_TABLE_MAX_COLS 32
+typedef struct {
+    size_t offset; /* of "<table" in the HTML */
+    size_t rows;
+    int ncols;
+    /* per column at the full font size: one-line text and longest word (split at spaces), px */
+    double natural_px[HTML_TABLE_MAX_COLS], word_px[HTML_TABLE_MAX_COLS];
+    double col_px[HTML_TABLE_MAX_COLS]; /* laid-out column widths with padding and border */
+    double width_px;                    /* the laid-out table, at most the page */
+    double natural_width_px;            /* the table with every cell on one line */
+    double font_scale;                  /* 1 = 16 px; down to 0.7 when the words need it */
+    int fits_naturally;                 /* on one line per cell within the page: left as is */
+    int broken;                         /* words broken: even 0.7 cannot hold the longest */
+} html_table_layout;
+/* Measure every <table> of html with cairo (DejaVu Sans 16 px, <th> bold) and lay it out for a
+ * page of page_px: up to max layouts into out, their count in *n. */
+int html_table_layouts(const char *html, double page_px, html_table_layout *out, size_t max,
+                       size_t *n);
+/* Give each table that runs past the page its layout (fixed column widths, font scale). */
+int html_fit_tables(sbuf *b, double page_px);
 
 #endif

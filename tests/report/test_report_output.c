@@ -2,6 +2,7 @@
  * the HTML equal those in the JSON; known values of a results.h5 fixture come out; a results
  * file missing a dataset gives an error naming it and leaves no output. */
 #include "fixture.h"
+#include "html.h"
 #include "plot.h"
 #include "test_util.h"
 #include "uhpc/core.h"
@@ -522,13 +523,127 @@ static void runs_with_real_band(void **state)
     json_decref(r);
 }
 
+/* Every table of html laid out within the page: the columns' right edges inside page_px, each
+ * column at least as wide as its longest word at the table's font (unless words are broken), and
+ * a table that runs past the page on one line carries that layout in its HTML. Returns the
+ * number of tables that needed a layout. */
+static int check_tables_fit(const char *html, double page_px)
+{
+    html_table_layout L[64];
+    size_t n = 0;
+    assert_int_equal(html_table_layouts(html, page_px, L, 64, &n), 0);
+    assert_true(n > 0);
+    int laid_out = 0;
+    for (size_t k = 0; k < n; k++) {
+        double edge = 1;
+        for (int c = 0; c < L[k].ncols; c++) {
+            edge += L[k].col_px[c];
+            if (edge > page_px + 1e-6)
+                fail_msg("table %zu: column %d ends at %.1f px, past the page (%.0f px)", k, c,
+                         edge, page_px);
+            if (!L[k].broken && L[k].col_px[c] + 1e-6 < L[k].font_scale * L[k].word_px[c] + 16)
+                fail_msg("table %zu: column %d (%.1f px) narrower than its longest word (%.1f)", k,
+                         c, L[k].col_px[c], L[k].font_scale * L[k].word_px[c]);
+        }
+        assert_true(L[k].font_scale >= 0.7 - 1e-12 && L[k].font_scale <= 1);
+        if (L[k].fits_naturally) {
+            assert_true(L[k].natural_width_px <= page_px);
+            continue;
+        }
+        laid_out++;
+        assert_true(L[k].natural_width_px > page_px);
+        /* the HTML carries the layout: table width and one <col> per column */
+        char want[128];
+        snprintf(want, sizeof want,
+                 "<table style=\"table-layout:fixed;width:%.0fpx;font-size:%.0f%%",
+                 ceil(L[k].width_px), 100 * L[k].font_scale);
+        if (strncmp(html + L[k].offset, want, strlen(want)))
+            fail_msg("table %zu: expected %s, found %.80s", k, want, html + L[k].offset);
+        assert_true(ceil(L[k].width_px) <= page_px);
+        const char *cg = strstr(html + L[k].offset, "<colgroup>");
+        const char *ce = strstr(html + L[k].offset, "</colgroup>");
+        assert_non_null(cg);
+        int cols = 0;
+        for (const char *q = strstr(cg, "<col "); q && q < ce; q = strstr(q + 4, "<col "))
+            cols++;
+        assert_int_equal(cols, L[k].ncols);
+    }
+    return laid_out;
+}
+
+/* Report tables with long names and many rows fit the page: the correlation report of 40
+ * specimens whose names and materials are long phrases (the columns share the page), and one
+ * whose specimen names are single long words (the font shrinks, then words break). */
+static void tables_fit_page(void **state)
+{
+    (void)state;
+    char dir[4096], csv[4096], p[4200];
+    tu_path(csv, sizeof csv, "rep_wide.csv");
+    for (int variant = 0; variant < 2; variant++) {
+        sbuf t = {0};
+        sb_puts(&t, "specimen,material,clinker_ratio,cycles_to_failure,runout\n");
+        for (int i = 0; i < 40; i++) {
+            const char *mat = i % 2 ? "UHPC with CEM I 52.5 R and 8 % silica fume, water/binder "
+                                      "0.18, heat cured at 90 C for 48 h, batch of March"
+                                    : "UHPC with CEM III/A 42.5 N and quartz flour, water/binder "
+                                      "0.20, cured in water at 20 C for 28 days";
+            if (variant == 0)
+                sb_printf(&t,
+                          "cylinder %d of 8 x 16 mm cut from the second cast of the long "
+                          "series,\"%s\",%.3f,%d,0\n",
+                          i, mat, 0.1 + 0.01 * i, 100 + 37 * i * i);
+            else
+                sb_printf(&t,
+                          "specimen_%03d_cylinder_8x16mm_second_cast_long_series_without_any_"
+                          "spaces_in_its_identifier,\"%s\",%.3f,%d,0\n",
+                          i, mat, 0.1 + 0.01 * i, 100 + 37 * i * i);
+        }
+        assert_int_equal(uhpc_write_file_atomic(csv, t.s, t.n), 0);
+        sb_free(&t);
+        tu_path(dir, sizeof dir, variant ? "rep_wide_words" : "rep_wide");
+        rm_rf(dir);
+        uhpc_report_opts o;
+        uhpc_report_opts_default(&o);
+        o.quiet = 1;
+        uhpc_error_clear();
+        if (uhpc_report_correlation(csv, dir, &o))
+            fail_msg("%s", uhpc_error_message());
+        snprintf(p, sizeof p, "%s/correlation.html", dir);
+        char *h;
+        size_t n;
+        assert_int_equal(uhpc_read_file(p, &h, &n), 0);
+        int laid = check_tables_fit(h, HTML_PAGE_PX);
+        fprintf(stderr, "variant %d: %d table(s) given a layout\n", variant, laid);
+        assert_true(laid >= 1); /* the specimens table ran past the page */
+        html_table_layout L[64];
+        size_t nt = 0;
+        assert_int_equal(html_table_layouts(h, HTML_PAGE_PX, L, 64, &nt), 0);
+        double min_scale = 1;
+        for (size_t k = 0; k < nt; k++)
+            min_scale = fmin(min_scale, L[k].font_scale);
+        if (variant == 1) /* words of ~800 px do not fit beside the rest at full size */
+            assert_true(min_scale < 1);
+        free(h);
+        char q[4200];
+        snprintf(q, sizeof q, "%s/correlation.json", dir);
+        assert_true(check_html_json(p, q) > 20); /* the numbers are still the JSON's */
+    }
+    /* a table that fits is left as the browser lays it out */
+    sbuf b = {0};
+    sb_puts(&b, "<table>\n<tr><th>a</th><th>b</th></tr>\n<tr><td>1</td><td>2</td></tr>\n</table>");
+    assert_int_equal(html_fit_tables(&b, HTML_PAGE_PX), 0);
+    assert_null(strstr(b.s, "table-layout"));
+    assert_int_equal(check_tables_fit(b.s, HTML_PAGE_PX), 0);
+    sb_free(&b);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(log_tick_labels),     cmocka_unit_test(correlation_report),
         cmocka_unit_test(run_report),          cmocka_unit_test(static_and_runout_runs),
         cmocka_unit_test(missing_dataset),     cmocka_unit_test(runs_report),
-        cmocka_unit_test(runs_with_real_band),
+        cmocka_unit_test(runs_with_real_band), cmocka_unit_test(tables_fit_page),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
