@@ -240,7 +240,7 @@ static int has_image_ext(const char *n)
 {
     const char *e = strrchr(n, '.');
     return e && (!strcasecmp(e, ".tif") || !strcasecmp(e, ".tiff") || !strcasecmp(e, ".png") ||
-                 !strcasecmp(e, ".bmp"));
+                 !strcasecmp(e, ".bmp") || !strcasecmp(e, ".jpg") || !strcasecmp(e, ".jpeg"));
 }
 
 static int cmp_natural(const void *a, const void *b)
@@ -340,11 +340,12 @@ int uhpc_tileset_from_dir(uhpc_tileset *ts, const uhpc_stitch_layout *l, const c
         if (m)
             qsort(names, m, sizeof *names, cmp_natural);
         if (m != want) {
-            uhpc_error_set(UHPC_EINVAL,
-                           "%s: holds %zu tile image%s (.tif/.tiff/.png/.bmp) but the %dx%d grid "
-                           "needs %zu%s",
-                           dir, m, m == 1 ? "" : "s", l->rows, l->cols, want,
-                           m < want ? " (missing tiles?)" : "");
+            uhpc_error_set(
+                UHPC_EINVAL,
+                "%s: holds %zu tile image%s (.tif/.tiff/.jpg/.jpeg/.png/.bmp) but the %dx%d grid "
+                "needs %zu%s",
+                dir, m, m == 1 ? "" : "s", l->rows, l->cols, want,
+                m < want ? " (missing tiles?)" : "");
             goto done;
         }
     }

@@ -171,8 +171,9 @@ static int collect(char **args, int nargs, char ***list, size_t *n)
                 for (size_t k = 0; k < m; k++)
                     free(l[k]);
                 free(l);
-                return uhpc_error_set(UHPC_ENOTFOUND,
-                                      "%s: directory holds no .tif/.tiff/.png/.bmp image", args[i]);
+                return uhpc_error_set(
+                    UHPC_ENOTFOUND, "%s: directory holds no .tif/.tiff/.jpg/.jpeg/.png/.bmp image",
+                    args[i]);
             }
         } else {
             if (m == cap) {

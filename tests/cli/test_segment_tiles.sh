@@ -7,8 +7,10 @@ MK="$(dirname "$UHPC")/../tests/stitch_mktiles"
 fail=0; pass=0
 check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
 "$MK" "$T/tiles" 3 3 320 0.2 snake-row 8 4 5 > /dev/null 2>&1
-"$UHPC" segment --tiles "$T/tiles" --grid 3x3 --order snake-row --out "$T/a" --json > "$T/a.json"; rc=$?
+"$UHPC" segment --tiles "$T/tiles" --grid 3x3 --order snake-row --out "$T/a" --json > "$T/a.json" 2>"$T/a.err"; rc=$?
 check "tiles ok" '[ $rc -eq 0 ] && [ -s "$T/a/segment.json" ] && [ -s "$T/a/stitch.json" ] && [ -s "$T/a/labels.tif" ]'
+# progress: the stitch stages, then the segmentation steps, each with the elapsed time, in order
+check "step lines: stitch stages then segmentation steps" '[ "$(sed -n "s/^uhpc segment: .*tiles: \(.*\) ([0-9]*\.[0-9] s elapsed)$/\1/p" "$T/a.err" | tr "\n" "|")" = "stitch: registering the tile pairs|stitch: placing the tiles|stitch: fusing the mosaic|nlm|band-pass|quantize|k-means|particles|writing|" ]'
 "$UHPC" stitch "$T/tiles" --grid 3x3 --order snake-row --out "$T/st" --quiet
 check "stitch writes coverage.tif" '[ -s "$T/st/coverage.tif" ]'
 # the tile route leaves the uncovered border of the jittered mosaic out of the analysis;
