@@ -434,7 +434,14 @@ static int tiff_read(const char *path, int page, uhpc_image *img, uhpc_image_inf
     }
     if (tiff_check_extent(t, path) || uhpc_image_alloc(img, hd.w, hd.h, hd.bps))
         goto fail;
-    img->pixel_size_um = tiff_pixel_size_um(t, NULL);
+    {
+        uhpc_image_info pi;
+        memset(&pi, 0, sizeof pi);
+        img->pixel_size_um = tiff_pixel_size_um(t, &pi);
+        img->dpi = pi.dpi;
+        memcpy(img->pixel_size_source, pi.pixel_size_source, sizeof img->pixel_size_source);
+        img->page = page;
+    }
     if (TIFFIsTiled(t)) {
         uint32_t tw = 0, th = 0;
         TIFFGetField(t, TIFFTAG_TILEWIDTH, &tw);
@@ -602,8 +609,10 @@ static int png_read(const char *path, uhpc_image *img, uhpc_image_info *info)
         info->pixel_size_um = 0;
         png_uint_32 rx, ry;
         int ut;
-        if (png_get_pHYs(p, pi, &rx, &ry, &ut) && ut == PNG_RESOLUTION_METER && rx > 0)
+        if (png_get_pHYs(p, pi, &rx, &ry, &ut) && ut == PNG_RESOLUTION_METER && rx > 0) {
             info->pixel_size_um = 1e6 / rx;
+            snprintf(info->pixel_size_source, sizeof info->pixel_size_source, "resolution");
+        }
         snprintf(info->format, sizeof info->format, "png");
         info->pages = 1;
     }
@@ -627,8 +636,10 @@ static int png_read(const char *path, uhpc_image *img, uhpc_image_info *info)
     {
         png_uint_32 rx, ry;
         int ut;
-        if (png_get_pHYs(p, pi, &rx, &ry, &ut) && ut == PNG_RESOLUTION_METER && rx > 0)
+        if (png_get_pHYs(p, pi, &rx, &ry, &ut) && ut == PNG_RESOLUTION_METER && rx > 0) {
             img->pixel_size_um = 1e6 / rx;
+            snprintf(img->pixel_size_source, sizeof img->pixel_size_source, "resolution");
+        }
     }
     for (png_uint_32 y = 0; y < h; y++)
         for (png_uint_32 x = 0; x < w; x++) {
@@ -727,7 +738,7 @@ static void jpeg_emit(j_common_ptr c, int level)
 /* chroma of a grey image is 128 up to rounding in the colour conversion and the DCT */
 #define JPEG_GREY_TOL 2
 
-static int jpeg_read(const char *path, uhpc_image *img, uhpc_image_info *info)
+static int jpeg_decode(const char *path, uhpc_image *img, uhpc_image_info *info)
 {
     FILE *f = fopen(path, "rb");
     if (!f)
@@ -763,7 +774,7 @@ static int jpeg_read(const char *path, uhpc_image *img, uhpc_image_info *info)
         goto fail;
     }
     double ps = 0;
-    if (info) {
+    {
         memset(info, 0, sizeof *info);
         info->width = ci.image_width;
         info->height = ci.image_height;
@@ -776,11 +787,10 @@ static int jpeg_read(const char *path, uhpc_image *img, uhpc_image_info *info)
             ps = 10000.0 / ci.X_density;
         else if (ci.density_unit == 1)
             ps = dpi_pixel_size(ci.X_density, info);
-        if (ps > 0 && info)
+        if (ps > 0)
             snprintf(info->pixel_size_source, sizeof info->pixel_size_source, "resolution");
     }
-    if (info)
-        info->pixel_size_um = ps;
+    info->pixel_size_um = ps;
     if (!img) {
         jpeg_destroy_decompress(&ci);
         fclose(f);
@@ -796,6 +806,8 @@ static int jpeg_read(const char *path, uhpc_image *img, uhpc_image_info *info)
     }
     have_img = 1;
     img->pixel_size_um = ps;
+    img->dpi = info->dpi;
+    memcpy(img->pixel_size_source, info->pixel_size_source, sizeof img->pixel_size_source);
     while (ci.output_scanline < ci.output_height) {
         size_t y = ci.output_scanline;
         JSAMPROW rp = row;
@@ -831,6 +843,13 @@ fail:
         uhpc_image_free(img);
     fclose(f);
     return -1;
+}
+
+/* the header's facts (dpi, pixel size source) also when only the pixels are asked for */
+static int jpeg_read(const char *path, uhpc_image *img, uhpc_image_info *info)
+{
+    uhpc_image_info local;
+    return jpeg_decode(path, img, info ? info : &local);
 }
 
 static int one_page(const char *path, const char *what, int page)

@@ -524,6 +524,14 @@ int uhpc_segment(const uhpc_image *img, const uhpc_segment_params *p_in, uhpc_se
     r->bits = img->bits;
     r->analysed_px = n;
     r->pixel_size_um = p->pixel_size_um > 0 ? p->pixel_size_um : img->pixel_size_um;
+    snprintf(r->pixel_size_source, sizeof r->pixel_size_source, "%s",
+             p->pixel_size_um > 0 ? "option" : img->pixel_size_source);
+    r->page = img->page;
+    if (!(p->pixel_size_um > 0) && img->dpi > 0)
+        warn(r,
+             "its resolution of %.0f dpi is a print or screen setting, not a pixel size; the "
+             "pixel size is unknown (give --pixel-size-um for sizes in um)",
+             img->dpi);
     r->min_particle_px = p->min_particle_px;
     if (p->min_particle_um2 > 0) {
         if (!(r->pixel_size_um > 0))
@@ -859,6 +867,11 @@ char *uhpc_segment_json(const char *image_path, const uhpc_segment_params *p,
     json_object_set_new(o, "bits", json_integer(r->bits));
     json_object_set_new(o, "pixel_size_um",
                         r->pixel_size_um > 0 ? json_real(r->pixel_size_um) : json_null());
+    json_object_set_new(o, "pixel_size_source",
+                        r->pixel_size_um > 0 && r->pixel_size_source[0]
+                            ? json_string(r->pixel_size_source)
+                            : json_null());
+    json_object_set_new(o, "page", json_integer(r->page));
     json_t *af = json_object();
     for (int ph = 0; ph < UHPC_SEG_NPHASES; ph++)
         json_object_set_new(af, uhpc_seg_phase_names[ph], json_real(r->area_fraction[ph]));

@@ -795,13 +795,6 @@ int uhpc_cmd_segment(int argc, char **argv)
         if (!rc && info.pages > 1 && !page_given)
             uhpc_note("uhpc segment: note: %s has %d pages; page 0 is read (--page N for another)",
                       inputs[i], info.pages);
-        /* also with --quiet: the result would carry no physical size */
-        if (!rc && info.dpi > 0 && !(p.pixel_size_um > 0))
-            fprintf(stderr,
-                    "uhpc segment: warning: %s: its resolution of %.0f dpi is a print or screen "
-                    "setting, not a pixel size; the pixel size is unknown (give --pixel-size-um "
-                    "for sizes in um)\n",
-                    inputs[i], info.dpi);
         char si[4096], sj[4096];
         stem_of(inputs[i], si, sizeof si);
         for (size_t j = 0; j < i && batch && !rc; j++) {

@@ -44,6 +44,11 @@ typedef struct {
     int bits;             /* 8 or 16: grey values lie in 0 .. 2^bits - 1 */
     float *data;          /* row-major, width * height values in the source's grey units */
     double pixel_size_um; /* 0 when unknown */
+    /* as read (uhpc_image_read): where the pixel size came from ("fei", "zeiss", "resolution",
+     * "imagej" or ""), a dpi-only resolution not taken as a pixel size (0: none), the page */
+    char pixel_size_source[12];
+    double dpi;
+    int page;
 } uhpc_image;
 
 typedef struct {
@@ -301,10 +306,12 @@ typedef struct {
      * measured): image read, CUDA context + cuFFT plans (in a thread overlapping the read), the
      * wait for that thread after the read, and writing each output file */
     double read_s, gpu_init_s, gpu_wait_s;
-    double write_s[4]; /* labels.tif, overlay.png, histogram.png, particles.csv */
-    uint8_t *labels;   /* final phase per pixel (after particle filter) */
-    uint16_t *grey;    /* quantised band-passed image */
-    uint64_t *hist;    /* histogram of grey, nbins entries */
+    char pixel_size_source[12]; /* "option" (pixel_size_um given), else the image's */
+    int page;                   /* the image's page */
+    double write_s[4];          /* labels.tif, overlay.png, histogram.png, particles.csv */
+    uint8_t *labels;            /* final phase per pixel (after particle filter) */
+    uint16_t *grey;             /* quantised band-passed image */
+    uint64_t *hist;             /* histogram of grey, nbins entries */
     size_t nbins;
     uhpc_particle_set ps;        /* kept particles of every phase (no map) */
     uhpc_particle_shape *shape;  /* shape[i] of ps.p[i] */

@@ -32,7 +32,7 @@ check "multi-page: note names the file and the pages" \
   '[ $rc -eq 0 ] && grep -q "note: .*pages.tif has 3 pages; page 0 is read (--page N" "$T/e0"'
 seg "$T/pages.tif" --out "$T/op2" --page 2 2>"$T/e2" >/dev/null; rc=$?
 check "--page 2 reads another page, no note" \
-  '[ $rc -eq 0 ] && ! grep -q "note:" "$T/e2" && ! cmp -s "$T/op0/labels.tif" "$T/op2/labels.tif"'
+  '[ $rc -eq 0 ] && ! grep -q "note:" "$T/e2" && ! cmp -s "$T/op0/labels.tif" "$T/op2/labels.tif" && grep -q "\"page\": 2," "$T/op2/segment.json"'
 seg "$T/pages.tif" --out "$T/op5" --page 5 2>"$T/e5"; rc=$?
 check "--page beyond the file: exit 2, message, nothing written" \
   '[ $rc -eq 2 ] && grep -q "pages.tif: page 5 asked for, but the file has 3 pages (0..2)" "$T/e5" && empty "$T/op5"'
@@ -42,13 +42,13 @@ check "--page 1 of a JPEG: exit 2" '[ $rc -eq 2 ] && grep -q "grey.jpg: page 1 a
 # pixel size from the SEM vendors' tags (FEI 2.5e-07 m beside a 96 dpi resolution; Zeiss 125 nm)
 seg "$T/fei.tif" --out "$T/ofei" --quiet 2>"$T/efei"; rc=$?
 check "FEI tag: 0.25 um, no dpi warning" \
-  '[ $rc -eq 0 ] && grep -q "\"pixel_size_um\": 0.25," "$T/ofei/segment.json" && ! grep -q dpi "$T/efei"'
+  '[ $rc -eq 0 ] && grep -q "\"pixel_size_um\": 0.25," "$T/ofei/segment.json" && grep -q "\"pixel_size_source\": \"fei\"" "$T/ofei/segment.json" && ! grep -q dpi "$T/efei"'
 seg "$T/zeiss.tif" --out "$T/ozs" --quiet; rc=$?
-check "Zeiss tag: 0.125 um" '[ $rc -eq 0 ] && grep -q "\"pixel_size_um\": 0.125," "$T/ozs/segment.json"'
+check "Zeiss tag: 0.125 um" '[ $rc -eq 0 ] && grep -q "\"pixel_size_um\": 0.125," "$T/ozs/segment.json" && grep -q "\"pixel_size_source\": \"zeiss\"" "$T/ozs/segment.json"'
 # dpi only: no physical size, a warning (also with --quiet) naming the dpi and the remedy
 seg "$T/dpi.tif" --out "$T/odpi" --quiet 2>"$T/edpi"; rc=$?
 check "219 dpi: warning, no pixel size" \
-  '[ $rc -eq 0 ] && grep -q "warning: .*dpi.tif: its resolution of 219 dpi is a print or screen setting, not a pixel size.*--pixel-size-um" "$T/edpi" && grep -q "\"pixel_size_um\": null" "$T/odpi/segment.json"'
+  '[ $rc -eq 0 ] && grep -q "warning: .*dpi.tif: its resolution of 219 dpi is a print or screen setting, not a pixel size.*--pixel-size-um" "$T/edpi" && grep -q "\"pixel_size_um\": null" "$T/odpi/segment.json" && grep -A1 "\"warnings\"" "$T/odpi/segment.json" | grep -q "219 dpi"'
 seg "$T/dpi.jpg" --out "$T/odpj" --quiet 2>"$T/edpj"; rc=$?
 check "JPEG 96 dpi: warning" '[ $rc -eq 0 ] && grep -q "dpi.jpg: its resolution of 96 dpi" "$T/edpj"'
 seg "$T/dpi.tif" --out "$T/odpi2" --quiet --pixel-size-um 0.5 2>"$T/edpi2"; rc=$?
