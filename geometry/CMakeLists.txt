@@ -21,7 +21,8 @@ target_compile_definitions(uhpc_geometry_cgal PRIVATE CGAL_NDEBUG)
 target_compile_options(uhpc_geometry_cgal PRIVATE $<$<CONFIG:Debug>:-O2> -Wno-maybe-uninitialized)
 set_target_properties(uhpc_geometry_cgal PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-add_library(uhpc_geometry STATIC mesh.c grains.c grains_h5.c packing.c bonds.c clinker.c pack.c
+add_library(uhpc_geometry STATIC mesh.c grains.c grains_h5.c grains_export.c packing.c bonds.c
+                                 clinker.c pack.c
                                  $<TARGET_OBJECTS:uhpc_geometry_cgal>)
 target_include_directories(uhpc_geometry PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(uhpc_geometry PUBLIC uhpc_core PkgConfig::GSL PkgConfig::FFTW3 TIFF::TIFF

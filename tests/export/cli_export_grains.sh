@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# uhpc export grains: a packed scene's grains as binary STL and .vtu, read back by meshio; each
+# grain's enclosed volume (divergence theorem over its triangles, computed here) equals the
+# scene's /grains/volume within 1e-6 relative. Bad input -> message naming the file, exit 2,
+# nothing written. meshio/h5py missing: skip (77), unless UHPC_REQUIRE_VIEWERS=1 (CI), then fail.
+set -u
+UHPC="$1"; T="$(mktemp -d)"; trap 'rm -rf "$T"' EXIT
+SRC="${UHPC_SOURCE:-.}"; PY=/usr/bin/python3
+fail=0; pass=0
+check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); return 1; fi; }
+if ! "$PY" -c "import meshio, h5py" 2>/dev/null; then
+    echo "cli_export_grains: missing: python3-meshio/python3-h5py"
+    [ "${UHPC_REQUIRE_VIEWERS:-0}" = 1 ] && exit 1
+    echo "cli_export_grains: skipped (set UHPC_REQUIRE_VIEWERS=1 to make this a failure)"; exit 77
+fi
+mkdir -p "$T/o" "$T/lib"
+cp "$SRC"/data/grains/*.stl "$T/lib/"
+# cut surface: grains cross the specimen surface and are exported whole
+"$UHPC" pack --preset small --specimen cylinder:6,8 --aggregate-fraction 0.3 --meshes "$T/lib" \
+    --surface cut --out "$T/s.h5" --quiet --seed 5 >/dev/null
+empty() { [ -z "$(ls -A "$T/o")" ]; }
+out=$("$UHPC" export grains --help); check "help has example" '[[ "$out" == *"example:"* ]]'
+# the meshes recorded in the scene (no --meshes), then the library named
+out=$("$UHPC" export grains "$T/s.h5" --out "$T/o/g.stl"); rc=$?
+check "stl written: $out" '[ $rc -eq 0 ] && [[ "$out" == *"g.stl: "*" grains, "*" triangles"* ]]'
+"$UHPC" export grains "$T/s.h5" --meshes "$T/lib" --out "$T/o/g.vtu" --quiet; rc=$?
+check "vtu written" '[ $rc -eq 0 ] && [ -s "$T/o/g.vtu" ]'
+"$PY" - "$T/o/g.stl" "$T/o/g.vtu" "$T/s.h5" >"$T/py" 2>&1 <<'PYEOF'
+import sys, meshio, h5py, numpy as np
+f = h5py.File(sys.argv[3], "r")["grains"]
+want = f["volume"][()]
+n = len(want)
+def vol(p, tri):  # enclosed volume: sum of signed tetrahedra (origin, triangle)
+    a, b, c = p[tri[:, 0]], p[tri[:, 1]], p[tri[:, 2]]
+    return np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6
+v = meshio.read(sys.argv[2])
+tri = np.concatenate([b.data for b in v.cells if b.type == "triangle"])
+gid = np.concatenate(v.cell_data["grain"])
+mid = np.concatenate(v.cell_data["mesh"])
+contiguous = bool(np.all(np.diff(gid) >= 0)) and np.array_equal(np.unique(gid), np.arange(n))
+rel_vtu = max(abs(vol(v.points, tri[gid == g]) / want[g] - 1) for g in range(n))
+mesh_ok = all(np.all(mid[gid == g] == f["mesh"][g]) for g in range(n))
+# the STL in grain order: split its triangles by each grain's triangle count from the .vtu
+s = meshio.read(sys.argv[1])
+stri = np.concatenate([b.data for b in s.cells if b.type == "triangle"])
+counts = np.bincount(gid, minlength=n)
+pts = s.points.astype(np.float64)
+start, rel_stl = 0, 0.0
+for g in range(n):
+    rel_stl = max(rel_stl, abs(vol(pts, stri[start:start + counts[g]]) / want[g] - 1))
+    start += counts[g]
+print("grains", n, "triangles", len(tri), len(stri), "contiguous", contiguous, "mesh", mesh_ok)
+print("rel_vtu %.3g rel_stl %.3g" % (rel_vtu, rel_stl))
+print("ok", contiguous and mesh_ok and len(tri) == len(stri) and rel_vtu <= 1e-6 and rel_stl <= 1e-6)
+PYEOF
+check "meshio: every grain's volume = /grains/volume (1e-6)" 'grep -q "^ok True" "$T/py"' || cat "$T/py"
+grep -q "^rel_vtu" "$T/py" && sed -n 1,2p "$T/py"
+rm -f "$T/o"/*
+# bad input: message naming the file, exit 2, nothing written
+"$UHPC" export grains "$T/s.h5" 2>"$T/err"; rc=$?
+check "no --out exit 2" '[ $rc -eq 2 ] && grep -q -- "--out FILE is required" "$T/err" && empty'
+"$UHPC" export grains "$T/s.h5" --out "$T/o/g.obj" 2>"$T/err"; rc=$?
+check "unknown extension exit 2" '[ $rc -eq 2 ] && grep -q "g.obj: cannot tell the format" "$T/err" && empty'
+"$UHPC" export grains "$T/s.h5" --out "$T/o/g.stl" --format ply 2>"$T/err"; rc=$?
+check "bad --format exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--format \"ply\": expected stl or vtu" "$T/err" && empty'
+"$UHPC" export grains "$T/missing.h5" --out "$T/o/g.stl" 2>"$T/err"; rc=$?
+check "missing scene exit 2" '[ $rc -eq 2 ] && grep -q "missing.h5: no such file" "$T/err" && empty'
+"$UHPC" scene lattice --out "$T/lat.h5" --quiet
+"$UHPC" export grains "$T/lat.h5" --out "$T/o/g.stl" 2>"$T/err"; rc=$?
+check "scene without /grains exit 2" '[ $rc -eq 2 ] && grep -q "lat.h5: no /grains in this scene" "$T/err" && empty' || cat "$T/err"
+mkdir -p "$T/few"; cp "$T/lib/MA118C-5-fine-anm-00019.stl" "$T/few/"
+"$UHPC" export grains "$T/s.h5" --meshes "$T/few" --out "$T/o/g.vtu" 2>"$T/err"; rc=$?
+check "library without the recorded meshes exit 2" '[ $rc -eq 2 ] && grep -q "s.h5: grain mesh [0-9] (.*MA118C-5-fine-anm-00[0-9]*.stl, SHA-256 [0-9a-f]*...) is not among the meshes given" "$T/err" && empty' || cat "$T/err"
+"$UHPC" export grains "$T/s.h5" --meshes "$T/lib" --mesh-units um --out "$T/o/g.vtu" 2>"$T/err"; rc=$?
+check "other --mesh-units exit 2" '[ $rc -eq 2 ] && grep -q "recorded in .*s.h5 (other --mesh-units" "$T/err" && empty' || cat "$T/err"
+rm "$T/lib/MA118C-5-fine-anm-00052.stl"
+"$UHPC" export grains "$T/s.h5" --out "$T/o/g.stl" 2>"$T/err"; rc=$?
+check "recorded mesh file missing exit 2" '[ $rc -eq 2 ] && grep -q "s.h5: grain mesh file .*lib/MA118C-5-fine-anm-00052.stl recorded in the scene is missing" "$T/err" && empty' || cat "$T/err"
+ls -A "$T/o" | grep -q . && ls -la "$T/o"
+echo "cli_export_grains: $pass passed, $fail failed"
+[ $fail -eq 0 ]
