@@ -25,7 +25,7 @@ out=$("$UHPC" export grains "$T/s.h5" --out "$T/o/g.stl"); rc=$?
 check "stl written: $out" '[ $rc -eq 0 ] && [[ "$out" == *"g.stl: "*" grains, "*" triangles"* ]]'
 "$UHPC" export grains "$T/s.h5" --meshes "$T/lib" --out "$T/o/g.vtu" --quiet; rc=$?
 check "vtu written" '[ $rc -eq 0 ] && [ -s "$T/o/g.vtu" ]'
-"$PY" - "$T/o/g.stl" "$T/o/g.vtu" "$T/s.h5" >"$T/py" 2>&1 <<'PYEOF'
+cat > "$T/check.py" <<'PYEOF'
 import sys, meshio, h5py, numpy as np
 f = h5py.File(sys.argv[3], "r")["grains"]
 want = f["volume"][()]
@@ -53,8 +53,16 @@ print("grains", n, "triangles", len(tri), len(stri), "contiguous", contiguous, "
 print("rel_vtu %.3g rel_stl %.3g" % (rel_vtu, rel_stl))
 print("ok", contiguous and mesh_ok and len(tri) == len(stri) and rel_vtu <= 1e-6 and rel_stl <= 1e-6)
 PYEOF
+"$PY" "$T/check.py" "$T/o/g.stl" "$T/o/g.vtu" "$T/s.h5" >"$T/py" 2>&1
 check "meshio: every grain's volume = /grains/volume (1e-6)" 'grep -q "^ok True" "$T/py"' || cat "$T/py"
 grep -q "^rel_vtu" "$T/py" && sed -n 1,2p "$T/py"
+# a library packed with --split-shells: each shell of the file found again by its index
+printf 'OFF\n8 8 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n5 0 0\n6 0 0\n5 1 0\n5 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n3 4 6 5\n3 4 5 7\n3 4 7 6\n3 5 6 7\n' > "$T/two.off"
+"$UHPC" pack --preset small --specimen cylinder:6,8 --aggregate-fraction 0.2 --meshes "$T/two.off" --split-shells \
+    --out "$T/t.h5" --quiet >/dev/null
+"$UHPC" export grains "$T/t.h5" --out "$T/o/t.stl" --quiet && "$UHPC" export grains "$T/t.h5" --out "$T/o/t.vtu" --quiet
+"$PY" "$T/check.py" "$T/o/t.stl" "$T/o/t.vtu" "$T/t.h5" >"$T/py" 2>&1
+check "--split-shells library: volumes = /grains/volume" 'grep -q "^ok True" "$T/py"' || cat "$T/py"
 rm -f "$T/o"/*
 # bad input: message naming the file, exit 2, nothing written
 "$UHPC" export grains "$T/s.h5" 2>"$T/err"; rc=$?
