@@ -76,6 +76,31 @@ check "missing scene exit 2" '[ $rc -eq 2 ] && grep -q "missing.h5: no such file
 "$UHPC" scene lattice --out "$T/lat.h5" --quiet
 "$UHPC" export grains "$T/lat.h5" --out "$T/o/g.stl" 2>"$T/err"; rc=$?
 check "scene without /grains exit 2" '[ $rc -eq 2 ] && grep -q "lat.h5: no /grains in this scene" "$T/err" && empty' || cat "$T/err"
+echo "not hdf5" > "$T/bad.h5"
+"$UHPC" export grains "$T/bad.h5" --out "$T/o/g.stl" 2>"$T/err"; rc=$?
+check "not HDF5 exit 2" '[ $rc -eq 2 ] && grep -q "bad.h5: not an HDF5 file" "$T/err" && empty'
+# a damaged /grains: mesh index out of range, a singular transform, a dataset missing
+for case in mesh transform volume; do
+    cp "$T/s.h5" "$T/d.h5"
+    "$PY" - "$T/d.h5" "$case" <<'PYEOF'
+import sys, h5py
+f = h5py.File(sys.argv[1], "r+")
+g = f["grains"]
+if sys.argv[2] == "mesh":
+    m = g["mesh"][()]; m[3] = 99; g["mesh"][...] = m
+elif sys.argv[2] == "transform":
+    t = g["transform"][()]; t[2, :9] = 0; g["transform"][...] = t
+else:
+    del g["volume"]
+PYEOF
+    "$UHPC" export grains "$T/d.h5" --out "$T/o/g.vtu" 2>"$T/err"; rc=$?
+    case $case in
+    mesh) want='d.h5: /grains/mesh\[3\] = 99, expected 0 .. 2' ;;
+    transform) want='d.h5: /grains/transform\[2\]: expected finite values with a positive determinant' ;;
+    volume) want='d.h5.*grains/volume' ;;
+    esac
+    check "damaged /grains ($case) exit 2" '[ $rc -eq 2 ] && grep -q "$want" "$T/err" && empty' || cat "$T/err"
+done
 mkdir -p "$T/few"; cp "$T/lib/MA118C-5-fine-anm-00019.stl" "$T/few/"
 "$UHPC" export grains "$T/s.h5" --meshes "$T/few" --out "$T/o/g.vtu" 2>"$T/err"; rc=$?
 check "library without the recorded meshes exit 2" '[ $rc -eq 2 ] && grep -q "s.h5: grain mesh [0-9] (.*MA118C-5-fine-anm-00[0-9]*.stl, SHA-256 [0-9a-f]*...) is not among the meshes given" "$T/err" && empty' || cat "$T/err"
