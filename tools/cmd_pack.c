@@ -158,8 +158,8 @@ static void pack_progress_line(void *ctx, const char *label, double done, double
         snprintf(eta, sizeof eta, "ETA %.0f s", elapsed * (1 - f) / f);
     if (!strcmp(label, "grains"))
         fprintf(stderr,
-                "uhpc pack: grains: %.1f of %.1f mm^3 placed (%.1f %%), %.1f s elapsed, %s\n",
-                done * 1e9, total * 1e9, 100 * f, elapsed, eta);
+                "uhpc pack: grains: %.1f of %.1f mm^3 placed (%.1f %%), %.1f s elapsed, %s\n", done,
+                total, 100 * f, elapsed, eta); /* geometry/grains.c counts in mm^3 */
     else if (!strcmp(label, "packing"))
         fprintf(stderr,
                 "uhpc pack: packing: %.1f %% converged (largest overlap down to --max-overlap, "
