@@ -11,6 +11,9 @@
 #ifndef UHPC_VERSION
 #define UHPC_VERSION "0.0.0"
 #endif
+#ifdef UHPC_HAVE_GITREV_H
+#include "uhpc_gitrev.h" /* written at build time by cmake/uhpc_gitrev.cmake */
+#endif
 #ifndef UHPC_GIT_REV
 #define UHPC_GIT_REV "unknown"
 #endif
