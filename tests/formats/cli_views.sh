@@ -2,7 +2,8 @@
 # The XDMF views opened by the real readers: meshio (Debian python3-meshio, python3-h5py) reads
 # the scene and results views, every field compared with the HDF5 data; ParaView (pvbatch under
 # xvfb-run) opens the results view with its default reader and renders the last time step
-# coloured by stress_zz, checked not blank and showing the specimen's silhouette.
+# coloured by stress_zz, checked not blank and showing the specimen's silhouette; all three of
+# ParaView's XDMF readers read back every count, cell and array of every time step.
 # A missing reader skips (77), unless UHPC_REQUIRE_VIEWERS=1 (CI), then fails.
 set -u
 UHPC="$1"; T="$(mktemp -d)"; trap 'rm -rf "$T"' EXIT
@@ -65,5 +66,17 @@ check "meshio fatigue: $ns steps, match HDF5" '[ $rc -eq 0 ] && [ $ns -ge 3 ] &&
 (cd "$T" && timeout 240 xvfb-run -a -s "-screen 0 640x480x24" pvbatch "$HERE/pv_render.py" \
     sub/f.xmf stress_zz "$T/f.png") >"$T/pvf" 2>&1
 check "paraview fatigue: $ns time values" '[ "$(grep "^times" "$T/pvf" | wc -w)" = $((ns + 1)) ]' || grep -v "^ *[0-9]* *0x" "$T/pvf" | tail -5
+# every ParaView XDMF reader (XDMFReader, Xdmf3ReaderS, Xdmf3ReaderT), every time step: counts,
+# cell types and connectivity, every array equal to the HDF5 data
+(cd / && timeout 240 xvfb-run -a -s "-screen 0 640x480x24" pvbatch "$HERE/pv_readers.py" \
+    scene "$T/sub/s.xmf" "$T/sub/s.h5" results "$T/sub/r.xmf" "$T/sub/r.h5" \
+    results "$T/sub/f.xmf" "$T/sub/f.h5") >"$T/pvr" 2>&1; rc=$?
+check "paraview readers match HDF5" '[ $rc -eq 0 ] && grep -q "^pv_readers: ok" "$T/pvr"' || grep "MISMATCH\|Error\|error" "$T/pvr" | head
+nb=$(h5dump -d /bonds/i -H "$T/sub/s.h5" | grep -o "( [0-9]* )" | head -1 | tr -dc 0-9)
+for rd in XDMFReader Xdmf3ReaderS Xdmf3ReaderT; do
+    check "$rd scene: $np points, $np + $nb cells" 'grep -q "^$rd scene - points $np cells $((np + nb))$" "$T/pvr"'
+    check "$rd results: 250 points, 875 cells" 'grep -q "^$rd results static_peak points 250 cells 875$" "$T/pvr"'
+    check "$rd fatigue: $ns steps of 16 points, 44 cells" '[ "$(grep -c "^$rd results cycle_[0-9]* points 16 cells 44$" "$T/pvr")" = $ns ]'
+done
 echo "cli_views: $pass passed, $fail failed"
 [ $fail -eq 0 ]
