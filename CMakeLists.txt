@@ -75,7 +75,13 @@ add_custom_target(uhpc_gitrev
 # ---- core library: errors, files, config, HDF5 scene ----
 # Static always (the uhpc command links it); with UHPC_SHARED also libuhpc_core.so from the same
 # sources, compiled a second time as position-independent code so the static path stays as fast.
-option(UHPC_SHARED "Also build and install the core and solver libraries as shared libraries" ON)
+# (off by default in a sanitizer build: its tests link the static libraries only)
+set(_uhpc_shared_default ON)
+if(UHPC_SANITIZE)
+  set(_uhpc_shared_default OFF)
+endif()
+option(UHPC_SHARED "Also build and install the core and solver libraries as shared libraries"
+       ${_uhpc_shared_default})
 set(UHPC_LIB_SUFFIXES "")
 if(UHPC_SHARED)
   list(APPEND UHPC_LIB_SUFFIXES _shared)
