@@ -67,10 +67,17 @@ if [ $SHARED -eq 1 ] && "$T/P/bin/uhpc" --version | grep -q 'CUDA not built'; th
         awk '/^$/ || /:$/ { next } NF == 3 && $3 !~ /^uhpc_/ && $3 != "_init" && $3 != "_fini" { print $3 }')
     check "shared libraries export only uhpc_ symbols" '[ -z "$dsyms" ]' || echo "$dsyms" | head
 fi
-# the command reports the revision of the tree it was built from (taken at build time)
+# the revision: cmake/uhpc_gitrev.cmake (run by every build) gives the tree's git describe, and
+# the installed command reports what the last build generated. (A tree committed to after the
+# last build is only noted: the build, not this test, is behind.)
 if desc=$(git -C "$SRC" describe --tags --always --dirty --match 'v[0-9]*' 2>/dev/null) &&
     [ "$(cd "$(git -C "$SRC" rev-parse --show-toplevel)" && pwd -P)" = "$(cd "$SRC" && pwd -P)" ]; then
-    check "uhpc --version names git $desc" '"$T/P/bin/uhpc" --version | grep -qF "(git $desc,"'
+    cmake -DSRC="$SRC" -DOUT="$T/rev.h" -DREV= -P "$SRC/cmake/uhpc_gitrev.cmake" >/dev/null 2>&1
+    check "build-time revision is git describe ($desc)" 'grep -qxF "#define UHPC_GIT_REV \"$desc\"" "$T/rev.h"' || cat "$T/rev.h"
 fi
+built=$(sed -n 's/^#define UHPC_GIT_REV "\(.*\)"$/\1/p' "$BUILD/generated/uhpc_gitrev.h" 2>/dev/null)
+check "uhpc --version names the built revision ($built)" '[ -n "$built" ] && "$T/P/bin/uhpc" --version | grep -qF "(git $built,"'
+[ -n "${desc:-}" ] && [ "$built" != "$desc" ] &&
+    echo "cli_install: note: built at $built, the tree is now $desc (rebuild to update)"
 echo "cli_install: $pass passed, $fail failed"
 [ $fail -eq 0 ]
