@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 #include <tiffio.h>
 #include <zlib.h>
 
@@ -83,6 +84,26 @@ static img_format sniff(const char *path)
     if (n >= 2 && m[0] == 'B' && m[1] == 'M')
         return FMT_BMP;
     return FMT_UNKNOWN;
+}
+
+/* A file cannot decode to more bytes than its codec's best compression ratio allows (deflate at
+ * most 1032:1, LZW 4096 bytes per 9-bit code, PackBits 128 bytes per 2, none 1:1), so a header
+ * declaring more pixels than that is corrupt or truncated and is refused before any allocation:
+ * a 54-byte BMP or a few-byte TIFF header may otherwise declare gigabytes. */
+static int declared_size_check(const char *path, const char *kind, double w, double h,
+                               double bytes_px, double ratio)
+{
+    struct stat st;
+    if (stat(path, &st) != 0)
+        return 0; /* the reader reports the open error */
+    double need = w * h * bytes_px, room = (double)st.st_size * ratio + 4096;
+    if (need > room)
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: %s header declares %.0f x %.0f pixels (%.0f bytes of samples), "
+                              "more than the file's %lld bytes can hold; the file is truncated "
+                              "or corrupt",
+                              path, kind, w, h, need, (long long)st.st_size);
+    return 0;
 }
 
 static int open_error(const char *path, img_format f)
@@ -184,6 +205,16 @@ static int tiff_header(TIFF *t, const char *path, tiff_hdr *hd)
     if (hd->spp > 1 && hd->planar != PLANARCONFIG_CONTIG && hd->photo == PHOTOMETRIC_RGB)
         return uhpc_error_set(
             UHPC_EFORMAT, "%s: planar (separate) RGB is not supported; expected greyscale", path);
+    uint16_t comp = COMPRESSION_NONE;
+    TIFFGetFieldDefaulted(t, TIFFTAG_COMPRESSION, &comp);
+    double ratio = comp == COMPRESSION_NONE       ? 1
+                   : comp == COMPRESSION_PACKBITS ? 64
+                   : comp == COMPRESSION_LZW      ? 4096 * 8 / 9.0
+                   : comp == COMPRESSION_ADOBE_DEFLATE || comp == COMPRESSION_DEFLATE ? 1032
+                                                                                       : 65536;
+    double spp = hd->spp ? hd->spp : 1;
+    if (declared_size_check(path, "TIFF", hd->w, hd->h, spp * hd->bps / 8.0, ratio))
+        return -1;
     return 0;
 }
 
@@ -390,6 +421,9 @@ static int png_read(const char *path, uhpc_image *img, uhpc_image_info *info)
         uhpc_error_set(UHPC_EFORMAT, "%s: image has zero size", path);
         goto fail;
     }
+    if (declared_size_check(path, "PNG", w, h,
+                            png_get_channels(p, pi) * bd / 8.0, 1032))
+        goto fail;
     if (ct == PNG_COLOR_TYPE_PALETTE)
         png_set_palette_to_rgb(p);
     if (ct == PNG_COLOR_TYPE_GRAY && bd < 8)
@@ -466,6 +500,45 @@ fail:
 }
 
 /* ---- BMP via stb_image (8-bit per channel) ---- */
+/* stb_image reads uncompressed BMP only and zero-fills what a truncated file lacks, so the pixel
+ * array the header declares (rows padded to 4 bytes, from the data offset) must be in the file. */
+static int bmp_size_check(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return 0; /* stb_image reports it */
+    unsigned char h[54] = {0};
+    size_t n = fread(h, 1, sizeof h, f);
+    fclose(f);
+    uint32_t hsize = h[14] | h[15] << 8 | h[16] << 16 | (uint32_t)h[17] << 24;
+    if (n < 26 || (hsize != 12 && n < 32))
+        return uhpc_error_set(UHPC_EFORMAT, "%s: truncated BMP header (%zu bytes)", path, n);
+    double w, hh, bpp, off = h[10] | h[11] << 8 | h[12] << 16 | (uint32_t)h[13] << 24;
+    uint32_t comp = 0;
+    if (hsize == 12) { /* OS/2 header: 16-bit sizes */
+        w = h[18] | h[19] << 8;
+        hh = h[20] | h[21] << 8;
+        bpp = h[24] | h[25] << 8;
+    } else {
+        w = (int32_t)(h[18] | h[19] << 8 | h[20] << 16 | (uint32_t)h[21] << 24);
+        hh = fabs((double)(int32_t)(h[22] | h[23] << 8 | h[24] << 16 | (uint32_t)h[25] << 24));
+        bpp = h[28] | h[29] << 8;
+        comp = h[30] | h[31] << 8 | h[32] << 16 | (uint32_t)h[33] << 24;
+    }
+    if (comp == 1 || comp == 2 || !(w > 0) || !(hh > 0) || !(bpp > 0))
+        return 0; /* compressed or empty: stb_image refuses it with its reason */
+    struct stat st;
+    if (stat(path, &st) != 0)
+        return 0;
+    double need = off + ceil(w * bpp / 32) * 4 * hh;
+    if (need > (double)st.st_size)
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: truncated BMP: the header declares %.0f x %.0f pixels at %.0f "
+                              "bits (%.0f bytes with the header) but the file has %lld bytes",
+                              path, w, hh, bpp, need, (long long)st.st_size);
+    return 0;
+}
+
 static int bmp_read(const char *path, uhpc_image *img, uhpc_image_info *info)
 {
     int w, h, ch;
@@ -473,6 +546,8 @@ static int bmp_read(const char *path, uhpc_image *img, uhpc_image_info *info)
         return uhpc_error_set(UHPC_EFORMAT, "%s: unreadable BMP: %s", path, stbi_failure_reason());
     if (w <= 0 || h <= 0)
         return uhpc_error_set(UHPC_EFORMAT, "%s: image has zero size", path);
+    if (bmp_size_check(path))
+        return -1;
     if (info) {
         info->width = (size_t)w;
         info->height = (size_t)h;
