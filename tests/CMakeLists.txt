@@ -45,3 +45,4 @@ uhpc_unit_test(test_cfg_tables SOURCES hostile/test_cfg_tables.c
 uhpc_unit_test(test_run_files SOURCES hostile/test_run_files.c LIBS uhpc_solver)
 uhpc_cli_test(cli_disk_full hostile/cli_disk_full.sh)
 uhpc_cli_test(cli_numeric_options hostile/cli_numeric_options.sh)
+uhpc_cli_test(cli_hostile_images hostile/cli_hostile_images.sh)

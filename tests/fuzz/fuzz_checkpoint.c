@@ -2,7 +2,6 @@
  * to a valid fatigue checkpoint of a small lattice, which uhpc_run then resumes from (the
  * checkpoint reader and its validation in solver/io.c, then the remaining cycle). A refused
  * checkpoint must give a message naming it and leave no results file behind. */
-#define _GNU_SOURCE
 #include "fuzz_file.h"
 #include "fuzz_h5.h"
 #include "uhpc/core.h"
