@@ -359,10 +359,15 @@ extern "C" int uhpc_mesh_load_shells(const char *path, const uhpc_mesh_opts *o, 
         bool finite = true;
         for (auto &p : pts)
             finite = finite && std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z());
+        // faces of fewer than 3 corners (a PLY/OFF face list of length 0 is legal syntax) and
+        // out-of-range corners are left to check_and_build to report: the shell split below
+        // indexes each face's first corner
         bool indices_ok = true;
-        for (auto &p : polys)
+        for (auto &p : polys) {
+            indices_ok = indices_ok && p.size() >= 3;
             for (std::size_t idx : p)
                 indices_ok = indices_ok && idx < pts.size();
+        }
         if (finite && indices_ok && !polys.empty()) {
             // duplicates merged first so that an STL's per-triangle corners connect
             merged0 = PMP::merge_duplicate_points_in_polygon_soup(pts, polys);

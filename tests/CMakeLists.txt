@@ -46,3 +46,10 @@ uhpc_unit_test(test_run_files SOURCES hostile/test_run_files.c LIBS uhpc_solver)
 uhpc_cli_test(cli_disk_full hostile/cli_disk_full.sh)
 uhpc_cli_test(cli_numeric_options hostile/cli_numeric_options.sh)
 uhpc_cli_test(cli_hostile_images hostile/cli_hostile_images.sh)
+uhpc_cli_test(cli_hostile_meshes hostile/cli_hostile_meshes.sh)
+
+# CLI tests of bad options and hostile files, also run against the sanitizer build by .ci/run
+# (stage 2: `ctest -L sanitize` in build-asan); each takes seconds, about 2 min together there
+set_property(TEST cli_foundation cli_run cli_pack cli_damage_map cli_report cli_loop_stats
+             cli_export cli_disk_full cli_numeric_options cli_hostile_images cli_hostile_meshes
+             APPEND PROPERTY LABELS sanitize)

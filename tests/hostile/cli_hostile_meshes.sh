@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Mesh files with faces of fewer than three corners: exit 2 naming the file and the face, no
+# output. Found by tests/fuzz (fuzz_mesh): a PLY whose y property is misspelt ("propgrty") reads
+# as faces of 0 corners, and the shell split read the first corner of an empty face (SIGSEGV,
+# exit 139, in `uhpc pack --meshes`); OFF faces of 0 or 2 corners take the same path.
+set -u
+UHPC="$1"; T="$(mktemp -d)"; trap 'rm -rf "$T"' EXIT
+fail=0; pass=0
+check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
+refused() { # name, expected text, file
+    local name="$1" want="$2" file="$3"
+    mkdir -p "$T/o"
+    timeout 60 "$UHPC" pack --meshes "$file" --out "$T/o/x.h5" --quiet >"$T/out" 2>"$T/err"; local rc=$?
+    check "$name: exit 2 (got $rc)" '[ $rc -eq 2 ]'
+    check "$name: message names the file" 'grep -qF -- "$file" "$T/err"'
+    check "$name: message" 'grep -qF -- "$want" "$T/err" || { cat "$T/err"; false; }'
+    check "$name: no output" '[ -z "$(ls -A "$T/o")" ]'
+}
+V='0 0 0\n1 0 0\n0 1 0\n0 0 1\n'
+printf "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\npropgrty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n$V""3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" > "$T/misspelt.ply"
+printf "OFF\n4 4 0\n$V""0\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" > "$T/empty_face.off"
+printf "OFF\n4 4 0\n$V""2 0 2\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" > "$T/two_corners.off"
+refused "PLY with a misspelt property" "vertices, expected >= 3" "$T/misspelt.ply"
+refused "OFF face of 0 corners" "face 0 has 0 vertices, expected >= 3" "$T/empty_face.off"
+refused "OFF face of 2 corners" "face 0 has 2 vertices, expected >= 3" "$T/two_corners.off"
+echo "cli_hostile_meshes: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]
