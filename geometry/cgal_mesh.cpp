@@ -32,6 +32,9 @@ extern "C" {
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <fstream>
+#include <sstream>
+#include <string>
 #include <memory>
 #include <sys/stat.h>
 #include <vector>
@@ -281,6 +284,35 @@ int stl_binary_size_check(const char *path)
     return 0;
 }
 
+// CGAL's PLY header parser adds each "property" line to the last "element" declared, and with
+// none declared yet it writes through back() of an empty vector (a crash on a header whose first
+// element line is misspelt). The header is read here first, line by line as CGAL reads it (the
+// first two lines are the signature and the format), and such a property is refused.
+int ply_header_check(const char *path)
+{
+    std::ifstream in(path, std::ios::binary);
+    std::string line;
+    bool element = false;
+    for (long n = 1; std::getline(in, line); n++) {
+        if (n <= 2)
+            continue;
+        std::istringstream iss(line);
+        std::string key;
+        if (!(iss >> key))
+            return 0; // CGAL refuses a blank header line itself
+        if (key == "end_header")
+            return 0;
+        if (key == "element")
+            element = true;
+        else if (key == "property" && !element)
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: PLY header line %ld declares a property before any "
+                                  "element line",
+                                  path, n);
+    }
+    return 0;
+}
+
 // Shells: sets of faces connected through shared vertices (after merging equal points).
 std::size_t soup_components(std::size_t npts, const Polys &polys, std::vector<std::size_t> &comp)
 {
@@ -340,6 +372,8 @@ extern "C" int uhpc_mesh_load_shells(const char *path, const uhpc_mesh_opts *o, 
             return uhpc_error_set(
                 UHPC_EFORMAT, "%s: facet %ld has a non-finite coordinate (NaN or inf)", path, bad);
     }
+    if (dot && (!std::strcmp(dot, ".ply") || !std::strcmp(dot, ".PLY")) && ply_header_check(path))
+        return -1;
     uhpc_mesh *ms = NULL;
     size_t built = 0;
     try {

@@ -525,7 +525,11 @@ static int bmp_size_check(const char *path)
         bpp = h[28] | h[29] << 8;
         comp = h[30] | h[31] << 8 | h[32] << 16 | (uint32_t)h[33] << 24;
     }
-    if (comp == 1 || comp == 2 || !(w > 0) || !(hh > 0) || !(bpp > 0))
+    if (bpp != 1 && bpp != 4 && bpp != 8 && bpp != 16 && bpp != 24 && bpp != 32)
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: BMP of %.0f bits per pixel; expected 1, 4, 8, 16, 24 or 32",
+                              path, bpp);
+    if (comp == 1 || comp == 2 || !(w > 0) || !(hh > 0))
         return 0; /* compressed or empty: stb_image refuses it with its reason */
     struct stat st;
     if (stat(path, &st) != 0)

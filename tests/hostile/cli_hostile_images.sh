@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Image headers that declare more pixels than the file holds: exit 2 naming the file, quickly,
 # with no output. Found by tests/fuzz (fuzz_image): a 78-byte BMP declaring 11.6 M x 2 pixels
-# took stb_image over 10 s to zero-fill and a truncated BMP segmented with exit 0; a TIFF or PNG
-# header of a few bytes could declare gigabytes of samples before anything was read.
+# took stb_image over 10 s to zero-fill, as did one of 0 bits per pixel, and a truncated BMP
+# segmented with exit 0; a TIFF or PNG header of a few bytes could declare gigabytes of samples
+# before anything was read.
 set -u
 UHPC="$1"; T="$(mktemp -d)"; trap 'rm -rf "$T"' EXIT
 fail=0; pass=0
@@ -25,6 +26,9 @@ def bmp(w, h, bpp, pix, declared=None):
 row = bytes([16, 16, 16, 32, 32, 32, 48, 48, 48]) + b'\0' * 3
 open(t + '/ok.bmp', 'wb').write(bmp(3, 2, 24, row * 2))
 open(t + '/wide.bmp', 'wb').write(bmp(11599875, 2, 24, row * 2))
+zero = bytearray(bmp(8195, 32258, 24, row * 2))
+zero[28:30] = b'\0\0'  # 0 bits per pixel: stb_image took it as 3 bytes per pixel, 793 MB zeros
+open(t + '/zero_bpp.bmp', 'wb').write(bytes(zero))
 open(t + '/trunc.bmp', 'wb').write(bmp(3, 2, 24, row * 2)[:-5])
 # uncompressed 8-bit TIFF header declaring 60000 x 60000 pixels in one strip of 16 bytes
 e = [(256, 4, 1, 60000), (257, 4, 1, 60000), (258, 3, 1, 8), (259, 3, 1, 1), (262, 3, 1, 1),
@@ -42,6 +46,7 @@ PY
 check "the untruncated BMP is read (rc $rc)" '[ $rc -eq 0 ] || ! grep -q "ok.bmp: truncated" "$T/okerr"'
 refused "BMP declaring 11.6 M x 2" "truncated BMP: the header declares 11599875 x 2 pixels" "$T/wide.bmp"
 refused "truncated BMP" "truncated BMP" "$T/trunc.bmp"
+refused "BMP of 0 bits per pixel" "BMP of 0 bits per pixel; expected 1, 4, 8, 16, 24 or 32" "$T/zero_bpp.bmp"
 refused "TIFF header declaring 60000 x 60000" "TIFF header declares 60000 x 60000 pixels" "$T/huge.tif"
 refused "PNG header declaring 900000 x 900000" "PNG header declares 900000 x 900000 pixels" "$T/huge.png"
 echo "cli_hostile_images: $pass passed, $fail failed"
