@@ -12,7 +12,8 @@
  *   op 3    attribute -> variable-length string of the same bytes
  *   op 4    attribute deleted
  *   op 5    dataset -> `type`, rank (count % 7), dims from a..d (each % 9, or the old first dim
- *           when 255), filled with value `b`; `c` odd: created but never written
+ *           when 255), filled with value `b`; `c` odd or over 64 Ki elements: created but never
+ *           written
  *   op 6    dataset element (a | b << 8) % n set to value `c` (kept type and shape)
  *   op 7    dataset deleted
  *   op 8    dataset first dimension changed by (int8_t)a, values kept where they fit
@@ -232,9 +233,13 @@ static void fh_apply(hid_t f, const uint8_t *o)
             uint8_t b = k < 4 ? o[4 + k] : o[4];
             nd[k] = b == 255 ? (rank ? dims[0] : 1) : (hsize_t)(b % 9);
         }
-        double fill = fh_value(o[5]);
-        fh_dset_create(f, path, fh_type(o[2]), r, nd, v && o[5] % 2 ? v : &fill, v && o[5] % 2 ? n : 1,
-                       !(o[6] & 1));
+        /* more than 64 Ki elements are declared but never written (no storage in the file):
+         * the reader must refuse them from the shape, and writing them would time the harness */
+        double fill = fh_value(o[5]), total = 1;
+        for (int k = 0; k < r; k++)
+            total *= (double)nd[k];
+        fh_dset_create(f, path, fh_type(o[2]), r, nd, v && o[5] % 2 ? v : &fill,
+                       v && o[5] % 2 ? n : 1, !(o[6] & 1) && total <= 65536);
     } else if (op == 6 && v && n) {
         v[(o[4] | o[5] << 8) % n] = fh_value(o[6]);
         hid_t ds = H5Dopen2(f, path, H5P_DEFAULT);
