@@ -211,7 +211,7 @@ static int tiff_header(TIFF *t, const char *path, tiff_hdr *hd)
                    : comp == COMPRESSION_PACKBITS ? 64
                    : comp == COMPRESSION_LZW      ? 4096 * 8 / 9.0
                    : comp == COMPRESSION_ADOBE_DEFLATE || comp == COMPRESSION_DEFLATE ? 1032
-                                                                                       : 65536;
+                                                                                      : 65536;
     double spp = hd->spp ? hd->spp : 1;
     if (declared_size_check(path, "TIFF", hd->w, hd->h, spp * hd->bps / 8.0, ratio))
         return -1;
@@ -421,8 +421,7 @@ static int png_read(const char *path, uhpc_image *img, uhpc_image_info *info)
         uhpc_error_set(UHPC_EFORMAT, "%s: image has zero size", path);
         goto fail;
     }
-    if (declared_size_check(path, "PNG", w, h,
-                            png_get_channels(p, pi) * bd / 8.0, 1032))
+    if (declared_size_check(path, "PNG", w, h, png_get_channels(p, pi) * bd / 8.0, 1032))
         goto fail;
     if (ct == PNG_COLOR_TYPE_PALETTE)
         png_set_palette_to_rgb(p);

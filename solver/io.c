@@ -11,6 +11,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 /* ---------------- growable tables ---------------- */
@@ -799,15 +800,23 @@ int uhpc_checkpoint_read(const char *path, uhpc_sim *s, uhpc_driver *d, char sce
         char stored[4096];
         memcpy(stored, files + 4096 * k, 4095);
         stored[4095] = 0;
+        /* an empty entry would resolve to the checkpoint's folder itself */
+        if (!stored[0]) {
+            uhpc_error_set(UHPC_EFORMAT, "%s: snap_files[%lld] is empty, expected a file name",
+                           path, k);
+            goto done;
+        }
         snap_path_resolve(path, stored, d->snaps[k].file);
         d->snaps[k].time = sd[4 * k], d->snaps[k].stress = sd[4 * k + 1];
         d->snaps[k].strain = sd[4 * k + 2];
         d->snaps[k].cycle = si[2 * k], d->snaps[k].kind = (int)si[2 * k + 1];
-        if (!uhpc_file_exists(d->snaps[k].file)) {
+        struct stat st;
+        if (stat(d->snaps[k].file, &st) != 0 || !S_ISREG(st.st_mode)) {
             uhpc_error_set(UHPC_ENOTFOUND,
-                           "%s: snapshot file %s referenced by the checkpoint is "
-                           "missing",
-                           path, d->snaps[k].file);
+                           "%s: snapshot file %s (snap_files[%lld]) referenced by the checkpoint "
+                           "is %s",
+                           path, d->snaps[k].file, k,
+                           uhpc_file_exists(d->snaps[k].file) ? "not a regular file" : "missing");
             goto done;
         }
     }

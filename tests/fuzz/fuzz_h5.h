@@ -77,18 +77,18 @@ static int fh_index(const char *file)
 
 static hid_t fh_type(uint8_t t)
 {
-    const hid_t T[] = {H5T_NATIVE_DOUBLE, H5T_NATIVE_FLOAT,  H5T_NATIVE_INT8,   H5T_NATIVE_UINT8,
-                       H5T_NATIVE_INT16,  H5T_NATIVE_INT32,  H5T_NATIVE_UINT32, H5T_NATIVE_LLONG,
-                       H5T_NATIVE_ULLONG, H5T_STD_I32BE,     H5T_IEEE_F64BE,    H5T_NATIVE_HBOOL};
+    const hid_t T[] = {H5T_NATIVE_DOUBLE, H5T_NATIVE_FLOAT, H5T_NATIVE_INT8,   H5T_NATIVE_UINT8,
+                       H5T_NATIVE_INT16,  H5T_NATIVE_INT32, H5T_NATIVE_UINT32, H5T_NATIVE_LLONG,
+                       H5T_NATIVE_ULLONG, H5T_STD_I32BE,    H5T_IEEE_F64BE,    H5T_NATIVE_HBOOL};
     return T[t % (sizeof T / sizeof T[0])];
 }
 
 static double fh_value(uint8_t v)
 {
-    const double V[] = {0,     1,         -1,         0.5,      NAN,          INFINITY,
-                        -INFINITY, 1e308, -1e308,     1e-320,   2147483648.0, 1099511627776.0,
-                        9.3e18, -9.3e18,  255,        256,      65536,        3,
-                        1e-12, 2e-3,      7,          99,       1e15,         -1e12};
+    const double V[] = {0,         1,       -1,     0.5,    NAN,          INFINITY,
+                        -INFINITY, 1e308,   -1e308, 1e-320, 2147483648.0, 1099511627776.0,
+                        9.3e18,    -9.3e18, 255,    256,    65536,        3,
+                        1e-12,     2e-3,    7,      99,     1e15,         -1e12};
     return V[v % (sizeof V / sizeof V[0])];
 }
 

@@ -161,6 +161,11 @@ static void test_bad_values(void **st)
     fresh();
     assert_int_equal(hm_set_double(g_bad, "sim/v", 0, NAN), 0);
     expect_refused("/sim/v row 0", "finite");
+    /* an empty snapshot entry resolved to the checkpoint's folder, and the resumed run then
+     * failed copying it with exit 1 and a message naming neither file (found by fuzz_checkpoint) */
+    fresh();
+    assert_int_equal(hm_set_double(g_bad, "driver/snap_files", 0, 0), 0);
+    expect_refused("snap_files[0] is empty", NULL);
     fresh();
     hsize_t d5[5] = {4, 1, 1, 1, 1};
     assert_int_equal(hm_dataset(g_bad, "driver/ts_time", H5T_NATIVE_DOUBLE, 5, d5, 1), 0);
