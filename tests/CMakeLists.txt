@@ -49,7 +49,7 @@ uhpc_cli_test(cli_hostile_images hostile/cli_hostile_images.sh)
 uhpc_cli_test(cli_hostile_meshes hostile/cli_hostile_meshes.sh)
 
 # CLI tests of bad options and hostile files, also run against the sanitizer build by .ci/run
-# (stage 2b: `ctest -L sanitize` in build-asan); the packing, export and report tests are left
-# out, being 5-10x slower there (cli_pack alone took 296 s)
-set_property(TEST cli_foundation cli_run cli_damage_map cli_disk_full cli_numeric_options
-             cli_hostile_images cli_hostile_meshes APPEND PROPERTY LABELS sanitize)
+# (stage 2b: `ctest -L sanitize` in build-asan); tests that pack, simulate or fill a disk are
+# left out, being far slower there (cli_pack took 296 s, cli_run and cli_disk_full over 4 min)
+set_property(TEST cli_foundation cli_damage_map cli_numeric_options cli_hostile_images
+             cli_hostile_meshes APPEND PROPERTY LABELS sanitize)
