@@ -46,3 +46,11 @@ uhpc_unit_test(test_cfg_tables SOURCES hostile/test_cfg_tables.c
 uhpc_unit_test(test_run_files SOURCES hostile/test_run_files.c LIBS uhpc_solver)
 uhpc_cli_test(cli_disk_full hostile/cli_disk_full.sh)
 uhpc_cli_test(cli_numeric_options hostile/cli_numeric_options.sh)
+uhpc_cli_test(cli_hostile_images hostile/cli_hostile_images.sh)
+uhpc_cli_test(cli_hostile_meshes hostile/cli_hostile_meshes.sh)
+
+# CLI tests of bad options and hostile files, also run against the sanitizer build by .ci/run
+# (stage 2b: `ctest -L sanitize` in build-asan); tests that pack, simulate or fill a disk are
+# left out, being far slower there (cli_pack took 296 s, cli_run and cli_disk_full over 4 min)
+set_property(TEST cli_foundation cli_damage_map cli_numeric_options cli_hostile_images
+             cli_hostile_meshes APPEND PROPERTY LABELS sanitize)
