@@ -287,12 +287,15 @@ int stl_binary_size_check(const char *path)
 // CGAL's PLY header parser adds each "property" line to the last "element" declared, and with
 // none declared yet it writes through back() of an empty vector (a crash on a header whose first
 // element line is misspelt). The header is read here first, line by line as CGAL reads it (the
-// first two lines are the signature and the format), and such a property is refused.
+// first two lines are the signature and the format), and such a property is refused. Its
+// vertex reader also crashes on integer coordinates (it reads x, y, z as floating point only),
+// so the vertex coordinates must be declared float or double.
 int ply_header_check(const char *path)
 {
     std::ifstream in(path, std::ios::binary);
     std::string line;
     bool element = false;
+    std::string elem;
     for (long n = 1; std::getline(in, line); n++) {
         if (n <= 2)
             continue;
@@ -302,13 +305,27 @@ int ply_header_check(const char *path)
             return 0; // CGAL refuses a blank header line itself
         if (key == "end_header")
             return 0;
-        if (key == "element")
+        if (key == "element") {
             element = true;
-        else if (key == "property" && !element)
+            elem.clear();
+            iss >> elem;
+        } else if (key == "property" && !element) {
             return uhpc_error_set(UHPC_EFORMAT,
                                   "%s: PLY header line %ld declares a property before any "
                                   "element line",
                                   path, n);
+        } else if (key == "property" && elem == "vertex") {
+            std::string type, name;
+            iss >> type >> name;
+            bool coord = name == "x" || name == "y" || name == "z";
+            bool real = type == "float" || type == "double" || type == "float32" ||
+                        type == "float64";
+            if (coord && !real)
+                return uhpc_error_set(UHPC_EFORMAT,
+                                      "%s: PLY header line %ld: vertex coordinate %s is of type "
+                                      "%s, expected float or double",
+                                      path, n, name.c_str(), type.c_str());
+        }
     }
     return 0;
 }

@@ -4,7 +4,8 @@
 # as faces of 0 corners, and the shell split read the first corner of an empty face (SIGSEGV,
 # exit 139, in `uhpc pack --meshes`); OFF faces of 0 or 2 corners take the same path. A PLY header
 # whose first "element" line is misspelt made CGAL's reader attach the next property to an element
-# that does not exist (a write through an empty vector's back()).
+# that does not exist (a write through an empty vector's back()); one with integer vertex
+# coordinates crashed its vertex reader.
 set -u
 UHPC="$1"; T="$(mktemp -d)"; trap 'rm -rf "$T"' EXIT
 fail=0; pass=0
@@ -25,6 +26,9 @@ printf "OFF\n4 4 0\n$V""2 0 2\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" > "$T/two_corners.of
 refused "PLY with a misspelt property" "vertices, expected >= 3" "$T/misspelt.ply"
 printf "ply\nformat ascii 1.0\nelemeelementnt vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n$V""3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" > "$T/property_first.ply"
 refused "PLY property before any element" "PLY header line 4 declares a property before any element line" "$T/property_first.ply"
+# CGAL's PLY vertex reader crashed on integer coordinates (found by fuzz_mesh)
+printf "ply\nformat ascii 1.0\nelement vertex 4\nproperty int x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" > "$T/int_coords.ply"
+refused "PLY with integer coordinates" "PLY header line 4: vertex coordinate x is of type int, expected float or double" "$T/int_coords.ply"
 refused "OFF face of 0 corners" "face 0 has 0 vertices, expected >= 3" "$T/empty_face.off"
 refused "OFF face of 2 corners" "face 0 has 2 vertices, expected >= 3" "$T/two_corners.off"
 echo "cli_hostile_meshes: $pass passed, $fail failed"
