@@ -350,6 +350,8 @@ static int reversal_loop(uhpc_runctx *c, uhpc_progress *pr)
             }
             d->cur_cycle = k;
         }
+        if (!d->done)
+            uhpc_progress_update(pr, 0.5 * (double)d->cur_cycle); /* half cycles between turns */
         if (!d->done && uhpc_run_poll(c))
             return -1;
     }
@@ -397,6 +399,9 @@ int uhpc_protocol_fatigue_loop(uhpc_runctx *c)
         }
         if (step > d->steps_ramp) {
             long long sin_ = (step - d->steps_ramp) % d->steps_cycle;
+            /* within the cycle too: a CPU cycle can take minutes (the module throttles) */
+            if (sin_)
+                uhpc_progress_update(&pr, (double)(cyc - 1) + (double)sin_ / d->steps_cycle);
             if (sin_ == half) {
                 upper_indicators(d, &r);
                 if (take_upper_snapshot(c, cyc, &r))

@@ -175,10 +175,63 @@ static void test_reversal_run(void **state)
     free(pmax), free(pmin), free(t), free(cyc);
 }
 
+/* the fatigue progress moves within a cycle, not once per cycle (a CPU cycle can take minutes):
+ * a sink sees fractional cycle counts during the first cycles */
+typedef struct {
+    int fractional, calls;
+} prog_seen;
+static void prog_sink(void *ctx, const char *label, double done, double total, double elapsed)
+{
+    (void)total, (void)elapsed;
+    prog_seen *p = ctx;
+    if (strcmp(label, "fatigue cycles"))
+        return;
+    p->calls++;
+    if (done > 0 && done < 2 && done != floor(done))
+        p->fractional++;
+}
+
+static void test_progress_within_cycle(void **state)
+{
+    (void)state;
+    uhpc_scene s;
+    tu_lattice(&s, 2, 2, 4, 0.48e-3, 0.05, 0.85);
+    char scene[4096], out[4096];
+    tu_path(scene, sizeof scene, "prog_scene.h5");
+    tu_path(out, sizeof out, "prog_results.h5");
+    assert_int_equal(uhpc_scene_write(&s, scene), 0);
+    uhpc_scene_free(&s);
+    const char *params = "{\"damping\": 0.3,"
+                         " \"fatigue\": {\"reference_strength_pa\": 40e6, \"cycle_period_s\": 4e-5,"
+                         "  \"max_cycles\": 2},"
+                         " \"output\": {\"output_every\": 20, \"checkpoint_every\": 0}}";
+    char pp[4200];
+    snprintf(pp, sizeof pp, "%s.params.json", out);
+    tu_write_text(pp, params);
+    prog_seen seen = {0, 0};
+    uhpc_progress_set_sink(prog_sink, &seen);
+    uhpc_run_opts o = {.scene_path = scene,
+                       .out_path = out,
+                       .params_path = pp,
+                       .protocol = UHPC_PROTOCOL_FATIGUE,
+                       .device = UHPC_DEVICE_CPU,
+                       .quiet = 0,
+                       .command_line = "test"};
+    uhpc_quiet = 0;
+    uhpc_run_summary sum;
+    int rc = uhpc_run(&o, &sum);
+    uhpc_progress_set_sink(NULL, NULL);
+    uhpc_quiet = 1;
+    assert_int_equal(rc, 0);
+    fprintf(stderr, "progress: %d calls, %d within a cycle\n", seen.calls, seen.fractional);
+    assert_true(seen.fractional >= 10);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_fatigue_fails), cmocka_unit_test(test_reference_from_static),
-        cmocka_unit_test(test_reversal_law), cmocka_unit_test(test_reversal_run)};
+        cmocka_unit_test(test_reversal_law), cmocka_unit_test(test_reversal_run),
+        cmocka_unit_test(test_progress_within_cycle)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
