@@ -1,4 +1,5 @@
-/* uhpc pipeline CONFIG [--out DIR] [--force STAGE]... [--verbose] [--json] [--quiet] */
+/* uhpc pipeline CONFIG [--out DIR] [--force STAGE]... [--threads N] [--verbose] [--json]
+ * [--quiet] */
 #include "cli.h"
 #include "uhpc/pipeline.h"
 
@@ -9,8 +10,8 @@
 #include <unistd.h>
 
 static const char *help =
-    "usage: uhpc pipeline CONFIG.json [--out DIR] [--force STAGE]... [--verbose] [--json]\n"
-    "                     [--quiet]\n\n"
+    "usage: uhpc pipeline CONFIG.json [--out DIR] [--force STAGE]... [--threads N] [--verbose]\n"
+    "                     [--json] [--quiet]\n\n"
     "Runs the image-to-model chain: [stitch ->] segment -> correlation -> pack -> damage_map ->\n"
     "run -> report, each stage in its own folder under DIR. A stage whose inputs (by content hash) "
     "and\n"
@@ -20,6 +21,8 @@ static const char *help =
     "               \"output\", else out/NAME with NAME the configuration's \"name\")\n"
     "--force STAGE  run STAGE (segment, correlation, pack, damage_map, run, report, stitch)\n"
     "               even when up to date; all = every stage; repeatable\n"
+    "--threads N    worker threads of every stage (default: OMP_NUM_THREADS or all cores;\n"
+    "               a run stage's own \"threads\" key wins)\n"
     "--verbose      show each stage's own output (progress, notes) as it runs; it always goes\n"
     "               to the stage folder's log.txt\n"
     "--json         print the summary (output paths, mean clinker ratio, stages with time,\n"
@@ -33,13 +36,11 @@ static const char *help =
 int uhpc_cmd_pipeline(int argc, char **argv)
 {
     const char *cmd = "pipeline";
-    static const struct option opts[] = {{"out", required_argument, 0, 'o'},
-                                         {"force", required_argument, 0, 'f'},
-                                         {"json", no_argument, 0, 'j'},
-                                         {"quiet", no_argument, 0, 'q'},
-                                         {"verbose", no_argument, 0, 'v'},
-                                         {"help", no_argument, 0, 'h'},
-                                         {0, 0, 0, 0}};
+    static const struct option opts[] = {
+        {"out", required_argument, 0, 'o'}, {"force", required_argument, 0, 'f'},
+        {"json", no_argument, 0, 'j'},      {"quiet", no_argument, 0, 'q'},
+        {"verbose", no_argument, 0, 'v'},   {"threads", required_argument, 0, 'R'},
+        {"help", no_argument, 0, 'h'},      {0, 0, 0, 0}};
     uhpc_pipeline_opts o = {0};
     int json = 0, c;
     optind = 1;
@@ -55,6 +56,16 @@ int uhpc_cmd_pipeline(int argc, char **argv)
         case 'v':
             o.verbose = 1;
             break;
+        case 'R': {
+            /* the stages are child processes of this executable: they inherit the variable */
+            int t;
+            if (uhpc_cli_threads("--threads", optarg, &t))
+                return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
+            char v[16];
+            snprintf(v, sizeof v, "%d", t);
+            setenv("OMP_NUM_THREADS", v, 1);
+            break;
+        }
         default: {
             int r = uhpc_cli_tail_opt(cmd, help, c, &json);
             if (r != UHPC_CLI_NEXT)

@@ -43,8 +43,12 @@ J
 }
 write_cfg "$SRC/data/grains"
 OUT="$T/out"
-"$UHPC" pipeline "$T/cfg/pipeline.json" --out "$OUT" > "$T/o1" 2> "$T/e1"; rc=$?
+"$UHPC" pipeline "$T/cfg/pipeline.json" --out "$T/bad" --threads 0 > /dev/null 2> "$T/e0"; rc=$?
+check "--threads 0: exit 2, nothing written" '[ $rc -eq 2 ] && grep -q "threads" "$T/e0" && [ ! -e "$T/bad" ]'
+"$UHPC" pipeline "$T/cfg/pipeline.json" --out "$OUT" --threads 1 > "$T/o1" 2> "$T/e1"; rc=$?
 check "first run ok" '[ $rc -eq 0 ]' || cat "$T/e1"
+# --threads reaches the stages (segment.json records the threads it ran with)
+check "--threads 1 reaches the segment stage" 'grep -q "\"threads\": 1\b" $(find "$OUT/segment" -name segment.json | head -1)'
 check "report written" '[ -s "$OUT/report/run.html" ] && [ -s "$OUT/correlation/correlation.html" ]'
 check "report sections" 'grep -qi "hysteresis" "$OUT/report/run.html" && grep -qi "clinker" "$OUT/correlation/correlation.html"'
 check "prints where the report is" 'grep -q "report: .*run.html" "$T/o1"'
