@@ -7,16 +7,26 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+/* a bonded lattice of nx x ny x nz particles written as TAG_scene.h5, results path TAG_results.h5
+ */
+static void lattice_files(int nx, int ny, int nz, const char *tag, char scene[4096], char out[4096])
+{
+    uhpc_scene s;
+    tu_lattice(&s, nx, ny, nz, 0.48e-3, 0.05, 0.85);
+    char name[256];
+    snprintf(name, sizeof name, "%s_scene.h5", tag);
+    tu_path(scene, 4096, name);
+    snprintf(name, sizeof name, "%s_results.h5", tag);
+    tu_path(out, 4096, name);
+    assert_int_equal(uhpc_scene_write(&s, scene), 0);
+    uhpc_scene_free(&s);
+}
+
 static void test_fatigue_fails(void **state)
 {
     (void)state;
-    uhpc_scene s;
-    tu_lattice(&s, 3, 3, 6, 0.48e-3, 0.05, 0.85);
     char scene[4096], out[4096];
-    tu_path(scene, sizeof scene, "fat_scene.h5");
-    tu_path(out, sizeof out, "fat_results.h5");
-    assert_int_equal(uhpc_scene_write(&s, scene), 0);
-    uhpc_scene_free(&s);
+    lattice_files(3, 3, 6, "fat", scene, out);
     const char *params = getenv("TU_FAT_PARAMS");
     if (!params)
         params = "{\"damping\": 0.3,"
@@ -132,13 +142,8 @@ static void test_reversal_law(void **state)
 static void test_reversal_run(void **state)
 {
     (void)state;
-    uhpc_scene s;
-    tu_lattice(&s, 3, 3, 6, 0.48e-3, 0.05, 0.85);
     char scene[4096], out[4096];
-    tu_path(scene, sizeof scene, "rev_scene.h5");
-    tu_path(out, sizeof out, "rev_results.h5");
-    assert_int_equal(uhpc_scene_write(&s, scene), 0);
-    uhpc_scene_free(&s);
+    lattice_files(3, 3, 6, "rev", scene, out);
     const char *params = "{\"damping\": 0.3,"
                          " \"fatigue\": {\"reference_strength_pa\": 40e6, \"cycle_period_s\": 4e-5,"
                          "  \"max_cycles\": 4, \"control\": \"reversal\"},"
@@ -194,13 +199,8 @@ static void prog_sink(void *ctx, const char *label, double done, double total, d
 static void test_progress_within_cycle(void **state)
 {
     (void)state;
-    uhpc_scene s;
-    tu_lattice(&s, 2, 2, 4, 0.48e-3, 0.05, 0.85);
     char scene[4096], out[4096];
-    tu_path(scene, sizeof scene, "prog_scene.h5");
-    tu_path(out, sizeof out, "prog_results.h5");
-    assert_int_equal(uhpc_scene_write(&s, scene), 0);
-    uhpc_scene_free(&s);
+    lattice_files(2, 2, 4, "prog", scene, out);
     const char *params = "{\"damping\": 0.3,"
                          " \"fatigue\": {\"reference_strength_pa\": 40e6, \"cycle_period_s\": 4e-5,"
                          "  \"max_cycles\": 2},"
