@@ -100,27 +100,6 @@ int uhpc_protocol_fatigue_setup(uhpc_runctx *c)
                   "fatigue.cycle_period_s >= %.2g",
                   p->cycle_period, p->cycle_period / transit, transit, 20 * transit);
     uhpc_platen *pl = &s->pl;
-    if (!strcmp(p->control, "reversal")) {
-        /* the speed at which the elastic specimen would span F_lo..F_hi in half the period */
-        pl->mode = UHPC_PLATEN_REVERSAL;
-        pl->F_lo = d->F_lo;
-        pl->F_hi = d->F_hi;
-        pl->n_rev = 0;
-        pl->steps_ramp = d->steps_ramp;
-        pl->steps_cycle = d->steps_cycle;
-        pl->k_est = E * s->area / s->H0;
-        pl->v_top = -1;
-        reversal_speed(pl, p->cycle_period);
-        pl->tau_c = p->ctrl_tau * (double)d->steps_cycle * dt;
-        pl->v_max = p->v_max;
-        d->rolling_interval = 1;
-        d->cur_cycle = 0; /* reversals seen by the loop */
-        d->n_f = -1;
-        uhpc_reductions r0;
-        memset(&r0, 0, sizeof r0);
-        cycle_reset(d, &r0);
-        return 0;
-    }
     pl->mode = UHPC_PLATEN_FORCE;
     pl->F_lo = d->F_lo;
     pl->F_hi = d->F_hi;
@@ -129,8 +108,15 @@ int uhpc_protocol_fatigue_setup(uhpc_runctx *c)
     pl->k_est = E * s->area / s->H0;
     pl->tau_c = p->ctrl_tau * (double)d->steps_cycle * dt;
     pl->v_max = p->v_max;
+    pl->n_rev = 0;
+    if (!strcmp(p->control, "reversal")) {
+        /* the speed at which the elastic specimen would span F_lo..F_hi in half the period */
+        pl->mode = UHPC_PLATEN_REVERSAL;
+        pl->v_top = -1;
+        reversal_speed(pl, p->cycle_period);
+    }
     d->rolling_interval = 1;
-    d->cur_cycle = 0;
+    d->cur_cycle = 0; /* under force reversal: the reversals the loop has handled */
     d->n_f = -1;
     uhpc_reductions r0;
     memset(&r0, 0, sizeof r0);
