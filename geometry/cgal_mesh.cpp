@@ -28,7 +28,9 @@ extern "C" {
 #include <CGAL/Side_of_triangle_mesh.h>
 #include <CGAL/boost/graph/helpers.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -284,13 +286,27 @@ int stl_binary_size_check(const char *path)
     return 0;
 }
 
+// A whole token as a decimal integer (no fraction, no exponent).
+bool token_integer(const std::string &t, long long *v)
+{
+    if (t.empty())
+        return false;
+    char *end = nullptr;
+    errno = 0;
+    long long x = std::strtoll(t.c_str(), &end, 10);
+    if (errno || *end)
+        return false;
+    *v = x;
+    return true;
+}
+
 // CGAL's PLY header parser adds each "property" line to the last "element" declared, and with
 // none declared yet it writes through back() of an empty vector (a crash on a header whose first
 // element line is misspelt). The header is read here first, line by line as CGAL reads it (the
 // first two lines are the signature and the format), and such a property is refused. Its
 // vertex reader also crashes on integer coordinates (it reads x, y, z as floating point only),
 // so the vertex coordinates must be declared float or double.
-int ply_header_check(const char *path)
+int ply_header_check(const char *path, long long fsize)
 {
     std::ifstream in(path, std::ios::binary);
     std::string line;
@@ -308,7 +324,17 @@ int ply_header_check(const char *path)
         if (key == "element") {
             element = true;
             elem.clear();
-            iss >> elem;
+            std::string count;
+            iss >> elem >> count;
+            // CGAL reads as many records as the header declares, past the end of the data: a
+            // count of 1e9 in a small file grew its vertex vector to gigabytes. Every record
+            // takes at least one byte.
+            long long k;
+            if (!token_integer(count, &k) || k < 0 || k > fsize)
+                return uhpc_error_set(UHPC_EFORMAT,
+                                      "%s: PLY header line %ld: element %s count \"%s\", expected "
+                                      "an integer 0..%lld (the file's size in bytes)",
+                                      path, n, elem.c_str(), count.c_str(), fsize);
         } else if (key == "property" && !element) {
             return uhpc_error_set(UHPC_EFORMAT,
                                   "%s: PLY header line %ld declares a property before any "
@@ -318,13 +344,95 @@ int ply_header_check(const char *path)
             std::string type, name;
             iss >> type >> name;
             bool coord = name == "x" || name == "y" || name == "z";
-            bool real = type == "float" || type == "double" || type == "float32" ||
-                        type == "float64";
+            bool real =
+                type == "float" || type == "double" || type == "float32" || type == "float64";
             if (coord && !real)
                 return uhpc_error_set(UHPC_EFORMAT,
                                       "%s: PLY header line %ld: vertex coordinate %s is of type "
                                       "%s, expected float or double",
                                       path, n, name.c_str(), type.c_str());
+        }
+    }
+    return 0;
+}
+
+// CGAL's ASCII OFF reader sizes each face's index vector from the corner count its line
+// declares before it reads the indices, and reads the indices as doubles cast to size_t: a
+// face of 1e18 corners asks for exabytes, an index of 1e30 is undefined behaviour. The file is
+// read here first, a line a record as the format has it (header, counts, vertex lines, face
+// lines; '#' starts a comment), and such a line is refused with its number.
+int off_check(const char *path, long long fsize)
+{
+    std::ifstream in(path, std::ios::binary);
+    std::string line;
+    long n = 0;
+    std::vector<std::string> tok;
+    auto next = [&]() -> bool {
+        while (std::getline(in, line)) {
+            n++;
+            std::size_t h = line.find('#');
+            if (h != std::string::npos)
+                line.erase(h);
+            std::istringstream iss(line);
+            tok.clear();
+            std::string t;
+            while (iss >> t)
+                tok.push_back(t);
+            if (!tok.empty())
+                return true;
+        }
+        return false;
+    };
+    if (!next())
+        return 0; // empty: CGAL's own message
+    const std::string head = tok[0];
+    if (head.size() < 3 || head.compare(head.size() - 3, 3, "OFF") != 0)
+        return 0; // not an OFF header: CGAL refuses it
+    if (head.find_first_not_of("STCN", 0) != head.size() - 3)
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: line %ld: OFF variant \"%s\" is not read (expected OFF, COFF, "
+                              "NOFF or STOFF in 3-D)",
+                              path, n, head.c_str());
+    std::vector<std::string> cnt(tok.begin() + 1, tok.end());
+    if (!cnt.empty() && cnt[0] == "BINARY")
+        return uhpc_error_set(UHPC_EFORMAT, "%s: binary OFF is not read; save it as ASCII OFF",
+                              path);
+    if (cnt.empty()) {
+        if (!next())
+            return uhpc_error_set(UHPC_EFORMAT, "%s: OFF without vertex and face counts", path);
+        cnt = tok;
+    }
+    long long nv, nf;
+    if (cnt.size() < 2 || !token_integer(cnt[0], &nv) || !token_integer(cnt[1], &nf) || nv < 0 ||
+        nf < 0)
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: line %ld: expected the vertex and face counts (two integers)",
+                              path, n);
+    // every vertex and face line takes at least two bytes
+    if (nv > fsize / 2 || nf > fsize / 2)
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: line %ld declares %lld vertices and %lld faces, more than its "
+                              "%lld bytes can hold",
+                              path, n, nv, nf, fsize);
+    for (long long v = 0; v < nv; v++)
+        if (!next())
+            return 0; // short file: CGAL's own message
+    for (long long f = 0; f < nf; f++) {
+        if (!next())
+            return 0;
+        long long k;
+        if (!token_integer(tok[0], &k) || k < 0 || k > (long long)tok.size() - 1)
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: line %ld: face %lld declares \"%s\" corners with %zu "
+                                  "values on its line",
+                                  path, n, f, tok[0].c_str(), tok.size() - 1);
+        for (long long i = 1; i <= k; i++) {
+            long long ix;
+            if (!token_integer(tok[i], &ix) || ix < 0 || ix >= nv)
+                return uhpc_error_set(UHPC_EFORMAT,
+                                      "%s: line %ld: face %lld corner \"%s\" is not a vertex "
+                                      "index 0..%lld",
+                                      path, n, f, tok[i].c_str(), nv - 1);
         }
     }
     return 0;
@@ -389,7 +497,11 @@ extern "C" int uhpc_mesh_load_shells(const char *path, const uhpc_mesh_opts *o, 
             return uhpc_error_set(
                 UHPC_EFORMAT, "%s: facet %ld has a non-finite coordinate (NaN or inf)", path, bad);
     }
-    if (dot && (!std::strcmp(dot, ".ply") || !std::strcmp(dot, ".PLY")) && ply_header_check(path))
+    if (dot && (!std::strcmp(dot, ".ply") || !std::strcmp(dot, ".PLY")) &&
+        ply_header_check(path, (long long)st.st_size))
+        return -1;
+    if (dot && (!std::strcmp(dot, ".off") || !std::strcmp(dot, ".OFF")) &&
+        off_check(path, (long long)st.st_size))
         return -1;
     uhpc_mesh *ms = NULL;
     size_t built = 0;

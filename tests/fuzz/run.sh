@@ -25,11 +25,10 @@ SAN="-g -O1 -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=un
 INC="-I$SRC/include -I$SRC/tests/fuzz -I$SRC/solver -I$SRC/geometry $(pkg-config --cflags jansson hdf5 libtiff-4 libpng gsl)"
 DEF='-D_GNU_SOURCE -Wno-unknown-pragmas'
 CF="$SAN -std=c11 $INC $DEF"
-# CGAL's ASCII OFF scanner reads face indices as doubles and casts them to size_t, undefined for
-# an index such as 4.4e115; the value is an out-of-range index that check_and_build refuses, so
-# float-cast-overflow is off for the CGAL adapter alone until uhpc checks OFF face lines itself
-CXF="$SAN -std=c++17 -O2 $INC $DEF -DCGAL_NDEBUG -DCGAL_DISABLE_ROUNDING_MATH_CHECK -fno-sanitize=float-cast-overflow"
-LIBS="$(pkg-config --libs jansson hdf5 libtiff-4 libpng gsl) -lz -lcrypto -lm"
+# CGAL's ASCII OFF scanner reads face indices as doubles and casts them to size_t; uhpc checks the
+# OFF face lines first (geometry/cgal_mesh.cpp, off_check), so no such cast is reached
+CXF="$SAN -std=c++17 -O2 $INC $DEF -DCGAL_NDEBUG -DCGAL_DISABLE_ROUNDING_MATH_CHECK"
+LIBS="$(pkg-config --libs jansson hdf5 libtiff-4 libpng gsl) -ljpeg -lz -lcrypto -lm"
 CORE="core/error.c core/fileio.c core/progress.c core/config.c core/h5util.c core/scene.c
       core/scene_lattice.c core/xdmf.c core/export.c"
 SOLVER="solver/sim.c solver/cpu_loop.c solver/gpu_stub.c solver/bond_registry.c solver/params.c

@@ -29,6 +29,17 @@ refused "PLY property before any element" "PLY header line 4 declares a property
 # CGAL's PLY vertex reader crashed on integer coordinates (found by fuzz_mesh)
 printf "ply\nformat ascii 1.0\nelement vertex 4\nproperty int x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" > "$T/int_coords.ply"
 refused "PLY with integer coordinates" "PLY header line 4: vertex coordinate x is of type int, expected float or double" "$T/int_coords.ply"
+# CGAL's OFF reader allocates the corners a face line declares before reading them, and casts
+# indices read as doubles (found by fuzz_mesh: an exabyte request; undefined behaviour)
+printf "OFF\n4 4 0\n$V""1000000000000000000 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" > "$T/huge_face.off"
+refused "OFF face of 1e18 corners" "line 7: face 0 declares \"1000000000000000000\" corners with 3 values on its line" "$T/huge_face.off"
+printf "OFF\n4 4 0\n$V""3 0 2 1e30\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" > "$T/float_index.off"
+refused "OFF corner index 1e30" "line 7: face 0 corner \"1e30\" is not a vertex index 0..3" "$T/float_index.off"
+printf "OFF\n40000000 4 0\n$V" > "$T/huge_count.off"
+refused "OFF vertex count beyond the file" "declares 40000000 vertices and 4 faces, more than its" "$T/huge_count.off"
+# CGAL's PLY reader reads as many records as the header declares (found by fuzz_mesh: 3 GB)
+printf "ply\nformat ascii 1.0\nelement vertex 900000000\nproperty float x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n$V""3 0 2 1\n" > "$T/huge_count.ply"
+refused "PLY vertex count beyond the file" "PLY header line 3: element vertex count \"900000000\", expected an integer 0.." "$T/huge_count.ply"
 refused "OFF face of 0 corners" "face 0 has 0 vertices, expected >= 3" "$T/empty_face.off"
 refused "OFF face of 2 corners" "face 0 has 2 vertices, expected >= 3" "$T/two_corners.off"
 echo "cli_hostile_meshes: $pass passed, $fail failed"
