@@ -312,6 +312,7 @@ int ply_header_check(const char *path, long long fsize)
     std::string line;
     bool element = false;
     std::string elem;
+    int have = 0; // bits of the vertex coordinates x, y, z declared
     for (long n = 1; std::getline(in, line); n++) {
         if (n <= 2)
             continue;
@@ -319,6 +320,11 @@ int ply_header_check(const char *path, long long fsize)
         std::string key;
         if (!(iss >> key))
             return 0; // CGAL refuses a blank header line itself
+        if ((key == "end_header" || key == "element") && elem == "vertex" && have != 7)
+            return uhpc_error_set(UHPC_EFORMAT,
+                                  "%s: PLY header line %ld: the vertex element lacks a float x, y "
+                                  "or z",
+                                  path, n);
         if (key == "end_header")
             return 0;
         if (key == "element") {
@@ -341,8 +347,12 @@ int ply_header_check(const char *path, long long fsize)
                                   "element line",
                                   path, n);
         } else if (key == "property" && elem == "vertex") {
-            std::string type, name;
+            std::string type, name, a, b;
             iss >> type >> name;
+            if (type == "list") { // list COUNT_TYPE ITEM_TYPE NAME
+                iss >> a >> b;
+                name = b;
+            }
             bool coord = name == "x" || name == "y" || name == "z";
             bool real =
                 type == "float" || type == "double" || type == "float32" || type == "float64";
@@ -351,6 +361,8 @@ int ply_header_check(const char *path, long long fsize)
                                       "%s: PLY header line %ld: vertex coordinate %s is of type "
                                       "%s, expected float or double",
                                       path, n, name.c_str(), type.c_str());
+            if (coord)
+                have |= 1 << (name[0] - 'x');
         }
     }
     return 0;
@@ -387,7 +399,10 @@ int off_check(const char *path, long long fsize)
         return 0; // empty: CGAL's own message
     const std::string head = tok[0];
     if (head.size() < 3 || head.compare(head.size() - 3, 3, "OFF") != 0)
-        return 0; // not an OFF header: CGAL refuses it
+        return uhpc_error_set(UHPC_EFORMAT,
+                              "%s: cannot parse: line %ld starts with \"%s\", expected an OFF "
+                              "header",
+                              path, n, head.c_str());
     if (head.find_first_not_of("STCN", 0) != head.size() - 3)
         return uhpc_error_set(UHPC_EFORMAT,
                               "%s: line %ld: OFF variant \"%s\" is not read (expected OFF, COFF, "
@@ -414,9 +429,19 @@ int off_check(const char *path, long long fsize)
                               "%s: line %ld declares %lld vertices and %lld faces, more than its "
                               "%lld bytes can hold",
                               path, n, nv, nf, fsize);
-    for (long long v = 0; v < nv; v++)
+    for (long long v = 0; v < nv; v++) {
         if (!next())
             return 0; // short file: CGAL's own message
+        // three coordinates on the vertex's own line, or CGAL's records and these part ways
+        for (int k = 0; k < 3; k++) {
+            char *end = nullptr;
+            double x = k < (int)tok.size() ? std::strtod(tok[k].c_str(), &end) : NAN;
+            if (k >= (int)tok.size() || *end || !std::isfinite(x))
+                return uhpc_error_set(UHPC_EFORMAT,
+                                      "%s: line %ld: vertex %lld needs three finite coordinates",
+                                      path, n, v);
+        }
+    }
     for (long long f = 0; f < nf; f++) {
         if (!next())
             return 0;

@@ -23,7 +23,7 @@ V='0 0 0\n1 0 0\n0 1 0\n0 0 1\n'
 printf "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\npropgrty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n$V""3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" > "$T/misspelt.ply"
 printf "OFF\n4 4 0\n$V""0\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" > "$T/empty_face.off"
 printf "OFF\n4 4 0\n$V""2 0 2\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" > "$T/two_corners.off"
-refused "PLY with a misspelt property" "vertices, expected >= 3" "$T/misspelt.ply"
+refused "PLY with a misspelt property" "PLY header line 7: the vertex element lacks a float x, y or z" "$T/misspelt.ply"
 printf "ply\nformat ascii 1.0\nelemeelementnt vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n$V""3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" > "$T/property_first.ply"
 refused "PLY property before any element" "PLY header line 4 declares a property before any element line" "$T/property_first.ply"
 # CGAL's PLY vertex reader crashed on integer coordinates (found by fuzz_mesh)
@@ -40,6 +40,11 @@ refused "OFF vertex count beyond the file" "declares 40000000 vertices and 4 fac
 # CGAL's PLY reader reads as many records as the header declares (found by fuzz_mesh: 3 GB)
 printf "ply\nformat ascii 1.0\nelement vertex 900000000\nproperty float x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n$V""3 0 2 1\n" > "$T/huge_count.ply"
 refused "PLY vertex count beyond the file" "PLY header line 3: element vertex count \"900000000\", expected an integer 0.." "$T/huge_count.ply"
+# a coordinate declared as a list (found by fuzz_mesh: CGAL called through a null pointer)
+printf "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float w\nproperty list uchar int y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n$V""3 0 2 1\n" > "$T/list_coord.ply"
+refused "PLY coordinate declared as a list" "PLY header line 6: vertex coordinate y is of type list" "$T/list_coord.ply"
+printf "OFF\n4 4 0\n0 0\n0 1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n" > "$T/short_vertex.off"
+refused "OFF vertex of two coordinates" "line 3: vertex 0 needs three finite coordinates" "$T/short_vertex.off"
 refused "OFF face of 0 corners" "face 0 has 0 vertices, expected >= 3" "$T/empty_face.off"
 refused "OFF face of 2 corners" "face 0 has 2 vertices, expected >= 3" "$T/two_corners.off"
 echo "cli_hostile_meshes: $pass passed, $fail failed"
