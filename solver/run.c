@@ -390,8 +390,9 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
             goto out;
         }
         if (protocol >= 0 && protocol != (int)proto) {
-            uhpc_error_set(UHPC_EINVAL, "--protocol differs from the checkpoint's (%s)",
-                           proto ? "fatigue" : "static");
+            uhpc_error_set(
+                UHPC_EINVAL, "--resume %s: --protocol %s differs from the checkpoint's (%s)",
+                o->resume_path, protocol ? "fatigue" : "static", proto ? "fatigue" : "static");
             goto out;
         }
         protocol = (int)proto;

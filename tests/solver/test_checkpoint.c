@@ -163,6 +163,24 @@ static void test_unknown_version(void **st)
     assert_false(uhpc_file_exists(out));
 }
 
+/* resuming a fatigue checkpoint as a static run: refused, the message names the checkpoint
+ * (found by fuzz_checkpoint: it named neither file), nothing written */
+static void test_resume_wrong_protocol(void **st)
+{
+    (void)st;
+    char ck[1024], scene[1024], out[1024];
+    snprintf(ck, sizeof ck, "%s/ck_fat.ckpt.h5", tu_tmpdir());
+    snprintf(scene, sizeof scene, "%s/ck_fat_scene.h5", tu_tmpdir());
+    snprintf(out, sizeof out, "%s/ck_fat_wrong.h5", tu_tmpdir());
+    assert_true(uhpc_file_exists(ck)); /* kept by test_resume_fatigue */
+    unlink(out);
+    uhpc_run_summary sr;
+    assert_int_not_equal(tu_run(scene, out, NULL, UHPC_PROTOCOL_STATIC, ck, &sr), 0);
+    assert_non_null(strstr(uhpc_error_message(), ck));
+    assert_non_null(strstr(uhpc_error_message(), "differs from the checkpoint's (fatigue)"));
+    assert_false(uhpc_file_exists(out));
+}
+
 static void test_resume_static(void **st)
 {
     (void)st;
@@ -179,8 +197,8 @@ static void test_resume_static(void **st)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_resume_fatigue), cmocka_unit_test(test_resume_reversal),
-        cmocka_unit_test(test_resume_version_1), cmocka_unit_test(test_unknown_version),
-        cmocka_unit_test(test_resume_static)};
+        cmocka_unit_test(test_resume_fatigue),        cmocka_unit_test(test_resume_reversal),
+        cmocka_unit_test(test_resume_version_1),      cmocka_unit_test(test_unknown_version),
+        cmocka_unit_test(test_resume_wrong_protocol), cmocka_unit_test(test_resume_static)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
