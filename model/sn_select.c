@@ -5,7 +5,8 @@
  *   numeric column x:   x (pooled); x@material=m for every material m (an effect within one
  *                       material); x:s_max (with x when x is not yet in the model: the
  *                       interaction is not tested without its main effect); hinge(x, c) with the
- *                       threshold c the best of a grid of quantiles (c counts as a parameter);
+ *                       threshold c profiled (maximum likelihood between the 0.2 and 0.8
+ *                       quantiles; c counts as a parameter);
  *   categorical g:      g (treatment contrasts); g:s_max with g;
  *   material itself when not declared; s_max: s_max@material=m and hinge(s_max, c).
  * Test: likelihood ratio against the current model in its small-sample F form (df = added
@@ -36,13 +37,14 @@
 #include <string.h>
 
 #define MAXCAND 512
+#define UHPC_SN_MAXNODE 256
 
 void uhpc_sn_select_opts_default(uhpc_sn_select_opts *o)
 {
     o->alpha = 0.05;
     o->min_effect = 0.05;
     o->max_terms = 6;
-    o->hinge_grid = 9;
+    o->hinge_grid = 0; /* 0: profiled (every data value, then golden section) */
     o->material = "material";
     o->s_max = "s_max";
 }
@@ -176,6 +178,15 @@ static void add_cand(uhpc_sn_cand *list, int *n, const uhpc_sn_frame *f, const c
     }
 }
 
+/* one hinge at the threshold in h, tested with the threshold counted as a parameter */
+static int hinge_try(const ctx *c, const uhpc_sn_frame *f, const char *column,
+                     const uhpc_sn_term *h, uhpc_sn_cand *cd, uhpc_sn_fit *fit)
+{
+    int nn = 0;
+    add_cand(cd, &nn, f, column, h, NULL);
+    return try_cand(c, cd, 1, fit);
+}
+
 /* the column's pooled linear term (or a factor's main effect) */
 static int is_pooled(const uhpc_sn_cand *c)
 {
@@ -231,8 +242,10 @@ static int round_test(const ctx *c, const uhpc_sn_select_opts *o, uhpc_sn_cand *
     for (int q = 0; q < np && n < MAXCAND; q++)
         if (!try_cand(c, &pend[q], 0, fit))
             list[n++] = pend[q];
-    /* thresholds: the best hinge per numeric column over a grid of quantiles, with at least
-     * three specimens on each side */
+    /* thresholds: the breakpoint profiled per numeric column (the hinge with the largest
+     * likelihood), between the 0.2 and 0.8 quantiles and with at least three specimens on each
+     * side: first over the data values in that range (the profile is smooth between them), then
+     * refined by golden section between the best one's neighbours */
     for (int k = 0; k < f->ncol && n < MAXCAND; k++) {
         const uhpc_sn_col *col = &f->col[k];
         uhpc_sn_term h = {UHPC_SN_HINGE, k, 0, 0, 0};
@@ -240,33 +253,72 @@ static int round_test(const ctx *c, const uhpc_sn_select_opts *o, uhpc_sn_cand *
             continue;
         memcpy(v, col->v, f->n * sizeof *v);
         gsl_sort(v, 1, f->n);
+        double lo = gsl_stats_quantile_from_sorted_data(v, 1, f->n, 0.2);
+        double hi = gsl_stats_quantile_from_sorted_data(v, 1, f->n, 0.8);
+        if (f->n >= 6)
+            lo = fmax(lo, v[2]), hi = fmin(hi, v[f->n - 4]);
+        if (!(hi > lo))
+            continue;
+        /* nodes: lo, the data values strictly inside (lo, hi), hi */
+        double node[UHPC_SN_MAXNODE];
+        int nn = 0;
+        node[nn++] = lo;
+        for (int i = 0; i < f->n && nn < UHPC_SN_MAXNODE - 1; i++)
+            if (v[i] > lo && v[i] < hi && v[i] > node[nn - 1])
+                node[nn++] = v[i];
+        node[nn++] = hi;
+        if (o->hinge_grid > 0 && o->hinge_grid < nn) {
+            /* a coarser grid asked for: evenly spaced quantiles (the earlier behaviour) */
+            nn = 0;
+            for (int g = 0; g < o->hinge_grid; g++) {
+                double qq = o->hinge_grid > 1 ? 0.2 + 0.6 * g / (o->hinge_grid - 1.0) : 0.5;
+                double th = gsl_stats_quantile_from_sorted_data(v, 1, f->n, qq);
+                if (!nn || th > node[nn - 1])
+                    node[nn++] = th;
+            }
+        }
         uhpc_sn_cand bestc;
-        int have = 0;
-        double lastc = NAN;
-        for (int g = 0; g < o->hinge_grid; g++) {
-            double qq = o->hinge_grid > 1 ? 0.2 + 0.6 * g / (o->hinge_grid - 1.0) : 0.5;
-            double th = gsl_stats_quantile_from_sorted_data(v, 1, f->n, qq);
-            if (th == lastc)
-                continue;
-            lastc = th;
-            int above = 0;
-            for (int i = 0; i < f->n; i++)
-                above += col->v[i] > th;
-            if (above < 3 || f->n - above < 3)
-                continue;
-            h.c = th;
+        int have = 0, kbest = -1;
+        for (int g = 0; g < nn; g++) {
+            h.c = node[g];
             uhpc_sn_cand cd;
-            int nn = 0;
-            add_cand(&cd, &nn, f, col->name, &h, NULL);
-            if (try_cand(c, &cd, 1, fit))
+            if (hinge_try(c, f, col->name, &h, &cd, fit))
                 continue;
             if (!have || cd.lr > bestc.lr) {
                 bestc = cd;
                 have = 1;
+                kbest = g;
             }
         }
-        if (have)
-            list[n++] = bestc;
+        if (!have)
+            continue;
+        if (o->hinge_grid <= 0 || o->hinge_grid >= nn) {
+            /* golden section on [node[kbest-1], node[kbest+1]] */
+            double a = node[kbest > 0 ? kbest - 1 : 0],
+                   b = node[kbest < nn - 1 ? kbest + 1 : nn - 1];
+            const double gr = 0.6180339887498949;
+            for (int it = 0; it < 16 && b - a > 1e-9 * (fabs(a) + fabs(b) + 1e-300); it++) {
+                double x1 = b - gr * (b - a), x2 = a + gr * (b - a);
+                uhpc_sn_cand c1, c2;
+                h.c = x1;
+                int bad1 = hinge_try(c, f, col->name, &h, &c1, fit);
+                h.c = x2;
+                int bad2 = hinge_try(c, f, col->name, &h, &c2, fit);
+                if (bad1 && bad2)
+                    break;
+                double l1 = bad1 ? -INFINITY : c1.lr, l2 = bad2 ? -INFINITY : c2.lr;
+                if (l1 >= l2) {
+                    b = x2;
+                    if (l1 > bestc.lr)
+                        bestc = c1;
+                } else {
+                    a = x1;
+                    if (l2 > bestc.lr)
+                        bestc = c2;
+                }
+            }
+        }
+        list[n++] = bestc;
     }
     free(pend);
     free(fit);

@@ -120,15 +120,18 @@ static void t_blind(void **s)
         const char *s0 = getenv("UHPC_BLIND_SEED0");
         unsigned long first = s0 ? strtoul(s0, NULL, 10) : 1000;
         for (int k = 0; k < BLIND_NSETS; k++) {
-            int pass = 0, right = 0, orc = 0, rt, ok;
+            int pass = 0, right = 0, orc = 0, sel = 0, rt, ok;
             for (int q = 0; q < N; q++) {
-                pass += run_set(k, first + q, 0, &rt, &ok);
+                int ps = run_set(k, first + q, 0, &rt, &ok);
+                pass += ps;
                 right += rt;
                 orc += ok;
+                sel += ok && !ps;
             }
             printf("%-16s right columns (and nothing else) %3d / %d, all checks %3d / %d,"
-                   " oracle cut >= 40 %% %3d / %d (seeds %lu-%lu)\n",
-                   blind_sets[k].name, right, N, pass, N, orc, N, first, first + N - 1);
+                   " oracle cut >= 40 %% %3d / %d, failed where the oracle passes %2d"
+                   " (seeds %lu-%lu)\n",
+                   blind_sets[k].name, right, N, pass, N, orc, N, sel, first, first + N - 1);
         }
         return;
     }
@@ -271,9 +274,79 @@ static void t_model_offset(void **s)
     uhpc_sn_frame_free(&f);
 }
 
+/* The within-material and threshold sets over 50 seeds: where the oracle (the true terms) cuts
+ * the LOO error by >= 40 %, the selection must too, on all but two seeds (measured: 1 and 0 of
+ * 50; the one an extra term at its round's level). Where the oracle does not reach 40 % (6 and 3 of
+ * 50 seeds) the set's scatter leaves no 40 % to find. */
+static void t_blind_structured(void **s)
+{
+    (void)s;
+    static const int sets[2] = {BLIND_WITHIN, BLIND_THRESHOLD};
+    for (int q = 0; q < 2; q++) {
+        int sel = 0, orc = 0, pass = 0, rt, ok;
+        for (unsigned long seed = 1000; seed < 1050; seed++) {
+            int ps = run_set(sets[q], seed, 0, &rt, &ok);
+            pass += ps;
+            orc += ok;
+            sel += ok && !ps;
+        }
+        printf("  %-16s seeds 1000-1049: all checks %d / 50, oracle cut >= 40 %% %d / 50, "
+               "failed where the oracle passes %d\n",
+               blind_sets[sets[q]].name, pass, orc, sel);
+        assert_true(sel <= 2);
+    }
+}
+
+/* Calibration of the threshold test: on null data (no column carries an effect) the raw p of
+ * the best hinge per numeric column must be (about) uniform or conservative: below 0.05 in at
+ * most 5 % of the tests plus three binomial standard errors. The hinge's sup over the breakpoint
+ * makes a chi-square or F reference with one df per parameter anti-conservative. */
+static void t_hinge_null(void **s)
+{
+    (void)s;
+    int nt = 0, n05 = 0, n01 = 0, lin = 0, lin05 = 0;
+    for (unsigned long seed = 1; seed <= 200; seed++)
+        for (int k = BLIND_NULL; k <= BLIND_NULL_HARD; k++) {
+            char p[1200];
+            snprintf(p, sizeof p, "%s/blind_hnull_%d_%lu.csv", tu_tmpdir(), k, seed);
+            assert_true(blind_write(k, seed, p) > 0);
+            uhpc_sn_frame f;
+            assert_int_equal(uhpc_sn_frame_read(p, &f), 0);
+            uhpc_sn_select_opts o;
+            uhpc_sn_select_opts_default(&o);
+            uhpc_sn_term base[4];
+            int nb;
+            assert_int_equal(uhpc_sn_declared_default(&f, &o, base, &nb), 0);
+            uhpc_sn_select_result r;
+            assert_int_equal(uhpc_sn_select(&f, base, nb, NULL, &o, &r), 0);
+            if (r.nstep == 0)
+                for (int q = 0; q < r.nlast; q++) {
+                    const uhpc_sn_cand *c = &r.last[q];
+                    if (c->term[c->nterm - 1].kind == UHPC_SN_HINGE) {
+                        nt++;
+                        n05 += c->p_raw < 0.05;
+                        n01 += c->p_raw < 0.01;
+                    } else if (c->nterm == 1 && c->term[0].kind == UHPC_SN_MAIN) {
+                        lin++;
+                        lin05 += c->p_raw < 0.05;
+                    }
+                }
+            uhpc_sn_select_free(&r);
+            uhpc_sn_frame_free(&f);
+            remove(p);
+        }
+    printf("  null hinge tests: %d, raw p < 0.05 in %.1f %%, < 0.01 in %.1f %%; pooled linear "
+           "tests %d, p < 0.05 in %.1f %%\n",
+           nt, 100.0 * n05 / nt, 100.0 * n01 / nt, lin, 100.0 * lin05 / lin);
+    assert_true(nt > 1000);
+    assert_true(n05 <= 0.05 * nt + 3 * sqrt(0.05 * 0.95 * nt));
+    assert_true(n01 <= 0.01 * nt + 3 * sqrt(0.01 * 0.99 * nt));
+}
+
 int main(void)
 {
-    const struct CMUnitTest tests[] = {cmocka_unit_test(t_blind), cmocka_unit_test(t_rwth),
-                                       cmocka_unit_test(t_model_offset)};
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(t_blind), cmocka_unit_test(t_rwth), cmocka_unit_test(t_model_offset),
+        cmocka_unit_test(t_hinge_null), cmocka_unit_test(t_blind_structured)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
