@@ -44,6 +44,7 @@ void uhpc_sn_select_opts_default(uhpc_sn_select_opts *o)
     o->alpha = 0.05;
     o->min_effect = 0.05;
     o->max_terms = 6;
+    o->pairs = 1;
     o->hinge_grid = 0; /* 0: profiled (every data value, then golden section) */
     o->material = "material";
     o->s_max = "s_max";
@@ -382,6 +383,90 @@ static void physical_name(const char *column, char *out, int size)
         }
 }
 
+/* Two main effects at once, tried when no single candidate is accepted: two covariates whose
+ * drawn values are correlated can cancel each other's effect when each is tested alone
+ * (masking). Every pair of main effects not in the model is fitted jointly; a pair is accepted
+ * when its joint LR test and each member's test given the other are all below the level
+ * alpha_r / (number of pairs) (Bonferroni over the pairs) and each member's effect size given
+ * the other reaches min_effect. Requiring both conditional tests keeps a true effect from
+ * carrying a passenger. The caller spends a round's level on this search. Fills a and b (the
+ * members as tested given the other; p_raw their conditional p, p_holm the Bonferroni-adjusted
+ * larger of joint and conditional p); 1 = a pair accepted, 0 = none, -1 = error. */
+static int pair_search(const ctx *c, const uhpc_sn_select_opts *o, double alpha_r, uhpc_sn_cand *a,
+                       uhpc_sn_cand *b, int *npairs)
+{
+    const uhpc_sn_frame *f = c->f;
+    int cs = o->s_max ? uhpc_sn_frame_col(f, o->s_max) : -1;
+    int cm = o->material ? uhpc_sn_frame_col(f, o->material) : -1;
+    int col[UHPC_SN_MAXCOL], m = 0;
+    for (int k = 0; k < f->ncol; k++) {
+        uhpc_sn_term t = {UHPC_SN_MAIN, k, 0, 0, 0};
+        if (k != cs && k != cm && !has_term(c->cur, c->ncur, &t))
+            col[m++] = k;
+    }
+    *npairs = m * (m - 1) / 2;
+    if (*npairs < 1 || c->ncur + 2 > UHPC_SN_MAXTERM)
+        return 0;
+    uhpc_sn_fit *fit = malloc(3 * sizeof *fit);
+    if (!fit)
+        return uhpc_error_set(UHPC_ENOMEM, "statistics: out of memory");
+    uhpc_sn_term t[UHPC_SN_MAXTERM + 2];
+    memcpy(t, c->cur, c->ncur * sizeof *t);
+    double bestp = INFINITY;
+    int found = 0;
+    for (int i = 0; i < m; i++)
+        for (int j = i + 1; j < m; j++) {
+            uhpc_sn_term ti = {UHPC_SN_MAIN, col[i], 0, 0, 0}, tj = {UHPC_SN_MAIN, col[j], 0, 0, 0};
+            t[c->ncur] = ti;
+            t[c->ncur + 1] = tj;
+            if (uhpc_sn_fit_terms(f, t, c->ncur + 2, NULL, c->offset, &fit[0]) ||
+                !fit[0].converged) {
+                uhpc_error_clear();
+                continue;
+            }
+            int nf = fit[0].n - fit[0].n_cens;
+            if (nf - fit[0].p - 2 < 3)
+                continue;
+            double pj = uhpc_sn_lr_p_small(c->fit0->loglik, fit[0].loglik, fit[0].p - c->fit0->p,
+                                           nf, fit[0].p + 1);
+            if (!(pj * *npairs < alpha_r) || pj >= bestp)
+                continue;
+            /* each member given the other: the current model + the other one is the null */
+            uhpc_sn_cand cd[2];
+            int ok = 1;
+            for (int q = 0; q < 2 && ok; q++) {
+                uhpc_sn_term other = q ? ti : tj, self = q ? tj : ti;
+                uhpc_sn_term t1[UHPC_SN_MAXTERM + 1];
+                memcpy(t1, c->cur, c->ncur * sizeof *t1);
+                t1[c->ncur] = other;
+                if (uhpc_sn_fit_terms(f, t1, c->ncur + 1, NULL, c->offset, &fit[1]) ||
+                    !fit[1].converged) {
+                    uhpc_error_clear();
+                    ok = 0;
+                    break;
+                }
+                ctx c1 = {f, c->offset, t1, c->ncur + 1, &fit[1]};
+                int nn = 0;
+                add_cand(&cd[q], &nn, f, f->col[self.a].name, &self, NULL);
+                if (try_cand(&c1, &cd[q], 0, &fit[2]) || !(cd[q].p_raw * *npairs < alpha_r) ||
+                    cd[q].effect < o->min_effect)
+                    ok = 0;
+            }
+            if (!ok)
+                continue;
+            for (int q = 0; q < 2; q++) {
+                cd[q].p_holm = fmin(1, *npairs * fmax(pj, cd[q].p_raw));
+                cd[q].significant = cd[q].large_enough = 1;
+            }
+            *a = cd[0];
+            *b = cd[1];
+            bestp = pj;
+            found = 1;
+        }
+    free(fit);
+    return found;
+}
+
 int uhpc_sn_select(const uhpc_sn_frame *f, const uhpc_sn_term *base, int nbase,
                    const double *offset, const uhpc_sn_select_opts *o, uhpc_sn_select_result *r)
 {
@@ -407,7 +492,7 @@ int uhpc_sn_select(const uhpc_sn_frame *f, const uhpc_sn_term *base, int nbase,
     r->after = r->before;
     for (;;) {
         ctx c = {f, offset, r->term, r->nterm, &r->after};
-        int n;
+        int n = 0;
         double alpha_r = uhpc_sn_round_alpha(o->alpha, r->rounds + 1);
         r->alpha_last = alpha_r;
         if (round_test(&c, o, list, &n, alpha_r)) {
@@ -422,6 +507,36 @@ int uhpc_sn_select(const uhpc_sn_frame *f, const uhpc_sn_term *base, int nbase,
                 (kb < 0 || list[q].p_raw < list[kb].p_raw ||
                  (list[q].p_raw == list[kb].p_raw && list[q].lr > list[kb].lr)))
                 kb = q;
+        if (kb < 0 && o->pairs && r->nstep + 2 <= o->max_terms) {
+            /* no single term: two at once, at the next round's level */
+            uhpc_sn_cand pa, pb;
+            int npairs;
+            double alpha_p = uhpc_sn_round_alpha(o->alpha, r->rounds + 1);
+            int got = pair_search(&c, o, alpha_p, &pa, &pb, &npairs);
+            if (got < 0) {
+                free(list);
+                return -1;
+            }
+            r->rounds++;
+            r->ntested_total += npairs;
+            if (got) {
+                r->alpha_last = alpha_p;
+                uhpc_sn_cand pc[2] = {pa, pb};
+                for (int q = 0; q < 2; q++) {
+                    uhpc_sn_step *s = &r->step[r->nstep++];
+                    s->cand = pc[q];
+                    physical_name(pc[q].column, s->physical, sizeof s->physical);
+                    s->ll_before = r->after.loglik;
+                    r->term[r->nterm++] = pc[q].term[0];
+                    if (uhpc_sn_fit_terms(f, r->term, r->nterm, NULL, offset, &r->after)) {
+                        free(list);
+                        return -1;
+                    }
+                    s->ll_after = r->after.loglik;
+                }
+                continue;
+            }
+        }
         if (kb < 0 || r->nstep >= o->max_terms || r->nterm + list[kb].nterm > UHPC_SN_MAXTERM) {
             /* what was not found: the last round's tests */
             r->last = list;

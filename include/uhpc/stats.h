@@ -129,6 +129,7 @@ typedef struct {
     double alpha;         /* family-wise level of the whole selection (0.05; round r: 2^-r of it) */
     double min_effect;    /* minimum effect size, log10 cycles (0.1, see sn_select.c) */
     int max_terms;        /* most terms added (6) */
+    int pairs;            /* 1 (default): two main effects at once when no single one enters */
     int hinge_grid;       /* 0 (default): the threshold profiled; k > 0: k quantiles 0.2-0.8 */
     const char *material; /* categorical column that names the material ("material") */
     const char *s_max;    /* the load column ("s_max") */

@@ -297,6 +297,76 @@ static void t_blind_structured(void **s)
     }
 }
 
+/* Two at once: on two_effects seed 1000 the drawn pore_fraction and age_days are correlated so
+ * that each alone is not significant (pore_fraction raw p 0.014, Holm p 0.23); the pair search
+ * must add both, and without it nothing enters. Over seeds 1000-1049 both are found and nothing
+ * else on at least 49. The correlated distractor (density, r ~ -0.9 with pore_fraction, no
+ * effect of its own) is never accepted on seeds 1000-1049. */
+static int select_set(int k, unsigned long seed, int pairs, uhpc_sn_select_result *r,
+                      uhpc_sn_frame *f)
+{
+    char p[1200];
+    snprintf(p, sizeof p, "%s/blind_pair_%d_%lu.csv", tu_tmpdir(), k, seed);
+    assert_true(blind_write(k, seed, p) > 0);
+    assert_int_equal(uhpc_sn_frame_read(p, f), 0);
+    remove(p);
+    uhpc_sn_select_opts o;
+    uhpc_sn_select_opts_default(&o);
+    o.pairs = pairs;
+    uhpc_sn_term base[4];
+    int nb;
+    assert_int_equal(uhpc_sn_declared_default(f, &o, base, &nb), 0);
+    assert_int_equal(uhpc_sn_select(f, base, nb, NULL, &o, r), 0);
+    return r->nstep;
+}
+
+static int added(const uhpc_sn_select_result *r, const char *col)
+{
+    for (int s = 0; s < r->nstep; s++)
+        if (!strcmp(r->step[s].cand.column, col))
+            return 1;
+    return 0;
+}
+
+static void t_two_at_once(void **s)
+{
+    (void)s;
+    uhpc_sn_select_result r;
+    uhpc_sn_frame f;
+    assert_int_equal(select_set(BLIND_TWO, 1000, 0, &r, &f), 0);
+    uhpc_sn_select_free(&r);
+    uhpc_sn_frame_free(&f);
+    assert_int_equal(select_set(BLIND_TWO, 1000, 1, &r, &f), 2);
+    assert_true(added(&r, "pore_fraction") && added(&r, "age_days"));
+    printf("  two_effects seed 1000: %s (p %.2g given the other, pair Holm p %.2g), %s (p %.2g, "
+           "%.2g); LOO %.3f -> %.3f\n",
+           r.step[0].cand.name, r.step[0].cand.p_raw, r.step[0].cand.p_holm, r.step[1].cand.name,
+           r.step[1].cand.p_raw, r.step[1].cand.p_holm, r.cv_before, r.cv_after);
+    assert_true(r.cv_after < 0.6 * r.cv_before);
+    uhpc_sn_select_free(&r);
+    uhpc_sn_frame_free(&f);
+    int both = 0, dens = 0;
+    for (unsigned long seed = 1000; seed < 1050; seed++) {
+        select_set(BLIND_TWO, seed, 1, &r, &f);
+        int other = 0;
+        for (int q = 0; q < r.nstep; q++)
+            other += !in_truth(blind_sets[BLIND_TWO].truth, r.step[q].cand.column);
+        both += !other && added(&r, "pore_fraction") && added(&r, "age_days");
+        uhpc_sn_select_free(&r);
+        uhpc_sn_frame_free(&f);
+        select_set(BLIND_DISTRACTOR, seed, 1, &r, &f);
+        dens += added(&r, "density");
+        assert_true(added(&r, "pore_fraction"));
+        uhpc_sn_select_free(&r);
+        uhpc_sn_frame_free(&f);
+    }
+    printf("  seeds 1000-1049: two_effects both and nothing else on %d, distractor density "
+           "accepted on %d\n",
+           both, dens);
+    assert_true(both >= 49);
+    assert_int_equal(dens, 0);
+}
+
 /* Calibration of the threshold test: on null data (no column carries an effect) the raw p of
  * the best hinge per numeric column must be (about) uniform or conservative: below 0.05 in at
  * most 5 % of the tests plus three binomial standard errors. The hinge's sup over the breakpoint
@@ -345,8 +415,11 @@ static void t_hinge_null(void **s)
 
 int main(void)
 {
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(t_blind), cmocka_unit_test(t_rwth), cmocka_unit_test(t_model_offset),
-        cmocka_unit_test(t_hinge_null), cmocka_unit_test(t_blind_structured)};
+    const struct CMUnitTest tests[] = {cmocka_unit_test(t_blind),
+                                       cmocka_unit_test(t_rwth),
+                                       cmocka_unit_test(t_model_offset),
+                                       cmocka_unit_test(t_hinge_null),
+                                       cmocka_unit_test(t_blind_structured),
+                                       cmocka_unit_test(t_two_at_once)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
