@@ -7,6 +7,9 @@
 #include "uhpc/model.h"
 #include "uhpc/stats.h"
 
+/* relative LOO difference below which the two baselines count as equal */
+#define UHPC_LOOP_TIE 1e-6
+
 #include <jansson.h>
 #include <math.h>
 #include <stdio.h>
@@ -86,8 +89,12 @@ int uhpc_loop_stats_run(const uhpc_sn_frame *f, const uhpc_sn_term *base, int nb
     const uhpc_sn_select_result *s = &r->stat;
     const double *off = NULL;
     /* the simulation model earns its place only when it predicts better out of sample than the
-     * statistical baseline; then effects are searched with its prediction as a known offset */
-    if (m && m->have && m->cv_rmse < s->cv_before) {
+     * statistical baseline; then effects are searched with its prediction as a known offset.
+     * Better means by more than round-off: with one material, a constant clinker ratio and two
+     * load levels the transfer a + b R(S_max) spans the same fits as the Basquin line (RWTH
+     * C80: both LOO 0.5835, 3.5e-10 apart), and a tie goes to the model with fewer
+     * assumptions. */
+    if (m && m->have && m->cv_rmse < s->cv_before * (1 - UHPC_LOOP_TIE)) {
         r->searched_on_model = 1;
         if (uhpc_sn_select(f, NULL, 0, m->fitted, o, &r->onmodel))
             goto fail;
@@ -200,6 +207,13 @@ int uhpc_loop_stats_write(const char *dir, const uhpc_sn_frame *f, const uhpc_sn
                      "the simulation-model baseline predicts better out of sample (LOO %.4g vs "
                      "%.4g log10 cycles for the censored Basquin baseline): effects searched on "
                      "the model baseline",
+                     m->cv_rmse, st->cv_before);
+        else if (m->cv_rmse <= st->cv_before * (1 + UHPC_LOOP_TIE))
+            snprintf(cmp, sizeof cmp,
+                     "the simulation-model baseline predicts as well as the statistical one (LOO "
+                     "%.4g vs %.4g log10 cycles for the censored Basquin baseline, equal to a "
+                     "relative 1e-6): effects searched on the statistical baseline (fewer "
+                     "assumptions)",
                      m->cv_rmse, st->cv_before);
         else
             snprintf(cmp, sizeof cmp,

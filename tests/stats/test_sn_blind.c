@@ -367,6 +367,63 @@ static void t_two_at_once(void **s)
     assert_int_equal(dens, 0);
 }
 
+/* A model baseline that only ties the statistical one is not chosen: as on RWTH C80, where the
+ * transfer a + b R(S_max) at two load levels spans the Basquin line's fits (both LOO 0.5835,
+ * 3.5e-10 apart; `bench/loop_rwth.sh`). Here the model's prediction is the statistical
+ * baseline's own fit and its LOO error the statistical one's less 1e-9 relative: searched on the
+ * statistical baseline, the statement says "as well as" with both numbers; at 1e-3 lower the
+ * model is chosen. */
+static void t_model_tie(void **s)
+{
+    (void)s;
+    char p[1200];
+    snprintf(p, sizeof p, "%s/blind_model_tie.csv", tu_tmpdir());
+    assert_true(blind_write(BLIND_COVARIATE, BLIND_SEED, p) > 0);
+    uhpc_sn_frame f;
+    assert_int_equal(uhpc_sn_frame_read(p, &f), 0);
+    uhpc_sn_select_opts o;
+    uhpc_sn_select_opts_default(&o);
+    uhpc_sn_term base[4];
+    int nb;
+    assert_int_equal(uhpc_sn_declared_default(&f, &o, base, &nb), 0);
+    uhpc_sn_select_result st;
+    assert_int_equal(uhpc_sn_select(&f, base, nb, NULL, &o, &st), 0);
+    double *X, *fit = malloc(f.n * sizeof *fit);
+    int pp;
+    assert_int_equal(uhpc_sn_design(&f, base, nb, &X, &pp, NULL, NULL), 0);
+    for (int i = 0; i < f.n; i++) {
+        fit[i] = 0;
+        for (int j = 0; j < pp; j++)
+            fit[i] += X[(size_t)i * pp + j] * st.before.beta[j];
+    }
+    free(X);
+    static const double rel[2] = {1e-9, 1e-3};
+    for (int q = 0; q < 2; q++) {
+        double cv = st.cv_before * (1 - rel[q]);
+        uhpc_loop_model_ref m = {1, st.before.sigma, cv, f.n, fit, ""};
+        uhpc_loop_stats_result r;
+        assert_int_equal(uhpc_loop_stats_run(&f, base, nb, &o, &m, &r), 0);
+        printf("  model LOO %.9g vs statistical %.9g: searched on %s\n", cv, r.stat.cv_before,
+               r.searched_on_model ? "model" : "statistical");
+        assert_int_equal(r.searched_on_model, q);
+        char d[1200];
+        snprintf(d, sizeof d, "%s/blind_model_tie_out%d", tu_tmpdir(), q);
+        assert_int_equal(uhpc_loop_stats_write(d, &f, &o, &r, &m), 0);
+        snprintf(p, sizeof p, "%s/loop.json", d);
+        char *t;
+        assert_int_equal(uhpc_read_file(p, &t, NULL), 0);
+        assert_non_null(
+            strstr(t, q ? "\"searched_on\": \"model\"" : "\"searched_on\": \"statistical\""));
+        if (!q)
+            assert_non_null(strstr(t, "predicts as well as the statistical one (LOO 0.29"));
+        free(t);
+        uhpc_loop_stats_free(&r);
+    }
+    uhpc_sn_select_free(&st);
+    free(fit);
+    uhpc_sn_frame_free(&f);
+}
+
 /* Calibration of the threshold test: on null data (no column carries an effect) the raw p of
  * the best hinge per numeric column must be (about) uniform or conservative: below 0.05 in at
  * most 5 % of the tests plus three binomial standard errors. The hinge's sup over the breakpoint
@@ -420,6 +477,7 @@ int main(void)
                                        cmocka_unit_test(t_model_offset),
                                        cmocka_unit_test(t_hinge_null),
                                        cmocka_unit_test(t_blind_structured),
-                                       cmocka_unit_test(t_two_at_once)};
+                                       cmocka_unit_test(t_two_at_once),
+                                       cmocka_unit_test(t_model_tie)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
