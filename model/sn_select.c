@@ -19,6 +19,8 @@
  * alpha, so alpha bounds the chance of adding any term without effect over the whole selection.
  * Why: at alpha in every round, a term without effect entered after the true one, or instead of
  * it, in 55 of 1600 one-effect blind runs (docs/loop.md).
+ * Two at once (pair_search): when no single candidate is accepted, pairs of main effects are
+ * tested jointly at the next round's level (masking by correlated covariates).
  * Accepted: of the candidates with Holm p below the round's level and effect size >=
  * min_effect, the one with the smallest p. Effect size: the standard deviation over the specimens
  * of the change in fitted log10 N that the candidate brings (refit with it minus the current fit).
