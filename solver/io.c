@@ -924,6 +924,28 @@ static herr_t units_visit(hid_t loc, const char *name, const uhpc_oinfo *info, v
     return 1;
 }
 
+/* one dataset per column of a per-row table (timeseries, cycles), all of the same length */
+typedef struct {
+    const char *name;
+    hid_t type;
+    const void *data;
+} h5col;
+
+static int write_group_cols(hid_t f, const char *group, const h5col *c, size_t ncols, size_t rows,
+                            const char *path)
+{
+    hid_t g = uhpc_h5_group(f, group, path);
+    if (g < 0)
+        return -1;
+    for (size_t k = 0; k < ncols; k++)
+        if (uhpc_h5_write(g, c[k].name, c[k].type, rows, 0, c[k].data, path)) {
+            H5Gclose(g);
+            return -1;
+        }
+    H5Gclose(g);
+    return 0;
+}
+
 /* every dataset of the results file gets a "units" attribute */
 static int set_units(hid_t f, const char *file)
 {
@@ -1165,46 +1187,45 @@ int uhpc_results_write(const uhpc_results_ctx *c, const uhpc_sim *s, const uhpc_
         uhpc_xdmf_write_cells_u8(g, "bond_type", sc->np, sc->nb, sc->btype, path))
         goto done;
     H5Gclose(g);
-    const uhpc_ts *t = &d->ts;
-    g = uhpc_h5_group(f, "timeseries", path);
-    if (g < 0 || uhpc_h5_write(g, "time_s", H5T_NATIVE_DOUBLE, t->n, 0, t->time, path) ||
-        uhpc_h5_write(g, "strain", H5T_NATIVE_DOUBLE, t->n, 0, t->strain, path) ||
-        uhpc_h5_write(g, "stress_pa", H5T_NATIVE_DOUBLE, t->n, 0, t->stress, path) ||
-        uhpc_h5_write(g, "force_top_n", H5T_NATIVE_DOUBLE, t->n, 0, t->ft, path) ||
-        uhpc_h5_write(g, "force_bottom_n", H5T_NATIVE_DOUBLE, t->n, 0, t->fb, path) ||
-        uhpc_h5_write(g, "kinetic_energy_j", H5T_NATIVE_DOUBLE, t->n, 0, t->ke, path) ||
-        uhpc_h5_write(g, "elastic_energy_j", H5T_NATIVE_DOUBLE, t->n, 0, t->ee, path) ||
-        uhpc_h5_write(g, "cycle", H5T_NATIVE_INT32, t->n, 0, t->cycle, path) ||
-        uhpc_h5_write(g, "broken_binder", H5T_NATIVE_INT64, t->n, 0, t->br[0], path) ||
-        uhpc_h5_write(g, "broken_itz", H5T_NATIVE_INT64, t->n, 0, t->br[1], path) ||
-        uhpc_h5_write(g, "broken_aggregate", H5T_NATIVE_INT64, t->n, 0, t->br[2], path) ||
-        uhpc_h5_write(g, "fatigue_events", H5T_NATIVE_INT64, t->n, 0, t->fat, path))
-        goto done;
-    H5Gclose(g);
     g = -1;
+    const uhpc_ts *t = &d->ts;
+    const h5col ts_cols[] = {
+        {"time_s", H5T_NATIVE_DOUBLE, t->time},
+        {"strain", H5T_NATIVE_DOUBLE, t->strain},
+        {"stress_pa", H5T_NATIVE_DOUBLE, t->stress},
+        {"force_top_n", H5T_NATIVE_DOUBLE, t->ft},
+        {"force_bottom_n", H5T_NATIVE_DOUBLE, t->fb},
+        {"kinetic_energy_j", H5T_NATIVE_DOUBLE, t->ke},
+        {"elastic_energy_j", H5T_NATIVE_DOUBLE, t->ee},
+        {"cycle", H5T_NATIVE_INT32, t->cycle},
+        {"broken_binder", H5T_NATIVE_INT64, t->br[0]},
+        {"broken_itz", H5T_NATIVE_INT64, t->br[1]},
+        {"broken_aggregate", H5T_NATIVE_INT64, t->br[2]},
+        {"fatigue_events", H5T_NATIVE_INT64, t->fat},
+    };
+    if (write_group_cols(f, "timeseries", ts_cols, sizeof ts_cols / sizeof ts_cols[0], t->n, path))
+        goto done;
     if (fat) {
         const uhpc_cyc *y = &d->cyc;
-        g = uhpc_h5_group(f, "cycles", path);
-        if (g < 0 || uhpc_h5_write(g, "cycle", H5T_NATIVE_INT32, y->n, 0, y->cycle, path) ||
-            uhpc_h5_write(g, "strain_max", H5T_NATIVE_DOUBLE, y->n, 0, y->smax, path) ||
-            uhpc_h5_write(g, "strain_min", H5T_NATIVE_DOUBLE, y->n, 0, y->smin, path) ||
-            uhpc_h5_write(g, "stress_max_pa", H5T_NATIVE_DOUBLE, y->n, 0, y->pmax, path) ||
-            uhpc_h5_write(g, "stress_min_pa", H5T_NATIVE_DOUBLE, y->n, 0, y->pmin, path) ||
-            uhpc_h5_write(g, "secant_stiffness_pa", H5T_NATIVE_DOUBLE, y->n, 0, y->stiff, path) ||
-            uhpc_h5_write(g, "dissipated_energy_j", H5T_NATIVE_DOUBLE, y->n, 0, y->diss, path) ||
-            uhpc_h5_write(g, "fatigue_events", H5T_NATIVE_INT64, y->n, 0, y->fat, path) ||
-            uhpc_h5_write(g, "broken_binder", H5T_NATIVE_INT64, y->n, 0, y->br[0], path) ||
-            uhpc_h5_write(g, "broken_itz", H5T_NATIVE_INT64, y->n, 0, y->br[1], path) ||
-            uhpc_h5_write(g, "broken_aggregate", H5T_NATIVE_INT64, y->n, 0, y->br[2], path) ||
-            uhpc_h5_write(g, "ke_over_elastic_max", H5T_NATIVE_DOUBLE, y->n, 0, y->keee, path) ||
-            uhpc_h5_write(g, "force_imbalance_max", H5T_NATIVE_DOUBLE, y->n, 0, y->imb, path) ||
-            uhpc_h5_write(g, "ke_over_elastic_at_peak", H5T_NATIVE_DOUBLE, y->n, 0, y->keee_pk,
-                          path) ||
-            uhpc_h5_write(g, "force_imbalance_at_peak", H5T_NATIVE_DOUBLE, y->n, 0, y->imb_pk,
-                          path))
+        const h5col cy_cols[] = {
+            {"cycle", H5T_NATIVE_INT32, y->cycle},
+            {"strain_max", H5T_NATIVE_DOUBLE, y->smax},
+            {"strain_min", H5T_NATIVE_DOUBLE, y->smin},
+            {"stress_max_pa", H5T_NATIVE_DOUBLE, y->pmax},
+            {"stress_min_pa", H5T_NATIVE_DOUBLE, y->pmin},
+            {"secant_stiffness_pa", H5T_NATIVE_DOUBLE, y->stiff},
+            {"dissipated_energy_j", H5T_NATIVE_DOUBLE, y->diss},
+            {"fatigue_events", H5T_NATIVE_INT64, y->fat},
+            {"broken_binder", H5T_NATIVE_INT64, y->br[0]},
+            {"broken_itz", H5T_NATIVE_INT64, y->br[1]},
+            {"broken_aggregate", H5T_NATIVE_INT64, y->br[2]},
+            {"ke_over_elastic_max", H5T_NATIVE_DOUBLE, y->keee},
+            {"force_imbalance_max", H5T_NATIVE_DOUBLE, y->imb},
+            {"ke_over_elastic_at_peak", H5T_NATIVE_DOUBLE, y->keee_pk},
+            {"force_imbalance_at_peak", H5T_NATIVE_DOUBLE, y->imb_pk},
+        };
+        if (write_group_cols(f, "cycles", cy_cols, sizeof cy_cols / sizeof cy_cols[0], y->n, path))
             goto done;
-        H5Gclose(g);
-        g = -1;
     }
     g = uhpc_h5_group(f, "snapshots", path);
     if (g < 0)
