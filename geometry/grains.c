@@ -165,14 +165,17 @@ double uhpc_grading_passing(const uhpc_grading *g, double x)
 }
 
 /* The size s whose retained fraction 1 - P(s) equals (volume above it + half its own volume) /
- * target: f(s) = (1 - P(s)) Vt - above - v(s)/2 falls strictly with s, so bisection finds it. */
+ * target: f(s) = (1 - P(s)) Vt - above - v(s) share(s) / 2 falls strictly with s, so bisection
+ * finds it. share > 0 is the grain's known inside share; otherwise, with a cut surface, the
+ * expected one (grown_volume), else 1. */
 static double grown_volume(int shape, const double d[3], double r);
 static double tracked_size(const uhpc_grading *g, double Vt, double above,
-                           const uhpc_grain_spec *cut, double V)
+                           const uhpc_grain_spec *cut, double V, double share)
 {
     double a = g->size[0], b = g->size[g->n - 1];
     /* with a cut surface, volumes count inside the specimen: a grain's expected share there */
-#define SHARE(x) (cut ? V / grown_volume(cut->shape, cut->dims, 0.5 * (x)) : 1.0)
+#define SHARE(x)                                                                                   \
+    (share > 0 ? share : cut ? V / grown_volume(cut->shape, cut->dims, 0.5 * (x)) : 1.0)
 #define F(x) ((1 - uhpc_grading_passing(g, x)) * Vt - above - M_PI / 12 * (x) * (x) * (x)*SHARE(x))
     if (F(a) <= 0)
         return a;
@@ -497,6 +500,94 @@ static int inside_walls(int shape, const double dims[3], const local_vox *lv, si
     return 1;
 }
 
+/* What a position test needs of the placement in progress. */
+typedef struct {
+    const uhpc_grain_spec *sp;
+    const uhpc_mesh *lib;
+    uhpc_grain_set *out;
+    const int32_t *lab;
+    int n[3];
+    double blo[3], h;
+    int layers, cut;
+    int32_t *nbrs;
+    size_t nbr_cap;
+} place_ctx;
+
+/* Is the voxelized candidate lv (local grid at global index base, centroid c, size s) free:
+ * no interior voxel on another grain, the inner ring layers clear, inside the walls (cast) or
+ * partly inside the specimen with its centroid within s/2 of it (cut), and no exact mesh
+ * intersection with the grains its outer ring touches? 1 free (nspec: its interior voxels
+ * inside the specimen), 0 not, -1 error. */
+static int pos_free(place_ctx *X, const local_vox *lv, const uhpc_mesh *tm, const uhpc_grain *gg,
+                    int64_t base, const double c[3], double s, size_t *nspec_out)
+{
+    const int32_t *lab = X->lab;
+    const int *n = X->n;
+    const double *blo = X->blo, h = X->h;
+    const uhpc_grain_spec *sp = X->sp;
+    uhpc_grain_set *out = X->out;
+    /* cut: the centroid within half its size of the specimen (cheap, so first) */
+    if (X->cut && wall_distance(sp->shape, sp->dims, c) < -0.5 * s)
+        return 0;
+    for (size_t cc = 0; cc < lv->nin; cc++)
+        if (lab[base + lv->in_off[cc]] != 0)
+            return 0;
+    /* inner ring layers keep the clearance; the outer one lists the neighbours */
+    size_t nn = 0;
+    for (size_t cc = 0; cc < lv->nring; cc++) {
+        int32_t q = lab[base + lv->ring_off[cc]];
+        if (q <= 0)
+            continue;
+        if (lv->ring_layer[cc] < X->layers)
+            return 0;
+        int dup = 0;
+        for (size_t u = 0; u < nn && !dup; u++)
+            dup = X->nbrs[u] == q - 1;
+        if (dup)
+            continue;
+        if (nn == X->nbr_cap) {
+            size_t cap2 = X->nbr_cap ? 2 * X->nbr_cap : 64;
+            int32_t *nb2 = realloc(X->nbrs, cap2 * sizeof *X->nbrs);
+            if (!nb2)
+                return uhpc_error_set(UHPC_ENOMEM, "out of memory placing grains");
+            X->nbrs = nb2;
+            X->nbr_cap = cap2;
+        }
+        X->nbrs[nn++] = q - 1;
+    }
+    size_t nspec = lv->nin;
+    if (X->cut) {
+        /* some of it inside */
+        nspec = 0;
+        for (size_t cc = 0; cc < lv->nin; cc++) {
+            int64_t id = base + lv->in_off[cc];
+            int64_t ii = id % n[0], jj = (id / n[0]) % n[1], kk = id / ((int64_t)n[0] * n[1]);
+            double x[3] = {blo[0] + (ii + 0.5) * h, blo[1] + (jj + 0.5) * h,
+                           blo[2] + (kk + 0.5) * h};
+            nspec += wall_distance(sp->shape, sp->dims, x) >= 0;
+        }
+        if (nspec == 0)
+            return 0;
+    } else if (!inside_walls(sp->shape, sp->dims, lv, tm->nv, c, sp->gap))
+        return 0;
+    /* exact test against the grains the voxel ring touches (CGAL) */
+    uhpc_grain cand = *gg;
+    uhpc_grain_transform(&cand, tm, c);
+    for (size_t u = 0; u < nn; u++) {
+        const uhpc_grain *o = &out->g[X->nbrs[u]];
+        int x = 0;
+        if (uhpc_mesh_do_intersect(tm, cand.T, &X->lib[o->tmpl], o->T, &x))
+            return -1;
+        out->exact_tests++;
+        if (x) {
+            out->exact_rejected++;
+            return 0;
+        }
+    }
+    *nspec_out = nspec;
+    return 1;
+}
+
 /* One placement attempt with the random stream of `attempt`. Returns 0 when the target fraction
  * was reached, 1 when it was not (no error set; out keeps the fraction reached), -1 on error. */
 static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t nlib,
@@ -524,6 +615,8 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
     double blo[3], bhi[3];
     specimen_box(sp->shape, sp->dims, blo, bhi);
     const int cut = sp->surface == UHPC_SURFACE_CUT;
+    double slo[3], shi[3]; /* the specimen's own box (blo, bhi grow with a cut surface) */
+    specimen_box(sp->shape, sp->dims, slo, shi);
     double smin = gr->size[0], smax = gr->size[gr->n - 1];
     double mind = fmin(bhi[0] - blo[0], fmin(bhi[1] - blo[1], bhi[2] - blo[2]));
     if (smin >= mind)
@@ -572,8 +665,16 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
     size_t cap = 1024;
     out->g = malloc(cap * sizeof *out->g);
     out->per_template = calloc(nlib, sizeof(size_t));
-    int32_t *nbrs = NULL;
-    size_t nbr_cap = 0;
+    local_vox lv2 = {0};
+    place_ctx X = {.sp = sp,
+                   .lib = lib,
+                   .out = out,
+                   .lab = lab,
+                   .n = {n[0], n[1], n[2]},
+                   .blo = {blo[0], blo[1], blo[2]},
+                   .h = h,
+                   .layers = layers,
+                   .cut = cut};
     const size_t scan_budget = 2000000;
     int rc = -1;
     if (!lab || !r || !out->g || !out->per_template) {
@@ -629,7 +730,7 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
         if (fails_in_row >= sp->max_failures)
             break;
         if (!fill)
-            s = tracked_size(gr, Vtrack, tracked, cut ? sp : NULL, V);
+            s = tracked_size(gr, Vtrack, tracked, cut ? sp : NULL, V, 0);
         else /* fill grains: finest segment, never larger than the grains before */
             s = draw_size(gr, r, fine, fine + 1, last);
         out->drawn++;
@@ -650,7 +751,8 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
         gg.size = s;
         const uhpc_mesh *tm = &lib[gg.tmpl];
         int ok = 0;
-        double centre[3];
+        double centre[3], sub_ok[3] = {0, 0, 0};
+        int64_t base_ok = 0, lat[3] = {0, 0, 0};
         size_t nin_spec = 0;
         /* a grain that finds no place in three rotations (the last with a scan of every
          * position) tries the other library meshes before it counts as failed: one shape may
@@ -672,6 +774,13 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
             for (int k = 0; k < 3; k++) {
                 kmin[k] = -lv.off[k];
                 kmax[k] = n[k] - (lv.off[k] + lv.n[k]);
+                if (cut) {
+                    /* only centroids within s/2 of the specimen's box can be admitted */
+                    int lo = (int)ceil((slo[k] - 0.5 * s - sub[k] - blo[k]) / h),
+                        hi = (int)floor((shi[k] + 0.5 * s - sub[k] - blo[k]) / h);
+                    kmin[k] = kmin[k] > lo ? kmin[k] : lo;
+                    kmax[k] = kmax[k] < hi ? kmax[k] : hi;
+                }
                 span[k] = kmax[k] >= kmin[k] ? (size_t)(kmax[k] - kmin[k] + 1) : 0;
                 npos *= span[k];
             }
@@ -699,79 +808,22 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
                                 (int64_t)(K[1] + kmin[1] + lv.off[1])) *
                                    n[0] +
                                (int64_t)(K[0] + kmin[0] + lv.off[0]);
-                int hit = 0;
-                for (size_t cc = 0; cc < lv.nin && !hit; cc++)
-                    hit = lab[base + lv.in_off[cc]] != 0;
-                if (hit)
-                    continue;
-                /* inner ring layers keep the clearance; the outer one lists the neighbours */
-                size_t nn = 0;
-                for (size_t cc = 0; cc < lv.nring && !hit; cc++) {
-                    int32_t q = lab[base + lv.ring_off[cc]];
-                    if (q <= 0)
-                        continue;
-                    if (lv.ring_layer[cc] < layers) {
-                        hit = 1;
-                        break;
-                    }
-                    int dup = 0;
-                    for (size_t u = 0; u < nn && !dup; u++)
-                        dup = nbrs[u] == q - 1;
-                    if (dup)
-                        continue;
-                    if (nn == nbr_cap) {
-                        nbr_cap = nbr_cap ? 2 * nbr_cap : 64;
-                        int32_t *nb2 = realloc(nbrs, nbr_cap * sizeof *nbrs);
-                        if (!nb2) {
-                            uhpc_error_set(UHPC_ENOMEM, "out of memory placing grains");
-                            goto done;
-                        }
-                        nbrs = nb2;
-                    }
-                    nbrs[nn++] = q - 1;
-                }
-                if (hit)
-                    continue;
                 double c[3];
                 for (int k = 0; k < 3; k++)
                     c[k] = blo[k] + ((double)K[k] + kmin[k]) * h + sub[k];
-                size_t nspec = lv.nin;
-                if (cut) {
-                    /* centroid within half its size of the specimen, some of it inside */
-                    if (wall_distance(sp->shape, sp->dims, c) < -0.5 * s)
-                        continue;
-                    nspec = 0;
-                    for (size_t cc = 0; cc < lv.nin; cc++) {
-                        int64_t id = base + lv.in_off[cc];
-                        int64_t ii = id % n[0], jj = (id / n[0]) % n[1],
-                                kk = id / ((int64_t)n[0] * n[1]);
-                        double x[3] = {blo[0] + (ii + 0.5) * h, blo[1] + (jj + 0.5) * h,
-                                       blo[2] + (kk + 0.5) * h};
-                        nspec += wall_distance(sp->shape, sp->dims, x) >= 0;
-                    }
-                    if (nspec == 0)
-                        continue;
-                } else if (!inside_walls(sp->shape, sp->dims, &lv, tm->nv, c, sp->gap))
+                size_t nspec = 0;
+                int fr = pos_free(&X, &lv, tm, &gg, base, c, s, &nspec);
+                if (fr < 0)
+                    goto done;
+                if (!fr)
                     continue;
-                /* exact test against the grains the voxel ring touches (CGAL) */
-                uhpc_grain cand = gg;
-                uhpc_grain_transform(&cand, tm, c);
-                for (size_t u = 0; u < nn && !hit; u++) {
-                    const uhpc_grain *o = &out->g[nbrs[u]];
-                    int x = 0;
-                    if (uhpc_mesh_do_intersect(tm, cand.T, &lib[o->tmpl], o->T, &x))
-                        goto done;
-                    hit = x;
-                    out->exact_tests++;
-                }
-                if (hit) {
-                    out->exact_rejected++;
-                    continue;
-                }
                 ok = 1;
                 nin_spec = nspec;
-                for (size_t cc = 0; cc < lv.nin; cc++)
-                    lab[base + lv.in_off[cc]] = (int32_t)out->n + 1;
+                base_ok = base;
+                for (int k = 0; k < 3; k++) {
+                    lat[k] = (int64_t)K[k] + kmin[k];
+                    sub_ok[k] = sub[k];
+                }
                 memcpy(centre, c, sizeof c);
             }
         }
@@ -780,6 +832,46 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
             fails_in_row++;
             continue;
         }
+        /* cut surface: the grain's inside share is known once it has a place, and it is far
+         * from the expected one (a grain is wholly inside or clipped). The size that centres
+         * the grain's step on the curve with its actual share (tracked_size) is tried at the
+         * same centroid and rotation (twice: the share moves with the size); the grain keeps
+         * its size where the resized one does not fit. Without this the largest grains, wholly
+         * inside at about twice their expected share, set the grading's KS distance. */
+        for (int it = 0; cut && !fill && it < 2; it++) {
+            double s1 =
+                tracked_size(gr, Vtrack, tracked - vin, NULL, V, (double)nin_spec / (double)lv.nin);
+            if (fabs(s1 - s) < 1e-3 * s)
+                break;
+            uhpc_grain g1 = gg;
+            g1.scale = s1 / tm->eq_diameter;
+            g1.size = s1;
+            if (grain_voxelize(tm, &g1, sub_ok, h, layers, n, &lv2))
+                goto done;
+            int inside = 1;
+            for (int k = 0; k < 3; k++)
+                inside &= lat[k] + lv2.off[k] >= 0 && lat[k] + lv2.off[k] + lv2.n[k] <= n[k];
+            if (!inside)
+                break;
+            int64_t base2 = ((lat[2] + lv2.off[2]) * n[1] + (lat[1] + lv2.off[1])) * n[0] +
+                            (lat[0] + lv2.off[0]);
+            size_t nspec2 = 0;
+            int fr = pos_free(&X, &lv2, tm, &g1, base2, centre, s1, &nspec2);
+            if (fr < 0)
+                goto done;
+            if (!fr)
+                break;
+            local_vox tmp = lv;
+            lv = lv2;
+            lv2 = tmp;
+            gg = g1;
+            s = last = s1;
+            base_ok = base2;
+            nin_spec = nspec2;
+            out->resized++;
+        }
+        for (size_t cc = 0; cc < lv.nin; cc++)
+            lab[base_ok + lv.in_off[cc]] = (int32_t)out->n + 1;
         fails_in_row = 0;
         uhpc_grain_transform(&gg, tm, centre);
         if (out->n == cap) {
@@ -809,9 +901,10 @@ static int place_attempt(const uhpc_grain_spec *sp, const uhpc_mesh *lib, size_t
     out->reached = placed / V;
     rc = placed < Vt - tol ? 1 : 0;
 done:
-    free(nbrs);
+    free(X.nbrs);
     free(lab);
     local_free(&lv);
+    local_free(&lv2);
     if (r)
         gsl_rng_free(r);
     if (rc < 0)

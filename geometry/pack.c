@@ -414,6 +414,8 @@ char *uhpc_pack_report_json(const uhpc_pack_spec *sp, const uhpc_pack_report *r,
     json_object_set_new(a, "exact_mesh_tests", json_integer((json_int_t)r->grains.exact_tests));
     json_object_set_new(a, "exact_mesh_rejections",
                         json_integer((json_int_t)r->grains.exact_rejected));
+    json_object_set_new(a, "grains_resized_to_inside_share",
+                        json_integer((json_int_t)r->grains.resized));
     json_object_set_new(a, "voxel_mm", json_real(pack_voxel(sp) * 1e3));
     json_object_set_new(a, "particles_in_two_grains", json_integer((json_int_t)r->ambiguous));
     json_object_set_new(a, "surface",

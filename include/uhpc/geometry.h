@@ -173,6 +173,7 @@ typedef struct {
     size_t tries;          /* positions tested in total */
     size_t exact_tests;    /* CGAL mesh-mesh tests of voxel-adjacent grains */
     size_t exact_rejected; /* candidates those tests rejected */
+    size_t resized;        /* cut surface: grains resized to their actual inside share */
     size_t *per_template;  /* [nlib] grains placed per library mesh */
     double ks;             /* KS distance of the placed volume grading to the requested one */
     int restarts;          /* attempts discarded before this one (jammed or drifted) */
