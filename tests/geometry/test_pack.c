@@ -798,6 +798,35 @@ static void build_surface(uhpc_scene *s, uhpc_pack_report *r, int surface, const
     assert_int_equal(rc, 0);
 }
 
+/* KS distance of the grains' inside-volume grading to linear passing from a to b [m], by hand:
+ * sizes sorted by insertion, the step function compared on both sides of every step */
+static double ks_by_hand(const uhpc_grain *g, size_t n, double a, double b, double *floor_out)
+{
+    size_t *o = malloc(n * sizeof *o);
+    assert_non_null(o);
+    double tot = 0, vmax = 0;
+    for (size_t i = 0; i < n; i++) {
+        o[i] = i;
+        tot += g[i].inside_volume;
+        vmax = fmax(vmax, g[i].inside_volume);
+        for (size_t k = i; k > 0 && g[o[k - 1]].size > g[o[k]].size; k--) {
+            size_t t = o[k];
+            o[k] = o[k - 1];
+            o[k - 1] = t;
+        }
+    }
+    double cum = 0, ks = 0;
+    for (size_t i = 0; i < n; i++) {
+        double p = fmin(1, fmax(0, (g[o[i]].size - a) / (b - a)));
+        ks = fmax(ks, fabs(cum / tot - p));
+        cum += g[o[i]].inside_volume;
+        ks = fmax(ks, fabs(cum / tot - p));
+    }
+    free(o);
+    *floor_out = 0.5 * vmax / tot;
+    return ks;
+}
+
 static void test_surface(void **st)
 {
     (void)st;
@@ -839,6 +868,12 @@ static void test_surface(void **st)
             assert_true(clipped >= 10 && crossing >= 10);
             /* the clipped volume is what classifies particles: the particle share follows it */
             assert_true(fabs(r.particle_fraction - r.grains.reached) < 0.03);
+            /* grains resized to their actual inside share keep the grading at its floor (half
+             * the largest grain's share) */
+            assert_true(r.grains.resized > 0);
+            double fl, ks = ks_by_hand(r.grains.g, r.grains.n, 1e-3, 2.5e-3, &fl);
+            assert_true(ks < fl + 0.005);
+            assert_true(fabs(ks - r.grains.ks) < 1e-9);
         } else
             assert_true(clipped == 0 && crossing == 0);
         assert_true(r.grains.ks - uhpc_grading_ks_floor(r.grains.g, r.grains.n) <
