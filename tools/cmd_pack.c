@@ -207,13 +207,6 @@ int uhpc_cmd_pack(int argc, char **argv)
                                          {"quiet", no_argument, 0, 'q'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
-    /* OpenMP threads waiting at a barrier spin by default; the packer meets several barriers
-     * per FIRE iteration, and on a shared machine the spinning cost a fifth of the CPU time
-     * (docs/pack.md, "Time"). The runtime reads the wait policy when it loads, so the command
-     * sets it and starts again (a user's OMP_WAIT_POLICY is kept; without /proc it goes on).
-     * argv - 1 is main's argv: the program, then "pack" and its options. */
-    if (!getenv("OMP_WAIT_POLICY") && !setenv("OMP_WAIT_POLICY", "PASSIVE", 1))
-        execv("/proc/self/exe", argv - 1);
     uhpc_pack_spec sp;
     uhpc_pack_defaults(&sp);
     /* the preset is applied first, whatever its position, so explicit options override it */
