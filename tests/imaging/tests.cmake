@@ -14,3 +14,7 @@ target_link_libraries(image_fixtures PRIVATE uhpc_imaging uhpc_core)
 add_test(NAME cli_image_input COMMAND bash ${CMAKE_SOURCE_DIR}/tests/imaging/cli_image_input.sh
          $<TARGET_FILE:uhpc> $<TARGET_FILE:image_fixtures>)
 set_tests_properties(cli_image_input PROPERTIES LABELS "cli")
+
+# the accuracy target at 8000 x 8000 px, 8- and 16-bit (~1.5 GiB, minutes on 2 cores): label long
+uhpc_unit_test(test_segment_8000 SOURCES ${CMAKE_SOURCE_DIR}/tests/imaging/test_segment_8000.c
+               LIBS uhpc_imaging LABELS long)
