@@ -305,6 +305,7 @@ int uhpc_campaign_task(const char *dir, size_t index, const uhpc_campaign_run_op
                             .out_path = outp,
                             .protocol = s,
                             .device = o ? o->device : UHPC_DEVICE_AUTO,
+                            .threads = o ? o->threads : 0,
                             .quiet = 1,
                             .command_line = cl};
         int resume = uhpc_file_exists(ck);

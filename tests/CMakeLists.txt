@@ -29,6 +29,7 @@ uhpc_cli_test(cli_foundation cli/test_foundation.sh)
 uhpc_cli_test(cli_segment_tiles cli/test_segment_tiles.sh)
 uhpc_cli_test(cli_skipped_summary cli/test_skipped_summary.sh)
 uhpc_cli_test(cli_pack_progress cli/test_pack_progress.sh)
+uhpc_cli_test(cli_help_options cli/test_help_options.sh)
 
 # module tests register themselves here
 file(GLOB module_tests ${CMAKE_CURRENT_SOURCE_DIR}/*/tests.cmake)
@@ -52,5 +53,5 @@ uhpc_cli_test(cli_hostile_meshes hostile/cli_hostile_meshes.sh)
 # CLI tests of bad options and hostile files, also run against the sanitizer build by .ci/run
 # (stage 2b: `ctest -L sanitize` in build-asan); tests that pack, simulate or fill a disk are
 # left out, being far slower there (cli_pack took 296 s, cli_run and cli_disk_full over 4 min)
-set_property(TEST cli_foundation cli_damage_map cli_numeric_options cli_hostile_images
+set_property(TEST cli_foundation cli_help_options cli_damage_map cli_numeric_options cli_hostile_images
              cli_hostile_meshes APPEND PROPERTY LABELS sanitize)

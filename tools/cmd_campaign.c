@@ -16,8 +16,9 @@
 
 static const char *campaign_help =
     "usage: uhpc campaign plan FILE --out DIR\n"
-    "       uhpc campaign run DIR [--jobs N] [--device cpu|gpu|auto] [--retry-failed]\n"
-    "       uhpc campaign task DIR INDEX [--device cpu|gpu|auto] [--retry-failed]\n"
+    "       uhpc campaign run DIR [--jobs N] [--device cpu|gpu|auto] [--threads N]\n"
+    "                         [--retry-failed]\n"
+    "       uhpc campaign task DIR INDEX [--device cpu|gpu|auto] [--threads N] [--retry-failed]\n"
     "       uhpc campaign status DIR [--json]\n"
     "       uhpc campaign collect DIR --out TABLE.csv\n"
     "       uhpc campaign submit DIR [--partition P] [--gpus-per-task G] [--time T]\n"
@@ -34,6 +35,26 @@ static const char *campaign_help =
     "collect  one CSV row per task: axis values, modulus, strength, strain at peak, N_f or\n"
     "         run-out, cycles, wall time, device (a runs manifest for uhpc report runs)\n"
     "submit   write DIR/slurm/array.sbatch (a Slurm job array of `campaign task`) and sbatch it\n\n"
+    "options:\n"
+    "  --out DIR|FILE       plan: the campaign folder to create; collect: the CSV table to write\n"
+    "  --jobs N             run: tasks at a time, 1 .. 4096 (default 1)\n"
+    "  --device cpu|gpu|auto  run, task: where every run goes (default auto: gpu when\n"
+    "                       available; uhpc run --device)\n"
+    "  --threads N          run, task: CPU threads of every run (default: the campaign\n"
+    "                       parameters' \"threads\", 0 there = all cores); with --jobs N on C\n"
+    "                       cores, C/N\n"
+    "  --retry-failed       run, task, submit: run the failed tasks again\n"
+    "  --partition P        submit: Slurm partition (default: none, the site's default)\n"
+    "  --gpus-per-task G    submit: GPUs per array element, 0 .. 64 (default 0: CPU tasks;\n"
+    "                       > 0: the elements run with --device gpu)\n"
+    "  --time T             submit: Slurm time limit per element, e.g. 04:00:00 (default: none)\n"
+    "  --max-parallel M     submit: at most M elements at a time (%M of --array; default 0:\n"
+    "                       no limit)\n"
+    "  --sbatch-arg ARG     submit: one more #SBATCH line, e.g. --sbatch-arg=--account=proj\n"
+    "                       (repeatable)\n"
+    "  --no-submit          submit: write the script, do not call sbatch\n"
+    "  --json               plan, status: print JSON on stdout\n"
+    "  --quiet              no progress lines\n\n"
     "example: uhpc campaign plan table5.json --out t5 && uhpc campaign run t5 --jobs 2 &&\n"
     "         uhpc campaign collect t5 --out t5/table.csv\n";
 
@@ -102,6 +123,7 @@ int uhpc_cmd_campaign(int argc, char **argv)
     const char *cmd = "campaign";
     if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
         fputs(campaign_help, argc < 2 ? stderr : stdout);
+        fputs(UHPC_CLI_HELP_FOOTER, argc < 2 ? stderr : stdout);
         return argc < 2 ? 2 : 0;
     }
     const char *sub = argv[1];
@@ -113,7 +135,7 @@ int uhpc_cmd_campaign(int argc, char **argv)
                                     sub);
     const char *out = NULL, *partition = NULL, *time_ = NULL;
     long jobs = 1, gpus = 0, maxpar = 0;
-    int json = 0, device = UHPC_DEVICE_AUTO, no_submit = 0, retry = 0;
+    int json = 0, device = UHPC_DEVICE_AUTO, no_submit = 0, retry = 0, threads = 0;
     const char *extra[64];
     int nextra = 0;
     static const struct option opts[] = {{"out", required_argument, 0, 'o'},
@@ -126,6 +148,7 @@ int uhpc_cmd_campaign(int argc, char **argv)
                                          {"sbatch-arg", required_argument, 0, 'a'},
                                          {"no-submit", no_argument, 0, 'n'},
                                          {"retry-failed", no_argument, 0, 'r'},
+                                         {"threads", required_argument, 0, 'T'},
                                          {"json", no_argument, 0, 'j'},
                                          {"quiet", no_argument, 0, 'q'},
                                          {"help", no_argument, 0, 'h'},
@@ -175,6 +198,10 @@ int uhpc_cmd_campaign(int argc, char **argv)
         case 'r':
             retry = 1;
             break;
+        case 'T':
+            if (uhpc_cli_threads("--threads", optarg, &threads))
+                return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
+            break;
         default: {
             int r = uhpc_cli_tail_opt(cmd, campaign_help, c, &json);
             if (r != UHPC_CLI_NEXT)
@@ -192,8 +219,11 @@ int uhpc_cmd_campaign(int argc, char **argv)
                                                            : "a campaign DIR");
     if (npos > want)
         return uhpc_cli_usage_error(cmd, "unexpected argument \"%s\"", pos[want]);
-    uhpc_campaign_run_opts ro = {
-        .jobs = (int)jobs, .device = device, .quiet = uhpc_quiet, .retry_failed = retry};
+    uhpc_campaign_run_opts ro = {.jobs = (int)jobs,
+                                 .device = device,
+                                 .threads = threads,
+                                 .quiet = uhpc_quiet,
+                                 .retry_failed = retry};
 
     if (!strcmp(sub, "plan")) {
         if (!out)

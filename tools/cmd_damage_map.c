@@ -36,7 +36,7 @@ static const char *fit_help =
     "BASE.json]\n"
     "                           [--delta-range LO,HI] [--tol-delta D] [--s-upper S]\n"
     "                           [--s-lower S] [--work DIR] [--device cpu|gpu|auto]\n"
-    "                           [--keep-runs] [--json] [--quiet]\n\n"
+    "                           [--threads N] [--keep-runs] [--json] [--quiet]\n\n"
     "Calibrates the clinker -> delta mapping from measured lifetimes (paper Section 6): for each\n"
     "specimen, fatigue simulations (uhpc run, small random specimens of its material) find the\n"
     "damaging factor delta = delta_n = delta_s that reproduces its cycles to failure, by\n"
@@ -46,17 +46,20 @@ static const char *fit_help =
     "fitted.\n\n"
     "SPECIMENS.csv  columns specimen, material (binder|uhpc), clinker_ratio, cycles_to_failure;\n"
     "               optional runout (0/1), s_max, s_min (default --s-upper/--s-lower)\n"
-    "--pack FILE    specimen settings and seeds (docs/calibrate.md); binder specimens get no\n"
-    "               aggregate, uhpc ones uhpc_aggregate_fraction (default 0.35)\n"
+    "--pack FILE    specimen settings and seeds (docs/calibrate.md; default 2.4 x 2.4 x 4.8 mm,\n"
+    "               seeds 1 and 2); binder specimens get no aggregate, uhpc ones\n"
+    "               uhpc_aggregate_fraction (default 0.35)\n"
     "--params FILE  base run parameters; its \"bond\" entries set the bond materials\n"
     "--out FILE     the fitted mapping (JSON, the --mapping format of uhpc damage-map; required)\n"
-    "--delta-range  bracket of delta (default 0.5,12 = the mapping's clamp range)\n"
+    "--delta-range LO,HI  bracket of delta, 0 < LO < HI (default 0.5,12 = the mapping's\n"
+    "               clamp range)\n"
     "--tol-delta D  bisection stops at this bracket width (default 0.01)\n"
     "--s-upper S    upper load level / static strength of specimens without s_max (default 0.8)\n"
     "--s-lower S    lower load level of specimens without s_min (default 0.05)\n"
     "--work DIR     run directory (default MAPPING.json.runs, removed unless --keep-runs)\n"
     "--device D     cpu, gpu or auto (default: gpu when available): where every run goes\n"
     "               (uhpc run --device)\n"
+    "--threads N    CPU threads of every run (default: the --params file's \"threads\", else 1)\n"
     "--keep-runs    keep the run directory\n"
     "--json         print the fitted mapping on stdout\n"
     "--quiet        no progress output\n\n"
@@ -75,6 +78,7 @@ static int fit_main(int argc, char **argv)
                                          UHPC_CLI_OPT_WORK,
                                          UHPC_CLI_OPT_TOL_DELTA,
                                          UHPC_CLI_OPT_DEVICE,
+                                         UHPC_CLI_OPT_THREADS,
                                          UHPC_CLI_OPT_KEEP_RUNS,
                                          UHPC_CLI_OPTS_END};
     uhpc_cli_common co = UHPC_CLI_COMMON_INIT;
@@ -204,6 +208,7 @@ static int fit_main(int argc, char **argv)
         goto done;
     }
     runner.device = co.device;
+    runner.threads = co.threads;
     uhpc_bond_material bm[3];
     {
         uhpc_scene tmp;

@@ -39,6 +39,7 @@ int uhpc_campaign_status(const char *dir, uhpc_campaign_counts *c, json_t **task
 typedef struct {
     int jobs;         /* tasks at a time (>= 1) */
     int device;       /* UHPC_DEVICE_* of uhpc/solver.h */
+    int threads;      /* CPU threads of every run (0: the parameters' "threads") */
     int quiet;        /* no progress lines on stderr */
     int retry_failed; /* run failed tasks again (default: leave them failed) */
     const char *exe;  /* the uhpc executable (for pack recipes); NULL = /proc/self/exe */

@@ -59,6 +59,10 @@ check "same inputs, same task names" 'diff <(ls A/tasks) <(ls B/tasks) >/dev/nul
 check "task params carry the axis values" 'grep -q "\"s_upper\": 0.9" A/tasks/*/params.json && grep -q "\"delta_n\": 3" A/tasks/*/params.json'
 "$UHPC" campaign status A > st; check "status: all pending" 'grep -q "4 tasks: 0 done, 0 running, 4 pending" st'
 
+ls -R A > before
+"$UHPC" campaign run A --threads 0 2>err; rc=$?
+check "--threads 0 refused, nothing written" '[ $rc -eq 2 ] && grep -q "uhpc campaign: error: option --threads: 0 is out of range" err && ls -R A | diff before - >/dev/null'
+"$UHPC" campaign status A > st; check "status after a refused option: all pending" 'grep -q "4 tasks: 0 done, 0 running, 4 pending" st'
 "$UHPC" campaign run A --jobs 2 --quiet; rc=$?
 check "uninterrupted run ok" '[ $rc -eq 0 ]'
 "$UHPC" campaign status A > st; check "status: all done" 'grep -q "4 tasks: 4 done" st'
@@ -101,7 +105,7 @@ sleep 1.5; kill -KILL $pid; wait $pid 2>/dev/null
 for i in $(seq 100); do "$UHPC" campaign status C | grep -q " 0 running" && break; sleep 0.1; done
 "$UHPC" campaign status C > st
 check "SIGKILL: nothing running, not all done" 'grep -q " 0 running" st && ! grep -q "4 done" st'
-"$UHPC" campaign run C --jobs 1 --quiet; rc=$?
+"$UHPC" campaign run C --jobs 1 --threads 1 --quiet; rc=$?
 check "resume after SIGKILL ok" '[ $rc -eq 0 ]'
 "$UHPC" campaign collect C --out C/table.csv --quiet
 check "SIGKILL + resume: same table" 'diff <(nowall A/table.csv) <(nowall C/table.csv)'
