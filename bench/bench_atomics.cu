@@ -5,8 +5,9 @@
  * torque to both ends, no law) in the ways it could be done, in one run:
  *   none        the loads and the values, no atomics (the floor of this kernel)
  *   seg only    none + the i-end warp sums (seg_sum), no atomics
- *   f64 noseg   6 double atomics per end, no warp sums (the first scatter's way)
- *   f64         i ends summed per warp segment (seg_sum), 6 double atomics per j end (today)
+ *   f64 noseg   6 double atomics per end, no warp sums (the plain scatter)
+ *   f64         i ends summed per warp segment (seg_sum), 6 double atomics per j end (the
+ *               solver's atomic variant without UHPC_GPU_DEDUP)
  *   f64 dedup   the j ends summed per key in the warp first (key_sum), then 6 double atomics
  *   f64 soa     f64 dedup into six component arrays (acc_add_soa) instead of [f | t] records
  *   u64 fixed   as f64, but 64-bit integer atomics of fixed-point values

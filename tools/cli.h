@@ -27,6 +27,11 @@ int uhpc_cli_long_in(const char *opt, const char *s, long lo, long hi, long *v);
 int uhpc_cli_threads(const char *opt, const char *s, int *threads);
 /* "cpu" | "gpu" | "auto" -> UHPC_DEVICE_* */
 int uhpc_cli_device(const char *opt, const char *s, int *dev);
+/* --device D and --threads N in a command's option switch, the same for every command that
+ * computes: *dev gets UHPC_DEVICE_* (uhpc_cli_device), *threads 1 .. the machine's cores
+ * (uhpc_cli_threads). Return UHPC_CLI_NEXT, or 2 after the usage error naming the option. */
+int uhpc_cli_device_opt(const char *cmd, const char *arg, int *dev);
+int uhpc_cli_threads_opt(const char *cmd, const char *arg, int *threads);
 
 /* The options several commands share, as data: what they set (--quiet sets uhpc_quiet), its
  * defaults, and one getopt_long table entry each. A command lists those it takes in its table,

@@ -154,7 +154,7 @@ int uhpc_cmd_campaign(int argc, char **argv)
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     optind = 1;
-    int c;
+    int c, status;
     /* getopt_long sees the subcommand's arguments only */
     argc--, argv++;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
@@ -168,8 +168,8 @@ int uhpc_cmd_campaign(int argc, char **argv)
                                             optarg);
             break;
         case 'd':
-            if (uhpc_cli_device("--device", optarg, &device))
-                return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
+            if ((status = uhpc_cli_device_opt(cmd, optarg, &device)) != UHPC_CLI_NEXT)
+                return status;
             break;
         case 'p':
             partition = optarg;
@@ -199,8 +199,8 @@ int uhpc_cmd_campaign(int argc, char **argv)
             retry = 1;
             break;
         case 'T':
-            if (uhpc_cli_threads("--threads", optarg, &threads))
-                return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
+            if ((status = uhpc_cli_threads_opt(cmd, optarg, &threads)) != UHPC_CLI_NEXT)
+                return status;
             break;
         default: {
             int r = uhpc_cli_tail_opt(cmd, campaign_help, c, &json);

@@ -105,9 +105,19 @@ int uhpc_cmd_scene(int argc, char **argv)
             puts(t);
             free(t);
         } else {
-            printf("%s: %zu particles, %zu bonds, %s %.4g x %.4g mm\n", argv[optind], s.np, s.nb,
-                   s.shape == UHPC_SPECIMEN_CYLINDER ? "cylinder" : "prism", s.dims[0] * 1e3,
-                   s.dims[1] * 1e3);
+            /* the counts of the JSON summary, so that text and --json cannot differ */
+            json_t *pp = json_object_get(o, "particles"), *bb = json_object_get(o, "bonds");
+#define N_(obj, key) ((long long)json_integer_value(json_object_get(obj, key)))
+            printf("%s: %zu particles (%lld binder, %lld aggregate), %zu bonds (%lld binder, %lld "
+                   "ITZ, %lld aggregate), ",
+                   argv[optind], s.np, N_(pp, "binder"), N_(pp, "aggregate"), s.nb,
+                   N_(bb, "binder"), N_(bb, "itz"), N_(bb, "aggregate"));
+#undef N_
+            if (s.shape == UHPC_SPECIMEN_CYLINDER)
+                printf("cylinder %.4g x %.4g mm\n", s.dims[0] * 1e3, s.dims[1] * 1e3);
+            else
+                printf("prism %.4g x %.4g x %.4g mm\n", s.dims[0] * 1e3, s.dims[1] * 1e3,
+                       s.dims[2] * 1e3);
         }
         json_decref(o);
         uhpc_scene_free(&s);

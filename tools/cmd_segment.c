@@ -36,9 +36,8 @@ static const char *segment_help =
     "read from FEI/Thermo Fisher and Zeiss SEM tags, else the resolution tags; a resolution in\n"
     "dpi below 2540 (print or screen) is no pixel size and is ignored with a warning.\n\n"
     "options:\n"
-    "  --out DIR              output folder (segment.json, labels.tif, overlay.png, "
-    "histogram.png,\n"
-    "                         particles.csv)\n"
+    "  --out DIR              output folder (created; required): segment.json, labels.tif,\n"
+    "                         overlay.png, histogram.png, particles.csv\n"
     "  --sigma S|auto         noise sigma in the image's grey units (default 20 grey levels of\n"
     "                         8 bit scaled to the depth: 5140 in 16-bit); auto = Immerkaer\n"
     "  --nlm fiji|ipol|off    NLM weight: FIJI plugin (default), IPOL exponential, or no "
@@ -70,7 +69,7 @@ static const char *segment_help =
     "                         the image on the GPU from NLM to particle analysis (k-means stays\n"
     "                         on the CPU)\n"
     "  --png-level N          zlib level of overlay.png, 0..9 (default 1: fast; 9 smallest)\n"
-    "  --threads N            worker threads (default: all cores)\n"
+    "  --threads N            worker threads, 1 .. the machine's cores (default: all cores)\n"
     "  --memory-budget SIZE   refuse images needing more (default 80 % of RAM; e.g. 4G)\n"
     "  --json                 print segment.json (an array in batch mode) on stdout\n"
     "  --quiet                no progress output (the step lines with elapsed time on stderr)\n"
@@ -653,16 +652,18 @@ int uhpc_cmd_segment(int argc, char **argv)
                 return uhpc_cli_fail(cmd);
             break;
         case 'd': {
-            uhpc_device dev;
-            if (uhpc_device_parse(optarg, &dev))
-                return uhpc_cli_fail(cmd);
-            p.nlm.device = p.bandpass.device = dev;
+            int dev, status = uhpc_cli_device_opt(cmd, optarg, &dev);
+            if (status != UHPC_CLI_NEXT)
+                return status;
+            p.nlm.device = p.bandpass.device = (uhpc_device)dev;
             break;
         }
-        case 't':
-            if (uhpc_cli_threads("--threads", optarg, &p.threads))
-                return uhpc_cli_fail(cmd);
+        case 't': {
+            int status = uhpc_cli_threads_opt(cmd, optarg, &p.threads);
+            if (status != UHPC_CLI_NEXT)
+                return status;
             break;
+        }
         case 'L':
             if (uhpc_cli_long("--png-level", optarg, &lv))
                 return uhpc_cli_fail(cmd);

@@ -111,6 +111,20 @@ int uhpc_cli_device(const char *opt, const char *s, int *dev)
     return 0;
 }
 
+int uhpc_cli_device_opt(const char *cmd, const char *arg, int *dev)
+{
+    if (uhpc_cli_device("--device", arg, dev))
+        return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
+    return UHPC_CLI_NEXT;
+}
+
+int uhpc_cli_threads_opt(const char *cmd, const char *arg, int *threads)
+{
+    if (uhpc_cli_threads("--threads", arg, threads))
+        return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
+    return UHPC_CLI_NEXT;
+}
+
 int uhpc_cli_common_opt(const char *cmd, const char *help, int c, const char *arg,
                         uhpc_cli_common *o)
 {
@@ -133,9 +147,7 @@ int uhpc_cli_common_opt(const char *cmd, const char *help, int c, const char *ar
             return uhpc_cli_usage_error(cmd, "--tol-delta must be in (0, 1)");
         break;
     case 'D':
-        if (uhpc_cli_device("--device", arg, &o->device))
-            return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
-        break;
+        return uhpc_cli_device_opt(cmd, arg, &o->device);
     case 'k':
         o->keep = 1;
         break;

@@ -62,7 +62,7 @@ __constant__ uhpc_bond_params c_bpar[UHPC_NBONDTYPES];
  *    mid-step velocities it reads anyway (laws/bond_common.h), so neither a per-bond axis nor
  *    per-particle previous positions are kept (48 B per bond gathered and
  *    24 B per particle stored fewer per step than with previous positions);
- *  - sigma_prev / tau_prev are no longer part of the state (nothing read them);
+ *  - the previous step's sigma and tau (no law reads them);
  *  - the per-bond stored energy, which only the end-of-advance reduction and downloads need:
  *    it is recomputed there from the state with the same uhpc_bond_energy(). */
 enum { BH_SIG = 0, BH_TAU = 1, BH_MT = 4, BH_MB = 5, BH_D = 8, BH_CAP = 9, BH_N = 10 };

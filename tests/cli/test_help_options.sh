@@ -3,7 +3,8 @@
 # getopt_long tables in tools/cmd_*.c (and the shared entries of tools/cli.h), so an option
 # added to a table without a help line fails here. "Described" = a help line whose first
 # column (the text before the first double space) starts with --NAME. --version works on
-# every command and sub-command.
+# every command and sub-command. The README's copy of `uhpc --help`
+# is the program's, and every command has its docs/<command>.md.
 # Usage: test_help_options.sh UHPC [SOURCE_DIR] (default $UHPC_SOURCE, set by ctest)
 set -u
 UHPC="$1"; SRC="${2:-${UHPC_SOURCE:?UHPC_SOURCE or a second argument: the source tree}}"
@@ -99,6 +100,15 @@ while read -r file fn opt; do
         fail=$((fail+1))
     fi
 done <<<"$tables"
+
+# the README's copy of `uhpc --help` is the program's
+readme=$(sed -n '/^    \$ build\/tools\/uhpc --help$/,/^    input (nothing written)/p' "$SRC/README.md" | sed '1d;s/^    //')
+check "README's uhpc --help is the program's" '[ -n "$readme" ] && [ "$readme" = "$("$UHPC" --help)" ]'
+
+# one reference page per command
+for c in $("$UHPC" --help | sed -n 's/^  \([a-z-]*\)  .*/\1/p'); do
+    check "docs/$c.md exists" '[ -f "$SRC/docs/$c.md" ]'
+done
 
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
