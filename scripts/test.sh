@@ -14,7 +14,7 @@ for a in "$@"; do
     case "$a" in
         --sanitize) mode=sanitize ;;
         --long) mode=long ;;
-        -h|--help) sed -n '3,6p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,7p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "scripts/test.sh: unknown option $a" >&2; exit 2 ;;
     esac
 done

@@ -58,9 +58,9 @@ int uhpc_cmd_pipeline(int argc, char **argv)
             break;
         case 'R': {
             /* the stages are child processes of this executable: they inherit the variable */
-            int t;
-            if (uhpc_cli_threads("--threads", optarg, &t))
-                return uhpc_cli_usage_error(cmd, "%s", uhpc_error_message());
+            int t, status = uhpc_cli_threads_opt(cmd, optarg, &t);
+            if (status != UHPC_CLI_NEXT)
+                return status;
             char v[16];
             snprintf(v, sizeof v, "%d", t);
             setenv("OMP_NUM_THREADS", v, 1);
