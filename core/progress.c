@@ -100,16 +100,16 @@ void uhpc_progress_update(uhpc_progress *p, double done)
         for (int i = 0; i < 30; i++)
             bar[i] = i < n ? '#' : '.';
         bar[30] = 0;
-        fprintf(stderr, "\r%s [%s] %5.1f%% %.3g/s ETA %.0fs ", p->label, bar, 100 * frac, rate,
-                eta);
+        fprintf(stderr, "\r%s [%s] %5.1f%% %.3g/s ETA %s%.0fs ", p->label, bar, 100 * frac, rate,
+                p->total_is_limit ? "<= " : "", eta);
     } else {
         /* counts (cycles, tiles) as integers; a fractional total (the static protocol's
          * strain) to 3 digits, or a strain of 0.006 of 0.012 would read "0/0" */
         int whole = done == (double)(long long)done && p->total == (double)(long long)p->total;
         fprintf(stderr,
-                whole ? "%s: %.0f/%.0f (%.1f%%) %.3g/s ETA %.0fs\n"
-                      : "%s: %.3g/%.3g (%.1f%%) %.3g/s ETA %.0fs\n",
-                p->label, done, p->total, 100 * frac, rate, eta);
+                whole ? "%s: %.0f/%.0f (%.1f%%) %.3g/s ETA %s%.0fs\n"
+                      : "%s: %.3g/%.3g (%.1f%%) %.3g/s ETA %s%.0fs\n",
+                p->label, done, p->total, 100 * frac, rate, p->total_is_limit ? "<= " : "", eta);
     }
 }
 

@@ -351,6 +351,7 @@ int uhpc_protocol_fatigue_loop(uhpc_runctx *c)
     uhpc_sim *s = &c->sim;
     uhpc_progress pr;
     uhpc_progress_start(&pr, "fatigue cycles", p->max_cycles, c->o->quiet || uhpc_quiet);
+    pr.total_is_limit = 1; /* a failure ends the run before the limit */
     uhpc_reductions r;
     long long half = d->steps_cycle / 2;
     if (!strcmp(p->control, "reversal") && reversal_loop(c, &pr))

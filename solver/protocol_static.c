@@ -80,6 +80,7 @@ int uhpc_protocol_static_loop(uhpc_runctx *c)
     uhpc_params *p = &c->p;
     uhpc_progress pr;
     uhpc_progress_start(&pr, "static", p->st_max_strain, c->o->quiet || uhpc_quiet);
+    pr.total_is_limit = 1; /* a failure ends the run before the limit */
     uhpc_reductions r;
     while (!d->done) {
         if (c->be.advance(&c->be, d->output_every, &r))

@@ -94,6 +94,9 @@ typedef struct {
     double total;
     double t0, last;
     int tty, quiet;
+    /* total is a limit the work may stop before (fatigue.max_cycles, static.max_strain): the ETA
+     * is printed as an upper bound, "ETA <= N s". Set after uhpc_progress_start. */
+    int total_is_limit;
 } uhpc_progress;
 
 void uhpc_progress_start(uhpc_progress *p, const char *label, double total, int quiet);
