@@ -36,9 +36,8 @@ static const char *segment_help =
     "read from FEI/Thermo Fisher and Zeiss SEM tags, else the resolution tags; a resolution in\n"
     "dpi below 2540 (print or screen) is no pixel size and is ignored with a warning.\n\n"
     "options:\n"
-    "  --out DIR              output folder (segment.json, labels.tif, overlay.png, "
-    "histogram.png,\n"
-    "                         particles.csv)\n"
+    "  --out DIR              output folder (created; required): segment.json, labels.tif,\n"
+    "                         overlay.png, histogram.png, particles.csv\n"
     "  --sigma S|auto         noise sigma in the image's grey units (default 20 grey levels of\n"
     "                         8 bit scaled to the depth: 5140 in 16-bit); auto = Immerkaer\n"
     "  --nlm fiji|ipol|off    NLM weight: FIJI plugin (default), IPOL exponential, or no "
@@ -66,13 +65,41 @@ static const char *segment_help =
     "  --pixel-size-um P      pixel size in um (overrides the SEM and resolution tags)\n"
     "  --page N               page of a multi-page TIFF, 0 = the first (default 0; a note says\n"
     "                         when a file has more)\n"
-    "  --device cpu|gpu|auto  where the steps run (default auto); gpu keeps the image on the GPU\n"
-    "                         from NLM to particle analysis (k-means stays on the CPU)\n"
+    "  --device cpu|gpu|auto  where the steps run (default auto: gpu when available); gpu keeps\n"
+    "                         the image on the GPU from NLM to particle analysis (k-means stays\n"
+    "                         on the CPU)\n"
     "  --png-level N          zlib level of overlay.png, 0..9 (default 1: fast; 9 smallest)\n"
-    "  --threads N            worker threads (default: all cores)\n"
+    "  --threads N            worker threads, 1 .. the machine's cores (default: all cores)\n"
     "  --memory-budget SIZE   refuse images needing more (default 80 % of RAM; e.g. 4G)\n"
     "  --json                 print segment.json (an array in batch mode) on stdout\n"
-    "  --quiet                no progress output (the step lines with elapsed time on stderr)\n\n"
+    "  --quiet                no progress output (the step lines with elapsed time on stderr)\n"
+    "\n"
+    "synthetic images (--synthetic OUT.tif writes a BSE-like test image with known phase areas\n"
+    "and OUT.truth.json beside it; nothing is segmented):\n"
+    "  --synthetic FILE       the TIFF to write\n"
+    "  --size WxH             image size in px, 16 .. 65536 a side (default 1024x1024)\n"
+    "  --seed N               random seed (default 1); same seed, same image\n"
+    "  --bits 8|16            grey depth (default 8)\n"
+    "  --noise S              Gaussian noise sigma, 0 .. 255 grey levels of 8 bit (default 20)\n"
+    "  --gradient G           peak-to-peak brightness gradient, -255 .. 255 grey levels of 8 bit\n"
+    "                         (default 30)\n"
+    "  --scale F              feature size multiplier, > 0 (default 1.5: aggregate radii\n"
+    "                         18..45 px)\n"
+    "  --fractions P,A,C      target area fractions of pore, aggregate and clinker, each >= 0,\n"
+    "                         summing below 1 (default 0.02,0.30,0.10; the rest is matrix)\n"
+    "\n"
+    "tile sets (--tiles DIR or TileConfiguration.txt: stitched in memory as uhpc stitch does,\n"
+    "docs/stitch.md; OUTDIR also gets stitch.json):\n"
+    "  --tiles DIR|FILE       folder of the tiles, or a FIJI TileConfiguration.txt\n"
+    "  --grid RxC             rows x columns (required for a folder)\n"
+    "  --order O              row | column | snake-row | snake-column (default snake-row)\n"
+    "  --start C              corner of the first tile: top-left (default), top-right,\n"
+    "                         bottom-left, bottom-right\n"
+    "  --overlap F[,FY]       overlap fraction of the tile size in x (and y) (default 0.2)\n"
+    "  --pattern P            tile file names, {i}/{ii}/{iii}... = zero-padded index\n"
+    "  --first-index N        index of the first tile for --pattern (default 1)\n"
+    "  --stitch-crop X,Y,W,H  keep this rectangle of the mosaic, px (uhpc stitch --crop;\n"
+    "                         default: the whole mosaic)\n\n"
     "example:\n"
     "  uhpc segment --synthetic example.tif --size 1024x1024 --seed 1\n"
     "  uhpc segment example.tif --out seg --bandpass 3:300 && cat seg/segment.json\n";
@@ -625,16 +652,18 @@ int uhpc_cmd_segment(int argc, char **argv)
                 return uhpc_cli_fail(cmd);
             break;
         case 'd': {
-            uhpc_device dev;
-            if (uhpc_device_parse(optarg, &dev))
-                return uhpc_cli_fail(cmd);
-            p.nlm.device = p.bandpass.device = dev;
+            int dev, status = uhpc_cli_device_opt(cmd, optarg, &dev);
+            if (status != UHPC_CLI_NEXT)
+                return status;
+            p.nlm.device = p.bandpass.device = (uhpc_device)dev;
             break;
         }
-        case 't':
-            if (uhpc_cli_threads("--threads", optarg, &p.threads))
-                return uhpc_cli_fail(cmd);
+        case 't': {
+            int status = uhpc_cli_threads_opt(cmd, optarg, &p.threads);
+            if (status != UHPC_CLI_NEXT)
+                return status;
             break;
+        }
         case 'L':
             if (uhpc_cli_long("--png-level", optarg, &lv))
                 return uhpc_cli_fail(cmd);
