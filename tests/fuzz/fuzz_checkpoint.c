@@ -54,6 +54,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
     (void)argc;
     (void)argv;
     uhpc_h5_quiet();
+    fh_init();
     uhpc_quiet = 1;
     const char *t = getenv("TMPDIR");
     snprintf(dir, sizeof dir, "%s/uhpc-fuzz-ck-XXXXXX", t && *t ? t : "/tmp");

@@ -63,6 +63,15 @@ static herr_t fh_visit_cb(hid_t o, const char *name, const H5O_info_t *info, voi
     return 0;
 }
 
+/* Every H5Fopen allocates a metadata cache of about 1 MB from HDF5's free list for its size; over
+ * the default per-list limit it goes back to malloc at H5Fclose, and under ASan each open then
+ * maps, faults in and zeroes fresh pages (half of an execution's time). Unlimited free lists keep
+ * the block for the next open; what HDF5 reads and checks is unchanged. */
+static void fh_init(void)
+{
+    H5set_free_list_limits(-1, -1, -1, -1, -1, -1);
+}
+
 /* the attributes and datasets of the valid file, in a fixed order */
 static int fh_index(const char *file)
 {
@@ -273,22 +282,36 @@ static void fh_apply(hid_t f, const uint8_t *o)
     free(v);
 }
 
-/* write base[0..nbase) to path and apply the recipe (at most 16 operations) */
+/* apply the recipe (at most 16 operations) to a copy of base[0..nbase) held in memory (HDF5's core
+ * driver, no backing store) and write the mutated file image to path, which the reader under test
+ * then opens as any file: one file write per execution, and no open of the base from disk */
 static int fh_mutate(const char *path, const unsigned char *base, size_t nbase, const uint8_t *rec,
                      size_t nrec)
 {
-    FILE *fp = fopen(path, "wb");
-    if (!fp)
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    if (fapl < 0)
         return -1;
-    int ok = fwrite(base, 1, nbase, fp) == nbase;
-    if (fclose(fp) || !ok)
-        return -1;
-    hid_t f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+    hid_t f = -1;
+    if (H5Pset_fapl_core(fapl, 1 << 16, 0) >= 0 &&
+        H5Pset_file_image(fapl, (void *)base, nbase) >= 0)
+        f = H5Fopen("fuzz-image.h5", H5F_ACC_RDWR, fapl);
+    H5Pclose(fapl);
     if (f < 0)
         return -1;
     for (size_t k = 0; k + 8 <= nrec && k < 16 * 8; k += 8)
         fh_apply(f, rec + k);
+    /* H5Fget_file_image does not flush the raw-data sieve buffer: without this the last
+     * dataset writes would be missing from the image */
+    H5Fflush(f, H5F_SCOPE_GLOBAL);
+    ssize_t n = H5Fget_file_image(f, NULL, 0);
+    void *img = n > 0 ? malloc((size_t)n) : NULL;
+    int ok = img && H5Fget_file_image(f, img, (size_t)n) == n;
     H5Fclose(f);
-    return 0;
+    FILE *fp = ok ? fopen(path, "wb") : NULL;
+    ok = fp && fwrite(img, 1, (size_t)n, fp) == (size_t)n;
+    if (fp && fclose(fp))
+        ok = 0;
+    free(img);
+    return ok ? 0 : -1;
 }
 #endif

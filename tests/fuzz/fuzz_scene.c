@@ -15,6 +15,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
     (void)argc;
     (void)argv;
     uhpc_h5_quiet();
+    fh_init();
     uhpc_quiet = 1;
     uhpc_scene s;
     uhpc_lattice_spec sp = {.shape = UHPC_SPECIMEN_PRISM,

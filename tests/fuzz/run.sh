@@ -6,6 +6,7 @@
 #   targets: cfg csv image mesh scene checkpoint (default: all)
 #   FUZZ_KEEP=DIR keeps the binaries and the grown corpora in DIR (else a temporary folder);
 #   FUZZ_ARGS adds libFuzzer options (e.g. FUZZ_ARGS=-runs=1000000 with SECONDS 0).
+#   TMPDIR (default /dev/shm where writable) holds the input files; ASAN_OPTIONS is kept if set.
 # The readers are built without OpenMP: a fuzz target is one thread, and libFuzzer's coverage
 # and the leak checker then see one deterministic path per input.
 set -euo pipefail
@@ -59,6 +60,11 @@ for t in $TARGETS; do
     [ "$t" = mesh ] && extra="-lgmp -lmpfr"
     clang++ -fsanitize=fuzzer,address,undefined -o "$B/fuzz_$t" $objs $LIBS $extra
 done
+# inputs are written to a tmpfs where there is one (a file per execution); ASan's quarantine of
+# 64 MB instead of 256 MB still holds several executions' frees, and spares the HDF5 targets
+# (thousands of small allocations per execution) most of their page faults
+if [ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ]; then export TMPDIR=/dev/shm; fi
+export ASAN_OPTIONS="${ASAN_OPTIONS:-quarantine_size_mb=64}"
 fails=0
 for t in $TARGETS; do
     mkdir -p "$B/corpus_$t"
