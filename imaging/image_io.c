@@ -481,6 +481,18 @@ static int tiff_read(const char *path, int page, uhpc_image *img, uhpc_image_inf
             uhpc_error_set(UHPC_EFORMAT, "%s: bad tile geometry", path);
             goto fail;
         }
+        /* tile sides are multiples of 16 (TIFF 6.0, section 15), so a tile past the image
+         * rounded up to 16 pixels is padding only; the header size check bounds the image, not
+         * the tile buffer (a 5 x 6 image of 16 x 8208 tiles of 64257 samples asked 8.4 GB) */
+        const uint64_t wpad = ((uint64_t)hd.w + 15) / 16 * 16,
+                       hpad = ((uint64_t)hd.h + 15) / 16 * 16;
+        if (tw > wpad || th > hpad) {
+            uhpc_error_set(UHPC_EFORMAT,
+                           "%s: tiles of %u x %u pixels for an image of %u x %u; expected tiles "
+                           "no larger than the image rounded up to 16 pixels",
+                           path, tw, th, hd.w, hd.h);
+            goto fail;
+        }
         buf = malloc((size_t)ts);
         if (!buf) {
             uhpc_error_set(UHPC_ENOMEM, "%s: out of memory for a tile", path);

@@ -37,6 +37,15 @@ ifd = struct.pack('<H', len(e)) + b''.join(
     struct.pack('<HHI', a, b, c) + (struct.pack('<HH', d, 0) if b == 3 else struct.pack('<I', d))
     for a, b, c, d in e) + b'\0' * 4
 open(t + '/huge.tif', 'wb').write(b'II*\0' + struct.pack('<I', 24) + b'\0' * 16 + ifd)
+# tiled TIFF of 5 x 6 pixels whose tiles are 16 x 8208 of 64257 samples (found by fuzz_image):
+# the header size check passed and the tile buffer asked 8.4 GB
+e = [(256, 3, 1, 5), (257, 3, 1, 6), (258, 3, 1, 8), (259, 3, 1, 4097), (262, 3, 1, 1),
+     (277, 3, 1, 64257), (283, 3, 1, 1), (322, 3, 1, 16), (323, 3, 1, 8208), (324, 4, 1, 8),
+     (325, 4, 1, 0)]
+ifd = struct.pack('<H', len(e)) + b''.join(
+    struct.pack('<HHI', a, b, c) + (struct.pack('<HH', d, 0) if b == 3 else struct.pack('<I', d))
+    for a, b, c, d in e) + b'\0' * 4
+open(t + '/huge_tile.tif', 'wb').write(b'II*\0' + struct.pack('<I', 24) + b'\0' * 16 + ifd)
 def chunk(n, d):
     return struct.pack('>I', len(d)) + n + d + struct.pack('>I', zlib.crc32(n + d))
 png = b'\x89PNG\r\n\x1a\n' + chunk(b'IHDR', struct.pack('>IIBBBBB', 900000, 900000, 8, 0, 0, 0, 0))
@@ -48,6 +57,7 @@ refused "BMP declaring 11.6 M x 2" "truncated BMP: the header declares 11599875 
 refused "truncated BMP" "truncated BMP" "$T/trunc.bmp"
 refused "BMP of 0 bits per pixel" "BMP of 0 bits per pixel; expected 1, 4, 8, 16, 24 or 32" "$T/zero_bpp.bmp"
 refused "TIFF header declaring 60000 x 60000" "TIFF header declares 60000 x 60000 pixels" "$T/huge.tif"
+refused "TIFF tiles of 16 x 8208 for 5 x 6 pixels" "tiles of 16 x 8208 pixels for an image of 5 x 6" "$T/huge_tile.tif"
 refused "PNG header declaring 900000 x 900000" "PNG header declares 900000 x 900000 pixels" "$T/huge.png"
 echo "cli_hostile_images: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
