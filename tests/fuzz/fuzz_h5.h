@@ -16,8 +16,10 @@
  *           written
  *   op 6    dataset element (a | b << 8) % n set to value `c` (kept type and shape)
  *   op 7    dataset deleted
- *   op 8    dataset first dimension changed by (int8_t)a, values kept where they fit
+ *   op 8    dataset first dimension changed by (int8_t)a, values kept where they fit (over
+ *           64 Ki elements: declared, not written)
  *   op 9    every element of the dataset set to value `a`
+ *   ops 6, 8 and 9 leave a dataset of over 64 Ki elements (never written) as it is
  * Values index a table of edge cases (0, +-1, NaN, +-inf, 1e308, 1e-320, 2^31, 2^40, 2^63, ...). */
 #ifndef UHPC_FUZZ_H5_H
 #define UHPC_FUZZ_H5_H
@@ -28,6 +30,9 @@
 #include <string.h>
 
 #define FH_MAX 512
+/* datasets of more elements are declared but never written, read back or rewritten: the reader
+ * must refuse them from their shape, and moving their megabytes would time the harness */
+#define FH_MAX_WRITE 65536
 
 typedef struct {
     char obj[256], name[64]; /* attribute: owner object path and name; dataset: path */
@@ -148,7 +153,7 @@ static double *fh_read_all(hid_t f, const char *path, int *rank, hsize_t dims[8]
         H5Tget_class(t) != H5T_COMPOUND) {
         H5Sget_simple_extent_dims(sp, dims, NULL);
         *n = (size_t)H5Sget_simple_extent_npoints(sp);
-        if (*n <= 1u << 20) {
+        if (*n <= FH_MAX_WRITE) {
             v = calloc(*n ? *n : 1, sizeof *v);
             if (v && H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v) < 0) {
                 free(v);
@@ -242,13 +247,11 @@ static void fh_apply(hid_t f, const uint8_t *o)
             uint8_t b = k < 4 ? o[4 + k] : o[4];
             nd[k] = b == 255 ? (rank ? dims[0] : 1) : (hsize_t)(b % 9);
         }
-        /* more than 64 Ki elements are declared but never written (no storage in the file):
-         * the reader must refuse them from the shape, and writing them would time the harness */
         double fill = fh_value(o[5]), total = 1;
         for (int k = 0; k < r; k++)
             total *= (double)nd[k];
         fh_dset_create(f, path, fh_type(o[2]), r, nd, v && o[5] % 2 ? v : &fill,
-                       v && o[5] % 2 ? n : 1, !(o[6] & 1) && total <= 65536);
+                       v && o[5] % 2 ? n : 1, !(o[6] & 1) && total <= FH_MAX_WRITE);
     } else if (op == 6 && v && n) {
         v[(o[4] | o[5] << 8) % n] = fh_value(o[6]);
         hid_t ds = H5Dopen2(f, path, H5P_DEFAULT);
@@ -265,8 +268,11 @@ static void fh_apply(hid_t f, const uint8_t *o)
             H5Dclose(ds);
         long long d0 = (long long)dims[0] + (int8_t)o[4];
         if (t >= 0 && d0 >= 0) {
+            double total = (double)d0;
+            for (int k = 1; k < rank; k++)
+                total *= (double)dims[k];
             dims[0] = (hsize_t)d0;
-            fh_dset_create(f, path, t, rank, dims, v, n, 1);
+            fh_dset_create(f, path, t, rank, dims, v, n, total <= FH_MAX_WRITE);
         }
         if (t >= 0)
             H5Tclose(t);
@@ -292,7 +298,7 @@ static int fh_mutate(const char *path, const unsigned char *base, size_t nbase, 
     if (fapl < 0)
         return -1;
     hid_t f = -1;
-    if (H5Pset_fapl_core(fapl, 1 << 16, 0) >= 0 &&
+    if (H5Pset_fapl_core(fapl, 1 << 20, 0) >= 0 &&
         H5Pset_file_image(fapl, (void *)base, nbase) >= 0)
         f = H5Fopen("fuzz-image.h5", H5F_ACC_RDWR, fapl);
     H5Pclose(fapl);
