@@ -5,7 +5,7 @@
  * steps_cycle / rolling_interval / platen_i[2] = 0), hung (output_every 0 or 2^40, step -1e12,
  * dt 1e-320), or resumed with exit 0 from nonsense (break_mode 99, a contact with i == j,
  * F_hi NaN, protocol 7, n_f -5, platen mode 99). */
-#include "hostile/h5mutate.h"
+#include "hostile/hostile.h"
 #include "solver/solver_tu.h"
 
 #include <fcntl.h>
@@ -13,18 +13,6 @@
 #include <unistd.h>
 
 static char g_scene[1024], g_ck[1024], g_bad[1024], g_out[1024];
-
-static void copy_file(const char *a, const char *b)
-{
-    char *d;
-    size_t n;
-    assert_int_equal(uhpc_read_file(a, &d, &n), 0);
-    FILE *f = fopen(b, "wb");
-    assert_non_null(f);
-    assert_int_equal(fwrite(d, 1, n, f), n);
-    fclose(f);
-    free(d);
-}
 
 static int setup(void **st)
 {
@@ -62,18 +50,13 @@ static void expect_refused(const char *n1, const char *n2)
     uhpc_run_summary sum;
     int rc = tu_run(g_scene, g_out, NULL, UHPC_PROTOCOL_FATIGUE, g_bad, &sum);
     assert_int_not_equal(rc, 0);
-    const char *m = uhpc_error_message();
-    assert_int_equal(uhpc_status_exit_code(uhpc_error_code()), 2);
-    assert_non_null(strstr(m, g_bad));
-    assert_non_null(strstr(m, n1));
-    if (n2)
-        assert_non_null(strstr(m, n2));
+    hm_expect_message(g_bad, n1, n2);
     assert_false(uhpc_file_exists(g_out));
 }
 
 static void fresh(void)
 {
-    copy_file(g_ck, g_bad);
+    hm_copy_file(g_ck, g_bad);
 }
 
 static void test_valid_copy_resumes(void **st)

@@ -2,7 +2,7 @@
  * checked reading layer an array `protocol` aborted (SIGABRT) and an array snapshot `cycle`
  * overflowed a long (SIGSEGV); the value checks refuse counts and cycles the report code would
  * index with. */
-#include "hostile/h5mutate.h"
+#include "hostile/hostile.h"
 #include "report/fixture.h"
 #include "test_util.h"
 #include "uhpc/core.h"
@@ -30,13 +30,7 @@ static void expect_refused(const char *n1, const char *n2)
     if (rc == 0)
         uhpc_results_free(&r);
     assert_int_equal(rc, -1);
-    const char *m = uhpc_error_message();
-    fprintf(stderr, "  refused: %s\n", m);
-    assert_int_equal(uhpc_status_exit_code(uhpc_error_code()), 2);
-    assert_non_null(strstr(m, g_path));
-    assert_non_null(strstr(m, n1));
-    if (n2)
-        assert_non_null(strstr(m, n2));
+    hm_expect_message(g_path, n1, n2);
 }
 
 static void test_results_arrays(void **st)

@@ -3,7 +3,7 @@
  * (exit 2) and a message naming the object, or reads it correctly. Before the checked HDF5
  * reading layer, the array attributes and rank-5 datasets overflowed fixed buffers (SIGSEGV),
  * and the unallocated 2^27-row dataset was allocated (1.6 GB) before any check. */
-#include "hostile/h5mutate.h"
+#include "hostile/hostile.h"
 #include "test_util.h"
 #include "uhpc/core.h"
 #include "uhpc/h5util.h"
@@ -38,13 +38,7 @@ static void expect_refused(const char *n1, const char *n2)
     if (rc == 0)
         uhpc_scene_free(&r);
     assert_int_equal(rc, -1);
-    const char *m = uhpc_error_message();
-    fprintf(stderr, "  refused: %s\n", m);
-    assert_int_equal(uhpc_status_exit_code(uhpc_error_code()), 2);
-    assert_non_null(strstr(m, g_path));
-    assert_non_null(strstr(m, n1));
-    if (n2)
-        assert_non_null(strstr(m, n2));
+    hm_expect_message(g_path, n1, n2);
     assert_null(r.pos); /* nothing kept, nothing leaked */
     assert_null(r.bi);
 }
