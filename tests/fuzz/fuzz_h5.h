@@ -298,7 +298,7 @@ static int fh_mutate(const char *path, const unsigned char *base, size_t nbase, 
     if (fapl < 0)
         return -1;
     hid_t f = -1;
-    if (H5Pset_fapl_core(fapl, 1 << 20, 0) >= 0 &&
+    if (H5Pset_fapl_core(fapl, 1 << 16, 0) >= 0 &&
         H5Pset_file_image(fapl, (void *)base, nbase) >= 0)
         f = H5Fopen("fuzz-image.h5", H5F_ACC_RDWR, fapl);
     H5Pclose(fapl);
