@@ -139,7 +139,7 @@ int sb_write(sbuf *b, const char *path)
 
 json_t *jnum(double v)
 {
-    return isfinite(v) ? json_real(v) : json_null();
+    return isfinite(v) ? json_real(v + 0.0) : json_null(); /* + 0.0: no -0 */
 }
 
 json_t *json_path(json_t *root, const char *path)
