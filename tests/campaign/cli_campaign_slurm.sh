@@ -27,7 +27,7 @@ done
 
 S="$T/slurm"; mkdir -p "$S/spool" "$S/state" "$S/log"; chmod 700 "$S"
 # the accounting database on a RAM file system where there is one: creating the system tables
-# and slurmdbd's schema is some 1000 synchronous writes, seconds on a virtual disk
+# alone is some 800 synchronous writes (fdatasync), 9 s on a virtual disk against 2-3 s in RAM
 DB="$S/db"
 [ -d /dev/shm ] && [ -w /dev/shm ] && DB="$(mktemp -d /dev/shm/uhpc-slurmdb.XXXXXX)"
 stamp() { date +%s.%N; }
@@ -201,6 +201,7 @@ check "submit: job id written" '[ $rc -eq 0 ] && [ -s A/slurm/job_id ]'
 ja=$(cat A/slurm/job_id)
 echo "submit: $(since $t0) s"
 "$UHPC" campaign status A > st0
+grep "slurm job" st0
 check "status names the Slurm job and its queued tasks" 'grep -qE "slurm job $ja \((squeue|sacct)\): [0-9]+ (PENDING|RUNNING)" st0' || cat st0
 acct_wait "$ja" 6 60; rc=$?
 check "sacct: the 6-task array ended within 60 s" '[ $rc -eq 0 ]'
