@@ -100,6 +100,7 @@ ts=$(stamp)
 sock="$S/mysql.sock"
 mariadbd --no-defaults --datadir="$DB" --socket="$sock" --skip-networking --user=root \
     --pid-file="$S/mariadbd.pid" --log-error="$S/log/mariadbd.log" $dbopt 2>> "$S/log/mariadbd.log" &
+echo $! > "$S/mariadbd.pid" # (it writes the same there once up: stop() needs it before)
 sql() { mariadb --no-defaults --socket="$sock" -u root -N -B -e "$1"; }
 within 30 sql 'select 1' || die "mariadbd did not answer on $sock within 30 s"
 dbpass=$(od -An -N12 -tx1 /dev/urandom | tr -d ' \n')
@@ -231,15 +232,25 @@ scancel "${running[0]:-}"
 scancel --batch --signal=TERM "${running[1]:-}"
 acct_wait "$job" 6 60; rc=$?
 check "sacct: the interrupted array ended within 60 s" '[ $rc -eq 0 ]'
-check "sacct: the scancelled task ${running[0]:-} CANCELLED" '[ "$(acct "${running[0]:-}")" = CANCELLED ]' || sacct -P -X -j "$job" -o JobID,State,ExitCode
-# SIGTERM: the task writes its checkpoint and exits 130, which Slurm accounts as FAILED (and
-# shows as ExitCode 2:0: Slurm 22.05 shows `sbatch --wrap "exit 130"` so too)
-check "sacct: the task sent SIGTERM, ${running[1]:-}, FAILED" '[ "$(acct "${running[1]:-}")" = FAILED ]' ||
-    { sacct -P -j "$job" -o JobID,State,ExitCode; cat "K/slurm/task-${running[1]#*_}.out"; }
-check "sacct: the other 4 tasks of the interrupted array COMPLETED" '[ "$(acct "$job" | grep -c "^COMPLETED$")" -eq 4 ]' || sacct -P -X -j "$job" -o JobID,State,ExitCode
 "$UHPC" campaign status K > st
-check "the 2 interrupted tasks left pending with a checkpoint" 'grep -q "6 tasks: 4 done, 0 running, 2 pending (2 with a checkpoint), 0 failed" st' || { cat st; cat K/slurm/*.out; }
-check "status shows the interrupted array's sacct view" 'l=$(grep "slurm job $job (sacct):" st) && grep -q " 4 COMPLETED" <<< "$l" && grep -q " 1 CANCELLED" <<< "$l" && grep -q " 1 FAILED" <<< "$l"' || cat st
+"$UHPC" campaign status K --json > st.json
+# a task's state in its folder (done, pending, ...), by array index
+tstate() { python3 -c 'import json,sys; print(next(t["state"] for t in json.load(open("st.json"))["task_states"] if t["index"] == int(sys.argv[1])))' "$1"; }
+s0=$(tstate "${running[0]#*_}"); s1=$(tstate "${running[1]#*_}")
+echo "interrupted tasks: ${running[0]:-} (scancel) $s0, ${running[1]:-} (SIGTERM) $s1 in their folders"
+# a signal in a task's last steps can come after its done.json: such a task is done, the others
+# stop with a checkpoint (pending); Slurm accounts a scancel as CANCELLED either way, and the
+# SIGTERM'd task's exit status: 130 after a checkpoint, FAILED (Slurm 22.05 shows that exit as
+# ExitCode 2:0, as it does `sbatch --wrap "exit 130"`), 0 when done, COMPLETED
+nd=0; np=0; for x in "$s0" "$s1"; do [ "$x" = done ] && nd=$((nd + 1)); [ "$x" = pending ] && np=$((np + 1)); done
+check "at least one interrupted task left pending with a checkpoint, the other done" '[ $np -ge 1 ] && [ $((nd + np)) -eq 2 ] && grep -q "6 tasks: $((4 + nd)) done, 0 running, $np pending ($np with a checkpoint), 0 failed" st' || { cat st; cat K/slurm/*.out; }
+check "sacct: the scancelled task ${running[0]:-} CANCELLED" '[ "$(acct "${running[0]:-}")" = CANCELLED ]' || sacct -P -X -j "$job" -o JobID,State,ExitCode
+x1=$([ "$s1" = pending ] && echo FAILED || echo COMPLETED)
+check "sacct: the task sent SIGTERM, ${running[1]:-} ($s1), $x1" '[ "$(acct "${running[1]:-}")" = $x1 ]' ||
+    { sacct -P -j "$job" -o JobID,State,ExitCode; cat "K/slurm/task-${running[1]#*_}.out"; }
+p1=$([ "$s1" = pending ] && echo 1 || echo 0); nc=$((5 - p1))
+check "sacct: $nc tasks of the interrupted array COMPLETED" '[ "$(acct "$job" | grep -c "^COMPLETED$")" -eq $nc ]' || sacct -P -X -j "$job" -o JobID,State,ExitCode
+check "status shows the interrupted array's sacct view" 'l=$(grep "slurm job $job (sacct):" st) && grep -q " $nc COMPLETED" <<< "$l" && grep -q " 1 CANCELLED" <<< "$l" && { [ $p1 = 0 ] || grep -q " 1 FAILED" <<< "$l"; }' || cat st
 npend=$(sed -n 's/.* \([0-9]*\) pending (.*/\1/p' st)
 "$UHPC" campaign submit K --max-parallel 2 --quiet; rc=$?
 jr=$(cat K/slurm/job_id)
