@@ -7,10 +7,8 @@
  * back-off on uphill motion) until the largest remaining overlap is below max_overlap * d. Below
  * the jamming density (~0.64 for equal frictionless spheres, less with walls) the energy goes to
  * zero, so the result is an overlap-free (to the tolerance) random packing at exactly the
- * requested density. Forces come from a Verlet list built on a cell grid that holds each pair
- * once (j > i): a pair's force is computed once, stored, and gathered by its second particle in a
- * fixed order (Newton's third law without atomics); every reduction is summed in fixed blocks, so
- * results are bit-identical for any thread count. */
+ * requested density. Forces are gathered per particle over a Verlet list built on a cell grid;
+ * every reduction is summed in fixed blocks, so results are bit-identical for any thread count. */
 #include "geom_internal.h"
 #include "uhpc/core.h"
 
@@ -36,13 +34,8 @@ typedef struct {
     int nc[3];
     size_t *cstart, *cell, *perm;
     double *scratch; /* [4n] */
-    int32_t *nbr;    /* [n * maxn] neighbours j > i of particle i from i * maxn */
+    int32_t *nbr;    /* [n * maxn] neighbours of particle i from i * maxn */
     int32_t *nn;     /* [n] neighbour counts */
-    size_t *poff;    /* [n + 1] pair index of particle i's first neighbour (prefix of nn) */
-    size_t *toff;    /* [n + 1] pairs (i, j), i < j, of particle j: tpair[toff[j]..toff[j+1]) */
-    size_t *tpair;   /* [pcap] pair indices grouped by second particle, i ascending */
-    double *pf;      /* [3 pcap] force of each pair on its first particle */
-    size_t pcap;
     int maxn;
     double skin;
     double *xref;
@@ -161,10 +154,10 @@ static int vlist_build(vlist *L)
                         continue;
                     int x0 = q[0] > 0 ? q[0] - 1 : 0, x1 = q[0] + 1 < L->nc[0] ? q[0] + 1 : q[0];
                     size_t row = ((size_t)z * L->nc[1] + y) * L->nc[0];
-                    /* cells x0..x1 of a row are contiguous in the sorted order; only j > i
-                     * (the rows below hold none: the scan skips them) */
-                    size_t j0 = L->cstart[row + x0] > i ? L->cstart[row + x0] : i + 1;
-                    for (size_t j = j0; j < L->cstart[row + x1 + 1]; j++) {
+                    /* cells x0..x1 of a row are contiguous in the sorted order */
+                    for (size_t j = L->cstart[row + x0]; j < L->cstart[row + x1 + 1]; j++) {
+                        if (j == i)
+                            continue;
                         const double *xj = L->xr + 4 * j;
                         double ddx = xi[0] - xj[0], ddy = xi[1] - xj[1], ddz = xi[2] - xj[2];
                         double cut = xi[3] + xj[3] + L->skin;
@@ -190,32 +183,6 @@ static int vlist_build(vlist *L)
             return uhpc_error_set(UHPC_ENOMEM, "out of memory for %zu x %d neighbour entries", n,
                                   L->maxn);
     }
-    /* compact pair indices, and the same pairs grouped by their second particle (counting
-     * sort: serial, so the order is fixed) */
-    L->poff[0] = 0;
-    for (size_t i = 0; i < n; i++)
-        L->poff[i + 1] = L->poff[i] + (size_t)L->nn[i];
-    size_t np = L->poff[n];
-    if (np > L->pcap) {
-        size_t cap = np + np / 4 + 1024;
-        free(L->tpair);
-        free(L->pf);
-        L->tpair = malloc(cap * sizeof(size_t));
-        L->pf = malloc(3 * cap * sizeof(double));
-        L->pcap = L->tpair && L->pf ? cap : 0;
-        if (!L->pcap)
-            return uhpc_error_set(UHPC_ENOMEM, "out of memory for %zu neighbour pairs", np);
-    }
-    memset(L->toff, 0, (n + 1) * sizeof(size_t));
-    for (size_t i = 0; i < n; i++)
-        for (int t = 0; t < L->nn[i]; t++)
-            L->toff[L->nbr[i * (size_t)L->maxn + t] + 1]++;
-    for (size_t j = 0; j < n; j++)
-        L->toff[j + 1] += L->toff[j];
-    memcpy(L->cell, L->toff, n * sizeof(size_t)); /* L->cell as the fill cursor */
-    for (size_t i = 0; i < n; i++)
-        for (int t = 0; t < L->nn[i]; t++)
-            L->tpair[L->cell[L->nbr[i * (size_t)L->maxn + t]]++] = L->poff[i] + (size_t)t;
     memcpy(L->xref, L->x, 3 * n * sizeof(double));
     return 0;
 }
@@ -231,74 +198,44 @@ static void forces(const vlist *L, const container *c, const double *v, double *
                    size_t nblk)
 {
     const double *xr = L->xr;
-    double *pf = L->pf;
-#pragma omp parallel if (L->n >= uhpc_par_min())
-    {
-        /* each pair once: its force on i, kept for j */
-#pragma omp for schedule(dynamic, 1)
-        for (size_t b = 0; b < nblk; b++) {
-            size_t i0 = b * BLOCK, i1 = i0 + BLOCK < L->n ? i0 + BLOCK : L->n;
-            double mx = 0;
-            for (size_t i = i0; i < i1; i++) {
-                const double *xi = xr + 4 * i;
-                double fi[3] = {0, 0, 0}, ri = xi[3];
-                const int32_t *nb = L->nbr + i * (size_t)L->maxn;
-                double *pi = pf + 3 * L->poff[i];
-                for (int t = 0; t < L->nn[i]; t++) {
-                    const double *xj = xr + 4 * (size_t)nb[t];
-                    double dx = xi[0] - xj[0], dy = xi[1] - xj[1], dz = xi[2] - xj[2];
-                    double sr = ri + xj[3];
-                    double d2 = dx * dx + dy * dy + dz * dz;
-                    double *g = pi + 3 * t;
-                    g[0] = g[1] = g[2] = 0;
-                    if (d2 >= sr * sr)
-                        continue;
-                    double d = sqrt(d2), ov = sr - d;
-                    if (d > 0) {
-                        double k = ov / d;
-                        g[0] = k * dx;
-                        g[1] = k * dy;
-                        g[2] = k * dz;
-                        fi[0] += g[0];
-                        fi[1] += g[1];
-                        fi[2] += g[2];
-                    }
-                    mx = ov > mx ? ov : mx;
+#pragma omp parallel for schedule(dynamic, 1) if (L->n >= uhpc_par_min())
+    for (size_t b = 0; b < nblk; b++) {
+        size_t i0 = b * BLOCK, i1 = i0 + BLOCK < L->n ? i0 + BLOCK : L->n;
+        double mx = 0, ff = 0, vv = 0, vf = 0;
+        for (size_t i = i0; i < i1; i++) {
+            const double *xi = xr + 4 * i;
+            double fi[3] = {0, 0, 0}, ri = xi[3];
+            const int32_t *nb = L->nbr + i * (size_t)L->maxn;
+            for (int t = 0; t < L->nn[i]; t++) {
+                const double *xj = xr + 4 * (size_t)nb[t];
+                double dx = xi[0] - xj[0], dy = xi[1] - xj[1], dz = xi[2] - xj[2];
+                double sr = ri + xj[3];
+                double d2 = dx * dx + dy * dy + dz * dz;
+                if (d2 >= sr * sr)
+                    continue;
+                double d = sqrt(d2), ov = sr - d;
+                if (d > 0) {
+                    double k = ov / d;
+                    fi[0] += k * dx;
+                    fi[1] += k * dy;
+                    fi[2] += k * dz;
                 }
-                for (int k = 0; k < 3; k++)
-                    f[3 * i + k] = fi[k];
+                mx = ov > mx ? ov : mx;
             }
-            bk[b].mx = mx;
-        }
-        /* the pairs' reactions on their second particle, walls, block reductions */
-#pragma omp for schedule(dynamic, 1)
-        for (size_t b = 0; b < nblk; b++) {
-            size_t i0 = b * BLOCK, i1 = i0 + BLOCK < L->n ? i0 + BLOCK : L->n;
-            double mx = bk[b].mx, ff = 0, vv = 0, vf = 0;
-            for (size_t i = i0; i < i1; i++) {
-                const double *xi = xr + 4 * i;
-                double fi[3] = {f[3 * i], f[3 * i + 1], f[3 * i + 2]};
-                for (size_t u = L->toff[i]; u < L->toff[i + 1]; u++) {
-                    const double *g = pf + 3 * L->tpair[u];
-                    fi[0] -= g[0];
-                    fi[1] -= g[1];
-                    fi[2] -= g[2];
-                }
-                double w = cdist(c, xi, xi[3], fi);
-                mx = w > mx ? w : mx;
-                const double *vi = v + 3 * i;
-                for (int k = 0; k < 3; k++) {
-                    f[3 * i + k] = fi[k];
-                    ff += fi[k] * fi[k];
-                    vv += vi[k] * vi[k];
-                    vf += vi[k] * fi[k];
-                }
+            double w = cdist(c, xi, ri, fi);
+            mx = w > mx ? w : mx;
+            const double *vi = v + 3 * i;
+            for (int k = 0; k < 3; k++) {
+                f[3 * i + k] = fi[k];
+                ff += fi[k] * fi[k];
+                vv += vi[k] * vi[k];
+                vf += vi[k] * fi[k];
             }
-            bk[b].mx = mx;
-            bk[b].ff = ff;
-            bk[b].vv = vv;
-            bk[b].vf = vf;
         }
+        bk[b].mx = mx;
+        bk[b].ff = ff;
+        bk[b].vv = vv;
+        bk[b].vf = vf;
     }
 }
 
@@ -361,10 +298,6 @@ static void vlist_free(vlist *L)
     free(L->nn);
     free(L->xref);
     free(L->xr);
-    free(L->poff);
-    free(L->toff);
-    free(L->tpair);
-    free(L->pf);
 }
 
 int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
@@ -462,12 +395,9 @@ int uhpc_sphere_pack_run(const uhpc_sphere_pack_spec *sp, uhpc_sphere_pack *out)
     L.scratch = malloc(4 * n * sizeof(double));
     L.nbr = malloc(n * (size_t)L.maxn * sizeof(int32_t));
     L.nn = malloc(n * sizeof(int32_t));
-    L.poff = malloc((n + 1) * sizeof(size_t));
-    L.toff = malloc((n + 1) * sizeof(size_t));
     L.xref = malloc(3 * n * sizeof(double));
     L.xr = malloc(4 * n * sizeof(double));
-    if (!L.cstart || !L.cell || !L.perm || !L.scratch || !L.nbr || !L.nn || !L.xref || !L.xr ||
-        !L.poff || !L.toff) {
+    if (!L.cstart || !L.cell || !L.perm || !L.scratch || !L.nbr || !L.nn || !L.xref || !L.xr) {
         uhpc_error_set(UHPC_ENOMEM, "out of memory for the neighbour lists of %zu particles", n);
         goto done;
     }
