@@ -53,24 +53,46 @@ void uhpc_scene_default_materials(uhpc_scene *s)
     s->bmat[UHPC_BOND_AGGREGATE] = a;
 }
 
-int uhpc_scene_alloc(uhpc_scene *s, size_t np, size_t nb)
+/* fill = 0: every array is written right after (the reader), so it is neither zeroed nor
+ * preset; untouched pages then cost nothing until the reader's first write */
+static int scene_alloc(uhpc_scene *s, size_t np, size_t nb, int fill)
 {
     memset(s, 0, sizeof *s);
     s->np = np;
     s->nb = nb;
-    s->pos = uhpc_calloc(3 * np, sizeof(double), "particle positions");
-    s->radius = uhpc_calloc(np, sizeof(double), "particle radii");
-    s->phase = uhpc_calloc(np, 1, "particle phases");
-    s->grain = uhpc_calloc(np, sizeof(int32_t), "particle grains");
-    s->clinker = uhpc_calloc(np, sizeof(double), "particle clinker ratios");
+    if (fill) {
+        s->pos = uhpc_calloc(3 * np, sizeof(double), "particle positions");
+        s->radius = uhpc_calloc(np, sizeof(double), "particle radii");
+        s->phase = uhpc_calloc(np, 1, "particle phases");
+    } else {
+        s->pos = uhpc_malloc(3 * np * sizeof(double), "particle positions");
+        s->radius = uhpc_malloc(np * sizeof(double), "particle radii");
+        s->phase = uhpc_malloc(np, "particle phases");
+    }
+    s->grain = uhpc_malloc((np ? np : 1) * sizeof(int32_t), "particle grains");
+    s->clinker = uhpc_malloc((np ? np : 1) * sizeof(double), "particle clinker ratios");
     if (!s->pos || !s->radius || !s->phase || !s->grain || !s->clinker)
         goto fail;
-    for (size_t i = 0; i < np; i++) {
-        s->grain[i] = -1;
-        s->clinker[i] = NAN;
+    if (fill)
+        for (size_t i = 0; i < np; i++) {
+            s->grain[i] = -1;
+            s->clinker[i] = NAN;
+        }
+    if (fill) {
+        if (uhpc_scene_resize_bonds(s, nb))
+            goto fail;
+    } else {
+        size_t n = nb ? nb : 1;
+        s->bi = uhpc_malloc(n * sizeof(int32_t), "bonds");
+        s->bj = uhpc_malloc(n * sizeof(int32_t), "bonds");
+        s->btype = uhpc_malloc(n, "bonds");
+        s->d_init = uhpc_malloc(n * sizeof(double), "bonds");
+        s->L_init = uhpc_malloc(n * sizeof(double), "bonds");
+        s->delta_n = uhpc_malloc(n * sizeof(double), "bonds");
+        s->delta_s = uhpc_malloc(n * sizeof(double), "bonds");
+        if (!s->bi || !s->bj || !s->btype || !s->d_init || !s->L_init || !s->delta_n || !s->delta_s)
+            goto fail;
     }
-    if (uhpc_scene_resize_bonds(s, nb))
-        goto fail;
     uhpc_scene_default_materials(s);
     snprintf(s->created_by, sizeof s->created_by, "uhpc %s (%s)", uhpc_version(),
              uhpc_git_revision());
@@ -79,6 +101,11 @@ int uhpc_scene_alloc(uhpc_scene *s, size_t np, size_t nb)
 fail:
     uhpc_scene_free(s);
     return -1;
+}
+
+int uhpc_scene_alloc(uhpc_scene *s, size_t np, size_t nb)
+{
+    return scene_alloc(s, np, nb, 1);
 }
 
 int uhpc_scene_resize_bonds(uhpc_scene *s, size_t nb)
@@ -461,6 +488,17 @@ fail:
 
 int uhpc_scene_read(uhpc_scene *s, const char *path)
 {
+    if (uhpc_scene_read_unchecked(s, path))
+        return -1;
+    if (uhpc_scene_validate(s, path)) {
+        uhpc_scene_free(s);
+        return -1;
+    }
+    return 0;
+}
+
+int uhpc_scene_read_unchecked(uhpc_scene *s, const char *path)
+{
     memset(s, 0, sizeof *s);
     if (!uhpc_file_exists(path))
         return uhpc_error_set(UHPC_ENOTFOUND, "%s: no such file", path);
@@ -485,7 +523,7 @@ int uhpc_scene_read(uhpc_scene *s, const char *path)
     long long nb = uhpc_h5_rows(f, "bonds/i", H5T_NATIVE_INT32, 0, path);
     if (np < 0 || nb < 0)
         goto fail;
-    if (uhpc_scene_alloc(s, (size_t)np, (size_t)nb))
+    if (scene_alloc(s, (size_t)np, (size_t)nb, 0))
         goto fail;
     if (uhpc_h5_read(f, "particles/position", H5T_NATIVE_DOUBLE, np, 3, s->pos, path) ||
         uhpc_h5_read(f, "particles/radius", H5T_NATIVE_DOUBLE, np, 0, s->radius, path) ||
@@ -566,9 +604,6 @@ int uhpc_scene_read(uhpc_scene *s, const char *path)
         g = -1;
     }
     H5Fclose(f);
-    f = -1;
-    if (uhpc_scene_validate(s, path))
-        goto fail;
     return 0;
 fail:
     if (m >= 0)

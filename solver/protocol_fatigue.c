@@ -297,7 +297,7 @@ static int reversal_loop(uhpc_runctx *c, uhpc_progress *pr)
     uhpc_params *p = &c->p;
     uhpc_reductions r;
     while (!d->done) {
-        if (c->be.advance(&c->be, d->output_every, &r))
+        if (uhpc_run_advance(c, d->output_every, &r))
             return -1;
         uhpc_platen pl;
         if (c->be.get_platen(&c->be, &pl))
@@ -356,7 +356,7 @@ int uhpc_protocol_fatigue_loop(uhpc_runctx *c)
     if (!strcmp(p->control, "reversal") && reversal_loop(c, &pr))
         return -1;
     while (!d->done) {
-        if (c->be.advance(&c->be, d->output_every, &r))
+        if (uhpc_run_advance(c, d->output_every, &r))
             return -1;
         long long step = r.step;
         long long cyc = step <= d->steps_ramp ? 0 : (step - d->steps_ramp - 1) / d->steps_cycle + 1;

@@ -1,7 +1,7 @@
 /* Static protocol: strain-controlled uniaxial compression. The bottom platen is fixed, the top
  * platen moves down at a constant speed; stress = top force / specimen cross-section, strain =
  * (H0 - H) / H0. The run stops after the peak once the stress has fallen below stop_fraction of
- * it (or at max_strain / max_steps). */
+ * it (or at max_strain, or after exactly max_steps steps). */
 #include "solver_internal.h"
 #include "uhpc/core.h"
 
@@ -81,9 +81,17 @@ int uhpc_protocol_static_loop(uhpc_runctx *c)
     uhpc_progress pr;
     uhpc_progress_start(&pr, "static", p->st_max_strain, c->o->quiet || uhpc_quiet);
     uhpc_reductions r;
+    long long at = c->sim.step; /* the host copy is current at the start, also on a device */
     while (!d->done) {
-        if (c->be.advance(&c->be, d->output_every, &r))
+        /* the last row ends at max_steps exactly: a shorter advance, not a rounded-up one */
+        long long n = d->output_every;
+        if (p->st_max_steps > 0 && (double)(at + n) > p->st_max_steps) {
+            double left = ceil(p->st_max_steps - (double)at);
+            n = left < 1 ? 1 : (long long)left;
+        }
+        if (uhpc_run_advance(c, n, &r))
             return -1;
+        at = r.step;
         if (uhpc_ts_push(&d->ts, &r, 0))
             return -1;
         long long row = (long long)d->ts.n - 1;

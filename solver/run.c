@@ -67,6 +67,20 @@ static void flush_pending(uhpc_runctx *c)
     c->npending = 0;
 }
 
+int uhpc_run_advance(uhpc_runctx *c, long long nsteps, uhpc_reductions *r)
+{
+    if (c->advanced)
+        return c->be.advance(&c->be, nsteps, r);
+    double t = uhpc_now();
+    int rc = c->be.advance(&c->be, nsteps, r);
+    double now = uhpc_now();
+    c->advanced = 1;
+    c->sum->timing.first_advance_s = now - t;
+    c->sum->timing.first_advance_steps = nsteps;
+    c->sum->timing.startup_s = now - c->t0;
+    return rc;
+}
+
 int uhpc_run_checkpoint(uhpc_runctx *c)
 {
     if (c->be.download(&c->be, &c->sim))
@@ -329,7 +343,9 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
     c->sum = sum;
     c->lock_fd = -1;
     int rc = -1;
-    double t0 = uhpc_now();
+    double t0 = uhpc_now(), tp;
+    uhpc_run_timing *tm = &sum->timing;
+    c->t0 = t0;
     char *ck_params = NULL;
     json_t *root = NULL;
     const char *pfile = o->params_path ? o->params_path : "(defaults)";
@@ -342,9 +358,18 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
         uhpc_error_set(UHPC_EINVAL, "--out path is too long");
         goto out;
     }
-    if (uhpc_scene_read(&c->sc, o->scene_path) || uhpc_scene_validate(&c->sc, o->scene_path) ||
-        uhpc_sha256_file(o->scene_path, c->scene_sha))
+    tp = uhpc_now();
+    if (uhpc_scene_read_unchecked(&c->sc, o->scene_path))
         goto out;
+    tm->read_s = uhpc_now() - tp;
+    tp = uhpc_now();
+    if (uhpc_scene_validate(&c->sc, o->scene_path))
+        goto out;
+    tm->validate_s = uhpc_now() - tp;
+    tp = uhpc_now();
+    if (uhpc_sha256_file(o->scene_path, c->scene_sha))
+        goto out;
+    tm->hash_s = uhpc_now() - tp;
 
     /* parameters: from --params, or on resume the copy stored in the checkpoint */
     char ck_sha[65] = "";
@@ -495,9 +520,13 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
     for (size_t i = 0; i < c->sc.np; i++)
         dmean += 2 * c->sc.radius[i];
     dmean = c->sc.np ? dmean / (double)c->sc.np : 0;
+    tp = uhpc_now();
     if (uhpc_sim_init(&c->sim, &c->sc, 0, c->p.skin_ratio * dmean, c->p.damping,
                       c->p.break_at_zero_cap))
         goto out;
+    tm->neighbours_s = c->sim.t_neighbours;
+    tm->forces_s = c->sim.t_forces;
+    tm->init_s = uhpc_now() - tp - tm->neighbours_s - tm->forces_s;
     for (int k = 0; k < UHPC_NBONDTYPES; k++) {
         c->sim.bpar[k].softening = c->p.softening_id;
         c->sim.bpar[k].shrink = c->p.shrink_id;
@@ -511,7 +540,9 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
      * (docs/gpu.md, "Accuracy against the CPU") */
     c->sim.gpu_atomic =
         !strcmp(c->p.gpu_forces, "atomic") || (!c->p.gpu_forces[0] && c->p.deterministic == 0);
+    tp = uhpc_now();
     double dtc = uhpc_sim_dt_critical(&c->sim);
+    tm->dt_critical_s = uhpc_now() - tp;
     double dt = c->p.dt > 0 ? c->p.dt : (c->sc.dt > 0 ? c->sc.dt : c->p.dt_safety * dtc);
     const char *dt_src = c->p.dt > 0 ? pfile : o->scene_path;
     if (dt > dtc) {
@@ -573,8 +604,10 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
     c->rundir_made = !uhpc_file_exists(c->rundir);
     if (uhpc_mkdir_p(c->rundir) || lock_rundir(c))
         goto out;
+    tp = uhpc_now();
     if (c->be.init(&c->be, &c->sim))
         goto out;
+    tm->device_init_s = uhpc_now() - tp;
     c->be_ready = 1;
     c->t_last_ckpt = uhpc_now();
     if (!uhpc_quiet)
@@ -585,11 +618,15 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
                   dev == UHPC_DEVICE_GPU && c->sim.out_f32 ? " (float outputs)" : "",
                   dev == UHPC_DEVICE_GPU && c->sim.gpu_atomic ? " (atomic forces)" : "",
                   c->resumed ? ", resumed" : "");
+    tp = uhpc_now();
     if (protocol == UHPC_PROTOCOL_FATIGUE ? uhpc_protocol_fatigue_loop(c)
                                           : uhpc_protocol_static_loop(c))
         goto out;
+    tm->loop_s = uhpc_now() - tp - tm->first_advance_s;
+    tp = uhpc_now();
     if (c->be.download(&c->be, &c->sim))
         goto out;
+    tm->download_s = uhpc_now() - tp;
     sum->steps = c->sim.step;
     uhpc_results_ctx rc_ = {o->out_path,
                             o->scene_path,
@@ -599,14 +636,17 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
                             &c->p,
                             c->params_json};
     sum->wall_seconds = uhpc_now() - t0;
+    tp = uhpc_now();
     if (uhpc_results_write(&rc_, &c->sim, &c->d, sum, &c->sc))
         goto out;
+    tm->results_s = uhpc_now() - tp;
     rundir_cleanup(c);
     rc = 0;
 out:
     if (rc && c->lock_fd >= 0)
         rundir_abandon(c);
     sum->wall_seconds = uhpc_now() - t0;
+    tm->total_s = sum->wall_seconds;
     if (c->be_ready && c->be.destroy)
         c->be.destroy(&c->be);
     uhpc_sim_free(&c->sim);

@@ -332,11 +332,15 @@ int uhpc_sim_init(uhpc_sim *s, const uhpc_scene *sc, double dt, double skin, dou
     s->pl.z_top = s->pl.z_top0 = sc->z_top;
     s->H0 = sc->z_top - sc->z_bottom;
     s->area = uhpc_scene_cross_section(sc);
+    double t0 = uhpc_now();
     if (uhpc_sim_rebuild_neighbours(s))
         goto fail;
     s->n_rebuilds = 0;
+    double t1 = uhpc_now();
     double Ft, Fb;
     uhpc_cpu_forces(s, &Ft, &Fb); /* forces at t = 0 for the first half-kick */
+    s->t_neighbours = t1 - t0;
+    s->t_forces = uhpc_now() - t1;
     s->pl.F_top = Ft;
     s->pl.F_bot = Fb;
     return 0;

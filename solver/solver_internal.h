@@ -189,8 +189,12 @@ typedef struct {
     int lock_fd;     /* flock'ed <out>.run/lock, -1 when not held */
     int ckpt_owned;  /* 1: this run may remove c->ckpt (in its run folder, or created by it) */
     int rundir_made; /* 1: this run created <out>.run */
+    double t0;       /* uhpc_now() at the start of uhpc_run */
+    int advanced;    /* 1 after the first advance */
 } uhpc_runctx;
 
+/* c->be.advance, timing the first call of the run (uhpc_run_timing) */
+int uhpc_run_advance(uhpc_runctx *c, long long nsteps, uhpc_reductions *r);
 int uhpc_run_checkpoint(uhpc_runctx *c);
 /* after each chunk: SIGINT (-> checkpoint, UHPC_EINTERRUPTED) and wall-clock checkpoints */
 int uhpc_run_poll(uhpc_runctx *c);

@@ -62,12 +62,14 @@ typedef struct {
 
     /* ---- platens and global ---- */
     uhpc_platen pl;
-    double dt;            /* time step [s] */
-    long long step;       /* steps done; time = step * dt */
-    double H0;            /* initial specimen height z_top0 - z_bot [m] */
-    double area;          /* specimen cross-section [m^2] */
-    double damping;       /* local non-viscous damping coefficient (0 = off) */
-    long long n_rebuilds; /* neighbour-list builds so far */
+    double dt;                     /* time step [s] */
+    long long step;                /* steps done; time = step * dt */
+    double H0;                     /* initial specimen height z_top0 - z_bot [m] */
+    double area;                   /* specimen cross-section [m^2] */
+    double damping;                /* local non-viscous damping coefficient (0 = off) */
+    long long n_rebuilds;          /* neighbour-list builds so far */
+    double t_neighbours, t_forces; /* seconds uhpc_sim_init spent in its neighbour build and its
+                                      force evaluation at t = 0 (uhpc_run's timing) */
     int out_f32; /* GPU backend only: bond and contact outputs in float (gpu_outputs, docs/gpu.md);
                     the CPU path is double throughout */
     int gpu_atomic; /* GPU backend only: forces summed with atomics instead of the CSR gather

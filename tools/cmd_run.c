@@ -1,6 +1,6 @@
 /* uhpc run SCENE.h5 --out RESULTS.h5 [--protocol static|fatigue] [--params FILE]
  *          [--set KEY=VALUE]... [--reference STATIC.h5] [--threads N] [--resume CHECKPOINT]
- *          [--device cpu|gpu|auto] [--json] [--quiet] */
+ *          [--device cpu|gpu|auto] [--json] [--verbose] [--quiet] */
 #include "cli.h"
 #include "uhpc/solver.h"
 
@@ -15,7 +15,7 @@ static const char *run_help =
     "usage: uhpc run SCENE.h5 --out RESULTS.h5 [--protocol static|fatigue] [--params FILE]\n"
     "                [--set KEY=VALUE]... [--reference STATIC.h5] [--threads N]\n"
     "                [--resume CHECKPOINT]\n"
-    "                [--device cpu|gpu|auto] [--json] [--quiet]\n\n"
+    "                [--device cpu|gpu|auto] [--json] [--verbose] [--quiet]\n\n"
     "Bonded-particle DEM of the scene between two platens (paper Section 5):\n"
     "  static   strain-controlled compression until failure: stress-strain curve, Young's\n"
     "           modulus (secant 10-40 % of strength, and tangent), strength, breakage strain\n"
@@ -38,7 +38,9 @@ static const char *run_help =
     "--resume CKPT      continue a run from its checkpoint (FILE.run/checkpoint.h5) with the\n"
     "                   checkpoint's parameters\n"
     "--device D         cpu, gpu (needs the CUDA build) or auto (default: gpu when available)\n"
-    "--json             print a JSON summary on stdout\n"
+    "--json             print a JSON summary on stdout (with \"timing\": seconds per phase)\n"
+    "--verbose          print where the wall time went (read, validate, init, upload, first\n"
+    "                   neighbour build, first advance, results) on stderr at the end\n"
     "--quiet            no progress output\n\n"
     "Ctrl-C writes a checkpoint to FILE.run/ and exits with status 130 (continue with "
     "--resume).\n\n"
@@ -82,14 +84,50 @@ static json_t *summary_json(const uhpc_run_summary *s, const char *out)
         json_object_set_new(o, "quasi_static_worst_cycle", json_integer(s->qs_worst_cycle));
     }
 #undef NUM
+    const uhpc_run_timing *t = &s->timing;
+    json_t *tj = json_object();
+    /* in the order of the run; docs/run.md "Timing" */
+    const struct {
+        const char *k;
+        double v;
+    } ph[] = {{"read_s", t->read_s},
+              {"validate_s", t->validate_s},
+              {"hash_s", t->hash_s},
+              {"init_s", t->init_s},
+              {"neighbours_s", t->neighbours_s},
+              {"forces_s", t->forces_s},
+              {"dt_critical_s", t->dt_critical_s},
+              {"device_init_s", t->device_init_s},
+              {"first_advance_s", t->first_advance_s},
+              {"loop_s", t->loop_s},
+              {"download_s", t->download_s},
+              {"results_s", t->results_s}};
+    for (size_t k = 0; k < sizeof ph / sizeof ph[0]; k++)
+        json_object_set_new(tj, ph[k].k, json_real(ph[k].v));
+    json_object_set_new(tj, "first_advance_steps", json_integer(t->first_advance_steps));
+    json_object_set_new(tj, "startup_s", json_real(t->startup_s));
+    json_object_set_new(tj, "total_s", json_real(t->total_s));
+    json_object_set_new(o, "timing", tj);
     return o;
+}
+
+static void print_timing(const uhpc_run_timing *t)
+{
+    fprintf(stderr,
+            "uhpc run: timing [s]: read %.3f, validate %.3f, hash %.3f, init %.3f, "
+            "neighbours %.3f, forces %.3f, dt_critical %.3f, device init %.3f; first advance "
+            "%.3f (%lld steps), start-up %.3f; loop %.3f, download %.3f, results %.3f; "
+            "total %.3f\n",
+            t->read_s, t->validate_s, t->hash_s, t->init_s, t->neighbours_s, t->forces_s,
+            t->dt_critical_s, t->device_init_s, t->first_advance_s, t->first_advance_steps,
+            t->startup_s, t->loop_s, t->download_s, t->results_s, t->total_s);
 }
 
 int uhpc_cmd_run(int argc, char **argv)
 {
     const char *cmd = "run";
     uhpc_run_opts o = {.protocol = -1, .device = UHPC_DEVICE_AUTO};
-    int json = 0;
+    int json = 0, verbose = 0;
     const char *sets[256];
     int nsets = 0, reference = 0;
     static const struct option opts[] = {{"out", required_argument, 0, 'o'},
@@ -101,6 +139,7 @@ int uhpc_cmd_run(int argc, char **argv)
                                          {"reference", required_argument, 0, 'R'},
                                          {"threads", required_argument, 0, 't'},
                                          {"json", no_argument, 0, 'j'},
+                                         {"verbose", no_argument, 0, 'v'},
                                          {"quiet", no_argument, 0, 'q'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
@@ -137,6 +176,9 @@ int uhpc_cmd_run(int argc, char **argv)
             break;
         case 'r':
             o.resume_path = optarg;
+            break;
+        case 'v':
+            verbose = 1;
             break;
         case 'd':
             if (uhpc_cli_device("--device", optarg, &o.device))
@@ -201,6 +243,8 @@ int uhpc_cmd_run(int argc, char **argv)
                 "fatigue.cycle_period_s\n",
                 s.qs_keee_peak, s.qs_imb_peak, s.qs_worst_cycle, UHPC_QUASI_STATIC_LIMIT,
                 s.cycle_period_s, s.cycle_period_s / s.wave_transit_s);
+    if (verbose)
+        print_timing(&s.timing);
     if (json) {
         json_t *j = summary_json(&s, o.out_path);
         char *t = json_dumps(j, JSON_INDENT(2) | JSON_PRESERVE_ORDER);

@@ -13,7 +13,7 @@ enum { UHPC_PHASE_BINDER = 0, UHPC_PHASE_AGGREGATE = 1, UHPC_NPHASES = 2 };
 enum { UHPC_BOND_BINDER = 0, UHPC_BOND_ITZ = 1, UHPC_BOND_AGGREGATE = 2, UHPC_NBONDTYPES = 3 };
 enum { UHPC_SPECIMEN_CYLINDER = 0, UHPC_SPECIMEN_PRISM = 1 };
 
-extern const char *const uhpc_phase_names[UHPC_NPHASES];       /* "binder", "aggregate" */
+extern const char *const uhpc_phase_names[UHPC_NPHASES];        /* "binder", "aggregate" */
 extern const char *const uhpc_bond_type_names[UHPC_NBONDTYPES]; /* "binder", "itz", "aggregate" */
 
 /* Particle material (one per phase): contact law parameters, paper Table 4. */
@@ -59,18 +59,18 @@ typedef struct {
     double *clinker; /* [np] local clinker ratio of binder particles, NaN where unknown */
     /* bonds */
     size_t nb;
-    int32_t *bi, *bj;  /* [nb] particle indices, bi < bj */
-    uint8_t *btype;    /* [nb] UHPC_BOND_* */
-    double *d_init;    /* [nb] initial bond diameter [m] */
-    double *L_init;    /* [nb] initial bond length (centre distance) [m] */
-    double *delta_n;   /* [nb] per-bond damaging factor (normal), Eq. 7 */
-    double *delta_s;   /* [nb] per-bond damaging factor (shear), Eq. 10 */
+    int32_t *bi, *bj; /* [nb] particle indices, bi < bj */
+    uint8_t *btype;   /* [nb] UHPC_BOND_* */
+    double *d_init;   /* [nb] initial bond diameter [m] */
+    double *L_init;   /* [nb] initial bond length (centre distance) [m] */
+    double *delta_n;  /* [nb] per-bond damaging factor (normal), Eq. 7 */
+    double *delta_s;  /* [nb] per-bond damaging factor (shear), Eq. 10 */
     /* specimen and platens */
-    int shape;         /* UHPC_SPECIMEN_* */
-    double dims[3];    /* cylinder: D, H, 0; prism: X, Y, Z [m]; axis is z */
-    double z_bottom;   /* bottom platen plane [m] */
-    double z_top;      /* top platen plane [m] */
-    double dt;         /* time step [s]; 0 = solver estimates it */
+    int shape;       /* UHPC_SPECIMEN_* */
+    double dims[3];  /* cylinder: D, H, 0; prism: X, Y, Z [m]; axis is z */
+    double z_bottom; /* bottom platen plane [m] */
+    double z_top;    /* top platen plane [m] */
+    double dt;       /* time step [s]; 0 = solver estimates it */
     uhpc_particle_material pmat[UHPC_NPHASES];
     uhpc_bond_material bmat[UHPC_NBONDTYPES];
     /* provenance */
@@ -98,7 +98,11 @@ int uhpc_scene_write(const uhpc_scene *s, const char *path);
  * one atomic write; extra returns 0 or -1 with the error set. */
 int uhpc_scene_write_ext(const uhpc_scene *s, const char *path,
                          int (*extra)(int64_t file, void *ctx, const char *path), void *ctx);
+/* Read and validate (uhpc_scene_validate). */
 int uhpc_scene_read(uhpc_scene *s, const char *path);
+/* Read without uhpc_scene_validate, for a caller that validates next (uhpc run times the two
+ * apart); a scene used without that check may hold out-of-range indices. */
+int uhpc_scene_read_unchecked(uhpc_scene *s, const char *path);
 /* XDMF companion so ParaView opens the particles (coloured by phase) directly. */
 int uhpc_scene_write_xdmf(const uhpc_scene *s, const char *h5path, const char *xdmf_path);
 
@@ -107,10 +111,10 @@ int uhpc_scene_write_xdmf(const uhpc_scene *s, const char *h5path, const char *x
  * everywhere; used by solver tests and by the direct-stiffness check. Platens touch the
  * outermost particles. */
 typedef struct {
-    int shape;          /* UHPC_SPECIMEN_* */
-    double dims[3];     /* cylinder D, H; prism X, Y, Z [m] */
-    double diameter;    /* particle diameter [m] */
-    double bond_ratio;  /* bond diameter / particle diameter (0 < r <= 1) */
+    int shape;         /* UHPC_SPECIMEN_* */
+    double dims[3];    /* cylinder D, H; prism X, Y, Z [m] */
+    double diameter;   /* particle diameter [m] */
+    double bond_ratio; /* bond diameter / particle diameter (0 < r <= 1) */
 } uhpc_lattice_spec;
 
 /* Parse "cylinder:D,H" or "prism:X,Y,Z" (millimetres, as on the command line) into metres. */

@@ -28,6 +28,27 @@ typedef struct {
     int threads; /* OpenMP threads for this run (0: the parameters' "threads"); not stored */
 } uhpc_run_opts;
 
+/* Where the wall time of uhpc_run went, in seconds of a monotonic clock (docs/run.md "Timing").
+ * The phases follow one another and do not overlap, so they sum to at most total_s; what is
+ * left is parameter handling, the run folder and bookkeeping between the phases. */
+typedef struct {
+    double read_s;          /* scene file read (HDF5 into the scene arrays) */
+    double validate_s;      /* scene checks (ranges, indices, duplicate bonds) */
+    double hash_s;          /* sha256 of the scene file (checkpoints and results name it) */
+    double init_s;          /* simulation state from the scene (masses, bond state, incidence) */
+    double neighbours_s;    /* the first neighbour-list build (host cell list) */
+    double forces_s;        /* the force evaluation at t = 0 (host) */
+    double dt_critical_s;   /* the critical time step (Gershgorin bound) */
+    double device_init_s;   /* backend start: upload and device set-up on the GPU */
+    double first_advance_s; /* the first advance of first_advance_steps steps */
+    long long first_advance_steps;
+    double startup_s;  /* from the start of uhpc_run to the end of the first advance */
+    double loop_s;     /* the rest of the protocol loop after the first advance */
+    double download_s; /* final device -> host copy (0 on the CPU) */
+    double results_s;  /* writing the results file */
+    double total_s;    /* the whole of uhpc_run */
+} uhpc_run_timing;
+
 typedef struct {
     int protocol;
     int device; /* UHPC_DEVICE_CPU or _GPU actually used */
@@ -51,6 +72,7 @@ typedef struct {
     /* interruption */
     int interrupted;            /* 1: stopped by SIGINT, checkpoint written */
     char checkpoint_path[4096]; /* last checkpoint written (empty if none) */
+    uhpc_run_timing timing;
 } uhpc_run_summary;
 
 /* Limit on the quasi-static indicators at the upper load above which uhpc run and uhpc report
