@@ -115,6 +115,9 @@ foreach(sfx "" ${UHPC_LIB_SUFFIXES})
                                           UHPC_HAVE_GITREV_H
                                           $<$<BOOL:${UHPC_HAVE_CUDA}>:UHPC_HAVE_CUDA>)
   target_link_libraries(${t} PUBLIC PkgConfig::JANSSON ${HDF5_C_LIBRARIES} OpenSSL::Crypto m)
+  if(OpenMP_C_FOUND) # the scene checks (core/scene.c) scan millions of elements in parallel
+    target_link_libraries(${t} PUBLIC OpenMP::OpenMP_C)
+  endif()
 endforeach()
 
 foreach(mod imaging geometry solver report model pipeline campaign)

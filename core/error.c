@@ -1,8 +1,10 @@
 #include "uhpc/core.h"
 
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 
 static _Thread_local int err_code;
 static _Thread_local char err_msg[2048];
@@ -76,11 +78,33 @@ void uhpc_error_clear(void)
     err_msg[0] = 0;
 }
 
+void uhpc_mem_advise_huge(void *p, size_t bytes)
+{
+#ifdef MADV_HUGEPAGE
+    /* A paper-scale run touches over a gigabyte of fresh memory at start-up; with 4 KiB pages
+     * that is ~300 000 page faults, the larger part of the start-up time on a virtual machine.
+     * Transparent huge pages (where the kernel offers them "madvise"-only) cut that 512-fold.
+     * Only the 2 MiB-aligned inside of the block is advised: its edges may share pages with
+     * other allocations. A refusal changes nothing but the speed. */
+    const uintptr_t huge = (uintptr_t)2 << 20;
+    if (!p || bytes < 4 * huge)
+        return;
+    uintptr_t a = ((uintptr_t)p + huge - 1) & ~(huge - 1), e = ((uintptr_t)p + bytes) & ~(huge - 1);
+    if (e > a)
+        madvise((void *)a, e - a, MADV_HUGEPAGE);
+#else
+    (void)p;
+    (void)bytes;
+#endif
+}
+
 void *uhpc_calloc(size_t n, size_t size, const char *what)
 {
     void *p = calloc(n ? n : 1, size ? size : 1);
     if (!p)
         uhpc_error_set(UHPC_ENOMEM, "cannot allocate %zu x %zu bytes for %s", n, size, what);
+    else
+        uhpc_mem_advise_huge(p, n * size);
     return p;
 }
 
@@ -89,5 +113,7 @@ void *uhpc_malloc(size_t size, const char *what)
     void *p = malloc(size ? size : 1);
     if (!p)
         uhpc_error_set(UHPC_ENOMEM, "cannot allocate %zu bytes for %s", size, what);
+    else
+        uhpc_mem_advise_huge(p, size);
     return p;
 }

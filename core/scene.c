@@ -6,6 +6,7 @@
 
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -187,10 +188,72 @@ static int range_bad(double v, double lo, double hi, int lo_open, int nan_ok)
     return v > hi || (lo_open ? !(v > lo) : v < lo);
 }
 
-static int cmp_pair(const void *a, const void *b)
+static int cmp_i32(const void *a, const void *b)
 {
-    const int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+    const int32_t x = *(const int32_t *)a, y = *(const int32_t *)b;
     return x < y ? -1 : x > y;
+}
+
+/* The checks below scan millions of elements: each loop finds the first offending index (a
+ * min-reduction, so the message names the same element whatever the thread count) and the
+ * message is then built from that element alone. */
+static size_t first_range_bad(const double *v, size_t n, const scene_range *r)
+{
+    size_t first = SIZE_MAX;
+#pragma omp parallel for schedule(static) reduction(min : first)
+    for (size_t i = 0; i < n; i++)
+        if (range_bad(v[i], r->lo, r->hi, r->lo_open, r->nan_ok) && i < first)
+            first = i;
+    return first;
+}
+
+/* Two bonds joining the same pair: the bonds are bucketed by their first particle (a counting
+ * sort, O(nb)); within a bucket a per-particle stamp finds a repeated second particle. Reports
+ * the smallest repeated pair (i, j). Needs the indices checked already (0 <= bi < bj < np). */
+static int duplicate_bonds(const uhpc_scene *s, const char *what)
+{
+    size_t np = s->np, nb = s->nb;
+    int32_t *off = uhpc_calloc(np + 1, sizeof(int32_t), "the duplicate-bond check");
+    int32_t *col = uhpc_malloc(nb * sizeof(int32_t), "the duplicate-bond check");
+    int32_t *mark = uhpc_malloc(np * sizeof(int32_t), "the duplicate-bond check");
+    int rc = -1;
+    if (!off || !col || !mark)
+        goto done;
+    for (size_t b = 0; b < nb; b++)
+        off[s->bi[b] + 1]++;
+    for (size_t i = 0; i < np; i++)
+        off[i + 1] += off[i];
+    for (size_t b = 0; b < nb; b++) /* off[i] runs to the end of bucket i ... */
+        col[off[s->bi[b]]++] = s->bj[b];
+    for (size_t i = np; i > 0; i--) /* ... and back to its start */
+        off[i] = off[i - 1];
+    off[0] = 0;
+    for (size_t j = 0; j < np; j++)
+        mark[j] = -1;
+    for (size_t i = 0; i < np; i++) {
+        int dup = 0;
+        for (int32_t q = off[i]; q < off[i + 1]; q++) {
+            dup |= mark[col[q]] == (int32_t)i;
+            mark[col[q]] = (int32_t)i;
+        }
+        if (dup) {
+            int32_t *c = col + off[i];
+            size_t n = (size_t)(off[i + 1] - off[i]);
+            qsort(c, n, sizeof *c, cmp_i32);
+            for (size_t q = 1; q < n; q++)
+                if (c[q] == c[q - 1]) {
+                    uhpc_error_set(UHPC_EFORMAT, "%s: particles %zu and %d are bonded twice", what,
+                                   i, c[q]);
+                    goto done;
+                }
+        }
+    }
+    rc = 0;
+done:
+    free(off);
+    free(col);
+    free(mark);
+    return rc;
 }
 
 int uhpc_scene_validate(const uhpc_scene *s, const char *what)
@@ -204,48 +267,46 @@ int uhpc_scene_validate(const uhpc_scene *s, const char *what)
         const scene_range *r = &scene_ranges[t];
         const double *v = *(double *const *)((const char *)s + r->off);
         size_t n = (r->per_bond ? s->nb : s->np) * (size_t)r->width;
-        for (size_t i = 0; i < n; i++)
-            if (range_bad(v[i], r->lo, r->hi, r->lo_open, r->nan_ok))
-                return uhpc_error_set(
-                    UHPC_EFORMAT, "%s: %s[%zu] = %g is out of range: expected %s%g .. %g%s%s%s",
-                    what, r->name, i / (size_t)r->width, v[i], r->lo_open ? "> " : "", r->lo, r->hi,
-                    *r->unit ? " " : "", r->unit, r->nan_ok ? " or NaN" : "");
+        size_t i = first_range_bad(v, n, r);
+        if (i != SIZE_MAX)
+            return uhpc_error_set(
+                UHPC_EFORMAT, "%s: %s[%zu] = %g is out of range: expected %s%g .. %g%s%s%s", what,
+                r->name, i / (size_t)r->width, v[i], r->lo_open ? "> " : "", r->lo, r->hi,
+                *r->unit ? " " : "", r->unit, r->nan_ok ? " or NaN" : "");
     }
-    for (size_t i = 0; i < s->np; i++) {
+    size_t first = SIZE_MAX;
+#pragma omp parallel for schedule(static) reduction(min : first)
+    for (size_t i = 0; i < s->np; i++)
+        if ((s->phase[i] >= UHPC_NPHASES || s->grain[i] < -1) && i < first)
+            first = i;
+    if (first != SIZE_MAX) {
+        size_t i = first;
         if (s->phase[i] >= UHPC_NPHASES)
             return uhpc_error_set(UHPC_EFORMAT, "%s: particle %zu has phase %d, expected 0..%d",
                                   what, i, s->phase[i], UHPC_NPHASES - 1);
-        if (s->grain[i] < -1)
-            return uhpc_error_set(UHPC_EFORMAT, "%s: particle %zu has grain %d, expected >= -1",
-                                  what, i, s->grain[i]);
+        return uhpc_error_set(UHPC_EFORMAT, "%s: particle %zu has grain %d, expected >= -1", what,
+                              i, s->grain[i]);
     }
-    for (size_t b = 0; b < s->nb; b++) {
-        if (s->bi[b] < 0 || s->bj[b] < 0 || (size_t)s->bi[b] >= s->np ||
-            (size_t)s->bj[b] >= s->np || s->bi[b] >= s->bj[b])
+    const long long np = (long long)s->np;
+#pragma omp parallel for schedule(static) reduction(min : first)
+    for (size_t b = 0; b < s->nb; b++)
+        if ((s->bi[b] < 0 || s->bj[b] < 0 || s->bi[b] >= np || s->bj[b] >= np ||
+             s->bi[b] >= s->bj[b] || s->btype[b] >= UHPC_NBONDTYPES) &&
+            b < first)
+            first = b;
+    if (first != SIZE_MAX) {
+        size_t b = first;
+        if (s->bi[b] < 0 || s->bj[b] < 0 || s->bi[b] >= np || s->bj[b] >= np ||
+            s->bi[b] >= s->bj[b])
             return uhpc_error_set(UHPC_EFORMAT,
                                   "%s: bond %zu joins particles %d and %d, expected indices "
                                   "i < j in 0..%zu",
                                   what, b, s->bi[b], s->bj[b], s->np - 1);
-        if (s->btype[b] >= UHPC_NBONDTYPES)
-            return uhpc_error_set(UHPC_EFORMAT, "%s: bond %zu has type %d, expected 0..%d", what, b,
-                                  s->btype[b], UHPC_NBONDTYPES - 1);
+        return uhpc_error_set(UHPC_EFORMAT, "%s: bond %zu has type %d, expected 0..%d", what, b,
+                              s->btype[b], UHPC_NBONDTYPES - 1);
     }
-    if (s->nb > 1) {
-        int64_t *key = malloc(s->nb * sizeof *key);
-        if (!key)
-            return uhpc_error_set(UHPC_ENOMEM, "%s: out of memory checking bonds", what);
-        for (size_t b = 0; b < s->nb; b++)
-            key[b] = (int64_t)s->bi[b] << 32 | (int64_t)s->bj[b];
-        qsort(key, s->nb, sizeof *key, cmp_pair);
-        for (size_t b = 1; b < s->nb; b++)
-            if (key[b] == key[b - 1]) {
-                int i = (int)(key[b] >> 32), j = (int)(key[b] & 0xffffffff);
-                free(key);
-                return uhpc_error_set(UHPC_EFORMAT, "%s: particles %d and %d are bonded twice",
-                                      what, i, j);
-            }
-        free(key);
-    }
+    if (s->nb > 1 && duplicate_bonds(s, what))
+        return -1;
     if (s->shape != UHPC_SPECIMEN_CYLINDER && s->shape != UHPC_SPECIMEN_PRISM)
         return uhpc_error_set(UHPC_EFORMAT, "%s: specimen shape %d, expected cylinder or prism",
                               what, s->shape);

@@ -14,6 +14,9 @@
 
 void uhpc_sim_free(uhpc_sim *s)
 {
+    if (s->borrowed) /* the scene's: not ours to free */
+        s->R = NULL, s->phase = NULL, s->bi = NULL, s->bj = NULL, s->btype = NULL, s->L_init = NULL,
+        s->d_init = NULL, s->delta_n = NULL, s->delta_s = NULL;
     void *p[] = {s->x,     s->v,       s->w,       s->f,       s->t,      s->R,       s->inv_m,
                  s->inv_I, s->m,       s->phase,   s->wall_ft, s->wall_f, s->wall_e,  s->x_ref,
                  s->bi,    s->bj,      s->btype,   s->L_init,  s->d_init, s->delta_n, s->delta_s,
@@ -23,6 +26,18 @@ void uhpc_sim_free(uhpc_sim *s)
     for (size_t i = 0; i < sizeof p / sizeof p[0]; i++)
         free(p[i]);
     memset(s, 0, sizeof *s);
+}
+
+/* memcpy in per-thread slices: the first touch of dst is shared by the cores */
+static void copy_par(void *dst, const void *src, size_t bytes)
+{
+    const size_t slice = (size_t)1 << 20;
+    size_t n = (bytes + slice - 1) / slice;
+#pragma omp parallel for schedule(static)
+    for (size_t k = 0; k < n; k++) {
+        size_t a = k * slice, len = bytes - a < slice ? bytes - a : slice;
+        memcpy((char *)dst + a, (const char *)src + a, len);
+    }
 }
 
 static int build_bond_csr(uhpc_sim *s)
@@ -120,6 +135,8 @@ int uhpc_sim_rebuild_neighbours(uhpc_sim *s)
         uhpc_error_set(UHPC_ENOMEM, "out of memory building the neighbour list");
         goto done;
     }
+    uhpc_mem_advise_huge(ni, cap * sizeof(int32_t));
+    uhpc_mem_advise_huge(nj, cap * sizeof(int32_t));
     for (size_t i = 0; i < np; i++) {
         long c[3];
         for (int k = 0; k < 3; k++) {
@@ -208,6 +225,11 @@ int uhpc_sim_rebuild_neighbours(uhpc_sim *s)
             uhpc_error_set(UHPC_ENOMEM, "out of memory for contact histories");
             goto done;
         }
+        uhpc_mem_advise_huge(ft, 3 * cap * sizeof(double));
+        uhpc_mem_advise_huge(fi, 3 * cap * sizeof(double));
+        uhpc_mem_advise_huge(ti, 3 * cap * sizeof(double));
+        uhpc_mem_advise_huge(tj, 3 * cap * sizeof(double));
+        uhpc_mem_advise_huge(e, cap * sizeof(double));
         size_t a = 0;
         for (size_t c = 0; c < nn; c++) {
             while (a < s->nc && (s->ci[a] < ni[c] || (s->ci[a] == ni[c] && s->cj[a] < nj[c])))
@@ -245,8 +267,10 @@ done:
     return rc;
 }
 
-int uhpc_sim_init(uhpc_sim *s, const uhpc_scene *sc, double dt, double skin, double damping,
-                  int break_at_zero_cap)
+/* Every loop here is per element and independent, so OpenMP changes no value; it spreads the
+ * first touch of the fresh state (over a gigabyte at paper scale) over the cores. */
+static int sim_init(uhpc_sim *s, const uhpc_scene *sc, double dt, double skin, double damping,
+                    int break_at_zero_cap, int borrow)
 {
     memset(s, 0, sizeof *s);
     size_t np = sc->np, nb = sc->nb;
@@ -260,36 +284,48 @@ int uhpc_sim_init(uhpc_sim *s, const uhpc_scene *sc, double dt, double skin, dou
         if (!(s->field = uhpc_calloc((n) + 1, sizeof(type), "simulation state " #field)))          \
             goto fail;                                                                             \
     } while (0)
-    AL(x, 3 * np, double);
+#define ALC(field, n, type, src)                                                                   \
+    do {                                                                                           \
+        if (!(s->field = uhpc_malloc(((n) + 1) * sizeof(type), "simulation state " #field)))       \
+            goto fail;                                                                             \
+        copy_par(s->field, src, (n) * sizeof(type));                                               \
+    } while (0)
+    if (borrow) {
+        s->borrowed = 1;
+        s->R = sc->radius, s->phase = sc->phase, s->bi = sc->bi, s->bj = sc->bj;
+        s->btype = sc->btype, s->L_init = sc->L_init, s->d_init = sc->d_init;
+        s->delta_n = sc->delta_n, s->delta_s = sc->delta_s;
+    } else {
+        ALC(R, np, double, sc->radius);
+        ALC(phase, np, uint8_t, sc->phase);
+        ALC(bi, nb, int32_t, sc->bi);
+        ALC(bj, nb, int32_t, sc->bj);
+        ALC(btype, nb, uint8_t, sc->btype);
+        ALC(L_init, nb, double, sc->L_init);
+        ALC(d_init, nb, double, sc->d_init);
+        ALC(delta_n, nb, double, sc->delta_n);
+        ALC(delta_s, nb, double, sc->delta_s);
+    }
+    ALC(x, 3 * np, double, sc->pos);
     AL(v, 3 * np, double);
     AL(w, 3 * np, double);
     AL(f, 3 * np, double);
     AL(t, 3 * np, double);
-    AL(R, np, double);
     AL(inv_m, np, double);
     AL(inv_I, np, double);
     AL(m, np, double);
-    AL(phase, np, uint8_t);
     AL(wall_ft, 6 * np, double);
     AL(wall_f, 6 * np, double);
     AL(wall_e, np, double);
     AL(x_ref, 3 * np, double);
-    AL(bi, nb, int32_t);
-    AL(bj, nb, int32_t);
-    AL(btype, nb, uint8_t);
-    AL(L_init, nb, double);
-    AL(d_init, nb, double);
-    AL(delta_n, nb, double);
-    AL(delta_s, nb, double);
     AL(bs, nb, uhpc_bond_state);
     AL(bond_fi, 3 * nb, double);
     AL(bond_ti, 3 * nb, double);
     AL(bond_tj, 3 * nb, double);
     AL(bond_e, nb, double);
 #undef AL
-    memcpy(s->x, sc->pos, 3 * np * sizeof(double));
-    memcpy(s->R, sc->radius, np * sizeof(double));
-    memcpy(s->phase, sc->phase, np * sizeof(uint8_t));
+#undef ALC
+#pragma omp parallel for schedule(static)
     for (size_t i = 0; i < np; i++) {
         const uhpc_particle_material *pm = &sc->pmat[sc->phase[i]];
         double R = sc->radius[i];
@@ -310,20 +346,17 @@ int uhpc_sim_init(uhpc_sim *s, const uhpc_scene *sc, double dt, double skin, dou
     for (int k = 0; k < UHPC_NBONDTYPES; k++)
         if (uhpc_bond_params_make(&sc->bmat[k], break_at_zero_cap, &s->bpar[k]))
             goto fail;
-    memcpy(s->bi, sc->bi, nb * sizeof(int32_t));
-    memcpy(s->bj, sc->bj, nb * sizeof(int32_t));
-    memcpy(s->btype, sc->btype, nb * sizeof(uint8_t));
-    memcpy(s->L_init, sc->L_init, nb * sizeof(double));
-    memcpy(s->d_init, sc->d_init, nb * sizeof(double));
-    memcpy(s->delta_n, sc->delta_n, nb * sizeof(double));
-    memcpy(s->delta_s, sc->delta_s, nb * sizeof(double));
+    size_t coincident = SIZE_MAX; /* the first bond of two coincident particles */
+#pragma omp parallel for schedule(static) reduction(min : coincident)
     for (size_t b = 0; b < nb; b++) {
         uhpc_v3 xi = v3_load(s->x + 3 * s->bi[b]), xj = v3_load(s->x + 3 * s->bj[b]);
-        if (!(v3_norm(v3_sub(xj, xi)) > 0)) {
-            uhpc_error_set(UHPC_EFORMAT, "bond %zu joins two coincident particles", b);
-            goto fail;
-        }
+        if (!(v3_norm(v3_sub(xj, xi)) > 0) && b < coincident)
+            coincident = b;
         uhpc_bond_state_init(&s->bs[b], s->d_init[b], s->bpar[s->btype[b]].sigma_yield);
+    }
+    if (coincident != SIZE_MAX) {
+        uhpc_error_set(UHPC_EFORMAT, "bond %zu joins two coincident particles", coincident);
+        goto fail;
     }
     if (build_bond_csr(s))
         goto fail;
@@ -347,6 +380,18 @@ int uhpc_sim_init(uhpc_sim *s, const uhpc_scene *sc, double dt, double skin, dou
 fail:
     uhpc_sim_free(s);
     return -1;
+}
+
+int uhpc_sim_init(uhpc_sim *s, const uhpc_scene *sc, double dt, double skin, double damping,
+                  int break_at_zero_cap)
+{
+    return sim_init(s, sc, dt, skin, damping, break_at_zero_cap, 0);
+}
+
+int uhpc_sim_init_borrow(uhpc_sim *s, const uhpc_scene *sc, double dt, double skin, double damping,
+                         int break_at_zero_cap)
+{
+    return sim_init(s, sc, dt, skin, damping, break_at_zero_cap, 1);
 }
 
 /* Largest eigenfrequency bounded by Gershgorin row sums of the (mass-scaled) stiffness matrix,

@@ -62,12 +62,13 @@ typedef struct {
 
     /* ---- platens and global ---- */
     uhpc_platen pl;
-    double dt;                     /* time step [s] */
-    long long step;                /* steps done; time = step * dt */
-    double H0;                     /* initial specimen height z_top0 - z_bot [m] */
-    double area;                   /* specimen cross-section [m^2] */
-    double damping;                /* local non-viscous damping coefficient (0 = off) */
-    long long n_rebuilds;          /* neighbour-list builds so far */
+    double dt;            /* time step [s] */
+    long long step;       /* steps done; time = step * dt */
+    double H0;            /* initial specimen height z_top0 - z_bot [m] */
+    double area;          /* specimen cross-section [m^2] */
+    double damping;       /* local non-viscous damping coefficient (0 = off) */
+    long long n_rebuilds; /* neighbour-list builds so far */
+    int borrowed; /* 1: the read-only per-particle and per-bond arrays belong to the scene */
     double t_neighbours, t_forces; /* seconds uhpc_sim_init spent in its neighbour build and its
                                       force evaluation at t = 0 (uhpc_run's timing) */
     int out_f32; /* GPU backend only: bond and contact outputs in float (gpu_outputs, docs/gpu.md);
@@ -98,6 +99,11 @@ typedef struct {
  * bond laws resolved by uhpc_bond_registry. skin in metres. Allocates everything. */
 int uhpc_sim_init(uhpc_sim *s, const uhpc_scene *sc, double dt, double skin, double damping,
                   int break_at_zero_cap);
+/* The same, but the arrays the time loop only reads (R, phase, bi, bj, btype, L_init, d_init,
+ * delta_n, delta_s) point into the scene instead of being copied: sc must stay unchanged and
+ * outlive s (uhpc_run: a paper-scale scene's 150 MB of bond arrays are not copied). */
+int uhpc_sim_init_borrow(uhpc_sim *s, const uhpc_scene *sc, double dt, double skin, double damping,
+                         int break_at_zero_cap);
 void uhpc_sim_free(uhpc_sim *s);
 /* Critical time step estimate (Gershgorin bound on the largest eigenfrequency of the bonded
  * and contact stiffness; see docs/model.md). */

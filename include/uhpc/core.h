@@ -55,6 +55,9 @@ void uhpc_error_clear(void);
 /* Allocation helpers that set UHPC_ENOMEM (with `what` in the message) on failure. */
 void *uhpc_calloc(size_t n, size_t size, const char *what);
 void *uhpc_malloc(size_t size, const char *what);
+/* Ask for transparent huge pages over a large block not yet touched (uhpc_calloc and
+ * uhpc_malloc do it for blocks of 8 MiB and more): fewer page faults on first touch. */
+void uhpc_mem_advise_huge(void *p, size_t bytes);
 
 /* ---- atomic output ----
  * uhpc_out_begin() reserves "<dir>/.<name>.tmp.<pid>.<k>" next to the final path and registers it,

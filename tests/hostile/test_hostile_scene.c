@@ -200,12 +200,46 @@ static void test_values_out_of_range(void **st)
     assert_non_null(strstr(uhpc_error_message(), "no particles"));
 }
 
+/* several repeated pairs: the message names the smallest (i, j), whatever the bond order */
+static void test_duplicate_pairs(void **st)
+{
+    (void)st;
+    uhpc_scene s;
+    uhpc_lattice_spec ls = {.shape = UHPC_SPECIMEN_PRISM,
+                            .dims = {2e-3, 1.5e-3, 3e-3},
+                            .diameter = 0.5e-3,
+                            .bond_ratio = 0.8};
+    assert_int_equal(uhpc_scene_lattice(&s, &ls), 0);
+    assert_int_equal(uhpc_scene_validate(&s, "lat"), 0);
+    size_t nb = s.nb;
+    assert_true(nb > 10);
+    /* two bonds of one particle p: (p, ja) and (p, jb) with ja < jb */
+    int32_t p = -1, ja = -1, jb = -1;
+    for (size_t a = 0; a < nb && p < 0; a++)
+        for (size_t b = 0; b < nb; b++)
+            if (b != a && s.bi[a] == s.bi[b] && s.bj[a] < s.bj[b]) {
+                p = s.bi[a], ja = s.bj[a], jb = s.bj[b];
+                break;
+            }
+    assert_true(p >= 0);
+    /* the last two bonds repeat (p, jb) then (p, ja): (p, ja) is the smaller pair */
+    s.bi[nb - 2] = p, s.bj[nb - 2] = jb;
+    s.bi[nb - 1] = p, s.bj[nb - 1] = ja;
+    char want[128];
+    snprintf(want, sizeof want, "lat: particles %d and %d are bonded twice", p, ja);
+    uhpc_error_clear();
+    assert_int_equal(uhpc_scene_validate(&s, "lat"), -1);
+    fprintf(stderr, "  refused: %s\n", uhpc_error_message());
+    assert_string_equal(uhpc_error_message(), want);
+    uhpc_scene_free(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_array_attributes),    cmocka_unit_test(test_wrong_type_attributes),
         cmocka_unit_test(test_dataset_shapes),      cmocka_unit_test(test_strings_of_any_padding),
-        cmocka_unit_test(test_values_out_of_range),
+        cmocka_unit_test(test_values_out_of_range), cmocka_unit_test(test_duplicate_pairs),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
