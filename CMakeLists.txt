@@ -58,6 +58,7 @@ find_package(OpenSSL REQUIRED)
 find_package(TIFF REQUIRED)
 find_package(PNG REQUIRED)
 find_package(OpenMP)
+find_package(ZLIB REQUIRED) # core/h5util.c inflates HDF5 chunks in parallel
 find_library(CMOCKA_LIB cmocka)
 find_path(CMOCKA_INCLUDE cmocka.h)
 
@@ -114,8 +115,10 @@ foreach(sfx "" ${UHPC_LIB_SUFFIXES})
   target_compile_definitions(${t} PRIVATE UHPC_VERSION="${PROJECT_VERSION}"
                                           UHPC_HAVE_GITREV_H
                                           $<$<BOOL:${UHPC_HAVE_CUDA}>:UHPC_HAVE_CUDA>)
-  target_link_libraries(${t} PUBLIC PkgConfig::JANSSON ${HDF5_C_LIBRARIES} OpenSSL::Crypto m)
-  if(OpenMP_C_FOUND) # the scene checks (core/scene.c) scan millions of elements in parallel
+  target_link_libraries(${t} PUBLIC PkgConfig::JANSSON ${HDF5_C_LIBRARIES} OpenSSL::Crypto
+                                   ZLIB::ZLIB m)
+  # the scene checks (core/scene.c) and the chunk inflation of large reads (core/h5util.c)
+  if(OpenMP_C_FOUND)
     target_link_libraries(${t} PUBLIC OpenMP::OpenMP_C)
   endif()
 endforeach()

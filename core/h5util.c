@@ -2,8 +2,10 @@
 #include "uhpc/core.h"
 
 #include <errno.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <zlib.h>
 
 void uhpc_h5_quiet(void)
 {
@@ -319,6 +321,97 @@ long long uhpc_h5_rows(hid_t loc, const char *name, hid_t type, size_t cols, con
     return (long long)rows;
 }
 
+/* Whole-dataset read of a chunked, deflated dataset with the chunks inflated in parallel
+ * straight into data: H5Dread inflates one chunk after another on one core, most of the read
+ * time of a paper-scale scene. Only the plain case (file type = memory type, rows split into
+ * chunks of whole rows, deflate as the only filter or none, every chunk stored) takes this path.
+ * Returns 0 when data holds the dataset, 1 for anything else (H5Dread then reads it whole again,
+ * and reports a damaged file its own way). */
+static int read_chunks_parallel(hid_t ds, hid_t type, size_t rows, size_t cols, void *data)
+{
+    size_t w = cols ? cols : 1, esize = H5Tget_size(type);
+    if (esize == 0 || rows * w * esize < ((size_t)4 << 20))
+        return 1;
+    hid_t dcpl = H5Dget_create_plist(ds), ft = H5Dget_type(ds);
+    int rc = 1, deflate = 0;
+    hsize_t cd[2] = {0, 0};
+    unsigned char **raw = NULL;
+    size_t *rsize = NULL;
+    uint32_t *mask = NULL;
+    if (dcpl < 0 || ft < 0 || H5Tequal(ft, type) <= 0 || H5Pget_layout(dcpl) != H5D_CHUNKED ||
+        H5Pget_chunk(dcpl, 2, cd) != (cols ? 2 : 1) || (cols && cd[1] != cols) || cd[0] == 0)
+        goto done;
+    int nf = H5Pget_nfilters(dcpl);
+    if (nf == 1) {
+        unsigned flags = 0, cv[8];
+        size_t ncv = 8;
+        if (H5Pget_filter2(dcpl, 0, &flags, &ncv, cv, 0, NULL, NULL) != H5Z_FILTER_DEFLATE)
+            goto done;
+        deflate = 1;
+    } else if (nf != 0) {
+        goto done;
+    }
+    const size_t crow = (size_t)cd[0], cbytes = crow * w * esize;
+    if (cbytes > ((size_t)64 << 20))
+        goto done;
+    const size_t nch = (rows + crow - 1) / crow, batch = 64;
+    const hsize_t bound = compressBound((uLong)cbytes);
+    raw = calloc(batch, sizeof *raw);
+    rsize = calloc(batch, sizeof *rsize);
+    mask = calloc(batch, sizeof *mask);
+    if (!raw || !rsize || !mask)
+        goto done;
+    int bad = 0;
+    for (size_t c0 = 0; c0 < nch && !bad; c0 += batch) {
+        size_t nb = nch - c0 < batch ? nch - c0 : batch;
+        /* HDF5 is not thread-safe: the raw chunks are read one by one, inflated in parallel */
+        for (size_t k = 0; k < nb && !bad; k++) {
+            hsize_t off[2] = {(hsize_t)((c0 + k) * crow), 0}, sz = 0;
+            bad = H5Dget_chunk_storage_size(ds, off, &sz) < 0 || sz == 0 || sz > bound ||
+                  !(raw[k] = malloc((size_t)sz)) ||
+                  H5Dread_chunk(ds, H5P_DEFAULT, off, &mask[k], raw[k]) < 0;
+            rsize[k] = (size_t)sz;
+        }
+        if (!bad) {
+#pragma omp parallel for schedule(dynamic, 1) reduction(| : bad)
+            for (size_t k = 0; k < nb; k++) {
+                size_t r0 = (c0 + k) * crow, nrow = rows - r0 < crow ? rows - r0 : crow;
+                unsigned char *dst = (unsigned char *)data + r0 * w * esize;
+                unsigned char *out = nrow == crow ? dst : malloc(cbytes); /* last: partial */
+                int b = !out;
+                if (!b && deflate && !(mask[k] & 1u)) {
+                    uLongf got = (uLongf)cbytes;
+                    b = uncompress(out, &got, raw[k], (uLong)rsize[k]) != Z_OK || got != cbytes;
+                } else if (!b) {
+                    b = rsize[k] != cbytes;
+                    if (!b)
+                        memcpy(out, raw[k], cbytes);
+                }
+                if (out && out != dst) {
+                    if (!b)
+                        memcpy(dst, out, nrow * w * esize);
+                    free(out);
+                }
+                bad |= b;
+            }
+        }
+        for (size_t k = 0; k < nb; k++) {
+            free(raw[k]);
+            raw[k] = NULL;
+        }
+    }
+    rc = bad;
+done:
+    free(raw);
+    free(rsize);
+    free(mask);
+    if (ft >= 0)
+        H5Tclose(ft);
+    if (dcpl >= 0)
+        H5Pclose(dcpl);
+    return rc;
+}
+
 int uhpc_h5_read(hid_t loc, const char *name, hid_t type, size_t rows, size_t cols, void *data,
                  const char *file)
 {
@@ -332,7 +425,8 @@ int uhpc_h5_read(hid_t loc, const char *name, hid_t type, size_t rows, size_t co
     if (have != rows)
         rc = uhpc_error_set(UHPC_EFORMAT, "%s: dataset %s has %llu rows, expected %zu", file, what,
                             have, rows);
-    else if (rows > 0 && H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
+    else if (rows > 0 && read_chunks_parallel(ds, type, rows, cols, data) &&
+             H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
         rc = uhpc_error_set(UHPC_EFORMAT, "%s: cannot read dataset %s", file, what);
     H5Dclose(ds);
     return rc;

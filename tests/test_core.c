@@ -2,10 +2,13 @@
 #include "test_util.h"
 #include "uhpc/config.h"
 #include "uhpc/core.h"
+#include "uhpc/h5util.h"
 #include "uhpc/scene.h"
 
 #include <hdf5.h>
 #include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
@@ -206,12 +209,85 @@ static void test_scene_roundtrip(void **st)
     assert_int_equal(uhpc_error_code(), UHPC_EFORMAT);
 }
 
+/* Large chunked datasets (the scene's bond arrays): uhpc_h5_read inflates their chunks in
+ * parallel; the values must be the written ones for a partial last chunk, a chunk stored
+ * without its filter, a filter pipeline it leaves to H5Dread (shuffle), and a corrupt chunk
+ * must be refused. */
+static void test_h5_large_reads(void **st)
+{
+    (void)st;
+    char p[512];
+    tu_path(p, sizeof p, "large.h5");
+    const size_t rows = 300001, n1 = 2000001; /* 5 chunks of 65536 rows and a partial one */
+    double *a = malloc(rows * 3 * sizeof *a), *b = malloc(rows * 3 * sizeof *b);
+    int32_t *ia = malloc(n1 * sizeof *ia), *ib = malloc(n1 * sizeof *ib);
+    assert_non_null(a), assert_non_null(b), assert_non_null(ia), assert_non_null(ib);
+    uint64_t x = 88172645463325252ull; /* xorshift: incompressible doubles */
+    for (size_t k = 0; k < 3 * rows; k++) {
+        x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+        a[k] = k % 5 == 0 ? (double)k : (double)(x >> 11) * 0x1p-53;
+    }
+    for (size_t k = 0; k < n1; k++)
+        ia[k] = (int32_t)(k * 7 % 1000);
+    uhpc_h5_quiet();
+    hid_t f = H5Fcreate(p, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    assert_true(f >= 0);
+    assert_int_equal(uhpc_h5_write(f, "a", H5T_NATIVE_DOUBLE, rows, 3, a, p), 0);
+    assert_int_equal(uhpc_h5_write(f, "ia", H5T_NATIVE_INT32, n1, 0, ia, p), 0);
+    hsize_t dims[1] = {n1}, ch[1] = {65536};
+    hid_t sp = H5Screate_simple(1, dims, NULL), dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, 1, ch);
+    H5Pset_shuffle(dcpl);
+    H5Pset_deflate(dcpl, 1);
+    hid_t ds = H5Dcreate2(f, "shuffled", H5T_NATIVE_INT32, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    assert_int_equal(H5Dwrite(ds, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, ia), 0);
+    H5Dclose(ds);
+    H5Pclose(dcpl);
+    /* "ia" chunk 1 stored raw (filter mask bit 0: deflate skipped), as HDF5 does when the
+     * optional deflate filter cannot shrink a chunk */
+    ds = H5Dopen2(f, "ia", H5P_DEFAULT);
+    hsize_t off[1] = {65536};
+    assert_int_equal(H5Dwrite_chunk(ds, H5P_DEFAULT, 1, off, 65536 * 4, ia + 65536), 0);
+    H5Dclose(ds);
+    H5Sclose(sp);
+    H5Fclose(f);
+    f = H5Fopen(p, H5F_ACC_RDONLY, H5P_DEFAULT);
+    memset(b, 0, rows * 3 * sizeof *b);
+    assert_int_equal(uhpc_h5_read(f, "a", H5T_NATIVE_DOUBLE, rows, 3, b, p), 0);
+    assert_memory_equal(a, b, rows * 3 * sizeof *a);
+    memset(ib, 0, n1 * sizeof *ib);
+    assert_int_equal(uhpc_h5_read(f, "ia", H5T_NATIVE_INT32, n1, 0, ib, p), 0);
+    assert_memory_equal(ia, ib, n1 * sizeof *ia);
+    memset(ib, 0, n1 * sizeof *ib);
+    assert_int_equal(uhpc_h5_read(f, "shuffled", H5T_NATIVE_INT32, n1, 0, ib, p), 0);
+    assert_memory_equal(ia, ib, n1 * sizeof *ia);
+    H5Fclose(f);
+    /* a chunk that does not inflate */
+    f = H5Fopen(p, H5F_ACC_RDWR, H5P_DEFAULT);
+    ds = H5Dopen2(f, "a", H5P_DEFAULT);
+    hsize_t off2[2] = {131072, 0};
+    unsigned char junk[4096];
+    memset(junk, 0x5a, sizeof junk);
+    assert_int_equal(H5Dwrite_chunk(ds, H5P_DEFAULT, 0, off2, sizeof junk, junk), 0);
+    H5Dclose(ds);
+    H5Fclose(f);
+    f = H5Fopen(p, H5F_ACC_RDONLY, H5P_DEFAULT);
+    uhpc_error_clear();
+    assert_int_equal(uhpc_h5_read(f, "a", H5T_NATIVE_DOUBLE, rows, 3, b, p), -1);
+    assert_int_equal(uhpc_error_code(), UHPC_EFORMAT);
+    assert_non_null(strstr(uhpc_error_message(), "cannot read dataset /a"));
+    H5Fclose(f);
+    unlink(p);
+    free(a), free(b), free(ia), free(ib);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_status_codes),  cmocka_unit_test(test_first_error_wins),
-        cmocka_unit_test(test_config_table),  cmocka_unit_test(test_config_file_errors),
-        cmocka_unit_test(test_atomic_output), cmocka_unit_test(test_scene_roundtrip),
+        cmocka_unit_test(test_status_codes),   cmocka_unit_test(test_first_error_wins),
+        cmocka_unit_test(test_config_table),   cmocka_unit_test(test_config_file_errors),
+        cmocka_unit_test(test_atomic_output),  cmocka_unit_test(test_scene_roundtrip),
+        cmocka_unit_test(test_h5_large_reads),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
