@@ -522,7 +522,7 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
     dmean = c->sc.np ? dmean / (double)c->sc.np : 0;
     tp = uhpc_now();
     if (uhpc_sim_init_borrow(&c->sim, &c->sc, 0, c->p.skin_ratio * dmean, c->p.damping,
-                      c->p.break_at_zero_cap))
+                             c->p.break_at_zero_cap))
         goto out;
     tm->neighbours_s = c->sim.t_neighbours;
     tm->forces_s = c->sim.t_forces;
