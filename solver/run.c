@@ -526,7 +526,8 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
         goto out;
     tm->neighbours_s = c->sim.t_neighbours;
     tm->forces_s = c->sim.t_forces;
-    tm->init_s = uhpc_now() - tp - tm->neighbours_s - tm->forces_s;
+    /* nested intervals of one clock: >= 0 but for the last bit of rounding */
+    tm->init_s = fmax(0, uhpc_now() - tp - tm->neighbours_s - tm->forces_s);
     for (int k = 0; k < UHPC_NBONDTYPES; k++) {
         c->sim.bpar[k].softening = c->p.softening_id;
         c->sim.bpar[k].shrink = c->p.shrink_id;
@@ -622,7 +623,7 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
     if (protocol == UHPC_PROTOCOL_FATIGUE ? uhpc_protocol_fatigue_loop(c)
                                           : uhpc_protocol_static_loop(c))
         goto out;
-    tm->loop_s = uhpc_now() - tp - tm->first_advance_s;
+    tm->loop_s = fmax(0, uhpc_now() - tp - tm->first_advance_s);
     tp = uhpc_now();
     if (c->be.download(&c->be, &c->sim))
         goto out;
