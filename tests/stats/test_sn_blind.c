@@ -47,19 +47,29 @@ static double oracle_cut(const uhpc_sn_frame *f, const uhpc_sn_term *base, int n
     return 1 - cv / cv0;
 }
 
+/* blind set k of seed written to TMPDIR/NAME and read back, with the default selection options
+ * and the declared terms */
+static void blind_frame(int k, unsigned long seed, const char *name, uhpc_sn_frame *f,
+                        uhpc_sn_select_opts *o, uhpc_sn_term base[4], int *nb)
+{
+    char p[1200];
+    snprintf(p, sizeof p, "%s/%s", tu_tmpdir(), name);
+    assert_true(blind_write(k, seed, p) > 0);
+    assert_int_equal(uhpc_sn_frame_read(p, f), 0);
+    uhpc_sn_select_opts_default(o);
+    assert_int_equal(uhpc_sn_declared_default(f, o, base, nb), 0);
+}
+
 static int run_set(int k, unsigned long seed, int verbose, int *right, int *oracle_ok)
 {
     const blind_set *B = &blind_sets[k];
-    char p[1200];
-    snprintf(p, sizeof p, "%s/blind_%s_%lu.csv", tu_tmpdir(), B->name, seed);
-    assert_true(blind_write(k, seed, p) > 0);
+    char name[256];
+    snprintf(name, sizeof name, "blind_%s_%lu.csv", B->name, seed);
     uhpc_sn_frame f;
-    assert_int_equal(uhpc_sn_frame_read(p, &f), 0);
     uhpc_sn_select_opts o;
-    uhpc_sn_select_opts_default(&o);
     uhpc_sn_term base[4];
     int nb;
-    assert_int_equal(uhpc_sn_declared_default(&f, &o, base, &nb), 0);
+    blind_frame(k, seed, name, &f, &o, base, &nb);
     assert_int_equal(nb, 3);
     uhpc_sn_select_result r;
     if (uhpc_sn_select(&f, base, nb, NULL, &o, &r))
@@ -376,16 +386,11 @@ static void t_two_at_once(void **s)
 static void t_model_tie(void **s)
 {
     (void)s;
-    char p[1200];
-    snprintf(p, sizeof p, "%s/blind_model_tie.csv", tu_tmpdir());
-    assert_true(blind_write(BLIND_COVARIATE, BLIND_SEED, p) > 0);
     uhpc_sn_frame f;
-    assert_int_equal(uhpc_sn_frame_read(p, &f), 0);
     uhpc_sn_select_opts o;
-    uhpc_sn_select_opts_default(&o);
     uhpc_sn_term base[4];
     int nb;
-    assert_int_equal(uhpc_sn_declared_default(&f, &o, base, &nb), 0);
+    blind_frame(BLIND_COVARIATE, BLIND_SEED, "blind_model_tie.csv", &f, &o, base, &nb);
     uhpc_sn_select_result st;
     assert_int_equal(uhpc_sn_select(&f, base, nb, NULL, &o, &st), 0);
     double *X, *fit = malloc(f.n * sizeof *fit);
@@ -409,6 +414,7 @@ static void t_model_tie(void **s)
         char d[1200];
         snprintf(d, sizeof d, "%s/blind_model_tie_out%d", tu_tmpdir(), q);
         assert_int_equal(uhpc_loop_stats_write(d, &f, &o, &r, &m), 0);
+        char p[1300];
         snprintf(p, sizeof p, "%s/loop.json", d);
         char *t;
         assert_int_equal(uhpc_read_file(p, &t, NULL), 0);
@@ -434,16 +440,13 @@ static void t_hinge_null(void **s)
     int nt = 0, n05 = 0, n01 = 0, lin = 0, lin05 = 0;
     for (unsigned long seed = 1; seed <= 200; seed++)
         for (int k = BLIND_NULL; k <= BLIND_NULL_HARD; k++) {
-            char p[1200];
-            snprintf(p, sizeof p, "%s/blind_hnull_%d_%lu.csv", tu_tmpdir(), k, seed);
-            assert_true(blind_write(k, seed, p) > 0);
+            char name[256];
+            snprintf(name, sizeof name, "blind_hnull_%d_%lu.csv", k, seed);
             uhpc_sn_frame f;
-            assert_int_equal(uhpc_sn_frame_read(p, &f), 0);
             uhpc_sn_select_opts o;
-            uhpc_sn_select_opts_default(&o);
             uhpc_sn_term base[4];
             int nb;
-            assert_int_equal(uhpc_sn_declared_default(&f, &o, base, &nb), 0);
+            blind_frame(k, seed, name, &f, &o, base, &nb);
             uhpc_sn_select_result r;
             assert_int_equal(uhpc_sn_select(&f, base, nb, NULL, &o, &r), 0);
             if (r.nstep == 0)
@@ -460,6 +463,8 @@ static void t_hinge_null(void **s)
                 }
             uhpc_sn_select_free(&r);
             uhpc_sn_frame_free(&f);
+            char p[1300];
+            snprintf(p, sizeof p, "%s/%s", tu_tmpdir(), name);
             remove(p);
         }
     printf("  null hinge tests: %d, raw p < 0.05 in %.1f %%, < 0.01 in %.1f %%; pooled linear "
