@@ -15,14 +15,20 @@
 
 static char g_path[512];
 
-static void fresh_scene(void)
+/* the small lattice every test here starts from */
+static void small_lattice(uhpc_scene *s)
 {
-    uhpc_scene s;
     uhpc_lattice_spec ls = {.shape = UHPC_SPECIMEN_PRISM,
                             .dims = {2e-3, 1.5e-3, 3e-3},
                             .diameter = 0.5e-3,
                             .bond_ratio = 0.8};
-    assert_int_equal(uhpc_scene_lattice(&s, &ls), 0);
+    assert_int_equal(uhpc_scene_lattice(s, &ls), 0);
+}
+
+static void fresh_scene(void)
+{
+    uhpc_scene s;
+    small_lattice(&s);
     tu_path(g_path, sizeof g_path, "hostile_scene.h5");
     assert_int_equal(uhpc_scene_write(&s, g_path), 0);
     uhpc_scene_free(&s);
@@ -199,11 +205,7 @@ static void test_duplicate_pairs(void **st)
 {
     (void)st;
     uhpc_scene s;
-    uhpc_lattice_spec ls = {.shape = UHPC_SPECIMEN_PRISM,
-                            .dims = {2e-3, 1.5e-3, 3e-3},
-                            .diameter = 0.5e-3,
-                            .bond_ratio = 0.8};
-    assert_int_equal(uhpc_scene_lattice(&s, &ls), 0);
+    small_lattice(&s);
     assert_int_equal(uhpc_scene_validate(&s, "lat"), 0);
     size_t nb = s.nb;
     assert_true(nb > 10);
