@@ -218,31 +218,40 @@ check "Slurm table == local table" 'diff <(nowall L/table.csv) <(nowall A/table.
 
 # scancel one running array task, SIGTERM another, then resubmit
 t0=$(stamp)
-"$UHPC" campaign submit K --max-parallel 2 --quiet
-job=$(cat K/slurm/job_id)
-# interrupt two running tasks once two have written a fatigue checkpoint (mid-run)
-midrun() {
-    [ "$(ls K/tasks/*/fatigue.h5.run/checkpoint.h5 2>/dev/null | wc -l)" -ge 2 ] &&
-        [ "$(squeue -h -t R -j "$job" -o %i | wc -l)" -ge 2 ]
-}
-within 60 midrun
-running=($(squeue -h -t R -j "$job" -o %i | head -2))
-check "two array tasks running" '[ ${#running[@]} -eq 2 ]'
-scancel "${running[0]:-}"
-scancel --batch --signal=TERM "${running[1]:-}"
-acct_wait "$job" 6 60; rc=$?
-check "sacct: the interrupted array ended within 60 s" '[ $rc -eq 0 ]'
-"$UHPC" campaign status K > st
-"$UHPC" campaign status K --json > st.json
-# a task's state in its folder (done, pending, ...), by array index
-tstate() { python3 -c 'import json,sys; print(next(t["state"] for t in json.load(open("st.json"))["task_states"] if t["index"] == int(sys.argv[1])))' "$1"; }
-s0=$(tstate "${running[0]#*_}"); s1=$(tstate "${running[1]#*_}")
-echo "interrupted tasks: ${running[0]:-} (scancel) $s0, ${running[1]:-} (SIGTERM) $s1 in their folders"
-# a signal in a task's last steps can come after its done.json: such a task is done, the others
-# stop with a checkpoint (pending); Slurm accounts a scancel as CANCELLED either way, and the
-# SIGTERM'd task's exit status: 130 after a checkpoint, FAILED (Slurm 22.05 shows that exit as
-# ExitCode 2:0, as it does `sbatch --wrap "exit 130"`), 0 when done, COMPLETED
-nd=0; np=0; for x in "$s0" "$s1"; do [ "$x" = done ] && nd=$((nd + 1)); [ "$x" = pending ] && np=$((np + 1)); done
+# The interrupt races the tasks' last steps: on a fast machine both signalled tasks can be done
+# before the signals land, which leaves nothing to resume; then the scenario is repeated on a
+# fresh plan of K (at most three attempts), the checks below unchanged.
+for attempt in 1 2 3; do
+    "$UHPC" campaign submit K --max-parallel 2 --quiet
+    job=$(cat K/slurm/job_id)
+    # interrupt two running tasks once two have written a fatigue checkpoint (mid-run)
+    midrun() {
+        [ "$(ls K/tasks/*/fatigue.h5.run/checkpoint.h5 2>/dev/null | wc -l)" -ge 2 ] &&
+            [ "$(squeue -h -t R -j "$job" -o %i | wc -l)" -ge 2 ]
+    }
+    within 60 midrun
+    running=($(squeue -h -t R -j "$job" -o %i | head -2))
+    check "two array tasks running" '[ ${#running[@]} -eq 2 ]'
+    scancel "${running[0]:-}"
+    scancel --batch --signal=TERM "${running[1]:-}"
+    acct_wait "$job" 6 60; rc=$?
+    check "sacct: the interrupted array ended within 60 s" '[ $rc -eq 0 ]'
+    "$UHPC" campaign status K > st
+    "$UHPC" campaign status K --json > st.json
+    # a task's state in its folder (done, pending, ...), by array index
+    tstate() { python3 -c 'import json,sys; print(next(t["state"] for t in json.load(open("st.json"))["task_states"] if t["index"] == int(sys.argv[1])))' "$1"; }
+    s0=$(tstate "${running[0]#*_}"); s1=$(tstate "${running[1]#*_}")
+    echo "interrupted tasks: ${running[0]:-} (scancel) $s0, ${running[1]:-} (SIGTERM) $s1 in their folders"
+    # a signal in a task's last steps can come after its done.json: such a task is done, the others
+    # stop with a checkpoint (pending); Slurm accounts a scancel as CANCELLED either way, and the
+    # SIGTERM'd task's exit status: 130 after a checkpoint, FAILED (Slurm 22.05 shows that exit as
+    # ExitCode 2:0, as it does `sbatch --wrap "exit 130"`), 0 when done, COMPLETED
+    nd=0; np=0; for x in "$s0" "$s1"; do [ "$x" = done ] && nd=$((nd + 1)); [ "$x" = pending ] && np=$((np + 1)); done
+    [ $np -ge 1 ] && break
+    [ $attempt -lt 3 ] || break
+    echo "attempt $attempt: both interrupted tasks had finished before the signals; K planned again"
+    rm -rf K && "$UHPC" campaign plan c.json --out K --quiet
+done
 check "at least one interrupted task left pending with a checkpoint, the other done" '[ $np -ge 1 ] && [ $((nd + np)) -eq 2 ] && grep -q "6 tasks: $((4 + nd)) done, 0 running, $np pending ($np with a checkpoint), 0 failed" st' || { cat st; cat K/slurm/*.out; }
 check "sacct: the scancelled task ${running[0]:-} CANCELLED" '[ "$(acct "${running[0]:-}")" = CANCELLED ]' || sacct -P -X -j "$job" -o JobID,State,ExitCode
 x1=$([ "$s1" = pending ] && echo FAILED || echo COMPLETED)
