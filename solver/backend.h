@@ -28,5 +28,7 @@ int uhpc_backend_cpu(uhpc_backend *b);
 /* GPU backend: provided by the CUDA path; solver/gpu_stub.c returns an error without it. */
 int uhpc_backend_gpu(uhpc_backend *b);
 int uhpc_gpu_available(void);
+/* create the device context ahead of uhpc_backend_gpu (thread-safe; a no-op without a GPU) */
+void uhpc_gpu_prewarm(void);
 
 #endif

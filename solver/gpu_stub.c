@@ -9,6 +9,8 @@ int uhpc_gpu_available(void)
     return 0;
 }
 
+void uhpc_gpu_prewarm(void) {}
+
 int uhpc_backend_gpu(uhpc_backend *b)
 {
     (void)b;

@@ -11,6 +11,7 @@
 #include <fcntl.h>
 #include <limits.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -333,6 +334,13 @@ static int check_checkpoint_path(uhpc_runctx *c)
     return 0;
 }
 
+static void *prewarm_main(void *arg)
+{
+    (void)arg;
+    uhpc_gpu_prewarm();
+    return NULL;
+}
+
 int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
 {
     uhpc_runctx *c = calloc(1, sizeof *c);
@@ -349,6 +357,11 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
     char *ck_params = NULL;
     json_t *root = NULL;
     const char *pfile = o->params_path ? o->params_path : "(defaults)";
+    /* the device context is made while the host reads, checks and hashes the scene and builds
+     * the first neighbour list (start-up, docs/benchmarks.md) */
+    pthread_t prewarm;
+    int prewarm_on =
+        o->device != UHPC_DEVICE_CPU && pthread_create(&prewarm, NULL, prewarm_main, NULL) == 0;
 
     if (!o->scene_path || !o->out_path) {
         uhpc_error_set(UHPC_EINVAL, "a scene and --out are required");
@@ -506,6 +519,12 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
     }
 
     /* device */
+    if (prewarm_on) { /* a wait for the context counts as device start */
+        tp = uhpc_now();
+        pthread_join(prewarm, NULL);
+        prewarm_on = 0;
+        tm->device_init_s = uhpc_now() - tp;
+    }
     int dev = o->device;
     if (dev == UHPC_DEVICE_AUTO)
         dev = uhpc_gpu_available() ? UHPC_DEVICE_GPU : UHPC_DEVICE_CPU;
@@ -608,7 +627,7 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
     tp = uhpc_now();
     if (c->be.init(&c->be, &c->sim))
         goto out;
-    tm->device_init_s = uhpc_now() - tp;
+    tm->device_init_s += uhpc_now() - tp;
     c->be_ready = 1;
     c->t_last_ckpt = uhpc_now();
     if (!uhpc_quiet)
@@ -644,6 +663,8 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
     rundir_cleanup(c);
     rc = 0;
 out:
+    if (prewarm_on)
+        pthread_join(prewarm, NULL);
     if (rc && c->lock_fd >= 0)
         rundir_abandon(c);
     sum->wall_seconds = uhpc_now() - t0;

@@ -39,7 +39,8 @@ typedef struct {
     double neighbours_s;    /* the first neighbour-list build (host cell list) */
     double forces_s;        /* the force evaluation at t = 0 (host) */
     double dt_critical_s;   /* the critical time step (Gershgorin bound) */
-    double device_init_s;   /* backend start: upload and device set-up on the GPU */
+    double device_init_s;   /* backend start: context (the part not hidden behind the host
+                             * work), upload and device set-up on the GPU */
     double first_advance_s; /* the first advance of first_advance_steps steps */
     long long first_advance_steps;
     double startup_s;  /* from the start of uhpc_run to the end of the first advance */

@@ -1914,6 +1914,15 @@ static void gpu_destroy(uhpc_backend *b)
     b->impl = NULL;
 }
 
+/* Creates the CUDA context (cudaFree(0) is the idiom), which takes most of a second on an H100;
+ * uhpc_run calls it on a thread while the host reads and checks the scene. */
+extern "C" void uhpc_gpu_prewarm(void)
+{
+    int n = 0;
+    if (cudaGetDeviceCount(&n) == cudaSuccess && n > 0)
+        cudaFree(0);
+}
+
 extern "C" int uhpc_gpu_available(void)
 {
     int n = 0;
