@@ -158,11 +158,11 @@ static void phase_gather(uhpc_sim *s, int kick, double *F_top, double *F_bot)
             double e0, e1;
             uhpc_v3 fw0, tw0, fw1, tw1;
             uhpc_contact_hertz_mindlin_wall(x, v, w, s->R[i], s->pE[ph], s->pnu[ph], s->pmu[ph], dt,
-                                            pl->z_bot, 1.0, 0.0, s->wall_ft + 6 * i, &fw0, &tw0,
-                                            &e0);
+                                            pl->z_bot, 1.0, 0.0, s->wall_cd, s->inv_m[i],
+                                            s->wall_ft + 6 * i, &fw0, &tw0, &e0);
             uhpc_contact_hertz_mindlin_wall(x, v, w, s->R[i], s->pE[ph], s->pnu[ph], s->pmu[ph], dt,
-                                            pl->z_top, -1.0, pl->v_top, s->wall_ft + 6 * i + 3,
-                                            &fw1, &tw1, &e1);
+                                            pl->z_top, -1.0, pl->v_top, s->wall_cd, s->inv_m[i],
+                                            s->wall_ft + 6 * i + 3, &fw1, &tw1, &e1);
             v3_store(s->wall_f + 6 * i, fw0);
             v3_store(s->wall_f + 6 * i + 3, fw1);
             s->wall_e[i] = e0 + e1;

@@ -19,6 +19,7 @@ void uhpc_params_defaults(uhpc_params *p, int protocol)
     p->dt = 0;
     p->dt_safety = 0.25;
     p->damping = 0;
+    p->platen_restitution = 1;
     p->skin_ratio = 0.1;
     p->break_at_zero_cap = 1;
     snprintf(p->gpu_outputs, sizeof p->gpu_outputs, "double");
@@ -72,6 +73,8 @@ static const uhpc_cfg_field root_fields[] = {
     D("dt", 0, 1, 0, dt, "s", "time step; 0 = dt_safety * critical step"),
     D("dt_safety", 0, 1, 1, dt_safety, "", "fraction of the critical step"),
     D("damping", 0, 0.99, 0, damping, "", "local non-viscous damping coefficient"),
+    D("platen_restitution", 0, 1, 1, platen_restitution, "",
+      "restitution coefficient of the particle-platen contact (1 = no dashpot)"),
     D("skin", 0, 2, 1, skin_ratio, "", "Verlet skin / mean particle diameter"),
     I("threads", 0, 1024, threads, "OpenMP threads (0 = default)"),
     B("break_at_zero_cap", break_at_zero_cap, "softened-out bonds break"),

@@ -2,6 +2,7 @@
  * checks happen before anything is written, so bad input leaves no output behind. */
 #include "bond_registry.h"
 #include "cpu_loop.h"
+#include "laws/contact_hertz_mindlin.h"
 #include "solver_internal.h"
 #include "uhpc/config.h"
 #include "uhpc/core.h"
@@ -554,6 +555,7 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
         c->sim.bpar[k].events = c->p.events_id;
         c->sim.bpar[k].rearm = c->p.rearm;
     }
+    c->sim.wall_cd = uhpc_hertz_wall_damping(c->p.platen_restitution);
     c->sim.out_f32 = strcmp(c->p.gpu_outputs, "float") == 0;
     /* gpu_forces decides where given; else "deterministic": false asks for the atomic sums.
      * The gather stays the default: the atomic sums change N_f by round-off amplification

@@ -14,11 +14,12 @@
 
 typedef struct {
     /* integration */
-    double dt;         /* 0 = dt_safety * dt_critical */
-    double dt_safety;  /* fraction of the critical step used when dt = 0 */
-    double damping;    /* local non-viscous damping (0 = off) */
-    double skin_ratio; /* Verlet skin / mean particle diameter */
-    int threads;       /* OpenMP threads, 0 = default */
+    double dt;                 /* 0 = dt_safety * dt_critical */
+    double dt_safety;          /* fraction of the critical step used when dt = 0 */
+    double damping;            /* local non-viscous damping (0 = off) */
+    double platen_restitution; /* restitution of the particle-platen contact (1 = undamped) */
+    double skin_ratio;         /* Verlet skin / mean particle diameter */
+    int threads;               /* OpenMP threads, 0 = default */
     int break_at_zero_cap;
     char gpu_outputs[UHPC_CFG_STRLEN]; /* "double" | "float": GPU bond/contact outputs */
     char gpu_forces[UHPC_CFG_STRLEN];  /* "gather" | "atomic": GPU force accumulation; "" =

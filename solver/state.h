@@ -67,6 +67,7 @@ typedef struct {
     double H0;            /* initial specimen height z_top0 - z_bot [m] */
     double area;          /* specimen cross-section [m^2] */
     double damping;       /* local non-viscous damping coefficient (0 = off) */
+    double wall_cd;       /* platen contact dashpot factor (uhpc_hertz_wall_damping; 0 = off) */
     long long n_rebuilds; /* neighbour-list builds so far */
     int borrowed; /* 1: the read-only per-particle and per-bond arrays belong to the scene */
     double t_neighbours, t_forces; /* seconds uhpc_sim_init spent in its neighbour build and its

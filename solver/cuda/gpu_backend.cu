@@ -768,6 +768,7 @@ typedef struct {
     double kn[UHPC_NPHASES][UHPC_NPHASES], ks[UHPC_NPHASES][UHPC_NPHASES],
         mu[UHPC_NPHASES][UHPC_NPHASES];
     double pE[UHPC_NPHASES], pnu[UHPC_NPHASES], pmu[UHPC_NPHASES];
+    double wall_cd; /* platen dashpot factor, uhpc_hertz_wall_damping */
 } contact_tab;
 __constant__ contact_tab c_ct;
 
@@ -890,9 +891,11 @@ walls_kick(size_t i, uhpc_v3 fs, uhpc_v3 ts, double dt, double alpha, const dglo
         ft[k] = wall_ft[6 * i + k];
     uhpc_v3 fw0, tw0, fw1, tw1;
     uhpc_contact_hertz_mindlin_wall(xi, vi, wi, Ri, c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph], dt,
-                                    g->pl.z_bot, 1.0, 0.0, ft, &fw0, &tw0, &e0);
+                                    g->pl.z_bot, 1.0, 0.0, c_ct.wall_cd, mI.x, ft, &fw0, &tw0,
+                                    &e0);
     uhpc_contact_hertz_mindlin_wall(xi, vi, wi, Ri, c_ct.pE[ph], c_ct.pnu[ph], c_ct.pmu[ph], dt,
-                                    g->pl.z_top, -1.0, g->pl.v_top, ft + 3, &fw1, &tw1, &e1);
+                                    g->pl.z_top, -1.0, g->pl.v_top, c_ct.wall_cd, mI.x, ft + 3,
+                                    &fw1, &tw1, &e1);
     store_changed<6>(wall_ft + 6 * i, ft);
     if (wr) {
         v3_store(wall_f + 6 * i, fw0);
@@ -1692,6 +1695,7 @@ static int gpu_init_impl(uhpc_backend *b, uhpc_sim *s)
     memcpy(ct.pE, s->pE, sizeof ct.pE);
     memcpy(ct.pnu, s->pnu, sizeof ct.pnu);
     memcpy(ct.pmu, s->pmu, sizeof ct.pmu);
+    ct.wall_cd = s->wall_cd;
     if (cudaMemcpyToSymbol(c_ct, &ct, sizeof ct) != cudaSuccess ||
         cudaMemcpyToSymbol(c_bpar, s->bpar, sizeof s->bpar) != cudaSuccess)
         return uhpc_error_set(UHPC_EDEVICE, "CUDA: cannot set constants");

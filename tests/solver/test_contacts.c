@@ -56,7 +56,7 @@ static void test_hertz_static(void **st)
     uhpc_v3 f, t;
     /* bottom platen at z = 0, sphere centre at R - ov */
     int c = uhpc_contact_hertz_mindlin_wall(v3_make(0, 0, R - ov), v3_zero(), v3_zero(), R, E, nu,
-                                            mu, dt, 0.0, 1.0, 0.0, ft, &f, &t, &e);
+                                            mu, dt, 0.0, 1.0, 0.0, 0.0, 0.0, ft, &f, &t, &e);
     assert_int_equal(c, 1);
     double Es = E / (1 - nu * nu);
     double fn = 4.0 / 3.0 * Es * sqrt(R) * pow(ov, 1.5);
@@ -66,12 +66,12 @@ static void test_hertz_static(void **st)
     double v = 1e-2, G = E / (2 * (1 + nu)), kt = 8 * G / (2 - nu) * sqrt(R * ov);
     memset(ft, 0, sizeof ft);
     uhpc_contact_hertz_mindlin_wall(v3_make(0, 0, R - ov), v3_make(v, 0, 0), v3_zero(), R, E, nu,
-                                    mu, dt, 0.0, 1.0, 0.0, ft, &f, &t, &e);
+                                    mu, dt, 0.0, 1.0, 0.0, 0.0, 0.0, ft, &f, &t, &e);
     assert_true(fabs(f.x + kt * v * dt) < 1e-12 * kt * v * dt);
     /* top platen moving down onto the particle: normal along -z */
     memset(ft, 0, sizeof ft);
     uhpc_contact_hertz_mindlin_wall(v3_make(0, 0, 1e-3 - R + ov), v3_zero(), v3_zero(), R, E, nu,
-                                    mu, dt, 1e-3, -1.0, -0.1, ft, &f, &t, &e);
+                                    mu, dt, 1e-3, -1.0, -0.1, 0.0, 0.0, ft, &f, &t, &e);
     assert_true(fabs(f.z + fn) < 1e-9 * fn);
 }
 
@@ -158,10 +158,50 @@ static void test_hertz_impact(void **st)
     uhpc_scene_free(&s);
 }
 
+/* The same drop with the platen dashpot of a restitution coefficient e. The dashpot of the Hertz
+ * law grows with delta^(1/4) like the stiffness, so the rebound speed over the impact speed does
+ * not depend on the impact speed; with the damping ratio of the linear spring-dashpot that the
+ * EDEM / MUSEN form uses it comes out at or above e, by less than 0.1 for e >= 0.3 (0.902,
+ * 0.632, 0.397 for e = 0.9, 0.6, 0.3; docs/model.md). */
+static void test_hertz_restitution(void **st)
+{
+    (void)st;
+    assert_true(uhpc_hertz_wall_damping(1.0) == 0);
+    const double es[] = {0.9, 0.6, 0.3}, v0s[] = {0.05, 0.5};
+    for (int a = 0; a < 3; a++) {
+        double cor0 = 0;
+        for (int b = 0; b < 2; b++) {
+            uhpc_scene s;
+            make_scene(&s, 1);
+            double R = 0.24e-3, v0 = v0s[b];
+            s.z_bottom = 0;
+            s.pos[2] = R + 1e-7;
+            uhpc_sim sim;
+            assert_int_equal(uhpc_sim_init(&sim, &s, 1e-10, 0.1 * R, 0, 1), 0);
+            sim.v[2] = -v0;
+            sim.wall_cd = uhpc_hertz_wall_damping(es[a]);
+            double m = sim.m[0], E = s.pmat[0].E, nu = s.pmat[0].nu, Es = E / (1 - nu * nu);
+            sim.dt = 2.8683 * pow(m * m / (R * Es * Es * v0), 0.2) / 4000;
+            int n;
+            run_collision(&sim, sim.dt, &n, 1);
+            double cor = sim.v[2] / v0;
+            printf("e %.2f  v0 %.2f m/s: rebound / impact %.4f\n", es[a], v0, cor);
+            assert_true(cor >= es[a] && cor < es[a] + 0.1);
+            if (b == 0)
+                cor0 = cor;
+            else
+                assert_true(fabs(cor - cor0) < 1e-3);
+            uhpc_sim_free(&sim);
+            uhpc_scene_free(&s);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_linear_static), cmocka_unit_test(test_hertz_static),
-        cmocka_unit_test(test_linear_collision), cmocka_unit_test(test_hertz_impact)};
+        cmocka_unit_test(test_linear_collision), cmocka_unit_test(test_hertz_impact),
+        cmocka_unit_test(test_hertz_restitution)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
