@@ -25,49 +25,63 @@ int uhpc_xdmf_write_topology(hid_t loc, const char *name, size_t np, size_t nb, 
     return rc;
 }
 
+/* A cell array of np vertex cells then nb bond cells (the topology's order), the vertex cells
+ * set to `pad` (esz bytes); the caller fills the bond cells and hands it to write_cells. */
+static void *padded_cells(size_t np, size_t nb, size_t esz, const void *pad, const char *name,
+                          const char *file)
+{
+    unsigned char *c = malloc((np + nb + 1) * esz);
+    if (!c) {
+        uhpc_error_set(UHPC_ENOMEM, "%s: out of memory for %s", file, name);
+        return NULL;
+    }
+    for (size_t i = 0; i < np; i++)
+        memcpy(c + i * esz, pad, esz);
+    return c;
+}
+
+static int write_cells(hid_t loc, const char *name, hid_t type, size_t n, void *c, const char *file)
+{
+    int rc = uhpc_h5_write(loc, name, type, n, 0, c, file);
+    free(c);
+    return rc;
+}
+
+/* the bond cells copied from v, whose elements have the cell type's size */
+static int write_cells_copy(hid_t loc, const char *name, hid_t type, size_t np, size_t nb,
+                            size_t esz, const void *pad, const void *v, const char *file)
+{
+    unsigned char *c = padded_cells(np, nb, esz, pad, name, file);
+    if (!c)
+        return -1;
+    if (nb)
+        memcpy(c + np * esz, v, nb * esz);
+    return write_cells(loc, name, type, np + nb, c, file);
+}
+
 int uhpc_xdmf_write_cells_i32(hid_t loc, const char *name, size_t np, size_t nb, const int32_t *v,
                               int32_t pad, const char *file)
 {
-    int32_t *c = malloc((np + nb + 1) * sizeof *c);
-    if (!c)
-        return uhpc_error_set(UHPC_ENOMEM, "%s: out of memory for %s", file, name);
-    for (size_t i = 0; i < np; i++)
-        c[i] = pad;
-    if (nb)
-        memcpy(c + np, v, nb * sizeof *c);
-    int rc = uhpc_h5_write(loc, name, H5T_NATIVE_INT32, np + nb, 0, c, file);
-    free(c);
-    return rc;
+    return write_cells_copy(loc, name, H5T_NATIVE_INT32, np, nb, sizeof *v, &pad, v, file);
 }
 
 int uhpc_xdmf_write_cells_u8(hid_t loc, const char *name, size_t np, size_t nb, const uint8_t *v,
                              const char *file)
 {
-    int32_t *c = malloc((np + nb + 1) * sizeof *c);
+    const int32_t pad = -1;
+    int32_t *c = padded_cells(np, nb, sizeof *c, &pad, name, file);
     if (!c)
-        return uhpc_error_set(UHPC_ENOMEM, "%s: out of memory for %s", file, name);
-    for (size_t i = 0; i < np; i++)
-        c[i] = -1;
+        return -1;
     for (size_t b = 0; b < nb; b++)
         c[np + b] = v[b];
-    int rc = uhpc_h5_write(loc, name, H5T_NATIVE_INT32, np + nb, 0, c, file);
-    free(c);
-    return rc;
+    return write_cells(loc, name, H5T_NATIVE_INT32, np + nb, c, file);
 }
 
 int uhpc_xdmf_write_cells_f64(hid_t loc, const char *name, size_t np, size_t nb, const double *v,
                               const char *file)
 {
-    double *c = malloc((np + nb + 1) * sizeof *c);
-    if (!c)
-        return uhpc_error_set(UHPC_ENOMEM, "%s: out of memory for %s", file, name);
-    for (size_t i = 0; i < np; i++)
-        c[i] = NAN;
-    if (nb)
-        memcpy(c + np, v, nb * sizeof *c);
-    int rc = uhpc_h5_write(loc, name, H5T_NATIVE_DOUBLE, np + nb, 0, c, file);
-    free(c);
-    return rc;
+    const double pad = NAN;
+    return write_cells_copy(loc, name, H5T_NATIVE_DOUBLE, np, nb, sizeof *v, &pad, v, file);
 }
 
 /* realpath of the directory holding `path` */
