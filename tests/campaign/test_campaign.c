@@ -87,20 +87,46 @@ static double axis_val(const uhpc_cmanifest *m, size_t i, const char *key)
     return json_number_value(v);
 }
 
+/* plan JSON into tmp/NAME, which must succeed, and load its manifest; returns the task count */
+static size_t plan_load(const char *name, const char *json, uhpc_cmanifest *m, char *dir, size_t dn)
+{
+    size_t n = 0;
+    if (plan(name, json, &n, dir, dn) != 0)
+        fail_msg("plan %s: %s", name, uhpc_error_message());
+    assert_int_equal(uhpc_cmanifest_load(dir, m), 0);
+    return n;
+}
+
+/* plan JSON into tmp/NAME: refused with a message containing msg, nothing left behind */
+static void plan_refused(const char *name, const char *json, const char *msg)
+{
+    char dir[512];
+    size_t n = 0;
+    assert_int_equal(plan(name, json, &n, dir, sizeof dir), -1);
+    if (!strstr(uhpc_error_message(), msg))
+        fail_msg("plan %s: \"%s\", expected \"%s\"", name, uhpc_error_message(), msg);
+    assert_int_equal(access(dir, F_OK), -1);
+}
+
+/* task i's file NAME written with text */
+static void put_task(const uhpc_cmanifest *m, size_t i, const char *name, const char *text)
+{
+    char p[8192];
+    uhpc_ctask_path(m, task_of(m, i), name, p, sizeof p);
+    put(p, text);
+}
+
 static void test_cross(void **st)
 {
     (void)st;
     char dir[512];
-    size_t n = 0;
-    assert_int_equal(plan("cx",
-                          "{" LAT ", " PARAMS ", \"protocol\": \"static-then-fatigue\", "
-                          "\"axes\": [{\"key\": \"delta\", \"values\": [1, 3]}, "
-                          "{\"key\": \"s_upper\", \"values\": [0.7, 0.8, 0.9]}]}",
-                          &n, dir, sizeof dir),
-                     0);
-    assert_int_equal(n, 6);
     uhpc_cmanifest m;
-    assert_int_equal(uhpc_cmanifest_load(dir, &m), 0);
+    assert_int_equal(plan_load("cx",
+                               "{" LAT ", " PARAMS ", \"protocol\": \"static-then-fatigue\", "
+                               "\"axes\": [{\"key\": \"delta\", \"values\": [1, 3]}, "
+                               "{\"key\": \"s_upper\", \"values\": [0.7, 0.8, 0.9]}]}",
+                               &m, dir, sizeof dir),
+                     6);
     assert_int_equal(m.n, 6);
     assert_int_equal(json_array_size(m.axis_keys), 2);
     assert_string_equal(json_string_value(json_array_get(m.axis_keys, 0)), "delta");
@@ -129,39 +155,31 @@ static void test_zip_and_keys(void **st)
 {
     (void)st;
     char dir[512];
-    size_t n = 0;
-    assert_int_equal(plan("zp",
-                          "{" LAT ", " PARAMS ", \"protocol\": \"static\", \"combine\": "
-                          "\"zip\", \"axes\": [{\"key\": \"delta\", \"values\": [1, 3]}, "
-                          "{\"key\": \"s_upper\", \"values\": [0.7, 0.9]}]}",
-                          &n, dir, sizeof dir),
-                     0);
-    assert_int_equal(n, 2);
     uhpc_cmanifest m;
-    assert_int_equal(uhpc_cmanifest_load(dir, &m), 0);
+    assert_int_equal(plan_load("zp",
+                               "{" LAT ", " PARAMS ", \"protocol\": \"static\", \"combine\": "
+                               "\"zip\", \"axes\": [{\"key\": \"delta\", \"values\": [1, 3]}, "
+                               "{\"key\": \"s_upper\", \"values\": [0.7, 0.9]}]}",
+                               &m, dir, sizeof dir),
+                     2);
     assert_true(axis_val(&m, 0, "delta") == 1 && axis_val(&m, 0, "s_upper") == 0.7);
     assert_true(axis_val(&m, 1, "delta") == 3 && axis_val(&m, 1, "s_upper") == 0.9);
     uhpc_cmanifest_free(&m);
 
     /* zip needs axes of one length; nothing is left behind */
-    assert_int_equal(plan("zb",
-                          "{" LAT ", \"protocol\": \"static\", \"combine\": \"zip\", "
-                          "\"axes\": [{\"key\": \"delta\", \"values\": [1, 3]}, "
-                          "{\"key\": \"s_upper\", \"values\": [0.7]}]}",
-                          &n, dir, sizeof dir),
-                     -1);
-    assert_non_null(strstr(uhpc_error_message(), "\"zip\" needs axes of one length"));
-    assert_int_equal(access(dir, F_OK), -1);
+    plan_refused("zb",
+                 "{" LAT ", \"protocol\": \"static\", \"combine\": \"zip\", "
+                 "\"axes\": [{\"key\": \"delta\", \"values\": [1, 3]}, "
+                 "{\"key\": \"s_upper\", \"values\": [0.7]}]}",
+                 "\"zip\" needs axes of one length");
 
     /* "keys": two keys that vary together, crossed with a third axis */
-    assert_int_equal(plan("ky",
-                          "{" LAT ", " PARAMS ", \"protocol\": \"static\", \"axes\": "
-                          "[{\"keys\": [\"delta\", \"s_upper\"], \"values\": [[1, 0.7], [3, "
-                          "0.9]]}, {\"key\": \"damping\", \"values\": [0.2, 0.3]}]}",
-                          &n, dir, sizeof dir),
-                     0);
-    assert_int_equal(n, 4);
-    assert_int_equal(uhpc_cmanifest_load(dir, &m), 0);
+    assert_int_equal(plan_load("ky",
+                               "{" LAT ", " PARAMS ", \"protocol\": \"static\", \"axes\": "
+                               "[{\"keys\": [\"delta\", \"s_upper\"], \"values\": [[1, 0.7], [3, "
+                               "0.9]]}, {\"key\": \"damping\", \"values\": [0.2, 0.3]}]}",
+                               &m, dir, sizeof dir),
+                     4);
     assert_int_equal(json_array_size(m.axis_keys), 3);
     assert_string_equal(json_string_value(json_array_get(m.axis_keys, 2)), "damping");
     static const double d[4] = {1, 1, 3, 3}, su[4] = {0.7, 0.7, 0.9, 0.9},
@@ -176,44 +194,32 @@ static void test_zip_and_keys(void **st)
     }
     uhpc_cmanifest_free(&m);
     /* a row of the wrong length, both "key" and "keys", a key repeated across entries */
-    assert_int_equal(plan("kb",
-                          "{" LAT ", \"protocol\": \"static\", \"axes\": [{\"keys\": "
-                          "[\"delta\", \"s_upper\"], \"values\": [[1, 0.7], [3]]}]}",
-                          &n, dir, sizeof dir),
-                     -1);
-    assert_non_null(strstr(uhpc_error_message(), "axes[0].values[1]\": expected an array of 2"));
-    assert_int_equal(access(dir, F_OK), -1);
-    assert_int_equal(plan("kb",
-                          "{" LAT ", \"protocol\": \"static\", \"axes\": [{\"key\": "
-                          "\"delta\", \"keys\": [\"s_upper\"], \"values\": [[1]]}]}",
-                          &n, dir, sizeof dir),
-                     -1);
-    assert_non_null(strstr(uhpc_error_message(), "give \"key\" (one axis) or \"keys\""));
-    assert_int_equal(plan("kb",
-                          "{" LAT ", \"protocol\": \"static\", \"axes\": [{\"keys\": "
-                          "[\"delta\", \"damping\"], \"values\": [[1, 0.2]]}, {\"key\": "
-                          "\"damping\", \"values\": [0.3]}]}",
-                          &n, dir, sizeof dir),
-                     -1);
-    assert_non_null(strstr(uhpc_error_message(), "key \"damping\" of axes[1] repeats axis 1"));
+    plan_refused("kb",
+                 "{" LAT ", \"protocol\": \"static\", \"axes\": [{\"keys\": "
+                 "[\"delta\", \"s_upper\"], \"values\": [[1, 0.7], [3]]}]}",
+                 "axes[0].values[1]\": expected an array of 2");
+    plan_refused("kb",
+                 "{" LAT ", \"protocol\": \"static\", \"axes\": [{\"key\": "
+                 "\"delta\", \"keys\": [\"s_upper\"], \"values\": [[1]]}]}",
+                 "give \"key\" (one axis) or \"keys\"");
+    plan_refused("kb",
+                 "{" LAT ", \"protocol\": \"static\", \"axes\": [{\"keys\": "
+                 "[\"delta\", \"damping\"], \"values\": [[1, 0.2]]}, {\"key\": "
+                 "\"damping\", \"values\": [0.3]}]}",
+                 "key \"damping\" of axes[1] repeats axis 1");
     /* each value of a "keys" row is checked like a single axis's */
-    assert_int_equal(plan("kb",
-                          "{" LAT ", \"protocol\": \"static\", \"axes\": [{\"keys\": "
-                          "[\"delta\", \"s_upper\"], \"values\": [[1, 0.7], [3, 2]]}]}",
-                          &n, dir, sizeof dir),
-                     -1);
-    assert_non_null(strstr(uhpc_error_message(), "task 1: key \"fatigue.s_upper\" = 2"));
+    plan_refused("kb",
+                 "{" LAT ", \"protocol\": \"static\", \"axes\": [{\"keys\": "
+                 "[\"delta\", \"s_upper\"], \"values\": [[1, 0.7], [3, 2]]}]}",
+                 "task 1: key \"fatigue.s_upper\" = 2");
 }
 
 /* the id of task i of a one-task (or more) plan */
 static void id_of(const char *name, const char *json, size_t i, char id[65])
 {
     char dir[512];
-    size_t n = 0;
-    if (plan(name, json, &n, dir, sizeof dir) != 0)
-        fail_msg("plan %s: %s", name, uhpc_error_message());
     uhpc_cmanifest m;
-    assert_int_equal(uhpc_cmanifest_load(dir, &m), 0);
+    plan_load(name, json, &m, dir, sizeof dir);
     const char *s = uhpc_ctask_str(task_of(&m, i), "id");
     assert_non_null(s);
     snprintf(id, 65, "%s", s);
@@ -340,9 +346,8 @@ static void test_manifest(void **st)
     const char *ok = "{\"name\": \"mf\", " LAT ", \"params\": {\"damping\": 0.3, \"fatigue\": "
                      "{\"reference_strength_pa\": 1e8, \"max_cycles\": 4}}, \"protocol\": "
                      "\"fatigue\", \"axes\": [{\"key\": \"delta\", \"values\": [1, 3]}]}";
-    assert_int_equal(plan("mf", ok, &n, dir, sizeof dir), 0);
     uhpc_cmanifest m;
-    assert_int_equal(uhpc_cmanifest_load(dir, &m), 0);
+    plan_load("mf", ok, &m, dir, sizeof dir);
     assert_string_equal(json_string_value(json_object_get(m.root, "format")), "uhpc-campaign");
     assert_string_equal(json_string_value(json_object_get(m.root, "name")), "mf");
     assert_string_equal(json_string_value(json_object_get(m.root, "protocol")), "fatigue");
@@ -419,34 +424,29 @@ static void test_status(void **st)
 {
     (void)st;
     char dir[512], p[8192];
-    size_t n = 0;
-    assert_int_equal(plan("stt",
-                          "{" LAT ", " PARAMS ", \"protocol\": \"static\", \"axes\": "
-                          "[{\"key\": \"delta\", \"values\": [1, 2, 3, 4, 5]}]}",
-                          &n, dir, sizeof dir),
-                     0);
-    assert_int_equal(n, 5);
     uhpc_cmanifest m;
-    assert_int_equal(uhpc_cmanifest_load(dir, &m), 0);
+    assert_int_equal(plan_load("stt",
+                               "{" LAT ", " PARAMS ", \"protocol\": \"static\", \"axes\": "
+                               "[{\"key\": \"delta\", \"values\": [1, 2, 3, 4, 5]}]}",
+                               &m, dir, sizeof dir),
+                     5);
     uhpc_campaign_counts c;
     assert_int_equal(uhpc_campaign_status(dir, &c, NULL), 0);
     assert_true(c.n == 5 && c.pending == 5 && c.done == 0 && c.resumable == 0);
     /* 0 done, 1 failed (with a log), 2 running (its lock held), 3 interrupted (a checkpoint),
      * 4 not started */
-    uhpc_ctask_path(&m, task_of(&m, 0), "done.json", p, sizeof p);
-    put(p, "{}\n");
-    uhpc_ctask_path(&m, task_of(&m, 1), "failed.json", p, sizeof p);
-    put(p, "{\"stage\": \"static\", \"error\": \"dt too large\", \"exit_status\": 2}\n");
-    uhpc_ctask_path(&m, task_of(&m, 1), "log.txt", p, sizeof p);
-    put(p, "uhpc campaign task 1: start\nuhpc campaign task 1: static failed: dt too large\n\n");
+    put_task(&m, 0, "done.json", "{}\n");
+    put_task(&m, 1, "failed.json",
+             "{\"stage\": \"static\", \"error\": \"dt too large\", \"exit_status\": 2}\n");
+    put_task(&m, 1, "log.txt",
+             "uhpc campaign task 1: start\nuhpc campaign task 1: static failed: dt too large\n\n");
     uhpc_ctask_path(&m, task_of(&m, 2), "lock", p, sizeof p);
     int fd = open(p, O_CREAT | O_RDWR, 0644);
     assert_true(fd >= 0);
     assert_int_equal(flock(fd, LOCK_EX | LOCK_NB), 0);
     uhpc_ctask_path(&m, task_of(&m, 3), "static.h5.run", p, sizeof p);
     assert_int_equal(uhpc_mkdir_p(p), 0);
-    uhpc_ctask_path(&m, task_of(&m, 3), "static.h5.run/checkpoint.h5", p, sizeof p);
-    put(p, "x");
+    put_task(&m, 3, "static.h5.run/checkpoint.h5", "x");
     json_t *tasks = NULL;
     assert_int_equal(uhpc_campaign_status(dir, &c, &tasks), 0);
     assert_true(c.n == 5 && c.done == 1 && c.failed == 1 && c.running == 1 && c.pending == 2 &&
@@ -485,10 +485,8 @@ static void test_status(void **st)
     uhpc_ctask_path(&m, task_of(&m, 1), "failed.json", p, sizeof p);
     assert_int_equal(access(p, F_OK), 0);
     /* only the failed task left: the runner starts nothing and reports it */
-    for (size_t i = 2; i < 5; i++) {
-        uhpc_ctask_path(&m, task_of(&m, i), "done.json", p, sizeof p);
-        put(p, "{}\n");
-    }
+    for (size_t i = 2; i < 5; i++)
+        put_task(&m, i, "done.json", "{}\n");
     uhpc_campaign_run_opts ro = {.jobs = 1, .quiet = 1};
     uhpc_error_clear();
     assert_int_equal(uhpc_campaign_run(dir, &ro, &c), -1);
@@ -525,6 +523,29 @@ static void results(const char *path, const char *material, double delta, const 
     assert_int_equal(uhpc_h5_close_file(f, path, 1), 0);
 }
 
+/* task i's results of uhpc run's static test (E, strength, strain at peak, wall seconds) in its
+ * file NAME and of its fatigue run (S_u, S_l, wall seconds; N_f, failed, cycles done) in
+ * fatigue.h5 */
+static void static_results(const uhpc_cmanifest *m, size_t i, const char *name,
+                           const char *material, double delta, const double v[4])
+{
+    static const char *const sn[] = {"youngs_modulus_pa", "strength_pa", "breakage_strain",
+                                     "wall_seconds"};
+    char p[8192];
+    uhpc_ctask_path(m, task_of(m, i), name, p, sizeof p);
+    results(p, material, delta, v, sn, 4, NULL, NULL, 0);
+}
+
+static void fatigue_results(const uhpc_cmanifest *m, size_t i, const char *material, double delta,
+                            const double v[3], const long long iv[3])
+{
+    static const char *const fn[] = {"s_upper", "s_lower", "wall_seconds"};
+    static const char *const in[] = {"cycles_to_failure", "failed", "cycles_done"};
+    char p[8192];
+    uhpc_ctask_path(m, task_of(m, i), "fatigue.h5", p, sizeof p);
+    results(p, material, delta, v, fn, 3, iv, in, 3);
+}
+
 /* cell `col` (by header name) of data row `row` (0 = first after the header) */
 static void cell(const char *csv, size_t row, const char *col, char *out, size_t n)
 {
@@ -554,38 +575,34 @@ static void cell(const char *csv, size_t row, const char *col, char *out, size_t
     free(dup);
 }
 
+/* cell `col` of data row `row` is `want` */
+static void cell_is(const char *csv, size_t row, const char *col, const char *want)
+{
+    char v[256];
+    cell(csv, row, col, v, sizeof v);
+    if (strcmp(v, want))
+        fail_msg("row %zu %s: \"%s\", expected \"%s\"", row, col, v, want);
+}
+
 static void test_collect(void **st)
 {
     (void)st;
     char dir[512], p[8192];
-    size_t n = 0;
-    assert_int_equal(plan("col",
-                          "{" LAT ", " PARAMS ", \"protocol\": \"static-then-fatigue\", "
-                          "\"axes\": [{\"key\": \"delta\", \"values\": [1, 3, 8]}]}",
-                          &n, dir, sizeof dir),
-                     0);
     uhpc_cmanifest m;
-    assert_int_equal(uhpc_cmanifest_load(dir, &m), 0);
-    static const char *const sn[] = {"youngs_modulus_pa", "strength_pa", "breakage_strain",
-                                     "wall_seconds"};
-    static const char *const fn[] = {"s_upper", "s_lower", "wall_seconds"};
-    static const char *const in[] = {"cycles_to_failure", "failed", "cycles_done"};
+    plan_load("col",
+              "{" LAT ", " PARAMS ", \"protocol\": \"static-then-fatigue\", "
+              "\"axes\": [{\"key\": \"delta\", \"values\": [1, 3, 8]}]}",
+              &m, dir, sizeof dir);
     /* task 0: failed after 8 cycles; task 1: a run-out at 20; task 2: not run */
     double s0[] = {1.85e10, 1.609e8, 0.0031, 1.5}, f0[] = {0.8, 0.05, 2.25};
     long long i0[] = {8, 1, 8}, i1[] = {-1, 0, 20};
-    uhpc_ctask_path(&m, task_of(&m, 0), "static.h5", p, sizeof p);
-    results(p, "binder", 1, s0, sn, 4, NULL, NULL, 0);
-    uhpc_ctask_path(&m, task_of(&m, 0), "fatigue.h5", p, sizeof p);
-    results(p, "binder", 1, f0, fn, 3, i0, in, 3);
-    uhpc_ctask_path(&m, task_of(&m, 0), "done.json", p, sizeof p);
-    put(p, "{}\n");
+    static_results(&m, 0, "static.h5", "binder", 1, s0);
+    fatigue_results(&m, 0, "binder", 1, f0, i0);
+    put_task(&m, 0, "done.json", "{}\n");
     double s1[] = {1.9e10, 1.7e8, 0.0032, 1}, f1[] = {0.7, 0.05, 3};
-    uhpc_ctask_path(&m, task_of(&m, 1), "static.h5", p, sizeof p);
-    results(p, "binder", 3, s1, sn, 4, NULL, NULL, 0);
-    uhpc_ctask_path(&m, task_of(&m, 1), "fatigue.h5", p, sizeof p);
-    results(p, "binder", 3, f1, fn, 3, i1, in, 3);
-    uhpc_ctask_path(&m, task_of(&m, 1), "done.json", p, sizeof p);
-    put(p, "{}\n");
+    static_results(&m, 1, "static.h5", "binder", 3, s1);
+    fatigue_results(&m, 1, "binder", 3, f1, i1);
+    put_task(&m, 1, "done.json", "{}\n");
 
     char csv[600];
     snprintf(csv, sizeof csv, "%s/table.csv", dir);
@@ -633,12 +650,8 @@ static void test_collect(void **st)
         {2, "runout", ""},
         {2, "results", ""},
     };
-    for (size_t k = 0; k < sizeof cells / sizeof cells[0]; k++) {
-        cell(txt, cells[k].row, cells[k].col, v, sizeof v);
-        if (strcmp(v, cells[k].val))
-            fail_msg("row %zu %s: \"%s\", expected \"%s\"", cells[k].row, cells[k].col, v,
-                     cells[k].val);
-    }
+    for (size_t k = 0; k < sizeof cells / sizeof cells[0]; k++)
+        cell_is(txt, cells[k].row, cells[k].col, cells[k].val);
     for (size_t r = 0; r < 2; r++) {
         cell(txt, r, "id", v, sizeof v);
         assert_string_equal(v, uhpc_ctask_str(task_of(&m, r), "id"));
@@ -668,42 +681,31 @@ static void test_collect(void **st)
 static void test_reference_static(void **st)
 {
     (void)st;
-    char dir[512], p[8192], a[65], b[65];
+    char dir[512], a[65], b[65];
     size_t n = 0;
     const char *fat = "{" LAT ", \"params\": {\"damping\": 0.3, \"fatigue\": "
                       "{\"reference_strength\": \"static\", \"max_cycles\": 4}}, \"protocol\": "
                       "\"fatigue\"}";
-    if (plan("rsf", fat, &n, dir, sizeof dir))
-        fail_msg("%s", uhpc_error_message());
     uhpc_cmanifest m;
-    assert_int_equal(uhpc_cmanifest_load(dir, &m), 0);
+    plan_load("rsf", fat, &m, dir, sizeof dir);
     json_t *pj = task_params(&m, 0);
     assert_string_equal(
         json_string_value(json_object_get(json_object_get(pj, "fatigue"), "reference_strength")),
         "static");
     json_decref(pj);
     double sv[] = {2e10, 1.5e8, 0.004, 1}, fv[] = {0.8, 0.05, 2};
-    static const char *const sn[] = {"youngs_modulus_pa", "strength_pa", "breakage_strain",
-                                     "wall_seconds"};
-    static const char *const fn[] = {"s_upper", "s_lower", "wall_seconds"};
-    static const char *const in[] = {"cycles_to_failure", "failed", "cycles_done"};
     long long iv[] = {3, 1, 3};
-    uhpc_ctask_path(&m, task_of(&m, 0), "fatigue.h5.static.h5", p, sizeof p);
-    results(p, "binder", 0, sv, sn, 4, NULL, NULL, 0);
-    uhpc_ctask_path(&m, task_of(&m, 0), "fatigue.h5", p, sizeof p);
-    results(p, "binder", 0, fv, fn, 3, iv, in, 3);
-    char csv[600], v[64];
+    static_results(&m, 0, "fatigue.h5.static.h5", "binder", 0, sv);
+    fatigue_results(&m, 0, "binder", 0, fv, iv);
+    char csv[600];
     snprintf(csv, sizeof csv, "%s/t.csv", dir);
     assert_int_equal(uhpc_campaign_collect(dir, csv, &n), 0);
     char *txt = NULL;
     size_t len = 0;
     assert_int_equal(uhpc_read_file(csv, &txt, &len), 0);
-    cell(txt, 0, "strength_pa", v, sizeof v);
-    assert_string_equal(v, "150000000");
-    cell(txt, 0, "cycles_to_failure", v, sizeof v);
-    assert_string_equal(v, "3");
-    cell(txt, 0, "wall_s", v, sizeof v);
-    assert_string_equal(v, "3");
+    cell_is(txt, 0, "strength_pa", "150000000");
+    cell_is(txt, 0, "cycles_to_failure", "3");
+    cell_is(txt, 0, "wall_s", "3");
     free(txt);
     uhpc_cmanifest_free(&m);
 
