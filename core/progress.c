@@ -90,26 +90,29 @@ void uhpc_progress_update(uhpc_progress *p, double done)
         return;
     p->last = t;
     double el = t - p->t0, rate = el > 0 ? done / el : 0;
-    double eta = (rate > 0 && p->total > done) ? (p->total - done) / rate : 0;
+    double eta_s = (rate > 0 && p->total > done) ? (p->total - done) / rate : 0;
     double frac = p->total > 0 ? done / p->total : 0;
     if (frac > 1)
         frac = 1;
+    /* a limit the work may stop before (a failure ends a fatigue run long before
+     * fatigue.max_cycles): the time left at this rate is the time to the limit, not an ETA */
+    char eta[48];
+    snprintf(eta, sizeof eta, p->total_is_limit ? "%.0fs to the limit" : "ETA %.0fs", eta_s);
+    /* counts (cycles, tiles) as integers; a fractional total (the static protocol's strain, a
+     * cycle in progress) to 3 digits, or a strain of 0.006 of 0.012 would read "0/0" */
+    int whole = done == (double)(long long)done && p->total == (double)(long long)p->total;
+    char of[48];
+    snprintf(of, sizeof of, whole ? "%.0f/%.0f" : "%.3g/%.3g", done, p->total);
     if (p->tty) {
-        char bar[31];
-        int n = (int)(frac * 30);
-        for (int i = 0; i < 30; i++)
+        char bar[21];
+        int n = (int)(frac * 20);
+        for (int i = 0; i < 20; i++)
             bar[i] = i < n ? '#' : '.';
-        bar[30] = 0;
-        fprintf(stderr, "\r%s [%s] %5.1f%% %.3g/s ETA %s%.0fs ", p->label, bar, 100 * frac, rate,
-                p->total_is_limit ? "<= " : "", eta);
+        bar[20] = 0;
+        fprintf(stderr, "\r%s [%s] %s %.3g/s, %s ", p->label, bar, of, rate, eta);
     } else {
-        /* counts (cycles, tiles) as integers; a fractional total (the static protocol's
-         * strain) to 3 digits, or a strain of 0.006 of 0.012 would read "0/0" */
-        int whole = done == (double)(long long)done && p->total == (double)(long long)p->total;
-        fprintf(stderr,
-                whole ? "%s: %.0f/%.0f (%.1f%%) %.3g/s ETA %s%.0fs\n"
-                      : "%s: %.3g/%.3g (%.1f%%) %.3g/s ETA %s%.0fs\n",
-                p->label, done, p->total, 100 * frac, rate, p->total_is_limit ? "<= " : "", eta);
+        fprintf(stderr, "%s: %s (%.1f%%) %.3g/s, %s%s\n", p->label, of, 100 * frac, rate, eta,
+                p->total_is_limit ? " (it stops sooner on a failure)" : "");
     }
 }
 

@@ -5,6 +5,7 @@
 #include "uhpc/h5util.h"
 #include "uhpc/scene.h"
 
+#include <fcntl.h>
 #include <hdf5.h>
 #include <math.h>
 #include <stdint.h>
@@ -281,13 +282,50 @@ static void test_h5_large_reads(void **st)
     free(a), free(b), free(ia), free(ib);
 }
 
+/* the log lines of progress: a limit the work may stop before (fatigue.max_cycles) gives the
+ * time to the limit, worded as such, not an ETA; a plain total gives an ETA */
+static void test_progress_lines(void **st)
+{
+    (void)st;
+    char path[512];
+    snprintf(path, sizeof path, "%s/progress.txt", tu_tmpdir());
+    fflush(stderr);
+    int saved = dup(2), fd = open(path, O_CREAT | O_TRUNC | O_WRONLY, 0644);
+    assert_true(saved >= 0 && fd >= 0);
+    dup2(fd, 2);
+    close(fd);
+    uhpc_progress a, b;
+    uhpc_progress_start(&a, "fatigue cycles", 30, 0);
+    a.total_is_limit = 1;
+    a.tty = 0;
+    a.t0 -= 10, a.last -= 10; /* 10 s of work done: a log line is due */
+    uhpc_progress_update(&a, 2.5);
+    uhpc_progress_start(&b, "tiles", 8, 0);
+    b.tty = 0;
+    b.t0 -= 10, b.last -= 10;
+    uhpc_progress_update(&b, 2);
+    fflush(stderr);
+    dup2(saved, 2);
+    close(saved);
+    char *txt = NULL;
+    size_t len = 0;
+    assert_int_equal(uhpc_read_file(path, &txt, &len), 0);
+    /* 2.5 cycles in 10 s: 0.25/s, 27.5 cycles = 110 s to the limit; 2 tiles in 10 s: 30 s */
+    if (!strstr(txt, "fatigue cycles: 2.5/30 (8.3%) 0.25/s, 110s to the limit (it stops sooner "
+                     "on a failure)\n") ||
+        !strstr(txt, "tiles: 2/8 (25.0%) 0.2/s, ETA 30s\n") || strstr(txt, "ETA 110"))
+        fail_msg("progress lines:\n%s", txt);
+    free(txt);
+    unlink(path);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_status_codes),   cmocka_unit_test(test_first_error_wins),
         cmocka_unit_test(test_config_table),   cmocka_unit_test(test_config_file_errors),
         cmocka_unit_test(test_atomic_output),  cmocka_unit_test(test_scene_roundtrip),
-        cmocka_unit_test(test_h5_large_reads),
+        cmocka_unit_test(test_h5_large_reads), cmocka_unit_test(test_progress_lines),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

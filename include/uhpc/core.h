@@ -98,7 +98,8 @@ typedef struct {
     double t0, last;
     int tty, quiet;
     /* total is a limit the work may stop before (fatigue.max_cycles, static.max_strain): the ETA
-     * is printed as an upper bound, "ETA <= N s". Set after uhpc_progress_start. */
+     * is not the time the work will take, so it is printed as "N s to the limit". Set after
+     * uhpc_progress_start. */
     int total_is_limit;
 } uhpc_progress;
 
