@@ -286,7 +286,8 @@ static int run_stage(ctx_t *c, const char *name, const char *dir, const json_t *
     if (!c->o->quiet && c->o->verbose)
         fprintf(stderr, "uhpc pipeline: stage %s running; its output follows\n", name);
     for (int k = 0; k < ncmds; k++) {
-        int st = uhpc_spawn(c->o->uhpc_exe, cmds[k].v, log, !c->o->quiet && c->o->verbose);
+        int st = uhpc_spawn_status(c->o->uhpc_exe, cmds[k].v, log, !c->o->quiet && c->o->verbose,
+                                   c->o->quiet ? NULL : name);
         if (st != 0) {
             /* show the stage's own error line(s) */
             char *text = NULL;

@@ -4,6 +4,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -80,7 +81,29 @@ int uhpc_stage_write_manifest(const char *dir, const char *key, const json_t *ou
     return rc;
 }
 
-int uhpc_spawn(const char *exe, char *const args[], const char *log_path, int echo)
+/* the child's latest complete output line (a progress line, a note), for the status line */
+typedef struct {
+    char cur[160], last[160];
+    size_t n;
+} line_keeper;
+
+static void keep_lines(line_keeper *k, const char *buf, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        if (buf[i] == '\n' || buf[i] == '\r') {
+            if (k->n) {
+                memcpy(k->last, k->cur, k->n);
+                k->last[k->n] = 0;
+                k->n = 0;
+            }
+        } else if (k->n + 1 < sizeof k->cur) {
+            k->cur[k->n++] = buf[i];
+        }
+    }
+}
+
+int uhpc_spawn_status(const char *exe, char *const args[], const char *log_path, int echo,
+                      const char *status)
 {
     int fd = open(log_path, O_WRONLY | O_CREAT | O_APPEND, 0644);
     if (fd < 0)
@@ -112,9 +135,28 @@ int uhpc_spawn(const char *exe, char *const args[], const char *log_path, int ec
         _exit(127);
     }
     close(pp[1]);
-    /* the stage's whole output goes to its log, and with echo to our stderr as it comes */
+    /* the stage's whole output goes to its log, and with echo to our stderr as it comes; without
+     * echo on a terminal, a status line (elapsed seconds, the stage's latest line: its progress
+     * every 10 s) redrawn every second, so that a long stage does not look stalled */
+    int bar = !echo && status && isatty(2);
     char buf[4096];
+    line_keeper lk = {.n = 0};
+    double t0 = uhpc_now(), drawn = -1;
     for (;;) {
+        if (bar) {
+            struct pollfd pf = {.fd = pp[0], .events = POLLIN};
+            int pr = poll(&pf, 1, 1000);
+            if (pr < 0 && errno != EINTR)
+                break;
+            double t = uhpc_now();
+            if (drawn < 0 || t - drawn >= 1.0) {
+                fprintf(stderr, "\r\033[Kuhpc pipeline: %-11s %7.0f s  %.90s", status, t - t0,
+                        lk.last);
+                drawn = t;
+            }
+            if (pr <= 0)
+                continue;
+        }
         ssize_t n = read(pp[0], buf, sizeof buf);
         if (n < 0 && errno == EINTR)
             continue;
@@ -128,14 +170,23 @@ int uhpc_spawn(const char *exe, char *const args[], const char *log_path, int ec
         }
         if (echo)
             fwrite(buf, 1, (size_t)n, stderr);
+        if (bar)
+            keep_lines(&lk, buf, (size_t)n);
     }
+    if (bar)
+        fputs("\r\033[K", stderr);
     close(pp[0]);
     close(fd);
-    int status;
-    while (waitpid(pid, &status, 0) < 0)
+    int st;
+    while (waitpid(pid, &st, 0) < 0)
         if (errno != EINTR)
             return uhpc_error_set(UHPC_EINTERNAL, "waitpid failed: %s", strerror(errno));
-    if (WIFEXITED(status))
-        return WEXITSTATUS(status);
-    return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+    if (WIFEXITED(st))
+        return WEXITSTATUS(st);
+    return 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
+}
+
+int uhpc_spawn(const char *exe, char *const args[], const char *log_path, int echo)
+{
+    return uhpc_spawn_status(exe, args, log_path, echo, NULL);
 }

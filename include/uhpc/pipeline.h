@@ -41,6 +41,11 @@ int uhpc_stage_write_manifest(const char *dir, const char *key, const json_t *ou
 /* Run uhpc_exe with args (NULL-terminated), stdout/stderr appended to log (and copied to stderr
  * when echo); returns the exit status (or -1 with the error set when it could not be started). */
 int uhpc_spawn(const char *exe, char *const args[], const char *log_path, int echo);
+/* The same; without echo and with stderr a terminal, a line "uhpc pipeline: STATUS  N s  <the
+ * child's latest output line>" redrawn every second while the child runs, erased at its end
+ * (status NULL: none). */
+int uhpc_spawn_status(const char *exe, char *const args[], const char *log_path, int echo,
+                      const char *status);
 /* Print the summary's stages as a table (stage, status, seconds, result) on f. */
 void uhpc_pipeline_print_table(FILE *f, const json_t *summary);
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The example chain at reduced size: report exists with its sections; a second run does nothing
 # and says so; changing one parameter re-runs only the affected stages; a broken input in stage 3
-# (pack) stops the chain and leaves stages 1-2 reusable.
+# (pack) stops the chain and leaves stages 1-2 reusable; on a terminal a status line moves while a
+# stage runs.
 set -u
 UHPC="$1"; T="$(mktemp -d)"; trap 'rm -rf "$T"' EXIT
 SRC="${UHPC_SOURCE:-$(cd "$(dirname "$0")/../.." && pwd)}"
@@ -65,6 +66,16 @@ check "--verbose shows the stage's own output" '[ $rc -eq 0 ] && grep -q "^uhpc 
 "$UHPC" pipeline "$T/cfg/pipeline.json" --out "$OUT" --json > "$T/j2" 2> "$T/e2"; rc=$?
 check "second run ok" '[ $rc -eq 0 ]'
 check "second run does nothing" '[ $(grep -c "^uhpc pipeline: [a-z_]* *cached " "$T/e2") -eq 7 ] && ! grep -q "\"ran\"" "$T/j2"'
+# on a terminal (script(1) gives one) a status line per running stage, drawn at its start and
+# redrawn every second, erased before the stage's own line
+if command -v script > /dev/null; then
+    script -qec "'$UHPC' pipeline '$T/cfg/pipeline.json' --out '$OUT' --force run" "$T/tty" \
+        > /dev/null 2>&1; rc=$?
+    check "terminal: a status line while the run stage runs, erased by the stage's line" \
+        '[ $rc -eq 0 ] && cat -v "$T/tty" | grep -q "\^M\^\[\[Kuhpc pipeline: run  *[0-9]* s  .*\^M\^\[\[Kuhpc pipeline: run  *[0-9.]* s  "'
+else
+    echo "note: no script(1) here; the terminal status line is not checked"
+fi
 params 3
 "$UHPC" pipeline "$T/cfg/pipeline.json" --out "$OUT" --json > "$T/j3" 2> "$T/e3"; rc=$?
 check "param change ok" '[ $rc -eq 0 ]'
