@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/ioctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -150,8 +151,14 @@ int uhpc_spawn_status(const char *exe, char *const args[], const char *log_path,
                 break;
             double t = uhpc_now();
             if (drawn < 0 || t - drawn >= 1.0) {
-                fprintf(stderr, "\r\033[Kuhpc pipeline: %-11s %7.0f s  %.90s", status, t - t0,
-                        lk.last);
+                /* one row of the terminal, or the erase would leave the wrapped rest behind */
+                struct winsize ws;
+                int cols = ioctl(2, TIOCGWINSZ, &ws) == 0 && ws.ws_col > 0 ? ws.ws_col : 80;
+                char head[96];
+                int hl =
+                    snprintf(head, sizeof head, "uhpc pipeline: %-11s %7.0f s  ", status, t - t0);
+                int room = cols - 1 - hl;
+                fprintf(stderr, "\r\033[K%.*s%.*s", cols - 1, head, room > 0 ? room : 0, lk.last);
                 drawn = t;
             }
             if (pr <= 0)

@@ -30,7 +30,8 @@ static const char *help =
     "--quiet        no per-stage lines on stderr (the final table on stdout stays)\n\n"
     "Output: per stage one line on stderr with its time and key result (clinker ratio per\n"
     "image, correlation per material, particles and bonds, delta range, N_f or strength)\n"
-    "followed by the warning lines of its log, then a table of all stages on stdout.\n\n"
+    "followed by the warning lines of its log, then a table of all stages on stdout. On a\n"
+    "terminal, while a stage runs: a status line with its seconds and latest output line.\n\n"
     "example: uhpc pipeline data/example/pipeline.json --out out/example\n";
 
 int uhpc_cmd_pipeline(int argc, char **argv)
