@@ -264,11 +264,15 @@ void uhpc_loop_response_free(uhpc_loop_response *r)
     memset(r, 0, sizeof *r);
 }
 
-/* Compute the grid points of (materials present) x delta x S x z(effect) not yet known. */
+/* Compute the grid points of (materials present) x delta x S x z(effect) not yet known: one
+ * call of o->life_many for all of them when it is set (the points are independent runs), else
+ * o->life point by point; added to the response in grid order either way. */
 static int resp_build(uhpc_loop_response *r, const uhpc_loop_opts *o, const int *mats, int nm,
                       int eff)
 {
     const uhpc_effect_def *E = &uhpc_effects[eff];
+    uhpc_loop_point *todo = NULL;
+    int nt = 0, rc = -1;
     for (int a = 0; a < nm; a++)
         for (int i = 0; i < r->nd; i++)
             for (int j = 0; j < r->ns; j++)
@@ -280,26 +284,51 @@ static int resp_build(uhpc_loop_response *r, const uhpc_loop_opts *o, const int 
                         ee = 0, z = 0;
                     if (resp_find(r, mats[a], ee, r->delta[i], r->s[j], z) >= 0)
                         continue;
-                    if (!o->life)
-                        return uhpc_error_set(UHPC_EINVAL,
-                                              "loop: the response file lacks the point material "
-                                              "%s, effect %s, delta %g, s_max %g, z %g and no "
-                                              "runs are allowed",
-                                              mats[a] ? "uhpc" : "binder", uhpc_effects[ee].name,
-                                              r->delta[i], r->s[j], z);
-                    uhpc_loop_point p = {mats[a], ee, r->delta[i], r->s[j], r->s_min, z, 0, 0};
-                    if (o->life(o->life_ctx, mats[a], r->delta[i], r->s[j], r->s_min, ee, z,
-                                &p.log10N, &p.runout))
-                        return -1;
-                    r->n_computed++;
-                    if (resp_add(r, &p))
-                        return -1;
-                    if (!o->quiet)
-                        uhpc_note("loop: response %s %s delta %.3g S %.3g z %.3g -> %s%.4g cycles",
-                                  mats[a] ? "uhpc" : "binder", uhpc_effects[ee].name, r->delta[i],
-                                  r->s[j], z, p.runout ? ">" : "", pow(10, p.log10N));
+                    int dup = 0; /* the binder's weak_itz points repeat the z = 0 one */
+                    for (int k = 0; k < nt && !dup; k++)
+                        dup = todo[k].mat == mats[a] && todo[k].effect == ee &&
+                              todo[k].delta == r->delta[i] && todo[k].s_max == r->s[j] &&
+                              todo[k].z == z;
+                    if (dup)
+                        continue;
+                    if (!o->life) {
+                        uhpc_error_set(UHPC_EINVAL,
+                                       "loop: the response file lacks the point material %s, "
+                                       "effect %s, delta %g, s_max %g, z %g and no runs are "
+                                       "allowed",
+                                       mats[a] ? "uhpc" : "binder", uhpc_effects[ee].name,
+                                       r->delta[i], r->s[j], z);
+                        goto out;
+                    }
+                    void *t = realloc(todo, (nt + 1) * sizeof *todo);
+                    if (!t) {
+                        uhpc_error_set(UHPC_ENOMEM, "loop: out of memory");
+                        goto out;
+                    }
+                    todo = t;
+                    todo[nt++] =
+                        (uhpc_loop_point){mats[a], ee, r->delta[i], r->s[j], r->s_min, z, 0, 0};
                 }
-    return 0;
+    int many = o->life_many && nt > 1;
+    if (many && o->life_many(o->life_ctx, todo, nt))
+        goto out;
+    for (int k = 0; k < nt; k++) {
+        uhpc_loop_point *p = &todo[k];
+        if (!many && o->life(o->life_ctx, p->mat, p->delta, p->s_max, p->s_min, p->effect, p->z,
+                             &p->log10N, &p->runout))
+            goto out;
+        r->n_computed++;
+        if (resp_add(r, p))
+            goto out;
+        if (!o->quiet)
+            uhpc_note("loop: response %s %s delta %.3g S %.3g z %.3g -> %s%.4g cycles",
+                      p->mat ? "uhpc" : "binder", uhpc_effects[p->effect].name, p->delta, p->s_max,
+                      p->z, p->runout ? ">" : "", pow(10, p->log10N));
+    }
+    rc = 0;
+out:
+    free(todo);
+    return rc;
 }
 
 static double resp_val(const uhpc_loop_response *r, int mat, int eff, double delta, double s,

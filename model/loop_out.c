@@ -2,37 +2,52 @@
  * and the real-run life function of the response design. */
 #include "../report/html.h"
 #include "../report/plot.h"
+#include "../solver/backend.h"
+#include "../solver/cpu_loop.h"
 #include "uhpc/core.h"
 #include "uhpc/model.h"
 
+#include <errno.h>
+#include <fcntl.h>
 #include <jansson.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 /* ---------------------------------------------------------------- real runs ---- */
 
-int uhpc_loop_life_runs(void *ctx, int material, double delta, double s_max, double s_min,
-                        int effect, double z, double *log10N, int *runout)
+/* reference strengths of a material's specimens: the static strength of the unchanged specimen,
+ * as the measured S_max refers to the batch strength, not to the weakened individual */
+static int ref_strengths(uhpc_loop_runs_ctx *c, int material)
 {
-    uhpc_loop_runs_ctx *c = ctx;
     if (material < 0 || material > 1 || !c->n[material])
         return uhpc_error_set(UHPC_EINVAL, "loop: no specimens for material %d", material);
-    double sum = 0;
-    int ro = 0;
-    for (int k = 0; k < c->n[material]; k++) {
-        uhpc_scene *s = c->scenes[material][k];
-        /* reference strength: the static strength of the unchanged specimen, as the measured
-         * S_max refers to the batch strength, not to the weakened individual */
+    for (int k = 0; k < c->n[material]; k++)
         if (!(c->ref[material][k] > 0)) {
             uhpc_run_summary st;
-            if (uhpc_runner_static(c->runner, s, &st))
+            if (uhpc_runner_static(c->runner, c->scenes[material][k], &st))
                 return -1;
             if (!(st.strength_pa > 0))
                 return uhpc_error_set(UHPC_EINTERNAL, "loop: static run gave no strength");
             c->ref[material][k] = st.strength_pa;
         }
+    return 0;
+}
+
+int uhpc_loop_life_runs(void *ctx, int material, double delta, double s_max, double s_min,
+                        int effect, double z, double *log10N, int *runout)
+{
+    uhpc_loop_runs_ctx *c = ctx;
+    if (ref_strengths(c, material))
+        return -1;
+    double sum = 0;
+    int ro = 0;
+    for (int k = 0; k < c->n[material]; k++) {
+        uhpc_scene *s = c->scenes[material][k];
         uhpc_bond_material keep[3];
         memcpy(keep, s->bmat, sizeof keep);
         double *dn = malloc(3 * s->nb * sizeof *dn);
@@ -62,6 +77,162 @@ int uhpc_loop_life_runs(void *ctx, int material, double delta, double s_max, dou
     *log10N = sum / c->n[material];
     *runout = ro;
     return 0;
+}
+
+/* What a worker sends back, in one write(2) of at most PIPE_BUF bytes: the records of workers
+ * sharing the pipe are never interleaved. */
+typedef struct {
+    int k, rc, runout, code;
+    double log10N, seconds;
+    long nruns, cache_hits;
+    char msg[1024];
+} life_msg;
+_Static_assert(sizeof(life_msg) <= PIPE_BUF, "one atomic pipe write per worker");
+
+/* the worker of point k (never returns) */
+static void life_worker(uhpc_loop_runs_ctx *c, const uhpc_loop_point *p, int k, long id, int fd)
+{
+    /* OpenMP's thread pool does not survive fork: a parallel region of more than one thread
+     * in this process would wait for the parent's threads forever */
+    uhpc_cpu_set_threads(1);
+    uhpc_runner *r = c->runner;
+    r->threads = 1;
+    r->next_id = id;
+    long n0 = r->nruns, h0 = r->cache_hits;
+    double s0 = r->seconds;
+    life_msg m;
+    memset(&m, 0, sizeof m);
+    m.k = k;
+    uhpc_error_clear();
+    m.rc = uhpc_loop_life_runs(c, p->mat, p->delta, p->s_max, p->s_min, p->effect, p->z, &m.log10N,
+                               &m.runout);
+    if (m.rc) {
+        m.code = uhpc_error_code();
+        snprintf(m.msg, sizeof m.msg, "%s", uhpc_error_message());
+    }
+    m.nruns = r->nruns - n0;
+    m.cache_hits = r->cache_hits - h0;
+    m.seconds = r->seconds - s0;
+    ssize_t w = write(fd, &m, sizeof m);
+    _exit(w == (ssize_t)sizeof m ? 0 : 1);
+}
+
+int uhpc_loop_life_runs_many(void *ctx, uhpc_loop_point *p, int n)
+{
+    uhpc_loop_runs_ctx *c = ctx;
+    uhpc_runner *r = c->runner;
+    int jobs = c->jobs < n ? c->jobs : n;
+    /* workers only for one-thread CPU runs: one GPU takes one run at a time, and an OpenMP
+     * pool of several threads in this process would not be usable in a forked worker */
+    json_t *bt = json_object_get((json_t *)r->base, "threads");
+    int threads = r->threads > 0        ? r->threads
+                  : json_is_integer(bt) ? (int)json_integer_value(bt)
+                                        : 1;
+    int dev = r->device;
+    if (dev == UHPC_DEVICE_AUTO)
+        dev = uhpc_gpu_available() ? UHPC_DEVICE_GPU : UHPC_DEVICE_CPU;
+    if (dev != UHPC_DEVICE_CPU || threads > 1)
+        jobs = 1;
+    if (jobs <= 1) {
+        for (int k = 0; k < n; k++)
+            if (uhpc_loop_life_runs(c, p[k].mat, p[k].delta, p[k].s_max, p[k].s_min, p[k].effect,
+                                    p[k].z, &p[k].log10N, &p[k].runout))
+                return -1;
+        return 0;
+    }
+    /* the static reference runs here, once: every worker inherits their strengths */
+    for (int k = 0; k < n; k++)
+        if (ref_strengths(c, p[k].mat))
+            return -1;
+    int fd[2];
+    if (pipe(fd))
+        return uhpc_error_set(UHPC_EIO, "loop: pipe: %s", strerror(errno));
+    fcntl(fd[0], F_SETFL, fcntl(fd[0], F_GETFL) | O_NONBLOCK);
+    pid_t *pid = calloc(n, sizeof *pid);
+    char *got = calloc(n, 1);
+    if (!pid || !got) {
+        free(pid);
+        free(got);
+        close(fd[0]);
+        close(fd[1]);
+        return uhpc_error_set(UHPC_ENOMEM, "loop: out of memory");
+    }
+    /* file numbers: point k owns the block id0 + k * seeds (unique with --keep-runs) */
+    int seeds = c->n[0] > c->n[1] ? c->n[0] : c->n[1];
+    long id0 = r->next_id;
+    int next = 0, running = 0, failed = 0;
+    while (running > 0 || (next < n && !failed)) {
+        while (!failed && next < n && running < jobs) {
+            if (uhpc_interrupted()) {
+                uhpc_error_set(UHPC_EINTERRUPTED, "loop: interrupted");
+                failed = 1;
+                break;
+            }
+            fflush(stdout);
+            fflush(stderr);
+            pid_t q = fork();
+            if (q < 0) {
+                uhpc_error_set(UHPC_EIO, "loop: fork: %s", strerror(errno));
+                failed = 1;
+                break;
+            }
+            if (q == 0) {
+                close(fd[0]);
+                life_worker(c, &p[next], next, id0 + (long)next * seeds, fd[1]);
+            }
+            pid[next++] = q;
+            running++;
+        }
+        if (!running)
+            break;
+        int st;
+        pid_t q = waitpid(-1, &st, 0);
+        if (q < 0) {
+            if (errno == EINTR)
+                continue;
+            uhpc_error_set(UHPC_EINTERNAL, "loop: waitpid: %s", strerror(errno));
+            failed = 1;
+            break;
+        }
+        int k = -1;
+        for (int j = 0; j < next && k < 0; j++)
+            if (pid[j] == q)
+                k = j;
+        if (k < 0)
+            continue; /* not one of ours */
+        running--;
+        pid[k] = 0;
+        life_msg m;
+        while (read(fd[0], &m, sizeof m) == (ssize_t)sizeof m) {
+            if (m.k < 0 || m.k >= n)
+                continue;
+            got[m.k] = 1;
+            p[m.k].log10N = m.log10N;
+            p[m.k].runout = m.runout;
+            r->nruns += m.nruns;
+            r->cache_hits += m.cache_hits;
+            r->seconds += m.seconds;
+            if (m.rc && !failed) {
+                uhpc_error_set(m.code ? m.code : UHPC_EINTERNAL, "%s", m.msg);
+                failed = 1;
+            }
+        }
+        if (!got[k] && !failed) {
+            uhpc_error_set(UHPC_EINTERNAL,
+                           "loop: the worker of the design point %s delta %g S %g z %g ended "
+                           "without a result (%s %d)",
+                           p[k].mat ? "uhpc" : "binder", p[k].delta, p[k].s_max, p[k].z,
+                           WIFSIGNALED(st) ? "signal" : "exit status",
+                           WIFSIGNALED(st) ? WTERMSIG(st) : WEXITSTATUS(st));
+            failed = 1;
+        }
+    }
+    r->next_id = id0 + (long)n * seeds;
+    free(pid);
+    free(got);
+    close(fd[0]);
+    close(fd[1]);
+    return failed ? -1 : 0;
 }
 
 /* ---------------------------------------------------------------- JSON ---- */

@@ -284,7 +284,8 @@ static int run_plain(uhpc_runner *r, const uhpc_scene *s, int protocol, json_t *
 {
     if (uhpc_mkdir_p(r->dir))
         return -1;
-    long id = r->nruns++;
+    long id = r->next_id++;
+    r->nruns++;
     char scene[1200], par[1200], out[1200];
     snprintf(scene, sizeof scene, "%s/run_%06ld_scene.h5", r->dir, id);
     snprintf(par, sizeof par, "%s/run_%06ld_params.json", r->dir, id);

@@ -16,7 +16,8 @@ static const char *help =
     "       uhpc loop MEASURED.csv --out DIR --model [--curves DIR] [--response FILE]\n"
     "                 [--pack FILE] [--params BASE.json] [--delta-levels L1,L2,...] [--offset]\n"
     "                 [--no-transfer] [--permutations N] [--seed S] [--check N] [--no-runs]\n"
-    "                 [--device cpu|gpu|auto] [--threads N] [--keep-runs] [--run-cache DIR]\n"
+    "                 [--device cpu|gpu|auto] [--threads N] [--jobs N] [--keep-runs]\n"
+    "                 [--run-cache DIR]\n"
     "                 [statistics options]\n\n"
     "Closes the loop between a model and measured fatigue lives (docs/loop.md). Baseline: the\n"
     "censored Basquin regression log10 N = b0 + b1 S_max + declared terms, run-outs\n"
@@ -61,6 +62,8 @@ static const char *help =
     "               (uhpc run --device)\n"
     "--threads N    CPU threads of every run (default: the --params file's \"threads\", 1 in\n"
     "               small_specimen_params.json)\n"
+    "--jobs N       design points run at once, each in its own process, 1 .. 1024 (default: the\n"
+    "               machine's cores); only for one-thread CPU runs (else one after the other)\n"
     "--keep-runs    keep the runs' scene, parameter and results files (DIR/model/runs)\n"
     "--no-runs      use only --response (error if a needed point is missing)\n"
     "--run-cache DIR  results of earlier runs by content hash (scene, parameters, protocol,\n"
@@ -152,6 +155,7 @@ static int curve_rate(const char *path, double *rate)
 
 /* The simulation-model baseline (real runs; outputs in mdir): fitted values per row. */
 static const char *run_cache; /* --run-cache DIR */
+static long jobs;             /* --jobs N (0: the machine's cores) */
 
 static int model_baseline(const char *csv, const char *mdir, uhpc_cli_common *co, uhpc_loop_opts *o,
                           const char *curves, const char *response, int noruns, long ncheck,
@@ -241,7 +245,9 @@ static int model_baseline(const char *csv, const char *mdir, uhpc_cli_common *co
             }
         }
         lc.runner = &runner;
+        lc.jobs = (int)(jobs > 0 ? jobs : sysconf(_SC_NPROCESSORS_ONLN));
         o->life = uhpc_loop_life_runs;
+        o->life_many = uhpc_loop_life_runs_many;
         o->life_ctx = &lc;
     }
     o->response_in = response;
@@ -384,6 +390,7 @@ int uhpc_cmd_loop(int argc, char **argv)
                                          {"check", required_argument, 0, 'C'},
                                          {"no-runs", no_argument, 0, 'N'},
                                          {"run-cache", required_argument, 0, 1001},
+                                         {"jobs", required_argument, 0, 1002},
                                          UHPC_CLI_OPT_DEVICE,
                                          UHPC_CLI_OPT_THREADS,
                                          UHPC_CLI_OPT_KEEP_RUNS,
@@ -485,6 +492,11 @@ int uhpc_cmd_loop(int argc, char **argv)
             model_only = "--run-cache";
             run_cache = optarg;
             break;
+        case 1002:
+            model_only = "--jobs";
+            if (uhpc_cli_long("--jobs", optarg, &jobs) || jobs < 1 || jobs > 1024)
+                return uhpc_cli_usage_error(cmd, "--jobs must be 1..1024");
+            break;
         default:
             if ((status = uhpc_cli_common_opt(cmd, help, c, optarg, &co)) != UHPC_CLI_NEXT)
                 return status;
@@ -504,6 +516,10 @@ int uhpc_cmd_loop(int argc, char **argv)
                                     model_only);
     if (noruns && !response)
         return uhpc_cli_usage_error(cmd, "--no-runs needs --response FILE");
+    if (jobs > 1 && (co.threads > 1 || co.device == UHPC_DEVICE_GPU))
+        return uhpc_cli_usage_error(cmd,
+                                    "--jobs %ld runs one-thread CPU runs side by side: not with %s",
+                                    jobs, co.threads > 1 ? "--threads > 1" : "--device gpu");
     o.n_perm = (int)nperm;
     o.seed = (uint64_t)seed;
     o.quiet = uhpc_quiet;

@@ -125,6 +125,7 @@ typedef struct {
     int device;  /* UHPC_DEVICE_* of every run (default CPU; set after uhpc_runner_init) */
     int threads; /* CPU threads of every run (0: the base parameters' "threads", default 1) */
     long nruns;
+    long next_id; /* number of the next run's files (run_NNNNNN_*): unique among parallel runs */
     double seconds;
     /* content-hash cache of run results ("" = off): a run whose scene content, merged
      * parameters, protocol, device and uhpc version/revision hash equal an earlier one's
@@ -399,6 +400,10 @@ void uhpc_loop_response_free(uhpc_loop_response *r);
  * intensity z (real runs in uhpc loop, closed forms in the unit tests). */
 typedef int (*uhpc_loop_life_fn)(void *ctx, int material, double delta, double s_max, double s_min,
                                  int effect, double z, double *log10N, int *runout);
+/* Several design points at once (p[k].log10N and p[k].runout filled from the other fields);
+ * optional: when set, the points missing from the response are computed through it, in one
+ * call per design (baseline or effect), and must equal what life gives point by point. */
+typedef int (*uhpc_loop_life_many_fn)(void *ctx, uhpc_loop_point *p, int n);
 
 typedef struct {
     double alpha;
@@ -409,6 +414,7 @@ typedef struct {
     int offset;   /* free global log10-life offset (data at another scale than the runs) */
     int transfer; /* log10 N = a + o [uhpc] + b R: intercept a and slope b on the simulated life */
     uhpc_loop_life_fn life;
+    uhpc_loop_life_many_fn life_many; /* NULL: life point by point */
     void *life_ctx;
     const char *response_in; /* response file to start from (may be NULL or absent) */
     int quiet;
@@ -457,15 +463,23 @@ int uhpc_loop_run(const uhpc_loop_data *d, const uhpc_loop_opts *o, uhpc_loop_re
 void uhpc_loop_result_free(uhpc_loop_result *r);
 
 /* Real runs for the response: scenes per material (seeds); reference strengths measured once
- * per scene on the unchanged specimen. */
+ * per scene on the unchanged specimen. jobs: design points computed at once by
+ * uhpc_loop_life_runs_many, each in its own process (0 or 1: one after the other). */
 typedef struct {
     uhpc_runner *runner;
     uhpc_scene *scenes[2][UHPC_PACK_MAXSEEDS];
     int n[2];
     double ref[2][UHPC_PACK_MAXSEEDS];
+    int jobs;
 } uhpc_loop_runs_ctx;
 int uhpc_loop_life_runs(void *ctx, int material, double delta, double s_max, double s_min,
                         int effect, double z, double *log10N, int *runout);
+/* The same for n points, up to ctx->jobs at a time in forked worker processes (CPU runs: each
+ * run is deterministic, so the results are those of the sequential calls; the runner's run
+ * count, seconds and cache hits are summed over the workers). The static reference runs are
+ * made first, in the calling process. An error in a worker stops new points; the first
+ * worker's message is the error. */
+int uhpc_loop_life_runs_many(void *ctx, uhpc_loop_point *p, int n);
 
 /* What the command adds to loop.json: run counts, the check of the response against fresh
  * runs, notes. */
