@@ -70,6 +70,12 @@ check "exact fit: se null" 'grep -q "\"se\": null" "$T/r0.json" && grep -q "\"de
 "$UHPC" calibrate static --targets "$SRC/data/calibration/table2_binder.json" --pack "$T/pack.json" \
   --free E_b --device tpu --out "$T/o3" 2>"$T/err"; rc=$?
 check "bad --device exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--device: \"tpu\": expected cpu, gpu or auto" "$T/err" && [ ! -e "$T/o3" ]'
+"$UHPC" loop "$T/none.csv" --out "$T/lo" --jobs 2 2>"$T/err"; rc=$?
+check "loop: --jobs without --model exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--jobs applies to the simulation-model baseline: add --model" "$T/err" && [ ! -e "$T/lo" ]'
+"$UHPC" loop "$T/none.csv" --out "$T/lo" --model --jobs 0 2>"$T/err"; rc=$?
+check "loop: --jobs 0 exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--jobs must be 1..1024" "$T/err" && [ ! -e "$T/lo" ]'
+UHPC_FORCE_THREADS=1 "$UHPC" loop "$T/none.csv" --out "$T/lo" --model --jobs 2 --threads 2 2>"$T/err"; rc=$?
+check "loop: --jobs 2 --threads 2 exit 2" '[ $rc -eq 2 ] && grep -q -F -- "--jobs 2 runs one-thread CPU runs side by side: not with --threads > 1" "$T/err" && [ ! -e "$T/lo" ]'
 "$UHPC" loop "$T/none.csv" --out "$T/lo" --device tpu 2>"$T/err"; rc=$?
 check "loop: bad --device exit 2" '[ $rc -eq 2 ] && grep -q -F -- "expected cpu, gpu or auto" "$T/err" && [ ! -e "$T/lo" ]'
 "$UHPC" loop "$T/none.csv" --out "$T/lo" --tol-delta 0.1 2>"$T/err"; rc=$?
