@@ -22,6 +22,14 @@ struct uhpc_backend {
     int (*get_platen)(uhpc_backend *b, uhpc_platen *p);
     int (*set_platen)(uhpc_backend *b, const uhpc_platen *p);
     void (*destroy)(uhpc_backend *b);
+    /* Optional, for progress only: the CPU backend calls tick(tick_ctx, done, nsteps) inside an
+     * advance after every tick_steps steps (0: never; read at every step, so the callback may
+     * retune it), never after the last step. A tick must not change the state: the advance
+     * boundaries and its reductions are those without it. A device backend ignores it (its
+     * advances are short). */
+    void (*tick)(void *ctx, long long done, long long nsteps);
+    void *tick_ctx;
+    long long tick_steps;
 };
 
 int uhpc_backend_cpu(uhpc_backend *b);

@@ -259,9 +259,15 @@ static int cpu_advance(uhpc_backend *b, long long nsteps, uhpc_reductions *r)
     memset(r, 0, sizeof *r);
     r->strain_min = r->stress_min = INFINITY;
     r->strain_max = r->stress_max = -INFINITY;
-    for (long long k = 0; k < nsteps; k++)
+    long long since = 0;
+    for (long long k = 0; k < nsteps; k++) {
         if (cpu_step(s, r))
             return -1;
+        if (b->tick && b->tick_steps > 0 && ++since >= b->tick_steps && k + 1 < nsteps) {
+            since = 0;
+            b->tick(b->tick_ctx, k + 1, nsteps);
+        }
+    }
     double smin = r->strain_min, smax = r->strain_max, pmin = r->stress_min, pmax = r->stress_max,
            imb = r->imbalance_max, work = r->work;
     uhpc_sim_reduce(s, r);

@@ -288,6 +288,18 @@ static void upper_indicators(uhpc_driver *d, const uhpc_reductions *r)
     d->c_imb_pk = fm > 0 ? fabs(r->F_top - r->F_bot) / fm : NAN;
 }
 
+/* progress inside an advance: cycles done, with the fraction of the current one, from the step
+ * count (as the rows report it); with fatigue.control "reversal", half a cycle per reversal */
+static double cycles_progress(const uhpc_runctx *c)
+{
+    long long in = c->sim.step - c->d.steps_ramp;
+    return in > 0 ? (double)in / (double)c->d.steps_cycle : 0;
+}
+static double reversals_progress(const uhpc_runctx *c)
+{
+    return 0.5 * (double)c->sim.pl.n_rev;
+}
+
 /* fatigue.control "reversal": the cycles are counted from the platen's reversals (odd: upper,
  * even: lower) read after every chunk; d->cur_cycle holds the count already handled. A specimen
  * that can no longer carry the upper load never reverses and fails by fatigue.fail_strain. */
@@ -354,7 +366,9 @@ int uhpc_protocol_fatigue_loop(uhpc_runctx *c)
     pr.total_is_limit = 1; /* a failure ends the run before the limit */
     uhpc_reductions r;
     long long half = d->steps_cycle / 2;
-    if (!strcmp(p->control, "reversal") && reversal_loop(c, &pr))
+    int reversal = !strcmp(p->control, "reversal");
+    uhpc_run_progress_attach(c, &pr, reversal ? reversals_progress : cycles_progress);
+    if (reversal && reversal_loop(c, &pr))
         return -1;
     while (!d->done) {
         if (uhpc_run_advance(c, d->output_every, &r))
@@ -406,6 +420,7 @@ int uhpc_protocol_fatigue_loop(uhpc_runctx *c)
         if (!d->done && uhpc_run_poll(c))
             return -1;
     }
+    uhpc_run_progress_detach(c);
     uhpc_progress_finish(&pr);
     if (d->failed && p->snap_fractions)
         retain_fractions(c);

@@ -74,6 +74,13 @@ void uhpc_static_moduli(const double *strain, const double *stress, size_t n, do
     }
 }
 
+/* the strain of the platens' current positions, as the CPU step computes it */
+static double static_progress(const uhpc_runctx *c)
+{
+    const uhpc_sim *s = &c->sim;
+    return (s->H0 - (s->pl.z_top - s->pl.z_bot)) / s->H0;
+}
+
 int uhpc_protocol_static_loop(uhpc_runctx *c)
 {
     uhpc_driver *d = &c->d;
@@ -81,6 +88,7 @@ int uhpc_protocol_static_loop(uhpc_runctx *c)
     uhpc_progress pr;
     uhpc_progress_start(&pr, "static", p->st_max_strain, c->o->quiet || uhpc_quiet);
     pr.total_is_limit = 1; /* a failure ends the run before the limit */
+    uhpc_run_progress_attach(c, &pr, static_progress);
     uhpc_reductions r;
     long long at = c->sim.step; /* the host copy is current at the start, also on a device */
     while (!d->done) {
@@ -133,6 +141,7 @@ int uhpc_protocol_static_loop(uhpc_runctx *c)
         if (!d->done && uhpc_run_poll(c))
             return -1;
     }
+    uhpc_run_progress_detach(c);
     uhpc_progress_finish(&pr);
     uhpc_run_summary *s = c->sum;
     uhpc_static_moduli(d->ts.strain, d->ts.stress, d->ts.n, &s->youngs_modulus_pa,

@@ -69,8 +69,46 @@ static void flush_pending(uhpc_runctx *c)
     c->npending = 0;
 }
 
+static void run_tick(void *ctx, long long done, long long nsteps)
+{
+    (void)done, (void)nsteps;
+    uhpc_runctx *c = ctx;
+    double now = uhpc_now(), el = now - c->tick_t;
+    c->tick_t = now;
+    /* the next tick after the interval at the step time just measured (a neighbour rebuild or
+     * another process on the core makes one interval short, the next corrects it) */
+    double want = c->o->progress_interval_s > 0 ? c->o->progress_interval_s : 0.25;
+    if (el > 0) {
+        double n = want / (el / (double)c->be.tick_steps);
+        c->be.tick_steps = n < 1 ? 1 : (n > 1e12 ? (long long)1e12 : (long long)n);
+    }
+    uhpc_progress_update(c->tick_pr, c->tick_value(c));
+}
+
+void uhpc_run_progress_attach(uhpc_runctx *c, uhpc_progress *pr,
+                              double (*value)(const uhpc_runctx *c))
+{
+    if (pr->quiet)
+        return;
+    c->tick_pr = pr;
+    c->tick_value = value;
+    c->be.tick = run_tick;
+    c->be.tick_ctx = c;
+    if (c->be.tick_steps <= 0)
+        c->be.tick_steps = 1; /* the first tick measures the step time */
+}
+
+void uhpc_run_progress_detach(uhpc_runctx *c)
+{
+    c->be.tick = NULL;
+    c->be.tick_ctx = NULL;
+    c->tick_pr = NULL;
+    c->tick_value = NULL;
+}
+
 int uhpc_run_advance(uhpc_runctx *c, long long nsteps, uhpc_reductions *r)
 {
+    c->tick_t = uhpc_now();
     if (c->advanced)
         return c->be.advance(&c->be, nsteps, r);
     double t = uhpc_now();
@@ -641,8 +679,10 @@ int uhpc_run(const uhpc_run_opts *o, uhpc_run_summary *sum)
                   dev == UHPC_DEVICE_GPU && c->sim.gpu_atomic ? " (atomic forces)" : "",
                   c->resumed ? ", resumed" : "");
     tp = uhpc_now();
-    if (protocol == UHPC_PROTOCOL_FATIGUE ? uhpc_protocol_fatigue_loop(c)
-                                          : uhpc_protocol_static_loop(c))
+    int lrc = protocol == UHPC_PROTOCOL_FATIGUE ? uhpc_protocol_fatigue_loop(c)
+                                                : uhpc_protocol_static_loop(c);
+    uhpc_run_progress_detach(c); /* the loop's progress is gone (also after an error) */
+    if (lrc)
         goto out;
     tm->loop_s = fmax(0, uhpc_now() - tp - tm->first_advance_s);
     tp = uhpc_now();

@@ -5,6 +5,7 @@
 #include "backend.h"
 #include "state.h"
 #include "uhpc/scene.h"
+#include "uhpc/core.h"
 #include "uhpc/solver.h"
 
 #include "uhpc/config.h"
@@ -170,7 +171,7 @@ json_t *uhpc_materials_to_json(const uhpc_scene *sc);
 #endif
 
 /* ---- run context shared by the protocols (solver/run.c) ---- */
-typedef struct {
+typedef struct uhpc_runctx_ {
     const uhpc_run_opts *o;
     uhpc_params p;
     uhpc_scene sc;
@@ -192,11 +193,22 @@ typedef struct {
     int rundir_made; /* 1: this run created <out>.run */
     double t0;       /* uhpc_now() at the start of uhpc_run */
     int advanced;    /* 1 after the first advance */
+    /* progress inside an advance (uhpc_run_progress_attach) */
+    uhpc_progress *tick_pr;
+    double (*tick_value)(const struct uhpc_runctx_ *c);
+    double tick_t; /* uhpc_now() at the start of the advance or the last tick */
 } uhpc_runctx;
 
 /* c->be.advance, timing the first call of the run (uhpc_run_timing) */
 int uhpc_run_advance(uhpc_runctx *c, long long nsteps, uhpc_reductions *r);
 int uhpc_run_checkpoint(uhpc_runctx *c);
+/* Move pr inside the advances too (CPU backend): every progress_interval_s of wall time (the
+ * number of steps between ticks follows the measured step time) pr gets value(c), read from the
+ * host state, which the CPU backend keeps current. Only reads the state: no result changes.
+ * Detach before pr goes out of scope. */
+void uhpc_run_progress_attach(uhpc_runctx *c, uhpc_progress *pr,
+                              double (*value)(const uhpc_runctx *c));
+void uhpc_run_progress_detach(uhpc_runctx *c);
 /* after each chunk: SIGINT (-> checkpoint, UHPC_EINTERRUPTED) and wall-clock checkpoints */
 int uhpc_run_poll(uhpc_runctx *c);
 /* snapshot of the current state; kind 0 rolling, 1 requested, 2 static peak */

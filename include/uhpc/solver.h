@@ -26,6 +26,9 @@ typedef struct {
     const char *const *sets;  /* "KEY=VALUE" overrides merged over params_path (--set), or NULL */
     int nsets;
     int threads; /* OpenMP threads for this run (0: the parameters' "threads"); not stored */
+    /* wall seconds between progress updates inside one advance of the CPU backend (0: 0.25);
+     * changes no result */
+    double progress_interval_s;
 } uhpc_run_opts;
 
 /* Where the wall time of uhpc_run went, in seconds of a monotonic clock (docs/run.md "Timing").

@@ -227,11 +227,83 @@ static void test_progress_within_cycle(void **state)
     assert_true(seen.fractional >= 10);
 }
 
+/* Progress inside an advance (CPU): with rows of 1000 steps and a progress interval far below a
+ * step's time, the bar gets an update after nearly every step, and the results equal those of
+ * the same run without progress (the ticks only read the state). */
+typedef struct {
+    int calls, backwards;
+    double last;
+} tick_count;
+static void tick_sink(void *ctx, const char *label, double done, double total, double elapsed)
+{
+    (void)total, (void)elapsed;
+    tick_count *t = ctx;
+    if (strcmp(label, "fatigue cycles"))
+        return;
+    t->calls++;
+    if (done < t->last)
+        t->backwards++;
+    t->last = done;
+}
+
+static void test_progress_within_advance(void **state)
+{
+    (void)state;
+    char scene[4096], out[4096], quiet_out[4200];
+    lattice_files(2, 2, 4, "tick", scene, out);
+    snprintf(quiet_out, sizeof quiet_out, "%s.quiet.h5", out);
+    const char *params = "{\"damping\": 0.3,"
+                         " \"fatigue\": {\"reference_strength_pa\": 40e6, \"cycle_period_s\": 4e-5,"
+                         "  \"max_cycles\": 2},"
+                         " \"output\": {\"output_every\": 1000, \"checkpoint_every\": 0}}";
+    uhpc_run_summary sq, st;
+    assert_int_equal(tu_run(scene, quiet_out, params, UHPC_PROTOCOL_FATIGUE, NULL, &sq), 0);
+    char pp[4200];
+    snprintf(pp, sizeof pp, "%s.params.json", out);
+    tu_write_text(pp, params);
+    tick_count seen = {0, 0, 0};
+    uhpc_progress_set_sink(tick_sink, &seen);
+    uhpc_run_opts o = {.scene_path = scene,
+                       .out_path = out,
+                       .params_path = pp,
+                       .protocol = UHPC_PROTOCOL_FATIGUE,
+                       .device = UHPC_DEVICE_CPU,
+                       .quiet = 0,
+                       .command_line = "test",
+                       .progress_interval_s = 1e-12};
+    uhpc_quiet = 0;
+    int rc = uhpc_run(&o, &st);
+    uhpc_progress_set_sink(NULL, NULL);
+    uhpc_quiet = 1;
+    assert_int_equal(rc, 0);
+    long long rows = (st.steps + 999) / 1000;
+    fprintf(stderr, "progress within advances: %d updates over %lld steps in %lld rows\n",
+            seen.calls, st.steps, rows);
+    assert_true(seen.calls > st.steps / 2);
+    assert_true(seen.calls > 10 * rows);
+    assert_int_equal(seen.backwards, 0);
+    assert_int_equal(st.steps, sq.steps);
+    assert_int_equal(st.cycles_done, sq.cycles_done);
+    const char *names[] = {"timeseries/strain",      "timeseries/stress_pa",
+                           "timeseries/force_top_n", "timeseries/kinetic_energy_j",
+                           "cycles/strain_max",      "cycles/stress_min_pa"};
+    for (size_t k = 0; k < sizeof names / sizeof *names; k++) {
+        double *a, *b;
+        long long na = tu_read(out, names[k], &a), nb = tu_read(quiet_out, names[k], &b);
+        assert_int_equal(na, nb);
+        assert_true(na > 0);
+        assert_memory_equal(a, b, (size_t)na * sizeof(double));
+        free(a), free(b);
+    }
+}
+
 int main(void)
 {
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_fatigue_fails), cmocka_unit_test(test_reference_from_static),
-        cmocka_unit_test(test_reversal_law), cmocka_unit_test(test_reversal_run),
-        cmocka_unit_test(test_progress_within_cycle)};
+    const struct CMUnitTest tests[] = {cmocka_unit_test(test_fatigue_fails),
+                                       cmocka_unit_test(test_reference_from_static),
+                                       cmocka_unit_test(test_reversal_law),
+                                       cmocka_unit_test(test_reversal_run),
+                                       cmocka_unit_test(test_progress_within_cycle),
+                                       cmocka_unit_test(test_progress_within_advance)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,6 +1,6 @@
 /* Time integration of a free bonded cluster: energy conservation without damping (elastic bonds,
  * elastic contacts, no sliding), linear and angular momentum conservation, and bit-identical
- * results for any number of OpenMP threads. */
+ * results for any number of OpenMP threads and with or without progress ticks. */
 #include "solver_tu.h"
 
 #include "backend.h"
@@ -115,9 +115,78 @@ static void test_thread_determinism(void **st)
     uhpc_sim_free(&b);
 }
 
+/* The progress tick: called inside one advance every tick_steps steps, never after its last
+ * step, with a retuned interval taking effect; the state and the reductions equal those of the
+ * same advance without it. */
+typedef struct {
+    int calls, bad;
+    long long last;
+} tick_seen;
+static void count_tick(void *ctx, long long done, long long nsteps)
+{
+    tick_seen *t = ctx;
+    t->calls++;
+    if (done <= t->last || done >= nsteps)
+        t->bad++;
+    t->last = done;
+}
+static void switch_tick(void *ctx, long long done, long long nsteps)
+{
+    uhpc_backend *be = ctx;
+    (void)done, (void)nsteps;
+    be->tick_steps = 100; /* the next tick 100 steps later */
+}
+
+static void test_progress_tick(void **st)
+{
+    (void)st;
+    uhpc_sim a, b;
+    free_cluster(&a, 4, 0.5, 0.25);
+    free_cluster(&b, 4, 0.5, 0.25);
+    uhpc_backend be;
+    uhpc_reductions ra, rb;
+    uhpc_backend_cpu(&be);
+    assert_null(be.tick); /* off unless a caller sets it */
+    be.init(&be, &a);
+    tick_seen seen = {0, 0, 0};
+    be.tick = count_tick;
+    be.tick_ctx = &seen;
+    be.tick_steps = 7;
+    assert_int_equal(be.advance(&be, 1000, &ra), 0);
+    /* 7, 14, ..., 994: 142 ticks, none at step 1000 */
+    assert_int_equal(seen.calls, 142);
+    assert_int_equal(seen.bad, 0);
+    assert_int_equal(seen.last, 994);
+    seen.last = 0;
+    seen.calls = 0;
+    assert_int_equal(be.advance(&be, 7, &ra), 0); /* exactly tick_steps: no tick */
+    assert_int_equal(seen.calls, 0);
+    be.tick = switch_tick;
+    be.tick_ctx = &be;
+    be.tick_steps = 1;
+    assert_int_equal(be.advance(&be, 993, &ra), 0); /* a retune takes effect at once */
+    assert_int_equal(be.tick_steps, 100);
+    be.destroy(&be);
+    uhpc_backend_cpu(&be);
+    be.init(&be, &b);
+    assert_int_equal(be.advance(&be, 1000, &rb), 0);
+    assert_int_equal(be.advance(&be, 7, &rb), 0);
+    assert_int_equal(be.advance(&be, 993, &rb), 0);
+    be.destroy(&be);
+    assert_int_equal(a.step, 2000);
+    assert_memory_equal(a.x, b.x, 3 * a.np * sizeof(double));
+    assert_memory_equal(a.v, b.v, 3 * a.np * sizeof(double));
+    assert_memory_equal(a.w, b.w, 3 * a.np * sizeof(double));
+    assert_memory_equal(a.bs, b.bs, a.nb * sizeof(uhpc_bond_state));
+    assert_memory_equal(&ra, &rb, sizeof ra);
+    uhpc_sim_free(&a);
+    uhpc_sim_free(&b);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {cmocka_unit_test(test_energy_momentum),
-                                       cmocka_unit_test(test_thread_determinism)};
+                                       cmocka_unit_test(test_thread_determinism),
+                                       cmocka_unit_test(test_progress_tick)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
