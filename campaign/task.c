@@ -306,7 +306,9 @@ int uhpc_campaign_task(const char *dir, size_t index, const uhpc_campaign_run_op
                             .protocol = s,
                             .device = o ? o->device : UHPC_DEVICE_AUTO,
                             .threads = o ? o->threads : 0,
-                            .quiet = 1,
+                            /* the run's progress goes to the task's log (one line every 10 s,
+                             * also inside long advances): how a user watches a task */
+                            .quiet = o ? o->quiet : 1,
                             .command_line = cl};
         int resume = uhpc_file_exists(ck);
         if (resume) {
