@@ -231,6 +231,14 @@ for attempt in 1 2 3; do
     }
     within 60 midrun
     running=($(squeue -h -t R -j "$job" -o %i | head -2))
+    # on a loaded machine two tasks may not be running at once within the wait: the array is
+    # cancelled and the scenario repeated like the race above
+    if [ ${#running[@]} -ne 2 ] && [ $attempt -lt 3 ]; then
+        echo "attempt $attempt: ${#running[@]} array tasks running mid-run within 60 s; K planned again"
+        scancel "$job"; acct_wait "$job" 6 60
+        rm -rf K && "$UHPC" campaign plan c.json --out K --quiet
+        continue
+    fi
     check "two array tasks running" '[ ${#running[@]} -eq 2 ]'
     scancel "${running[0]:-}"
     scancel --batch --signal=TERM "${running[1]:-}"
