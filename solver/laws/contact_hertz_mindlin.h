@@ -5,7 +5,8 @@
  *   k_t = 8 G* sqrt(R delta),         G* = G / (2 - nu),  G = E / (2 (1 + nu)).
  * Optional viscous damping from a coefficient of restitution e, in the form of the Hertz-Mindlin
  * wall contacts of EDEM and MUSEN (Tsuji et al. 1992 with the damping ratio of a linear
- * spring-dashpot):
+ * spring-dashpot; unlike MUSEN's, the normal total is kept >= 0 and the tangential total within
+ * the Coulomb limit, so that the dashpot never pulls a particle onto the platen):
  *   F_n,d = -2 sqrt(5/6) beta sqrt(S_n m) v_n,  F_t,d = -2 sqrt(5/6) beta sqrt(S_t m) v_t,
  *   beta = -ln e / sqrt(ln^2 e + pi^2),  S_n = 2 E* sqrt(R delta),  S_t = k_t,
  * with the particle mass m (a rigid wall). */
