@@ -567,10 +567,17 @@ int uhpc_sn_declared_default(const uhpc_sn_frame *f, const uhpc_sn_select_opts *
 {
     *nt = 0;
     int cs = uhpc_sn_frame_col(f, o->s_max);
-    if (cs < 0 || f->col[cs].categorical)
+    /* data at one load level (the column read but constant) have no S-N slope to fit: the
+     * baseline is then the level's mean life plus the other declared terms */
+    int one_level = 0;
+    for (int k = 0; cs < 0 && k < f->nskipped; k++)
+        one_level |= !strcmp(f->skipped[k].name, o->s_max) &&
+                     !strcmp(f->skipped[k].why, "constant over the specimens");
+    if (!one_level && (cs < 0 || f->col[cs].categorical))
         return uhpc_error_set(UHPC_EKEY, "%s: no numeric column %s (or Smax) that varies", f->path,
                               o->s_max);
-    t[(*nt)++] = (uhpc_sn_term){UHPC_SN_MAIN, cs, 0, 0, 0};
+    if (cs >= 0)
+        t[(*nt)++] = (uhpc_sn_term){UHPC_SN_MAIN, cs, 0, 0, 0};
     int cm = o->material ? uhpc_sn_frame_col(f, o->material) : -1;
     if (cm >= 0 && f->col[cm].categorical && f->col[cm].nlev >= 2)
         t[(*nt)++] = (uhpc_sn_term){UHPC_SN_MAIN, cm, 0, 0, 0};

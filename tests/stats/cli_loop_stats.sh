@@ -68,5 +68,14 @@ bad fewfail 's_max,cycles_to_failure\n0.8,100\n0.7,300\n' '2 failures for 2 coef
 bad badterm 's_max,cycles_to_failure\n0.8,100\n0.7,300\n0.75,200\n0.7,400\n' 'term "x:s_max": no column "x"' "--terms s_max,x:s_max"
 bad separated 's_max,material,cycles_to_failure,runout\n0.8,a,100,0\n0.7,a,1000,0\n0.75,a,300,0\n0.85,a,50,0\n0.8,b,1000,1\n0.7,b,1000,1\n' 'no finite maximum (a level or range of a declared term with run-outs only?)' ""
 bad modelopt 's_max,cycles_to_failure\n0.8,100\n' '--pack applies to the simulation-model baseline' "--pack p.json"
+# one load level: no S-N slope to fit, the baseline is the mean life (an intercept); a covariate
+# that carries the lives is still found
+printf 's_max,cycles_to_failure,pore_fraction\n' > "$T/one.csv"
+for i in 0 1 2 3 4 5 6 7 8 9 10 11; do
+    awk -v i=$i 'BEGIN{p = 0.01 * i; printf "0.8,%.1f,%.2f\n", 10^(2.5 - 8 * p + 0.05 * ((i * 7) % 5 - 2)), p}' >> "$T/one.csv"
+done
+"$UHPC" loop "$T/one.csv" --out "$T/one" --quiet; rc=$?
+check "one load level: runs, intercept-only baseline, s_max not tested as constant" '[ $rc -eq 0 ] && python3 -c "import json,sys; j=json.load(open(\"$T/one/loop.json\")); b=j[\"statistical_baseline\"]; sys.exit(not (b[\"terms\"] == [] and [c[\"name\"] for c in b[\"coefficients\"]] == [\"(Intercept)\"] and {\"column\": \"s_max\", \"why\": \"constant over the specimens\"} in j[\"columns_not_tested\"]))"'
+check "one load level: pore_fraction added" 'python3 -c "import json,sys; j=json.load(open(\"$T/one/loop.json\")); sys.exit(not any(e[\"column\"] == \"pore_fraction\" for e in j[\"effects\"]))"'
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
