@@ -180,6 +180,30 @@ static void test_reversal_run(void **state)
     free(pmax), free(pmin), free(t), free(cyc);
 }
 
+/* a fatigue run of the lattice with progress shown and sent to SINK (uhpc_quiet restored) */
+static int run_with_progress(const char *scene, const char *out, const char *params,
+                             uhpc_progress_sink sink, void *ctx, double interval_s,
+                             uhpc_run_summary *sum)
+{
+    char pp[4200];
+    snprintf(pp, sizeof pp, "%s.params.json", out);
+    tu_write_text(pp, params);
+    uhpc_progress_set_sink(sink, ctx);
+    uhpc_run_opts o = {.scene_path = scene,
+                       .out_path = out,
+                       .params_path = pp,
+                       .protocol = UHPC_PROTOCOL_FATIGUE,
+                       .device = UHPC_DEVICE_CPU,
+                       .quiet = 0,
+                       .command_line = "test",
+                       .progress_interval_s = interval_s};
+    uhpc_quiet = 0;
+    int rc = uhpc_run(&o, sum);
+    uhpc_progress_set_sink(NULL, NULL);
+    uhpc_quiet = 1;
+    return rc;
+}
+
 /* the fatigue progress moves within a cycle, not once per cycle (a CPU cycle can take minutes):
  * a sink sees fractional cycle counts during the first cycles */
 typedef struct {
@@ -205,24 +229,9 @@ static void test_progress_within_cycle(void **state)
                          " \"fatigue\": {\"reference_strength_pa\": 40e6, \"cycle_period_s\": 4e-5,"
                          "  \"max_cycles\": 2},"
                          " \"output\": {\"output_every\": 20, \"checkpoint_every\": 0}}";
-    char pp[4200];
-    snprintf(pp, sizeof pp, "%s.params.json", out);
-    tu_write_text(pp, params);
     prog_seen seen = {0, 0};
-    uhpc_progress_set_sink(prog_sink, &seen);
-    uhpc_run_opts o = {.scene_path = scene,
-                       .out_path = out,
-                       .params_path = pp,
-                       .protocol = UHPC_PROTOCOL_FATIGUE,
-                       .device = UHPC_DEVICE_CPU,
-                       .quiet = 0,
-                       .command_line = "test"};
-    uhpc_quiet = 0;
     uhpc_run_summary sum;
-    int rc = uhpc_run(&o, &sum);
-    uhpc_progress_set_sink(NULL, NULL);
-    uhpc_quiet = 1;
-    assert_int_equal(rc, 0);
+    assert_int_equal(run_with_progress(scene, out, params, prog_sink, &seen, 0, &sum), 0);
     fprintf(stderr, "progress: %d calls, %d within a cycle\n", seen.calls, seen.fractional);
     assert_true(seen.fractional >= 10);
 }
@@ -258,24 +267,8 @@ static void test_progress_within_advance(void **state)
                          " \"output\": {\"output_every\": 1000, \"checkpoint_every\": 0}}";
     uhpc_run_summary sq, st;
     assert_int_equal(tu_run(scene, quiet_out, params, UHPC_PROTOCOL_FATIGUE, NULL, &sq), 0);
-    char pp[4200];
-    snprintf(pp, sizeof pp, "%s.params.json", out);
-    tu_write_text(pp, params);
     tick_count seen = {0, 0, 0};
-    uhpc_progress_set_sink(tick_sink, &seen);
-    uhpc_run_opts o = {.scene_path = scene,
-                       .out_path = out,
-                       .params_path = pp,
-                       .protocol = UHPC_PROTOCOL_FATIGUE,
-                       .device = UHPC_DEVICE_CPU,
-                       .quiet = 0,
-                       .command_line = "test",
-                       .progress_interval_s = 1e-12};
-    uhpc_quiet = 0;
-    int rc = uhpc_run(&o, &st);
-    uhpc_progress_set_sink(NULL, NULL);
-    uhpc_quiet = 1;
-    assert_int_equal(rc, 0);
+    assert_int_equal(run_with_progress(scene, out, params, tick_sink, &seen, 1e-12, &st), 0);
     long long rows = (st.steps + 999) / 1000;
     fprintf(stderr, "progress within advances: %d updates over %lld steps in %lld rows\n",
             seen.calls, st.steps, rows);
