@@ -69,8 +69,8 @@ UHPC_HD int uhpc_contact_hertz_mindlin_wall(uhpc_v3 x, uhpc_v3 v, uhpc_v3 w, dou
         fn = fnd > 0 ? fnd : 0;
         tf = v3_axpy(tf, -cd * tm_, vt);
         double tt = v3_norm(tf), lt = mu * fn;
-        if (tt > lt)
-            tf = v3_scale(tf, tt > 0 ? lt / tt : 0);
+        if (tt > lt) /* lt >= 0, so tt > 0 here */
+            tf = v3_scale(tf, lt / tt);
     }
     *f = v3_axpy(tf, fn, n);
     *t = v3_cross(r, tf);
